@@ -1,0 +1,57 @@
+"""Shared benchmark plumbing: timing with the baseline in the same process, and the results file.
+
+Every benchmark appends one JSON object per measure to ``build/bench/results.jsonl``::
+
+    {"name", "value", "unit", "baseline", "baseline_value", "ratio", "params"}
+
+with ``ratio = baseline_value / value`` (> 1 means sinewy is faster).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "build" / "bench" / "results.jsonl"
+SHARED = ROOT.parent / "shared"
+
+
+def best_time(fn: Callable[[], object], *, repeat: int = 7, number: int = 1) -> float:
+    """Best wall time in seconds of ``number`` calls of ``fn``, over ``repeat`` rounds, per call."""
+    best = float("inf")
+    for _ in range(repeat):
+        start = time.perf_counter()
+        for _ in range(number):
+            fn()
+        best = min(best, (time.perf_counter() - start) / number)
+    return best
+
+
+def record(
+    name: str,
+    value: float,
+    unit: str,
+    baseline: str,
+    baseline_value: float,
+    params: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Append one measure to the results file and print it; returns the row."""
+    row = {
+        "name": name,
+        "value": value,
+        "unit": unit,
+        "baseline": baseline,
+        "baseline_value": baseline_value,
+        "ratio": baseline_value / value if value else float("inf"),
+        "params": params or {},
+    }
+    RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    with RESULTS.open("a") as out:
+        out.write(json.dumps(row) + "\n")
+    print(f"{name:32s} {value:12.4g} {unit:8s} baseline {baseline}: {baseline_value:.4g}"
+          f"  ratio {row['ratio']:.2f}")
+    return row
