@@ -1,0 +1,65 @@
+"""The raw scene the FBX adapter produces: plain numpy data in engine space, before reduction.
+
+Everything here is already converted to the engine's convention (metres, Y up, right-handed,
+xyzw quaternions, column-vector matrices); nothing refers to the FBX reader any more, so these
+objects pickle across the worker-process boundary.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from sinewy.core.assets import Mesh, Nodes
+
+
+@dataclass
+class RawClip:
+    """One animation stack baked densely: local TRS of every node at every sample.
+
+    ``translation (F, N, 3)``, ``rotation (F, N, 4)`` xyzw (hemisphere-continuous per node),
+    ``scale (F, N, 3)``, float32; frame ``f`` is at ``start_time + f / sample_rate`` seconds and
+    the last frame is at ``start_time + duration`` (``F = round(duration * sample_rate) + 1``).
+    ``N`` is the node count of the scene's ``Nodes`` in the same order.
+    """
+
+    name: str
+    start_time: float
+    duration: float
+    sample_rate: float
+    source_fps: float
+    translation: np.ndarray
+    rotation: np.ndarray
+    scale: np.ndarray
+
+
+@dataclass
+class RawSkin:
+    """A mesh's skin with every influence kept (before the top-N cut).
+
+    ``joints`` int32 ``(V, M)`` index ``bones`` (0..K-1) and are 0 where the weight is 0;
+    ``weights`` float32 ``(V, M)`` normalised per vertex, sorted by decreasing weight;
+    ``bones`` int32 ``(K,)`` node indices; ``inverse_bind`` float32 ``(K, 4, 4)`` mesh geometry
+    space (engine units) to bone space. ``V`` is the de-duplicated vertex count of the mesh.
+    """
+
+    mesh: int
+    joints: np.ndarray
+    weights: np.ndarray
+    bones: np.ndarray
+    inverse_bind: np.ndarray
+
+
+@dataclass
+class RawScene:
+    """What the adapter read from one FBX file, in engine space."""
+
+    nodes: Nodes
+    meshes: list[Mesh]
+    skins: list[RawSkin]
+    clips: list[RawClip]
+    metadata: dict[str, Any] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
