@@ -1,0 +1,135 @@
+"""Action maps: several bindings per action, run-time rebinding, axis, and file loading errors."""
+
+import json
+
+import pytest
+from sinewy.input.actions import (
+    ActionMapError,
+    Actions,
+    UnknownActionError,
+    load_action_map,
+)
+from sinewy.input.events import Press, Release
+from sinewy.input.state import InputState
+
+
+def step(state, *events):
+    state.begin_frame()
+    for event in events:
+        state.apply(event)
+
+
+@pytest.fixture
+def actions():
+    state = InputState()
+    return Actions(state, {"fire": ["space", "mouse_left"], "left": ["a", "left"], "right": "d"})
+
+
+def test_any_binding_drives_the_action(actions):
+    state = actions.state
+    step(state, Press("mouse_left"))
+    assert actions.pressed("fire") and actions.held("fire") and not actions.released("fire")
+    step(state)
+    assert not actions.pressed("fire") and actions.held("fire")
+    step(state, Release("mouse_left"))
+    assert actions.released("fire") and not actions.held("fire")
+
+
+def test_second_binding_while_first_is_held_is_no_new_press(actions):
+    state = actions.state
+    step(state, Press("space"))
+    step(state, Press("mouse_left"))
+    assert actions.held("fire") and not actions.pressed("fire")
+    step(state, Release("space"))
+    assert actions.held("fire") and not actions.released("fire")
+    step(state, Release("mouse_left"))
+    assert actions.released("fire") and not actions.held("fire")
+
+
+def test_tap_within_a_frame_is_pressed_and_released(actions):
+    step(actions.state, Press("space"), Release("space"))
+    assert actions.pressed("fire") and actions.released("fire") and not actions.held("fire")
+
+
+def test_axis(actions):
+    state = actions.state
+    step(state)
+    assert actions.axis("left", "right") == 0.0
+    step(state, Press("left"))
+    assert actions.axis("left", "right") == -1.0
+    step(state, Press("d"))
+    assert actions.axis("left", "right") == 0.0
+    step(state, Release("left"))
+    assert actions.axis("left", "right") == 1.0
+
+
+def test_rebind_unbind_and_remove_at_run_time(actions):
+    state = actions.state
+    actions.rebind("fire", "enter")
+    assert actions.bindings("fire") == ("enter",)
+    step(state, Press("space"))
+    assert not actions.held("fire")
+    step(state, Press("return"))
+    assert actions.pressed("fire")
+    actions.bind("fire", "space", "Space", "f")
+    assert actions.bindings("fire") == ("enter", "space", "f")
+    actions.unbind("fire", "enter")
+    assert actions.bindings("fire") == ("space", "f")
+    actions.unbind("fire")
+    assert actions.bindings("fire") == () and not actions.held("fire")
+    actions.remove("fire")
+    assert "fire" not in actions.names
+    with pytest.raises(UnknownActionError, match="unknown action 'fire'"):
+        actions.held("fire")
+
+
+def test_unknown_action_lists_the_defined_ones(actions):
+    with pytest.raises(UnknownActionError, match=r"'frie' \(defined: 'fire', 'left', 'right'\)"):
+        actions.pressed("frie")
+
+
+def test_bad_key_in_bind_names_the_action_and_key(actions):
+    with pytest.raises(ActionMapError, match=r"action 'jump': unknown key or button 'spcae'"):
+        actions.bind("jump", "spcae")
+    assert "jump" not in actions.names
+
+
+def test_load_toml_and_json(tmp_path, actions):
+    toml = tmp_path / "keys.toml"
+    toml.write_text('[actions]\nfire = ["f", "mouse_right"]\njump = "space"\n')
+    assert load_action_map(toml) == {"fire": ("f", "mouse_right"), "jump": ("space",)}
+    actions.load(toml)
+    assert actions.bindings("fire") == ("f", "mouse_right")
+    assert actions.bindings("left") == ("a", "left")
+    js = tmp_path / "keys.json"
+    js.write_text(json.dumps({"actions": {"up": ["w", "UP"]}}))
+    assert load_action_map(js) == {"up": ("w", "up")}
+
+
+@pytest.mark.parametrize(
+    ("name", "text", "message"),
+    [
+        ("bad.toml", '[actions]\nfire = ["space", "spcae"]\n',
+         r"bad\.toml: action 'fire': unknown key or button 'spcae'; did you mean 'space'"),
+        ("bad.json", '{"actions": {"jump": ["mouse_lfet"]}}',
+         r"bad\.json: action 'jump': unknown key or button 'mouse_lfet'"),
+        ("syntax.toml", "[actions\nfire = 1\n", r"syntax\.toml: not valid TOML"),
+        ("syntax.json", '{"actions": ', r"syntax\.json: not valid JSON"),
+        ("none.toml", 'fire = ["space"]\n', r"none\.toml: expected a top-level table 'actions'"),
+        ("extra.toml", "[actions]\n[axes]\n", r"extra\.toml: unknown top-level keys \['axes'\]"),
+        ("type.toml", "[actions]\nfire = 3\n",
+         r"type\.toml: action 'fire': expected a key name or a list of key names, got 3"),
+        ("table.json", '{"actions": ["space"]}', r"table\.json: expected a table of actions"),
+        ("keys.yaml", "actions: {}", r"keys\.yaml: action maps are \.toml or \.json files"),
+    ],
+)
+def test_file_errors_name_file_action_and_key(tmp_path, name, text, message):
+    path = tmp_path / name
+    path.write_text(text)
+    with pytest.raises(ActionMapError, match=message):
+        load_action_map(path)
+
+
+def test_missing_file_is_a_clear_error(tmp_path):
+    with pytest.raises(ActionMapError, match=r"missing\.toml: cannot read action map"):
+        load_action_map(tmp_path / "missing.toml")

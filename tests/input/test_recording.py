@@ -1,0 +1,99 @@
+"""Input files: JSON lines with a versioned header, validated on read, written atomically."""
+
+import json
+import os
+
+import pytest
+from sinewy.input.events import CursorMove, Press, Release, Scroll, Text
+from sinewy.input.recording import InputFileError, InputLog, read_input_file, write_input_file
+
+EVENTS = [
+    (0, CursorMove(0.1, 1 / 3)),
+    (0, Press("space")),
+    (2, Release("space")),
+    (2, Scroll(-0.5, 2.0)),
+    (5, Text("hé")),
+    (5, Press("mouse_left")),
+]
+
+
+def test_round_trip_is_exact_and_deterministic(tmp_path):
+    path = tmp_path / "session.jsonl"
+    log = InputLog(EVENTS, frames=6, fixed_dt=1 / 60)
+    write_input_file(path, log)
+    first = path.read_bytes()
+    assert read_input_file(path) == log
+    write_input_file(path, read_input_file(path))
+    assert path.read_bytes() == first
+    header = json.loads(first.splitlines()[0])
+    assert header == {"format": "sinewy-input", "version": 1, "frames": 6, "fixed_dt": 1 / 60}
+    assert json.loads(first.splitlines()[2]) == {"frame": 0, "press": "space"}
+
+
+def test_hand_written_script_is_sorted_stably_and_names_normalised(tmp_path):
+    path = tmp_path / "script.jsonl"
+    path.write_text(
+        '{"format": "sinewy-input", "version": 1}\n\n'
+        '{"frame": 4, "release": "Esc"}\n'
+        '{"frame": 1, "press": "esc"}\n'
+        '{"frame": 4, "press": "a"}\n'
+    )
+    log = read_input_file(path)
+    assert log.events == [(1, Press("escape")), (4, Release("escape")), (4, Press("a"))]
+    assert log.frames is None and log.fixed_dt is None
+
+
+HEADER = '{"format": "sinewy-input", "version": 1}\n'
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("", r"empty; expected a header line"),
+        ('{"frame": 0, "press": "a"}\n', r":1: expected the header"),
+        ('{"format": "sinewy-input", "version": 2}\n', r":1: format version 2 not supported"),
+        ('{"format": "sinewy-input", "version": 1, "frames": -1}\n', r"'frames' must be"),
+        ('{"format": "sinewy-input", "version": 1, "fixed_dt": 0}\n', r"'fixed_dt' must be"),
+        (HEADER + '{"frame": 0, "press": "spcae"}\n', r":2: field 'press': unknown key"),
+        (HEADER + '{"frame": -1, "press": "a"}\n', r":2: field 'frame' must be an integer"),
+        (HEADER + '{"frame": true, "press": "a"}\n', r":2: field 'frame' must be an integer"),
+        (HEADER + '{"frame": 0, "press": "a", "release": "a"}\n', r":2: expected 'frame' and"),
+        (HEADER + '{"frame": 0, "jump": "a"}\n', r":2: expected 'frame' and exactly one of"),
+        (HEADER + '{"frame": 0, "cursor": [1, "2"]}\n', r":2: field 'cursor' must be \[x, y\]"),
+        (HEADER + '{"frame": 0, "scroll": [1, NaN]}\n', r":2: field 'scroll' must be \[x, y\]"),
+        (HEADER + '{"frame": 0, "text": ""}\n', r":2: field 'text' must be a non-empty"),
+        (HEADER + "[1, 2]\n", r":2: expected a JSON object, got list"),
+        (HEADER + '\n{"frame": 0, "press": \n', r":3: not valid JSON"),
+        ('{"format": "sinewy-input", "version": 1, "frames": 2}\n{"frame": 2, "press": "a"}\n',
+         r":2: event at frame 2 but the header says the session ran 2 frames"),
+    ],
+)
+def test_bad_files_name_the_file_line_and_field(tmp_path, text, message):
+    path = tmp_path / "bad.jsonl"
+    path.write_text(text)
+    with pytest.raises(InputFileError, match=r"bad\.jsonl.*" + message):
+        read_input_file(path)
+
+
+def test_missing_and_binary_files(tmp_path):
+    with pytest.raises(InputFileError, match=r"nope\.jsonl: cannot read input file"):
+        read_input_file(tmp_path / "nope.jsonl")
+    binary = tmp_path / "bin.jsonl"
+    binary.write_bytes(b"\xff\xfe\x00")
+    with pytest.raises(InputFileError, match=r"bin\.jsonl: cannot read input file"):
+        read_input_file(binary)
+
+
+def test_failed_write_keeps_the_old_file_and_leaves_no_temp(tmp_path, monkeypatch):
+    path = tmp_path / "session.jsonl"
+    write_input_file(path, InputLog(EVENTS[:2], frames=1))
+    before = path.read_bytes()
+
+    def broken_replace(src, dst):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(os, "replace", broken_replace)
+    with pytest.raises(OSError, match="disk full"):
+        write_input_file(path, InputLog(EVENTS, frames=6))
+    assert path.read_bytes() == before
+    assert os.listdir(tmp_path) == ["session.jsonl"]
