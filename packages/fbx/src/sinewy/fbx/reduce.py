@@ -1,0 +1,532 @@
+"""Clip key reduction and quantisation: a dense baked ``RawClip`` -> the tracks of a ``Clip``.
+
+Error metric (the one ACL uses): every node carries three virtual vertices on its local axes,
+placed so that they sit ``shell_distance`` (3 cm) from the node in model space at rest; the error
+of a frame is the largest model-space displacement of any virtual vertex between the raw clip and
+the reduced one. Model space accumulates error down the hierarchy, so nodes are reduced top-down,
+one channel (rotation, translation, scale) at a time, and every step is checked exactly in model
+space with the already reduced ancestors against a cumulative budget: after the ``k``-th lossy
+channel step on the path from a root to node ``j``, the error at ``j``'s vertices may be at most
+``bound * k / n_j`` (``n_j`` lossy steps on that path in all), so it reaches ``bound`` only once
+``j`` itself is done. Each channel tries, in order: the rest pose (track dropped), one constant
+key, then greedy key removal (longest linear/slerp segments that keep the budget), with values
+quantised as the format defines (falling back to float keys for a track whose quantised keys
+break the budget). The finished clip is checked again against the raw one at every frame.
+
+``max_error_mm=0`` is lossless: every key of every animated channel kept as float32, only exactly
+constant channels shortened to one key and exact rest-pose channels dropped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from sinewy.core.assets import (
+    ROTATION,
+    SCALE,
+    TRANSLATION,
+    Clip,
+    Nodes,
+    dequantise_rotations,
+    dequantise_vectors,
+    quantise_rotations,
+    quantise_vectors,
+)
+from sinewy.fbx.scene import RawClip
+
+SHELL_DISTANCE_M = 0.03
+# Headroom for float differences between this check and a runtime sampler (0.5 % of the bound).
+_MARGIN = 0.995
+_ORDER = (ROTATION, TRANSLATION, SCALE)  # rotation first: it moves descendants the most
+
+
+@dataclass
+class _Track:
+    node: int
+    channel: int
+    frames: np.ndarray  # int64 (n,) key frame numbers
+    values: np.ndarray  # float32 (n, w) the values a sampler decodes
+    codes: np.ndarray | None  # uint16 (n, w) when quantised
+    value_range: np.ndarray  # float32 (6,): min xyz, extent xyz of quantised T/S
+
+    @property
+    def quantised(self) -> bool:
+        return self.codes is not None
+
+
+# ----------------------------------------------------------------------------- model space
+
+def compose(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """Local matrices ``T @ R @ S`` (float64 ``(..., 4, 4)``) from TRS arrays (xyzw rotations)."""
+    q = np.asarray(rotation, dtype=np.float64)
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    s = np.asarray(scale, dtype=np.float64)
+    m = np.zeros((*q.shape[:-1], 4, 4))
+    m[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    m[..., 0, 1] = 2 * (x * y - z * w)
+    m[..., 0, 2] = 2 * (x * z + y * w)
+    m[..., 1, 0] = 2 * (x * y + z * w)
+    m[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    m[..., 1, 2] = 2 * (y * z - x * w)
+    m[..., 2, 0] = 2 * (x * z - y * w)
+    m[..., 2, 1] = 2 * (y * z + x * w)
+    m[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    m[..., :3, :3] *= s[..., None, :]
+    m[..., :3, 3] = translation
+    m[..., 3, 3] = 1.0
+    return m
+
+
+def world_matrices(local: np.ndarray, parents: np.ndarray) -> np.ndarray:
+    """Model-space matrices ``(..., N, 4, 4)`` from local ones: ``world[p[i]] @ local[i]``.
+
+    Nodes are in depth order (``parents[i] < i``)."""
+    world = np.array(local, dtype=np.float64)
+    for i, p in enumerate(parents):
+        if p >= 0:
+            world[..., i, :, :] = world[..., p, :, :] @ world[..., i, :, :]
+    return world
+
+
+def virtual_vertices(nodes: Nodes, shell_distance: float = SHELL_DISTANCE_M) -> np.ndarray:
+    """Per node, three points ``(N, 3, 3)`` in its local space on its x, y, z axes, scaled so that
+    each lies ``shell_distance`` from the node in model space at rest (zero scale keeps the
+    unscaled distance)."""
+    rest = world_matrices(compose(nodes.translation, nodes.rotation, nodes.scale), nodes.parents)
+    axis_scale = np.linalg.norm(rest[:, :3, :3], axis=1)  # (N, 3): length of each mapped axis
+    axis_scale = np.where(axis_scale > 1e-8, axis_scale, 1.0)
+    return np.eye(3)[None, :, :] * (shell_distance / axis_scale)[:, :, None]
+
+
+def _points(world: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    """Virtual vertices ``(N, 3, 3)`` through matrices ``(F, N, 4, 4)`` -> ``(F, N, 3, 3)``."""
+    return (np.einsum("fnij,naj->fnai", world[..., :3, :3], vertices)
+            + world[..., None, :3, 3])
+
+
+def model_space_error(
+    nodes: Nodes,
+    reference: tuple[np.ndarray, np.ndarray, np.ndarray],
+    test: tuple[np.ndarray, np.ndarray, np.ndarray],
+    *,
+    shell_distance: float = SHELL_DISTANCE_M,
+) -> np.ndarray:
+    """Per frame and node, the largest displacement (metres, ``(F, N)``) of the node's virtual
+    vertices in model space between two poses given as local (translation, rotation, scale)
+    arrays of shape ``(F, N, 3|4|3)``."""
+    vertices = virtual_vertices(nodes, shell_distance)
+    ref = _points(world_matrices(compose(*reference), nodes.parents), vertices)
+    got = _points(world_matrices(compose(*test), nodes.parents), vertices)
+    return np.sqrt(np.max(np.sum((ref - got) ** 2, axis=-1), axis=-1))
+
+
+# ----------------------------------------------------------------------------- interpolation
+
+def interpolate(v0: np.ndarray, v1: np.ndarray, t: np.ndarray, *, rotation: bool) -> np.ndarray:
+    """Between keys: lerp for vectors, shortest-path slerp for xyzw quaternions (float32)."""
+    v0 = np.asarray(v0, dtype=np.float32)
+    v1 = np.asarray(v1, dtype=np.float32)
+    t = np.asarray(t, dtype=np.float32)[..., None]
+    if not rotation:
+        return v0 + (v1 - v0) * t
+    dot = np.sum(v0 * v1, axis=-1, keepdims=True)
+    v1 = np.where(dot < 0, -v1, v1)
+    dot = np.minimum(np.abs(dot), 1.0)
+    theta = np.arccos(dot)
+    sin_theta = np.sin(theta)
+    near = sin_theta < 1e-4
+    safe = np.where(near, 1.0, sin_theta)
+    w0 = np.where(near, 1.0 - t, np.sin((1.0 - t) * theta) / safe)
+    w1 = np.where(near, t, np.sin(t * theta) / safe)
+    q = w0 * v0 + w1 * v1
+    return (q / np.linalg.norm(q, axis=-1, keepdims=True)).astype(np.float32)
+
+
+def sample_track(frames: np.ndarray, values: np.ndarray, at: np.ndarray, *,
+                 rotation: bool) -> np.ndarray:
+    """A track's value at frame positions ``at`` (holding before the first / after the last key)."""
+    frames = np.asarray(frames, dtype=np.float64)
+    at = np.asarray(at, dtype=np.float64)
+    if len(frames) == 1:
+        return np.broadcast_to(values[0], (len(at), values.shape[1])).astype(np.float32)
+    seg = np.clip(np.searchsorted(frames, at, side="right") - 1, 0, len(frames) - 2)
+    t = np.clip((at - frames[seg]) / (frames[seg + 1] - frames[seg]), 0.0, 1.0)
+    return interpolate(values[seg], values[seg + 1], t, rotation=rotation)
+
+
+# ----------------------------------------------------------------------------- the reducer
+
+def reduce_clip(
+    raw: RawClip,
+    nodes: Nodes,
+    *,
+    max_error_mm: float = 0.1,
+    quantise: bool = True,
+    shell_distance_mm: float = SHELL_DISTANCE_M * 1000,
+) -> tuple[Clip, dict[str, Any]]:
+    """Reduce one baked clip to format tracks within ``max_error_mm`` (model space, virtual
+    vertices ``shell_distance_mm`` from each node); returns the ``Clip`` and its report figures.
+
+    ``max_error_mm=0`` keeps every key as float32 (``quantise`` is then ignored)."""
+    translation, rotation, scale = _raw_channels(raw, nodes)
+    frame_count = rotation.shape[0]
+    if frame_count > 65536:
+        raise ValueError(f"clip {raw.name!r}: {frame_count} frames; key frames are uint16 "
+                         "(at most 65536 frames)")
+    channels = {TRANSLATION: translation, ROTATION: rotation, SCALE: scale}
+    shell = shell_distance_mm / 1000.0
+    bound = max_error_mm / 1000.0
+    if bound <= 0:
+        tracks = _lossless_tracks(channels, nodes)
+    else:
+        budget = bound
+        for _ in range(4):
+            tracks = _lossy_tracks(channels, nodes, budget * _MARGIN, quantise, shell)
+            if _max_error(tracks, channels, nodes, shell) <= bound:
+                break
+            budget *= 0.5
+        else:
+            tracks = _lossless_tracks(channels, nodes)
+    clip = _build_clip(raw, tracks)
+    return clip, _report(raw, clip, tracks, channels, nodes, shell)
+
+
+def _raw_channels(raw: RawClip, nodes: Nodes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    n = len(nodes)
+    shapes = {"translation": 3, "rotation": 4, "scale": 3}
+    arrays = []
+    for name, width in shapes.items():
+        a = np.asarray(getattr(raw, name), dtype=np.float32)
+        if a.ndim != 3 or a.shape[1:] != (n, width) or a.shape[0] < 1:
+            raise ValueError(f"clip {raw.name!r}: {name} has shape {a.shape}, expected "
+                             f"(frames >= 1, {n}, {width})")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"clip {raw.name!r}: {name} holds non-finite values")
+        arrays.append(a)
+    t, r, s = arrays
+    if not t.shape[0] == r.shape[0] == s.shape[0]:
+        raise ValueError(f"clip {raw.name!r}: frame counts differ between channels")
+    norm = np.linalg.norm(r, axis=-1, keepdims=True)
+    if np.any(norm < 1e-6):
+        raise ValueError(f"clip {raw.name!r}: rotation holds zero-length quaternions")
+    return t, (r / norm).astype(np.float32), s
+
+
+def _rest_value(nodes: Nodes, channel: int, node: int) -> np.ndarray:
+    rest = {TRANSLATION: nodes.translation, ROTATION: nodes.rotation, SCALE: nodes.scale}
+    return np.asarray(rest[channel][node], dtype=np.float32)
+
+
+def _kind(values: np.ndarray, rest: np.ndarray, channel: int) -> str:
+    """'rest' (exactly the rest pose), 'constant' (exactly one value) or 'animated'."""
+    if np.all(values == rest) or (channel == ROTATION and np.all(values == -rest)):
+        return "rest"
+    if np.all(values == values[0]):
+        return "constant"
+    return "animated"
+
+
+def _constant_track(node: int, channel: int, value: np.ndarray, quantised: bool) -> _Track:
+    value = np.asarray(value, dtype=np.float32)[None, :]
+    frames = np.zeros(1, dtype=np.int64)
+    if quantised and channel != ROTATION:  # extent 0 stores the value exactly in the range
+        codes, value_range = quantise_vectors(value)
+        return _Track(node, channel, frames, value, codes, value_range)
+    return _Track(node, channel, frames, value, None, np.zeros(6, np.float32))
+
+
+def _lossless_tracks(channels: dict[int, np.ndarray], nodes: Nodes) -> list[_Track]:
+    frame_count = channels[ROTATION].shape[0]
+    all_frames = np.arange(frame_count, dtype=np.int64)
+    tracks = []
+    for node in range(len(nodes)):
+        for channel in (TRANSLATION, ROTATION, SCALE):
+            values = channels[channel][:, node]
+            kind = _kind(values, _rest_value(nodes, channel, node), channel)
+            if kind == "constant":
+                tracks.append(_constant_track(node, channel, values[0], quantised=False))
+            elif kind == "animated":
+                tracks.append(_Track(node, channel, all_frames, values.copy(), None,
+                                     np.zeros(6, np.float32)))
+    return tracks
+
+
+class _NodeCheck:
+    """Exact model-space check of one node's candidate channel values over its subtree."""
+
+    def __init__(self, parent_world: np.ndarray, local_points: np.ndarray, targets: np.ndarray,
+                 current: dict[int, np.ndarray]) -> None:
+        self.parent_world = parent_world  # (F, 4, 4) reduced parent, model space
+        self.local_points = local_points  # (F, M, 3) subtree virtual vertices in this node's space
+        self.targets = targets  # (F, M, 3) raw model-space positions
+        self.current = current  # channel -> (F, w) values decided so far (raw where undecided)
+        self.allowance_sq: np.ndarray = np.zeros(0)  # (M,)
+
+    def ok(self, frames: np.ndarray | slice, channel: int, values: np.ndarray) -> bool:
+        parts = {c: v[frames] for c, v in self.current.items()}
+        parts[channel] = values
+        m = self.parent_world[frames] @ compose(parts[TRANSLATION], parts[ROTATION], parts[SCALE])
+        pos = self.local_points[frames] @ np.swapaxes(m[:, :3, :3], -1, -2) + m[:, None, :3, 3]
+        err = np.sum((pos - self.targets[frames]) ** 2, axis=-1)
+        return bool(np.all(err <= self.allowance_sq))
+
+
+def _lossy_tracks(channels: dict[int, np.ndarray], nodes: Nodes, bound: float, quantise: bool,
+                  shell: float) -> list[_Track]:
+    parents = np.asarray(nodes.parents)
+    n = len(nodes)
+    frame_count = channels[ROTATION].shape[0]
+    local_raw = compose(channels[TRANSLATION], channels[ROTATION], channels[SCALE])
+    vertices = virtual_vertices(nodes, shell)
+    targets_all = _points(world_matrices(local_raw, parents), vertices)  # (F, N, 3, 3)
+
+    kinds = {(i, c): _kind(channels[c][:, i], _rest_value(nodes, c, i), c)
+             for i in range(n) for c in _ORDER}
+    steps = np.array([sum(kinds[i, c] == "animated" for c in _ORDER) for i in range(n)])
+    cumulative = steps.copy()
+    subtrees: list[list[int]] = [[i] for i in range(n)]
+    for i in range(n):
+        if parents[i] >= 0:
+            cumulative[i] += cumulative[parents[i]]
+    for i in range(n - 1, -1, -1):  # children after parents: collect subtrees bottom-up
+        if parents[i] >= 0:
+            subtrees[parents[i]].extend(subtrees[i])
+
+    identity = np.broadcast_to(np.eye(4), (frame_count, 4, 4))
+    world_lossy = np.empty_like(local_raw)
+    tracks: list[_Track] = []
+    for i in range(n):
+        p = parents[i]
+        parent_world = world_lossy[:, p] if p >= 0 else identity
+        current = {c: channels[c][:, i] for c in _ORDER}
+        for c in _ORDER:
+            if kinds[i, c] == "constant":
+                tracks.append(_constant_track(i, c, current[c][0], quantise))
+        if steps[i]:
+            sub = sorted(subtrees[i])
+            check = _NodeCheck(parent_world, _subtree_points(local_raw, parents, sub, vertices),
+                               targets_all[:, sub].reshape(frame_count, -1, 3), current)
+            done = cumulative[p] if p >= 0 else 0
+            denominators = np.repeat(cumulative[sub], 3)
+            for c in _ORDER:
+                if kinds[i, c] != "animated":
+                    continue
+                done += 1
+                check.allowance_sq = (bound * done / denominators) ** 2
+                track, decoded = _fit_channel(i, c, channels[c][:, i],
+                                              _rest_value(nodes, c, i), check, quantise)
+                current[c] = decoded
+                if track is not None:
+                    tracks.append(track)
+        world_lossy[:, i] = parent_world @ compose(
+            current[TRANSLATION], current[ROTATION], current[SCALE])
+    tracks.sort(key=lambda tr: (tr.node, tr.channel))
+    return tracks
+
+
+def _subtree_points(local_raw: np.ndarray, parents: np.ndarray, sub: list[int],
+                    vertices: np.ndarray) -> np.ndarray:
+    """Virtual vertices of the subtree ``sub`` (root first, depth order) in the root's local
+    space at every raw frame: ``(F, 3 * len(sub), 3)``."""
+    frame_count = local_raw.shape[0]
+    position = {j: k for k, j in enumerate(sub)}
+    relative = np.empty((frame_count, len(sub), 4, 4))
+    relative[:, 0] = np.eye(4)
+    for k, j in enumerate(sub[1:], start=1):
+        relative[:, k] = relative[:, position[parents[j]]] @ local_raw[:, j]
+    return _points(relative, vertices[sub]).reshape(frame_count, -1, 3)
+
+
+def _fit_channel(node: int, channel: int, raw: np.ndarray, rest: np.ndarray, check: _NodeCheck,
+                 quantise: bool) -> tuple[_Track | None, np.ndarray]:
+    """The cheapest track for one channel within the check's budget, and its decoded values."""
+    frame_count = len(raw)
+    everywhere = slice(None)
+    rotation = channel == ROTATION
+    held = np.broadcast_to(rest, raw.shape)
+    if check.ok(everywhere, channel, held):
+        return None, held
+    for track in _constant_candidates(node, channel, raw, quantise):
+        held = np.broadcast_to(track.values[0], raw.shape)
+        if check.ok(everywhere, channel, held):
+            return track, held
+    for use_codes in ((True, False) if quantise else (False,)):
+        codes, value_range = None, np.zeros(6, np.float32)
+        values = raw
+        if use_codes:
+            if rotation:
+                codes = quantise_rotations(raw)
+                values = dequantise_rotations(codes)
+            else:
+                codes, value_range = quantise_vectors(raw)
+                values = dequantise_vectors(codes, value_range)
+            if not check.ok(everywhere, channel, values):
+                continue  # quantised keys alone break the budget: float keys for this track
+        keys = _greedy_keys(values, channel, check)
+        track = _Track(node, channel, keys, values[keys].copy(),
+                       None if codes is None else codes[keys].copy(), value_range)
+        decoded = sample_track(keys, track.values, np.arange(frame_count), rotation=rotation)
+        return track, decoded
+    raise AssertionError("float keys at every frame always meet the budget")
+
+
+def _constant_candidates(node: int, channel: int, raw: np.ndarray, quantise: bool) -> list[_Track]:
+    if channel == ROTATION:
+        aligned = raw * np.where(raw @ raw[0] < 0, -1.0, 1.0)[:, None]
+        mean = aligned.mean(axis=0)
+        value = (mean / np.linalg.norm(mean)).astype(np.float32)
+        candidates = [_constant_track(node, channel, value, False)]
+        if quantise:
+            codes = quantise_rotations(value[None, :])
+            candidates.insert(0, _Track(node, channel, np.zeros(1, np.int64),
+                                        dequantise_rotations(codes), codes,
+                                        np.zeros(6, np.float32)))
+        return candidates
+    value = (raw.min(axis=0) + raw.max(axis=0)) * 0.5
+    return [_constant_track(node, channel, value, quantise)]
+
+
+def _greedy_keys(values: np.ndarray, channel: int, check: _NodeCheck) -> np.ndarray:
+    """Key frames: from each key, the farthest next key whose segment meets the budget."""
+    last = len(values) - 1
+    rotation = channel == ROTATION
+
+    def segment_ok(a: int, b: int) -> bool:
+        if b - a < 2:
+            return True
+        inner = np.arange(a + 1, b)
+        t = (inner - a) / (b - a)
+        between = interpolate(values[a], values[b], t, rotation=rotation)
+        return check.ok(inner, channel, between)
+
+    keys = [0]
+    a, span = 0, 4
+    while a < last:
+        good, bad = a + 1, None
+        b = min(a + span, last)
+        while bad is None and good < last:
+            if segment_ok(a, b):
+                good = b
+                b = min(a + 2 * (b - a), last)
+            else:
+                bad = b
+        if bad is not None:
+            while bad - good > 1:
+                mid = (good + bad) // 2
+                if segment_ok(a, mid):
+                    good = mid
+                else:
+                    bad = mid
+        keys.append(good)
+        span, a = max(good - a, 2), good
+    return np.asarray(keys, dtype=np.int64)
+
+
+# ----------------------------------------------------------------------------- output
+
+def decode_tracks(tracks_or_clip: Clip | list[_Track], nodes: Nodes,
+                  frame_count: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Local (translation, rotation, scale) ``(F, N, ·)`` at every frame of a clip's tracks
+    (the rest pose where a channel has no track)."""
+    n = len(nodes)
+    out = {TRANSLATION: np.broadcast_to(nodes.translation, (frame_count, n, 3)).copy(),
+           ROTATION: np.broadcast_to(nodes.rotation, (frame_count, n, 4)).copy(),
+           SCALE: np.broadcast_to(nodes.scale, (frame_count, n, 3)).copy()}
+    at = np.arange(frame_count)
+    if isinstance(tracks_or_clip, Clip):
+        clip = tracks_or_clip
+        items = []
+        for k in range(clip.track_count):
+            frames, values = clip.decode_track(k)
+            items.append((int(clip.track_node[k]), int(clip.track_channel[k]), frames, values))
+    else:
+        items = [(t.node, t.channel, t.frames, t.values) for t in tracks_or_clip]
+    for node, channel, frames, values in items:
+        out[channel][:, node] = sample_track(frames, values, at, rotation=channel == ROTATION)
+    return out[TRANSLATION], out[ROTATION], out[SCALE]
+
+
+def _max_error(tracks: list[_Track], channels: dict[int, np.ndarray], nodes: Nodes,
+               shell: float) -> float:
+    frame_count = channels[ROTATION].shape[0]
+    reference = (channels[TRANSLATION], channels[ROTATION], channels[SCALE])
+    decoded = decode_tracks(tracks, nodes, frame_count)
+    return float(model_space_error(nodes, reference, decoded, shell_distance=shell).max())
+
+
+def _build_clip(raw: RawClip, tracks: list[_Track]) -> Clip:
+    counts = np.array([len(t.frames) for t in tracks], dtype=np.int64)
+    key_offset = np.zeros(len(tracks) + 1, dtype=np.uint32)
+    key_offset[1:] = np.cumsum(counts)
+    value_offset = np.zeros(len(tracks), dtype=np.uint32)
+    float_pool: list[np.ndarray] = []
+    quant_pool: list[np.ndarray] = []
+    float_size = quant_size = 0
+    for k, t in enumerate(tracks):
+        if t.quantised:
+            value_offset[k] = quant_size
+            quant_pool.append(t.codes.reshape(-1))
+            quant_size += t.codes.size
+        else:
+            value_offset[k] = float_size
+            float_pool.append(t.values.reshape(-1))
+            float_size += t.values.size
+
+    def pool(parts: list[np.ndarray], dtype: type) -> np.ndarray:
+        return np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype)
+
+    return Clip(
+        name=raw.name,
+        duration=float(raw.duration),
+        sample_rate=float(raw.sample_rate),
+        source_fps=float(raw.source_fps),
+        start_time=float(raw.start_time),
+        track_node=np.array([t.node for t in tracks], dtype=np.int32),
+        track_channel=np.array([t.channel for t in tracks], dtype=np.uint8),
+        track_quantised=np.array([t.quantised for t in tracks], dtype=bool),
+        key_offset=key_offset,
+        key_frames=(np.concatenate([t.frames for t in tracks]).astype(np.uint16)
+                    if tracks else np.zeros(0, np.uint16)),
+        value_offset=value_offset,
+        float_values=pool(float_pool, np.float32),
+        quant_values=pool(quant_pool, np.uint16),
+        track_range=(np.stack([t.value_range for t in tracks]).astype(np.float32)
+                     if tracks else np.zeros((0, 6), np.float32)),
+    )
+
+
+CLIP_ARRAYS = ("track_node", "track_channel", "track_quantised", "key_offset", "key_frames",
+               "value_offset", "float_values", "quant_values", "track_range")
+
+
+def clip_bytes(clip: Clip) -> int:
+    """Bytes of a clip's track storage (every array of the contract)."""
+    return int(sum(np.asarray(getattr(clip, name)).nbytes for name in CLIP_ARRAYS))
+
+
+def _report(raw: RawClip, clip: Clip, tracks: list[_Track], channels: dict[int, np.ndarray],
+            nodes: Nodes, shell: float) -> dict[str, Any]:
+    frame_count = channels[ROTATION].shape[0]
+    n = len(nodes)
+    multi = {(t.node, t.channel) for t in tracks if len(t.frames) > 1}
+    rotation_only = sum(1 for i in range(n) if (i, ROTATION) in multi
+                        and (i, TRANSLATION) not in multi and (i, SCALE) not in multi)
+    error = _max_error(tracks, channels, nodes, shell)
+    return {
+        "clip": raw.name,
+        "frames": frame_count,
+        "nodes": n,
+        "tracks_in": 3 * n,
+        "tracks_out": len(tracks),
+        "dropped": 3 * n - len(tracks),
+        "constant": sum(1 for t in tracks if len(t.frames) == 1),
+        "rotation_only": rotation_only,
+        "quantised": int(np.count_nonzero(clip.track_quantised)),
+        "keys_in": 3 * n * frame_count,
+        "keys_out": int(clip.key_offset[-1]),
+        "bytes_raw": frame_count * n * 10 * 4,
+        "bytes_stored": clip_bytes(clip),
+        "max_error_mm": error * 1000.0,
+    }
