@@ -18,6 +18,8 @@ from .quantise import (
     quantise_rotations,
     quantise_vectors,
 )
+from .reader import SectionInfo, load_asset, read_sections
+from .writer import write_asset
 
 __all__ = [
     "CHANNEL_NAMES",
@@ -29,9 +31,13 @@ __all__ = [
     "Clip",
     "Mesh",
     "Nodes",
+    "SectionInfo",
     "Skin",
     "dequantise_rotations",
     "dequantise_vectors",
+    "load_asset",
     "quantise_rotations",
     "quantise_vectors",
+    "read_sections",
+    "write_asset",
 ]

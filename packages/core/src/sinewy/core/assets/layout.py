@@ -1,0 +1,163 @@
+"""The byte layout of a ``.snw`` file: header, section table and the record of every section
+kind (docs/format.md). ``LAYOUT_HASH`` is derived from all of them, so a reader built with other
+records refuses a file instead of reading garbage."""
+
+from __future__ import annotations
+
+import hashlib
+from enum import IntEnum
+from typing import NamedTuple
+
+import numpy as np
+
+MAGIC = b"SNWASSET"
+VERSION = 1
+ALIGN = 16
+
+HEADER = np.dtype([
+    ("magic", "S8"),
+    ("version", "<u4"),
+    ("section_count", "<u4"),
+    ("layout_hash", "<u8"),
+    ("file_size", "<u8"),
+    ("table_crc", "<u4"),  # crc32 of the section table
+    ("header_crc", "<u4"),  # crc32 of these 48 bytes with header_crc zero
+    ("reserved", "<u8"),
+])
+SECTION = np.dtype([
+    ("kind", "<u4"),
+    ("owner", "<u4"),  # index of the mesh / skin / clip the section belongs to; 0 for the asset
+    ("offset", "<u8"),
+    ("size", "<u8"),
+    ("count", "<u4"),  # records
+    ("crc32", "<u4"),  # of the section's size bytes
+])
+STR_REF = np.dtype([("offset", "<u4"), ("length", "<u4")])  # UTF-8 bytes in the string table
+MESH_RECORD = np.dtype([
+    ("name", STR_REF),
+    ("node", "<i4"),
+    ("reserved", "<u4"),
+    ("geometry_to_node", "<f4", (4, 4)),
+])
+SKIN_RECORD = np.dtype([("mesh", "<i4")])
+CLIP_RECORD = np.dtype([
+    ("name", STR_REF),
+    ("duration", "<f8"),
+    ("sample_rate", "<f8"),
+    ("source_fps", "<f8"),
+    ("start_time", "<f8"),
+])
+
+
+class Owner(IntEnum):
+    """Which table a section's ``owner`` indexes."""
+
+    ASSET = 0
+    MESH = 1
+    SKIN = 2
+    CLIP = 3
+
+
+class Kind(IntEnum):
+    """Section kinds. The number is stored in the section table."""
+
+    STRINGS = 1
+    METADATA = 2
+    NODE_NAMES = 10
+    NODE_PARENTS = 11
+    NODE_LEVELS = 12
+    NODE_TRANSLATION = 13
+    NODE_ROTATION = 14
+    NODE_SCALE = 15
+    NODE_IS_BONE = 16
+    MESHES = 20
+    SKINS = 21
+    CLIPS = 22
+    MESH_POSITIONS = 30
+    MESH_NORMALS = 31
+    MESH_UVS = 32
+    MESH_INDICES_U16 = 33
+    MESH_INDICES_U32 = 34
+    MESH_SUBMESHES = 35
+    MESH_MATERIALS = 36
+    MESH_CORNER_VERTICES = 37
+    SKIN_JOINTS = 40
+    SKIN_WEIGHTS = 41
+    SKIN_BONES = 42
+    SKIN_INVERSE_BIND = 43
+    TRACK_NODE = 50
+    TRACK_CHANNEL = 51
+    TRACK_QUANTISED = 52
+    KEY_OFFSET = 53
+    KEY_FRAMES = 54
+    VALUE_OFFSET = 55
+    FLOAT_VALUES = 56
+    QUANT_VALUES = 57
+    TRACK_RANGE = 58
+
+
+class SectionSpec(NamedTuple):
+    """One section kind: the numpy record of one item, its owner table and the model field."""
+
+    record: np.dtype
+    owner: Owner
+    field: str  # attribute of Nodes / Mesh / Skin / Clip ('' for the asset-level tables)
+
+
+def _spec(base: str, shape: tuple[int, ...], owner: Owner, field: str) -> SectionSpec:
+    return SectionSpec(np.dtype((base, shape)) if shape else np.dtype(base), owner, field)
+
+
+A, M, S, C = Owner.ASSET, Owner.MESH, Owner.SKIN, Owner.CLIP
+SPECS: dict[Kind, SectionSpec] = {
+    Kind.STRINGS: _spec("u1", (), A, ""),
+    Kind.METADATA: _spec("u1", (), A, ""),
+    Kind.NODE_NAMES: SectionSpec(STR_REF, A, "names"),
+    Kind.NODE_PARENTS: _spec("<i4", (), A, "parents"),
+    Kind.NODE_LEVELS: _spec("<i4", (2,), A, "levels"),
+    Kind.NODE_TRANSLATION: _spec("<f4", (3,), A, "translation"),
+    Kind.NODE_ROTATION: _spec("<f4", (4,), A, "rotation"),
+    Kind.NODE_SCALE: _spec("<f4", (3,), A, "scale"),
+    Kind.NODE_IS_BONE: _spec("?", (), A, "is_bone"),
+    Kind.MESHES: SectionSpec(MESH_RECORD, A, ""),
+    Kind.SKINS: SectionSpec(SKIN_RECORD, A, ""),
+    Kind.CLIPS: SectionSpec(CLIP_RECORD, A, ""),
+    Kind.MESH_POSITIONS: _spec("<f4", (3,), M, "positions"),
+    Kind.MESH_NORMALS: _spec("<f4", (3,), M, "normals"),
+    Kind.MESH_UVS: _spec("<f4", (2,), M, "uvs"),
+    Kind.MESH_INDICES_U16: _spec("<u2", (), M, "indices"),
+    Kind.MESH_INDICES_U32: _spec("<u4", (), M, "indices"),
+    Kind.MESH_SUBMESHES: _spec("<i4", (3,), M, "submeshes"),
+    Kind.MESH_MATERIALS: SectionSpec(STR_REF, M, "materials"),
+    Kind.MESH_CORNER_VERTICES: _spec("<u4", (), M, "corner_vertices"),
+    Kind.SKIN_JOINTS: _spec("<u2", (4,), S, "joints"),
+    Kind.SKIN_WEIGHTS: _spec("<f4", (4,), S, "weights"),
+    Kind.SKIN_BONES: _spec("<i4", (), S, "bones"),
+    Kind.SKIN_INVERSE_BIND: _spec("<f4", (4, 4), S, "inverse_bind"),
+    Kind.TRACK_NODE: _spec("<i4", (), C, "track_node"),
+    Kind.TRACK_CHANNEL: _spec("u1", (), C, "track_channel"),
+    Kind.TRACK_QUANTISED: _spec("?", (), C, "track_quantised"),
+    Kind.KEY_OFFSET: _spec("<u4", (), C, "key_offset"),
+    Kind.KEY_FRAMES: _spec("<u2", (), C, "key_frames"),
+    Kind.VALUE_OFFSET: _spec("<u4", (), C, "value_offset"),
+    Kind.FLOAT_VALUES: _spec("<f4", (), C, "float_values"),
+    Kind.QUANT_VALUES: _spec("<u2", (), C, "quant_values"),
+    Kind.TRACK_RANGE: _spec("<f4", (6,), C, "track_range"),
+}
+del A, M, S, C
+
+
+def _layout_hash() -> int:
+    parts = [repr(HEADER.descr), repr(SECTION.descr)]
+    parts += [f"{int(kind)}:{kind.name}:{spec.owner.name}:{spec.field}"
+              f":{spec.record.base.descr}:{spec.record.shape}" for kind, spec in SPECS.items()]
+    digest = hashlib.blake2b("\n".join(parts).encode(), digest_size=8).digest()
+    return int.from_bytes(digest, "little")
+
+
+LAYOUT_HASH = _layout_hash()
+
+
+def aligned(offset: int) -> int:
+    """``offset`` rounded up to the section alignment."""
+    return -(-offset // ALIGN) * ALIGN

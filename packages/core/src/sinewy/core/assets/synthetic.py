@@ -1,0 +1,122 @@
+"""A synthetic, valid asset of a chosen size (for tests, benchmarks and tools without FBX)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .model import ROTATION, SCALE, TRANSLATION, Asset, Clip, Mesh, Nodes, Skin
+from .quantise import quantise_rotations, quantise_vectors
+
+
+def synthetic_asset(vertices: int = 2000, bones: int = 20, keys: int = 2000, *,
+                    clips: int = 2, seed: int = 0) -> Asset:
+    """A skinned mesh of about ``vertices`` vertices on a tree of ``bones`` bones (plus a root
+    and a mesh node) and ``clips`` clips with about ``keys`` keys in all; the first clip's
+    tracks are float, the others' quantised (every rotation, translation and scale channel of
+    each bone animated, the keys spread over the tracks)."""
+    rng = np.random.default_rng(seed)
+    n = bones + 2  # root, mesh node, bones
+    parents = np.empty(n, np.int32)
+    parents[:2] = (-1, 0)
+    parents[2] = 0
+    parents[3:] = [rng.integers(2, i) for i in range(3, n)]
+    order, parents = _depth_order(parents)
+    names = [("root", "body")[i] if i < 2 else f"bone_{i - 2:03d}" for i in order]
+    depth = _depths(parents)
+    levels = np.array([[np.searchsorted(depth, d), np.searchsorted(depth, d, "right")]
+                       for d in range(depth.max() + 1)], np.int32)
+    rotation = _unit(rng.normal(size=(n, 4)))
+    nodes = Nodes(names, parents, levels, rng.normal(size=(n, 3)).astype(np.float32),
+                  rotation, np.ones((n, 3), np.float32), np.array([i >= 2 for i in order]))
+    side = max(2, int(np.sqrt(vertices)))
+    grid = np.stack(np.meshgrid(np.arange(side), np.arange(side)), -1).reshape(-1, 2)
+    v = len(grid)
+    quads = (np.arange(side - 1)[:, None] * side + np.arange(side - 1)).ravel()
+    tris = np.stack([quads, quads + 1, quads + side, quads + 1, quads + side + 1, quads + side],
+                    axis=1).ravel()
+    positions = np.zeros((v, 3), np.float32)
+    positions[:, :2] = grid / side
+    normals = np.tile(np.float32([0, 0, 1]), (v, 1))
+    half = len(tris) // 6 * 3
+    mesh = Mesh("body", int(np.flatnonzero(order == 1)[0]), positions, normals,
+                (grid / side).astype(np.float32), tris,
+                np.array([[0, half, 0], [half, len(tris) - half, 1]], np.int32),
+                ["skin", "cloth"], rng.permutation(np.repeat(np.arange(v), 4)).astype(np.uint32))
+    bone_nodes = np.flatnonzero(nodes.is_bone).astype(np.int32)
+    joints = rng.integers(0, bones, size=(v, 4)).astype(np.uint16)
+    weights = rng.random((v, 4)).astype(np.float32) + 0.01
+    weights /= weights.sum(axis=1, keepdims=True)
+    inverse_bind = np.tile(np.eye(4, dtype=np.float32), (bones, 1, 1))
+    inverse_bind[:, :3, 3] = rng.normal(size=(bones, 3))
+    skin = Skin(0, joints, weights, bone_nodes, inverse_bind)
+    per_clip = max(1, keys // clips)
+    made = [_clip(f"clip_{c}", bone_nodes, per_clip, quantised=c > 0, rng=rng)
+            for c in range(clips)]
+    metadata = {"source": "synthetic.fbx", "source_sha256": "0" * 64,
+                "converter_version": "synthetic", "options": {"seed": seed},
+                "source_to_engine": np.eye(4, dtype=np.float32)}
+    return Asset(nodes, [mesh], [skin], made, metadata)
+
+
+def _clip(name: str, bone_nodes: np.ndarray, keys: int, *, quantised: bool,
+          rng: np.random.Generator) -> Clip:
+    tracks = [(int(b), ch) for b in bone_nodes for ch in (TRANSLATION, ROTATION, SCALE)]
+    per_track = max(1, keys // len(tracks))
+    frames_total = max(per_track, 2 * per_track)
+    key_offset, key_frames = [0], []
+    floats, quants, value_offset, ranges = [], [], [], []
+    float_size = quant_size = 0
+    for i, (_, channel) in enumerate(tracks):
+        count = 1 if i % 7 == 6 else per_track  # some constant one-key tracks
+        frames = np.sort(rng.choice(np.arange(1, frames_total), count - 1, replace=False))
+        frames = np.concatenate([[0], frames])[:count]
+        key_frames.append(frames)
+        key_offset.append(key_offset[-1] + count)
+        values = _unit(rng.normal(size=(count, 4))) if channel == ROTATION else \
+            rng.normal(size=(count, 3)).astype(np.float32)
+        track_range = np.zeros(6, np.float32)
+        if quantised:
+            codes = quantise_rotations(values) if channel == ROTATION else None
+            if codes is None:
+                codes, track_range = quantise_vectors(values)
+            value_offset.append(quant_size)
+            quants.append(codes.ravel())
+            quant_size += codes.size
+        else:
+            value_offset.append(float_size)
+            floats.append(values.ravel())
+            float_size += values.size
+        ranges.append(track_range)
+    return Clip(
+        name, duration=(frames_total - 1) / 30.0, sample_rate=30.0, source_fps=30.0,
+        start_time=0.0,
+        track_node=np.array([t[0] for t in tracks], np.int32),
+        track_channel=np.array([t[1] for t in tracks], np.uint8),
+        track_quantised=np.full(len(tracks), quantised),
+        key_offset=np.array(key_offset, np.uint32),
+        key_frames=np.concatenate(key_frames).astype(np.uint16),
+        value_offset=np.array(value_offset, np.uint32),
+        float_values=np.concatenate(floats or [np.zeros(0)]).astype(np.float32),
+        quant_values=np.concatenate(quants or [np.zeros(0)]).astype(np.uint16),
+        track_range=np.array(ranges, np.float32),
+    )
+
+
+def _unit(q: np.ndarray) -> np.ndarray:
+    return (q / np.linalg.norm(q, axis=1, keepdims=True)).astype(np.float32)
+
+
+def _depths(parents: np.ndarray) -> np.ndarray:
+    depth = np.zeros(len(parents), np.int32)
+    for i, p in enumerate(parents):
+        depth[i] = 0 if p < 0 else depth[p] + 1
+    return depth
+
+
+def _depth_order(parents: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows sorted by depth (stable), and the parents renumbered to that order."""
+    order = np.argsort(_depths(parents), kind="stable")
+    new_index = np.empty_like(order)
+    new_index[order] = np.arange(len(order))
+    remapped = np.where(parents[order] < 0, -1, new_index[np.maximum(parents[order], 0)])
+    return order, remapped.astype(np.int32)

@@ -1,0 +1,343 @@
+"""Checks of an asset against the data model: dtypes and shapes (``prepare_asset``, for the
+writer, which also casts to the contract dtypes) and the cross references (``check_asset``, for
+the writer and the reader: every index in range, hierarchy order, key pools monotonic)."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from .model import ROTATION, Asset, Clip, Mesh, Nodes, Skin
+
+
+class FieldError(ValueError):
+    """An asset field is wrong; ``field`` names it (``meshes[0].indices``)."""
+
+    def __init__(self, field: str, message: str) -> None:
+        super().__init__(f"{field}: {message}")
+        self.field = field
+
+
+def prepare_asset(asset: Asset) -> Asset:
+    """A copy of ``asset`` with every array in its contract dtype, C-contiguous, after checking
+    kinds, shapes and ranges; raises ``FieldError`` naming the field."""
+    if not isinstance(asset, Asset):
+        raise FieldError("asset", f"expected an Asset, got {type(asset).__name__}")
+    nodes = _prepare_nodes(asset.nodes)
+    meshes = [_prepare_mesh(m, f"meshes[{i}]") for i, m in enumerate(_list(asset.meshes, "meshes"))]
+    skins = [_prepare_skin(s, f"skins[{i}]") for i, s in enumerate(_list(asset.skins, "skins"))]
+    clips = [_prepare_clip(c, f"clips[{i}]") for i, c in enumerate(_list(asset.clips, "clips"))]
+    if not isinstance(asset.metadata, dict):
+        raise FieldError("metadata", f"expected a dict, got {type(asset.metadata).__name__}")
+    prepared = Asset(nodes, meshes, skins, clips, _prepare_metadata(asset.metadata))
+    check_asset(prepared)
+    for i, skin in enumerate(prepared.skins):
+        _check_weights(skin.weights, f"skins[{i}].weights")
+    return prepared
+
+
+def check_asset(asset: Asset) -> None:
+    """Cross-reference checks on an asset whose arrays have the contract dtypes and ranks."""
+    nodes = asset.nodes
+    n = len(nodes.names)
+    _check_hierarchy(nodes, n)
+    for name in ("parents", "translation", "rotation", "scale", "is_bone"):
+        _rows(getattr(nodes, name), n, f"nodes.{name}")
+    for i, mesh in enumerate(asset.meshes):
+        _check_mesh(mesh, n, f"meshes[{i}]")
+    for i, skin in enumerate(asset.skins):
+        _check_skin(skin, asset.meshes, n, f"skins[{i}]")
+    for i, clip in enumerate(asset.clips):
+        _check_clip(clip, n, f"clips[{i}]")
+
+
+# ---------------------------------------------------------------- cross references
+
+
+def _check_hierarchy(nodes: Nodes, n: int) -> None:
+    parents, levels = nodes.parents, nodes.levels
+    _rows(parents, n, "nodes.parents")
+    if n == 0:
+        if len(levels):
+            raise FieldError("nodes.levels", f"expected no levels for no nodes, got {len(levels)}")
+        return
+    own = np.arange(n)
+    bad = np.flatnonzero((parents < -1) | (parents >= own))
+    if len(bad):
+        i = int(bad[0])
+        raise FieldError("nodes.parents", f"parents[{i}] = {int(parents[i])}, expected -1 <= "
+                         f"parent < {i} (depth order)")
+    if len(levels) == 0:
+        raise FieldError("nodes.levels", f"expected at least one level for {n} nodes")
+    starts, ends = levels[:, 0].astype(np.int64), levels[:, 1].astype(np.int64)
+    if starts[0] != 0 or ends[-1] != n or (starts >= ends).any() or (starts[1:] != ends[:-1]).any():
+        raise FieldError("nodes.levels", f"expected contiguous non-empty [start, end) rows "
+                         f"covering 0..{n}")
+    depth = np.repeat(np.arange(len(levels)), ends - starts)
+    parent_depth = np.where(parents < 0, -1, depth[np.maximum(parents, 0)])
+    bad = np.flatnonzero(depth != parent_depth + 1)
+    if len(bad):
+        raise FieldError("nodes.levels", f"node {int(bad[0])} is at level {int(depth[bad[0]])} "
+                         "but its parent is not on the level above (roots on level 0)")
+
+
+def _check_mesh(mesh: Mesh, n_nodes: int, where: str) -> None:
+    _index(mesh.node, n_nodes, f"{where}.node")
+    v = len(mesh.positions)
+    _rows(mesh.normals, v, f"{where}.normals")
+    _rows(mesh.uvs, v, f"{where}.uvs")
+    expected = np.uint16 if v <= 65535 else np.uint32
+    if mesh.indices.dtype != expected:
+        raise FieldError(f"{where}.indices", f"expected {np.dtype(expected)} for {v} vertices, "
+                         f"got {mesh.indices.dtype}")
+    if len(mesh.indices) % 3:
+        raise FieldError(f"{where}.indices", f"length {len(mesh.indices)} is not a multiple of 3")
+    _below(mesh.indices, v, f"{where}.indices", "the vertex count")
+    _below(mesh.corner_vertices, v, f"{where}.corner_vertices", "the vertex count")
+    sub = mesh.submeshes.astype(np.int64)
+    if len(sub):
+        first, count, material = sub[:, 0], sub[:, 1], sub[:, 2]
+        if (first < 0).any() or (count < 0).any() or (first + count > len(mesh.indices)).any():
+            raise FieldError(f"{where}.submeshes",
+                             f"index ranges must lie in 0..{len(mesh.indices)}")
+        if ((first % 3) | (count % 3)).any():
+            raise FieldError(f"{where}.submeshes", "index ranges must start and end on triangles")
+        if ((material < -1) | (material >= len(mesh.materials))).any():
+            raise FieldError(f"{where}.submeshes", f"material must be -1 (none) or in "
+                             f"0..{len(mesh.materials) - 1}")
+
+
+def _check_skin(skin: Skin, meshes: list[Mesh], n_nodes: int, where: str) -> None:
+    _index(skin.mesh, len(meshes), f"{where}.mesh")
+    v = len(meshes[skin.mesh].positions)
+    _rows(skin.joints, v, f"{where}.joints")
+    _rows(skin.weights, v, f"{where}.weights")
+    k = len(skin.bones)
+    _rows(skin.inverse_bind, k, f"{where}.inverse_bind")
+    _below(skin.joints, k, f"{where}.joints", "the bone count")
+    if k and (int(skin.bones.min()) < 0 or int(skin.bones.max()) >= n_nodes):
+        raise FieldError(f"{where}.bones", f"expected node indices in 0..{n_nodes - 1}")
+
+
+def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
+    for name in ("duration", "sample_rate", "source_fps", "start_time"):
+        value = getattr(clip, name)
+        if not math.isfinite(value):
+            raise FieldError(f"{where}.{name}", f"expected a finite number, got {value}")
+    if clip.duration < 0 or clip.sample_rate <= 0 or clip.source_fps < 0:
+        raise FieldError(where, "expected duration >= 0, sample_rate > 0 and source_fps >= 0")
+    k = len(clip.track_node)
+    for name in ("track_channel", "track_quantised", "value_offset", "track_range"):
+        _rows(getattr(clip, name), k, f"{where}.{name}")
+    _rows(clip.key_offset, k + 1, f"{where}.key_offset")
+    if k and (int(clip.track_node.min()) < 0 or int(clip.track_node.max()) >= n_nodes):
+        raise FieldError(f"{where}.track_node", f"expected node indices in 0..{n_nodes - 1}")
+    _below(clip.track_channel, 3, f"{where}.track_channel", "3 (translation, rotation, scale)")
+    channel_key = clip.track_node.astype(np.int64) * 3 + clip.track_channel
+    if len(np.unique(channel_key)) != k:
+        raise FieldError(f"{where}.track_node", "two tracks animate the same node channel")
+    offsets = clip.key_offset.astype(np.int64)
+    counts = np.diff(offsets)
+    if offsets[0] != 0 or offsets[-1] != len(clip.key_frames) or (counts < 1).any():
+        raise FieldError(f"{where}.key_offset", f"expected 0, increasing by at least 1 key per "
+                         f"track, ending at {len(clip.key_frames)} (the key count)")
+    steps = np.diff(clip.key_frames.astype(np.int32))
+    steps[offsets[1:-1] - 1] = 1  # the step between two tracks is not a step in time
+    if (steps <= 0).any():
+        key = int(np.flatnonzero(steps <= 0)[0]) + 1
+        raise FieldError(f"{where}.key_frames", f"key {key}: frame numbers must increase "
+                         "within a track")
+    width = np.where(clip.track_channel == ROTATION, 4, 3)
+    ends = clip.value_offset.astype(np.int64) + counts * width
+    for quantised, pool, name in ((False, clip.float_values, "float_values"),
+                                  (True, clip.quant_values, "quant_values")):
+        mine = clip.track_quantised == quantised
+        if mine.any() and int(ends[mine].max()) > len(pool):
+            track = int(np.flatnonzero(mine & (ends > len(pool)))[0])
+            raise FieldError(f"{where}.value_offset", f"track {track} ends at {int(ends[track])}, "
+                             f"past the {len(pool)} values of {name}")
+    rot = np.flatnonzero(clip.track_quantised & (clip.track_channel == ROTATION))
+    if len(rot):
+        n_keys = counts[rot]
+        first = np.repeat(clip.value_offset[rot].astype(np.int64) + 3, n_keys)
+        within = np.arange(int(n_keys.sum())) - np.repeat(np.cumsum(n_keys) - n_keys, n_keys)
+        if int(clip.quant_values[first + 4 * within].max()) > 3:
+            raise FieldError(f"{where}.quant_values", "a quantised rotation's dropped component "
+                             "index is not in 0..3")
+
+
+def _check_weights(weights: np.ndarray, field: str) -> None:
+    if not np.isfinite(weights).all() or (weights < 0).any():
+        raise FieldError(field, "expected finite non-negative weights")
+    sums = weights.sum(axis=1, dtype=np.float64)
+    bad = np.flatnonzero(np.abs(sums - 1.0) > 1e-3)
+    if len(bad):
+        raise FieldError(field, f"row {int(bad[0])} sums to {sums[bad[0]]:.6g}, expected 1 "
+                         "(normalised)")
+
+
+def _rows(array: np.ndarray, n: int, field: str) -> None:
+    if len(array) != n:
+        raise FieldError(field, f"expected {n} rows, got {len(array)}")
+
+
+def _index(value: int, n: int, field: str) -> None:
+    if not 0 <= value < n:
+        raise FieldError(field, f"{value} is out of range 0..{n - 1}")
+
+
+def _below(array: np.ndarray, limit: int, field: str, what: str) -> None:
+    if array.size and int(array.max()) >= limit:
+        raise FieldError(field, f"value {int(array.max())} is not below {what} ({limit})")
+
+
+# ---------------------------------------------------------------- dtypes and shapes
+
+_FLOAT, _INT, _BOOL = "f", "iu", "b"
+
+
+def _array(value: Any, field: str, kinds: str, dtype: Any, tail: tuple[int, ...]) -> np.ndarray:
+    """``value`` as a C-contiguous ``dtype`` array of shape ``(n, *tail)`` (or exactly ``tail``
+    when ``tail`` starts with -2, meaning a fixed shape)."""
+    array = np.asarray(value)
+    if array.dtype.kind not in kinds:
+        raise FieldError(field, f"expected {np.dtype(dtype)} data, got {array.dtype}")
+    if array.ndim != 1 + len(tail) or tuple(array.shape[1:]) != tail:
+        shape = ", ".join(["n", *map(str, tail)])
+        raise FieldError(field, f"expected shape ({shape}), got {array.shape}")
+    if kinds == _INT and array.size:
+        info = np.iinfo(dtype)
+        lo, hi = int(array.min()), int(array.max())
+        if lo < info.min or hi > info.max:
+            raise FieldError(field, f"values {lo}..{hi} do not fit {np.dtype(dtype)}")
+    if kinds == _FLOAT and not np.isfinite(array).all():
+        raise FieldError(field, "expected finite values")
+    return np.ascontiguousarray(array, dtype=dtype)
+
+
+def _matrix(value: Any, field: str) -> np.ndarray:
+    array = np.asarray(value)
+    if array.shape != (4, 4) or array.dtype.kind != "f":
+        raise FieldError(field, f"expected a float (4, 4) matrix, got {array.dtype} {array.shape}")
+    if not np.isfinite(array).all():
+        raise FieldError(field, "expected finite values")
+    return np.ascontiguousarray(array, dtype=np.float32)
+
+
+def _strings(value: Any, field: str) -> list[str]:
+    items = _list(value, field)
+    for i, item in enumerate(items):
+        if not isinstance(item, str):
+            raise FieldError(f"{field}[{i}]", f"expected a str, got {type(item).__name__}")
+    return list(items)
+
+
+def _list(value: Any, field: str) -> list[Any]:
+    if not isinstance(value, list | tuple):
+        raise FieldError(field, f"expected a list, got {type(value).__name__}")
+    return list(value)
+
+
+def _int(value: Any, field: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise FieldError(field, f"expected an int, got {type(value).__name__}")
+    return int(value)
+
+
+def _float(value: Any, field: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise FieldError(field, f"expected a number, got {type(value).__name__}")
+    return float(value)
+
+
+def _prepare_nodes(nodes: Any) -> Nodes:
+    if not isinstance(nodes, Nodes):
+        raise FieldError("nodes", f"expected Nodes, got {type(nodes).__name__}")
+    return Nodes(
+        names=_strings(nodes.names, "nodes.names"),
+        parents=_array(nodes.parents, "nodes.parents", _INT, np.int32, ()),
+        levels=_array(nodes.levels, "nodes.levels", _INT, np.int32, (2,)),
+        translation=_array(nodes.translation, "nodes.translation", _FLOAT, np.float32, (3,)),
+        rotation=_array(nodes.rotation, "nodes.rotation", _FLOAT, np.float32, (4,)),
+        scale=_array(nodes.scale, "nodes.scale", _FLOAT, np.float32, (3,)),
+        is_bone=_array(nodes.is_bone, "nodes.is_bone", _BOOL, np.bool_, ()),
+    )
+
+
+def _prepare_mesh(mesh: Any, where: str) -> Mesh:
+    if not isinstance(mesh, Mesh):
+        raise FieldError(where, f"expected a Mesh, got {type(mesh).__name__}")
+    positions = _array(mesh.positions, f"{where}.positions", _FLOAT, np.float32, (3,))
+    index_dtype = np.uint16 if len(positions) <= 65535 else np.uint32
+    if not isinstance(mesh.name, str):
+        raise FieldError(f"{where}.name", f"expected a str, got {type(mesh.name).__name__}")
+    return Mesh(
+        name=mesh.name,
+        node=_int(mesh.node, f"{where}.node"),
+        positions=positions,
+        normals=_array(mesh.normals, f"{where}.normals", _FLOAT, np.float32, (3,)),
+        uvs=_array(mesh.uvs, f"{where}.uvs", _FLOAT, np.float32, (2,)),
+        indices=_array(mesh.indices, f"{where}.indices", _INT, index_dtype, ()),
+        submeshes=_array(mesh.submeshes, f"{where}.submeshes", _INT, np.int32, (3,)),
+        materials=_strings(mesh.materials, f"{where}.materials"),
+        corner_vertices=_array(mesh.corner_vertices, f"{where}.corner_vertices", _INT,
+                               np.uint32, ()),
+        geometry_to_node=_matrix(mesh.geometry_to_node, f"{where}.geometry_to_node"),
+    )
+
+
+def _prepare_skin(skin: Any, where: str) -> Skin:
+    if not isinstance(skin, Skin):
+        raise FieldError(where, f"expected a Skin, got {type(skin).__name__}")
+    return Skin(
+        mesh=_int(skin.mesh, f"{where}.mesh"),
+        joints=_array(skin.joints, f"{where}.joints", _INT, np.uint16, (4,)),
+        weights=_array(skin.weights, f"{where}.weights", _FLOAT, np.float32, (4,)),
+        bones=_array(skin.bones, f"{where}.bones", _INT, np.int32, ()),
+        inverse_bind=_array(skin.inverse_bind, f"{where}.inverse_bind", _FLOAT, np.float32,
+                            (4, 4)),
+    )
+
+
+def _prepare_clip(clip: Any, where: str) -> Clip:
+    if not isinstance(clip, Clip):
+        raise FieldError(where, f"expected a Clip, got {type(clip).__name__}")
+    if not isinstance(clip.name, str):
+        raise FieldError(f"{where}.name", f"expected a str, got {type(clip.name).__name__}")
+    return replace(
+        clip,
+        duration=_float(clip.duration, f"{where}.duration"),
+        sample_rate=_float(clip.sample_rate, f"{where}.sample_rate"),
+        source_fps=_float(clip.source_fps, f"{where}.source_fps"),
+        start_time=_float(clip.start_time, f"{where}.start_time"),
+        track_node=_array(clip.track_node, f"{where}.track_node", _INT, np.int32, ()),
+        track_channel=_array(clip.track_channel, f"{where}.track_channel", _INT, np.uint8, ()),
+        track_quantised=_array(clip.track_quantised, f"{where}.track_quantised", _BOOL,
+                               np.bool_, ()),
+        key_offset=_array(clip.key_offset, f"{where}.key_offset", _INT, np.uint32, ()),
+        key_frames=_array(clip.key_frames, f"{where}.key_frames", _INT, np.uint16, ()),
+        value_offset=_array(clip.value_offset, f"{where}.value_offset", _INT, np.uint32, ()),
+        float_values=_array(clip.float_values, f"{where}.float_values", _FLOAT, np.float32, ()),
+        quant_values=_array(clip.quant_values, f"{where}.quant_values", _INT, np.uint16, ()),
+        track_range=_array(clip.track_range, f"{where}.track_range", _FLOAT, np.float32, (6,)),
+    )
+
+
+def _prepare_metadata(metadata: dict[str, Any]) -> dict[str, Any]:
+    """Metadata with numpy values as plain lists/numbers; it must be JSON-serialisable."""
+    def plain(value: Any) -> Any:
+        if isinstance(value, np.ndarray | np.generic):
+            return value.tolist()
+        raise TypeError(f"{type(value).__name__} is not JSON-serialisable")
+
+    try:
+        text = json.dumps(metadata, sort_keys=True, default=plain, allow_nan=False)
+    except (TypeError, ValueError) as error:
+        raise FieldError("metadata", f"expected JSON-serialisable values: {error}") from None
+    if "source_to_engine" in metadata:
+        _matrix(metadata["source_to_engine"], "metadata.source_to_engine")
+    return json.loads(text)

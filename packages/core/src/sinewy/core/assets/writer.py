@@ -1,0 +1,139 @@
+"""``write_asset``: an ``Asset`` to a ``.snw`` file, validated, deterministic and atomic."""
+
+from __future__ import annotations
+
+import json
+import os
+import secrets
+import zlib
+from pathlib import Path
+
+import numpy as np
+
+from .layout import (
+    CLIP_RECORD,
+    HEADER,
+    LAYOUT_HASH,
+    MAGIC,
+    MESH_RECORD,
+    SECTION,
+    SKIN_RECORD,
+    SPECS,
+    STR_REF,
+    VERSION,
+    Kind,
+    aligned,
+)
+from .model import Asset, AssetFormatError
+from .validate import FieldError, prepare_asset
+
+Section = tuple[Kind, int, np.ndarray]  # kind, owner, payload (records)
+
+
+def write_asset(path: str | os.PathLike[str], asset: Asset) -> None:
+    """Write ``asset`` to ``path``: the same asset always gives the same bytes.
+
+    The asset is validated first (``AssetFormatError`` naming the field); the file is written
+    to a temporary file in the same folder and renamed over ``path``, so a failure never leaves
+    a half-written file.
+    """
+    path = Path(path)
+    try:
+        prepared = prepare_asset(asset)
+    except FieldError as error:
+        raise AssetFormatError(f"{path}: cannot write the asset: {error}") from None
+    data = encode_asset(prepared)
+    temp = path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
+    try:
+        fd = os.open(temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        with os.fdopen(fd, "wb") as out:
+            out.write(data)
+            out.flush()
+            os.fsync(out.fileno())
+        os.replace(temp, path)
+    except BaseException:
+        temp.unlink(missing_ok=True)
+        raise
+
+
+def encode_asset(asset: Asset) -> bytes:
+    """The bytes of the file of a prepared (validated, contract-dtype) asset."""
+    strings = _StringTable()
+    sections = _sections(asset, strings)
+    sections.insert(0, (Kind.STRINGS, 0, np.frombuffer(strings.blob(), np.uint8)))
+    table = np.zeros(len(sections), SECTION)
+    offset = aligned(HEADER.itemsize + table.nbytes)
+    payloads = []
+    for row, (kind, owner, payload) in enumerate(sections):
+        raw = np.ascontiguousarray(payload).tobytes()
+        table[row] = (kind, owner, offset, len(raw), len(payload), zlib.crc32(raw))
+        payloads.append((offset, raw))
+        offset = aligned(offset + len(raw))
+    out = bytearray(offset)
+    for start, raw in payloads:
+        out[start:start + len(raw)] = raw
+    out[HEADER.itemsize:HEADER.itemsize + table.nbytes] = table.tobytes()
+    header = np.zeros((), HEADER)
+    header[()] = (MAGIC, VERSION, len(sections), LAYOUT_HASH, offset,
+                  zlib.crc32(table.tobytes()), 0, 0)
+    header["header_crc"] = zlib.crc32(header.tobytes())
+    out[:HEADER.itemsize] = header.tobytes()
+    return bytes(out)
+
+
+class _StringTable:
+    """UTF-8 strings, each stored once, in first-use order."""
+
+    def __init__(self) -> None:
+        self._refs: dict[str, tuple[int, int]] = {}
+        self._parts: list[bytes] = []
+        self._size = 0
+
+    def ref(self, text: str) -> tuple[int, int]:
+        if text not in self._refs:
+            data = text.encode("utf-8")
+            self._refs[text] = (self._size, len(data))
+            self._parts.append(data)
+            self._size += len(data)
+        return self._refs[text]
+
+    def refs(self, texts: list[str]) -> np.ndarray:
+        return np.array([self.ref(t) for t in texts], STR_REF)
+
+    def blob(self) -> bytes:
+        return b"".join(self._parts)
+
+
+def _sections(asset: Asset, strings: _StringTable) -> list[Section]:
+    """Every section but the string table, in file order."""
+    nodes = asset.nodes
+    metadata = json.dumps(asset.metadata, sort_keys=True, separators=(",", ":")).encode()
+    out: list[Section] = [
+        (Kind.METADATA, 0, np.frombuffer(metadata, np.uint8)),
+        (Kind.NODE_NAMES, 0, strings.refs(nodes.names)),
+    ]
+    out += [(kind, 0, getattr(nodes, SPECS[kind].field)) for kind in (
+        Kind.NODE_PARENTS, Kind.NODE_LEVELS, Kind.NODE_TRANSLATION, Kind.NODE_ROTATION,
+        Kind.NODE_SCALE, Kind.NODE_IS_BONE)]
+    meshes = np.array([(strings.ref(m.name), m.node, 0, m.geometry_to_node)
+                       for m in asset.meshes], MESH_RECORD)
+    skins = np.array([(s.mesh,) for s in asset.skins], SKIN_RECORD)
+    clips = np.array([(strings.ref(c.name), c.duration, c.sample_rate, c.source_fps,
+                       c.start_time) for c in asset.clips], CLIP_RECORD)
+    out += [(Kind.MESHES, 0, meshes), (Kind.SKINS, 0, skins), (Kind.CLIPS, 0, clips)]
+    for i, mesh in enumerate(asset.meshes):
+        indices = Kind.MESH_INDICES_U16 if mesh.indices.dtype == np.uint16 else \
+            Kind.MESH_INDICES_U32
+        out += [(kind, i, getattr(mesh, SPECS[kind].field)) for kind in (
+            Kind.MESH_POSITIONS, Kind.MESH_NORMALS, Kind.MESH_UVS, indices, Kind.MESH_SUBMESHES,
+            Kind.MESH_CORNER_VERTICES)]
+        out.append((Kind.MESH_MATERIALS, i, strings.refs(mesh.materials)))
+    for i, skin in enumerate(asset.skins):
+        out += [(kind, i, getattr(skin, SPECS[kind].field)) for kind in (
+            Kind.SKIN_JOINTS, Kind.SKIN_WEIGHTS, Kind.SKIN_BONES, Kind.SKIN_INVERSE_BIND)]
+    for i, clip in enumerate(asset.clips):
+        out += [(kind, i, getattr(clip, SPECS[kind].field)) for kind in (
+            Kind.TRACK_NODE, Kind.TRACK_CHANNEL, Kind.TRACK_QUANTISED, Kind.KEY_OFFSET,
+            Kind.KEY_FRAMES, Kind.VALUE_OFFSET, Kind.FLOAT_VALUES, Kind.QUANT_VALUES,
+            Kind.TRACK_RANGE)]
+    return out
