@@ -136,8 +136,10 @@ class GlfwSource(InputSource):
         return events
 
     def close(self) -> None:
+        # pyGLFW wraps even a None callback in a Python trampoline that then calls 0, so an
+        # unset slot is restored with a callback that does nothing.
         for kind, setter in _CALLBACK_SETTERS.items():
-            setter(self.handle, self._previous.get(kind))
+            setter(self.handle, self._previous.get(kind) or _ignore)
         self._previous.clear()
 
     def _chain(self, kind: str, *args: Any) -> None:
@@ -179,3 +181,7 @@ class GlfwSource(InputSource):
             self._queue.append(Press(name))
         elif action == glfw.RELEASE:
             self._queue.append(Release(name))
+
+
+def _ignore(*_args: Any) -> None:
+    """A callback that does nothing (see :meth:`GlfwSource.close`)."""
