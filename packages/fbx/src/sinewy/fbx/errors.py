@@ -1,0 +1,7 @@
+"""The one error type of the converter: a clear, one-line message that names the file."""
+
+from __future__ import annotations
+
+
+class FbxError(Exception):
+    """Reading or converting an FBX file failed; ``str(error)`` is one line naming the file."""

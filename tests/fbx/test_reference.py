@@ -1,0 +1,134 @@
+"""The adapter's raw scene, played back (parent @ T @ R @ S, linear blend skinning over all
+influences), against the reference frames the authoring tools exported (.obj beside the FBX)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from sinewy.fbx.adapter import read_scene
+from sinewy.fbx.scene import RawScene
+
+
+def quat_matrices(q: np.ndarray) -> np.ndarray:
+    x, y, z, w = np.moveaxis(np.asarray(q, dtype=np.float64), -1, 0)
+    m = np.empty((*x.shape, 3, 3))
+    m[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    m[..., 0, 1] = 2 * (x * y - z * w)
+    m[..., 0, 2] = 2 * (x * z + y * w)
+    m[..., 1, 0] = 2 * (x * y + z * w)
+    m[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    m[..., 1, 2] = 2 * (y * z - x * w)
+    m[..., 2, 0] = 2 * (x * z - y * w)
+    m[..., 2, 1] = 2 * (y * z + x * w)
+    m[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    return m
+
+
+def world_matrices(parents: np.ndarray, t: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
+    local = np.zeros((len(parents), 4, 4))
+    local[:, :3, :3] = quat_matrices(r) * np.asarray(s, dtype=np.float64)[:, None, :]
+    local[:, :3, 3] = t
+    local[:, 3, 3] = 1
+    world = local.copy()
+    for i, parent in enumerate(parents):
+        if parent >= 0:
+            world[i] = world[parent] @ local[i]
+    return world
+
+
+def posed_corners(raw: RawScene, mesh_index: int, world: np.ndarray) -> np.ndarray:
+    """World positions (engine space) of every source polygon corner of one mesh."""
+    mesh = raw.meshes[mesh_index]
+    p = np.c_[mesh.positions.astype(np.float64), np.ones(len(mesh.positions))]
+    skin = next((k for k in raw.skins if k.mesh == mesh_index), None)
+    if skin is None:
+        posed = p @ (world[mesh.node] @ mesh.geometry_to_node.astype(np.float64)).T
+    else:
+        palette = world[skin.bones] @ skin.inverse_bind.astype(np.float64)
+        per_vertex = np.einsum("vm,vmij->vij", skin.weights.astype(np.float64),
+                               palette[skin.joints])
+        posed = np.einsum("vij,vj->vi", per_vertex, p)
+    return posed[mesh.corner_vertices, :3]
+
+
+def read_obj(path: Path) -> tuple[dict[str, np.ndarray], dict[str, str]]:
+    """Per group name, the positions of every face corner in order; and the ufbx directives."""
+    positions: list[list[float]] = []
+    groups: dict[str, list[int]] = {}
+    directives: dict[str, str] = {}
+    current = "default"
+    for line in path.read_text().splitlines():
+        if line.startswith("# ufbx:"):
+            key, _, value = line[len("# ufbx:"):].strip().partition("=")
+            directives[key] = value
+        elif line.startswith("v "):
+            positions.append([float(x) for x in line.split()[1:4]])
+        elif line.startswith(("g ", "o ")):
+            current = line.split(maxsplit=1)[1].strip() if len(line.split()) > 1 else "default"
+        elif line.startswith("f "):
+            for corner in line.split()[1:]:
+                groups.setdefault(current, []).append(int(corner.split("/")[0]) - 1)
+    table = np.asarray(positions)
+    return {name: table[idx] for name, idx in groups.items()}, directives
+
+
+CASES = [
+    # (fbx, obj, stack substring or None for rest, frame)
+    ("ufbx/maya_kenney_character_7700_binary.fbx", "maya_kenney_character_4.obj", "", 4),
+    ("ufbx/maya_kenney_character_7700_binary.fbx", "maya_kenney_character_9.obj", "", 9),
+    ("ufbx/blender_279_sausage_7400_binary.fbx", "blender_279_sausage_base_0.obj", "Base", 0),
+    ("ufbx/blender_279_sausage_7400_binary.fbx", "blender_279_sausage_spin_15.obj", "Spin", 15),
+    ("ufbx/blender_279_sausage_6100_ascii.fbx", "blender_279_sausage_wiggle_20.obj", "Wiggle", 20),
+    ("ufbx/maya_game_sausage_7500_binary_combined.fbx", "maya_game_sausage_spin_7.obj", "spin",
+     27),
+    ("ufbx/maya_game_sausage_6100_binary_combined.fbx", "maya_game_sausage_deform_15.obj",
+     "deform", 55),
+    ("ufbx/max7_skin_5000_binary.fbx", "max7_skin_15.obj", "", 15),
+    ("ufbx/max2009_cube_anim_5800_binary.fbx", "max2009_cube_anim_45.obj", "", 45),
+    ("ufbx/maya_pivots_7500_ascii.fbx", "maya_pivots.obj", None, 0),
+    ("ufbx/maya_pivot_offset_7700_binary.fbx", "maya_pivot_offset_12.obj", "", 12),
+    ("ufbx/maya_child_pivots_7700_ascii.fbx", "maya_child_pivots_6.obj", "", 6),
+    ("ufbx/maya_zero_scale_pivot_7700_binary.fbx", "maya_zero_scale_pivot_12.obj", "", 12),
+    ("ufbx/maya_rotation_order_7500_binary.fbx", "maya_rotation_order.obj", None, 0),
+    ("ufbx/maya_cube_7100_binary.fbx", "maya_cube.obj", None, 0),
+    ("ufbx/blender_282_suzanne_7400_binary.fbx", "blender_282_suzanne.obj", None, 0),
+]
+
+
+@pytest.mark.parametrize(("fbx", "obj", "stack", "frame"), CASES,
+                         ids=[c[1].removesuffix(".obj") for c in CASES])
+def test_matches_reference_frame(fbx_dir: Path, fbx: str, obj: str, stack: str | None,
+                                 frame: int) -> None:
+    raw = read_scene(fbx_dir / fbx)
+    reference, directives = read_obj(fbx_dir / "ufbx" / obj)
+    tolerance = float(directives.get("tolerance", 0.001))
+    if stack is None:
+        world = world_matrices(raw.nodes.parents, raw.nodes.translation, raw.nodes.rotation,
+                               raw.nodes.scale)
+    else:
+        clip = next(c for c in raw.clips if stack in c.name)
+        fps = 30.0 if fbx.startswith("ufbx/max") else 24.0
+        # After the clip's last frame the pose holds (the runtime's rule).
+        f = min(round((frame / fps - clip.start_time) * clip.sample_rate), len(clip.rotation) - 1)
+        world = world_matrices(raw.nodes.parents, clip.translation[f], clip.rotation[f],
+                               clip.scale[f])
+    to_source = np.linalg.inv(np.asarray(raw.metadata["source_to_engine"], dtype=np.float64))
+    scale = float(directives.get("position_scale", 1.0))
+    compared = 0
+    for index, mesh in enumerate(raw.meshes):
+        key = next((g for g in reference if g == mesh.name or g.split("_")[0] == mesh.name),
+                   None)
+        if key is None:
+            continue
+        posed = posed_corners(raw, index, world) @ to_source[:3, :3].T
+        expected = reference[key]
+        assert posed.shape == expected.shape, mesh.name
+        if "bad_order" in directives:
+            gap = np.linalg.norm(posed[:, None] - expected[None], axis=2).min(axis=1)
+        else:
+            gap = np.linalg.norm(posed - expected, axis=1)
+        assert gap.max() * scale <= tolerance * 1.01, (mesh.name, gap.max())
+        compared += 1
+    assert compared, f"no mesh of {fbx} matched a group of {obj}: {sorted(reference)}"
