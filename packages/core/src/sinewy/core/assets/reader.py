@@ -207,8 +207,8 @@ class _MappedFile:
                 Kind.NODE_PARENTS, Kind.NODE_LEVELS, Kind.NODE_TRANSLATION, Kind.NODE_ROTATION,
                 Kind.NODE_SCALE, Kind.NODE_IS_BONE)},
         )
-        meshes = [self._mesh(i, record, text) for i, record in
-                  enumerate(self.view(Kind.MESHES, 0, "meshes"))]
+        table = self.view(Kind.MESHES, 0, "meshes")
+        meshes = [self._mesh(i, table, text) for i in range(len(table))]
         skins = [self._skin(i, record) for i, record in
                  enumerate(self.view(Kind.SKINS, 0, "skins").tolist())]
         clips = [self._clip(i, record, strings) for i, record in
@@ -235,20 +235,20 @@ class _MappedFile:
         except UnicodeDecodeError:
             raise self.error(kind, owner, f"string {row} is not UTF-8") from None
 
-    def _mesh(self, i: int, record: np.void, text: Callable[[Kind, int], list[str]]) -> Mesh:
+    def _mesh(self, i: int, table: np.ndarray, text: Callable[[Kind, int], list[str]]) -> Mesh:
         where = f"meshes[{i}]"
         indices = Kind.MESH_INDICES_U16 if (Kind.MESH_INDICES_U16, i) in self.sections else \
             Kind.MESH_INDICES_U32
-        start, length = record["name"].tolist()
+        start, length = table["name"][i].tolist()
         fields = {SPECS[k].field: self.view(k, i, f"{where}.{SPECS[k].field}") for k in (
             Kind.MESH_POSITIONS, Kind.MESH_NORMALS, Kind.MESH_UVS, indices, Kind.MESH_SUBMESHES,
             Kind.MESH_CORNER_VERTICES)}
         self.field_sections[f"{where}.node"] = (Kind.MESHES, 0)
         return Mesh(
             name=self._string(self.strings, start, length, Kind.MESHES, 0, i),
-            node=int(record["node"]),
+            node=int(table["node"][i]),
             materials=text(Kind.MESH_MATERIALS, i),
-            geometry_to_node=record["geometry_to_node"],
+            geometry_to_node=table["geometry_to_node"][i],
             **fields,
         )
 

@@ -128,8 +128,12 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
         value = getattr(clip, name)
         if not math.isfinite(value):
             raise FieldError(f"{where}.{name}", f"expected a finite number, got {value}")
-    if clip.duration < 0 or clip.sample_rate <= 0 or clip.source_fps < 0:
-        raise FieldError(where, "expected duration >= 0, sample_rate > 0 and source_fps >= 0")
+    for name, value, least, strict in (("duration", clip.duration, 0.0, False),
+                                       ("sample_rate", clip.sample_rate, 0.0, True),
+                                       ("source_fps", clip.source_fps, 0.0, False)):
+        if value < least or (strict and value == least):
+            bound = ">" if strict else ">="
+            raise FieldError(f"{where}.{name}", f"expected {bound} {least:g}, got {value}")
     k = len(clip.track_node)
     for name in ("track_channel", "track_quantised", "value_offset", "track_range"):
         _rows(getattr(clip, name), k, f"{where}.{name}")

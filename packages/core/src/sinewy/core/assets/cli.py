@@ -1,0 +1,92 @@
+"""``sinewy asset info FILE.snw [--json]``: describe a converted file."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+import numpy as np
+
+from .layout import LAYOUT_HASH, VERSION
+from .model import Asset, AssetFormatError
+from .reader import load_asset, read_sections
+
+
+def add_asset_command(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``asset`` (with ``info``) to the ``sinewy`` CLI; the chosen command is
+    ``options.func(options) -> int`` (the exit code)."""
+    asset = subparsers.add_parser("asset", help="inspect .snw asset files")
+    commands = asset.add_subparsers(dest="asset_command", required=True)
+    info = commands.add_parser("info", help="describe a converted .snw file")
+    info.add_argument("file", metavar="FILE.snw", help="the file to describe")
+    info.add_argument("--json", action="store_true", help="print one JSON object")
+    info.set_defaults(func=run_info)
+    return asset
+
+
+def run_info(options: argparse.Namespace) -> int:
+    """Print the description of ``options.file``; errors are one line on stderr, exit code 1."""
+    try:
+        info = describe(options.file)
+    except AssetFormatError as error:
+        print(f"sinewy asset info: error: {error}", file=sys.stderr)
+        return 1
+    print(json.dumps(info, indent=2) if options.json else _text(info))
+    return 0
+
+
+def describe(path: str) -> dict[str, Any]:
+    """The description ``sinewy asset info --json`` prints: sections, meshes, skins, nodes,
+    clips and metadata of a checked, loaded file."""
+    sections = read_sections(path)
+    asset = load_asset(path)
+    return {
+        "file": str(path),
+        "format_version": VERSION,
+        "layout_hash": f"{LAYOUT_HASH:#018x}",
+        "size": max((s.offset + s.size for s in sections), default=0),
+        "sections": [{"kind": s.kind.name.lower(), "owner": s.owner, "offset": s.offset,
+                      "size": s.size, "count": s.count, "crc32": f"{s.crc32:#010x}"}
+                     for s in sections],
+        "nodes": len(asset.nodes),
+        "bones": int(np.count_nonzero(asset.nodes.is_bone)),
+        "meshes": [{"name": m.name, "node": m.node, "node_name": asset.nodes.names[m.node],
+                    "vertices": m.vertex_count, "triangles": m.triangle_count,
+                    "index_type": str(m.indices.dtype), "submeshes": len(m.submeshes),
+                    "materials": m.materials, "corners": len(m.corner_vertices)}
+                   for m in asset.meshes],
+        "skins": [{"mesh": s.mesh, "bones": len(s.bones)} for s in asset.skins],
+        "clips": [_clip(asset, i) for i in range(len(asset.clips))],
+        "metadata": _plain(asset.metadata),
+    }
+
+
+def _clip(asset: Asset, i: int) -> dict[str, Any]:
+    clip = asset.clips[i]
+    return {"name": clip.name, "duration": clip.duration, "sample_rate": clip.sample_rate,
+            "source_fps": clip.source_fps, "start_time": clip.start_time,
+            "tracks": clip.track_count, "quantised_tracks": int(clip.track_quantised.sum()),
+            "keys": len(clip.key_frames)}
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    return value.tolist() if isinstance(value, np.ndarray) else value
+
+
+def _text(info: dict[str, Any]) -> str:
+    lines = [f"{info['file']}: {info['size']} bytes, format {info['format_version']}, "
+             f"{len(info['sections'])} sections",
+             f"  nodes: {info['nodes']} ({info['bones']} bones)"]
+    lines += [f"  mesh {m['name']!r} on node {m['node_name']!r}: {m['vertices']} vertices, "
+              f"{m['triangles']} triangles ({m['index_type']}), {m['submeshes']} submeshes, "
+              f"materials {m['materials']}" for m in info["meshes"]]
+    lines += [f"  skin of mesh {s['mesh']}: {s['bones']} bones" for s in info["skins"]]
+    lines += [f"  clip {c['name']!r}: {c['duration']:.3f} s at {c['sample_rate']:g} Hz "
+              f"(source {c['source_fps']:g} fps), {c['tracks']} tracks "
+              f"({c['quantised_tracks']} quantised), {c['keys']} keys" for c in info["clips"]]
+    lines += [f"  {key}: {value}" for key, value in sorted(info["metadata"].items())]
+    return "\n".join(lines)

@@ -1,0 +1,418 @@
+"""The .snw asset format: round trip, determinism, atomic writes, views into the map, and clear
+errors for bad input (writer) and bad files (reader)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import mmap
+import os
+import zlib
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from sinewy.core.assets import (
+    ROTATION,
+    Asset,
+    AssetFormatError,
+    Mesh,
+    dequantise_rotations,
+    dequantise_vectors,
+    load_asset,
+    quantise_rotations,
+    quantise_vectors,
+    read_sections,
+    write_asset,
+)
+from sinewy.core.assets.cli import add_asset_command
+from sinewy.core.assets.layout import HEADER, LAYOUT_HASH, SECTION, VERSION, Kind
+from sinewy.core.assets.synthetic import synthetic_asset
+
+
+@pytest.fixture(scope="module")
+def asset() -> Asset:
+    return synthetic_asset(vertices=400, bones=12, keys=900, clips=2, seed=3)
+
+
+@pytest.fixture
+def snw(tmp_path: Path, asset: Asset) -> Path:
+    path = tmp_path / "model.snw"
+    write_asset(path, asset)
+    return path
+
+
+def _arrays(asset: Asset) -> dict[str, np.ndarray]:
+    """Every array of an asset by field path."""
+    out = {f"nodes.{k}": v for k, v in vars(asset.nodes).items() if isinstance(v, np.ndarray)}
+    for group in ("meshes", "skins", "clips"):
+        for i, item in enumerate(getattr(asset, group)):
+            out |= {f"{group}[{i}].{k}": v for k, v in vars(item).items()
+                    if isinstance(v, np.ndarray)}
+    return out
+
+
+def forge(data: bytearray) -> bytearray:
+    """Recompute every checksum (sections, table, header) so a mutation reaches the deeper
+    checks instead of the checksum ones."""
+    header = np.frombuffer(bytes(data[:HEADER.itemsize]), HEADER)[0].copy()
+    count = int(header["section_count"])
+    end = HEADER.itemsize + count * SECTION.itemsize
+    if end <= len(data):
+        table = np.frombuffer(bytes(data[HEADER.itemsize:end]), SECTION).copy()
+        for row in table:
+            start, size = int(row["offset"]), int(row["size"])
+            if start + size <= len(data):
+                row["crc32"] = zlib.crc32(data[start:start + size])
+        data[HEADER.itemsize:end] = table.tobytes()
+        header["table_crc"] = zlib.crc32(table.tobytes())
+    header["header_crc"] = 0
+    header["header_crc"] = zlib.crc32(header.tobytes())
+    data[:HEADER.itemsize] = header.tobytes()
+    return data
+
+
+def _section(path: Path, kind: Kind, owner: int = 0):
+    return next(s for s in read_sections(path) if s.kind == kind and s.owner == owner)
+
+
+# ---------------------------------------------------------------- round trip
+
+
+def test_round_trip_keeps_every_field(snw: Path, asset: Asset) -> None:
+    loaded = load_asset(snw)
+    assert loaded.nodes.names == asset.nodes.names
+    assert loaded.meshes[0].name == asset.meshes[0].name
+    assert loaded.meshes[0].materials == asset.meshes[0].materials
+    assert loaded.meshes[0].node == asset.meshes[0].node
+    assert loaded.skins[0].mesh == 0
+    for name, array in _arrays(asset).items():
+        got = _arrays(loaded)[name]
+        assert got.shape == array.shape, name
+        np.testing.assert_array_equal(got, array, err_msg=name)
+    for mine, theirs in zip(loaded.clips, asset.clips, strict=True):
+        assert (mine.name, mine.duration, mine.sample_rate, mine.source_fps, mine.start_time) == \
+            (theirs.name, theirs.duration, theirs.sample_rate, theirs.source_fps,
+             theirs.start_time)
+    np.testing.assert_array_equal(loaded.metadata["source_to_engine"], np.eye(4))
+    assert loaded.metadata["options"] == {"seed": 3}
+    assert loaded.metadata["source"] == "synthetic.fbx"
+
+
+def test_loaded_dtypes_are_the_contract(snw: Path) -> None:
+    loaded = load_asset(snw)
+    mesh, skin, clip = loaded.meshes[0], loaded.skins[0], loaded.clips[0]
+    pairs = [(loaded.nodes.parents, np.int32), (loaded.nodes.levels, np.int32),
+             (loaded.nodes.rotation, np.float32), (loaded.nodes.is_bone, np.bool_),
+             (mesh.positions, np.float32), (mesh.indices, np.uint16),
+             (mesh.submeshes, np.int32), (mesh.corner_vertices, np.uint32),
+             (mesh.geometry_to_node, np.float32), (skin.joints, np.uint16),
+             (skin.weights, np.float32), (skin.bones, np.int32), (skin.inverse_bind, np.float32),
+             (clip.track_node, np.int32), (clip.track_channel, np.uint8),
+             (clip.track_quantised, np.bool_), (clip.key_offset, np.uint32),
+             (clip.key_frames, np.uint16), (clip.value_offset, np.uint32),
+             (clip.float_values, np.float32), (clip.quant_values, np.uint16),
+             (clip.track_range, np.float32)]
+    for array, dtype in pairs:
+        assert array.dtype == dtype
+    assert mesh.geometry_to_node.shape == (4, 4)
+    assert skin.inverse_bind.shape == (12, 4, 4)
+
+
+def test_same_asset_gives_same_bytes(tmp_path: Path, asset: Asset) -> None:
+    write_asset(tmp_path / "a.snw", asset)
+    write_asset(tmp_path / "b.snw", synthetic_asset(vertices=400, bones=12, keys=900, seed=3))
+    assert (tmp_path / "a.snw").read_bytes() == (tmp_path / "b.snw").read_bytes()
+    other = synthetic_asset(vertices=400, bones=12, keys=900, seed=4)
+    write_asset(tmp_path / "c.snw", other)
+    assert (tmp_path / "a.snw").read_bytes() != (tmp_path / "c.snw").read_bytes()
+
+
+def test_arrays_are_read_only_views_of_the_map(snw: Path) -> None:
+    loaded = load_asset(snw)
+    for name, array in _arrays(loaded).items():
+        assert not array.flags.writeable, name
+        base = array
+        while isinstance(base, np.ndarray | memoryview):
+            base = base.obj if isinstance(base, memoryview) else base.base
+        assert isinstance(base, mmap.mmap), name
+        whole = np.frombuffer(base, np.uint8)
+        assert np.shares_memory(array, whole) or array.size == 0, name
+        lo, hi = whole.__array_interface__["data"][0], whole.__array_interface__["data"][0] + \
+            whole.nbytes
+        start = array.__array_interface__["data"][0]
+        assert lo <= start and start + array.nbytes <= hi, name
+
+
+def test_sections_are_aligned_and_cover_the_file(snw: Path) -> None:
+    sections = read_sections(snw)
+    assert all(s.offset % 16 == 0 for s in sections)
+    assert max(s.offset + s.size for s in sections) <= snw.stat().st_size
+    assert snw.stat().st_size % 16 == 0
+    assert {s.kind for s in sections} >= {Kind.STRINGS, Kind.METADATA, Kind.MESH_POSITIONS}
+
+
+def test_large_mesh_uses_uint32_indices(tmp_path: Path, asset: Asset) -> None:
+    v = 70_000
+    mesh = Mesh("big", asset.meshes[0].node, np.zeros((v, 3), np.float32),
+                np.zeros((v, 3), np.float32), np.zeros((v, 2), np.float32),
+                np.array([0, 1, v - 1]), np.array([[0, 3, -1]]), [], np.arange(v))
+    write_asset(tmp_path / "big.snw", Asset(asset.nodes, [mesh], metadata={}))
+    loaded = load_asset(tmp_path / "big.snw")
+    assert loaded.meshes[0].indices.dtype == np.uint32
+    assert loaded.meshes[0].indices.tolist() == [0, 1, v - 1]
+    small = replace(mesh, positions=mesh.positions[:10], normals=mesh.normals[:10],
+                    uvs=mesh.uvs[:10], indices=np.array([0, 1, 9], np.int64),
+                    corner_vertices=np.arange(10))
+    write_asset(tmp_path / "small.snw", Asset(asset.nodes, [small]))
+    assert load_asset(tmp_path / "small.snw").meshes[0].indices.dtype == np.uint16
+
+
+def test_empty_asset_round_trips(tmp_path: Path, asset: Asset) -> None:
+    write_asset(tmp_path / "e.snw", Asset(asset.nodes))
+    loaded = load_asset(tmp_path / "e.snw")
+    assert (loaded.meshes, loaded.skins, loaded.clips, loaded.metadata) == ([], [], [], {})
+    assert loaded.nodes.names == asset.nodes.names
+
+
+# ---------------------------------------------------------------- tracks and quantisation
+
+
+def test_decode_float_tracks_return_the_pool(asset: Asset) -> None:
+    clip = asset.clips[0]
+    assert not clip.track_quantised.any()
+    for k in range(clip.track_count):
+        frames, values = clip.decode_track(k)
+        keys, pool = clip.track_slices(k)
+        np.testing.assert_array_equal(frames, clip.key_frames[keys])
+        assert values.shape == (len(frames), 4 if clip.track_channel[k] == ROTATION else 3)
+        np.testing.assert_array_equal(values.ravel(), clip.float_values[pool])
+
+
+def test_decode_quantised_tracks_from_a_loaded_file(snw: Path) -> None:
+    clip = load_asset(snw).clips[1]
+    assert clip.track_quantised.all()
+    for k in range(clip.track_count):
+        frames, values = clip.decode_track(k)
+        assert frames.dtype == np.float32 and values.dtype == np.float32
+        if clip.track_channel[k] == ROTATION:
+            np.testing.assert_allclose(np.linalg.norm(values, axis=1), 1.0, atol=1e-4)
+        else:
+            lo, extent = clip.track_range[k, :3], clip.track_range[k, 3:]
+            assert (values >= lo - 1e-5).all() and (values <= lo + extent + 1e-4).all()
+
+
+def test_rotation_quantisation_round_trip() -> None:
+    rng = np.random.default_rng(0)
+    q = rng.normal(size=(5000, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    q = np.vstack([q, [[0, 0, 0, 1], [0, 0, 0, -1], [1, 0, 0, 0], [0.5, 0.5, 0.5, 0.5]]])
+    codes = quantise_rotations(q)
+    assert codes.dtype == np.uint16 and codes.shape == (len(q), 4)
+    np.testing.assert_array_equal(codes[:, 3], np.argmax(np.abs(q), axis=1))
+    back = dequantise_rotations(codes)
+    angle = 2 * np.arccos(np.clip(np.abs((back * q).sum(axis=1)), 0, 1))
+    assert angle.max() < 1e-3  # radians; 16-bit smallest three is ~3e-5 per component
+    np.testing.assert_allclose(np.linalg.norm(back, axis=1), 1.0, atol=1e-5)
+    with pytest.raises(ValueError, match=r"0\.\.3"):
+        dequantise_rotations(np.array([[0, 0, 0, 4]], np.uint16))
+
+
+def test_vector_quantisation_round_trip_and_constant_track() -> None:
+    rng = np.random.default_rng(1)
+    v = rng.normal(scale=10, size=(1000, 3))
+    codes, value_range = quantise_vectors(v)
+    assert codes.dtype == np.uint16 and value_range.shape == (6,)
+    back = dequantise_vectors(codes, value_range)
+    assert np.abs(back - v).max() <= value_range[3:].max() / 65535
+    constant, rng6 = quantise_vectors(np.tile([1.5, -2.0, 3.0], (5, 1)))
+    np.testing.assert_array_equal(rng6[3:], 0)
+    np.testing.assert_allclose(dequantise_vectors(constant, rng6), np.tile([1.5, -2, 3], (5, 1)))
+
+
+# ---------------------------------------------------------------- writer validation
+
+
+def _broken(asset: Asset, change) -> Asset:
+    copy = Asset(replace(asset.nodes), [replace(m) for m in asset.meshes],
+                 [replace(s) for s in asset.skins], [replace(c) for c in asset.clips],
+                 dict(asset.metadata))
+    change(copy)
+    return copy
+
+
+@pytest.mark.parametrize(("field", "change"), [
+    ("nodes.parents", lambda a: setattr(a.nodes, "parents", a.nodes.parents[::-1].copy())),
+    ("nodes.rotation", lambda a: setattr(a.nodes, "rotation", a.nodes.rotation[:, :3])),
+    ("nodes.levels", lambda a: setattr(a.nodes, "levels", a.nodes.levels[1:])),
+    ("meshes[0].indices", lambda a: setattr(a.meshes[0], "indices",
+                                            a.meshes[0].indices.astype(np.float32))),
+    ("meshes[0].indices", lambda a: setattr(a.meshes[0], "indices",
+                                            a.meshes[0].indices + 400)),
+    ("meshes[0].positions", lambda a: setattr(a.meshes[0], "positions",
+                                              np.full((400, 3), np.nan, np.float32))),
+    ("meshes[0].normals", lambda a: setattr(a.meshes[0], "normals", a.meshes[0].normals[1:])),
+    ("meshes[0].node", lambda a: setattr(a.meshes[0], "node", 999)),
+    ("meshes[0].submeshes", lambda a: setattr(a.meshes[0], "submeshes",
+                                              np.array([[0, 3, 5]]))),
+    ("meshes[0].corner_vertices", lambda a: setattr(a.meshes[0], "corner_vertices",
+                                                    np.array([400]))),
+    ("skins[0].joints", lambda a: setattr(a.skins[0], "joints", a.skins[0].joints + 12)),
+    ("skins[0].joints", lambda a: setattr(a.skins[0], "joints", a.skins[0].joints - 1.0)),
+    ("skins[0].weights", lambda a: setattr(a.skins[0], "weights", a.skins[0].weights * 2)),
+    ("skins[0].bones", lambda a: setattr(a.skins[0], "bones", a.skins[0].bones + 100)),
+    ("skins[0].inverse_bind", lambda a: setattr(a.skins[0], "inverse_bind",
+                                                a.skins[0].inverse_bind[1:])),
+    ("skins[0].mesh", lambda a: setattr(a.skins[0], "mesh", 1)),
+    ("clips[0].key_offset", lambda a: setattr(a.clips[0], "key_offset",
+                                              a.clips[0].key_offset[::-1].copy())),
+    ("clips[0].key_frames", lambda a: setattr(a.clips[0], "key_frames",
+                                              a.clips[0].key_frames[::-1].copy())),
+    ("clips[0].value_offset", lambda a: setattr(a.clips[0], "value_offset",
+                                                a.clips[0].value_offset + 10**6)),
+    ("clips[0].track_channel", lambda a: setattr(a.clips[0], "track_channel",
+                                                 a.clips[0].track_channel + 3)),
+    ("clips[0].track_node", lambda a: setattr(a.clips[0], "track_node",
+                                              np.zeros_like(a.clips[0].track_node))),
+    ("clips[0].sample_rate", lambda a: setattr(a.clips[0], "sample_rate", 0.0)),
+    ("clips[1].quant_values", lambda a: setattr(a.clips[1], "quant_values",
+                                                np.full_like(a.clips[1].quant_values, 9))),
+    ("metadata", lambda a: a.metadata.update(bad=object())),
+    ("metadata.source_to_engine", lambda a: a.metadata.update(source_to_engine=[1, 2])),
+])
+def test_writer_rejects_bad_fields_by_name(tmp_path: Path, asset: Asset, field: str,
+                                           change) -> None:
+    path = tmp_path / "bad.snw"
+    with pytest.raises(AssetFormatError) as error:
+        write_asset(path, _broken(asset, change))
+    assert f"{field}:" in str(error.value)
+    assert str(path) in str(error.value)
+    assert not path.exists()
+
+
+def test_failed_write_keeps_the_old_file_and_leaves_no_temp(tmp_path: Path, asset: Asset,
+                                                            monkeypatch) -> None:
+    path = tmp_path / "keep.snw"
+    write_asset(path, asset)
+    before = path.read_bytes()
+    with pytest.raises(AssetFormatError):
+        write_asset(path, _broken(asset, lambda a: setattr(a.skins[0], "mesh", 5)))
+
+    def fail(*_args):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(os, "replace", fail)
+    with pytest.raises(OSError, match="disk full"):
+        write_asset(path, synthetic_asset(vertices=100, bones=3, keys=50))
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.snw"]
+
+
+# ---------------------------------------------------------------- reader errors
+
+
+def test_reader_rejects_non_files_and_short_files(tmp_path: Path) -> None:
+    with pytest.raises(AssetFormatError, match="cannot read"):
+        load_asset(tmp_path / "missing.snw")
+    (tmp_path / "empty.snw").write_bytes(b"")
+    with pytest.raises(AssetFormatError, match="shorter than the 48-byte header"):
+        load_asset(tmp_path / "empty.snw")
+    (tmp_path / "text.snw").write_bytes(b"hello world, this is not an asset file at all!!!!")
+    with pytest.raises(AssetFormatError, match=r"not a \.snw file"):
+        load_asset(tmp_path / "text.snw")
+
+
+def test_version_or_layout_mismatch_names_both(snw: Path) -> None:
+    data = bytearray(snw.read_bytes())
+    data[8:12] = (VERSION + 1).to_bytes(4, "little")
+    data[16:24] = (LAYOUT_HASH ^ 0xFF).to_bytes(8, "little")
+    snw.write_bytes(forge(data))
+    with pytest.raises(AssetFormatError) as error:
+        load_asset(snw)
+    message = str(error.value)
+    assert f"version {VERSION + 1}" in message and f"version {VERSION}" in message
+    assert f"{LAYOUT_HASH ^ 0xFF:#018x}" in message and f"{LAYOUT_HASH:#018x}" in message
+
+
+def test_truncated_and_extended_files_are_refused(snw: Path) -> None:
+    data = snw.read_bytes()
+    snw.write_bytes(data[:-16])
+    with pytest.raises(AssetFormatError, match="truncated or extended"):
+        load_asset(snw)
+    snw.write_bytes(data + b"\0" * 16)
+    with pytest.raises(AssetFormatError, match="truncated or extended"):
+        load_asset(snw)
+
+
+def test_corrupt_payload_names_section_and_offset(snw: Path) -> None:
+    section = _section(snw, Kind.MESH_POSITIONS)
+    data = bytearray(snw.read_bytes())
+    data[section.offset + 5] ^= 0x40
+    snw.write_bytes(data)
+    with pytest.raises(AssetFormatError) as error:
+        load_asset(snw)
+    assert f"section mesh_positions[0] at offset {section.offset}" in str(error.value)
+    assert "checksum" in str(error.value)
+    assert load_asset(snw, verify=False).meshes[0].positions.shape == (400, 3)
+
+
+def test_out_of_range_index_is_refused_even_without_checksums(snw: Path) -> None:
+    section = _section(snw, Kind.MESH_INDICES_U16)
+    data = bytearray(snw.read_bytes())
+    data[section.offset:section.offset + 2] = (60000).to_bytes(2, "little")
+    snw.write_bytes(forge(data))
+    for verify in (True, False):
+        with pytest.raises(AssetFormatError) as error:
+            load_asset(snw, verify=verify)
+        message = str(error.value)
+        assert f"section mesh_indices_u16[0] at offset {section.offset}" in message
+        assert "meshes[0].indices" in message and "vertex count" in message
+
+
+def test_section_past_the_end_is_refused(snw: Path) -> None:
+    data = bytearray(snw.read_bytes())
+    row = HEADER.itemsize + 3 * SECTION.itemsize  # an entry of the table
+    data[row + 8:row + 16] = (len(data) - 16).to_bytes(8, "little")  # offset
+    snw.write_bytes(forge(data))
+    with pytest.raises(AssetFormatError, match=r"aligned span|bytes for|overlap"):
+        load_asset(snw)
+
+
+# ---------------------------------------------------------------- CLI
+
+
+def _cli(*args: str) -> int:
+    parser = argparse.ArgumentParser(prog="sinewy")
+    add_asset_command(parser.add_subparsers(dest="command", required=True))
+    options = parser.parse_args(list(args))
+    return options.func(options)
+
+
+def test_cli_info_json_describes_the_file(snw: Path, capsys) -> None:
+    assert _cli("asset", "info", str(snw), "--json") == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["file"] == str(snw)
+    assert info["meshes"][0]["vertices"] == 400
+    assert info["meshes"][0]["triangles"] == len(load_asset(snw).meshes[0].indices) // 3
+    assert info["nodes"] == 14 and info["bones"] == 12
+    assert [c["name"] for c in info["clips"]] == ["clip_0", "clip_1"]
+    assert info["clips"][0]["sample_rate"] == 30.0 and "duration" in info["clips"][0]
+    assert info["clips"][1]["quantised_tracks"] == info["clips"][1]["tracks"]
+    assert info["metadata"]["source"] == "synthetic.fbx"
+    offsets = {s["kind"]: s["offset"] for s in info["sections"] if s["owner"] == 0}
+    assert offsets["mesh_positions"] == _section(snw, Kind.MESH_POSITIONS).offset
+
+
+def test_cli_info_text(snw: Path, capsys) -> None:
+    assert _cli("asset", "info", str(snw)) == 0
+    out = capsys.readouterr().out
+    assert "body" in out and "clip_1" in out and "400 vertices" in out
+
+
+def test_cli_error_is_one_line_and_non_zero(tmp_path: Path, capsys) -> None:
+    bad = tmp_path / "bad.snw"
+    bad.write_bytes(b"x" * 100)
+    assert _cli("asset", "info", str(bad)) != 0
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(bad) in err and "not a .snw file" in err
