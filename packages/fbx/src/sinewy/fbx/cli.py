@@ -1,0 +1,94 @@
+"""``sinewy-fbx``: ``convert IN... -o OUT`` and ``info FILE.fbx``. Errors are one line each."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+from .adapter import read_info
+from .convert import convert_batch
+from .errors import FbxError
+from .report import format_info, format_report
+
+
+def add_commands(commands: Any) -> None:
+    """Add ``convert`` and ``info`` to an argparse sub-parser set."""
+    convert = commands.add_parser("convert", help="convert FBX files or folders to .snw")
+    convert.add_argument("inputs", nargs="+", metavar="IN", help="FBX files or folders")
+    convert.add_argument("-o", "--output", required=True, metavar="OUT",
+                         help="output .snw (one input file) or folder (mirrors input names)")
+    convert.add_argument("--max-error", type=float, default=0.1, metavar="MM",
+                         help="largest animation error in mm (0: keep every key; default 0.1)")
+    convert.add_argument("--influences", type=int, default=4, metavar="N",
+                         help="skin influences kept per vertex (1..4, default 4)")
+    convert.add_argument("--no-quantise", action="store_true", help="store keys as float32")
+    convert.add_argument("--report", action="store_true",
+                         help="print each step and its measured effect")
+    convert.add_argument("-j", "--jobs", type=int, default=1, metavar="N",
+                         help="local worker processes (default 1)")
+    convert.add_argument("--scheduler", metavar="ADDRESS",
+                         help="convert on a Dask distributed cluster at ADDRESS")
+    convert.set_defaults(run=_convert)
+    info = commands.add_parser("info", help="describe an FBX file")
+    info.add_argument("file", metavar="FILE.fbx")
+    info.add_argument("--json", action="store_true", help="print JSON")
+    info.set_defaults(run=_info)
+
+
+def _progress(items: Iterable[Any], total: int) -> Iterable[Any]:
+    if total < 2 or not sys.stderr.isatty():
+        return items
+    from tqdm import tqdm
+
+    return tqdm(items, total=total, unit="file", file=sys.stderr)
+
+
+def _convert(options: argparse.Namespace) -> int:
+    results = convert_batch(
+        options.inputs, options.output, jobs=max(1, options.jobs), scheduler=options.scheduler,
+        progress=_progress, max_error_mm=options.max_error, influences=options.influences,
+        quantise=not options.no_quantise, detailed=options.report,
+    )
+    failed = 0
+    for result in results:
+        if "error" in result:
+            failed += 1
+            print(f"error: {result['error']}", file=sys.stderr)
+        elif options.report:
+            print(format_report(result))
+    converted = sum(1 for r in results if "error" not in r and not r.get("cached"))
+    cached = sum(1 for r in results if r.get("cached"))
+    if len(results) != 1 or failed:
+        print(f"{converted} converted, {cached} unchanged, {failed} failed", file=sys.stderr)
+    return 1 if failed else 0
+
+
+def _info(options: argparse.Namespace) -> int:
+    info = read_info(options.file)
+    print(json.dumps(info, indent=2) if options.json else format_info(options.file, info))
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``sinewy-fbx`` console script; returns the exit status."""
+    parser = argparse.ArgumentParser(prog="sinewy-fbx", description=__doc__)
+    add_commands(parser.add_subparsers(dest="command", required=True))
+    options = parser.parse_args(argv)
+    try:
+        return options.run(options)
+    except FbxError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+    except OSError as error:
+        print(f"error: {error.filename or ''}: {error.strerror or error}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,340 @@
+"""FBX -> ``.snw``: read (isolated adapter), cut influences, reduce clips, write atomically.
+
+``convert_file`` converts one file and returns its report; ``convert_batch`` converts many
+(a local process pool, or a Dask cluster) with a content-hash cache: an output whose metadata
+holds the same ``cache_key`` (source sha256 + options + converter version) is left as it is.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from importlib import metadata as package_metadata
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from sinewy.core.assets import Asset, AssetFormatError, Skin, load_asset, write_asset
+
+from .adapter import read_scene
+from .errors import FbxError
+from .reduce import reduce_clip
+from .scene import RawClip, RawScene, RawSkin
+
+#: Bumped whenever the conversion changes its output for the same input and options.
+PIPELINE_REVISION = 1
+CONVERTER_VERSION = f"sinewy-fbx {package_metadata.version('sinewy-fbx')} r{PIPELINE_REVISION}"
+#: Influences per vertex the format stores.
+FORMAT_INFLUENCES = 4
+#: Bytes of one de-duplicated vertex: position, normal, uv (float32).
+_VERTEX_BYTES = (3 + 3 + 2) * 4
+#: Bytes of one vertex's skin influences: joints uint16, weights float32.
+_INFLUENCE_BYTES = 2 + 4
+
+
+def file_sha256(path: str | os.PathLike[str]) -> str:
+    """The hex sha256 of a file's bytes."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as data:
+        for block in iter(lambda: data.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _options(max_error_mm: float, influences: int, quantise: bool) -> dict[str, Any]:
+    if not np.isfinite(max_error_mm) or max_error_mm < 0:
+        raise FbxError(f"--max-error {max_error_mm}: expected a distance in mm >= 0")
+    if not 1 <= influences <= FORMAT_INFLUENCES:
+        raise FbxError(f"--influences {influences}: expected 1..{FORMAT_INFLUENCES} (the .snw "
+                       f"format stores {FORMAT_INFLUENCES} influences per vertex)")
+    return {"max_error_mm": float(max_error_mm), "influences": int(influences),
+            "quantise": bool(quantise)}
+
+
+def cache_key(source_sha256: str, options: dict[str, Any]) -> str:
+    """The key under which an output is valid: input hash, options and converter version."""
+    text = json.dumps([source_sha256, options, CONVERTER_VERSION], sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def cached(dst: str | os.PathLike[str], key: str) -> bool:
+    """Whether ``dst`` is a readable ``.snw`` written for ``key``."""
+    if not Path(dst).is_file():
+        return False
+    try:
+        return load_asset(dst).metadata.get("cache_key") == key
+    except (AssetFormatError, OSError, ValueError):
+        return False
+
+
+# ---------------------------------------------------------------------------------- skins
+
+
+def _world_matrices(parents: np.ndarray, t: np.ndarray, r: np.ndarray,
+                    s: np.ndarray) -> np.ndarray:
+    """World matrices ``(F, N, 4, 4)`` float64 of local TRS ``(F, N, ...)`` (depth order)."""
+    x, y, z, w = np.moveaxis(r.astype(np.float64), -1, 0)
+    local = np.zeros((*x.shape, 4, 4))
+    local[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    local[..., 0, 1] = 2 * (x * y - z * w)
+    local[..., 0, 2] = 2 * (x * z + y * w)
+    local[..., 1, 0] = 2 * (x * y + z * w)
+    local[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    local[..., 1, 2] = 2 * (y * z - x * w)
+    local[..., 2, 0] = 2 * (x * z - y * w)
+    local[..., 2, 1] = 2 * (y * z + x * w)
+    local[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    local[..., :3, :3] *= s.astype(np.float64)[..., None, :]
+    local[..., :3, 3] = t
+    local[..., 3, 3] = 1
+    world = local
+    for i, parent in enumerate(parents):
+        if parent >= 0:
+            world[:, i] = world[:, parent] @ local[:, i]
+    return world
+
+
+def top_influences(skin: RawSkin, count: int) -> Skin:
+    """Keep the ``count`` largest influences per vertex (renormalised), padded to the format's 4."""
+    keep = min(count, skin.weights.shape[1])
+    weights = skin.weights[:, :keep].astype(np.float64)
+    totals = weights.sum(axis=1, keepdims=True)
+    weights = weights / np.where(totals > 0, totals, 1.0)
+    joints = np.zeros((len(weights), FORMAT_INFLUENCES), dtype=np.uint16)
+    padded = np.zeros((len(weights), FORMAT_INFLUENCES), dtype=np.float32)
+    joints[:, :keep] = np.where(weights > 0, skin.joints[:, :keep], 0)
+    padded[:, :keep] = weights
+    return Skin(mesh=skin.mesh, joints=joints, weights=padded, bones=skin.bones,
+                inverse_bind=skin.inverse_bind)
+
+
+def influence_error_mm(raw: RawScene, skin: RawSkin, kept: Skin) -> dict[str, float]:
+    """Largest vertex displacement (mm) that the influence cut costs, at rest and over clips."""
+    cut = np.flatnonzero(np.count_nonzero(skin.weights, axis=1) > np.count_nonzero(
+        kept.weights, axis=1))
+    result = {"vertices_cut": len(cut), "rest_mm": 0.0, "clips_mm": 0.0}
+    if not len(cut):
+        return result
+    positions = raw.meshes[skin.mesh].positions[cut].astype(np.float64)
+    points = np.c_[positions, np.ones(len(positions))]
+    nodes = raw.nodes
+    poses = {"rest_mm": [(nodes.translation[None], nodes.rotation[None], nodes.scale[None])],
+             "clips_mm": [(c.translation, c.rotation, c.scale) for c in raw.clips]}
+    for name, frames in poses.items():
+        for t, r, s in frames:
+            world = _world_matrices(nodes.parents, t, r, s)
+            palette = world[:, skin.bones] @ skin.inverse_bind.astype(np.float64)
+            full = _skinned(palette, skin.joints[cut], skin.weights[cut], points)
+            top = _skinned(palette, kept.joints[cut], kept.weights[cut], points)
+            gap = float(np.linalg.norm(full - top, axis=-1).max()) * 1000.0
+            result[name] = max(result[name], gap)
+    return result
+
+
+def _skinned(palette: np.ndarray, joints: np.ndarray, weights: np.ndarray,
+             points: np.ndarray) -> np.ndarray:
+    blended = np.einsum("vm,fvmij->fvij", weights.astype(np.float64), palette[:, joints])
+    return np.einsum("fvij,vj->fvi", blended, points)[..., :3]
+
+
+# ---------------------------------------------------------------------------------- clips
+
+
+def _reduce_clips(clips: list[RawClip], raw: RawScene, options: dict[str, Any],
+                  detailed: bool) -> tuple[list[Any], list[dict[str, Any]]]:
+    reduced, reports = [], []
+    for raw_clip in clips:
+        clip, report = reduce_clip(raw_clip, raw.nodes, max_error_mm=options["max_error_mm"],
+                                   quantise=options["quantise"])
+        if detailed:
+            # The same clip through the earlier steps alone, to measure each step's effect.
+            report["lossless"] = reduce_clip(raw_clip, raw.nodes, max_error_mm=0.0)[1]
+            if options["quantise"] and options["max_error_mm"] > 0:
+                report["unquantised"] = reduce_clip(raw_clip, raw.nodes,
+                                                    max_error_mm=options["max_error_mm"],
+                                                    quantise=False)[1]
+        reduced.append(clip)
+        reports.append(report)
+    return reduced, reports
+
+
+# ---------------------------------------------------------------------------------- files
+
+
+def convert_file(
+    src: str | os.PathLike[str],
+    dst: str | os.PathLike[str],
+    *,
+    max_error_mm: float = 0.1,
+    influences: int = 4,
+    quantise: bool = True,
+    detailed: bool = False,
+    use_cache: bool = False,
+) -> dict[str, Any]:
+    """Convert one FBX file to ``dst`` (.snw, written atomically); returns the report dict.
+
+    ``detailed`` also measures each step's effect on its own (extra reduction passes) for
+    ``--report``. With ``use_cache``, an up-to-date ``dst`` is kept (``report["cached"]``).
+    Raises ``FbxError`` (one line naming the file) on any failure.
+    """
+    options = _options(max_error_mm, influences, quantise)
+    src, dst = Path(src), Path(dst)
+    if not src.is_file():
+        raise FbxError(f"{src}: no such file")
+    sha = file_sha256(src)
+    key = cache_key(sha, options)
+    if use_cache and cached(dst, key):
+        return {"source": str(src), "output": str(dst), "cached": True}
+    raw = read_scene(src)
+    skins = [top_influences(s, influences) for s in raw.skins]
+    try:
+        clips, clip_reports = _reduce_clips(raw.clips, raw, options, detailed)
+    except ValueError as error:
+        raise FbxError(f"{src}: {error}") from None
+    metadata = {
+        **{k: v for k, v in raw.metadata.items() if k != "mesh_stats"},
+        "source": src.name,
+        "source_sha256": sha,
+        "converter_version": CONVERTER_VERSION,
+        "options": options,
+        "cache_key": key,
+        "warnings": list(raw.warnings),
+    }
+    asset = Asset(nodes=raw.nodes, meshes=raw.meshes, skins=skins, clips=clips,
+                  metadata=metadata)
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        write_asset(dst, asset)
+    except (AssetFormatError, OSError) as error:
+        raise FbxError(f"{src}: cannot write {dst}: {error}") from None
+    report = _report(src, dst, raw, skins, clip_reports, detailed)
+    report["cached"] = False
+    return report
+
+
+def _report(src: Path, dst: Path, raw: RawScene, skins: list[Skin],
+            clip_reports: list[dict[str, Any]], detailed: bool) -> dict[str, Any]:
+    stats = raw.metadata.get("mesh_stats", [])
+    corners = sum(s["corners"] for s in stats)
+    vertices = sum(len(m.positions) for m in raw.meshes)
+    skinned = {s.mesh for s in raw.skins}
+    corner_bytes = sum(s["corners"] * (_VERTEX_BYTES + (FORMAT_INFLUENCES * _INFLUENCE_BYTES
+                                                        if i in skinned else 0))
+                       for i, s in enumerate(stats))
+    vertex_bytes = sum(len(m.positions) * (_VERTEX_BYTES + (FORMAT_INFLUENCES * _INFLUENCE_BYTES
+                                                            if i in skinned else 0))
+                       for i, m in enumerate(raw.meshes))
+    all_influences = sum(s.weights.shape[0] * s.weights.shape[1] for s in raw.skins)
+    kept_influences = sum(s.weights.shape[0] * FORMAT_INFLUENCES for s in skins)
+    clusters = int(raw.metadata.get("skin_clusters", 0))
+    bones = sum(len(s.bones) for s in skins)
+    report: dict[str, Any] = {
+        "source": str(src),
+        "output": str(dst),
+        "warnings": list(raw.warnings),
+        "dedup": {"corners": corners, "vertices": vertices,
+                  "bytes_before": corner_bytes, "bytes_after": vertex_bytes},
+        "influences": {
+            "max_per_vertex": max((s.weights.shape[1] for s in raw.skins), default=0),
+            "bytes_before": all_influences * _INFLUENCE_BYTES,
+            "bytes_after": kept_influences * _INFLUENCE_BYTES,
+            "meshes": [influence_error_mm(raw, s, k) for s, k in zip(raw.skins, skins,
+                                                                       strict=True)]
+            if detailed else [],
+        },
+        "inverse_bind": {"clusters": clusters, "bones": bones,
+                         # FBX keeps two matrices per cluster (Transform, TransformLink).
+                         "bytes_before": clusters * 2 * 64, "bytes_after": bones * 64},
+        "clips": clip_reports,
+        "size": {"fbx": src.stat().st_size, "snw": dst.stat().st_size,
+                 "raw_trs": sum(r["bytes_raw"] for r in clip_reports)},
+    }
+    return report
+
+
+# ---------------------------------------------------------------------------------- batches
+
+
+@dataclass(frozen=True)
+class Job:
+    """One conversion of a batch."""
+
+    src: str
+    dst: str
+
+
+def plan_jobs(inputs: Sequence[str | os.PathLike[str]], out: str | os.PathLike[str]) -> list[Job]:
+    """Pair inputs with outputs: a folder's ``*.fbx`` (recursively) mirror into ``out``;
+    a single file goes to ``out`` itself when it ends in ``.snw``, else into the folder ``out``."""
+    out = Path(out)
+    jobs: list[Job] = []
+    for item in map(Path, inputs):
+        if item.is_dir():
+            found = sorted(p for p in item.rglob("*") if p.suffix.lower() == ".fbx"
+                           and p.is_file())
+            jobs += [Job(str(p), str(out / p.relative_to(item).with_suffix(".snw")))
+                     for p in found]
+        elif len(inputs) == 1 and out.suffix.lower() == ".snw":
+            jobs.append(Job(str(item), str(out)))
+        else:
+            jobs.append(Job(str(item), str(out / item.with_suffix(".snw").name)))
+    seen: dict[str, str] = {}
+    for job in jobs:
+        if job.dst in seen:
+            raise FbxError(f"{job.src}: output {job.dst} would also be written from "
+                           f"{seen[job.dst]}")
+        seen[job.dst] = job.src
+    return jobs
+
+
+def run_job(job: Job, options: dict[str, Any]) -> dict[str, Any]:
+    """Convert one job, catching its error: ``{"source", "output", "error"?, ...report}``."""
+    try:
+        return convert_file(job.src, job.dst, use_cache=True, **options)
+    except FbxError as error:
+        return {"source": job.src, "output": job.dst, "error": str(error)}
+
+
+def convert_batch(
+    inputs: Sequence[str | os.PathLike[str]],
+    out: str | os.PathLike[str],
+    *,
+    jobs: int = 1,
+    scheduler: str | None = None,
+    progress: Callable[[Iterable[Any], int], Iterable[Any]] | None = None,
+    **options: Any,
+) -> list[dict[str, Any]]:
+    """Convert files and folders into ``out``; returns one result per file, in plan order.
+
+    Locally with a process pool of ``jobs`` workers (1: in this process); with ``scheduler``
+    (a Dask distributed address) on that cluster. ``progress(iterable, total)`` wraps the
+    stream of finished results (e.g. tqdm). Failures are results with an ``"error"`` line.
+    """
+    planned = plan_jobs(inputs, out)
+    _options(options.get("max_error_mm", 0.1), options.get("influences", 4),
+             options.get("quantise", True))
+    wrap = progress or (lambda items, total: items)
+    results: dict[int, dict[str, Any]] = {}
+    if scheduler is not None:
+        from distributed import Client
+        from distributed import as_completed as dask_completed
+
+        with Client(scheduler) as client:
+            futures = {client.submit(run_job, job, options, pure=False): i
+                       for i, job in enumerate(planned)}
+            for future in wrap(dask_completed(futures), len(futures)):
+                results[futures[future]] = future.result()
+    elif jobs > 1 and len(planned) > 1:
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
+            futures = {pool.submit(run_job, job, options): i for i, job in enumerate(planned)}
+            for future in wrap(as_completed(futures), len(futures)):
+                results[futures[future]] = future.result()
+    else:
+        for i, job in enumerate(wrap(planned, len(planned))):
+            results[i] = run_job(job, options)
+    return [results[i] for i in range(len(planned))]

@@ -1,0 +1,84 @@
+"""Text of ``sinewy-fbx convert --report`` and ``sinewy-fbx info``: each step and its effect."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+def _size(count: float) -> str:
+    return f"{count / 1024:.1f} KiB" if count >= 1024 else f"{count:.0f} B"
+
+
+def _saving(before: float, after: float) -> str:
+    if before <= 0:
+        return "n/a"
+    return f"{100.0 * (1.0 - after / before):.1f}% saved"
+
+
+def format_report(report: dict[str, Any]) -> str:
+    """The steps of one conversion with their measured effect on this file."""
+    if report.get("cached"):
+        return f"{report['source']}: unchanged, kept {report['output']} (cache hit)"
+    lines = [f"{report['source']} -> {report['output']}"]
+    lines += [f"  warning: {w}" for w in report["warnings"]]
+    d = report["dedup"]
+    lines.append(f"  vertex de-duplication: {d['corners']} corners -> {d['vertices']} vertices, "
+                 f"{_size(d['bytes_before'])} -> {_size(d['bytes_after'])} "
+                 f"({_saving(d['bytes_before'], d['bytes_after'])})")
+    w = report["influences"]
+    errors = "; ".join(f"mesh {i}: {m['vertices_cut']} vertices cut, error {m['rest_mm']:.3f} mm "
+                       f"at rest, {m['clips_mm']:.3f} mm over the clips"
+                       for i, m in enumerate(w["meshes"]))
+    lines.append(f"  top-4 weights: up to {w['max_per_vertex']} influences per vertex, "
+                 f"{_size(w['bytes_before'])} -> {_size(w['bytes_after'])} "
+                 f"({_saving(w['bytes_before'], w['bytes_after'])})"
+                 + (f"; {errors}" if errors else ""))
+    b = report["inverse_bind"]
+    lines.append(f"  merged inverse bind: {b['clusters']} clusters x 2 matrices -> {b['bones']} "
+                 f"matrices, {_size(b['bytes_before'])} -> {_size(b['bytes_after'])} "
+                 f"({_saving(b['bytes_before'], b['bytes_after'])})")
+    for clip in report["clips"]:
+        lines.append(f"  clip {clip['clip']!r}: {clip['frames']} frames x {clip['nodes']} nodes, "
+                     f"raw float32 TRS {_size(clip['bytes_raw'])}")
+        lossless = clip.get("lossless")
+        if lossless:
+            lines.append(f"    constant and rest-pose tracks dropped: {lossless['tracks_in']} -> "
+                         f"{lossless['tracks_out']} tracks, {_size(lossless['bytes_raw'])} -> "
+                         f"{_size(lossless['bytes_stored'])} "
+                         f"({_saving(lossless['bytes_raw'], lossless['bytes_stored'])})")
+        before = lossless["bytes_stored"] if lossless else clip["bytes_raw"]
+        unquantised = clip.get("unquantised", clip if clip["quantised"] == 0 else None)
+        if unquantised is not None:
+            lines.append(f"    key reduction: {unquantised['tracks_out']} tracks "
+                         f"({unquantised['rotation_only']} nodes rotation-only, "
+                         f"{unquantised['constant']} constant), {unquantised['keys_out']} of "
+                         f"{unquantised['keys_in']} keys, {_size(before)} -> "
+                         f"{_size(unquantised['bytes_stored'])} "
+                         f"({_saving(before, unquantised['bytes_stored'])}), max error "
+                         f"{unquantised['max_error_mm']:.4f} mm")
+            before = unquantised["bytes_stored"]
+        if clip["quantised"]:
+            lines.append(f"    quantisation: {clip['quantised']} of {clip['tracks_out']} tracks "
+                         f"in 16 bits, {_size(before)} -> {_size(clip['bytes_stored'])} "
+                         f"({_saving(before, clip['bytes_stored'])}), max error "
+                         f"{clip['max_error_mm']:.4f} mm")
+    s = report["size"]
+    lines.append(f"  final size: {_size(s['snw'])}; FBX {_size(s['fbx'])} "
+                 f"({_saving(s['fbx'], s['snw'])}); raw float32 TRS keys {_size(s['raw_trs'])}")
+    return "\n".join(lines)
+
+
+def format_info(path: str, info: dict[str, Any]) -> str:
+    """A description of an FBX file from ``adapter.read_info``."""
+    lines = [f"{path}: FBX {info['version']} {info['format']}, {info['creator'] or 'unknown'}",
+             f"  unit {info['unit_metres']:g} m, {info['fps']:g} fps, {info['nodes']} nodes, "
+             f"{info['bones']} bones, {info['skin_clusters']} skin clusters"]
+    for mesh in info["meshes"]:
+        lines.append(f"  mesh {mesh['name']!r}: {mesh['control_points']} control points, "
+                     f"{mesh['corners']} corners, {mesh['faces']} faces, {mesh['triangles']} "
+                     f"triangles, {mesh['skin_clusters']} clusters, {mesh['blend_channels']} "
+                     "blend channels")
+    for stack in info["stacks"]:
+        lines.append(f"  stack {stack['name']!r}: {stack['start']:g}..{stack['end']:g} s, "
+                     f"{stack['keys']} keys")
+    return "\n".join(lines)
