@@ -1,0 +1,97 @@
+"""Frame capture: a frame to a numpy array or a PNG, many frames to an animated GIF."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+
+def _atomic_save(path: Path, save) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(handle)
+    try:
+        save(temporary)
+        os.replace(temporary, path)
+    except BaseException:
+        os.unlink(temporary)
+        raise
+
+
+def _check_frame(frame: np.ndarray, where: str) -> np.ndarray:
+    array = np.asarray(frame)
+    if array.ndim != 3 or array.shape[2] not in (3, 4) or array.dtype != np.uint8:
+        raise ValueError(
+            f"{where}: frame has shape {array.shape} and dtype {array.dtype}, "
+            "expected (H, W, 3 or 4) uint8"
+        )
+    return array
+
+
+def save_png(frame: np.ndarray, path: str | Path) -> None:
+    """Write one frame (H, W, 3|4 uint8, top row first) as a PNG, atomically."""
+    target = Path(path)
+    image = Image.fromarray(_check_frame(frame, str(target)))
+    _atomic_save(target, lambda name: image.save(name, format="PNG"))
+
+
+def save_gif(frames: Sequence[np.ndarray], path: str | Path, fps: float = 30.0) -> None:
+    """Write frames as a looping animated GIF at ``fps``, atomically."""
+    target = Path(path)
+    if not frames:
+        raise ValueError(f"{target}: no frames to write")
+    if fps <= 0:
+        raise ValueError(f"{target}: fps must be > 0, got {fps}")
+    images = [Image.fromarray(_check_frame(f, f"{target} frame {i}")[..., :3])
+              for i, f in enumerate(frames)]
+    duration = max(10, round(1000 / fps))
+
+    def save(name: str) -> None:
+        images[0].save(name, format="GIF", save_all=True, append_images=images[1:],
+                       duration=duration, loop=0, optimize=False)
+
+    _atomic_save(target, save)
+
+
+def load_png(path: str | Path) -> np.ndarray:
+    """An image file as (H, W, 3) uint8."""
+    with Image.open(path) as image:
+        return np.asarray(image.convert("RGB")).copy()
+
+
+class Recorder:
+    """Resource: keeps every ``every``-th rendered frame; ``save()`` writes them to ``path``
+    (``.gif`` animated, ``.png`` the last frame). The render plugin saves it at shutdown."""
+
+    def __init__(
+        self, path: str | Path | None = None, *, every: int = 1, fps: float = 30.0
+    ) -> None:
+        if path is not None and Path(path).suffix.lower() not in (".gif", ".png"):
+            raise ValueError(f"--record {path}: expected a .gif or .png file name")
+        if every < 1:
+            raise ValueError(f"Recorder: every must be >= 1, got {every}")
+        self.path = None if path is None else Path(path)
+        self.every = every
+        self.fps = fps
+        self.frames: list[np.ndarray] = []
+        self._seen = 0
+
+    def offer(self, frame_reader) -> None:
+        """Called once per rendered frame with a function reading that frame."""
+        if self._seen % self.every == 0:
+            self.frames.append(frame_reader())
+        self._seen += 1
+
+    def save(self) -> None:
+        """Write the recorded frames to ``path`` (nothing when no path or no frame)."""
+        if self.path is None or not self.frames:
+            return
+        if self.path.suffix.lower() == ".png":
+            save_png(self.frames[-1], self.path)
+        else:
+            save_gif(self.frames, self.path, self.fps / self.every)

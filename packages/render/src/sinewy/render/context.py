@@ -1,0 +1,176 @@
+"""The GL context: a glfw window when a display is there, else headless EGL into an offscreen
+framebuffer. Game code sees the same ``RenderContext`` either way."""
+
+from __future__ import annotations
+
+import os
+import sys
+from typing import Any
+
+import glfw
+import moderngl
+import numpy as np
+
+GL_REQUIRE = 430
+
+
+class RenderContextError(RuntimeError):
+    """The GL context or window could not be created."""
+
+
+def display_available() -> bool:
+    """True when a window can be opened: an X11/Wayland display on Linux, always elsewhere."""
+    if sys.platform.startswith("linux"):
+        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    return True
+
+
+class RenderContext:
+    """A moderngl context and the framebuffer frames are drawn into.
+
+    Use ``RenderContext.create(...)``; ``window`` is the glfw window, or None headless.
+    """
+
+    def __init__(
+        self, ctx: moderngl.Context, window: Any | None, size: tuple[int, int]
+    ) -> None:
+        self.ctx = ctx
+        self.window = window
+        self._offscreen: moderngl.Framebuffer | None = None
+        self.size = size
+        if window is None:
+            self._make_offscreen(size)
+
+    @classmethod
+    def create(
+        cls,
+        width: int = 640,
+        height: int = 480,
+        *,
+        headless: bool | None = None,
+        title: str = "sinewy",
+        visible: bool = True,
+    ) -> RenderContext:
+        """A window when ``headless`` is False (or None and a display is there), else EGL."""
+        if width <= 0 or height <= 0:
+            raise RenderContextError(f"size {width}x{height}: expected positive width and height")
+        if headless is None:
+            headless = not display_available()
+        if headless:
+            return cls.headless(width, height)
+        return cls.windowed(width, height, title=title, visible=visible)
+
+    @classmethod
+    def headless(cls, width: int, height: int) -> RenderContext:
+        """A standalone EGL context rendering into an offscreen RGBA8 + depth framebuffer."""
+        try:
+            ctx = moderngl.create_standalone_context(backend="egl", require=GL_REQUIRE)
+        except Exception as exc:
+            raise RenderContextError(
+                f"cannot create a headless EGL OpenGL 4.3 context: {exc}"
+            ) from exc
+        return cls(ctx, None, (width, height))
+
+    @classmethod
+    def windowed(
+        cls, width: int, height: int, *, title: str = "sinewy", visible: bool = True
+    ) -> RenderContext:
+        """A glfw window with an OpenGL 4.3 core context."""
+        if not glfw.init():
+            raise RenderContextError(f"cannot initialise glfw: {_glfw_error()}")
+        glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 4)
+        glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
+        glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
+        glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
+        glfw.window_hint(glfw.VISIBLE, visible)
+        glfw.window_hint(glfw.DEPTH_BITS, 24)
+        window = glfw.create_window(width, height, title, None, None)
+        if not window:
+            message = _glfw_error()
+            glfw.terminate()
+            raise RenderContextError(f"cannot open a {width}x{height} glfw window: {message}")
+        glfw.make_context_current(window)
+        glfw.swap_interval(0)
+        try:
+            ctx = moderngl.create_context(require=GL_REQUIRE)
+        except Exception as exc:
+            glfw.destroy_window(window)
+            glfw.terminate()
+            raise RenderContextError(f"the window's OpenGL context is unusable: {exc}") from exc
+        return cls(ctx, window, tuple(glfw.get_framebuffer_size(window)))
+
+    @property
+    def headless_mode(self) -> bool:
+        """True when rendering offscreen (no window)."""
+        return self.window is None
+
+    @property
+    def framebuffer(self) -> moderngl.Framebuffer:
+        """The framebuffer a frame is drawn into: the window's screen or the offscreen one."""
+        return self.ctx.screen if self._offscreen is None else self._offscreen
+
+    def _make_offscreen(self, size: tuple[int, int]) -> None:
+        self._free_offscreen()
+        self._offscreen = self.ctx.framebuffer(
+            color_attachments=[self.ctx.renderbuffer(size, 4)],
+            depth_attachment=self.ctx.depth_renderbuffer(size),
+        )
+        self.size = size
+
+    def resize(self, width: int, height: int) -> None:
+        """Change the frame size: the offscreen framebuffer, or the window."""
+        if width <= 0 or height <= 0:
+            raise RenderContextError(f"size {width}x{height}: expected positive width and height")
+        if self.window is None:
+            self._make_offscreen((width, height))
+        else:
+            glfw.set_window_size(self.window, width, height)
+            self.size = tuple(glfw.get_framebuffer_size(self.window))
+
+    def begin_frame(self) -> tuple[int, int]:
+        """Bind the target framebuffer for a new frame; returns its (width, height)."""
+        if self.window is not None:
+            self.size = tuple(glfw.get_framebuffer_size(self.window))
+        target = self.framebuffer
+        target.use()
+        return self.size
+
+    def end_frame(self) -> bool:
+        """Present the frame (swap and poll events in a window); False once the window is closed."""
+        if self.window is None:
+            return True
+        glfw.swap_buffers(self.window)
+        glfw.poll_events()
+        return not glfw.window_should_close(self.window)
+
+    def read(self) -> np.ndarray:
+        """The current frame as an (height, width, 3) uint8 array, top row first."""
+        width, height = self.size
+        self.ctx.finish()
+        data = self.framebuffer.read(viewport=(0, 0, width, height), components=3, alignment=1)
+        return np.frombuffer(data, np.uint8).reshape(height, width, 3)[::-1].copy()
+
+    def release(self) -> None:
+        """Free the GL objects, the context and the window."""
+        self._free_offscreen()
+        self.ctx.release()
+        if self.window is not None:
+            glfw.destroy_window(self.window)
+            glfw.terminate()
+            self.window = None
+
+    def _free_offscreen(self) -> None:
+        if self._offscreen is None:
+            return
+        for attachment in (*self._offscreen.color_attachments, self._offscreen.depth_attachment):
+            attachment.release()
+        self._offscreen.release()
+        self._offscreen = None
+
+
+def _glfw_error() -> str:
+    code, description = glfw.get_error()
+    if not code:
+        return "no error reported (no display? DISPLAY is " + repr(os.environ.get("DISPLAY")) + ")"
+    text = description.decode() if isinstance(description, bytes) else description
+    return f"{text} (glfw error {code:#x})"

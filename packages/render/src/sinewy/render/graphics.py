@@ -1,0 +1,237 @@
+"""Graphics objects (a model with its shader, material and uniforms) and their instanced drawing.
+
+Objects that share shader, material and model are drawn with one instanced call; their world
+matrices go to one storage buffer written once per frame. An object with its own uniforms is
+drawn on its own.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import esper
+import moderngl
+import numpy as np
+from sinewy.render.material import WHITE, Material
+from sinewy.render.model import Model
+from sinewy.render.shader import Shader, ShaderError, mesh_shader
+from sinewy.render.transform import Transform, Transforms
+
+if TYPE_CHECKING:
+    from sinewy.core.app import App
+
+DEFAULT_MESH_SHADER = mesh_shader()
+DEFAULT_MATERIAL = Material()
+
+
+@dataclass(eq=False)
+class GraphicsObject:
+    """Component: draw ``model`` with ``shader`` (default: the lit mesh shader) and ``material``,
+    at the entity's Transform. ``uniforms`` are extra values for this object's shader."""
+
+    model: Model
+    material: Material = DEFAULT_MATERIAL
+    shader: Shader = DEFAULT_MESH_SHADER
+    uniforms: dict[str, object] = field(default_factory=dict)
+    visible: bool = True
+
+
+@dataclass
+class DirectionalLight:
+    """Resource: one directional light (``direction`` it travels, world space) plus ambient."""
+
+    direction: tuple[float, float, float] = (-0.4, -1.0, -0.6)
+    color: tuple[float, float, float] = (0.9, 0.9, 0.9)
+    ambient: tuple[float, float, float] = (0.15, 0.15, 0.15)
+
+    def unit_direction(self) -> np.ndarray:
+        """``direction`` normalised."""
+        vector = np.asarray(self.direction, np.float32)
+        length = float(np.linalg.norm(vector))
+        if length < 1e-8:
+            raise ValueError(f"DirectionalLight.direction {self.direction!r}: expected non-zero")
+        return vector / length
+
+
+@dataclass(eq=False)
+class _Group:
+    shader: Shader
+    material: Material
+    model: Model
+    uniforms: dict[str, object]
+    rows: np.ndarray  # rows of the members in the transform table
+    base: int = 0
+
+
+def _set_uniform(program: moderngl.Program, shader: Shader, name: str, value: object) -> None:
+    if name not in program:
+        raise ShaderError(
+            f"uniform {name!r} is not an active uniform of {shader.vertex_label} + "
+            f"{shader.fragment_label}"
+        )
+    uniform = program[name]
+    if isinstance(value, np.ndarray) and value.shape in ((4, 4), (3, 3)):
+        uniform.write(np.ascontiguousarray(value.T, np.float32).tobytes())
+    else:
+        uniform.value = value.tolist() if isinstance(value, np.ndarray) else value
+
+
+class MeshRenderer:
+    """Groups the world's GraphicsObjects and draws them instanced."""
+
+    def __init__(self, transforms: Transforms) -> None:
+        self.transforms = transforms
+        self.groups: list[_Group] = []
+        self._seen: object = None
+        self._rows_changed = True
+        self._stage = np.zeros((0, 4, 4), np.float32)
+        self._gpu: dict[int, tuple[moderngl.Context, moderngl.Buffer]] = {}
+        self._vaos: dict[tuple[int, int, int], moderngl.VertexArray] = {}
+
+    def sync(self) -> None:
+        """Regroup after GraphicsObjects or Transforms were added or removed."""
+        components = esper.get_components(Transform, GraphicsObject)
+        if components is self._seen:
+            return
+        self._seen = components
+        table = self.transforms.table
+        shared: dict[tuple[int, int, int], list[int]] = {}
+        keys: dict[tuple[int, int, int], tuple[Shader, Material, Model]] = {}
+        single: list[_Group] = []
+        for entity, (_transform, graphics) in components:
+            if not graphics.visible:
+                continue
+            row = table.row(entity)
+            if graphics.uniforms:
+                single.append(
+                    _Group(graphics.shader, graphics.material, graphics.model, graphics.uniforms,
+                           np.array([row], np.intp))
+                )
+                continue
+            key = (id(graphics.shader), id(graphics.material), id(graphics.model))
+            shared.setdefault(key, []).append(row)
+            keys[key] = (graphics.shader, graphics.material, graphics.model)
+        groups = [
+            _Group(*keys[key], {}, np.array(rows, np.intp)) for key, rows in shared.items()
+        ] + single
+        groups.sort(key=lambda g: (id(g.shader), id(g.material)))
+        base = 0
+        for group in groups:
+            group.base = base
+            base += len(group.rows)
+        self.groups = groups
+        self._rows = np.concatenate([g.rows for g in groups]) if groups else np.zeros(0, np.intp)
+
+    def prepare(self, ctx: moderngl.Context) -> None:
+        """Write every drawn object's world matrix (transposed for GLSL) to the storage buffer."""
+        self.sync()
+        count = len(self._rows)
+        if not count:
+            return
+        worlds = self.transforms.table.world[self._rows]
+        storage = self._storage(ctx, count)
+        storage.write(np.ascontiguousarray(worlds.transpose(0, 2, 1)))
+
+    def _storage(self, ctx: moderngl.Context, count: int) -> moderngl.Buffer:
+        cached = self._gpu.get(id(ctx))
+        needed = max(count, 1) * 64
+        if cached is None or cached[0] is not ctx or cached[1].size < needed:
+            if cached is not None and cached[0] is ctx:
+                cached[1].release()
+            cached = (ctx, ctx.buffer(reserve=max(needed, 2 * count * 64), dynamic=True))
+            self._gpu[id(ctx)] = cached
+        return cached[1]
+
+    def _vao(self, ctx: moderngl.Context, program: moderngl.Program, model: Model):
+        key = (id(ctx), id(program), id(model))
+        vao = self._vaos.get(key)
+        if vao is None:
+            vbo, ibo = model.buffers(ctx)
+            fmt, names = model.vertex_format(program)
+            missing = [
+                name for name in program
+                if name.startswith("in_") and isinstance(program[name], moderngl.Attribute)
+                and name not in names
+            ]
+            if missing:
+                raise ShaderError(
+                    f"model {model.name!r} has no attribute for shader inputs {missing} "
+                    f"(it has {list(model.layout)})"
+                )
+            vao = ctx.vertex_array(program, [(vbo, fmt, *names)], index_buffer=ibo)
+            self._vaos[key] = vao
+        return vao
+
+    def draw(
+        self, ctx: moderngl.Context, view_projection: np.ndarray, light: DirectionalLight
+    ) -> int:
+        """Draw every group with depth testing; returns the number of draw calls."""
+        if not self.groups:
+            return 0
+        self._storage(ctx, len(self._rows)).bind_to_storage_buffer(1)
+        matrix = np.ascontiguousarray(view_projection.T, np.float32).tobytes()
+        direction = tuple(float(v) for v in light.unit_direction())
+        for group in self.groups:
+            shader, material = group.shader, group.material
+            program = shader.program(ctx)
+            program["u_view_proj"].write(matrix)
+            program["u_base"].value = group.base
+            for name, value in (
+                ("u_color", material.color),
+                ("u_light_direction", direction),
+                ("u_light_color", light.color),
+                ("u_ambient", light.ambient),
+            ):
+                if name in program:
+                    program[name].value = value
+            if "u_texture" in program:
+                (material.texture or WHITE).texture(ctx).use(0)
+                program["u_texture"].value = 0
+            for name, value in {**material.uniforms, **group.uniforms}.items():
+                _set_uniform(program, shader, name, value)
+            self._vao(ctx, program, group.model).render(instances=len(group.rows))
+        return len(self.groups)
+
+    def release(self, ctx: moderngl.Context) -> None:
+        """Free the GL objects made for ``ctx``."""
+        for key in [k for k in self._vaos if k[0] == id(ctx)]:
+            self._vaos.pop(key).release()
+        cached = self._gpu.pop(id(ctx), None)
+        if cached is not None:
+            cached[1].release()
+        for group in self.groups:
+            group.model.release(ctx)
+            group.shader.release(ctx)
+            if group.material.texture is not None:
+                group.material.texture.release(ctx)
+        WHITE.release(ctx)
+
+
+class GameObject:
+    """An entity with a Transform and a GraphicsObject, made in ``app``'s world: game code places
+    models without touching OpenGL. ``parent`` (a GameObject or Transform) nests it."""
+
+    def __init__(
+        self,
+        app: App,
+        model: Model,
+        material: Material | None = None,
+        *,
+        shader: Shader | None = None,
+        position: Sequence[float] = (0.0, 0.0, 0.0),
+        rotation: Sequence[float] = (0.0, 0.0, 0.0, 1.0),
+        scale: Sequence[float] | float = 1.0,
+        parent: GameObject | Transform | None = None,
+        uniforms: dict[str, object] | None = None,
+    ) -> None:
+        self.transform = Transform(position, rotation, scale)
+        self.graphics = GraphicsObject(
+            model, material or DEFAULT_MATERIAL, shader or DEFAULT_MESH_SHADER, dict(uniforms or {})
+        )
+        if parent is not None:
+            (parent.transform if isinstance(parent, GameObject) else parent).add_child(
+                self.transform
+            )
+        self.entity = app.spawn(self.transform, self.graphics)

@@ -1,0 +1,125 @@
+"""RenderPlugin: the window or headless context, the render system, and ``sinewy run --record``."""
+
+from __future__ import annotations
+
+import argparse
+import re
+from dataclasses import dataclass
+
+from sinewy.core.app import App, Plugin, Stage, Window, hookimpl
+from sinewy.render.capture import Recorder
+from sinewy.render.context import RenderContext, display_available
+from sinewy.render.graphics import DirectionalLight
+from sinewy.render.sprites import Sprites
+from sinewy.render.system import Renderer
+from sinewy.render.transform import TRANSFORM_COLUMNS, Transforms
+
+
+@dataclass
+class RenderSettings:
+    """Resource: the frame size, the window title, and whether to render headless (None: when
+    the App is headless or no display is there)."""
+
+    width: int = 640
+    height: int = 480
+    title: str = "sinewy"
+    headless: bool | None = None
+
+
+def _size(text: str) -> tuple[int, int]:
+    match = re.fullmatch(r"(\d+)x(\d+)", text)
+    if not match or int(match.group(1)) < 1 or int(match.group(2)) < 1:
+        raise argparse.ArgumentTypeError(f"--size {text!r}: expected WIDTHxHEIGHT, like 640x480")
+    return int(match.group(1)), int(match.group(2))
+
+
+def end_step_system(app: App) -> None:
+    """UPDATE: keep the last two steps' transforms and sprites for render interpolation."""
+    app.resource(Transforms).end_step()
+    app.resource(Sprites).end_step()
+
+
+def render_system(app: App) -> None:
+    """RENDER: draw the frame (interpolated by ``app.time.alpha``), record it, present it."""
+    renderer = app.resource(Renderer)
+    renderer.render(app.time.alpha)
+    if app.has_resource(Recorder):
+        app.resource(Recorder).offer(renderer.read)
+    window = app.resource(Window)
+    window.width, window.height = renderer.context.size
+    if not renderer.context.end_frame():
+        app.exit()
+
+
+class RenderPlugin(Plugin):
+    """Draws the world: Transforms, GraphicsObjects, Sprites and Cameras, in a glfw window or
+    headless (EGL, offscreen). Resources: ``RenderSettings``, ``Transforms``, ``Sprites``,
+    ``DirectionalLight``; from startup ``Renderer`` and ``Window``."""
+
+    name = "render"
+
+    def __init__(
+        self,
+        width: int = 640,
+        height: int = 480,
+        *,
+        headless: bool | None = None,
+        title: str = "sinewy",
+    ) -> None:
+        self.settings = RenderSettings(width, height, title, headless)
+
+    @hookimpl
+    def sinewy_run_options(self, parser: argparse.ArgumentParser) -> None:
+        parser.add_argument(
+            "--record", metavar="FILE", default=None,
+            help="record the frames to FILE.gif (animated) or FILE.png (the last frame)",
+        )
+        parser.add_argument(
+            "--size", metavar="WxH", type=_size, default=None, help="frame size, default 640x480"
+        )
+
+    @hookimpl
+    def sinewy_configure(self, app: App, options: argparse.Namespace) -> None:
+        size = getattr(options, "size", None)
+        if size is not None:
+            self.settings.width, self.settings.height = size
+        record = getattr(options, "record", None)
+        if record:
+            app.insert_resource(Recorder(record, fps=round(1 / app.time.fixed_dt)))
+
+    @hookimpl
+    def sinewy_build(self, app: App) -> None:
+        if not app.has_resource(RenderSettings):
+            app.insert_resource(self.settings)
+        if not app.has_resource(DirectionalLight):
+            app.insert_resource(DirectionalLight())
+        app.insert_resource(Transforms(app.table("transform", TRANSFORM_COLUMNS)))
+        app.insert_resource(Sprites(app.arena))
+        app.add_system(end_step_system, Stage.UPDATE)
+        app.add_system(render_system, Stage.RENDER)
+
+    @hookimpl
+    def sinewy_startup(self, app: App) -> None:
+        settings = app.resource(RenderSettings)
+        headless = settings.headless
+        if headless is None:
+            headless = app.headless or not display_available()
+        context = RenderContext.create(
+            settings.width, settings.height, headless=headless, title=settings.title
+        )
+        renderer = Renderer(
+            context, app.resource(Transforms), app.resource(Sprites), app.resource(DirectionalLight)
+        )
+        app.insert_resource(renderer)
+        app.insert_resource(Window(context.window, *context.size))
+
+    @hookimpl
+    def sinewy_shutdown(self, app: App) -> None:
+        try:
+            if app.has_resource(Recorder):
+                app.resource(Recorder).save()
+        finally:
+            if app.has_resource(Renderer):
+                app.resource(Renderer).release()
+                window = app.resource(Window)
+                window.handle = None

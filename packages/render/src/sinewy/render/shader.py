@@ -1,0 +1,112 @@
+"""GLSL programs from files: package data or user paths, with errors that name the file and line."""
+
+from __future__ import annotations
+
+import re
+from importlib import resources
+from pathlib import Path
+
+import moderngl
+
+SHADER_DIR = resources.files("sinewy.render") / "shaders"
+
+# Driver log line numbers: Mesa "0:12(5): error", NVIDIA "0(12) : error", others "ERROR: 0:12: ...".
+_LOG_LINE = re.compile(r"^(?:ERROR:\s*|WARNING:\s*)?\d+[:(](\d+)\)?")
+_STAGE_TITLES = {"vertex_shader": "vertex", "fragment_shader": "fragment"}
+
+
+class ShaderError(RuntimeError):
+    """A GLSL program failed to compile or link; the message names the files and lines."""
+
+
+def _read_source(name: str | Path) -> tuple[str, str]:
+    """(label, text) of a shader: a bare name is package data, anything else a filesystem path."""
+    path = Path(name)
+    if path.parent == Path(".") and not path.is_absolute():
+        resource = SHADER_DIR / str(name)
+        if resource.is_file():
+            return f"sinewy/render/shaders/{name}", resource.read_text(encoding="utf-8")
+    try:
+        return str(path), path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ShaderError(f"{path}: cannot read shader source: {exc.strerror}") from exc
+
+
+def _explain(stage_file: dict[str, tuple[str, str]], message: str) -> str:
+    """Rewrite a moderngl compile/link message so each log line is prefixed by file:line."""
+    out: list[str] = []
+    current: tuple[str, str] | None = None
+    lines = message.splitlines()
+    for i, line in enumerate(lines):
+        stage = _STAGE_TITLES.get(line.strip())
+        if stage is not None and i + 1 < len(lines) and set(lines[i + 1].strip()) == {"="}:
+            current = stage_file.get(stage)
+            continue
+        if not line.strip() or set(line.strip()) == {"="}:
+            continue
+        match = _LOG_LINE.match(line.strip())
+        if current is not None and match:
+            label, text = current
+            number = int(match.group(1))
+            source_lines = text.splitlines()
+            shown = source_lines[number - 1].strip() if 0 < number <= len(source_lines) else ""
+            out.append(f"{label}:{number}: {line.strip()}")
+            if shown:
+                out.append(f"    {number} | {shown}")
+        else:
+            out.append(line.strip())
+    return "\n".join(out)
+
+
+class Shader:
+    """A vertex + fragment GLSL program, compiled lazily for each GL context it is used with.
+
+    ``Shader("mesh.vert", "mesh.frag")`` reads the shaders shipped with sinewy-render; a path
+    with a folder (``Path("my/shader.vert")``) reads the user's file.
+    """
+
+    def __init__(self, vertex: str | Path, fragment: str | Path) -> None:
+        self.vertex_label, self.vertex_source = _read_source(vertex)
+        self.fragment_label, self.fragment_source = _read_source(fragment)
+        self._programs: dict[int, tuple[moderngl.Context, moderngl.Program]] = {}
+
+    def __repr__(self) -> str:
+        return f"Shader({self.vertex_label!r}, {self.fragment_label!r})"
+
+    def program(self, ctx: moderngl.Context) -> moderngl.Program:
+        """The compiled program for ``ctx``; raises ShaderError naming the file and line."""
+        cached = self._programs.get(id(ctx))
+        if cached is not None and cached[0] is ctx:
+            return cached[1]
+        try:
+            program = ctx.program(
+                vertex_shader=self.vertex_source, fragment_shader=self.fragment_source
+            )
+        except moderngl.Error as exc:
+            stages = {
+                "vertex": (self.vertex_label, self.vertex_source),
+                "fragment": (self.fragment_label, self.fragment_source),
+            }
+            what = "link" if "Linker" in str(exc) else "compile"
+            raise ShaderError(
+                f"cannot {what} {self.vertex_label} + {self.fragment_label}:\n"
+                + _explain(stages, str(exc))
+            ) from None
+        self._programs[id(ctx)] = (ctx, program)
+        return program
+
+    def release(self, ctx: moderngl.Context) -> None:
+        """Drop the program compiled for ``ctx``."""
+        cached = self._programs.pop(id(ctx), None)
+        if cached is not None:
+            cached[1].release()
+
+
+def mesh_shader() -> Shader:
+    """The default lit mesh shader."""
+    return Shader("mesh.vert", "mesh.frag")
+
+
+def sprite_shader() -> Shader:
+    """The default instanced sprite shader."""
+    return Shader("sprite.vert", "sprite.frag")

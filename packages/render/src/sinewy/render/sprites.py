@@ -1,0 +1,324 @@
+"""2D sprites and sprite sheets, drawn instanced: one draw call per sheet and shader.
+
+Per-sprite numbers live in one ``Table`` per (sheet, shader) batch; each frame they are packed
+into one staging array and written to one storage buffer, and each batch is one instanced draw.
+Game code can move many sprites at once through the batch columns (``batch.table.position``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import esper
+import moderngl
+import numpy as np
+from sinewy.render.material import Texture
+from sinewy.render.shader import Shader, sprite_shader
+
+if TYPE_CHECKING:
+    from sinewy.core.alloc import Arena
+    from sinewy.core.columns import Table
+
+SPRITE_COLUMNS = {
+    "position": ((2,), np.float32),
+    "rotation": ((), np.float32),
+    "scale": ((2,), np.float32),
+    "color": ((4,), np.float32),
+    "frame": ((), np.float32),
+    "previous_position": ((2,), np.float32),
+    "previous_rotation": ((), np.float32),
+    "latest_position": ((2,), np.float32),
+    "latest_rotation": ((), np.float32),
+}
+_STRIDE = 12  # floats per sprite in the storage buffer: see shaders/sprite.vert
+_CORNERS = np.array([[-0.5, -0.5], [0.5, -0.5], [-0.5, 0.5], [0.5, 0.5]], np.float32)
+
+
+class SpriteSheet:
+    """A texture cut into a grid of ``columns`` x ``rows`` equal frames; frame 0 is top-left."""
+
+    def __init__(self, texture: Texture, columns: int = 1, rows: int = 1) -> None:
+        width, height = texture.size
+        if columns < 1 or rows < 1 or width % columns or height % rows:
+            raise ValueError(
+                f"sprite sheet {texture.name}: {columns}x{rows} frames do not divide its "
+                f"{width}x{height} pixels evenly"
+            )
+        self.texture = texture
+        self.columns = columns
+        self.rows = rows
+
+    @classmethod
+    def from_file(
+        cls, path: str | Path, columns: int = 1, rows: int = 1, *, filter: str = "nearest"
+    ) -> SpriteSheet:
+        """Load a sheet image with Pillow."""
+        return cls(Texture.from_file(path, filter=filter), columns, rows)
+
+    @property
+    def frame_count(self) -> int:
+        """Number of frames in the sheet."""
+        return self.columns * self.rows
+
+    @property
+    def frame_size(self) -> tuple[int, int]:
+        """(width, height) of one frame in pixels."""
+        width, height = self.texture.size
+        return width // self.columns, height // self.rows
+
+
+def _pair(value: Sequence[float] | float, field: str) -> np.ndarray:
+    array = np.broadcast_to(np.asarray(value, np.float32), (2,)) if np.ndim(value) == 0 else (
+        np.asarray(value, np.float32)
+    )
+    if array.shape != (2,) or not np.all(np.isfinite(array)):
+        raise ValueError(f"Sprite.{field} = {value!r}: expected 2 finite numbers")
+    return array
+
+
+class Sprite:
+    """A sprite component: a frame of a sheet at ``position`` (2D), ``rotation`` (radians),
+    ``scale`` (width, height in world units; default the frame's pixel size), ``color`` (RGBA
+    multiplier) and ``frame`` index. Reading gives copies; assign to change."""
+
+    def __init__(
+        self,
+        sheet: SpriteSheet,
+        position: Sequence[float] = (0.0, 0.0),
+        rotation: float = 0.0,
+        scale: Sequence[float] | float | None = None,
+        color: Sequence[float] = (1.0, 1.0, 1.0, 1.0),
+        frame: int = 0,
+        shader: Shader | None = None,
+    ) -> None:
+        self.sheet = sheet
+        self.shader = shader
+        rgba = np.asarray(color, np.float32)
+        if rgba.shape == (3,):
+            rgba = np.append(rgba, np.float32(1.0))
+        if rgba.shape != (4,):
+            raise ValueError(f"Sprite.color = {color!r}: expected 3 or 4 numbers")
+        self._values: dict[str, object] = {
+            "position": _pair(position, "position"),
+            "rotation": np.float32(rotation),
+            "scale": _pair(sheet.frame_size if scale is None else scale, "scale"),
+            "color": rgba,
+            "frame": np.float32(frame),
+        }
+        self._batch: SpriteBatch | None = None
+        self.entity: int | None = None
+
+    def _get(self, column: str) -> np.ndarray:
+        if self._batch is None:
+            return np.array(self._values[column])
+        table = self._batch.table
+        return np.array(getattr(table, column)[table.row(self.entity)])
+
+    def _set(self, column: str, value: object) -> None:
+        if self._batch is None:
+            self._values[column] = value
+        else:
+            table = self._batch.table
+            getattr(table, column)[table.row(self.entity)] = value
+
+    position = property(lambda self: self._get("position"),
+                        lambda self, v: self._set("position", _pair(v, "position")),
+                        doc="Centre in world units (copy).")
+    rotation = property(lambda self: float(self._get("rotation")),
+                        lambda self, v: self._set("rotation", np.float32(v)),
+                        doc="Rotation in radians, counter-clockwise.")
+    scale = property(lambda self: self._get("scale"),
+                     lambda self, v: self._set("scale", _pair(v, "scale")),
+                     doc="Width and height in world units (copy).")
+    color = property(lambda self: self._get("color"),
+                     lambda self, v: self._set("color", np.asarray(v, np.float32)),
+                     doc="RGBA multiplier (copy).")
+    frame = property(lambda self: int(self._get("frame")),
+                     lambda self, v: self._set("frame", np.float32(v)),
+                     doc="Frame index in the sheet (wraps around).")
+
+
+class SpriteBatch:
+    """All sprites of one sheet and shader: their table and their draw call."""
+
+    def __init__(self, arena: Arena, sheet: SpriteSheet, shader: Shader, capacity: int) -> None:
+        from sinewy.core.columns import Table
+
+        self.sheet = sheet
+        self.shader = shader
+        self.table: Table = Table(arena, SPRITE_COLUMNS, capacity=capacity, name="sprites")
+
+    def __len__(self) -> int:
+        return len(self.table)
+
+
+class Sprites:
+    """Resource: every sprite batch of the App's world, their staging array and storage buffer."""
+
+    def __init__(self, arena: Arena, capacity: int = 1024) -> None:
+        self.arena = arena
+        self.capacity = capacity
+        self.default_shader = sprite_shader()
+        self.interpolate = True
+        self.batches: dict[tuple[int, int], SpriteBatch] = {}
+        self._by_entity: dict[int, Sprite] = {}
+        self._seen: object = None
+        self._stage = np.zeros((capacity, _STRIDE), np.float32)
+        self._bases: list[int] = []
+        self._gpu: dict[int, tuple[moderngl.Context, moderngl.Buffer, moderngl.Buffer]] = {}
+        self._vaos: dict[tuple[int, int], moderngl.VertexArray] = {}
+
+    def __len__(self) -> int:
+        return sum(len(batch) for batch in self.batches.values())
+
+    def batch(self, sheet: SpriteSheet, shader: Shader | None = None) -> SpriteBatch:
+        """The batch of ``sheet`` drawn with ``shader`` (the default sprite shader when None)."""
+        shader = shader or self.default_shader
+        key = (id(sheet), id(shader))
+        found = self.batches.get(key)
+        if found is None:
+            found = self.batches[key] = SpriteBatch(self.arena, sheet, shader, self.capacity)
+        return found
+
+    def sync(self) -> None:
+        """Bind Sprite components added to the world, drop deleted ones."""
+        components = esper.get_component(Sprite)
+        if components is self._seen:
+            return
+        self._seen = components
+        live: set[int] = set()
+        for entity, sprite in components:
+            live.add(entity)
+            if sprite._batch is None or sprite.entity != entity:
+                self.bind(entity, sprite)
+        for entity in [e for e in self._by_entity if e not in live]:
+            self.unbind(entity)
+
+    def bind(self, entity: int, sprite: Sprite) -> None:
+        """Store ``sprite``'s values in its batch under ``entity``."""
+        if sprite._batch is not None:
+            raise ValueError(
+                f"entity {entity}: this Sprite is already the component of entity "
+                f"{sprite.entity}; give each entity its own Sprite"
+            )
+        batch = self.batch(sprite.sheet, sprite.shader)
+        values = sprite._values
+        batch.table.add(
+            entity,
+            previous_position=values["position"],
+            previous_rotation=values["rotation"],
+            latest_position=values["position"],
+            latest_rotation=values["rotation"],
+            **values,
+        )
+        sprite._batch = batch
+        sprite.entity = entity
+        self._by_entity[entity] = sprite
+
+    def unbind(self, entity: int) -> None:
+        """Forget the sprite of a deleted entity."""
+        sprite = self._by_entity.pop(entity)
+        sprite._values = {
+            name: sprite._get(name) for name in ("position", "rotation", "scale", "color", "frame")
+        }
+        assert sprite._batch is not None
+        sprite._batch.table.remove(entity)
+        sprite._batch = None
+        sprite.entity = None
+
+    def end_step(self) -> None:
+        """After a fixed step: keep positions and rotations of the last two steps (see
+        ``Transforms.end_step``)."""
+        self.sync()
+        for batch in self.batches.values():
+            table = batch.table
+            for column in ("position", "rotation"):
+                latest = getattr(table, f"latest_{column}")
+                getattr(table, f"previous_{column}")[:] = latest
+                latest[:] = getattr(table, column)
+
+    def prepare(self, ctx: moderngl.Context, alpha: float = 1.0) -> None:
+        """Pack every sprite into the staging array and write it to the storage buffer once."""
+        self.sync()
+        total = len(self)
+        if total > len(self._stage):
+            self._stage = np.zeros((max(total, 2 * len(self._stage)), _STRIDE), np.float32)
+        stage, base = self._stage, 0
+        a = np.float32(min(max(alpha, 0.0), 1.0))
+        self._bases = []
+        for batch in self.batches.values():
+            table, count = batch.table, len(batch.table)
+            self._bases.append(base)
+            rows = stage[base : base + count]
+            base += count
+            if not count:
+                continue
+            if self.interpolate and a < 1:
+                previous = table.previous_position
+                rows[:, 0:2] = previous + (table.position - previous) * a
+                previous = table.previous_rotation
+                rows[:, 2] = previous + (table.rotation - previous) * a
+            else:
+                rows[:, 0:2] = table.position
+                rows[:, 2] = table.rotation
+            rows[:, 4:6] = table.scale
+            rows[:, 6] = table.frame
+            rows[:, 8:12] = table.color
+        storage, _ = self._buffers(ctx, total)
+        if total:
+            storage.write(stage[:total])
+
+    def _buffers(
+        self, ctx: moderngl.Context, total: int
+    ) -> tuple[moderngl.Buffer, moderngl.Buffer]:
+        cached = self._gpu.get(id(ctx))
+        needed = max(total, 1) * _STRIDE * 4
+        if cached is None or cached[0] is not ctx or cached[1].size < needed:
+            if cached is not None and cached[0] is ctx:
+                cached[1].release()
+                quad = cached[2]
+            else:
+                quad = ctx.buffer(_CORNERS.tobytes())
+            storage = ctx.buffer(reserve=max(needed, len(self._stage) * _STRIDE * 4), dynamic=True)
+            cached = (ctx, storage, quad)
+            self._gpu[id(ctx)] = cached
+        return cached[1], cached[2]
+
+    def draw(self, ctx: moderngl.Context, view_projection: np.ndarray) -> int:
+        """Draw every batch prepared this frame; returns the number of draw calls."""
+        storage, quad = self._buffers(ctx, len(self))
+        storage.bind_to_storage_buffer(0)
+        matrix = np.ascontiguousarray(view_projection.T, np.float32).tobytes()
+        calls = 0
+        for base, batch in zip(self._bases, self.batches.values(), strict=True):
+            count = len(batch)
+            if not count:
+                continue
+            program = batch.shader.program(ctx)
+            key = (id(ctx), id(program))
+            vao = self._vaos.get(key)
+            if vao is None:
+                vao = self._vaos[key] = ctx.vertex_array(program, [(quad, "2f", "in_corner")])
+            program["u_view_proj"].write(matrix)
+            program["u_base"].value = base
+            program["u_grid"].value = (batch.sheet.columns, batch.sheet.rows)
+            batch.sheet.texture.texture(ctx).use(0)
+            if "u_texture" in program:
+                program["u_texture"].value = 0
+            vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=count)
+            calls += 1
+        return calls
+
+    def release(self, ctx: moderngl.Context) -> None:
+        """Free the GL objects made for ``ctx``."""
+        for key in [k for k in self._vaos if k[0] == id(ctx)]:
+            self._vaos.pop(key).release()
+        cached = self._gpu.pop(id(ctx), None)
+        if cached is not None:
+            cached[1].release()
+            cached[2].release()
+        for batch in self.batches.values():
+            batch.sheet.texture.release(ctx)
+            batch.shader.release(ctx)

@@ -1,0 +1,99 @@
+"""The render system (Stage.RENDER): world matrices, sprite packing, then every camera in order.
+
+3D cameras draw the graphics objects with depth testing and the directional light; 2D cameras
+draw the sprites with alpha blending and no depth test.
+"""
+
+from __future__ import annotations
+
+import esper
+import moderngl
+import numpy as np
+from sinewy.render.camera import Camera, Camera2D, Camera3D, camera_view
+from sinewy.render.context import RenderContext
+from sinewy.render.graphics import DirectionalLight, MeshRenderer
+from sinewy.render.sprites import Sprites
+from sinewy.render.transform import Transform, Transforms
+
+_IDENTITY = np.eye(4, dtype=np.float32)
+
+
+class Renderer:
+    """Resource: the GL context and what is drawn into it each frame."""
+
+    def __init__(
+        self,
+        context: RenderContext,
+        transforms: Transforms,
+        sprites: Sprites,
+        light: DirectionalLight | None = None,
+    ) -> None:
+        self.context = context
+        self.transforms = transforms
+        self.sprites = sprites
+        self.meshes = MeshRenderer(transforms)
+        self.light = light or DirectionalLight()
+        self.draw_calls = 0
+
+    def cameras(self) -> list[tuple[int, Camera]]:
+        """(entity, camera) of every camera in drawing order: ``order``, 3D before 2D, entity."""
+        found = [(c.order, 0, e, c) for e, c in esper.get_component(Camera3D)]
+        found += [(c.order, 1, e, c) for e, c in esper.get_component(Camera2D)]
+        found.sort(key=lambda item: item[:3])
+        return [(entity, camera) for _, _, entity, camera in found]
+
+    def render(self, alpha: float = 1.0) -> None:
+        """Draw one frame into the context's framebuffer (no present)."""
+        context, ctx = self.context, self.context.ctx
+        size = context.begin_frame()
+        target = context.framebuffer
+        self.transforms.update(alpha)
+        self.sprites.prepare(ctx, alpha)
+        self.meshes.prepare(ctx)
+        calls = 0
+        cameras = self.cameras()
+        if not cameras:
+            target.clear(0.0, 0.0, 0.0, 1.0)
+        for entity, camera in cameras:
+            viewport = camera.pixel_viewport(size)
+            target.viewport = viewport
+            target.scissor = viewport
+            _clear(target, camera, viewport)
+            transform = esper.try_component(entity, Transform)
+            view = _IDENTITY if transform is None else camera_view(transform.world)
+            view_projection = camera.view_projection(view, viewport)
+            if isinstance(camera, Camera3D):
+                ctx.enable(moderngl.DEPTH_TEST)
+                ctx.disable(moderngl.BLEND)
+                calls += self.meshes.draw(ctx, view_projection, self.light)
+            else:
+                ctx.disable(moderngl.DEPTH_TEST)
+                ctx.enable(moderngl.BLEND)
+                ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+                calls += self.sprites.draw(ctx, view_projection)
+        target.scissor = None
+        target.viewport = (0, 0, *size)
+        self.draw_calls = calls
+
+    def read(self) -> np.ndarray:
+        """The frame drawn last, (height, width, 3) uint8, top row first."""
+        return self.context.read()
+
+    def release(self) -> None:
+        """Free every GL object, then the context (and window)."""
+        ctx = self.context.ctx
+        self.meshes.release(ctx)
+        self.sprites.release(ctx)
+        self.context.release()
+
+
+def _clear(
+    target: moderngl.Framebuffer, camera: Camera, viewport: tuple[int, int, int, int]
+) -> None:
+    if camera.clear_color is None and not camera.clear_depth:
+        return
+    target.depth_mask = camera.clear_depth
+    target.color_mask = (camera.clear_color is not None,) * 4
+    target.clear(*(camera.clear_color or (0.0, 0.0, 0.0, 0.0)), depth=1.0, viewport=viewport)
+    target.depth_mask = True
+    target.color_mask = (True,) * 4
