@@ -1,0 +1,282 @@
+"""The ``sinewy`` command: ``plugins``, ``run PATH``, ``asset info``, and plugins' commands.
+
+``sinewy run PATH [--headless] [--frames N] [--plugins NAMES]`` runs a game. PATH is a ``.py``
+module or a folder with ``game.py`` (or ``__main__.py``, imported as a module of the folder's
+package, so relative imports work); the module exposes ``setup(app)`` (adds plugins, systems,
+tables and entities), or a ``Plugin`` subclass named ``GamePlugin``, or both (the plugin is
+added first). A plugin may load other kinds of PATH through ``sinewy_load_game``. The App gets
+every installed plugin (or only those named by ``--plugins`` and what they require).
+
+Errors (missing path, no entry function, plugin failures) print one line and exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import importlib.machinery
+import importlib.util
+import re
+import sys
+import traceback
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+from sinewy.core.app import App
+from sinewy.core.plugin import (
+    CorePlugin,
+    Plugin,
+    PluginError,
+    PluginInfo,
+    PluginLoadError,
+    discover,
+    hook_impls,
+    make_plugin_manager,
+)
+
+GameSetup = Callable[[App], Any]
+
+
+class GameError(Exception):
+    """PATH is not a game sinewy can run (the message names the file and what was expected)."""
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``sinewy`` console script; returns the exit status."""
+    infos = discover()
+    parser = build_parser(infos)
+    options = parser.parse_args(argv)
+    if not hasattr(options, "func"):
+        parser.print_help(sys.stderr)
+        return 2
+    try:
+        return int(options.func(options) or 0)
+    except (GameError, PluginError) as exc:
+        print(f"sinewy: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+def build_parser(infos: list[PluginInfo]) -> argparse.ArgumentParser:
+    """The ``sinewy`` parser with the commands and ``run`` options of the loaded plugins; a
+    plugin whose hook fails here is marked failed in ``infos`` and left out."""
+    parser = argparse.ArgumentParser(prog="sinewy", description="the sinewy game engine")
+    commands = parser.add_subparsers(title="commands", metavar="COMMAND")
+
+    listing = commands.add_parser("plugins", help="list the installed plugins and their status")
+    listing.set_defaults(func=functools.partial(plugins_command, infos))
+
+    run = commands.add_parser("run", help="run a game (a .py module or a game folder)")
+    run.add_argument("path", metavar="PATH", help="game module (.py) or folder")
+    run.add_argument("--headless", action="store_true", help="no window, fixed clock")
+    run.add_argument("--frames", type=_frame_count, metavar="N", help="stop after N frames")
+    run.add_argument(
+        "--plugins", metavar="NAMES",
+        help="comma-separated plugins to use (with what they require) instead of all installed",
+    )
+    run.set_defaults(func=functools.partial(run_command, infos))
+
+    try:
+        from sinewy.core.assets.cli import add_asset_command
+    except ModuleNotFoundError as exc:
+        if not (exc.name or "").startswith("sinewy.core.assets"):
+            raise
+    else:
+        add_asset_command(commands)
+
+    _call_plugins(infos, "sinewy_cli_commands", subparsers=commands)
+    _call_plugins(infos, "sinewy_run_options", parser=run)
+    return parser
+
+
+def plugins_command(infos: list[PluginInfo], options: argparse.Namespace) -> int:
+    """Print one row per installed plugin; exit status 1 when any is not ok."""
+    rows = [("NAME", "VERSION", "DISTRIBUTION", "REQUIRES", "STATUS")]
+    for info in infos:
+        requirements = info.plugin.requirements if info.plugin else []
+        rows.append((
+            info.name,
+            info.version,
+            info.distribution,
+            ",".join(r.name for r in requirements) or "-",
+            _status(info, infos),
+        ))
+    widths = [max(len(row[i]) for row in rows) for i in range(4)]
+    for row in rows:
+        print("  ".join(cell.ljust(width) for cell, width in zip(row, widths, strict=False))
+              + "  " + row[-1])
+    return 0 if all(row[-1] == "ok" for row in rows[1:]) else 1
+
+
+def run_command(infos: list[PluginInfo], options: argparse.Namespace) -> int:
+    """``sinewy run``: load the game, make the App, run it."""
+    path = Path(options.path)
+    if not path.exists():
+        raise GameError(f"{path}: no such file or folder")
+    app = App(plugins=_select(infos, options.plugins), headless=options.headless)
+    manager = make_plugin_manager(app.plugins)
+    setup = manager.hook.sinewy_load_game(path=path) or load_game(path)
+    with app.use_world():
+        setup(app)
+    app.build()
+    for plugin, configure in hook_impls(app.plugin_manager, "sinewy_configure", app.plugins):
+        try:
+            configure(app=app, options=options)
+        except Exception as exc:
+            raise PluginLoadError.in_hook(plugin, "sinewy_configure", exc) from exc
+    app.run(frames=options.frames)
+    return 0
+
+
+def load_game(path: Path) -> GameSetup:
+    """``setup(app)`` of the game module or folder at ``path`` (see the module docstring)."""
+    module = _import_game(path)
+    setup = getattr(module, "setup", None)
+    game_plugin = getattr(module, "GamePlugin", None)
+    if game_plugin is not None and not (
+        isinstance(game_plugin, type) and issubclass(game_plugin, Plugin)
+    ):
+        raise GameError(f"{module.__file__}: GamePlugin must be a sinewy Plugin subclass")
+    if setup is not None and not callable(setup):
+        raise GameError(f"{module.__file__}: setup must be a function setup(app)")
+    if setup is None and game_plugin is None:
+        raise GameError(f"{module.__file__}: defines neither setup(app) nor a GamePlugin class")
+
+    def set_up(app: App) -> None:
+        if game_plugin is not None:
+            app.add_plugin(game_plugin)
+        if setup is not None:
+            setup(app)
+
+    return set_up
+
+
+def _import_game(path: Path) -> ModuleType:
+    path = path.resolve()
+    if path.is_dir():
+        file = next((path / n for n in ("game.py", "__main__.py") if (path / n).is_file()), None)
+        if file is None:
+            raise GameError(f"{path}: a game folder needs a game.py or __main__.py")
+        package = _game_package(path)
+        name = f"{package}.{file.stem}"
+    elif path.suffix == ".py":
+        file, name = path, _module_name(path.stem)
+    else:
+        raise GameError(f"{path}: expected a .py module or a game folder")
+    if str(file.parent) not in sys.path:
+        sys.path.insert(0, str(file.parent))  # sibling imports work as when run as a script
+    spec = importlib.util.spec_from_file_location(name, file)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except Exception as exc:
+        del sys.modules[name]
+        raise GameError(f"{file}: failed to import: {_where(exc)}") from exc
+    return module
+
+
+def _game_package(folder: Path) -> str:
+    """Make the folder an importable package under a private name; returns the name."""
+    name = _module_name(folder.name)
+    init = folder / "__init__.py"
+    if init.is_file():
+        spec = importlib.util.spec_from_file_location(
+            name, init, submodule_search_locations=[str(folder)]
+        )
+    else:
+        spec = importlib.machinery.ModuleSpec(name, None, is_package=True)
+        spec.submodule_search_locations = [str(folder)]
+    assert spec is not None
+    package = importlib.util.module_from_spec(spec)
+    sys.modules[name] = package
+    if spec.loader is not None:
+        try:
+            spec.loader.exec_module(package)
+        except Exception as exc:
+            del sys.modules[name]
+            raise GameError(f"{init}: failed to import: {_where(exc)}") from exc
+    return name
+
+
+def _module_name(stem: str) -> str:
+    return "_sinewy_game_" + re.sub(r"\W", "_", stem)
+
+
+def _where(exc: BaseException) -> str:
+    if isinstance(exc, SyntaxError):
+        return f"{type(exc).__name__}: {exc.msg} (line {exc.lineno})"
+    frame = traceback.extract_tb(exc.__traceback__)[-1]
+    return f"{type(exc).__name__}: {exc} ({Path(frame.filename).name}:{frame.lineno})"
+
+
+def _select(infos: list[PluginInfo], names: str | None) -> list[Plugin]:
+    by_name = {info.name: info for info in infos}
+    if names is None:
+        chosen = list(by_name)
+    else:
+        chosen, todo = [], [n.strip() for n in names.split(",") if n.strip()]
+        while todo:
+            name = todo.pop(0)
+            if name in chosen:
+                continue
+            if name not in by_name:
+                raise PluginError(
+                    f"--plugins: no installed plugin {name!r} (installed: {', '.join(by_name)})"
+                )
+            chosen.append(name)
+            plugin = by_name[name].plugin
+            todo += [r.name for r in plugin.requirements if r.name in by_name] if plugin else []
+    plugins = []
+    for name in chosen:
+        info = by_name[name]
+        if info.error is not None:
+            raise info.error
+        assert info.plugin is not None
+        plugins.append(info.plugin)
+    return plugins
+
+
+def _call_plugins(infos: list[PluginInfo], hook: str, **kwargs: Any) -> None:
+    loaded = [info.plugin for info in infos if info.plugin is not None]
+    if not any(isinstance(plugin, CorePlugin) for plugin in loaded):
+        loaded.insert(0, CorePlugin())
+    manager = make_plugin_manager(loaded)
+    for plugin, impl in hook_impls(manager, hook, loaded):
+        try:
+            impl(**kwargs)
+        except Exception as exc:
+            info = next((i for i in infos if i.plugin is plugin), None)
+            if info is None:
+                raise
+            info.plugin, info.error = None, PluginLoadError.in_hook(plugin, hook, exc)
+
+
+def _status(info: PluginInfo, infos: list[PluginInfo]) -> str:
+    loaded = {i.name for i in infos if i.error is None}
+    if info.error is not None:
+        cause = info.error.__cause__
+        reason = f"{type(cause).__name__}: {cause}" if cause else str(info.error)
+        return f"failed to load: {reason}"
+    assert info.plugin is not None
+    installed = {i.name for i in infos}
+    missing = [
+        f"{r.name} (failed to load)" if r.name in installed else
+        f"{r.name} (pip install {r.distribution})"
+        for r in info.plugin.requirements if r.name not in loaded
+    ]
+    return "missing requirement: " + ", ".join(missing) if missing else "ok"
+
+
+def _frame_count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected frames >= 0, got {value}")
+    return value

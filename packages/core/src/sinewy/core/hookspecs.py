@@ -1,0 +1,91 @@
+"""The sinewy plugin hooks (pluggy project ``"sinewy"``).
+
+Every hook is named ``sinewy_*``. Hooks run at build, startup and shutdown and while the command
+line is set up, never per frame: per-frame work is a system (``app.add_system``). Unless a
+docstring says *firstresult*, every implementation runs, in requirement order (a plugin's
+requirements before the plugin); the App calls build and startup in that order and shutdown in
+the reverse order.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import pluggy
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from sinewy.core.app import App
+
+PROJECT = "sinewy"
+
+hookspec = pluggy.HookspecMarker(PROJECT)
+hookimpl = pluggy.HookimplMarker(PROJECT)
+
+
+@hookspec
+def sinewy_build(app: App) -> None:
+    """Called once per plugin while the App is built (before the first frame), requirements first.
+
+    Add systems, resources and tables here. An exception is reported as a ``PluginLoadError``
+    naming the plugin and its distribution. Every implementation runs.
+    """
+
+
+@hookspec
+def sinewy_startup(app: App) -> None:
+    """Called once when ``app.run()`` (or the first ``app.update()``) starts, requirements first.
+
+    Runs before the STARTUP systems, inside the App's esper world: open windows, contexts,
+    devices. Every implementation runs.
+    """
+
+
+@hookspec
+def sinewy_shutdown(app: App) -> None:
+    """Called once when the App stops (``exit()``, ``frames=N`` reached, or an error), dependents
+    first (reverse requirement order).
+
+    Runs after the SHUTDOWN systems: release what ``sinewy_startup`` acquired. Every
+    implementation runs.
+    """
+
+
+@hookspec
+def sinewy_cli_commands(subparsers: argparse._SubParsersAction) -> None:
+    """Called while the ``sinewy`` command line is built: add ``sinewy <command>`` sub-commands.
+
+    Give each sub-parser a ``func=callable(options) -> int`` default (``set_defaults``); its
+    return value is the exit status. Every implementation runs.
+    """
+
+
+@hookspec
+def sinewy_run_options(parser: argparse.ArgumentParser) -> None:
+    """Called while the ``sinewy run`` parser is built: add options (such as ``--record``).
+
+    Every implementation runs.
+    """
+
+
+@hookspec
+def sinewy_configure(app: App, options: argparse.Namespace) -> None:
+    """Called by ``sinewy run`` once the game is set up and the App is built (so the resources of
+    ``sinewy_build`` exist), before startup: apply the options of ``sinewy_run_options``.
+
+    Every implementation runs.
+    """
+
+
+@hookspec(firstresult=True)
+def sinewy_load_game(path: Path) -> Callable[[App], Any] | None:
+    """Called by ``sinewy run PATH`` to turn PATH into a game: return ``setup(app)`` for paths the
+    plugin understands (say, an asset viewer for ``.snw`` files), else None. ``setup`` runs before
+    the App is built, so it may add plugins as well as systems, tables and entities.
+
+    *firstresult*: the first non-None result wins; when every plugin returns None, core loads
+    PATH as a Python module or folder (``setup(app)`` or ``GamePlugin``).
+    """
