@@ -64,8 +64,12 @@ HEADER = '{"format": "sinewy-input", "version": 1}\n'
         (HEADER + '{"frame": 0, "text": ""}\n', r":2: field 'text' must be a non-empty"),
         (HEADER + "[1, 2]\n", r":2: expected a JSON object, got list"),
         (HEADER + '\n{"frame": 0, "press": \n', r":3: not valid JSON"),
+        (HEADER + '{"frame": 0, "dt": -0.01}\n', r":2: field 'dt' must be a number of seconds"),
+        (HEADER + '{"frame": 0, "dt": 0.01, "press": "a"}\n', r":2: a clock line is"),
+        (HEADER + '{"frame": 1, "dt": 0.1}\n{"frame": 1, "dt": 0.2}\n',
+         r":3: a second clock line for frame 1"),
         ('{"format": "sinewy-input", "version": 1, "frames": 2}\n{"frame": 2, "press": "a"}\n',
-         r":2: event at frame 2 but the header says the session ran 2 frames"),
+         r":2: line for frame 2 but the header says the session ran 2 frames"),
     ],
 )
 def test_bad_files_name_the_file_line_and_field(tmp_path, text, message):
@@ -97,3 +101,13 @@ def test_failed_write_keeps_the_old_file_and_leaves_no_temp(tmp_path, monkeypatc
         write_input_file(path, InputLog(EVENTS, frames=6))
     assert path.read_bytes() == before
     assert os.listdir(tmp_path) == ["session.jsonl"]
+
+
+def test_clock_lines_round_trip_before_the_events_of_their_frame(tmp_path):
+    path = tmp_path / "clock.jsonl"
+    log = InputLog(EVENTS, frames=6, fixed_dt=0.02, frame_dts=[(0, 0.02), (2, 0.0), (3, 0.035)])
+    write_input_file(path, log)
+    lines = [json.loads(line) for line in path.read_text().splitlines()]
+    assert lines[1] == {"frame": 0, "dt": 0.02}
+    assert lines[4] == {"frame": 2, "dt": 0.0} and lines[5]["frame"] == 2
+    assert read_input_file(path) == log

@@ -1,9 +1,11 @@
 """Input files: recorded sessions and hand-written scripts, as JSON lines.
 
 Line 1 is the header ``{"format": "sinewy-input", "version": 1, ...}`` with optional
-``frames`` (how many frames the session ran) and ``fixed_dt`` (the clock step it ran with); every
-further line is one timed event (see :mod:`sinewy.input.events`). Blank lines are ignored. Files
-are written atomically (temp file + ``os.replace``) and deterministically.
+``frames`` (how many frames the session ran) and ``fixed_dt`` (the update step it ran with); every
+further line is one timed event (see :mod:`sinewy.input.events`) or a clock line
+``{"frame": N, "dt": seconds}``: from frame N on, each frame lasted ``dt`` (until the next clock
+line), so that a replay can run the recorded frame times. Blank lines are ignored. Files are
+written atomically (temp file + ``os.replace``) and deterministically.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ import json
 import math
 import os
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from sinewy.input.events import EventFormatError, TimedEvent, event_from_json, event_to_json
@@ -27,11 +29,13 @@ class InputFileError(ValueError):
 
 @dataclass(frozen=True)
 class InputLog:
-    """The content of an input file: timed events in frame order and the header's facts."""
+    """The content of an input file: timed events in frame order, the header's facts and the
+    frame times as change points ``(first frame, dt)`` (empty for a script without them)."""
 
     events: list[TimedEvent]
     frames: int | None = None
     fixed_dt: float | None = None
+    frame_dts: list[tuple[int, float]] = field(default_factory=list)
 
 
 def write_input_file(path: str | os.PathLike[str], log: InputLog) -> None:
@@ -42,7 +46,10 @@ def write_input_file(path: str | os.PathLike[str], log: InputLog) -> None:
         header["frames"] = log.frames
     if log.fixed_dt is not None:
         header["fixed_dt"] = log.fixed_dt
-    lines = [header, *(event_to_json(frame, event) for frame, event in log.events)]
+    clock = [({"frame": frame, "dt": dt}, frame) for frame, dt in log.frame_dts]
+    timed = [(event_to_json(frame, event), frame) for frame, event in log.events]
+    body = sorted(clock + timed, key=lambda line: line[1])  # stable: clock line first
+    lines = [header, *(obj for obj, _ in body)]
     text = "".join(json.dumps(obj, separators=(",", ":")) + "\n" for obj in lines)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -70,19 +77,38 @@ def read_input_file(path: str | os.PathLike[str]) -> InputLog:
     (header_line, header), body = objects[0], objects[1:]
     frames, fixed_dt = _check_header(path, header_line, header)
     events: list[TimedEvent] = []
+    frame_dts: dict[int, float] = {}
     for n, obj in body:
-        try:
-            frame, event = event_from_json(obj, f"{path}:{n}")
-        except EventFormatError as exc:
-            raise InputFileError(str(exc)) from None
+        where = f"{path}:{n}"
+        if isinstance(obj, dict) and "dt" in obj:
+            frame, dt = _clock_line(obj, where)
+            if frame in frame_dts:
+                raise InputFileError(f"{where}: a second clock line for frame {frame}")
+            frame_dts[frame] = dt
+        else:
+            try:
+                frame, event = event_from_json(obj, where)
+            except EventFormatError as exc:
+                raise InputFileError(str(exc)) from None
+            events.append((frame, event))
         if frames is not None and frame >= frames:
             raise InputFileError(
-                f"{path}:{n}: event at frame {frame} but the header says the session ran "
+                f"{where}: line for frame {frame} but the header says the session ran "
                 f"{frames} frames (0..{frames - 1})"
             )
-        events.append((frame, event))
     events.sort(key=lambda timed: timed[0])
-    return InputLog(events, frames, fixed_dt)
+    return InputLog(events, frames, fixed_dt, sorted(frame_dts.items()))
+
+
+def _clock_line(obj: dict, where: str) -> tuple[int, float]:
+    frame, dt = obj.get("frame"), obj.get("dt")
+    if sorted(obj) != ["dt", "frame"] or not _is_int(frame) or frame < 0:
+        raise InputFileError(
+            f"{where}: a clock line is {{\"frame\": N >= 0, \"dt\": seconds}}, got {obj}"
+        )
+    if not (_is_number(dt) and dt >= 0):
+        raise InputFileError(f"{where}: field 'dt' must be a number of seconds >= 0, got {dt!r}")
+    return frame, float(dt)
 
 
 def _parse_line(path: Path, n: int, line: str) -> object:
@@ -113,12 +139,7 @@ def _check_header(path: Path, n: int, header: object) -> tuple[int | None, float
             f"{where}: header field 'frames' must be an integer >= 0, got {frames!r}"
         )
     fixed_dt = header.get("fixed_dt")
-    if fixed_dt is not None and not (
-        isinstance(fixed_dt, int | float)
-        and not isinstance(fixed_dt, bool)
-        and math.isfinite(fixed_dt)
-        and fixed_dt > 0
-    ):
+    if fixed_dt is not None and not (_is_number(fixed_dt) and fixed_dt > 0):
         raise InputFileError(
             f"{where}: header field 'fixed_dt' must be a number > 0, got {fixed_dt!r}"
         )
@@ -128,3 +149,6 @@ def _check_header(path: Path, n: int, header: object) -> tuple[int | None, float
 def _is_int(value: object) -> bool:
     return isinstance(value, int) and not isinstance(value, bool)
 
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)

@@ -60,19 +60,34 @@ class ScriptedSource(InputSource):
 
 
 class RecordingSource(InputSource):
-    """Passes on the events of ``inner`` and writes them to ``path`` when closed (atomically)."""
+    """Passes on the events of ``inner`` and writes them to ``path`` when closed (atomically).
+
+    ``frame_dt``, when given, returns the current frame's clock seconds (``lambda: app.time.dt``);
+    the recording then keeps the frame times, so that a replay runs the same fixed steps.
+    """
 
     def __init__(
-        self, inner: InputSource, path: str | os.PathLike[str], *, fixed_dt: float | None = None
+        self,
+        inner: InputSource,
+        path: str | os.PathLike[str],
+        *,
+        fixed_dt: float | None = None,
+        frame_dt: Callable[[], float] | None = None,
     ) -> None:
         self.inner = inner
         self.path = Path(path)
         self.fixed_dt = fixed_dt
+        self.frame_dt = frame_dt
         self.events: list[TimedEvent] = []
+        self.frame_dts: list[tuple[int, float]] = []
         self.frames = 0
         self._closed = False
 
     def poll(self, frame: int) -> list[InputEvent]:
+        if self.frame_dt is not None:
+            dt = self.frame_dt()
+            if not self.frame_dts or self.frame_dts[-1][1] != dt:
+                self.frame_dts.append((frame, dt))
         events = self.inner.poll(frame)
         self.events.extend((frame, event) for event in events)
         self.frames = frame + 1
@@ -80,7 +95,8 @@ class RecordingSource(InputSource):
 
     def save(self) -> None:
         """Write what was recorded so far."""
-        write_input_file(self.path, InputLog(list(self.events), self.frames, self.fixed_dt))
+        log = InputLog(list(self.events), self.frames, self.fixed_dt, list(self.frame_dts))
+        write_input_file(self.path, log)
 
     def close(self) -> None:
         if self._closed:

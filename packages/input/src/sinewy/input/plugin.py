@@ -1,0 +1,178 @@
+"""The input plugin: reads this frame's events from one source into the ``InputState`` and
+``Actions`` resources in ``Stage.INPUT``.
+
+The source is, in this order: the one given to the plugin; a script (``--input-script``); a
+replay (``--replay-input``, which also runs the recorded frame times and stops the App after the
+recorded frames); else the live glfw window of the ``Window`` resource, when it has a handle.
+``--record-input FILE`` records whatever the source delivers, written atomically at shutdown.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+from sinewy.core.app import App, Plugin, Stage, Window, hookimpl
+from sinewy.input import __version__
+from sinewy.input.actions import Actions
+from sinewy.input.recording import InputLog, read_input_file
+from sinewy.input.replay import ReplayClock
+from sinewy.input.sources import GlfwSource, InputSource, RecordingSource, ScriptedSource
+from sinewy.input.state import InputState
+
+PathLike = str | os.PathLike[str]
+
+
+class InputConfigError(ValueError):
+    """Input options that do not fit together or do not fit the App."""
+
+
+class InputPlugin(Plugin):
+    """Keyboard and mouse input for an App.
+
+    ``source``: where events come from (default: chosen at the first frame, see the module doc);
+    ``actions``: initial action map, a mapping ``{action: [controls]}`` or a TOML/JSON file;
+    ``script`` / ``replay``: an input file to play (a replay also replays the frame times and
+    stops the App when it ends, unless ``exit_after_replay=False``); ``record``: a file to record
+    the session to.
+    """
+
+    name = "input"
+    version = __version__
+    distribution = "sinewy-input"
+
+    def __init__(
+        self,
+        source: InputSource | None = None,
+        *,
+        actions: Mapping[str, Iterable[str]] | PathLike | None = None,
+        script: PathLike | None = None,
+        replay: PathLike | None = None,
+        record: PathLike | None = None,
+        exit_after_replay: bool = True,
+    ) -> None:
+        self.source = source
+        self.actions = actions
+        self.script = script
+        self.replay = replay
+        self.record = record
+        self.exit_after_replay = exit_after_replay
+        self._active: InputSource | None = None
+        self._resolved = False
+        self._replay_frames: int | None = None
+
+    # hooks
+
+    @hookimpl
+    def sinewy_run_options(self, parser: argparse.ArgumentParser) -> None:
+        group = parser.add_argument_group("input")
+        play = group.add_mutually_exclusive_group()
+        play.add_argument(
+            "--input-script", metavar="FILE", help="play the timed input events of FILE"
+        )
+        play.add_argument(
+            "--replay-input",
+            metavar="FILE",
+            help="replay a session recorded with --record-input (frame for frame, then exit)",
+        )
+        group.add_argument(
+            "--record-input", metavar="FILE", help="record the input of this session to FILE"
+        )
+        group.add_argument(
+            "--input-actions", metavar="FILE", help="action bindings from a TOML or JSON file"
+        )
+
+    @hookimpl
+    def sinewy_configure(self, app: App, options: argparse.Namespace) -> None:
+        for option, attr in (
+            ("input_script", "script"),
+            ("replay_input", "replay"),
+            ("record_input", "record"),
+            ("input_actions", "actions"),
+        ):
+            value = getattr(options, option, None)
+            if value is not None:
+                setattr(self, attr, value)
+
+    @hookimpl
+    def sinewy_build(self, app: App) -> None:
+        chosen = [n for n in ("source", "script", "replay") if getattr(self, n) is not None]
+        if len(chosen) > 1:
+            raise InputConfigError(f"input: give one of source, script, replay; got {chosen}")
+        if self.record is not None and not Path(self.record).parent.is_dir():
+            raise InputConfigError(
+                f"{self.record}: cannot record input there: folder "
+                f"{Path(self.record).parent} does not exist"
+            )
+        state = InputState()
+        actions = Actions(state)
+        if isinstance(self.actions, Mapping):
+            actions.update(self.actions)
+        elif self.actions is not None:
+            actions.load(self.actions)
+        if self.script is not None:
+            self.source = ScriptedSource.from_file(self.script)
+        elif self.replay is not None:
+            self.source = self._replay_source(app, read_input_file(self.replay))
+        app.insert_resource(state)
+        app.insert_resource(actions)
+        app.add_system(self._read_input, Stage.INPUT)
+        app.add_system(self._close_source, Stage.SHUTDOWN)
+
+    @hookimpl
+    def sinewy_shutdown(self, app: App) -> None:
+        # Normally the SHUTDOWN system closed the source; when an earlier SHUTDOWN system raised
+        # it did not run, and the window may be gone by now: keep only the recording.
+        if isinstance(self._active, RecordingSource):
+            self._active.save()
+        self._active = None
+
+    # systems
+
+    def _read_input(self, app: App) -> None:
+        if not self._resolved:
+            self._active = self._choose_source(app)
+            self._resolved = True
+        state = app.resource(InputState)
+        state.begin_frame()
+        if self._active is not None:
+            for event in self._active.poll(state.frame):
+                state.apply(event)
+        if self._replay_frames is not None and state.frame >= self._replay_frames - 1:
+            app.exit()
+
+    def _close_source(self, app: App) -> None:
+        active, self._active = self._active, None
+        if active is not None:
+            active.close()
+
+    # sources
+
+    def _replay_source(self, app: App, log: InputLog) -> ScriptedSource:
+        if log.fixed_dt is not None and log.fixed_dt != app.time.fixed_dt:
+            raise InputConfigError(
+                f"{self.replay}: recorded with fixed_dt {log.fixed_dt!r} s but the App runs with "
+                f"{app.time.fixed_dt!r} s; run it with --fixed-dt {log.fixed_dt!r}"
+            )
+        if log.frame_dts:
+            app.clock = ReplayClock(log.frame_dts, app.time.fixed_dt)
+        if self.exit_after_replay:
+            self._replay_frames = log.frames
+        return ScriptedSource(log.events, frames=log.frames)
+
+    def _choose_source(self, app: App) -> InputSource | None:
+        source = self.source
+        if source is None and app.has_resource(Window):
+            handle = app.resource(Window).handle
+            if handle is not None:
+                source = GlfwSource(handle)
+        if self.record is not None:
+            source = RecordingSource(
+                source or ScriptedSource([]),
+                self.record,
+                fixed_dt=app.time.fixed_dt,
+                frame_dt=lambda: app.time.dt,
+            )
+        return source

@@ -1,0 +1,209 @@
+"""The plugin in an App: a scripted game recorded and replayed frame for frame, the run options."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import dataclass
+
+import pytest
+from sinewy.core.app import App, PluginLoadError, Stage
+from sinewy.input.actions import Actions
+from sinewy.input.events import CursorMove, Press, Release, Scroll
+from sinewy.input.plugin import InputPlugin
+from sinewy.input.recording import read_input_file
+from sinewy.input.sources import ScriptedSource
+from sinewy.input.state import InputState
+
+SPEED = 3.0
+BINDINGS = {"left": ["a", "left"], "right": ["d", "right"], "jump": ["space", "mouse_left"]}
+SCRIPT = [
+    (2, Press("d")),
+    (5, Press("space")),
+    (5, Release("space")),
+    (9, Press("left")),
+    (12, Release("d")),
+    (14, CursorMove(40.5, 12.25)),
+    (14, Scroll(0.0, -1.0)),
+    (17, Press("mouse_left")),
+    (18, Release("left")),
+    (21, Release("mouse_left")),
+    (23, Press("a")),
+    (29, Release("a")),
+]
+FRAMES = 32
+
+
+@dataclass
+class Player:
+    x: float = 0.0
+    jumps: int = 0
+
+
+def game(plugin: InputPlugin, **app_options) -> tuple[App, list[tuple]]:
+    """A small game: UPDATE moves the player by the left/right axis and counts jump presses."""
+    app = App([plugin], **app_options)
+    player = Player()
+    trace: list[tuple] = []
+
+    def move(app: App) -> None:
+        actions = app.resource(Actions)
+        player.x += actions.axis("left", "right") * SPEED * app.time.fixed_dt
+        player.jumps += actions.pressed("jump")
+
+    def observe(app: App) -> None:
+        state = app.resource(InputState)
+        trace.append((app.time.frame, app.time.step, player.x, player.jumps, state.snapshot()))
+
+    app.add_system(move, Stage.UPDATE)
+    app.add_system(observe, Stage.RENDER)
+    return app, trace
+
+
+def test_scripted_game_recorded_then_replayed_is_identical_each_frame(tmp_path):
+    path = tmp_path / "session.jsonl"
+    app, recorded = game(
+        InputPlugin(ScriptedSource(SCRIPT), actions=BINDINGS, record=path), headless=True
+    )
+    app.run(frames=FRAMES)
+    assert len(recorded) == FRAMES
+    xs = [row[2] for row in recorded]
+    step = SPEED / 60
+    # d from frame 2, cancelled by left over 9..11; left alone over 12..17; a over 23..28
+    assert xs[2] == pytest.approx(step) and max(xs) == pytest.approx(7 * step)
+    assert xs[17] == pytest.approx(step) and xs[-1] == pytest.approx(-5 * step)
+    assert recorded[-1][3] == 2  # the tap at frame 5 and mouse_left at 17
+
+    log = read_input_file(path)
+    assert log.frames == FRAMES and log.fixed_dt == 1 / 60
+    assert log.events == SCRIPT and log.frame_dts == [(0, 1 / 60)]
+
+    replay_app, replayed = game(InputPlugin(replay=path, actions=BINDINGS), headless=True)
+    replay_app.run()  # the replay stops the App after the recorded frames
+    assert replayed == recorded
+
+
+def test_variable_frame_times_are_replayed_exactly(tmp_path):
+    """A windowed session (real clock: 0..n steps a frame) replays on a headless App."""
+
+    class JitterClock:
+        def __init__(self) -> None:
+            self.dts = [0.004, 0.031, 0.017, 0.0, 0.052, 0.013] * 6
+
+        def start(self) -> None:
+            pass
+
+        def tick(self) -> float:
+            return self.dts.pop(0)
+
+    path = tmp_path / "windowed.jsonl"
+    app, recorded = game(
+        InputPlugin(ScriptedSource(SCRIPT), actions=BINDINGS, record=path), clock=JitterClock()
+    )
+    app.run(frames=FRAMES)
+    steps = [row[1] for row in recorded]
+    assert len(set(b - a for a, b in zip([0, *steps], steps, strict=False))) > 2
+    assert len(read_input_file(path).frame_dts) > 1
+
+    replay_app, replayed = game(InputPlugin(replay=path, actions=BINDINGS), headless=True)
+    replay_app.run()
+    assert replayed == recorded
+
+
+def test_hand_written_script_file_drives_actions(tmp_path):
+    script = tmp_path / "script.jsonl"
+    lines = [
+        {"format": "sinewy-input", "version": 1},
+        {"frame": 1, "press": "right"},
+        {"frame": 4, "release": "right"},
+    ]
+    script.write_text("".join(json.dumps(line) + "\n" for line in lines))
+    app, trace = game(InputPlugin(script=script, actions=BINDINGS), headless=True)
+    app.run(frames=6)
+    assert [row[2] for row in trace] == pytest.approx([n * SPEED / 60 for n in (0, 1, 2, 3, 3, 3)])
+
+
+def test_live_window_resource_without_handle_gives_no_input():
+    from sinewy.core.app import Window
+
+    app, trace = game(InputPlugin(actions=BINDINGS), headless=True)
+    app.insert_resource(Window(handle=None, width=64, height=64))
+    app.run(frames=3)
+    assert [row[4][0] for row in trace] == [0, 1, 2]
+    assert all(row[2] == 0.0 for row in trace)
+
+
+def parse(argv: list[str]) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="sinewy run")
+    InputPlugin().sinewy_run_options(parser)
+    return parser.parse_args(argv)
+
+
+def test_run_options_record_and_replay(tmp_path):
+    record = tmp_path / "cli.jsonl"
+    actions = tmp_path / "keys.toml"
+    actions.write_text('[actions]\nleft = "a"\nright = "d"\njump = "space"\n')
+    script = tmp_path / "script.jsonl"
+    script.write_text('{"format":"sinewy-input","version":1}\n{"frame":0,"press":"d"}\n')
+
+    plugin = InputPlugin()
+    options = parse(
+        ["--input-script", str(script), "--record-input", str(record),
+         "--input-actions", str(actions)]
+    )
+    app, recorded = game(plugin, headless=True)
+    plugin.sinewy_configure(app, options)
+    app.run(frames=5)
+    assert recorded[-1][2] == pytest.approx(5 * SPEED / 60)
+    assert read_input_file(record).frames == 5
+
+    plugin = InputPlugin()
+    app, replayed = game(plugin, headless=True)
+    plugin.sinewy_configure(app, parse(["--replay-input", str(record),
+                                        "--input-actions", str(actions)]))
+    app.run()
+    assert replayed == recorded
+
+
+def test_script_and_replay_options_exclude_each_other(capsys):
+    with pytest.raises(SystemExit):
+        parse(["--input-script", "a.jsonl", "--replay-input", "b.jsonl"])
+    assert "not allowed with argument" in capsys.readouterr().err
+
+
+def test_replay_with_another_fixed_dt_is_a_clear_error(tmp_path):
+    path = tmp_path / "session.jsonl"
+    app, _ = game(InputPlugin(ScriptedSource(SCRIPT), actions=BINDINGS, record=path), headless=True)
+    app.run(frames=3)
+    app, _ = game(InputPlugin(replay=path, actions=BINDINGS), headless=True, fixed_dt=1 / 30)
+    message = r"session\.jsonl: recorded with fixed_dt .* --fixed-dt"
+    with pytest.raises(PluginLoadError, match=message):
+        app.run(frames=1)
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"record": "/nonexistent-dir/x.jsonl"}, r"x\.jsonl: cannot record input there"),
+        ({"actions": {"jump": ["spcae"]}}, r"action 'jump': unknown key or button 'spcae'"),
+        ({"replay": "/nonexistent.jsonl"}, r"nonexistent\.jsonl: cannot read input file"),
+        ({"script": "a.jsonl", "replay": "b.jsonl"}, r"give one of source, script, replay"),
+    ],
+)
+def test_bad_plugin_options_fail_the_build_clearly(options, message):
+    app = App([InputPlugin(**options)], headless=True)
+    with pytest.raises(PluginLoadError, match=message):
+        app.run(frames=1)
+
+
+def test_rebinding_at_run_time_takes_effect_next_frame():
+    source = ScriptedSource([(0, Press("w")), (3, Release("w")), (3, Press("d"))])
+    app, trace = game(InputPlugin(source, actions=BINDINGS), headless=True)
+
+    def rebind(app: App) -> None:
+        if app.time.frame == 1:
+            app.resource(Actions).rebind("right", "w")
+
+    app.add_system(rebind, Stage.INPUT)
+    app.run(frames=5)
+    assert [row[2] for row in trace] == pytest.approx([n * SPEED / 60 for n in (0, 1, 2, 2, 2)])
