@@ -1,7 +1,6 @@
 """ReplayClock: the recorded frame times, as change points."""
 
 import pytest
-
 from sinewy.input.replay import ReplayClock
 
 
