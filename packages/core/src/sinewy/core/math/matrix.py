@@ -1,0 +1,296 @@
+"""Batch matrix operations: float32 (..., 4, 4) for column vectors (``p' = M @ p``).
+
+Conventions (see docs/architecture.md): translation in ``m[..., :3, 3]``, TRS compose is
+``M = T @ R @ S``, projections use OpenGL clip space (camera looks down -Z, depth in [-1, 1]).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from sinewy.core.math import _kernels as k
+from sinewy.core.math.vector import cross, dot, scale_rows
+
+X, Y, Z, W = 0, 1, 2, 3
+
+
+def _rotation_terms(size: int) -> list[list[tuple[float, int, int]]]:
+    """Entries of the rotation matrix of a unit quaternion as sums of products q_i q_j."""
+    entries = {
+        (0, 0): [(1, X, X), (-1, Y, Y), (-1, Z, Z), (1, W, W)],
+        (0, 1): [(2, X, Y), (-2, Z, W)],
+        (0, 2): [(2, X, Z), (2, Y, W)],
+        (1, 0): [(2, X, Y), (2, Z, W)],
+        (1, 1): [(-1, X, X), (1, Y, Y), (-1, Z, Z), (1, W, W)],
+        (1, 2): [(2, Y, Z), (-2, X, W)],
+        (2, 0): [(2, X, Z), (-2, Y, W)],
+        (2, 1): [(2, Y, Z), (2, X, W)],
+        (2, 2): [(-1, X, X), (-1, Y, Y), (1, Z, Z), (1, W, W)],
+    }
+    return [entries.get((r, c), []) for r in range(size) for c in range(size)]
+
+
+_MAT3 = k.products(_rotation_terms(3), 4, 4)
+_MAT4 = k.products(_rotation_terms(4), 4, 4)
+
+
+def _shepperd() -> np.ndarray:
+    """(9, 16): ``m9 @ _TO_K + _K_DIAGONAL`` is 4 q q^T (flattened, xyzw) of the rotation m."""
+    entries = {
+        (X, X): [(1, 0, 0), (-1, 1, 1), (-1, 2, 2)],
+        (Y, Y): [(-1, 0, 0), (1, 1, 1), (-1, 2, 2)],
+        (Z, Z): [(-1, 0, 0), (-1, 1, 1), (1, 2, 2)],
+        (W, W): [(1, 0, 0), (1, 1, 1), (1, 2, 2)],
+        (X, Y): [(1, 0, 1), (1, 1, 0)],
+        (X, Z): [(1, 0, 2), (1, 2, 0)],
+        (Y, Z): [(1, 1, 2), (1, 2, 1)],
+        (X, W): [(1, 2, 1), (-1, 1, 2)],
+        (Y, W): [(1, 0, 2), (-1, 2, 0)],
+        (Z, W): [(1, 1, 0), (-1, 0, 1)],
+    }
+    to_k = np.zeros((9, 16), k.F32)
+    for (a, b), terms in entries.items():
+        for coefficient, r, c in terms:
+            to_k[r * 3 + c, a * 4 + b] = coefficient
+            to_k[r * 3 + c, b * 4 + a] = coefficient
+    return to_k
+
+
+def _placement(scale: bool) -> np.ndarray:
+    """(3, 16): s @ it scales the rotation's columns (scale) or puts t in the last column."""
+    place = np.zeros((3, 16), k.F32)
+    for r in range(3):
+        if scale:
+            for c in range(3):
+                place[c, r * 4 + c] = 1
+        else:
+            place[r, r * 4 + 3] = 1
+    return place
+
+
+_TO_K = _shepperd()
+_K_DIAGONAL = np.eye(4, dtype=k.F32).reshape(16)
+_SCALE_COLUMNS = _placement(scale=True)
+_PLACE_T = _placement(scale=False)
+_MATVEC3 = k.products([[(1, r * 3 + c, c) for c in range(3)] for r in range(3)], 9, 3)
+_MATVEC4 = k.products([[(1, r * 4 + c, c) for c in range(3)] for r in range(3)], 16, 3)
+
+
+def quat_to_mat3(q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of unit quaternions (..., 4).
+
+    For a non-unit q the result is the rotation of q/|q| scaled by |q|^2.
+    """
+    q = k.vectors(q, "quat_to_mat3: q", 4)
+    result = k.output(out, (*q.shape[:-1], 3, 3))
+    rows = q.reshape(-1, 4)
+    k.bilinear(rows, rows, *_MAT3, result.reshape(-1, 9))
+    return result
+
+
+def quat_to_mat4(q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Homogeneous rotation matrices (..., 4, 4) of unit quaternions (..., 4)."""
+    q = k.vectors(q, "quat_to_mat4: q", 4)
+    result = k.output(out, (*q.shape[:-1], 4, 4))
+    rows = q.reshape(-1, 4)
+    k.bilinear(rows, rows, *_MAT4, result.reshape(-1, 16), constants=((15, 1.0),))
+    return result
+
+
+def mat_to_quat(m: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Unit quaternions (..., 4) of rotation matrices (..., 3, 3) or (..., 4, 4).
+
+    Only the upper 3x3 block is read and it must be a rotation (use :func:`trs_decompose` for
+    matrices with scale). Uses the largest of the four diagonal candidates, so it is accurate
+    for every angle.
+    """
+    m = k.matrices(m, "mat_to_quat: m", (3, 4))
+    shape = m.shape[:-2]
+    result = k.output(out, (*shape, 4))
+    m9 = np.ascontiguousarray(m[..., :3, :3]).reshape(-1, 9)
+    big = (m9 @ _TO_K + _K_DIAGONAL).reshape(-1, 4, 4)
+    pivot = np.argmax(np.diagonal(big, axis1=1, axis2=2), axis=1)
+    row = np.take_along_axis(big, pivot[:, None, None], axis=1)[:, 0, :]
+    scale_rows(row, result.reshape(-1, 4))
+    return result
+
+
+def transform_vectors(m: np.ndarray, v: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """``m @ v`` for directions v (..., 3): the 3x3 block of m (..., 3, 3) or (..., 4, 4)."""
+    m = k.matrices(m, "transform_vectors: m", (3, 4))
+    v = k.vectors(v, "transform_vectors: v", 3)
+    size = m.shape[-1]
+    shape = k.batch_shape("transform_vectors", m.shape[:-2], v.shape[:-1])
+    result = k.output(out, (*shape, 3))
+    matvec = _MATVEC3 if size == 3 else _MATVEC4
+    k.bilinear(k.matrix_rows(m, shape), k.rows(v, shape, 3), *matvec, result.reshape(-1, 3))
+    return result
+
+
+def transform_points(m: np.ndarray, p: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Affine ``m @ (p, 1)`` for points p (..., 3) and matrices (..., 4, 4) (no divide by w)."""
+    m = k.matrices(m, "transform_points: m")
+    result = transform_vectors(m, p, out=out)
+    result += m[..., :3, 3]
+    return result
+
+
+def trs_compose(
+    t: np.ndarray, r: np.ndarray, s: np.ndarray, out: np.ndarray | None = None
+) -> np.ndarray:
+    """``T @ R @ S`` (..., 4, 4) from translations (..., 3), unit quaternions (..., 4), scales."""
+    t = k.vectors(t, "trs_compose: t", 3)
+    r = k.vectors(r, "trs_compose: r", 4)
+    s = k.vectors(s, "trs_compose: s", 3)
+    shape = k.batch_shape("trs_compose", t.shape[:-1], r.shape[:-1], s.shape[:-1])
+    result = k.output(out, (*shape, 4, 4))
+    flat = result.reshape(-1, 16)
+    tr, rr, sr = k.rows(t, shape, 3), k.rows(r, shape, 4), k.rows(s, shape, 3)
+    pick_a, pick_b, combine = _MAT4
+    scratch = np.empty((min(flat.shape[0], k.CHUNK), 16), k.F32)
+    for lo, hi in k.chunks(flat.shape[0]):
+        m = hi - lo
+        dest, work = flat[lo:hi], scratch[:m]
+        k.bilinear(k.part(rr, lo, hi), k.part(rr, lo, hi), pick_a, pick_b, combine, dest)
+        np.multiply(dest, np.matmul(k.part(sr, lo, hi), _SCALE_COLUMNS, out=work), out=dest)
+        np.add(dest, np.matmul(k.part(tr, lo, hi), _PLACE_T, out=work), out=dest)
+        dest[:, 15] = 1
+    return result
+
+
+def trs_decompose(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(translation (..., 3), rotation (..., 4), scale (..., 3)) with ``m = T @ R @ S``.
+
+    Shear is not representable and is dropped. A mirroring matrix (negative determinant) gets
+    a negative x scale. A zero-scale axis gives an unspecified rotation about that axis.
+    """
+    m = k.matrices(m, "trs_decompose: m")
+    basis = m[..., :3, :3]
+    scale = np.sqrt(np.sum(basis * basis, axis=-2))
+    scale[..., 0] *= np.where(np.linalg.det(basis) < 0, k.F32(-1), k.F32(1))
+    rotation = basis / np.where(scale == 0, k.F32(1), scale)[..., None, :]
+    return m[..., :3, 3].copy(), mat_to_quat(rotation), scale.astype(k.F32)
+
+
+def affine_inverse(m: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Inverse of affine matrices (last row 0 0 0 1), any invertible 3x3 block (scale, shear).
+
+    ValueError names the first matrix that is not affine or whose 3x3 block is singular.
+    """
+    m = k.matrices(m, "affine_inverse: m")
+    result = k.output(out, m.shape)
+    bottom = m[..., 3, :] - np.array([0, 0, 0, 1], k.F32)
+    bad = np.any(np.abs(bottom) > 1e-6, axis=-1)
+    if np.any(bad):
+        index = tuple(np.argwhere(np.atleast_1d(bad))[0].tolist())
+        raise ValueError(f"affine_inverse: matrix {index} is not affine: last row "
+                         f"{m[index][3].tolist()}, expected [0, 0, 0, 1]")
+    c0, c1, c2 = m[..., :3, 0], m[..., :3, 1], m[..., :3, 2]
+    r0, r1, r2 = cross(c1, c2), cross(c2, c0), cross(c0, c1)
+    det = dot(c0, r0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv_det = np.reciprocal(det)
+    singular = ~np.isfinite(inv_det) | ~np.isfinite(det)
+    if np.any(singular):
+        index = tuple(np.argwhere(np.atleast_1d(singular))[0].tolist())
+        raise ValueError(f"affine_inverse: matrix {index} has a singular 3x3 block")
+    inv_det = inv_det[..., None]
+    block = result[..., :3, :3]
+    np.multiply(r0, inv_det, out=block[..., 0, :])
+    np.multiply(r1, inv_det, out=block[..., 1, :])
+    np.multiply(r2, inv_det, out=block[..., 2, :])
+    result[..., :3, 3] = -transform_vectors(block, m[..., :3, 3])
+    result[..., 3, :] = (0, 0, 0, 1)
+    return result
+
+
+def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray = (0, 1, 0)) -> np.ndarray:
+    """View matrices (..., 4, 4): the camera at ``eye`` looks down -Z towards ``target``.
+
+    ValueError where eye equals target or ``up`` is parallel to the view direction.
+    """
+    eye = k.vectors(eye, "look_at: eye", 3)
+    target = k.vectors(target, "look_at: target", 3)
+    up = k.vectors(up, "look_at: up", 3)
+    shape = k.batch_shape("look_at", eye.shape[:-1], target.shape[:-1], up.shape[:-1])
+    eye, target, up = (np.broadcast_to(a, (*shape, 3)) for a in (eye, target, up))
+    forward = target - eye
+    _require_nonzero(forward, "look_at: eye equals target")
+    forward = _unit(forward)
+    side = cross(forward, up)
+    _require_nonzero(side, "look_at: up is parallel to the view direction")
+    side = _unit(side)
+    true_up = cross(side, forward)
+    result = np.zeros((*shape, 4, 4), k.F32)
+    result[..., 0, :3] = side
+    result[..., 1, :3] = true_up
+    result[..., 2, :3] = -forward
+    result[..., 0, 3] = -dot(side, eye)
+    result[..., 1, 3] = -dot(true_up, eye)
+    result[..., 2, 3] = dot(forward, eye)
+    result[..., 3, 3] = 1
+    return result
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    out = np.empty(v.shape, k.F32)
+    scale_rows(np.ascontiguousarray(v).reshape(-1, 3), out.reshape(-1, 3))
+    return out
+
+
+def _require_nonzero(v: np.ndarray, message: str) -> None:
+    small = dot(v, v) <= k.F32(1e-24)
+    if np.any(small):
+        raise ValueError(f"{message} at index {tuple(np.argwhere(np.atleast_1d(small))[0])}")
+
+
+def _require(ok: np.ndarray, field: str, expected: str, value: np.ndarray) -> None:
+    if not np.all(ok):
+        raise ValueError(f"{field}: expected {expected}, got {np.asarray(value).tolist()}")
+
+
+def perspective(
+    fovy: np.ndarray | float, aspect: np.ndarray | float, near: np.ndarray | float,
+    far: np.ndarray | float,
+) -> np.ndarray:
+    """OpenGL perspective projections (..., 4, 4); ``fovy`` vertical, radians.
+
+    Maps view-space depth -near..-far to clip z/w in [-1, 1]; ``far`` may be ``inf``.
+    """
+    fovy, aspect, near, far = (np.asarray(a, np.float64) for a in (fovy, aspect, near, far))
+    _require((fovy > 0) & (fovy < np.pi), "perspective: fovy", "0 < fovy < pi radians", fovy)
+    _require(aspect > 0, "perspective: aspect", "aspect > 0", aspect)
+    _require(near > 0, "perspective: near", "near > 0", near)
+    _require(far > near, "perspective: far", "far > near", far)
+    shape = np.broadcast_shapes(fovy.shape, aspect.shape, near.shape, far.shape)
+    focal = 1 / np.tan(fovy / 2)
+    infinite = np.isinf(far)
+    finite_far = np.where(infinite, 2 * near, far)
+    result = np.zeros((*shape, 4, 4), k.F32)
+    result[..., 0, 0] = focal / aspect
+    result[..., 1, 1] = focal
+    result[..., 2, 2] = np.where(infinite, -1, (finite_far + near) / (near - finite_far))
+    result[..., 2, 3] = np.where(infinite, -2 * near, 2 * finite_far * near / (near - finite_far))
+    result[..., 3, 2] = -1
+    return result
+
+
+def orthographic(
+    left: np.ndarray | float, right: np.ndarray | float, bottom: np.ndarray | float,
+    top: np.ndarray | float, near: np.ndarray | float, far: np.ndarray | float,
+) -> np.ndarray:
+    """OpenGL orthographic projections (..., 4, 4): the box maps to clip [-1, 1]^3, -Z forward."""
+    left, right, bottom, top, near, far = (
+        np.asarray(a, np.float64) for a in (left, right, bottom, top, near, far))
+    _require(right != left, "orthographic: right", "right != left", right)
+    _require(top != bottom, "orthographic: top", "top != bottom", top)
+    _require(far != near, "orthographic: far", "far != near", far)
+    shape = np.broadcast_shapes(*(a.shape for a in (left, right, bottom, top, near, far)))
+    result = np.zeros((*shape, 4, 4), k.F32)
+    result[..., 0, 0] = 2 / (right - left)
+    result[..., 1, 1] = 2 / (top - bottom)
+    result[..., 2, 2] = -2 / (far - near)
+    result[..., 0, 3] = -(right + left) / (right - left)
+    result[..., 1, 3] = -(top + bottom) / (top - bottom)
+    result[..., 2, 3] = -(far + near) / (far - near)
+    result[..., 3, 3] = 1
+    return result

@@ -1,0 +1,96 @@
+"""Batch vector operations over the last axis of float32 arrays."""
+
+from __future__ import annotations
+
+import numpy as np
+from sinewy.core.math import _kernels as k
+
+_CROSS = k.products(
+    [
+        [(1, 1, 2), (-1, 2, 1)],
+        [(1, 2, 0), (-1, 0, 2)],
+        [(1, 0, 1), (-1, 1, 0)],
+    ],
+    3,
+    3,
+)
+
+
+def dot(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Dot product over the last axis: (..., n) x (..., n) -> (...)."""
+    a = np.asarray(a, dtype=k.F32)
+    b = np.asarray(b, dtype=k.F32)
+    if a.ndim == 0 or b.ndim == 0 or a.shape[-1] != b.shape[-1]:
+        raise ValueError(f"dot: expected (..., n) arrays of one width, got {a.shape} and {b.shape}")
+    shape = k.batch_shape("dot", a.shape[:-1], b.shape[:-1])
+    width = a.shape[-1]
+    result = k.output(out, shape)
+    flat = result.reshape(-1)
+    ra, rb = k.rows(a, shape, width), k.rows(b, shape, width)
+    ones = np.ones(width, k.F32)
+    scratch = np.empty((min(flat.size, k.CHUNK), width), k.F32)
+    for lo, hi in k.chunks(flat.size):
+        prod = np.multiply(k.part(ra, lo, hi), k.part(rb, lo, hi), out=scratch[: hi - lo])
+        np.matmul(prod, ones, out=flat[lo:hi])
+    return result
+
+
+def cross(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Cross product of 3-vectors: (..., 3) x (..., 3) -> (..., 3)."""
+    a = k.vectors(a, "cross: a", 3)
+    b = k.vectors(b, "cross: b", 3)
+    shape = k.batch_shape("cross", a.shape[:-1], b.shape[:-1])
+    result = k.output(out, (*shape, 3))
+    k.bilinear(k.rows(a, shape, 3), k.rows(b, shape, 3), *_CROSS, result.reshape(-1, 3))
+    return result
+
+
+def length(v: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Euclidean length over the last axis: (..., n) -> (...)."""
+    result = dot(v, v, out=out)
+    return np.sqrt(result, out=result)
+
+
+def normalize(v: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Unit vectors along the last axis; zero vectors stay zero (no NaN)."""
+    v = np.asarray(v, dtype=k.F32)
+    if v.ndim == 0:
+        raise ValueError("normalize: expected shape (..., n), got a scalar")
+    result = k.output(out, v.shape)
+    scale_rows(v.reshape(-1, v.shape[-1]), result.reshape(-1, v.shape[-1]))
+    return result
+
+
+def scale_rows(v: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """Rows of ``v`` (n, w) divided by their lengths into ``out``, chunked; zero rows stay zero."""
+    n, width = v.shape
+    ones = np.ones(width, k.F32)
+    m0 = min(n, k.CHUNK)
+    square = np.empty((m0, width), k.F32)
+    norm = np.empty(m0, k.F32)
+    for lo, hi in k.chunks(n):
+        m = hi - lo
+        rows = v[lo:hi]
+        s = norm[:m]
+        np.matmul(np.multiply(rows, rows, out=square[:m]), ones, out=s)
+        np.maximum(s, k.TINY, out=s)
+        np.sqrt(s, out=s)
+        np.reciprocal(s, out=s)
+        np.multiply(rows, k.expand(s, width), out=out[lo:hi])
+    return out
+
+
+def lerp(
+    a: np.ndarray, b: np.ndarray, t: np.ndarray | float, out: np.ndarray | None = None
+) -> np.ndarray:
+    """``a + t * (b - a)`` with ``t`` a scalar or one value per element (batch shape)."""
+    a = np.asarray(a, dtype=k.F32)
+    b = np.asarray(b, dtype=k.F32)
+    t = k.scalars(t, "lerp: t")
+    if a.ndim == 0 or b.ndim == 0 or a.shape[-1] != b.shape[-1]:
+        raise ValueError(f"lerp: expected (..., n) arrays of one width, got {a.shape}, {b.shape}")
+    shape = k.batch_shape("lerp", a.shape[:-1], b.shape[:-1], t.shape)
+    result = k.output(out, (*shape, a.shape[-1]))
+    step = np.subtract(b, a)
+    np.multiply(step, t[..., None], out=step)
+    return np.add(a, step, out=result)
