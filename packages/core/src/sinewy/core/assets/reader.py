@@ -39,6 +39,9 @@ _MESH_KINDS = [k for k, s in SPECS.items() if s.owner == Owner.MESH]
 _SKIN_KINDS = [k for k, s in SPECS.items() if s.owner == Owner.SKIN]
 _CLIP_KINDS = [k for k, s in SPECS.items() if s.owner == Owner.CLIP]
 _INDEX_KINDS = (Kind.MESH_INDICES_U16, Kind.MESH_INDICES_U32)
+# kind -> (base dtype, base items per record, record shape) of its numpy view
+_VIEWS = {kind: (spec.record.base, int(np.prod(spec.record.shape)), spec.record.shape)
+          for kind, spec in SPECS.items()}
 
 
 class SectionInfo(NamedTuple):
@@ -188,11 +191,11 @@ class _MappedFile:
 
     def view(self, kind: Kind, owner: int = 0, field: str = "") -> np.ndarray:
         offset, _, count, _ = self.sections[kind, owner]
-        record = SPECS[kind].record
-        array = np.frombuffer(self.map, record.base, count * max(1, _items(record)), offset)
-        if record.shape:
-            array = array.reshape(count, *record.shape)
-        if record.base == np.bool_ and count and int(array.view(np.uint8).max()) > 1:
+        base, items, shape = _VIEWS[kind]
+        array = np.frombuffer(self.map, base, count * items, offset)
+        if shape:
+            array = array.reshape(count, *shape)
+        if base == np.bool_ and count and int(array.view(np.uint8).max()) > 1:
             raise self.error(kind, owner, "booleans must be bytes 0 or 1")
         if field:
             self.field_sections[field] = (kind, owner)
@@ -219,10 +222,16 @@ class _MappedFile:
 
     def _decoder(self, strings: bytes) -> Callable[[Kind, int], list[str]]:
         def text(kind: Kind, owner: int) -> list[str]:
-            names = []
-            for i, (start, length) in enumerate(self.view(kind, owner).tolist()):
-                names.append(self._string(strings, start, length, kind, owner, i))
-            return names
+            refs = self.view(kind, owner)
+            if len(refs) and int((refs["offset"].astype(np.int64) + refs["length"]).max()) > \
+                    len(strings):
+                return [self._string(strings, a, n, kind, owner, i)
+                        for i, (a, n) in enumerate(refs.tolist())]  # raises, naming the row
+            try:
+                return [strings[a:a + n].decode() for a, n in refs.tolist()]
+            except UnicodeDecodeError:
+                return [self._string(strings, a, n, kind, owner, i)
+                        for i, (a, n) in enumerate(refs.tolist())]
         return text
 
     def _string(self, strings: bytes, start: int, length: int, kind: Kind, owner: int,
@@ -286,8 +295,3 @@ class _MappedFile:
                 raise self.error(Kind.METADATA, 0, "source_to_engine is not a 4x4 matrix")
             metadata["source_to_engine"] = matrix
         return metadata
-
-
-def _items(record: np.dtype) -> int:
-    """Numbers of the base dtype in one record."""
-    return int(np.prod(record.shape)) if record.shape else 1

@@ -138,6 +138,8 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
     for name in ("track_channel", "track_quantised", "value_offset", "track_range"):
         _rows(getattr(clip, name), k, f"{where}.{name}")
     _rows(clip.key_offset, k + 1, f"{where}.key_offset")
+    if not np.isfinite(clip.track_range).all() or (clip.track_range[:, 3:] < 0).any():
+        raise FieldError(f"{where}.track_range", "expected finite ranges with extent >= 0")
     if k and (int(clip.track_node.min()) < 0 or int(clip.track_node.max()) >= n_nodes):
         raise FieldError(f"{where}.track_node", f"expected node indices in 0..{n_nodes - 1}")
     _below(clip.track_channel, 3, f"{where}.track_channel", "3 (translation, rotation, scale)")
@@ -149,10 +151,11 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
     if offsets[0] != 0 or offsets[-1] != len(clip.key_frames) or (counts < 1).any():
         raise FieldError(f"{where}.key_offset", f"expected 0, increasing by at least 1 key per "
                          f"track, ending at {len(clip.key_frames)} (the key count)")
-    steps = np.diff(clip.key_frames.astype(np.int32))
-    steps[offsets[1:-1] - 1] = 1  # the step between two tracks is not a step in time
-    if (steps <= 0).any():
-        key = int(np.flatnonzero(steps <= 0)[0]) + 1
+    frames = clip.key_frames
+    backwards = frames[1:] <= frames[:-1]
+    backwards[offsets[1:-1] - 1] = False  # the step between two tracks is not a step in time
+    if backwards.any():
+        key = int(np.flatnonzero(backwards)[0]) + 1
         raise FieldError(f"{where}.key_frames", f"key {key}: frame numbers must increase "
                          "within a track")
     width = np.where(clip.track_channel == ROTATION, 4, 3)
