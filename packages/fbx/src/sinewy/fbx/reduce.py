@@ -19,6 +19,7 @@ constant channels shortened to one key and exact rest-pose channels dropped.
 
 from __future__ import annotations
 
+import heapq
 from dataclasses import dataclass
 from typing import Any
 
@@ -184,6 +185,7 @@ def reduce_clip(
         budget = bound
         for _ in range(4):
             tracks = _lossy_tracks(channels, nodes, budget * _MARGIN, quantise, shell)
+            tracks = _Refiner(tracks, channels, nodes, budget * _MARGIN, shell).run(quantise)
             if _max_error(tracks, channels, nodes, shell) <= bound:
                 break
             budget *= 0.5
@@ -422,6 +424,149 @@ def _greedy_keys(values: np.ndarray, channel: int, check: _NodeCheck) -> np.ndar
         keys.append(good)
         span, a = max(good - a, 2), good
     return np.asarray(keys, dtype=np.int64)
+
+
+class _Refiner:
+    """Global greedy refinement at the full bound, after the top-down pass has left slack: each
+    move (quantise a float track, drop or hold a track, remove one key) is checked exactly on
+    the moved node's subtree in model space, with every other track as currently reduced. Keys
+    go cheapest first (a lazy heap of the error each removal would cause)."""
+
+    def __init__(self, tracks: list[_Track], channels: dict[int, np.ndarray], nodes: Nodes,
+                 bound: float, shell: float) -> None:
+        self.tracks = tracks
+        self.nodes = nodes
+        self.bound_sq = bound * bound
+        self.parents = np.asarray(nodes.parents)
+        self.frame_count = channels[ROTATION].shape[0]
+        self.raw = channels
+        self.vertices = virtual_vertices(nodes, shell)
+        local_raw = compose(channels[TRANSLATION], channels[ROTATION], channels[SCALE])
+        self.targets = _points(world_matrices(local_raw, self.parents), self.vertices)
+        decoded = decode_tracks(tracks, nodes, self.frame_count)
+        self.values = dict(zip((TRANSLATION, ROTATION, SCALE), decoded, strict=True))
+        self.local = compose(*decoded)
+        self.world = world_matrices(self.local, self.parents)
+        subtrees: list[list[int]] = [[i] for i in range(len(nodes))]
+        for i in range(len(nodes) - 1, -1, -1):
+            if self.parents[i] >= 0:
+                subtrees[self.parents[i]].extend(subtrees[i])
+        self.subtrees = [np.array(sorted(sub)) for sub in subtrees]
+
+    def _try(self, node: int, channel: int, frames: slice, values: np.ndarray
+             ) -> tuple[float, tuple[np.ndarray, np.ndarray]]:
+        """Largest squared error on ``node``'s subtree over ``frames`` were the channel set to
+        ``values`` there; with what ``_commit`` needs."""
+        parts = {c: self.values[c][frames, node] for c in (TRANSLATION, ROTATION, SCALE)}
+        parts[channel] = values
+        local = compose(parts[TRANSLATION], parts[ROTATION], parts[SCALE])
+        sub = self.subtrees[node]
+        parent = self.parents[node]
+        world = np.empty((len(local), len(sub), 4, 4))
+        world[:, 0] = local if parent < 0 else self.world[frames, parent] @ local
+        position = {int(j): k for k, j in enumerate(sub)}
+        for k in range(1, len(sub)):
+            j = sub[k]
+            world[:, k] = world[:, position[int(self.parents[j])]] @ self.local[frames, j]
+        points = _points(world, self.vertices[sub])
+        error = np.sum((points - self.targets[frames, sub]) ** 2, axis=-1).max(initial=0.0)
+        return float(error), (local, world)
+
+    def _commit(self, node: int, channel: int, frames: slice, values: np.ndarray,
+                state: tuple[np.ndarray, np.ndarray]) -> None:
+        local, world = state
+        self.values[channel][frames, node] = values
+        self.local[frames, node] = local
+        self.world[frames, self.subtrees[node]] = world
+
+    def run(self, quantise: bool) -> list[_Track]:
+        """The refined tracks."""
+        everywhere = slice(None)
+        kept: list[_Track] = []
+        for track in sorted(self.tracks, key=lambda t: -len(t.frames)):
+            node, channel = track.node, track.channel
+            rotation = channel == ROTATION
+            if len(track.frames) > 1:
+                rest = np.broadcast_to(_rest_value(self.nodes, channel, node),
+                                       (self.frame_count, track.values.shape[1]))
+                error, state = self._try(node, channel, everywhere, rest)
+                if error <= self.bound_sq:
+                    self._commit(node, channel, everywhere, rest, state)
+                    continue
+                raw = self.raw[channel][:, node]
+                for held in _constant_candidates(node, channel, raw, quantise):
+                    values = np.broadcast_to(held.values[0], raw.shape)
+                    error, state = self._try(node, channel, everywhere, values)
+                    if error <= self.bound_sq:
+                        self._commit(node, channel, everywhere, values, state)
+                        track = held
+                        break
+            if quantise and not track.quantised and len(track.frames) > 1:
+                candidate = _quantised(track)
+                values = sample_track(candidate.frames, candidate.values,
+                                      np.arange(self.frame_count), rotation=rotation)
+                error, state = self._try(node, channel, everywhere, values)
+                if error <= self.bound_sq:
+                    self._commit(node, channel, everywhere, values, state)
+                    track = candidate
+            kept.append(track)
+        return sorted(self._remove_keys(kept), key=lambda t: (t.node, t.channel))
+
+    def _remove_keys(self, tracks: list[_Track]) -> list[_Track]:
+        alive = [np.ones(len(t.frames), dtype=bool) for t in tracks]
+        before = [np.arange(len(t.frames)) - 1 for t in tracks]
+        after = [np.arange(len(t.frames)) + 1 for t in tracks]
+
+        def removal(ti: int, m: int) -> tuple[float, slice, np.ndarray, tuple]:
+            t = tracks[ti]
+            a, b = int(t.frames[before[ti][m]]), int(t.frames[after[ti][m]])
+            inner = np.arange(a + 1, b)
+            values = interpolate(t.values[before[ti][m]], t.values[after[ti][m]],
+                                 (inner - a) / (b - a), rotation=t.channel == ROTATION)
+            frames = slice(a + 1, b)
+            error, state = self._try(t.node, t.channel, frames, values)
+            return error, frames, values, state
+
+        heap = []
+        for ti, t in enumerate(tracks):
+            for m in range(1, len(t.frames) - 1):
+                heap.append((removal(ti, m)[0], ti, m))
+        heapq.heapify(heap)
+        while heap:
+            stale, ti, m = heapq.heappop(heap)
+            if not alive[ti][m]:
+                continue
+            error, frames, values, state = removal(ti, m)
+            if error > self.bound_sq:
+                continue
+            if error > stale and heap and error > heap[0][0]:
+                heapq.heappush(heap, (error, ti, m))
+                continue
+            t = tracks[ti]
+            self._commit(t.node, t.channel, frames, values, state)
+            alive[ti][m] = False
+            a, b = before[ti][m], after[ti][m]
+            after[ti][a], before[ti][b] = b, a
+            for neighbour in (a, b):
+                if 0 < neighbour < len(t.frames) - 1:
+                    heapq.heappush(heap, (removal(ti, neighbour)[0], ti, neighbour))
+        out = []
+        for ti, t in enumerate(tracks):
+            keep = alive[ti]
+            out.append(_Track(t.node, t.channel, t.frames[keep], t.values[keep],
+                              None if t.codes is None else t.codes[keep], t.value_range))
+        return out
+
+
+def _quantised(track: _Track) -> _Track:
+    """The same keys with quantised values."""
+    if track.channel == ROTATION:
+        codes = quantise_rotations(track.values)
+        return _Track(track.node, track.channel, track.frames, dequantise_rotations(codes),
+                      codes, np.zeros(6, np.float32))
+    codes, value_range = quantise_vectors(track.values)
+    return _Track(track.node, track.channel, track.frames,
+                  dequantise_vectors(codes, value_range), codes, value_range)
 
 
 # ----------------------------------------------------------------------------- output
