@@ -120,17 +120,21 @@ class Transform(TreeNode):
             return np.eye(4, dtype=np.float32)
         return self._get("world")
 
-    def add_child(self, child: TreeNode, after: TreeNode | None = None) -> None:
-        """Parent ``child`` under this transform (see ``TreeNode.add_child``)."""
-        super().add_child(child, after)
+    def add_child(
+        self, child: TreeNode, after: TreeNode | None = None, *, first: bool = False
+    ) -> TreeNode:
+        """Parent ``child`` under this transform (see ``TreeNode.add_child``); returns it."""
+        super().add_child(child, after, first=first)
         self._hierarchy_changed()
         if isinstance(child, Transform):
             child._hierarchy_changed()
+        return child
 
-    def detach(self) -> None:
-        """Make this transform a root again."""
+    def detach(self) -> TreeNode:
+        """Make this transform a root again; returns it."""
         super().detach()
         self._hierarchy_changed()
+        return self
 
     def _hierarchy_changed(self) -> None:
         if self._store is not None:
@@ -216,12 +220,7 @@ class Transforms:
             self.table.remove(entity)
         transform._store = None
         transform.entity = None
-        children = []
-        child = transform.first_child
-        while child is not None:
-            children.append(child)
-            child = child.next_sibling
-        for child in children:
+        for child in list(transform.children()):
             child.detach()
         transform.detach()
         self.hierarchy_changed = True

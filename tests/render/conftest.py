@@ -1,0 +1,115 @@
+"""Render test fixtures: a headless EGL context, a private Xvfb display, golden-image checks."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+GOLDEN = Path(__file__).parent / "golden"
+REGENERATE = os.environ.get("SINEWY_REGEN_GOLDEN") == "1"
+# Golden tolerance: mean absolute difference per channel (0..255) and the fraction of pixels
+# whose largest channel difference exceeds PIXEL_THRESHOLD.
+MEAN_TOLERANCE = 1.0
+PIXEL_THRESHOLD = 16
+PIXEL_FRACTION_TOLERANCE = 0.005
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    if os.environ.get("SINEWY_LONG") == "1":
+        return
+    skip = pytest.mark.skip(reason="slow test: set SINEWY_LONG=1 to run it")
+    for item in items:
+        if "slow" in item.keywords and str(item.path).startswith(str(Path(__file__).parent)):
+            item.add_marker(skip)
+
+
+@pytest.fixture(scope="session")
+def gl():
+    """A standalone headless EGL OpenGL 4.3 moderngl context (skips where EGL is missing)."""
+    import moderngl
+
+    try:
+        ctx = moderngl.create_standalone_context(backend="egl", require=430)
+    except Exception as exc:
+        pytest.skip(f"no headless EGL OpenGL 4.3 context here: {exc}")
+    yield ctx
+    ctx.release()
+
+
+@pytest.fixture(scope="session")
+def xvfb() -> Iterator[str]:
+    """A private Xvfb server on a free display number; yields its DISPLAY (e.g. ":7").
+
+    Skips, saying why, where Xvfb is not installed or does not start.
+    """
+    binary = shutil.which("Xvfb")
+    if binary is None:
+        pytest.skip("Xvfb is not installed (scripts/ensure-system-deps installs it)")
+    read_end, write_end = os.pipe()
+    process = subprocess.Popen(
+        [binary, "-displayfd", str(write_end), "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
+        pass_fds=(write_end,),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+    os.close(write_end)
+    with os.fdopen(read_end) as pipe:
+        number = pipe.readline().strip()  # Xvfb writes the display it chose once it is ready
+    if not number:
+        process.kill()
+        _, err = process.communicate(timeout=10)
+        pytest.skip(f"Xvfb did not start: {err.decode(errors='replace').strip()[-300:]}")
+    try:
+        yield f":{number}"
+    finally:
+        process.terminate()
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+
+
+@pytest.fixture
+def display(xvfb: str, monkeypatch: pytest.MonkeyPatch) -> str:
+    """DISPLAY set to the private Xvfb for this test."""
+    monkeypatch.setenv("DISPLAY", xvfb)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    return xvfb
+
+
+def image_difference(actual: np.ndarray, expected: np.ndarray) -> tuple[float, float]:
+    """(mean absolute difference, fraction of pixels differing by more than PIXEL_THRESHOLD)."""
+    diff = np.abs(actual.astype(np.int16) - expected.astype(np.int16))
+    return float(diff.mean()), float((diff.max(axis=2) > PIXEL_THRESHOLD).mean())
+
+
+def assert_golden(frame: np.ndarray, name: str) -> None:
+    """Compare ``frame`` with tests/render/golden/<name>.png within the stated tolerance;
+    SINEWY_REGEN_GOLDEN=1 rewrites the PNG instead."""
+    from sinewy.render.capture import load_png, save_png
+
+    path = GOLDEN / f"{name}.png"
+    if REGENERATE:
+        save_png(frame, path)
+        return
+    assert path.exists(), f"{path} is missing: run with SINEWY_REGEN_GOLDEN=1 to create it"
+    expected = load_png(path)
+    assert frame.shape == expected.shape, f"{name}: frame {frame.shape}, golden {expected.shape}"
+    mean, fraction = image_difference(frame, expected)
+    assert mean <= MEAN_TOLERANCE and fraction <= PIXEL_FRACTION_TOLERANCE, (
+        f"{name}: mean abs diff {mean:.3f} (tolerance {MEAN_TOLERANCE}), "
+        f"{fraction:.4%} pixels off by > {PIXEL_THRESHOLD} (tolerance {PIXEL_FRACTION_TOLERANCE:%})"
+    )
+
+
+@pytest.fixture
+def golden():
+    """``golden(frame, name)``: compare with (or regenerate) tests/render/golden/<name>.png."""
+    return assert_golden

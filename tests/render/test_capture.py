@@ -1,0 +1,56 @@
+"""Capture: PNG and GIF writing (atomic), the recorder."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+from sinewy.render.capture import Recorder, load_png, save_gif, save_png
+
+
+def _frames(count: int) -> list[np.ndarray]:
+    frames = []
+    for i in range(count):
+        frame = np.zeros((8, 10, 3), np.uint8)
+        frame[:, i] = (255, 255, 255)
+        frames.append(frame)
+    return frames
+
+
+def test_png_round_trip(tmp_path: Path) -> None:
+    frame = np.random.default_rng(1).integers(0, 256, (5, 7, 3), dtype=np.uint8)
+    save_png(frame, tmp_path / "sub" / "f.png")
+    assert np.array_equal(load_png(tmp_path / "sub" / "f.png"), frame)
+    assert [p.name for p in (tmp_path / "sub").iterdir()] == ["f.png"]  # no temp file left
+
+
+def test_gif_has_every_frame(tmp_path: Path) -> None:
+    save_gif(_frames(4), tmp_path / "a.gif", fps=20)
+    with Image.open(tmp_path / "a.gif") as gif:
+        assert gif.n_frames == 4
+        assert gif.info["duration"] == 50
+        gif.seek(2)
+        assert np.asarray(gif.convert("RGB"))[0, 2].tolist() == [255, 255, 255]
+
+
+def test_failed_write_leaves_nothing(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="expected"):
+        save_png(np.zeros((4, 4), np.float32), tmp_path / "x.png")
+    with pytest.raises(ValueError, match="no frames"):
+        save_gif([], tmp_path / "x.gif")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_recorder_keeps_every_nth_and_saves(tmp_path: Path) -> None:
+    frames = iter(_frames(6))
+    recorder = Recorder(tmp_path / "r.gif", every=2)
+    for _ in range(6):
+        recorder.offer(lambda: next(frames))
+    assert len(recorder.frames) == 3
+    recorder.save()
+    with Image.open(tmp_path / "r.gif") as gif:
+        assert gif.n_frames == 3
+    with pytest.raises(ValueError, match=r"\.gif or \.png"):
+        Recorder(tmp_path / "r.mp4")
