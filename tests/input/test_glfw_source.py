@@ -126,3 +126,56 @@ def test_source_starts_with_the_current_cursor_and_rejects_a_missing_window(glfw
     source.close()
     with pytest.raises(ValueError, match=r"Window\.handle is None"):
         GlfwSource(None)
+
+
+def test_live_window_session_recorded_then_replayed_headless(glfw_window, need_xdotool, tmp_path):
+    """The plugin reads the Window resource's glfw handle; the recording replays exactly."""
+    from sinewy.core.app import App, Stage, Window
+    from sinewy.input.actions import Actions
+    from sinewy.input.plugin import InputPlugin
+
+    xid = str(glfw.get_x11_window(glfw_window))
+    xdotool("windowfocus", "--sync", xid)
+    path = tmp_path / "live.jsonl"
+    bindings = {"fire": ["space", "mouse_left"], "left": "a", "right": "d"}
+
+    def make(plugin: InputPlugin, **options) -> tuple[App, list]:
+        app = App([plugin], **options)
+        trace: list = []
+
+        def observe(app: App) -> None:
+            actions = app.resource(Actions)
+            state = app.resource(InputState)
+            trace.append((actions.pressed("fire"), actions.held("fire"), actions.released("fire"),
+                          actions.axis("left", "right"), app.time.step, state.snapshot()))
+
+        app.add_system(observe, Stage.RENDER)
+        return app, trace
+
+    app, live = make(InputPlugin(actions=bindings, record=path))
+    app.insert_resource(Window(handle=glfw_window, width=320, height=240))
+    script = [("mousemove", "--window", xid, "50", "60"), ("keydown", "d"), (), ("keyup", "d"),
+              ("click", "1"), ("keydown", "space"), ("keyup", "space"), ("keydown", "a"), ()]
+    for command in script:
+        if command:
+            xdotool(*command)
+        glfw.wait_events_timeout(0.3 if command else 0.02)
+        time.sleep(0.02)
+        app.update()
+    app.shutdown()
+    assert [row[:4] for row in live] == [
+        (False, False, False, 0.0),  # mouse moved
+        (False, False, False, 1.0),  # d down
+        (False, False, False, 1.0),
+        (False, False, False, 0.0),  # d up
+        (True, False, True, 0.0),  # click: pressed and released in one frame
+        (True, True, False, 0.0),  # space down
+        (False, False, True, 0.0),  # space up
+        (False, False, False, -1.0),  # a down
+        (False, False, False, -1.0),
+    ]
+    assert live[0][5][4] == (50.0, 60.0)
+
+    replay_app, replayed = make(InputPlugin(replay=path, actions=bindings), headless=True)
+    replay_app.run()
+    assert replayed == live
