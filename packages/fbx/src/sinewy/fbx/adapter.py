@@ -18,6 +18,7 @@ import numpy as np
 from sinewy.core.assets import Mesh, Nodes
 
 from . import space
+from .diagnose import diagnose
 from .errors import FbxError
 from .geometry import deduplicate, triangulate
 from .scene import RawClip, RawScene, RawSkin
@@ -77,7 +78,9 @@ def _load(path: str) -> Any:
         )
     except ufbx.UfbxError as error:
         message = str(error).strip() or type(error).__name__
-        raise FbxError(f"cannot read FBX ({message}; expected a complete FBX file)") from None
+        hint = diagnose(Path(path).read_bytes())
+        raise FbxError(f"not a readable FBX file: {hint or 'the reader rejected its content'} "
+                       f"(ufbx: {message})") from None
     _pin(scene)
     _items(scene.elements)
     return scene
@@ -455,8 +458,30 @@ def extract(path: str) -> RawScene:
         "mesh_stats": mesh_stats,
         "skin_clusters": len(clusters),
     }
-    return RawScene(nodes=nodes, meshes=meshes, skins=skins, clips=clips, metadata=metadata,
-                    warnings=warnings)
+    raw = RawScene(nodes=nodes, meshes=meshes, skins=skins, clips=clips, metadata=metadata,
+                   warnings=warnings)
+    _check_finite(raw)
+    return raw
+
+
+def _check_finite(raw: RawScene) -> None:
+    """Reject NaN or infinite values (corrupt input) naming where they are."""
+    fields: list[tuple[str, np.ndarray]] = [
+        (f"node rest pose {name}", getattr(raw.nodes, name))
+        for name in ("translation", "rotation", "scale")]
+    for mesh in raw.meshes:
+        fields += [(f"mesh {mesh.name!r} {name}", getattr(mesh, name))
+                   for name in ("positions", "normals", "uvs", "geometry_to_node")]
+    for skin in raw.skins:
+        fields += [(f"skin of mesh {skin.mesh} {name}", getattr(skin, name))
+                   for name in ("weights", "inverse_bind")]
+    for clip in raw.clips:
+        fields += [(f"stack {clip.name!r} {name}", getattr(clip, name))
+                   for name in ("translation", "rotation", "scale")]
+    for where, values in fields:
+        if not np.isfinite(values).all():
+            bad = np.argwhere(~np.isfinite(values))[0].tolist()
+            raise FbxError(f"{where}: non-finite value at {bad} (expected finite numbers)")
 
 
 def describe(path: str) -> dict[str, Any]:

@@ -25,6 +25,7 @@ from .adapter import read_scene
 from .errors import FbxError
 from .reduce import reduce_clip
 from .scene import RawClip, RawScene, RawSkin
+from .worker import IsolatedWorker
 
 #: Bumped whenever the conversion changes its output for the same input and options.
 PIPELINE_REVISION = 1
@@ -175,12 +176,14 @@ def convert_file(
     quantise: bool = True,
     detailed: bool = False,
     use_cache: bool = False,
+    worker: IsolatedWorker | None = None,
 ) -> dict[str, Any]:
     """Convert one FBX file to ``dst`` (.snw, written atomically); returns the report dict.
 
     ``detailed`` also measures each step's effect on its own (extra reduction passes) for
     ``--report``. With ``use_cache``, an up-to-date ``dst`` is kept (``report["cached"]``).
-    Raises ``FbxError`` (one line naming the file) on any failure.
+    The FBX is read in a fresh child process, or in ``worker`` (a persistent one, restarted
+    when it dies: for many small files). Raises ``FbxError`` (one line naming the file).
     """
     options = _options(max_error_mm, influences, quantise)
     src, dst = Path(src), Path(dst)
@@ -190,12 +193,12 @@ def convert_file(
     key = cache_key(sha, options)
     if use_cache and cached(dst, key):
         return {"source": str(src), "output": str(dst), "cached": True}
-    raw = read_scene(src)
+    raw = read_scene(src, worker=worker)
     skins = [top_influences(s, influences) for s in raw.skins]
     try:
         clips, clip_reports = _reduce_clips(raw.clips, raw, options, detailed)
-    except ValueError as error:
-        raise FbxError(f"{src}: {error}") from None
+    except (ValueError, ArithmeticError, IndexError) as error:
+        raise FbxError(f"{src}: animation reduction failed: {error}") from None
     metadata = {
         **{k: v for k, v in raw.metadata.items() if k != "mesh_stats"},
         "source": src.name,

@@ -118,6 +118,8 @@ def deduplicate(*attributes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     vertex each corner became.
     """
     count = len(attributes[0])
+    if count == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     columns = [np.ascontiguousarray(a).reshape(count, -1) for a in attributes]
     # -0.0 and 0.0 are the same value: add 0.0 to floats so their bytes agree.
     columns = [c + 0.0 if c.dtype.kind == "f" else c for c in columns]

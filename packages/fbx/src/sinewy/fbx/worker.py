@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import resource
 import signal
 import socket
 import subprocess
@@ -22,6 +23,9 @@ from multiprocessing.connection import Connection
 from typing import Any
 
 from .errors import FbxError
+
+#: Address-space limit of a reader child, in bytes.
+MEMORY_LIMIT = 8 << 30
 
 _BOOT = (
     "import sys; sys.path[:0] = sys.argv[2:]; "
@@ -41,7 +45,11 @@ def _describe_exit(code: int | None) -> str:
 
 
 def _child_main(fd: int) -> None:
-    """Entry point of the child interpreter: serve tasks on the inherited socket ``fd``."""
+    """Entry point of the child interpreter: serve tasks on the inherited socket ``fd``.
+
+    The child's address space is capped (``MEMORY_LIMIT``) so that a corrupt size field makes
+    the reader fail instead of exhausting the machine."""
+    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
     _serve(Connection(fd))
 
 
@@ -61,7 +69,8 @@ def _serve(conn: Connection) -> None:
             reply = ("error", str(error))
         except Exception as error:  # a reader failure of any kind becomes one line
             detail = str(error).strip().splitlines()
-            where = traceback.extract_tb(error.__traceback__)[-1]
+            frames = traceback.extract_tb(error.__traceback__)
+            where = next((f for f in reversed(frames) if "sinewy" in f.filename), frames[-1])
             reply = ("error", f"{type(error).__name__}: {detail[0] if detail else ''} "
                               f"(at {where.name}:{where.lineno})")
         conn.send(reply)
@@ -86,7 +95,8 @@ class IsolatedWorker:
         self._process = subprocess.Popen(
             [sys.executable, "-c", _BOOT, str(fd), *path],
             pass_fds=(fd,), stdin=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-            env={k: v for k, v in os.environ.items() if k != "PYTHONFAULTHANDLER"},
+            env={**{k: v for k, v in os.environ.items() if k != "PYTHONFAULTHANDLER"},
+                 "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
         )
         child.close()
         self._conn = Connection(parent.detach())
