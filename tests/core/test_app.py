@@ -1,0 +1,301 @@
+"""sinewy.core.app.App: stages, the fixed-timestep loop, resources, events, worlds, tables."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import esper
+import numpy as np
+import pytest
+from sinewy.core.app import (
+    App,
+    MissingResourceError,
+    Plugin,
+    Stage,
+    Time,
+    Window,
+    hookimpl,
+)
+from sinewy.core.clock import FixedClock, RealClock
+
+
+class ScriptedClock:
+    """Frame times from a list (then zeros)."""
+
+    def __init__(self, dts: list[float]) -> None:
+        self.dts = list(dts)
+        self.started = False
+
+    def start(self) -> None:
+        self.started = True
+
+    def tick(self) -> float:
+        return self.dts.pop(0) if self.dts else 0.0
+
+
+@dataclass
+class Position:
+    x: float = 0.0
+
+
+@dataclass
+class Ping:
+    n: int
+
+
+def recorder(log: list[str], label: str):
+    def system(app: App) -> None:
+        log.append(f"{label}{app.time.frame}")
+
+    return system
+
+
+class Hooks(Plugin):
+    def __init__(self, log: list[str]) -> None:
+        self.log = log
+
+    @hookimpl
+    def sinewy_build(self, app: App) -> None:
+        self.log.append("build")
+
+    @hookimpl
+    def sinewy_startup(self, app: App) -> None:
+        self.log.append("startup-hook")
+
+    @hookimpl
+    def sinewy_shutdown(self, app: App) -> None:
+        self.log.append("shutdown-hook")
+
+
+def test_stage_order_within_and_around_frames() -> None:
+    log: list[str] = []
+    app = App([Hooks(log)], headless=True)
+    for stage in reversed(Stage):  # insertion order must not matter across stages
+        app.add_system(recorder(log, stage.name[0] + stage.name[1]), stage)
+    app.add_system(recorder(log, "U2-"), Stage.UPDATE)
+    app.run(frames=2)
+    frame = ["IN{}", "UP{}", "U2-{}", "CO{}", "AN{}", "RE{}"]
+    assert log == [
+        "build", "startup-hook", "ST0",
+        *[s.format(0) for s in frame], *[s.format(1) for s in frame],
+        "SH2", "shutdown-hook",
+    ]
+
+
+def test_headless_runs_are_deterministic_one_step_per_frame() -> None:
+    def run_once() -> tuple[Time, float]:
+        app = App(headless=True, fixed_dt=1 / 50)
+        body = app.spawn(Position())
+
+        def move(app: App) -> None:
+            esper.component_for_entity(body, Position).x += 3.0 * app.time.fixed_dt
+
+        app.add_system(move)
+        app.run(frames=100)
+        with app.use_world():
+            return app.time, esper.component_for_entity(body, Position).x
+
+    (time_a, x_a), (time_b, x_b) = run_once(), run_once()
+    assert time_a == time_b and x_a == x_b
+    assert time_a.frame == 100 and time_a.step == 100 and time_a.frame_steps == 1
+    assert time_a.alpha == 0.0 and time_a.dt == 1 / 50
+    assert time_a.elapsed == pytest.approx(2.0)
+    assert time_a.fps == pytest.approx(50.0)
+    assert x_a == pytest.approx(6.0)
+
+
+def test_fixed_steps_accumulate_and_alpha_interpolates() -> None:
+    clock = ScriptedClock([0.125, 0.125, 0.5, 0.375, 0.0])
+    app = App(fixed_dt=0.25, clock=clock)
+    seen: list[tuple[int, float]] = []
+    app.add_system(lambda app: seen.append((app.time.frame_steps, app.time.alpha)), Stage.RENDER)
+    app.run(frames=5)
+    assert clock.started
+    assert seen == [(0, 0.5), (1, 0.0), (2, 0.0), (1, 0.5), (0, 0.5)]
+    assert app.time.step == 4 and app.time.elapsed == 1.125
+
+
+def test_max_steps_clamps_a_long_frame() -> None:
+    app = App(fixed_dt=0.1, max_steps=3, clock=ScriptedClock([10.05, 0.1]))
+    steps: list[int] = []
+    app.add_system(lambda app: steps.append(app.time.frame), Stage.UPDATE)
+    app.run(frames=2)
+    assert steps == [0, 0, 0, 1]  # 3 steps in the long frame (backlog dropped), then 1
+    assert 0.0 <= app.time.alpha < 1.0
+
+
+def test_windowed_apps_use_the_real_clock() -> None:
+    app = App()
+    app.run(frames=3)
+    assert isinstance(app.clock, RealClock)
+    assert app.time.frame == 3 and app.time.elapsed > 0
+    headless = App(headless=True, fixed_dt=0.5)
+    headless.run(frames=1)
+    assert isinstance(headless.clock, FixedClock) and headless.time.elapsed == 0.5
+
+
+def test_exit_stops_after_the_current_frame_and_shuts_down() -> None:
+    log: list[str] = []
+    app = App([Hooks(log)], headless=True)
+
+    def quit_at_4(app: App) -> None:
+        log.append(f"U{app.time.frame}")
+        if app.time.frame == 4:
+            app.exit()
+
+    app.add_system(quit_at_4)
+    app.add_system(recorder(log, "R"), Stage.RENDER)
+    app.run()
+    frames = [entry for i in range(5) for entry in (f"U{i}", f"R{i}")]
+    assert log == ["build", "startup-hook", *frames, "shutdown-hook"]
+    assert app.time.frame == 5
+
+
+def test_a_failing_system_still_shuts_down_cleanly() -> None:
+    log: list[str] = []
+    app = App([Hooks(log)], headless=True)
+
+    def boom(app: App) -> None:
+        if app.time.frame == 2:
+            raise RuntimeError("boom")
+
+    app.add_system(boom)
+    app.add_system(recorder(log, "SH"), Stage.SHUTDOWN)
+    with pytest.raises(RuntimeError, match="boom"):
+        app.run(frames=10)
+    assert log[-2:] == ["SH2", "shutdown-hook"]
+    with pytest.raises(RuntimeError, match="shut down"):
+        app.run(frames=1)
+
+
+def test_frames_zero_runs_startup_and_shutdown_only() -> None:
+    log: list[str] = []
+    app = App(headless=True)
+    for stage in Stage:
+        app.add_system(recorder(log, stage.name), stage)
+    app.run(frames=0)
+    assert log == ["STARTUP0", "SHUTDOWN0"]
+    with pytest.raises(ValueError, match="frames must be >= 0"):
+        App().run(frames=-1)
+
+
+def test_update_steps_one_frame_at_a_time() -> None:
+    app = App(headless=True)
+    app.add_system(lambda app: None)
+    app.update()
+    app.update()
+    assert app.time.frame == 2 and app.time.step == 2
+    app.shutdown()
+    app.shutdown()  # once only
+
+
+def test_resources_by_type() -> None:
+    app = App()
+    assert app.resource(Time) is app.time
+    window = Window(handle=None, width=640, height=480)
+    app.insert_resource(window)
+    assert app.resource(Window) is window and app.has_resource(Window)
+    app.insert_resource(Window(width=1))
+    assert app.resource(Window).width == 1
+    app.insert_resource(3, as_type=Position)
+    assert app.resource(Position) == 3
+    assert not app.has_resource(Ping)
+    with pytest.raises(MissingResourceError, match=r"App has no Ping resource .*Time"):
+        app.resource(Ping)
+
+
+def test_events_live_for_the_frame_they_are_sent_and_the_next() -> None:
+    app = App(headless=True)
+    received: dict[str, list[tuple[int, list[int]]]] = {"early": [], "late": []}
+
+    def sender(app: App) -> None:
+        if app.time.frame in (1, 2):
+            app.send(Ping(app.time.frame))
+            app.send(Position(9))  # another type: not read as Ping
+
+    def reader(label: str):
+        def system(app: App) -> None:
+            received[label].append((app.time.frame, [e.n for e in app.read(Ping)]))
+
+        return system
+
+    app.add_system(reader("early"), Stage.INPUT)  # runs before the sender each frame
+    app.add_system(sender, Stage.UPDATE)
+    app.add_system(reader("late"), Stage.RENDER)  # runs after it
+    app.run(frames=5)
+    # each system sees each event once: the late reader in the frame it was sent, the early one
+    # in the next frame; from frame 4 on nothing is left
+    assert received["late"] == [(0, []), (1, [1]), (2, [2]), (3, []), (4, [])]
+    assert received["early"] == [(0, []), (1, []), (2, [1]), (3, [2]), (4, [])]
+
+
+def test_events_outside_systems_read_everything_still_live() -> None:
+    app = App(headless=True)
+    app.send(Ping(0))  # before startup: readable in frame 0
+    app.update()
+    assert [e.n for e in app.read(Ping)] == [0]
+    app.send(Ping(1))
+    assert [e.n for e in app.read(Ping)] == [0, 1]
+    app.update()
+    assert [e.n for e in app.read(Ping)] == [1]
+    app.update()
+    assert app.read(Ping) == []
+
+
+def test_each_app_owns_its_esper_world() -> None:
+    a, b = App(headless=True), App(headless=True)
+    assert a.world != b.world
+    outside = esper.current_world
+    ea = a.spawn(Position(1))
+    eb = b.spawn(Position(2))
+    assert esper.current_world == outside
+    with a.use_world() as name:
+        assert name == a.world and esper.current_world == a.world
+        assert [p.x for _, p in esper.get_component(Position)] == [1]
+        with b.use_world():
+            assert [p.x for _, p in esper.get_component(Position)] == [2]
+        assert esper.current_world == a.world
+    assert esper.current_world == outside
+
+    worlds: list[str] = []
+    a.add_system(lambda app: worlds.append(esper.current_world))
+    a.run(frames=1)
+    assert worlds == [a.world] and ea == eb == 1
+
+
+def test_tables_are_named_and_despawn_removes_rows() -> None:
+    app = App(headless=True)
+    columns = {"position": ((3,), np.float32)}
+    bodies = app.table("bodies", columns, capacity=4)
+    assert app.table("bodies") is bodies and app.table("bodies", columns) is bodies
+    assert app.tables == {"bodies": bodies}
+    with pytest.raises(ValueError, match="exists with columns"):
+        app.table("bodies", {"position": ((2,), np.float32)})
+    with pytest.raises(KeyError, match="no table 'ghosts'"):
+        app.table("ghosts")
+    entities = [app.spawn(Position()) for _ in range(3)]
+    for e in entities:
+        bodies.add(e, position=(e, e, e))
+    app.despawn(entities[0])
+    assert entities[0] not in bodies and len(bodies) == 2
+    np.testing.assert_array_equal(bodies.position[:, 0], [entities[2], entities[1]])
+    with app.use_world():
+        assert not esper.entity_exists(entities[0])
+    assert bodies.position.base is not None  # a view into the arena, not a private array
+    assert app.arena.handle_of(bodies.position) >= 0
+
+
+def test_systems_and_plugins_are_checked() -> None:
+    app = App()
+    with pytest.raises(TypeError, match="stage must be a Stage"):
+        app.add_system(lambda app: None, "update")
+    with pytest.raises(TypeError, match="expected a function"):
+        app.add_system(42)
+    with pytest.raises(ValueError, match="fixed_dt must be > 0"):
+        App(fixed_dt=0)
+    with pytest.raises(ValueError, match="max_steps must be >= 1"):
+        App(max_steps=0)
+    assert app.systems(Stage.UPDATE) == []
+    app.build()
+    with pytest.raises(RuntimeError, match="before the App is built"):
+        app.add_plugin(Hooks([]))

@@ -1,0 +1,188 @@
+"""sinewy.core.columns.Table: dense rows over arena columns, swap-remove, growth, errors."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from sinewy.core.alloc import Arena
+from sinewy.core.columns import Table
+
+LONG = os.environ.get("SINEWY_LONG") == "1"
+COLUMNS = {"position": ((3,), np.float32), "mass": ((), np.float64), "flags": ((2,), np.uint8)}
+
+
+@pytest.fixture
+def arena() -> Arena:
+    return Arena(1 << 16, growable=True, debug=True)
+
+
+def test_add_gives_dense_rows_and_zero_defaults(arena: Arena) -> None:
+    table = Table(arena, COLUMNS, capacity=4, name="bodies")
+    assert table.add(10, position=(1, 2, 3), mass=2.5) == 0
+    assert table.add(11, flags=(1, 7)) == 1
+    assert len(table) == 2 and 10 in table and 12 not in table
+    assert table.position.shape == (2, 3) and table.position.dtype == np.float32
+    np.testing.assert_array_equal(table.position, [[1, 2, 3], [0, 0, 0]])
+    np.testing.assert_array_equal(table.mass, [2.5, 0.0])
+    np.testing.assert_array_equal(table.flags, [[0, 0], [1, 7]])
+    np.testing.assert_array_equal(table.entities, [10, 11])
+    assert table.row(11) == 1
+    np.testing.assert_array_equal(table.column("mass"), table.mass)
+
+
+def test_columns_are_views_that_systems_write_in_place(arena: Arena) -> None:
+    table = Table(arena, COLUMNS)
+    for entity in range(5):
+        table.add(entity, position=(entity, 0, 0))
+    table.position[:, 1] += 2.0
+    table.position += np.float32(1)
+    np.testing.assert_array_equal(table.position[:, 0], [1, 2, 3, 4, 5])
+    np.testing.assert_array_equal(table.position[:, 1], [3] * 5)
+
+
+def test_swap_remove_moves_last_row_into_the_hole(arena: Arena) -> None:
+    table = Table(arena, COLUMNS)
+    for entity in (5, 6, 7, 8):
+        table.add(entity, position=(entity, entity, entity), mass=entity)
+    table.remove(6)
+    assert len(table) == 3 and 6 not in table
+    np.testing.assert_array_equal(table.entities, [5, 8, 7])
+    assert table.row(8) == 1 and table.row(7) == 2
+    np.testing.assert_array_equal(table.position[1], [8, 8, 8])
+    np.testing.assert_array_equal(table.mass, [5, 8, 7])
+    table.remove(7)  # the last row: nothing moves
+    np.testing.assert_array_equal(table.entities, [5, 8])
+    table.remove(5)
+    table.remove(8)
+    assert len(table) == 0 and table.position.shape == (0, 3)
+
+
+def test_growth_reallocates_from_the_arena_and_keeps_data(arena: Arena) -> None:
+    before = arena.stats().bytes_in_use
+    table = Table(arena, COLUMNS, capacity=2)
+    small = arena.stats().bytes_in_use
+    for entity in range(100):
+        table.add(entity, position=(entity, -entity, 0.5), mass=entity * 2)
+    assert table.capacity == 128
+    assert arena.stats().bytes_in_use > small
+    np.testing.assert_array_equal(table.position[:, 0], np.arange(100))
+    np.testing.assert_array_equal(table.mass, np.arange(100) * 2)
+    assert arena.handle_of(table.position) is not None  # the columns live in the arena
+    table.free()
+    assert arena.stats().bytes_in_use == before
+    assert arena.leak_report() == []
+
+
+def test_add_many_matches_one_by_one(arena: Arena) -> None:
+    table = Table(arena, COLUMNS, capacity=3)
+    table.add(100, mass=1)
+    positions = np.arange(30, dtype=np.float32).reshape(10, 3)
+    rows = table.add_many(np.arange(10), position=positions, flags=(1, 2))
+    np.testing.assert_array_equal(rows, np.arange(1, 11))
+    np.testing.assert_array_equal(table.position[1:], positions)
+    np.testing.assert_array_equal(table.flags[1:], np.tile([1, 2], (10, 1)))
+    np.testing.assert_array_equal(table.mass, [1] + [0] * 10)
+    assert table.row(9) == 10 and len(table) == 11
+    with pytest.raises(ValueError, match="already present or repeated"):
+        table.add_many([3, 50])
+    with pytest.raises(ValueError, match="repeated"):
+        table.add_many([60, 60])
+    assert len(table) == 11
+
+
+def test_clear_keeps_storage(arena: Arena) -> None:
+    table = Table(arena, COLUMNS, capacity=8)
+    table.add_many(range(5))
+    table.clear()
+    assert len(table) == 0 and table.capacity == 8 and 3 not in table
+    assert table.add(3) == 0
+
+
+@pytest.mark.parametrize(
+    ("call", "error", "message"),
+    [
+        (lambda t: t.add(1), ValueError, "entity 1 already has a row in table 'bodies'"),
+        (lambda t: t.add(2, speed=1), KeyError, "no column 'speed'"),
+        (lambda t: t.add(2, position=(1, 2)), ValueError, r"column 'position': expected float32"),
+        (lambda t: t.add(2, mass="heavy"), ValueError, "column 'mass'"),
+        (lambda t: t.remove(99), KeyError, "entity 99 has no row in table 'bodies'"),
+        (lambda t: t.row(99), KeyError, "entity 99 has no row"),
+        (lambda t: t.velocity, AttributeError, "no column 'velocity'"),
+        (lambda t: t.column("velocity"), KeyError, "no column 'velocity'"),
+    ],
+)
+def test_bad_calls_name_the_table_and_leave_it_unchanged(
+    arena: Arena, call, error: type[Exception], message: str
+) -> None:
+    table = Table(arena, COLUMNS, name="bodies")
+    table.add(1, position=(1, 1, 1))
+    with pytest.raises(error, match=message):
+        call(table)
+    assert len(table) == 1 and table.row(1) == 0
+    np.testing.assert_array_equal(table.position, [[1, 1, 1]])
+
+
+@pytest.mark.parametrize(
+    ("columns", "message"),
+    [
+        ({}, "at least one column"),
+        ({"add": ((), np.float32)}, "column name 'add'"),
+        ({"_hidden": ((), np.float32)}, "column name '_hidden'"),
+        ({"name": ((), np.float32)}, "column name 'name'"),
+        ({"bad name": ((), np.float32)}, "column name 'bad name'"),
+        ({"x": ((0,), np.float32)}, "zero size"),
+        ({"x": np.float32}, r"expected \(row_shape, dtype\)"),
+        ({"x": ((3,), "not-a-dtype")}, r"expected \(row_shape, dtype\)"),
+    ],
+)
+def test_bad_columns_are_refused(arena: Arena, columns, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        Table(arena, columns)
+
+
+def test_capacity_must_be_positive(arena: Arena) -> None:
+    with pytest.raises(ValueError, match="capacity must be >= 1"):
+        Table(arena, COLUMNS, capacity=0)
+
+
+def test_growth_failing_in_a_full_fixed_arena_leaves_the_table_intact() -> None:
+    arena = Arena(4096, growable=False)
+    table = Table(arena, {"v": ((4,), np.float32)}, capacity=16)
+    table.add_many(range(16), v=np.ones((16, 4)))
+    in_use = arena.stats().bytes_in_use
+    with pytest.raises(MemoryError):
+        table.add_many(range(16, 200))
+    assert len(table) == 16 and table.capacity == 16
+    assert arena.stats().bytes_in_use == in_use
+    np.testing.assert_array_equal(table.v, np.ones((16, 4)))
+
+
+operations = st.lists(
+    st.tuples(st.sampled_from(["add", "remove"]), st.integers(0, 40), st.floats(-1e3, 1e3)),
+    max_size=200,
+)
+
+
+@settings(max_examples=500 if LONG else 40, deadline=None)
+@given(operations)
+def test_table_matches_a_dict_model(ops: list[tuple[str, int, float]]) -> None:
+    arena = Arena(1 << 14, growable=True)
+    table = Table(arena, {"value": ((2,), np.float64)}, capacity=1)
+    model: dict[int, float] = {}
+    for op, entity, value in ops:
+        if op == "add" and entity not in model:
+            table.add(entity, value=(value, -value))
+            model[entity] = value
+        elif op == "remove" and entity in model:
+            table.remove(entity)
+            del model[entity]
+    assert len(table) == len(model)
+    assert sorted(table.entities.tolist()) == sorted(model)
+    for entity, value in model.items():
+        row = table.row(entity)
+        assert table.entities[row] == entity
+        assert tuple(table.value[row]) == (value, -value)

@@ -1,0 +1,250 @@
+"""Plugins: real entry-point discovery (the installed third-party example), requirement order,
+missing and failing plugins, plugin sets, and the hookspecs."""
+
+from __future__ import annotations
+
+import importlib.metadata
+import inspect
+from pathlib import Path
+
+import pluggy
+import pytest
+from sinewy.core import hookspecs
+from sinewy.core import plugin as plugin_module
+from sinewy.core.app import App, MissingPluginError, Plugin, PluginLoadError, Stage, hookimpl
+from sinewy.core.plugin import (
+    CorePlugin,
+    DefaultPlugins,
+    HeadlessPlugins,
+    MinimalPlugins,
+    PluginCycleError,
+    PluginError,
+    Requirement,
+    discover,
+    order_plugins,
+)
+
+
+def only_entry_points(monkeypatch: pytest.MonkeyPatch, *names: str) -> None:
+    """Restrict discovery to some of the really installed entry points of sinewy.plugins."""
+    real = importlib.metadata.entry_points(group=plugin_module.GROUP)
+    kept = importlib.metadata.EntryPoints(ep for ep in real if ep.name in names)
+    monkeypatch.setattr(plugin_module, "entry_points", lambda group: kept)
+
+
+def write_distribution(root: Path, name: str, version: str, entry: str, module: str) -> None:
+    """A real installed distribution (a .dist-info folder) with a sinewy.plugins entry point."""
+    info = root / f"{name.replace('-', '_')}-{version}.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: {version}\n")
+    (info / "entry_points.txt").write_text(f"[sinewy.plugins]\n{entry}\n")
+    module_name = entry.split("=")[1].strip().split(":")[0]
+    (root / f"{module_name}.py").write_text(module)
+
+
+# third-party discovery, for real -----------------------------------------------------------
+
+
+def test_the_installed_third_party_plugin_is_discovered_and_its_hooks_run() -> None:
+    infos = {info.name: info for info in discover()}
+    info = infos["thirdparty-example"]
+    assert info.error is None, info.error
+    assert (info.distribution, info.version) == ("sinewy-thirdparty-example", "1.2.3")
+    plugin = info.plugin
+    assert type(plugin).__module__ == "sinewy_thirdparty_example"
+    assert (plugin.name, plugin.version, plugin.distribution) == (
+        "thirdparty-example", "1.2.3", "sinewy-thirdparty-example"
+    )
+    assert infos["core"].plugin is not None and isinstance(infos["core"].plugin, CorePlugin)
+
+    from sinewy_thirdparty_example import FrameCounter
+
+    app = App([plugin], headless=True)
+    app.run(frames=7)
+    counter = app.resource(FrameCounter)
+    assert counter.frames == 7
+    assert counter.hooks == ["build", "startup", "shutdown"]
+
+
+def test_discover_true_loads_every_installed_plugin(monkeypatch: pytest.MonkeyPatch) -> None:
+    only_entry_points(monkeypatch, "core", "thirdparty-example")
+    app = App(discover=True, headless=True)
+    assert [p.name for p in app.plugins] == ["core", "thirdparty-example"]
+    app.run(frames=3)
+    assert [p.name for p in app.plugins] == ["core", "thirdparty-example"]
+    from sinewy_thirdparty_example import FrameCounter
+
+    assert app.resource(FrameCounter).frames == 3
+
+
+def test_plugin_sets(monkeypatch: pytest.MonkeyPatch) -> None:
+    only_entry_points(monkeypatch, "core", "thirdparty-example")
+    assert [p.name for p in DefaultPlugins().plugins()] == ["core", "thirdparty-example"]
+    assert [p.name for p in MinimalPlugins().plugins()] == ["core"]
+
+    from sinewy_thirdparty_example import ExamplePlugin
+
+    monkeypatch.setattr(ExamplePlugin, "needs_window", True)
+    assert [p.name for p in HeadlessPlugins().plugins()] == ["core"]
+    app = App([DefaultPlugins(), CorePlugin])  # the core plugin is not added twice
+    assert [p.name for p in app.plugins] == ["core", "thirdparty-example"]
+
+
+# failures while loading --------------------------------------------------------------------
+
+
+def test_an_entry_point_that_fails_to_import_names_its_distribution(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    write_distribution(
+        tmp_path, "acme-broken", "0.4", "broken = acme_broken_mod:Plugin",
+        "import acme_missing_dependency\n",
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    info = next(i for i in discover() if i.name == "broken")
+    assert info.plugin is None and (info.distribution, info.version) == ("acme-broken", "0.4")
+    assert isinstance(info.error, PluginLoadError)
+    assert info.error.distribution == "acme-broken"
+    assert "plugin 'broken' from acme-broken failed to load" in str(info.error)
+    assert "No module named 'acme_missing_dependency'" in str(info.error)
+    only = importlib.metadata.EntryPoints(
+        ep for ep in importlib.metadata.entry_points(group=plugin_module.GROUP)
+        if ep.name in ("core", "broken")
+    )
+    monkeypatch.setattr(plugin_module, "entry_points", lambda group: only)
+    with pytest.raises(PluginLoadError, match="from acme-broken failed to load"):
+        App(discover=True)
+
+
+def test_an_entry_point_that_is_not_a_plugin_is_refused(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    write_distribution(
+        tmp_path, "acme-odd", "1.0", "odd = acme_odd_mod:Thing", "class Thing:\n    pass\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    info = next(i for i in discover() if i.name == "odd")
+    assert "gives Thing, expected a sinewy.core.app.Plugin subclass" in str(info.error)
+
+
+class Exploding(Plugin):
+    distribution = "acme-exploding"
+
+    @hookimpl
+    def sinewy_build(self, app: App) -> None:
+        raise ZeroDivisionError("division by zero in the build")
+
+
+def test_an_exception_in_build_is_a_load_error_naming_the_distribution() -> None:
+    app = App([Exploding()])
+    with pytest.raises(PluginLoadError) as caught:
+        app.build()
+    assert str(caught.value) == (
+        "plugin 'exploding' from acme-exploding failed in sinewy_build: "
+        "ZeroDivisionError: division by zero in the build"
+    )
+    assert caught.value.distribution == "acme-exploding"
+    assert isinstance(caught.value.__cause__, ZeroDivisionError)
+
+
+# requirements ----------------------------------------------------------------------------
+
+
+def make(name: str, requires: tuple = (), log: list[str] | None = None) -> Plugin:
+    def build(self: Plugin, app: App) -> None:
+        log.append(f"build {name}")
+        app.add_system(lambda app: log.append(f"system {name}"), Stage.STARTUP)
+
+    def startup(self: Plugin, app: App) -> None:
+        log.append(f"startup {name}")
+
+    def shutdown(self: Plugin, app: App) -> None:
+        log.append(f"shutdown {name}")
+
+    members: dict = {"name": name, "requires": requires}
+    if log is not None:
+        members |= {
+            "sinewy_build": hookimpl(build),
+            "sinewy_startup": hookimpl(startup),
+            "sinewy_shutdown": hookimpl(shutdown),
+        }
+    return type(f"{name.title()}Plugin", (Plugin,), members)()
+
+
+def test_plugins_run_in_requirement_order() -> None:
+    log: list[str] = []
+    game = make("game", ("physics", "render"), log)
+    physics = make("physics", (("render", "sinewy-render"), "core"), log)
+    render = make("render", ("core",), log)
+    app = App([game, physics, render], headless=True)
+    app.run(frames=1)
+    assert [p.name for p in app.plugins] == ["core", "render", "physics", "game"]
+    assert log == [
+        "build render", "build physics", "build game",
+        "startup render", "startup physics", "startup game",
+        "system render", "system physics", "system game",
+        "shutdown game", "shutdown physics", "shutdown render",
+    ]
+
+
+def test_a_cycle_is_spelled_out() -> None:
+    a, b, c = make("a", ("b",)), make("b", ("c",)), make("c", ("a",))
+    with pytest.raises(PluginCycleError, match="cycle: a -> b -> c -> a"):
+        order_plugins([a, b, c])
+    with pytest.raises(PluginCycleError, match="cycle: selfish -> selfish"):
+        App([make("selfish", ("selfish",))]).build()
+
+
+def test_a_missing_requirement_names_the_pip_package() -> None:
+    app = App([make("game", ("core", ("physics", "acme-physics")))])
+    with pytest.raises(MissingPluginError) as caught:
+        app.build()
+    assert str(caught.value) == (
+        "plugin 'game' requires plugin 'physics', which is not installed: "
+        "pip install acme-physics"
+    )
+    assert caught.value.requirement == Requirement("physics", "acme-physics")
+    with pytest.raises(MissingPluginError, match=r"pip install sinewy-nowhere$"):
+        App([make("game", ("nowhere",))]).build()
+
+
+def test_a_requirement_installed_but_not_added_says_so() -> None:
+    with pytest.raises(MissingPluginError) as caught:
+        App([make("game", ("thirdparty-example",))]).build()
+    assert "is installed (sinewy-thirdparty-example 1.2.3) but not added to the App" in str(
+        caught.value
+    )
+
+
+def test_names_and_requirements() -> None:
+    class FancyThingPlugin(Plugin):
+        requires = ("render", ("physics", "acme-physics"))
+
+    plugin = FancyThingPlugin()
+    assert plugin.name == "fancything"
+    assert plugin.requirements == [
+        Requirement("render", "sinewy-render"), Requirement("physics", "acme-physics")
+    ]
+    assert CorePlugin.name == "core" and CorePlugin.distribution == "sinewy-core"
+    with pytest.raises(PluginError, match="two plugins are named 'core'"):
+        App([make("core")])
+
+
+# the hookspecs ---------------------------------------------------------------------------
+
+
+def test_every_hook_is_prefixed_and_documents_when_and_firstresult() -> None:
+    manager = pluggy.PluginManager(hookspecs.PROJECT)
+    manager.add_hookspecs(hookspecs)
+    names = [n for n, _ in inspect.getmembers(hookspecs, inspect.isfunction) if n.startswith("s")]
+    assert set(names) >= {
+        "sinewy_build", "sinewy_startup", "sinewy_shutdown", "sinewy_cli_commands",
+        "sinewy_run_options", "sinewy_configure", "sinewy_load_game",
+    }
+    for name in names:
+        caller = getattr(manager.hook, name)
+        doc = " ".join(inspect.getdoc(getattr(hookspecs, name)).split())
+        assert name.startswith("sinewy_") and doc.startswith("Called ")
+        firstresult = caller.spec.opts["firstresult"]
+        assert ("*firstresult*" in doc) == firstresult
+        assert firstresult or "Every implementation runs." in doc
