@@ -5,13 +5,16 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-GOLDEN = Path(__file__).parent / "golden"
+HERE = Path(__file__).parent
+sys.path.insert(0, str(HERE))  # render_scenes: the known scenes shared by several test modules
+GOLDEN = HERE / "golden"
 REGENERATE = os.environ.get("SINEWY_REGEN_GOLDEN") == "1"
 # Golden tolerance: mean absolute difference per channel (0..255) and the fraction of pixels
 # whose largest channel difference exceeds PIXEL_THRESHOLD.
@@ -25,7 +28,7 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         return
     skip = pytest.mark.skip(reason="slow test: set SINEWY_LONG=1 to run it")
     for item in items:
-        if "slow" in item.keywords and str(item.path).startswith(str(Path(__file__).parent)):
+        if "slow" in item.keywords and str(item.path).startswith(str(HERE)):
             item.add_marker(skip)
 
 

@@ -15,7 +15,10 @@ def _atomic_save(path: Path, save) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(handle)
+    mask = os.umask(0)
+    os.umask(mask)
     try:
+        os.chmod(temporary, 0o666 & ~mask)  # mkstemp makes 0600; give the usual permissions
         save(temporary)
         os.replace(temporary, path)
     except BaseException:

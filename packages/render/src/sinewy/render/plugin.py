@@ -80,9 +80,11 @@ class RenderPlugin(Plugin):
 
     @hookimpl
     def sinewy_configure(self, app: App, options: argparse.Namespace) -> None:
+        settings = app.resource(RenderSettings) if app.has_resource(RenderSettings) else None
         size = getattr(options, "size", None)
         if size is not None:
-            self.settings.width, self.settings.height = size
+            for target in {id(s): s for s in (self.settings, settings) if s}.values():
+                target.width, target.height = size
         record = getattr(options, "record", None)
         if record:
             app.insert_resource(Recorder(record, fps=round(1 / app.time.fixed_dt)))

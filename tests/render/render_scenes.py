@@ -1,0 +1,88 @@
+"""Known scenes for the golden-image, window and CLI tests (each is a game ``setup(app)``)."""
+
+from __future__ import annotations
+
+import numpy as np
+from sinewy.core.app import App, Stage
+from sinewy.core.math import quat_from_axis_angle
+from sinewy.render import (
+    Camera2D,
+    Camera3D,
+    GameObject,
+    Material,
+    Model,
+    Sprite,
+    SpriteSheet,
+    Texture,
+    spawn_camera,
+)
+
+SIZE = (320, 240)
+Y_AXIS = np.array([0.0, 1.0, 0.0], np.float32)
+
+
+def sheet_pixels(cell: int = 8) -> np.ndarray:
+    """A 4x2 sprite sheet: each cell a distinct colour disc on a transparent background."""
+    colors = [(255, 64, 64), (64, 255, 64), (64, 64, 255), (255, 255, 64),
+              (255, 64, 255), (64, 255, 255), (255, 160, 32), (255, 255, 255)]
+    pixels = np.zeros((2 * cell, 4 * cell, 4), np.uint8)
+    yy, xx = np.mgrid[0:cell, 0:cell] + 0.5
+    disc = (yy - cell / 2) ** 2 + (xx - cell / 2) ** 2 <= (cell / 2) ** 2
+    for index, color in enumerate(colors):
+        row, col = divmod(index, 4)
+        block = pixels[row * cell:(row + 1) * cell, col * cell:(col + 1) * cell]
+        block[disc] = (*color, 255)
+    return pixels
+
+
+def scene_3d_hud(app: App) -> GameObject:
+    """A lit cube with two child spheres above a ground plane (perspective), and a HUD of
+    sprites (an orthographic camera, one unit per pixel) drawn on top."""
+    spawn_camera(app, Camera3D(clear_color=(0.08, 0.1, 0.16, 1.0)),
+                 position=(3.0, 2.5, 5.0), target=(0.0, 0.3, 0.0))
+    GameObject(app, Model.plane(8.0), Material(color=(0.5, 0.5, 0.45)), position=(0, -0.75, 0))
+    cube = GameObject(app, Model.cube(), Material(color=(0.9, 0.3, 0.2)),
+                      rotation=quat_from_axis_angle(Y_AXIS, np.float32(0.5)))
+    for x, color in ((1.4, (0.2, 0.8, 0.3)), (-1.4, (0.3, 0.4, 0.95))):
+        GameObject(app, Model.sphere(), Material(color=color), position=(x, 0.2, 0),
+                   scale=0.8, parent=cube)
+    app.spawn(Camera2D(clear_color=None, order=1))
+    sheet = SpriteSheet(Texture(sheet_pixels(), filter="nearest"), 4, 2)
+    for i in range(8):
+        app.spawn(Sprite(sheet, position=(20 + 24 * i, 220), scale=20, frame=i))
+    bar = SpriteSheet(Texture.solid())
+    app.spawn(Sprite(bar, position=(260, 20), scale=(100, 12), color=(1, 1, 1, 0.5)))
+    return cube
+
+
+def scene_sprites(app: App) -> None:
+    """Many sprites of two sheets under a centred orthographic camera (10 units tall): rotation,
+    scale, tint, frames, and alpha blending where they overlap."""
+    app.spawn(Camera2D(height=10.0, clear_color=(0.15, 0.15, 0.15, 1.0)))
+    sheet = SpriteSheet(Texture(sheet_pixels(16), filter="nearest"), 4, 2)
+    solid = SpriteSheet(Texture.solid())
+    for i in range(24):
+        angle = i / 24 * 2 * np.pi
+        app.spawn(Sprite(sheet, position=(3.5 * np.cos(angle), 3.5 * np.sin(angle)),
+                         rotation=angle, scale=0.6 + 0.04 * i, frame=i))
+    app.spawn(Sprite(solid, position=(-1, 0), scale=(3, 3), color=(1, 0, 0, 1)))
+    app.spawn(Sprite(solid, position=(1, 0), scale=(3, 3), color=(0, 0, 1, 0.5)))
+
+
+def scene_split_screen(app: App) -> None:
+    """Two perspective cameras side by side (viewports), each with its own clear colour."""
+    spawn_camera(app, Camera3D(viewport=(0, 0, 0.5, 1), clear_color=(0.3, 0.1, 0.1, 1)),
+                 position=(0, 0, 4), target=(0, 0, 0))
+    spawn_camera(app, Camera3D(viewport=(0.5, 0, 0.5, 1), clear_color=(0.1, 0.1, 0.3, 1)),
+                 position=(4, 3, 0.01), target=(0, 0, 0))
+    GameObject(app, Model.cube(1.5), Material(color=(0.9, 0.9, 0.2)))
+
+
+def spinning(app: App) -> None:
+    """scene_3d_hud with the cube turning a little every fixed step (for recordings)."""
+    cube = scene_3d_hud(app)
+
+    def spin(app: App) -> None:
+        cube.transform.rotation = quat_from_axis_angle(Y_AXIS, np.float32(0.5 + 0.2 * app.time.step))
+
+    app.add_system(spin, Stage.UPDATE)
