@@ -1,10 +1,13 @@
 """The input plugin: reads this frame's events from one source into the ``InputState`` and
 ``Actions`` resources in ``Stage.INPUT``.
 
-The source is, in this order: the one given to the plugin; a script (``--input-script``); a
-replay (``--replay-input``, which also runs the recorded frame times and stops the App after the
-recorded frames); else the live glfw window of the ``Window`` resource, when it has a handle.
-``--record-input FILE`` records whatever the source delivers, written atomically at shutdown.
+The source, chosen at the first frame: the one given to the plugin; a script
+(``--input-script``); a replay (``--replay-input``, which also runs the recorded frame times and
+stops the App after the recorded frames); else the live glfw window of the ``Window`` resource,
+when it has a handle. ``--record-input FILE`` records whatever the source delivers, written
+atomically at shutdown. Bindings from ``--input-actions`` are applied at the first frame too, so
+they override a game's defaults bound in STARTUP. Files are read and checked at build and at
+configure, so that bad input fails before the first frame.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ from pathlib import Path
 
 from sinewy.core.app import App, Plugin, Stage, Window, hookimpl
 from sinewy.input import __version__
-from sinewy.input.actions import Actions
+from sinewy.input.actions import Actions, load_action_map, parse_action_map
 from sinewy.input.recording import InputLog, read_input_file
 from sinewy.input.replay import ReplayClock
 from sinewy.input.sources import GlfwSource, InputSource, RecordingSource, ScriptedSource
@@ -59,8 +62,9 @@ class InputPlugin(Plugin):
         self.replay = replay
         self.record = record
         self.exit_after_replay = exit_after_replay
+        self._loaded: dict[str, object] = {}
         self._active: InputSource | None = None
-        self._resolved = False
+        self._first_frame = True
         self._replay_frames: int | None = None
 
     # hooks
@@ -95,31 +99,16 @@ class InputPlugin(Plugin):
             value = getattr(options, option, None)
             if value is not None:
                 setattr(self, attr, value)
+        self._prepare(app)
 
     @hookimpl
     def sinewy_build(self, app: App) -> None:
-        chosen = [n for n in ("source", "script", "replay") if getattr(self, n) is not None]
-        if len(chosen) > 1:
-            raise InputConfigError(f"input: give one of source, script, replay; got {chosen}")
-        if self.record is not None and not Path(self.record).parent.is_dir():
-            raise InputConfigError(
-                f"{self.record}: cannot record input there: folder "
-                f"{Path(self.record).parent} does not exist"
-            )
         state = InputState()
-        actions = Actions(state)
-        if isinstance(self.actions, Mapping):
-            actions.update(self.actions)
-        elif self.actions is not None:
-            actions.load(self.actions)
-        if self.script is not None:
-            self.source = ScriptedSource.from_file(self.script)
-        elif self.replay is not None:
-            self.source = self._replay_source(app, read_input_file(self.replay))
         app.insert_resource(state)
-        app.insert_resource(actions)
+        app.insert_resource(Actions(state))
         app.add_system(self._read_input, Stage.INPUT)
         app.add_system(self._close_source, Stage.SHUTDOWN)
+        self._prepare(app)
 
     @hookimpl
     def sinewy_shutdown(self, app: App) -> None:
@@ -132,9 +121,12 @@ class InputPlugin(Plugin):
     # systems
 
     def _read_input(self, app: App) -> None:
-        if not self._resolved:
+        if self._first_frame:
+            self._first_frame = False
+            bindings = self._loaded.get("actions")
+            if isinstance(bindings, Mapping):
+                app.resource(Actions).update(bindings)
             self._active = self._choose_source(app)
-            self._resolved = True
         state = app.resource(InputState)
         state.begin_frame()
         if self._active is not None:
@@ -148,22 +140,42 @@ class InputPlugin(Plugin):
         if active is not None:
             active.close()
 
-    # sources
+    # options
 
-    def _replay_source(self, app: App, log: InputLog) -> ScriptedSource:
-        if log.fixed_dt is not None and log.fixed_dt != app.time.fixed_dt:
+    def _prepare(self, app: App) -> None:
+        """Check the options and read the files they name (at build and at configure, whichever
+        comes last sees the final options), so that bad input fails before the first frame."""
+        chosen = [n for n in ("source", "script", "replay") if getattr(self, n) is not None]
+        if len(chosen) > 1:
+            raise InputConfigError(f"input: give one of source, script, replay; got {chosen}")
+        if self.record is not None and not Path(self.record).parent.is_dir():
             raise InputConfigError(
-                f"{self.replay}: recorded with fixed_dt {log.fixed_dt!r} s but the App runs with "
-                f"{app.time.fixed_dt!r} s; run it with --fixed-dt {log.fixed_dt!r}"
+                f"{self.record}: cannot record input there: folder "
+                f"{Path(self.record).parent} does not exist"
             )
-        if log.frame_dts:
-            app.clock = ReplayClock(log.frame_dts, app.time.fixed_dt)
-        if self.exit_after_replay:
-            self._replay_frames = log.frames
-        return ScriptedSource(log.events, frames=log.frames)
+        if isinstance(self.actions, Mapping):
+            self._loaded["actions"] = parse_action_map(self.actions, "InputPlugin(actions=...)")
+        elif self.actions is not None:
+            self._loaded["actions"] = load_action_map(self.actions)
+        if self.script is not None:
+            self._loaded["script"] = read_input_file(self.script)
+        if self.replay is not None:
+            log = read_input_file(self.replay)
+            if log.fixed_dt is not None and log.fixed_dt != app.time.fixed_dt:
+                raise InputConfigError(
+                    f"{self.replay}: recorded with fixed_dt {log.fixed_dt!r} s but the App runs "
+                    f"with {app.time.fixed_dt!r} s; run it with --fixed-dt {log.fixed_dt!r}"
+                )
+            if log.frame_dts:
+                app.clock = ReplayClock(log.frame_dts, app.time.fixed_dt)
+            self._replay_frames = log.frames if self.exit_after_replay else None
+            self._loaded["replay"] = log
 
     def _choose_source(self, app: App) -> InputSource | None:
         source = self.source
+        log = self._loaded.get("script") or self._loaded.get("replay")
+        if source is None and isinstance(log, InputLog):
+            source = ScriptedSource(log.events, frames=log.frames)
         if source is None and app.has_resource(Window):
             handle = app.resource(Window).handle
             if handle is not None:
