@@ -145,14 +145,21 @@ def trs_compose(
     result = k.output(out, (*shape, 4, 4))
     flat = result.reshape(-1, 16)
     tr, rr, sr = k.rows(t, shape, 3), k.rows(r, shape, 4), k.rows(s, shape, 3)
-    pick_a, pick_b, combine = _MAT4
+    single_s = sr @ _SCALE_COLUMNS if sr.shape[0] == 1 else None
+    single_t = tr @ _PLACE_T if tr.shape[0] == 1 else None
     scratch = np.empty((min(flat.shape[0], k.CHUNK), 16), k.F32)
     for lo, hi in k.chunks(flat.shape[0]):
-        m = hi - lo
-        dest, work = flat[lo:hi], scratch[:m]
-        k.bilinear(k.part(rr, lo, hi), k.part(rr, lo, hi), pick_a, pick_b, combine, dest)
-        np.multiply(dest, np.matmul(k.part(sr, lo, hi), _SCALE_COLUMNS, out=work), out=dest)
-        np.add(dest, np.matmul(k.part(tr, lo, hi), _PLACE_T, out=work), out=dest)
+        dest, work = flat[lo:hi], scratch[: hi - lo]
+        rotation = k.part(rr, lo, hi)
+        k.bilinear(rotation, rotation, *_MAT4, dest)
+        if single_s is None:
+            np.multiply(dest, np.matmul(sr[lo:hi], _SCALE_COLUMNS, out=work), out=dest)
+        else:
+            np.multiply(dest, single_s, out=dest)
+        if single_t is None:
+            np.add(dest, np.matmul(tr[lo:hi], _PLACE_T, out=work), out=dest)
+        else:
+            np.add(dest, single_t, out=dest)
         dest[:, 15] = 1
     return result
 

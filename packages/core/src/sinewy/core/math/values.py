@@ -16,8 +16,8 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 
-import glm
 import numpy as np
+from pyglm import glm
 
 Vec3 = glm.vec3
 
