@@ -1,0 +1,206 @@
+"""The ``sinewy`` command: plugins, run (modules, folders, GamePlugin, options), plugin commands,
+and one-line errors."""
+
+from __future__ import annotations
+
+import importlib.metadata
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from sinewy.core import plugin as plugin_module
+from sinewy.core.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+HELLO = ROOT / "examples" / "hello_ecs.py"
+
+
+def only_entry_points(monkeypatch: pytest.MonkeyPatch, *names: str) -> None:
+    real = importlib.metadata.entry_points(group=plugin_module.GROUP)
+    kept = importlib.metadata.EntryPoints(ep for ep in real if ep.name in names)
+    monkeypatch.setattr(plugin_module, "entry_points", lambda group: kept)
+
+
+def sinewy(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def one_line_error(err: str) -> str:
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("sinewy: error: ")
+    return lines[0]
+
+
+def write(path: Path, text: str) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+    return path
+
+
+# sinewy plugins ------------------------------------------------------------------------
+
+
+def test_plugins_lists_version_distribution_requirements_status(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    only_entry_points(monkeypatch, "core", "thirdparty-example")
+    code, out, _ = sinewy(capsys, "plugins")
+    lines = out.splitlines()
+    assert lines[0].split() == ["NAME", "VERSION", "DISTRIBUTION", "REQUIRES", "STATUS"]
+    assert lines[1].split() == ["core", "0.1.0", "sinewy-core", "-", "ok"]
+    assert lines[2].split() == [
+        "thirdparty-example", "1.2.3", "sinewy-thirdparty-example", "core", "ok"
+    ]
+    assert code == 0
+
+
+def test_plugins_shows_failures_and_missing_requirements(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    for name, module in [
+        ("acme-broken", "import acme_not_there\n"),
+        ("acme-needy", "from sinewy.core.app import Plugin\n"
+                       "class P(Plugin):\n    requires = (('physics', 'acme-physics'),)\n"),
+    ]:
+        mod = name.replace("-", "_") + "_mod"
+        info = tmp_path / f"{name.replace('-', '_')}-0.1.dist-info"
+        write(info / "METADATA", f"Metadata-Version: 2.1\nName: {name}\nVersion: 0.1\n")
+        write(info / "entry_points.txt", f"[sinewy.plugins]\n{name[5:]} = {mod}:P\n")
+        write(tmp_path / f"{mod}.py", module)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    code, out, _ = sinewy(capsys, "plugins")
+    rows = {line.split()[0]: line for line in out.splitlines()[1:]}
+    assert "acme-broken" in rows["broken"]
+    assert rows["broken"].endswith(
+        "failed to load: ModuleNotFoundError: No module named 'acme_not_there'"
+    )
+    assert rows["needy"].endswith("missing requirement: physics (pip install acme-physics)")
+    assert rows["core"].endswith("  ok")
+    assert code == 1
+
+
+# sinewy run ----------------------------------------------------------------------------
+
+
+def test_run_the_hello_example_headless(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = sinewy(
+        capsys, "run", str(HELLO), "--headless", "--frames", "120", "--plugins", "core"
+    )
+    assert code == 0, err
+    assert "hello_ecs: 1000 entities in a table, 5 systems" in out
+    assert "hello_ecs: 120 frames, 120 fixed steps, 2.000 s simulated" in out
+    assert "frame  120:" in out
+    again = sinewy(capsys, "run", str(HELLO), "--headless", "--frames", "120", "--plugins", "core")
+    assert again == (code, out, err)  # headless runs are deterministic
+
+
+def test_run_a_game_folder_with_a_game_plugin_and_relative_imports(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    game = tmp_path / "my game"
+    write(game / "speed.py", "SPEED = 2.5\n")
+    write(game / "game.py", '''
+from sinewy.core.app import Plugin, Stage, hookimpl
+from .speed import SPEED
+
+class GamePlugin(Plugin):
+    requires = ("core",)
+
+    @hookimpl
+    def sinewy_build(self, app):
+        app.insert_resource([0.0], as_type=list)
+        app.add_system(lambda app: app.resource(list).__setitem__(0, app.resource(list)[0] + SPEED))
+        app.add_system(lambda app: print("distance", app.resource(list)[0]), Stage.SHUTDOWN)
+''')
+    code, out, err = sinewy(capsys, "run", str(game), "--headless", "--frames", "4",
+                            "--plugins", "core")
+    assert (code, out, err) == (0, "distance 10.0\n", "")
+
+
+def test_run_options_and_configure_from_plugins(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = sinewy(
+        capsys, "run", str(HELLO), "--headless", "--frames", "30", "--plugins",
+        "thirdparty-example", "--greeting", "bonjour", "--fixed-dt", "0.05", "--stats",
+    )
+    assert code == 0, err
+    assert "bonjour after 30 frames" in out  # the third-party plugin's option and shutdown hook
+    assert "hello_ecs: 30 frames, 30 fixed steps, 1.500 s simulated" in out  # --fixed-dt
+    assert "sinewy: 30 frames, 30 fixed steps of 0.05 s, 1.500 s game time" in out  # --stats
+
+
+def test_plugin_commands(capsys: pytest.CaptureFixture[str]) -> None:
+    assert sinewy(capsys, "example-hello", "bob")[:2] == (0, "hello, bob\n")
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    help_text = capsys.readouterr().out
+    for command in ("plugins", "run", "asset", "example-hello"):
+        assert command in help_text
+
+
+@pytest.mark.parametrize(
+    ("files", "target", "message"),
+    [
+        ({}, "nope.py", "nope.py: no such file or folder"),
+        ({"g.py": "X = 1\n"}, "g.py", "g.py: defines neither setup(app) nor a GamePlugin class"),
+        ({"g.py": "setup = 3\n"}, "g.py", "g.py: setup must be a function setup(app)"),
+        ({"g.py": "GamePlugin = 3\n"}, "g.py", "GamePlugin must be a sinewy Plugin subclass"),
+        ({"g.py": "import math\nmath.tau(\n"}, "g.py", "g.py: failed to import: SyntaxError"),
+        ({"g.py": "x = 1\nundefined_name\n"}, "g.py",
+         "g.py: failed to import: NameError: name 'undefined_name' is not defined (g.py:2)"),
+        ({"d/readme.txt": ""}, "d", "a game folder needs a game.py or __main__.py"),
+        ({"g.txt": ""}, "g.txt", "g.txt: expected a .py module or a game folder"),
+        ({"g.py": "def setup(app):\n    from sinewy.core.app import Plugin\n"
+                  "    app.add_plugin(type('NeedsPhysicsPlugin', (Plugin,), "
+                  "{'requires': ('physics',)}))\n"},
+         "g.py", "requires plugin 'physics', which is not installed: pip install sinewy-physics"),
+    ],
+)
+def test_run_errors_are_one_line(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, files: dict[str, str], target: str,
+    message: str,
+) -> None:
+    for name, text in files.items():
+        write(tmp_path / name, text)
+    code, _, err = sinewy(capsys, "run", str(tmp_path / target), "--headless", "--plugins", "core")
+    assert code == 2
+    assert message in one_line_error(err)
+
+
+def test_run_with_a_failing_plugin_is_a_one_line_error(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    info = tmp_path / "acme_broken-0.1.dist-info"
+    write(info / "METADATA", "Metadata-Version: 2.1\nName: acme-broken\nVersion: 0.1\n")
+    write(info / "entry_points.txt", "[sinewy.plugins]\nbroken = acme_broken_mod:P\n")
+    write(tmp_path / "acme_broken_mod.py", "raise RuntimeError('no GPU here')\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    code, _, err = sinewy(capsys, "run", str(HELLO), "--headless", "--plugins", "broken")
+    assert code == 2
+    assert "plugin 'broken' from acme-broken failed to load" in one_line_error(err)
+    assert "RuntimeError: no GPU here" in err
+    code, _, err = sinewy(capsys, "run", str(HELLO), "--plugins", "nothing-like-it")
+    assert code == 2 and "no installed plugin 'nothing-like-it'" in one_line_error(err)
+
+
+def test_bad_arguments_exit_non_zero(capsys: pytest.CaptureFixture[str]) -> None:
+    for argv in (["run", str(HELLO), "--frames", "-3"], ["run", str(HELLO), "--fixed-dt", "0"]):
+        with pytest.raises(SystemExit) as exited:
+            main(argv)
+        assert exited.value.code == 2
+    assert "expected" in capsys.readouterr().err
+    assert main([]) == 2
+
+
+def test_the_console_script_runs_the_demo() -> None:
+    script = Path(sys.executable).with_name("sinewy")
+    done = subprocess.run(
+        [str(script), "run", str(HELLO), "--headless", "--frames", "60", "--plugins", "core"],
+        capture_output=True, text=True, timeout=60, check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "hello_ecs: 60 frames, 60 fixed steps" in done.stdout
