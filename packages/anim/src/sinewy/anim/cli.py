@@ -1,0 +1,137 @@
+"""``sinewy-anim``: pose a converted file on the CPU and write the skinned meshes as OBJ.
+
+``sinewy-anim pose FILE.snw [--clip NAME|INDEX] [--time T | --rest] [--source-space] -o OUT.obj``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from sinewy.core.assets import Asset, AssetFormatError, Clip, load_asset
+
+from .pose import Skeleton
+from .sampling import ClipSampler
+from .skinning import mesh_positions
+
+
+class AnimError(Exception):
+    """A request the file cannot satisfy (unknown clip, no meshes, bad time)."""
+
+
+def find_clip(asset: Asset, selector: str | None, *, source: str = "") -> Clip:
+    """A clip by exact name, a unique part of its name, or its index; the first when ``None``."""
+    names = [clip.name for clip in asset.clips]
+    where = f"{source}: " if source else ""
+    if not names:
+        raise AnimError(f"{where}the file has no clips (use --rest for the un-animated scene)")
+    if selector is None:
+        return asset.clips[0]
+    if selector in names:
+        return asset.clips[names.index(selector)]
+    if selector.lstrip("-").isdigit():
+        index = int(selector)
+        if not 0 <= index < len(names):
+            raise AnimError(f"{where}clip index {index} out of range (0..{len(names) - 1})")
+        return asset.clips[index]
+    matches = [i for i, name in enumerate(names) if selector.lower() in name.lower()]
+    if len(matches) == 1:
+        return asset.clips[matches[0]]
+    listing = ", ".join(repr(n) for n in names)
+    if not matches:
+        raise AnimError(f"{where}no clip matches {selector!r} (clips: {listing})")
+    raise AnimError(f"{where}{selector!r} matches several clips: "
+                    + ", ".join(repr(names[i]) for i in matches))
+
+
+def pose_asset(asset: Asset, clip: Clip | None, time: float) -> list[np.ndarray]:
+    """World-space positions of every mesh with ``clip`` at ``time`` s (rest pose when None)."""
+    skeleton = Skeleton(asset.nodes)
+    pose = skeleton.rest_pose()
+    if clip is not None:
+        ClipSampler(clip, len(skeleton)).sample(time, pose)
+    return mesh_positions(asset, skeleton.pose_world(pose))
+
+
+def to_source_space(asset: Asset, positions: list[np.ndarray]) -> list[np.ndarray]:
+    """Positions back in the source file's units and axes (inverse of ``source_to_engine``)."""
+    matrix = np.asarray(asset.metadata.get("source_to_engine", np.eye(4)), dtype=np.float64)
+    back = np.linalg.inv(matrix.reshape(4, 4))
+    return [(p.astype(np.float64) @ back[:3, :3].T + back[:3, 3]) for p in positions]
+
+
+def write_obj(path: Path, asset: Asset, positions: list[np.ndarray]) -> None:
+    """An OBJ with one group per mesh node (vertices then triangles), written atomically."""
+    by_node: dict[int, list[int]] = {}
+    for index, mesh in enumerate(asset.meshes):
+        by_node.setdefault(mesh.node, []).append(index)
+    lines = [f"# sinewy-anim: {asset.metadata.get('source', '')}"]
+    base = 1
+    for node, meshes in by_node.items():
+        lines.append(f"g {asset.nodes.names[node]}")
+        for index in meshes:
+            lines.extend(f"v {x:.7g} {y:.7g} {z:.7g}" for x, y, z in positions[index])
+            triangles = np.asarray(asset.meshes[index].indices, dtype=np.int64).reshape(-1, 3)
+            lines.extend(f"f {a} {b} {c}" for a, b, c in triangles + base)
+            base += len(positions[index])
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as out:
+            out.write("\n".join(lines) + "\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _pose_command(options: argparse.Namespace) -> int:
+    asset = load_asset(options.file)
+    if not asset.meshes:
+        raise AnimError(f"{options.file}: the file has no meshes to write")
+    clip = None if options.rest else find_clip(asset, options.clip, source=str(options.file))
+    if not np.isfinite(options.time):
+        raise AnimError(f"--time must be a finite number of seconds, got {options.time}")
+    positions = pose_asset(asset, clip, options.time)
+    if options.source_space:
+        positions = to_source_space(asset, positions)
+    write_obj(Path(options.output), asset, positions)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="sinewy-anim", description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True)
+    pose = commands.add_parser("pose", help="write the skinned meshes at a time as an OBJ")
+    pose.add_argument("file", type=Path, help="a converted .snw file")
+    pose.add_argument("--clip", help="clip name, a unique part of it, or its index "
+                                     "(default: the first clip)")
+    pose.add_argument("--time", type=float, default=0.0,
+                      help="seconds from the start of the clip's FBX stack (default 0)")
+    pose.add_argument("--rest", action="store_true", help="pose the un-animated scene instead")
+    pose.add_argument("--source-space", action="store_true",
+                      help="write in the source file's units and axes")
+    pose.add_argument("-o", "--output", required=True, type=Path, help="the OBJ to write")
+    pose.set_defaults(func=_pose_command)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``sinewy-anim``; returns the exit status (2 with a message on bad input)."""
+    options = build_parser().parse_args(argv)
+    try:
+        return options.func(options)
+    except (AnimError, AssetFormatError) as error:
+        print(f"sinewy-anim: {error}", file=sys.stderr)
+        return 2
+    except OSError as error:
+        print(f"sinewy-anim: {error.filename or ''}: {error.strerror or error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,49 @@
+"""From a local-TRS pose to model-space (world) matrices, by depth level.
+
+``world[i] = world[parents[i]] @ local[i]``: nodes are in depth order and the ``levels`` table
+gives each depth level's rows, so each level is one batched matrix product over all its nodes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from sinewy.core.assets import Nodes
+from sinewy.core.math import trs_compose
+
+from .sampling import Pose
+
+
+class Skeleton:
+    """A node hierarchy ready for posing: parents and levels, with preallocated matrices."""
+
+    def __init__(self, nodes: Nodes) -> None:
+        self.nodes = nodes
+        self.parents = np.asarray(nodes.parents, dtype=np.intp)
+        self.levels = [(int(a), int(b)) for a, b in np.asarray(nodes.levels)]
+        self.local = np.zeros((len(nodes), 4, 4), dtype=np.float32)
+        self.world = np.zeros((len(nodes), 4, 4), dtype=np.float32)
+
+    def __len__(self) -> int:
+        return len(self.nodes)
+
+    def rest_pose(self) -> Pose:
+        """A new pose holding the un-animated scene."""
+        return Pose.rest(self.nodes)
+
+    def pose_world(self, pose: Pose) -> np.ndarray:
+        """World matrices ``(N, 4, 4)`` of ``pose`` (into ``self.world``, which is returned)."""
+        self.local[:] = trs_compose(pose.translation, pose.rotation, pose.scale)
+        return world_from_local(self.local, self.parents, self.levels, out=self.world)
+
+
+def world_from_local(local: np.ndarray, parents: np.ndarray, levels: list[tuple[int, int]],
+                     *, out: np.ndarray | None = None) -> np.ndarray:
+    """World matrices from local ones, one batched product per depth level (roots copied)."""
+    world = np.empty_like(local) if out is None else out
+    for start, end in levels:
+        rows_parents = parents[start:end]
+        if rows_parents[0] < 0:  # the root level
+            world[start:end] = local[start:end]
+        else:
+            world[start:end] = world[rows_parents] @ local[start:end]
+    return world

@@ -1,0 +1,42 @@
+"""Linear blend skinning on the CPU (numpy), and rigid placement of unskinned meshes.
+
+``skinned = sum_j w_j * (world[bones[joints_j]] @ inverse_bind[joints_j]) @ p`` over a skin's
+four influences: the four palette matrices of each vertex are blended first, then applied once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from sinewy.core.assets import Asset, Mesh, Skin
+
+
+def skin_palette(world: np.ndarray, skin: Skin) -> np.ndarray:
+    """Skinning matrices ``(K, 4, 4)``: each bone's world matrix times its inverse bind."""
+    return world[np.asarray(skin.bones, dtype=np.intp)] @ skin.inverse_bind
+
+
+def skin_positions(palette: np.ndarray, skin: Skin, positions: np.ndarray) -> np.ndarray:
+    """Positions ``(V, 3)`` in mesh geometry space -> world space, blended over 4 influences."""
+    joints = np.asarray(skin.joints, dtype=np.intp)
+    blended = np.einsum("vj,vjab->vab", skin.weights, palette[joints][:, :, :3, :])
+    return np.einsum("vab,vb->va", blended[:, :, :3], positions) + blended[:, :, 3]
+
+
+def rigid_positions(world: np.ndarray, mesh: Mesh) -> np.ndarray:
+    """An unskinned mesh's positions in world space: node world @ geometry_to_node @ p."""
+    m = world[mesh.node] @ mesh.geometry_to_node
+    return mesh.positions @ m[:3, :3].T + m[:3, 3]
+
+
+def mesh_positions(asset: Asset, world: np.ndarray) -> list[np.ndarray]:
+    """World-space positions ``(V, 3)`` float32 of every mesh of ``asset`` for world matrices."""
+    skins = {skin.mesh: skin for skin in asset.skins}
+    out = []
+    for index, mesh in enumerate(asset.meshes):
+        skin = skins.get(index)
+        if skin is None:
+            out.append(rigid_positions(world, mesh).astype(np.float32))
+        else:
+            palette = skin_palette(world, skin)
+            out.append(skin_positions(palette, skin, mesh.positions).astype(np.float32))
+    return out

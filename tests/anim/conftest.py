@@ -1,0 +1,40 @@
+"""Fixtures of the animation tests: converted shared FBX files (cached per session), and the
+SINEWY_LONG switch for slow runs."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+from sinewy.core.assets import Asset, load_asset
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    if os.environ.get("SINEWY_LONG") == "1":
+        return
+    skip = pytest.mark.skip(reason="slow: set SINEWY_LONG=1 to run")
+    for item in items:
+        if "slow" in item.keywords and item.path.is_relative_to(Path(__file__).parent):
+            item.add_marker(skip)
+
+
+@pytest.fixture(scope="session")
+def converted(tmp_path_factory: pytest.TempPathFactory) -> Callable[..., Asset]:
+    """``converted(fbx_path, max_error_mm=..., quantise=...)``: the file through the converter,
+    loaded back from its .snw (each file and option set converted once per session)."""
+    from sinewy.fbx.convert import convert_file
+
+    folder = tmp_path_factory.mktemp("snw")
+    cache: dict[tuple, Asset] = {}
+
+    def convert(fbx: Path, *, max_error_mm: float = 0.1, quantise: bool = True) -> Asset:
+        key = (str(fbx), max_error_mm, quantise)
+        if key not in cache:
+            out = folder / f"{fbx.stem}-{max_error_mm}-{int(quantise)}.snw"
+            convert_file(fbx, out, max_error_mm=max_error_mm, quantise=quantise)
+            cache[key] = load_asset(out)
+        return cache[key]
+
+    return convert

@@ -1,0 +1,43 @@
+"""Converted without key reduction or quantisation and played back through the runtime
+(``ClipSampler`` -> ``Skeleton`` -> skinning), every reference frame of the shared FBX files
+matches the authoring tool's .obj per polygon corner, in source space, at its tolerance."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from sinewy.anim.cli import find_clip, pose_asset, to_source_space
+from sinewy.anim.reference import ReferenceFrame, corner_errors, read_obj, reference_frames
+
+FBX_DIR = Path(__file__).resolve().parents[2].parent / "shared" / "assets" / "fbx"
+FRAMES = reference_frames(FBX_DIR) if FBX_DIR.is_dir() else []
+# ufbx 0.0.5 (ufbx C 0.21.1) predates RotationActive: 33 of its 156 nodes are wrong.
+KNOWN_GAPS = {"casegen_rotation_order"}
+
+
+def _case(frame: ReferenceFrame) -> pytest.param:
+    marks = [pytest.mark.xfail(reason="ufbx 0.0.5 lacks RotationActive (ufbx C >= 0.23)",
+                               strict=True)] if frame.obj.stem in KNOWN_GAPS else []
+    return pytest.param(frame, id=frame.id, marks=marks)
+
+
+def test_reference_frames_found(fbx_dir: Path) -> None:
+    assert len(FRAMES) >= 35, [f.id for f in FRAMES]
+    assert any(f.stack for f in FRAMES) and any(f.stack is None for f in FRAMES)
+
+
+@pytest.mark.parametrize("frame", [_case(f) for f in FRAMES])
+def test_matches_reference(fbx_dir: Path, converted, frame: ReferenceFrame) -> None:
+    asset = converted(frame.fbx, max_error_mm=0.0, quantise=False)
+    reference = read_obj(frame.obj)
+    clip = None
+    time = 0.0
+    if frame.stack is not None:
+        clip = find_clip(asset, frame.stack or None, source=frame.fbx.name)
+        time = frame.time - clip.start_time
+    positions = to_source_space(asset, pose_asset(asset, clip, time))
+    errors = corner_errors(asset, positions, reference)
+    assert errors, f"no mesh of {frame.fbx.name} matches a group of {frame.obj.name}"
+    worst = max(errors.values())
+    assert worst <= reference.tolerance, (frame.id, errors)
