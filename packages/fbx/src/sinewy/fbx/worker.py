@@ -86,7 +86,7 @@ class IsolatedWorker:
     def __init__(self) -> None:
         self._process: Any = None
         self._conn: Connection | None = None
-        self.restarts = 0
+        self.starts = 0  # children started so far (more than one: a child died)
 
     def _start(self) -> None:
         parent, child = socket.socketpair()
@@ -100,6 +100,7 @@ class IsolatedWorker:
         )
         child.close()
         self._conn = Connection(parent.detach())
+        self.starts += 1
 
     def _alive(self) -> bool:
         return self._process is not None and self._process.poll() is None
@@ -120,9 +121,7 @@ class IsolatedWorker:
     def call(self, fn: Callable[..., Any], *args: Any, label: str, timeout: float = 120.0) -> Any:
         """Run ``fn(*args)`` in the child and return its result."""
         if not self._alive():
-            if self._process is not None:
-                self._discard()
-                self.restarts += 1
+            self._discard()
             self._start()
         assert self._conn is not None
         try:
