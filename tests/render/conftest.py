@@ -16,11 +16,6 @@ HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE))  # render_scenes: the known scenes shared by several test modules
 GOLDEN = HERE / "golden"
 REGENERATE = os.environ.get("SINEWY_REGEN_GOLDEN") == "1"
-# Golden tolerance: mean absolute difference per channel (0..255) and the fraction of pixels
-# whose largest channel difference exceeds PIXEL_THRESHOLD.
-MEAN_TOLERANCE = 1.0
-PIXEL_THRESHOLD = 16
-PIXEL_FRACTION_TOLERANCE = 0.005
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
@@ -33,16 +28,26 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 
 
 @pytest.fixture(scope="session")
-def gl():
-    """A standalone headless EGL OpenGL 4.3 moderngl context (skips where EGL is missing)."""
+def _egl_context():
     import moderngl
 
     try:
         ctx = moderngl.create_standalone_context(backend="egl", require=430)
     except Exception as exc:
         pytest.skip(f"no headless EGL OpenGL 4.3 context here: {exc}")
+    from sinewy.render.context import _release_egl_current
+
+    _release_egl_current()  # current only inside the tests that use it
     yield ctx
     ctx.release()
+
+
+@pytest.fixture
+def gl(_egl_context):
+    """A standalone headless EGL OpenGL 4.3 moderngl context, current during the test (skips
+    where EGL is missing)."""
+    with _egl_context:
+        yield _egl_context
 
 
 @pytest.fixture(scope="session")
@@ -87,15 +92,10 @@ def display(xvfb: str, monkeypatch: pytest.MonkeyPatch) -> str:
     return xvfb
 
 
-def image_difference(actual: np.ndarray, expected: np.ndarray) -> tuple[float, float]:
-    """(mean absolute difference, fraction of pixels differing by more than PIXEL_THRESHOLD)."""
-    diff = np.abs(actual.astype(np.int16) - expected.astype(np.int16))
-    return float(diff.mean()), float((diff.max(axis=2) > PIXEL_THRESHOLD).mean())
-
-
 def assert_golden(frame: np.ndarray, name: str) -> None:
     """Compare ``frame`` with tests/render/golden/<name>.png within the stated tolerance;
     SINEWY_REGEN_GOLDEN=1 rewrites the PNG instead."""
+    from render_scenes import assert_similar
     from sinewy.render.capture import load_png, save_png
 
     path = GOLDEN / f"{name}.png"
@@ -103,13 +103,7 @@ def assert_golden(frame: np.ndarray, name: str) -> None:
         save_png(frame, path)
         return
     assert path.exists(), f"{path} is missing: run with SINEWY_REGEN_GOLDEN=1 to create it"
-    expected = load_png(path)
-    assert frame.shape == expected.shape, f"{name}: frame {frame.shape}, golden {expected.shape}"
-    mean, fraction = image_difference(frame, expected)
-    assert mean <= MEAN_TOLERANCE and fraction <= PIXEL_FRACTION_TOLERANCE, (
-        f"{name}: mean abs diff {mean:.3f} (tolerance {MEAN_TOLERANCE}), "
-        f"{fraction:.4%} pixels off by > {PIXEL_THRESHOLD} (tolerance {PIXEL_FRACTION_TOLERANCE:%})"
-    )
+    assert_similar(frame, load_png(path), name)
 
 
 @pytest.fixture

@@ -11,6 +11,8 @@ from sinewy.render import (
     GameObject,
     Material,
     Model,
+    Recorder,
+    RenderPlugin,
     Sprite,
     SpriteSheet,
     Texture,
@@ -18,6 +20,12 @@ from sinewy.render import (
 )
 
 SIZE = (320, 240)
+# Image tolerance (golden images, window vs headless): mean absolute difference per channel
+# (0..255) at most MEAN_TOLERANCE, and at most PIXEL_FRACTION_TOLERANCE of the pixels with a
+# channel off by more than PIXEL_THRESHOLD.
+MEAN_TOLERANCE = 1.0
+PIXEL_THRESHOLD = 16
+PIXEL_FRACTION_TOLERANCE = 0.005
 Y_AXIS = np.array([0.0, 1.0, 0.0], np.float32)
 
 
@@ -86,3 +94,31 @@ def spinning(app: App) -> None:
         cube.transform.rotation = quat_from_axis_angle(Y_AXIS, np.float32(0.5 + 0.2 * app.time.step))
 
     app.add_system(spin, Stage.UPDATE)
+
+
+def render_scene(setup, frames: int = 2, *, headless: bool = True,
+                 size: tuple[int, int] = SIZE) -> np.ndarray:
+    """The last of ``frames`` frames of the scene ``setup`` (headless or in a window)."""
+    app = App(plugins=[RenderPlugin(*size, headless=headless)], headless=headless)
+    setup(app)
+    recorder = Recorder()
+    app.insert_resource(recorder)
+    app.run(frames=frames)
+    assert len(recorder.frames) == frames
+    return recorder.frames[-1]
+
+
+def image_difference(actual: np.ndarray, expected: np.ndarray) -> tuple[float, float]:
+    """(mean absolute difference, fraction of pixels off by more than PIXEL_THRESHOLD)."""
+    diff = np.abs(actual.astype(np.int16) - expected.astype(np.int16))
+    return float(diff.mean()), float((diff.max(axis=2) > PIXEL_THRESHOLD).mean())
+
+
+def assert_similar(actual: np.ndarray, expected: np.ndarray, what: str) -> None:
+    """Fail unless the two frames match within the tolerance stated above."""
+    assert actual.shape == expected.shape, f"{what}: frame {actual.shape}, expected {expected.shape}"
+    mean, fraction = image_difference(actual, expected)
+    assert mean <= MEAN_TOLERANCE and fraction <= PIXEL_FRACTION_TOLERANCE, (
+        f"{what}: mean abs diff {mean:.3f} (tolerance {MEAN_TOLERANCE}), {fraction:.4%} of "
+        f"pixels off by > {PIXEL_THRESHOLD} (tolerance {PIXEL_FRACTION_TOLERANCE:.2%})"
+    )

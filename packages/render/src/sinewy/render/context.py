@@ -3,8 +3,11 @@ framebuffer. Game code sees the same ``RenderContext`` either way."""
 
 from __future__ import annotations
 
+import ctypes
 import os
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import glfw
@@ -76,6 +79,7 @@ class RenderContext:
         cls, width: int, height: int, *, title: str = "sinewy", visible: bool = True
     ) -> RenderContext:
         """A glfw window with an OpenGL 4.3 core context."""
+        _release_egl_current()
         if not glfw.init():
             raise RenderContextError(f"cannot initialise glfw: {_glfw_error()}")
         glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 4)
@@ -97,7 +101,27 @@ class RenderContext:
             glfw.destroy_window(window)
             glfw.terminate()
             raise RenderContextError(f"the window's OpenGL context is unusable: {exc}") from exc
+        finally:
+            glfw.make_context_current(None)
         return cls(ctx, window, tuple(glfw.get_framebuffer_size(window)))
+
+    @contextmanager
+    def use(self) -> Iterator[RenderContext]:
+        """Make this context current for the block (then none or the previous one again).
+
+        Every GL call on this context goes inside; several contexts (and EGL beside a glfw
+        window's GLX context) can then live in one process.
+        """
+        if self.window is None:
+            with self.ctx:
+                yield self
+            return
+        _release_egl_current()  # glvnd refuses a GLX make-current while EGL has one
+        glfw.make_context_current(self.window)
+        try:
+            yield self
+        finally:
+            glfw.make_context_current(None)
 
     @property
     def headless_mode(self) -> bool:
@@ -110,11 +134,12 @@ class RenderContext:
         return self.ctx.screen if self._offscreen is None else self._offscreen
 
     def _make_offscreen(self, size: tuple[int, int]) -> None:
-        self._free_offscreen()
-        self._offscreen = self.ctx.framebuffer(
-            color_attachments=[self.ctx.renderbuffer(size, 4)],
-            depth_attachment=self.ctx.depth_renderbuffer(size),
-        )
+        with self.ctx:
+            self._free_offscreen()
+            self._offscreen = self.ctx.framebuffer(
+                color_attachments=[self.ctx.renderbuffer(size, 4)],
+                depth_attachment=self.ctx.depth_renderbuffer(size),
+            )
         self.size = size
 
     def resize(self, width: int, height: int) -> None:
@@ -152,7 +177,8 @@ class RenderContext:
 
     def release(self) -> None:
         """Free the GL objects, the context and the window."""
-        self._free_offscreen()
+        with self.use():
+            self._free_offscreen()
         self.ctx.release()
         if self.window is not None:
             glfw.destroy_window(self.window)
@@ -174,3 +200,16 @@ def _glfw_error() -> str:
         return "no error reported (no display? DISPLAY is " + repr(os.environ.get("DISPLAY")) + ")"
     text = description.decode() if isinstance(description, bytes) else description
     return f"{text} (glfw error {code:#x})"
+
+
+def _release_egl_current() -> None:
+    """Leave no EGL context current on this thread (so that a GLX one can be made current)."""
+    try:
+        egl = ctypes.CDLL("libEGL.so.1")
+    except OSError:
+        return
+    egl.eglGetCurrentDisplay.restype = ctypes.c_void_p
+    egl.eglMakeCurrent.argtypes = [ctypes.c_void_p] * 4
+    display = egl.eglGetCurrentDisplay()
+    if display:
+        egl.eglMakeCurrent(display, None, None, None)

@@ -43,7 +43,8 @@ class Renderer:
         return [(entity, camera) for _, _, entity, camera in found]
 
     def render(self, alpha: float = 1.0) -> None:
-        """Draw one frame into the context's framebuffer (no present)."""
+        """Draw one frame into the context's framebuffer (no present); inside
+        ``context.use()``."""
         context, ctx = self.context, self.context.ctx
         size = context.begin_frame()
         target = context.framebuffer
@@ -82,8 +83,9 @@ class Renderer:
     def release(self) -> None:
         """Free every GL object, then the context (and window)."""
         ctx = self.context.ctx
-        self.meshes.release(ctx)
-        self.sprites.release(ctx)
+        with self.context.use():
+            self.meshes.release(ctx)
+            self.sprites.release(ctx)
         self.context.release()
 
 
