@@ -207,3 +207,27 @@ def test_rebinding_at_run_time_takes_effect_next_frame():
     app.add_system(rebind, Stage.INPUT)
     app.run(frames=5)
     assert [row[2] for row in trace] == pytest.approx([n * SPEED / 60 for n in (0, 1, 2, 2, 2)])
+
+
+def test_replay_can_keep_running_past_the_recording(tmp_path):
+    path = tmp_path / "short.jsonl"
+    app, _ = game(InputPlugin(ScriptedSource(SCRIPT), actions=BINDINGS, record=path), headless=True)
+    app.run(frames=4)
+    plugin = InputPlugin(replay=path, actions=BINDINGS, exit_after_replay=False)
+    app, trace = game(plugin, headless=True)
+    app.run(frames=9)
+    assert len(trace) == 9
+
+
+def test_recording_is_kept_when_an_earlier_shutdown_system_fails(tmp_path):
+    path = tmp_path / "crash.jsonl"
+    app, _ = game(InputPlugin(ScriptedSource(SCRIPT), actions=BINDINGS, record=path), headless=True)
+
+    def broken(app: App) -> None:
+        raise RuntimeError("game failed at shutdown")
+
+    app.add_system(broken, Stage.SHUTDOWN)  # added before the plugin's: runs first
+    with pytest.raises(RuntimeError, match="game failed at shutdown"):
+        app.run(frames=7)
+    log = read_input_file(path)
+    assert log.frames == 7 and log.events == [e for e in SCRIPT if e[0] < 7]

@@ -62,7 +62,8 @@ class InputPlugin(Plugin):
         self.replay = replay
         self.record = record
         self.exit_after_replay = exit_after_replay
-        self._loaded: dict[str, object] = {}
+        self._bindings: dict[str, tuple[str, ...]] | None = None
+        self._log: InputLog | None = None
         self._active: InputSource | None = None
         self._first_frame = True
         self._replay_frames: int | None = None
@@ -123,9 +124,8 @@ class InputPlugin(Plugin):
     def _read_input(self, app: App) -> None:
         if self._first_frame:
             self._first_frame = False
-            bindings = self._loaded.get("actions")
-            if isinstance(bindings, Mapping):
-                app.resource(Actions).update(bindings)
+            if self._bindings is not None:
+                app.resource(Actions).update(self._bindings)
             self._active = self._choose_source(app)
         state = app.resource(InputState)
         state.begin_frame()
@@ -154,11 +154,11 @@ class InputPlugin(Plugin):
                 f"{Path(self.record).parent} does not exist"
             )
         if isinstance(self.actions, Mapping):
-            self._loaded["actions"] = parse_action_map(self.actions, "InputPlugin(actions=...)")
+            self._bindings = parse_action_map(self.actions, "InputPlugin(actions=...)")
         elif self.actions is not None:
-            self._loaded["actions"] = load_action_map(self.actions)
+            self._bindings = load_action_map(self.actions)
         if self.script is not None:
-            self._loaded["script"] = read_input_file(self.script)
+            self._log = read_input_file(self.script)
         if self.replay is not None:
             log = read_input_file(self.replay)
             if log.fixed_dt is not None and log.fixed_dt != app.time.fixed_dt:
@@ -169,13 +169,12 @@ class InputPlugin(Plugin):
             if log.frame_dts:
                 app.clock = ReplayClock(log.frame_dts, app.time.fixed_dt)
             self._replay_frames = log.frames if self.exit_after_replay else None
-            self._loaded["replay"] = log
+            self._log = log
 
     def _choose_source(self, app: App) -> InputSource | None:
         source = self.source
-        log = self._loaded.get("script") or self._loaded.get("replay")
-        if source is None and isinstance(log, InputLog):
-            source = ScriptedSource(log.events, frames=log.frames)
+        if source is None and self._log is not None:
+            source = ScriptedSource(self._log.events, frames=self._log.frames)
         if source is None and app.has_resource(Window):
             handle = app.resource(Window).handle
             if handle is not None:
