@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 from dataclasses import dataclass
 
 import esper
@@ -299,3 +300,13 @@ def test_systems_and_plugins_are_checked() -> None:
     app.build()
     with pytest.raises(RuntimeError, match="before the App is built"):
         app.add_plugin(Hooks([]))
+
+
+def test_a_collected_app_gives_its_world_back() -> None:
+    app = App(headless=True)
+    app.spawn(Position())
+    name = app.world
+    assert name in esper.list_worlds()
+    del app
+    gc.collect()
+    assert name not in esper.list_worlds()

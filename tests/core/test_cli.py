@@ -133,6 +133,33 @@ def test_run_options_and_configure_from_plugins(capsys: pytest.CaptureFixture[st
     assert "sinewy: 30 frames, 30 fixed steps of 0.05 s, 1.500 s game time" in out  # --stats
 
 
+def test_a_plugin_can_load_other_kinds_of_game(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    info = tmp_path / "acme_scenes-2.0.dist-info"
+    write(info / "METADATA", "Metadata-Version: 2.1\nName: acme-scenes\nVersion: 2.0\n")
+    write(info / "entry_points.txt", "[sinewy.plugins]\nscenes = acme_scenes_mod:ScenePlugin\n")
+    write(tmp_path / "acme_scenes_mod.py", '''
+from sinewy.core.app import Plugin, Stage, hookimpl
+
+class ScenePlugin(Plugin):
+    @hookimpl
+    def sinewy_load_game(self, path):
+        if path.suffix != ".scene":
+            return None
+        words = path.read_text().split()
+        return lambda app: app.add_system(lambda app: print(*words), Stage.SHUTDOWN)
+''')
+    monkeypatch.syspath_prepend(str(tmp_path))
+    scene = write(tmp_path / "hello.scene", "three little words")
+    code, out, err = sinewy(capsys, "run", str(scene), "--headless", "--plugins", "scenes",
+                            "--frames", "1")
+    assert (code, out, err) == (0, "three little words\n", "")
+    code, out, _ = sinewy(capsys, "run", str(HELLO), "--headless", "--plugins", "scenes",
+                          "--frames", "1")
+    assert code == 0 and "hello_ecs: 1 frames" in out  # other paths fall back to core
+
+
 def test_plugin_commands(capsys: pytest.CaptureFixture[str]) -> None:
     assert sinewy(capsys, "example-hello", "bob")[:2] == (0, "hello, bob\n")
     with pytest.raises(SystemExit):

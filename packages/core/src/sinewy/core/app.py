@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import enum
 import itertools
+import weakref
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -147,6 +148,7 @@ class App:
         self.clock = clock
         self.time = Time(fixed_dt=fixed_dt)
         self.world = f"sinewy-app-{next(_world_ids)}"
+        weakref.finalize(self, _forget_world, self.world)
         self.plugin_manager: pluggy.PluginManager | None = None
         self._arena = arena
         self._plugins: dict[str, Plugin] = {}
@@ -433,3 +435,9 @@ class App:
                 system(self)
         finally:
             self._running_system = None
+
+
+def _forget_world(name: str) -> None:
+    """Drop a collected App's esper world (unless it is, oddly, still the current one)."""
+    if name in esper.list_worlds() and name != esper.current_world:
+        esper.delete_world(name)
