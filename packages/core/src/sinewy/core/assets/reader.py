@@ -12,36 +12,33 @@ import itertools
 import json
 import mmap
 import os
+import struct
 import zlib
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
 
-from .layout import (
-    ALIGN,
-    HEADER,
-    LAYOUT_HASH,
-    MAGIC,
-    SECTION,
-    SPECS,
-    VERSION,
-    Kind,
-    Owner,
-)
+from .layout import ALIGN, HEADER, LAYOUT_HASH, MAGIC, SECTION, SPECS, VERSION, Kind, Owner
 from .model import Asset, AssetFormatError, Clip, Mesh, Nodes, Skin
 from .validate import FieldError, check_asset
 
-_KINDS = {int(kind): kind for kind in Kind}
-_OWNER_TABLE = {Owner.MESH: Kind.MESHES, Owner.SKIN: Kind.SKINS, Owner.CLIP: Kind.CLIPS}
-_MESH_KINDS = [k for k, s in SPECS.items() if s.owner == Owner.MESH]
-_SKIN_KINDS = [k for k, s in SPECS.items() if s.owner == Owner.SKIN]
-_CLIP_KINDS = [k for k, s in SPECS.items() if s.owner == Owner.CLIP]
-_INDEX_KINDS = (Kind.MESH_INDICES_U16, Kind.MESH_INDICES_U32)
-# kind -> (base dtype, base items per record, record shape) of its numpy view
-_VIEWS = {kind: (spec.record.base, int(np.prod(spec.record.shape)), spec.record.shape)
-          for kind, spec in SPECS.items()}
+_HEADER = struct.Struct("<8sIIQQII8x")
+assert _HEADER.size == HEADER.itemsize
+_TABLE_AT = HEADER.itemsize
+_ITEMSIZE = {int(kind): spec.record.itemsize for kind, spec in SPECS.items()}
+# kind -> (dtype, record shape) of its numpy view: an array of shape (count, *record shape)
+_VIEWS = {int(kind): (spec.record.base, spec.record.shape) for kind, spec in SPECS.items()}
+_GROUP_OF = {int(kind): spec.owner for kind, spec in SPECS.items()}
+_ASSET_KINDS = frozenset(int(k) for k, s in SPECS.items() if s.owner == Owner.ASSET)
+_OWNED = {owner: [int(k) for k, s in SPECS.items() if s.owner == owner]
+          for owner in (Owner.MESH, Owner.SKIN, Owner.CLIP)}
+_INDICES_16, _INDICES_32 = int(Kind.MESH_INDICES_U16), int(Kind.MESH_INDICES_U32)
+_GROUP_OWNER = {"meshes": Owner.MESH, "skins": Owner.SKIN, "clips": Owner.CLIP}
+_GROUP_TABLE = {"meshes": int(Kind.MESHES), "skins": int(Kind.SKINS), "clips": int(Kind.CLIPS)}
+_FIELD_KIND = {(spec.owner, spec.field): int(kind) for kind, spec in SPECS.items()
+               if spec.field and kind != Kind.MESH_INDICES_U32}
+_K = {kind.name: int(kind) for kind in Kind}  # int kind numbers by name, for the hot path
 
 
 class SectionInfo(NamedTuple):
@@ -58,29 +55,31 @@ class SectionInfo(NamedTuple):
 def load_asset(path: str | os.PathLike[str], *, verify: bool = True) -> Asset:
     """Map ``path`` and return its asset; arrays are read-only views sharing the map's memory.
 
-    ``verify=False`` skips the crc32 of the section payloads (the header and section table are
-    always checked, and so is every index); the map stays open while any array is alive.
+    ``verify=False`` skips the crc32 of the section payloads (the header and the section table
+    are always checked, and so is every index); the map stays open while any array is alive.
     """
     mapped = _MappedFile(Path(path), verify)
     try:
         return mapped.asset()
     except FieldError as error:
-        kind, owner = mapped.field_sections.get(error.field, (None, 0))
+        kind, owner = mapped.section_of(error.field)
         raise mapped.error(kind, owner, str(error)) from None
 
 
 def read_sections(path: str | os.PathLike[str], *, verify: bool = True) -> list[SectionInfo]:
-    """The checked section table of ``path`` (what ``sinewy asset info`` lists)."""
+    """The checked section table of ``path`` in file order (what ``sinewy asset info`` lists)."""
     mapped = _MappedFile(Path(path), verify)
-    return [SectionInfo(kind, owner, *row) for (kind, owner), row in mapped.sections.items()]
+    rows = sorted(mapped.sections.items(), key=lambda item: item[1][0])
+    return [SectionInfo(Kind(kind), owner, *row) for (kind, owner), row in rows]
 
 
 class _MappedFile:
-    """The map of one file and its checked section table."""
+    """The map of one file and its checked section table ``{(kind, owner): (offset, size,
+    count, crc32)}``."""
 
     def __init__(self, path: Path, verify: bool) -> None:
         self.path = path
-        self.field_sections: dict[str, tuple[Kind, int]] = {}
+        self.sections: dict[tuple[int, int], tuple[int, int, int, int]] = {}
         try:
             with path.open("rb") as file:
                 size = os.fstat(file.fileno()).st_size
@@ -91,207 +90,216 @@ class _MappedFile:
         except OSError as error:
             raise AssetFormatError(f"{path}: cannot read: {error.strerror or error}") from None
         self.size = size
-        self.sections = self._read_table(verify)
+        self._read_table()
+        self._check_owners()
+        if verify:
+            self._verify()
 
-    def error(self, kind: Kind | None, owner: int, message: str) -> AssetFormatError:
+    def error(self, kind: int | None, owner: int, message: str) -> AssetFormatError:
+        """An error naming the file and, where given, the section and its offset."""
         if kind is None:
             return AssetFormatError(f"{self.path}: {message}")
         offset, size = self.sections[kind, owner][:2]
-        name = kind.name.lower() + (f"[{owner}]" if SPECS[kind].owner != Owner.ASSET else "")
-        return AssetFormatError(f"{self.path}: section {name} at offset {offset} "
-                                f"({size} bytes): {message}")
+        return AssetFormatError(f"{self.path}: section {_section_name(kind, owner)} at offset "
+                                f"{offset} ({size} bytes): {message}")
 
-    def _read_table(self, verify: bool) -> dict[tuple[Kind, int], tuple[int, int, int, int]]:
+    def section_of(self, field: str) -> tuple[int | None, int]:
+        """The section holding a model field path such as ``meshes[0].indices``."""
+        head, _, attribute = field.partition(".")
+        group, _, index = head.partition("[")
+        if group == "nodes":
+            return _FIELD_KIND.get((Owner.ASSET, attribute)), 0
+        if group not in _GROUP_OWNER:
+            return None, 0
+        owner = int(index.rstrip("]") or 0)
+        kind = _FIELD_KIND.get((_GROUP_OWNER[group], attribute))
+        if kind is None:
+            return _GROUP_TABLE[group], 0  # a field of the descriptor record
+        if kind == _INDICES_16 and (kind, owner) not in self.sections:
+            kind = _INDICES_32
+        return kind, owner
+
+    def _read_table(self) -> None:
         raw = self.map[:HEADER.itemsize]
-        header = np.frombuffer(raw, HEADER)[0]
-        if header["magic"] != MAGIC:
-            raise self.error(None, 0, f"not a .snw file (magic {bytes(header['magic'])!r} at "
-                             f"offset 0, expected {MAGIC!r})")
-        version, layout = int(header["version"]), int(header["layout_hash"])
+        magic, version, count, layout, file_size, table_crc, header_crc = _HEADER.unpack(raw)
+        if magic != MAGIC:
+            raise self.error(None, 0, f"not a .snw file (magic {magic!r} at offset 0, "
+                             f"expected {MAGIC!r})")
         if version != VERSION or layout != LAYOUT_HASH:
             raise self.error(None, 0, f"file has format version {version} layout "
                              f"{layout:#018x}; this reader reads version {VERSION} layout "
                              f"{LAYOUT_HASH:#018x} (convert the source again)")
-        unsummed = raw[:36] + bytes(4) + raw[40:]
-        if zlib.crc32(unsummed) != int(header["header_crc"]):
+        if zlib.crc32(raw[:36] + bytes(4) + raw[40:]) != header_crc:
             raise self.error(None, 0, "header checksum mismatch at offset 36 (header corrupt)")
-        if int(header["file_size"]) != self.size:
-            raise self.error(None, 0, f"header says {int(header['file_size'])} bytes at offset "
-                             f"24, the file has {self.size} (truncated or extended)")
-        count = int(header["section_count"])
-        table_end = HEADER.itemsize + count * SECTION.itemsize
+        if file_size != self.size:
+            raise self.error(None, 0, f"header says {file_size} bytes at offset 24, the file "
+                             f"has {self.size} (truncated or extended)")
+        table_end = _TABLE_AT + count * SECTION.itemsize
         if table_end > self.size:
-            raise self.error(None, 0, f"section table of {count} entries at offset 48 runs "
-                             f"past the end of the file ({self.size} bytes)")
-        table = self.map[HEADER.itemsize:table_end]
-        if zlib.crc32(table) != int(header["table_crc"]):
-            raise self.error(None, 0, "section table checksum mismatch (table at offset 48 "
-                             "corrupt)")
-        sections: dict[tuple[Kind, int], tuple[int, int, int, int]] = {}
-        spans = []
-        for row, (kind_id, owner, offset, size, records, crc) in enumerate(
-                np.frombuffer(table, SECTION).tolist()):
-            entry = HEADER.itemsize + row * SECTION.itemsize
-            where = f"section table entry {row} at offset {entry}"
-            kind = _KINDS.get(kind_id)
-            if kind is None:
-                raise self.error(None, 0, f"{where}: unknown section kind {kind_id}")
-            if (kind, owner) in sections:
-                raise self.error(None, 0, f"{where}: second {kind.name.lower()}[{owner}] section")
-            if SPECS[kind].owner == Owner.ASSET and owner != 0:
-                raise self.error(None, 0, f"{where}: {kind.name.lower()} has owner {owner}, "
-                                 "expected 0")
-            if offset % ALIGN or offset < table_end or offset + size > self.size:
-                raise self.error(None, 0, f"{where}: {kind.name.lower()} spans {offset}.."
-                                 f"{offset + size}, expected a {ALIGN}-aligned span in "
-                                 f"{table_end}..{self.size}")
-            if size != records * SPECS[kind].record.itemsize:
-                raise self.error(None, 0, f"{where}: {kind.name.lower()} is {size} bytes for "
-                                 f"{records} records of {SPECS[kind].record.itemsize} bytes")
-            sections[kind, owner] = (offset, size, records, crc)
-            spans.append((offset, size))
-        spans.sort()
-        for (a, a_size), (b, _) in itertools.pairwise(spans):
-            if a + a_size > b:
-                raise self.error(None, 0, f"sections at offsets {a} and {b} overlap")
-        self.sections = sections
-        self._check_owners()
-        if verify:
-            with memoryview(self.map) as view:
-                for (kind, owner), (offset, size, _, crc) in sections.items():
-                    if zlib.crc32(view[offset:offset + size]) != crc:
-                        raise self.error(kind, owner, "checksum mismatch (payload corrupt)")
-        return sections
+            raise self.error(None, 0, f"section table of {count} entries at offset "
+                             f"{_TABLE_AT} runs past the end of the file ({self.size} bytes)")
+        table = self.map[_TABLE_AT:table_end]
+        if zlib.crc32(table) != table_crc:
+            raise self.error(None, 0, f"section table checksum mismatch (table at offset "
+                             f"{_TABLE_AT} corrupt)")
+        sections = self.sections
+        for row, entry in enumerate(np.frombuffer(table, SECTION).tolist()):
+            kind, owner, offset, size, records, _ = entry
+            itemsize = _ITEMSIZE.get(kind)
+            if (itemsize is None or offset % ALIGN or offset < table_end
+                    or offset + size > self.size or size != records * itemsize
+                    or (owner and kind in _ASSET_KINDS) or (kind, owner) in sections):
+                raise self.error(None, 0, self._entry_problem(row, entry, table_end))
+            sections[kind, owner] = entry[2:]
+        spans = sorted(entry[:2] for entry in sections.values())
+        for (start, size), (after, _) in itertools.pairwise(spans):
+            if start + size > after:
+                raise self.error(None, 0, f"sections at offsets {start} and {after} overlap")
+
+    def _entry_problem(self, row: int, entry: tuple[int, ...], table_end: int) -> str:
+        kind, owner, offset, size, records, _ = entry
+        where = f"section table entry {row} at offset {_TABLE_AT + row * SECTION.itemsize}"
+        if kind not in _ITEMSIZE:
+            return f"{where}: unknown section kind {kind}"
+        name = Kind(kind).name.lower()
+        if (kind, owner) in self.sections:
+            return f"{where}: second {_section_name(kind, owner)} section"
+        if owner and kind in _ASSET_KINDS:
+            return f"{where}: {name} has owner {owner}, expected 0"
+        if size != records * _ITEMSIZE[kind]:
+            return f"{where}: {name} is {size} bytes for {records} records of {_ITEMSIZE[kind]}"
+        return (f"{where}: {name} spans {offset}..{offset + size}, expected a {ALIGN}-aligned "
+                f"span in {table_end}..{self.size}")
 
     def _check_owners(self) -> None:
-        for kind in SPECS:
-            if SPECS[kind].owner == Owner.ASSET and (kind, 0) not in self.sections:
-                raise self.error(None, 0, f"missing the {kind.name.lower()} section")
-        counts = {owner: self.sections[table, 0][2] for owner, table in _OWNER_TABLE.items()}
-        for kind, owner in self.sections:
-            table_owner = SPECS[kind].owner
-            if table_owner != Owner.ASSET and owner >= counts[table_owner]:
-                table = _OWNER_TABLE[table_owner].name.lower()
-                raise self.error(kind, owner, f"owner {owner} but the file has "
-                                 f"{counts[table_owner]} {table}")
-        for owner, kinds in ((Owner.MESH, _MESH_KINDS), (Owner.SKIN, _SKIN_KINDS),
-                             (Owner.CLIP, _CLIP_KINDS)):
-            for index in range(counts[owner]):
+        sections = self.sections
+        for kind in _ASSET_KINDS:
+            if (kind, 0) not in sections:
+                raise self.error(None, 0, f"missing the {Kind(kind).name.lower()} section")
+        counts = {Owner.MESH: sections[_K["MESHES"], 0][2], Owner.SKIN: sections[_K["SKINS"], 0][2],
+                  Owner.CLIP: sections[_K["CLIPS"], 0][2]}
+        for kind, owner in sections:
+            group = _GROUP_OF[kind]
+            if group != Owner.ASSET and owner >= counts[group]:
+                raise self.error(kind, owner, f"owner {owner}, but the file has "
+                                 f"{counts[group]} {group.name.lower()} records")
+        for group, kinds in _OWNED.items():
+            for owner in range(counts[group]):
                 for kind in kinds:
-                    if kind in _INDEX_KINDS:
-                        present = sum((k, index) in self.sections for k in _INDEX_KINDS)
-                        if present != 1:
-                            raise self.error(None, 0, f"mesh {index} needs exactly one "
-                                             f"indices section, has {present}")
-                    elif (kind, index) not in self.sections:
-                        raise self.error(None, 0, f"missing the {kind.name.lower()}[{index}] "
-                                         "section")
+                    if kind in (_INDICES_16, _INDICES_32):
+                        if ((_INDICES_16, owner) in sections) == ((_INDICES_32, owner) in sections):
+                            raise self.error(None, 0, f"mesh {owner} needs exactly one of the "
+                                             "mesh_indices_u16 / _u32 sections")
+                    elif (kind, owner) not in sections:
+                        raise self.error(None, 0, "missing the "
+                                         f"{_section_name(kind, owner)} section")
+
+    def _verify(self) -> None:
+        with memoryview(self.map) as whole:
+            for (kind, owner), (offset, size, _, crc) in self.sections.items():
+                if zlib.crc32(whole[offset:offset + size]) != crc:
+                    raise self.error(kind, owner, "checksum mismatch (payload corrupt)")
 
     # ------------------------------------------------------------ views
 
-    def view(self, kind: Kind, owner: int = 0, field: str = "") -> np.ndarray:
+    def view(self, kind: int, owner: int = 0) -> np.ndarray:
+        """The read-only array of one section (checked by ``_read_table``)."""
         offset, _, count, _ = self.sections[kind, owner]
-        base, items, shape = _VIEWS[kind]
-        array = np.frombuffer(self.map, base, count * items, offset)
-        if shape:
-            array = array.reshape(count, *shape)
-        if base == np.bool_ and count and int(array.view(np.uint8).max()) > 1:
+        dtype, shape = _VIEWS[kind]
+        return np.ndarray((count, *shape), dtype, self.map, offset)
+
+    def _bools(self, kind: int, owner: int = 0) -> np.ndarray:
+        array = self.view(kind, owner)
+        if len(array) and int(array.view(np.uint8).max()) > 1:
             raise self.error(kind, owner, "booleans must be bytes 0 or 1")
-        if field:
-            self.field_sections[field] = (kind, owner)
         return array
 
     def asset(self) -> Asset:
-        strings = self.strings = bytes(self.view(Kind.STRINGS))
-        text = self._decoder(strings)
-        nodes = Nodes(
-            names=text(Kind.NODE_NAMES, 0),
-            **{SPECS[k].field: self.view(k, 0, f"nodes.{SPECS[k].field}") for k in (
-                Kind.NODE_PARENTS, Kind.NODE_LEVELS, Kind.NODE_TRANSLATION, Kind.NODE_ROTATION,
-                Kind.NODE_SCALE, Kind.NODE_IS_BONE)},
-        )
-        table = self.view(Kind.MESHES, 0, "meshes")
-        meshes = [self._mesh(i, table, text) for i in range(len(table))]
-        skins = [self._skin(i, record) for i, record in
-                 enumerate(self.view(Kind.SKINS, 0, "skins").tolist())]
-        clips = [self._clip(i, record, strings) for i, record in
-                 enumerate(self.view(Kind.CLIPS, 0, "clips").tolist())]
+        offset, size = self.sections[_K["STRINGS"], 0][:2]
+        self.strings = self.map[offset:offset + size]
+        view, k = self.view, _K
+        nodes = Nodes(self._text(k["NODE_NAMES"], 0), view(k["NODE_PARENTS"]),
+                      view(k["NODE_LEVELS"]), view(k["NODE_TRANSLATION"]),
+                      view(k["NODE_ROTATION"]), view(k["NODE_SCALE"]),
+                      self._bools(k["NODE_IS_BONE"]))
+        meshes = self.view(k["MESHES"])
+        meshes = [self._mesh(i, meshes) for i in range(len(meshes))]
+        skins = [Skin(mesh, view(k["SKIN_JOINTS"], i), view(k["SKIN_WEIGHTS"], i),
+                      view(k["SKIN_BONES"], i), view(k["SKIN_INVERSE_BIND"], i))
+                 for i, (mesh,) in enumerate(self.view(k["SKINS"]).tolist())]
+        clips = [self._clip(i, record) for i, record in enumerate(self.view(k["CLIPS"]).tolist())]
         asset = Asset(nodes, meshes, skins, clips, self._metadata())
         check_asset(asset)
         return asset
 
-    def _decoder(self, strings: bytes) -> Callable[[Kind, int], list[str]]:
-        def text(kind: Kind, owner: int) -> list[str]:
-            refs = self.view(kind, owner)
-            if len(refs) and int((refs["offset"].astype(np.int64) + refs["length"]).max()) > \
-                    len(strings):
-                return [self._string(strings, a, n, kind, owner, i)
-                        for i, (a, n) in enumerate(refs.tolist())]  # raises, naming the row
-            try:
-                return [strings[a:a + n].decode() for a, n in refs.tolist()]
-            except UnicodeDecodeError:
-                return [self._string(strings, a, n, kind, owner, i)
-                        for i, (a, n) in enumerate(refs.tolist())]
-        return text
-
-    def _string(self, strings: bytes, start: int, length: int, kind: Kind, owner: int,
-                row: int) -> str:
-        if start + length > len(strings):
-            raise self.error(kind, owner, f"string {row} spans {start}..{start + length}, past "
-                             f"the {len(strings)}-byte string table")
+    def _text(self, kind: int, owner: int) -> list[str]:
+        """The strings a section of string references names."""
+        refs = self.view(kind, owner).tolist()
+        strings = self.strings
+        for row, (start, length) in enumerate(refs):
+            if start + length > len(strings):
+                raise self.error(kind, owner, f"string {row} spans {start}..{start + length}, "
+                                 f"past the {len(strings)}-byte string table")
         try:
-            return strings[start:start + length].decode("utf-8")
+            return [strings[start:start + length].decode() for start, length in refs]
+        except UnicodeDecodeError:
+            raise self.error(kind, owner, "a string is not UTF-8") from None
+
+    def _string(self, kind: int, owner: int, row: int, ref: tuple[int, int]) -> str:
+        start, length = ref
+        if start + length > len(self.strings):
+            raise self.error(kind, owner, f"string {row} spans {start}..{start + length}, past "
+                             f"the {len(self.strings)}-byte string table")
+        try:
+            return self.strings[start:start + length].decode()
         except UnicodeDecodeError:
             raise self.error(kind, owner, f"string {row} is not UTF-8") from None
 
-    def _mesh(self, i: int, table: np.ndarray, text: Callable[[Kind, int], list[str]]) -> Mesh:
-        where = f"meshes[{i}]"
-        indices = Kind.MESH_INDICES_U16 if (Kind.MESH_INDICES_U16, i) in self.sections else \
-            Kind.MESH_INDICES_U32
-        start, length = table["name"][i].tolist()
-        fields = {SPECS[k].field: self.view(k, i, f"{where}.{SPECS[k].field}") for k in (
-            Kind.MESH_POSITIONS, Kind.MESH_NORMALS, Kind.MESH_UVS, indices, Kind.MESH_SUBMESHES,
-            Kind.MESH_CORNER_VERTICES)}
-        self.field_sections[f"{where}.node"] = (Kind.MESHES, 0)
+    def _mesh(self, i: int, table: np.ndarray) -> Mesh:
+        view, k = self.view, _K
+        indices = _INDICES_16 if (_INDICES_16, i) in self.sections else _INDICES_32
         return Mesh(
-            name=self._string(self.strings, start, length, Kind.MESHES, 0, i),
+            name=self._string(k["MESHES"], 0, i, table["name"][i].tolist()),
             node=int(table["node"][i]),
-            materials=text(Kind.MESH_MATERIALS, i),
+            positions=view(k["MESH_POSITIONS"], i), normals=view(k["MESH_NORMALS"], i),
+            uvs=view(k["MESH_UVS"], i), indices=view(indices, i),
+            submeshes=view(k["MESH_SUBMESHES"], i), materials=self._text(k["MESH_MATERIALS"], i),
+            corner_vertices=view(k["MESH_CORNER_VERTICES"], i),
             geometry_to_node=table["geometry_to_node"][i],
-            **fields,
         )
 
-    def _skin(self, i: int, record: tuple[int]) -> Skin:
-        where = f"skins[{i}]"
-        self.field_sections[f"{where}.mesh"] = (Kind.SKINS, 0)
-        return Skin(mesh=record[0], **{SPECS[k].field: self.view(k, i, f"{where}.{SPECS[k].field}")
-                                       for k in _SKIN_KINDS})
-
-    def _clip(self, i: int, record: tuple[Any, ...], strings: bytes) -> Clip:
-        where = f"clips[{i}]"
-        (start, length), duration, sample_rate, source_fps, start_time = record
-        for name in ("", ".duration", ".sample_rate", ".source_fps", ".start_time"):
-            self.field_sections[where + name] = (Kind.CLIPS, 0)
+    def _clip(self, i: int, record: tuple[Any, ...]) -> Clip:
+        view, k = self.view, _K
+        name, duration, sample_rate, source_fps, start_time = record
         return Clip(
-            name=self._string(strings, start, length, Kind.CLIPS, 0, i),
-            duration=duration, sample_rate=sample_rate, source_fps=source_fps,
-            start_time=start_time,
-            **{SPECS[k].field: self.view(k, i, f"{where}.{SPECS[k].field}") for k in _CLIP_KINDS},
+            self._string(k["CLIPS"], 0, i, name), duration, sample_rate, source_fps, start_time,
+            track_node=view(k["TRACK_NODE"], i), track_channel=view(k["TRACK_CHANNEL"], i),
+            track_quantised=self._bools(k["TRACK_QUANTISED"], i),
+            key_offset=view(k["KEY_OFFSET"], i), key_frames=view(k["KEY_FRAMES"], i),
+            value_offset=view(k["VALUE_OFFSET"], i), float_values=view(k["FLOAT_VALUES"], i),
+            quant_values=view(k["QUANT_VALUES"], i), track_range=view(k["TRACK_RANGE"], i),
         )
 
     def _metadata(self) -> dict[str, Any]:
+        offset, size = self.sections[_K["METADATA"], 0][:2]
         try:
-            metadata = json.loads(bytes(self.view(Kind.METADATA)).decode("utf-8"))
+            metadata = json.loads(self.map[offset:offset + size].decode("utf-8"))
         except (UnicodeDecodeError, ValueError) as error:
-            raise self.error(Kind.METADATA, 0, f"expected a UTF-8 JSON object: {error}") from None
+            raise self.error(_K["METADATA"], 0, f"expected a UTF-8 JSON object: {error}") \
+                from None
         if not isinstance(metadata, dict):
-            raise self.error(Kind.METADATA, 0, "expected a JSON object")
+            raise self.error(_K["METADATA"], 0, "expected a JSON object")
         if "source_to_engine" in metadata:
             try:
                 matrix = np.array(metadata["source_to_engine"], dtype=np.float32)
             except (TypeError, ValueError):
                 matrix = None
             if matrix is None or matrix.shape != (4, 4):
-                raise self.error(Kind.METADATA, 0, "source_to_engine is not a 4x4 matrix")
+                raise self.error(_K["METADATA"], 0, "source_to_engine is not a 4x4 matrix")
             metadata["source_to_engine"] = matrix
         return metadata
+
+
+def _section_name(kind: int, owner: int) -> str:
+    name = Kind(kind).name.lower()
+    return name if SPECS[Kind(kind)].owner == Owner.ASSET else f"{name}[{owner}]"

@@ -61,7 +61,8 @@ def synthetic_asset(vertices: int = 2000, bones: int = 20, keys: int = 2000, *,
 def _clip(name: str, bone_nodes: np.ndarray, keys: int, *, quantised: bool,
           rng: np.random.Generator) -> Clip:
     tracks = [(int(b), ch) for b in bone_nodes for ch in (TRANSLATION, ROTATION, SCALE)]
-    per_track = max(1, keys // len(tracks))
+    constant = len(tracks) // 7  # every 7th track has one key
+    per_track = max(1, (keys - constant) // max(1, len(tracks) - constant))
     frames_total = max(per_track, 2 * per_track)
     key_offset, key_frames = [0], []
     floats, quants, value_offset, ranges = [], [], [], []

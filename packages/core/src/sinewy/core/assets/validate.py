@@ -119,8 +119,7 @@ def _check_skin(skin: Skin, meshes: list[Mesh], n_nodes: int, where: str) -> Non
     k = len(skin.bones)
     _rows(skin.inverse_bind, k, f"{where}.inverse_bind")
     _below(skin.joints, k, f"{where}.joints", "the bone count")
-    if k and (int(skin.bones.min()) < 0 or int(skin.bones.max()) >= n_nodes):
-        raise FieldError(f"{where}.bones", f"expected node indices in 0..{n_nodes - 1}")
+    _between(skin.bones, 0, n_nodes, f"{where}.bones", "node indices")
 
 
 def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
@@ -138,17 +137,19 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
     for name in ("track_channel", "track_quantised", "value_offset", "track_range"):
         _rows(getattr(clip, name), k, f"{where}.{name}")
     _rows(clip.key_offset, k + 1, f"{where}.key_offset")
-    if not np.isfinite(clip.track_range).all() or (clip.track_range[:, 3:] < 0).any():
+    if k == 0:
+        return
+    track_range = clip.track_range
+    if not np.isfinite(track_range).all() or track_range[:, 3:].min() < 0:
         raise FieldError(f"{where}.track_range", "expected finite ranges with extent >= 0")
-    if k and (int(clip.track_node.min()) < 0 or int(clip.track_node.max()) >= n_nodes):
-        raise FieldError(f"{where}.track_node", f"expected node indices in 0..{n_nodes - 1}")
-    _below(clip.track_channel, 3, f"{where}.track_channel", "3 (translation, rotation, scale)")
-    channel_key = clip.track_node.astype(np.int64) * 3 + clip.track_channel
-    if len(np.unique(channel_key)) != k:
+    _between(clip.track_node, 0, n_nodes, f"{where}.track_node", "node indices")
+    channels = clip.track_channel
+    _between(channels, 0, 3, f"{where}.track_channel", "channels (translation, rotation, scale)")
+    if len(set((clip.track_node * 3 + channels).tolist())) != k:
         raise FieldError(f"{where}.track_node", "two tracks animate the same node channel")
     offsets = clip.key_offset.astype(np.int64)
-    counts = np.diff(offsets)
-    if offsets[0] != 0 or offsets[-1] != len(clip.key_frames) or (counts < 1).any():
+    counts = offsets[1:] - offsets[:-1]
+    if offsets[0] != 0 or offsets[-1] != len(clip.key_frames) or counts.min() < 1:
         raise FieldError(f"{where}.key_offset", f"expected 0, increasing by at least 1 key per "
                          f"track, ending at {len(clip.key_frames)} (the key count)")
     frames = clip.key_frames
@@ -158,23 +159,30 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
         key = int(np.flatnonzero(backwards)[0]) + 1
         raise FieldError(f"{where}.key_frames", f"key {key}: frame numbers must increase "
                          "within a track")
-    width = np.where(clip.track_channel == ROTATION, 4, 3)
-    ends = clip.value_offset.astype(np.int64) + counts * width
-    for quantised, pool, name in ((False, clip.float_values, "float_values"),
-                                  (True, clip.quant_values, "quant_values")):
-        mine = clip.track_quantised == quantised
-        if mine.any() and int(ends[mine].max()) > len(pool):
-            track = int(np.flatnonzero(mine & (ends > len(pool)))[0])
-            raise FieldError(f"{where}.value_offset", f"track {track} ends at {int(ends[track])}, "
-                             f"past the {len(pool)} values of {name}")
-    rot = np.flatnonzero(clip.track_quantised & (clip.track_channel == ROTATION))
+    rotation = channels == ROTATION
+    quantised = clip.track_quantised
+    ends = clip.value_offset + counts * (3 + rotation)
+    pool = np.where(quantised, len(clip.quant_values), len(clip.float_values))
+    if (ends > pool).any():
+        track = int(np.flatnonzero(ends > pool)[0])
+        name = "quant_values" if quantised[track] else "float_values"
+        raise FieldError(f"{where}.value_offset", f"track {track} ends at {int(ends[track])}, "
+                         f"past the {int(pool[track])} values of {name}")
+    rot = np.flatnonzero(quantised & rotation)
     if len(rot):
+        # the 4th number of each key of a quantised rotation track is the dropped component
         n_keys = counts[rot]
-        first = np.repeat(clip.value_offset[rot].astype(np.int64) + 3, n_keys)
-        within = np.arange(int(n_keys.sum())) - np.repeat(np.cumsum(n_keys) - n_keys, n_keys)
-        if int(clip.quant_values[first + 4 * within].max()) > 3:
+        starts = clip.value_offset[rot] + 3 - 4 * (np.cumsum(n_keys) - n_keys)
+        where_index = np.repeat(starts, n_keys)
+        where_index += np.arange(0, 4 * len(where_index), 4)
+        if int(clip.quant_values[where_index].max()) > 3:
             raise FieldError(f"{where}.quant_values", "a quantised rotation's dropped component "
                              "index is not in 0..3")
+
+
+def _between(array: np.ndarray, lo: int, hi: int, field: str, what: str) -> None:
+    if len(array) and (int(array.min()) < lo or int(array.max()) >= hi):
+        raise FieldError(field, f"expected {what} in {lo}..{hi - 1}")
 
 
 def _check_weights(weights: np.ndarray, field: str) -> None:
