@@ -121,12 +121,12 @@ def run_command(infos: list[PluginInfo], options: argparse.Namespace) -> int:
     setup = manager.hook.sinewy_load_game(path=path) or load_game(path)
     with app.use_world():
         setup(app)
-    app.build()
-    for plugin, configure in hook_impls(app.plugin_manager, "sinewy_configure", app.plugins):
-        try:
-            configure(app=app, options=options)
-        except Exception as exc:
-            raise PluginLoadError.in_hook(plugin, "sinewy_configure", exc) from exc
+        app.build()
+        for plugin, configure in hook_impls(app.plugin_manager, "sinewy_configure", app.plugins):
+            try:
+                configure(app=app, options=options)
+            except Exception as exc:
+                raise PluginLoadError.in_hook(plugin, "sinewy_configure", exc) from exc
     app.run(frames=options.frames)
     return 0
 
