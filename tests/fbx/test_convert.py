@@ -1,0 +1,194 @@
+"""convert_file / convert_batch: the written asset, determinism, cache, atomicity, the report."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fbx_playback import world_matrices
+from sinewy.core.assets import ROTATION, load_asset
+from sinewy.fbx.adapter import read_scene
+from sinewy.fbx.convert import (
+    CONVERTER_VERSION,
+    convert_batch,
+    convert_file,
+    influence_error_mm,
+    plan_jobs,
+    top_influences,
+)
+from sinewy.fbx.errors import FbxError
+from sinewy.fbx.report import format_report
+
+KENNEY = "ufbx/maya_kenney_character_7700_binary.fbx"
+SAUSAGE = "ufbx/blender_279_sausage_7400_binary.fbx"
+
+
+@pytest.fixture(scope="module")
+def kenney(fbx_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
+    out = tmp_path_factory.mktemp("kenney") / "kenney.snw"
+    return out, convert_file(fbx_dir / KENNEY, out, detailed=True)
+
+
+def test_asset_round_trips(fbx_dir: Path, kenney: tuple[Path, dict]) -> None:
+    out, _ = kenney
+    asset = load_asset(out)
+    raw = read_scene(fbx_dir / KENNEY)
+    assert asset.nodes.names == raw.nodes.names
+    np.testing.assert_array_equal(asset.nodes.parents, raw.nodes.parents)
+    mesh = asset.meshes[0]
+    np.testing.assert_array_equal(mesh.positions, raw.meshes[0].positions)
+    np.testing.assert_array_equal(mesh.corner_vertices, raw.meshes[0].corner_vertices)
+    assert mesh.indices.dtype == np.uint16 and len(mesh.indices) == 1604 * 3
+    skin = asset.skins[0]
+    assert skin.joints.dtype == np.uint16 and skin.joints.shape == (len(mesh.positions), 4)
+    np.testing.assert_allclose(skin.weights.sum(axis=1), 1, atol=1e-6)
+    meta = asset.metadata
+    assert meta["source"] == "maya_kenney_character_7700_binary.fbx"
+    assert meta["converter_version"] == CONVERTER_VERSION
+    assert meta["options"] == {"max_error_mm": 0.1, "influences": 4, "quantise": True}
+    assert len(meta["source_sha256"]) == 64
+    np.testing.assert_allclose(meta["source_to_engine"], np.diag([0.01] * 3 + [1]), rtol=1e-6)
+    assert [c.name for c in asset.clips] == ["Take 001"]
+
+
+def test_lossless_clip_keeps_every_key(fbx_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "lossless.snw"
+    convert_file(fbx_dir / SAUSAGE, out, max_error_mm=0)
+    asset = load_asset(out)
+    raw = read_scene(fbx_dir / SAUSAGE)
+    for clip, raw_clip in zip(asset.clips, raw.clips, strict=True):
+        assert clip.name == raw_clip.name and clip.sample_rate == raw_clip.sample_rate
+        dense = {0: raw_clip.translation, 1: raw_clip.rotation, 2: raw_clip.scale}
+        for k in range(clip.track_count):
+            frames, values = clip.decode_track(k)
+            expected = dense[int(clip.track_channel[k])][frames.astype(int),
+                                                         int(clip.track_node[k])]
+            if clip.track_channel[k] == ROTATION:  # q and -q are the same rotation
+                values = values * np.sign(np.sum(values * expected, axis=1, keepdims=True))
+            np.testing.assert_allclose(values, expected, atol=1e-6)
+
+
+def test_same_input_same_bytes(fbx_dir: Path, tmp_path: Path, kenney: tuple[Path, dict]) -> None:
+    again = tmp_path / "again.snw"
+    convert_file(fbx_dir / KENNEY, again, detailed=True)
+    assert again.read_bytes() == kenney[0].read_bytes()
+
+
+def test_report_measures_each_step(kenney: tuple[Path, dict]) -> None:
+    out, report = kenney
+    dedup = report["dedup"]
+    assert (dedup["corners"], dedup["vertices"]) == (3256, 1029)
+    assert dedup["bytes_after"] <= 0.5 * dedup["bytes_before"]
+    bind = report["inverse_bind"]
+    assert bind["clusters"] == 45 and bind["bytes_after"] <= 0.5 * bind["bytes_before"]
+    clip = report["clips"][0]
+    assert clip["max_error_mm"] <= 0.1
+    assert clip["lossless"]["max_error_mm"] < 0.001
+    assert clip["bytes_stored"] < clip["unquantised"]["bytes_stored"] < clip["bytes_raw"]
+    assert report["size"]["snw"] == out.stat().st_size < report["size"]["fbx"]
+    text = format_report(report)
+    for step in ("vertex de-duplication", "top-4 weights", "merged inverse bind",
+                 "constant and rest-pose tracks", "key reduction", "quantisation", "final size"):
+        assert step in text
+
+
+def test_top_influences_cost_is_measured(fbx_dir: Path) -> None:
+    raw = read_scene(fbx_dir / SAUSAGE)
+    skin = raw.skins[0]
+    assert skin.weights.shape[1] >= 2
+    kept = top_influences(skin, 1)
+    assert (kept.weights[:, 0] == 1).all() and (kept.weights[:, 1:] == 0).all()
+    np.testing.assert_array_equal(kept.joints[:, 0], skin.joints[:, 0])
+    cost = influence_error_mm(raw, skin, kept)
+    assert cost["vertices_cut"] == int((skin.weights[:, 1] > 0).sum()) > 0
+    assert cost["clips_mm"] > 1.0  # one bone per vertex visibly tears a bending sausage
+    # Check one frame by hand: full blend vs top-1, largest displacement in mm.
+    clip = raw.clips[1]
+    world = world_matrices(raw.nodes.parents, clip.translation[5], clip.rotation[5],
+                           clip.scale[5])
+    palette = world[skin.bones] @ skin.inverse_bind
+    p = np.c_[raw.meshes[0].positions, np.ones(len(skin.weights))]
+    full = np.einsum("vm,vmij,vj->vi", skin.weights, palette[skin.joints], p)
+    top = np.einsum("vij,vj->vi", palette[skin.joints[:, 0]], p)
+    assert cost["clips_mm"] >= np.linalg.norm(full - top, axis=1).max() * 1000 - 1e-6
+
+
+def test_bad_options() -> None:
+    with pytest.raises(FbxError, match=r"influences 8: expected 1\.\.4"):
+        convert_file("x.fbx", "x.snw", influences=8)
+    with pytest.raises(FbxError, match="max-error -1"):
+        convert_file("x.fbx", "x.snw", max_error_mm=-1)
+
+
+def test_failure_leaves_no_file(tmp_path: Path) -> None:
+    src = tmp_path / "broken.fbx"
+    src.write_bytes(b"Kaydara FBX Binary  \x00\x1a\x00" + b"\xff" * 40)
+    dst = tmp_path / "out" / "broken.snw"
+    with pytest.raises(FbxError, match=r"broken\.fbx: not a readable FBX file"):
+        convert_file(src, dst)
+    assert not dst.exists()
+    dst.parent.mkdir(exist_ok=True)
+    dst.write_bytes(b"previous")
+    with pytest.raises(FbxError):
+        convert_file(src, dst)
+    assert dst.read_bytes() == b"previous"
+    assert sorted(p.name for p in dst.parent.iterdir()) == ["broken.snw"]
+
+
+@pytest.fixture()
+def library(fbx_dir: Path, tmp_path: Path) -> Path:
+    """A small folder tree of FBX files (copies in the test's temporary folder)."""
+    root = tmp_path / "library"
+    (root / "props").mkdir(parents=True)
+    shutil.copy(fbx_dir / "ufbx/maya_cube_7100_binary.fbx", root / "cube.fbx")
+    shutil.copy(fbx_dir / "assimp/box.fbx", root / "props" / "box.FBX")
+    shutil.copy(fbx_dir / SAUSAGE, root / "props" / "sausage.fbx")
+    (root / "props" / "notes.txt").write_text("not an fbx")
+    return root
+
+
+def test_batch_mirrors_folders_and_caches(library: Path, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    first = convert_batch([library], out)
+    assert sorted(str(Path(r["output"]).relative_to(out)) for r in first) == [
+        "cube.snw", "props/box.snw", "props/sausage.snw"]
+    assert all(not r["cached"] and "error" not in r for r in first)
+    stamps = {p: p.stat().st_mtime_ns for p in out.rglob("*.snw")}
+    second = convert_batch([library], out)
+    assert all(r["cached"] for r in second)
+    assert {p: p.stat().st_mtime_ns for p in out.rglob("*.snw")} == stamps
+    # A changed input or changed options convert again; the others stay cached.
+    (library / "cube.fbx").write_bytes((library / "cube.fbx").read_bytes() + b"\0" * 16)
+    third = convert_batch([library], out)
+    assert [r["cached"] for r in third] == [False, True, True]
+    fourth = convert_batch([library], out, max_error_mm=0.5)
+    assert not any(r["cached"] for r in fourth)
+
+
+def test_batch_process_pool_matches_serial(library: Path, tmp_path: Path) -> None:
+    convert_batch([library], tmp_path / "serial")
+    results = convert_batch([library], tmp_path / "pool", jobs=2)
+    assert all("error" not in r for r in results)
+    for path in (tmp_path / "serial").rglob("*.snw"):
+        twin = tmp_path / "pool" / path.relative_to(tmp_path / "serial")
+        assert twin.read_bytes() == path.read_bytes()
+
+
+def test_batch_reports_each_failure(library: Path, tmp_path: Path) -> None:
+    (library / "props" / "bad.fbx").write_bytes(b"garbage")
+    results = convert_batch([library], tmp_path / "out")
+    errors = [r["error"] for r in results if "error" in r]
+    assert len(errors) == 1 and errors[0].startswith(str(library / "props" / "bad.fbx"))
+    assert sum("error" not in r for r in results) == 3
+
+
+def test_plan_jobs(tmp_path: Path) -> None:
+    (tmp_path / "a.fbx").touch()
+    assert plan_jobs([tmp_path / "a.fbx"], tmp_path / "x.snw")[0].dst == str(tmp_path / "x.snw")
+    assert plan_jobs([tmp_path / "a.fbx"], tmp_path / "o")[0].dst == str(tmp_path / "o/a.snw")
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "a.fbx").touch()
+    with pytest.raises(FbxError, match="would also be written"):
+        plan_jobs([tmp_path / "a.fbx", tmp_path / "b" / "a.fbx"], tmp_path / "o")
