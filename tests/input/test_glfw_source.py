@@ -179,3 +179,42 @@ def test_live_window_session_recorded_then_replayed_headless(glfw_window, need_x
     replay_app, replayed = make(InputPlugin(replay=path, actions=bindings), headless=True)
     replay_app.run()
     assert replayed == live
+
+
+@pytest.mark.gl
+def test_render_plugin_window_drives_actions(xvfb_display, need_xdotool, monkeypatch):
+    """With the render plugin's real window (its Window resource), X key presses reach Actions."""
+    from sinewy.core.app import App, Stage, Window
+    from sinewy.input.actions import Actions
+    from sinewy.input.plugin import InputPlugin
+    from sinewy.render import RenderPlugin
+
+    monkeypatch.setenv("DISPLAY", xvfb_display)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    app = App([RenderPlugin(160, 120, headless=False), InputPlugin(actions={"jump": "space"})])
+    seen: list[tuple[bool, bool, bool]] = []
+
+    def observe(app: App) -> None:
+        actions = app.resource(Actions)
+        seen.append((actions.pressed("jump"), actions.held("jump"), actions.released("jump")))
+
+    app.add_system(observe, Stage.COLLISION)
+    app.startup()
+    try:
+        xid = str(glfw.get_x11_window(app.resource(Window).handle))
+        xdotool("windowfocus", "--sync", xid)
+        for command in (None, ("keydown", "space"), None, ("keyup", "space"), None):
+            if command:
+                xdotool(*command)
+            glfw.wait_events_timeout(0.3 if command else 0.02)
+            time.sleep(0.02)
+            app.update()
+    finally:
+        app.shutdown()
+    assert seen == [
+        (False, False, False),
+        (True, True, False),
+        (False, True, False),
+        (False, False, True),
+        (False, False, False),
+    ]
