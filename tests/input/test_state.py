@@ -51,10 +51,11 @@ def test_keys_are_independent_and_buttons_share_the_name_space():
     state.apply(Press("a"))
     state.apply(Press("mouse_left"))
     assert state.pressed("a") and state.pressed("mouse_left") and not state.pressed("b")
-    assert state.held_controls == {"a", "mouse_left"}
+    assert state.held_controls == state.pressed_controls == {"a", "mouse_left"}
     state.begin_frame()
     state.apply(Release("mouse_left"))
     assert state.held("a") and state.released("mouse_left") and not state.released("a")
+    assert state.pressed_controls == set() and state.released_controls == {"mouse_left"}
 
 
 def test_queries_accept_aliases_and_reject_unknown_names():

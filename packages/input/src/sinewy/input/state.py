@@ -85,6 +85,16 @@ class InputState:
         """Every control down now."""
         return frozenset(self._held)
 
+    @property
+    def pressed_controls(self) -> frozenset[str]:
+        """Every control that went down this frame (e.g. for "press a key to bind")."""
+        return frozenset(self._pressed)
+
+    @property
+    def released_controls(self) -> frozenset[str]:
+        """Every control that went up this frame."""
+        return frozenset(self._released)
+
     def snapshot(self) -> tuple:
         """A comparable value of the whole state (for tests and replay checks)."""
         return (
