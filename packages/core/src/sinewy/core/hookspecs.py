@@ -3,8 +3,10 @@
 Every hook is named ``sinewy_*``. Hooks run at build, startup and shutdown and while the command
 line is set up, never per frame: per-frame work is a system (``app.add_system``). Unless a
 docstring says *firstresult*, every implementation runs, in requirement order (a plugin's
-requirements before the plugin); the App calls build and startup in that order and shutdown in
-the reverse order.
+requirements before the plugin). The App calls ``sinewy_build``, ``sinewy_startup`` and
+``sinewy_configure`` plugin by plugin in that order and ``sinewy_shutdown`` in the reverse
+order, so that a failure is pinned on its plugin; ``tryfirst``/``trylast`` and hook wrappers do
+not apply to these four.
 """
 
 from __future__ import annotations

@@ -28,6 +28,7 @@ def count_frame(app: App) -> None:
 class ExamplePlugin(Plugin):
     """Counts frames; its version and distribution come from the package metadata."""
 
+    name = "thirdparty-example"
     requires = ("core",)
 
     @hookimpl
