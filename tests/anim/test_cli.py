@@ -1,0 +1,94 @@
+"""``sinewy-anim pose``: clip selection, OBJ output (groups, vertices, faces), source space,
+clear errors for bad files and clip names."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from sinewy.anim.cli import AnimError, find_clip, main, pose_asset
+from sinewy.anim.reference import read_obj
+from sinewy.core.assets import write_asset
+from sinewy.core.assets.synthetic import synthetic_asset
+
+
+@pytest.fixture(scope="module")
+def snw(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    asset = synthetic_asset(vertices=100, bones=6, keys=200, clips=3, seed=5)
+    asset.clips[1].name = "Armature|Walk"
+    asset.clips[2].name = "Armature|Run"
+    asset.metadata["source_to_engine"] = np.diag([0.01, 0.01, 0.01, 1.0]).astype(np.float32)
+    path = tmp_path_factory.mktemp("cli") / "char.snw"
+    write_asset(path, asset)
+    return path
+
+
+def read_vertices(path: Path) -> np.ndarray:
+    return np.array([[float(x) for x in line.split()[1:4]]
+                     for line in path.read_text().splitlines() if line.startswith("v ")])
+
+
+def test_pose_writes_skinned_obj(snw: Path, tmp_path: Path) -> None:
+    from sinewy.core.assets import load_asset
+
+    asset = load_asset(snw)
+    out = tmp_path / "walk.obj"
+    assert main(["pose", str(snw), "--clip", "walk", "--time", "0.25", "-o", str(out)]) == 0
+    expected = pose_asset(asset, asset.clips[1], 0.25)[0]
+    np.testing.assert_allclose(read_vertices(out), expected, atol=1e-5)
+    mesh = asset.meshes[0]
+    obj = read_obj(out)
+    assert list(obj.groups) == [asset.nodes.names[mesh.node]]
+    assert len(obj.groups[asset.nodes.names[mesh.node]]) == len(mesh.indices)
+
+
+def test_source_space_and_rest(snw: Path, tmp_path: Path) -> None:
+    from sinewy.core.assets import load_asset
+
+    asset = load_asset(snw)
+    engine, source = tmp_path / "e.obj", tmp_path / "s.obj"
+    assert main(["pose", str(snw), "--rest", "-o", str(engine)]) == 0
+    assert main(["pose", str(snw), "--rest", "--source-space", "-o", str(source)]) == 0
+    np.testing.assert_allclose(read_vertices(source), read_vertices(engine) * 100, rtol=1e-5,
+                               atol=1e-4)
+    np.testing.assert_allclose(read_vertices(engine), pose_asset(asset, None, 0.0)[0], atol=1e-5)
+
+
+def test_clip_selection(snw: Path) -> None:
+    from sinewy.core.assets import load_asset
+
+    asset = load_asset(snw)
+    assert find_clip(asset, None) is asset.clips[0]
+    assert find_clip(asset, "2") is asset.clips[2]
+    assert find_clip(asset, "Armature|Run") is asset.clips[2]
+    assert find_clip(asset, "RUN") is asset.clips[2]
+    with pytest.raises(AnimError, match="several clips"):
+        find_clip(asset, "Armature")
+    with pytest.raises(AnimError, match="no clip matches 'jump'"):
+        find_clip(asset, "jump")
+    with pytest.raises(AnimError, match="out of range"):
+        find_clip(asset, "9")
+
+
+def test_errors_are_one_line(snw: Path, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    out = tmp_path / "x.obj"
+    assert main(["pose", str(snw), "--clip", "jump", "-o", str(out)]) == 2
+    assert "no clip matches 'jump'" in capsys.readouterr().err
+    bad = tmp_path / "bad.snw"
+    bad.write_bytes(b"not an asset at all" * 10)
+    assert main(["pose", str(bad), "-o", str(out)]) == 2
+    assert str(bad) in capsys.readouterr().err
+    assert main(["pose", str(tmp_path / "missing.snw"), "-o", str(out)]) == 2
+    assert "missing.snw" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_console_script(snw: Path, tmp_path: Path) -> None:
+    out = tmp_path / "c.obj"
+    done = subprocess.run([sys.executable, "-m", "sinewy.anim.cli", "pose", str(snw), "--time",
+                           "0.1", "-o", str(out)], capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    assert out.read_text().count("\nv ") > 0

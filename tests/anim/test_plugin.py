@@ -1,0 +1,38 @@
+"""``AnimPlugin`` in an App: animators advance in the ANIMATION stage, loop, and crossfade."""
+
+from __future__ import annotations
+
+import numpy as np
+from sinewy.anim.plugin import Animator, AnimPlugin
+from sinewy.anim.sampling import ClipSampler, Pose
+from sinewy.core.app import App
+from sinewy.core.assets.synthetic import synthetic_asset
+
+
+def test_animator_advances_each_frame() -> None:
+    asset = synthetic_asset(vertices=50, bones=5, keys=100, clips=2, seed=2)
+    app = App([AnimPlugin], headless=True, fixed_dt=1 / 50)
+    animator = Animator.for_nodes(asset.nodes, asset.clips[0])
+    app.spawn(animator)
+    app.run(frames=5)
+    expected_time = (5 * (1 / 50)) % asset.clips[0].duration
+    assert abs(animator.time - expected_time) < 1e-9
+    pose = ClipSampler(asset.clips[0], len(asset.nodes)).sample(animator.time,
+                                                               Pose.rest(asset.nodes))
+    np.testing.assert_allclose(animator.pose.translation, pose.translation, atol=1e-6)
+    assert not np.allclose(animator.world, 0.0)
+
+
+def test_crossfade_blends_then_switches() -> None:
+    asset = synthetic_asset(vertices=50, bones=5, keys=100, clips=2, seed=2)
+    animator = Animator.for_nodes(asset.nodes, asset.clips[0], loop=False)
+    animator.advance(0.1)
+    animator.play(asset.clips[1], crossfade=0.2)
+    animator.advance(0.1)  # halfway through the fade
+    old = ClipSampler(asset.clips[0], len(asset.nodes)).sample(0.2, Pose.rest(asset.nodes))
+    new = ClipSampler(asset.clips[1], len(asset.nodes)).sample(0.1, Pose.rest(asset.nodes))
+    np.testing.assert_allclose(animator.pose.translation,
+                               (old.translation + new.translation) / 2, atol=1e-5)
+    animator.advance(0.15)  # fade done: only the new clip
+    new = ClipSampler(asset.clips[1], len(asset.nodes)).sample(0.25, Pose.rest(asset.nodes))
+    np.testing.assert_allclose(animator.pose.translation, new.translation, atol=1e-6)

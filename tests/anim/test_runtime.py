@@ -1,0 +1,164 @@
+"""The CPU runtime against plain per-track, per-node reference code: sampling (lerp/slerp,
+hold at the ends, forward cursor and seeks), world matrices by depth level, skinning."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from sinewy.anim.pose import Skeleton
+from sinewy.anim.sampling import ClipSampler, Pose, blend_poses
+from sinewy.anim.skinning import mesh_positions, rigid_positions, skin_palette, skin_positions
+from sinewy.core.assets import ROTATION, Asset
+from sinewy.core.assets.synthetic import synthetic_asset
+
+
+def slerp_reference(q0: np.ndarray, q1: np.ndarray, t: float) -> np.ndarray:
+    q0, q1 = q0.astype(np.float64), q1.astype(np.float64)
+    if np.dot(q0, q1) < 0:
+        q1 = -q1
+    angle = np.arccos(min(1.0, abs(np.dot(q0, q1))))
+    if angle < 1e-6:
+        q = (1 - t) * q0 + t * q1
+    else:
+        q = (np.sin((1 - t) * angle) * q0 + np.sin(t * angle) * q1) / np.sin(angle)
+    return q / np.linalg.norm(q)
+
+
+def track_reference(frames: np.ndarray, values: np.ndarray, at: float, rotation: bool):
+    if at <= frames[0] or len(frames) == 1:
+        return values[0]
+    if at >= frames[-1]:
+        return values[-1]
+    k = int(np.searchsorted(frames, at, side="right")) - 1
+    t = (at - frames[k]) / (frames[k + 1] - frames[k])
+    if rotation:
+        return slerp_reference(values[k], values[k + 1], t)
+    return values[k] + (values[k + 1] - values[k]) * t
+
+
+def pose_reference(asset: Asset, clip_index: int, time: float) -> Pose:
+    clip = asset.clips[clip_index]
+    pose = Pose.rest(asset.nodes)
+    for k in range(clip.track_count):
+        frames, values = clip.decode_track(k)
+        value = track_reference(frames, values, time * clip.sample_rate,
+                                clip.track_channel[k] == ROTATION)
+        pose.channel(int(clip.track_channel[k]))[clip.track_node[k]] = value
+    return pose
+
+
+def same_rotations(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.abs(np.sum(a * b, axis=-1))
+
+
+@pytest.fixture(scope="module")
+def asset() -> Asset:
+    return synthetic_asset(vertices=400, bones=12, keys=600, clips=2, seed=3)
+
+
+@pytest.mark.parametrize("clip_index", [0, 1], ids=["float", "quantised"])
+def test_sampling_matches_reference_forward_and_seeking(asset: Asset, clip_index: int) -> None:
+    clip = asset.clips[clip_index]
+    sampler = ClipSampler(clip, len(asset.nodes))
+    rng = np.random.default_rng(1)
+    forward = np.sort(rng.uniform(-0.1, clip.duration + 0.1, 60))
+    seeks = rng.uniform(-0.1, clip.duration + 0.1, 30)
+    for time in [*forward, *seeks, *forward[::7]]:
+        got = sampler.sample(time, Pose.rest(asset.nodes))
+        want = pose_reference(asset, clip_index, time)
+        np.testing.assert_allclose(got.translation, want.translation, atol=1e-5)
+        np.testing.assert_allclose(got.scale, want.scale, atol=1e-5)
+        assert same_rotations(got.rotation, want.rotation).min() > 1 - 1e-6
+
+
+def test_sampling_holds_before_and_after(asset: Asset) -> None:
+    clip = asset.clips[0]
+    sampler = ClipSampler(clip, len(asset.nodes))
+    first = sampler.sample(-5.0, Pose.rest(asset.nodes))
+    last = sampler.sample(clip.duration + 5.0, Pose.rest(asset.nodes))
+    for k in range(clip.track_count):
+        _, values = clip.decode_track(k)
+        channel, node = int(clip.track_channel[k]), clip.track_node[k]
+        for pose, value in ((first, values[0]), (last, values[-1])):
+            got = pose.channel(channel)[node]
+            if channel == ROTATION:  # q and -q are one rotation
+                got = got * np.sign(np.dot(got, value))
+            np.testing.assert_allclose(got, value, atol=1e-6)
+
+
+def test_untracked_channels_keep_the_pose(asset: Asset) -> None:
+    clip = asset.clips[0]
+    keep = np.ones(len(asset.nodes), bool)
+    keep[clip.track_node] = False
+    pose = Pose.rest(asset.nodes)
+    pose.translation[keep] = 7.0
+    ClipSampler(clip, len(asset.nodes)).sample(0.3, pose)
+    assert np.all(pose.translation[keep] == 7.0)
+
+
+def test_bad_clip_for_hierarchy(asset: Asset) -> None:
+    with pytest.raises(ValueError, match="out of range"):
+        ClipSampler(asset.clips[0], 2)
+
+
+def world_reference(asset: Asset, pose: Pose) -> np.ndarray:
+    n = len(asset.nodes)
+    world = np.zeros((n, 4, 4))
+    for i in range(n):
+        x, y, z, w = pose.rotation[i].astype(np.float64)
+        r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+        local = np.eye(4)
+        local[:3, :3] = r * pose.scale[i]
+        local[:3, 3] = pose.translation[i]
+        p = asset.nodes.parents[i]
+        world[i] = local if p < 0 else world[p] @ local
+    return world
+
+
+def test_world_by_level_matches_parent_loop(asset: Asset) -> None:
+    pose = ClipSampler(asset.clips[1], len(asset.nodes)).sample(0.4, Pose.rest(asset.nodes))
+    pose.scale[:] = np.random.default_rng(2).uniform(0.5, 2.0, pose.scale.shape)
+    world = Skeleton(asset.nodes).pose_world(pose)
+    np.testing.assert_allclose(world, world_reference(asset, pose), atol=1e-4)
+
+
+def test_skinning_is_the_weighted_sum(asset: Asset) -> None:
+    pose = ClipSampler(asset.clips[0], len(asset.nodes)).sample(0.2, Pose.rest(asset.nodes))
+    world = Skeleton(asset.nodes).pose_world(pose).astype(np.float64)
+    skin, mesh = asset.skins[0], asset.meshes[0]
+    palette = skin_palette(world, skin)
+    got = skin_positions(palette, skin, mesh.positions)
+    want = np.zeros_like(got)
+    for v in range(len(mesh.positions)):
+        p = np.append(mesh.positions[v], 1.0)
+        for j in range(4):
+            bone = skin.bones[skin.joints[v, j]]
+            m = world[bone] @ skin.inverse_bind[skin.joints[v, j]]
+            want[v] += skin.weights[v, j] * (m @ p)[:3]
+    np.testing.assert_allclose(got, want, atol=1e-4)
+    np.testing.assert_allclose(mesh_positions(asset, world)[0], want, atol=1e-4)
+
+
+def test_rigid_mesh_follows_its_node(asset: Asset) -> None:
+    world = np.tile(np.eye(4), (len(asset.nodes), 1, 1))
+    world[asset.meshes[0].node, :3, 3] = (1.0, 2.0, 3.0)
+    moved = rigid_positions(world, asset.meshes[0])
+    np.testing.assert_allclose(moved, asset.meshes[0].positions + np.float32([1, 2, 3]),
+                               atol=1e-6)
+
+
+def test_blend_poses_ends_and_middle(asset: Asset) -> None:
+    a = Pose.rest(asset.nodes)
+    b = ClipSampler(asset.clips[0], len(asset.nodes)).sample(0.5, Pose.rest(asset.nodes))
+    out = Pose.rest(asset.nodes)
+    blend_poses(a, b, 0.0, out)
+    assert same_rotations(out.rotation, a.rotation).min() > 1 - 1e-6
+    blend_poses(a, b, 1.0, out)
+    assert same_rotations(out.rotation, b.rotation).min() > 1 - 1e-6
+    blend_poses(a, b, 0.5, out)
+    np.testing.assert_allclose(out.translation, (a.translation + b.translation) / 2, atol=1e-6)
+    for i in range(len(a.rotation)):
+        ref = slerp_reference(a.rotation[i], b.rotation[i], 0.5)
+        assert abs(np.dot(out.rotation[i], ref)) > 1 - 1e-6
