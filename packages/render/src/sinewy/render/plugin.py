@@ -7,6 +7,7 @@ import re
 from dataclasses import dataclass
 
 from sinewy.core.app import App, Plugin, Stage, Window, hookimpl
+from sinewy.core.columns import Table
 from sinewy.render.capture import Recorder
 from sinewy.render.context import RenderContext, display_available
 from sinewy.render.graphics import DirectionalLight
@@ -31,6 +32,13 @@ def _size(text: str) -> tuple[int, int]:
     if not match or int(match.group(1)) < 1 or int(match.group(2)) < 1:
         raise argparse.ArgumentTypeError(f"--size {text!r}: expected WIDTHxHEIGHT, like 640x480")
     return int(match.group(1)), int(match.group(2))
+
+
+def sync_system(app: App) -> None:
+    """INPUT: bind the Transforms and Sprites spawned since the last frame to their tables, so
+    that the UPDATE steps see them in the columns."""
+    app.resource(Transforms).sync()
+    app.resource(Sprites).sync()
 
 
 def end_step_system(app: App) -> None:
@@ -97,8 +105,9 @@ class RenderPlugin(Plugin):
             app.insert_resource(self.settings)
         if not app.has_resource(DirectionalLight):
             app.insert_resource(DirectionalLight())
-        app.insert_resource(Transforms(app.table("transform", TRANSFORM_COLUMNS)))
+        app.insert_resource(Transforms(Table(app.arena, TRANSFORM_COLUMNS, name="transform")))
         app.insert_resource(Sprites(app.arena))
+        app.add_system(sync_system, Stage.INPUT)
         app.add_system(end_step_system, Stage.UPDATE)
         app.add_system(render_system, Stage.RENDER)
 

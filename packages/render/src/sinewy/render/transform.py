@@ -211,13 +211,11 @@ class Transforms:
         self.hierarchy_changed = True
 
     def unbind(self, entity: int) -> None:
-        """Forget the transform of a deleted entity; its children become roots."""
+        """Forget the transform of a deleted entity (it keeps its values); its children become
+        roots."""
         transform = self._by_entity.pop(entity)
-        if entity in self.table:  # App.despawn removes table rows itself
-            transform._values = {
-                name: transform._get(name) for name in ("position", "rotation", "scale")
-            }
-            self.table.remove(entity)
+        transform._values = {name: transform._get(name) for name in ("position", "rotation", "scale")}
+        self.table.remove(entity)
         transform._store = None
         transform.entity = None
         for child in list(transform.children()):

@@ -1,0 +1,112 @@
+"""Sprites: one instanced draw per sheet and shader, per-sprite values on screen, sheets from
+files, interpolation, deletion."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import render_scenes as scenes
+from PIL import Image
+from sinewy.core.app import App, Stage
+from sinewy.render import (
+    Camera2D,
+    Recorder,
+    Renderer,
+    RenderPlugin,
+    Sprite,
+    Sprites,
+    SpriteSheet,
+    Texture,
+)
+
+pytestmark = pytest.mark.gl
+
+
+def _run(app: App, frames: int = 1) -> np.ndarray:
+    recorder = Recorder()
+    app.insert_resource(recorder)
+    app.run(frames=frames)
+    return recorder.frames[-1]
+
+
+def _pixel(frame: np.ndarray, x: float, y: float) -> tuple[int, ...]:
+    """The pixel at (x, y) in GL coordinates (origin bottom-left)."""
+    return tuple(int(c) for c in frame[frame.shape[0] - 1 - int(y), int(x)])
+
+
+def test_thousands_of_sprites_take_one_draw_per_sheet() -> None:
+    app = App(plugins=[RenderPlugin(200, 100)], headless=True)
+    app.spawn(Camera2D())
+    sheets = [SpriteSheet(Texture.solid((255, 0, 0, 255))), SpriteSheet(Texture.solid())]
+    rng = np.random.default_rng(0)
+    for i in range(3000):
+        app.spawn(Sprite(sheets[i % 2], position=rng.uniform(0, 100, 2), scale=2))
+    calls = []
+    app.add_system(lambda app: calls.append(app.resource(Renderer).draw_calls), Stage.SHUTDOWN)
+    _run(app)
+    assert calls == [2]
+    assert len(app.resource(Sprites)) == 3000
+
+
+def test_position_scale_colour_frame_and_rotation_on_screen() -> None:
+    app = App(plugins=[RenderPlugin(200, 100)], headless=True)
+    app.spawn(Camera2D(clear_color=(0, 0, 0, 1)))  # one unit per pixel, origin bottom-left
+    sheet = SpriteSheet(Texture(scenes.sheet_pixels(8), filter="nearest"), 4, 2)
+    app.spawn(Sprite(sheet, position=(20, 20), scale=16, frame=1))  # green disc
+    app.spawn(Sprite(sheet, position=(60, 20), scale=16, frame=6, color=(1, 1, 1, 1)))  # orange
+    app.spawn(Sprite(sheet, position=(100, 20), scale=16, frame=7, color=(0, 0, 1, 1)))  # tinted
+    app.spawn(Sprite(sheet, position=(140, 20), scale=16, frame=8 + 2))  # wraps to frame 2: blue
+    bar = SpriteSheet(Texture.solid())
+    app.spawn(Sprite(bar, position=(100, 70), scale=(60, 4), rotation=np.pi / 2))  # now upright
+    frame = _run(app)
+    assert _pixel(frame, 20, 20) == (64, 255, 64)
+    assert _pixel(frame, 60, 20) == (255, 160, 32)
+    assert _pixel(frame, 100, 20) == (0, 0, 255)
+    assert _pixel(frame, 140, 20) == (64, 64, 255)
+    assert _pixel(frame, 12.5, 12.5) == (0, 0, 0)  # the disc's transparent corner
+    assert _pixel(frame, 100, 95) == (255, 255, 255)  # rotated: tall, not wide
+    assert _pixel(frame, 125, 70) == (0, 0, 0)
+
+
+def test_alpha_blending() -> None:
+    app = App(plugins=[RenderPlugin(40, 40)], headless=True)
+    app.spawn(Camera2D(clear_color=(0, 0, 1, 1)))
+    app.spawn(Sprite(SpriteSheet(Texture.solid()), position=(20, 20), scale=20,
+                     color=(1, 0, 0, 0.5)))
+    red, green, blue = _pixel(_run(app), 20, 20)
+    assert abs(red - 128) <= 1 and green == 0 and abs(blue - 127) <= 1
+
+
+def test_sheet_from_png_file(tmp_path: Path) -> None:
+    Image.fromarray(scenes.sheet_pixels(8)).save(tmp_path / "sheet.png")
+    sheet = SpriteSheet.from_file(tmp_path / "sheet.png", columns=4, rows=2)
+    assert sheet.frame_count == 8 and sheet.frame_size == (8, 8)
+    with pytest.raises(ValueError, match="do not divide"):
+        SpriteSheet.from_file(tmp_path / "sheet.png", columns=3, rows=2)
+
+
+def test_moving_sprites_interpolate_and_deleted_sprites_vanish() -> None:
+    app = App(plugins=[RenderPlugin(100, 20)], headless=True)
+    app.spawn(Camera2D())
+    sheet = SpriteSheet(Texture.solid())
+    mover = Sprite(sheet, position=(10, 10), scale=4)
+    app.spawn(mover)
+    doomed = app.spawn(Sprite(sheet, position=(90, 10), scale=4))
+
+    def move(app: App) -> None:
+        batch = app.resource(Sprites).batch(sheet)
+        batch.table.position[:, 0] += 10  # vectorised update of the batch columns
+
+    app.add_system(move, Stage.UPDATE)
+    app.add_system(lambda app: app.despawn(doomed) if app.time.frame == 1 else None,
+                   Stage.ANIMATION)
+    recorder = Recorder()
+    app.insert_resource(recorder)
+    app.run(frames=3)
+    # headless: one step per frame, alpha 0, so frame n draws the state before step n
+    xs = [int(np.flatnonzero(f[10, :60, 0] > 0).mean().round()) for f in recorder.frames]
+    assert xs == [10, 20, 30]
+    assert recorder.frames[0][10, 90, 0] == 255 and recorder.frames[1][10, 90, 0] == 0
+    assert mover.position.tolist() == [40.0, 10.0]
