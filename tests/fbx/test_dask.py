@@ -1,0 +1,41 @@
+"""convert_batch on a Dask distributed cluster (a LocalCluster on 127.0.0.1 started here)."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+from sinewy.fbx.cli import main
+from sinewy.fbx.convert import convert_batch
+
+distributed = pytest.importorskip("distributed")
+
+
+def test_batch_on_a_local_cluster(fbx_dir: Path, tmp_path: Path,
+                                  capsys: pytest.CaptureFixture) -> None:
+    library = tmp_path / "library"
+    library.mkdir()
+    for name in ("ufbx/maya_cube_7100_binary.fbx", "assimp/box.fbx",
+                 "ufbx/max2009_cube_anim_5800_binary.fbx"):
+        shutil.copy(fbx_dir / name, library)
+    (library / "broken.fbx").write_bytes(b"nope")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  protocol="tcp", host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+        results = convert_batch([library], tmp_path / "dask", scheduler=cluster.scheduler_address)
+        assert [Path(r["source"]).name for r in results] == [
+            "box.fbx", "broken.fbx", "max2009_cube_anim_5800_binary.fbx",
+            "maya_cube_7100_binary.fbx"]
+        assert ["error" in r for r in results] == [False, True, False, False]
+        # The command line takes the same path; everything is cached now.
+        code = main(["convert", str(library), "-o", str(tmp_path / "dask"), "--scheduler",
+                     cluster.scheduler_address])
+        assert code == 1  # broken.fbx still fails
+        assert "3 unchanged, 1 failed" in capsys.readouterr().err
+    local = convert_batch([library], tmp_path / "local")
+    for result in local:
+        if "error" not in result:
+            twin = tmp_path / "dask" / Path(result["output"]).name
+            assert twin.read_bytes() == Path(result["output"]).read_bytes()
