@@ -416,3 +416,10 @@ def test_cli_error_is_one_line_and_non_zero(tmp_path: Path, capsys) -> None:
     assert _cli("asset", "info", str(bad)) != 0
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and str(bad) in err and "not a .snw file" in err
+
+
+def test_format_doc_names_the_current_layout_hash_and_every_kind() -> None:
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "format.md").read_text()
+    assert f"layout_hash = {LAYOUT_HASH:#018x}" in doc
+    for kind in Kind:
+        assert f"| {int(kind)} | `{kind.name.lower()}` |" in doc, kind.name
