@@ -83,6 +83,23 @@ def test_stage_order_within_and_around_frames() -> None:
     ]
 
 
+def test_order_within_a_stage_and_systems_added_while_running() -> None:
+    log: list[str] = []
+    app = App(headless=True)
+    app.add_system(recorder(log, "late"), Stage.RENDER, order=10)
+    app.add_system(recorder(log, "a"), Stage.RENDER)
+    app.add_system(recorder(log, "first"), Stage.RENDER, order=-1)
+    app.add_system(recorder(log, "b"), Stage.RENDER)
+
+    def add_more(app: App) -> None:
+        if app.time.frame == 0:
+            app.add_system(recorder(log, "new"), Stage.RENDER)
+
+    app.add_system(add_more, Stage.RENDER, order=5)
+    app.run(frames=2)
+    assert log == ["first0", "a0", "b0", "late0", "first1", "a1", "b1", "new1", "late1"]
+
+
 def test_headless_runs_are_deterministic_one_step_per_frame() -> None:
     def run_once() -> tuple[Time, float]:
         app = App(headless=True, fixed_dt=1 / 50)

@@ -14,6 +14,7 @@ wall clock.
 
 from __future__ import annotations
 
+import bisect
 import enum
 import itertools
 import weakref
@@ -154,6 +155,7 @@ class App:
         self._plugins: dict[str, Plugin] = {}
         self._ordered: list[Plugin] = []
         self._systems: dict[Stage, list[System]] = {stage: [] for stage in Stage}
+        self._system_keys: dict[Stage, list[tuple[int, int]]] = {stage: [] for stage in Stage}
         self._resources: dict[type, Any] = {Time: self.time}
         self._tables: dict[str, Table] = {}
         self._events: dict[type, list[tuple[int, Any]]] = {}
@@ -228,13 +230,21 @@ class App:
 
     # systems, resources, events, tables, entities -----------------------------------------
 
-    def add_system(self, system: System, stage: Stage = Stage.UPDATE) -> System:
-        """Run ``system(app)`` in ``stage`` (after the systems already there); returns it."""
+    def add_system(self, system: System, stage: Stage = Stage.UPDATE, *, order: int = 0) -> System:
+        """Run ``system(app)`` in ``stage``; returns it. Within a stage systems run by ascending
+        ``order``, then in the order they were added (say ``order=100`` for a system that must
+        see what every ordinary system of the stage did)."""
         if not isinstance(stage, Stage):
             raise TypeError(f"App.add_system: stage must be a Stage, got {stage!r}")
         if not callable(system):
             raise TypeError(f"App.add_system: expected a function system(app), got {system!r}")
-        self._systems[stage].append(system)
+        keys = self._system_keys[stage]
+        key = (order, len(keys))
+        at = bisect.bisect(keys, key)
+        keys.insert(at, key)
+        systems = list(self._systems[stage])  # a new list: a stage being run keeps its own
+        systems.insert(at, system)
+        self._systems[stage] = systems
         return system
 
     def systems(self, stage: Stage) -> list[System]:
@@ -430,7 +440,7 @@ class App:
         if not systems:
             return
         try:
-            for system in list(systems):
+            for system in systems:
                 self._running_system = system
                 system(self)
         finally:
