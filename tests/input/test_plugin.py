@@ -231,3 +231,12 @@ def test_recording_is_kept_when_an_earlier_shutdown_system_fails(tmp_path):
         app.run(frames=7)
     log = read_input_file(path)
     assert log.frames == 7 and log.events == [e for e in SCRIPT if e[0] < 7]
+
+
+def test_recording_a_replay_gives_the_same_file(tmp_path):
+    first, second = tmp_path / "first.jsonl", tmp_path / "second.jsonl"
+    app, _ = game(InputPlugin(ScriptedSource(SCRIPT), actions=BINDINGS, record=first))
+    app.run(frames=FRAMES)  # real clock: frame times vary
+    app, _ = game(InputPlugin(replay=first, actions=BINDINGS, record=second), headless=True)
+    app.run()
+    assert second.read_bytes() == first.read_bytes()
