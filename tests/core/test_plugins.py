@@ -90,6 +90,23 @@ def test_plugin_sets(monkeypatch: pytest.MonkeyPatch) -> None:
     assert [p.name for p in app.plugins] == ["core", "thirdparty-example"]
 
 
+def test_a_plugin_added_on_its_own_wins_over_a_set_member(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    only_entry_points(monkeypatch, "core", "thirdparty-example")
+    from sinewy_thirdparty_example import ExamplePlugin
+
+    mine = ExamplePlugin()
+    for plugins in ([DefaultPlugins(), mine], [mine, DefaultPlugins()]):
+        app = App(plugins)
+        assert app.plugin("thirdparty-example") is mine
+        assert [p.name for p in app.plugins] == ["core", "thirdparty-example"]
+    core = CorePlugin()
+    assert App([core]).plugin("core") is core
+    with pytest.raises(KeyError, match="no plugin 'render'"):
+        App().plugin("render")
+
+
 # failures while loading --------------------------------------------------------------------
 
 

@@ -168,7 +168,7 @@ class App:
         self._accumulator = 0.0
         self._fps_frames = 0
         self._fps_time = 0.0
-        self.add_plugin(CorePlugin())
+        self._add(CorePlugin(), replace=False)
         if discover:
             self.add_plugin(DefaultPlugins())
         for plugin in plugins or ():
@@ -177,28 +177,34 @@ class App:
     # plugins -----------------------------------------------------------------------------
 
     def add_plugin(self, plugin: Plugin | type[Plugin] | PluginGroup) -> None:
-        """Add a plugin (instance or class) or a set of them; before the App is built. A second
-        plugin of the same class and name is ignored; a different one of the same name is an
-        error."""
+        """Add a plugin (instance or class) or a set of them, before the App is built.
+
+        A plugin added on its own replaces an earlier one of the same class (so
+        ``App([DefaultPlugins(), RenderPlugin(1280, 720)])`` keeps the configured one), while a
+        set's member never replaces one already there. Another class under a taken name is an
+        error.
+        """
         if self._state != "new":
             raise RuntimeError(f"App: add plugins before the App is built (adding {plugin!r})")
         if isinstance(plugin, PluginGroup):
             for member in plugin.plugins():
-                self.add_plugin(member)
-            return
+                self._add(member, replace=False)
+        else:
+            self._add(plugin, replace=True)
+
+    def _add(self, plugin: Plugin | type[Plugin], *, replace: bool) -> None:
         if isinstance(plugin, type) and issubclass(plugin, Plugin):
             plugin = plugin()
         if not isinstance(plugin, Plugin):
             raise TypeError(f"App.add_plugin: expected a Plugin or PluginGroup, got {plugin!r}")
         present = self._plugins.get(plugin.name)
-        if present is not None:
-            if type(present) is type(plugin):
-                return
+        if present is not None and type(present) is not type(plugin):
             raise PluginError(
                 f"two plugins are named {plugin.name!r}: {present!r} from "
                 f"{present.distribution or '?'} and {plugin!r} from {plugin.distribution or '?'}"
             )
-        self._plugins[plugin.name] = plugin
+        if present is None or replace:
+            self._plugins[plugin.name] = plugin
 
     @property
     def plugins(self) -> list[Plugin]:
