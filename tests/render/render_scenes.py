@@ -91,7 +91,8 @@ def spinning(app: App) -> None:
     cube = scene_3d_hud(app)
 
     def spin(app: App) -> None:
-        cube.transform.rotation = quat_from_axis_angle(Y_AXIS, np.float32(0.5 + 0.2 * app.time.step))
+        angle = np.float32(0.5 + 0.2 * app.time.step)
+        cube.transform.rotation = quat_from_axis_angle(Y_AXIS, angle)
 
     app.add_system(spin, Stage.UPDATE)
 
@@ -116,7 +117,7 @@ def image_difference(actual: np.ndarray, expected: np.ndarray) -> tuple[float, f
 
 def assert_similar(actual: np.ndarray, expected: np.ndarray, what: str) -> None:
     """Fail unless the two frames match within the tolerance stated above."""
-    assert actual.shape == expected.shape, f"{what}: frame {actual.shape}, expected {expected.shape}"
+    assert actual.shape == expected.shape, f"{what}: shape {actual.shape}, not {expected.shape}"
     mean, fraction = image_difference(actual, expected)
     assert mean <= MEAN_TOLERANCE and fraction <= PIXEL_FRACTION_TOLERANCE, (
         f"{what}: mean abs diff {mean:.3f} (tolerance {MEAN_TOLERANCE}), {fraction:.4%} of "

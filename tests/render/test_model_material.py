@@ -28,8 +28,8 @@ def test_cube_layout_and_buffers(gl) -> None:
 
 
 def test_unused_attribute_is_skipped(gl) -> None:
-    model = Model({"position": np.zeros((3, 3)), "tangent": np.zeros((3, 4)), "normal": np.zeros((3, 3)),
-                   "uv": np.zeros((3, 2))})
+    zeros = {"position": (3, 3), "tangent": (3, 4), "normal": (3, 3), "uv": (3, 2)}
+    model = Model({name: np.zeros(shape) for name, shape in zeros.items()})
     fmt, names = model.vertex_format(mesh_shader().program(gl))
     assert fmt == "3f 16x 3f 2f" and "in_tangent" not in names
 

@@ -30,7 +30,9 @@ def test_compile_error_names_file_line_and_source(gl, tmp_path: Path) -> None:
 
 def test_link_error_names_both_files(gl, tmp_path: Path) -> None:
     bad = tmp_path / "unmatched.frag"
-    bad.write_text("#version 430\nin vec3 v_missing;\nout vec4 c;\nvoid main() { c = vec4(v_missing, 1); }\n")
+    bad.write_text(
+        "#version 430\nin vec3 v_missing;\nout vec4 c;\nvoid main() { c = vec4(v_missing, 1); }\n"
+    )
     with pytest.raises(ShaderError, match="cannot link") as caught:
         Shader("sprite.vert", bad).program(gl)
     assert str(bad) in str(caught.value) and "v_missing" in str(caught.value)

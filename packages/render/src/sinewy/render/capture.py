@@ -44,7 +44,8 @@ def save_png(frame: np.ndarray, path: str | Path) -> None:
 
 
 def save_gif(frames: Sequence[np.ndarray], path: str | Path, fps: float = 30.0) -> None:
-    """Write frames as a looping animated GIF at ``fps``, atomically."""
+    """Write frames as a looping animated GIF at ``fps`` (at most 50), atomically. Pillow
+    merges a frame identical to the previous one into a longer frame."""
     target = Path(path)
     if not frames:
         raise ValueError(f"{target}: no frames to write")
@@ -52,7 +53,9 @@ def save_gif(frames: Sequence[np.ndarray], path: str | Path, fps: float = 30.0) 
         raise ValueError(f"{target}: fps must be > 0, got {fps}")
     images = [Image.fromarray(_check_frame(f, f"{target} frame {i}")[..., :3])
               for i, f in enumerate(frames)]
-    duration = max(10, round(1000 / fps))
+    # GIF delays are whole centiseconds and viewers slow delays under 2 cs down to 10 cs, so a
+    # frame lasts at least 20 ms (60 fps plays at 50 fps)
+    duration = max(20, 10 * round(100 / fps))
 
     def save(name: str) -> None:
         images[0].save(name, format="GIF", save_all=True, append_images=images[1:],

@@ -31,6 +31,9 @@ TRANSFORM_COLUMNS = {
 }
 
 
+_VALUES = ("position", "rotation", "scale")
+
+
 class TransformError(ValueError):
     """A transform value of the wrong shape, or a hierarchy the store cannot use."""
 
@@ -214,7 +217,7 @@ class Transforms:
         """Forget the transform of a deleted entity (it keeps its values); its children become
         roots."""
         transform = self._by_entity.pop(entity)
-        transform._values = {name: transform._get(name) for name in ("position", "rotation", "scale")}
+        transform._values = {name: transform._get(name) for name in _VALUES}
         self.table.remove(entity)
         transform._store = None
         transform.entity = None
@@ -245,7 +248,7 @@ class Transforms:
         """After a fixed step: the latest values become the previous, the current the latest."""
         self.sync()
         table = self.table
-        for column in ("position", "rotation", "scale"):
+        for column in _VALUES:
             latest = getattr(table, f"latest_{column}")
             getattr(table, f"previous_{column}")[:] = latest
             latest[:] = getattr(table, column)

@@ -1,0 +1,157 @@
+"""The render system: depth testing, the light, camera order and viewports, resize, uniforms."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from sinewy.core.app import App, Stage, Window
+from sinewy.render import (
+    Camera2D,
+    Camera3D,
+    DirectionalLight,
+    GameObject,
+    Material,
+    Model,
+    Recorder,
+    Renderer,
+    RenderPlugin,
+    Shader,
+    ShaderError,
+    Sprite,
+    SpriteSheet,
+    Texture,
+    spawn_camera,
+)
+
+pytestmark = pytest.mark.gl
+
+
+def _frames(app: App, frames: int = 1) -> list[np.ndarray]:
+    recorder = Recorder()
+    app.insert_resource(recorder)
+    app.run(frames=frames)
+    return recorder.frames
+
+
+def _centre(frame: np.ndarray) -> tuple[int, ...]:
+    return tuple(int(c) for c in frame[frame.shape[0] // 2, frame.shape[1] // 2])
+
+
+def _unlit(app: App) -> None:
+    app.insert_resource(DirectionalLight(color=(0, 0, 0), ambient=(1, 1, 1)))
+
+
+@pytest.mark.parametrize("near_first", [True, False])
+def test_depth_test_hides_the_far_cube_whatever_the_order(near_first: bool) -> None:
+    app = App(plugins=[RenderPlugin(64, 64)], headless=True)
+    _unlit(app)
+    spawn_camera(app, Camera3D(), position=(0, 0, 5), target=(0, 0, 0))
+    near = dict(material=Material(color=(1, 0, 0)), position=(0, 0, 1))
+    far = dict(material=Material(color=(0, 1, 0)), position=(0, 0, -1), scale=3)
+    for spec in (near, far) if near_first else (far, near):
+        GameObject(app, Model.cube(), **spec)
+    frame = _frames(app)[0]
+    assert _centre(frame) == (255, 0, 0)
+    assert tuple(frame[18, 32]) == (0, 255, 0)  # the big far cube shows around the near one
+
+
+def test_directional_light_brightens_faces_towards_it() -> None:
+    app = App(plugins=[RenderPlugin(64, 64)], headless=True)
+    app.insert_resource(DirectionalLight(direction=(0, 0, -1), color=(0.8, 0.8, 0.8),
+                                         ambient=(0.2, 0.2, 0.2)))
+    spawn_camera(app, Camera3D(), position=(0, 0, 4), target=(0, 0, 0))
+    GameObject(app, Model.cube(), Material(color=(1, 1, 1)))
+    lit = _centre(_frames(app)[0])
+    assert lit == (255, 255, 255)  # facing the light: ambient 0.2 + 0.8
+
+    app = App(plugins=[RenderPlugin(64, 64)], headless=True)
+    app.insert_resource(DirectionalLight(direction=(0, 0, 1), color=(0.8, 0.8, 0.8),
+                                         ambient=(0.2, 0.2, 0.2)))
+    spawn_camera(app, Camera3D(), position=(0, 0, 4), target=(0, 0, 0))
+    GameObject(app, Model.cube(), Material(color=(1, 1, 1)))
+    assert _centre(_frames(app)[0]) == (51, 51, 51)  # facing away: ambient only
+
+
+def test_hud_camera_draws_over_the_scene_and_keeps_it() -> None:
+    app = App(plugins=[RenderPlugin(80, 60)], headless=True)
+    _unlit(app)
+    spawn_camera(app, Camera3D(clear_color=(0, 0, 1, 1)), position=(0, 0, 3), target=(0, 0, 0))
+    GameObject(app, Model.cube(), Material(color=(1, 0, 0)))
+    app.spawn(Camera2D(clear_color=None, order=1))
+    app.spawn(Sprite(SpriteSheet(Texture.solid()), position=(5, 5), scale=10))
+    frame = _frames(app)[0]
+    assert _centre(frame) == (255, 0, 0)  # the 3D scene survives the HUD pass
+    assert tuple(frame[-3, 3]) == (255, 255, 255)  # HUD sprite at the bottom-left
+    assert tuple(frame[2, -3]) == (0, 0, 255)
+
+
+def test_viewports_and_resize() -> None:
+    app = App(plugins=[RenderPlugin(100, 50)], headless=True)
+    app.spawn(Camera2D(viewport=(0, 0, 0.5, 1), clear_color=(1, 0, 0, 1)))
+    app.spawn(Camera2D(viewport=(0.5, 0, 0.5, 1), clear_color=(0, 1, 0, 1)))
+    app.spawn(Camera2D(viewport=(0.5, 0.5, 0.5, 0.5), clear_color=(0, 0, 1, 1), order=1))
+
+    def resize(app: App) -> None:
+        if app.time.frame == 1:
+            app.resource(Renderer).context.resize(40, 20)
+
+    app.add_system(resize, Stage.INPUT)
+    sizes = []
+    app.add_system(lambda app: sizes.append((app.resource(Window).width,
+                                             app.resource(Window).height)), Stage.SHUTDOWN)
+    first, second = _frames(app, 2)
+    assert first.shape == (50, 100, 3) and second.shape == (20, 40, 3)
+    for frame in (first, second):
+        h, w = frame.shape[:2]
+        assert tuple(frame[h - 1, 0]) == (255, 0, 0)
+        assert tuple(frame[h - 1, w - 1]) == (0, 255, 0)  # bottom-right quarter
+        assert tuple(frame[0, w - 1]) == (0, 0, 255)  # top-right quarter, drawn later
+    assert sizes == [(40, 20)]
+
+
+def test_perspective_aspect_follows_the_viewport() -> None:
+    app = App(plugins=[RenderPlugin(120, 60)], headless=True)
+    _unlit(app)
+    spawn_camera(app, Camera3D(clear_color=(0, 0, 0, 1)), position=(0, 0, 4), target=(0, 0, 0))
+    GameObject(app, Model.plane(1.0), Material(color=(1, 1, 1)),
+               rotation=(np.sin(np.pi / 4), 0, 0, np.cos(np.pi / 4)))  # face the camera
+    frame = _frames(app)[0]
+    rows, cols = np.nonzero(frame[..., 0] > 128)
+    height, width = np.ptp(rows) + 1, np.ptp(cols) + 1
+    assert abs(width - height) <= 1  # a square stays square in a 2:1 frame
+
+
+def test_object_uniforms_and_their_errors(tmp_path) -> None:
+    fragment = tmp_path / "tint.frag"
+    fragment.write_text(
+        "#version 430\nin vec3 v_normal;\nin vec2 v_uv;\nuniform vec3 u_tint;\n"
+        "out vec4 f_color;\nvoid main() { f_color = vec4(u_tint, 1.0); }\n"
+    )
+    shader = Shader("mesh.vert", fragment)
+    app = App(plugins=[RenderPlugin(32, 32)], headless=True)
+    spawn_camera(app, Camera3D(), position=(0, 0, 3), target=(0, 0, 0))
+    GameObject(app, Model.cube(), shader=shader, uniforms={"u_tint": (0.0, 1.0, 1.0)})
+    assert _centre(_frames(app)[0]) == (0, 255, 255)
+
+    app = App(plugins=[RenderPlugin(32, 32)], headless=True)
+    spawn_camera(app, Camera3D(), position=(0, 0, 3), target=(0, 0, 0))
+    GameObject(app, Model.cube(), shader=shader, uniforms={"u_missing": 1.0})
+    with pytest.raises(ShaderError, match=r"'u_missing' is not an active uniform of .*tint\.frag"):
+        app.run(frames=1)
+
+
+def test_model_without_a_needed_attribute_is_named() -> None:
+    app = App(plugins=[RenderPlugin(32, 32)], headless=True)
+    spawn_camera(app, Camera3D(), position=(0, 0, 3), target=(0, 0, 0))
+    GameObject(app, Model({"position": [(0, 0, 0), (1, 0, 0), (0, 1, 0)]}, name="bare"))
+    with pytest.raises(ShaderError, match=r"model 'bare' has no attribute for shader inputs"):
+        app.run(frames=1)
+
+
+def test_bad_camera_settings() -> None:
+    with pytest.raises(ValueError, match="viewport"):
+        Camera3D(viewport=(0.5, 0, 0.8, 1))
+    with pytest.raises(ValueError, match="near"):
+        Camera3D(near=0)
+    with pytest.raises(ValueError, match="height"):
+        Camera2D(height=-1)
