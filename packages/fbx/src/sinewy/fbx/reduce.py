@@ -183,10 +183,10 @@ def reduce_clip(
         tracks = _lossless_tracks(channels, nodes)
     else:
         budget = bound
-        for _ in range(4):
+        for _ in range(4):  # halve the budget should float differences ever break the bound
             tracks = _lossy_tracks(channels, nodes, budget * _MARGIN, quantise, shell)
             tracks = _Refiner(tracks, channels, nodes, budget * _MARGIN, shell).run(quantise)
-            if _max_error(tracks, channels, nodes, shell) <= bound:
+            if _max_error(_build_clip(raw, tracks), channels, nodes, shell) <= bound:
                 break
             budget *= 0.5
         else:
@@ -213,7 +213,8 @@ def _raw_channels(raw: RawClip, nodes: Nodes) -> tuple[np.ndarray, np.ndarray, n
     norm = np.linalg.norm(r, axis=-1, keepdims=True)
     if np.any(norm < 1e-6):
         raise ValueError(f"clip {raw.name!r}: rotation holds zero-length quaternions")
-    return t, (r / norm).astype(np.float32), s
+    off = np.abs(norm - 1.0) > 1e-6  # renormalise only what float32 rounding cannot explain
+    return t, np.where(off, r / norm, r).astype(np.float32), s
 
 
 def _rest_value(nodes: Nodes, channel: int, node: int) -> np.ndarray:
@@ -593,11 +594,11 @@ def decode_tracks(tracks_or_clip: Clip | list[_Track], nodes: Nodes,
     return out[TRANSLATION], out[ROTATION], out[SCALE]
 
 
-def _max_error(tracks: list[_Track], channels: dict[int, np.ndarray], nodes: Nodes,
+def _max_error(clip: Clip, channels: dict[int, np.ndarray], nodes: Nodes,
                shell: float) -> float:
     frame_count = channels[ROTATION].shape[0]
     reference = (channels[TRANSLATION], channels[ROTATION], channels[SCALE])
-    decoded = decode_tracks(tracks, nodes, frame_count)
+    decoded = decode_tracks(clip, nodes, frame_count)
     return float(model_space_error(nodes, reference, decoded, shell_distance=shell).max())
 
 
@@ -658,7 +659,7 @@ def _report(raw: RawClip, clip: Clip, tracks: list[_Track], channels: dict[int, 
     multi = {(t.node, t.channel) for t in tracks if len(t.frames) > 1}
     rotation_only = sum(1 for i in range(n) if (i, ROTATION) in multi
                         and (i, TRANSLATION) not in multi and (i, SCALE) not in multi)
-    error = _max_error(tracks, channels, nodes, shell)
+    error = _max_error(clip, channels, nodes, shell)
     return {
         "clip": raw.name,
         "frames": frame_count,
