@@ -105,6 +105,15 @@ def test_mat4_cameras_match_batch():
                                sm.orthographic(-1, 1, -2, 2, 0.1, 10), rtol=1e-6)
 
 
+def test_lists_of_values_convert_to_batches():
+    qs = [Quat(1, 0, 0, 0), Quat()]
+    batch = np.asarray(qs)
+    assert batch.shape == (2, 4) and batch.dtype == F32
+    np.testing.assert_array_equal(batch[1], [0, 0, 0, 1])
+    assert np.asarray([Mat4(), Mat4()]).shape == (2, 4, 4)
+    assert np.asarray([Vec3(1, 2, 3)] * 3).shape == (3, 3)
+
+
 def test_vec3_is_glm_vec3_with_xyz_numpy_conversion():
     v = Vec3(1, 2, 3)
     assert isinstance(v, glm.vec3)
