@@ -423,3 +423,18 @@ def test_format_doc_names_the_current_layout_hash_and_every_kind() -> None:
     assert f"layout_hash = {LAYOUT_HASH:#018x}" in doc
     for kind in Kind:
         assert f"| {int(kind)} | `{kind.name.lower()}` |" in doc, kind.name
+
+
+def test_deeply_nested_metadata_is_a_format_error(snw: Path, asset: Asset) -> None:
+    write_asset(snw, Asset(asset.nodes, metadata={"pad": "x" * 5000}))
+    section = _section(snw, Kind.METADATA)
+    data = bytearray(snw.read_bytes())
+    data[section.offset:section.offset + section.size] = b"[" * section.size
+    snw.write_bytes(forge(data))
+    with pytest.raises(AssetFormatError, match="section metadata at offset"):
+        load_asset(snw)
+    nested: list = []
+    for _ in range(100_000):
+        nested = [nested]
+    with pytest.raises(AssetFormatError, match="metadata: expected JSON-serialisable"):
+        write_asset(snw.with_name("deep.snw"), Asset(asset.nodes, metadata={"deep": nested}))

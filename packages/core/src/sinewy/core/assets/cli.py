@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -46,7 +47,7 @@ def describe(path: str) -> dict[str, Any]:
         "file": str(path),
         "format_version": VERSION,
         "layout_hash": f"{LAYOUT_HASH:#018x}",
-        "size": max((s.offset + s.size for s in sections), default=0),
+        "size": Path(path).stat().st_size,
         "sections": [{"kind": s.kind.name.lower(), "owner": s.owner, "offset": s.offset,
                       "size": s.size, "count": s.count, "crc32": f"{s.crc32:#010x}"}
                      for s in sections],

@@ -284,7 +284,7 @@ class _MappedFile:
         offset, size = self.sections[_K["METADATA"], 0][:2]
         try:
             metadata = json.loads(self.map[offset:offset + size].decode("utf-8"))
-        except (UnicodeDecodeError, ValueError) as error:
+        except (ValueError, RecursionError) as error:  # UnicodeDecodeError is a ValueError
             raise self.error(_K["METADATA"], 0, f"expected a UTF-8 JSON object: {error}") \
                 from None
         if not isinstance(metadata, dict):

@@ -351,7 +351,7 @@ def _prepare_metadata(metadata: dict[str, Any]) -> dict[str, Any]:
 
     try:
         text = json.dumps(metadata, sort_keys=True, default=plain, allow_nan=False)
-    except (TypeError, ValueError) as error:
+    except (TypeError, ValueError, RecursionError) as error:
         raise FieldError("metadata", f"expected JSON-serialisable values: {error}") from None
     if "source_to_engine" in metadata:
         _matrix(metadata["source_to_engine"], "metadata.source_to_engine")
