@@ -164,6 +164,56 @@ def test_an_exception_in_build_is_a_load_error_naming_the_distribution() -> None
     assert isinstance(caught.value.__cause__, ZeroDivisionError)
 
 
+class Misspelt(Plugin):
+    @hookimpl
+    def sinewy_biuld(self, app: App) -> None:
+        pass
+
+
+class WrongArguments(Plugin):
+    @hookimpl
+    def sinewy_startup(self, app: App, window: object) -> None:
+        pass
+
+
+def test_hooks_that_do_not_fit_the_specs_are_load_errors() -> None:
+    with pytest.raises(PluginLoadError, match=r"plugin 'misspelt'.*unknown hook 'sinewy_biuld'"):
+        App([Misspelt()]).build()
+    with pytest.raises(PluginLoadError) as caught:
+        App([WrongArguments()]).build()
+    assert "\n" not in str(caught.value)
+    assert "plugin 'wrongarguments' from no distribution: " in str(caught.value)
+    assert "{'window'} are declared in the hookimpl but can not be found" in str(caught.value)
+
+
+def test_a_plugin_may_add_hookspecs_in_its_build() -> None:
+    class Specs:
+        @hookspecs.hookspec
+        def sinewy_extra(self, value: int) -> None:
+            """Called by the test."""
+
+    class Provider(Plugin):
+        @hookimpl
+        def sinewy_build(self, app: App) -> None:
+            app.plugin_manager.add_hookspecs(Specs)
+
+    class Consumer(Plugin):
+        requires = ("provider",)
+
+        def __init__(self) -> None:
+            self.seen: list[int] = []
+
+        @hookimpl
+        def sinewy_extra(self, value: int) -> None:
+            self.seen.append(value)
+
+    consumer = Consumer()
+    app = App([consumer, Provider()])
+    app.build()
+    app.plugin_manager.hook.sinewy_extra(value=3)
+    assert consumer.seen == [3]
+
+
 # requirements ----------------------------------------------------------------------------
 
 

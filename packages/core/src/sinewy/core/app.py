@@ -233,6 +233,10 @@ class App:
                     build(app=self)
                 except Exception as exc:
                     raise PluginLoadError.in_hook(plugin, "sinewy_build", exc) from exc
+        try:  # every hook implementation has a spec now (plugins may add specs in their build)
+            self.plugin_manager.check_pending()
+        except pluggy.PluginValidationError as exc:
+            raise PluginLoadError.invalid(exc.plugin, exc) from exc
 
     # systems, resources, events, tables, entities -----------------------------------------
 

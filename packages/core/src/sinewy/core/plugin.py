@@ -62,6 +62,17 @@ class PluginLoadError(PluginError):
         )
 
 
+    @classmethod
+    def invalid(cls, plugin: Plugin, exc: pluggy.PluginValidationError) -> PluginLoadError:
+        """The error for ``plugin``'s hooks not fitting the hookspecs."""
+        return cls(
+            f"plugin {plugin.name!r} from {plugin.distribution or 'no distribution'}: "
+            + " ".join(str(exc).split()),
+            plugin=plugin.name,
+            distribution=plugin.distribution,
+        )
+
+
 class Requirement(NamedTuple):
     """A required plugin and the pip distribution that provides it."""
 
@@ -146,6 +157,7 @@ def load_entry_point(ep: EntryPoint) -> Plugin:
     if ep.dist:
         plugin.distribution = plugin.distribution or ep.dist.name
         plugin.version = plugin.version or ep.dist.version
+    make_plugin_manager([plugin])  # its hook signatures fit the specs
     return plugin
 
 
@@ -214,7 +226,10 @@ def make_plugin_manager(plugins: Sequence[Plugin]) -> pluggy.PluginManager:
     manager = pluggy.PluginManager(PROJECT)
     manager.add_hookspecs(hookspecs)
     for plugin in reversed(plugins):  # pluggy calls the last registered first
-        manager.register(plugin, name=plugin.name)
+        try:
+            manager.register(plugin, name=plugin.name)
+        except pluggy.PluginValidationError as exc:
+            raise PluginLoadError.invalid(plugin, exc) from exc
     return manager
 
 
