@@ -30,6 +30,8 @@ def test_add_gives_dense_rows_and_zero_defaults(arena: Arena) -> None:
     np.testing.assert_array_equal(table.mass, [2.5, 0.0])
     np.testing.assert_array_equal(table.flags, [[0, 0], [1, 7]])
     np.testing.assert_array_equal(table.entities, [10, 11])
+    with pytest.raises(ValueError, match="read-only"):
+        table.entities[0] = 3
     assert table.row(11) == 1
     np.testing.assert_array_equal(table.column("mass"), table.mass)
 

@@ -71,8 +71,10 @@ class Table:
 
     @property
     def entities(self) -> np.ndarray:
-        """Entity id of each live row, int64 ``(len,)`` (a view: do not write to it)."""
-        return self._entities[: self._len]
+        """Entity id of each live row, int64 ``(len,)`` (a read-only view)."""
+        view = self._entities[: self._len]
+        view.flags.writeable = False
+        return view
 
     def __len__(self) -> int:
         return self._len
