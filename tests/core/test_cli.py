@@ -148,6 +148,8 @@ class ScenePlugin(Plugin):
         if path.suffix != ".scene":
             return None
         words = path.read_text().split()
+        if not words:
+            raise ValueError(f"{path.name}: an empty scene")
         return lambda app: app.add_system(lambda app: print(*words), Stage.SHUTDOWN)
 ''')
     monkeypatch.syspath_prepend(str(tmp_path))
@@ -158,6 +160,13 @@ class ScenePlugin(Plugin):
     code, out, _ = sinewy(capsys, "run", str(HELLO), "--headless", "--plugins", "scenes",
                           "--frames", "1")
     assert code == 0 and "hello_ecs: 1 frames" in out  # other paths fall back to core
+    write(tmp_path / "empty.scene", "")
+    code, _, err = sinewy(capsys, "run", str(tmp_path / "empty.scene"), "--plugins", "scenes")
+    assert code == 2
+    assert one_line_error(err).endswith(
+        "plugin 'scenes' from acme-scenes failed in sinewy_load_game: "
+        "ValueError: empty.scene: an empty scene"
+    )
 
 
 def test_plugin_commands(capsys: pytest.CaptureFixture[str]) -> None:

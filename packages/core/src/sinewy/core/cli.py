@@ -117,8 +117,7 @@ def run_command(infos: list[PluginInfo], options: argparse.Namespace) -> int:
     if not path.exists():
         raise GameError(f"{path}: no such file or folder")
     app = App(plugins=_select(infos, options.plugins), headless=options.headless)
-    manager = make_plugin_manager(app.plugins)
-    setup = manager.hook.sinewy_load_game(path=path) or load_game(path)
+    setup = _plugin_loader(app.plugins, path) or load_game(path)
     with app.use_world():
         setup(app)
         app.build()
@@ -152,6 +151,18 @@ def load_game(path: Path) -> GameSetup:
             setup(app)
 
     return set_up
+
+
+def _plugin_loader(plugins: list[Plugin], path: Path) -> GameSetup | None:
+    """The first ``sinewy_load_game`` result of ``plugins`` for ``path`` (firstresult)."""
+    for plugin, load in hook_impls(make_plugin_manager(plugins), "sinewy_load_game", plugins):
+        try:
+            setup = load(path=path)
+        except Exception as exc:
+            raise PluginLoadError.in_hook(plugin, "sinewy_load_game", exc) from exc
+        if setup is not None:
+            return setup
+    return None
 
 
 def _import_game(path: Path) -> ModuleType:
