@@ -54,7 +54,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(options.func(options) or 0)
     except (GameError, PluginError) as exc:
-        print(f"sinewy: error: {exc}", file=sys.stderr)
+        print("sinewy: error: " + " ".join(str(exc).split()), file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return 130
@@ -272,7 +272,7 @@ def _status(info: PluginInfo, infos: list[PluginInfo]) -> str:
     if info.error is not None:
         cause = info.error.__cause__
         reason = f"{type(cause).__name__}: {cause}" if cause else str(info.error)
-        return f"failed to load: {reason}"
+        return "failed to load: " + " ".join(reason.split())
     assert info.plugin is not None
     installed = {i.name for i in infos}
     missing = [

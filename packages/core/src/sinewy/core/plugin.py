@@ -56,7 +56,7 @@ class PluginLoadError(PluginError):
         """The error for ``plugin``'s implementation of ``hook`` raising ``exc``."""
         return cls(
             f"plugin {plugin.name!r} from {plugin.distribution or 'no distribution'} failed in "
-            f"{hook}: {type(exc).__name__}: {exc}",
+            f"{hook}: {_one_line(exc)}",
             plugin=plugin.name,
             distribution=plugin.distribution,
         )
@@ -71,6 +71,10 @@ class PluginLoadError(PluginError):
             plugin=plugin.name,
             distribution=plugin.distribution,
         )
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(f"{type(exc).__name__}: {exc}".split())
 
 
 class Requirement(NamedTuple):
@@ -142,7 +146,7 @@ def load_entry_point(ep: EntryPoint) -> Plugin:
     except Exception as exc:
         raise PluginLoadError(
             f"plugin {ep.name!r} from {distribution} failed to load "
-            f"({ep.value}): {type(exc).__name__}: {exc}",
+            f"({ep.value}): {_one_line(exc)}",
             plugin=ep.name,
             distribution=distribution,
         ) from exc
