@@ -133,6 +133,16 @@ def test_fixed_steps_accumulate_and_alpha_interpolates() -> None:
     assert app.time.step == 4 and app.time.elapsed == 1.125
 
 
+def test_fps_counts_frames_per_clock_second() -> None:
+    app = App(fixed_dt=0.125, clock=ScriptedClock([0.125] * 4 + [0.25] * 2))
+    rates: list[float] = []
+    app.add_system(lambda app: rates.append(app.time.fps), Stage.RENDER)
+    app.run(frames=6)
+    # 0 until half a second was measured, then 4 frames in it, then 2 frames in the next
+    assert rates == [0.0, 0.0, 0.0, 8.0, 8.0, 4.0]
+    assert app.time.frame_steps == 2
+
+
 def test_max_steps_clamps_a_long_frame() -> None:
     app = App(fixed_dt=0.1, max_steps=3, clock=ScriptedClock([10.05, 0.1]))
     steps: list[int] = []

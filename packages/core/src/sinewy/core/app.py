@@ -419,6 +419,7 @@ class App:
         dt = self.clock.tick()
         time.dt = dt
         time.elapsed += dt
+        self._count_fps(dt)
         self._last_events, self._events = self._events, {}
         self._run_stage(Stage.INPUT)
         self._accumulator += dt
@@ -435,7 +436,6 @@ class App:
         self._run_stage(Stage.COLLISION)
         self._run_stage(Stage.ANIMATION)
         self._run_stage(Stage.RENDER)
-        self._count_fps(dt)
         time.frame += 1
 
     def _count_fps(self, dt: float) -> None:
