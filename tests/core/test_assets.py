@@ -438,3 +438,24 @@ def test_deeply_nested_metadata_is_a_format_error(snw: Path, asset: Asset) -> No
         nested = [nested]
     with pytest.raises(AssetFormatError, match="metadata: expected JSON-serialisable"):
         write_asset(snw.with_name("deep.snw"), Asset(asset.nodes, metadata={"deep": nested}))
+
+
+def test_converted_kenney_character_loads_and_decodes(fbx_dir: Path, tmp_path: Path,
+                                                      capsys) -> None:
+    convert = pytest.importorskip("sinewy.fbx.convert")
+    path = tmp_path / "kenney.snw"
+    convert.convert_file(fbx_dir / "ufbx" / "maya_kenney_character_7700_binary.fbx", path)
+    asset = load_asset(path)
+    assert len(asset.nodes) >= 58 and asset.meshes and asset.skins and asset.clips
+    assert asset.meshes[0].triangle_count == 1604
+    assert asset.metadata["source"] == "maya_kenney_character_7700_binary.fbx"
+    assert asset.metadata["source_to_engine"].shape == (4, 4)
+    clip = asset.clips[0]
+    for k in range(clip.track_count):
+        frames, values = clip.decode_track(k)
+        assert frames[0] >= 0 and np.isfinite(values).all()
+        if clip.track_channel[k] == ROTATION:
+            np.testing.assert_allclose(np.linalg.norm(values, axis=1), 1.0, atol=1e-3)
+    assert _cli("asset", "info", str(path), "--json") == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["clips"][0]["name"] == clip.name and info["clips"][0]["source_fps"] == 24.0
