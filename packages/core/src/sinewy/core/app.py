@@ -21,10 +21,11 @@ import weakref
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import Any, TypeVar
 
 import esper
 import pluggy
+from sinewy.core.alloc import Arena
 from sinewy.core.clock import Clock, FixedClock, RealClock
 from sinewy.core.columns import ColumnSpec, Table, normalise_columns
 from sinewy.core.hookspecs import hookimpl
@@ -41,9 +42,6 @@ from sinewy.core.plugin import (
     make_plugin_manager,
     order_plugins,
 )
-
-if TYPE_CHECKING:
-    from sinewy.core.alloc import Arena
 
 __all__ = [
     "App",
@@ -300,8 +298,6 @@ class App:
     def arena(self) -> Arena:
         """The App's shared arena (made on first use)."""
         if self._arena is None:
-            from sinewy.core.alloc import Arena
-
             self._arena = Arena(ARENA_CAPACITY, growable=True)
         return self._arena
 
