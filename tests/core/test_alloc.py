@@ -203,6 +203,20 @@ def test_release_mode_catches_double_and_foreign_frees() -> None:
     arena.check()
 
 
+def test_stale_handles_inside_a_coalesced_block_are_refused() -> None:
+    """Absorbed headers are wiped, so an old handle cannot pass for a block any more."""
+    arena = Arena(1 << 16)
+    a, b, c = arena.alloc(9000), arena.alloc(9000), arena.alloc(9000)
+    arena.free(a)
+    arena.free(c)
+    arena.free(b)  # merges with both neighbours
+    for stale in (a, b, c):
+        with pytest.raises(ArenaError):
+            arena.free(stale)
+    arena.check()
+    assert len(list(arena.blocks())) == 1
+
+
 def test_debug_mode_detects_overrun_double_free_and_foreign_offsets() -> None:
     arena = Arena(1 << 16, debug=True)
     assert arena.debug

@@ -58,6 +58,7 @@ _SMALL_UNITS = 512  # blocks below 512 * 16 = 8 KiB have an exact-size bin and a
 _LARGE_BASE = _SMALL_UNITS - (_SMALL_UNITS * 16).bit_length()
 _NBINS = _SMALL_UNITS + CHUNK_SHIFT + 1
 
+_HEADER_DTYPE = np.dtype("V16")  # one (A, B) header as a unit, for vectorised writes
 _CANARY = 0xFD
 _POISON = 0xDD
 _MIN_CANARY = 8
@@ -142,12 +143,12 @@ class Arena:
         "_deferred",
         "_freed",
         "_growable",
+        "_headers",
         "_in_use",
         "_live",
         "_mask",
         "_peak",
         "_words",
-        "_words_np",
         "alloc",
         "free",
     )
@@ -163,7 +164,7 @@ class Arena:
         self._addresses: list[int] = []
         self._words: dict[int, memoryview] = {}
         self._bytes: list[memoryview] = []
-        self._words_np: list[np.ndarray] = []
+        self._headers: list[np.ndarray] = []
         self._bins: list[dict[int, None]] = [{} for _ in range(_NBINS)]
         self._deferred: list[list[int]] = [[] for _ in range(_SMALL_UNITS)]
         self._mask = 0
@@ -207,11 +208,10 @@ class Arena:
             i = ((handle & _OFFSET) >> 3) - 1
             tag = words[i]
             size = tag ^ _USED
-            consistent = tag & 15 == _USED and size > 0 and words[i + (size >> 3) - 1] == size
+            if tag & 15 != _USED or size <= 0 or words[i + (size >> 3) - 1] != size:
+                raise IndexError  # not a used block whose boundary tag agrees
         except (IndexError, KeyError, TypeError):
-            consistent = False
-        if not consistent:
-            raise self._bad_handle(handle)
+            raise self._bad_handle(handle) from None
         units = size >> 4
         self._in_use -= size
         if units < _SMALL_UNITS:
@@ -289,12 +289,14 @@ class Arena:
         if tag & 15 == _FREE:
             nsize = tag & ~15
             self._unbin((k << 40) | ((nxt + 2) << 3), _bin(nsize))
+            words[nxt + 1] = 0  # an absorbed header must not look like a block any more
             size += nsize
         prev_size = words[i]
         if prev_size:
             p = i - (prev_size >> 3)
             if words[p + 1] & 15 == _FREE:
                 self._unbin((k << 40) | ((p + 2) << 3), _bin(prev_size))
+                words[i + 1] = 0
                 i = p
                 size += prev_size
         self._bin_free(words, k, i, size)
@@ -329,7 +331,7 @@ class Arena:
         self._addresses.append(chunk.ctypes.data)
         self._words[k] = memoryview(chunk).cast("q")
         self._bytes.append(memoryview(chunk))
-        self._words_np.append(chunk.view(np.int64))
+        self._headers.append(chunk.view(_HEADER_DTYPE))
         words = self._words[k]
         end = (capacity - HEADER) >> 3
         words[end + 1] = _USED  # the size-0 sentinel
@@ -488,17 +490,20 @@ class Arena:
         payload = nbytes + _MIN_CANARY if self._debug else nbytes
         size = HEADER + max(ALIGNMENT, -(-payload // ALIGNMENT) * ALIGNMENT)
         region = self._alloc(count * size - HEADER)
-        words = self._words_np[region >> 40]
-        first = ((region & _OFFSET) >> 3) - 2  # word index of the first header
-        step = size >> 3
+        k = region >> 40
+        words, headers = self._words[k], self._headers[k]
+        first = ((region & _OFFSET) >> 4) - 1  # 16-byte header slot of the first block
+        step = size >> 4
         end = first + count * step
-        total = int(words[first + 1] & ~15)
-        words[first + 1:end:step] = size | _USED
-        words[first + step:end:step] = size
+        total = words[2 * first + 1] & ~15
+        prev_size = words[2 * first]
+        # one strided pass writes both header words (A, B) of every block
+        headers[first:end:step] = np.array([size, size | _USED], np.int64).view(_HEADER_DTYPE)[0]
+        words[2 * first] = prev_size
         tail = total - count * size
         if tail:  # the rounding slack of the region becomes part of the last block
-            words[end - step + 1] = (size + tail) | _USED
-        words[first + (total >> 3)] = size + tail
+            words[2 * (end - step) + 1] = (size + tail) | _USED
+        words[2 * first + (total >> 3)] = size + tail
         handles = np.arange(region, region + count * size, size, dtype=np.int64)
         if self._debug:
             site = _caller()
