@@ -57,8 +57,8 @@ def spawn(app: App) -> None:
         )
     app.insert_resource(Tally())
     systems = sum(len(app.systems(stage)) for stage in Stage)
-    print(f"hello_ecs: {len(particles)} entities in a table, {systems} systems, "
-          f"fixed step {app.time.fixed_dt:.4f} s")
+    print(f"hello_ecs: {len(particles)} entities in a table, {systems} systems (game and "
+          f"plugins), fixed step {app.time.fixed_dt:.4f} s")
 
 
 def fall(app: App) -> None:

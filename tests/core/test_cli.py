@@ -92,7 +92,7 @@ def test_run_the_hello_example_headless(capsys: pytest.CaptureFixture[str]) -> N
         capsys, "run", str(HELLO), "--headless", "--frames", "120", "--plugins", "core"
     )
     assert code == 0, err
-    assert "hello_ecs: 1000 entities in a table, 5 systems" in out
+    assert "hello_ecs: 1000 entities in a table, 5 systems (game and plugins)" in out
     assert "hello_ecs: 120 frames, 120 fixed steps, 2.000 s simulated" in out
     assert "frame  120:" in out
     again = sinewy(capsys, "run", str(HELLO), "--headless", "--frames", "120", "--plugins", "core")
