@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 import operator
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -134,10 +134,14 @@ class Arena:
     memory poisoned, errors naming the block and where it was allocated).
     """
 
+    alloc: Callable[[int], int]
+    """``alloc(nbytes) -> handle``: a block of at least ``nbytes``, 16-byte aligned."""
+    free: Callable[[int], None]
+    """``free(handle)``: give a block back (``ArenaError`` if it is not a live block)."""
+
     __slots__ = (
         "_addresses",
         "_bins",
-        "_bytes",
         "_chunks",
         "_debug",
         "_deferred",
@@ -163,7 +167,6 @@ class Arena:
         self._chunks: list[np.ndarray] = []
         self._addresses: list[int] = []
         self._words: dict[int, memoryview] = {}
-        self._bytes: list[memoryview] = []
         self._headers: list[np.ndarray] = []
         self._bins: list[dict[int, None]] = [{} for _ in range(_NBINS)]
         self._deferred: list[list[int]] = [[] for _ in range(_SMALL_UNITS)]
@@ -330,7 +333,6 @@ class Arena:
         self._chunks.append(chunk)
         self._addresses.append(chunk.ctypes.data)
         self._words[k] = memoryview(chunk).cast("q")
-        self._bytes.append(memoryview(chunk))
         self._headers.append(chunk.view(_HEADER_DTYPE))
         words = self._words[k]
         end = (capacity - HEADER) >> 3
