@@ -6,8 +6,9 @@ import os
 import select
 import shutil
 import subprocess
+import tempfile
 from collections.abc import Iterator
-from typing import Any
+from typing import IO, Any
 
 import pytest
 
@@ -17,12 +18,18 @@ def xvfb_display() -> Iterator[str]:
     """The DISPLAY of an Xvfb server started for these tests; skips when Xvfb cannot start."""
     if shutil.which("Xvfb") is None:
         pytest.skip("Xvfb is not installed (scripts/ensure-system-deps installs it as root)")
+    with tempfile.TemporaryFile() as log:  # not a pipe: a chatty server must never block
+        yield from _run_xvfb(log)
+
+
+def _run_xvfb(log: IO[bytes]) -> Iterator[str]:
     read_fd, write_fd = os.pipe()
     server = subprocess.Popen(
-        ["Xvfb", "-displayfd", str(write_fd), "-screen", "0", "640x480x24", "-nolisten", "tcp"],
+        ["Xvfb", "-displayfd", str(write_fd), "-screen", "0", "640x480x24", "-nolisten", "tcp",
+         "-noreset"],  # no server reset when the last client goes: the next test connects
         pass_fds=(write_fd,),
         stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
+        stderr=log,
     )
     os.close(write_fd)
     number = b""
@@ -35,8 +42,9 @@ def xvfb_display() -> Iterator[str]:
     os.close(read_fd)
     if not number.strip().isdigit():
         server.kill()
-        _, err = server.communicate()
-        pytest.skip(f"Xvfb did not start: {err.decode(errors='replace').strip()[-300:]}")
+        server.wait(timeout=10)
+        log.seek(0)
+        pytest.skip(f"Xvfb did not start: {log.read().decode(errors='replace').strip()[-300:]}")
     try:
         yield f":{number.decode().strip()}"
     finally:

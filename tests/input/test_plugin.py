@@ -240,3 +240,37 @@ def test_recording_a_replay_gives_the_same_file(tmp_path):
     app, _ = game(InputPlugin(replay=first, actions=BINDINGS, record=second), headless=True)
     app.run()
     assert second.read_bytes() == first.read_bytes()
+
+
+def test_step_pressed_counts_each_press_once_on_a_real_clock():
+    """Frames of 0, 1 and 2 fixed steps: ``pressed`` read in UPDATE double-counts or misses,
+    ``step_pressed`` sees every press exactly once."""
+
+    class JitterClock:
+        def __init__(self) -> None:
+            self.dts = [0.0, 0.034, 0.0, 0.017, 0.034, 0.0, 0.017] * 3
+
+        def start(self) -> None:
+            pass
+
+        def tick(self) -> float:
+            return self.dts.pop(0) if self.dts else 1 / 60
+
+    # frames with steps: 1:2 3:1 4:2 6:1 8:2 10:1 11:2 13:1 15:2 17:1 18:2 20:1, others none;
+    # a press in a frame without steps waits for the next step (one tap per such window here)
+    taps = [1, 2, 4, 5, 9, 11, 14]
+    script = [(f, e) for f in taps for e in (Press("space"), Release("space"))]
+    script += [(16, Press("mouse_left")), (19, Release("mouse_left"))]
+    counts = {"pressed": 0, "step_pressed": 0, "step_released": 0}
+
+    def count(app: App) -> None:
+        actions = app.resource(Actions)
+        counts["pressed"] += actions.pressed("jump")
+        counts["step_pressed"] += actions.step_pressed("jump")
+        counts["step_released"] += actions.step_released("jump")
+
+    app = App([InputPlugin(ScriptedSource(script), actions=BINDINGS)], clock=JitterClock())
+    app.add_system(count, Stage.UPDATE)
+    app.run(frames=21)
+    assert counts["step_pressed"] == counts["step_released"] == 8  # 7 taps and one hold
+    assert counts["pressed"] == 6  # taps at 1, 4, 11 seen twice; at 2, 5, 9, 14, 16 never

@@ -99,3 +99,43 @@ def test_events_check_and_normalise_control_names():
     assert Press("Return") == Press("enter")
     with pytest.raises(UnknownControlError, match="'spcae'"):
         Release("spcae")
+
+
+def test_step_edges_reach_exactly_one_fixed_step():
+    steps = [0]
+    state = InputState(step_count=lambda: steps[0])
+    seen = []
+
+    def frame(fixed_steps, *events):
+        state.begin_frame()
+        for event in events:
+            state.apply(event)
+        for _ in range(fixed_steps):
+            seen.append((state.step_pressed("space"), state.step_released("space"),
+                         state.held("space")))
+            steps[0] += 1
+
+    frame(0, Press("space"))  # no step ran: the press waits
+    frame(2)  # the first step sees it, the second does not
+    frame(1, Release("space"))
+    frame(0, Press("space"), Release("space"))  # a tap in a frame without a step
+    frame(0)
+    frame(1)
+    frame(1)
+    assert seen == [
+        (True, False, True),
+        (False, False, True),
+        (False, True, False),
+        (True, True, False),
+        (False, False, False),
+    ]
+
+
+def test_without_a_step_count_step_edges_are_frame_edges():
+    state = InputState()
+    for events in ([Press("a")], [], [Release("a")], []):
+        state.begin_frame()
+        for event in events:
+            state.apply(event)
+        assert state.step_pressed("a") == state.pressed("a")
+        assert state.step_released("a") == state.released("a")

@@ -103,6 +103,20 @@ class Actions:
             self.state.held(c) for c in controls
         )
 
+    def step_pressed(self, action: str) -> bool:
+        """For UPDATE systems: ``pressed``, true in exactly one fixed step (see ``InputState``)."""
+        controls = self._lookup(action)
+        return any(self.state.step_pressed(c) for c in controls) and not any(
+            self.state.held_before_step(c) for c in controls
+        )
+
+    def step_released(self, action: str) -> bool:
+        """For UPDATE systems: ``released``, true in exactly one fixed step."""
+        controls = self._lookup(action)
+        return any(self.state.step_released(c) for c in controls) and not any(
+            self.state.held(c) for c in controls
+        )
+
     def axis(self, negative: str, positive: str) -> float:
         """-1.0, 0.0 or 1.0 from two actions held (both or neither give 0.0)."""
         return float(self.held(positive)) - float(self.held(negative))

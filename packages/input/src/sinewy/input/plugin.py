@@ -104,7 +104,7 @@ class InputPlugin(Plugin):
 
     @hookimpl
     def sinewy_build(self, app: App) -> None:
-        state = InputState()
+        state = InputState(step_count=lambda: app.time.step)
         app.insert_resource(state)
         app.insert_resource(Actions(state))
         app.add_system(self._read_input, Stage.INPUT)
