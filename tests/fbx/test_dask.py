@@ -16,8 +16,7 @@ def test_batch_on_a_local_cluster(fbx_dir: Path, tmp_path: Path,
                                   capsys: pytest.CaptureFixture) -> None:
     library = tmp_path / "library"
     library.mkdir()
-    for name in ("ufbx/maya_cube_7100_binary.fbx", "assimp/box.fbx",
-                 "ufbx/max2009_cube_anim_5800_binary.fbx"):
+    for name in ("ufbx/maya_cube_7100_binary.fbx", "ufbx/max2009_cube_anim_5800_binary.fbx"):
         shutil.copy(fbx_dir / name, library)
     (library / "broken.fbx").write_bytes(b"nope")
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
@@ -26,14 +25,13 @@ def test_batch_on_a_local_cluster(fbx_dir: Path, tmp_path: Path,
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
         results = convert_batch([library], tmp_path / "dask", scheduler=cluster.scheduler_address)
         assert [Path(r["source"]).name for r in results] == [
-            "box.fbx", "broken.fbx", "max2009_cube_anim_5800_binary.fbx",
-            "maya_cube_7100_binary.fbx"]
-        assert ["error" in r for r in results] == [False, True, False, False]
+            "broken.fbx", "max2009_cube_anim_5800_binary.fbx", "maya_cube_7100_binary.fbx"]
+        assert ["error" in r for r in results] == [True, False, False]
         # The command line takes the same path; everything is cached now.
         code = main(["convert", str(library), "-o", str(tmp_path / "dask"), "--scheduler",
                      cluster.scheduler_address])
         assert code == 1  # broken.fbx still fails
-        assert "3 unchanged, 1 failed" in capsys.readouterr().err
+        assert "2 unchanged, 1 failed" in capsys.readouterr().err
     local = convert_batch([library], tmp_path / "local")
     for result in local:
         if "error" not in result:

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 from .adapter import read_info
@@ -31,11 +32,11 @@ def add_commands(commands: Any) -> None:
                          help="local worker processes (default 1)")
     convert.add_argument("--scheduler", metavar="ADDRESS",
                          help="convert on a Dask distributed cluster at ADDRESS")
-    convert.set_defaults(run=_convert)
+    convert.set_defaults(func=functools.partial(_guarded, _convert))
     info = commands.add_parser("info", help="describe an FBX file")
     info.add_argument("file", metavar="FILE.fbx")
     info.add_argument("--json", action="store_true", help="print JSON")
-    info.set_defaults(run=_info)
+    info.set_defaults(func=functools.partial(_guarded, _info))
 
 
 def _progress(items: Iterable[Any], total: int) -> Iterable[Any]:
@@ -72,13 +73,10 @@ def _info(options: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``sinewy-fbx`` console script; returns the exit status."""
-    parser = argparse.ArgumentParser(prog="sinewy-fbx", description=__doc__)
-    add_commands(parser.add_subparsers(dest="command", required=True))
-    options = parser.parse_args(argv)
+def _guarded(command: Callable[[argparse.Namespace], int], options: argparse.Namespace) -> int:
+    """Run a command; every failure is one line on stderr and a non-zero exit status."""
     try:
-        return options.run(options)
+        return command(options)
     except FbxError as error:
         print(f"error: {error}", file=sys.stderr)
         return 1
@@ -88,6 +86,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as error:
         print(f"error: {error.filename or ''}: {error.strerror or error}", file=sys.stderr)
         return 1
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``sinewy-fbx`` console script; returns the exit status."""
+    parser = argparse.ArgumentParser(prog="sinewy-fbx", description=__doc__)
+    add_commands(parser.add_subparsers(dest="command", required=True))
+    options = parser.parse_args(argv)
+    return options.func(options)
 
 
 if __name__ == "__main__":
