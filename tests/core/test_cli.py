@@ -122,6 +122,24 @@ class GamePlugin(Plugin):
     assert (code, out, err) == (0, "distance 10.0\n", "")
 
 
+def test_run_a_package_folder_with_main(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    game = tmp_path / "pkg"
+    write(game / "__init__.py", "GREETING = 'from the package'\n")
+    write(game / "__main__.py", '''
+from sinewy.core.app import Stage
+from . import GREETING
+
+def setup(app):
+    app.add_system(lambda app: print(GREETING, app.time.frame), Stage.SHUTDOWN)
+
+if __name__ == "__main__":
+    raise SystemExit("not run as a script")
+''')
+    code, out, err = sinewy(capsys, "run", str(game), "--headless", "--frames", "3",
+                            "--plugins", "core")
+    assert (code, out, err) == (0, "from the package 3\n", "")
+
+
 def test_run_options_and_configure_from_plugins(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, err = sinewy(
         capsys, "run", str(HELLO), "--headless", "--frames", "30", "--plugins",
