@@ -52,10 +52,10 @@ def setup(app: App) -> None:
         step = SPEED * app.time.fixed_dt
         player.x += actions.axis("left", "right") * step
         player.y += actions.axis("down", "up") * step
+        player.jumps += actions.step_pressed("jump")  # once per press, however many steps
 
     def per_frame(app: App) -> None:
         actions = app.resource(Actions)
-        player.jumps += actions.pressed("jump")
         if actions.pressed("quit"):
             app.exit()
         player.digest.update(struct.pack("<ddq", player.x, player.y, player.jumps))
