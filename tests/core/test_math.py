@@ -14,9 +14,10 @@ from pyglm import glm
 from sinewy.core import math as sm
 from sinewy.core.math import _kernels
 
-settings.register_profile("sinewy_math", max_examples=60, deadline=None)
-settings.load_profile("sinewy_math")
-slow = pytest.mark.skipif(not os.environ.get("SINEWY_LONG"), reason="long run: set SINEWY_LONG=1")
+LONG = bool(os.environ.get("SINEWY_LONG"))
+# SINEWY_LONG=1 turns every property test into a long fuzz run
+fuzz = settings(max_examples=2000 if LONG else 60, deadline=None)
+slow = pytest.mark.skipif(not LONG, reason="long run: set SINEWY_LONG=1")
 
 F32 = np.float32
 IDENTITY = np.array([0, 0, 0, 1], F32)
@@ -46,9 +47,12 @@ def random_quats(n: int) -> np.ndarray:
     return _unit_rows(rng.normal(size=(n, 4)))
 
 
-def same_rotation(a: np.ndarray, b: np.ndarray, tol: float = 2e-5) -> bool:
-    """q and -q are the same rotation."""
-    return bool(np.all(np.abs(np.abs(np.sum(a * b, axis=-1)) - 1) < tol))
+def same_rotation(a: np.ndarray, b: np.ndarray, tol: float = 1e-5) -> bool:
+    """Componentwise equal within ``tol`` up to sign (q and -q are the same rotation)."""
+    a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
+    plus = np.max(np.abs(a - b), axis=-1)
+    minus = np.max(np.abs(a + b), axis=-1)
+    return bool(np.all(np.minimum(plus, minus) < tol))
 
 
 def to_glm(q: np.ndarray) -> glm.quat:
@@ -72,12 +76,14 @@ def rot(axis: int, angle: float) -> np.ndarray:
 
 # --- quaternion algebra --------------------------------------------------------------------------
 
+@fuzz
 @given(quats)
 def test_q_times_conj_is_identity(q):
     np.testing.assert_allclose(sm.quat_mul(q, sm.quat_conj(q)), np.broadcast_to(IDENTITY, q.shape),
                                atol=2e-6)
 
 
+@fuzz
 @given(quats, quats)
 def test_quat_mul_matches_glm(a, b):
     b = b[: len(a)] if len(b) >= len(a) else np.resize(b, a.shape)
@@ -93,6 +99,7 @@ def test_quat_mul_applies_right_operand_first():
     np.testing.assert_allclose(sm.quat_rotate(sm.quat_mul(ay, ax), v), [0, -1, 0], atol=1e-6)
 
 
+@fuzz
 @given(arrays(F32, st.tuples(st.integers(1, 5), st.just(4)), elements=unit))
 def test_inverse_round_trips(q):
     q = np.where(np.linalg.norm(q, axis=-1, keepdims=True) < 0.1, IDENTITY, q)  # not unit
@@ -114,6 +121,7 @@ def test_normalize_gives_unit_and_zero_becomes_identity():
                                atol=1e-7)
 
 
+@fuzz
 @given(quats, vec3s)
 def test_rotate_matches_glm(q, v):
     v = np.resize(v, (len(q), 3))
@@ -161,6 +169,7 @@ def test_euler_xyz_matches_glm():
 
 
 @pytest.mark.parametrize("order", sm.ORDERS)
+@fuzz
 @given(angles=angles3)
 def test_euler_round_trips(order, angles):
     q = sm.quat_from_euler(angles, order)
@@ -175,15 +184,18 @@ def test_euler_round_trips(order, angles):
 
 
 @pytest.mark.parametrize("order", sm.ORDERS)
-def test_euler_at_gimbal_lock_reproduces_rotation(order):
+@pytest.mark.parametrize("offset", [0.0, 1e-7, 1e-6, 1e-5, 1e-3])
+@pytest.mark.parametrize("sign", [1, -1])
+def test_euler_at_and_near_gimbal_lock_reproduces_rotation(order, offset, sign):
     angles = np.zeros(3, F32)
     angles["XYZ".index(order[0])] = 0.4
-    angles["XYZ".index(order[1])] = math.pi / 2
+    angles["XYZ".index(order[1])] = sign * (math.pi / 2 - offset)
     angles["XYZ".index(order[2])] = -0.3
     q = sm.quat_from_euler(angles, order)
     back = sm.quat_to_euler(q, order)
-    assert back["XYZ".index(order[2])] == 0
-    assert same_rotation(sm.quat_from_euler(back, order), q)
+    if offset == 0:
+        assert back["XYZ".index(order[2])] == 0
+    assert same_rotation(sm.quat_from_euler(back, order), q, tol=2e-6)
 
 
 def test_bad_order_is_named():
@@ -193,6 +205,7 @@ def test_bad_order_is_named():
 
 # --- quaternion <-> matrix -----------------------------------------------------------------------
 
+@fuzz
 @given(quats)
 def test_quat_to_mat_matches_glm(q):
     expected = np.array([np.array(glm.mat4_cast(to_glm(a))) for a in q])
@@ -200,6 +213,7 @@ def test_quat_to_mat_matches_glm(q):
     np.testing.assert_allclose(sm.quat_to_mat3(q), expected[:, :3, :3], atol=1e-6)
 
 
+@fuzz
 @given(quats)
 def test_matrix_quat_round_trip(q):
     back = sm.mat_to_quat(sm.quat_to_mat4(q))
@@ -229,6 +243,7 @@ trs_scales = arrays(F32, st.tuples(st.integers(1, 5), st.just(3)),
                     elements=st.floats(f32(0.1), 5, width=32))
 
 
+@fuzz
 @given(vec3s, quats, trs_scales)
 def test_trs_compose_matches_glm_and_decomposes(t, r, s):
     n = min(len(t), len(r), len(s))
@@ -251,6 +266,7 @@ def test_trs_decompose_mirror_gets_negative_x_scale():
     np.testing.assert_allclose(sm.trs_compose(t, r, s), m, atol=1e-6)
 
 
+@fuzz
 @given(vec3s, quats, trs_scales)
 def test_affine_inverse_round_trips(t, r, s):
     n = min(len(t), len(r), len(s))
@@ -274,6 +290,7 @@ def test_affine_inverse_rejects_projection_and_singular():
 
 # --- interpolation -------------------------------------------------------------------------------
 
+@fuzz
 @given(quats, quats)
 def test_slerp_endpoints_and_unit_length(a, b):
     b = np.resize(b, a.shape)
@@ -284,6 +301,7 @@ def test_slerp_endpoints_and_unit_length(a, b):
         np.testing.assert_allclose(np.linalg.norm(sm.slerp(a, b, t), axis=-1), 1, atol=2e-6)
 
 
+@fuzz
 @given(quats, quats, st.floats(0, 1))
 def test_slerp_matches_glm_and_has_constant_speed(a, b, t):
     b = np.resize(b, a.shape)
@@ -321,6 +339,7 @@ def test_slerp_per_element_t_and_leading_shape():
     np.testing.assert_allclose(out.reshape(-1, 4)[5], flat, atol=1e-7)
 
 
+@fuzz
 @given(quats, quats, st.floats(0, 1))
 def test_nlerp_is_unit_and_near_slerp(a, b, t):
     b = np.resize(b, a.shape)
@@ -382,6 +401,7 @@ def test_bad_shapes_and_out_are_named():
 
 # --- vectors -------------------------------------------------------------------------------------
 
+@fuzz
 @given(vec3s, vec3s)
 def test_vector_ops_match_numpy(a, b):
     b = np.resize(b, a.shape)

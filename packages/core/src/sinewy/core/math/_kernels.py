@@ -34,7 +34,7 @@ def matrices(x: object, name: str, sizes: tuple[int, ...] = (4,)) -> np.ndarray:
     return a
 
 
-def scalars(x: object, name: str) -> np.ndarray:
+def scalars(x: object) -> np.ndarray:
     """``x`` as a float32 array (any shape, broadcast against the batch)."""
     return np.asarray(x, dtype=F32)
 

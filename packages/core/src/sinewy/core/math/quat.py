@@ -85,7 +85,7 @@ def quat_from_axis_angle(
 ) -> np.ndarray:
     """Rotation by ``angle`` radians about ``axis`` (normalised here; need not be unit)."""
     axis = k.vectors(axis, "quat_from_axis_angle: axis", 3)
-    angle = k.scalars(angle, "quat_from_axis_angle: angle")
+    angle = k.scalars(angle)
     shape = k.batch_shape("quat_from_axis_angle", axis.shape[:-1], angle.shape)
     result = k.output(out, (*shape, 4))
     half = angle * k.F32(0.5)
@@ -188,7 +188,7 @@ def _mat3_f64(q: np.ndarray) -> np.ndarray:
 def _blend_inputs(name: str, q0: object, q1: object, t: object):
     q0 = _quats(q0, f"{name}: q0")
     q1 = _quats(q1, f"{name}: q1")
-    t = k.scalars(t, f"{name}: t")
+    t = k.scalars(t)
     shape = k.batch_shape(name, q0.shape[:-1], q1.shape[:-1], t.shape)
     return shape, k.rows(q0, shape, 4), k.rows(q1, shape, 4), k.lanes(t, shape)
 

@@ -86,7 +86,7 @@ def lerp(
     """``a + t * (b - a)`` with ``t`` a scalar or one value per element (batch shape)."""
     a = np.asarray(a, dtype=k.F32)
     b = np.asarray(b, dtype=k.F32)
-    t = k.scalars(t, "lerp: t")
+    t = k.scalars(t)
     if a.ndim == 0 or b.ndim == 0 or a.shape[-1] != b.shape[-1]:
         raise ValueError(f"lerp: expected (..., n) arrays of one width, got {a.shape}, {b.shape}")
     shape = k.batch_shape("lerp", a.shape[:-1], b.shape[:-1], t.shape)
