@@ -459,3 +459,21 @@ def test_converted_kenney_character_loads_and_decodes(fbx_dir: Path, tmp_path: P
     assert _cli("asset", "info", str(path), "--json") == 0
     info = json.loads(capsys.readouterr().out)
     assert info["clips"][0]["name"] == clip.name and info["clips"][0]["source_fps"] == 24.0
+
+
+def test_missing_and_orphaned_sections_are_named(snw: Path) -> None:
+    data = bytearray(snw.read_bytes())
+    count = int.from_bytes(data[12:16], "little")
+    last = HEADER.itemsize + (count - 1) * SECTION.itemsize
+    kind = Kind(int.from_bytes(data[last:last + 4], "little"))
+    dropped = bytearray(data)
+    dropped[12:16] = (count - 1).to_bytes(4, "little")
+    dropped[last:last + SECTION.itemsize] = bytes(SECTION.itemsize)
+    snw.write_bytes(forge(dropped))
+    with pytest.raises(AssetFormatError, match=rf"missing the {kind.name.lower()}\[1\] section"):
+        load_asset(snw)
+    orphan = bytearray(data)
+    orphan[last + 4:last + 8] = (7).to_bytes(4, "little")  # owner 7: there are 2 clips
+    snw.write_bytes(forge(orphan))
+    with pytest.raises(AssetFormatError, match=r"owner 7, but the file has 2 clip records"):
+        load_asset(snw)

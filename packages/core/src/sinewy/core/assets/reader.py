@@ -24,7 +24,8 @@ from .model import Asset, AssetFormatError, Clip, Mesh, Nodes, Skin
 from .validate import FieldError, check_asset
 
 _HEADER = struct.Struct("<8sIIQQII8x")
-assert _HEADER.size == HEADER.itemsize
+_ENTRY = struct.Struct("<IIQQII")
+assert (_HEADER.size, _ENTRY.size) == (HEADER.itemsize, SECTION.itemsize)
 _TABLE_AT = HEADER.itemsize
 _ITEMSIZE = {int(kind): spec.record.itemsize for kind, spec in SPECS.items()}
 # kind -> (dtype, record shape) of its numpy view: an array of shape (count, *record shape)
@@ -142,13 +143,13 @@ class _MappedFile:
         if zlib.crc32(table) != table_crc:
             raise self.error(None, 0, f"section table checksum mismatch (table at offset "
                              f"{_TABLE_AT} corrupt)")
-        sections = self.sections
-        for row, entry in enumerate(np.frombuffer(table, SECTION).tolist()):
+        sections, itemsizes, end = self.sections, _ITEMSIZE, self.size
+        for row, entry in enumerate(_ENTRY.iter_unpack(table)):
             kind, owner, offset, size, records, _ = entry
-            itemsize = _ITEMSIZE.get(kind)
-            if (itemsize is None or offset % ALIGN or offset < table_end
-                    or offset + size > self.size or size != records * itemsize
-                    or (owner and kind in _ASSET_KINDS) or (kind, owner) in sections):
+            itemsize = itemsizes.get(kind)
+            if (itemsize is None or offset % ALIGN or offset < table_end or offset + size > end
+                    or size != records * itemsize or (owner and kind in _ASSET_KINDS)
+                    or (kind, owner) in sections):
                 raise self.error(None, 0, self._entry_problem(row, entry, table_end))
             sections[kind, owner] = entry[2:]
         spans = sorted(entry[:2] for entry in sections.values())
@@ -172,6 +173,24 @@ class _MappedFile:
                 f"span in {table_end}..{self.size}")
 
     def _check_owners(self) -> None:
+        """Every required section is present, and no owner is past its table."""
+        sections = self.sections
+        meshes, skins, clips = (sections.get((_K[name], 0), (0, 0, -1))[2]
+                                for name in ("MESHES", "SKINS", "CLIPS"))
+        expected = len(_ASSET_KINDS) + meshes * (len(_OWNED[Owner.MESH]) - 1) + \
+            skins * len(_OWNED[Owner.SKIN]) + clips * len(_OWNED[Owner.CLIP])
+        limits = (1, meshes, skins, clips)  # by Owner: the asset-level kinds have owner 0
+        if (len(sections) == expected and min(limits) >= 0
+                and all(owner < limits[_GROUP_OF[kind]] for kind, owner in sections)
+                and not any((_INDICES_32, i) in sections for i in range(meshes)
+                            if (_INDICES_16, i) in sections)):
+            # unique valid (kind, owner) pairs, at most one index kind per mesh, and as many
+            # as the required ones: so every required section is present
+            return
+        self._explain_owners()
+
+    def _explain_owners(self) -> None:
+        """Raise the error naming the first missing, doubled or orphaned section."""
         sections = self.sections
         for kind in _ASSET_KINDS:
             if (kind, 0) not in sections:
@@ -217,6 +236,7 @@ class _MappedFile:
     def asset(self) -> Asset:
         offset, size = self.sections[_K["STRINGS"], 0][:2]
         self.strings = self.map[offset:offset + size]
+        self.ascii = self.strings.decode("ascii") if self.strings.isascii() else None
         view, k = self.view, _K
         nodes = Nodes(self._text(k["NODE_NAMES"], 0), view(k["NODE_PARENTS"]),
                       view(k["NODE_LEVELS"]), view(k["NODE_TRANSLATION"]),
@@ -235,15 +255,13 @@ class _MappedFile:
     def _text(self, kind: int, owner: int) -> list[str]:
         """The strings a section of string references names."""
         refs = self.view(kind, owner).tolist()
-        strings = self.strings
-        for row, (start, length) in enumerate(refs):
-            if start + length > len(strings):
-                raise self.error(kind, owner, f"string {row} spans {start}..{start + length}, "
-                                 f"past the {len(strings)}-byte string table")
-        try:
-            return [strings[start:start + length].decode() for start, length in refs]
-        except UnicodeDecodeError:
-            raise self.error(kind, owner, "a string is not UTF-8") from None
+        if refs and max(start + length for start, length in refs) > len(self.strings):
+            for row, ref in enumerate(refs):
+                self._string(kind, owner, row, ref)  # raises, naming the string
+        if self.ascii is not None:  # byte offsets are character offsets
+            text = self.ascii
+            return [text[start:start + length] for start, length in refs]
+        return [self._string(kind, owner, row, ref) for row, ref in enumerate(refs)]
 
     def _string(self, kind: int, owner: int, row: int, ref: tuple[int, int]) -> str:
         start, length = ref
