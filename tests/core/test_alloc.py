@@ -8,7 +8,13 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
-from hypothesis.stateful import RuleBasedStateMachine, invariant, precondition, rule
+from hypothesis.stateful import (
+    RuleBasedStateMachine,
+    invariant,
+    precondition,
+    rule,
+    run_state_machine_as_test,
+)
 from sinewy.core.alloc import (
     Arena,
     ArenaError,
@@ -17,7 +23,8 @@ from sinewy.core.alloc import (
     OverrunError,
 )
 
-LONG = os.environ.get("SINEWY_LONG") == "1"
+long_run = pytest.mark.skipif(os.environ.get("SINEWY_LONG") != "1",
+                              reason="long fuzz run: set SINEWY_LONG=1")
 
 
 def header(arena: Arena, handle: int) -> tuple[int, int]:
@@ -377,7 +384,7 @@ class FixedArenaMachine(ArenaMachine):
     growable = False
 
 
-_settings = settings(max_examples=300 if LONG else 40, stateful_step_count=40, deadline=None,
+_settings = settings(max_examples=40, stateful_step_count=40, deadline=None,
                      suppress_health_check=[HealthCheck.too_slow])
 TestArena = ArenaMachine.TestCase
 TestArena.settings = _settings
@@ -385,3 +392,12 @@ TestDebugArena = DebugArenaMachine.TestCase
 TestDebugArena.settings = _settings
 TestFixedArena = FixedArenaMachine.TestCase
 TestFixedArena.settings = _settings
+
+
+@pytest.mark.slow
+@long_run
+@pytest.mark.parametrize("machine", [ArenaMachine, DebugArenaMachine, FixedArenaMachine])
+def test_long_random_sequences(machine: type[ArenaMachine]) -> None:
+    run_state_machine_as_test(machine, settings=settings(
+        max_examples=500, stateful_step_count=80, deadline=None,
+        suppress_health_check=[HealthCheck.too_slow]))

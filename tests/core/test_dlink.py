@@ -9,7 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from sinewy.core.dlink import DLink, DList, LinkError
 
-LONG = os.environ.get("SINEWY_LONG") == "1"
+long_run = pytest.mark.skipif(os.environ.get("SINEWY_LONG") != "1",
+                              reason="long fuzz run: set SINEWY_LONG=1")
 
 
 class Item(DLink):
@@ -85,9 +86,7 @@ ops = st.lists(st.tuples(st.sampled_from(["front", "back", "before", "after", "r
                          st.integers(0, 1000)), max_size=80)
 
 
-@settings(max_examples=1000 if LONG else 150, deadline=None)
-@given(ops)
-def test_random_operations_match_a_python_list(operations: list[tuple[str, int]]) -> None:
+def check_against_python_list(operations: list[tuple[str, int]]) -> None:
     lst: DList[Item] = DList()
     model: list[Item] = []
     counter = 0
@@ -119,3 +118,9 @@ def test_random_operations_match_a_python_list(operations: list[tuple[str, int]]
         assert len(lst) == len(model)
         assert lst.first is (model[0] if model else None)
         assert lst.last is (model[-1] if model else None)
+
+
+test_random_operations_match_a_python_list = settings(max_examples=150, deadline=None)(
+    given(ops)(check_against_python_list))
+test_random_operations_long = pytest.mark.slow(long_run(settings(max_examples=5000, deadline=None)(
+    given(ops)(check_against_python_list))))

@@ -10,7 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from sinewy.core.tree import Flat, TreeError, TreeNode, flatten
 
-LONG = os.environ.get("SINEWY_LONG") == "1"
+long_run = pytest.mark.skipif(os.environ.get("SINEWY_LONG") != "1",
+                              reason="long fuzz run: set SINEWY_LONG=1")
 
 
 class Node(TreeNode):
@@ -139,9 +140,7 @@ def model_walk(children: dict[int, list[int]], node: int) -> list[int]:
     return out
 
 
-@settings(max_examples=600 if LONG else 120, deadline=None)
-@given(edits)
-def test_random_edits_match_a_reference_model(operations: list[tuple[str, int, int]]) -> None:
+def check_against_model(operations: list[tuple[str, int, int]]) -> None:
     nodes = [Node(str(i)) for i in range(12)]
     parent: dict[int, int | None] = dict.fromkeys(range(12))
     children: dict[int, list[int]] = {i: [] for i in range(12)}
@@ -209,6 +208,12 @@ def test_random_edits_match_a_reference_model(operations: list[tuple[str, int, i
     for d, (start, end) in enumerate(flat.levels):
         assert (depth[start:end] == d).all()
     assert flat.levels[-1, 1] == 12 and (flat.levels[1:, 0] == flat.levels[:-1, 1]).all()
+
+
+test_random_edits_match_a_reference_model = settings(max_examples=120, deadline=None)(
+    given(edits)(check_against_model))
+test_random_edits_long = pytest.mark.slow(long_run(settings(max_examples=3000, deadline=None)(
+    given(edits)(check_against_model))))
 
 
 def test_deep_tree_walks_without_recursion() -> None:

@@ -433,12 +433,7 @@ class Arena:
         dtype = np.dtype(dtype)
         if any(operator.index(n) < 0 for n in shape):
             raise ValueError(f"Arena.alloc_array: negative dimension in shape {shape}")
-        nbytes = math.prod(shape) * dtype.itemsize
-        if self._debug:
-            handle = self._alloc(nbytes + _MIN_CANARY)
-            self._arm(handle, nbytes, _caller())
-        else:
-            handle = self._alloc(nbytes)
+        handle = self.alloc(math.prod(shape) * dtype.itemsize)
         return np.ndarray(shape, dtype, buffer=self._chunks[handle >> 40],
                           offset=handle & _OFFSET)
 
