@@ -212,6 +212,7 @@ class _MappedFile:
                     elif (kind, owner) not in sections:
                         raise self.error(None, 0, "missing the "
                                          f"{_section_name(kind, owner)} section")
+        raise self.error(None, 0, "inconsistent section table")  # not reached by any known file
 
     def _verify(self) -> None:
         with memoryview(self.map) as whole:
