@@ -20,6 +20,7 @@ constant channels shortened to one key and exact rest-pose channels dropped.
 from __future__ import annotations
 
 import heapq
+import itertools
 from dataclasses import dataclass
 from typing import Any
 
@@ -55,6 +56,30 @@ class _Track:
     @property
     def quantised(self) -> bool:
         return self.codes is not None
+
+
+def _quantise_rotations(quats: np.ndarray) -> np.ndarray:
+    """The format's rotation codes, each moved to whichever of its 27 neighbours (+-1 per kept
+    component) decodes closest to the quaternion."""
+    quats = np.asarray(quats, dtype=np.float64).reshape(-1, 4)
+    codes = quantise_rotations(quats)
+    quats = quats / np.linalg.norm(quats, axis=1, keepdims=True)
+
+    def closeness(candidate: np.ndarray) -> np.ndarray:
+        decoded = dequantise_rotations(candidate).astype(np.float64)
+        decoded /= np.linalg.norm(decoded, axis=1, keepdims=True)
+        return np.abs(np.sum(decoded * quats, axis=1))
+
+    best = codes.copy()
+    best_dot = closeness(codes)
+    for step in itertools.product((-1, 0, 1), repeat=3):
+        moved = codes.astype(np.int64)
+        moved[:, :3] = np.clip(moved[:, :3] + step, 0, 65535)
+        moved = moved.astype(np.uint16)
+        dot = closeness(moved)
+        better = dot > best_dot
+        best[better], best_dot[better] = moved[better], dot[better]
+    return best
 
 
 # ----------------------------------------------------------------------------- model space
@@ -360,7 +385,7 @@ def _fit_channel(node: int, channel: int, raw: np.ndarray, rest: np.ndarray, che
         values = raw
         if use_codes:
             if rotation:
-                codes = quantise_rotations(raw)
+                codes = _quantise_rotations(raw)
                 values = dequantise_rotations(codes)
             else:
                 codes, value_range = quantise_vectors(raw)
@@ -382,7 +407,7 @@ def _constant_candidates(node: int, channel: int, raw: np.ndarray, quantise: boo
         value = (mean / np.linalg.norm(mean)).astype(np.float32)
         candidates = [_constant_track(node, channel, value, False)]
         if quantise:
-            codes = quantise_rotations(value[None, :])
+            codes = _quantise_rotations(value[None, :])
             candidates.insert(0, _Track(node, channel, np.zeros(1, np.int64),
                                         dequantise_rotations(codes), codes,
                                         np.zeros(6, np.float32)))
@@ -487,13 +512,13 @@ class _Refiner:
         for track in sorted(self.tracks, key=lambda t: -len(t.frames)):
             node, channel = track.node, track.channel
             rotation = channel == ROTATION
+            rest = np.broadcast_to(_rest_value(self.nodes, channel, node),
+                                   (self.frame_count, track.values.shape[1]))
+            error, state = self._try(node, channel, everywhere, rest)
+            if error <= self.bound_sq:
+                self._commit(node, channel, everywhere, rest, state)
+                continue
             if len(track.frames) > 1:
-                rest = np.broadcast_to(_rest_value(self.nodes, channel, node),
-                                       (self.frame_count, track.values.shape[1]))
-                error, state = self._try(node, channel, everywhere, rest)
-                if error <= self.bound_sq:
-                    self._commit(node, channel, everywhere, rest, state)
-                    continue
                 raw = self.raw[channel][:, node]
                 for held in _constant_candidates(node, channel, raw, quantise):
                     values = np.broadcast_to(held.values[0], raw.shape)
@@ -502,7 +527,7 @@ class _Refiner:
                         self._commit(node, channel, everywhere, values, state)
                         track = held
                         break
-            if quantise and not track.quantised and len(track.frames) > 1:
+            if quantise and not track.quantised:
                 candidate = _quantised(track)
                 values = sample_track(candidate.frames, candidate.values,
                                       np.arange(self.frame_count), rotation=rotation)
@@ -562,7 +587,7 @@ class _Refiner:
 def _quantised(track: _Track) -> _Track:
     """The same keys with quantised values."""
     if track.channel == ROTATION:
-        codes = quantise_rotations(track.values)
+        codes = _quantise_rotations(track.values)
         return _Track(track.node, track.channel, track.frames, dequantise_rotations(codes),
                       codes, np.zeros(6, np.float32))
     codes, value_range = quantise_vectors(track.values)
