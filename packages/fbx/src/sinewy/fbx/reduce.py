@@ -3,15 +3,23 @@
 Error metric (the one ACL uses): every node carries three virtual vertices on its local axes,
 placed so that they sit ``shell_distance`` (3 cm) from the node in model space at rest; the error
 of a frame is the largest model-space displacement of any virtual vertex between the raw clip and
-the reduced one. Model space accumulates error down the hierarchy, so nodes are reduced top-down,
-one channel (rotation, translation, scale) at a time, and every step is checked exactly in model
-space with the already reduced ancestors against a cumulative budget: after the ``k``-th lossy
-channel step on the path from a root to node ``j``, the error at ``j``'s vertices may be at most
-``bound * k / n_j`` (``n_j`` lossy steps on that path in all), so it reaches ``bound`` only once
-``j`` itself is done. Each channel tries, in order: the rest pose (track dropped), one constant
-key, then greedy key removal (longest linear/slerp segments that keep the budget), with values
-quantised as the format defines (falling back to float keys for a track whose quantised keys
-break the budget). The finished clip is checked again against the raw one at every frame.
+the reduced one. Model space accumulates error down the hierarchy, so both passes check every
+move exactly in model space over the moved node's whole subtree:
+
+1. Top-down, one channel (rotation, translation, scale) at a time, with the already reduced
+   ancestors, against a cumulative budget: after the ``k``-th lossy channel step on the path from
+   a root to node ``j``, ``j``'s vertices may be off by ``bound * k / n_j`` (``n_j`` lossy steps
+   on that path), so the error reaches ``bound`` only once ``j`` itself is done. Each channel
+   tries the rest pose (track dropped), one constant key, then greedy longest segments
+   (lerp/slerp between keys), values quantised as the format defines, float keys for a track
+   whose quantised keys break the budget.
+2. Global refinement at the full bound, using the slack the even split leaves: drop tracks within
+   the bound of the rest pose, hold near-constant ones, quantise float tracks, then remove keys
+   cheapest first (a lazy heap of the error each removal would cause).
+
+Rotation codes are the format's (``quantise_rotations``) moved to whichever neighbouring code
+decodes closest. The built clip is decoded and measured at every frame; were the bound ever
+passed (float differences), the clip is redone with half the budget, lossless as a last resort.
 
 ``max_error_mm=0`` is lossless: every key of every animated channel kept as float32, only exactly
 constant channels shortened to one key and exact rest-pose channels dropped.
