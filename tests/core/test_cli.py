@@ -84,6 +84,33 @@ def test_plugins_shows_failures_and_missing_requirements(
     assert code == 1
 
 
+def test_a_plugin_failing_to_add_its_command_is_reported_not_fatal(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    info = tmp_path / "acme_loud-0.1.dist-info"
+    write(info / "METADATA", "Metadata-Version: 2.1\nName: acme-loud\nVersion: 0.1\n")
+    write(info / "entry_points.txt", "[sinewy.plugins]\nloud = acme_loud_mod:P\n")
+    write(tmp_path / "acme_loud_mod.py", '''
+from sinewy.core.app import Plugin, hookimpl
+
+class P(Plugin):
+    @hookimpl
+    def sinewy_cli_commands(self, subparsers):
+        subparsers.add_parser("plugins")  # clashes with the built-in command
+''')
+    monkeypatch.syspath_prepend(str(tmp_path))
+    code, out, _ = sinewy(capsys, "plugins")
+    row = next(line for line in out.splitlines() if line.startswith("loud "))
+    assert row.endswith(
+        "failed to load: sinewy_cli_commands raised ArgumentError: argument COMMAND: "
+        "conflicting subparser: plugins"
+    )
+    assert code == 1
+    code, _, err = sinewy(capsys, "run", str(HELLO), "--plugins", "loud")
+    assert code == 2
+    assert "plugin 'loud' from acme-loud failed in sinewy_cli_commands" in one_line_error(err)
+
+
 # sinewy run ----------------------------------------------------------------------------
 
 

@@ -270,9 +270,7 @@ def _call_plugins(infos: list[PluginInfo], hook: str, **kwargs: Any) -> None:
 def _status(info: PluginInfo, infos: list[PluginInfo]) -> str:
     loaded = {i.name for i in infos if i.error is None}
     if info.error is not None:
-        cause = info.error.__cause__
-        reason = f"{type(cause).__name__}: {cause}" if cause else str(info.error)
-        return "failed to load: " + " ".join(reason.split())
+        return f"failed to load: {info.error.reason}"
     assert info.plugin is not None
     installed = {i.name for i in infos}
     missing = [

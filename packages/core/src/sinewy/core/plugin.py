@@ -46,10 +46,11 @@ class PluginCycleError(PluginError):
 class PluginLoadError(PluginError):
     """A plugin failed to load: its entry point did not import, or its ``sinewy_build`` raised."""
 
-    def __init__(self, message: str, *, plugin: str, distribution: str) -> None:
+    def __init__(self, message: str, *, plugin: str, distribution: str, reason: str) -> None:
         super().__init__(message)
         self.plugin = plugin
         self.distribution = distribution
+        self.reason = reason  # the message without the plugin's name and distribution
 
     @classmethod
     def in_hook(cls, plugin: Plugin, hook: str, exc: Exception) -> PluginLoadError:
@@ -59,17 +60,18 @@ class PluginLoadError(PluginError):
             f"{hook}: {_one_line(exc)}",
             plugin=plugin.name,
             distribution=plugin.distribution,
+            reason=f"{hook} raised {_one_line(exc)}",
         )
-
 
     @classmethod
     def invalid(cls, plugin: Plugin, exc: pluggy.PluginValidationError) -> PluginLoadError:
         """The error for ``plugin``'s hooks not fitting the hookspecs."""
+        reason = " ".join(str(exc).split())
         return cls(
-            f"plugin {plugin.name!r} from {plugin.distribution or 'no distribution'}: "
-            + " ".join(str(exc).split()),
+            f"plugin {plugin.name!r} from {plugin.distribution or 'no distribution'}: {reason}",
             plugin=plugin.name,
             distribution=plugin.distribution,
+            reason=reason,
         )
 
 
@@ -149,13 +151,18 @@ def load_entry_point(ep: EntryPoint) -> Plugin:
             f"({ep.value}): {_one_line(exc)}",
             plugin=ep.name,
             distribution=distribution,
+            reason=_one_line(exc),
         ) from exc
     if not isinstance(plugin, Plugin):
+        reason = (
+            f"entry point {ep.value} gives {type(plugin).__name__}, "
+            f"expected a sinewy.core.app.Plugin subclass"
+        )
         raise PluginLoadError(
-            f"plugin {ep.name!r} from {distribution}: entry point {ep.value} gives "
-            f"{type(plugin).__name__}, expected a sinewy.core.app.Plugin subclass",
+            f"plugin {ep.name!r} from {distribution}: {reason}",
             plugin=ep.name,
             distribution=distribution,
+            reason=reason,
         )
     plugin.name = ep.name
     if ep.dist:
