@@ -205,3 +205,13 @@ def test_axes_and_units_of_the_file_are_converted(fbx_dir: Path, tmp_path: Path,
     np.testing.assert_allclose(rest_corners(converted), expected, atol=1e-6)
     mesh_a, mesh_b = original.meshes[0], converted.meshes[0]
     np.testing.assert_allclose(mesh_b.normals[:, 1], mesh_a.normals[:, 2], atol=1e-6)
+
+
+def test_only_the_adapter_touches_ufbx() -> None:
+    """ufbx.md: one adapter module; never ``scene.free()``; no ``find_vec3`` (rejects defaults)."""
+    package = Path(__file__).resolve().parents[2] / "packages/fbx/src/sinewy/fbx"
+    importers = sorted(p.name for p in package.glob("*.py") if "import ufbx" in p.read_text())
+    assert importers == ["adapter.py"]
+    source = (package / "adapter.py").read_text()
+    calls = [line for line in source.splitlines() if ".free(" in line and "``" not in line]
+    assert calls == [] and "find_vec3" not in source

@@ -240,6 +240,9 @@ def _read_mesh(
     uvs = _attribute(mesh.vertex_uv, 2, corners)
     if uvs is None:
         uvs = np.zeros((corners, 2))
+    if _items(mesh.cache_deformers):
+        warnings.append(f"mesh {name!r}: vertex cache deformers are not supported and were "
+                        "ignored")
     blend_deformers = _items(mesh.blend_deformers)
     if blend_deformers:
         channels = sum(len(_items(b.channels)) for b in blend_deformers)
@@ -349,7 +352,7 @@ def _key_arrays(native_keys: Any, width: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _resample(times: np.ndarray, values: np.ndarray, at: np.ndarray, rotation: bool) -> np.ndarray:
-    """Values of baked keys at times ``at``: lerp (nlerp of sign-aligned quaternions, exact at
+    """Values of baked keys at times ``at``: lerp, or shortest-path slerp for rotations (exact at
     keys); held before the first and after the last key."""
     if len(times) == 1:
         return np.repeat(values, len(at), axis=0)
@@ -360,8 +363,14 @@ def _resample(times: np.ndarray, values: np.ndarray, at: np.ndarray, rotation: b
     a, b = values[lower], values[upper]
     if not rotation:
         return a + (b - a) * f
-    b = np.where(np.sum(a * b, axis=1, keepdims=True) < 0, -b, b)
-    q = a + (b - a) * f
+    cos = np.sum(a * b, axis=1, keepdims=True)
+    b = np.where(cos < 0, -b, b)
+    angle = np.arccos(np.clip(np.abs(cos), 0.0, 1.0))
+    sin = np.sin(angle)
+    small = sin < 1e-6
+    wa = np.where(small, 1.0 - f, np.sin((1.0 - f) * angle) / np.where(small, 1.0, sin))
+    wb = np.where(small, f, np.sin(f * angle) / np.where(small, 1.0, sin))
+    q = wa * a + wb * b
     return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
