@@ -6,6 +6,7 @@ CI runs 2400 deterministic cases; SINEWY_LONG=1 runs a longer campaign (marked s
 
 from __future__ import annotations
 
+import mmap
 import os
 import zlib
 from collections.abc import Callable
@@ -154,8 +155,15 @@ def check_consistent(asset: Asset, size: int) -> None:
     arrays = [v for item in [nodes, *asset.meshes, *asset.skins, *asset.clips]
               for v in vars(item).values() if isinstance(v, np.ndarray)]
     for array in arrays:
-        assert array.nbytes <= size
-        np.asarray(array).tobytes()  # readable to the last byte
+        base = array
+        while isinstance(base, np.ndarray):
+            base = base.base
+        assert isinstance(base, mmap.mmap) and len(base) == size
+        whole = np.frombuffer(base, np.uint8)
+        lo = whole.__array_interface__["data"][0]
+        start = array.__array_interface__["data"][0]
+        assert lo <= start and start + array.nbytes <= lo + size  # inside the map
+        array.tobytes()  # readable to the last byte
     assert (nodes.parents < np.arange(n)).all() and (nodes.parents >= -1).all()
     for array in (nodes.translation, nodes.rotation, nodes.scale, nodes.is_bone):
         assert len(array) == n
@@ -192,6 +200,7 @@ def run_cases(original: bytes, tmp_path: Path, cases: int, seed: int) -> dict[st
     for case in range(cases):
         mutation = MUTATIONS[case % len(MUTATIONS)]
         data = mutation(bytearray(original), rng)
+        path.unlink(missing_ok=True)  # a new file: never truncate one that may still be mapped
         path.write_bytes(data)
         verify = case % 3 != 0
         try:
