@@ -17,7 +17,9 @@ from sinewy.core.assets import (
     ROTATION,
     Asset,
     AssetFormatError,
+    Clip,
     Mesh,
+    Nodes,
     dequantise_rotations,
     dequantise_vectors,
     load_asset,
@@ -477,3 +479,24 @@ def test_missing_and_orphaned_sections_are_named(snw: Path) -> None:
     snw.write_bytes(forge(orphan))
     with pytest.raises(AssetFormatError, match=r"owner 7, but the file has 2 clip records"):
         load_asset(snw)
+
+
+def test_edge_sizes_round_trip(tmp_path: Path, asset: Asset) -> None:
+    """No nodes at all; a clip without tracks; a mesh without triangles."""
+    empty_nodes = Nodes([], np.zeros(0, np.int32), np.zeros((0, 2), np.int32),
+                        np.zeros((0, 3), np.float32), np.zeros((0, 4), np.float32),
+                        np.zeros((0, 3), np.float32), np.zeros(0, bool))
+    write_asset(tmp_path / "none.snw", Asset(empty_nodes))
+    assert len(load_asset(tmp_path / "none.snw").nodes) == 0
+    still = Clip("still", 0.0, 30.0, 30.0, 0.0, np.zeros(0, np.int32), np.zeros(0, np.uint8),
+                 np.zeros(0, bool), np.zeros(1, np.uint32), np.zeros(0, np.uint16),
+                 np.zeros(0, np.uint32), np.zeros(0, np.float32), np.zeros(0, np.uint16),
+                 np.zeros((0, 6), np.float32))
+    bare = replace(asset.meshes[0], indices=np.zeros(0, np.uint16),
+                   submeshes=np.zeros((0, 3), np.int32))
+    write_asset(tmp_path / "edge.snw", Asset(asset.nodes, [bare], clips=[still]))
+    loaded = load_asset(tmp_path / "edge.snw")
+    assert loaded.clips[0].track_count == 0 and loaded.meshes[0].triangle_count == 0
+    with pytest.raises(AssetFormatError, match=r"clips\[0\]\.key_offset"):
+        write_asset(tmp_path / "bad.snw", Asset(asset.nodes, clips=[
+            replace(still, key_offset=np.array([3], np.uint32))]))

@@ -138,6 +138,8 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
         _rows(getattr(clip, name), k, f"{where}.{name}")
     _rows(clip.key_offset, k + 1, f"{where}.key_offset")
     if k == 0:
+        if clip.key_offset[0] != 0 or len(clip.key_frames):
+            raise FieldError(f"{where}.key_offset", "expected [0] and no keys for no tracks")
         return
     track_range = clip.track_range
     if not np.isfinite(track_range).all() or track_range[:, 3:].min() < 0:
