@@ -121,3 +121,10 @@ def test_one_transform_on_two_entities_is_refused() -> None:
     app.spawn(shared)
     with app.use_world(), pytest.raises(TransformError, match="already the component"):
         app.resource(Transforms).update()
+
+
+def test_reading_outside_the_apps_world_is_refused() -> None:
+    app = _app()
+    app.spawn(Transform())
+    with pytest.raises(RuntimeError, match="inside `with app.use_world"):
+        app.resource(Transforms).update()

@@ -4,6 +4,7 @@ framebuffer. Game code sees the same ``RenderContext`` either way."""
 from __future__ import annotations
 
 import ctypes
+import functools
 import os
 import sys
 from collections.abc import Iterator
@@ -40,6 +41,7 @@ class RenderContext:
         self.ctx = ctx
         self.window = window
         self._offscreen: moderngl.Framebuffer | None = None
+        self._egl_handle: int | None = None
         self.size = size
         if window is None:
             self._make_offscreen(size)
@@ -72,7 +74,9 @@ class RenderContext:
             raise RenderContextError(
                 f"cannot create a headless EGL OpenGL 4.3 context: {exc}"
             ) from exc
-        return cls(ctx, None, (width, height))
+        context = cls(ctx, None, (width, height))
+        context._egl_handle = _egl_current_context()  # creating it made it current
+        return context
 
     @classmethod
     def windowed(
@@ -107,14 +111,16 @@ class RenderContext:
 
     @contextmanager
     def use(self) -> Iterator[RenderContext]:
-        """Make this context current for the block (then none or the previous one again).
+        """Make this context current for the block: every GL call on this context goes inside,
+        so several contexts (and EGL beside a glfw window's GLX context) live in one process.
 
-        Every GL call on this context goes inside; several contexts (and EGL beside a glfw
-        window's GLX context) can then live in one process.
+        A headless context stays current afterwards (releasing it would flush every frame); a
+        window's context is released, as GLX refuses to become current while EGL is.
         """
         if self.window is None:
-            with self.ctx:
-                yield self
+            if self._egl_handle is None or _egl_current_context() != self._egl_handle:
+                self.ctx.__enter__()
+            yield self
             return
         _release_egl_current()  # glvnd refuses a GLX make-current while EGL has one
         glfw.make_context_current(self.window)
@@ -134,7 +140,7 @@ class RenderContext:
         return self.ctx.screen if self._offscreen is None else self._offscreen
 
     def _make_offscreen(self, size: tuple[int, int]) -> None:
-        with self.ctx:
+        with self.use():
             self._free_offscreen()
             self._offscreen = self.ctx.framebuffer(
                 color_attachments=[self.ctx.renderbuffer(size, 4)],
@@ -180,6 +186,8 @@ class RenderContext:
         with self.use():
             self._free_offscreen()
         self.ctx.release()
+        if self.window is None:
+            _release_egl_current()
         if self.window is not None:
             glfw.destroy_window(self.window)
             glfw.terminate()
@@ -202,14 +210,27 @@ def _glfw_error() -> str:
     return f"{text} (glfw error {code:#x})"
 
 
-def _release_egl_current() -> None:
-    """Leave no EGL context current on this thread (so that a GLX one can be made current)."""
+@functools.cache
+def _egl() -> ctypes.CDLL | None:
     try:
         egl = ctypes.CDLL("libEGL.so.1")
     except OSError:
-        return
+        return None
     egl.eglGetCurrentDisplay.restype = ctypes.c_void_p
+    egl.eglGetCurrentContext.restype = ctypes.c_void_p
     egl.eglMakeCurrent.argtypes = [ctypes.c_void_p] * 4
-    display = egl.eglGetCurrentDisplay()
+    return egl
+
+
+def _egl_current_context() -> int | None:
+    """The EGL context current on this thread (an opaque handle), or None."""
+    egl = _egl()
+    return None if egl is None else egl.eglGetCurrentContext()
+
+
+def _release_egl_current() -> None:
+    """Leave no EGL context current on this thread (so that a GLX one can be made current)."""
+    egl = _egl()
+    display = None if egl is None else egl.eglGetCurrentDisplay()
     if display:
         egl.eglMakeCurrent(display, None, None, None)

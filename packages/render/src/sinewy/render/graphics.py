@@ -17,7 +17,7 @@ import numpy as np
 from sinewy.render.material import WHITE, Material
 from sinewy.render.model import Model
 from sinewy.render.shader import Shader, ShaderError, mesh_shader
-from sinewy.render.transform import Transform, Transforms
+from sinewy.render.transform import Transform, Transforms, check_world
 
 if TYPE_CHECKING:
     from sinewy.core.app import App
@@ -92,6 +92,7 @@ class MeshRenderer:
 
     def sync(self) -> None:
         """Regroup after GraphicsObjects or Transforms were added or removed."""
+        check_world(self.transforms.world, "MeshRenderer")
         components = esper.get_components(Transform, GraphicsObject)
         if components is self._seen:
             return

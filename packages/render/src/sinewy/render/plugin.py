@@ -105,8 +105,9 @@ class RenderPlugin(Plugin):
             app.insert_resource(self.settings)
         if not app.has_resource(DirectionalLight):
             app.insert_resource(DirectionalLight())
-        app.insert_resource(Transforms(Table(app.arena, TRANSFORM_COLUMNS, name="transform")))
-        app.insert_resource(Sprites(app.arena))
+        table = Table(app.arena, TRANSFORM_COLUMNS, name="transform")
+        app.insert_resource(Transforms(table, world=app.world))
+        app.insert_resource(Sprites(app.arena, world=app.world))
         app.add_system(sync_system, Stage.INPUT)
         app.add_system(end_step_system, Stage.UPDATE)
         app.add_system(render_system, Stage.RENDER)

@@ -16,6 +16,7 @@ import moderngl
 import numpy as np
 from sinewy.render.material import Texture
 from sinewy.render.shader import Shader, sprite_shader
+from sinewy.render.transform import check_world
 
 if TYPE_CHECKING:
     from sinewy.core.alloc import Arena
@@ -32,7 +33,7 @@ SPRITE_COLUMNS = {
     "latest_position": ((2,), np.float32),
     "latest_rotation": ((), np.float32),
 }
-_STRIDE = 12  # floats per sprite in the storage buffer: see shaders/sprite.vert
+_STRIDE = 16  # floats per sprite in the storage buffer: see shaders/sprite.vert
 _CORNERS = np.array([[-0.5, -0.5], [0.5, -0.5], [-0.5, 0.5], [0.5, 0.5]], np.float32)
 
 
@@ -157,8 +158,9 @@ class SpriteBatch:
 class Sprites:
     """Resource: every sprite batch of the App's world, their staging array and storage buffer."""
 
-    def __init__(self, arena: Arena, capacity: int = 1024) -> None:
+    def __init__(self, arena: Arena, capacity: int = 1024, world: str | None = None) -> None:
         self.arena = arena
+        self.world = world
         self.capacity = capacity
         self.default_shader = sprite_shader()
         self.interpolate = True
@@ -184,6 +186,7 @@ class Sprites:
 
     def sync(self) -> None:
         """Bind Sprite components added to the world, drop deleted ones."""
+        check_world(self.world, "Sprites")
         components = esper.get_component(Sprite)
         if components is self._seen:
             return
@@ -253,19 +256,8 @@ class Sprites:
             self._bases.append(base)
             rows = stage[base : base + count]
             base += count
-            if not count:
-                continue
-            if self.interpolate and a < 1:
-                previous = table.previous_position
-                rows[:, 0:2] = previous + (table.position - previous) * a
-                previous = table.previous_rotation
-                rows[:, 2] = previous + (table.rotation - previous) * a
-            else:
-                rows[:, 0:2] = table.position
-                rows[:, 2] = table.rotation
-            rows[:, 4:6] = table.scale
-            rows[:, 6] = table.frame
-            rows[:, 8:12] = table.color
+            if count:
+                _pack(rows, table, batch.sheet, a if self.interpolate else np.float32(1))
         storage, _ = self._buffers(ctx, total)
         if total:
             storage.write(stage[:total])
@@ -303,7 +295,6 @@ class Sprites:
                 vao = self._vaos[key] = ctx.vertex_array(program, [(quad, "2f", "in_corner")])
             program["u_view_proj"].write(matrix)
             program["u_base"].value = base
-            program["u_grid"].value = (batch.sheet.columns, batch.sheet.rows)
             batch.sheet.texture.texture(ctx).use(0)
             if "u_texture" in program:
                 program["u_texture"].value = 0
@@ -322,3 +313,28 @@ class Sprites:
         for batch in self.batches.values():
             batch.sheet.texture.release(ctx)
             batch.shader.release(ctx)
+
+
+def _pack(rows: np.ndarray, table: Table, sheet: SpriteSheet, alpha: np.float32) -> None:
+    """Fill staging ``rows`` (see shaders/sprite.vert) from a batch's columns."""
+    if alpha < 1:
+        previous = table.previous_position
+        position = previous + (table.position - previous) * alpha
+        previous = table.previous_rotation
+        rotation = previous + (table.rotation - previous) * alpha
+    else:
+        position, rotation = table.position, table.rotation
+    cos, sin = np.cos(rotation), np.sin(rotation)
+    width, height = table.scale[:, 0], table.scale[:, 1]
+    rows[:, 0:2] = position
+    np.multiply(cos, width, out=rows[:, 4])
+    np.multiply(sin, width, out=rows[:, 5])
+    np.multiply(-sin, height, out=rows[:, 6])
+    np.multiply(cos, height, out=rows[:, 7])
+    rows[:, 8:12] = table.color
+    frame = np.mod(table.frame.astype(np.int64), sheet.frame_count)
+    row, column = np.divmod(frame, sheet.columns)
+    rows[:, 12] = column / sheet.columns
+    rows[:, 13] = 1 - (row + 1) / sheet.rows
+    rows[:, 14] = 1 / sheet.columns
+    rows[:, 15] = 1 / sheet.rows

@@ -45,10 +45,14 @@ class Renderer:
     def render(self, alpha: float = 1.0) -> None:
         """Draw one frame into the context's framebuffer (no present); inside
         ``context.use()``."""
+        self.transforms.update(alpha)
+        self.draw(alpha)
+
+    def draw(self, alpha: float = 1.0) -> None:
+        """``render`` with the world matrices as they are (already computed)."""
         context, ctx = self.context, self.context.ctx
         size = context.begin_frame()
         target = context.framebuffer
-        self.transforms.update(alpha)
         self.sprites.prepare(ctx, alpha)
         self.meshes.prepare(ctx)
         calls = 0

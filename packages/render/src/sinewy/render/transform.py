@@ -45,6 +45,15 @@ def _vector(value: Sequence[float] | np.ndarray, size: int, field: str) -> np.nd
     return array
 
 
+def check_world(world: str | None, who: str) -> None:
+    """Refuse to read components from another esper world than the App's."""
+    if world is not None and esper.current_world != world:
+        raise RuntimeError(
+            f"{who}: esper's current world is {esper.current_world!r}, not the App's {world!r}; "
+            "call it inside `with app.use_world():`"
+        )
+
+
 class Transform(TreeNode):
     """An entity's place: ``position`` (3), ``rotation`` (xyzw quaternion), ``scale`` (3).
 
@@ -153,8 +162,9 @@ class Transforms:
     (``interpolate = False`` draws the current values).
     """
 
-    def __init__(self, table: Table) -> None:
+    def __init__(self, table: Table, world: str | None = None) -> None:
         self.table = table
+        self.world = world
         self.interpolate = True
         self.hierarchy_changed = True
         self._by_entity: dict[int, Transform] = {}
@@ -169,6 +179,7 @@ class Transforms:
 
     def sync(self) -> None:
         """Bind Transform components added to the world, unbind deleted ones."""
+        check_world(self.world, "Transforms")
         components = esper.get_component(Transform)
         if components is self._seen:
             return

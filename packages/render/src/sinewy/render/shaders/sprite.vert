@@ -1,9 +1,12 @@
 #version 430
 // Instanced sprites: per-sprite data in a storage buffer, indexed by u_base + gl_InstanceID.
+// The CPU packs rotation and scale into two axes and the frame into a uv rectangle, so that a
+// vertex costs one small matrix product (cheap on software rasterisers too).
 struct Sprite {
-    vec4 position_rotation;  // x, y, rotation (radians), unused
-    vec4 scale_frame;        // width, height, frame, unused
-    vec4 color;
+    vec4 position;  // x, y, unused, unused
+    vec4 axes;      // the quad's x axis (cos, sin) * width, then its y axis (-sin, cos) * height
+    vec4 color;     // RGBA multiplier
+    vec4 uv_rect;   // u, v of the frame's bottom-left corner, then its width and height in uv
 };
 
 layout(std430, binding = 0) readonly buffer Sprites {
@@ -14,23 +17,14 @@ in vec2 in_corner;  // unit quad corner in [-0.5, 0.5]^2
 
 uniform mat4 u_view_proj;
 uniform int u_base;
-uniform ivec2 u_grid;  // sheet columns, rows; frame 0 is the top-left cell
 
 out vec2 v_uv;
 out vec4 v_color;
 
 void main() {
     Sprite s = sprites[u_base + gl_InstanceID];
-    float c = cos(s.position_rotation.z);
-    float n = sin(s.position_rotation.z);
-    vec2 p = in_corner * s.scale_frame.xy;
-    p = vec2(c * p.x - n * p.y, n * p.x + c * p.y) + s.position_rotation.xy;
+    vec2 p = s.position.xy + mat2(s.axes.xy, s.axes.zw) * in_corner;
     gl_Position = u_view_proj * vec4(p, 0.0, 1.0);
-
-    int frame = int(s.scale_frame.z) % (u_grid.x * u_grid.y);
-    vec2 cell = 1.0 / vec2(u_grid);
-    vec2 corner = in_corner + 0.5;
-    v_uv = vec2((float(frame % u_grid.x) + corner.x) * cell.x,
-                1.0 - (float(frame / u_grid.x) + 1.0 - corner.y) * cell.y);
+    v_uv = s.uv_rect.xy + (in_corner + 0.5) * s.uv_rect.zw;
     v_color = s.color;
 }
