@@ -19,10 +19,12 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from _common import SHARED, record
+from _common import SHARED, best_time, record
 from sinewy.anim.cli import find_clip, pose_asset, to_source_space
+from sinewy.anim.pose import Skeleton
 from sinewy.anim.reference import corner_errors, read_obj, reference_frames
 from sinewy.anim.sampling import ClipSampler, Pose
+from sinewy.anim.skinning import mesh_positions
 from sinewy.core.assets import Asset, Skin, load_asset
 from sinewy.fbx.adapter import read_scene
 from sinewy.fbx.convert import convert_file
@@ -129,6 +131,47 @@ def reference_costs(folder: Path) -> None:
     print(f"{'largest':62s} {'':6s} {worst[0]:9.2e} {worst[1]:9.2e} {worst[2]:9.2e}")
 
 
+def _frame_seconds(asset: Asset) -> float:
+    """Best time of one playback frame on the CPU: sample the first clip, pose, skin."""
+    clip = asset.clips[0]
+    skeleton = Skeleton(asset.nodes)
+    sampler = ClipSampler(clip, len(skeleton))
+    pose = skeleton.rest_pose()
+    clock = [0.0]
+
+    def one_frame() -> None:
+        clock[0] = (clock[0] + 1 / 60) % max(clip.duration, 1e-9)
+        mesh_positions(asset, skeleton.pose_world(sampler.sample(clock[0], pose)))
+
+    return best_time(one_frame, repeat=5, number=20)
+
+
+def top4_cost(folder: Path) -> None:
+    """Largest vertex displacement (mm, engine space) of top-4 against every influence, over
+    every frame of every clip, and the CPU time of one frame (sample, pose, skin)."""
+    print()
+    for name in FILES:
+        full = _all_influences(FBX / name)
+        out = folder / "top4.snw"
+        convert_file(FBX / name, out, max_error_mm=0.0, quantise=False)
+        top4 = load_asset(out)
+        most = max((s.weights.shape[1] for s in full.skins), default=0)
+        worst = 0.0
+        for index, clip in enumerate(top4.clips):
+            for f in range(round(clip.duration * clip.sample_rate) + 1):
+                t = f / clip.sample_rate
+                a = pose_asset(full, full.clips[index], t)
+                b = pose_asset(top4, clip, t)
+                worst = max([worst, *(float(np.linalg.norm(x - y, axis=1).max(initial=0))
+                                      for x, y in zip(a, b, strict=True))])
+        seconds = _frame_seconds(top4)
+        vertices = np.concatenate(pose_asset(top4, None, 0.0))
+        extent = float(np.linalg.norm(vertices.max(axis=0) - vertices.min(axis=0)))
+        print(f"{Path(name).stem:40s} influences <= {most}: top-4 moves vertices by up to "
+              f"{worst * 1000:.4f} mm (model {extent:.2f} m across); one CPU frame "
+              f"({len(top4.nodes)} nodes, {len(vertices)} vertices) {seconds * 1e6:.0f} us")
+
+
 def main() -> int:
     if not FBX.is_dir():
         print(f"shared FBX assets not found at {FBX}", file=sys.stderr)
@@ -136,6 +179,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as folder:
         compression(Path(folder))
         reference_costs(Path(folder))
+        top4_cost(Path(folder))
     return 0
 
 
