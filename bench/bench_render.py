@@ -137,8 +137,8 @@ class SingleSprites:
             program["u_view_proj"].write(np.ascontiguousarray(self.view_projection.T).tobytes())
             program["u_grid"].value = (self.sheet.columns, self.sheet.rows)
             self.sheet.texture.texture(ctx).use(0)
-            position_rotation, scale_frame = program["u_position_rotation"], program["u_scale_frame"]
-            color = program["u_sprite_color"]
+            position_rotation = program["u_position_rotation"]
+            scale_frame, color = program["u_scale_frame"], program["u_sprite_color"]
             for sprite in self.sprites:
                 sprite[0] = (sprite[0] + sprite[4] * dt) % WIDTH
                 sprite[1] = (sprite[1] + sprite[5] * dt) % HEIGHT

@@ -126,5 +126,5 @@ def test_one_transform_on_two_entities_is_refused() -> None:
 def test_reading_outside_the_apps_world_is_refused() -> None:
     app = _app()
     app.spawn(Transform())
-    with pytest.raises(RuntimeError, match="inside `with app.use_world"):
+    with pytest.raises(RuntimeError, match=r"inside `with app\.use_world"):
         app.resource(Transforms).update()

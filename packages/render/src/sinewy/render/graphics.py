@@ -29,13 +29,16 @@ DEFAULT_MATERIAL = Material()
 @dataclass(eq=False)
 class GraphicsObject:
     """Component: draw ``model`` with ``shader`` (default: the lit mesh shader) and ``material``,
-    at the entity's Transform. ``uniforms`` are extra values for this object's shader."""
+    at the entity's Transform. ``uniforms`` are extra values for this object's shader.
+
+    Objects are grouped when components are added or removed: to change an object's model,
+    material or shader (or hide it), replace or remove the component.
+    """
 
     model: Model
     material: Material = DEFAULT_MATERIAL
     shader: Shader = DEFAULT_MESH_SHADER
     uniforms: dict[str, object] = field(default_factory=dict)
-    visible: bool = True
 
 
 @dataclass
@@ -102,8 +105,6 @@ class MeshRenderer:
         keys: dict[tuple[int, int, int], tuple[Shader, Material, Model]] = {}
         single: list[_Group] = []
         for entity, (_transform, graphics) in components:
-            if not graphics.visible:
-                continue
             row = table.row(entity)
             if graphics.uniforms:
                 single.append(
