@@ -32,7 +32,7 @@ class Skeleton:
 
     def pose_world(self, pose: Pose) -> np.ndarray:
         """World matrices ``(N, 4, 4)`` of ``pose`` (into ``self.world``, which is returned)."""
-        self.local[:] = trs_compose(pose.translation, pose.rotation, pose.scale)
+        trs_compose(pose.translation, pose.rotation, pose.scale, out=self.local)
         return world_from_local(self.local, self.parents, self.levels, out=self.world)
 
 
