@@ -274,3 +274,15 @@ def test_step_pressed_counts_each_press_once_on_a_real_clock():
     app.run(frames=21)
     assert counts["step_pressed"] == counts["step_released"] == 8  # 7 taps and one hold
     assert counts["pressed"] == 6  # taps at 1, 4, 11 seen twice; at 2, 5, 9, 14, 16 never
+
+
+def test_action_file_option_overrides_the_plugins_bindings(tmp_path):
+    keys = tmp_path / "keys.json"
+    keys.write_text('{"actions": {"right": ["l"]}}')
+    plugin = InputPlugin(ScriptedSource([(0, Press("d")), (1, Press("l"))]), actions=BINDINGS)
+    app, trace = game(plugin, headless=True)
+    plugin.sinewy_configure(app, parse(["--input-actions", str(keys)]))
+    app.run(frames=2)
+    actions = app.resource(Actions)
+    assert actions.bindings("right") == ("l",) and actions.bindings("left") == ("a", "left")
+    assert [row[2] for row in trace] == pytest.approx([0.0, SPEED / 60])  # d no longer moves

@@ -58,11 +58,13 @@ class InputPlugin(Plugin):
     ) -> None:
         self.source = source
         self.actions = actions
+        self.actions_file: PathLike | None = None
+        """Bindings from ``--input-actions``: override those of ``actions``."""
         self.script = script
         self.replay = replay
         self.record = record
         self.exit_after_replay = exit_after_replay
-        self._bindings: dict[str, tuple[str, ...]] | None = None
+        self._bindings: dict[str, tuple[str, ...]] = {}
         self._log: InputLog | None = None
         self._active: InputSource | None = None
         self._first_frame = True
@@ -95,7 +97,7 @@ class InputPlugin(Plugin):
             ("input_script", "script"),
             ("replay_input", "replay"),
             ("record_input", "record"),
-            ("input_actions", "actions"),
+            ("input_actions", "actions_file"),
         ):
             value = getattr(options, option, None)
             if value is not None:
@@ -124,8 +126,7 @@ class InputPlugin(Plugin):
     def _read_input(self, app: App) -> None:
         if self._first_frame:
             self._first_frame = False
-            if self._bindings is not None:
-                app.resource(Actions).update(self._bindings)
+            app.resource(Actions).update(self._bindings)
             self._active = self._choose_source(app)
         state = app.resource(InputState)
         state.begin_frame()
@@ -153,10 +154,14 @@ class InputPlugin(Plugin):
                 f"{self.record}: cannot record input there: folder "
                 f"{Path(self.record).parent} does not exist"
             )
+        bindings: dict[str, tuple[str, ...]] = {}
         if isinstance(self.actions, Mapping):
-            self._bindings = parse_action_map(self.actions, "InputPlugin(actions=...)")
+            bindings.update(parse_action_map(self.actions, "InputPlugin(actions=...)"))
         elif self.actions is not None:
-            self._bindings = load_action_map(self.actions)
+            bindings.update(load_action_map(self.actions))
+        if self.actions_file is not None:
+            bindings.update(load_action_map(self.actions_file))
+        self._bindings = bindings
         if self.script is not None:
             self._log = read_input_file(self.script)
         if self.replay is not None:
