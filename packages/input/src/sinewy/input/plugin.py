@@ -5,9 +5,10 @@ The source, chosen at the first frame: the one given to the plugin; a script
 (``--input-script``); a replay (``--replay-input``, which also runs the recorded frame times and
 stops the App after the recorded frames); else the live glfw window of the ``Window`` resource,
 when it has a handle. ``--record-input FILE`` records whatever the source delivers, written
-atomically at shutdown. Bindings from ``--input-actions`` are applied at the first frame too, so
-they override a game's defaults bound in STARTUP. Files are read and checked at build and at
-configure, so that bad input fails before the first frame.
+atomically at shutdown. The plugin's ``actions`` are bound at build; bindings from
+``--input-actions`` at the first frame, so they override a game's defaults bound in STARTUP.
+Files are read and checked at build and at configure, so that bad input fails before the first
+frame.
 """
 
 from __future__ import annotations
@@ -65,6 +66,7 @@ class InputPlugin(Plugin):
         self.record = record
         self.exit_after_replay = exit_after_replay
         self._bindings: dict[str, tuple[str, ...]] = {}
+        self._file_bindings: dict[str, tuple[str, ...]] = {}
         self._log: InputLog | None = None
         self._active: InputSource | None = None
         self._first_frame = True
@@ -106,12 +108,12 @@ class InputPlugin(Plugin):
 
     @hookimpl
     def sinewy_build(self, app: App) -> None:
+        self._prepare(app)
         state = InputState(step_count=lambda: app.time.step)
         app.insert_resource(state)
-        app.insert_resource(Actions(state))
+        app.insert_resource(Actions(state, self._bindings))
         app.add_system(self._read_input, Stage.INPUT)
         app.add_system(self._close_source, Stage.SHUTDOWN)
-        self._prepare(app)
 
     @hookimpl
     def sinewy_shutdown(self, app: App) -> None:
@@ -126,7 +128,7 @@ class InputPlugin(Plugin):
     def _read_input(self, app: App) -> None:
         if self._first_frame:
             self._first_frame = False
-            app.resource(Actions).update(self._bindings)
+            app.resource(Actions).update(self._file_bindings)
             self._active = self._choose_source(app)
         state = app.resource(InputState)
         state.begin_frame()
@@ -154,14 +156,12 @@ class InputPlugin(Plugin):
                 f"{self.record}: cannot record input there: folder "
                 f"{Path(self.record).parent} does not exist"
             )
-        bindings: dict[str, tuple[str, ...]] = {}
         if isinstance(self.actions, Mapping):
-            bindings.update(parse_action_map(self.actions, "InputPlugin(actions=...)"))
+            self._bindings = parse_action_map(self.actions, "InputPlugin(actions=...)")
         elif self.actions is not None:
-            bindings.update(load_action_map(self.actions))
+            self._bindings = load_action_map(self.actions)
         if self.actions_file is not None:
-            bindings.update(load_action_map(self.actions_file))
-        self._bindings = bindings
+            self._file_bindings = load_action_map(self.actions_file)
         if self.script is not None:
             self._log = read_input_file(self.script)
         if self.replay is not None:
