@@ -286,3 +286,11 @@ def test_action_file_option_overrides_the_plugins_bindings(tmp_path):
     actions = app.resource(Actions)
     assert actions.bindings("right") == ("l",) and actions.bindings("left") == ("a", "left")
     assert [row[2] for row in trace] == pytest.approx([0.0, SPEED / 60])  # d no longer moves
+
+
+def test_plugin_actions_are_bound_before_startup_systems():
+    app = App([InputPlugin(actions=BINDINGS)], headless=True)
+    seen = []
+    app.add_system(lambda app: seen.append(app.resource(Actions).bindings("jump")), Stage.STARTUP)
+    app.run(frames=1)
+    assert seen == [("space", "mouse_left")]
