@@ -365,6 +365,21 @@ def test_chunk_boundaries_and_out():
     np.testing.assert_allclose(sm.quat_mul(a, b)[-1], sm.quat_mul(a[-1], b[-1]), atol=1e-7)
 
 
+def test_matrix_kernels_across_chunks_and_error_index():
+    n = 2 * _kernels.CHUNK + 3
+    t = rng.normal(size=(n, 3)).astype(F32)
+    s = rng.uniform(0.2, 3, (n, 3)).astype(F32)
+    m = sm.trs_compose(t, random_quats(n), s)
+    t2, r2, s2 = sm.trs_decompose(m)
+    np.testing.assert_allclose(sm.trs_compose(t2, r2, s2), m, atol=2e-5)
+    inv = sm.affine_inverse(m)
+    np.testing.assert_allclose((m @ inv)[-5:], np.broadcast_to(np.eye(4), (5, 4, 4)), atol=1e-5)
+    batch = m.reshape(1, n, 4, 4).copy()
+    batch[0, n - 2, :3, 2] = 0
+    with pytest.raises(ValueError, match=rf"matrix \(0, {n - 2}\) has a singular"):
+        sm.affine_inverse(batch)
+
+
 def test_in_place_update():
     a, b = random_quats(10), random_quats(10)
     expected = sm.quat_mul(a, b)

@@ -33,8 +33,9 @@ _MAT3 = k.products(_rotation_terms(3), 4, 4)
 _MAT4 = k.products(_rotation_terms(4), 4, 4)
 
 
-def _shepperd() -> np.ndarray:
-    """(9, 16): ``m9 @ _TO_K + _K_DIAGONAL`` is 4 q q^T (flattened, xyzw) of the rotation m."""
+def _shepperd(size: int) -> np.ndarray:
+    """(size * size, 16): ``rows @ it + _K_DIAGONAL`` is 4 q q^T (flattened, xyzw) of the
+    rotation matrices given as flattened (size, size) rows (Shepperd's method)."""
     entries = {
         (X, X): [(1, 0, 0), (-1, 1, 1), (-1, 2, 2)],
         (Y, Y): [(-1, 0, 0), (1, 1, 1), (-1, 2, 2)],
@@ -47,30 +48,62 @@ def _shepperd() -> np.ndarray:
         (Y, W): [(1, 0, 2), (-1, 2, 0)],
         (Z, W): [(1, 1, 0), (-1, 0, 1)],
     }
-    to_k = np.zeros((9, 16), k.F32)
+    to_k = np.zeros((size * size, 16), k.F32)
     for (a, b), terms in entries.items():
         for coefficient, r, c in terms:
-            to_k[r * 3 + c, a * 4 + b] = coefficient
-            to_k[r * 3 + c, b * 4 + a] = coefficient
+            to_k[r * size + c, a * 4 + b] = coefficient
+            to_k[r * size + c, b * 4 + a] = coefficient
     return to_k
 
 
-def _placement(scale: bool) -> np.ndarray:
-    """(3, 16): s @ it scales the rotation's columns (scale) or puts t in the last column."""
-    place = np.zeros((3, 16), k.F32)
-    for r in range(3):
-        if scale:
-            for c in range(3):
-                place[c, r * 4 + c] = 1
-        else:
-            place[r, r * 4 + 3] = 1
-    return place
+def _entry(r: int, c: int) -> int:
+    """Index of entry (r mod 3, c mod 3) of the 3x3 block in a flattened 4x4 row."""
+    return (r % 3) * 4 + c % 3
 
 
-_TO_K = _shepperd()
+_TO_K = {3: _shepperd(3), 4: _shepperd(4)}
 _K_DIAGONAL = np.eye(4, dtype=k.F32).reshape(16)
-_SCALE_COLUMNS = _placement(scale=True)
-_PLACE_T = _placement(scale=False)
+# inverse(A) * det(A), row-major 3x3, from the cofactors of A: inv[i][j] = cof[j][i] / det
+_ADJUGATE = k.products(
+    [
+        [(1, _entry(j + 1, i + 1), _entry(j + 2, i + 2)),
+         (-1, _entry(j + 1, i + 2), _entry(j + 2, i + 1))]
+        for i in range(3)
+        for j in range(3)
+    ],
+    16,
+    16,
+)
+
+
+def _selector(size: int, width: int, pairs: list[tuple[int, int]]) -> np.ndarray:
+    """A (size, width) 0/1 matrix with ones at ``pairs``: rows @ it gathers or places entries."""
+    select = np.zeros((size, width), k.F32)
+    for r, c in pairs:
+        select[r, c] = 1
+    return select
+
+
+_ROW0 = _selector(16, 3, [(c, c) for c in range(3)])  # the first row of the 3x3 block
+_PICK_T = _selector(16, 3, [(c * 4 + 3, c) for c in range(3)])  # the translation
+_ADJ_COLUMN0 = _selector(9, 3, [(c * 3, c) for c in range(3)])  # adjugate's first column
+_BLOCK = [(r, c) for r in range(3) for c in range(3)]
+# (rows * rows) @ _COLUMN_SQUARES: squared lengths of the 3x3 block's columns
+_COLUMN_SQUARES = _selector(16, 3, [(r * 4 + c, c) for r, c in _BLOCK])
+_PLACE_BLOCK = _selector(9, 16, [(r * 3 + c, r * 4 + c) for r, c in _BLOCK])  # 3x3 into 4x4
+_COFACTORS0 = k.products(
+    [[(1, _entry(1, c + 1), _entry(2, c + 2)), (-1, _entry(1, c + 2), _entry(2, c + 1))]
+     for c in range(3)],
+    16,
+    16,
+)
+# -(inverse 3x3 rows) @ t, with t read from the last column of the 4x4 rows
+_NEG_INVERSE_T = k.products([[(-1, r * 3 + c, c * 4 + 3) for c in range(3)] for r in range(3)],
+                            9, 16)
+_ONES3 = np.ones(3, k.F32)
+# s @ _SCALE_COLUMNS scales the rotation's columns; t @ _PLACE_T puts t in the last column
+_SCALE_COLUMNS = _selector(3, 16, [(c, r * 4 + c) for r, c in _BLOCK])
+_PLACE_T = _selector(3, 16, [(r, r * 4 + 3) for r in range(3)])
 _MATVEC3 = k.products([[(1, r * 3 + c, c) for c in range(3)] for r in range(3)], 9, 3)
 _MATVEC4 = k.products([[(1, r * 4 + c, c) for c in range(3)] for r in range(3)], 16, 3)
 
@@ -104,14 +137,22 @@ def mat_to_quat(m: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     for every angle.
     """
     m = k.matrices(m, "mat_to_quat: m", (3, 4))
-    shape = m.shape[:-2]
-    result = k.output(out, (*shape, 4))
-    m9 = np.ascontiguousarray(m[..., :3, :3]).reshape(-1, 9)
-    big = (m9 @ _TO_K + _K_DIAGONAL).reshape(-1, 4, 4)
-    pivot = np.argmax(np.diagonal(big, axis1=1, axis2=2), axis=1)
-    row = np.take_along_axis(big, pivot[:, None, None], axis=1)[:, 0, :]
-    scale_rows(row, result.reshape(-1, 4))
+    size = m.shape[-1]
+    result = k.output(out, (*m.shape[:-2], 4))
+    _quat_rows(m.reshape(-1, size * size), _TO_K[size], result.reshape(-1, 4))
     return result
+
+
+def _quat_rows(rows: np.ndarray, to_k: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """Unit quaternions (n, 4) of rotations given as flattened matrix rows, chunked."""
+    big = np.empty((min(out.shape[0], k.CHUNK), 16), k.F32)
+    for lo, hi in k.chunks(out.shape[0]):
+        products = np.matmul(rows[lo:hi], to_k, out=big[: hi - lo])
+        np.add(products, _K_DIAGONAL, out=products)  # 4 q q^T
+        pivot = np.argmax(products[:, ::5], axis=1)  # the largest of 4x^2 4y^2 4z^2 4w^2
+        row = np.take_along_axis(products.reshape(-1, 4, 4), pivot[:, None, None], axis=1)
+        scale_rows(row[:, 0, :], out[lo:hi])  # 4 q_p q, normalised: q with q_p > 0
+    return out
 
 
 def transform_vectors(m: np.ndarray, v: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
@@ -171,11 +212,28 @@ def trs_decompose(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     a negative x scale. A zero-scale axis gives an unspecified rotation about that axis.
     """
     m = k.matrices(m, "trs_decompose: m")
-    basis = m[..., :3, :3]
-    scale = np.sqrt(np.sum(basis * basis, axis=-2))
-    scale[..., 0] *= np.where(np.linalg.det(basis) < 0, k.F32(-1), k.F32(1))
-    rotation = basis / np.where(scale == 0, k.F32(1), scale)[..., None, :]
-    return m[..., :3, 3].copy(), mat_to_quat(rotation), scale.astype(k.F32)
+    shape = m.shape[:-2]
+    translation = np.empty((*shape, 3), k.F32)
+    rotation = np.empty((*shape, 4), k.F32)
+    scale = np.empty((*shape, 3), k.F32)
+    flat, t_rows, r_rows, s_rows = (
+        a.reshape(-1, a.shape[-1]) for a in (m.reshape(*shape, 16), translation, rotation, scale))
+    m0 = min(flat.shape[0], k.CHUNK)
+    work = np.empty((m0, 16), k.F32)
+    cofactors, first_row = np.empty((m0, 3), k.F32), np.empty((m0, 3), k.F32)
+    for lo, hi in k.chunks(flat.shape[0]):
+        m_rows, w = flat[lo:hi], work[: hi - lo]
+        sc = s_rows[lo:hi]
+        np.sqrt(np.matmul(np.multiply(m_rows, m_rows, out=w), _COLUMN_SQUARES, out=sc), out=sc)
+        cof = k.bilinear(m_rows, m_rows, *_COFACTORS0, cofactors[: hi - lo])
+        row0 = np.matmul(m_rows, _ROW0, out=first_row[: hi - lo])
+        det = np.matmul(np.multiply(row0, cof, out=cof), _ONES3)
+        np.copysign(sc[:, 0], det, out=sc[:, 0])  # mirrored: negative x scale
+        inverse_scale = np.reciprocal(np.where(sc == 0, k.F32(1), sc))
+        np.multiply(m_rows, np.matmul(inverse_scale, _SCALE_COLUMNS, out=w), out=w)
+        _quat_rows(w, _TO_K[4], r_rows[lo:hi])
+        np.matmul(m_rows, _PICK_T, out=t_rows[lo:hi])
+    return translation, rotation, scale
 
 
 def affine_inverse(m: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
@@ -184,29 +242,37 @@ def affine_inverse(m: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     ValueError names the first matrix that is not affine or whose 3x3 block is singular.
     """
     m = k.matrices(m, "affine_inverse: m")
-    result = k.output(out, m.shape)
-    bottom = m[..., 3, :] - np.array([0, 0, 0, 1], k.F32)
-    bad = np.any(np.abs(bottom) > 1e-6, axis=-1)
+    shape = m.shape[:-2]
+    deviation = np.abs(m[..., 3, :] - np.array([0, 0, 0, 1], k.F32))
+    bad = np.matmul(deviation, np.ones(4, k.F32)) > 1e-6  # (a sum: faster than any(axis=-1))
     if np.any(bad):
         index = tuple(np.argwhere(np.atleast_1d(bad))[0].tolist())
         raise ValueError(f"affine_inverse: matrix {index} is not affine: last row "
                          f"{m[index][3].tolist()}, expected [0, 0, 0, 1]")
-    c0, c1, c2 = m[..., :3, 0], m[..., :3, 1], m[..., :3, 2]
-    r0, r1, r2 = cross(c1, c2), cross(c2, c0), cross(c0, c1)
-    det = dot(c0, r0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv_det = np.reciprocal(det)
-    singular = ~np.isfinite(inv_det) | ~np.isfinite(det)
-    if np.any(singular):
-        index = tuple(np.argwhere(np.atleast_1d(singular))[0].tolist())
-        raise ValueError(f"affine_inverse: matrix {index} has a singular 3x3 block")
-    inv_det = inv_det[..., None]
-    block = result[..., :3, :3]
-    np.multiply(r0, inv_det, out=block[..., 0, :])
-    np.multiply(r1, inv_det, out=block[..., 1, :])
-    np.multiply(r2, inv_det, out=block[..., 2, :])
-    result[..., :3, 3] = -transform_vectors(block, m[..., :3, 3])
-    result[..., 3, :] = (0, 0, 0, 1)
+    result = k.output(out, m.shape)
+    flat, dest_rows = m.reshape(-1, 16), result.reshape(-1, 16)
+    m0 = min(flat.shape[0], k.CHUNK)
+    adjugate, translation = np.empty((m0, 9), k.F32), np.empty((m0, 3), k.F32)
+    first_row, cofactors = np.empty((m0, 3), k.F32), np.empty((m0, 3), k.F32)
+    for lo, hi in k.chunks(flat.shape[0]):
+        m_rows, n = flat[lo:hi], hi - lo
+        inverse = k.bilinear(m_rows, m_rows, *_ADJUGATE, adjugate[:n])
+        cof = np.matmul(inverse, _ADJ_COLUMN0, out=cofactors[:n])
+        det = np.matmul(np.multiply(np.matmul(m_rows, _ROW0, out=first_row[:n]), cof, out=cof),
+                        _ONES3)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv_det = np.reciprocal(det, out=det)
+        singular = ~np.isfinite(inv_det)
+        if np.any(singular):
+            index = np.unravel_index(lo + int(np.argmax(singular)), shape)
+            raise ValueError(f"affine_inverse: matrix {tuple(int(i) for i in index)} has a "
+                             "singular (or non-finite) 3x3 block")
+        np.multiply(inverse, k.expand(inv_det, 9), out=inverse)
+        moved = k.bilinear(inverse, m_rows, *_NEG_INVERSE_T, translation[:n])
+        dest = dest_rows[lo:hi]
+        np.matmul(inverse, _PLACE_BLOCK, out=dest)
+        np.add(dest, np.matmul(moved, _PLACE_T), out=dest)
+        dest[:, 15] = 1
     return result
 
 
