@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fbx_playback import posed_corners, read_obj, world_matrices
-from sinewy.fbx.adapter import read_scene
+from sinewy.fbx.adapter import extract
+from sinewy.fbx.scene import RawScene
+from sinewy.fbx.worker import IsolatedWorker
 
 CASES = [
     # (fbx, obj, stack substring or None for rest, frame)
@@ -33,11 +35,19 @@ CASES = [
 ]
 
 
+@pytest.fixture(scope="module")
+def scenes(fbx_dir: Path) -> dict[str, RawScene]:
+    """Each file read once, in one persistent isolated reader."""
+    with IsolatedWorker() as worker:
+        names = sorted({case[0] for case in CASES})
+        yield {name: worker.call(extract, str(fbx_dir / name), label=name) for name in names}
+
+
 @pytest.mark.parametrize(("fbx", "obj", "stack", "frame"), CASES,
                          ids=[c[1].removesuffix(".obj") for c in CASES])
-def test_matches_reference_frame(fbx_dir: Path, fbx: str, obj: str, stack: str | None,
-                                 frame: int) -> None:
-    raw = read_scene(fbx_dir / fbx)
+def test_matches_reference_frame(fbx_dir: Path, scenes: dict[str, RawScene], fbx: str, obj: str,
+                                 stack: str | None, frame: int) -> None:
+    raw = scenes[fbx]
     reference, directives = read_obj(fbx_dir / "ufbx" / obj)
     tolerance = float(directives.get("tolerance", 0.001))
     if stack is None:
