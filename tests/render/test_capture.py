@@ -54,3 +54,13 @@ def test_recorder_keeps_every_nth_and_saves(tmp_path: Path) -> None:
         assert gif.n_frames == 3
     with pytest.raises(ValueError, match=r"\.gif or \.png"):
         Recorder(tmp_path / "r.mp4")
+
+
+def test_png_recorder_keeps_only_the_last_frame(tmp_path: Path) -> None:
+    frames = iter(_frames(3))
+    recorder = Recorder(tmp_path / "last.png")
+    for _ in range(3):
+        recorder.offer(lambda: next(frames))
+    assert len(recorder.frames) == 1
+    recorder.save()
+    assert load_png(tmp_path / "last.png")[0].tolist() == _frames(3)[2][0].tolist()

@@ -155,3 +155,17 @@ def test_bad_camera_settings() -> None:
         Camera3D(near=0)
     with pytest.raises(ValueError, match="height"):
         Camera2D(height=-1)
+
+
+def test_textured_material() -> None:
+    checker = np.zeros((2, 2, 4), np.uint8)
+    checker[0, 0] = checker[1, 1] = (255, 255, 255, 255)
+    checker[0, 1] = checker[1, 0] = (255, 0, 0, 255)
+    app = App(plugins=[RenderPlugin(64, 64)], headless=True)
+    _unlit(app)
+    spawn_camera(app, Camera3D(fov_y=0.5), position=(0, 0, 4), target=(0, 0, 0))
+    GameObject(app, Model.cube(), Material(texture=Texture(checker, filter="nearest")))
+    frame = _frames(app)[0]
+    # the front face (+Z) shows the image upright: white at top-left and bottom-right
+    assert tuple(frame[20, 20]) == (255, 255, 255) and tuple(frame[20, 44]) == (255, 0, 0)
+    assert tuple(frame[44, 20]) == (255, 0, 0) and tuple(frame[44, 44]) == (255, 255, 255)

@@ -110,3 +110,28 @@ def test_moving_sprites_interpolate_and_deleted_sprites_vanish() -> None:
     assert xs == [10, 20, 30]
     assert recorder.frames[0][10, 90, 0] == 255 and recorder.frames[1][10, 90, 0] == 0
     assert mover.position.tolist() == [40.0, 10.0]
+
+
+def test_setting_a_bound_sprite_changes_what_is_drawn() -> None:
+    app = App(plugins=[RenderPlugin(40, 40)], headless=True)
+    app.spawn(Camera2D(clear_color=(0, 0, 0, 1)))
+    sheet = SpriteSheet(Texture(scenes.sheet_pixels(8), filter="nearest"), 4, 2)
+    sprite = Sprite(sheet, position=(20, 20), scale=16, frame=0)
+    app.spawn(sprite)
+
+    def change(app: App) -> None:
+        if app.time.frame == 1:
+            sprite.frame = 2
+            sprite.color = (1, 1, 1, 1)
+            sprite.position = (10, 10)
+
+    app.add_system(change, Stage.ANIMATION)  # after the step: drawn from the current values
+    recorder = Recorder()
+    app.insert_resource(recorder)
+    app.build()
+    app.resource(Sprites).interpolate = False
+    app.run(frames=2)
+    frames = recorder.frames
+    assert _pixel(frames[0], 20, 20) == (255, 64, 64)  # frame 0: red
+    assert _pixel(frames[1], 10, 10) == (64, 64, 255)  # frame 2: blue, moved
+    assert _pixel(frames[1], 24, 24) == (0, 0, 0)

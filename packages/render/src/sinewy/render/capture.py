@@ -72,7 +72,8 @@ def load_png(path: str | Path) -> np.ndarray:
 
 class Recorder:
     """Resource: keeps every ``every``-th rendered frame; ``save()`` writes them to ``path``
-    (``.gif`` animated, ``.png`` the last frame). The render plugin saves it at shutdown."""
+    (``.gif`` animated, ``.png`` the last frame, the only one kept). The render plugin saves it
+    at shutdown. Frames are kept uncompressed: 0.9 MB per 640x480 frame."""
 
     def __init__(
         self, path: str | Path | None = None, *, every: int = 1, fps: float = 30.0
@@ -90,6 +91,8 @@ class Recorder:
     def offer(self, frame_reader) -> None:
         """Called once per rendered frame with a function reading that frame."""
         if self._seen % self.every == 0:
+            if self.path is not None and self.path.suffix.lower() == ".png":
+                self.frames.clear()
             self.frames.append(frame_reader())
         self._seen += 1
 
