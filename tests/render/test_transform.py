@@ -128,3 +128,12 @@ def test_reading_outside_the_apps_world_is_refused() -> None:
     app.spawn(Transform())
     with pytest.raises(RuntimeError, match=r"inside `with app\.use_world"):
         app.resource(Transforms).update()
+
+
+def test_child_of_a_transform_outside_the_world_is_an_error() -> None:
+    app = _app()
+    root, child = Transform(), Transform()
+    root.add_child(child)
+    entity = app.spawn(child)  # the parent was never added to an entity
+    with app.use_world(), pytest.raises(TransformError, match=f"entity {entity} has a parent"):
+        app.resource(Transforms).update()

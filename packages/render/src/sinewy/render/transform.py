@@ -249,6 +249,13 @@ class Transforms:
                     "component of any entity: add every Transform of a hierarchy to an entity"
                 )
             rows[index] = self.table.row(node.entity)
+        if len(rows) != len(self._by_entity):
+            reached = {id(node) for node in flat.nodes}
+            lost = next(e for e, t in self._by_entity.items() if id(t) not in reached)
+            raise TransformError(
+                f"the Transform of entity {lost} has a parent that is not the component of any "
+                "entity: add every Transform of a hierarchy to an entity"
+            )
         self._rows = rows
         self._parents = np.asarray(flat.parents, np.intp)
         self._levels = np.asarray(flat.levels, np.intp)
