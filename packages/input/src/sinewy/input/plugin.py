@@ -112,7 +112,7 @@ class InputPlugin(Plugin):
         state = InputState(step_count=lambda: app.time.step)
         app.insert_resource(state)
         app.insert_resource(Actions(state, self._bindings))
-        app.add_system(self._read_input, Stage.INPUT)
+        app.add_system(self._read_input, Stage.INPUT, order=-100)
         app.add_system(self._close_source, Stage.SHUTDOWN)
 
     @hookimpl
