@@ -55,6 +55,7 @@ class RenderContext:
         headless: bool | None = None,
         title: str = "sinewy",
         visible: bool = True,
+        vsync: bool = True,
     ) -> RenderContext:
         """A window when ``headless`` is False (or None and a display is there), else EGL."""
         if width <= 0 or height <= 0:
@@ -63,7 +64,7 @@ class RenderContext:
             headless = not display_available()
         if headless:
             return cls.headless(width, height)
-        return cls.windowed(width, height, title=title, visible=visible)
+        return cls.windowed(width, height, title=title, visible=visible, vsync=vsync)
 
     @classmethod
     def headless(cls, width: int, height: int) -> RenderContext:
@@ -80,9 +81,16 @@ class RenderContext:
 
     @classmethod
     def windowed(
-        cls, width: int, height: int, *, title: str = "sinewy", visible: bool = True
+        cls,
+        width: int,
+        height: int,
+        *,
+        title: str = "sinewy",
+        visible: bool = True,
+        vsync: bool = True,
     ) -> RenderContext:
-        """A glfw window with an OpenGL 4.3 core context."""
+        """A glfw window with an OpenGL 4.3 core context (``vsync``: swap on the display's
+        refresh)."""
         _release_egl_current()
         if not glfw.init():
             raise RenderContextError(f"cannot initialise glfw: {_glfw_error()}")
@@ -98,7 +106,7 @@ class RenderContext:
             glfw.terminate()
             raise RenderContextError(f"cannot open a {width}x{height} glfw window: {message}")
         glfw.make_context_current(window)
-        glfw.swap_interval(0)
+        glfw.swap_interval(1 if vsync else 0)
         try:
             ctx = moderngl.create_context(require=GL_REQUIRE)
         except Exception as exc:

@@ -18,13 +18,14 @@ from sinewy.render.transform import TRANSFORM_COLUMNS, Transforms
 
 @dataclass
 class RenderSettings:
-    """Resource: the frame size, the window title, and whether to render headless (None: when
-    the App is headless or no display is there)."""
+    """Resource: the frame size, the window title, whether to render headless (None: when the
+    App is headless or no display is there) and whether a window waits for vertical sync."""
 
     width: int = 640
     height: int = 480
     title: str = "sinewy"
     headless: bool | None = None
+    vsync: bool = True
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -75,8 +76,9 @@ class RenderPlugin(Plugin):
         *,
         headless: bool | None = None,
         title: str = "sinewy",
+        vsync: bool = True,
     ) -> None:
-        self.settings = RenderSettings(width, height, title, headless)
+        self.settings = RenderSettings(width, height, title, headless, vsync)
 
     @hookimpl
     def sinewy_run_options(self, parser: argparse.ArgumentParser) -> None:
@@ -119,7 +121,8 @@ class RenderPlugin(Plugin):
         if headless is None:
             headless = app.headless or not display_available()
         context = RenderContext.create(
-            settings.width, settings.height, headless=headless, title=settings.title
+            settings.width, settings.height, headless=headless, title=settings.title,
+            vsync=settings.vsync,
         )
         renderer = Renderer(
             context, app.resource(Transforms), app.resource(Sprites), app.resource(DirectionalLight)
