@@ -169,7 +169,8 @@ class Arena:
         self._words: dict[int, memoryview] = {}
         self._headers: list[np.ndarray] = []
         self._bins: list[dict[int, None]] = [{} for _ in range(_NBINS)]
-        self._deferred: list[list[int]] = [[] for _ in range(_SMALL_UNITS)]
+        # block size in 16-byte units -> deferred handles (a dict: bad sizes miss, never wrap)
+        self._deferred: dict[int, list[int]] = {u: [] for u in range(2, _SMALL_UNITS)}
         self._mask = 0
         self._in_use = 0
         self._peak = 0
@@ -187,21 +188,19 @@ class Arena:
 
     def _alloc(self, nbytes: int) -> int:
         """Allocate ``nbytes`` (16-byte aligned); returns the block's handle."""
-        try:
+        try:  # the fast path: take back a deferred block of exactly this size
             units = (nbytes + 31) >> 4
-        except TypeError:
-            return self._alloc_general(nbytes)
-        if 1 < units < _SMALL_UNITS:
-            deferred = self._deferred[units]
-            if deferred:
-                handle = deferred.pop()
-                size = units << 4
-                self._words[handle >> 40][((handle & _OFFSET) >> 3) - 1] = size | _USED
-                in_use = self._in_use + size
-                self._in_use = in_use
-                if in_use > self._peak:
-                    self._peak = in_use
-                return handle
+            handle = self._deferred[units].pop()
+        except (IndexError, KeyError, TypeError):
+            pass
+        else:
+            size = units << 4
+            self._words[handle >> 40][((handle & _OFFSET) >> 3) - 1] = size | _USED
+            in_use = self._in_use + size
+            self._in_use = in_use
+            if in_use > self._peak:
+                self._peak = in_use
+            return handle
         return self._alloc_general(nbytes)
 
     def _free(self, handle: int) -> None:
@@ -341,7 +340,7 @@ class Arena:
 
     def consolidate(self) -> None:
         """Coalesce every deferred block into the bins (done before growing or failing)."""
-        for deferred in self._deferred:
+        for deferred in self._deferred.values():
             while deferred:
                 handle = deferred.pop()
                 k = handle >> 40
@@ -572,7 +571,7 @@ class Arena:
         Raises ``ArenaError`` (``OverrunError`` for a changed canary) naming the first bad block.
         """
         binned = {h for bin_ in self._bins for h in bin_}
-        deferred = {h for lst in self._deferred for h in lst}
+        deferred = {h for lst in self._deferred.values() for h in lst}
         counts = {"free": 0, "deferred": 0, "used": 0}
         in_use = 0
         last: dict[int, BlockInfo] = {}
