@@ -363,6 +363,9 @@ def test_chunk_boundaries_and_out():
     sm.quat_to_mat4(a, out=mats)
     np.testing.assert_allclose(mats[_kernels.CHUNK], sm.quat_to_mat4(a[_kernels.CHUNK]), atol=1e-7)
     np.testing.assert_allclose(sm.quat_mul(a, b)[-1], sm.quat_mul(a[-1], b[-1]), atol=1e-7)
+    t = rng.uniform(0, 1, n).astype(F32)
+    np.testing.assert_allclose(sm.lerp(a, b, t), a + t[:, None] * (b - a), atol=1e-6)
+    np.testing.assert_allclose(sm.lerp(a[0], b, 0.5), a[0] + 0.5 * (b - a[0]), atol=1e-6)
 
 
 def test_matrix_kernels_across_chunks_and_error_index():

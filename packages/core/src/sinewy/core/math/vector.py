@@ -89,8 +89,15 @@ def lerp(
     t = k.scalars(t)
     if a.ndim == 0 or b.ndim == 0 or a.shape[-1] != b.shape[-1]:
         raise ValueError(f"lerp: expected (..., n) arrays of one width, got {a.shape}, {b.shape}")
+    width = a.shape[-1]
     shape = k.batch_shape("lerp", a.shape[:-1], b.shape[:-1], t.shape)
-    result = k.output(out, (*shape, a.shape[-1]))
-    step = np.subtract(b, a)
-    np.multiply(step, t[..., None], out=step)
-    return np.add(a, step, out=result)
+    result = k.output(out, (*shape, width))
+    flat = result.reshape(-1, width)
+    ra, rb, rt = k.rows(a, shape, width), k.rows(b, shape, width), k.lanes(t, shape)
+    step = np.empty((min(flat.shape[0], k.CHUNK), width), k.F32)
+    for lo, hi in k.chunks(flat.shape[0]):
+        qa, d = k.part(ra, lo, hi), step[: hi - lo]
+        np.subtract(k.part(rb, lo, hi), qa, out=d)
+        np.multiply(d, rt[0] if rt.shape[0] == 1 else k.expand(rt[lo:hi], width), out=d)
+        np.add(qa, d, out=flat[lo:hi])
+    return result
