@@ -21,7 +21,8 @@ class LinkError(ValueError):
 
 
 class DLink:
-    """An intrusive list node; subclass it (adding ``__slots__`` keeps nodes small)."""
+    """An intrusive list node; subclass it (adding ``__slots__`` keeps nodes small) and call
+    ``super().__init__()``."""
 
     __slots__ = ("_next", "_owner", "_prev")
 

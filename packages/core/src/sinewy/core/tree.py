@@ -22,7 +22,11 @@ class TreeError(LinkError):
 
 
 class TreeNode(DLink):
-    """A tree node; subclass it. The parent owns the chain of its children."""
+    """A tree node; subclass it (and call ``super().__init__()``).
+
+    The parent owns the chain of its children; the sibling links are the ``DLink`` links, so a
+    tree node cannot also sit in a ``DList``.
+    """
 
     __slots__ = ("_head", "_tail")
 
