@@ -19,6 +19,7 @@ ANIMATED = [
     "ufbx/blender_279_sausage_7400_binary.fbx",
     "ufbx/blender_279_sausage_6100_ascii.fbx",
     "ufbx/maya_game_sausage_7500_binary_combined.fbx",
+    "ufbx/maya_game_sausage_6100_binary_combined.fbx",
     "ufbx/max7_skin_5000_binary.fbx",
     "ufbx/max2009_cube_anim_5800_binary.fbx",
     "ufbx/maya_slime_7500_ascii.fbx",
