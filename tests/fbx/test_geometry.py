@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 from sinewy.fbx.geometry import deduplicate, triangulate
 
 
@@ -95,3 +97,18 @@ def test_deduplicate_merges_equal_corners_in_first_use_order() -> None:
 def test_deduplicate_empty() -> None:
     first, vertex = deduplicate(np.zeros((0, 3), np.float32))
     assert len(first) == 0 and len(vertex) == 0
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.floats(0.0, 1.0), st.floats(0.2, 3.0)), min_size=5, max_size=24,
+                unique_by=lambda p: round(p[0], 3)))
+def test_random_star_shaped_polygons(points: list[tuple[float, float]]) -> None:
+    """Star-shaped polygons (sorted angles around the origin with gaps below a half turn, random
+    radii) are simple, counter-clockwise and often very concave."""
+    angles = sorted(2 * np.pi * a for a, _ in points)
+    gaps = np.diff([*angles, angles[0] + 2 * np.pi])
+    assume(gaps.min() > 1e-3 and gaps.max() < 0.9 * np.pi)
+    radii = [r for _, r in points]
+    polygon = np.array([[r * np.cos(a), r * np.sin(a)] for a, r in zip(angles, radii,
+                                                                        strict=True)])
+    check_triangulation(polygon)
