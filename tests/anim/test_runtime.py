@@ -162,3 +162,23 @@ def test_blend_poses_ends_and_middle(asset: Asset) -> None:
     for i in range(len(a.rotation)):
         ref = slerp_reference(a.rotation[i], b.rotation[i], 0.5)
         assert abs(np.dot(out.rotation[i], ref)) > 1 - 1e-6
+
+
+def test_forward_playback_in_small_steps_uses_the_cursor(asset: Asset) -> None:
+    clip = asset.clips[1]
+    sampler = ClipSampler(clip, len(asset.nodes))
+    rotations = sampler._channels[ROTATION]
+    seeks = 0
+    original = rotations.seek
+
+    def counting_seek(frame: float) -> None:
+        nonlocal seeks
+        seeks += 1
+        original(frame)
+
+    rotations.seek = counting_seek
+    for time in np.arange(0.0, clip.duration, 1 / 240):
+        got = sampler.sample(time, Pose.rest(asset.nodes))
+        want = pose_reference(asset, 1, time)
+        assert same_rotations(got.rotation, want.rotation).min() > 1 - 1e-6
+    assert seeks <= 1  # at most the first sample; then one key at a time
