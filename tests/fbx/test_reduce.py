@@ -135,3 +135,8 @@ def test_bad_input_is_named() -> None:
     raw.rotation[2, 0] = 0
     with pytest.raises(ValueError, match="zero-length quaternions"):
         reduce_clip(raw, nodes)
+    nodes, raw = chain(3, 10)
+    with pytest.raises(ValueError, match="max_error_mm nan: expected a distance"):
+        reduce_clip(raw, nodes, max_error_mm=float("nan"))
+    with pytest.raises(ValueError, match="max_error_mm -1"):
+        reduce_clip(raw, nodes, max_error_mm=-1)

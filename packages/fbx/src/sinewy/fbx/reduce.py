@@ -204,6 +204,10 @@ def reduce_clip(
     vertices ``shell_distance_mm`` from each node); returns the ``Clip`` and its report figures.
 
     ``max_error_mm=0`` keeps every key as float32 (``quantise`` is then ignored)."""
+    if not (np.isfinite(max_error_mm) and max_error_mm >= 0):
+        raise ValueError(f"max_error_mm {max_error_mm}: expected a distance in mm >= 0")
+    if not (np.isfinite(shell_distance_mm) and shell_distance_mm > 0):
+        raise ValueError(f"shell_distance_mm {shell_distance_mm}: expected a distance > 0")
     translation, rotation, scale = _raw_channels(raw, nodes)
     frame_count = rotation.shape[0]
     if frame_count > 65536:
