@@ -80,8 +80,9 @@ def cpu_frame_time(frame: Callable[[], None], finish: Callable[[], None], frames
     return best
 
 
-def sprite_app(count: int) -> tuple[App, Renderer]:
-    """A headless App with ``count`` sprites moving, turning and animating each fixed step."""
+def sprite_app(count: int) -> tuple[App, Renderer, Callable[[App], None]]:
+    """A headless App with ``count`` sprites moving, turning and animating each fixed step (the
+    UPDATE system is returned too)."""
     app = App(plugins=[RenderPlugin(WIDTH, HEIGHT)], headless=True)
     app.spawn(Camera2D(clear_color=(0.1, 0.1, 0.1, 1)))
     the_sheet = sheet()
@@ -101,7 +102,7 @@ def sprite_app(count: int) -> tuple[App, Renderer]:
 
     app.add_system(move, Stage.UPDATE)
     app.update()  # start up and bind every sprite
-    return app, app.resource(Renderer)
+    return app, app.resource(Renderer), move
 
 
 class SingleSprites:
@@ -160,17 +161,26 @@ def finisher(renderer: Renderer) -> Callable[[], None]:
 
 def bench_sprites() -> None:
     count, baseline_count = 10_000, 1_000
-    app, renderer = sprite_app(count)
+    app, renderer, move = sprite_app(count)
     finish = finisher(renderer)
     ours = cpu_frame_time(app.update, finish)
     assert renderer.draw_calls == 1
+
+    def update_and_pack() -> None:  # the frame without the driver's draw call
+        with app.use_world(), renderer.context.use():
+            move(app)
+            renderer.sprites.prepare(renderer.context.ctx)
+
+    packing = cpu_frame_time(update_and_pack, finish)
     single = SingleSprites(renderer, baseline_count)
     baseline = cpu_frame_time(single.frame, finish, frames=3, repeat=3) * count / baseline_count
     record("render.sprites.10k", ours * 1e3, "ms", "one draw call per sprite", baseline * 1e3,
            {"sprites": count, "draw_calls": 1, "size": f"{WIDTH}x{HEIGHT}",
             "baseline_sprites": baseline_count, "baseline_scaled": f"x{count // baseline_count}",
             "measures": "CPU side of app.update(): vectorised move + pack + 1 buffer write + draw;"
-                        " GL finished untimed between frames", "goal_ms": 4})
+                        " GL finished untimed between frames", "goal_ms": 4,
+            "update_and_pack_ms": round(packing * 1e3, 3),
+            "note": "llvmpipe runs the vertex stage of the draw call on the calling thread"})
     app.shutdown()
 
 
@@ -237,7 +247,7 @@ def bench_scene() -> None:
 
 def bench_headless_fps() -> None:
     count = 1000
-    app, renderer = sprite_app(count)
+    app, renderer, _ = sprite_app(count)
     finish = finisher(renderer)
 
     def full_frame() -> None:

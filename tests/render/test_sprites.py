@@ -36,7 +36,7 @@ def _pixel(frame: np.ndarray, x: float, y: float) -> tuple[int, ...]:
     return tuple(int(c) for c in frame[frame.shape[0] - 1 - int(y), int(x)])
 
 
-def test_thousands_of_sprites_take_one_draw_per_sheet() -> None:
+def test_thousands_of_sprites_take_one_draw_per_texture() -> None:
     app = App(plugins=[RenderPlugin(200, 100)], headless=True)
     app.spawn(Camera2D())
     sheets = [SpriteSheet(Texture.solid((255, 0, 0, 255))), SpriteSheet(Texture.solid())]
@@ -135,3 +135,23 @@ def test_setting_a_bound_sprite_changes_what_is_drawn() -> None:
     assert _pixel(frames[0], 20, 20) == (255, 64, 64)  # frame 0: red
     assert _pixel(frames[1], 10, 10) == (64, 64, 255)  # frame 2: blue, moved
     assert _pixel(frames[1], 24, 24) == (0, 0, 0)
+
+
+def test_sheets_cut_from_one_texture_share_a_draw_call() -> None:
+    texture = Texture(scenes.sheet_pixels(8), filter="nearest")
+    by_four, by_two = SpriteSheet(texture, 4, 2), SpriteSheet(texture, 2, 1)
+    app = App(plugins=[RenderPlugin(60, 20)], headless=True)
+    app.spawn(Camera2D(clear_color=(0, 0, 0, 1)))
+    app.spawn(Sprite(by_four, position=(10, 10), scale=16, frame=5))  # cyan disc
+    app.spawn(Sprite(by_two, position=(40, 10), scale=(32, 16), frame=1))  # right half
+    recorder = Recorder()
+    app.insert_resource(recorder)
+    calls = []
+    app.add_system(lambda app: calls.append(app.resource(Renderer).draw_calls), Stage.SHUTDOWN)
+    app.run(frames=1)
+    frame = recorder.frames[0]
+    assert calls == [1]
+    assert _pixel(frame, 10, 10) == (64, 255, 255)
+    # by_two's frame 1 is the texture's right half: blue, yellow over orange, white
+    assert _pixel(frame, 32, 14) == (64, 64, 255) and _pixel(frame, 48, 14) == (255, 255, 64)
+    assert _pixel(frame, 32, 6) == (255, 160, 32) and _pixel(frame, 48, 6) == (255, 255, 255)

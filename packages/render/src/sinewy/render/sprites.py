@@ -1,6 +1,6 @@
-"""2D sprites and sprite sheets, drawn instanced: one draw call per sheet and shader.
+"""2D sprites and sprite sheets, drawn instanced: one draw call per texture and shader.
 
-Per-sprite numbers live in one ``Table`` per (sheet, shader) batch; each frame they are packed
+Per-sprite numbers live in one ``Table`` per (texture, shader) batch; each frame they are packed
 into one staging array and written to one storage buffer, and each batch is one instanced draw.
 Game code can move many sprites at once through the batch columns (``batch.table.position``).
 """
@@ -28,6 +28,7 @@ SPRITE_COLUMNS = {
     "scale": ((2,), np.float32),
     "color": ((4,), np.float32),
     "frame": ((), np.float32),
+    "grid": ((2,), np.float32),  # the sheet's columns and rows
     "previous_position": ((2,), np.float32),
     "previous_rotation": ((), np.float32),
     "latest_position": ((2,), np.float32),
@@ -107,6 +108,7 @@ class Sprite:
             "scale": _pair(sheet.frame_size if scale is None else scale, "scale"),
             "color": rgba,
             "frame": np.float32(frame),
+            "grid": np.array((sheet.columns, sheet.rows), np.float32),
         }
         self._batch: SpriteBatch | None = None
         self.entity: int | None = None
@@ -142,12 +144,13 @@ class Sprite:
 
 
 class SpriteBatch:
-    """All sprites of one sheet and shader: their table and their draw call."""
+    """All sprites of one texture and shader (from any sheets cut from it): their table and
+    their draw call."""
 
-    def __init__(self, arena: Arena, sheet: SpriteSheet, shader: Shader, capacity: int) -> None:
+    def __init__(self, arena: Arena, texture: Texture, shader: Shader, capacity: int) -> None:
         from sinewy.core.columns import Table
 
-        self.sheet = sheet
+        self.texture = texture
         self.shader = shader
         self.table: Table = Table(arena, SPRITE_COLUMNS, capacity=capacity, name="sprites")
 
@@ -175,13 +178,14 @@ class Sprites:
     def __len__(self) -> int:
         return sum(len(batch) for batch in self.batches.values())
 
-    def batch(self, sheet: SpriteSheet, shader: Shader | None = None) -> SpriteBatch:
-        """The batch of ``sheet`` drawn with ``shader`` (the default sprite shader when None)."""
+    def batch(self, sheet: SpriteSheet | Texture, shader: Shader | None = None) -> SpriteBatch:
+        """The batch of the sheet's texture drawn with ``shader`` (default: the sprite shader)."""
+        texture = sheet.texture if isinstance(sheet, SpriteSheet) else sheet
         shader = shader or self.default_shader
-        key = (id(sheet), id(shader))
+        key = (id(texture), id(shader))
         found = self.batches.get(key)
         if found is None:
-            found = self.batches[key] = SpriteBatch(self.arena, sheet, shader, self.capacity)
+            found = self.batches[key] = SpriteBatch(self.arena, texture, shader, self.capacity)
         return found
 
     def sync(self) -> None:
@@ -224,7 +228,8 @@ class Sprites:
         """Forget the sprite of a deleted entity."""
         sprite = self._by_entity.pop(entity)
         sprite._values = {
-            name: sprite._get(name) for name in ("position", "rotation", "scale", "color", "frame")
+            name: sprite._get(name)
+            for name in ("position", "rotation", "scale", "color", "frame", "grid")
         }
         assert sprite._batch is not None
         sprite._batch.table.remove(entity)
@@ -257,7 +262,7 @@ class Sprites:
             rows = stage[base : base + count]
             base += count
             if count:
-                _pack(rows, table, batch.sheet, a if self.interpolate else np.float32(1))
+                _pack(rows, table, a if self.interpolate else np.float32(1))
         storage, _ = self._buffers(ctx, total)
         if total:
             storage.write(stage[:total])
@@ -295,7 +300,7 @@ class Sprites:
                 vao = self._vaos[key] = ctx.vertex_array(program, [(quad, "2f", "in_corner")])
             program["u_view_proj"].write(matrix)
             program["u_base"].value = base
-            batch.sheet.texture.texture(ctx).use(0)
+            batch.texture.texture(ctx).use(0)
             if "u_texture" in program:
                 program["u_texture"].value = 0
             vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=count)
@@ -311,11 +316,11 @@ class Sprites:
             cached[1].release()
             cached[2].release()
         for batch in self.batches.values():
-            batch.sheet.texture.release(ctx)
+            batch.texture.release(ctx)
             batch.shader.release(ctx)
 
 
-def _pack(rows: np.ndarray, table: Table, sheet: SpriteSheet, alpha: np.float32) -> None:
+def _pack(rows: np.ndarray, table: Table, alpha: np.float32) -> None:
     """Fill staging ``rows`` (see shaders/sprite.vert) from a batch's columns."""
     if alpha < 1:
         previous = table.previous_position
@@ -332,9 +337,10 @@ def _pack(rows: np.ndarray, table: Table, sheet: SpriteSheet, alpha: np.float32)
     np.multiply(-sin, height, out=rows[:, 6])
     np.multiply(cos, height, out=rows[:, 7])
     rows[:, 8:12] = table.color
-    frame = np.mod(table.frame.astype(np.int64), sheet.frame_count)
-    row, column = np.divmod(frame, sheet.columns)
-    rows[:, 12] = column / sheet.columns
-    rows[:, 13] = 1 - (row + 1) / sheet.rows
-    rows[:, 14] = 1 / sheet.columns
-    rows[:, 15] = 1 / sheet.rows
+    columns, sheet_rows = table.grid[:, 0], table.grid[:, 1]
+    frame = np.mod(np.floor(table.frame), columns * sheet_rows)
+    row, column = np.divmod(frame, columns)
+    np.divide(column, columns, out=rows[:, 12])
+    rows[:, 13] = 1 - (row + 1) / sheet_rows
+    np.divide(1, columns, out=rows[:, 14])
+    np.divide(1, sheet_rows, out=rows[:, 15])
