@@ -1,4 +1,4 @@
-"""Sprites: one instanced draw per sheet and shader, per-sprite values on screen, sheets from
+"""Sprites: one instanced draw per texture and shader, per-sprite values on screen, sheets from
 files, interpolation, deletion."""
 
 from __future__ import annotations
