@@ -7,6 +7,7 @@ Baseline, in the same process: build the forward pre-order list with ``walk()`` 
 
 from __future__ import annotations
 
+import gc
 import random
 
 from _common import best_time, record
@@ -35,6 +36,8 @@ def build(n: int) -> Bone:
 
 def main() -> None:
     root = build(N)
+    gc.collect()
+    gc.freeze()  # the 100k nodes are long-lived: keep collector passes over them out of the timing
     reverse = list(root.walk_reverse())
     forward = list(root.walk())
     forward.reverse()

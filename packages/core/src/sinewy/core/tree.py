@@ -111,31 +111,34 @@ class TreeNode(DLink):
         node: Any = self
         while True:
             yield node
-            if node._head is not None:
-                node = node._head
+            child = node._head
+            if child is not None:
+                node = child
                 continue
-            while node is not self and node._next is None:
+            while node is not self:  # climb to the nearest ancestor with a next sibling
+                nxt = node._next
+                if nxt is not None:
+                    node = nxt
+                    break
                 node = node._owner
-            if node is self:
+            else:
                 return
-            node = node._next
 
     def walk_reverse(self) -> Iterator[Any]:
         """The exact reverse of ``walk()`` (children before parents, last child first)."""
         node: Any = self
-        while node._tail is not None:
-            node = node._tail
-        while True:
+        while (tail := node._tail) is not None:
+            node = tail
+        while node is not self:
             yield node
-            if node is self:
-                return
             prev = node._prev
             if prev is None:
                 node = node._owner
-            else:
+            else:  # the pre-order predecessor: the deepest last descendant of the prev sibling
                 node = prev
-                while node._tail is not None:
-                    node = node._tail
+                while (tail := node._tail) is not None:
+                    node = tail
+        yield self
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} at {id(self):#x}>"
