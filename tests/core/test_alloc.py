@@ -109,6 +109,16 @@ def test_small_frees_are_deferred_then_coalesced_before_failing() -> None:
     arena.check()
 
 
+def test_a_growable_arena_coalesces_deferred_blocks_before_growing() -> None:
+    arena = Arena(1 << 16)
+    handles = [arena.alloc(100) for _ in range(400)]  # 400 * 128 bytes
+    for h in handles:
+        arena.free(h)
+    arena.alloc(60_000)
+    assert len(arena.chunks) == 1
+    arena.check()
+
+
 def test_fixed_arena_raises_memory_error_naming_sizes() -> None:
     arena = Arena(1024, growable=False)
     arena.alloc(500)
