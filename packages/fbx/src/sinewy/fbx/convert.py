@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 from sinewy.core.assets import Asset, AssetFormatError, Skin, load_asset, write_asset
+from sinewy.core.math import trs_compose
 
 from .adapter import read_scene
 from .errors import FbxError
@@ -79,24 +80,10 @@ def cached(dst: str | os.PathLike[str], key: str) -> bool:
 def _world_matrices(parents: np.ndarray, t: np.ndarray, r: np.ndarray,
                     s: np.ndarray) -> np.ndarray:
     """World matrices ``(F, N, 4, 4)`` float64 of local TRS ``(F, N, ...)`` (depth order)."""
-    x, y, z, w = np.moveaxis(r.astype(np.float64), -1, 0)
-    local = np.zeros((*x.shape, 4, 4))
-    local[..., 0, 0] = 1 - 2 * (y * y + z * z)
-    local[..., 0, 1] = 2 * (x * y - z * w)
-    local[..., 0, 2] = 2 * (x * z + y * w)
-    local[..., 1, 0] = 2 * (x * y + z * w)
-    local[..., 1, 1] = 1 - 2 * (x * x + z * z)
-    local[..., 1, 2] = 2 * (y * z - x * w)
-    local[..., 2, 0] = 2 * (x * z - y * w)
-    local[..., 2, 1] = 2 * (y * z + x * w)
-    local[..., 2, 2] = 1 - 2 * (x * x + y * y)
-    local[..., :3, :3] *= s.astype(np.float64)[..., None, :]
-    local[..., :3, 3] = t
-    local[..., 3, 3] = 1
-    world = local
+    world = trs_compose(t, r, s).astype(np.float64)
     for i, parent in enumerate(parents):
         if parent >= 0:
-            world[:, i] = world[:, parent] @ local[:, i]
+            world[:, i] = world[:, parent] @ world[:, i]
     return world
 
 
