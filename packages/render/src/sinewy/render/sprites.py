@@ -8,6 +8,7 @@ Game code can move many sprites at once through the batch columns (``batch.table
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -35,7 +36,14 @@ SPRITE_COLUMNS = {
     "latest_rotation": ((), np.float32),
 }
 _STRIDE = 16  # floats per sprite in the storage buffer: see shaders/sprite.vert
+BLOCK = 64  # quads drawn by one instance
 _CORNERS = np.array([[-0.5, -0.5], [0.5, -0.5], [-0.5, 0.5], [0.5, 0.5]], np.float32)
+_BLOCK_VERTICES = np.concatenate(
+    [np.c_[_CORNERS, np.full(4, quad, np.float32)] for quad in range(BLOCK)]
+).astype(np.float32)
+_BLOCK_INDICES = (
+    np.array([0, 1, 2, 2, 1, 3], np.uint32) + 4 * np.arange(BLOCK, dtype=np.uint32)[:, None]
+).ravel()
 
 
 class SpriteSheet:
@@ -172,7 +180,7 @@ class Sprites:
         self._seen: object = None
         self._stage = np.zeros((capacity, _STRIDE), np.float32)
         self._bases: list[int] = []
-        self._gpu: dict[int, tuple[moderngl.Context, moderngl.Buffer, moderngl.Buffer]] = {}
+        self._gpu: dict[int, _SpriteBuffers] = {}
         self._vaos: dict[tuple[int, int], moderngl.VertexArray] = {}
 
     def __len__(self) -> int:
@@ -263,30 +271,29 @@ class Sprites:
             base += count
             if count:
                 _pack(rows, table, a if self.interpolate else np.float32(1))
-        storage, _ = self._buffers(ctx, total)
+        storage = self._buffers(ctx, total).storage
         if total:
             storage.write(stage[:total])
 
-    def _buffers(
-        self, ctx: moderngl.Context, total: int
-    ) -> tuple[moderngl.Buffer, moderngl.Buffer]:
+    def _buffers(self, ctx: moderngl.Context, total: int) -> _SpriteBuffers:
         cached = self._gpu.get(id(ctx))
         needed = max(total, 1) * _STRIDE * 4
-        if cached is None or cached[0] is not ctx or cached[1].size < needed:
-            if cached is not None and cached[0] is ctx:
-                cached[1].release()
-                quad = cached[2]
-            else:
-                quad = ctx.buffer(_CORNERS.tobytes())
-            storage = ctx.buffer(reserve=max(needed, len(self._stage) * _STRIDE * 4), dynamic=True)
-            cached = (ctx, storage, quad)
-            self._gpu[id(ctx)] = cached
-        return cached[1], cached[2]
+        if cached is None or cached.ctx is not ctx:
+            cached = self._gpu[id(ctx)] = _SpriteBuffers(
+                ctx,
+                ctx.buffer(reserve=max(needed, len(self._stage) * _STRIDE * 4), dynamic=True),
+                ctx.buffer(_BLOCK_VERTICES.tobytes()),
+                ctx.buffer(_BLOCK_INDICES.tobytes()),
+            )
+        elif cached.storage.size < needed:
+            cached.storage.release()
+            cached.storage = ctx.buffer(reserve=needed, dynamic=True)
+        return cached
 
     def draw(self, ctx: moderngl.Context, view_projection: np.ndarray) -> int:
         """Draw every batch prepared this frame; returns the number of draw calls."""
-        storage, quad = self._buffers(ctx, len(self))
-        storage.bind_to_storage_buffer(0)
+        buffers = self._buffers(ctx, len(self))
+        buffers.storage.bind_to_storage_buffer(0)
         matrix = np.ascontiguousarray(view_projection.T, np.float32).tobytes()
         calls = 0
         for base, batch in zip(self._bases, self.batches.values(), strict=True):
@@ -297,13 +304,17 @@ class Sprites:
             key = (id(ctx), id(program))
             vao = self._vaos.get(key)
             if vao is None:
-                vao = self._vaos[key] = ctx.vertex_array(program, [(quad, "2f", "in_corner")])
+                vao = self._vaos[key] = ctx.vertex_array(
+                    program, [(buffers.block, "3f", "in_corner")], index_buffer=buffers.indices
+                )
             program["u_view_proj"].write(matrix)
             program["u_base"].value = base
+            program["u_count"].value = count
+            program["u_block"].value = BLOCK
             batch.texture.texture(ctx).use(0)
             if "u_texture" in program:
                 program["u_texture"].value = 0
-            vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=count)
+            vao.render(moderngl.TRIANGLES, instances=-(-count // BLOCK))
             calls += 1
         return calls
 
@@ -313,11 +324,19 @@ class Sprites:
             self._vaos.pop(key).release()
         cached = self._gpu.pop(id(ctx), None)
         if cached is not None:
-            cached[1].release()
-            cached[2].release()
+            for buffer in (cached.storage, cached.block, cached.indices):
+                buffer.release()
         for batch in self.batches.values():
             batch.texture.release(ctx)
             batch.shader.release(ctx)
+
+
+@dataclass(eq=False)
+class _SpriteBuffers:
+    ctx: moderngl.Context
+    storage: moderngl.Buffer  # the packed sprites
+    block: moderngl.Buffer  # BLOCK quads: corner x, y and quad index
+    indices: moderngl.Buffer
 
 
 def _pack(rows: np.ndarray, table: Table, alpha: np.float32) -> None:

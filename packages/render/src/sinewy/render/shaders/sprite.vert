@@ -1,7 +1,9 @@
 #version 430
-// Instanced sprites: per-sprite data in a storage buffer, indexed by u_base + gl_InstanceID.
-// The CPU packs rotation and scale into two axes and the frame into a uv rectangle, so that a
-// vertex costs one small matrix product (cheap on software rasterisers too).
+// Instanced sprites: each instance draws a block of BLOCK quads (in_corner.z is the quad's
+// index in the block), sprite u_base + gl_InstanceID * BLOCK + in_corner.z of the storage
+// buffer; quads past u_count collapse to nothing. The CPU packs rotation and scale into two
+// axes and the frame into a uv rectangle, so a vertex costs one small matrix product. (Blocks
+// rather than one quad per instance: software rasterisers shade vertices per instance.)
 struct Sprite {
     vec4 position;  // x, y, unused, unused
     vec4 axes;      // the quad's x axis (cos, sin) * width, then its y axis (-sin, cos) * height
@@ -13,18 +15,22 @@ layout(std430, binding = 0) readonly buffer Sprites {
     Sprite sprites[];
 };
 
-in vec2 in_corner;  // unit quad corner in [-0.5, 0.5]^2
+in vec3 in_corner;  // unit quad corner in [-0.5, 0.5]^2, then the quad's index in the block
 
 uniform mat4 u_view_proj;
-uniform int u_base;
+uniform int u_base;   // the batch's first sprite in the storage buffer
+uniform int u_count;  // the batch's sprites
+uniform int u_block;  // quads per instance
 
 out vec2 v_uv;
 out vec4 v_color;
 
 void main() {
-    Sprite s = sprites[u_base + gl_InstanceID];
-    vec2 p = s.position.xy + mat2(s.axes.xy, s.axes.zw) * in_corner;
+    int index = gl_InstanceID * u_block + int(in_corner.z);
+    Sprite s = sprites[u_base + min(index, u_count - 1)];
+    float used = index < u_count ? 1.0 : 0.0;
+    vec2 p = s.position.xy + mat2(s.axes.xy, s.axes.zw) * (in_corner.xy * used);
     gl_Position = u_view_proj * vec4(p, 0.0, 1.0);
-    v_uv = s.uv_rect.xy + (in_corner + 0.5) * s.uv_rect.zw;
+    v_uv = s.uv_rect.xy + (in_corner.xy + 0.5) * s.uv_rect.zw;
     v_color = s.color;
 }
