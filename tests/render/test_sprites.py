@@ -10,6 +10,7 @@ import pytest
 import render_scenes as scenes
 from PIL import Image
 from sinewy.core.app import App, Stage
+from sinewy.core.clock import FixedClock
 from sinewy.render import (
     Camera2D,
     Recorder,
@@ -155,3 +156,21 @@ def test_sheets_cut_from_one_texture_share_a_draw_call() -> None:
     # by_two's frame 1 is the texture's right half: blue, yellow over orange, white
     assert _pixel(frame, 32, 14) == (64, 64, 255) and _pixel(frame, 48, 14) == (255, 255, 64)
     assert _pixel(frame, 32, 6) == (255, 160, 32) and _pixel(frame, 48, 6) == (255, 255, 255)
+
+
+def test_frames_between_steps_draw_interpolated_positions() -> None:
+    # 1.5 fixed steps of clock per frame: steps per frame go 1, 2, 1 and alpha 0.5, 0, 0.5
+    app = App(plugins=[RenderPlugin(100, 10)], headless=True, clock=FixedClock(1.5 / 60))
+    app.spawn(Camera2D())
+    sheet = SpriteSheet(Texture.solid())
+    app.spawn(Sprite(sheet, position=(10, 5), scale=2))
+
+    def move(app: App) -> None:
+        app.resource(Sprites).batch(sheet).table.position[:, 0] += 10
+
+    app.add_system(move, Stage.UPDATE)
+    recorder = Recorder()
+    app.insert_resource(recorder)
+    app.run(frames=3)
+    xs = [float(np.flatnonzero(f[5, :, 0] > 0).mean()) for f in recorder.frames]
+    assert np.allclose(xs, [15, 30, 45], atol=0.6)  # evenly spaced: 1.5 steps per frame

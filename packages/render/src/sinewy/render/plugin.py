@@ -28,6 +28,9 @@ class RenderSettings:
     vsync: bool = True
 
 
+LAST = 100  # system order: after the ordinary (order 0) systems of the stage
+
+
 def _size(text: str) -> tuple[int, int]:
     match = re.fullmatch(r"(\d+)x(\d+)", text)
     if not match or int(match.group(1)) < 1 or int(match.group(2)) < 1:
@@ -111,8 +114,9 @@ class RenderPlugin(Plugin):
         app.insert_resource(Transforms(table, world=app.world))
         app.insert_resource(Sprites(app.arena, world=app.world))
         app.add_system(sync_system, Stage.INPUT)
-        app.add_system(end_step_system, Stage.UPDATE)
-        app.add_system(render_system, Stage.RENDER)
+        # after every ordinary system of their stage: a step's end, a frame's last word
+        app.add_system(end_step_system, Stage.UPDATE, order=LAST)
+        app.add_system(render_system, Stage.RENDER, order=LAST)
 
     @hookimpl
     def sinewy_startup(self, app: App) -> None:
