@@ -6,7 +6,7 @@ import glfw
 import pytest
 import render_scenes as scenes
 from sinewy.core.app import App, Stage, Window
-from sinewy.render import Recorder, Renderer, RenderPlugin
+from sinewy.render import Recorder, RenderContext, RenderContextError, Renderer, RenderPlugin
 
 pytestmark = pytest.mark.gl
 
@@ -49,3 +49,11 @@ def test_no_display_means_headless(monkeypatch: pytest.MonkeyPatch, gl) -> None:
     app.add_system(lambda app: handles.append(app.resource(Window).handle), Stage.RENDER)
     app.run(frames=1)
     assert handles == [None]
+
+
+def test_a_display_that_is_not_there_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("DISPLAY", ":987")
+    with pytest.warns(glfw.GLFWError), pytest.raises(
+        RenderContextError, match=r"cannot initialise glfw: .*:987"
+    ):
+        RenderContext.create(64, 64)  # a display is named: a window is asked for
