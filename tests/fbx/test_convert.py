@@ -191,3 +191,10 @@ def test_plan_jobs(tmp_path: Path) -> None:
     (tmp_path / "b" / "a.fbx").touch()
     with pytest.raises(FbxError, match="would also be written"):
         plan_jobs([tmp_path / "a.fbx", tmp_path / "b" / "a.fbx"], tmp_path / "o")
+
+
+def test_unwritable_output_is_one_error(fbx_dir: Path, tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("a file where a folder should be")
+    with pytest.raises(FbxError, match=r"box\.fbx: cannot write .*file/box\.snw"):
+        convert_file(fbx_dir / "assimp/box.fbx", blocker / "box.snw")

@@ -197,8 +197,8 @@ def convert_file(
     }
     asset = Asset(nodes=raw.nodes, meshes=raw.meshes, skins=skins, clips=clips,
                   metadata=metadata)
-    dst.parent.mkdir(parents=True, exist_ok=True)
     try:
+        dst.parent.mkdir(parents=True, exist_ok=True)
         write_asset(dst, asset)
     except (AssetFormatError, OSError) as error:
         raise FbxError(f"{src}: cannot write {dst}: {error}") from None
