@@ -189,6 +189,9 @@ def test_plan_jobs(tmp_path: Path) -> None:
     assert plan_jobs([tmp_path / "a.fbx"], tmp_path / "o")[0].dst == str(tmp_path / "o/a.snw")
     (tmp_path / "b").mkdir()
     (tmp_path / "b" / "a.fbx").touch()
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(FbxError, match=r"empty: no \.fbx files in this folder"):
+        plan_jobs([tmp_path / "empty"], tmp_path / "o")
     with pytest.raises(FbxError, match="would also be written"):
         plan_jobs([tmp_path / "a.fbx", tmp_path / "b" / "a.fbx"], tmp_path / "o")
 

@@ -267,6 +267,8 @@ def plan_jobs(inputs: Sequence[str | os.PathLike[str]], out: str | os.PathLike[s
         if item.is_dir():
             found = sorted(p for p in item.rglob("*") if p.suffix.lower() == ".fbx"
                            and p.is_file())
+            if not found:
+                raise FbxError(f"{item}: no .fbx files in this folder")
             jobs += [Job(str(p), str(out / p.relative_to(item).with_suffix(".snw")))
                      for p in found]
         elif len(inputs) == 1 and out.suffix.lower() == ".snw":
