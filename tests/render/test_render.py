@@ -169,3 +169,17 @@ def test_textured_material() -> None:
     # the front face (+Z) shows the image upright: white at top-left and bottom-right
     assert tuple(frame[20, 20]) == (255, 255, 255) and tuple(frame[20, 44]) == (255, 0, 0)
     assert tuple(frame[44, 20]) == (255, 0, 0) and tuple(frame[44, 44]) == (255, 255, 255)
+
+
+def test_replacing_the_light_resource_takes_effect() -> None:
+    app = App(plugins=[RenderPlugin(32, 32)], headless=True)
+    spawn_camera(app, Camera3D(), position=(0, 0, 3), target=(0, 0, 0))
+    GameObject(app, Model.cube(), Material(color=(1, 1, 1)))
+
+    def darken(app: App) -> None:
+        if app.time.frame == 1:
+            app.insert_resource(DirectionalLight(color=(0, 0, 0), ambient=(0.5, 0, 0)))
+
+    app.add_system(darken, Stage.UPDATE)
+    first, second = _frames(app, 2)
+    assert _centre(first)[1] > 0 and _centre(second) == (128, 0, 0)

@@ -54,14 +54,15 @@ def end_step_system(app: App) -> None:
 def render_system(app: App) -> None:
     """RENDER: draw the frame (interpolated by ``app.time.alpha``), record it, present it."""
     renderer = app.resource(Renderer)
+    renderer.light = app.resource(DirectionalLight)  # the resource may have been replaced
     with renderer.context.use():
         renderer.render(app.time.alpha)
         if app.has_resource(Recorder):
             app.resource(Recorder).offer(renderer.read)
-        open_ = renderer.context.end_frame()
+        still_open = renderer.context.end_frame()
     window = app.resource(Window)
     window.width, window.height = renderer.context.size
-    if not open_:
+    if not still_open:
         app.exit()
 
 
