@@ -33,7 +33,7 @@ def test_window_resource_resize_and_close(display: str) -> None:
             glfw.set_window_should_close(window.handle, True)
 
     app.add_system(drive, Stage.INPUT)
-    app.run()  # no frame limit: closing the window ends the run
+    app.run(frames=50)  # closing the window ends the run after 6
     assert seen[0][0] is not None and seen[0][1:] == (200, 100)
     assert seen[-1][1:] == (300, 150)
     assert len(recorder.frames) == 6
