@@ -384,10 +384,18 @@ def test_matrix_kernels_across_chunks_and_error_index():
 
 
 def test_in_place_update():
-    a, b = random_quats(10), random_quats(10)
-    expected = sm.quat_mul(a, b)
-    sm.quat_mul(a, b, out=a)
-    np.testing.assert_allclose(a, expected, atol=1e-7)
+    n = _kernels.CHUNK + 7
+    a, b = random_quats(n), random_quats(n)
+    for fn, args in ((sm.quat_mul, ()), (sm.slerp, (0.3,)), (sm.nlerp, (0.6,))):
+        expected = fn(a, b, *args)
+        for target in (a, b):
+            x, y = a.copy(), b.copy()
+            fn(x, y, *args, out=x if target is a else y)
+            np.testing.assert_allclose(x if target is a else y, expected, atol=1e-7)
+    m = sm.trs_compose(rng.normal(size=(n, 3)), a, rng.uniform(0.5, 2, (n, 3)))
+    expected = sm.affine_inverse(m)
+    sm.affine_inverse(m, out=m)
+    np.testing.assert_allclose(m, expected, atol=1e-6)
 
 
 def test_single_value_broadcasts_against_a_batch():
