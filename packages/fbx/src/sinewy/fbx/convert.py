@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import sinewy.core.assets as asset_format
 from sinewy.core.assets import Asset, AssetFormatError, Skin, load_asset, write_asset
 from sinewy.core.math import trs_compose
 
@@ -28,9 +29,19 @@ from .reduce import reduce_clip
 from .scene import RawClip, RawScene, RawSkin
 from .worker import IsolatedWorker
 
-#: Bumped whenever the conversion changes its output for the same input and options.
-PIPELINE_REVISION = 1
-CONVERTER_VERSION = f"sinewy-fbx {package_metadata.version('sinewy-fbx')} r{PIPELINE_REVISION}"
+
+def _code_digest() -> str:
+    """A digest of the converter's and the format's source, so that any change of the code that
+    writes an asset changes ``CONVERTER_VERSION`` (and so invalidates cached outputs)."""
+    digest = hashlib.sha256()
+    for folder in (Path(__file__).parent, Path(asset_format.__file__).parent):
+        for source in sorted(folder.glob("*.py")):
+            digest.update(source.name.encode() + b"\0" + source.read_bytes())
+    return digest.hexdigest()[:12]
+
+
+CONVERTER_VERSION = (f"sinewy-fbx {package_metadata.version('sinewy-fbx')} "
+                     f"ufbx {package_metadata.version('ufbx')} ({_code_digest()})")
 #: Influences per vertex the format stores.
 FORMAT_INFLUENCES = 4
 #: Bytes of one de-duplicated vertex: position, normal, uv (float32).
