@@ -57,3 +57,4 @@ def test_a_display_that_is_not_there_is_a_clear_error(monkeypatch: pytest.Monkey
         RenderContextError, match=r"cannot initialise glfw: .*:987"
     ):
         RenderContext.create(64, 64)  # a display is named: a window is asked for
+

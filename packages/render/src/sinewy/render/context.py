@@ -42,6 +42,7 @@ class RenderContext:
         self.window = window
         self._offscreen: moderngl.Framebuffer | None = None
         self._egl_handle: int | None = None
+        self._window_depth = 0  # nesting of use() blocks on a window's context
         self.size = size
         if window is None:
             self._make_offscreen(size)
@@ -119,8 +120,9 @@ class RenderContext:
 
     @contextmanager
     def use(self) -> Iterator[RenderContext]:
-        """Make this context current for the block: every GL call on this context goes inside,
-        so several contexts (and EGL beside a glfw window's GLX context) live in one process.
+        """Make this context current for the block (blocks nest): every GL call on this context
+        goes inside, so several contexts (and EGL beside a glfw window's GLX context) live in one
+        process.
 
         A headless context stays current afterwards (releasing it would flush every frame); a
         window's context is released, as GLX refuses to become current while EGL is.
@@ -130,12 +132,16 @@ class RenderContext:
                 self.ctx.__enter__()
             yield self
             return
-        _release_egl_current()  # glvnd refuses a GLX make-current while EGL has one
-        glfw.make_context_current(self.window)
+        if self._window_depth == 0:
+            _release_egl_current()  # glvnd refuses a GLX make-current while EGL has one
+            glfw.make_context_current(self.window)
+        self._window_depth += 1
         try:
             yield self
         finally:
-            glfw.make_context_current(None)
+            self._window_depth -= 1
+            if self._window_depth == 0:
+                glfw.make_context_current(None)
 
     @property
     def headless_mode(self) -> bool:
@@ -185,8 +191,11 @@ class RenderContext:
     def read(self) -> np.ndarray:
         """The current frame as an (height, width, 3) uint8 array, top row first."""
         width, height = self.size
-        self.ctx.finish()
-        data = self.framebuffer.read(viewport=(0, 0, width, height), components=3, alignment=1)
+        with self.use():
+            self.ctx.finish()
+            data = self.framebuffer.read(
+                viewport=(0, 0, width, height), components=3, alignment=1
+            )
         return np.frombuffer(data, np.uint8).reshape(height, width, 3)[::-1].copy()
 
     def release(self) -> None:

@@ -81,7 +81,8 @@ class Renderer:
         self.draw_calls = calls
 
     def read(self) -> np.ndarray:
-        """The frame drawn last, (height, width, 3) uint8, top row first."""
+        """The frame drawn last, (height, width, 3) uint8, top row first. In a window, read it
+        before the frame is presented (the ``Recorder`` does); headless it stays readable."""
         return self.context.read()
 
     def release(self) -> None:
