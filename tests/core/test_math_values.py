@@ -54,6 +54,7 @@ def test_quat_from_euler_matches_batch(order):
     q = Quat.from_euler(angles, order)
     np.testing.assert_allclose(np.asarray(q), sm.quat_from_euler(np.array(angles, F32), order),
                                atol=1e-6)
+    assert Quat.from_euler(q.to_euler(order), order).isclose(q)
 
 
 def test_quat_from_axis_angle_and_errors():

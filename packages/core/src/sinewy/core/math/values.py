@@ -18,6 +18,7 @@ from collections.abc import Iterator, Sequence
 
 import numpy as np
 from pyglm import glm
+from sinewy.core.math.quat import quat_to_euler
 
 Vec3 = glm.vec3
 
@@ -64,6 +65,11 @@ class Quat:
         for axis in order.upper():
             result = glm.angleAxis(angles["XYZ".index(axis)], _AXES[axis]) * result
         return cls.from_glm(result)
+
+    def to_euler(self, order: str = "XYZ") -> tuple[float, float, float]:
+        """X, Y, Z angles in radians for ``order`` (see ``quat_to_euler``; not for hot loops)."""
+        x, y, z = quat_to_euler(np.asarray(self), order).tolist()
+        return x, y, z
 
     @property
     def x(self) -> float:
