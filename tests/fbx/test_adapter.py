@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from fbx_playback import posed_corners, world_matrices
 from sinewy.fbx.adapter import extract, read_info, read_scene
+from sinewy.fbx.diagnose import diagnose
 from sinewy.fbx.errors import FbxError
 from sinewy.fbx.scene import RawScene
 from sinewy.fbx.worker import IsolatedWorker, run_isolated
@@ -215,3 +216,10 @@ def test_only_the_adapter_touches_ufbx() -> None:
     source = (package / "adapter.py").read_text()
     calls = [line for line in source.splitlines() if ".free(" in line and "``" not in line]
     assert calls == [] and "find_vec3" not in source
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_diagnosis_finds_nothing_in_valid_files(fbx_dir: Path, name: str) -> None:
+    data = (fbx_dir / name).read_bytes()
+    assert diagnose(data) == ""
+    assert diagnose(data[: len(data) * 2 // 3]) != ""  # and something in a truncated one
