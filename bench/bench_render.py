@@ -30,6 +30,7 @@ from sinewy.render import (
     spawn_camera,
 )
 from sinewy.render.shader import SHADER_DIR
+from sinewy.render.sprites import BLOCK
 
 WIDTH, HEIGHT = 640, 480
 DT = np.float32(1 / 60)
@@ -176,6 +177,7 @@ def bench_sprites() -> None:
     baseline = cpu_frame_time(single.frame, finish, frames=3, repeat=3) * count / baseline_count
     record("render.sprites.10k", ours * 1e3, "ms", "one draw call per sprite", baseline * 1e3,
            {"sprites": count, "draw_calls": 1, "size": f"{WIDTH}x{HEIGHT}",
+            "quads_per_instance": BLOCK,
             "baseline_sprites": baseline_count, "baseline_scaled": f"x{count // baseline_count}",
             "measures": "CPU side of app.update(): vectorised move + pack + 1 buffer write + draw;"
                         " GL finished untimed between frames", "goal_ms": 4,
@@ -239,7 +241,8 @@ def bench_scene() -> None:
     reference = cpu_frame_time(baseline, finish, frames=5, repeat=3)
     record("render.scene.1k", value * 1e3, "ms", "world matrices in a Python loop",
            reference * 1e3,
-           {"meshes": count, "tree_depth": depth, "draw_calls": renderer.draw_calls,
+           {"meshes": count, "tree_depth": depth, "trees": count // depth,
+            "draw_calls": renderer.draw_calls,
             "measures": "CPU side of a frame: set 1000 rotations, world matrices, one instanced"
                         " draw; baseline draws the same way"})
     app.shutdown()
