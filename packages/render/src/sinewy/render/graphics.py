@@ -88,8 +88,7 @@ class MeshRenderer:
         self.transforms = transforms
         self.groups: list[_Group] = []
         self._seen: object = None
-        self._rows_changed = True
-        self._stage = np.zeros((0, 4, 4), np.float32)
+        self._rows = np.zeros(0, np.intp)  # transform rows of every drawn object, group by group
         self._gpu: dict[int, tuple[moderngl.Context, moderngl.Buffer]] = {}
         self._vaos: dict[tuple[int, int, int], moderngl.VertexArray] = {}
 
