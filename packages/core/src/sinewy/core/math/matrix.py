@@ -167,6 +167,19 @@ def transform_vectors(m: np.ndarray, v: np.ndarray, out: np.ndarray | None = Non
     return result
 
 
+def rotate_rows(q: np.ndarray, v: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """Rows of vectors ``v`` (n or 1, 3) rotated by rows of unit quaternions ``q`` (n or 1, 4)
+    into ``out`` (n, 3), through each chunk's rotation matrices (kept in cache)."""
+    if q.shape[0] == 1:
+        matrix = k.bilinear(q, q, *_MAT3, np.empty((1, 9), k.F32))
+        return k.bilinear(matrix, v, *_MATVEC3, out)
+    scratch = np.empty((min(out.shape[0], k.CHUNK), 9), k.F32)
+    for lo, hi in k.chunks(out.shape[0]):
+        matrix = k.bilinear(q[lo:hi], q[lo:hi], *_MAT3, scratch[: hi - lo])
+        k.bilinear(matrix, k.part(v, lo, hi), *_MATVEC3, out[lo:hi])
+    return out
+
+
 def transform_points(m: np.ndarray, p: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """Affine ``m @ (p, 1)`` for points p (..., 3) and matrices (..., 4, 4) (no divide by w)."""
     m = k.matrices(m, "transform_points: m")

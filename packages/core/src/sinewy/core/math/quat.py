@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 from sinewy.core.math import _kernels as k
-from sinewy.core.math.matrix import quat_to_mat3, transform_vectors
+from sinewy.core.math.matrix import rotate_rows
 from sinewy.core.math.vector import scale_rows
 
 X, Y, Z, W = 0, 1, 2, 3
@@ -77,7 +77,10 @@ def quat_rotate(q: np.ndarray, v: np.ndarray, out: np.ndarray | None = None) -> 
     """Rotate vectors (..., 3) by unit quaternions (..., 4)."""
     q = _quats(q, "quat_rotate: q")
     v = k.vectors(v, "quat_rotate: v", 3)
-    return transform_vectors(quat_to_mat3(q), v, out=out)
+    shape = k.batch_shape("quat_rotate", q.shape[:-1], v.shape[:-1])
+    result = k.output(out, (*shape, 3))
+    rotate_rows(k.rows(q, shape, 4), k.rows(v, shape, 3), result.reshape(-1, 3))
+    return result
 
 
 def quat_from_axis_angle(
