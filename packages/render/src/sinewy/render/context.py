@@ -144,11 +144,6 @@ class RenderContext:
                 glfw.make_context_current(None)
 
     @property
-    def headless_mode(self) -> bool:
-        """True when rendering offscreen (no window)."""
-        return self.window is None
-
-    @property
     def framebuffer(self) -> moderngl.Framebuffer:
         """The framebuffer a frame is drawn into: the window's screen or the offscreen one."""
         return self.ctx.screen if self._offscreen is None else self._offscreen
