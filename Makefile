@@ -22,6 +22,9 @@ venv: $(VENV)/.synced
 
 demo: venv
 	$(VENV)/bin/sinewy run examples/hello_ecs.py --headless --frames 120
+	mkdir -p build
+	$(VENV)/bin/sinewy run examples/orbit.py --headless --frames 120 --record build/orbit.gif
+	@echo "demo: wrote build/orbit.gif (120 frames of the orbit scene, rendered headless)"
 
 lint: venv
 	$(VENV)/bin/ruff check .
