@@ -171,6 +171,59 @@ def test_large_mesh_uses_uint32_indices(tmp_path: Path, asset: Asset) -> None:
     assert load_asset(tmp_path / "small.snw").meshes[0].indices.dtype == np.uint16
 
 
+def test_eight_influence_skin_round_trips(tmp_path: Path) -> None:
+    asset = synthetic_asset(vertices=100, bones=10, keys=60, influences=8, seed=5)
+    write_asset(tmp_path / "wide.snw", asset)
+    skin = load_asset(tmp_path / "wide.snw").skins[0]
+    assert skin.influences == 8 and skin.joints.shape == (100, 8) == skin.weights.shape
+    assert skin.joints.dtype == np.uint16 and skin.weights.dtype == np.float32
+    np.testing.assert_array_equal(skin.joints, asset.skins[0].joints)
+    np.testing.assert_array_equal(skin.weights, asset.skins[0].weights)
+    assert (skin.weights[::2, 4:] == 0).all() and (skin.weights[1::2, 4:] > 0).all()
+    assert _section(tmp_path / "wide.snw", Kind.SKIN_JOINTS).count == 800
+
+
+def test_four_influences_stay_the_default(snw: Path) -> None:
+    skin = load_asset(snw).skins[0]
+    assert skin.influences == 4 and skin.joints.shape == (400, 4)
+    assert _section(snw, Kind.SKINS).size == 8  # mesh, influences
+
+
+@pytest.mark.parametrize(("joints", "weights", "field"), [
+    ((400, 6), (400, 6), "joints"), ((400,), (400,), "joints"), ((400, 8), (400, 4), "weights"),
+    ((400, 4), (400, 8), "weights"),
+])
+def test_writer_rejects_influence_widths(tmp_path: Path, asset: Asset, joints, weights,
+                                         field: str) -> None:
+    def change(a: Asset) -> None:
+        a.skins[0].joints = np.zeros(joints, np.uint16)
+        a.skins[0].weights = np.full(weights, 1.0 / (weights[1:] or (1,))[0], np.float32)
+
+    with pytest.raises(AssetFormatError, match=rf"skins\[0\]\.{field}: expected shape"):
+        write_asset(tmp_path / "bad.snw", _broken(asset, change))
+
+
+@pytest.mark.parametrize("width", [0, 5, 16, 2**32 - 1])
+def test_reader_rejects_a_bad_influence_width(snw: Path, width: int) -> None:
+    section = _section(snw, Kind.SKINS)
+    data = bytearray(snw.read_bytes())
+    data[section.offset + 4:section.offset + 8] = width.to_bytes(4, "little")
+    snw.write_bytes(forge(data))
+    with pytest.raises(AssetFormatError, match=rf"section skins at offset {section.offset}.*"
+                       rf"influences: {width}, expected 4 or 8"):
+        load_asset(snw)
+
+
+def test_reader_rejects_joints_of_another_width(snw: Path) -> None:
+    """A width-4 file whose record says 8: the joints no longer hold the mesh's vertices."""
+    section = _section(snw, Kind.SKINS)
+    data = bytearray(snw.read_bytes())
+    data[section.offset + 4:section.offset + 8] = (8).to_bytes(4, "little")
+    snw.write_bytes(forge(data))
+    with pytest.raises(AssetFormatError, match=r"skins\[0\]\.joints: expected 400 rows"):
+        load_asset(snw)
+
+
 def test_empty_asset_round_trips(tmp_path: Path, asset: Asset) -> None:
     write_asset(tmp_path / "e.snw", Asset(asset.nodes))
     loaded = load_asset(tmp_path / "e.snw")

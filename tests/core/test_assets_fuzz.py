@@ -1,7 +1,8 @@
 """Mutation fuzzing of the .snw reader: every mutated file either loads into a fully consistent
 asset whose arrays lie inside the map, or raises AssetFormatError; nothing else escapes.
 
-CI runs 2400 deterministic cases; SINEWY_LONG=1 runs a longer campaign (marked slow).
+CI runs 2400 deterministic cases (and 1200 on a file with an 8-influence skin); SINEWY_LONG=1
+runs a longer campaign (marked slow).
 """
 
 from __future__ import annotations
@@ -23,12 +24,23 @@ INTERESTING = [0, 1, 2, 15, 16, 17, 48, 255, 0x7FFF, 0xFFFF, 0x10000, 0x7FFFFFFF
                2**63 - 1, 2**64 - 1]
 
 
+def _base_file(folder: Path, influences: int) -> bytes:
+    """A realistic small file: skinned mesh, node tree, a float clip and a quantised clip."""
+    path = folder / f"base{influences}.snw"
+    write_asset(path, synthetic_asset(vertices=150, bones=8, keys=300, clips=2,
+                                      influences=influences, seed=11))
+    return path.read_bytes()
+
+
 @pytest.fixture(scope="module")
 def original(tmp_path_factory: pytest.TempPathFactory) -> bytes:
-    """A realistic small file: skinned mesh, node tree, a float clip and a quantised clip."""
-    path = tmp_path_factory.mktemp("fuzz") / "base.snw"
-    write_asset(path, synthetic_asset(vertices=150, bones=8, keys=300, clips=2, seed=11))
-    return path.read_bytes()
+    return _base_file(tmp_path_factory.mktemp("fuzz"), 4)
+
+
+@pytest.fixture(scope="module")
+def original_wide(tmp_path_factory: pytest.TempPathFactory) -> bytes:
+    """The same with an 8-influence skin."""
+    return _base_file(tmp_path_factory.mktemp("fuzz"), 8)
 
 
 def forge(data: bytearray) -> bytearray:
@@ -177,7 +189,8 @@ def check_consistent(asset: Asset, size: int) -> None:
             assert -1 <= material < len(mesh.materials)
     for skin in asset.skins:
         v = len(asset.meshes[skin.mesh].positions)
-        assert len(skin.joints) == v == len(skin.weights)
+        assert skin.influences in (4, 8) and skin.joints.shape == (v, skin.influences)
+        assert skin.weights.shape == skin.joints.shape
         assert skin.joints.size == 0 or int(skin.joints.max()) < len(skin.bones)
         assert len(skin.inverse_bind) == len(skin.bones)
         assert ((skin.bones >= 0) & (skin.bones < n)).all()
@@ -231,8 +244,15 @@ def test_mutated_files_load_consistently_or_raise_asset_format_error(
     assert outcomes["loaded"] > 20  # and some survive, to be checked for consistency
 
 
+def test_mutated_eight_influence_files_load_consistently_or_raise(
+        original_wide: bytes, tmp_path: Path) -> None:
+    outcomes = run_cases(original_wide, tmp_path, cases=1200, seed=20261213)
+    assert outcomes["refused"] > 500 and outcomes["loaded"] > 10
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(os.environ.get("SINEWY_LONG") != "1", reason="long fuzz run: SINEWY_LONG=1")
-def test_long_mutation_campaign(original: bytes, tmp_path: Path) -> None:
+def test_long_mutation_campaign(original: bytes, original_wide: bytes, tmp_path: Path) -> None:
     for seed in range(8):
         run_cases(original, tmp_path, cases=25_000, seed=seed)
+        run_cases(original_wide, tmp_path, cases=5_000, seed=100 + seed)

@@ -11,7 +11,7 @@ from typing import NamedTuple
 import numpy as np
 
 MAGIC = b"SNWASSET"
-VERSION = 1
+VERSION = 2  # 2: skins record their influences per vertex (4 or 8)
 ALIGN = 16
 
 HEADER = np.dtype([
@@ -39,7 +39,8 @@ MESH_RECORD = np.dtype([
     ("reserved", "<u4"),
     ("geometry_to_node", "<f4", (4, 4)),
 ])
-SKIN_RECORD = np.dtype([("mesh", "<i4")])
+SKIN_RECORD = np.dtype([("mesh", "<i4"), ("influences", "<u4")])  # joints/weights per vertex
+INFLUENCES = (4, 8)  # the influence widths a skin may have
 CLIP_RECORD = np.dtype([
     ("name", STR_REF),
     ("duration", "<f8"),
@@ -130,8 +131,9 @@ SPECS: dict[Kind, SectionSpec] = {
     Kind.MESH_SUBMESHES: _spec("<i4", (3,), M, "submeshes"),
     Kind.MESH_MATERIALS: SectionSpec(STR_REF, M, "materials"),
     Kind.MESH_CORNER_VERTICES: _spec("<u4", (), M, "corner_vertices"),
-    Kind.SKIN_JOINTS: _spec("<u2", (4,), S, "joints"),
-    Kind.SKIN_WEIGHTS: _spec("<f4", (4,), S, "weights"),
+    # V * influences records: the reader shapes them (V, influences) from the skin record
+    Kind.SKIN_JOINTS: _spec("<u2", (), S, "joints"),
+    Kind.SKIN_WEIGHTS: _spec("<f4", (), S, "weights"),
     Kind.SKIN_BONES: _spec("<i4", (), S, "bones"),
     Kind.SKIN_INVERSE_BIND: _spec("<f4", (4, 4), S, "inverse_bind"),
     Kind.TRACK_NODE: _spec("<i4", (), C, "track_node"),

@@ -67,13 +67,19 @@ class Mesh:
 
 @dataclass
 class Skin:
-    """Skinning of one mesh: 4 influences per vertex into ``bones``, one inverse bind per bone."""
+    """Skinning of one mesh: 4 (the default) or 8 influences per vertex into ``bones``, one
+    inverse bind per bone. Unused influence slots have weight 0."""
 
     mesh: int  # index into Asset.meshes
-    joints: np.ndarray  # uint16 (V, 4): indices into bones (0..K-1)
-    weights: np.ndarray  # float32 (V, 4), each row sums to 1
+    joints: np.ndarray  # uint16 (V, 4) or (V, 8): indices into bones (0..K-1)
+    weights: np.ndarray  # float32, the shape of joints; each row sums to 1
     bones: np.ndarray  # int32 (K,): node indices
     inverse_bind: np.ndarray  # float32 (K, 4, 4): mesh geometry space -> bone space
+
+    @property
+    def influences(self) -> int:
+        """Influence slots per vertex (4 or 8): the width of ``joints`` and ``weights``."""
+        return self.joints.shape[1]
 
 
 @dataclass

@@ -19,7 +19,18 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .layout import ALIGN, HEADER, LAYOUT_HASH, MAGIC, SECTION, SPECS, VERSION, Kind, Owner
+from .layout import (
+    ALIGN,
+    HEADER,
+    INFLUENCES,
+    LAYOUT_HASH,
+    MAGIC,
+    SECTION,
+    SPECS,
+    VERSION,
+    Kind,
+    Owner,
+)
 from .model import Asset, AssetFormatError, Clip, Mesh, Nodes, Skin
 from .validate import FieldError, check_asset
 
@@ -245,9 +256,8 @@ class _MappedFile:
                       self._bools(k["NODE_IS_BONE"]))
         meshes = self.view(k["MESHES"])
         meshes = [self._mesh(i, meshes) for i in range(len(meshes))]
-        skins = [Skin(mesh, view(k["SKIN_JOINTS"], i), view(k["SKIN_WEIGHTS"], i),
-                      view(k["SKIN_BONES"], i), view(k["SKIN_INVERSE_BIND"], i))
-                 for i, (mesh,) in enumerate(self.view(k["SKINS"]).tolist())]
+        skins = [self._skin(i, mesh, width)
+                 for i, (mesh, width) in enumerate(self.view(k["SKINS"]).tolist())]
         clips = [self._clip(i, record) for i, record in enumerate(self.view(k["CLIPS"]).tolist())]
         asset = Asset(nodes, meshes, skins, clips, self._metadata())
         check_asset(asset)
@@ -286,6 +296,18 @@ class _MappedFile:
             corner_vertices=view(k["MESH_CORNER_VERTICES"], i),
             geometry_to_node=table["geometry_to_node"][i],
         )
+
+    def _skin(self, i: int, mesh: int, width: int) -> Skin:
+        view, k = self.view, _K
+        if width not in INFLUENCES:
+            raise self.error(k["SKINS"], 0, f"skins[{i}].influences: {width}, expected 4 or 8")
+        joints, weights = view(k["SKIN_JOINTS"], i), view(k["SKIN_WEIGHTS"], i)
+        for kind, array in ((k["SKIN_JOINTS"], joints), (k["SKIN_WEIGHTS"], weights)):
+            if len(array) % width:
+                raise self.error(kind, i, f"{len(array)} values are not whole vertices of "
+                                 f"{width} influences")
+        return Skin(mesh, joints.reshape(-1, width), weights.reshape(-1, width),
+                    view(k["SKIN_BONES"], i), view(k["SKIN_INVERSE_BIND"], i))
 
     def _clip(self, i: int, record: tuple[Any, ...]) -> Clip:
         view, k = self.view, _K

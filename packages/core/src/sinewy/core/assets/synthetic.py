@@ -9,11 +9,12 @@ from .quantise import quantise_rotations, quantise_vectors
 
 
 def synthetic_asset(vertices: int = 2000, bones: int = 20, keys: int = 2000, *,
-                    clips: int = 2, seed: int = 0) -> Asset:
+                    clips: int = 2, influences: int = 4, seed: int = 0) -> Asset:
     """A skinned mesh of about ``vertices`` vertices on a tree of ``bones`` bones (plus a root
     and a mesh node) and ``clips`` clips with about ``keys`` keys in all; the first clip's
     tracks are float, the others' quantised (every rotation, translation and scale channel of
-    each bone animated, the keys spread over the tracks)."""
+    each bone animated, the keys spread over the tracks). With ``influences=8`` the skin has 8
+    slots per vertex, every other vertex using only the first 4 (the rest weight 0, joint 0)."""
     rng = np.random.default_rng(seed)
     n = bones + 2  # root, mesh node, bones
     parents = np.empty(n, np.int32)
@@ -43,8 +44,11 @@ def synthetic_asset(vertices: int = 2000, bones: int = 20, keys: int = 2000, *,
                 np.array([[0, half, 0], [half, len(tris) - half, 1]], np.int32),
                 ["skin", "cloth"], rng.permutation(np.repeat(np.arange(v), 4)).astype(np.uint32))
     bone_nodes = np.flatnonzero(nodes.is_bone).astype(np.int32)
-    joints = rng.integers(0, bones, size=(v, 4)).astype(np.uint16)
-    weights = rng.random((v, 4)).astype(np.float32) + 0.01
+    joints = rng.integers(0, bones, size=(v, influences)).astype(np.uint16)
+    weights = rng.random((v, influences)).astype(np.float32) + 0.01
+    if influences > 4:
+        joints[::2, 4:] = 0
+        weights[::2, 4:] = 0.0
     weights /= weights.sum(axis=1, keepdims=True)
     inverse_bind = np.tile(np.eye(4, dtype=np.float32), (bones, 1, 1))
     inverse_bind[:, :3, 3] = rng.normal(size=(bones, 3))

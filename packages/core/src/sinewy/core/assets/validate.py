@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from .layout import INFLUENCES
 from .model import ROTATION, Asset, Clip, Mesh, Nodes, Skin
 
 
@@ -116,6 +117,12 @@ def _check_skin(skin: Skin, meshes: list[Mesh], n_nodes: int, where: str) -> Non
     v = len(meshes[skin.mesh].positions)
     _rows(skin.joints, v, f"{where}.joints")
     _rows(skin.weights, v, f"{where}.weights")
+    if skin.joints.ndim != 2 or skin.joints.shape[1] not in INFLUENCES:
+        raise FieldError(f"{where}.joints", f"expected (V, 4) or (V, 8) influences, got "
+                         f"shape {skin.joints.shape}")
+    if skin.weights.shape != skin.joints.shape:
+        raise FieldError(f"{where}.weights", f"expected the shape of joints "
+                         f"{skin.joints.shape}, got {skin.weights.shape}")
     k = len(skin.bones)
     _rows(skin.inverse_bind, k, f"{where}.inverse_bind")
     _below(skin.joints, k, f"{where}.joints", "the bone count")
@@ -310,10 +317,13 @@ def _prepare_mesh(mesh: Any, where: str) -> Mesh:
 def _prepare_skin(skin: Any, where: str) -> Skin:
     if not isinstance(skin, Skin):
         raise FieldError(where, f"expected a Skin, got {type(skin).__name__}")
+    shape = np.shape(skin.joints)
+    if len(shape) != 2 or shape[1] not in INFLUENCES:
+        raise FieldError(f"{where}.joints", f"expected shape (n, 4) or (n, 8), got {shape}")
     return Skin(
         mesh=_int(skin.mesh, f"{where}.mesh"),
-        joints=_array(skin.joints, f"{where}.joints", _INT, np.uint16, (4,)),
-        weights=_array(skin.weights, f"{where}.weights", _FLOAT, np.float32, (4,)),
+        joints=_array(skin.joints, f"{where}.joints", _INT, np.uint16, shape[1:]),
+        weights=_array(skin.weights, f"{where}.weights", _FLOAT, np.float32, shape[1:]),
         bones=_array(skin.bones, f"{where}.bones", _INT, np.int32, ()),
         inverse_bind=_array(skin.inverse_bind, f"{where}.inverse_bind", _FLOAT, np.float32,
                             (4, 4)),

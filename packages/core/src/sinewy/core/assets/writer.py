@@ -117,7 +117,7 @@ def _sections(asset: Asset, strings: _StringTable) -> list[Section]:
         Kind.NODE_SCALE, Kind.NODE_IS_BONE)]
     meshes = np.array([(strings.ref(m.name), m.node, 0, m.geometry_to_node)
                        for m in asset.meshes], MESH_RECORD)
-    skins = np.array([(s.mesh,) for s in asset.skins], SKIN_RECORD)
+    skins = np.array([(s.mesh, s.influences) for s in asset.skins], SKIN_RECORD)
     clips = np.array([(strings.ref(c.name), c.duration, c.sample_rate, c.source_fps,
                        c.start_time) for c in asset.clips], CLIP_RECORD)
     out += [(Kind.MESHES, 0, meshes), (Kind.SKINS, 0, skins), (Kind.CLIPS, 0, clips)]
@@ -128,9 +128,10 @@ def _sections(asset: Asset, strings: _StringTable) -> list[Section]:
             Kind.MESH_POSITIONS, Kind.MESH_NORMALS, Kind.MESH_UVS, indices, Kind.MESH_SUBMESHES,
             Kind.MESH_CORNER_VERTICES)]
         out.append((Kind.MESH_MATERIALS, i, strings.refs(mesh.materials)))
-    for i, skin in enumerate(asset.skins):
-        out += [(kind, i, getattr(skin, SPECS[kind].field)) for kind in (
-            Kind.SKIN_JOINTS, Kind.SKIN_WEIGHTS, Kind.SKIN_BONES, Kind.SKIN_INVERSE_BIND)]
+    for i, skin in enumerate(asset.skins):  # joints and weights: V * influences records
+        out += [(Kind.SKIN_JOINTS, i, skin.joints.reshape(-1)),
+                (Kind.SKIN_WEIGHTS, i, skin.weights.reshape(-1)),
+                (Kind.SKIN_BONES, i, skin.bones), (Kind.SKIN_INVERSE_BIND, i, skin.inverse_bind)]
     for i, clip in enumerate(asset.clips):
         out += [(kind, i, getattr(clip, SPECS[kind].field)) for kind in (
             Kind.TRACK_NODE, Kind.TRACK_CHANNEL, Kind.TRACK_QUANTISED, Kind.KEY_OFFSET,
