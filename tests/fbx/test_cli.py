@@ -23,6 +23,32 @@ def test_convert_with_report(fbx_dir: Path, tmp_path: Path, capsys: pytest.Captu
     assert "cache hit" in capsys.readouterr().out
 
 
+@pytest.mark.parametrize("value", ["0", "9"])
+def test_influences_out_of_range_is_one_line(fbx_dir: Path, tmp_path: Path,
+                                             capsys: pytest.CaptureFixture, value: str) -> None:
+    out = tmp_path / "k.snw"
+    assert main(["convert", str(fbx_dir / KENNEY), "-o", str(out), "--influences", value]) == 1
+    err = capsys.readouterr().err
+    assert err == (f"error: --influences {value}: expected a whole number 1..8 "
+                   "(skin influences kept per vertex)\n")
+    assert not out.exists()
+
+
+def test_influences_8_with_report(fbx_dir: Path, tmp_path: Path,
+                                  capsys: pytest.CaptureFixture) -> None:
+    out = tmp_path / "b.snw"
+    barbarian = fbx_dir / "ufbx/blender_293_barbarian_7400_binary.fbx"
+    assert main(["convert", str(barbarian), "-o", str(out), "--report"]) == 0
+    text = capsys.readouterr().out
+    assert "mesh 'body': 14 of 3266 vertices lost influences, error 17." in text
+    assert "--influences 5 keeps every influence" in text
+    assert main(["convert", str(barbarian), "-o", str(out), "--influences", "8",
+                 "--report"]) == 0
+    text = capsys.readouterr().out
+    assert "top-8 weights: up to 5 influences per vertex, stored 4 and 8 per vertex" in text
+    assert "lost influences" not in text
+
+
 def test_info(fbx_dir: Path, capsys: pytest.CaptureFixture) -> None:
     assert main(["info", str(fbx_dir / KENNEY)]) == 0
     text = capsys.readouterr().out

@@ -115,9 +115,68 @@ def test_top_influences_cost_is_measured(fbx_dir: Path) -> None:
     assert cost["clips_mm"] >= np.linalg.norm(full - top, axis=1).max() * 1000 - 1e-6
 
 
+ANIMATION_WITH_SKELETON = "assimp/animation_with_skeleton.fbx"  # up to 6 influences
+
+
+def test_top_influences_store_width_4_or_8(fbx_dir: Path) -> None:
+    raw = read_scene(fbx_dir / ANIMATION_WITH_SKELETON)
+    skin = raw.skins[0]
+    assert np.count_nonzero(skin.weights, axis=1).max() == 6
+    for count in range(1, 9):
+        kept = top_influences(skin, count)
+        keep = min(count, 6)
+        assert kept.joints.shape == kept.weights.shape == (len(skin.weights),
+                                                           4 if count <= 4 else 8)
+        assert kept.joints.dtype == np.uint16 and kept.weights.dtype == np.float32
+        np.testing.assert_allclose(kept.weights.sum(axis=1), 1, atol=1e-6)
+        assert (kept.weights[:, keep:] == 0).all() and (kept.joints[:, keep:] == 0).all()
+        expected = skin.weights[:, :keep] / skin.weights[:, :keep].sum(axis=1, keepdims=True)
+        np.testing.assert_allclose(kept.weights[:, :keep], expected, rtol=1e-6)
+        used = kept.weights[:, :keep] > 0
+        np.testing.assert_array_equal(kept.joints[:, :keep][used], skin.joints[:, :keep][used])
+    # A skin that needs 4 or fewer is stored 4 wide even when up to 8 are asked for.
+    sausage = read_scene(fbx_dir / SAUSAGE).skins[0]
+    assert top_influences(sausage, 8).joints.shape == (len(sausage.weights), 4)
+
+
+def test_influences_option_round_trips_and_keys_the_cache(fbx_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "a.snw"
+    [first] = convert_batch([fbx_dir / ANIMATION_WITH_SKELETON], out)
+    assert not first["cached"]
+    [eight] = convert_batch([fbx_dir / ANIMATION_WITH_SKELETON], out, influences=8)
+    assert not eight["cached"]  # the option is part of the cache key
+    asset = load_asset(out)
+    assert asset.metadata["options"]["influences"] == 8 and asset.skins[0].joints.shape[1] == 8
+    [again] = convert_batch([fbx_dir / ANIMATION_WITH_SKELETON], out, influences=8)
+    assert again["cached"]
+    [four] = convert_batch([fbx_dir / ANIMATION_WITH_SKELETON], out, influences=4)
+    assert not four["cached"] and load_asset(out).skins[0].joints.shape[1] == 4
+
+
+def test_report_says_what_the_cut_costs(fbx_dir: Path, tmp_path: Path) -> None:
+    report = convert_file(fbx_dir / ANIMATION_WITH_SKELETON, tmp_path / "a.snw", detailed=True)
+    [mesh] = report["influences"]["meshes"]
+    assert (mesh["mesh"], mesh["vertices_cut"], mesh["vertices"]) == ("Cube", 2879, 4220)
+    assert mesh["clips_mm"] > 600  # measured 622.6 mm on a 71 m model
+    text = format_report(report)
+    assert "top-4 weights: up to 6 influences per vertex, stored 4 per vertex" in text
+    assert "mesh 'Cube': 2879 of 4220 vertices lost influences, error 622." in text
+    assert "--influences 6 keeps every influence" in text
+    report = convert_file(fbx_dir / ANIMATION_WITH_SKELETON, tmp_path / "b.snw", influences=6,
+                          detailed=True)
+    text = format_report(report)
+    assert "top-6 weights: up to 6 influences per vertex, stored 8 per vertex" in text
+    assert "lost influences" not in text and "--influences" not in text
+
+
+@pytest.mark.parametrize("influences", [0, 9, -1, 2.5, True])
+def test_bad_influences(influences: object) -> None:
+    with pytest.raises(FbxError, match=rf"^--influences {influences}: expected a whole number "
+                                       r"1\.\.8 \(skin influences kept per vertex\)$"):
+        convert_file("x.fbx", "x.snw", influences=influences)
+
+
 def test_bad_options() -> None:
-    with pytest.raises(FbxError, match=r"influences 8: expected 1\.\.4"):
-        convert_file("x.fbx", "x.snw", influences=8)
     with pytest.raises(FbxError, match="max-error -1"):
         convert_file("x.fbx", "x.snw", max_error_mm=-1)
 

@@ -1,13 +1,17 @@
 """Linear blend skinning on the CPU (numpy), and rigid placement of unskinned meshes.
 
 ``skinned = sum_j w_j * (world[bones[joints_j]] @ inverse_bind[joints_j]) @ p`` over a skin's
-four influences: the four palette matrices of each vertex are blended first, then applied once.
+influences (4 or 8 per vertex): the palette matrices of each vertex are blended first, then
+applied once. In an 8-wide skin, influences 5..8 are blended only for the vertices that use them.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from sinewy.core.assets import Asset, Mesh, Skin
+
+#: Influences blended for every vertex; wider skins add the rest where their weights are not 0.
+_BASE_INFLUENCES = 4
 
 
 def skin_palette(world: np.ndarray, skin: Skin) -> np.ndarray:
@@ -16,9 +20,17 @@ def skin_palette(world: np.ndarray, skin: Skin) -> np.ndarray:
 
 
 def skin_positions(palette: np.ndarray, skin: Skin, positions: np.ndarray) -> np.ndarray:
-    """Positions ``(V, 3)`` in mesh geometry space -> world space, blended over 4 influences."""
+    """Positions ``(V, 3)`` in mesh geometry space -> world space, blended over the skin's
+    influences (``joints``/``weights`` ``(V, 4)`` or ``(V, 8)``)."""
+    rows3 = palette[:, :3, :]
     joints = np.asarray(skin.joints, dtype=np.intp)
-    blended = np.einsum("vj,vjab->vab", skin.weights, palette[joints][:, :, :3, :])
+    weights = np.asarray(skin.weights)
+    base = min(_BASE_INFLUENCES, weights.shape[1])
+    blended = np.einsum("vj,vjab->vab", weights[:, :base], rows3[joints[:, :base]])
+    if weights.shape[1] > base:
+        extra = weights[:, base:]
+        used = np.flatnonzero(extra.any(axis=1))
+        blended[used] += np.einsum("vj,vjab->vab", extra[used], rows3[joints[used, base:]])
     return np.einsum("vab,vb->va", blended[:, :, :3], positions) + blended[:, :, 3]
 
 

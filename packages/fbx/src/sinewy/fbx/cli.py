@@ -24,7 +24,8 @@ def add_commands(commands: Any) -> None:
     convert.add_argument("--max-error", type=float, default=0.1, metavar="MM",
                          help="largest animation error in mm (0: keep every key; default 0.1)")
     convert.add_argument("--influences", type=int, default=4, metavar="N",
-                         help="skin influences kept per vertex (1..4, default 4)")
+                         help="skin influences kept per vertex (1..8, default 4; a skin "
+                              "keeping more than 4 is stored 8 wide); --report shows the cost")
     convert.add_argument("--no-quantise", action="store_true", help="store keys as float32")
     convert.add_argument("--report", action="store_true",
                          help="print each step and its measured effect")

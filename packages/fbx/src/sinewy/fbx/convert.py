@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 import sinewy.core.assets as asset_format
 from sinewy.core.assets import Asset, AssetFormatError, Skin, load_asset, write_asset
+from sinewy.core.assets.layout import INFLUENCES
 from sinewy.core.math import trs_compose
 
 from .adapter import read_scene
@@ -42,8 +43,8 @@ def _code_digest() -> str:
 
 CONVERTER_VERSION = (f"sinewy-fbx {package_metadata.version('sinewy-fbx')} "
                      f"ufbx {package_metadata.version('ufbx')} ({_code_digest()})")
-#: Influences per vertex the format stores.
-FORMAT_INFLUENCES = 4
+#: Most skin influences per vertex the converter keeps (``--influences``).
+MAX_INFLUENCES = max(INFLUENCES)
 #: Bytes of one de-duplicated vertex: position, normal, uv (float32).
 _VERTEX_BYTES = (3 + 3 + 2) * 4
 #: Bytes of one vertex's skin influences: joints uint16, weights float32.
@@ -62,9 +63,10 @@ def file_sha256(path: str | os.PathLike[str]) -> str:
 def _options(max_error_mm: float, influences: int, quantise: bool) -> dict[str, Any]:
     if not np.isfinite(max_error_mm) or max_error_mm < 0:
         raise FbxError(f"--max-error {max_error_mm}: expected a distance in mm >= 0")
-    if not 1 <= influences <= FORMAT_INFLUENCES:
-        raise FbxError(f"--influences {influences}: expected 1..{FORMAT_INFLUENCES} (the .snw "
-                       f"format stores {FORMAT_INFLUENCES} influences per vertex)")
+    if isinstance(influences, bool) or not isinstance(influences, (int, np.integer)) or \
+            not 1 <= influences <= MAX_INFLUENCES:
+        raise FbxError(f"--influences {influences}: expected a whole number 1..{MAX_INFLUENCES} "
+                       "(skin influences kept per vertex)")
     return {"max_error_mm": float(max_error_mm), "influences": int(influences),
             "quantise": bool(quantise)}
 
@@ -98,14 +100,23 @@ def _world_matrices(parents: np.ndarray, t: np.ndarray, r: np.ndarray,
     return world
 
 
+def stored_width(kept: int) -> int:
+    """The ``.snw`` influence width (4 or 8) for a skin keeping ``kept`` influences per vertex."""
+    return next(width for width in INFLUENCES if kept <= width)
+
+
 def top_influences(skin: RawSkin, count: int) -> Skin:
-    """Keep the ``count`` largest influences per vertex (renormalised), padded to the format's 4."""
-    keep = min(count, skin.weights.shape[1])
+    """Keep the ``count`` largest influences per vertex (renormalised), padded with zero weights
+    to the stored width: 4, or 8 where more than 4 are kept (``count`` > 4 and the skin has
+    vertices with more than 4 influences)."""
+    used = int(np.count_nonzero(skin.weights, axis=1).max(initial=1))
+    keep = min(count, used)
     weights = skin.weights[:, :keep].astype(np.float64)
     totals = weights.sum(axis=1, keepdims=True)
     weights = weights / np.where(totals > 0, totals, 1.0)
-    joints = np.zeros((len(weights), FORMAT_INFLUENCES), dtype=np.uint16)
-    padded = np.zeros((len(weights), FORMAT_INFLUENCES), dtype=np.float32)
+    width = stored_width(keep)
+    joints = np.zeros((len(weights), width), dtype=np.uint16)
+    padded = np.zeros((len(weights), width), dtype=np.float32)
     joints[:, :keep] = np.where(weights > 0, skin.joints[:, :keep], 0)
     padded[:, :keep] = weights
     return Skin(mesh=skin.mesh, joints=joints, weights=padded, bones=skin.bones,
@@ -213,25 +224,23 @@ def convert_file(
         write_asset(dst, asset)
     except (AssetFormatError, OSError) as error:
         raise FbxError(f"{src}: cannot write {dst}: {error}") from None
-    report = _report(src, dst, raw, skins, clip_reports, detailed)
+    report = _report(src, dst, raw, skins, options["influences"], clip_reports, detailed)
     report["cached"] = False
     return report
 
 
-def _report(src: Path, dst: Path, raw: RawScene, skins: list[Skin],
+def _report(src: Path, dst: Path, raw: RawScene, skins: list[Skin], influences: int,
             clip_reports: list[dict[str, Any]], detailed: bool) -> dict[str, Any]:
     stats = raw.metadata.get("mesh_stats", [])
     corners = sum(s["corners"] for s in stats)
     vertices = sum(len(m.positions) for m in raw.meshes)
-    skinned = {s.mesh for s in raw.skins}
-    corner_bytes = sum(s["corners"] * (_VERTEX_BYTES + (FORMAT_INFLUENCES * _INFLUENCE_BYTES
-                                                        if i in skinned else 0))
+    skin_bytes = {s.mesh: s.influences * _INFLUENCE_BYTES for s in skins}
+    corner_bytes = sum(s["corners"] * (_VERTEX_BYTES + skin_bytes.get(i, 0))
                        for i, s in enumerate(stats))
-    vertex_bytes = sum(len(m.positions) * (_VERTEX_BYTES + (FORMAT_INFLUENCES * _INFLUENCE_BYTES
-                                                            if i in skinned else 0))
+    vertex_bytes = sum(len(m.positions) * (_VERTEX_BYTES + skin_bytes.get(i, 0))
                        for i, m in enumerate(raw.meshes))
     all_influences = sum(s.weights.shape[0] * s.weights.shape[1] for s in raw.skins)
-    kept_influences = sum(s.weights.shape[0] * FORMAT_INFLUENCES for s in skins)
+    kept_influences = sum(s.weights.size for s in skins)
     clusters = int(raw.metadata.get("skin_clusters", 0))
     bones = sum(len(s.bones) for s in skins)
     report: dict[str, Any] = {
@@ -241,12 +250,15 @@ def _report(src: Path, dst: Path, raw: RawScene, skins: list[Skin],
         "dedup": {"corners": corners, "vertices": vertices,
                   "bytes_before": corner_bytes, "bytes_after": vertex_bytes},
         "influences": {
-            "max_per_vertex": max((s.weights.shape[1] for s in raw.skins), default=0),
+            "kept": influences,
+            "max_per_vertex": max((int(np.count_nonzero(s.weights, axis=1).max(initial=0))
+                                   for s in raw.skins), default=0),
+            "stored_widths": [s.influences for s in skins],
             "bytes_before": all_influences * _INFLUENCE_BYTES,
             "bytes_after": kept_influences * _INFLUENCE_BYTES,
-            "meshes": [influence_error_mm(raw, s, k) for s, k in zip(raw.skins, skins,
-                                                                       strict=True)]
-            if detailed else [],
+            "meshes": [{"mesh": raw.meshes[s.mesh].name, "vertices": len(s.weights),
+                        **influence_error_mm(raw, s, k)}
+                       for s, k in zip(raw.skins, skins, strict=True)] if detailed else [],
         },
         "inverse_bind": {"clusters": clusters, "bones": bones,
                          # FBX keeps two matrices per cluster (Transform, TransformLink).

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from .convert import MAX_INFLUENCES
+
 
 def _size(count: float) -> str:
     return f"{count / 1024:.1f} KiB" if count >= 1024 else f"{count:.0f} B"
@@ -12,7 +14,8 @@ def _size(count: float) -> str:
 def _saving(before: float, after: float) -> str:
     if before <= 0:
         return "n/a"
-    return f"{100.0 * (1.0 - after / before):.1f}% saved"
+    change = 100.0 * (1.0 - after / before)
+    return f"{change:.1f}% saved" if change >= 0 else f"{-change:.1f}% more"
 
 
 def format_report(report: dict[str, Any]) -> str:
@@ -25,14 +28,7 @@ def format_report(report: dict[str, Any]) -> str:
     lines.append(f"  vertex de-duplication: {d['corners']} corners -> {d['vertices']} vertices, "
                  f"{_size(d['bytes_before'])} -> {_size(d['bytes_after'])} "
                  f"({_saving(d['bytes_before'], d['bytes_after'])})")
-    w = report["influences"]
-    errors = "; ".join(f"mesh {i}: {m['vertices_cut']} vertices cut, error {m['rest_mm']:.3f} mm "
-                       f"at rest, {m['clips_mm']:.3f} mm over the clips"
-                       for i, m in enumerate(w["meshes"]))
-    lines.append(f"  top-4 weights: up to {w['max_per_vertex']} influences per vertex, "
-                 f"{_size(w['bytes_before'])} -> {_size(w['bytes_after'])} "
-                 f"({_saving(w['bytes_before'], w['bytes_after'])})"
-                 + (f"; {errors}" if errors else ""))
+    lines += _influence_lines(report["influences"])
     b = report["inverse_bind"]
     lines.append(f"  merged inverse bind: {b['clusters']} clusters x 2 matrices -> {b['bones']} "
                  f"matrices, {_size(b['bytes_before'])} -> {_size(b['bytes_after'])} "
@@ -66,6 +62,25 @@ def format_report(report: dict[str, Any]) -> str:
     lines.append(f"  final size: {_size(s['snw'])}; FBX {_size(s['fbx'])} "
                  f"({_saving(s['fbx'], s['snw'])}); raw float32 TRS keys {_size(s['raw_trs'])}")
     return "\n".join(lines)
+
+
+def _influence_lines(w: dict[str, Any]) -> list[str]:
+    widths = sorted(set(w["stored_widths"]))
+    stored = f", stored {' and '.join(map(str, widths))} per vertex" if widths else ""
+    lines = [f"  top-{w['kept']} weights: up to {w['max_per_vertex']} influences per vertex"
+             f"{stored}, {_size(w['bytes_before'])} -> {_size(w['bytes_after'])} "
+             f"({_saving(w['bytes_before'], w['bytes_after'])})"]
+    for mesh in w["meshes"]:
+        if mesh["vertices_cut"]:
+            lines.append(f"    mesh {mesh['mesh']!r}: {mesh['vertices_cut']} of "
+                         f"{mesh['vertices']} vertices lost influences, error "
+                         f"{mesh['rest_mm']:.3f} mm at rest, {mesh['clips_mm']:.3f} mm over the "
+                         "clips")
+    if any(m["vertices_cut"] for m in w["meshes"]) and w["kept"] < MAX_INFLUENCES:
+        keep = min(w["max_per_vertex"], MAX_INFLUENCES)
+        kept = "every influence" if keep == w["max_per_vertex"] else f"the top {keep}"
+        lines.append(f"    --influences {keep} keeps {kept}")
+    return lines
 
 
 def format_info(path: str, info: dict[str, Any]) -> str:
