@@ -408,8 +408,9 @@ def test_single_value_broadcasts_against_a_batch():
     np.testing.assert_allclose(t, sm.quat_to_mat4(q), atol=1e-7)
 
 
-def test_float64_input_gives_float32_and_empty_batches_work():
-    assert sm.quat_mul(np.eye(4)[3], np.eye(4)[3]).dtype == F32
+def test_non_float64_input_gives_float32_and_empty_batches_work():
+    assert sm.quat_mul([0, 0, 0, 1], np.eye(4, dtype=np.int64)[3]).dtype == F32
+    assert sm.quat_mul(np.eye(4, dtype=np.float16)[3], IDENTITY).dtype == F32
     assert sm.slerp(np.zeros((0, 4)), np.zeros((0, 4)), 0.5).shape == (0, 4)
     assert sm.quat_to_mat4(np.zeros((0, 4))).shape == (0, 4, 4)
 
@@ -420,7 +421,7 @@ def test_bad_shapes_and_out_are_named():
     with pytest.raises(ValueError, match="do not broadcast"):
         sm.quat_mul(np.zeros((2, 4)), np.zeros((3, 4)))
     with pytest.raises(ValueError, match=r"out: expected a float32 array of shape \(2, 4, 4\)"):
-        sm.quat_to_mat4(np.zeros((2, 4)), out=np.empty((2, 4, 4)))
+        sm.quat_to_mat4(np.zeros((2, 4), F32), out=np.empty((2, 4, 4)))
     with pytest.raises(ValueError, match=r"mat_to_quat: m: expected shape"):
         sm.mat_to_quat(np.zeros((2, 5)))
 

@@ -1,4 +1,4 @@
-"""Batch matrix operations: float32 (..., 4, 4) for column vectors (``p' = M @ p``).
+"""Batch matrix operations: float32 (or float64) (..., 4, 4) for column vectors (``p' = M @ p``).
 
 Conventions (see docs/architecture.md): translation in ``m[..., :3, 3]``, TRS compose is
 ``M = T @ R @ S``, projections use OpenGL clip space (camera looks down -Z, depth in [-1, 1]).
@@ -48,12 +48,12 @@ def _shepperd(size: int) -> np.ndarray:
         (Y, W): [(1, 0, 2), (-1, 2, 0)],
         (Z, W): [(1, 1, 0), (-1, 0, 1)],
     }
-    to_k = np.zeros((size * size, 16), k.F32)
+    to_k = np.zeros((size * size, 16))
     for (a, b), terms in entries.items():
         for coefficient, r, c in terms:
             to_k[r * size + c, a * 4 + b] = coefficient
             to_k[r * size + c, b * 4 + a] = coefficient
-    return to_k
+    return k.typed(to_k)
 
 
 def _entry(r: int, c: int) -> int:
@@ -62,7 +62,7 @@ def _entry(r: int, c: int) -> int:
 
 
 _TO_K = {3: _shepperd(3), 4: _shepperd(4)}
-_K_DIAGONAL = np.eye(4, dtype=k.F32).reshape(16)
+_K_DIAGONAL = k.typed(np.eye(4).reshape(16))
 # inverse(A) * det(A), row-major 3x3, from the cofactors of A: inv[i][j] = cof[j][i] / det
 _ADJUGATE = k.products(
     [
@@ -76,12 +76,12 @@ _ADJUGATE = k.products(
 )
 
 
-def _selector(size: int, width: int, pairs: list[tuple[int, int]]) -> np.ndarray:
+def _selector(size: int, width: int, pairs: list[tuple[int, int]]) -> dict:
     """A (size, width) 0/1 matrix with ones at ``pairs``: rows @ it gathers or places entries."""
-    select = np.zeros((size, width), k.F32)
+    select = np.zeros((size, width))
     for r, c in pairs:
         select[r, c] = 1
-    return select
+    return k.typed(select)
 
 
 _ROW0 = _selector(16, 3, [(c, c) for c in range(3)])  # the first row of the 3x3 block
@@ -100,7 +100,9 @@ _COFACTORS0 = k.products(
 # -(inverse 3x3 rows) @ t, with t read from the last column of the 4x4 rows
 _NEG_INVERSE_T = k.products([[(-1, r * 3 + c, c * 4 + 3) for c in range(3)] for r in range(3)],
                             9, 16)
-_ONES3 = np.ones(3, k.F32)
+_ONES3 = k.typed(np.ones(3))
+_ONES4 = k.typed(np.ones(4))
+_AFFINE_ROW = k.typed(np.array([0, 0, 0, 1]))
 # s @ _SCALE_COLUMNS scales the rotation's columns; t @ _PLACE_T puts t in the last column
 _SCALE_COLUMNS = _selector(3, 16, [(c, r * 4 + c) for r, c in _BLOCK])
 _PLACE_T = _selector(3, 16, [(r, r * 4 + 3) for r in range(3)])
@@ -113,19 +115,21 @@ def quat_to_mat3(q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
 
     For a non-unit q the result is the rotation of q/|q| scaled by |q|^2.
     """
-    q = k.vectors(q, "quat_to_mat3: q", 4)
-    result = k.output(out, (*q.shape[:-1], 3, 3))
+    dtype = k.float_type(q)
+    q = k.vectors(q, "quat_to_mat3: q", 4, dtype)
+    result = k.output(out, (*q.shape[:-1], 3, 3), dtype)
     rows = q.reshape(-1, 4)
-    k.bilinear(rows, rows, *_MAT3, result.reshape(-1, 9))
+    k.bilinear(rows, rows, *_MAT3[dtype], result.reshape(-1, 9))
     return result
 
 
 def quat_to_mat4(q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """Homogeneous rotation matrices (..., 4, 4) of unit quaternions (..., 4)."""
-    q = k.vectors(q, "quat_to_mat4: q", 4)
-    result = k.output(out, (*q.shape[:-1], 4, 4))
+    dtype = k.float_type(q)
+    q = k.vectors(q, "quat_to_mat4: q", 4, dtype)
+    result = k.output(out, (*q.shape[:-1], 4, 4), dtype)
     rows = q.reshape(-1, 4)
-    k.bilinear(rows, rows, *_MAT4, result.reshape(-1, 16), constants=((15, 1.0),))
+    k.bilinear(rows, rows, *_MAT4[dtype], result.reshape(-1, 16), constants=((15, 1.0),))
     return result
 
 
@@ -136,19 +140,22 @@ def mat_to_quat(m: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     matrices with scale). Uses the largest of the four diagonal candidates, so it is accurate
     for every angle.
     """
-    m = k.matrices(m, "mat_to_quat: m", (3, 4))
+    dtype = k.float_type(m)
+    m = k.matrices(m, "mat_to_quat: m", (3, 4), dtype)
     size = m.shape[-1]
-    result = k.output(out, (*m.shape[:-2], 4))
-    _quat_rows(m.reshape(-1, size * size), _TO_K[size], result.reshape(-1, 4))
+    result = k.output(out, (*m.shape[:-2], 4), dtype)
+    _quat_rows(m.reshape(-1, size * size), size, result.reshape(-1, 4))
     return result
 
 
-def _quat_rows(rows: np.ndarray, to_k: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """Unit quaternions (n, 4) of rotations given as flattened matrix rows, chunked."""
-    big = np.empty((min(out.shape[0], k.CHUNK), 16), k.F32)
+def _quat_rows(rows: np.ndarray, size: int, out: np.ndarray) -> np.ndarray:
+    """Unit quaternions (n, 4) of rotations given as flattened (size, size) matrix rows."""
+    dtype = out.dtype.type
+    to_k, diagonal = _TO_K[size][dtype], _K_DIAGONAL[dtype]
+    big = np.empty((min(out.shape[0], k.CHUNK), 16), dtype)
     for lo, hi in k.chunks(out.shape[0]):
         products = np.matmul(rows[lo:hi], to_k, out=big[: hi - lo])
-        np.add(products, _K_DIAGONAL, out=products)  # 4 q q^T
+        np.add(products, diagonal, out=products)  # 4 q q^T
         pivot = np.argmax(products[:, ::5], axis=1)  # the largest of 4x^2 4y^2 4z^2 4w^2
         row = np.take_along_axis(products.reshape(-1, 4, 4), pivot[:, None, None], axis=1)
         scale_rows(row[:, 0, :], out[lo:hi])  # 4 q_p q, normalised: q with q_p > 0
@@ -157,12 +164,13 @@ def _quat_rows(rows: np.ndarray, to_k: np.ndarray, out: np.ndarray) -> np.ndarra
 
 def transform_vectors(m: np.ndarray, v: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """``m @ v`` for directions v (..., 3): the 3x3 block of m (..., 3, 3) or (..., 4, 4)."""
-    m = k.matrices(m, "transform_vectors: m", (3, 4))
-    v = k.vectors(v, "transform_vectors: v", 3)
+    dtype = k.float_type(m, v)
+    m = k.matrices(m, "transform_vectors: m", (3, 4), dtype)
+    v = k.vectors(v, "transform_vectors: v", 3, dtype)
     size = m.shape[-1]
     shape = k.batch_shape("transform_vectors", m.shape[:-2], v.shape[:-1])
-    result = k.output(out, (*shape, 3))
-    matvec = _MATVEC3 if size == 3 else _MATVEC4
+    result = k.output(out, (*shape, 3), dtype)
+    matvec = (_MATVEC3 if size == 3 else _MATVEC4)[dtype]
     k.bilinear(k.matrix_rows(m, shape), k.rows(v, shape, 3), *matvec, result.reshape(-1, 3))
     return result
 
@@ -170,19 +178,21 @@ def transform_vectors(m: np.ndarray, v: np.ndarray, out: np.ndarray | None = Non
 def rotate_rows(q: np.ndarray, v: np.ndarray, out: np.ndarray) -> np.ndarray:
     """Rows of vectors ``v`` (n or 1, 3) rotated by rows of unit quaternions ``q`` (n or 1, 4)
     into ``out`` (n, 3), through each chunk's rotation matrices (kept in cache)."""
+    dtype = out.dtype.type
+    mat3, matvec = _MAT3[dtype], _MATVEC3[dtype]
     if q.shape[0] == 1:
-        matrix = k.bilinear(q, q, *_MAT3, np.empty((1, 9), k.F32))
-        return k.bilinear(matrix, v, *_MATVEC3, out)
-    scratch = np.empty((min(out.shape[0], k.CHUNK), 9), k.F32)
+        matrix = k.bilinear(q, q, *mat3, np.empty((1, 9), dtype))
+        return k.bilinear(matrix, v, *matvec, out)
+    scratch = np.empty((min(out.shape[0], k.CHUNK), 9), dtype)
     for lo, hi in k.chunks(out.shape[0]):
-        matrix = k.bilinear(q[lo:hi], q[lo:hi], *_MAT3, scratch[: hi - lo])
-        k.bilinear(matrix, k.part(v, lo, hi), *_MATVEC3, out[lo:hi])
+        matrix = k.bilinear(q[lo:hi], q[lo:hi], *mat3, scratch[: hi - lo])
+        k.bilinear(matrix, k.part(v, lo, hi), *matvec, out[lo:hi])
     return out
 
 
 def transform_points(m: np.ndarray, p: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """Affine ``m @ (p, 1)`` for points p (..., 3) and matrices (..., 4, 4) (no divide by w)."""
-    m = k.matrices(m, "transform_points: m")
+    m = k.matrices(m, "transform_points: m", (4,), k.float_type(m, p))
     result = transform_vectors(m, p, out=out)
     result += m[..., :3, 3]
     return result
@@ -192,26 +202,28 @@ def trs_compose(
     t: np.ndarray, r: np.ndarray, s: np.ndarray, out: np.ndarray | None = None
 ) -> np.ndarray:
     """``T @ R @ S`` (..., 4, 4) from translations (..., 3), unit quaternions (..., 4), scales."""
-    t = k.vectors(t, "trs_compose: t", 3)
-    r = k.vectors(r, "trs_compose: r", 4)
-    s = k.vectors(s, "trs_compose: s", 3)
+    dtype = k.float_type(t, r, s)
+    t = k.vectors(t, "trs_compose: t", 3, dtype)
+    r = k.vectors(r, "trs_compose: r", 4, dtype)
+    s = k.vectors(s, "trs_compose: s", 3, dtype)
     shape = k.batch_shape("trs_compose", t.shape[:-1], r.shape[:-1], s.shape[:-1])
-    result = k.output(out, (*shape, 4, 4))
+    result = k.output(out, (*shape, 4, 4), dtype)
     flat = result.reshape(-1, 16)
     tr, rr, sr = k.rows(t, shape, 3), k.rows(r, shape, 4), k.rows(s, shape, 3)
-    single_s = sr @ _SCALE_COLUMNS if sr.shape[0] == 1 else None
-    single_t = tr @ _PLACE_T if tr.shape[0] == 1 else None
-    scratch = np.empty((min(flat.shape[0], k.CHUNK), 16), k.F32)
+    mat4, scale_columns, place_t = _MAT4[dtype], _SCALE_COLUMNS[dtype], _PLACE_T[dtype]
+    single_s = sr @ scale_columns if sr.shape[0] == 1 else None
+    single_t = tr @ place_t if tr.shape[0] == 1 else None
+    scratch = np.empty((min(flat.shape[0], k.CHUNK), 16), dtype)
     for lo, hi in k.chunks(flat.shape[0]):
         dest, work = flat[lo:hi], scratch[: hi - lo]
         rotation = k.part(rr, lo, hi)
-        k.bilinear(rotation, rotation, *_MAT4, dest)
+        k.bilinear(rotation, rotation, *mat4, dest)
         if single_s is None:
-            np.multiply(dest, np.matmul(sr[lo:hi], _SCALE_COLUMNS, out=work), out=dest)
+            np.multiply(dest, np.matmul(sr[lo:hi], scale_columns, out=work), out=dest)
         else:
             np.multiply(dest, single_s, out=dest)
         if single_t is None:
-            np.add(dest, np.matmul(tr[lo:hi], _PLACE_T, out=work), out=dest)
+            np.add(dest, np.matmul(tr[lo:hi], place_t, out=work), out=dest)
         else:
             np.add(dest, single_t, out=dest)
         dest[:, 15] = 1
@@ -224,28 +236,32 @@ def trs_decompose(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     Shear is not representable and is dropped. A mirroring matrix (negative determinant) gets
     a negative x scale. A zero-scale axis gives an unspecified rotation about that axis.
     """
-    m = k.matrices(m, "trs_decompose: m")
+    dtype = k.float_type(m)
+    m = k.matrices(m, "trs_decompose: m", (4,), dtype)
     shape = m.shape[:-2]
-    translation = np.empty((*shape, 3), k.F32)
-    rotation = np.empty((*shape, 4), k.F32)
-    scale = np.empty((*shape, 3), k.F32)
+    translation = np.empty((*shape, 3), dtype)
+    rotation = np.empty((*shape, 4), dtype)
+    scale = np.empty((*shape, 3), dtype)
     flat, t_rows, r_rows, s_rows = (
         a.reshape(-1, a.shape[-1]) for a in (m.reshape(*shape, 16), translation, rotation, scale))
+    column_squares, cofactors0, row0 = _COLUMN_SQUARES[dtype], _COFACTORS0[dtype], _ROW0[dtype]
+    ones3, scale_columns, pick_t = _ONES3[dtype], _SCALE_COLUMNS[dtype], _PICK_T[dtype]
     m0 = min(flat.shape[0], k.CHUNK)
-    work = np.empty((m0, 16), k.F32)
-    cofactors, first_row = np.empty((m0, 3), k.F32), np.empty((m0, 3), k.F32)
+    work = np.empty((m0, 16), dtype)
+    cofactors, first_row = np.empty((m0, 3), dtype), np.empty((m0, 3), dtype)
+    one = dtype(1)
     for lo, hi in k.chunks(flat.shape[0]):
         m_rows, w = flat[lo:hi], work[: hi - lo]
         sc = s_rows[lo:hi]
-        np.sqrt(np.matmul(np.multiply(m_rows, m_rows, out=w), _COLUMN_SQUARES, out=sc), out=sc)
-        cof = k.bilinear(m_rows, m_rows, *_COFACTORS0, cofactors[: hi - lo])
-        row0 = np.matmul(m_rows, _ROW0, out=first_row[: hi - lo])
-        det = np.matmul(np.multiply(row0, cof, out=cof), _ONES3)
+        np.sqrt(np.matmul(np.multiply(m_rows, m_rows, out=w), column_squares, out=sc), out=sc)
+        cof = k.bilinear(m_rows, m_rows, *cofactors0, cofactors[: hi - lo])
+        first = np.matmul(m_rows, row0, out=first_row[: hi - lo])
+        det = np.matmul(np.multiply(first, cof, out=cof), ones3)
         np.copysign(sc[:, 0], det, out=sc[:, 0])  # mirrored: negative x scale
-        inverse_scale = np.reciprocal(np.where(sc == 0, k.F32(1), sc))
-        np.multiply(m_rows, np.matmul(inverse_scale, _SCALE_COLUMNS, out=w), out=w)
-        _quat_rows(w, _TO_K[4], r_rows[lo:hi])
-        np.matmul(m_rows, _PICK_T, out=t_rows[lo:hi])
+        inverse_scale = np.reciprocal(np.where(sc == 0, one, sc))
+        np.multiply(m_rows, np.matmul(inverse_scale, scale_columns, out=w), out=w)
+        _quat_rows(w, 4, r_rows[lo:hi])
+        np.matmul(m_rows, pick_t, out=t_rows[lo:hi])
     return translation, rotation, scale
 
 
@@ -254,25 +270,29 @@ def affine_inverse(m: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
 
     ValueError names the first matrix that is not affine or whose 3x3 block is singular.
     """
-    m = k.matrices(m, "affine_inverse: m")
+    dtype = k.float_type(m)
+    m = k.matrices(m, "affine_inverse: m", (4,), dtype)
     shape = m.shape[:-2]
-    deviation = np.abs(m[..., 3, :] - np.array([0, 0, 0, 1], k.F32))
-    bad = np.matmul(deviation, np.ones(4, k.F32)) > 1e-6  # (a sum: faster than any(axis=-1))
+    deviation = np.abs(m[..., 3, :] - _AFFINE_ROW[dtype])
+    bad = np.matmul(deviation, _ONES4[dtype]) > 1e-6  # (a sum: faster than any(axis=-1))
     if np.any(bad):
         index = tuple(np.argwhere(np.atleast_1d(bad))[0].tolist())
         raise ValueError(f"affine_inverse: matrix {index} is not affine: last row "
                          f"{m[index][3].tolist()}, expected [0, 0, 0, 1]")
-    result = k.output(out, m.shape)
+    result = k.output(out, m.shape, dtype)
     flat, dest_rows = m.reshape(-1, 16), result.reshape(-1, 16)
+    adjugate_terms, adj_column0, row0 = _ADJUGATE[dtype], _ADJ_COLUMN0[dtype], _ROW0[dtype]
+    ones3, neg_inverse_t = _ONES3[dtype], _NEG_INVERSE_T[dtype]
+    place_block, place_t = _PLACE_BLOCK[dtype], _PLACE_T[dtype]
     m0 = min(flat.shape[0], k.CHUNK)
-    adjugate, translation = np.empty((m0, 9), k.F32), np.empty((m0, 3), k.F32)
-    first_row, cofactors = np.empty((m0, 3), k.F32), np.empty((m0, 3), k.F32)
+    adjugate, translation = np.empty((m0, 9), dtype), np.empty((m0, 3), dtype)
+    first_row, cofactors = np.empty((m0, 3), dtype), np.empty((m0, 3), dtype)
     for lo, hi in k.chunks(flat.shape[0]):
         m_rows, n = flat[lo:hi], hi - lo
-        inverse = k.bilinear(m_rows, m_rows, *_ADJUGATE, adjugate[:n])
-        cof = np.matmul(inverse, _ADJ_COLUMN0, out=cofactors[:n])
-        det = np.matmul(np.multiply(np.matmul(m_rows, _ROW0, out=first_row[:n]), cof, out=cof),
-                        _ONES3)
+        inverse = k.bilinear(m_rows, m_rows, *adjugate_terms, adjugate[:n])
+        cof = np.matmul(inverse, adj_column0, out=cofactors[:n])
+        det = np.matmul(np.multiply(np.matmul(m_rows, row0, out=first_row[:n]), cof, out=cof),
+                        ones3)
         with np.errstate(divide="ignore", invalid="ignore"):
             inv_det = np.reciprocal(det, out=det)
         singular = ~np.isfinite(inv_det)
@@ -281,10 +301,10 @@ def affine_inverse(m: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
             raise ValueError(f"affine_inverse: matrix {tuple(int(i) for i in index)} has a "
                              "singular (or non-finite) 3x3 block")
         np.multiply(inverse, k.expand(inv_det, 9), out=inverse)
-        moved = k.bilinear(inverse, m_rows, *_NEG_INVERSE_T, translation[:n])
+        moved = k.bilinear(inverse, m_rows, *neg_inverse_t, translation[:n])
         dest = dest_rows[lo:hi]
-        np.matmul(inverse, _PLACE_BLOCK, out=dest)
-        np.add(dest, np.matmul(moved, _PLACE_T), out=dest)
+        np.matmul(inverse, place_block, out=dest)
+        np.add(dest, np.matmul(moved, place_t), out=dest)
         dest[:, 15] = 1
     return result
 
@@ -294,9 +314,10 @@ def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray = (0, 1, 0)) -> 
 
     ValueError where eye equals target or ``up`` is parallel to the view direction.
     """
-    eye = k.vectors(eye, "look_at: eye", 3)
-    target = k.vectors(target, "look_at: target", 3)
-    up = k.vectors(up, "look_at: up", 3)
+    dtype = k.float_type(eye, target, up)
+    eye = k.vectors(eye, "look_at: eye", 3, dtype)
+    target = k.vectors(target, "look_at: target", 3, dtype)
+    up = k.vectors(up, "look_at: up", 3, dtype)
     shape = k.batch_shape("look_at", eye.shape[:-1], target.shape[:-1], up.shape[:-1])
     eye, target, up = (np.broadcast_to(a, (*shape, 3)) for a in (eye, target, up))
     forward = target - eye
@@ -306,7 +327,7 @@ def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray = (0, 1, 0)) -> 
     _require_nonzero(side, "look_at: up is parallel to the view direction")
     side = _unit(side)
     true_up = cross(side, forward)
-    result = np.zeros((*shape, 4, 4), k.F32)
+    result = np.zeros((*shape, 4, 4), dtype)
     result[..., 0, :3] = side
     result[..., 1, :3] = true_up
     result[..., 2, :3] = -forward
@@ -318,7 +339,7 @@ def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray = (0, 1, 0)) -> 
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
-    out = np.empty(v.shape, k.F32)
+    out = np.empty(v.shape, v.dtype)
     scale_rows(np.ascontiguousarray(v).reshape(-1, 3), out.reshape(-1, 3))
     return out
 
@@ -338,7 +359,7 @@ def perspective(
     fovy: np.ndarray | float, aspect: np.ndarray | float, near: np.ndarray | float,
     far: np.ndarray | float,
 ) -> np.ndarray:
-    """OpenGL perspective projections (..., 4, 4); ``fovy`` vertical, radians.
+    """OpenGL perspective projections (..., 4, 4) float32; ``fovy`` vertical, radians.
 
     Maps view-space depth -near..-far to clip z/w in [-1, 1]; ``far`` may be ``inf``.
     """
@@ -364,7 +385,8 @@ def orthographic(
     left: np.ndarray | float, right: np.ndarray | float, bottom: np.ndarray | float,
     top: np.ndarray | float, near: np.ndarray | float, far: np.ndarray | float,
 ) -> np.ndarray:
-    """OpenGL orthographic projections (..., 4, 4): the box maps to clip [-1, 1]^3, -Z forward."""
+    """OpenGL orthographic projections (..., 4, 4) float32: the box maps to clip [-1, 1]^3,
+    -Z forward."""
     left, right, bottom, top, near, far = (
         np.asarray(a, np.float64) for a in (left, right, bottom, top, near, far))
     _require(right != left, "orthographic: right", "right != left", right)
