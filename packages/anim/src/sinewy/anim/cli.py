@@ -6,14 +6,13 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 from sinewy.core.assets import Asset, AssetFormatError, Clip, load_asset
+from sinewy.core.fileio import write_atomic
 
 from .pose import Skeleton
 from .sampling import ClipSampler
@@ -79,14 +78,7 @@ def write_obj(path: Path, asset: Asset, positions: list[np.ndarray]) -> None:
             triangles = np.asarray(asset.meshes[index].indices, dtype=np.int64).reshape(-1, 3)
             lines.extend(f"f {a} {b} {c}" for a, b, c in triangles + base)
             base += len(positions[index])
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as out:
-            out.write("\n".join(lines) + "\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomic(path, "\n".join(lines) + "\n")
 
 
 def _pose_command(options: argparse.Namespace) -> int:

@@ -13,10 +13,10 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from sinewy.core.fileio import write_atomic
 from sinewy.input.events import EventFormatError, TimedEvent, event_from_json, event_to_json
 
 FORMAT = "sinewy-input"
@@ -51,16 +51,7 @@ def write_input_file(path: str | os.PathLike[str], log: InputLog) -> None:
     body = sorted(clock + timed, key=lambda line: line[1])  # stable: clock line first
     lines = [header, *(obj for obj, _ in body)]
     text = "".join(json.dumps(obj, separators=(",", ":")) + "\n" for obj in lines)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as out:
-            out.write(text)
-            out.flush()
-            os.fsync(out.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomic(path, text)
 
 
 def read_input_file(path: str | os.PathLike[str]) -> InputLog:

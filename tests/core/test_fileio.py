@@ -1,0 +1,40 @@
+"""Atomic writes: the old file or the complete new one, never half of it, and no leftovers."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+from sinewy.core.fileio import atomic_path, write_atomic
+
+
+def test_write_atomic_replaces_bytes_and_text(tmp_path: Path) -> None:
+    target = tmp_path / "out.bin"
+    write_atomic(target, b"old")
+    write_atomic(target, "new \u00e9")
+    assert target.read_text(encoding="utf-8") == "new \u00e9"
+    assert os.listdir(tmp_path) == ["out.bin"]
+
+
+def test_failure_keeps_the_old_file_and_leaves_no_temporary(tmp_path: Path) -> None:
+    target = tmp_path / "frame.png"
+    target.write_bytes(b"previous")
+    with pytest.raises(RuntimeError, match="encoder died"), atomic_path(target) as temporary:
+        temporary.write_bytes(b"half a fr")
+        raise RuntimeError("encoder died")
+    assert target.read_bytes() == b"previous"
+    assert os.listdir(tmp_path) == ["frame.png"]
+
+
+def test_new_files_get_the_usual_permissions(tmp_path: Path) -> None:
+    target = tmp_path / "asset.snw"
+    write_atomic(target, b"x")
+    mask = os.umask(0)
+    os.umask(mask)
+    assert target.stat().st_mode & 0o777 == 0o666 & ~mask
+
+
+def test_missing_folder_is_a_clear_error(tmp_path: Path) -> None:
+    with pytest.raises(FileNotFoundError):
+        write_atomic(tmp_path / "no" / "such" / "file", b"x")
