@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 from sinewy.fbx.cli import main
-from sinewy.fbx.convert import convert_batch
+from sinewy.fbx.convert import Job, convert_batch, convert_file, run_remote_job
 
 distributed = pytest.importorskip("distributed")
 
@@ -37,3 +37,18 @@ def test_batch_on_a_local_cluster(fbx_dir: Path, tmp_path: Path,
         if "error" not in result:
             twin = tmp_path / "dask" / Path(result["output"]).name
             assert twin.read_bytes() == Path(result["output"]).read_bytes()
+        assert "sinewy-fbx-" not in results[0]["error"]  # named by its own path, not scratch
+
+
+def test_workers_need_no_shared_files(fbx_dir: Path, tmp_path: Path) -> None:
+    """A worker converts the bytes it is sent: the job's paths exist only on the client."""
+    source = fbx_dir / "ufbx/max2009_cube_anim_5800_binary.fbx"
+    job = Job("/studio/library/cube.fbx", "/studio/out/cube.snw")
+    report, output = run_remote_job(job, source.read_bytes(), {})
+    assert report["source"] == job.src and report["output"] == job.dst
+    local = tmp_path / "cube.snw"
+    shutil.copy(source, tmp_path / "cube.fbx")
+    convert_file(tmp_path / "cube.fbx", local)
+    assert output == local.read_bytes()
+    report, output = run_remote_job(job, b"not an fbx", {})
+    assert output == b"" and report["error"].startswith("/studio/library/cube.fbx: ")

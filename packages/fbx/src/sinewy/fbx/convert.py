@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import tempfile
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -22,6 +23,7 @@ import numpy as np
 import sinewy.core.assets as asset_format
 from sinewy.core.assets import Asset, AssetFormatError, Skin, load_asset, write_asset
 from sinewy.core.assets.layout import INFLUENCES
+from sinewy.core.fileio import write_atomic
 from sinewy.core.math import trs_compose
 
 from .adapter import read_scene
@@ -315,6 +317,58 @@ def run_job(job: Job, options: dict[str, Any]) -> dict[str, Any]:
         return {"source": job.src, "output": job.dst, "error": str(error)}
 
 
+def run_remote_job(job: Job, data: bytes, options: dict[str, Any]) -> tuple[dict[str, Any], bytes]:
+    """On a cluster worker, which need not see the client's files: convert the FBX ``data``
+    (the bytes of ``job.src``) in a scratch folder; returns the report and the ``.snw`` bytes
+    (empty on error), with the job's own paths in both the report and any error."""
+    with tempfile.TemporaryDirectory(prefix="sinewy-fbx-") as scratch:
+        src = Path(scratch) / Path(job.src).name
+        src.write_bytes(data)
+        dst = src.with_suffix(".snw")
+        result = run_job(Job(str(src), str(dst)), options)
+        output = b"" if "error" in result else dst.read_bytes()
+    text = json.dumps(result).replace(json.dumps(str(src))[1:-1], json.dumps(job.src)[1:-1])
+    text = text.replace(json.dumps(str(dst))[1:-1], json.dumps(job.dst)[1:-1])
+    return json.loads(text), output
+
+
+def _run_on_cluster(scheduler: str, planned: list[Job], options: dict[str, Any],
+                    wrap: Callable[[Iterable[Any], int], Iterable[Any]],
+                    results: dict[int, dict[str, Any]]) -> None:
+    """The Dask path: the client checks the cache and reads each input, a worker converts its
+    bytes, the client writes the output atomically. No file system is shared."""
+    from distributed import Client
+    from distributed import as_completed as dask_completed
+
+    normalised = _options(options["max_error_mm"], options["influences"], options["quantise"])
+    with Client(scheduler) as client:
+        futures = {}
+        for i, job in enumerate(planned):
+            try:
+                data = Path(job.src).read_bytes()
+            except OSError as error:
+                results[i] = {"source": job.src, "output": job.dst,
+                              "error": f"{job.src}: cannot read: {error.strerror}"}
+                continue
+            key = cache_key(hashlib.sha256(data).hexdigest(), normalised)
+            if cached(job.dst, key):
+                results[i] = {"source": job.src, "output": job.dst, "cached": True}
+                continue
+            futures[client.submit(run_remote_job, job, data, options, pure=False)] = i
+        for future in wrap(dask_completed(futures), len(futures)):
+            i = futures[future]
+            result, output = future.result()
+            if output:
+                try:
+                    Path(planned[i].dst).parent.mkdir(parents=True, exist_ok=True)
+                    write_atomic(planned[i].dst, output)
+                except OSError as error:
+                    result = {"source": planned[i].src, "output": planned[i].dst,
+                              "error": f"{planned[i].src}: cannot write {planned[i].dst}: "
+                                       f"{error.strerror}"}
+            results[i] = result
+
+
 def convert_batch(
     inputs: Sequence[str | os.PathLike[str]],
     out: str | os.PathLike[str],
@@ -327,23 +381,17 @@ def convert_batch(
     """Convert files and folders into ``out``; returns one result per file, in plan order.
 
     Locally with a process pool of ``jobs`` workers (1: in this process); with ``scheduler``
-    (a Dask distributed address) on that cluster. ``progress(iterable, total)`` wraps the
+    (a Dask distributed address) on that cluster, whose workers get the inputs' bytes and send
+    back the outputs' (no shared file system needed). ``progress(iterable, total)`` wraps the
     stream of finished results (e.g. tqdm). Failures are results with an ``"error"`` line.
     """
     planned = plan_jobs(inputs, out)
-    _options(options.get("max_error_mm", 0.1), options.get("influences", 4),
-             options.get("quantise", True))
+    options = {**options, **_options(options.get("max_error_mm", 0.1),
+                                     options.get("influences", 4), options.get("quantise", True))}
     wrap = progress or (lambda items, total: items)
     results: dict[int, dict[str, Any]] = {}
     if scheduler is not None:
-        from distributed import Client
-        from distributed import as_completed as dask_completed
-
-        with Client(scheduler) as client:
-            futures = {client.submit(run_job, job, options, pure=False): i
-                       for i, job in enumerate(planned)}
-            for future in wrap(dask_completed(futures), len(futures)):
-                results[futures[future]] = future.result()
+        _run_on_cluster(scheduler, planned, options, wrap, results)
     elif jobs > 1 and len(planned) > 1:
         with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
             futures = {pool.submit(run_job, job, options): i for i, job in enumerate(planned)}
