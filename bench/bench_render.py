@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import moderngl
 import numpy as np
@@ -30,9 +31,10 @@ from sinewy.render import (
     spawn_camera,
 )
 from sinewy.render.shader import SHADER_DIR
-from sinewy.render.sprites import BLOCK
+from sinewy.render.sprites import BLOCK, DRAW_CHUNK
 
 WIDTH, HEIGHT = 640, 480
+SPRITE_SIZE = 12  # pixels: 10k sprites cover the 640x480 frame about 4.7 times
 DT = np.float32(1 / 60)
 
 # The reference path: one sprite per draw call, its values in uniforms.
@@ -65,31 +67,49 @@ def sheet() -> SpriteSheet:
     return SpriteSheet(Texture(pixels, filter="nearest"), 4, 2)
 
 
-def cpu_frame_time(frame: Callable[[], None], finish: Callable[[], None], frames: int = 10,
-                   repeat: int = 5) -> float:
-    """Best mean seconds of ``frame`` over ``repeat`` rounds of ``frames``; the GL work queued by
-    a frame is finished (untimed) before the next, so only the CPU side is measured."""
-    best = float("inf")
+@dataclass
+class FrameTime:
+    """Mean seconds per frame of the best round: ``frame`` is the whole frame until the GL work
+    is finished, ``submit`` the part until the frame function returned (the driver still drawing
+    on its threads), ``cpu`` the process CPU time (every thread, llvmpipe's included)."""
+
+    frame: float
+    submit: float
+    cpu: float
+
+
+def frame_time(frame: Callable[[], None], finish: Callable[[], None], frames: int = 10,
+               repeat: int = 5) -> FrameTime:
+    """Time ``frame`` followed by ``finish`` (glFinish: llvmpipe has drawn everything), so the
+    driver's vertex, raster and fragment work is counted; best of ``repeat`` rounds."""
+    best = FrameTime(float("inf"), 0.0, 0.0)
     for _ in range(repeat):
-        total = 0.0
+        total = submitted = cpu = 0.0
         for _ in range(frames):
             finish()
-            start = time.perf_counter()
+            cpu_start, start = time.process_time(), time.perf_counter()
             frame()
+            returned = time.perf_counter()
+            finish()
             total += time.perf_counter() - start
-        best = min(best, total / frames)
+            submitted += returned - start
+            cpu += time.process_time() - cpu_start
+        if total / frames < best.frame:
+            best = FrameTime(total / frames, submitted / frames, cpu / frames)
     return best
 
 
-def sprite_app(count: int) -> tuple[App, Renderer, Callable[[App], None]]:
-    """A headless App with ``count`` sprites moving, turning and animating each fixed step (the
-    UPDATE system is returned too)."""
+def sprite_app(
+    count: int, size: float = SPRITE_SIZE
+) -> tuple[App, Renderer, Callable[[App], None]]:
+    """A headless App with ``count`` sprites of ``size`` pixels moving, turning and animating
+    each fixed step (the UPDATE system is returned too)."""
     app = App(plugins=[RenderPlugin(WIDTH, HEIGHT)], headless=True)
     app.spawn(Camera2D(clear_color=(0.1, 0.1, 0.1, 1)))
     the_sheet = sheet()
     rng = np.random.default_rng(1)
     for _ in range(count):
-        app.spawn(Sprite(the_sheet, position=rng.uniform((0, 0), (WIDTH, HEIGHT)), scale=12,
+        app.spawn(Sprite(the_sheet, position=rng.uniform((0, 0), (WIDTH, HEIGHT)), scale=size,
                          frame=int(rng.integers(8)), rotation=rng.uniform(0, 6.28)))
     velocity = rng.uniform(-60, 60, (count, 2)).astype(np.float32)
 
@@ -147,7 +167,7 @@ class SingleSprites:
                 sprite[2] += dt
                 sprite[3] = (sprite[3] + 1) % 8
                 position_rotation.value = (sprite[0], sprite[1], sprite[2], 0.0)
-                scale_frame.value = (12.0, 12.0, sprite[3], 0.0)
+                scale_frame.value = (SPRITE_SIZE, SPRITE_SIZE, sprite[3], 0.0)
                 color.value = (1.0, 1.0, 1.0, 1.0)
                 self.vao.render(moderngl.TRIANGLE_STRIP, vertices=4)
 
@@ -164,26 +184,38 @@ def bench_sprites() -> None:
     count, baseline_count = 10_000, 1_000
     app, renderer, move = sprite_app(count)
     finish = finisher(renderer)
-    ours = cpu_frame_time(app.update, finish)
-    assert renderer.draw_calls == 1
+    ours = frame_time(app.update, finish)
+    calls = renderer.draw_calls
 
     def update_and_pack() -> None:  # the frame without the driver's draw call
         with app.use_world(), renderer.context.use():
             move(app)
             renderer.sprites.prepare(renderer.context.ctx)
 
-    packing = cpu_frame_time(update_and_pack, finish)
+    packing = frame_time(update_and_pack, finish)
     single = SingleSprites(renderer, baseline_count)
-    baseline = cpu_frame_time(single.frame, finish, frames=3, repeat=3) * count / baseline_count
-    record("render.sprites.10k", ours * 1e3, "ms", "one draw call per sprite", baseline * 1e3,
-           {"sprites": count, "draw_calls": 1, "size": f"{WIDTH}x{HEIGHT}",
-            "quads_per_instance": BLOCK,
-            "baseline_sprites": baseline_count, "baseline_scaled": f"x{count // baseline_count}",
-            "measures": "CPU side of app.update(): vectorised move + pack + 1 buffer write + draw;"
-                        " GL finished untimed between frames", "goal_ms": 4,
-            "update_and_pack_ms": round(packing * 1e3, 3),
-            "note": "llvmpipe runs the vertex stage of the draw call on the calling thread"})
+    baseline = frame_time(single.frame, finish, frames=3, repeat=3).frame * count / baseline_count
     app.shutdown()
+    # The same frame with sprites too small to cover a pixel: what is left is the per-vertex and
+    # per-triangle work; the difference is the fill (rasterising, texturing, blending).
+    tiny_app, tiny_renderer, _ = sprite_app(count, size=0.25)
+    tiny = frame_time(tiny_app.update, finisher(tiny_renderer))
+    tiny_app.shutdown()
+    record("render.sprites.10k", ours.frame * 1e3, "ms", "one draw call per sprite",
+           baseline * 1e3,
+           {"sprites": count, "size": f"{WIDTH}x{HEIGHT}", "sprite_px": SPRITE_SIZE,
+            "blend": "alpha", "texture": "64x32 RGBA sheet, nearest", "draw_calls": calls,
+            "sprites_per_draw": DRAW_CHUNK, "quads_per_instance": BLOCK,
+            "baseline_sprites": baseline_count, "baseline_scaled": f"x{count // baseline_count}",
+            "measures": "app.update() (vectorised move + pack + 1 buffer write + draws) then"
+                        " glFinish: the frame is drawn; baseline also finished",
+            "goal_ms": 4,
+            "submit_ms": round(ours.submit * 1e3, 3),
+            "process_cpu_ms": round(ours.cpu * 1e3, 3),
+            "update_and_pack_ms": round(packing.submit * 1e3, 3),
+            "tiny_sprites_ms": round(tiny.frame * 1e3, 3),
+            "tiny_sprite_px": 0.25,
+            "renderer": "llvmpipe (EGL), its default threads (one per CPU)"})
 
 
 def scene_app(count: int, depth: int) -> tuple[App, Renderer, list, np.ndarray]:
@@ -236,15 +268,16 @@ def bench_scene() -> None:
             renderer.draw(1.0)
 
     finish = finisher(renderer)
-    value = cpu_frame_time(ours, finish)
+    value = frame_time(ours, finish)
     assert renderer.draw_calls == 1
-    reference = cpu_frame_time(baseline, finish, frames=5, repeat=3)
-    record("render.scene.1k", value * 1e3, "ms", "world matrices in a Python loop",
-           reference * 1e3,
+    reference = frame_time(baseline, finish, frames=5, repeat=3)
+    record("render.scene.1k", value.frame * 1e3, "ms", "world matrices in a Python loop",
+           reference.frame * 1e3,
            {"meshes": count, "tree_depth": depth, "trees": count // depth,
             "draw_calls": renderer.draw_calls,
-            "measures": "CPU side of a frame: set 1000 rotations, world matrices, one instanced"
-                        " draw; baseline draws the same way"})
+            "submit_ms": round(value.submit * 1e3, 3),
+            "measures": "a frame: set 1000 rotations, world matrices, one instanced draw, then"
+                        " glFinish; baseline draws the same way"})
     app.shutdown()
 
 

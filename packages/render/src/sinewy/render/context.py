@@ -43,6 +43,7 @@ class RenderContext:
         self._offscreen: moderngl.Framebuffer | None = None
         self._egl_handle: int | None = None
         self._window_depth = 0  # nesting of use() blocks on a window's context
+        self._gl_flush: Any = None  # glFlush of this context, resolved on first use
         self.size = size
         if window is None:
             self._make_offscreen(size)
@@ -143,6 +144,22 @@ class RenderContext:
             if self._window_depth == 0:
                 glfw.make_context_current(None)
 
+    def flush(self) -> None:
+        """Hand the GL commands queued so far to the driver without waiting (glFlush; moderngl
+        has no call for it): a software rasteriser such as llvmpipe starts drawing them on its
+        own threads while this thread queues the next ones. Inside ``use()``."""
+        if self._gl_flush is None:
+            if self.window is None:
+                egl = _egl()
+                assert egl is not None  # the headless context was made through it
+                address = egl.eglGetProcAddress(b"glFlush")
+            else:
+                address = glfw.get_proc_address("glFlush")
+            if not address:
+                raise RenderContextError("the GL driver gives no glFlush")
+            self._gl_flush = ctypes.CFUNCTYPE(None)(address)
+        self._gl_flush()
+
     @property
     def framebuffer(self) -> moderngl.Framebuffer:
         """The framebuffer a frame is drawn into: the window's screen or the offscreen one."""
@@ -231,6 +248,7 @@ def _egl() -> ctypes.CDLL | None:
     egl.eglGetCurrentDisplay.restype = ctypes.c_void_p
     egl.eglGetCurrentContext.restype = ctypes.c_void_p
     egl.eglMakeCurrent.argtypes = [ctypes.c_void_p] * 4
+    egl.eglGetProcAddress.restype = ctypes.c_void_p
     return egl
 
 

@@ -7,7 +7,7 @@ Game code can move many sprites at once through the batch columns (``batch.table
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -37,6 +37,7 @@ SPRITE_COLUMNS = {
 }
 _STRIDE = 16  # floats per sprite in the storage buffer: see shaders/sprite.vert
 BLOCK = 64  # quads drawn by one instance
+DRAW_CHUNK = 2048  # sprites per draw call (a multiple of BLOCK)
 _CORNERS = np.array([[-0.5, -0.5], [0.5, -0.5], [-0.5, 0.5], [0.5, 0.5]], np.float32)
 _BLOCK_VERTICES = np.concatenate(
     [np.c_[_CORNERS, np.full(4, quad, np.float32)] for quad in range(BLOCK)]
@@ -290,8 +291,15 @@ class Sprites:
             cached.storage = ctx.buffer(reserve=needed, dynamic=True)
         return cached
 
-    def draw(self, ctx: moderngl.Context, view_projection: np.ndarray) -> int:
-        """Draw every batch prepared this frame; returns the number of draw calls."""
+    def draw(
+        self,
+        ctx: moderngl.Context,
+        view_projection: np.ndarray,
+        flush: Callable[[], None] | None = None,
+    ) -> int:
+        """Draw every batch prepared this frame, ``DRAW_CHUNK`` sprites per draw call with
+        ``flush`` (glFlush) after each, so that a software rasteriser draws one chunk on its
+        threads while the next is queued; returns the number of draw calls."""
         buffers = self._buffers(ctx, len(self))
         buffers.storage.bind_to_storage_buffer(0)
         matrix = np.ascontiguousarray(view_projection.T, np.float32).tobytes()
@@ -308,14 +316,18 @@ class Sprites:
                     program, [(buffers.block, "3f", "in_corner")], index_buffer=buffers.indices
                 )
             program["u_view_proj"].write(matrix)
-            program["u_base"].value = base
-            program["u_count"].value = count
             program["u_block"].value = BLOCK
             batch.texture.texture(ctx).use(0)
             if "u_texture" in program:
                 program["u_texture"].value = 0
-            vao.render(moderngl.TRIANGLES, instances=-(-count // BLOCK))
-            calls += 1
+            for first in range(0, count, DRAW_CHUNK):
+                chunk = min(DRAW_CHUNK, count - first)
+                program["u_base"].value = base + first
+                program["u_count"].value = chunk
+                vao.render(moderngl.TRIANGLES, instances=-(-chunk // BLOCK))
+                calls += 1
+                if flush is not None:
+                    flush()
         return calls
 
     def release(self, ctx: moderngl.Context) -> None:
@@ -350,16 +362,33 @@ def _pack(rows: np.ndarray, table: Table, alpha: np.float32) -> None:
         position, rotation = table.position, table.rotation
     cos, sin = np.cos(rotation), np.sin(rotation)
     width, height = table.scale[:, 0], table.scale[:, 1]
-    rows[:, 0:2] = position
+    _copy_rows(rows[:, 0:2], position)
     np.multiply(cos, width, out=rows[:, 4])
     np.multiply(sin, width, out=rows[:, 5])
     np.multiply(-sin, height, out=rows[:, 6])
     np.multiply(cos, height, out=rows[:, 7])
-    rows[:, 8:12] = table.color
+    _copy_rows(rows[:, 8:12], table.color)
     columns, sheet_rows = table.grid[:, 0], table.grid[:, 1]
-    frame = np.mod(np.floor(table.frame), columns * sheet_rows)
-    row, column = np.divmod(frame, columns)
+    frame = _wrap(np.floor(table.frame), columns * sheet_rows)
+    row = np.floor(frame / columns)
+    column = frame - row * columns
     np.divide(column, columns, out=rows[:, 12])
     rows[:, 13] = 1 - (row + 1) / sheet_rows
     np.divide(1, columns, out=rows[:, 14])
     np.divide(1, sheet_rows, out=rows[:, 15])
+
+
+def _wrap(value: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """``value mod count`` in [0, count) for whole numbers (exact below 2**24), in place; a
+    tenth of the time of ``np.mod``, which calls fmod element by element."""
+    value -= np.floor(value / count) * count
+    value += count * (value < 0)  # the quotient rounded up
+    value -= count * (value >= count)
+    return value
+
+
+def _copy_rows(target: np.ndarray, source: np.ndarray) -> None:
+    """``target[:] = source`` for ``(n, k)`` float32 arrays whose rows are contiguous, moving each
+    row as one opaque item (numpy copies a few floats per row of a strided array slowly)."""
+    row = np.dtype((np.void, source.itemsize * source.shape[1]))
+    target.view(row)[:, 0] = np.ascontiguousarray(source).view(row)[:, 0]

@@ -75,7 +75,7 @@ class Renderer:
                 ctx.disable(moderngl.DEPTH_TEST)
                 ctx.enable(moderngl.BLEND)
                 ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
-                calls += self.sprites.draw(ctx, view_projection)
+                calls += self.sprites.draw(ctx, view_projection, context.flush)
         target.scissor = None
         target.viewport = (0, 0, *size)
         self.draw_calls = calls
