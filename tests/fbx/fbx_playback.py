@@ -6,33 +6,17 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from sinewy.anim import reference
+from sinewy.core.math import trs_compose
 from sinewy.fbx.scene import RawScene
 
 
-def quat_matrices(q: np.ndarray) -> np.ndarray:
-    x, y, z, w = np.moveaxis(np.asarray(q, dtype=np.float64), -1, 0)
-    m = np.empty((*x.shape, 3, 3))
-    m[..., 0, 0] = 1 - 2 * (y * y + z * z)
-    m[..., 0, 1] = 2 * (x * y - z * w)
-    m[..., 0, 2] = 2 * (x * z + y * w)
-    m[..., 1, 0] = 2 * (x * y + z * w)
-    m[..., 1, 1] = 1 - 2 * (x * x + z * z)
-    m[..., 1, 2] = 2 * (y * z - x * w)
-    m[..., 2, 0] = 2 * (x * z - y * w)
-    m[..., 2, 1] = 2 * (y * z + x * w)
-    m[..., 2, 2] = 1 - 2 * (x * x + y * y)
-    return m
-
-
 def world_matrices(parents: np.ndarray, t: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
-    local = np.zeros((len(parents), 4, 4))
-    local[:, :3, :3] = quat_matrices(r) * np.asarray(s, dtype=np.float64)[:, None, :]
-    local[:, :3, 3] = t
-    local[:, 3, 3] = 1
-    world = local.copy()
+    """Model-space float64 matrices ``world[parent] @ T @ R @ S`` of nodes in depth order."""
+    world = trs_compose(*(np.asarray(a, dtype=np.float64) for a in (t, r, s)))
     for i, parent in enumerate(parents):
         if parent >= 0:
-            world[i] = world[parent] @ local[i]
+            world[i] = world[parent] @ world[i]
     return world
 
 
@@ -53,20 +37,5 @@ def posed_corners(raw: RawScene, mesh_index: int, world: np.ndarray) -> np.ndarr
 
 def read_obj(path: Path) -> tuple[dict[str, np.ndarray], dict[str, str]]:
     """Per group name, the positions of every face corner in order; and the ufbx directives."""
-    positions: list[list[float]] = []
-    groups: dict[str, list[int]] = {}
-    directives: dict[str, str] = {}
-    current = "default"
-    for line in path.read_text().splitlines():
-        if line.startswith("# ufbx:"):
-            key, _, value = line[len("# ufbx:"):].strip().partition("=")
-            directives[key] = value
-        elif line.startswith("v "):
-            positions.append([float(x) for x in line.split()[1:4]])
-        elif line.startswith(("g ", "o ")):
-            current = line.split(maxsplit=1)[1].strip() if len(line.split()) > 1 else "default"
-        elif line.startswith("f "):
-            for corner in line.split()[1:]:
-                groups.setdefault(current, []).append(int(corner.split("/")[0]) - 1)
-    table = np.asarray(positions)
-    return {name: table[idx] for name, idx in groups.items()}, directives
+    mesh = reference.read_obj(path)
+    return mesh.groups, mesh.directives

@@ -44,6 +44,7 @@ from sinewy.core.assets import (
     quantise_rotations,
     quantise_vectors,
 )
+from sinewy.core.math import trs_compose
 from sinewy.fbx.scene import RawClip
 
 SHELL_DISTANCE_M = 0.03
@@ -93,24 +94,13 @@ def _quantise_rotations(quats: np.ndarray) -> np.ndarray:
 # ----------------------------------------------------------------------------- model space
 
 def compose(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray) -> np.ndarray:
-    """Local matrices ``T @ R @ S`` (float64 ``(..., 4, 4)``) from TRS arrays (xyzw rotations)."""
-    q = np.asarray(rotation, dtype=np.float64)
-    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    s = np.asarray(scale, dtype=np.float64)
-    m = np.zeros((*q.shape[:-1], 4, 4))
-    m[..., 0, 0] = 1 - 2 * (y * y + z * z)
-    m[..., 0, 1] = 2 * (x * y - z * w)
-    m[..., 0, 2] = 2 * (x * z + y * w)
-    m[..., 1, 0] = 2 * (x * y + z * w)
-    m[..., 1, 1] = 1 - 2 * (x * x + z * z)
-    m[..., 1, 2] = 2 * (y * z - x * w)
-    m[..., 2, 0] = 2 * (x * z - y * w)
-    m[..., 2, 1] = 2 * (y * z + x * w)
-    m[..., 2, 2] = 1 - 2 * (x * x + y * y)
-    m[..., :3, :3] *= s[..., None, :]
-    m[..., :3, 3] = translation
-    m[..., 3, 3] = 1.0
-    return m
+    """Local matrices ``T @ R @ S`` (float64 ``(..., 4, 4)``) from TRS arrays (xyzw rotations).
+
+    Rotations count as normalised: float32 storage leaves ``|q|`` off 1 by ~1e-7, and
+    ``quat_to_mat`` of a non-unit q is ``|q|^2`` times its rotation, so the scale is divided by
+    ``|q|^2`` (a cheap exact normalisation)."""
+    t, q, s = (np.asarray(a, dtype=np.float64) for a in (translation, rotation, scale))
+    return trs_compose(t, q, s / np.einsum("...i,...i->...", q, q)[..., None])
 
 
 def world_matrices(local: np.ndarray, parents: np.ndarray) -> np.ndarray:
