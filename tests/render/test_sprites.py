@@ -21,6 +21,7 @@ from sinewy.render import (
     SpriteSheet,
     Texture,
 )
+from sinewy.render.sprites import DRAW_CHUNK, _wrap
 
 pytestmark = pytest.mark.gl
 
@@ -49,6 +50,36 @@ def test_thousands_of_sprites_take_one_draw_per_texture() -> None:
     _run(app)
     assert calls == [2]
     assert len(app.resource(Sprites)) == 3000
+
+
+def test_a_batch_larger_than_a_draw_chunk_draws_every_sprite_once() -> None:
+    # one 1-pixel sprite per pixel centre: a wrong chunk offset moves, doubles or drops sprites
+    width, height, count = 80, 60, 2 * DRAW_CHUNK + 100
+    app = App(plugins=[RenderPlugin(width, height)], headless=True)
+    app.spawn(Camera2D(clear_color=(0, 0, 0, 1)))
+    sheet = SpriteSheet(Texture.solid())
+    rng = np.random.default_rng(3)
+    cells = rng.permutation(width * height)[:count]
+    for cell in cells:
+        app.spawn(Sprite(sheet, position=(cell % width + 0.5, cell // width + 0.5), scale=1,
+                         color=(1, 1, 1, 0.5)))  # half alpha: a sprite drawn twice is brighter
+    calls = []
+    app.add_system(lambda app: calls.append(app.resource(Renderer).draw_calls), Stage.SHUTDOWN)
+    frame = _run(app)
+    assert calls == [-(-count // DRAW_CHUNK)]
+    lit = np.zeros((height, width), bool)
+    lit[cells // width, cells % width] = True
+    red = frame[::-1, :, 0].astype(int)  # rows bottom-up, as GL counts them
+    assert np.all(np.abs(red[lit] - 128) <= 1) and np.all(red[~lit] == 0)
+
+
+def test_frame_indices_wrap_like_np_mod() -> None:
+    rng = np.random.default_rng(4)
+    values = np.concatenate([np.arange(-300, 300), rng.integers(-2**24, 2**24, 20_000)])
+    for count in (1, 3, 8, 12, 255):
+        counts = np.full(values.shape, count, np.float32)
+        wrapped = _wrap(values.astype(np.float32), counts)
+        assert np.array_equal(wrapped, np.mod(values.astype(np.float32), counts))
 
 
 def test_position_scale_colour_frame_and_rotation_on_screen() -> None:
