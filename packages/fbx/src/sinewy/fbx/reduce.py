@@ -51,6 +51,7 @@ SHELL_DISTANCE_M = 0.03
 # Headroom for float differences between this check and a runtime sampler (0.5 % of the bound).
 _MARGIN = 0.995
 _ORDER = (ROTATION, TRANSLATION, SCALE)  # rotation first: it moves descendants the most
+_NEIGHBOURS = np.array(list(itertools.product((-1, 0, 1), repeat=3)))  # code steps (27, 3)
 
 
 @dataclass
@@ -69,26 +70,18 @@ class _Track:
 
 def _quantise_rotations(quats: np.ndarray) -> np.ndarray:
     """The format's rotation codes, each moved to whichever of its 27 neighbours (+-1 per kept
-    component) decodes closest to the quaternion."""
+    component) decodes closest to the quaternion (the first such, the code itself on a tie)."""
     quats = np.asarray(quats, dtype=np.float64).reshape(-1, 4)
     codes = quantise_rotations(quats)
     quats = quats / np.linalg.norm(quats, axis=1, keepdims=True)
-
-    def closeness(candidate: np.ndarray) -> np.ndarray:
-        decoded = dequantise_rotations(candidate).astype(np.float64)
-        decoded /= np.linalg.norm(decoded, axis=1, keepdims=True)
-        return np.abs(np.sum(decoded * quats, axis=1))
-
-    best = codes.copy()
-    best_dot = closeness(codes)
-    for step in itertools.product((-1, 0, 1), repeat=3):
-        moved = codes.astype(np.int64)
-        moved[:, :3] = np.clip(moved[:, :3] + step, 0, 65535)
-        moved = moved.astype(np.uint16)
-        dot = closeness(moved)
-        better = dot > best_dot
-        best[better], best_dot[better] = moved[better], dot[better]
-    return best
+    candidates = np.repeat(codes[None].astype(np.int64), 1 + len(_NEIGHBOURS), axis=0)
+    candidates[1:, :, :3] = np.clip(candidates[1:, :, :3] + _NEIGHBOURS[:, None, :], 0, 65535)
+    decoded = dequantise_rotations(candidates.reshape(-1, 4).astype(np.uint16))
+    decoded = decoded.astype(np.float64).reshape(candidates.shape)
+    decoded /= np.linalg.norm(decoded, axis=-1, keepdims=True)
+    closeness = np.abs(np.sum(decoded * quats, axis=-1))  # (28, n)
+    best = np.argmax(closeness, axis=0)
+    return candidates[best, np.arange(len(quats))].astype(np.uint16)
 
 
 # ----------------------------------------------------------------------------- model space
@@ -206,20 +199,25 @@ def reduce_clip(
     channels = {TRANSLATION: translation, ROTATION: rotation, SCALE: scale}
     shell = shell_distance_mm / 1000.0
     bound = max_error_mm / 1000.0
+
+    def built(tracks: list[_Track]) -> tuple[list[_Track], Clip, float]:
+        clip = _build_clip(raw, tracks)
+        return tracks, clip, _max_error(clip, channels, nodes, shell)
+
     if bound <= 0:
-        tracks = _lossless_tracks(channels, nodes)
+        tracks, clip, error = built(_lossless_tracks(channels, nodes))
     else:
         budget = bound
         for _ in range(4):  # halve the budget should float differences ever break the bound
             tracks = _lossy_tracks(channels, nodes, budget * _MARGIN, quantise, shell)
-            tracks = _Refiner(tracks, channels, nodes, budget * _MARGIN, shell).run(quantise)
-            if _max_error(_build_clip(raw, tracks), channels, nodes, shell) <= bound:
+            tracks, clip, error = built(
+                _Refiner(tracks, channels, nodes, budget * _MARGIN, shell).run(quantise))
+            if error <= bound:
                 break
             budget *= 0.5
         else:
-            tracks = _lossless_tracks(channels, nodes)
-    clip = _build_clip(raw, tracks)
-    return clip, _report(raw, clip, tracks, channels, nodes, shell)
+            tracks, clip, error = built(_lossless_tracks(channels, nodes))
+    return clip, _report(raw, clip, tracks, channels, nodes, error)
 
 
 def _raw_channels(raw: RawClip, nodes: Nodes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -475,29 +473,47 @@ class _Refiner:
         self.values = dict(zip((TRANSLATION, ROTATION, SCALE), decoded, strict=True))
         self.local = compose(*decoded)
         self.world = world_matrices(self.local, self.parents)
-        subtrees: list[list[int]] = [[i] for i in range(len(nodes))]
-        for i in range(len(nodes) - 1, -1, -1):
+        n = len(nodes)
+        subtrees: list[list[int]] = [[i] for i in range(n)]
+        for i in range(n - 1, -1, -1):
             if self.parents[i] >= 0:
                 subtrees[self.parents[i]].extend(subtrees[i])
         self.subtrees = [np.array(sorted(sub)) for sub in subtrees]
+        # per node: (row in the subtree, its node, its parent's row) below the subtree's root
+        self.links = []
+        for sub in self.subtrees:
+            row = {int(j): k for k, j in enumerate(sub)}
+            self.links.append([(k, int(j), row[int(self.parents[j])])
+                               for k, j in enumerate(sub) if k])
+        # a commit at node j changes what a try at any of its ancestors or its subtree computes
+        self.affected = []
+        for j in range(n):
+            chain, p = [], int(self.parents[j])
+            while p >= 0:
+                chain.append(p)
+                p = int(self.parents[p])
+            self.affected.append(np.concatenate([chain, self.subtrees[j]]).astype(np.intp))
+        self.commits = 0
+        self.changed = np.zeros(n, dtype=np.int64)  # per node: the commit that last affected it
 
     def _try(self, node: int, channel: int, frames: slice, values: np.ndarray
              ) -> tuple[float, tuple[np.ndarray, np.ndarray]]:
         """Largest squared error on ``node``'s subtree over ``frames`` were the channel set to
         ``values`` there; with what ``_commit`` needs."""
-        parts = {c: self.values[c][frames, node] for c in (TRANSLATION, ROTATION, SCALE)}
-        parts[channel] = values
-        local = compose(parts[TRANSLATION], parts[ROTATION], parts[SCALE])
+        parts = [values if c == channel else self.values[c][frames, node]
+                 for c in (TRANSLATION, ROTATION, SCALE)]
+        local = compose(*parts)
         sub = self.subtrees[node]
         parent = self.parents[node]
         world = np.empty((len(local), len(sub), 4, 4))
         world[:, 0] = local if parent < 0 else self.world[frames, parent] @ local
-        position = {int(j): k for k, j in enumerate(sub)}
-        for k in range(1, len(sub)):
-            j = sub[k]
-            world[:, k] = world[:, position[int(self.parents[j])]] @ self.local[frames, j]
+        if len(sub) > 1:
+            local_frames = self.local[frames]
+            for k, j, above in self.links[node]:
+                np.matmul(world[:, above], local_frames[:, j], out=world[:, k])
         points = _points(world, self.vertices[sub])
-        error = np.sum((points - self.targets[frames, sub]) ** 2, axis=-1).max(initial=0.0)
+        points -= self.targets[frames, sub]
+        error = np.einsum("...i,...i->...", points, points).max(initial=0.0)
         return float(error), (local, world)
 
     def _commit(self, node: int, channel: int, frames: slice, values: np.ndarray,
@@ -506,6 +522,8 @@ class _Refiner:
         self.values[channel][frames, node] = values
         self.local[frames, node] = local
         self.world[frames, self.subtrees[node]] = world
+        self.commits += 1
+        self.changed[self.affected[node]] = self.commits
 
     def run(self, quantise: bool) -> list[_Track]:
         """The refined tracks."""
@@ -545,14 +563,21 @@ class _Refiner:
         before = [np.arange(len(t.frames)) - 1 for t in tracks]
         after = [np.arange(len(t.frames)) + 1 for t in tracks]
 
+        # the last evaluation of each removal, reused while no commit has affected its node
+        evaluated: dict[tuple[int, int], tuple[int, float, slice, np.ndarray, tuple]] = {}
+
         def removal(ti: int, m: int) -> tuple[float, slice, np.ndarray, tuple]:
             t = tracks[ti]
+            last = evaluated.pop((ti, m), None)
+            if last is not None and last[0] >= self.changed[t.node]:
+                return last[1:]
             a, b = int(t.frames[before[ti][m]]), int(t.frames[after[ti][m]])
             inner = np.arange(a + 1, b)
             values = interpolate(t.values[before[ti][m]], t.values[after[ti][m]],
                                  (inner - a) / (b - a), rotation=t.channel == ROTATION)
             frames = slice(a + 1, b)
             error, state = self._try(t.node, t.channel, frames, values)
+            evaluated[ti, m] = (self.commits, error, frames, values, state)
             return error, frames, values, state
 
         heap = []
@@ -680,13 +705,12 @@ def clip_bytes(clip: Clip) -> int:
 
 
 def _report(raw: RawClip, clip: Clip, tracks: list[_Track], channels: dict[int, np.ndarray],
-            nodes: Nodes, shell: float) -> dict[str, Any]:
+            nodes: Nodes, error: float) -> dict[str, Any]:
     frame_count = channels[ROTATION].shape[0]
     n = len(nodes)
     multi = {(t.node, t.channel) for t in tracks if len(t.frames) > 1}
     rotation_only = sum(1 for i in range(n) if (i, ROTATION) in multi
                         and (i, TRANSLATION) not in multi and (i, SCALE) not in multi)
-    error = _max_error(clip, channels, nodes, shell)
     return {
         "clip": raw.name,
         "frames": frame_count,
