@@ -18,8 +18,8 @@ layout(std430, binding = 0) readonly buffer Sprites {
 in vec3 in_corner;  // unit quad corner in [-0.5, 0.5]^2, then the quad's index in the block
 
 uniform mat4 u_view_proj;
-uniform int u_base;   // the batch's first sprite in the storage buffer
-uniform int u_count;  // the batch's sprites
+uniform int u_base;   // the first sprite of this draw in the storage buffer
+uniform int u_count;  // the sprites of this draw (a batch is drawn DRAW_CHUNK sprites at a time)
 uniform int u_block;  // quads per instance
 
 out vec2 v_uv;
