@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import heapq
 import itertools
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -92,8 +93,8 @@ def compose(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray) ->
     Rotations count as normalised: float32 storage leaves ``|q|`` off 1 by ~1e-7, and
     ``quat_to_mat`` of a non-unit q is ``|q|^2`` times its rotation, so the scale is divided by
     ``|q|^2`` (a cheap exact normalisation)."""
-    t, q, s = (np.asarray(a, dtype=np.float64) for a in (translation, rotation, scale))
-    return trs_compose(t, q, s / np.einsum("...i,...i->...", q, q)[..., None])
+    q = np.asarray(rotation, dtype=np.float64)
+    return trs_compose(translation, q, scale / np.einsum("...i,...i->...", q, q)[..., None])
 
 
 def world_matrices(local: np.ndarray, parents: np.ndarray) -> np.ndarray:
@@ -148,17 +149,24 @@ def interpolate(v0: np.ndarray, v1: np.ndarray, t: np.ndarray, *, rotation: bool
     t = np.asarray(t, dtype=np.float32)[..., None]
     if not rotation:
         return v0 + (v1 - v0) * t
-    dot = np.sum(v0 * v1, axis=-1, keepdims=True)
-    v1 = np.where(dot < 0, -v1, v1)
-    dot = np.minimum(np.abs(dot), 1.0)
-    theta = np.arccos(dot)
+    dot = (v0 * v1).sum(axis=-1, keepdims=True)
+    theta = np.arccos(np.minimum(np.abs(dot), 1.0))
     sin_theta = np.sin(theta)
-    near = sin_theta < 1e-4
-    safe = np.where(near, 1.0, sin_theta)
-    w0 = np.where(near, 1.0 - t, np.sin((1.0 - t) * theta) / safe)
-    w1 = np.where(near, t, np.sin(t * theta) / safe)
+    if v0.ndim == 1 and v1.ndim == 1:  # one pair of keys (the reducer's case): Python branches
+        v1 = -v1 if dot[0] < 0 else v1
+        if sin_theta[0] < 1e-4:
+            w0, w1 = 1.0 - t, t
+        else:
+            w0, w1 = np.sin((1.0 - t) * theta) / sin_theta, np.sin(t * theta) / sin_theta
+    else:
+        v1 = np.where(dot < 0, -v1, v1)
+        near = sin_theta < 1e-4
+        safe = np.where(near, 1.0, sin_theta)
+        w0 = np.where(near, 1.0 - t, np.sin((1.0 - t) * theta) / safe)
+        w1 = np.where(near, t, np.sin(t * theta) / safe)
     q = w0 * v0 + w1 * v1
-    return (q / np.linalg.norm(q, axis=-1, keepdims=True)).astype(np.float32)
+    q /= np.sqrt((q * q).sum(axis=-1, keepdims=True))
+    return q.astype(np.float32, copy=False)
 
 
 def sample_track(frames: np.ndarray, values: np.ndarray, at: np.ndarray, *,
@@ -292,13 +300,20 @@ class _NodeCheck:
         self.current = current  # channel -> (F, w) values decided so far (raw where undecided)
         self.allowance_sq: np.ndarray = np.zeros(0)  # (M,)
 
-    def ok(self, frames: np.ndarray | slice, channel: int, values: np.ndarray) -> bool:
-        parts = {c: v[frames] for c, v in self.current.items()}
-        parts[channel] = values
-        m = self.parent_world[frames] @ compose(parts[TRANSLATION], parts[ROTATION], parts[SCALE])
+    def frames_ok(self, frames: np.ndarray | slice, channel: int, values: np.ndarray
+                  ) -> np.ndarray:
+        """Per frame, whether every subtree vertex stays within its allowance were the channel
+        ``values`` at ``frames``."""
+        parts = [values if c == channel else self.current[c][frames]
+                 for c in (TRANSLATION, ROTATION, SCALE)]
+        m = self.parent_world[frames] @ compose(*parts)
         pos = self.local_points[frames] @ np.swapaxes(m[:, :3, :3], -1, -2) + m[:, None, :3, 3]
-        err = np.sum((pos - self.targets[frames]) ** 2, axis=-1)
-        return bool(np.all(err <= self.allowance_sq))
+        pos -= self.targets[frames]
+        return np.all(np.einsum("fmi,fmi->fm", pos, pos) <= self.allowance_sq, axis=1)
+
+    def ok(self, frames: np.ndarray | slice, channel: int, values: np.ndarray) -> bool:
+        """Whether the channel ``values`` at ``frames`` keep the whole subtree in budget."""
+        return bool(self.frames_ok(frames, channel, values).all())
 
 
 def _lossy_tracks(channels: dict[int, np.ndarray], nodes: Nodes, bound: float, quantise: bool,
@@ -420,10 +435,17 @@ def _greedy_keys(values: np.ndarray, channel: int, check: _NodeCheck) -> np.ndar
     """Key frames: from each key, the farthest next key whose segment meets the budget."""
     last = len(values) - 1
     rotation = channel == ROTATION
+    # Segments over one frame (a, a + 2), the ones densely keyed tracks try at every key, all
+    # checked at once.
+    halves = interpolate(values[:-2], values[2:], np.full(max(last - 1, 0), 0.5),
+                         rotation=rotation)
+    short = check.frames_ok(np.arange(1, last), channel, halves) if last >= 2 else None
 
     def segment_ok(a: int, b: int) -> bool:
         if b - a < 2:
             return True
+        if b - a == 2:
+            return bool(short[a])
         inner = np.arange(a + 1, b)
         t = (inner - a) / (b - a)
         between = interpolate(values[a], values[b], t, rotation=rotation)
@@ -496,10 +518,11 @@ class _Refiner:
         self.commits = 0
         self.changed = np.zeros(n, dtype=np.int64)  # per node: the commit that last affected it
 
-    def _try(self, node: int, channel: int, frames: slice, values: np.ndarray
-             ) -> tuple[float, tuple[np.ndarray, np.ndarray]]:
-        """Largest squared error on ``node``'s subtree over ``frames`` were the channel set to
-        ``values`` there; with what ``_commit`` needs."""
+    def _errors(self, node: int, channel: int, frames: slice | np.ndarray, values: np.ndarray
+                ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+        """Per frame of ``frames`` (a slice or frame numbers), the largest squared error on
+        ``node``'s subtree were the channel set to ``values`` there; with what ``_commit``
+        needs."""
         parts = [values if c == channel else self.values[c][frames, node]
                  for c in (TRANSLATION, ROTATION, SCALE)]
         local = compose(*parts)
@@ -507,14 +530,19 @@ class _Refiner:
         parent = self.parents[node]
         world = np.empty((len(local), len(sub), 4, 4))
         world[:, 0] = local if parent < 0 else self.world[frames, parent] @ local
-        if len(sub) > 1:
-            local_frames = self.local[frames]
-            for k, j, above in self.links[node]:
-                np.matmul(world[:, above], local_frames[:, j], out=world[:, k])
+        for k, j, above in self.links[node]:
+            np.matmul(world[:, above], self.local[frames, j], out=world[:, k])
         points = _points(world, self.vertices[sub])
-        points -= self.targets[frames, sub]
-        error = np.einsum("...i,...i->...", points, points).max(initial=0.0)
-        return float(error), (local, world)
+        points -= self.targets[frames][:, sub]
+        errors = np.einsum("...i,...i->...", points, points).reshape(len(local), -1)
+        return errors.max(axis=1, initial=0.0), (local, world)
+
+    def _try(self, node: int, channel: int, frames: slice, values: np.ndarray
+             ) -> tuple[float, tuple[np.ndarray, np.ndarray]]:
+        """Largest squared error on ``node``'s subtree over ``frames`` were the channel set to
+        ``values`` there; with what ``_commit`` needs."""
+        errors, state = self._errors(node, channel, frames, values)
+        return float(errors.max(initial=0.0)), state
 
     def _commit(self, node: int, channel: int, frames: slice, values: np.ndarray,
                 state: tuple[np.ndarray, np.ndarray]) -> None:
@@ -582,8 +610,8 @@ class _Refiner:
 
         heap = []
         for ti, t in enumerate(tracks):
-            for m in range(1, len(t.frames) - 1):
-                heap.append((removal(ti, m)[0], ti, m))
+            for m, error in self._first_removals(ti, t, evaluated):
+                heap.append((error, ti, m))
         heapq.heapify(heap)
         while heap:
             stale, ti, m = heapq.heappop(heap)
@@ -609,6 +637,31 @@ class _Refiner:
             out.append(_Track(t.node, t.channel, t.frames[keep], t.values[keep],
                               None if t.codes is None else t.codes[keep], t.value_range))
         return out
+
+
+    def _first_removals(self, ti: int, track: _Track, evaluated: dict
+                        ) -> Iterator[tuple[int, float]]:
+        """(key, error) of removing each interior key of a whole track, evaluated in one batch
+        (each removal's evaluation also goes into ``evaluated``)."""
+        interior = np.arange(1, len(track.frames) - 1)
+        if not len(interior):
+            return
+        a, b = track.frames[interior - 1], track.frames[interior + 1]
+        counts = b - a - 1
+        starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        inner = np.arange(counts.sum()) - np.repeat(starts - a - 1, counts)  # frame numbers
+        t = (inner - np.repeat(a, counts)) / np.repeat(b - a, counts)
+        rows = np.repeat(interior, counts)
+        values = interpolate(track.values[rows - 1], track.values[rows + 1], t,
+                             rotation=track.channel == ROTATION)
+        errors, (local, world) = self._errors(track.node, track.channel, inner, values)
+        for m, lo, n, first, error in zip(interior.tolist(), starts.tolist(), counts.tolist(),
+                                          a.tolist(), np.maximum.reduceat(errors, starts),
+                                          strict=True):
+            part = slice(lo, lo + n)
+            evaluated[ti, m] = (self.commits, float(error), slice(first + 1, first + 1 + n),
+                                values[part], (local[part], world[part]))
+            yield m, float(error)
 
 
 def _quantised(track: _Track) -> _Track:
