@@ -425,6 +425,48 @@ def test_out_of_range_index_is_refused_even_without_checksums(snw: Path) -> None
         assert "meshes[0].indices" in message and "vertex count" in message
 
 
+def test_table_in_any_order_loads_the_same(snw: Path) -> None:
+    """The reader relies on no order: the table rows reversed (so also out of file order)."""
+    data = bytearray(snw.read_bytes())
+    count = int.from_bytes(data[12:16], "little")
+    table = np.frombuffer(bytes(data[HEADER.itemsize:HEADER.itemsize + count * SECTION.itemsize]),
+                          SECTION)
+    data[HEADER.itemsize:HEADER.itemsize + table.nbytes] = table[::-1].tobytes()
+    shuffled = snw.with_name("shuffled.snw")
+    shuffled.write_bytes(forge(data))
+    expected, got = _arrays(load_asset(snw)), _arrays(load_asset(shuffled))
+    assert expected.keys() == got.keys()
+    for name, array in expected.items():
+        np.testing.assert_array_equal(got[name], array, err_msg=name)
+    assert [(s.kind, s.owner) for s in read_sections(shuffled)] == \
+        [(s.kind, s.owner) for s in read_sections(snw)]  # file order either way
+
+
+def test_writer_orders_sections_by_owner_then_kind(snw: Path) -> None:
+    sections = read_sections(snw)
+    kinds = [33 if s.kind == Kind.MESH_INDICES_U32 else int(s.kind) for s in sections]
+    assert [(s.owner, k) for s, k in zip(sections, kinds, strict=True)] == \
+        sorted((s.owner, k) for s, k in zip(sections, kinds, strict=True))
+    assert [s.offset for s in sections] == sorted(s.offset for s in sections)
+
+
+def test_overlapping_sections_are_refused_in_any_order(snw: Path) -> None:
+    """Two sections made to overlap (sizes kept consistent with counts), table reversed."""
+    data = bytearray(snw.read_bytes())
+    positions, normals = _section(snw, Kind.MESH_POSITIONS), _section(snw, Kind.MESH_NORMALS)
+    count = int.from_bytes(data[12:16], "little")
+    table = np.frombuffer(bytes(data[HEADER.itemsize:HEADER.itemsize + count * SECTION.itemsize]),
+                          SECTION).copy()
+    table["offset"][(table["kind"] == Kind.MESH_NORMALS)] = positions.offset + 16
+    for rows in (table, table[::-1]):
+        data[HEADER.itemsize:HEADER.itemsize + rows.nbytes] = rows.tobytes()
+        snw.write_bytes(forge(data))
+        with pytest.raises(AssetFormatError, match=rf"sections at offsets {positions.offset} "
+                           rf"and {positions.offset + 16} overlap"):
+            load_asset(snw)
+    assert normals.size == positions.size
+
+
 def test_section_past_the_end_is_refused(snw: Path) -> None:
     data = bytearray(snw.read_bytes())
     row = HEADER.itemsize + 3 * SECTION.itemsize  # an entry of the table

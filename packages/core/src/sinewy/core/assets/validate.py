@@ -66,24 +66,34 @@ def _check_hierarchy(nodes: Nodes, n: int) -> None:
         if len(levels):
             raise FieldError("nodes.levels", f"expected no levels for no nodes, got {len(levels)}")
         return
-    own = np.arange(n)
-    bad = np.flatnonzero((parents < -1) | (parents >= own))
+    bounds = levels.astype(np.int64)
+    starts, ends = bounds[:, 0], bounds[:, 1]
+    sizes = ends - starts
+    if (not len(levels) or starts[0] != 0 or ends[-1] != n or np.count_nonzero(sizes <= 0)
+            or np.count_nonzero(starts[1:] != ends[:-1])):
+        _check_parent_order(parents, n)
+        if len(levels) == 0:
+            raise FieldError("nodes.levels", f"expected at least one level for {n} nodes")
+        raise FieldError("nodes.levels", f"expected contiguous non-empty [start, end) rows "
+                         f"covering 0..{n}")
+    # a node on level d has its parent on level d - 1: in [start of d - 1, start of d), where
+    # level -1 is [-1, 0); so -1 <= parent < own row (depth order) as well
+    lowest = np.repeat(np.concatenate(([-1], starts[:-1])), sizes)
+    below = np.repeat(starts, sizes)
+    if np.count_nonzero((parents < lowest) | (parents >= below)):
+        _check_parent_order(parents, n)
+        depth = np.repeat(np.arange(len(levels)), sizes)
+        node = int(np.flatnonzero((parents < lowest) | (parents >= below))[0])
+        raise FieldError("nodes.levels", f"node {node} is at level {int(depth[node])} but its "
+                         "parent is not on the level above (roots on level 0)")
+
+
+def _check_parent_order(parents: np.ndarray, n: int) -> None:
+    bad = np.flatnonzero((parents < -1) | (parents >= np.arange(n)))
     if len(bad):
         i = int(bad[0])
         raise FieldError("nodes.parents", f"parents[{i}] = {int(parents[i])}, expected -1 <= "
                          f"parent < {i} (depth order)")
-    if len(levels) == 0:
-        raise FieldError("nodes.levels", f"expected at least one level for {n} nodes")
-    starts, ends = levels[:, 0].astype(np.int64), levels[:, 1].astype(np.int64)
-    if starts[0] != 0 or ends[-1] != n or (starts >= ends).any() or (starts[1:] != ends[:-1]).any():
-        raise FieldError("nodes.levels", f"expected contiguous non-empty [start, end) rows "
-                         f"covering 0..{n}")
-    depth = np.repeat(np.arange(len(levels)), ends - starts)
-    parent_depth = np.where(parents < 0, -1, depth[np.maximum(parents, 0)])
-    bad = np.flatnonzero(depth != parent_depth + 1)
-    if len(bad):
-        raise FieldError("nodes.levels", f"node {int(bad[0])} is at level {int(depth[bad[0]])} "
-                         "but its parent is not on the level above (roots on level 0)")
 
 
 def _check_mesh(mesh: Mesh, n_nodes: int, where: str) -> None:
@@ -95,21 +105,20 @@ def _check_mesh(mesh: Mesh, n_nodes: int, where: str) -> None:
     if mesh.indices.dtype != expected:
         raise FieldError(f"{where}.indices", f"expected {np.dtype(expected)} for {v} vertices, "
                          f"got {mesh.indices.dtype}")
-    if len(mesh.indices) % 3:
-        raise FieldError(f"{where}.indices", f"length {len(mesh.indices)} is not a multiple of 3")
+    count = len(mesh.indices)
+    if count % 3:
+        raise FieldError(f"{where}.indices", f"length {count} is not a multiple of 3")
     _below(mesh.indices, v, f"{where}.indices", "the vertex count")
     _below(mesh.corner_vertices, v, f"{where}.corner_vertices", "the vertex count")
-    sub = mesh.submeshes.astype(np.int64)
-    if len(sub):
-        first, count, material = sub[:, 0], sub[:, 1], sub[:, 2]
-        if (first < 0).any() or (count < 0).any() or (first + count > len(mesh.indices)).any():
-            raise FieldError(f"{where}.submeshes",
-                             f"index ranges must lie in 0..{len(mesh.indices)}")
-        if ((first % 3) | (count % 3)).any():
+    materials = len(mesh.materials)
+    for first, size, material in mesh.submeshes.tolist():
+        if first < 0 or size < 0 or first + size > count:
+            raise FieldError(f"{where}.submeshes", f"index ranges must lie in 0..{count}")
+        if first % 3 or size % 3:
             raise FieldError(f"{where}.submeshes", "index ranges must start and end on triangles")
-        if ((material < -1) | (material >= len(mesh.materials))).any():
+        if not -1 <= material < materials:
             raise FieldError(f"{where}.submeshes", f"material must be -1 (none) or in "
-                             f"0..{len(mesh.materials) - 1}")
+                             f"0..{materials - 1}")
 
 
 def _check_skin(skin: Skin, meshes: list[Mesh], n_nodes: int, where: str) -> None:
@@ -126,7 +135,7 @@ def _check_skin(skin: Skin, meshes: list[Mesh], n_nodes: int, where: str) -> Non
     k = len(skin.bones)
     _rows(skin.inverse_bind, k, f"{where}.inverse_bind")
     _below(skin.joints, k, f"{where}.joints", "the bone count")
-    _between(skin.bones, 0, n_nodes, f"{where}.bones", "node indices")
+    _indices(skin.bones, n_nodes, f"{where}.bones", "node indices")
 
 
 def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
@@ -151,9 +160,11 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
     track_range = clip.track_range
     if not np.isfinite(track_range).all() or track_range[:, 3:].min() < 0:
         raise FieldError(f"{where}.track_range", "expected finite ranges with extent >= 0")
-    _between(clip.track_node, 0, n_nodes, f"{where}.track_node", "node indices")
+    _indices(clip.track_node, n_nodes, f"{where}.track_node", "node indices")
     channels = clip.track_channel
-    _between(channels, 0, 3, f"{where}.track_channel", "channels (translation, rotation, scale)")
+    if int(channels.max()) > 2:
+        raise FieldError(f"{where}.track_channel", "expected channels (translation, rotation, "
+                         "scale) in 0..2")
     if len(set((clip.track_node * 3 + channels).tolist())) != k:
         raise FieldError(f"{where}.track_node", "two tracks animate the same node channel")
     offsets = clip.key_offset.astype(np.int64)
@@ -164,7 +175,7 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
     frames = clip.key_frames
     backwards = frames[1:] <= frames[:-1]
     backwards[offsets[1:-1] - 1] = False  # the step between two tracks is not a step in time
-    if backwards.any():
+    if np.count_nonzero(backwards):
         key = int(np.flatnonzero(backwards)[0]) + 1
         raise FieldError(f"{where}.key_frames", f"key {key}: frame numbers must increase "
                          "within a track")
@@ -172,7 +183,7 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
     quantised = clip.track_quantised
     ends = clip.value_offset + counts * (3 + rotation)
     pool = np.where(quantised, len(clip.quant_values), len(clip.float_values))
-    if (ends > pool).any():
+    if np.count_nonzero(ends > pool):
         track = int(np.flatnonzero(ends > pool)[0])
         name = "quant_values" if quantised[track] else "float_values"
         raise FieldError(f"{where}.value_offset", f"track {track} ends at {int(ends[track])}, "
@@ -189,9 +200,10 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
                              "index is not in 0..3")
 
 
-def _between(array: np.ndarray, lo: int, hi: int, field: str, what: str) -> None:
-    if len(array) and (int(array.min()) < lo or int(array.max()) >= hi):
-        raise FieldError(field, f"expected {what} in {lo}..{hi - 1}")
+def _indices(array: np.ndarray, n: int, field: str, what: str) -> None:
+    """Signed indices all in 0..n-1 (one pass: negative ones are huge when read unsigned)."""
+    if len(array) and int(array.view(np.uint32).max()) >= n:
+        raise FieldError(field, f"expected {what} in 0..{n - 1}")
 
 
 def _check_weights(weights: np.ndarray, field: str) -> None:

@@ -25,6 +25,7 @@ from .layout import (
     aligned,
 )
 from .model import Asset, AssetFormatError
+from .table import sort_key
 from .validate import FieldError, prepare_asset
 
 Section = tuple[Kind, int, np.ndarray]  # kind, owner, payload (records)
@@ -60,7 +61,8 @@ def encode_asset(asset: Asset) -> bytes:
     """The bytes of the file of a prepared (validated, contract-dtype) asset."""
     strings = _StringTable()
     sections = _sections(asset, strings)
-    sections.insert(0, (Kind.STRINGS, 0, np.frombuffer(strings.blob(), np.uint8)))
+    sections.append((Kind.STRINGS, 0, np.frombuffer(strings.blob(), np.uint8)))
+    sections.sort(key=lambda section: sort_key(section[0], section[1]))
     table = np.zeros(len(sections), SECTION)
     offset = aligned(HEADER.itemsize + table.nbytes)
     payloads = []
@@ -105,7 +107,7 @@ class _StringTable:
 
 
 def _sections(asset: Asset, strings: _StringTable) -> list[Section]:
-    """Every section but the string table, in file order."""
+    """Every section but the string table."""
     nodes = asset.nodes
     metadata = json.dumps(asset.metadata, sort_keys=True, separators=(",", ":")).encode()
     out: list[Section] = [
