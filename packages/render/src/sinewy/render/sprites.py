@@ -370,8 +370,8 @@ def _pack(rows: np.ndarray, table: Table, alpha: np.float32) -> None:
     _copy_rows(rows[:, 8:12], table.color)
     columns, sheet_rows = table.grid[:, 0], table.grid[:, 1]
     frame = _wrap(np.floor(table.frame), columns * sheet_rows)
-    row = np.floor(frame / columns)
-    column = frame - row * columns
+    column = _wrap(frame.copy(), columns)
+    row = (frame - column) / columns  # exact: a whole multiple of columns
     np.divide(column, columns, out=rows[:, 12])
     rows[:, 13] = 1 - (row + 1) / sheet_rows
     np.divide(1, columns, out=rows[:, 14])
@@ -380,7 +380,7 @@ def _pack(rows: np.ndarray, table: Table, alpha: np.float32) -> None:
 
 def _wrap(value: np.ndarray, count: np.ndarray) -> np.ndarray:
     """``value mod count`` in [0, count) for whole numbers (exact below 2**24), in place; a
-    tenth of the time of ``np.mod``, which calls fmod element by element."""
+    small part of the time of ``np.mod``, which calls fmod element by element."""
     value -= np.floor(value / count) * count
     value += count * (value < 0)  # the quotient rounded up
     value -= count * (value >= count)
