@@ -1,5 +1,6 @@
 """Render benchmarks: instanced sprites vs one draw call per sprite, vectorised transforms vs a
-Python loop, and headless frames per second. Runs on the headless EGL context (llvmpipe here).
+Python loop, and headless frames per second. Runs on the headless EGL context (llvmpipe here);
+every frame is timed until glFinish returns, so the driver's raster threads are counted.
 
     .venv/bin/python bench/bench_render.py
 """
