@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import heapq
 import itertools
-from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -590,78 +589,66 @@ class _Refiner:
         alive = [np.ones(len(t.frames), dtype=bool) for t in tracks]
         before = [np.arange(len(t.frames)) - 1 for t in tracks]
         after = [np.arange(len(t.frames)) + 1 for t in tracks]
-
-        # the last evaluation of each removal, reused while no commit has affected its node
+        # per (track, key): (commit count, error, frames, values, state) of its removal, valid
+        # while no commit has affected its node (its ancestors, itself or its subtree)
         evaluated: dict[tuple[int, int], tuple[int, float, slice, np.ndarray, tuple]] = {}
 
-        def removal(ti: int, m: int) -> tuple[float, slice, np.ndarray, tuple]:
+        def evaluate(ti: int, keys: np.ndarray) -> None:
+            """Evaluate removing each of ``keys`` (interior, alive) of track ``ti``, in one
+            batch: each interpolated between its neighbours over the frames between them."""
             t = tracks[ti]
-            last = evaluated.pop((ti, m), None)
-            if last is not None and last[0] >= self.changed[t.node]:
-                return last[1:]
-            a, b = int(t.frames[before[ti][m]]), int(t.frames[after[ti][m]])
-            inner = np.arange(a + 1, b)
-            values = interpolate(t.values[before[ti][m]], t.values[after[ti][m]],
-                                 (inner - a) / (b - a), rotation=t.channel == ROTATION)
-            frames = slice(a + 1, b)
-            error, state = self._try(t.node, t.channel, frames, values)
-            evaluated[ti, m] = (self.commits, error, frames, values, state)
-            return error, frames, values, state
+            a, b = t.frames[before[ti][keys]], t.frames[after[ti][keys]]
+            counts = b - a - 1  # >= 1: key frames are distinct integers
+            starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+            inner = np.arange(counts.sum()) - np.repeat(starts - a - 1, counts)  # frame numbers
+            weights = (inner - np.repeat(a, counts)) / np.repeat(b - a, counts)
+            values = interpolate(t.values[np.repeat(before[ti][keys], counts)],
+                                 t.values[np.repeat(after[ti][keys], counts)], weights,
+                                 rotation=t.channel == ROTATION)
+            errors, (local, world) = self._errors(t.node, t.channel, inner, values)
+            for m, lo, n, first, error in zip(keys.tolist(), starts.tolist(), counts.tolist(),
+                                              a.tolist(), np.maximum.reduceat(errors, starts),
+                                              strict=True):
+                part = slice(lo, lo + n)
+                evaluated[ti, m] = (self.commits, float(error), slice(first + 1, first + 1 + n),
+                                    values[part], (local[part], world[part]))
 
         heap = []
         for ti, t in enumerate(tracks):
-            for m, error in self._first_removals(ti, t, evaluated):
-                heap.append((error, ti, m))
+            interior = np.arange(1, len(t.frames) - 1)
+            if len(interior):
+                evaluate(ti, interior)
+                heap.extend((evaluated[ti, m][1], ti, m) for m in interior.tolist())
         heapq.heapify(heap)
         while heap:
             stale, ti, m = heapq.heappop(heap)
             if not alive[ti][m]:
                 continue
-            error, frames, values, state = removal(ti, m)
+            t = tracks[ti]
+            if evaluated[ti, m][0] < self.changed[t.node]:
+                evaluate(ti, np.array([m]))
+            _, error, frames, values, state = evaluated[ti, m]
             if error > self.bound_sq:
                 continue
             if error > stale and heap and error > heap[0][0]:
                 heapq.heappush(heap, (error, ti, m))
                 continue
-            t = tracks[ti]
             self._commit(t.node, t.channel, frames, values, state)
             alive[ti][m] = False
+            del evaluated[ti, m]
             a, b = before[ti][m], after[ti][m]
             after[ti][a], before[ti][b] = b, a
-            for neighbour in (a, b):
-                if 0 < neighbour < len(t.frames) - 1:
-                    heapq.heappush(heap, (removal(ti, neighbour)[0], ti, neighbour))
+            neighbours = [k for k in (a, b) if 0 < k < len(t.frames) - 1]
+            if neighbours:
+                evaluate(ti, np.array(neighbours))
+                for k in neighbours:
+                    heapq.heappush(heap, (evaluated[ti, k][1], ti, int(k)))
         out = []
         for ti, t in enumerate(tracks):
             keep = alive[ti]
             out.append(_Track(t.node, t.channel, t.frames[keep], t.values[keep],
                               None if t.codes is None else t.codes[keep], t.value_range))
         return out
-
-
-    def _first_removals(self, ti: int, track: _Track, evaluated: dict
-                        ) -> Iterator[tuple[int, float]]:
-        """(key, error) of removing each interior key of a whole track, evaluated in one batch
-        (each removal's evaluation also goes into ``evaluated``)."""
-        interior = np.arange(1, len(track.frames) - 1)
-        if not len(interior):
-            return
-        a, b = track.frames[interior - 1], track.frames[interior + 1]
-        counts = b - a - 1
-        starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
-        inner = np.arange(counts.sum()) - np.repeat(starts - a - 1, counts)  # frame numbers
-        t = (inner - np.repeat(a, counts)) / np.repeat(b - a, counts)
-        rows = np.repeat(interior, counts)
-        values = interpolate(track.values[rows - 1], track.values[rows + 1], t,
-                             rotation=track.channel == ROTATION)
-        errors, (local, world) = self._errors(track.node, track.channel, inner, values)
-        for m, lo, n, first, error in zip(interior.tolist(), starts.tolist(), counts.tolist(),
-                                          a.tolist(), np.maximum.reduceat(errors, starts),
-                                          strict=True):
-            part = slice(lo, lo + n)
-            evaluated[ti, m] = (self.commits, float(error), slice(first + 1, first + 1 + n),
-                                values[part], (local[part], world[part]))
-            yield m, float(error)
 
 
 def _quantised(track: _Track) -> _Track:

@@ -66,6 +66,9 @@ def scalars(x: object, dtype: FloatType) -> np.ndarray:
 
 def batch_shape(name: str, *shapes: tuple[int, ...]) -> tuple[int, ...]:
     """The broadcast of the operands' batch shapes, or ValueError naming the function."""
+    first = shapes[0]
+    if all(shape == first for shape in shapes):  # the common case, without numpy's machinery
+        return first
     try:
         return np.broadcast_shapes(*shapes)
     except ValueError:
