@@ -378,6 +378,15 @@ def test_reader_rejects_non_files_and_short_files(tmp_path: Path) -> None:
         load_asset(tmp_path / "text.snw")
 
 
+def test_reader_refuses_folders_and_fifos_without_waiting(tmp_path: Path) -> None:
+    with pytest.raises(AssetFormatError, match="cannot read: not a regular file"):
+        load_asset(tmp_path)
+    fifo = tmp_path / "pipe.snw"
+    os.mkfifo(fifo)
+    with pytest.raises(AssetFormatError, match="cannot read: not a regular file"):
+        load_asset(fifo)  # opened without blocking on a writer that never comes
+
+
 def test_version_or_layout_mismatch_names_both(snw: Path) -> None:
     data = bytearray(snw.read_bytes())
     data[8:12] = (VERSION + 1).to_bytes(4, "little")

@@ -12,6 +12,7 @@ import json
 import mmap
 import os
 import stat
+from operator import add
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -125,9 +126,8 @@ class _Reader:
         nodes = Nodes(self._text(names, _NAMES, 0), parents, levels, translation, rotation,
                       scale, self._bools(is_bone, _IS_BONE, 0))
         meshes = [self._mesh(i, name, node, matrix, views, rows[_MESH_FIRST, i])
-                  for i, (name, node, matrix) in enumerate(zip(
-                      meshes["name"].tolist(), meshes["node"].tolist(),
-                      meshes["geometry_to_node"], strict=True))]
+                  for i, ((name, node, _, _), matrix) in enumerate(zip(
+                      meshes.tolist(), meshes["geometry_to_node"], strict=True))]
         skins = [self._skin(i, mesh, width, views, rows[_SKIN_FIRST, i])
                  for i, (mesh, width) in enumerate(skins.tolist())]
         clips = [self._clip(i, record, views, rows[_CLIP_FIRST, i])
@@ -137,14 +137,15 @@ class _Reader:
         return asset
 
     def _bools(self, array: np.ndarray, kind: int, owner: int) -> np.ndarray:
-        if len(array) and int(array.view(np.uint8).max()) > 1:
+        if len(array) and np.maximum.reduce(array.view(np.uint8)) > 1:
             raise self.table.error(kind, owner, "booleans must be bytes 0 or 1")
         return array
 
     def _text(self, refs: np.ndarray, kind: int, owner: int) -> list[str]:
         """The strings of (n, 2) uint32 string references."""
-        starts = refs[:, 0].tolist()
-        ends = (refs[:, 0] + refs[:, 1].astype(np.uint64)).tolist()
+        flat = refs.ravel().tolist()
+        starts = flat[0::2]
+        ends = list(map(add, starts, flat[1::2]))
         if ends and max(ends) > len(self.strings):
             for i, (start, end) in enumerate(zip(starts, ends, strict=True)):
                 self._string(kind, owner, i, (start, end - start))  # raises, naming the string

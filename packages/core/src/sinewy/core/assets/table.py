@@ -16,15 +16,17 @@ import zlib
 from operator import add, le, mul, or_
 from typing import NamedTuple, NoReturn
 
+import numpy as np
+
 from .layout import ALIGN, HEADER, LAYOUT_HASH, MAGIC, SECTION, SPECS, VERSION, Kind, Owner
 from .model import AssetFormatError
 
 _HEADER = struct.Struct("<8sIIQQII8x")
-_ENTRY_FORMAT = "IIQQII"  # kind, owner, offset, size, count, crc32
-_ENTRY = struct.Struct("<" + _ENTRY_FORMAT)
+_ENTRY = struct.Struct("<IIQQII")  # kind, owner, offset, size, count, crc32
 assert (_HEADER.size, _ENTRY.size) == (HEADER.itemsize, SECTION.itemsize)
 assert ALIGN & (ALIGN - 1) == 0  # a power of two: alignment is a test of the low bits
 TABLE_AT = HEADER.itemsize
+_U8, _U4 = np.dtype("<u8"), np.dtype("<u4")
 _INDICES_16, _INDICES_32 = int(Kind.MESH_INDICES_U16), int(Kind.MESH_INDICES_U32)
 _ITEMSIZE = {int(kind): spec.record.itemsize for kind, spec in SPECS.items()}
 _GROUP_OF = {int(kind): spec.owner for kind, spec in SPECS.items()}
@@ -40,9 +42,9 @@ class _Layout(NamedTuple):
     """The rows of a well-formed table, in the writer's order (``mesh_indices_u16`` standing
     for either index kind)."""
 
-    kinds: tuple[int, ...]
-    owners: tuple[int, ...]
-    itemsizes: tuple[int, ...]
+    kinds: list[int]
+    owners: list[int]
+    itemsizes: list[int]
     rows: dict[tuple[int, int], int]  # (kind, owner) -> row; both index kinds for each mesh
 
 
@@ -54,12 +56,11 @@ def _layout(meshes: int, skins: int, clips: int) -> _Layout:
     rows = {(kind, owner): row for row, (owner, kind) in enumerate(pairs)}
     rows |= {(_INDICES_32, owner): row for (kind, owner), row in rows.items()
              if kind == _INDICES_16}
-    return _Layout(tuple(kind for _, kind in pairs), tuple(owner for owner, _ in pairs),
-                   tuple(_ITEMSIZE[kind] for _, kind in pairs), rows)
+    return _Layout([kind for _, kind in pairs], [owner for owner, _ in pairs],
+                   [_ITEMSIZE[kind] for _, kind in pairs], rows)
 
 
-def _table_layout(kinds: tuple[int, ...], owners: tuple[int, ...],
-                  counts: tuple[int, ...]) -> _Layout | None:
+def _table_layout(kinds: list[int], owners: list[int], counts: list[int]) -> _Layout | None:
     """The layout these rows must have: the one of their descriptor rows' record counts, if
     the rows are the well-formed ones."""
     if len(kinds) <= max(_TABLE_ROWS):
@@ -71,16 +72,11 @@ def _table_layout(kinds: tuple[int, ...], owners: tuple[int, ...],
     if owners != layout.owners:
         return None
     if kinds != layout.kinds:  # equal but for meshes with uint32 indices?
-        canonical = tuple(_INDICES_16 if kind == _INDICES_32 else kind for kind in kinds)
+        canonical = [_INDICES_16 if kind == _INDICES_32 else kind for kind in kinds]
         if canonical != layout.kinds:
             return None
-        layout = layout._replace(itemsizes=tuple(_ITEMSIZE[kind] for kind in kinds))
+        layout = layout._replace(itemsizes=[_ITEMSIZE[kind] for kind in kinds])
     return layout
-
-
-@functools.lru_cache(maxsize=16)
-def _entries(count: int) -> struct.Struct:
-    return struct.Struct("<" + _ENTRY_FORMAT * count)
 
 
 def sort_key(kind: int, owner: int) -> tuple[int, int]:
@@ -93,7 +89,7 @@ class SectionTable:
     """The checked header and section table of a mapped file.
 
     ``rows[kind, owner]`` is the row of a section in the table sorted by ``sort_key``; the
-    tuples ``kinds``, ``owners``, ``offsets``, ``sizes``, ``counts`` and ``crcs`` are the
+    lists ``kinds``, ``owners``, ``offsets``, ``sizes``, ``counts`` and ``crcs`` are the
     columns of that table. ``meshes``, ``skins`` and ``clips`` are the record counts.
     """
 
@@ -126,25 +122,26 @@ class SectionTable:
 
     def _check(self, raw: bytes, count: int, table_end: int, size: int) -> None:
         """Check the table a column at a time; on any failure ``_explain`` names the problem."""
-        flat = _entries(count).unpack(raw)
-        columns = [flat[field::6] for field in range(6)]
+        words, halves = np.frombuffer(raw, _U8), np.frombuffer(raw, _U4)
+        columns = [halves[0::8].tolist(), halves[1::8].tolist(), words[1::4].tolist(),
+                   words[2::4].tolist(), halves[6::8].tolist(), halves[7::8].tolist()]
         layout = _table_layout(columns[0], columns[1], columns[4])
         if layout is None:  # not in the writer's order?
-            order = sorted(range(count), key=lambda row: sort_key(flat[6 * row],
-                                                                   flat[6 * row + 1]))
-            columns = [tuple(column[row] for row in order) for column in columns]
+            order = sorted(range(count), key=lambda row: sort_key(columns[0][row],
+                                                                   columns[1][row]))
+            columns = [[column[row] for row in order] for column in columns]
             layout = _table_layout(columns[0], columns[1], columns[4])
             if layout is None:
                 self._explain(raw, table_end, size)  # a kind, owner or count is wrong
         kinds, owners, offsets, sizes, counts, crcs = columns
-        if (tuple(map(mul, counts, layout.itemsizes)) != sizes
+        if (list(map(mul, counts, layout.itemsizes)) != sizes
                 or functools.reduce(or_, offsets) & (ALIGN - 1)):
             self._explain(raw, table_end, size)
-        ends = tuple(map(add, offsets, sizes))
+        ends = list(map(add, offsets, sizes))
         if not all(map(le, ends, offsets[1:])):  # not in file order, or overlapping
             spans = sorted(zip(offsets, sizes, strict=True))  # empty before full at an offset
             starts = [start for start, _ in spans]
-            ends = tuple(itertools.starmap(add, spans))
+            ends = list(itertools.starmap(add, spans))
             if not all(map(le, ends, starts[1:])):
                 self._explain(raw, table_end, size)
             offsets_in_order = starts

@@ -59,6 +59,10 @@ def check_asset(asset: Asset) -> None:
 # ---------------------------------------------------------------- cross references
 
 
+# the reductions without the wrappers of ndarray.max / .min (many small arrays per load)
+_max, _min = np.maximum.reduce, np.minimum.reduce
+
+
 def _check_hierarchy(nodes: Nodes, n: int) -> None:
     parents, levels = nodes.parents, nodes.levels
     _rows(parents, n, "nodes.parents")
@@ -158,18 +162,19 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
             raise FieldError(f"{where}.key_offset", "expected [0] and no keys for no tracks")
         return
     track_range = clip.track_range
-    if not np.isfinite(track_range).all() or track_range[:, 3:].min() < 0:
+    if (np.count_nonzero(np.isfinite(track_range)) != track_range.size
+            or _min(track_range[:, 3:], axis=None) < 0):
         raise FieldError(f"{where}.track_range", "expected finite ranges with extent >= 0")
     _indices(clip.track_node, n_nodes, f"{where}.track_node", "node indices")
     channels = clip.track_channel
-    if int(channels.max()) > 2:
+    if _max(channels) > 2:
         raise FieldError(f"{where}.track_channel", "expected channels (translation, rotation, "
                          "scale) in 0..2")
     if len(set((clip.track_node * 3 + channels).tolist())) != k:
         raise FieldError(f"{where}.track_node", "two tracks animate the same node channel")
     offsets = clip.key_offset.astype(np.int64)
     counts = offsets[1:] - offsets[:-1]
-    if offsets[0] != 0 or offsets[-1] != len(clip.key_frames) or counts.min() < 1:
+    if offsets[0] != 0 or offsets[-1] != len(clip.key_frames) or _min(counts) < 1:
         raise FieldError(f"{where}.key_offset", f"expected 0, increasing by at least 1 key per "
                          f"track, ending at {len(clip.key_frames)} (the key count)")
     frames = clip.key_frames
@@ -188,21 +193,22 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
         name = "quant_values" if quantised[track] else "float_values"
         raise FieldError(f"{where}.value_offset", f"track {track} ends at {int(ends[track])}, "
                          f"past the {int(pool[track])} values of {name}")
-    rot = np.flatnonzero(quantised & rotation)
-    if len(rot):
-        # the 4th number of each key of a quantised rotation track is the dropped component
-        n_keys = counts[rot]
-        starts = clip.value_offset[rot] + 3 - 4 * (np.cumsum(n_keys) - n_keys)
-        where_index = np.repeat(starts, n_keys)
+    # the 4th number of each key of a quantised rotation track is the dropped component: its
+    # place is the track's first value + 3 + 4 * (key - its first key), for the keys of those
+    # tracks in order (other tracks repeat 0 times)
+    keys = counts * (quantised & rotation)
+    before = np.cumsum(keys)
+    if before[-1]:
+        where_index = np.repeat(clip.value_offset + 3 - 4 * (before - keys), keys)
         where_index += np.arange(0, 4 * len(where_index), 4)
-        if int(clip.quant_values[where_index].max()) > 3:
+        if _max(clip.quant_values[where_index]) > 3:
             raise FieldError(f"{where}.quant_values", "a quantised rotation's dropped component "
                              "index is not in 0..3")
 
 
 def _indices(array: np.ndarray, n: int, field: str, what: str) -> None:
     """Signed indices all in 0..n-1 (one pass: negative ones are huge when read unsigned)."""
-    if len(array) and int(array.view(np.uint32).max()) >= n:
+    if len(array) and _max(array.view(np.uint32)) >= n:
         raise FieldError(field, f"expected {what} in 0..{n - 1}")
 
 
@@ -227,7 +233,7 @@ def _index(value: int, n: int, field: str) -> None:
 
 
 def _below(array: np.ndarray, limit: int, field: str, what: str) -> None:
-    if array.size and int(array.max()) >= limit:
+    if array.size and _max(array, axis=None) >= limit:
         raise FieldError(field, f"value {int(array.max())} is not below {what} ({limit})")
 
 
