@@ -151,18 +151,11 @@ def interpolate(v0: np.ndarray, v1: np.ndarray, t: np.ndarray, *, rotation: bool
     dot = (v0 * v1).sum(axis=-1, keepdims=True)
     theta = np.arccos(np.minimum(np.abs(dot), 1.0))
     sin_theta = np.sin(theta)
-    if v0.ndim == 1 and v1.ndim == 1:  # one pair of keys (the reducer's case): Python branches
-        v1 = -v1 if dot[0] < 0 else v1
-        if sin_theta[0] < 1e-4:
-            w0, w1 = 1.0 - t, t
-        else:
-            w0, w1 = np.sin((1.0 - t) * theta) / sin_theta, np.sin(t * theta) / sin_theta
-    else:
-        v1 = np.where(dot < 0, -v1, v1)
-        near = sin_theta < 1e-4
-        safe = np.where(near, 1.0, sin_theta)
-        w0 = np.where(near, 1.0 - t, np.sin((1.0 - t) * theta) / safe)
-        w1 = np.where(near, t, np.sin(t * theta) / safe)
+    v1 = np.where(dot < 0, -v1, v1)
+    near = sin_theta < 1e-4
+    safe = np.where(near, 1.0, sin_theta)
+    w0 = np.where(near, 1.0 - t, np.sin((1.0 - t) * theta) / safe)
+    w1 = np.where(near, t, np.sin(t * theta) / safe)
     q = w0 * v0 + w1 * v1
     q /= np.sqrt((q * q).sum(axis=-1, keepdims=True))
     return q.astype(np.float32, copy=False)
@@ -477,7 +470,8 @@ class _Refiner:
     """Global greedy refinement at the full bound, after the top-down pass has left slack: each
     move (quantise a float track, drop or hold a track, remove one key) is checked exactly on
     the moved node's subtree in model space, with every other track as currently reduced. Keys
-    go cheapest first (a lazy heap of the error each removal would cause)."""
+    go cheapest first (a lazy heap of the error each removal would cause); a removal's error is
+    evaluated again only once a commit has touched its node, an ancestor or its subtree."""
 
     def __init__(self, tracks: list[_Track], channels: dict[int, np.ndarray], nodes: Nodes,
                  bound: float, shell: float) -> None:
