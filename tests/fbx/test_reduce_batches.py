@@ -69,7 +69,7 @@ def test_rotation_codes_are_the_closest_of_their_neighbours() -> None:
     assert np.array_equal(chosen[:, 3], plain[:, 3])
 
 
-def test_frame_lists_give_the_errors_of_single_frames() -> None:
+def test_frame_lists_give_the_errors_of_single_frames(monkeypatch) -> None:
     nodes, raw = tree(9, 12, seed=5)
     channels = dict(zip((TRANSLATION, ROTATION, r.SCALE),
                         r._raw_channels(raw, nodes), strict=True))
@@ -85,6 +85,8 @@ def test_frame_lists_give_the_errors_of_single_frames() -> None:
             assert errors[i] == one
             assert np.array_equal(local[i], local1[0]) and np.array_equal(world[i], world1[0])
         assert errors.max() > 0
+        monkeypatch.setattr(r, "_BATCH_CELLS", 7)  # long frame lists go in parts
+        assert np.array_equal(refiner._frame_errors(node, ROTATION, frames, rotations), errors)
 
 
 @settings(max_examples=12, deadline=None)

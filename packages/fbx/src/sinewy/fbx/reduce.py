@@ -51,6 +51,8 @@ SHELL_DISTANCE_M = 0.03
 # Headroom for float differences between this check and a runtime sampler (0.5 % of the bound).
 _MARGIN = 0.995
 _ORDER = (ROTATION, TRANSLATION, SCALE)  # rotation first: it moves descendants the most
+# At most this many (frame, subtree node) matrices in one batched evaluation (8 MB of float64).
+_BATCH_CELLS = 65536
 _NEIGHBOURS = np.array(list(itertools.product((-1, 0, 1), repeat=3)))  # code steps (27, 3)
 
 
@@ -530,6 +532,15 @@ class _Refiner:
         errors = np.einsum("...i,...i->...", points, points).reshape(len(local), -1)
         return errors.max(axis=1, initial=0.0), (local, world)
 
+    def _frame_errors(self, node: int, channel: int, frames: np.ndarray, values: np.ndarray
+                      ) -> np.ndarray:
+        """``_errors`` without the state, over any number of frames: in parts of at most
+        ``_BATCH_CELLS`` (frame, subtree node) matrices, which bounds the memory."""
+        step = max(1, _BATCH_CELLS // len(self.subtrees[node]))
+        return np.concatenate([
+            self._errors(node, channel, frames[lo:lo + step], values[lo:lo + step])[0]
+            for lo in range(0, len(frames), step)])
+
     def _try(self, node: int, channel: int, frames: slice, values: np.ndarray
              ) -> tuple[float, tuple[np.ndarray, np.ndarray]]:
         """Largest squared error on ``node``'s subtree over ``frames`` were the channel set to
@@ -583,9 +594,9 @@ class _Refiner:
         alive = [np.ones(len(t.frames), dtype=bool) for t in tracks]
         before = [np.arange(len(t.frames)) - 1 for t in tracks]
         after = [np.arange(len(t.frames)) + 1 for t in tracks]
-        # per (track, key): (commit count, error, frames, values, state) of its removal, valid
-        # while no commit has affected its node (its ancestors, itself or its subtree)
-        evaluated: dict[tuple[int, int], tuple[int, float, slice, np.ndarray, tuple]] = {}
+        # per (track, key): (commit count, error, frames, values) of its removal, valid while
+        # no commit has affected its node (its ancestors, itself or its subtree)
+        evaluated: dict[tuple[int, int], tuple[int, float, slice, np.ndarray]] = {}
 
         def evaluate(ti: int, keys: np.ndarray) -> None:
             """Evaluate removing each of ``keys`` (interior, alive) of track ``ti``, in one
@@ -599,13 +610,12 @@ class _Refiner:
             values = interpolate(t.values[np.repeat(before[ti][keys], counts)],
                                  t.values[np.repeat(after[ti][keys], counts)], weights,
                                  rotation=t.channel == ROTATION)
-            errors, (local, world) = self._errors(t.node, t.channel, inner, values)
+            errors = self._frame_errors(t.node, t.channel, inner, values)
             for m, lo, n, first, error in zip(keys.tolist(), starts.tolist(), counts.tolist(),
                                               a.tolist(), np.maximum.reduceat(errors, starts),
                                               strict=True):
-                part = slice(lo, lo + n)
                 evaluated[ti, m] = (self.commits, float(error), slice(first + 1, first + 1 + n),
-                                    values[part], (local[part], world[part]))
+                                    values[lo:lo + n])
 
         heap = []
         for ti, t in enumerate(tracks):
@@ -621,13 +631,14 @@ class _Refiner:
             t = tracks[ti]
             if evaluated[ti, m][0] < self.changed[t.node]:
                 evaluate(ti, np.array([m]))
-            _, error, frames, values, state = evaluated[ti, m]
+            _, error, frames, values = evaluated[ti, m]
             if error > self.bound_sq:
                 continue
             if error > stale and heap and error > heap[0][0]:
                 heapq.heappush(heap, (error, ti, m))
                 continue
-            self._commit(t.node, t.channel, frames, values, state)
+            self._commit(t.node, t.channel, frames, values,
+                         self._try(t.node, t.channel, frames, values)[1])
             alive[ti][m] = False
             del evaluated[ti, m]
             a, b = before[ti][m], after[ti][m]
