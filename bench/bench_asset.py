@@ -1,5 +1,6 @@
 """Opening a converted .snw asset (mmap + validated numpy views of every array) against parsing
-its FBX with ufbx, and a synthetic asset of a large character's size against numpy's .npz.
+its FBX with ufbx, and a synthetic asset of a large character's size against numpy's .npz. The
+Kenney row also records the floor of the open: mapping and touching the file, and the crc32s.
 
 ufbx 0.0.5 is memory-unsafe (docs: ../shared/docs/ufbx.md), so its parse is timed inside a
 child process (best of N ``ufbx.load_file`` calls, scenes never freed) and reported back.
@@ -8,14 +9,16 @@ child process (best of N ``ufbx.load_file`` calls, scenes never freed) and repor
 from __future__ import annotations
 
 import json
+import mmap
 import subprocess
 import sys
 import tempfile
+import zlib
 from pathlib import Path
 
 import numpy as np
 from _common import SHARED, best_time, record
-from sinewy.core.assets import load_asset, write_asset
+from sinewy.core.assets import load_asset, read_sections, write_asset
 from sinewy.core.assets.synthetic import synthetic_asset
 
 KENNEY = SHARED / "assets" / "fbx" / "ufbx" / "maya_kenney_character_7700_binary.fbx"
@@ -50,6 +53,21 @@ def open_times(path: Path) -> tuple[float, float]:
             best_time(lambda: load_asset(path, verify=False), repeat=REPEAT))
 
 
+def floor_times(path: Path) -> dict[str, float]:
+    """What no reader of this design can skip: mapping the file and touching it (the first
+    touch of a new map faults its pages in), and the crc32 of every section payload."""
+    spans = [(s.offset, s.offset + s.size) for s in read_sections(path)]
+
+    def map_and_touch() -> None:
+        with path.open("rb") as file, mmap.mmap(file.fileno(), 0, access=mmap.ACCESS_READ) as m:
+            m[0]
+
+    with path.open("rb") as file, mmap.mmap(file.fileno(), 0, access=mmap.ACCESS_READ) as m, \
+            memoryview(m) as whole:
+        crcs = best_time(lambda: [zlib.crc32(whole[a:b]) for a, b in spans], repeat=REPEAT)
+    return {"map_and_touch_s": best_time(map_and_touch, repeat=REPEAT), "checksums_s": crcs}
+
+
 def bench_kenney(folder: Path) -> None:
     try:
         from sinewy.fbx.convert import convert_file
@@ -67,7 +85,7 @@ def bench_kenney(folder: Path) -> None:
            {"file_bytes": path.stat().st_size, "fbx_bytes": KENNEY.stat().st_size,
             "vertices": sum(len(m.positions) for m in asset.meshes),
             "nodes": len(asset.nodes), "keys": sum(len(c.key_frames) for c in asset.clips),
-            "verify": True, "open_without_checksums_s": unverified})
+            "verify": True, "open_without_checksums_s": unverified, **floor_times(path)})
 
 
 def bench_synthetic(folder: Path) -> None:

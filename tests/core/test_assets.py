@@ -476,6 +476,20 @@ def test_overlapping_sections_are_refused_in_any_order(snw: Path) -> None:
     assert normals.size == positions.size
 
 
+@pytest.mark.parametrize(("column", "value"), [(0, np.inf), (1, np.nan), (4, -np.inf),
+                                               (5, np.nan), (3, -1.0)])
+def test_non_finite_ranges_and_negative_extents_are_refused(snw: Path, column: int,
+                                                            value: float) -> None:
+    section = _section(snw, Kind.TRACK_RANGE, 1)
+    data = bytearray(snw.read_bytes())
+    at = section.offset + 4 * (6 * 2 + column)  # track 2
+    data[at:at + 4] = np.float32(value).tobytes()
+    snw.write_bytes(forge(data))
+    with pytest.raises(AssetFormatError, match=r"section track_range\[1\] at offset .*"
+                       r"clips\[1\]\.track_range: expected finite ranges"):
+        load_asset(snw)
+
+
 def test_section_past_the_end_is_refused(snw: Path) -> None:
     data = bytearray(snw.read_bytes())
     row = HEADER.itemsize + 3 * SECTION.itemsize  # an entry of the table

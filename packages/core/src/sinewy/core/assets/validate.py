@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import replace
+from operator import lt, sub
 from typing import Any
 
 import numpy as np
@@ -60,7 +61,7 @@ def check_asset(asset: Asset) -> None:
 
 
 # the reductions without the wrappers of ndarray.max / .min (many small arrays per load)
-_max, _min = np.maximum.reduce, np.minimum.reduce
+_max, _min, _sum = np.maximum.reduce, np.minimum.reduce, np.add.reduce
 
 
 def _check_hierarchy(nodes: Nodes, n: int) -> None:
@@ -70,11 +71,10 @@ def _check_hierarchy(nodes: Nodes, n: int) -> None:
         if len(levels):
             raise FieldError("nodes.levels", f"expected no levels for no nodes, got {len(levels)}")
         return
-    bounds = levels.astype(np.int64)
-    starts, ends = bounds[:, 0], bounds[:, 1]
-    sizes = ends - starts
-    if (not len(levels) or starts[0] != 0 or ends[-1] != n or np.count_nonzero(sizes <= 0)
-            or np.count_nonzero(starts[1:] != ends[:-1])):
+    bounds = levels.ravel().tolist()  # start, end of each level: few, so as Python ints
+    starts, ends = bounds[0::2], bounds[1::2]
+    if (not bounds or starts[0] != 0 or ends[-1] != n or starts[1:] != ends[:-1]
+            or not all(map(lt, starts, ends))):
         _check_parent_order(parents, n)
         if len(levels) == 0:
             raise FieldError("nodes.levels", f"expected at least one level for {n} nodes")
@@ -82,8 +82,8 @@ def _check_hierarchy(nodes: Nodes, n: int) -> None:
                          f"covering 0..{n}")
     # a node on level d has its parent on level d - 1: in [start of d - 1, start of d), where
     # level -1 is [-1, 0); so -1 <= parent < own row (depth order) as well
-    lowest = np.repeat(np.concatenate(([-1], starts[:-1])), sizes)
-    below = np.repeat(starts, sizes)
+    sizes = list(map(sub, ends, starts))
+    lowest, below = np.repeat([-1, *starts[:-1]], sizes), np.repeat(starts, sizes)
     if np.count_nonzero((parents < lowest) | (parents >= below)):
         _check_parent_order(parents, n)
         depth = np.repeat(np.arange(len(levels)), sizes)
@@ -162,8 +162,10 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
             raise FieldError(f"{where}.key_offset", "expected [0] and no keys for no tracks")
         return
     track_range = clip.track_range
-    if (np.count_nonzero(np.isfinite(track_range)) != track_range.size
-            or _min(track_range[:, 3:], axis=None) < 0):
+    # a float64 sum of float32 values is finite exactly when every value is (no overflow);
+    # the minimum of the extents is NaN if any is
+    if (not math.isfinite(_sum(track_range, axis=None, dtype=np.float64))
+            or not _min(track_range[:, 3:], axis=None) >= 0):
         raise FieldError(f"{where}.track_range", "expected finite ranges with extent >= 0")
     _indices(clip.track_node, n_nodes, f"{where}.track_node", "node indices")
     channels = clip.track_channel
