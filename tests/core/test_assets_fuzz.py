@@ -1,5 +1,6 @@
 """Mutation fuzzing of the .snw reader: every mutated file either loads into a fully consistent
-asset whose arrays lie inside the map, or raises AssetFormatError; nothing else escapes.
+asset whose arrays lie inside the map, or raises AssetFormatError; nothing else escapes (not
+even a warning).
 
 CI runs 2400 deterministic cases (and 1200 on a file with an 8-influence skin); SINEWY_LONG=1
 runs a longer campaign (marked slow).
@@ -9,6 +10,7 @@ from __future__ import annotations
 
 import mmap
 import os
+import warnings
 import zlib
 from collections.abc import Callable
 from pathlib import Path
@@ -117,6 +119,19 @@ def swap_entries(data: bytearray, rng: np.random.Generator) -> bytearray:
     return forge(data)
 
 
+def shuffle_rows(data: bytearray, rng: np.random.Generator) -> bytearray:
+    """The table rows in another order, sometimes with one field changed as well: the reader
+    may not rely on the writer's order."""
+    table = _table(data)[rng.permutation(len(_table(data)))].copy()
+    if rng.random() < 0.5:
+        name = SECTION.names[rng.integers(len(SECTION.names))]
+        row = rng.integers(len(table))
+        table[name][row] = (int(table[name][row]) + int(rng.choice([-16, -1, 1, 16]))) % \
+            (1 << (8 * table.dtype[name].itemsize))
+    data[HEADER.itemsize:HEADER.itemsize + table.nbytes] = table.tobytes()
+    return forge(data)
+
+
 def payload_forged(data: bytearray, rng: np.random.Generator) -> bytearray:
     """Random overwrites inside one section's payload, checksums recomputed: this reaches the
     index and range checks of the loaded asset."""
@@ -155,7 +170,8 @@ def _overwrite(data: bytearray, start: int, size: int, rng: np.random.Generator)
 
 
 MUTATIONS: list[Mutation] = [bit_flips, truncate, extend, extend_forged, header_field,
-                             table_field, table_field, swap_entries, payload_forged,
+                             table_field, table_field, swap_entries, shuffle_rows,
+                             payload_forged,
                              payload_forged, payload_forged, random_block]
 
 
@@ -217,7 +233,9 @@ def run_cases(original: bytes, tmp_path: Path, cases: int, seed: int) -> dict[st
         path.write_bytes(data)
         verify = case % 3 != 0
         try:
-            asset = load_asset(path, verify=verify)
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")  # a numpy warning escaping is a failure too
+                asset = load_asset(path, verify=verify)
         except AssetFormatError as error:
             assert str(path) in str(error), f"case {case} ({mutation.__name__}): {error}"
             outcomes["refused"] += 1

@@ -61,7 +61,7 @@ def check_asset(asset: Asset) -> None:
 
 
 # the reductions without the wrappers of ndarray.max / .min (many small arrays per load)
-_max, _min, _sum = np.maximum.reduce, np.minimum.reduce, np.add.reduce
+_max, _min = np.maximum.reduce, np.minimum.reduce
 
 
 def _check_hierarchy(nodes: Nodes, n: int) -> None:
@@ -162,10 +162,8 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
             raise FieldError(f"{where}.key_offset", "expected [0] and no keys for no tracks")
         return
     track_range = clip.track_range
-    # a float64 sum of float32 values is finite exactly when every value is (no overflow);
-    # the minimum of the extents is NaN if any is
-    if (not math.isfinite(_sum(track_range, axis=None, dtype=np.float64))
-            or not _min(track_range[:, 3:], axis=None) >= 0):
+    if (np.count_nonzero(np.isfinite(track_range)) != track_range.size
+            or _min(track_range[:, 3:], axis=None) < 0):
         raise FieldError(f"{where}.track_range", "expected finite ranges with extent >= 0")
     _indices(clip.track_node, n_nodes, f"{where}.track_node", "node indices")
     channels = clip.track_channel
