@@ -2,7 +2,9 @@
 
 Batch functions take arrays with any leading batch shape: vectors (..., 3), quaternions
 (..., 4) stored x, y, z, w, matrices (..., 4, 4) for column vectors; batch shapes broadcast and
-most take ``out=`` to write into a preallocated float32 array. See docs/math.md.
+most take ``out=`` to write into a preallocated array of the result's type. float64 operands
+give float64 results (for offline precision); anything else computes in float32. See
+docs/math.md.
 """
 
 from sinewy.core.math.matrix import (
