@@ -2,28 +2,12 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 from PIL import Image
-
-
-def _atomic_save(path: Path, save) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(handle)
-    mask = os.umask(0)
-    os.umask(mask)
-    try:
-        os.chmod(temporary, 0o666 & ~mask)  # mkstemp makes 0600; give the usual permissions
-        save(temporary)
-        os.replace(temporary, path)
-    except BaseException:
-        os.unlink(temporary)
-        raise
+from sinewy.core.fileio import atomic_path
 
 
 def _check_frame(frame: np.ndarray, where: str) -> np.ndarray:
@@ -40,7 +24,9 @@ def save_png(frame: np.ndarray, path: str | Path) -> None:
     """Write one frame (H, W, 3|4 uint8, top row first) as a PNG, atomically."""
     target = Path(path)
     image = Image.fromarray(_check_frame(frame, str(target)))
-    _atomic_save(target, lambda name: image.save(name, format="PNG"))
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(target) as temporary:
+        image.save(temporary, format="PNG")
 
 
 def save_gif(frames: Sequence[np.ndarray], path: str | Path, fps: float = 30.0) -> None:
@@ -57,11 +43,10 @@ def save_gif(frames: Sequence[np.ndarray], path: str | Path, fps: float = 30.0) 
     # frame lasts at least 20 ms (60 fps plays at 50 fps)
     duration = max(20, 10 * round(100 / fps))
 
-    def save(name: str) -> None:
-        images[0].save(name, format="GIF", save_all=True, append_images=images[1:],
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(target) as temporary:
+        images[0].save(temporary, format="GIF", save_all=True, append_images=images[1:],
                        duration=duration, loop=0, optimize=False)
-
-    _atomic_save(target, save)
 
 
 def load_png(path: str | Path) -> np.ndarray:
