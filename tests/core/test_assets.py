@@ -516,6 +516,7 @@ def test_cli_info_json_describes_the_file(snw: Path, capsys) -> None:
     assert info["meshes"][0]["vertices"] == 400
     assert info["meshes"][0]["triangles"] == len(load_asset(snw).meshes[0].indices) // 3
     assert info["nodes"] == 14 and info["bones"] == 12
+    assert info["skins"] == [{"mesh": 0, "bones": 12, "influences": 4}]
     assert [c["name"] for c in info["clips"]] == ["clip_0", "clip_1"]
     assert info["clips"][0]["sample_rate"] == 30.0 and "duration" in info["clips"][0]
     assert info["clips"][1]["quantised_tracks"] == info["clips"][1]["tracks"]
@@ -528,6 +529,7 @@ def test_cli_info_text(snw: Path, capsys) -> None:
     assert _cli("asset", "info", str(snw)) == 0
     out = capsys.readouterr().out
     assert "body" in out and "clip_1" in out and "400 vertices" in out
+    assert "12 bones, 4 influences per vertex" in out
 
 
 def test_cli_error_is_one_line_and_non_zero(tmp_path: Path, capsys) -> None:

@@ -58,7 +58,8 @@ def describe(path: str) -> dict[str, Any]:
                     "index_type": str(m.indices.dtype), "submeshes": len(m.submeshes),
                     "materials": m.materials, "corners": len(m.corner_vertices)}
                    for m in asset.meshes],
-        "skins": [{"mesh": s.mesh, "bones": len(s.bones)} for s in asset.skins],
+        "skins": [{"mesh": s.mesh, "bones": len(s.bones), "influences": s.influences}
+                  for s in asset.skins],
         "clips": [_clip(asset, i) for i in range(len(asset.clips))],
         "metadata": _plain(asset.metadata),
     }
@@ -85,7 +86,8 @@ def _text(info: dict[str, Any]) -> str:
     lines += [f"  mesh {m['name']!r} on node {m['node_name']!r}: {m['vertices']} vertices, "
               f"{m['triangles']} triangles ({m['index_type']}), {m['submeshes']} submeshes, "
               f"materials {m['materials']}" for m in info["meshes"]]
-    lines += [f"  skin of mesh {s['mesh']}: {s['bones']} bones" for s in info["skins"]]
+    lines += [f"  skin of mesh {s['mesh']}: {s['bones']} bones, {s['influences']} influences "
+              "per vertex" for s in info["skins"]]
     lines += [f"  clip {c['name']!r}: {c['duration']:.3f} s at {c['sample_rate']:g} Hz "
               f"(source {c['source_fps']:g} fps), {c['tracks']} tracks "
               f"({c['quantised_tracks']} quantised), {c['keys']} keys" for c in info["clips"]]
