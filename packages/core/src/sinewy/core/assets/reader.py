@@ -33,12 +33,23 @@ _GROUP_TABLE = {"meshes": int(Kind.MESHES), "skins": int(Kind.SKINS), "clips": i
 _OPEN_FLAGS = os.O_RDONLY | getattr(os, "O_BINARY", 0) | getattr(os, "O_NONBLOCK", 0)
 _NAMES, _IS_BONE, _MESHES, _SKINS, _CLIPS, _METADATA = (int(kind) for kind in (
     Kind.NODE_NAMES, Kind.NODE_IS_BONE, Kind.MESHES, Kind.SKINS, Kind.CLIPS, Kind.METADATA))
-# the first kind of each owned group: a mesh's (skin's, clip's) sections are consecutive rows
-# of the sorted table, in kind order
-_MESH_FIRST, _MATERIALS = int(Kind.MESH_POSITIONS), int(Kind.MESH_MATERIALS)
-_SKIN_FIRST, _JOINTS, _WEIGHTS = (int(Kind.SKIN_JOINTS), int(Kind.SKIN_JOINTS),
-                                  int(Kind.SKIN_WEIGHTS))
-_CLIP_FIRST, _QUANTISED = int(Kind.TRACK_NODE), int(Kind.TRACK_QUANTISED)
+_MATERIALS, _JOINTS, _WEIGHTS, _QUANTISED = (int(kind) for kind in (
+    Kind.MESH_MATERIALS, Kind.SKIN_JOINTS, Kind.SKIN_WEIGHTS, Kind.TRACK_QUANTISED))
+# In the checked table (sorted by owner, then kind) the asset-level sections are the first rows
+# and each mesh's, skin's and clip's sections are consecutive rows from its first kind on, in
+# the order ``asset()`` unpacks them.
+_MESH_FIRST, _SKIN_FIRST, _CLIP_FIRST = (int(kind) for kind in (
+    Kind.MESH_POSITIONS, Kind.SKIN_JOINTS, Kind.TRACK_NODE))
+assert [k for k, spec in sorted(SPECS.items()) if spec.owner == Owner.ASSET] == [
+    Kind.STRINGS, Kind.METADATA, Kind.NODE_NAMES, Kind.NODE_PARENTS, Kind.NODE_LEVELS,
+    Kind.NODE_TRANSLATION, Kind.NODE_ROTATION, Kind.NODE_SCALE, Kind.NODE_IS_BONE, Kind.MESHES,
+    Kind.SKINS, Kind.CLIPS]
+assert [SPECS[k].field for k in sorted(SPECS) if SPECS[k].owner != Owner.ASSET
+        and k != Kind.MESH_INDICES_U32] == [
+    "positions", "normals", "uvs", "indices", "submeshes", "materials", "corner_vertices",
+    "joints", "weights", "bones", "inverse_bind", "track_node", "track_channel",
+    "track_quantised", "key_offset", "key_frames", "value_offset", "float_values",
+    "quant_values", "track_range"]
 
 
 class SectionInfo(NamedTuple):

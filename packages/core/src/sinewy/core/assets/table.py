@@ -90,7 +90,7 @@ class SectionTable:
 
     ``rows[kind, owner]`` is the row of a section in the table sorted by ``sort_key``; the
     lists ``kinds``, ``owners``, ``offsets``, ``sizes``, ``counts`` and ``crcs`` are the
-    columns of that table. ``meshes``, ``skins`` and ``clips`` are the record counts.
+    columns of that table.
     """
 
     def __init__(self, path: str, data: mmap.mmap, size: int) -> None:
@@ -137,20 +137,15 @@ class SectionTable:
         if (list(map(mul, counts, layout.itemsizes)) != sizes
                 or functools.reduce(or_, offsets) & (ALIGN - 1)):
             self._explain(raw, table_end, size)
-        ends = list(map(add, offsets, sizes))
-        if not all(map(le, ends, offsets[1:])):  # not in file order, or overlapping
+        starts, ends = offsets, list(map(add, offsets, sizes))
+        if not all(map(le, ends, starts[1:])):  # not in file order, or overlapping
             spans = sorted(zip(offsets, sizes, strict=True))  # empty before full at an offset
-            starts = [start for start, _ in spans]
-            ends = list(itertools.starmap(add, spans))
+            starts, ends = [start for start, _ in spans], list(itertools.starmap(add, spans))
             if not all(map(le, ends, starts[1:])):
                 self._explain(raw, table_end, size)
-            offsets_in_order = starts
-        else:
-            offsets_in_order = offsets
-        if offsets_in_order[0] < table_end or ends[-1] > size:  # in file order: first, last
+        if starts[0] < table_end or ends[-1] > size:  # in file order: the first, the last
             self._explain(raw, table_end, size)
         self.rows = layout.rows
-        self.meshes, self.skins, self.clips = (counts[row] for row in _TABLE_ROWS)
         self.kinds, self.owners, self.offsets, self.sizes = kinds, owners, offsets, sizes
         self.counts, self.crcs = counts, crcs
 
