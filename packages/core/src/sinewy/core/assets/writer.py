@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import json
 import os
-import secrets
 import zlib
 from pathlib import Path
 
 import numpy as np
 
+from ..fileio import write_atomic
 from .layout import (
     CLIP_RECORD,
     HEADER,
@@ -43,18 +43,7 @@ def write_asset(path: str | os.PathLike[str], asset: Asset) -> None:
         prepared = prepare_asset(asset)
     except FieldError as error:
         raise AssetFormatError(f"{path}: cannot write the asset: {error}") from None
-    data = encode_asset(prepared)
-    temp = path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
-    try:
-        fd = os.open(temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-        with os.fdopen(fd, "wb") as out:
-            out.write(data)
-            out.flush()
-            os.fsync(out.fileno())
-        os.replace(temp, path)
-    except BaseException:
-        temp.unlink(missing_ok=True)
-        raise
+    write_atomic(path, encode_asset(prepared))
 
 
 def encode_asset(asset: Asset) -> bytes:
