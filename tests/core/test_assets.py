@@ -7,12 +7,12 @@ import argparse
 import json
 import mmap
 import os
-import zlib
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
+from asset_forgery import forge
 from sinewy.core.assets import (
     ROTATION,
     Asset,
@@ -53,26 +53,6 @@ def _arrays(asset: Asset) -> dict[str, np.ndarray]:
             out |= {f"{group}[{i}].{k}": v for k, v in vars(item).items()
                     if isinstance(v, np.ndarray)}
     return out
-
-
-def forge(data: bytearray) -> bytearray:
-    """Recompute every checksum (sections, table, header) so a mutation reaches the deeper
-    checks instead of the checksum ones."""
-    header = np.frombuffer(bytes(data[:HEADER.itemsize]), HEADER)[0].copy()
-    count = int(header["section_count"])
-    end = HEADER.itemsize + count * SECTION.itemsize
-    if end <= len(data):
-        table = np.frombuffer(bytes(data[HEADER.itemsize:end]), SECTION).copy()
-        for row in table:
-            start, size = int(row["offset"]), int(row["size"])
-            if start + size <= len(data):
-                row["crc32"] = zlib.crc32(data[start:start + size])
-        data[HEADER.itemsize:end] = table.tobytes()
-        header["table_crc"] = zlib.crc32(table.tobytes())
-    header["header_crc"] = 0
-    header["header_crc"] = zlib.crc32(header.tobytes())
-    data[:HEADER.itemsize] = header.tobytes()
-    return data
 
 
 def _section(path: Path, kind: Kind, owner: int = 0):

@@ -11,12 +11,12 @@ from __future__ import annotations
 import mmap
 import os
 import warnings
-import zlib
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
+from asset_forgery import forge
 from sinewy.core.assets import ROTATION, Asset, AssetFormatError, load_asset, write_asset
 from sinewy.core.assets.layout import HEADER, SECTION
 from sinewy.core.assets.synthetic import synthetic_asset
@@ -43,27 +43,6 @@ def original(tmp_path_factory: pytest.TempPathFactory) -> bytes:
 def original_wide(tmp_path_factory: pytest.TempPathFactory) -> bytes:
     """The same with an 8-influence skin."""
     return _base_file(tmp_path_factory.mktemp("fuzz"), 8)
-
-
-def forge(data: bytearray) -> bytearray:
-    """Recompute every checksum that can be recomputed, so a mutation reaches the checks of
-    offsets, counts and indices instead of stopping at a checksum."""
-    if len(data) < HEADER.itemsize:
-        return data
-    header = np.frombuffer(bytes(data[:HEADER.itemsize]), HEADER)[0].copy()
-    end = HEADER.itemsize + int(header["section_count"]) * SECTION.itemsize
-    if end <= len(data):
-        table = np.frombuffer(bytes(data[HEADER.itemsize:end]), SECTION).copy()
-        for row in table:
-            start, size = int(row["offset"]), int(row["size"])
-            if start + size <= len(data):
-                row["crc32"] = zlib.crc32(data[start:start + size])
-        data[HEADER.itemsize:end] = table.tobytes()
-        header["table_crc"] = zlib.crc32(table.tobytes())
-    header["header_crc"] = 0
-    header["header_crc"] = zlib.crc32(header.tobytes())
-    data[:HEADER.itemsize] = header.tobytes()
-    return data
 
 
 def _table(data: bytearray) -> np.ndarray:
