@@ -92,7 +92,7 @@ def compression(folder: Path) -> None:
 
 
 def _all_influences(fbx: Path) -> Asset:
-    """The file as the adapter reads it, every skin influence kept (not storable in .snw)."""
+    """The file as the adapter reads it, every skin influence kept (an in-memory Asset)."""
     raw = read_scene(fbx)
     skins = [Skin(s.mesh, s.joints, s.weights, s.bones, s.inverse_bind) for s in raw.skins]
     clips = [reduce_clip(c, raw.nodes, max_error_mm=0.0)[0] for c in raw.clips]
