@@ -10,8 +10,10 @@ import numpy as np
 import pytest
 from sinewy.core.app import (
     App,
+    MissingPluginError,
     MissingResourceError,
     Plugin,
+    PluginLoadError,
     Stage,
     Time,
     Window,
@@ -337,3 +339,121 @@ def test_a_collected_app_gives_its_world_back() -> None:
     del app
     gc.collect()
     assert name not in esper.list_worlds()
+
+
+class Tracked(Plugin):
+    """Logs its startup and shutdown; its startup raises when ``fail`` is set."""
+
+    def __init__(self, log: list[str], fail: bool = False) -> None:
+        self.log = log
+        self.fail = fail
+
+    @hookimpl
+    def sinewy_startup(self, app: App) -> None:
+        if self.fail:
+            raise RuntimeError("no device")
+        self.log.append(f"{self.name} up")
+
+    @hookimpl
+    def sinewy_shutdown(self, app: App) -> None:
+        self.log.append(f"{self.name} down")
+
+
+class First(Tracked):
+    pass
+
+
+class Second(Tracked):
+    requires = ("first",)
+
+
+class Third(Tracked):
+    requires = ("second",)
+
+
+def test_a_failing_startup_hook_names_its_plugin_and_shuts_down_what_started() -> None:
+    log: list[str] = []
+    app = App([First(log), Second(log, fail=True), Third(log)], headless=True)
+    app.add_system(recorder(log, "STARTUP"), Stage.STARTUP)
+    app.add_system(recorder(log, "SHUTDOWN"), Stage.SHUTDOWN)
+    with pytest.raises(PluginLoadError, match=r"'second'.*sinewy_startup.*no device"):
+        app.run(frames=3)
+    assert log == ["first up", "first down"]  # neither third's hooks nor any system ran
+    with pytest.raises(RuntimeError, match="shut down"):
+        app.run(frames=1)
+
+
+def test_a_failing_startup_system_still_shuts_down() -> None:
+    log: list[str] = []
+    app = App([First(log)], headless=True)
+
+    def boom(app: App) -> None:
+        raise RuntimeError("bad level file")
+
+    app.add_system(boom, Stage.STARTUP)
+    app.add_system(recorder(log, "SH"), Stage.SHUTDOWN)
+    with pytest.raises(RuntimeError, match="bad level file"):
+        app.update()
+    assert log == ["first up", "SH0", "first down"]
+
+
+def test_an_app_whose_build_failed_cannot_run_half_built() -> None:
+    built: list[str] = []
+
+    class Broken(Plugin):
+        @hookimpl
+        def sinewy_build(self, app: App) -> None:
+            raise RuntimeError("bad config")
+
+    class Later(Plugin):
+        requires = ("broken",)
+
+        @hookimpl
+        def sinewy_build(self, app: App) -> None:
+            built.append("later")
+
+    app = App([Broken(), Later()], headless=True)
+    with pytest.raises(PluginLoadError, match="bad config"):
+        app.run(frames=1)
+    with pytest.raises(RuntimeError, match="build failed"):
+        app.run(frames=1)
+    assert built == []
+
+
+def test_a_missing_plugin_can_be_added_and_the_build_retried() -> None:
+    log: list[str] = []
+    app = App([Second(log)], headless=True)
+    with pytest.raises(MissingPluginError):
+        app.build()
+    app.add_plugin(First(log))
+    app.run(frames=1)
+    assert log == ["first up", "second up", "second down", "first down"]
+
+
+def test_entities_deleted_through_esper_leave_the_world_after_the_stage() -> None:
+    app = App(headless=True)
+    app.spawn(Position(1.0))
+    seen: list[int] = []
+
+    def kill(app: App) -> None:
+        for entity, _ in esper.get_component(Position):
+            seen.append(entity)
+            esper.delete_entity(entity)  # deferred, as esper does inside its processors
+
+    app.add_system(kill)
+    app.run(frames=3)
+    assert len(seen) == 1
+    with app.use_world():
+        assert esper.get_component(Position) == []
+
+
+def test_a_fixed_step_set_at_startup_keeps_headless_runs_one_step_per_frame() -> None:
+    app = App(headless=True)
+
+    def slower(app: App) -> None:
+        app.time.fixed_dt = 1 / 30
+
+    app.add_system(slower, Stage.STARTUP)
+    app.run(frames=4)
+    assert app.time.step == 4
+    assert app.time.elapsed == pytest.approx(4 / 30)

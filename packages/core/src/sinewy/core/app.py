@@ -161,7 +161,8 @@ class App:
         self._event_seq = 0
         self._cursors: dict[tuple[Any, type], int] = {}
         self._running_system: System | None = None
-        self._state = "new"  # new -> built -> running -> stopped
+        self._state = "new"  # new -> built -> running -> stopped; or failed (the build raised)
+        self._started: list[Plugin] = []  # plugins whose sinewy_startup ran (or who have none)
         self._exit = False
         self._accumulator = 0.0
         self._fps_frames = 0
@@ -218,23 +219,32 @@ class App:
 
     def build(self) -> None:
         """Order the plugins by their requirements and run their ``sinewy_build`` (once; ``run``
-        does it). ``MissingPluginError`` / ``PluginCycleError`` / ``PluginLoadError``."""
+        does it). ``MissingPluginError`` / ``PluginCycleError`` / ``PluginLoadError``.
+
+        After a missing requirement or a cycle the App can be fixed (``add_plugin``) and built
+        again; after a ``sinewy_build`` failed, the half-built App refuses to run."""
+        if self._state == "failed":
+            raise RuntimeError("App: its build failed; make a new App")
         if self._state != "new":
             return
         ordered = order_plugins(list(self._plugins.values()))
         self.plugin_manager = make_plugin_manager(ordered)
         self._ordered = ordered
         self._state = "built"
-        with self.use_world():
-            for plugin, build in hook_impls(self.plugin_manager, "sinewy_build", ordered):
-                try:
-                    build(app=self)
-                except Exception as exc:
-                    raise PluginLoadError.in_hook(plugin, "sinewy_build", exc) from exc
-        try:  # every hook implementation has a spec now (plugins may add specs in their build)
-            self.plugin_manager.check_pending()
-        except pluggy.PluginValidationError as exc:
-            raise PluginLoadError.invalid(exc.plugin, exc) from exc
+        try:
+            with self.use_world():
+                for plugin, build in hook_impls(self.plugin_manager, "sinewy_build", ordered):
+                    try:
+                        build(app=self)
+                    except Exception as exc:
+                        raise PluginLoadError.in_hook(plugin, "sinewy_build", exc) from exc
+            try:  # every hook implementation has a spec now (plugins may add specs in build)
+                self.plugin_manager.check_pending()
+            except pluggy.PluginValidationError as exc:
+                raise PluginLoadError.invalid(exc.plugin, exc) from exc
+        except BaseException:
+            self._state = "failed"
+            raise
 
     # systems, resources, events, tables, entities -----------------------------------------
 
@@ -348,19 +358,34 @@ class App:
     # the run --------------------------------------------------------------------------------
 
     def startup(self) -> None:
-        """Build if needed, then ``sinewy_startup`` hooks and STARTUP systems (once)."""
+        """Build if needed, then ``sinewy_startup`` hooks and STARTUP systems (once).
+
+        A hook that raises is a ``PluginLoadError`` naming its plugin; the plugins started
+        before it are shut down. A STARTUP system that raises shuts the App down as a failing
+        frame does. The default clock is made afterwards, from the ``fixed_dt`` then set."""
         if self._state == "running":
             return
         if self._state == "stopped":
             raise RuntimeError("App: this App has shut down; make a new one to run again")
         self.build()
+        self._state = "running"
+        startups = dict(hook_impls(self.plugin_manager, "sinewy_startup", self._ordered))
+        try:
+            with self.use_world():
+                for plugin in self._ordered:
+                    startup = startups.get(plugin)
+                    if startup is not None:
+                        try:
+                            startup(app=self)
+                        except Exception as exc:
+                            raise PluginLoadError.in_hook(plugin, "sinewy_startup", exc) from exc
+                    self._started.append(plugin)
+                self._run_stage(Stage.STARTUP)
+        except BaseException:
+            self.shutdown()
+            raise
         if self.clock is None:
             self.clock = FixedClock(self.time.fixed_dt) if self.headless else RealClock()
-        self._state = "running"
-        with self.use_world():
-            for _, startup in hook_impls(self.plugin_manager, "sinewy_startup", self._ordered):
-                startup(app=self)
-            self._run_stage(Stage.STARTUP)
         self.clock.start()
 
     def update(self) -> None:
@@ -371,7 +396,7 @@ class App:
 
     def run(self, frames: int | None = None) -> None:
         """Start up, run frames until ``exit()`` (or ``frames`` of them), then shut down, also
-        when a system raises."""
+        when a system or hook raises."""
         if frames is not None and frames < 0:
             raise ValueError(f"App.run: frames must be >= 0, got {frames}")
         self.startup()
@@ -390,18 +415,21 @@ class App:
         self._exit = True
 
     def shutdown(self) -> None:
-        """SHUTDOWN systems, then ``sinewy_shutdown`` hooks dependents first (once). Every hook
-        runs even if one raises; the first error is raised afterwards."""
+        """SHUTDOWN systems, then ``sinewy_shutdown`` hooks dependents first (once), of the
+        plugins that started. Every hook runs even if one raises; the first error is raised
+        afterwards. (SHUTDOWN systems are skipped when a plugin's startup failed, as the
+        STARTUP systems were.)"""
         if self._state != "running":
             return
         self._state = "stopped"
         errors: list[BaseException] = []
         with self.use_world():
-            try:
-                self._run_stage(Stage.SHUTDOWN)
-            except Exception as exc:
-                errors.append(exc)
-            hooks = hook_impls(self.plugin_manager, "sinewy_shutdown", reversed(self._ordered))
+            if len(self._started) == len(self._ordered):
+                try:
+                    self._run_stage(Stage.SHUTDOWN)
+                except Exception as exc:
+                    errors.append(exc)
+            hooks = hook_impls(self.plugin_manager, "sinewy_shutdown", reversed(self._started))
             for _, shutdown in hooks:
                 try:
                     shutdown(app=self)
@@ -451,6 +479,7 @@ class App:
                 system(self)
         finally:
             self._running_system = None
+            esper.clear_dead_entities()  # what esper.process does: deferred deletes take effect
 
 
 def _forget_world(name: str) -> None:

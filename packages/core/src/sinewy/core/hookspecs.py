@@ -42,14 +42,15 @@ def sinewy_startup(app: App) -> None:
     """Called once when ``app.run()`` (or the first ``app.update()``) starts, requirements first.
 
     Runs before the STARTUP systems, inside the App's esper world: open windows, contexts,
-    devices. Every implementation runs.
+    devices. Every implementation runs. An exception is reported as a ``PluginLoadError`` naming
+    the plugin; the plugins started before it are shut down, the later ones never start.
     """
 
 
 @hookspec
 def sinewy_shutdown(app: App) -> None:
     """Called once when the App stops (``exit()``, ``frames=N`` reached, or an error), dependents
-    first (reverse requirement order).
+    first (reverse requirement order), for each plugin whose ``sinewy_startup`` ran.
 
     Runs after the SHUTDOWN systems: release what ``sinewy_startup`` acquired. Every
     implementation runs.
