@@ -315,3 +315,28 @@ def test_every_hook_is_prefixed_and_documents_when_and_firstresult() -> None:
         firstresult = caller.spec.opts["firstresult"]
         assert ("*firstresult*" in doc) == firstresult
         assert firstresult or "Every implementation runs." in doc
+
+
+def test_a_bare_string_requires_is_one_requirement() -> None:
+    class LonePlugin(Plugin):
+        requires = "render"
+
+    assert LonePlugin().requirements == [Requirement("render", "sinewy-render")]
+
+
+def test_a_malformed_requirement_is_a_plugin_error_naming_the_plugin(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    class WrongPlugin(Plugin):
+        requires = (("physics", "acme-physics", "1.0"),)
+
+    with pytest.raises(PluginError, match=r"plugin 'wrong': requires entry .*'1.0'.* expected"):
+        App([WrongPlugin()]).build()
+    write_distribution(
+        tmp_path, "acme-wrong", "1.0", "wrongreq = acme_wrong_mod:Wrong",
+        "from sinewy.core.app import Plugin\nclass Wrong(Plugin):\n    requires = (3,)\n",
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    info = next(i for i in discover() if i.name == "wrongreq")
+    assert info.plugin is None and isinstance(info.error, PluginLoadError)
+    assert "requires entry 3" in info.error.reason

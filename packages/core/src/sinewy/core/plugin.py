@@ -87,11 +87,18 @@ class Requirement(NamedTuple):
 
     @classmethod
     def parse(cls, spec: str | tuple[str, str]) -> Requirement:
-        """``"render"`` (provided by ``sinewy-render``) or ``("physics", "acme-physics")``."""
-        if isinstance(spec, str):
+        """``"render"`` (provided by ``sinewy-render``) or ``("physics", "acme-physics")``;
+        ``TypeError`` for anything else."""
+        if isinstance(spec, str) and spec:
             return cls(spec, f"sinewy-{spec}")
-        name, distribution = spec
-        return cls(name, distribution)
+        if (
+            isinstance(spec, tuple) and len(spec) == 2
+            and all(isinstance(part, str) and part for part in spec)
+        ):
+            return cls(*spec)
+        raise TypeError(
+            f"requires entry {spec!r}: expected a plugin name or a (name, distribution) pair"
+        )
 
 
 class Plugin:
@@ -117,8 +124,13 @@ class Plugin:
 
     @property
     def requirements(self) -> list[Requirement]:
-        """``requires`` as ``Requirement`` pairs."""
-        return [Requirement.parse(spec) for spec in self.requires]
+        """``requires`` as ``Requirement`` pairs (a bare string is one name); ``PluginError``
+        naming the plugin when an entry is neither a name nor a pair."""
+        specs = (self.requires,) if isinstance(self.requires, str) else self.requires
+        try:
+            return [Requirement.parse(spec) for spec in specs]
+        except TypeError as exc:
+            raise PluginError(f"plugin {self.name!r}: {exc}") from None
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.name} {self.version or '-'}>"
@@ -168,6 +180,16 @@ def load_entry_point(ep: EntryPoint) -> Plugin:
     if ep.dist:
         plugin.distribution = plugin.distribution or ep.dist.name
         plugin.version = plugin.version or ep.dist.version
+    try:
+        plugin.requirements  # noqa: B018 (well-formed ``requires``)
+    except PluginError as exc:
+        reason = str(exc).removeprefix(f"plugin {ep.name!r}: ")
+        raise PluginLoadError(
+            f"plugin {ep.name!r} from {distribution}: {reason}",
+            plugin=ep.name,
+            distribution=distribution,
+            reason=reason,
+        ) from None
     make_plugin_manager([plugin])  # its hook signatures fit the specs
     return plugin
 
