@@ -205,3 +205,44 @@ def test_frames_between_steps_draw_interpolated_positions() -> None:
     app.run(frames=3)
     xs = [float(np.flatnonzero(f[5, :, 0] > 0).mean()) for f in recorder.frames]
     assert np.allclose(xs, [15, 30, 45], atol=0.6)  # evenly spaced: 1.5 steps per frame
+
+
+def test_changing_a_bound_sprites_sheet_draws_the_new_sheet() -> None:
+    app = App(plugins=[RenderPlugin(40, 40)], headless=True)
+    app.spawn(Camera2D(clear_color=(0, 0, 0, 1)))
+    cut = SpriteSheet(Texture(scenes.sheet_pixels(8), filter="nearest"), 4, 2)
+    plain = SpriteSheet(Texture.solid((0, 255, 0, 255)))
+    sprite = Sprite(cut, position=(20, 20), scale=16, frame=2)
+    other = Sprite(cut, position=(5, 5), scale=4, frame=0)
+    app.spawn(sprite)
+    app.spawn(other)
+
+    def change(app: App) -> None:
+        if app.time.frame == 1:
+            sprite.sheet = plain
+        if app.time.frame == 2:
+            sprite.sheet = SpriteSheet(cut.texture, 2, 1)  # same texture, another grid
+            sprite.frame = 1
+
+    app.add_system(change, Stage.ANIMATION)
+    recorder = Recorder()
+    app.insert_resource(recorder)
+    app.run(frames=3)
+    frames = recorder.frames
+    assert _pixel(frames[0], 20, 20) == (64, 64, 255)  # frame 2 of the 4x2 cut: blue
+    assert _pixel(frames[1], 20, 20) == (0, 255, 0)  # the plain sheet
+    assert _pixel(frames[2], 14, 22) == (64, 64, 255)  # right half of the 2x1 cut
+    assert _pixel(frames[2], 26, 22) == (255, 255, 64)
+    assert sprite.position.tolist() == [20.0, 20.0] and sprite.frame == 1
+    assert _pixel(frames[2], 5, 5) == (255, 64, 64)  # the other sprite kept its place
+    assert len(app.resource(Sprites).batch(plain)) == 0
+
+
+def test_bad_sprite_values_are_named() -> None:
+    sprite = Sprite(SpriteSheet(Texture.solid()))
+    sprite.color = (1, 0, 0)  # RGB, as the constructor takes
+    assert sprite.color.tolist() == [1, 0, 0, 1]
+    with pytest.raises(ValueError, match=r"Sprite.color = .*expected 3 or 4"):
+        sprite.color = (1, 0)
+    with pytest.raises(TypeError, match=r"Sprite\.sheet = .*expected a SpriteSheet"):
+        sprite.sheet = Texture.solid()

@@ -89,6 +89,25 @@ def _pair(value: Sequence[float] | float, field: str) -> np.ndarray:
     return array
 
 
+def _color(value: Sequence[float]) -> np.ndarray:
+    rgba = np.asarray(value, np.float32)
+    if rgba.shape == (3,):
+        rgba = np.append(rgba, np.float32(1.0))
+    if rgba.shape != (4,) or not np.all(np.isfinite(rgba)):
+        raise ValueError(f"Sprite.color = {value!r}: expected 3 or 4 finite numbers")
+    return rgba
+
+
+def _check_sheet(sheet: object) -> SpriteSheet:
+    if not isinstance(sheet, SpriteSheet):
+        raise TypeError(f"Sprite.sheet = {sheet!r}: expected a SpriteSheet")
+    return sheet
+
+
+def _grid(sheet: SpriteSheet) -> np.ndarray:
+    return np.array((sheet.columns, sheet.rows), np.float32)
+
+
 class Sprite:
     """A sprite component: a frame of a sheet at ``position`` (2D), ``rotation`` (radians),
     ``scale`` (width, height in world units; default the frame's pixel size), ``color`` (RGBA
@@ -104,23 +123,43 @@ class Sprite:
         frame: int = 0,
         shader: Shader | None = None,
     ) -> None:
-        self.sheet = sheet
-        self.shader = shader
-        rgba = np.asarray(color, np.float32)
-        if rgba.shape == (3,):
-            rgba = np.append(rgba, np.float32(1.0))
-        if rgba.shape != (4,):
-            raise ValueError(f"Sprite.color = {color!r}: expected 3 or 4 numbers")
+        self._sheet = _check_sheet(sheet)
+        self._shader = shader
         self._values: dict[str, object] = {
             "position": _pair(position, "position"),
             "rotation": np.float32(rotation),
             "scale": _pair(sheet.frame_size if scale is None else scale, "scale"),
-            "color": rgba,
+            "color": _color(color),
             "frame": np.float32(frame),
-            "grid": np.array((sheet.columns, sheet.rows), np.float32),
+            "grid": _grid(sheet),
         }
+        self._sprites: Sprites | None = None
         self._batch: SpriteBatch | None = None
         self.entity: int | None = None
+
+    @property
+    def sheet(self) -> SpriteSheet:
+        """The sheet the frame is cut from; assigning one (even of another texture) moves the
+        sprite to its batch and keeps its position, scale, colour and frame index."""
+        return self._sheet
+
+    @sheet.setter
+    def sheet(self, sheet: SpriteSheet) -> None:
+        self._sheet = _check_sheet(sheet)
+        self._set("grid", _grid(sheet))
+        if self._sprites is not None:
+            self._sprites.rebatch(self)
+
+    @property
+    def shader(self) -> Shader | None:
+        """The sprite shader (None: the default one); assigning moves it to that batch."""
+        return self._shader
+
+    @shader.setter
+    def shader(self, shader: Shader | None) -> None:
+        self._shader = shader
+        if self._sprites is not None:
+            self._sprites.rebatch(self)
 
     def _get(self, column: str) -> np.ndarray:
         if self._batch is None:
@@ -145,8 +184,8 @@ class Sprite:
                      lambda self, v: self._set("scale", _pair(v, "scale")),
                      doc="Width and height in world units (copy).")
     color = property(lambda self: self._get("color"),
-                     lambda self, v: self._set("color", np.asarray(v, np.float32)),
-                     doc="RGBA multiplier (copy).")
+                     lambda self, v: self._set("color", _color(v)),
+                     doc="RGBA multiplier (copy); RGB sets alpha 1.")
     frame = property(lambda self: int(self._get("frame")),
                      lambda self, v: self._set("frame", np.float32(v)),
                      doc="Frame index in the sheet (wraps around).")
@@ -229,9 +268,24 @@ class Sprites:
             latest_rotation=values["rotation"],
             **values,
         )
+        sprite._sprites = self
         sprite._batch = batch
         sprite.entity = entity
         self._by_entity[entity] = sprite
+
+    def rebatch(self, sprite: Sprite) -> None:
+        """Move a bound sprite to the batch of its sheet's texture and its shader (after either
+        changed), keeping its values."""
+        old = sprite._batch
+        assert old is not None and sprite.entity is not None
+        new = self.batch(sprite.sheet, sprite.shader)
+        if new is old:
+            return
+        row = old.table.row(sprite.entity)
+        values = {name: np.array(getattr(old.table, name)[row]) for name in SPRITE_COLUMNS}
+        old.table.remove(sprite.entity)
+        new.table.add(sprite.entity, **values)
+        sprite._batch = new
 
     def unbind(self, entity: int) -> None:
         """Forget the sprite of a deleted entity."""
@@ -242,6 +296,7 @@ class Sprites:
         }
         assert sprite._batch is not None
         sprite._batch.table.remove(entity)
+        sprite._sprites = None
         sprite._batch = None
         sprite.entity = None
 
