@@ -231,6 +231,8 @@ def test_plugin_commands(capsys: pytest.CaptureFixture[str]) -> None:
         ({"g.py": "setup = 3\n"}, "g.py", "g.py: setup must be a function setup(app)"),
         ({"g.py": "GamePlugin = 3\n"}, "g.py", "GamePlugin must be a sinewy Plugin subclass"),
         ({"g.py": "import math\nmath.tau(\n"}, "g.py", "g.py: failed to import: SyntaxError"),
+        ({"g.py": "import g_helper\n", "g_helper.py": "x = 1\ndef f(:\n"}, "g.py",
+         "g.py: failed to import: SyntaxError: invalid syntax (g_helper.py:2)"),
         ({"g.py": "x = 1\nundefined_name\n"}, "g.py",
          "g.py: failed to import: NameError: name 'undefined_name' is not defined (g.py:2)"),
         ({"d/readme.txt": ""}, "d", "a game folder needs a game.py or __main__.py"),

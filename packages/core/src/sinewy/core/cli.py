@@ -219,8 +219,9 @@ def _module_name(stem: str) -> str:
 
 
 def _where(exc: BaseException) -> str:
-    if isinstance(exc, SyntaxError):
-        return f"{type(exc).__name__}: {exc.msg} (line {exc.lineno})"
+    if isinstance(exc, SyntaxError):  # in the game file or a module it imports
+        where = f"{Path(exc.filename).name}:" if exc.filename else "line "
+        return f"{type(exc).__name__}: {exc.msg} ({where}{exc.lineno})"
     frame = traceback.extract_tb(exc.__traceback__)[-1]
     return f"{type(exc).__name__}: {exc} ({Path(frame.filename).name}:{frame.lineno})"
 
