@@ -36,8 +36,8 @@ def test_pose_writes_skinned_obj(snw: Path, tmp_path: Path) -> None:
 
     asset = load_asset(snw)
     out = tmp_path / "walk.obj"
-    assert main(["pose", str(snw), "--clip", "walk", "--time", "0.25", "-o", str(out)]) == 0
-    expected = pose_asset(asset, asset.clips[1], 0.25)[0]
+    assert main(["pose", str(snw), "--clip", "walk", "--time", "0.2", "-o", str(out)]) == 0
+    expected = pose_asset(asset, asset.clips[1], 0.2)[0]
     np.testing.assert_allclose(read_vertices(out), expected, atol=1e-5)
     mesh = asset.meshes[0]
     obj = read_obj(out)
@@ -92,3 +92,39 @@ def test_console_script(snw: Path, tmp_path: Path) -> None:
                            "0.1", "-o", str(out)], capture_output=True, text=True, check=False)
     assert done.returncode == 0, done.stderr
     assert out.read_text().count("\nv ") > 0
+
+
+@pytest.mark.parametrize(("arguments", "expected"), [
+    (["--time", "-0.5"], "--time -0.5: expected seconds within clip 'clip_0' (0..0.233333)"),
+    (["--time", "1000"], "--time 1000: expected seconds within clip 'clip_0' (0..0.233333)"),
+    (["--time", "nan"], "--time nan: expected seconds within clip 'clip_0' (0..0.233333)"),
+    (["--rest", "--time", "0.2"], "--rest poses the un-animated scene: it takes no --time"),
+    (["--rest", "--clip", "walk"], "--rest poses the un-animated scene: it takes no --clip"),
+    (["--clip", ""], "--clip '': expected a clip name, a part of one, or an index"),
+])
+def test_bad_options_are_one_line(snw: Path, tmp_path: Path, capsys: pytest.CaptureFixture,
+                                  arguments: list[str], expected: str) -> None:
+    out = tmp_path / "x.obj"
+    assert main(["pose", str(snw), *arguments, "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and expected in err, err
+    assert not out.exists()
+
+
+def test_time_at_the_ends_of_the_clip(snw: Path, tmp_path: Path) -> None:
+    from sinewy.core.assets import load_asset
+
+    clip = load_asset(snw).clips[0]
+    for time in (0.0, clip.duration):
+        assert main(["pose", str(snw), "--time", repr(time), "-o", str(tmp_path / "t.obj")]) == 0
+
+
+@pytest.mark.parametrize("where", ["missing/out.obj", "file.txt/out.obj", "."])
+def test_unwritable_output_names_the_output(snw: Path, tmp_path: Path,
+                                            capsys: pytest.CaptureFixture, where: str) -> None:
+    (tmp_path / "file.txt").write_text("x")
+    out = tmp_path / where
+    assert main(["pose", str(snw), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"cannot write {out}" in err and ".tmp" not in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file.txt"]

@@ -1,6 +1,7 @@
 """``sinewy-anim``: pose a converted file on the CPU and write the skinned meshes as OBJ.
 
-``sinewy-anim pose FILE.snw [--clip NAME|INDEX] [--time T | --rest] [--source-space] -o OUT.obj``
+``sinewy-anim pose FILE.snw [--clip NAME|PART|INDEX] [--time T | --rest] [--source-space]
+-o OUT.obj``
 """
 
 from __future__ import annotations
@@ -31,6 +32,9 @@ def find_clip(asset: Asset, selector: str | None, *, source: str = "") -> Clip:
         raise AnimError(f"{where}the file has no clips (use --rest for the un-animated scene)")
     if selector is None:
         return asset.clips[0]
+    if not selector.strip():
+        raise AnimError(f"{where}--clip {selector!r}: expected a clip name, a part of one, "
+                        "or an index")
     if selector in names:
         return asset.clips[names.index(selector)]
     if selector.lstrip("-").isdigit():
@@ -82,17 +86,44 @@ def write_obj(path: Path, asset: Asset, positions: list[np.ndarray]) -> None:
 
 
 def _pose_command(options: argparse.Namespace) -> int:
+    if options.rest:
+        for flag, value in (("--time", options.time), ("--clip", options.clip)):
+            if value is not None:
+                raise AnimError(f"--rest poses the un-animated scene: it takes no {flag}")
+    output = Path(options.output)
+    _check_output(output)
     asset = load_asset(options.file)
     if not asset.meshes:
         raise AnimError(f"{options.file}: the file has no meshes to write")
     clip = None if options.rest else find_clip(asset, options.clip, source=str(options.file))
-    if not np.isfinite(options.time):
-        raise AnimError(f"--time must be a finite number of seconds, got {options.time}")
-    positions = pose_asset(asset, clip, options.time)
+    time = 0.0 if options.time is None else options.time
+    # Outside the clip the pose would silently hold its first or last key (a frame number
+    # given as seconds, say): refuse it. ``not <=`` also refuses NaN.
+    if clip is not None and not 0.0 <= time <= clip.duration + _TIME_SLACK:
+        raise AnimError(f"--time {time:g}: expected seconds within clip {clip.name!r} "
+                        f"(0..{clip.duration:g})")
+    positions = pose_asset(asset, clip, time)
     if options.source_space:
         positions = to_source_space(asset, positions)
-    write_obj(Path(options.output), asset, positions)
+    try:
+        write_obj(output, asset, positions)
+    except OSError as error:
+        raise AnimError(f"cannot write {output}: {error.strerror or error}") from None
     return 0
+
+
+#: Seconds a ``--time`` may pass the clip's end (the duration printed rounded, typed back).
+_TIME_SLACK = 1e-6
+
+
+def _check_output(output: Path) -> None:
+    """Refuse an output the OBJ cannot be written to, naming it (before any work)."""
+    if output.is_dir():
+        raise AnimError(f"cannot write {output}: it is a folder, expected an OBJ file path")
+    folder = output.parent
+    if not folder.is_dir():
+        what = "is not a folder" if folder.exists() else "does not exist"
+        raise AnimError(f"cannot write {output}: the folder {folder} {what}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -102,8 +133,9 @@ def build_parser() -> argparse.ArgumentParser:
     pose.add_argument("file", type=Path, help="a converted .snw file")
     pose.add_argument("--clip", help="clip name, a unique part of it, or its index "
                                      "(default: the first clip)")
-    pose.add_argument("--time", type=float, default=0.0,
-                      help="seconds from the start of the clip's FBX stack (default 0)")
+    pose.add_argument("--time", type=float,
+                      help="seconds from the start of the clip's FBX stack, 0..its duration "
+                           "(default 0)")
     pose.add_argument("--rest", action="store_true", help="pose the un-animated scene instead")
     pose.add_argument("--source-space", action="store_true",
                       help="write in the source file's units and axes")
