@@ -183,3 +183,27 @@ def test_replacing_the_light_resource_takes_effect() -> None:
     app.add_system(darken, Stage.UPDATE)
     first, second = _frames(app, 2)
     assert _centre(first)[1] > 0 and _centre(second) == (128, 0, 0)
+
+
+def test_apps_in_a_loop_release_every_gl_object_even_of_despawned_objects() -> None:
+    # models, shaders and textures are shared by the Apps; each App must free what it made of
+    # them, also for objects and sprites removed before shutdown
+    model, texture = Model.cube(), Texture.solid((0, 255, 0, 255))
+    shader = Shader("mesh.vert", "mesh.frag")
+    sprite_shader = Shader("sprite.vert", "sprite.frag")
+    for _ in range(12):
+        app = App(plugins=[RenderPlugin(32, 32)], headless=True)
+        spawn_camera(app, Camera3D(), position=(0, 0, 4))
+        app.spawn(Camera2D(clear_color=None, order=1))
+        cube = GameObject(app, model, Material(texture=texture), shader=shader)
+        sprite = app.spawn(Sprite(SpriteSheet(texture), position=(4, 4), shader=sprite_shader))
+
+        def remove(app: App, cube: GameObject = cube, sprite: int = sprite) -> None:
+            if app.time.frame == 2:
+                app.despawn(cube.entity)
+                app.despawn(sprite)
+
+        app.add_system(remove, Stage.ANIMATION)
+        app.run(frames=4)
+        assert not model._gpu and not texture._gpu
+        assert not shader._programs and not sprite_shader._programs

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import esper
 import moderngl
 import numpy as np
-from sinewy.render.material import WHITE, Material
+from sinewy.render.material import WHITE, Material, Texture
 from sinewy.render.model import Model
 from sinewy.render.shader import Shader, ShaderError, mesh_shader
 from sinewy.render.transform import Transform, Transforms, check_world
@@ -91,6 +91,9 @@ class MeshRenderer:
         self._rows = np.zeros(0, np.intp)  # transform rows of every drawn object, group by group
         self._gpu: dict[int, tuple[moderngl.Context, moderngl.Buffer]] = {}
         self._vaos: dict[tuple[int, int, int], moderngl.VertexArray] = {}
+        # every model, shader and texture ever grouped, freed at release (also those of objects
+        # removed before then): id -> object
+        self._used: dict[int, Model | Shader | Texture] = {}
 
     def sync(self) -> None:
         """Regroup after GraphicsObjects or Transforms were added or removed."""
@@ -118,6 +121,10 @@ class MeshRenderer:
             _Group(*keys[key], {}, np.array(rows, np.intp)) for key, rows in shared.items()
         ] + single
         groups.sort(key=lambda g: (id(g.shader), id(g.material)))
+        for group in groups:
+            for used in (group.model, group.shader, group.material.texture):
+                if used is not None:
+                    self._used.setdefault(id(used), used)
         base = 0
         for group in groups:
             group.base = base
@@ -202,11 +209,8 @@ class MeshRenderer:
         cached = self._gpu.pop(id(ctx), None)
         if cached is not None:
             cached[1].release()
-        for group in self.groups:
-            group.model.release(ctx)
-            group.shader.release(ctx)
-            if group.material.texture is not None:
-                group.material.texture.release(ctx)
+        for used in self._used.values():
+            used.release(ctx)
         WHITE.release(ctx)
 
 
