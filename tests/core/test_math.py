@@ -511,3 +511,22 @@ def test_long_million_round_trips_against_float64():
     w1 = np.where(theta < 1e-9, t, np.sin(t * theta) / safe)
     expected = w0[:, None] * a64 + w1[:, None] * b64
     assert np.abs(sm.slerp(a, b, t) - expected).max() < 2e-6
+
+
+def test_a_zero_axis_gives_the_identity_not_a_non_unit_quaternion():
+    # angular velocity integration: quat_from_axis_angle(omega, |omega| * dt) with omega == 0
+    axes = np.array([[0, 0, 0], [0, 2, 0], [1e-20, 0, 0]], np.float32)
+    q = sm.quat_from_axis_angle(axes, np.float32(0.7))
+    np.testing.assert_allclose(q[0], [0, 0, 0, 1])
+    np.testing.assert_allclose(q[1], [0, math.sin(0.35), 0, math.cos(0.35)], atol=1e-6)
+    np.testing.assert_allclose(q[2], [0, 0, 0, 1])
+    q64 = sm.quat_from_axis_angle(np.zeros((2, 1, 3)), np.array([0.5, 1.0]))
+    assert q64.shape == (2, 2, 4) and q64.dtype == np.float64
+    np.testing.assert_array_equal(q64, np.broadcast_to([0, 0, 0, 1], (2, 2, 4)))
+
+
+def test_look_at_errors_name_the_index_plainly():
+    eyes = np.zeros((3, 3), np.float32)
+    targets = np.array([[0, 0, -1], [0, 0, -1], [0, 0, 0]], np.float32)
+    with pytest.raises(ValueError, match=r"eye equals target at index \(2,\)$"):
+        sm.look_at(eyes, targets)

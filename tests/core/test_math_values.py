@@ -120,3 +120,9 @@ def test_vec3_is_glm_vec3_with_xyz_numpy_conversion():
     assert isinstance(v, glm.vec3)
     np.testing.assert_array_equal(np.asarray(v), [1, 2, 3])
     assert Vec3(*np.array([4, 5, 6], F32)) == Vec3(4, 5, 6)
+
+
+def test_a_zero_axis_gives_the_identity_quat():
+    assert Quat.from_axis_angle((0, 0, 0), 1.0) == Quat()
+    assert Quat.from_axis_angle((1e-20, 0, 0), 1.0) == Quat()
+    assert Quat.from_axis_angle((0, 3, 0), math.pi).isclose(Quat(0, 1, 0, 0))

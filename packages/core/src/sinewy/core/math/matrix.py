@@ -347,7 +347,8 @@ def _unit(v: np.ndarray) -> np.ndarray:
 def _require_nonzero(v: np.ndarray, message: str) -> None:
     small = dot(v, v) <= k.F32(1e-24)
     if np.any(small):
-        raise ValueError(f"{message} at index {tuple(np.argwhere(np.atleast_1d(small))[0])}")
+        index = tuple(np.argwhere(np.atleast_1d(small))[0].tolist())
+        raise ValueError(f"{message} at index {index}")
 
 
 def _require(ok: np.ndarray, field: str, expected: str, value: np.ndarray) -> None:

@@ -93,7 +93,8 @@ def quat_rotate(q: np.ndarray, v: np.ndarray, out: np.ndarray | None = None) -> 
 def quat_from_axis_angle(
     axis: np.ndarray, angle: np.ndarray | float, out: np.ndarray | None = None
 ) -> np.ndarray:
-    """Rotation by ``angle`` radians about ``axis`` (normalised here; need not be unit)."""
+    """Rotation by ``angle`` radians about ``axis`` (normalised here; need not be unit). A zero
+    axis (too short to normalise) gives the identity, as a zero angular velocity should."""
     dtype = k.float_type(axis)
     axis = k.vectors(axis, "quat_from_axis_angle: axis", 3, dtype)
     angle = k.scalars(angle, dtype)
@@ -104,6 +105,9 @@ def quat_from_axis_angle(
     scale_rows(axis.reshape(-1, 3), unit.reshape(-1, 3))
     np.multiply(unit, np.sin(half)[..., None], out=result[..., :3])
     result[..., 3] = np.cos(half)
+    short = np.matmul(unit * unit, _ONES3[dtype]) < 0.5  # zero rows: scale_rows left them zero
+    if np.any(short):
+        result[np.broadcast_to(short, shape)] = (0, 0, 0, 1)
     return result
 
 

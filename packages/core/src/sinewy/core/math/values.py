@@ -53,8 +53,12 @@ class Quat:
 
     @classmethod
     def from_axis_angle(cls, axis: Sequence[float], angle: float) -> Quat:
-        """Rotation by ``angle`` radians about ``axis`` (normalised here)."""
-        return cls.from_glm(glm.angleAxis(angle, glm.normalize(glm.vec3(*axis))))
+        """Rotation by ``angle`` radians about ``axis`` (normalised here; a zero axis gives the
+        identity)."""
+        v = glm.vec3(*axis)
+        if not glm.dot(v, v) >= 1e-30:
+            return cls()
+        return cls.from_glm(glm.angleAxis(angle, glm.normalize(v)))
 
     @classmethod
     def from_euler(cls, angles: Sequence[float], order: str = "XYZ") -> Quat:
