@@ -67,3 +67,30 @@ def test_resources_of_a_headless_app() -> None:
     assert seen[0].handle is None and (seen[0].width, seen[0].height) == (64, 32)
     assert app.resource(RenderSettings).width == 64
     assert len(app.resource(Transforms)) == 0
+
+
+def test_a_size_or_record_target_that_cannot_work_fails_before_the_run(
+    tmp_path: Path, capsys
+) -> None:
+    game = tmp_path / "game.py"
+    game.write_text(GAME)
+    with pytest.raises(SystemExit):
+        main(["run", str(game), "--headless", "--plugins", "render", "--size", "100000x100000"])
+    assert "--size '100000x100000': expected WIDTHxHEIGHT of at most 16384" in (
+        capsys.readouterr().err
+    )
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    for target in (blocker / "out.png", tmp_path / "folder.gif"):
+        (tmp_path / "folder.gif").mkdir(exist_ok=True)
+        status = main(["run", str(game), "--headless", "--frames", "1", "--plugins", "render",
+                       "--record", str(target)])
+        err = capsys.readouterr().err
+        assert status == 2 and f"--record {target}: cannot write" in err, err
+
+
+def test_a_frame_larger_than_the_driver_allows_is_a_clear_error() -> None:
+    from sinewy.render import RenderContext, RenderContextError
+
+    with pytest.raises(RenderContextError, match=r"size 100000x10: .*at most \d+"):
+        RenderContext.create(100000, 10, headless=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -55,6 +56,19 @@ def load_png(path: str | Path) -> np.ndarray:
         return np.asarray(image.convert("RGB")).copy()
 
 
+def _check_target(path: Path) -> None:
+    """Refuse a recording target that cannot be written, before the frames are rendered."""
+    if path.suffix.lower() not in (".gif", ".png"):
+        raise ValueError(f"--record {path}: expected a .gif or .png file name")
+    if path.is_dir():
+        raise ValueError(f"--record {path}: cannot write there: it is a folder")
+    folder = path.parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent  # save() makes the missing folders
+    if not folder.is_dir() or not os.access(folder, os.W_OK | os.X_OK):
+        raise ValueError(f"--record {path}: cannot write there: {folder} is not a writable folder")
+
+
 class Recorder:
     """Resource: keeps every ``every``-th rendered frame; ``save()`` writes them to ``path``
     (``.gif`` animated, ``.png`` the last frame, the only one kept). The render plugin saves it
@@ -63,8 +77,8 @@ class Recorder:
     def __init__(
         self, path: str | Path | None = None, *, every: int = 1, fps: float = 30.0
     ) -> None:
-        if path is not None and Path(path).suffix.lower() not in (".gif", ".png"):
-            raise ValueError(f"--record {path}: expected a .gif or .png file name")
+        if path is not None:
+            _check_target(Path(path))
         if every < 1:
             raise ValueError(f"Recorder: every must be >= 1, got {every}")
         self.path = None if path is None else Path(path)

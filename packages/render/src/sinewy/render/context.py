@@ -77,7 +77,11 @@ class RenderContext:
             raise RenderContextError(
                 f"cannot create a headless EGL OpenGL 4.3 context: {exc}"
             ) from exc
-        context = cls(ctx, None, (width, height))
+        try:
+            context = cls(ctx, None, (width, height))
+        except BaseException:
+            ctx.release()
+            raise
         context._egl_handle = _egl_current_context()  # creating it made it current
         return context
 
@@ -167,6 +171,13 @@ class RenderContext:
 
     def _make_offscreen(self, size: tuple[int, int]) -> None:
         with self.use():
+            largest = min(self.ctx.info["GL_MAX_RENDERBUFFER_SIZE"],
+                          *self.ctx.info["GL_MAX_VIEWPORT_DIMS"])
+            if max(size) > largest:
+                raise RenderContextError(
+                    f"size {size[0]}x{size[1]}: this GL driver draws frames of at most "
+                    f"{largest}x{largest} pixels"
+                )
             self._free_offscreen()
             self._offscreen = self.ctx.framebuffer(
                 color_attachments=[self.ctx.renderbuffer(size, 4)],

@@ -31,10 +31,15 @@ class RenderSettings:
 LAST = 100  # system order: after the ordinary (order 0) systems of the stage
 
 
+MAX_SIZE = 16384  # the frame size every OpenGL 4.3 driver supports (GL_MAX_RENDERBUFFER_SIZE)
+
+
 def _size(text: str) -> tuple[int, int]:
     match = re.fullmatch(r"(\d+)x(\d+)", text)
-    if not match or int(match.group(1)) < 1 or int(match.group(2)) < 1:
-        raise argparse.ArgumentTypeError(f"--size {text!r}: expected WIDTHxHEIGHT, like 640x480")
+    if not match or not all(1 <= int(n) <= MAX_SIZE for n in match.groups()):
+        raise argparse.ArgumentTypeError(
+            f"--size {text!r}: expected WIDTHxHEIGHT of at most {MAX_SIZE} each, like 640x480"
+        )
     return int(match.group(1)), int(match.group(2))
 
 
