@@ -126,3 +126,21 @@ def test_a_zero_axis_gives_the_identity_quat():
     assert Quat.from_axis_angle((0, 0, 0), 1.0) == Quat()
     assert Quat.from_axis_angle((1e-20, 0, 0), 1.0) == Quat()
     assert Quat.from_axis_angle((0, 3, 0), math.pi).isclose(Quat(0, 1, 0, 0))
+
+
+def test_mat4_projections_and_look_at_refuse_what_the_batch_functions_refuse():
+    far = math.inf  # an infinite far plane, as sm.perspective allows
+    np.testing.assert_allclose(np.asarray(Mat4.perspective(1.0, 1.5, 0.1, far)),
+                               sm.perspective(1.0, 1.5, 0.1, far), rtol=1e-6)
+    for args, field in [((0.0, 1, 0.1, 10), "fovy"), ((1.0, 0, 0.1, 10), "aspect"),
+                        ((1.0, 1, 0.0, 10), "near"), ((1.0, 1, 1.0, 0.5), "far")]:
+        with pytest.raises(ValueError, match=rf"Mat4\.perspective: {field}"):
+            Mat4.perspective(*args)
+    with pytest.raises(ValueError, match=r"Mat4\.orthographic: right"):
+        Mat4.orthographic(1, 1, -1, 1, 0.1, 10)
+    with pytest.raises(ValueError, match=r"Mat4\.orthographic: far"):
+        Mat4.orthographic(-1, 1, -1, 1, 2, 2)
+    with pytest.raises(ValueError, match=r"Mat4\.look_at: eye equals target"):
+        Mat4.look_at((1, 2, 3), (1, 2, 3))
+    with pytest.raises(ValueError, match=r"Mat4\.look_at: up is parallel"):
+        Mat4.look_at((0, 0, 0), (0, 5, 0))

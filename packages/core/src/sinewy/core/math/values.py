@@ -14,6 +14,7 @@ The wrapped glm object is ``.glm`` for code that wants PyGLM directly.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator, Sequence
 
 import numpy as np
@@ -187,18 +188,40 @@ class Mat4:
     @classmethod
     def look_at(cls, eye: Sequence[float], target: Sequence[float],
                 up: Sequence[float] = (0, 1, 0)) -> Mat4:
-        """View matrix: camera at ``eye`` looking down -Z towards ``target``."""
-        return cls.from_glm(glm.lookAtRH(glm.vec3(*eye), glm.vec3(*target), glm.vec3(*up)))
+        """View matrix: camera at ``eye`` looking down -Z towards ``target``. ValueError where
+        eye equals target or ``up`` is parallel to the view direction (as ``look_at``)."""
+        eye, target, up = glm.vec3(*eye), glm.vec3(*target), glm.vec3(*up)
+        forward = target - eye
+        if not glm.dot(forward, forward) > 1e-24:
+            raise ValueError("Mat4.look_at: eye equals target")
+        side = glm.cross(glm.normalize(forward), up)
+        if not glm.dot(side, side) > 1e-24:
+            raise ValueError("Mat4.look_at: up is parallel to the view direction")
+        return cls.from_glm(glm.lookAtRH(eye, target, up))
 
     @classmethod
     def perspective(cls, fovy: float, aspect: float, near: float, far: float) -> Mat4:
-        """OpenGL perspective projection (clip z in [-1, 1]), ``fovy`` in radians."""
+        """OpenGL perspective projection (clip z in [-1, 1]), ``fovy`` in radians; ``far`` may
+        be ``inf``. ValueError for the arguments ``perspective`` refuses."""
+        for ok, field, expected, value in (
+            (0 < fovy < math.pi, "fovy", "0 < fovy < pi radians", fovy),
+            (aspect > 0, "aspect", "aspect > 0", aspect),
+            (near > 0, "near", "near > 0", near),
+            (far > near, "far", "far > near", far),
+        ):
+            if not ok:
+                raise ValueError(f"Mat4.perspective: {field}: expected {expected}, got {value}")
+        if math.isinf(far):
+            return cls.from_glm(glm.infinitePerspectiveRH(fovy, aspect, near))
         return cls.from_glm(glm.perspectiveRH_NO(fovy, aspect, near, far))
 
     @classmethod
     def orthographic(cls, left: float, right: float, bottom: float, top: float,
                      near: float, far: float) -> Mat4:
-        """OpenGL orthographic projection (clip z in [-1, 1])."""
+        """OpenGL orthographic projection (clip z in [-1, 1]); ValueError for an empty box."""
+        for a, b, field in ((left, right, "right"), (bottom, top, "top"), (near, far, "far")):
+            if a == b:
+                raise ValueError(f"Mat4.orthographic: {field}: expected {field} != {a}, got {b}")
         return cls.from_glm(glm.orthoRH_NO(left, right, bottom, top, near, far))
 
     def __matmul__(self, other: Mat4) -> Mat4:
