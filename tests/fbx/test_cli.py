@@ -92,3 +92,50 @@ def _env() -> dict[str, str]:
     import os
 
     return {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
+
+
+CUBE = "ufbx/maya_cube_7100_binary.fbx"
+
+
+def _one_error_line(capsys: pytest.CaptureFixture) -> str:
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and err.count("\n") == 1, err
+    return err
+
+
+@pytest.mark.parametrize("jobs", ["0", "-2"])
+def test_jobs_below_one_is_one_line(fbx_dir: Path, tmp_path: Path,
+                                    capsys: pytest.CaptureFixture, jobs: str) -> None:
+    out = tmp_path / "c.snw"
+    assert main(["convert", str(fbx_dir / CUBE), "-o", str(out), "-j", jobs]) == 1
+    assert _one_error_line(capsys) == (f"error: -j {jobs}: expected a whole number >= 1 "
+                                       "(local worker processes)\n")
+    assert not out.exists()
+
+
+def test_same_input_twice_says_so(fbx_dir: Path, tmp_path: Path,
+                                  capsys: pytest.CaptureFixture) -> None:
+    src = fbx_dir / CUBE
+    assert main(["convert", str(src), str(src), "-o", str(tmp_path / "out")]) == 1
+    assert _one_error_line(capsys) == f"error: {src}: given twice\n"
+    assert not (tmp_path / "out").exists()
+
+
+def test_output_under_a_file_names_it(fbx_dir: Path, tmp_path: Path,
+                                      capsys: pytest.CaptureFixture) -> None:
+    blocker = tmp_path / "library"
+    blocker.write_text("not a folder")
+    assert main(["convert", str(fbx_dir / CUBE), "-o", str(blocker / "c.snw")]) == 1
+    err = capsys.readouterr().err.splitlines()[0]
+    assert err == (f"error: {fbx_dir / CUBE}: cannot write {blocker / 'c.snw'}: {blocker} is a "
+                   "file, expected a folder")
+    assert blocker.read_text() == "not a folder"
+
+
+def test_bad_scheduler_address_is_one_line(fbx_dir: Path, tmp_path: Path,
+                                           capsys: pytest.CaptureFixture) -> None:
+    pytest.importorskip("distributed")
+    assert main(["convert", str(fbx_dir / CUBE), "-o", str(tmp_path / "c.snw"), "--scheduler",
+                 "nowhere"]) == 1
+    err = _one_error_line(capsys)
+    assert err.startswith("error: --scheduler nowhere: cannot connect: "), err

@@ -52,3 +52,22 @@ def test_workers_need_no_shared_files(fbx_dir: Path, tmp_path: Path) -> None:
     assert output == local.read_bytes()
     report, output = run_remote_job(job, b"not an fbx", {})
     assert output == b"" and report["error"].startswith("/studio/library/cube.fbx: ")
+
+
+def test_a_task_lost_on_the_cluster_is_that_file_error(fbx_dir: Path, tmp_path: Path,
+                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    """A task that raises on the cluster (a lost worker, say) fails its own file, one line."""
+    import sinewy.fbx.convert as convert
+
+    def lost(job: Job, data: bytes, options: dict) -> tuple[dict, bytes]:
+        raise RuntimeError("worker lost")
+
+    monkeypatch.setattr(convert, "run_remote_job", lost)
+    source = fbx_dir / "ufbx/maya_cube_7100_binary.fbx"
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  protocol="tcp", host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        results = convert_batch([source], tmp_path / "out", scheduler=cluster.scheduler_address)
+    assert results == [{"source": str(source), "output": str(tmp_path / "out" /
+                                                               "maya_cube_7100_binary.snw"),
+                        "error": f"{source}: cluster task failed: RuntimeError: worker lost"}]

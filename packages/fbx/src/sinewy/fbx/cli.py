@@ -50,7 +50,7 @@ def _progress(items: Iterable[Any], total: int) -> Iterable[Any]:
 
 def _convert(options: argparse.Namespace) -> int:
     results = convert_batch(
-        options.inputs, options.output, jobs=max(1, options.jobs), scheduler=options.scheduler,
+        options.inputs, options.output, jobs=options.jobs, scheduler=options.scheduler,
         progress=_progress, max_error_mm=options.max_error, influences=options.influences,
         quantise=not options.no_quantise, detailed=options.report,
     )
@@ -85,7 +85,8 @@ def _guarded(command: Callable[[argparse.Namespace], int], options: argparse.Nam
         print("error: interrupted", file=sys.stderr)
         return 130
     except OSError as error:
-        print(f"error: {error.filename or ''}: {error.strerror or error}", file=sys.stderr)
+        where = f"{error.filename}: " if error.filename else ""
+        print(f"error: {where}{error.strerror or error}", file=sys.stderr)
         return 1
 
 

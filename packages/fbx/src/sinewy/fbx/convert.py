@@ -222,13 +222,23 @@ def convert_file(
     asset = Asset(nodes=raw.nodes, meshes=raw.meshes, skins=skins, clips=clips,
                   metadata=metadata)
     try:
-        dst.parent.mkdir(parents=True, exist_ok=True)
+        _make_folder(dst.parent)
         write_asset(dst, asset)
     except (AssetFormatError, OSError) as error:
         raise FbxError(f"{src}: cannot write {dst}: {error}") from None
     report = _report(src, dst, raw, skins, options["influences"], clip_reports, detailed)
     report["cached"] = False
     return report
+
+
+def _make_folder(folder: Path) -> None:
+    """Make ``folder`` and its parents; a file in the way is named, not an errno."""
+    for parent in (folder, *folder.parents):
+        if parent.exists():
+            if not parent.is_dir():
+                raise NotADirectoryError(f"{parent} is a file, expected a folder")
+            break
+    folder.mkdir(parents=True, exist_ok=True)
 
 
 def _report(src: Path, dst: Path, raw: RawScene, skins: list[Skin], influences: int,
@@ -303,6 +313,8 @@ def plan_jobs(inputs: Sequence[str | os.PathLike[str]], out: str | os.PathLike[s
     seen: dict[str, str] = {}
     for job in jobs:
         if job.dst in seen:
+            if Path(seen[job.dst]).resolve() == Path(job.src).resolve():
+                raise FbxError(f"{job.src}: given twice")
             raise FbxError(f"{job.src}: output {job.dst} would also be written from "
                            f"{seen[job.dst]}")
         seen[job.dst] = job.src
@@ -341,7 +353,11 @@ def _run_on_cluster(scheduler: str, planned: list[Job], options: dict[str, Any],
     from distributed import as_completed as dask_completed
 
     normalised = _options(options["max_error_mm"], options["influences"], options["quantise"])
-    with Client(scheduler) as client:
+    try:
+        client = Client(scheduler)
+    except (OSError, ValueError, TypeError) as error:
+        raise FbxError(f"--scheduler {scheduler}: cannot connect: {error}") from None
+    with client:
         futures = {}
         for i, job in enumerate(planned):
             try:
@@ -357,15 +373,22 @@ def _run_on_cluster(scheduler: str, planned: list[Job], options: dict[str, Any],
             futures[client.submit(run_remote_job, job, data, options, pure=False)] = i
         for future in wrap(dask_completed(futures), len(futures)):
             i = futures[future]
-            result, output = future.result()
+            job = planned[i]
+            try:
+                result, output = future.result()
+            except Exception as error:  # the task died on the cluster (worker lost, ...)
+                results[i] = {"source": job.src, "output": job.dst,
+                              "error": f"{job.src}: cluster task failed: "
+                                       f"{type(error).__name__}: {error}"}
+                continue
             if output:
                 try:
-                    Path(planned[i].dst).parent.mkdir(parents=True, exist_ok=True)
-                    write_atomic(planned[i].dst, output)
+                    _make_folder(Path(job.dst).parent)
+                    write_atomic(job.dst, output)
                 except OSError as error:
-                    result = {"source": planned[i].src, "output": planned[i].dst,
-                              "error": f"{planned[i].src}: cannot write {planned[i].dst}: "
-                                       f"{error.strerror}"}
+                    result = {"source": job.src, "output": job.dst,
+                              "error": f"{job.src}: cannot write {job.dst}: "
+                                       f"{error.strerror or error}"}
             results[i] = result
 
 
@@ -385,6 +408,8 @@ def convert_batch(
     back the outputs' (no shared file system needed). ``progress(iterable, total)`` wraps the
     stream of finished results (e.g. tqdm). Failures are results with an ``"error"`` line.
     """
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise FbxError(f"-j {jobs}: expected a whole number >= 1 (local worker processes)")
     planned = plan_jobs(inputs, out)
     options = {**options, **_options(options.get("max_error_mm", 0.1),
                                      options.get("influences", 4), options.get("quantise", True))}
