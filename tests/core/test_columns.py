@@ -188,3 +188,17 @@ def test_table_matches_a_dict_model(ops: list[tuple[str, int, float]]) -> None:
         row = table.row(entity)
         assert table.entities[row] == entity
         assert tuple(table.value[row]) == (value, -value)
+
+
+def test_a_freed_table_is_empty_frees_once_and_allocates_afresh_when_used(arena: Arena) -> None:
+    before = arena.stats().bytes_in_use
+    table = Table(arena, COLUMNS, capacity=4)
+    table.add(1, mass=2)
+    table.free()
+    table.free()  # a second free gives nothing back twice
+    assert len(table) == 0 and 1 not in table and arena.stats().bytes_in_use == before
+    assert table.add(7, mass=3) == 0
+    table.add_many([8, 9], mass=[4, 5])
+    np.testing.assert_array_equal(table.mass, [3, 4, 5])
+    np.testing.assert_array_equal(table.entities, [7, 8, 9])
+    arena.check()

@@ -107,7 +107,7 @@ class Table:
             raise ValueError(f"entity {entity} already has a row in table {self.name!r}")
         converted = self._convert(values, ())
         if self._len == self._capacity:
-            self._reallocate(2 * self._capacity)
+            self._reallocate(max(2 * self._capacity, 1))
         row = self._len
         self._entities[row] = entity
         for column, array in self._data.items():
@@ -157,7 +157,10 @@ class Table:
         self._len = 0
 
     def free(self) -> None:
-        """Give the storage back to the arena; the table is empty and unusable afterwards."""
+        """Give the storage back to the arena (once); the table is empty, and adding to it again
+        allocates afresh."""
+        if not self._capacity:
+            return
         for array in (*self._data.values(), self._entities):
             self._arena.free_array(array)
         self._data = {}
