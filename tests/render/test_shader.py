@@ -41,3 +41,40 @@ def test_link_error_names_both_files(gl, tmp_path: Path) -> None:
 def test_missing_file_is_named(tmp_path: Path) -> None:
     with pytest.raises(ShaderError, match=r"nothere\.vert: cannot read"):
         Shader(tmp_path / "nothere.vert", "sprite.frag")
+
+
+FLAT_VERT = """#version 430
+in vec3 in_position;
+uniform mat4 u_view_proj;
+void main() { gl_Position = u_view_proj * vec4(in_position, 1.0); }
+"""
+FLAT_FRAG = "#version 430\nout vec4 color;\nvoid main() { color = vec4(1.0); }\n"
+
+
+def test_a_custom_shader_without_the_renderers_inputs_is_named(tmp_path: Path) -> None:
+    from sinewy.core.app import App
+    from sinewy.render import (
+        Camera2D,
+        Camera3D,
+        GameObject,
+        Model,
+        RenderPlugin,
+        Sprite,
+        SpriteSheet,
+        Texture,
+        spawn_camera,
+    )
+
+    (tmp_path / "flat.vert").write_text(FLAT_VERT)
+    (tmp_path / "flat.frag").write_text(FLAT_FRAG)
+    shader = Shader(tmp_path / "flat.vert", tmp_path / "flat.frag")
+    app = App(plugins=[RenderPlugin(16, 16)], headless=True)
+    spawn_camera(app, Camera3D(), position=(0, 0, 5))
+    GameObject(app, Model.cube(), shader=shader)
+    with pytest.raises(ShaderError, match=r"flat\.vert .*mesh shader.*'u_base'.*mesh\.vert"):
+        app.run(frames=1)
+    app = App(plugins=[RenderPlugin(16, 16)], headless=True)
+    app.spawn(Camera2D())
+    app.spawn(Sprite(SpriteSheet(Texture.solid()), shader=shader))
+    with pytest.raises(ShaderError, match=r"flat\.vert .*sprite shader.*'in_corner'.*sprite\.vert"):
+        app.run(frames=1)

@@ -16,13 +16,14 @@ import moderngl
 import numpy as np
 from sinewy.render.material import WHITE, Material, Texture
 from sinewy.render.model import Model
-from sinewy.render.shader import Shader, ShaderError, mesh_shader
+from sinewy.render.shader import Shader, ShaderError, mesh_shader, require_inputs
 from sinewy.render.transform import Transform, Transforms, check_world
 
 if TYPE_CHECKING:
     from sinewy.core.app import App
 
 DEFAULT_MESH_SHADER = mesh_shader()
+MESH_INPUTS = ("u_view_proj", "u_base")  # what MeshRenderer sets on every mesh shader
 DEFAULT_MATERIAL = Material()
 
 
@@ -152,10 +153,13 @@ class MeshRenderer:
             self._gpu[id(ctx)] = cached
         return cached[1]
 
-    def _vao(self, ctx: moderngl.Context, program: moderngl.Program, model: Model):
+    def _vao(
+        self, ctx: moderngl.Context, shader: Shader, program: moderngl.Program, model: Model
+    ) -> moderngl.VertexArray:
         key = (id(ctx), id(program), id(model))
         vao = self._vaos.get(key)
         if vao is None:
+            require_inputs(shader, program, MESH_INPUTS, "mesh")
             vbo, ibo = model.buffers(ctx)
             fmt, names = model.vertex_format(program)
             missing = [
@@ -184,6 +188,7 @@ class MeshRenderer:
         for group in self.groups:
             shader, material = group.shader, group.material
             program = shader.program(ctx)
+            vao = self._vao(ctx, shader, program, group.model)
             program["u_view_proj"].write(matrix)
             program["u_base"].value = group.base
             for name, value in (
@@ -199,7 +204,7 @@ class MeshRenderer:
                 program["u_texture"].value = 0
             for name, value in {**material.uniforms, **group.uniforms}.items():
                 _set_uniform(program, shader, name, value)
-            self._vao(ctx, program, group.model).render(instances=len(group.rows))
+            vao.render(instances=len(group.rows))
         return len(self.groups)
 
     def release(self, ctx: moderngl.Context) -> None:

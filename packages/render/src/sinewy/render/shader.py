@@ -102,6 +102,19 @@ class Shader:
             cached[1].release()
 
 
+def require_inputs(
+    shader: Shader, program: moderngl.Program, names: tuple[str, ...], kind: str
+) -> None:
+    """Raise ShaderError unless ``program`` has every uniform and input in ``names`` that the
+    ``kind`` ("mesh" or "sprite") renderer sets (the compiler drops declared but unused ones)."""
+    missing = [name for name in names if name not in program]
+    if missing:
+        raise ShaderError(
+            f"{shader.vertex_label} + {shader.fragment_label}: a {kind} shader must declare and "
+            f"use {missing}, as sinewy/render/shaders/{kind}.vert does"
+        )
+
+
 def mesh_shader() -> Shader:
     """The default lit mesh shader."""
     return Shader("mesh.vert", "mesh.frag")

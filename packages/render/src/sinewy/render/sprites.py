@@ -16,7 +16,7 @@ import esper
 import moderngl
 import numpy as np
 from sinewy.render.material import Texture
-from sinewy.render.shader import Shader, sprite_shader
+from sinewy.render.shader import Shader, require_inputs, sprite_shader
 from sinewy.render.transform import check_world
 
 if TYPE_CHECKING:
@@ -35,6 +35,7 @@ SPRITE_COLUMNS = {
     "latest_position": ((2,), np.float32),
     "latest_rotation": ((), np.float32),
 }
+SPRITE_INPUTS = ("in_corner", "u_view_proj", "u_base", "u_count", "u_block")  # set by draw()
 _STRIDE = 16  # floats per sprite in the storage buffer: see shaders/sprite.vert
 BLOCK = 64  # quads drawn by one instance
 DRAW_CHUNK = 2048  # sprites per draw call (a multiple of BLOCK)
@@ -367,6 +368,7 @@ class Sprites:
             key = (id(ctx), id(program))
             vao = self._vaos.get(key)
             if vao is None:
+                require_inputs(batch.shader, program, SPRITE_INPUTS, "sprite")
                 vao = self._vaos[key] = ctx.vertex_array(
                     program, [(buffers.block, "3f", "in_corner")], index_buffer=buffers.indices
                 )
