@@ -457,3 +457,20 @@ def test_a_fixed_step_set_at_startup_keeps_headless_runs_one_step_per_frame() ->
     app.run(frames=4)
     assert app.time.step == 4
     assert app.time.elapsed == pytest.approx(4 / 30)
+
+
+def test_despawn_cleans_the_tables_of_an_entity_esper_already_deleted() -> None:
+    app = App(headless=True)
+    bodies = app.table("bodies", {"mass": ((), np.float32)})
+    entity = app.spawn(Position())
+    bodies.add(entity, mass=1)
+
+    def kill(app: App) -> None:
+        esper.delete_entity(entity)
+
+    app.add_system(kill)
+    app.update()  # the stage ended: esper removed the entity; its row is still there
+    app.despawn(entity)
+    assert entity not in bodies
+    with pytest.raises(KeyError, match="no entity 12345"):
+        app.despawn(12345)

@@ -338,12 +338,21 @@ class App:
             return esper.create_entity(*components)
 
     def despawn(self, entity: int) -> None:
-        """Delete ``entity`` from the world and from every table holding it."""
+        """Delete ``entity`` from the world and from every table holding it (also when esper
+        already deleted it); ``KeyError`` when neither has it."""
+        found = False
         with self.use_world():
-            esper.delete_entity(entity, immediate=True)
+            try:
+                esper.delete_entity(entity, immediate=True)
+                found = True
+            except KeyError:
+                pass
         for table in self._tables.values():
             if entity in table:
                 table.remove(entity)
+                found = True
+        if not found:
+            raise KeyError(f"App.despawn: no entity {entity} in the world or any table")
 
     @contextmanager
     def use_world(self) -> Iterator[str]:
