@@ -79,3 +79,12 @@ def test_material_color() -> None:
     assert Material(color=(1, 0.5, 0)).color == (1.0, 0.5, 0.0, 1.0)
     with pytest.raises(ValueError, match="3 or 4 components"):
         Material(color=(1, 2))
+
+
+def test_sixteen_bit_grey_png_keeps_its_brightness(tmp_path: Path) -> None:
+    # Pillow opens it as "I;16"; converting that to RGBA clips instead of scaling
+    grey = np.array([[0, 257 * 64, 257 * 128, 65535]], np.uint16)
+    Image.fromarray(grey).save(tmp_path / "grey16.png")
+    texture = Texture.from_file(tmp_path / "grey16.png")
+    assert texture.pixels[0, :, 0].tolist() == [0, 64, 128, 255]
+    assert texture.pixels[0, :, 3].tolist() == [255] * 4

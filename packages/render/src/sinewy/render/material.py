@@ -45,7 +45,10 @@ class Texture:
         """Load any image Pillow reads (PNG, JPEG, ...)."""
         try:
             with Image.open(path) as image:
-                pixels = np.asarray(image.convert("RGBA"))
+                if image.mode.startswith("I;16"):  # 16-bit grey: Pillow's convert would clip
+                    pixels = (np.asarray(image, np.uint16) >> 8).astype(np.uint8)
+                else:
+                    pixels = np.asarray(image.convert("RGBA"))
         except FileNotFoundError:
             raise TextureError(f"{path}: no such image file") from None
         except (UnidentifiedImageError, OSError) as exc:
