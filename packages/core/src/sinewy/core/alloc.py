@@ -527,6 +527,7 @@ class Arena:
 
     @property
     def debug(self) -> bool:
+        """Whether the checking variants (canaries, live-block table, poisoning) are bound."""
         return self._debug
 
     def blocks(self) -> Iterator[BlockInfo]:

@@ -14,9 +14,11 @@ from typing import Protocol
 class Clock(Protocol):
     """Anything with ``start()`` and ``tick() -> seconds``."""
 
-    def start(self) -> None: ...
+    def start(self) -> None:
+        """Called once, when the App has started up (the first frame counts from here)."""
 
-    def tick(self) -> float: ...
+    def tick(self) -> float:
+        """Seconds since the previous tick (or since ``start()``), called once per frame."""
 
 
 class FixedClock:
@@ -31,6 +33,7 @@ class FixedClock:
         """Nothing to do: the fixed clock does not look at the wall."""
 
     def tick(self) -> float:
+        """Always ``dt``."""
         return self.dt
 
 
@@ -41,9 +44,11 @@ class RealClock:
         self._last = time.perf_counter()
 
     def start(self) -> None:
+        """Count the first frame from now."""
         self._last = time.perf_counter()
 
     def tick(self) -> float:
+        """Wall seconds since the previous tick."""
         now = time.perf_counter()
         dt, self._last = now - self._last, now
         return dt

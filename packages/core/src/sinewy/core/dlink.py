@@ -89,10 +89,12 @@ class DList(Generic[N]):
 
     @property
     def first(self) -> N | None:
+        """The first node (None when empty)."""
         return self._head
 
     @property
     def last(self) -> N | None:
+        """The last node (None when empty)."""
         return self._tail
 
     def push_front(self, node: N) -> N:

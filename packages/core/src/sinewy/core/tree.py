@@ -37,22 +37,27 @@ class TreeNode(DLink):
 
     @property
     def parent(self) -> Any:
+        """The parent node (None for a root)."""
         return self._owner
 
     @property
     def first_child(self) -> Any:
+        """The first child (None for a leaf)."""
         return self._head
 
     @property
     def last_child(self) -> Any:
+        """The last child (None for a leaf)."""
         return self._tail
 
     @property
     def prev_sibling(self) -> Any:
+        """The previous sibling (None for the first child)."""
         return self._prev
 
     @property
     def next_sibling(self) -> Any:
+        """The next sibling (None for the last child)."""
         return self._next
 
     @property
@@ -67,6 +72,7 @@ class TreeNode(DLink):
 
     @property
     def root(self) -> Any:
+        """The root of this node's tree (itself for a root)."""
         node = self
         while node._owner is not None:
             node = node._owner

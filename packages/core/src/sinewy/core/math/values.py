@@ -78,18 +78,22 @@ class Quat:
 
     @property
     def x(self) -> float:
+        """x component."""
         return self.glm.x
 
     @property
     def y(self) -> float:
+        """y component."""
         return self.glm.y
 
     @property
     def z(self) -> float:
+        """z component."""
         return self.glm.z
 
     @property
     def w(self) -> float:
+        """w (real) component."""
         return self.glm.w
 
     def __mul__(self, other: Quat | glm.vec3) -> Quat | glm.vec3:
@@ -103,18 +107,23 @@ class Quat:
         return NotImplemented
 
     def conj(self) -> Quat:
+        """The conjugate (x, y, z negated)."""
         return Quat.from_glm(glm.conjugate(self.glm))
 
     def inverse(self) -> Quat:
+        """The inverse (the conjugate over the squared length)."""
         return Quat.from_glm(glm.inverse(self.glm))
 
     def normalized(self) -> Quat:
+        """This quaternion scaled to unit length."""
         return Quat.from_glm(glm.normalize(self.glm))
 
     def length(self) -> float:
+        """Euclidean length of (x, y, z, w)."""
         return glm.length(self.glm)
 
     def dot(self, other: Quat) -> float:
+        """4D dot product with ``other``."""
         return glm.dot(self.glm, other.glm)
 
     def slerp(self, other: Quat, t: float) -> Quat:
@@ -122,6 +131,7 @@ class Quat:
         return Quat.from_glm(glm.slerp(self.glm, other.glm, t))
 
     def to_mat4(self) -> Mat4:
+        """The rotation matrix (expects a unit quaternion)."""
         return Mat4.from_glm(glm.mat4_cast(self.glm))
 
     def isclose(self, other: Quat, tol: float = 1e-6) -> bool:
@@ -240,6 +250,7 @@ class Mat4:
         return glm.vec3(self.glm * glm.vec4(v, 0.0))
 
     def inverse(self) -> Mat4:
+        """The general inverse."""
         return Mat4.from_glm(glm.inverse(self.glm))
 
     def affine_inverse(self) -> Mat4:
@@ -247,10 +258,12 @@ class Mat4:
         return Mat4.from_glm(glm.affineInverse(self.glm))
 
     def transposed(self) -> Mat4:
+        """The transpose."""
         return Mat4.from_glm(glm.transpose(self.glm))
 
     @property
     def translation(self) -> glm.vec3:
+        """The translation column ``m[:3, 3]``."""
         return glm.vec3(self.glm[3])
 
     def __getitem__(self, index: tuple[int, int]) -> float:
