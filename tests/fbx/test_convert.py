@@ -260,3 +260,23 @@ def test_unwritable_output_is_one_error(fbx_dir: Path, tmp_path: Path) -> None:
     blocker.write_text("a file where a folder should be")
     with pytest.raises(FbxError, match=r"box\.fbx: cannot write .*file/box\.snw"):
         convert_file(fbx_dir / "assimp/box.fbx", blocker / "box.snw")
+
+
+def test_converter_version_covers_every_module_that_shapes_the_output() -> None:
+    """The cache key's code digest reads the source of every sinewy module the converter runs
+    (core.math too: the reducer's choices go through it), so changing any of them converts
+    again. Only modules that cannot change an output's bytes are left out."""
+    import subprocess
+    import sys
+
+    from sinewy.fbx.convert import DIGESTED_FOLDERS
+
+    code = ("import sys, sinewy.fbx.convert, sinewy.fbx.cli; print('\\n'.join(m.__file__ for "
+            "n, m in sys.modules.items() if n.startswith('sinewy.') and "
+            "getattr(m, '__file__', None)))")
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True).stdout.split()
+    unaffecting = {"core/__init__.py", "core/fileio.py", "fbx/__init__.py"}
+    missed = [f for f in loaded if not any(Path(f).parent == d for d in DIGESTED_FOLDERS)
+              and "/".join(Path(f).parts[-2:]) not in unaffecting]
+    assert missed == []

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 import sinewy.core.assets as asset_format
+import sinewy.core.math as core_math
 from sinewy.core.assets import Asset, AssetFormatError, Skin, load_asset, write_asset
 from sinewy.core.assets.layout import INFLUENCES
 from sinewy.core.fileio import write_atomic
@@ -32,12 +33,17 @@ from .reduce import reduce_clip
 from .scene import RawClip, RawScene, RawSkin
 from .worker import IsolatedWorker
 
+#: The source folders whose code decides an output's bytes: the converter, the format and the
+#: batch math the reducer and the influence cut run on.
+DIGESTED_FOLDERS = (Path(__file__).parent, Path(asset_format.__file__).parent,
+                    Path(core_math.__file__).parent)
+
 
 def _code_digest() -> str:
-    """A digest of the converter's and the format's source, so that any change of the code that
+    """A digest of the source in ``DIGESTED_FOLDERS``, so that any change of the code that
     writes an asset changes ``CONVERTER_VERSION`` (and so invalidates cached outputs)."""
     digest = hashlib.sha256()
-    for folder in (Path(__file__).parent, Path(asset_format.__file__).parent):
+    for folder in DIGESTED_FOLDERS:
         for source in sorted(folder.glob("*.py")):
             digest.update(source.name.encode() + b"\0" + source.read_bytes())
     return digest.hexdigest()[:12]
