@@ -38,3 +38,19 @@ def test_new_files_get_the_usual_permissions(tmp_path: Path) -> None:
 def test_missing_folder_is_a_clear_error(tmp_path: Path) -> None:
     with pytest.raises(FileNotFoundError):
         write_atomic(tmp_path / "no" / "such" / "file", b"x")
+
+
+def test_missing_folder_error_names_the_target_not_the_temporary(tmp_path: Path) -> None:
+    target = tmp_path / "no" / "file.snw"
+    expected = r"file\.snw: cannot write, the folder .*no does not exist"
+    with pytest.raises(FileNotFoundError, match=expected) as e:
+        write_atomic(target, b"x")
+    assert ".tmp" not in str(e.value)
+
+
+def test_replacing_a_file_keeps_its_permissions(tmp_path: Path) -> None:
+    target = tmp_path / "run.sh"
+    target.write_text("old")
+    target.chmod(0o750)
+    write_atomic(target, "new")
+    assert target.stat().st_mode & 0o777 == 0o750

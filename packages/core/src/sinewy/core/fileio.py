@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -13,15 +14,25 @@ from pathlib import Path
 def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     """A temporary file beside ``path`` for the block to write (by name: ``open``, Pillow's
     ``save``...). When the block succeeds the file is synced and renamed over ``path``; when it
-    raises, the temporary file is removed and ``path`` is left as it was."""
+    raises, the temporary file is removed and ``path`` is left as it was. A replaced file keeps
+    its permissions; a new one gets the usual ``0o666 & ~umask``."""
     path = Path(path)
-    handle, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        handle, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    except FileNotFoundError:
+        raise FileNotFoundError(
+            f"{path}: cannot write, the folder {path.parent} does not exist"
+        ) from None
     os.close(handle)
     temporary = Path(name)
     try:
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(temporary, 0o666 & ~mask)  # mkstemp makes 0600: give the usual permissions
+        try:
+            mode = stat.S_IMODE(path.stat().st_mode)
+        except FileNotFoundError:
+            mask = os.umask(0)
+            os.umask(mask)
+            mode = 0o666 & ~mask
+        os.chmod(temporary, mode)  # mkstemp makes 0600
         yield temporary
         with open(temporary, "rb+") as written:
             os.fsync(written.fileno())
