@@ -68,3 +68,13 @@ def test_bad_input_files_are_one_line_errors(tmp_path, capsys):
     status, _, err = run(capsys, "--replay-input", str(replay))
     assert status == 2
     assert re.search(r"session\.jsonl:1: format version 7 not supported", err), err
+
+
+def test_replaying_a_script_without_a_frame_count_is_refused_not_endless(tmp_path, capsys):
+    # a replay stops after the recorded frames; a hand-written script has no count, so a
+    # headless replay of it would never stop
+    script = tmp_path / "script.jsonl"
+    script.write_text(SCRIPT)
+    status, _, err = run(capsys, "--replay-input", str(script))
+    assert status == 2
+    assert re.search(r"script\.jsonl: .*header.*'frames'.*--input-script", err), err

@@ -171,6 +171,12 @@ class InputPlugin(Plugin):
                     f"{self.replay}: recorded with fixed_dt {log.fixed_dt!r} s but the App runs "
                     f"with {app.time.fixed_dt!r} s; run it with --fixed-dt {log.fixed_dt!r}"
                 )
+            if log.frames is None and self.exit_after_replay:
+                raise InputConfigError(
+                    f"{self.replay}: a replay stops after the frames its header counts, and this "
+                    "header has no 'frames' (recordings have it); play a script with "
+                    "--input-script (and --frames N)"
+                )
             if log.frame_dts:
                 app.clock = ReplayClock(log.frame_dts, app.time.fixed_dt)
             self._replay_frames = log.frames if self.exit_after_replay else None
