@@ -35,7 +35,9 @@ class ActionMapError(ValueError):
 class Actions:
     """Named actions over an :class:`InputState`; rebindable at run time."""
 
-    def __init__(self, state: InputState, bindings: Mapping[str, Iterable[str]] | None = None):
+    def __init__(
+        self, state: InputState, bindings: Mapping[str, Iterable[str]] | None = None
+    ) -> None:
         self.state = state
         self._bindings: dict[str, tuple[str, ...]] = {}
         if bindings is not None:

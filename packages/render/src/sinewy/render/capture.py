@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -87,7 +87,7 @@ class Recorder:
         self.frames: list[np.ndarray] = []
         self._seen = 0
 
-    def offer(self, frame_reader) -> None:
+    def offer(self, frame_reader: Callable[[], np.ndarray]) -> None:
         """Called once per rendered frame with a function reading that frame."""
         if self._seen % self.every == 0:
             if self.path is not None and self.path.suffix.lower() == ".png":
