@@ -64,3 +64,23 @@ def test_png_recorder_keeps_only_the_last_frame(tmp_path: Path) -> None:
     assert len(recorder.frames) == 1
     recorder.save()
     assert load_png(tmp_path / "last.png")[0].tolist() == _frames(3)[2][0].tolist()
+
+
+def test_frames_of_different_sizes(tmp_path: Path) -> None:
+    # a frame resized mid-recording (a window the user resized, Renderer.context.resize)
+    wide = np.full((4, 16, 3), 200, np.uint8)
+    with pytest.raises(ValueError, match=r"b\.gif frame 1: 16x4 pixels, expected 10x8"):
+        save_gif([_frames(1)[0], wide], tmp_path / "b.gif")
+    assert list(tmp_path.iterdir()) == []
+    frames = iter([_frames(1)[0], wide])
+    recorder = Recorder(tmp_path / "r.gif")
+    for _ in range(2):
+        recorder.offer(lambda: next(frames))
+    recorder.save()  # each frame centred on a canvas of the largest width and height
+    with Image.open(tmp_path / "r.gif") as gif:
+        assert gif.size == (16, 8) and gif.n_frames == 2
+        first = np.asarray(gif.convert("RGB"))
+        gif.seek(1)
+        second = np.asarray(gif.convert("RGB"))
+    assert first[0, 3].tolist() == [255, 255, 255] and first[:, :3].max() == 0
+    assert second[2:6].min() == 200 and second[:2].max() == 0 and second[6:].max() == 0

@@ -40,6 +40,12 @@ def save_gif(frames: Sequence[np.ndarray], path: str | Path, fps: float = 30.0) 
         raise ValueError(f"{target}: fps must be > 0, got {fps}")
     images = [Image.fromarray(_check_frame(f, f"{target} frame {i}")[..., :3])
               for i, f in enumerate(frames)]
+    for index, image in enumerate(images):
+        if image.size != images[0].size:
+            raise ValueError(
+                f"{target} frame {index}: {image.width}x{image.height} pixels, expected "
+                f"{images[0].width}x{images[0].height} like frame 0"
+            )
     # GIF delays are whole centiseconds and viewers slow delays under 2 cs down to 10 cs, so a
     # frame lasts at least 20 ms (60 fps plays at 50 fps)
     duration = max(20, 10 * round(100 / fps))
@@ -102,4 +108,20 @@ class Recorder:
         if self.path.suffix.lower() == ".png":
             save_png(self.frames[-1], self.path)
         else:
-            save_gif(self.frames, self.path, self.fps / self.every)
+            save_gif(_on_one_canvas(self.frames), self.path, self.fps / self.every)
+
+
+def _on_one_canvas(frames: list[np.ndarray]) -> list[np.ndarray]:
+    """The frames as they are when all have one size; else each centred on a black canvas of
+    the largest height and width (the frame was resized during the recording)."""
+    height = max(f.shape[0] for f in frames)
+    width = max(f.shape[1] for f in frames)
+    if all(f.shape[:2] == (height, width) for f in frames):
+        return frames
+    placed = []
+    for frame in frames:
+        canvas = np.zeros((height, width, frame.shape[2]), np.uint8)
+        top, left = (height - frame.shape[0]) // 2, (width - frame.shape[1]) // 2
+        canvas[top:top + frame.shape[0], left:left + frame.shape[1]] = frame
+        placed.append(canvas)
+    return placed
