@@ -474,3 +474,18 @@ def test_despawn_cleans_the_tables_of_an_entity_esper_already_deleted() -> None:
     assert entity not in bodies
     with pytest.raises(KeyError, match="no entity 12345"):
         app.despawn(12345)
+
+
+def test_shutdown_called_from_a_system_ends_the_run_after_that_frame() -> None:
+    log: list[str] = []
+    app = App([First(log)], headless=True)
+
+    def quit_now(app: App) -> None:
+        if app.time.frame == 1:
+            app.shutdown()
+
+    app.add_system(quit_now)
+    app.add_system(recorder(log, "R"), Stage.RENDER)
+    app.run(frames=10)
+    assert log == ["first up", "R0", "first down", "R1"]
+    assert app.time.frame == 2

@@ -413,7 +413,7 @@ class App:
             with self.use_world():
                 count = itertools.count() if frames is None else range(frames)
                 for _ in count:
-                    if self._exit:
+                    if self._exit or self._state != "running":  # exit() or shutdown() called
                         break
                     self._frame()
         finally:
@@ -427,7 +427,8 @@ class App:
         """SHUTDOWN systems, then ``sinewy_shutdown`` hooks dependents first (once), of the
         plugins that started. Every hook runs even if one raises; the first error is raised
         afterwards. (SHUTDOWN systems are skipped when a plugin's startup failed, as the
-        STARTUP systems were.)"""
+        STARTUP systems were.) Called from a system, it shuts down at once and ``run`` stops
+        after the frame; ``exit()`` is the gentler way, shutting down after the frame."""
         if self._state != "running":
             return
         self._state = "stopped"
