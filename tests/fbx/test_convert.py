@@ -280,3 +280,31 @@ def test_converter_version_covers_every_module_that_shapes_the_output() -> None:
     missed = [f for f in loaded if not any(Path(f).parent == d for d in DIGESTED_FOLDERS)
               and "/".join(Path(f).parts[-2:]) not in unaffecting]
     assert missed == []
+
+
+def test_an_unreadable_input_fails_its_own_file(library: Path, tmp_path: Path,
+                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    """An input that cannot be read (permissions, a vanished file) is that file's error line;
+    the rest of the batch converts."""
+    import sinewy.fbx.convert as convert
+
+    real = convert.file_sha256
+
+    def sha256(path: str | Path) -> str:
+        if Path(path).name == "cube.fbx":
+            raise PermissionError(13, "Permission denied", str(path))
+        return real(path)
+
+    monkeypatch.setattr(convert, "file_sha256", sha256)
+    results = convert_batch([library], tmp_path / "out")
+    assert [r.get("error") for r in results] == [
+        f"{library / 'cube.fbx'}: cannot read: Permission denied", None]
+
+
+def test_a_folder_is_not_a_file(tmp_path: Path) -> None:
+    with pytest.raises(FbxError, match=rf"^{tmp_path}: is a folder, expected an FBX file$"):
+        convert_file(tmp_path, tmp_path / "x.snw")
+    from sinewy.fbx.adapter import read_info
+
+    with pytest.raises(FbxError, match=rf"^{tmp_path}: is a folder, expected an FBX file$"):
+        read_info(tmp_path)

@@ -531,8 +531,11 @@ def describe(path: str) -> dict[str, Any]:
 # In the caller's process
 
 
-def _check_path(path: str | os.PathLike[str]) -> str:
+def check_source(path: str | os.PathLike[str]) -> str:
+    """``path`` as a string when it is a file to read; else an ``FbxError`` saying what it is."""
     file = Path(path)
+    if file.is_dir():
+        raise FbxError(f"{file}: is a folder, expected an FBX file")
     if not file.is_file():
         raise FbxError(f"{file}: no such file")
     return str(file)
@@ -541,7 +544,7 @@ def _check_path(path: str | os.PathLike[str]) -> str:
 def read_scene(path: str | os.PathLike[str], *, timeout: float = 120.0,
                worker: IsolatedWorker | None = None) -> RawScene:
     """Extract ``path`` in a spawned child (or in ``worker``, restarted when it dies)."""
-    name = _check_path(path)
+    name = check_source(path)
     if worker is not None:
         return worker.call(extract, name, label=name, timeout=timeout)
     return run_isolated(extract, name, label=name, timeout=timeout)
@@ -549,5 +552,5 @@ def read_scene(path: str | os.PathLike[str], *, timeout: float = 120.0,
 
 def read_info(path: str | os.PathLike[str], *, timeout: float = 60.0) -> dict[str, Any]:
     """``describe`` of ``path``, run in a spawned child."""
-    name = _check_path(path)
+    name = check_source(path)
     return run_isolated(describe, name, label=name, timeout=timeout)

@@ -27,7 +27,7 @@ from sinewy.core.assets.layout import INFLUENCES
 from sinewy.core.fileio import write_atomic
 from sinewy.core.math import trs_compose
 
-from .adapter import read_scene
+from .adapter import check_source, read_scene
 from .errors import FbxError
 from .reduce import reduce_clip
 from .scene import RawClip, RawScene, RawSkin
@@ -203,10 +203,11 @@ def convert_file(
     when it dies: for many small files). Raises ``FbxError`` (one line naming the file).
     """
     options = _options(max_error_mm, influences, quantise)
-    src, dst = Path(src), Path(dst)
-    if not src.is_file():
-        raise FbxError(f"{src}: no such file")
-    sha = file_sha256(src)
+    src, dst = Path(check_source(src)), Path(dst)
+    try:
+        sha = file_sha256(src)
+    except OSError as error:
+        raise FbxError(f"{src}: cannot read: {error.strerror or error}") from None
     key = cache_key(sha, options)
     if use_cache and cached(dst, key):
         return {"source": str(src), "output": str(dst), "cached": True}
