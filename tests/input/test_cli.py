@@ -78,3 +78,16 @@ def test_replaying_a_script_without_a_frame_count_is_refused_not_endless(tmp_pat
     status, _, err = run(capsys, "--replay-input", str(script))
     assert status == 2
     assert re.search(r"script\.jsonl: .*header.*'frames'.*--input-script", err), err
+
+
+def test_a_record_target_that_cannot_be_written_fails_before_the_session(tmp_path, capsys):
+    (tmp_path / "folder").mkdir()
+    (tmp_path / "file").write_text("in the way")
+    for target, problem in (
+        (tmp_path / "folder", "is a folder"),
+        (tmp_path / "file" / "x.jsonl", "is not a folder"),
+        (tmp_path / "missing" / "x.jsonl", "does not exist"),
+    ):
+        status, out, err = run(capsys, "--frames", "2", "--record-input", str(target))
+        assert status == 2 and out == "", out
+        assert f"{target}: cannot record input there" in err and problem in err, err

@@ -151,11 +151,8 @@ class InputPlugin(Plugin):
         chosen = [n for n in ("source", "script", "replay") if getattr(self, n) is not None]
         if len(chosen) > 1:
             raise InputConfigError(f"input: give one of source, script, replay; got {chosen}")
-        if self.record is not None and not Path(self.record).parent.is_dir():
-            raise InputConfigError(
-                f"{self.record}: cannot record input there: folder "
-                f"{Path(self.record).parent} does not exist"
-            )
+        if self.record is not None:
+            _check_record_target(Path(self.record))
         if isinstance(self.actions, Mapping):
             self._bindings = parse_action_map(self.actions, "InputPlugin(actions=...)")
         elif self.actions is not None:
@@ -198,3 +195,17 @@ class InputPlugin(Plugin):
                 frame_dt=lambda: app.time.dt,
             )
         return source
+
+
+def _check_record_target(path: Path) -> None:
+    """Refuse a recording target that cannot be written, before the session is played."""
+    folder = path.parent
+    if path.is_dir():
+        problem = "it is a folder; expected a file name"
+    elif folder.exists() and not folder.is_dir():
+        problem = f"{folder} is not a folder"
+    elif not folder.exists():
+        problem = f"folder {folder} does not exist"
+    else:
+        return
+    raise InputConfigError(f"{path}: cannot record input there: {problem}")
