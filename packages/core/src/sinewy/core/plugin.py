@@ -92,7 +92,7 @@ class Requirement(NamedTuple):
         if isinstance(spec, str) and spec:
             return cls(spec, f"sinewy-{spec}")
         if (
-            isinstance(spec, tuple) and len(spec) == 2
+            isinstance(spec, tuple | list) and len(spec) == 2
             and all(isinstance(part, str) and part for part in spec)
         ):
             return cls(*spec)
