@@ -489,3 +489,21 @@ def test_shutdown_called_from_a_system_ends_the_run_after_that_frame() -> None:
     app.run(frames=10)
     assert log == ["first up", "R0", "first down", "R1"]
     assert app.time.frame == 2
+
+
+def test_despawn_after_a_deferred_esper_delete_in_the_same_stage() -> None:
+    app = App(headless=True)
+    bodies = app.table("bodies", {"mass": ((), np.float32)})
+    doomed = app.spawn(Position())
+    bodies.add(doomed, mass=1)
+
+    def kill_twice(app: App) -> None:
+        if app.time.frame == 0:
+            esper.delete_entity(doomed)
+            app.despawn(doomed)  # the stage's end must not trip over the pending delete
+
+    app.add_system(kill_twice)
+    app.run(frames=2)
+    assert doomed not in bodies
+    with app.use_world():
+        assert not esper.entity_exists(doomed)

@@ -340,13 +340,15 @@ class App:
     def despawn(self, entity: int) -> None:
         """Delete ``entity`` from the world and from every table holding it (also when esper
         already deleted it); ``KeyError`` when neither has it."""
-        found = False
+        found = True
         with self.use_world():
             try:
-                esper.delete_entity(entity, immediate=True)
-                found = True
+                esper.components_for_entity(entity)
             except KeyError:
-                pass
+                found = False
+            else:  # deferred (a no-op if esper.delete_entity already was), then done now
+                esper.delete_entity(entity)
+                esper.clear_dead_entities()
         for table in self._tables.values():
             if entity in table:
                 table.remove(entity)
