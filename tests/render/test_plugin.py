@@ -94,3 +94,18 @@ def test_a_frame_larger_than_the_driver_allows_is_a_clear_error() -> None:
 
     with pytest.raises(RenderContextError, match=r"size 100000x10: .*at most \d+"):
         RenderContext.create(100000, 10, headless=True)
+
+
+def test_a_gif_of_slow_steps_lasts_as_long_as_they_do(tmp_path: Path) -> None:
+    game = tmp_path / "game.py"
+    game.write_text(GAME)
+    out = tmp_path / "slow.gif"
+    status = main(["run", str(game), "--headless", "--frames", "2", "--plugins", "render",
+                   "--fixed-dt", "2.5", "--record", str(out)])
+    assert status == 0
+    with Image.open(out) as gif:  # (Pillow merges identical frames: count time)
+        durations = []
+        for index in range(gif.n_frames):
+            gif.seek(index)
+            durations.append(gif.info["duration"])
+    assert sum(durations) == 2 * 2500

@@ -108,7 +108,7 @@ class RenderPlugin(Plugin):
                 target.width, target.height = size
         record = getattr(options, "record", None)
         if record:
-            app.insert_resource(Recorder(record, fps=round(1 / app.time.fixed_dt)))
+            app.insert_resource(Recorder(record, fps=1 / app.time.fixed_dt))
 
     @hookimpl
     def sinewy_build(self, app: App) -> None:
