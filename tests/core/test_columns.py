@@ -202,3 +202,19 @@ def test_a_freed_table_is_empty_frees_once_and_allocates_afresh_when_used(arena:
     np.testing.assert_array_equal(table.mass, [3, 4, 5])
     np.testing.assert_array_equal(table.entities, [7, 8, 9])
     arena.check()
+
+
+def test_removing_while_iterating_a_taken_entities_view_visits_each_entity_once(
+    arena: Arena,
+) -> None:
+    table = Table(arena, COLUMNS, capacity=4)
+    table.add_many(list(range(20)), mass=np.arange(20))
+    seen = []
+    for entity in table.entities:  # the view taken before the loop
+        seen.append(int(entity))
+        if entity % 3:
+            table.remove(int(entity))
+    assert sorted(seen) == list(range(20))
+    assert sorted(table.entities.tolist()) == list(range(0, 20, 3))
+    for entity in table.entities.tolist():
+        assert table.mass[table.row(entity)] == entity

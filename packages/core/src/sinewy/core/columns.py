@@ -10,6 +10,8 @@ Systems work on whole columns at once::
 
 ``table.<column>`` is a view of the live rows ``[0, len(table))``; it stays valid until the table
 next grows (``add``/``add_many`` past the capacity reallocates), so take it afresh each frame.
+Removing while looping over a ``table.entities`` view taken before the loop visits every entity
+once (swap-remove copies the last row into the hole, and the view still holds it at the end).
 """
 
 from __future__ import annotations
@@ -71,7 +73,8 @@ class Table:
 
     @property
     def entities(self) -> np.ndarray:
-        """Entity id of each live row, int64 ``(len,)`` (a read-only view)."""
+        """Entity id of each live row, int64 ``(len,)`` (a read-only view, valid until the table
+        next grows)."""
         view = self._entities[: self._len]
         view.flags.writeable = False
         return view
