@@ -229,6 +229,11 @@ def test_plugin_commands(capsys: pytest.CaptureFixture[str]) -> None:
         ({}, "nope.py", "nope.py: no such file or folder"),
         ({"g.py": "X = 1\n"}, "g.py", "g.py: defines neither setup(app) nor a GamePlugin class"),
         ({"g.py": "setup = 3\n"}, "g.py", "g.py: setup must be a function setup(app)"),
+        ({"g.py": "def setup():\n    pass\n"}, "g.py",
+         "g.py: setup must be a function setup(app)"),
+        ({"g.py": "from sinewy.core.app import Plugin\nclass GamePlugin(Plugin):\n"
+                  "    def __init__(self, level):\n        pass\n"}, "g.py",
+         "g.py: GamePlugin() must be constructible without arguments"),
         ({"g.py": "GamePlugin = 3\n"}, "g.py", "GamePlugin must be a sinewy Plugin subclass"),
         ({"g.py": "import math\nmath.tau(\n"}, "g.py", "g.py: failed to import: SyntaxError"),
         ({"g.py": "import g_helper\n", "g_helper.py": "x = 1\ndef f(:\n"}, "g.py",

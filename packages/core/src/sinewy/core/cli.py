@@ -16,6 +16,7 @@ import argparse
 import functools
 import importlib.machinery
 import importlib.util
+import inspect
 import re
 import sys
 import traceback
@@ -139,7 +140,9 @@ def load_game(path: Path) -> GameSetup:
         isinstance(game_plugin, type) and issubclass(game_plugin, Plugin)
     ):
         raise GameError(f"{module.__file__}: GamePlugin must be a sinewy Plugin subclass")
-    if setup is not None and not callable(setup):
+    if game_plugin is not None and not _accepts(game_plugin):
+        raise GameError(f"{module.__file__}: GamePlugin() must be constructible without arguments")
+    if setup is not None and not (callable(setup) and _accepts(setup, None)):
         raise GameError(f"{module.__file__}: setup must be a function setup(app)")
     if setup is None and game_plugin is None:
         raise GameError(f"{module.__file__}: defines neither setup(app) nor a GamePlugin class")
@@ -151,6 +154,17 @@ def load_game(path: Path) -> GameSetup:
             setup(app)
 
     return set_up
+
+
+def _accepts(function: Callable[..., Any], *args: Any) -> bool:
+    """Whether ``function(*args)`` fits its signature (True when it has none to inspect)."""
+    try:
+        inspect.signature(function).bind(*args)
+    except TypeError:
+        return False
+    except ValueError:  # no signature (some builtins)
+        return True
+    return True
 
 
 def _plugin_loader(plugins: list[Plugin], path: Path) -> GameSetup | None:
