@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from sinewy.core.app import App, Stage
+from sinewy.core.app import App, Stage, Window
 from sinewy.core.math import quat_from_axis_angle
 from sinewy.render import (
     Camera2D,
@@ -95,7 +95,7 @@ def setup(app: App) -> None:
             light.scale = 16 + 8 * np.sin(3 * t - 0.6 * i)
         width = 40 * abs(spin.speed)
         bar.scale = (width, 10)
-        bar.position = (616 - width / 2, 24)
+        bar.position = (app.resource(Window).width - 24 - width / 2, 24)  # 24 px from the right
 
     def report(app: App) -> None:
         """SHUTDOWN: say what ran."""

@@ -49,3 +49,13 @@ def test_orbit_steered_by_scripted_input(tmp_path: Path) -> None:
     out = run("examples/orbit.py", "--headless", "--frames", "20", "--size", "64x48",
               "--input-script", str(script))
     assert "speed -1.20 rad/s" in out
+
+
+def test_orbit_hud_bar_stays_on_a_smaller_frame(tmp_path: Path) -> None:
+    still = tmp_path / "orbit.png"
+    run("examples/orbit.py", "--headless", "--frames", "3", "--size", "200x150",
+        "--record", str(still))
+    frame = np.asarray(Image.open(still).convert("RGB"), np.int16)[::-1]  # rows bottom-up
+    # the speed bar (1.2 rad/s: 48 px wide, 10 high) ends 24 px from the right edge, at y 24
+    bar, ground = frame[20:29, 130:175], frame[40:50, 130:175]
+    assert bar.mean() > ground.mean() + 50, (bar.mean(), ground.mean())
