@@ -246,3 +246,25 @@ def test_bad_sprite_values_are_named() -> None:
         sprite.color = (1, 0)
     with pytest.raises(TypeError, match=r"Sprite\.sheet = .*expected a SpriteSheet"):
         sprite.sheet = Texture.solid()
+
+
+def test_sprites_added_every_frame_grow_the_storage_buffer_geometrically() -> None:
+    app = App(plugins=[RenderPlugin(32, 32)], headless=True)
+    app.spawn(Camera2D())
+    sheet = SpriteSheet(Texture.solid())
+    buffers: dict[int, object] = {}  # keeps each buffer object, so no id is reused
+
+    def add(app: App) -> None:
+        for i in range(100):
+            app.spawn(Sprite(sheet, position=(i % 32, i // 32), scale=1))
+
+    def watch(app: App) -> None:
+        sprites = app.resource(Sprites)
+        storage = next(iter(sprites._gpu.values())).storage
+        buffers[id(storage)] = storage
+
+    app.add_system(add, Stage.UPDATE)
+    app.add_system(watch, Stage.RENDER, order=200)
+    app.run(frames=60)  # 6000 sprites, 100 more each frame
+    assert len(app.resource(Sprites)) == 6000
+    assert len(buffers) <= 5  # 1024 doubled to 8192: not one new buffer per frame

@@ -342,9 +342,11 @@ class Sprites:
                 ctx.buffer(_BLOCK_VERTICES.tobytes()),
                 ctx.buffer(_BLOCK_INDICES.tobytes()),
             )
-        elif cached.storage.size < needed:
+        elif cached.storage.size < needed:  # grown as the staging array (doubling)
             cached.storage.release()
-            cached.storage = ctx.buffer(reserve=needed, dynamic=True)
+            cached.storage = ctx.buffer(
+                reserve=max(needed, len(self._stage) * _STRIDE * 4), dynamic=True
+            )
         return cached
 
     def draw(
