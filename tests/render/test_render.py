@@ -207,3 +207,29 @@ def test_apps_in_a_loop_release_every_gl_object_even_of_despawned_objects() -> N
         app.run(frames=4)
         assert not model._gpu and not texture._gpu
         assert not shader._programs and not sprite_shader._programs
+
+
+def test_models_of_removed_objects_are_freed_while_the_app_runs() -> None:
+    # a game that makes a new mesh now and then (terrain chunks, procedural shapes) must not
+    # keep the GPU buffers of every mesh it ever drew until shutdown
+    app = App(plugins=[RenderPlugin(32, 32)], headless=True)
+    _unlit(app)
+    spawn_camera(app, Camera3D(), position=(0, 0, 3), target=(0, 0, 0))
+    models: list[Model] = []
+    current: list[GameObject] = []
+
+    def replace(app: App) -> None:
+        if current:
+            app.despawn(current.pop().entity)
+        models.append(Model.cube(0.2 + 0.05 * len(models)))
+        current.append(GameObject(app, models[-1], Material(color=(0, 1, 0))))
+
+    uploaded: list[int] = []
+    app.add_system(replace, Stage.UPDATE)
+    app.add_system(lambda app: uploaded.append(sum(bool(m._gpu) for m in models)), Stage.RENDER,
+                   order=200)  # after the frame is drawn
+    frames = _frames(app, 20)
+    assert max(uploaded) == 1
+    # what is drawn is the newest cube: it grows every frame
+    widths = [int((frame[16, :, 1] > 0).sum()) for frame in frames]
+    assert widths == sorted(widths) and widths[-1] > widths[1]

@@ -91,10 +91,12 @@ class MeshRenderer:
         self._seen: object = None
         self._rows = np.zeros(0, np.intp)  # transform rows of every drawn object, group by group
         self._gpu: dict[int, tuple[moderngl.Context, moderngl.Buffer]] = {}
+        # (context, shader, model) -> vertex array
         self._vaos: dict[tuple[int, int, int], moderngl.VertexArray] = {}
-        # every model, shader and texture ever grouped, freed at release (also those of objects
-        # removed before then): id -> object
+        # the models, shaders and textures the groups use (id -> object), and those no group
+        # uses since the last regrouping: the next prepare() frees their GL objects
         self._used: dict[int, Model | Shader | Texture] = {}
+        self._unused: dict[int, Model | Shader | Texture] = {}
 
     def sync(self) -> None:
         """Regroup after GraphicsObjects or Transforms were added or removed."""
@@ -122,10 +124,16 @@ class MeshRenderer:
             _Group(*keys[key], {}, np.array(rows, np.intp)) for key, rows in shared.items()
         ] + single
         groups.sort(key=lambda g: (id(g.shader), id(g.material)))
-        for group in groups:
-            for used in (group.model, group.shader, group.material.texture):
-                if used is not None:
-                    self._used.setdefault(id(used), used)
+        used = {
+            id(owner): owner
+            for group in groups
+            for owner in (group.model, group.shader, group.material.texture)
+            if owner is not None
+        }
+        self._unused.update((key, owner) for key, owner in self._used.items() if key not in used)
+        for key in used:
+            self._unused.pop(key, None)
+        self._used = used
         base = 0
         for group in groups:
             group.base = base
@@ -134,8 +142,11 @@ class MeshRenderer:
         self._rows = np.concatenate([g.rows for g in groups]) if groups else np.zeros(0, np.intp)
 
     def prepare(self, ctx: moderngl.Context) -> None:
-        """Write every drawn object's world matrix (transposed for GLSL) to the storage buffer."""
+        """Write every drawn object's world matrix (transposed for GLSL) to the storage buffer;
+        free the GL objects of models, shaders and textures no object uses any more."""
         self.sync()
+        while self._unused:
+            self._free(ctx, self._unused.popitem()[1])
         count = len(self._rows)
         if not count:
             return
@@ -156,7 +167,7 @@ class MeshRenderer:
     def _vao(
         self, ctx: moderngl.Context, shader: Shader, program: moderngl.Program, model: Model
     ) -> moderngl.VertexArray:
-        key = (id(ctx), id(program), id(model))
+        key = (id(ctx), id(shader), id(model))
         vao = self._vaos.get(key)
         if vao is None:
             require_inputs(shader, program, MESH_INPUTS, "mesh")
@@ -214,9 +225,15 @@ class MeshRenderer:
         cached = self._gpu.pop(id(ctx), None)
         if cached is not None:
             cached[1].release()
-        for used in self._used.values():
-            used.release(ctx)
+        for owner in (*self._used.values(), *self._unused.values()):
+            owner.release(ctx)
         WHITE.release(ctx)
+
+    def _free(self, ctx: moderngl.Context, owner: Model | Shader | Texture) -> None:
+        """Free ``owner``'s GL objects in ``ctx`` and the vertex arrays made with them."""
+        for key in [k for k in self._vaos if k[0] == id(ctx) and id(owner) in k[1:]]:
+            self._vaos.pop(key).release()
+        owner.release(ctx)
 
 
 class GameObject:
