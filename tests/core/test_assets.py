@@ -314,6 +314,12 @@ def _broken(asset: Asset, change) -> Asset:
     ("clips[1].quant_values", lambda a: setattr(a.clips[1], "quant_values",
                                                 np.full_like(a.clips[1].quant_values, 9))),
     ("metadata", lambda a: a.metadata.update(bad=object())),
+    # Lone surrogates (a name decoded with surrogateescape, say) have no UTF-8 bytes.
+    ("nodes.names[1]", lambda a: setattr(a.nodes, "names", [a.nodes.names[0], "bone\udcff",
+                                                            *a.nodes.names[2:]])),
+    ("meshes[0].name", lambda a: setattr(a.meshes[0], "name", "skin\ud800")),
+    ("meshes[0].materials[0]", lambda a: setattr(a.meshes[0], "materials", ["\udc80"])),
+    ("clips[1].name", lambda a: setattr(a.clips[1], "name", "walk\udfff")),
     ("metadata.source_to_engine", lambda a: a.metadata.update(source_to_engine=[1, 2])),
 ])
 def test_writer_rejects_bad_fields_by_name(tmp_path: Path, asset: Asset, field: str,

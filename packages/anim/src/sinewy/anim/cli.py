@@ -127,6 +127,7 @@ def _check_output(output: Path) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``sinewy-anim`` argument parser (``pose``)."""
     parser = argparse.ArgumentParser(prog="sinewy-anim", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
     pose = commands.add_parser("pose", help="write the skinned meshes at a time as an OBJ")

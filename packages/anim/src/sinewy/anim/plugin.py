@@ -54,6 +54,7 @@ class Animator:
 
     @property
     def world(self) -> np.ndarray:
+        """World matrices ``(N, 4, 4)`` of the last posed frame."""
         return self.skeleton.world
 
     def play(self, clip: Clip, *, crossfade: float = 0.0, time: float = 0.0) -> None:
@@ -106,4 +107,5 @@ class AnimPlugin(Plugin):
 
     @hookimpl
     def sinewy_build(self, app: App) -> None:
+        """Add the animation system to the ANIMATION stage."""
         app.add_system(animate, Stage.ANIMATION)

@@ -36,6 +36,7 @@ class ReferenceFrame:
 
     @property
     def id(self) -> str:
+        """``fbx-stem:obj-stem``, a test id."""
         return f"{self.fbx.stem}:{self.obj.stem}"
 
 
@@ -48,6 +49,7 @@ class ReferenceMesh:
 
     @property
     def tolerance(self) -> float:
+        """The file's ``tolerance`` directive (source units), or the default."""
         return float(self.directives.get("tolerance", DEFAULT_TOLERANCE))
 
 

@@ -119,6 +119,7 @@ class ClipSampler:
 
     @property
     def duration(self) -> float:
+        """The bound clip's duration (s)."""
         return float(self.clip.duration)
 
     def sample(self, time: float, pose: Pose) -> Pose:

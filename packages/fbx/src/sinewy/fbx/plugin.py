@@ -20,5 +20,6 @@ class FbxPlugin(Plugin):
 
     @hookimpl
     def sinewy_cli_commands(self, subparsers: argparse._SubParsersAction) -> None:
+        """Add ``sinewy fbx convert|info``."""
         fbx = subparsers.add_parser("fbx", help="convert FBX files to .snw, describe FBX files")
         add_commands(fbx.add_subparsers(dest="fbx_command", metavar="COMMAND", required=True))

@@ -58,10 +58,12 @@ class Mesh:
 
     @property
     def vertex_count(self) -> int:
+        """V, the number of de-duplicated vertices."""
         return len(self.positions)
 
     @property
     def triangle_count(self) -> int:
+        """T, the number of triangles (``len(indices) // 3``)."""
         return len(self.indices) // 3
 
 
@@ -109,6 +111,7 @@ class Clip:
 
     @property
     def track_count(self) -> int:
+        """K, the number of tracks."""
         return len(self.track_node)
 
     def track_slices(self, k: int) -> tuple[slice, slice]:

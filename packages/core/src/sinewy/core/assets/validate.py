@@ -273,9 +273,21 @@ def _matrix(value: Any, field: str) -> np.ndarray:
 def _strings(value: Any, field: str) -> list[str]:
     items = _list(value, field)
     for i, item in enumerate(items):
-        if not isinstance(item, str):
-            raise FieldError(f"{field}[{i}]", f"expected a str, got {type(item).__name__}")
-    return list(items)
+        _text(item, f"{field}[{i}]")
+    return items
+
+
+def _text(value: Any, field: str) -> str:
+    """``value`` when it is a str that UTF-8 can encode (no lone surrogates)."""
+    if not isinstance(value, str):
+        raise FieldError(field, f"expected a str, got {type(value).__name__}")
+    if not value.isascii():
+        try:
+            value.encode("utf-8")
+        except UnicodeEncodeError as error:
+            raise FieldError(field, f"expected text UTF-8 can encode, got {value!r} "
+                                    f"({error.reason} at {error.start})") from None
+    return value
 
 
 def _list(value: Any, field: str) -> list[Any]:
@@ -315,10 +327,8 @@ def _prepare_mesh(mesh: Any, where: str) -> Mesh:
         raise FieldError(where, f"expected a Mesh, got {type(mesh).__name__}")
     positions = _array(mesh.positions, f"{where}.positions", _FLOAT, np.float32, (3,))
     index_dtype = np.uint16 if len(positions) <= 65535 else np.uint32
-    if not isinstance(mesh.name, str):
-        raise FieldError(f"{where}.name", f"expected a str, got {type(mesh.name).__name__}")
     return Mesh(
-        name=mesh.name,
+        name=_text(mesh.name, f"{where}.name"),
         node=_int(mesh.node, f"{where}.node"),
         positions=positions,
         normals=_array(mesh.normals, f"{where}.normals", _FLOAT, np.float32, (3,)),
@@ -351,10 +361,9 @@ def _prepare_skin(skin: Any, where: str) -> Skin:
 def _prepare_clip(clip: Any, where: str) -> Clip:
     if not isinstance(clip, Clip):
         raise FieldError(where, f"expected a Clip, got {type(clip).__name__}")
-    if not isinstance(clip.name, str):
-        raise FieldError(f"{where}.name", f"expected a str, got {type(clip.name).__name__}")
     return replace(
         clip,
+        name=_text(clip.name, f"{where}.name"),
         duration=_float(clip.duration, f"{where}.duration"),
         sample_rate=_float(clip.sample_rate, f"{where}.sample_rate"),
         source_fps=_float(clip.source_fps, f"{where}.source_fps"),
