@@ -268,3 +268,21 @@ def test_sprites_added_every_frame_grow_the_storage_buffer_geometrically() -> No
     app.run(frames=60)  # 6000 sprites, 100 more each frame
     assert len(app.resource(Sprites)) == 6000
     assert len(buffers) <= 5  # 1024 doubled to 8192: not one new buffer per frame
+
+
+def test_rotation_interpolates_the_short_way_round() -> None:
+    # a game keeping its angle in [0, 2 pi): 6.2 -> 0.05 rad is a small turn, not half a turn
+    pixels = np.zeros((1, 2, 4), np.uint8)
+    pixels[0, 0], pixels[0, 1] = (255, 0, 0, 255), (0, 255, 0, 255)  # red left, green right
+    sheet = SpriteSheet(Texture(pixels, filter="nearest"))
+    app = App(plugins=[RenderPlugin(40, 20)], headless=True, clock=FixedClock(1.5 / 60))
+    app.spawn(Camera2D(clear_color=(0, 0, 0, 1)))
+    sprite = Sprite(sheet, position=(20, 10), scale=(20, 4), rotation=6.2)
+    app.spawn(sprite)
+
+    def turn(app: App) -> None:
+        sprite.rotation = 0.05
+
+    app.add_system(turn, Stage.UPDATE)
+    frame = _run(app)  # frame 0: one step, drawn half way (alpha 0.5) from 6.2 to 0.05
+    assert _pixel(frame, 13, 10) == (255, 0, 0) and _pixel(frame, 27, 10) == (0, 255, 0)

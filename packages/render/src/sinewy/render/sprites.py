@@ -416,7 +416,9 @@ def _pack(rows: np.ndarray, table: Table, alpha: np.float32) -> None:
         previous = table.previous_position
         position = previous + (table.position - previous) * alpha
         previous = table.previous_rotation
-        rotation = previous + (table.rotation - previous) * alpha
+        turn = table.rotation - previous  # the short way round, as Transforms' nlerp turns
+        turn -= np.float32(2 * np.pi) * np.round(turn / np.float32(2 * np.pi))
+        rotation = previous + turn * alpha
     else:
         position, rotation = table.position, table.rotation
     cos, sin = np.cos(rotation), np.sin(rotation)
