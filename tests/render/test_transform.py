@@ -137,3 +137,10 @@ def test_child_of_a_transform_outside_the_world_is_an_error() -> None:
     entity = app.spawn(child)  # the parent was never added to an entity
     with app.use_world(), pytest.raises(TransformError, match=f"entity {entity} has a parent"):
         app.resource(Transforms).update()
+
+
+def test_the_constructor_checks_and_normalises_rotation_like_the_setter() -> None:
+    with pytest.raises(TransformError, match=r"Transform.rotation = .*non-zero quaternion"):
+        Transform(rotation=(0, 0, 0, 0))
+    quarter_turn = Transform(rotation=(0, 0, 1, 1))  # 90 degrees about Z, not unit length
+    np.testing.assert_allclose(quarter_turn.rotation, (0, 0, 2**-0.5, 2**-0.5), rtol=1e-6)

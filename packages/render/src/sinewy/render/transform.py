@@ -45,6 +45,14 @@ def _vector(value: Sequence[float] | np.ndarray, size: int, field: str) -> np.nd
     return array
 
 
+def _unit_quaternion(value: Sequence[float] | np.ndarray) -> np.ndarray:
+    quat = _vector(value, 4, "rotation")
+    norm = float(np.linalg.norm(quat))
+    if norm < 1e-8:
+        raise TransformError(f"Transform.rotation = {value!r}: expected a non-zero quaternion")
+    return quat / np.float32(norm)
+
+
 def check_world(world: str | None, who: str) -> None:
     """Refuse to read components from another esper world than the App's."""
     if world is not None and esper.current_world != world:
@@ -73,7 +81,7 @@ class Transform(TreeNode):
             scale = (scale, scale, scale)
         self._values = {
             "position": _vector(position, 3, "position"),
-            "rotation": _vector(rotation, 4, "rotation"),
+            "rotation": _unit_quaternion(rotation),
             "scale": _vector(scale, 3, "scale"),
         }
         self._store: Transforms | None = None
@@ -108,11 +116,7 @@ class Transform(TreeNode):
 
     @rotation.setter
     def rotation(self, value: Sequence[float]) -> None:
-        quat = _vector(value, 4, "rotation")
-        norm = float(np.linalg.norm(quat))
-        if norm < 1e-8:
-            raise TransformError(f"Transform.rotation = {value!r}: expected a non-zero quaternion")
-        self._set("rotation", quat / norm)
+        self._set("rotation", _unit_quaternion(value))
 
     @property
     def scale(self) -> np.ndarray:
