@@ -128,3 +128,26 @@ def test_unwritable_output_names_the_output(snw: Path, tmp_path: Path,
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"cannot write {out}" in err and ".tmp" not in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file.txt"]
+
+
+def test_source_space_restores_a_mirrored_source_winding(tmp_path: Path) -> None:
+    """The converter reverses the triangles of a mirroring (left-handed) source so they face
+    out in the engine; written back in the source's axes they must be reversed again."""
+    asset = synthetic_asset(vertices=60, bones=3, keys=20, clips=1, seed=2)
+    asset.metadata["source_to_engine"] = np.diag([-0.01, 0.01, 0.01, 1.0]).astype(np.float32)
+    path = tmp_path / "mirrored.snw"
+    write_asset(path, asset)
+    engine, source = tmp_path / "e.obj", tmp_path / "s.obj"
+    assert main(["pose", str(path), "--rest", "-o", str(engine)]) == 0
+    assert main(["pose", str(path), "--rest", "--source-space", "-o", str(source)]) == 0
+
+    def faces(obj: Path) -> list[list[str]]:
+        return [line.split()[1:] for line in obj.read_text().splitlines()
+                if line.startswith("f ")]
+
+    assert faces(source) == [face[::-1] for face in faces(engine)]
+    # Unmirrored axes keep the winding.
+    asset.metadata["source_to_engine"] = np.diag([0.01, 0.01, 0.01, 1.0]).astype(np.float32)
+    write_asset(path, asset)
+    assert main(["pose", str(path), "--rest", "--source-space", "-o", str(source)]) == 0
+    assert faces(source) == faces(engine)

@@ -61,15 +61,27 @@ def pose_asset(asset: Asset, clip: Clip | None, time: float) -> list[np.ndarray]
     return mesh_positions(asset, skeleton.pose_world(pose))
 
 
+def _source_to_engine(asset: Asset) -> np.ndarray:
+    matrix = np.asarray(asset.metadata.get("source_to_engine", np.eye(4)), dtype=np.float64)
+    return matrix.reshape(4, 4)
+
+
 def to_source_space(asset: Asset, positions: list[np.ndarray]) -> list[np.ndarray]:
     """Positions back in the source file's units and axes (inverse of ``source_to_engine``)."""
-    matrix = np.asarray(asset.metadata.get("source_to_engine", np.eye(4)), dtype=np.float64)
-    back = np.linalg.inv(matrix.reshape(4, 4))
+    back = np.linalg.inv(_source_to_engine(asset))
     return [(p.astype(np.float64) @ back[:3, :3].T + back[:3, 3]) for p in positions]
 
 
-def write_obj(path: Path, asset: Asset, positions: list[np.ndarray]) -> None:
-    """An OBJ with one group per mesh node (vertices then triangles), written atomically."""
+def source_mirrored(asset: Asset) -> bool:
+    """Whether the source's axes mirror the engine's (the converter then reversed the
+    triangles, so the source-space output must reverse them back)."""
+    return bool(np.linalg.det(_source_to_engine(asset)[:3, :3]) < 0)
+
+
+def write_obj(path: Path, asset: Asset, positions: list[np.ndarray], *,
+              reverse_winding: bool = False) -> None:
+    """An OBJ with one group per mesh node (vertices then triangles), written atomically;
+    ``reverse_winding`` writes every triangle in the opposite order."""
     by_node: dict[int, list[int]] = {}
     for index, mesh in enumerate(asset.meshes):
         by_node.setdefault(mesh.node, []).append(index)
@@ -80,6 +92,8 @@ def write_obj(path: Path, asset: Asset, positions: list[np.ndarray]) -> None:
         for index in meshes:
             lines.extend(f"v {x:.7g} {y:.7g} {z:.7g}" for x, y, z in positions[index])
             triangles = np.asarray(asset.meshes[index].indices, dtype=np.int64).reshape(-1, 3)
+            if reverse_winding:
+                triangles = triangles[:, ::-1]
             lines.extend(f"f {a} {b} {c}" for a, b, c in triangles + base)
             base += len(positions[index])
     write_atomic(path, "\n".join(lines) + "\n")
@@ -106,7 +120,8 @@ def _pose_command(options: argparse.Namespace) -> int:
     if options.source_space:
         positions = to_source_space(asset, positions)
     try:
-        write_obj(output, asset, positions)
+        write_obj(output, asset, positions,
+                  reverse_winding=options.source_space and source_mirrored(asset))
     except OSError as error:
         raise AnimError(f"cannot write {output}: {error.strerror or error}") from None
     return 0
