@@ -246,6 +246,14 @@ def test_bad_sprite_values_are_named() -> None:
         sprite.color = (1, 0)
     with pytest.raises(TypeError, match=r"Sprite\.sheet = .*expected a SpriteSheet"):
         sprite.sheet = Texture.solid()
+    with pytest.raises(ValueError, match=r"Sprite.rotation = nan: expected a finite number"):
+        sprite.rotation = float("nan")
+    with pytest.raises(ValueError, match=r"Sprite.frame = 'walk': expected a finite number"):
+        sprite.frame = "walk"
+    with pytest.raises(ValueError, match=r"Sprite.frame = inf: expected a finite number"):
+        Sprite(SpriteSheet(Texture.solid()), frame=float("inf"))
+    sprite.frame = 2.75  # animation time times frame rate: the frame it is in
+    assert sprite.frame == 2
 
 
 def test_sprites_added_every_frame_grow_the_storage_buffer_geometrically() -> None:

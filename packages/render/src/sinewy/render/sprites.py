@@ -90,6 +90,16 @@ def _pair(value: Sequence[float] | float, field: str) -> np.ndarray:
     return array
 
 
+def _number(value: float, field: str) -> np.float32:
+    try:
+        number = np.float32(value)
+    except (TypeError, ValueError):
+        number = np.float32(np.nan)
+    if np.ndim(value) != 0 or not np.isfinite(number):
+        raise ValueError(f"Sprite.{field} = {value!r}: expected a finite number")
+    return number
+
+
 def _color(value: Sequence[float]) -> np.ndarray:
     rgba = np.asarray(value, np.float32)
     if rgba.shape == (3,):
@@ -128,10 +138,10 @@ class Sprite:
         self._shader = shader
         self._values: dict[str, object] = {
             "position": _pair(position, "position"),
-            "rotation": np.float32(rotation),
+            "rotation": _number(rotation, "rotation"),
             "scale": _pair(sheet.frame_size if scale is None else scale, "scale"),
             "color": _color(color),
-            "frame": np.float32(frame),
+            "frame": _number(frame, "frame"),
             "grid": _grid(sheet),
         }
         self._sprites: Sprites | None = None
@@ -179,7 +189,7 @@ class Sprite:
                         lambda self, v: self._set("position", _pair(v, "position")),
                         doc="Centre in world units (copy).")
     rotation = property(lambda self: float(self._get("rotation")),
-                        lambda self, v: self._set("rotation", np.float32(v)),
+                        lambda self, v: self._set("rotation", _number(v, "rotation")),
                         doc="Rotation in radians, counter-clockwise.")
     scale = property(lambda self: self._get("scale"),
                      lambda self, v: self._set("scale", _pair(v, "scale")),
@@ -188,8 +198,8 @@ class Sprite:
                      lambda self, v: self._set("color", _color(v)),
                      doc="RGBA multiplier (copy); RGB sets alpha 1.")
     frame = property(lambda self: int(self._get("frame")),
-                     lambda self, v: self._set("frame", np.float32(v)),
-                     doc="Frame index in the sheet (wraps around).")
+                     lambda self, v: self._set("frame", _number(v, "frame")),
+                     doc="Frame index in the sheet (wraps around; a fraction is floored).")
 
 
 class SpriteBatch:
