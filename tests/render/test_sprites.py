@@ -294,3 +294,28 @@ def test_rotation_interpolates_the_short_way_round() -> None:
     app.add_system(turn, Stage.UPDATE)
     frame = _run(app)  # frame 0: one step, drawn half way (alpha 0.5) from 6.2 to 0.05
     assert _pixel(frame, 13, 10) == (255, 0, 0) and _pixel(frame, 27, 10) == (0, 255, 0)
+
+
+def test_a_texture_no_sprite_uses_any_more_is_dropped_with_its_batch() -> None:
+    # a score drawn into a new texture whenever it changes: the old batches must not pile up
+    app = App(plugins=[RenderPlugin(20, 20)], headless=True)
+    app.spawn(Camera2D(clear_color=(0, 0, 0, 1)))
+    textures: list[Texture] = []
+    shown: list[int] = []
+    seen: list[tuple[int, int]] = []
+
+    def rewrite(app: App) -> None:
+        if shown:
+            app.despawn(shown.pop())
+        textures.append(Texture.solid((len(textures) % 256, 255, 0, 255)))
+        shown.append(app.spawn(Sprite(SpriteSheet(textures[-1]), position=(10, 10), scale=8)))
+
+    def watch(app: App) -> None:
+        sprites = app.resource(Sprites)
+        seen.append((len(sprites.batches), sum(bool(t._gpu) for t in textures)))
+
+    app.add_system(rewrite, Stage.UPDATE)
+    app.add_system(watch, Stage.RENDER, order=200)
+    frame = _run(app, frames=30)
+    assert max(seen) == (1, 1)
+    assert _pixel(frame, 10, 10) == (29, 255, 0)  # the newest texture

@@ -227,6 +227,7 @@ class Sprites:
         self.default_shader = sprite_shader()
         self.interpolate = True
         self.batches: dict[tuple[int, int], SpriteBatch] = {}
+        self._shaders: dict[int, Shader] = {}  # every shader a batch was made with: id -> shader
         self._by_entity: dict[int, Sprite] = {}
         self._seen: object = None
         self._stage = np.zeros((capacity, _STRIDE), np.float32)
@@ -238,13 +239,15 @@ class Sprites:
         return sum(len(batch) for batch in self.batches.values())
 
     def batch(self, sheet: SpriteSheet | Texture, shader: Shader | None = None) -> SpriteBatch:
-        """The batch of the sheet's texture drawn with ``shader`` (default: the sprite shader)."""
+        """The batch of the sheet's texture drawn with ``shader`` (default: the sprite shader).
+        A batch left empty is dropped at the next frame: ask for it when you use it."""
         texture = sheet.texture if isinstance(sheet, SpriteSheet) else sheet
         shader = shader or self.default_shader
         key = (id(texture), id(shader))
         found = self.batches.get(key)
         if found is None:
             found = self.batches[key] = SpriteBatch(self.arena, texture, shader, self.capacity)
+            self._shaders[id(shader)] = shader
         return found
 
     def sync(self) -> None:
@@ -323,8 +326,11 @@ class Sprites:
                 latest[:] = getattr(table, column)
 
     def prepare(self, ctx: moderngl.Context, alpha: float = 1.0) -> None:
-        """Pack every sprite into the staging array and write it to the storage buffer once."""
+        """Pack every sprite into the staging array and write it to the storage buffer once;
+        drop the batches left empty (and free their textures)."""
         self.sync()
+        for key in [key for key, batch in self.batches.items() if not len(batch)]:
+            self._drop(ctx, self.batches.pop(key))
         total = len(self)
         if total > len(self._stage):
             self._stage = np.zeros((max(total, 2 * len(self._stage)), _STRIDE), np.float32)
@@ -341,6 +347,11 @@ class Sprites:
         storage = self._buffers(ctx, total).storage
         if total:
             storage.write(stage[:total])
+
+    def _drop(self, ctx: moderngl.Context, batch: SpriteBatch) -> None:
+        batch.table.free()
+        if all(other.texture is not batch.texture for other in self.batches.values()):
+            batch.texture.release(ctx)
 
     def _buffers(self, ctx: moderngl.Context, total: int) -> _SpriteBuffers:
         cached = self._gpu.get(id(ctx))
@@ -409,7 +420,8 @@ class Sprites:
                 buffer.release()
         for batch in self.batches.values():
             batch.texture.release(ctx)
-            batch.shader.release(ctx)
+        for shader in self._shaders.values():
+            shader.release(ctx)
 
 
 @dataclass(eq=False)
