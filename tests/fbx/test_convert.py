@@ -308,3 +308,23 @@ def test_a_folder_is_not_a_file(tmp_path: Path) -> None:
 
     with pytest.raises(FbxError, match=rf"^{tmp_path}: is a folder, expected an FBX file$"):
         read_info(tmp_path)
+
+
+def test_an_unexpected_failure_fails_its_own_file(library: Path, tmp_path: Path,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    """A converter bug on one file (any exception) is that file's error line, not the end of a
+    long batch with a traceback."""
+    import sinewy.fbx.convert as convert
+
+    real = convert.read_scene
+
+    def read(path: str | Path, **options: object) -> object:
+        if Path(path).name == "cube.fbx":
+            raise ZeroDivisionError("float division by zero")
+        return real(path, **options)
+
+    monkeypatch.setattr(convert, "read_scene", read)
+    results = convert_batch([library], tmp_path / "out")
+    assert [r.get("error") for r in results] == [
+        f"{library / 'cube.fbx'}: internal error (ZeroDivisionError: float division by zero); "
+        "please report it with the file", None]

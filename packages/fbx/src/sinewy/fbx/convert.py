@@ -329,11 +329,16 @@ def plan_jobs(inputs: Sequence[str | os.PathLike[str]], out: str | os.PathLike[s
 
 
 def run_job(job: Job, options: dict[str, Any]) -> dict[str, Any]:
-    """Convert one job, catching its error: ``{"source", "output", "error"?, ...report}``."""
+    """Convert one job, catching its error: ``{"source", "output", "error"?, ...report}``.
+    Any other exception (a converter bug) is also that file's error, so a batch goes on."""
     try:
         return convert_file(job.src, job.dst, use_cache=True, **options)
     except FbxError as error:
         return {"source": job.src, "output": job.dst, "error": str(error)}
+    except Exception as error:
+        return {"source": job.src, "output": job.dst,
+                "error": f"{job.src}: internal error ({type(error).__name__}: {error}); "
+                         "please report it with the file"}
 
 
 def run_remote_job(job: Job, data: bytes, options: dict[str, Any]) -> tuple[dict[str, Any], bytes]:
