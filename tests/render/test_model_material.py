@@ -88,3 +88,10 @@ def test_sixteen_bit_grey_png_keeps_its_brightness(tmp_path: Path) -> None:
     texture = Texture.from_file(tmp_path / "grey16.png")
     assert texture.pixels[0, :, 0].tolist() == [0, 64, 128, 255]
     assert texture.pixels[0, :, 3].tolist() == [255] * 4
+
+
+def test_material_texture_must_be_a_texture() -> None:
+    with pytest.raises(TypeError, match=r"Material texture 'hero\.png': expected a Texture"):
+        Material(texture="hero.png")
+    with pytest.raises(ValueError, match="finite"):
+        Material(color=(1, float("nan"), 0))

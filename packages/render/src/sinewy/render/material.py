@@ -99,6 +99,13 @@ class Material:
         color = tuple(float(c) for c in self.color)
         if len(color) == 3:
             color = (*color, 1.0)
-        if len(color) != 4:
-            raise ValueError(f"Material color {self.color!r}: expected 3 or 4 components")
+        if len(color) != 4 or not all(np.isfinite(color)):
+            raise ValueError(
+                f"Material color {self.color!r}: expected 3 or 4 components, all finite"
+            )
+        if self.texture is not None and not isinstance(self.texture, Texture):
+            raise TypeError(
+                f"Material texture {self.texture!r}: expected a Texture "
+                "(Texture.from_file(path) loads one) or None"
+            )
         self.color = color
