@@ -233,3 +233,15 @@ def test_models_of_removed_objects_are_freed_while_the_app_runs() -> None:
     # what is drawn is the newest cube: it grows every frame
     widths = [int((frame[16, :, 1] > 0).sum()) for frame in frames]
     assert widths == sorted(widths) and widths[-1] > widths[1]
+
+
+def test_graphics_object_parts_of_the_wrong_type_are_named() -> None:
+    from sinewy.render import GraphicsObject
+
+    with pytest.raises(TypeError, match=r"GraphicsObject.material = \(1, 0, 0\): expected a Mat"):
+        GraphicsObject(Model.cube(), (1, 0, 0))
+    with pytest.raises(TypeError, match=r"GraphicsObject.model = 'cube': expected a Model"):
+        GraphicsObject("cube")
+    app = App(plugins=[RenderPlugin(8, 8)], headless=True)
+    with pytest.raises(TypeError, match=r"GraphicsObject.shader = 'mesh.vert': expected a Shader"):
+        GameObject(app, Model.cube(), shader="mesh.vert")

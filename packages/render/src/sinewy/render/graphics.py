@@ -41,6 +41,14 @@ class GraphicsObject:
     shader: Shader = DEFAULT_MESH_SHADER
     uniforms: dict[str, object] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        for name, kind in (("model", Model), ("material", Material), ("shader", Shader)):
+            value = getattr(self, name)
+            if not isinstance(value, kind):
+                raise TypeError(
+                    f"GraphicsObject.{name} = {value!r}: expected a {kind.__name__}"
+                )
+
 
 @dataclass
 class DirectionalLight:
