@@ -6,6 +6,7 @@ import numpy as np
 from sinewy.anim.plugin import Animator, AnimPlugin
 from sinewy.anim.sampling import ClipSampler, Pose
 from sinewy.core.app import App
+from sinewy.core.assets import Clip
 from sinewy.core.assets.synthetic import synthetic_asset
 
 
@@ -36,3 +37,32 @@ def test_crossfade_blends_then_switches() -> None:
     animator.advance(0.15)  # fade done: only the new clip
     new = ClipSampler(asset.clips[1], len(asset.nodes)).sample(0.25, Pose.rest(asset.nodes))
     np.testing.assert_allclose(animator.pose.translation, new.translation, atol=1e-6)
+
+
+def _still_clip(name: str = "still") -> Clip:
+    """A clip with no tracks: every node holds its rest pose (what the converter writes for a
+    stack whose channels all stay at rest)."""
+    empty = np.zeros(0)
+    return Clip(name=name, duration=1.0, sample_rate=30.0, source_fps=30.0, start_time=0.0,
+                track_node=empty.astype(np.int32), track_channel=empty.astype(np.uint8),
+                track_quantised=empty.astype(bool), key_offset=np.zeros(1, np.uint32),
+                key_frames=empty.astype(np.uint16), value_offset=empty.astype(np.uint32),
+                float_values=empty.astype(np.float32), quant_values=empty.astype(np.uint16),
+                track_range=np.zeros((0, 6), np.float32))
+
+
+def test_untracked_channels_of_the_next_clip_are_at_rest() -> None:
+    """Channels a clip has no track for are at rest while it plays, whatever the previous clip
+    (or the crossfade from it) left in the pose."""
+    asset = synthetic_asset(vertices=50, bones=5, keys=100, clips=1, seed=2)
+    rest = Pose.rest(asset.nodes)
+    for crossfade in (0.0, 0.1):
+        animator = Animator.for_nodes(asset.nodes, asset.clips[0])
+        animator.advance(0.1)
+        assert not np.allclose(animator.pose.translation, rest.translation)
+        animator.play(_still_clip(), crossfade=crossfade)
+        animator.advance(0.05)
+        animator.advance(0.1)  # past any fade
+        np.testing.assert_array_equal(animator.pose.translation, rest.translation)
+        np.testing.assert_array_equal(animator.pose.rotation, rest.rotation)
+        np.testing.assert_array_equal(animator.pose.scale, rest.scale)

@@ -39,8 +39,10 @@ class Animator:
     pose: Pose = field(init=False)
     _fade: _Fade | None = field(default=None, init=False, repr=False)
     _fade_pose: Pose = field(init=False, repr=False)
+    _rest: Pose = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        self._rest = self.skeleton.rest_pose()
         self.pose = self.skeleton.rest_pose()
         self._fade_pose = self.skeleton.rest_pose()
 
@@ -70,6 +72,9 @@ class Animator:
         """Move the clock by ``dt`` seconds, sample and pose the skeleton."""
         step = dt * self.speed
         self.time = self._wrap(self.time + step, self.sampler)
+        # Each frame starts from rest: a clip has no tracks for the channels it keeps at rest,
+        # so what an earlier clip (or fade) left there must not stay.
+        self.pose.copy_from(self._rest)
         if self.sampler is not None:
             self.sampler.sample(self.time, self.pose)
         fade = self._fade
@@ -79,6 +84,7 @@ class Animator:
             if fade.elapsed >= fade.duration:
                 self._fade = None
             else:
+                self._fade_pose.copy_from(self._rest)
                 fade.sampler.sample(fade.time, self._fade_pose)
                 blend_poses(self._fade_pose, self.pose, fade.elapsed / fade.duration, self.pose)
         self.skeleton.pose_world(self.pose)
