@@ -328,3 +328,30 @@ def test_an_unexpected_failure_fails_its_own_file(library: Path, tmp_path: Path,
     assert [r.get("error") for r in results] == [
         f"{library / 'cube.fbx'}: internal error (ZeroDivisionError: float division by zero); "
         "please report it with the file", None]
+
+
+def test_influence_cost_of_long_clips_in_bounded_memory(fbx_dir: Path) -> None:
+    """``--report``'s influence cut measurement works through the frames in parts: a long clip
+    on a dense skin (here 2879 cut vertices x 6 influences x 120 frames, 265 MB of palette
+    matrices at once) stays within a few tens of MB, with the same result."""
+    import dataclasses
+    import tracemalloc
+
+    raw = read_scene(fbx_dir / ANIMATION_WITH_SKELETON)
+    skin, clip = raw.skins[0], raw.clips[0]
+    kept = top_influences(skin, 4)
+    expected = influence_error_mm(raw, skin, kept)
+    repeat = -(-120 // len(clip.translation))
+    long_clip = dataclasses.replace(
+        clip, translation=np.tile(clip.translation, (repeat, 1, 1))[:120],
+        rotation=np.tile(clip.rotation, (repeat, 1, 1))[:120],
+        scale=np.tile(clip.scale, (repeat, 1, 1))[:120])
+    long_raw = dataclasses.replace(raw, clips=[long_clip])
+    tracemalloc.start()
+    try:
+        measured = influence_error_mm(long_raw, skin, kept)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert measured == pytest.approx(expected, rel=1e-9)
+    assert peak < 64 * 2**20, f"peak {peak / 2**20:.0f} MiB"  # 19 MiB measured

@@ -57,6 +57,8 @@ MAX_INFLUENCES = max(INFLUENCES)
 _VERTEX_BYTES = (3 + 3 + 2) * 4
 #: Bytes of one vertex's skin influences: joints uint16, weights float32.
 _INFLUENCE_BYTES = 2 + 4
+#: float64 elements of gathered skinning matrices ``influence_error_mm`` holds at once (16 MB).
+_PALETTE_BUDGET = 1 << 21
 
 
 def file_sha256(path: str | os.PathLike[str]) -> str:
@@ -143,14 +145,19 @@ def influence_error_mm(raw: RawScene, skin: RawSkin, kept: Skin) -> dict[str, fl
     nodes = raw.nodes
     poses = {"rest_mm": [(nodes.translation[None], nodes.rotation[None], nodes.scale[None])],
              "clips_mm": [(c.translation, c.rotation, c.scale) for c in raw.clips]}
+    inverse_bind = skin.inverse_bind.astype(np.float64)
+    # Frames a part at a time: the gathered palette of a part is F x cut x M matrices.
+    part = max(1, _PALETTE_BUDGET // (len(cut) * skin.weights.shape[1] * 16))
     for name, frames in poses.items():
         for t, r, s in frames:
-            world = _world_matrices(nodes.parents, t, r, s)
-            palette = world[:, skin.bones] @ skin.inverse_bind.astype(np.float64)
-            full = _skinned(palette, skin.joints[cut], skin.weights[cut], points)
-            top = _skinned(palette, kept.joints[cut], kept.weights[cut], points)
-            gap = float(np.linalg.norm(full - top, axis=-1).max()) * 1000.0
-            result[name] = max(result[name], gap)
+            for first in range(0, len(t), part):
+                parts = slice(first, first + part)
+                world = _world_matrices(nodes.parents, t[parts], r[parts], s[parts])
+                palette = world[:, skin.bones] @ inverse_bind
+                full = _skinned(palette, skin.joints[cut], skin.weights[cut], points)
+                top = _skinned(palette, kept.joints[cut], kept.weights[cut], points)
+                gap = float(np.linalg.norm(full - top, axis=-1).max()) * 1000.0
+                result[name] = max(result[name], gap)
     return result
 
 
