@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 from pathlib import Path
 
@@ -308,6 +309,10 @@ def test_a_folder_is_not_a_file(tmp_path: Path) -> None:
 
     with pytest.raises(FbxError, match=rf"^{tmp_path}: is a folder, expected an FBX file$"):
         read_info(tmp_path)
+    fifo = tmp_path / "pipe.fbx"
+    os.mkfifo(fifo)
+    with pytest.raises(FbxError, match=rf"^{fifo}: is not a regular file, expected an FBX file$"):
+        convert_file(fifo, tmp_path / "x.snw")
 
 
 def test_an_unexpected_failure_fails_its_own_file(library: Path, tmp_path: Path,

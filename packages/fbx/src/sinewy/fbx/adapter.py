@@ -537,7 +537,8 @@ def check_source(path: str | os.PathLike[str]) -> str:
     if file.is_dir():
         raise FbxError(f"{file}: is a folder, expected an FBX file")
     if not file.is_file():
-        raise FbxError(f"{file}: no such file")
+        what = "is not a regular file, expected an FBX file" if file.exists() else "no such file"
+        raise FbxError(f"{file}: {what}")
     return str(file)
 
 
