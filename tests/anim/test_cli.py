@@ -151,3 +151,13 @@ def test_source_space_restores_a_mirrored_source_winding(tmp_path: Path) -> None
     write_asset(path, asset)
     assert main(["pose", str(path), "--rest", "--source-space", "-o", str(source)]) == 0
     assert faces(source) == faces(engine)
+
+
+def test_a_name_shared_by_two_clips_asks_for_the_index(snw: Path) -> None:
+    from sinewy.core.assets import load_asset
+
+    asset = load_asset(snw)
+    asset.clips[2].name = asset.clips[1].name
+    with pytest.raises(AnimError, match=r"'Armature\|Walk' names clips 1 and 2: give the index"):
+        find_clip(asset, "Armature|Walk")
+    assert find_clip(asset, "2") is asset.clips[2]

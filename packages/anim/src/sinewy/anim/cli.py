@@ -35,8 +35,12 @@ def find_clip(asset: Asset, selector: str | None, *, source: str = "") -> Clip:
     if not selector.strip():
         raise AnimError(f"{where}--clip {selector!r}: expected a clip name, a part of one, "
                         "or an index")
-    if selector in names:
-        return asset.clips[names.index(selector)]
+    exact = [i for i, name in enumerate(names) if name == selector]
+    if len(exact) > 1:
+        indices = ", ".join(map(str, exact[:-1])) + f" and {exact[-1]}"
+        raise AnimError(f"{where}{selector!r} names clips {indices}: give the index")
+    if exact:
+        return asset.clips[exact[0]]
     if selector.lstrip("-").isdigit():
         index = int(selector)
         if not 0 <= index < len(names):
