@@ -360,3 +360,14 @@ def test_influence_cost_of_long_clips_in_bounded_memory(fbx_dir: Path) -> None:
         tracemalloc.stop()
     assert measured == pytest.approx(expected, rel=1e-9)
     assert peak < 64 * 2**20, f"peak {peak / 2**20:.0f} MiB"  # 19 MiB measured
+
+
+def test_a_scene_without_nodes_converts_to_an_empty_asset(tmp_path: Path) -> None:
+    """An FBX holding no objects (an empty export) is a valid, empty .snw, not an error."""
+    src = tmp_path / "empty.fbx"
+    src.write_text("; FBX 7.4.0 project file\nFBXHeaderExtension:  {\n\tFBXHeaderVersion: 1003\n"
+                   "\tFBXVersion: 7400\n}\nObjects:  {\n}\nConnections:  {\n}\n")
+    convert_file(src, tmp_path / "empty.snw")
+    asset = load_asset(tmp_path / "empty.snw")
+    assert len(asset.nodes) == 0 and asset.nodes.levels.shape == (0, 2)
+    assert asset.meshes == [] and asset.skins == []

@@ -141,8 +141,9 @@ def _read_nodes(
         trs[row] = np.concatenate([t, r, s])
         is_bone[row] = node.bone is not None or node.typed_id in bones
     t, r, s = space.convert_trs(permutation, unit, trs[:, :3], trs[:, 3:7], trs[:, 7:])
-    starts = np.flatnonzero(np.diff(depth, prepend=-1)) if count else np.zeros(0, np.int64)
-    levels = np.stack([starts, np.append(starts[1:], count)], axis=1).astype(np.int32)
+    starts = np.flatnonzero(np.diff(depth, prepend=-1))
+    ends = np.append(starts[1:], count) if count else starts
+    levels = np.stack([starts, ends], axis=1).astype(np.int32)
     nodes = Nodes(
         names=names,
         parents=parents,
