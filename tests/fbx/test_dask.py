@@ -71,3 +71,28 @@ def test_a_task_lost_on_the_cluster_is_that_file_error(fbx_dir: Path, tmp_path: 
     assert results == [{"source": str(source), "output": str(tmp_path / "out" /
                                                                "maya_cube_7100_binary.snw"),
                         "error": f"{source}: cluster task failed: RuntimeError: worker lost"}]
+
+
+def test_a_worker_with_another_converter_is_refused(fbx_dir: Path, tmp_path: Path,
+                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """A worker running other converter code writes another cache key (so the client would
+    convert again forever) and other bytes: its output is refused, naming both versions."""
+    import sinewy.fbx.convert as convert
+
+    real = convert.run_remote_job
+
+    def elsewhere(job: Job, data: bytes, options: dict) -> tuple[dict, bytes]:
+        report, output = real(job, data, options)
+        return {**report, "converter_version": "sinewy-fbx 0.0.9 (older)"}, output
+
+    monkeypatch.setattr(convert, "run_remote_job", elsewhere)
+    source = fbx_dir / "ufbx/maya_cube_7100_binary.fbx"
+    out = tmp_path / "out"
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  protocol="tcp", host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        [result] = convert_batch([source], out, scheduler=cluster.scheduler_address)
+    assert result["error"] == (f"{source}: the cluster worker runs another converter "
+                               f"(sinewy-fbx 0.0.9 (older)) than this client "
+                               f"({convert.CONVERTER_VERSION}): install the same one on both")
+    assert not out.exists()

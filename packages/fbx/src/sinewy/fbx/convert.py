@@ -360,7 +360,7 @@ def run_remote_job(job: Job, data: bytes, options: dict[str, Any]) -> tuple[dict
         output = b"" if "error" in result else dst.read_bytes()
     text = json.dumps(result).replace(json.dumps(str(src))[1:-1], json.dumps(job.src)[1:-1])
     text = text.replace(json.dumps(str(dst))[1:-1], json.dumps(job.dst)[1:-1])
-    return json.loads(text), output
+    return {**json.loads(text), "converter_version": CONVERTER_VERSION}, output
 
 
 def _run_on_cluster(scheduler: str, planned: list[Job], options: dict[str, Any],
@@ -400,7 +400,14 @@ def _run_on_cluster(scheduler: str, planned: list[Job], options: dict[str, Any],
                               "error": f"{job.src}: cluster task failed: "
                                        f"{type(error).__name__}: {error}"}
                 continue
-            if output:
+            theirs = result.pop("converter_version", None)
+            if output and theirs != CONVERTER_VERSION:
+                # Its cache key and bytes differ from this client's: refuse, don't mix.
+                result = {"source": job.src, "output": job.dst,
+                          "error": f"{job.src}: the cluster worker runs another converter "
+                                   f"({theirs}) than this client ({CONVERTER_VERSION}): "
+                                   "install the same one on both"}
+            elif output:
                 try:
                     _make_folder(Path(job.dst).parent)
                     write_atomic(job.dst, output)
