@@ -371,3 +371,37 @@ def test_a_scene_without_nodes_converts_to_an_empty_asset(tmp_path: Path) -> Non
     asset = load_asset(tmp_path / "empty.snw")
     assert len(asset.nodes) == 0 and asset.nodes.levels.shape == (0, 2)
     assert asset.meshes == [] and asset.skins == []
+
+
+def test_a_pool_process_that_dies_fails_its_files(library: Path, tmp_path: Path,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    """With ``-j``, a worker process killed under a job (the OOM killer, say) breaks the pool:
+    its files are error lines, not a traceback that loses the other results."""
+    from concurrent.futures import Future
+    from concurrent.futures.process import BrokenProcessPool
+
+    import sinewy.fbx.convert as convert
+
+    class DyingPool:
+        def __init__(self, **options: object) -> None:
+            pass
+
+        def __enter__(self) -> DyingPool:
+            return self
+
+        def __exit__(self, *exc: object) -> None:
+            pass
+
+        def submit(self, fn, job, options):
+            future: Future = Future()
+            if job.src.endswith("cube.fbx"):
+                future.set_exception(BrokenProcessPool("a process terminated abruptly"))
+            else:
+                future.set_result(fn(job, options))
+            return future
+
+    monkeypatch.setattr(convert, "ProcessPoolExecutor", DyingPool)
+    results = convert_batch([library], tmp_path / "out", jobs=2)
+    assert [r.get("error") for r in results] == [
+        f"{library / 'cube.fbx'}: worker process failed: BrokenProcessPool: a process "
+        "terminated abruptly", None]

@@ -447,7 +447,13 @@ def convert_batch(
         with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
             futures = {pool.submit(run_job, job, options): i for i, job in enumerate(planned)}
             for future in wrap(as_completed(futures), len(futures)):
-                results[futures[future]] = future.result()
+                i = futures[future]
+                try:
+                    results[i] = future.result()
+                except Exception as error:  # the process died (BrokenProcessPool, ...)
+                    results[i] = {"source": planned[i].src, "output": planned[i].dst,
+                                  "error": f"{planned[i].src}: worker process failed: "
+                                           f"{type(error).__name__}: {error}"}
     else:
         for i, job in enumerate(wrap(planned, len(planned))):
             results[i] = run_job(job, options)
