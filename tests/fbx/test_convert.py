@@ -405,3 +405,23 @@ def test_a_pool_process_that_dies_fails_its_files(library: Path, tmp_path: Path,
     assert [r.get("error") for r in results] == [
         f"{library / 'cube.fbx'}: worker process failed: BrokenProcessPool: a process "
         "terminated abruptly", None]
+
+
+def test_an_output_that_is_a_folder_is_refused_before_converting(
+        fbx_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import sinewy.fbx.convert as convert
+
+    def never(*args: object, **options: object) -> None:
+        raise AssertionError("read before the output was checked")
+
+    monkeypatch.setattr(convert, "read_scene", never)
+    folder = tmp_path / "hero.snw"
+    folder.mkdir()
+    src = fbx_dir / "assimp/box.fbx"
+    with pytest.raises(FbxError) as error:
+        convert_file(src, folder)
+    assert str(error.value) == f"{src}: cannot write {folder}: it is a folder, expected a file"
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(FbxError, match=r"cannot write .*file/box\.snw: .*file is a file"):
+        convert_file(src, blocker / "box.snw")

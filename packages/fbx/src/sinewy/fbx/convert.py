@@ -218,6 +218,9 @@ def convert_file(
     key = cache_key(sha, options)
     if use_cache and cached(dst, key):
         return {"source": str(src), "output": str(dst), "cached": True}
+    problem = _output_problem(dst)  # before the work, not after it
+    if problem:
+        raise FbxError(f"{src}: cannot write {dst}: {problem}")
     raw = read_scene(src, worker=worker)
     skins = [top_influences(s, influences) for s in raw.skins]
     try:
@@ -245,13 +248,24 @@ def convert_file(
     return report
 
 
-def _make_folder(folder: Path) -> None:
-    """Make ``folder`` and its parents; a file in the way is named, not an errno."""
+def _output_problem(dst: Path) -> str | None:
+    """Why ``dst`` cannot be written (it is a folder, a file is where a folder must be)."""
+    return "it is a folder, expected a file" if dst.is_dir() else _folder_problem(dst.parent)
+
+
+def _folder_problem(folder: Path) -> str | None:
+    """Why ``folder`` cannot be made or used: a file where it or a parent must be."""
     for parent in (folder, *folder.parents):
         if parent.exists():
-            if not parent.is_dir():
-                raise NotADirectoryError(f"{parent} is a file, expected a folder")
-            break
+            return None if parent.is_dir() else f"{parent} is a file, expected a folder"
+    return None
+
+
+def _make_folder(folder: Path) -> None:
+    """Make ``folder`` and its parents; a file in the way is named, not an errno."""
+    problem = _folder_problem(folder)
+    if problem:
+        raise NotADirectoryError(problem)
     folder.mkdir(parents=True, exist_ok=True)
 
 
