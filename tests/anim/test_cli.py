@@ -115,8 +115,11 @@ def test_time_at_the_ends_of_the_clip(snw: Path, tmp_path: Path) -> None:
     from sinewy.core.assets import load_asset
 
     clip = load_asset(snw).clips[0]
-    for time in (0.0, clip.duration):
+    half_sample = 0.5 / clip.sample_rate
+    for time in (0.0, clip.duration, round(clip.duration, 2), clip.duration + half_sample * 0.99):
         assert main(["pose", str(snw), "--time", repr(time), "-o", str(tmp_path / "t.obj")]) == 0
+    assert main(["pose", str(snw), "--time", repr(clip.duration + half_sample * 1.01),
+                 "-o", str(tmp_path / "t.obj")]) == 2
 
 
 @pytest.mark.parametrize("where", ["missing/out.obj", "file.txt/out.obj", "."])

@@ -116,8 +116,9 @@ def _pose_command(options: argparse.Namespace) -> int:
     clip = None if options.rest else find_clip(asset, options.clip, source=str(options.file))
     time = 0.0 if options.time is None else options.time
     # Outside the clip the pose would silently hold its first or last key (a frame number
-    # given as seconds, say): refuse it. ``not <=`` also refuses NaN.
-    if clip is not None and not 0.0 <= time <= clip.duration + _TIME_SLACK:
+    # given as seconds, say): refuse it, allowing half a sample past the end (a rounded
+    # duration typed back). ``not <=`` also refuses NaN.
+    if clip is not None and not 0.0 <= time <= clip.duration + 0.5 / clip.sample_rate:
         raise AnimError(f"--time {time:g}: expected seconds within clip {clip.name!r} "
                         f"(0..{clip.duration:g})")
     positions = pose_asset(asset, clip, time)
@@ -129,10 +130,6 @@ def _pose_command(options: argparse.Namespace) -> int:
     except OSError as error:
         raise AnimError(f"cannot write {output}: {error.strerror or error}") from None
     return 0
-
-
-#: Seconds a ``--time`` may pass the clip's end (the duration printed rounded, typed back).
-_TIME_SLACK = 1e-6
 
 
 def _check_output(output: Path) -> None:
