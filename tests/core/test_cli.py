@@ -292,3 +292,20 @@ def test_the_console_script_runs_the_demo() -> None:
     )
     assert done.returncode == 0, done.stderr
     assert "hello_ecs: 60 frames, 60 fixed steps" in done.stdout
+
+
+def test_output_into_a_closed_pipe_ends_quietly() -> None:
+    """``sinewy plugins | head -0`` style: the reader is gone; no BrokenPipeError trace."""
+    import os
+    import subprocess
+    import sys
+
+    read, write = os.pipe()
+    os.close(read)
+    try:
+        done = subprocess.run([str(Path(sys.executable).with_name("sinewy")), "plugins"],
+                              stdout=write, stderr=subprocess.PIPE, text=True, timeout=60)
+    finally:
+        os.close(write)
+    assert "BrokenPipeError" not in done.stderr, done.stderr
+    assert done.returncode == 141

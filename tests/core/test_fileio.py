@@ -54,3 +54,9 @@ def test_replacing_a_file_keeps_its_permissions(tmp_path: Path) -> None:
     target.chmod(0o750)
     write_atomic(target, "new")
     assert target.stat().st_mode & 0o777 == 0o750
+
+
+def test_a_folder_as_target_is_named(tmp_path: Path) -> None:
+    with pytest.raises(IsADirectoryError, match=f"{tmp_path}: cannot write, it is a folder"):
+        write_atomic(tmp_path, b"x")
+    assert os.listdir(tmp_path) == []

@@ -17,6 +17,8 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     raises, the temporary file is removed and ``path`` is left as it was. A replaced file keeps
     its permissions; a new one gets the usual ``0o666 & ~umask``."""
     path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(f"{path}: cannot write, it is a folder")
     try:
         handle, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     except FileNotFoundError:
