@@ -60,3 +60,29 @@ def test_a_folder_as_target_is_named(tmp_path: Path) -> None:
     with pytest.raises(IsADirectoryError, match=f"{tmp_path}: cannot write, it is a folder"):
         write_atomic(tmp_path, b"x")
     assert os.listdir(tmp_path) == []
+
+
+def test_a_symlink_keeps_pointing_at_the_new_file(tmp_path: Path) -> None:
+    real = tmp_path / "real.snw"
+    real.write_bytes(b"old")
+    link = tmp_path / "link.snw"
+    link.symlink_to(real)
+    write_atomic(link, b"new")
+    assert link.is_symlink() and real.read_bytes() == b"new"
+
+
+def test_a_stream_target_is_written_into_not_replaced(tmp_path: Path) -> None:
+    """A FIFO (like /dev/stdout or a pipe) receives the data and stays a FIFO."""
+    import stat
+    import threading
+
+    fifo = tmp_path / "stream"
+    os.mkfifo(fifo)
+    received: list[bytes] = []
+    reader = threading.Thread(target=lambda: received.append(fifo.read_bytes()), daemon=True)
+    reader.start()
+    write_atomic(fifo, b"frame data")
+    reader.join(timeout=10)
+    assert received == [b"frame data"]
+    assert stat.S_ISFIFO(fifo.stat().st_mode)
+    assert sorted(os.listdir(tmp_path)) == ["stream"]

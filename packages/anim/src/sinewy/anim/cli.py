@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 from sinewy.core.assets import Asset, AssetFormatError, Clip, load_asset
+from sinewy.core.console import console_main
 from sinewy.core.fileio import write_atomic
 
 from .pose import Skeleton
@@ -161,6 +162,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@console_main
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``sinewy-anim``; returns the exit status (2 with a message on bad input)."""
     options = build_parser().parse_args(argv)
@@ -169,6 +171,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (AnimError, AssetFormatError) as error:
         print(f"sinewy-anim: {error}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        raise  # console_main ends quietly
     except OSError as error:
         print(f"sinewy-anim: {error.filename or ''}: {error.strerror or error}", file=sys.stderr)
         return 2

@@ -17,7 +17,6 @@ import functools
 import importlib.machinery
 import importlib.util
 import inspect
-import os
 import re
 import sys
 import traceback
@@ -27,6 +26,7 @@ from types import ModuleType
 from typing import Any
 
 from sinewy.core.app import App
+from sinewy.core.console import console_main
 from sinewy.core.plugin import (
     CorePlugin,
     Plugin,
@@ -45,6 +45,7 @@ class GameError(Exception):
     """PATH is not a game sinewy can run (the message names the file and what was expected)."""
 
 
+@console_main
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sinewy`` console script; returns the exit status."""
     infos = discover()
@@ -54,17 +55,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return 2
     try:
-        status = int(options.func(options) or 0)
-        sys.stdout.flush()  # here, so a closed pipe is caught below, not at interpreter exit
-        return status
+        return int(options.func(options) or 0)
     except (GameError, PluginError) as exc:
         print("sinewy: error: " + " ".join(str(exc).split()), file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return 130
-    except BrokenPipeError:  # the reader went away (``sinewy asset info X | head``): stop quietly
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 141
 
 
 def build_parser(infos: list[PluginInfo]) -> argparse.ArgumentParser:

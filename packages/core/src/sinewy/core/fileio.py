@@ -15,10 +15,16 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     """A temporary file beside ``path`` for the block to write (by name: ``open``, Pillow's
     ``save``...). When the block succeeds the file is synced and renamed over ``path``; when it
     raises, the temporary file is removed and ``path`` is left as it was. A replaced file keeps
-    its permissions; a new one gets the usual ``0o666 & ~umask``."""
+    its permissions; a new one gets the usual ``0o666 & ~umask``. A symlink keeps pointing at
+    the (new) file; a stream target (FIFO, device such as ``/dev/stdout``) is written directly."""
     path = Path(path)
     if path.is_dir():
         raise IsADirectoryError(f"{path}: cannot write, it is a folder")
+    if path.exists() and not path.is_file():
+        # a stream (a FIFO, a device, /dev/stdout): there is no file to replace, write into it
+        yield path
+        return
+    path = path.resolve()  # through symlinks: replace the file a link names, not the link
     try:
         handle, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     except FileNotFoundError:

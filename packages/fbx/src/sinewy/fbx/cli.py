@@ -9,6 +9,8 @@ import sys
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
+from sinewy.core.console import console_main
+
 from .adapter import read_info
 from .convert import convert_batch
 from .errors import FbxError
@@ -84,12 +86,15 @@ def _guarded(command: Callable[[argparse.Namespace], int], options: argparse.Nam
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        raise  # console_main ends quietly
     except OSError as error:
         where = f"{error.filename}: " if error.filename else ""
         print(f"error: {where}{error.strerror or error}", file=sys.stderr)
         return 1
 
 
+@console_main
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sinewy-fbx`` console script; returns the exit status."""
     parser = argparse.ArgumentParser(prog="sinewy-fbx", description=__doc__)
