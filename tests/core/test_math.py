@@ -530,3 +530,35 @@ def test_look_at_errors_name_the_index_plainly():
     targets = np.array([[0, 0, -1], [0, 0, -1], [0, 0, 0]], np.float32)
     with pytest.raises(ValueError, match=r"eye equals target at index \(2,\)$"):
         sm.look_at(eyes, targets)
+
+
+def test_world_matrices_by_level_match_a_per_node_walk() -> None:
+    """A tree of depth 3 (two roots), with two leading frame axes, float32 and float64."""
+    from sinewy.core.math import world_matrices
+
+    parents = np.array([-1, -1, 0, 0, 1, 2, 4], np.intp)
+    levels = np.array([[0, 2], [2, 5], [5, 7]], np.intp)
+    rng = np.random.default_rng(3)
+    for dtype in (np.float32, np.float64):
+        local = np.zeros((2, 3, 7, 4, 4), dtype)
+        local[..., :3, :] = rng.normal(size=(2, 3, 7, 3, 4))
+        local[..., 3, 3] = 1
+        expected = local.astype(np.float64)
+        for i, p in enumerate(parents):
+            if p >= 0:
+                expected[..., i, :, :] = expected[..., p, :, :] @ expected[..., i, :, :]
+        out = np.empty_like(local)
+        got = world_matrices(local, parents, levels, out=out)
+        assert got is out and got.dtype == dtype
+        np.testing.assert_allclose(got, expected, rtol=1e-4 if dtype == np.float32 else 1e-12)
+        assert world_matrices(local[0, 0], parents, [(0, 2), (2, 5), (5, 7)]).shape == (7, 4, 4)
+
+
+def test_world_matrices_name_bad_shapes() -> None:
+    from sinewy.core.math import world_matrices
+
+    with pytest.raises(ValueError, match=r"local: expected shape \(\.\.\., N, 4, 4\)"):
+        world_matrices(np.zeros((3, 3, 3)), np.array([-1, 0, 1]), [(0, 1), (1, 2), (2, 3)])
+    with pytest.raises(ValueError, match="out: expected shape"):
+        world_matrices(np.zeros((2, 4, 4)), np.array([-1, 0]), [(0, 1), (1, 2)],
+                       out=np.zeros((3, 4, 4)))

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 from sinewy.core.assets import Nodes
-from sinewy.core.math import trs_compose
+from sinewy.core.math import trs_compose, world_matrices
 
 from .sampling import Pose
 
@@ -33,17 +33,6 @@ class Skeleton:
     def pose_world(self, pose: Pose) -> np.ndarray:
         """World matrices ``(N, 4, 4)`` of ``pose`` (into ``self.world``, which is returned)."""
         trs_compose(pose.translation, pose.rotation, pose.scale, out=self.local)
-        return world_from_local(self.local, self.parents, self.levels, out=self.world)
+        return world_matrices(self.local, self.parents, self.levels, out=self.world)
 
 
-def world_from_local(local: np.ndarray, parents: np.ndarray, levels: list[tuple[int, int]],
-                     *, out: np.ndarray | None = None) -> np.ndarray:
-    """World matrices from local ones, one batched product per depth level (roots copied)."""
-    world = np.empty_like(local) if out is None else out
-    for start, end in levels:
-        rows_parents = parents[start:end]
-        if rows_parents[0] < 0:  # the root level
-            world[start:end] = local[start:end]
-        else:
-            world[start:end] = world[rows_parents] @ local[start:end]
-    return world

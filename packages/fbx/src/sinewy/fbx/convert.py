@@ -25,7 +25,7 @@ import sinewy.core.math as core_math
 from sinewy.core.assets import Asset, AssetFormatError, Skin, load_asset, write_asset
 from sinewy.core.assets.layout import INFLUENCES
 from sinewy.core.fileio import write_atomic
-from sinewy.core.math import trs_compose
+from sinewy.core.math import trs_compose, world_matrices
 
 from .adapter import check_source, read_scene
 from .errors import FbxError
@@ -100,16 +100,6 @@ def cached(dst: str | os.PathLike[str], key: str) -> bool:
 # ---------------------------------------------------------------------------------- skins
 
 
-def _world_matrices(parents: np.ndarray, t: np.ndarray, r: np.ndarray,
-                    s: np.ndarray) -> np.ndarray:
-    """World matrices ``(F, N, 4, 4)`` float64 of local TRS ``(F, N, ...)`` (depth order)."""
-    world = trs_compose(t, r, s).astype(np.float64)
-    for i, parent in enumerate(parents):
-        if parent >= 0:
-            world[:, i] = world[:, parent] @ world[:, i]
-    return world
-
-
 def stored_width(kept: int) -> int:
     """The ``.snw`` influence width (4 or 8) for a skin keeping ``kept`` influences per vertex."""
     return next(width for width in INFLUENCES if kept <= width)
@@ -152,7 +142,8 @@ def influence_error_mm(raw: RawScene, skin: RawSkin, kept: Skin) -> dict[str, fl
         for t, r, s in frames:
             for first in range(0, len(t), part):
                 parts = slice(first, first + part)
-                world = _world_matrices(nodes.parents, t[parts], r[parts], s[parts])
+                world = world_matrices(trs_compose(t[parts], r[parts], s[parts]).astype(np.float64),
+                                       nodes.parents, nodes.levels)
                 palette = world[:, skin.bones] @ inverse_bind
                 full = _skinned(palette, skin.joints[cut], skin.weights[cut], points)
                 top = _skinned(palette, kept.joints[cut], kept.weights[cut], points)

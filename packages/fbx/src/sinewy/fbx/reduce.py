@@ -44,7 +44,7 @@ from sinewy.core.assets import (
     quantise_rotations,
     quantise_vectors,
 )
-from sinewy.core.math import trs_compose
+from sinewy.core.math import trs_compose, world_matrices
 from sinewy.fbx.scene import RawClip
 
 SHELL_DISTANCE_M = 0.03
@@ -98,22 +98,16 @@ def compose(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray) ->
     return trs_compose(translation, q, scale / np.einsum("...i,...i->...", q, q)[..., None])
 
 
-def world_matrices(local: np.ndarray, parents: np.ndarray) -> np.ndarray:
-    """Model-space matrices ``(..., N, 4, 4)`` from local ones: ``world[p[i]] @ local[i]``.
-
-    Nodes are in depth order (``parents[i] < i``)."""
-    world = np.array(local, dtype=np.float64)
-    for i, p in enumerate(parents):
-        if p >= 0:
-            world[..., i, :, :] = world[..., p, :, :] @ world[..., i, :, :]
-    return world
+def model_matrices(local: np.ndarray, nodes: Nodes) -> np.ndarray:
+    """Model-space float64 matrices ``(..., N, 4, 4)`` from local ones, by depth level."""
+    return world_matrices(np.asarray(local, dtype=np.float64), nodes.parents, nodes.levels)
 
 
 def virtual_vertices(nodes: Nodes, shell_distance: float = SHELL_DISTANCE_M) -> np.ndarray:
     """Per node, three points ``(N, 3, 3)`` in its local space on its x, y, z axes, scaled so that
     each lies ``shell_distance`` from the node in model space at rest (zero scale keeps the
     unscaled distance)."""
-    rest = world_matrices(compose(nodes.translation, nodes.rotation, nodes.scale), nodes.parents)
+    rest = model_matrices(compose(nodes.translation, nodes.rotation, nodes.scale), nodes)
     axis_scale = np.linalg.norm(rest[:, :3, :3], axis=1)  # (N, 3): length of each mapped axis
     axis_scale = np.where(axis_scale > 1e-8, axis_scale, 1.0)
     return np.eye(3)[None, :, :] * (shell_distance / axis_scale)[:, :, None]
@@ -136,8 +130,8 @@ def model_space_error(
     vertices in model space between two poses given as local (translation, rotation, scale)
     arrays of shape ``(F, N, 3|4|3)``."""
     vertices = virtual_vertices(nodes, shell_distance)
-    ref = _points(world_matrices(compose(*reference), nodes.parents), vertices)
-    got = _points(world_matrices(compose(*test), nodes.parents), vertices)
+    ref = _points(model_matrices(compose(*reference), nodes), vertices)
+    got = _points(model_matrices(compose(*test), nodes), vertices)
     return np.sqrt(np.max(np.sum((ref - got) ** 2, axis=-1), axis=-1))
 
 
@@ -317,7 +311,7 @@ def _lossy_tracks(channels: dict[int, np.ndarray], nodes: Nodes, bound: float, q
     frame_count = channels[ROTATION].shape[0]
     local_raw = compose(channels[TRANSLATION], channels[ROTATION], channels[SCALE])
     vertices = virtual_vertices(nodes, shell)
-    targets_all = _points(world_matrices(local_raw, parents), vertices)  # (F, N, 3, 3)
+    targets_all = _points(model_matrices(local_raw, nodes), vertices)  # (F, N, 3, 3)
 
     kinds = {(i, c): _kind(channels[c][:, i], _rest_value(nodes, c, i), c)
              for i in range(n) for c in _ORDER}
@@ -485,11 +479,11 @@ class _Refiner:
         self.raw = channels
         self.vertices = virtual_vertices(nodes, shell)
         local_raw = compose(channels[TRANSLATION], channels[ROTATION], channels[SCALE])
-        self.targets = _points(world_matrices(local_raw, self.parents), self.vertices)
+        self.targets = _points(model_matrices(local_raw, nodes), self.vertices)
         decoded = decode_tracks(tracks, nodes, self.frame_count)
         self.values = dict(zip((TRANSLATION, ROTATION, SCALE), decoded, strict=True))
         self.local = compose(*decoded)
-        self.world = world_matrices(self.local, self.parents)
+        self.world = model_matrices(self.local, nodes)
         n = len(nodes)
         subtrees: list[list[int]] = [[i] for i in range(n)]
         for i in range(n - 1, -1, -1):

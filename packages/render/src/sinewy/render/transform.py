@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 
 import esper
 import numpy as np
-from sinewy.core.math import nlerp, trs_compose
+from sinewy.core.math import nlerp, trs_compose, world_matrices
 from sinewy.core.tree import TreeNode, flatten
 
 if TYPE_CHECKING:
@@ -292,10 +292,4 @@ class Transforms:
             previous = table.previous_scale[rows]
             scale = previous + (scale - previous) * a
         local = trs_compose(position, rotation, scale)
-        world = self._world
-        for level, (start, end) in enumerate(self._levels):
-            if level == 0:
-                world[start:end] = local[start:end]
-            else:
-                np.matmul(world[self._parents[start:end]], local[start:end], out=world[start:end])
-        table.world[rows] = world
+        table.world[rows] = world_matrices(local, self._parents, self._levels, out=self._world)

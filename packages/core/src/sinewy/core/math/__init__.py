@@ -19,6 +19,7 @@ from sinewy.core.math.matrix import (
     transform_vectors,
     trs_compose,
     trs_decompose,
+    world_matrices,
 )
 from sinewy.core.math.quat import (
     ORDERS,
@@ -69,4 +70,5 @@ __all__ = [
     "transform_vectors",
     "trs_compose",
     "trs_decompose",
+    "world_matrices",
 ]

@@ -6,6 +6,8 @@ Conventions (see docs/architecture.md): translation in ``m[..., :3, 3]``, TRS co
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from sinewy.core.math import _kernels as k
 from sinewy.core.math.vector import cross, dot, scale_rows
@@ -403,3 +405,30 @@ def orthographic(
     result[..., 2, 3] = -(far + near) / (far - near)
     result[..., 3, 3] = 1
     return result
+
+
+def world_matrices(
+    local: np.ndarray,
+    parents: np.ndarray,
+    levels: np.ndarray | Sequence[tuple[int, int]],
+    out: np.ndarray | None = None,
+) -> np.ndarray:
+    """World matrices ``world[i] = world[parents[i]] @ local[i]`` of a hierarchy in depth order,
+    one batched product per depth level (``levels``: ``(L, 2)`` start/end rows, as
+    ``tree.flatten`` and the asset's ``Nodes`` give them; roots have parent -1).
+
+    ``local`` is ``(..., N, 4, 4)``: leading axes (frames, say) are carried along. The result has
+    ``local``'s dtype; ``out`` may be given (not ``local`` itself)."""
+    local = np.asarray(local)
+    if local.ndim < 3 or local.shape[-2:] != (4, 4):
+        raise ValueError(f"world_matrices: local: expected shape (..., N, 4, 4), got {local.shape}")
+    world = np.empty_like(local) if out is None else out
+    if world.shape != local.shape:
+        raise ValueError(f"world_matrices: out: expected shape {local.shape}, got {world.shape}")
+    for start, end in levels:
+        if parents[start] < 0:  # the root level
+            world[..., start:end, :, :] = local[..., start:end, :, :]
+        else:
+            np.matmul(world[..., parents[start:end], :, :], local[..., start:end, :, :],
+                      out=world[..., start:end, :, :])
+    return world
