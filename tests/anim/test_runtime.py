@@ -10,6 +10,7 @@ from sinewy.anim.sampling import ClipSampler, Pose, blend_poses
 from sinewy.anim.skinning import mesh_positions, rigid_positions, skin_palette, skin_positions
 from sinewy.core.assets import ROTATION, Asset
 from sinewy.core.assets.synthetic import synthetic_asset
+from sinewy.core.tracks import ChannelKeys
 
 
 def slerp_reference(q0: np.ndarray, q1: np.ndarray, t: float) -> np.ndarray:
@@ -164,21 +165,21 @@ def test_blend_poses_ends_and_middle(asset: Asset) -> None:
         assert abs(np.dot(out.rotation[i], ref)) > 1 - 1e-6
 
 
-def test_forward_playback_in_small_steps_uses_the_cursor(asset: Asset) -> None:
+def test_forward_playback_in_small_steps_uses_the_cursor(asset: Asset, monkeypatch) -> None:
     clip = asset.clips[1]
     sampler = ClipSampler(clip, len(asset.nodes))
-    rotations = sampler._channels[ROTATION]
+    rotations = sampler.decoded.channels[ROTATION]
     seeks = 0
-    original = rotations.seek
+    original = ChannelKeys.seek
 
-    def counting_seek(frame: float) -> None:
+    def counting_seek(self: ChannelKeys, frame: float) -> np.ndarray:
         nonlocal seeks
-        seeks += 1
-        original(frame)
+        seeks += self is rotations
+        return original(self, frame)
 
-    rotations.seek = counting_seek
+    monkeypatch.setattr(ChannelKeys, "seek", counting_seek)
     for time in np.arange(0.0, clip.duration, 1 / 240):
         got = sampler.sample(time, Pose.rest(asset.nodes))
         want = pose_reference(asset, 1, time)
         assert same_rotations(got.rotation, want.rotation).min() > 1 - 1e-6
-    assert seeks <= 1  # at most the first sample; then one key at a time
+    assert seeks == 0  # bound at frame 0, then one key at a time

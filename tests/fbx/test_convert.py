@@ -270,7 +270,7 @@ def test_converter_version_covers_every_module_that_shapes_the_output() -> None:
     import subprocess
     import sys
 
-    from sinewy.fbx.convert import DIGESTED_FOLDERS
+    from sinewy.fbx.convert import DIGESTED_FILES, DIGESTED_FOLDERS
 
     code = ("import sys, sinewy.fbx.convert, sinewy.fbx.cli; print('\\n'.join(m.__file__ for "
             "n, m in sys.modules.items() if n.startswith('sinewy.') and "
@@ -279,6 +279,7 @@ def test_converter_version_covers_every_module_that_shapes_the_output() -> None:
                             check=True).stdout.split()
     unaffecting = {"core/__init__.py", "core/console.py", "core/fileio.py", "fbx/__init__.py"}
     missed = [f for f in loaded if not any(Path(f).parent == d for d in DIGESTED_FOLDERS)
+              and Path(f) not in DIGESTED_FILES
               and "/".join(Path(f).parts[-2:]) not in unaffecting]
     assert missed == []
 

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import sinewy.core.assets as asset_format
 import sinewy.core.math as core_math
+import sinewy.core.tracks as core_tracks
 from sinewy.core.assets import Asset, AssetFormatError, Skin, load_asset, write_asset
 from sinewy.core.assets.layout import INFLUENCES
 from sinewy.core.fileio import write_atomic
@@ -34,18 +35,21 @@ from .scene import RawClip, RawScene, RawSkin
 from .worker import IsolatedWorker
 
 #: The source folders whose code decides an output's bytes: the converter, the format and the
-#: batch math the reducer and the influence cut run on.
+#: batch math the reducer and the influence cut run on; and the single core modules it samples
+#: tracks with.
 DIGESTED_FOLDERS = (Path(__file__).parent, Path(asset_format.__file__).parent,
                     Path(core_math.__file__).parent)
+DIGESTED_FILES = (Path(core_tracks.__file__),)
 
 
 def _code_digest() -> str:
-    """A digest of the source in ``DIGESTED_FOLDERS``, so that any change of the code that
-    writes an asset changes ``CONVERTER_VERSION`` (and so invalidates cached outputs)."""
+    """A digest of the source in ``DIGESTED_FOLDERS`` and ``DIGESTED_FILES``, so that any change
+    of the code that writes an asset changes ``CONVERTER_VERSION`` (and so invalidates cached
+    outputs)."""
     digest = hashlib.sha256()
-    for folder in DIGESTED_FOLDERS:
-        for source in sorted(folder.glob("*.py")):
-            digest.update(source.name.encode() + b"\0" + source.read_bytes())
+    sources = [s for folder in DIGESTED_FOLDERS for s in sorted(folder.glob("*.py"))]
+    for source in (*sources, *DIGESTED_FILES):
+        digest.update(source.name.encode() + b"\0" + source.read_bytes())
     return digest.hexdigest()[:12]
 
 

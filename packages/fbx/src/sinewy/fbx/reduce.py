@@ -45,6 +45,7 @@ from sinewy.core.assets import (
     quantise_vectors,
 )
 from sinewy.core.math import trs_compose, world_matrices
+from sinewy.core.tracks import interpolate, sample_track
 from sinewy.fbx.scene import RawClip
 
 SHELL_DISTANCE_M = 0.03
@@ -133,40 +134,6 @@ def model_space_error(
     ref = _points(model_matrices(compose(*reference), nodes), vertices)
     got = _points(model_matrices(compose(*test), nodes), vertices)
     return np.sqrt(np.max(np.sum((ref - got) ** 2, axis=-1), axis=-1))
-
-
-# ----------------------------------------------------------------------------- interpolation
-
-def interpolate(v0: np.ndarray, v1: np.ndarray, t: np.ndarray, *, rotation: bool) -> np.ndarray:
-    """Between keys: lerp for vectors, shortest-path slerp for xyzw quaternions (float32)."""
-    v0 = np.asarray(v0, dtype=np.float32)
-    v1 = np.asarray(v1, dtype=np.float32)
-    t = np.asarray(t, dtype=np.float32)[..., None]
-    if not rotation:
-        return v0 + (v1 - v0) * t
-    dot = (v0 * v1).sum(axis=-1, keepdims=True)
-    theta = np.arccos(np.minimum(np.abs(dot), 1.0))
-    sin_theta = np.sin(theta)
-    v1 = np.where(dot < 0, -v1, v1)
-    near = sin_theta < 1e-4
-    safe = np.where(near, 1.0, sin_theta)
-    w0 = np.where(near, 1.0 - t, np.sin((1.0 - t) * theta) / safe)
-    w1 = np.where(near, t, np.sin(t * theta) / safe)
-    q = w0 * v0 + w1 * v1
-    q /= np.sqrt((q * q).sum(axis=-1, keepdims=True))
-    return q.astype(np.float32, copy=False)
-
-
-def sample_track(frames: np.ndarray, values: np.ndarray, at: np.ndarray, *,
-                 rotation: bool) -> np.ndarray:
-    """A track's value at frame positions ``at`` (holding before the first / after the last key)."""
-    frames = np.asarray(frames, dtype=np.float64)
-    at = np.asarray(at, dtype=np.float64)
-    if len(frames) == 1:
-        return np.broadcast_to(values[0], (len(at), values.shape[1])).astype(np.float32)
-    seg = np.clip(np.searchsorted(frames, at, side="right") - 1, 0, len(frames) - 2)
-    t = np.clip((at - frames[seg]) / (frames[seg + 1] - frames[seg]), 0.0, 1.0)
-    return interpolate(values[seg], values[seg + 1], t, rotation=rotation)
 
 
 # ----------------------------------------------------------------------------- the reducer
