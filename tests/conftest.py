@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # campaign: shared fuzz settings
+
+from campaign import LONG, SEED
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"
@@ -17,3 +22,9 @@ def fbx_dir() -> Path:
     if not FBX_DIR.is_dir():
         pytest.skip(f"shared FBX assets not found at {FBX_DIR} (../shared beside the project root)")
     return FBX_DIR
+
+
+def pytest_report_header() -> str:
+    """Say which fuzz seed this run uses, so that a failure can be repeated."""
+    size = "whole (SINEWY_LONG=1)" if LONG else "bounded (SINEWY_LONG=1 runs them whole)"
+    return f"fuzz campaigns: {size}, seed {SEED} (SINEWY_SEED={SEED} repeats it)"

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
+from campaign import cases
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 from hypothesis.stateful import (
@@ -22,9 +21,6 @@ from sinewy.core.alloc import (
     ForeignBlockError,
     OverrunError,
 )
-
-long_run = pytest.mark.skipif(os.environ.get("SINEWY_LONG") != "1",
-                              reason="long fuzz run: set SINEWY_LONG=1")
 
 
 def header(arena: Arena, handle: int) -> tuple[int, int]:
@@ -405,9 +401,8 @@ TestFixedArena.settings = _settings
 
 
 @pytest.mark.slow
-@long_run
 @pytest.mark.parametrize("machine", [ArenaMachine, DebugArenaMachine, FixedArenaMachine])
 def test_long_random_sequences(machine: type[ArenaMachine]) -> None:
     run_state_machine_as_test(machine, settings=settings(
-        max_examples=500, stateful_step_count=80, deadline=None,
+        max_examples=cases(500, 10), stateful_step_count=80, deadline=None,
         suppress_health_check=[HealthCheck.too_slow]))

@@ -2,15 +2,11 @@
 
 from __future__ import annotations
 
-import os
-
 import pytest
+from campaign import cases
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from sinewy.core.dlink import DLink, DList, LinkError
-
-long_run = pytest.mark.skipif(os.environ.get("SINEWY_LONG") != "1",
-                              reason="long fuzz run: set SINEWY_LONG=1")
 
 
 class Item(DLink):
@@ -122,5 +118,5 @@ def check_against_python_list(operations: list[tuple[str, int]]) -> None:
 
 test_random_operations_match_a_python_list = settings(max_examples=150, deadline=None)(
     given(ops)(check_against_python_list))
-test_random_operations_long = pytest.mark.slow(long_run(settings(max_examples=5000, deadline=None)(
-    given(ops)(check_against_python_list))))
+test_random_operations_long = pytest.mark.slow(
+    settings(max_examples=cases(5000, 300), deadline=None)(given(ops)(check_against_python_list)))

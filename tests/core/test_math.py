@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pytest
+from campaign import cases, seed
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -14,10 +14,8 @@ from pyglm import glm
 from sinewy.core import math as sm
 from sinewy.core.math import _kernels
 
-LONG = bool(os.environ.get("SINEWY_LONG"))
 # SINEWY_LONG=1 turns every property test into a long fuzz run
-fuzz = settings(max_examples=2000 if LONG else 60, deadline=None)
-slow = pytest.mark.skipif(not LONG, reason="long run: set SINEWY_LONG=1")
+fuzz = settings(max_examples=cases(2000, 60), deadline=None)
 
 F32 = np.float32
 IDENTITY = np.array([0, 0, 0, 1], F32)
@@ -495,11 +493,11 @@ def test_perspective_names_the_bad_field(args, field):
 
 # --- long runs -----------------------------------------------------------------------------------
 
-@slow
 @pytest.mark.slow
 def test_long_million_round_trips_against_float64():
-    n = 1_000_000
-    a, b = random_quats(n), random_quats(n)
+    n = cases(1_000_000, 100_000)
+    rng = np.random.default_rng(seed(7))
+    a, b = (_unit_rows(rng.normal(size=(n, 4)).astype(F32)) for _ in range(2))
     assert same_rotation(sm.mat_to_quat(sm.quat_to_mat4(a)), a, tol=1e-5)
     t = rng.uniform(0, 1, n).astype(F32)
     a64, b64 = a.astype(np.float64), b.astype(np.float64)

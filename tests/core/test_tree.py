@@ -2,16 +2,12 @@
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
+from campaign import cases
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from sinewy.core.tree import Flat, TreeError, TreeNode, flatten
-
-long_run = pytest.mark.skipif(os.environ.get("SINEWY_LONG") != "1",
-                              reason="long fuzz run: set SINEWY_LONG=1")
 
 
 class Node(TreeNode):
@@ -212,8 +208,8 @@ def check_against_model(operations: list[tuple[str, int, int]]) -> None:
 
 test_random_edits_match_a_reference_model = settings(max_examples=120, deadline=None)(
     given(edits)(check_against_model))
-test_random_edits_long = pytest.mark.slow(long_run(settings(max_examples=3000, deadline=None)(
-    given(edits)(check_against_model))))
+test_random_edits_long = pytest.mark.slow(settings(max_examples=cases(3000, 200), deadline=None)(
+    given(edits)(check_against_model)))
 
 
 def test_deep_tree_walks_without_recursion() -> None:

@@ -22,10 +22,12 @@ from sinewy.render import (
 SIZE = (320, 240)
 # Image tolerance (golden images, window vs headless): mean absolute difference per channel
 # (0..255) at most MEAN_TOLERANCE, and at most PIXEL_FRACTION_TOLERANCE of the pixels with a
-# channel off by more than PIXEL_THRESHOLD.
-MEAN_TOLERANCE = 1.0
+# channel off by more than PIXEL_THRESHOLD. llvmpipe renders a headless frame bit-identically run
+# to run; a GLX window under Xvfb differs from it in about 5 edge pixels of 76800 (mean 0.011).
+# One missing 20-pixel HUD sprite is about 320 pixels: far past the 15 allowed.
+MEAN_TOLERANCE = 0.05
 PIXEL_THRESHOLD = 16
-PIXEL_FRACTION_TOLERANCE = 0.005
+PIXEL_FRACTION_TOLERANCE = 0.0002
 Y_AXIS = np.array([0.0, 1.0, 0.0], np.float32)
 
 
