@@ -66,6 +66,31 @@ def bench_bulk() -> None:
            {"count": BULK, "block_bytes": 64, "goal_ns": 2})
 
 
+def bench_array() -> None:
+    """``alloc_array``/``free_array`` of float32 ``(n, 3)`` arrays against ``np.empty``: what a
+    system that wants a usable array pays."""
+    rng = random.Random(11)
+    rows = [rng.randrange(4, 342) for _ in range(PAIRS)]  # 48..4104 bytes
+    arena = Arena(1 << 24)
+    alloc_array, free_array, f32 = arena.alloc_array, arena.free_array, np.float32
+
+    def pairs() -> None:
+        for n in rows:
+            free_array(alloc_array((n, 3), f32))
+
+    def baseline() -> None:
+        empty = np.empty
+        for n in rows:
+            empty((n, 3), f32)
+
+    pairs()
+    value = best_time(pairs, repeat=9, number=5) / PAIRS * 1e9
+    base = best_time(baseline, repeat=9, number=5) / PAIRS * 1e9
+    record("alloc.array", value, "ns", "np.empty of the same arrays", base,
+           {"shapes": "(4..341, 3) float32", "pairs": PAIRS, "state": "steady (deferred reuse)"})
+
+
 if __name__ == "__main__":
     bench_single()
     bench_bulk()
+    bench_array()

@@ -101,12 +101,29 @@ def check_same_motion() -> None:
     np.testing.assert_allclose(a.table("bodies").position, moved, rtol=1e-5, atol=1e-4)
 
 
+def numpy_app(n: int) -> App:
+    """The realistic best: the same system over two plain numpy arrays (no Table)."""
+    app = App(headless=True)
+    positions, velocities = start_values(n)
+    scratch = np.empty((n, 3), np.float32)
+
+    def move(app: App) -> None:
+        step = np.multiply(velocities, np.float32(app.time.fixed_dt), out=scratch)
+        np.add(positions, step, out=positions)
+
+    app.add_system(move)
+    app.startup()
+    return app
+
+
 def main() -> None:
     check_same_motion()
     sinewy = per_frame_ms(table_app(N), FRAMES, repeat=7)
     baseline = per_frame_ms(esper_app(N), 3, repeat=3)
-    record("ecs.move.100k", sinewy, "ms", "esper processor per entity", baseline,
-           {"entities": N, "frames_per_round": FRAMES, "goal_ms": 0.3})
+    plain = per_frame_ms(numpy_app(N), FRAMES, repeat=7)
+    params = {"entities": N, "frames_per_round": FRAMES, "goal_ms": 0.3}
+    record("ecs.move.100k", sinewy, "ms", "esper processor per entity", baseline, params)
+    record("ecs.move.100k.numpy", sinewy, "ms", "plain numpy arrays, same system", plain, params)
 
 
 if __name__ == "__main__":

@@ -1,5 +1,7 @@
-"""Benchmarks of sinewy.core.math: batch slerp and quat->matrix against PyGLM loops, and one
-quaternion multiply on the value types against the plain-Python alternative.
+"""Benchmarks of sinewy.core.math: batch slerp and quat->matrix against PyGLM loops (what a
+PyGLM user writes) and against whole-array numpy expressions (the realistic best alternative),
+and one quaternion multiply on the value types against plain Python and raw glm.quat. Every
+baseline runs on all n elements, 1M included.
 
 Run: ``.venv/bin/python bench/bench_math.py``. Values are nanoseconds per element.
 """
@@ -13,8 +15,6 @@ from _common import best_time, record
 from pyglm import glm
 from sinewy.core import math as sm
 from sinewy.core.math import Quat
-
-GLM_SUBSET = 100_000  # the PyGLM loops for 1M elements run on this many and scale linearly
 
 
 class PlainQuat:
@@ -45,30 +45,70 @@ def as_glm(q: np.ndarray) -> list[glm.quat]:
     return [glm.quat(w, x, y, z) for x, y, z, w in q.tolist()]
 
 
-def params(n: int, glm_n: int, **extra: object) -> dict[str, object]:
+def numpy_slerp(q0: np.ndarray, q1: np.ndarray, t: float) -> np.ndarray:
+    """Slerp as a numpy user writes it: whole-array expressions, shorter arc, lerp when close."""
+    dot = np.einsum("ij,ij->i", q0, q1)
+    q1 = np.where(dot[:, None] < 0, -q1, q1)
+    dot = np.minimum(np.abs(dot), 1.0)
+    theta = np.arccos(dot)
+    sin = np.sin(theta)
+    near = sin < 1e-3
+    safe = np.where(near, 1.0, sin)
+    w0 = np.where(near, 1.0 - t, np.sin((1.0 - t) * theta) / safe)
+    w1 = np.where(near, t, np.sin(t * theta) / safe)
+    q = w0[:, None] * q0 + w1[:, None] * q1
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def numpy_quat_to_mat4(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices from xyzw quaternions as whole-array numpy expressions."""
+    x, y, z, w = q.T
+    m = np.zeros((len(q), 4, 4), q.dtype)
+    m[:, 0, 0] = 1 - 2 * (y * y + z * z)
+    m[:, 0, 1] = 2 * (x * y - z * w)
+    m[:, 0, 2] = 2 * (x * z + y * w)
+    m[:, 1, 0] = 2 * (x * y + z * w)
+    m[:, 1, 1] = 1 - 2 * (x * x + z * z)
+    m[:, 1, 2] = 2 * (y * z - x * w)
+    m[:, 2, 0] = 2 * (x * z - y * w)
+    m[:, 2, 1] = 2 * (y * z + x * w)
+    m[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    m[:, 3, 3] = 1
+    return m
+
+
+def params(n: int, **extra: object) -> dict[str, object]:
     return {"n": n, "chunk": sm._kernels.CHUNK, "dtype": "float32", "cpus": os.cpu_count(),
-            "baseline_elements_timed": glm_n,
-            "baseline_scaled": glm_n != n, **extra}
+            "baseline_elements_timed": n, **extra}
 
 
 def bench_batch(label: str, n: int, rng: np.random.Generator) -> None:
     q0, q1 = random_quats(rng, n), random_quats(rng, n)
     out = np.empty((n, 4), np.float32)
     mats = np.empty((n, 4, 4), np.float32)
-    glm_n = min(n, GLM_SUBSET)
-    g0, g1 = as_glm(q0[:glm_n]), as_glm(q1[:glm_n])
+    g0, g1 = as_glm(q0), as_glm(q1)
     repeat = 7 if n <= 10_000 else 5
+    np.testing.assert_allclose(numpy_slerp(q0, q1, 0.3), sm.slerp(q0, q1, 0.3), atol=1e-5)
+    np.testing.assert_allclose(numpy_quat_to_mat4(q0), sm.quat_to_mat4(q0), atol=1e-5)
 
     ours = best_time(lambda: sm.slerp(q0, q1, 0.3, out=out), repeat=repeat) / n
     theirs = best_time(lambda: [glm.slerp(a, b, 0.3) for a, b in zip(g0, g1, strict=True)],
-                       repeat=3) / glm_n
+                       repeat=3) / n
+    plain = best_time(lambda: numpy_slerp(q0, q1, 0.3), repeat=repeat) / n
+    measure = params(n, t="scalar 0.3", out="preallocated")
     record(f"math.slerp.{label}", ours * 1e9, "ns", "PyGLM loop glm.slerp", theirs * 1e9,
-           params(n, glm_n, t="scalar 0.3", out="preallocated"))
+           measure)
+    record(f"math.slerp.{label}.numpy", ours * 1e9, "ns", "vectorised numpy slerp",
+           plain * 1e9, measure)
 
     ours = best_time(lambda: sm.quat_to_mat4(q0, out=mats), repeat=repeat) / n
-    theirs = best_time(lambda: [glm.mat4_cast(a) for a in g0], repeat=3) / glm_n
+    theirs = best_time(lambda: [glm.mat4_cast(a) for a in g0], repeat=3) / n
+    plain = best_time(lambda: numpy_quat_to_mat4(q0), repeat=repeat) / n
+    measure = params(n, function="quat_to_mat4", out="preallocated")
     record(f"math.quat_to_mat.{label}", ours * 1e9, "ns", "PyGLM loop glm.mat4_cast",
-           theirs * 1e9, params(n, glm_n, function="quat_to_mat4", out="preallocated"))
+           theirs * 1e9, measure)
+    record(f"math.quat_to_mat.{label}.numpy", ours * 1e9, "ns", "vectorised numpy expressions",
+           plain * 1e9, measure)
 
 
 def bench_scalar() -> None:
@@ -87,12 +127,14 @@ def bench_scalar() -> None:
     empty = best_time(lambda: [None for _ in range(number)]) / number
     one = np.array([list(a)], np.float32), np.array([list(b)], np.float32)
     numpy_single = best_time(lambda: sm.quat_mul(*one), number=2000)
-    numpy_slerp = best_time(lambda: sm.slerp(one[0], one[1], 0.3), number=2000)
+    numpy_one_slerp = best_time(lambda: sm.slerp(one[0], one[1], 0.3), number=2000)
+    measure = {"chosen": "Quat wrapping glm.quat", "loop_overhead_ns_included": empty * 1e9,
+               "batch_quat_mul_one_element_ns": numpy_single * 1e9,
+               "batch_slerp_one_element_ns": numpy_one_slerp * 1e9}
     record("math.scalar.quat_mul", ours * 1e9, "ns", "plain-Python __slots__ quaternion",
-           plain * 1e9, {"chosen": "Quat wrapping glm.quat", "raw_glm_quat_ns": raw * 1e9,
-                         "loop_overhead_ns_included": empty * 1e9,
-                         "batch_quat_mul_one_element_ns": numpy_single * 1e9,
-                         "batch_slerp_one_element_ns": numpy_slerp * 1e9})
+           plain * 1e9, measure)
+    record("math.scalar.quat_mul.glm", ours * 1e9, "ns", "raw glm.quat (no wrapper)",
+           raw * 1e9, measure)
 
 
 if __name__ == "__main__":

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import moderngl
 import numpy as np
 from _common import best_time, record
+from pyglm import glm
 from sinewy.core.app import App, Stage
 from sinewy.core.math import quat_from_axis_angle, trs_compose
 from sinewy.render import (
@@ -268,21 +269,46 @@ def bench_scene() -> None:
         with app.use_world(), renderer.context.use():
             renderer.draw(1.0)
 
+    def glm_baseline() -> None:
+        """The realistic best per-node alternative: PyGLM matrices, one node at a time."""
+        turn()
+        worlds: list[glm.mat4] = []
+        for k, row in enumerate(rows):
+            x, y, z, w = table.rotation[row].tolist()
+            local = (glm.translate(glm.vec3(*table.position[row].tolist()))
+                     * glm.mat4_cast(glm.quat(w, x, y, z))
+                     * glm.scale(glm.vec3(*table.scale[row].tolist())))
+            worlds.append(local if parents[k] < 0 else worlds[parents[k]] * local)
+        # glm is column-major: its flat storage is the transpose of our row-major matrices
+        flat = np.frombuffer(b"".join(m.to_bytes() for m in worlds), np.float32)
+        table.world[rows] = flat.reshape(-1, 4, 4).transpose(0, 2, 1)
+        with app.use_world(), renderer.context.use():
+            renderer.draw(1.0)
+
     finish = finisher(renderer)
     value = frame_time(ours, finish)
     assert renderer.draw_calls == 1
+    start = angles.copy()
+    ours()
+    ours_world = table.world[rows].copy()
+    angles[:] = start
+    glm_baseline()
+    np.testing.assert_allclose(table.world[rows], ours_world, atol=1e-4)  # the same work
     reference = frame_time(baseline, finish, frames=5, repeat=3)
+    glm_reference = frame_time(glm_baseline, finish, frames=5, repeat=3)
+    measures = {"meshes": count, "tree_depth": depth, "trees": count // depth,
+                "draw_calls": renderer.draw_calls,
+                "submit_ms": round(value.submit * 1e3, 3),
+                "measures": "a frame: set 1000 rotations, world matrices, one instanced draw,"
+                            " then glFinish; baselines draw the same way"}
     record("render.scene.1k", value.frame * 1e3, "ms", "world matrices in a Python loop",
-           reference.frame * 1e3,
-           {"meshes": count, "tree_depth": depth, "trees": count // depth,
-            "draw_calls": renderer.draw_calls,
-            "submit_ms": round(value.submit * 1e3, 3),
-            "measures": "a frame: set 1000 rotations, world matrices, one instanced draw, then"
-                        " glFinish; baseline draws the same way"})
+           reference.frame * 1e3, measures)
+    record("render.scene.1k.pyglm", value.frame * 1e3, "ms", "PyGLM matrices per node",
+           glm_reference.frame * 1e3, measures)
     app.shutdown()
 
 
-def bench_headless_fps() -> None:
+def bench_headless_frame() -> None:
     count = 1000
     app, renderer, _ = sprite_app(count)
     finish = finisher(renderer)
@@ -299,7 +325,7 @@ def bench_headless_fps() -> None:
         finish()
 
     baseline = best_time(single_frame, repeat=3, number=5)
-    record("render.headless_fps", value * 1e3, "ms/frame", "one draw call per sprite",
+    record("render.headless.frame", value * 1e3, "ms/frame", "one draw call per sprite",
            baseline * 1e3,
            {"sprites": count, "size": f"{WIDTH}x{HEIGHT}", "fps": round(1 / value, 1),
             "baseline_fps": round(1 / baseline, 1), "renderer": "llvmpipe (EGL)",
@@ -310,4 +336,4 @@ def bench_headless_fps() -> None:
 if __name__ == "__main__":
     bench_sprites()
     bench_scene()
-    bench_headless_fps()
+    bench_headless_frame()
