@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from sinewy.core.alloc import Arena
-from sinewy.core.columns import Table
+from sinewy.core.columns import StaleColumnError, Table
 
 LONG = os.environ.get("SINEWY_LONG") == "1"
 COLUMNS = {"position": ((3,), np.float32), "mass": ((), np.float64), "flags": ((2,), np.uint8)}
@@ -218,3 +218,99 @@ def test_removing_while_iterating_a_taken_entities_view_visits_each_entity_once(
     assert sorted(table.entities.tolist()) == list(range(0, 20, 3))
     for entity in table.entities.tolist():
         assert table.mass[table.row(entity)] == entity
+
+
+# assignment to a column, and views kept too long ---------------------------------------------
+
+
+def test_augmented_assignment_moves_the_live_rows_over_frames_with_rows_added_and_removed(
+    arena: Arena,
+) -> None:
+    """The idiom the docs teach, ``table.position += table.velocity * dt``, run as a system would
+    over many frames while rows come and go and the table grows, against a dict of floats."""
+    table = Table(arena, {"position": ((3,), np.float32), "velocity": ((3,), np.float32)},
+                  capacity=2, name="bodies")
+    model: dict[int, list[float]] = {}
+    speeds: dict[int, list[float]] = {}
+    dt = np.float32(0.5)
+    next_entity = 0
+    rng = np.random.default_rng(3)
+    for frame in range(40):
+        count = int(rng.integers(0, 4))  # new bodies, past the capacity now and then
+        velocities = rng.integers(-4, 5, (count, 3)).astype(float)
+        entities = list(range(next_entity, next_entity + count))
+        if count == 1:
+            table.add(entities[0], position=(frame, 0, 0), velocity=velocities[0])
+        elif count:
+            table.add_many(entities, position=(frame, 0, 0), velocity=velocities)
+        for entity, velocity in zip(entities, velocities.tolist(), strict=True):
+            model[entity], speeds[entity] = [float(frame), 0.0, 0.0], velocity
+        next_entity += count
+        if model and frame % 3 == 0:  # a body leaves
+            gone = sorted(model)[int(rng.integers(0, len(model)))]
+            table.remove(gone)
+            del model[gone], speeds[gone]
+        table.position += table.velocity * dt  # the system
+        for entity, position in model.items():
+            for axis in range(3):
+                position[axis] += speeds[entity][axis] * 0.5
+        assert len(table.position) == len(model)
+        for entity, position in model.items():
+            assert table.position[table.row(entity)].tolist() == position, (frame, entity)
+    assert table.capacity > 2 and len(model) > 10
+
+
+def test_assigning_a_column_writes_its_live_rows_in_place(arena: Arena) -> None:
+    table = Table(arena, COLUMNS, capacity=8, name="bodies")
+    table.add_many([1, 2, 3], mass=[1, 2, 3])
+    table.position = (1, 2, 3)  # broadcasts to every live row
+    table.mass = table.mass * 10
+    table.add(4)  # a row added afterwards is a normal row of the column
+    np.testing.assert_array_equal(table.position, [[1, 2, 3]] * 3 + [[0, 0, 0]])
+    np.testing.assert_array_equal(table.mass, [10, 20, 30, 0])
+    table.mass += 1
+    np.testing.assert_array_equal(table.mass, [11, 21, 31, 1])
+    with pytest.raises(ValueError, match=r"table 'bodies', column 'position': cannot assign"):
+        table.position = np.zeros((3, 3))
+    kept = table.mass
+    table.remove(2)
+    with pytest.raises(ValueError, match=r"view of 4 rows taken before rows were added or"):
+        table.mass = kept
+    with pytest.raises(AttributeError, match=r"no column 'postion' \(columns: position, mass"):
+        table.postion = (0, 0, 0)
+    with pytest.raises(AttributeError):
+        table.entities = np.zeros(3)
+    np.testing.assert_array_equal(table.mass, [11, 1, 31])
+
+
+def test_a_view_kept_across_growth_is_stale_instead_of_reading_freed_memory(arena: Arena) -> None:
+    table = Table(arena, {"value": ((), np.float64)}, capacity=4, name="bodies")
+    table.add_many([0, 1, 2, 3], value=[1, 2, 3, 4])
+    kept, kept_entities, kept_slice = table.value, table.entities, table.value[1:3]
+    copied = table.value.copy()
+    table.add(4, value=5)  # grows: the old block goes back to the arena...
+    other = Table(arena, {"junk": ((), np.float64)}, capacity=4, name="other")
+    other.add_many([9, 9 + 1, 9 + 2, 9 + 3], junk=[-7, -7, -7, -7])  # ...and is handed out again
+    plain = np.asarray(kept)  # an unchecked view: what a plain numpy view would read now
+    assert any(np.shares_memory(plain, np.asarray(a)) for a in (other.junk, other.entities))
+    assert plain.tolist() != [1, 2, 3, 4]
+    message = (r"table 'bodies': this view of 'value' was taken before the table grew from 4 "
+               r"to 8 rows, which gave its memory back to the arena; take table.value afresh")
+    for use in (
+        lambda: kept + 1, lambda: kept[0], lambda: kept.sum(), lambda: np.sum(kept),
+        lambda: np.concatenate([kept, kept]), lambda: kept_slice * 2,
+        lambda: kept.__setitem__(0, 3.0), lambda: np.add(1, 1, out=kept[:1]),
+    ):
+        with pytest.raises(StaleColumnError, match=message):
+            use()
+    with pytest.raises(StaleColumnError, match="this view of 'entities'"):
+        list(kept_entities)
+    with pytest.raises(StaleColumnError):
+        table.value = kept
+    assert "stale view of column 'value' of table 'bodies'" in repr(kept)
+    np.testing.assert_array_equal(copied, [1, 2, 3, 4])  # a copy is the caller's own
+    np.testing.assert_array_equal(table.value, [1, 2, 3, 4, 5])  # a fresh view is fine
+    fresh = table.value
+    table.free()
+    with pytest.raises(StaleColumnError, match="taken before the table was freed"):
+        fresh.max()

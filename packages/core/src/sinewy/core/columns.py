@@ -6,10 +6,14 @@ Systems work on whole columns at once::
 
     table = Table(arena, {"position": ((3,), np.float32), "velocity": ((3,), np.float32)})
     table.add(entity, position=(0, 1, 0))
-    table.position += table.velocity * dt
+    table.position += table.velocity * dt      # writes the live rows in place
 
-``table.<column>`` is a view of the live rows ``[0, len(table))``; it stays valid until the table
-next grows (``add``/``add_many`` past the capacity reallocates), so take it afresh each frame.
+``table.<column>`` is a ``ColumnView`` of the live rows ``[0, len(table))``. Assigning to a
+column (``table.position = value``, and so ``+=``) writes into the live rows; it never replaces
+the column. A view kept while rows are added or removed keeps its old length; one kept across
+growth (``add``/``add_many`` past the capacity reallocates and gives the old memory back to the
+arena) or ``free()`` is stale: using it raises ``StaleColumnError`` instead of reading memory
+that the arena may have handed to someone else. So take the view afresh each frame.
 Removing while looping over a ``table.entities`` view taken before the loop visits every entity
 once (swap-remove copies the last row into the hole, and the view still holds it at the end).
 """
@@ -26,6 +30,87 @@ ColumnSpec = tuple[tuple[int, ...], DTypeLike]
 """A column's per-row shape (``()`` for a scalar) and dtype."""
 
 
+class StaleColumnError(RuntimeError):
+    """A column view used after its table reallocated or freed the memory it points at."""
+
+
+class _Storage:
+    """One allocation of a table's columns; ``stale`` (why) once the table moved off it."""
+
+    __slots__ = ("stale", "table")
+
+    def __init__(self, table: str) -> None:
+        self.table = table
+        self.stale: str | None = None
+
+
+class ColumnView(np.ndarray):
+    """A numpy view of a table's live rows that refuses to be used once stale.
+
+    Indexing, ufuncs (arithmetic, ``out=``, reductions) and numpy functions check the view's
+    storage and raise ``StaleColumnError`` when the table has grown or been freed since the view
+    was taken. Slices and reshapes of a view are views too; copies and results are plain arrays
+    (``np.asarray(view)`` gives an unchecked plain view).
+    """
+
+    _storage: _Storage | None = None
+    _column: str = ""
+
+    def __array_finalize__(self, obj: Any) -> None:
+        if obj is not None and self.base is obj:  # a view of a view (copies own their memory)
+            self._storage = getattr(obj, "_storage", None)
+            self._column = getattr(obj, "_column", "")
+
+    def _check(self) -> None:
+        storage = self._storage
+        if storage is not None and storage.stale is not None:
+            raise StaleColumnError(
+                f"table {storage.table!r}: this view of {self._column!r} was taken before "
+                f"{storage.stale}, which gave its memory back to the arena; take "
+                f"table.{self._column} afresh (each frame, and after adding rows)"
+            )
+
+    def __getitem__(self, key: Any) -> Any:
+        self._check()
+        return super().__getitem__(key)
+
+    def __setitem__(self, key: Any, value: Any) -> None:
+        self._check()
+        super().__setitem__(key, value)
+
+    def __array_ufunc__(self, ufunc: np.ufunc, method: str, *inputs: Any, **kwargs: Any) -> Any:
+        out = kwargs.get("out")
+        if out is not None:
+            kwargs["out"] = tuple([_plain(array) for array in out])
+        result = getattr(ufunc, method)(*[_plain(array) for array in inputs], **kwargs)
+        if out is None:
+            return result
+        return out if type(result) is tuple else out[0]
+
+    def __array_function__(self, func: Any, types: Any, args: Any, kwargs: Any) -> Any:
+        for arg in (*args, *kwargs.values()):
+            for item in arg if isinstance(arg, list | tuple) else (arg,):
+                if isinstance(item, ColumnView):
+                    item._check()
+        return super().__array_function__(func, types, args, kwargs)
+
+    def __repr__(self) -> str:
+        storage = self._storage
+        if storage is not None and storage.stale is not None:
+            return f"<stale view of column {self._column!r} of table {storage.table!r}>"
+        return repr(self.view(np.ndarray))
+
+
+def _plain(array: Any) -> Any:
+    """``array`` as a plain ndarray view if it is a (checked) ``ColumnView``."""
+    if type(array) is ColumnView:
+        storage = array._storage
+        if storage is not None and storage.stale is not None:
+            array._check()
+        return array.view(np.ndarray)
+    return array
+
+
 class ArrayAllocator(Protocol):
     """What a Table needs from ``sinewy.core.alloc.Arena``."""
 
@@ -39,6 +124,8 @@ class Table:
 
     Rows are dense: ``remove`` moves the last row into the hole (swap-remove), so row numbers
     change; look them up with ``row(entity)`` and ``entities`` (row -> entity id).
+    ``table.<column>`` is the live rows' ``ColumnView``; ``table.<column> = value`` (and ``+=``)
+    writes ``value`` into the live rows, broadcasting as numpy does.
     """
 
     def __init__(
@@ -59,6 +146,8 @@ class Table:
         self._capacity = 0
         self._data: dict[str, np.ndarray] = {}
         self._entities = np.empty(0, np.int64)
+        self._storage = _Storage(name)
+        self._entities_view: ColumnView | None = None
         self._reallocate(capacity)
 
     @property
@@ -72,11 +161,13 @@ class Table:
         return self._capacity
 
     @property
-    def entities(self) -> np.ndarray:
-        """Entity id of each live row, int64 ``(len,)`` (a read-only view, valid until the table
-        next grows)."""
-        view = self._entities[: self._len]
-        view.flags.writeable = False
+    def entities(self) -> ColumnView:
+        """Entity id of each live row, int64 ``(len,)`` (a read-only view, stale once the table
+        grows)."""
+        view = self._entities_view
+        if view is None:
+            view = self._entities_view = self._view(self._entities, "entities")
+            view.flags.writeable = False
         return view
 
     def __len__(self) -> int:
@@ -85,17 +176,52 @@ class Table:
     def __contains__(self, entity: object) -> bool:
         return entity in self._rows
 
-    def __getattr__(self, column: str) -> np.ndarray:
+    def __getattr__(self, column: str) -> ColumnView:
+        # Only called when the column's view is not cached in the instance dict (as it is from
+        # the first use until the rows change), so the common lookup costs nothing extra.
         data = self.__dict__.get("_data")
         if data is not None and column in data:
-            return data[column][: self.__dict__["_len"]]
+            view = self.__dict__[column] = self._view(data[column], column)
+            return view
         raise AttributeError(f"table {self.__dict__.get('name')!r} has no column {column!r}")
 
-    def column(self, name: str) -> np.ndarray:
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name.startswith("_") or name == "name" or name not in self._specs:
+            if name.startswith("_") or name == "name" or hasattr(type(self), name):
+                object.__setattr__(self, name, value)
+                return
+            raise AttributeError(
+                f"table {self.name!r} has no column {name!r} (columns: {', '.join(self._specs)})"
+            )
+        if value is self.__dict__.get(name):  # ``table.c += x``: already written in place
+            return
+        live = self._data[name][: self._len]
+        if isinstance(value, ColumnView):
+            value._check()
+            if value._storage is self._storage and len(value) != self._len:
+                raise ValueError(
+                    f"table {self.name!r}, column {name!r}: assigned a view of {len(value)} "
+                    f"rows taken before rows were added or removed (the table has {self._len}); "
+                    f"take table.{name} afresh"
+                )
+        try:
+            live[...] = value
+        except (ValueError, TypeError) as exc:
+            raise ValueError(
+                f"table {self.name!r}, column {name!r}: cannot assign {np.shape(value)} values "
+                f"to the {live.shape} live rows ({exc})"
+            ) from None
+
+    def column(self, name: str) -> ColumnView:
         """The live rows of column ``name`` (same as ``table.<name>``)."""
         if name not in self._data:
             raise KeyError(f"table {self.name!r} has no column {name!r}; it has {list(self._data)}")
-        return self._data[name][: self._len]
+        return getattr(self, name)
+
+    def _view(self, array: np.ndarray, column: str) -> ColumnView:
+        view = array[: self._len].view(ColumnView)
+        view._storage, view._column = self._storage, column
+        return view
 
     def row(self, entity: int) -> int:
         """The row of ``entity``; KeyError when it has none."""
@@ -117,6 +243,7 @@ class Table:
             array[row] = converted.get(column, 0)
         self._rows[entity] = row
         self._len += 1
+        self._forget_views()
         return row
 
     def add_many(self, entities: Sequence[int] | np.ndarray, **values: ArrayLike) -> np.ndarray:
@@ -139,6 +266,7 @@ class Table:
             array[self._len : self._len + n] = converted.get(column, 0)
         self._rows.update(zip(ids.tolist(), rows.tolist(), strict=True))
         self._len += n
+        self._forget_views()
         return rows
 
     def remove(self, entity: int) -> None:
@@ -153,11 +281,13 @@ class Table:
                 array[row] = array[last]
             self._rows[moved] = row
         self._len = last
+        self._forget_views()
 
     def clear(self) -> None:
         """Drop every row (the storage is kept)."""
         self._rows.clear()
         self._len = 0
+        self._forget_views()
 
     def free(self) -> None:
         """Give the storage back to the arena (once); the table is empty, and adding to it again
@@ -170,6 +300,7 @@ class Table:
         self._entities = np.empty(0, np.int64)
         self._rows.clear()
         self._len = self._capacity = 0
+        self._retire("the table was freed")
 
     def _convert(self, values: Mapping[str, ArrayLike], batch: tuple[int, ...]) -> dict[str, Any]:
         converted = {}
@@ -206,7 +337,21 @@ class Table:
         entities[:n] = self._entities[:n]
         if self._capacity:
             self._arena.free_array(self._entities)
+            self._retire(f"the table grew from {self._capacity} to {capacity} rows")
         self._data, self._entities, self._capacity = fresh, entities, capacity
+
+    def _forget_views(self) -> None:
+        """Drop the cached views: the live rows changed."""
+        cached = self.__dict__
+        for column in self._specs:
+            cached.pop(column, None)
+        self._entities_view = None
+
+    def _retire(self, why: str) -> None:
+        """Mark every view of the current storage stale (its memory went back to the arena)."""
+        self._storage.stale = why
+        self._storage = _Storage(self.name)
+        self._forget_views()
 
 
 _RESERVED = frozenset(dir(Table)) | {"name"}
