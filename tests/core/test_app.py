@@ -8,18 +8,9 @@ from dataclasses import dataclass
 import esper
 import numpy as np
 import pytest
-from sinewy.core.app import (
-    App,
-    MissingPluginError,
-    MissingResourceError,
-    Plugin,
-    PluginLoadError,
-    Stage,
-    Time,
-    Window,
-    hookimpl,
-)
+from sinewy.core.app import App, MissingResourceError, Order, Stage, Time, Window
 from sinewy.core.clock import FixedClock, RealClock
+from sinewy.core.plugin import MissingPluginError, Plugin, PluginLoadError, hookimpl
 
 
 class ScriptedClock:
@@ -88,18 +79,26 @@ def test_stage_order_within_and_around_frames() -> None:
 def test_order_within_a_stage_and_systems_added_while_running() -> None:
     log: list[str] = []
     app = App(headless=True)
-    app.add_system(recorder(log, "late"), Stage.RENDER, order=10)
+    app.add_system(recorder(log, "last"), Stage.RENDER, order=Order.LAST)
     app.add_system(recorder(log, "a"), Stage.RENDER)
-    app.add_system(recorder(log, "first"), Stage.RENDER, order=-1)
-    app.add_system(recorder(log, "b"), Stage.RENDER)
+    app.add_system(recorder(log, "first"), Stage.RENDER, order=Order.FIRST)
+    app.add_system(recorder(log, "early"), Stage.RENDER, order=Order.EARLY)
+    app.add_system(recorder(log, "b"), Stage.RENDER, order=Order.DEFAULT)
+    app.add_system(recorder(log, "late"), Stage.RENDER, order=Order.LATE)
+    app.add_system(recorder(log, "first-too"), Stage.RENDER, order=Order.FIRST)
 
     def add_more(app: App) -> None:
         if app.time.frame == 0:
             app.add_system(recorder(log, "new"), Stage.RENDER)
 
-    app.add_system(add_more, Stage.RENDER, order=5)
+    app.add_system(add_more, Stage.RENDER, order=Order.LATE)
     app.run(frames=2)
-    assert log == ["first0", "a0", "b0", "late0", "first1", "a1", "b1", "new1", "late1"]
+    frame = ["first", "first-too", "early", "a", "b", "late", "last"]
+    assert log == [f"{name}0" for name in frame] + [
+        f"{name}1" for name in [*frame[:5], "new", *frame[5:]]
+    ]
+    with pytest.raises(TypeError, match=r"order must be one of Order.FIRST, .*Order.LAST; got 10"):
+        app.add_system(recorder(log, "x"), Stage.RENDER, order=10)
 
 
 def test_headless_runs_are_deterministic_one_step_per_frame() -> None:
@@ -317,9 +316,9 @@ def test_tables_are_named_and_despawn_removes_rows() -> None:
 
 def test_systems_and_plugins_are_checked() -> None:
     app = App()
-    with pytest.raises(TypeError, match="stage must be a Stage"):
+    with pytest.raises(TypeError, match=r"expected a Stage, OnEnter\(state\) or OnExit"):
         app.add_system(lambda app: None, "update")
-    with pytest.raises(TypeError, match="expected a function"):
+    with pytest.raises(TypeError, match=r"expected a function f\(app\), got 42"):
         app.add_system(42)
     with pytest.raises(ValueError, match="fixed_dt must be > 0"):
         App(fixed_dt=0)

@@ -64,7 +64,7 @@ def test_plugins_shows_failures_and_missing_requirements(
 ) -> None:
     for name, module in [
         ("acme-broken", "import acme_not_there\n"),
-        ("acme-needy", "from sinewy.core.app import Plugin\n"
+        ("acme-needy", "from sinewy.core.plugin import Plugin\n"
                        "class P(Plugin):\n    requires = (('physics', 'acme-physics'),)\n"),
     ]:
         mod = name.replace("-", "_") + "_mod"
@@ -91,7 +91,7 @@ def test_a_plugin_failing_to_add_its_command_is_reported_not_fatal(
     write(info / "METADATA", "Metadata-Version: 2.1\nName: acme-loud\nVersion: 0.1\n")
     write(info / "entry_points.txt", "[sinewy.plugins]\nloud = acme_loud_mod:P\n")
     write(tmp_path / "acme_loud_mod.py", '''
-from sinewy.core.app import Plugin, hookimpl
+from sinewy.core.plugin import Plugin, hookimpl
 
 class P(Plugin):
     @hookimpl
@@ -132,7 +132,8 @@ def test_run_a_game_folder_with_a_game_plugin_and_relative_imports(
     game = tmp_path / "my game"
     write(game / "speed.py", "SPEED = 2.5\n")
     write(game / "game.py", '''
-from sinewy.core.app import Plugin, Stage, hookimpl
+from sinewy.core.app import Stage
+from sinewy.core.plugin import Plugin, hookimpl
 from .speed import SPEED
 
 class GamePlugin(Plugin):
@@ -185,7 +186,8 @@ def test_a_plugin_can_load_other_kinds_of_game(
     write(info / "METADATA", "Metadata-Version: 2.1\nName: acme-scenes\nVersion: 2.0\n")
     write(info / "entry_points.txt", "[sinewy.plugins]\nscenes = acme_scenes_mod:ScenePlugin\n")
     write(tmp_path / "acme_scenes_mod.py", '''
-from sinewy.core.app import Plugin, Stage, hookimpl
+from sinewy.core.app import Stage
+from sinewy.core.plugin import Plugin, hookimpl
 
 class ScenePlugin(Plugin):
     @hookimpl
@@ -231,10 +233,11 @@ def test_plugin_commands(capsys: pytest.CaptureFixture[str]) -> None:
         ({"g.py": "setup = 3\n"}, "g.py", "g.py: setup must be a function setup(app)"),
         ({"g.py": "def setup():\n    pass\n"}, "g.py",
          "g.py: setup must be a function setup(app)"),
-        ({"g.py": "from sinewy.core.app import Plugin\nclass GamePlugin(Plugin):\n"
+        ({"g.py": "from sinewy.core.plugin import Plugin\nclass GamePlugin(Plugin):\n"
                   "    def __init__(self, level):\n        pass\n"}, "g.py",
          "g.py: GamePlugin() must be constructible without arguments"),
-        ({"g.py": "GamePlugin = 3\n"}, "g.py", "GamePlugin must be a sinewy Plugin subclass"),
+        ({"g.py": "GamePlugin = 3\n"}, "g.py",
+         "GamePlugin must be a sinewy.core.plugin.Plugin subclass"),
         ({"g.py": "import math\nmath.tau(\n"}, "g.py", "g.py: failed to import: SyntaxError"),
         ({"g.py": "import g_helper\n", "g_helper.py": "x = 1\ndef f(:\n"}, "g.py",
          "g.py: failed to import: SyntaxError: invalid syntax (g_helper.py:2)"),
@@ -242,7 +245,7 @@ def test_plugin_commands(capsys: pytest.CaptureFixture[str]) -> None:
          "g.py: failed to import: NameError: name 'undefined_name' is not defined (g.py:2)"),
         ({"d/readme.txt": ""}, "d", "a game folder needs a game.py or __main__.py"),
         ({"g.txt": ""}, "g.txt", "g.txt: expected a .py module or a game folder"),
-        ({"g.py": "def setup(app):\n    from sinewy.core.app import Plugin\n"
+        ({"g.py": "def setup(app):\n    from sinewy.core.plugin import Plugin\n"
                   "    app.add_plugin(type('NeedsPhysicsPlugin', (Plugin,), "
                   "{'requires': ('physics',)}))\n"},
          "g.py", "requires plugin 'physics', which is not installed: pip install sinewy-physics"),

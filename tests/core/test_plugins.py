@@ -11,16 +11,20 @@ import pluggy
 import pytest
 from sinewy.core import hookspecs
 from sinewy.core import plugin as plugin_module
-from sinewy.core.app import App, MissingPluginError, Plugin, PluginLoadError, Stage, hookimpl
+from sinewy.core.app import App, Stage
 from sinewy.core.plugin import (
     CorePlugin,
     DefaultPlugins,
     HeadlessPlugins,
     MinimalPlugins,
+    MissingPluginError,
+    Plugin,
     PluginCycleError,
     PluginError,
+    PluginLoadError,
     Requirement,
     discover,
+    hookimpl,
     order_plugins,
 )
 
@@ -141,7 +145,7 @@ def test_an_entry_point_that_is_not_a_plugin_is_refused(
     )
     monkeypatch.syspath_prepend(str(tmp_path))
     info = next(i for i in discover() if i.name == "odd")
-    assert "gives Thing, expected a sinewy.core.app.Plugin subclass" in str(info.error)
+    assert "gives Thing, expected a sinewy.core.plugin.Plugin subclass" in str(info.error)
 
 
 class Exploding(Plugin):
@@ -334,7 +338,7 @@ def test_a_malformed_requirement_is_a_plugin_error_naming_the_plugin(
         App([WrongPlugin()]).build()
     write_distribution(
         tmp_path, "acme-wrong", "1.0", "wrongreq = acme_wrong_mod:Wrong",
-        "from sinewy.core.app import Plugin\nclass Wrong(Plugin):\n    requires = (3,)\n",
+        "from sinewy.core.plugin import Plugin\nclass Wrong(Plugin):\n    requires = (3,)\n",
     )
     monkeypatch.syspath_prepend(str(tmp_path))
     info = next(i for i in discover() if i.name == "wrongreq")

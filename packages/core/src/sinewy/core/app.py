@@ -1,101 +1,78 @@
-"""The App: one esper world, ordered stages of systems, a fixed-timestep clock, resources, events,
-column tables, and the plugins that fill them.
+"""The App: one esper world, ordered stages of systems, a fixed-timestep clock, game states,
+resources, events, column tables, and the plugins that fill them.
 
     app = App(plugins=[DefaultPlugins()])       # or App(discover=True)
     app.add_system(move, Stage.UPDATE)          # move(app) -> None
     app.run(frames=120)
 
-The frame: INPUT once; UPDATE 0..``max_steps`` times, one per ``fixed_dt`` of accumulated clock
-time (the spiral-of-death clamp drops the backlog past that); COLLISION, ANIMATION and RENDER
-once, with ``time.alpha`` the fraction of a step left over (interpolate between the last two
-states by it). Headless Apps use a fixed clock (one step per frame, deterministic), others the
-wall clock.
+The frame: pending state changes (``OnExit``/``OnEnter`` systems); INPUT once; UPDATE
+0..``max_steps`` times, one per ``fixed_dt`` of accumulated clock time (the spiral-of-death clamp
+drops the backlog past that); COLLISION, ANIMATION and RENDER once, with ``time.alpha`` the
+fraction of a step left over (interpolate between the last two states by it). Headless Apps use
+a fixed clock (one step per frame, deterministic), others the wall clock.
+
+Game code imports ``App``, ``Stage``, ``Order``, ``OnEnter``, ``OnExit``, ``in_state``,
+``DespawnOnExit``, ``Time`` and ``Window`` from here; plugins' names (``Plugin``, ``hookimpl``,
+the plugin sets and errors) come from ``sinewy.core.plugin``.
 """
 
 from __future__ import annotations
 
-import bisect
 import enum
 import itertools
+import os
 import weakref
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass
+from importlib.resources.abc import Traversable
+from pathlib import Path
 from typing import Any, TypeVar
 
 import esper
 import pluggy
+from sinewy.core import plugin as _plugin
 from sinewy.core.alloc import Arena
-from sinewy.core.clock import Clock, FixedClock, RealClock
+from sinewy.core.clock import Clock, FixedClock, RealClock, Time
 from sinewy.core.columns import ColumnSpec, Table, normalise_columns
-from sinewy.core.hookspecs import hookimpl
-from sinewy.core.plugin import (
-    CorePlugin,
-    DefaultPlugins,
-    MissingPluginError,
-    Plugin,
-    PluginCycleError,
-    PluginError,
-    PluginGroup,
-    PluginLoadError,
-    hook_impls,
-    make_plugin_manager,
-    order_plugins,
+from sinewy.core.events import Events
+from sinewy.core.paths import find_file
+from sinewy.core.schedule import (
+    Condition,
+    OnEnter,
+    OnExit,
+    Order,
+    Schedule,
+    Stage,
+    System,
+    SystemEntry,
+    Systems,
+    check_order,
+    check_schedule,
+    check_system,
 )
+from sinewy.core.states import DespawnOnExit, States, in_state
 
 __all__ = [
     "App",
-    "MissingPluginError",
+    "DespawnOnExit",
     "MissingResourceError",
-    "Plugin",
-    "PluginCycleError",
-    "PluginError",
-    "PluginLoadError",
+    "OnEnter",
+    "OnExit",
+    "Order",
     "Stage",
     "System",
     "Time",
     "Window",
-    "hookimpl",
+    "in_state",
+    "resolve_path",
 ]
 
 T = TypeVar("T")
-System = Callable[["App"], None]
 ARENA_CAPACITY = 1 << 22
 _world_ids = itertools.count(1)
-
-
-class Stage(enum.IntEnum):
-    """Where a system runs. STARTUP and SHUTDOWN once per run, UPDATE once per fixed step, the
-    others once per frame, in this order."""
-
-    STARTUP = 0
-    INPUT = 1
-    UPDATE = 2
-    COLLISION = 3
-    ANIMATION = 4
-    RENDER = 5
-    SHUTDOWN = 6
-
-
-@dataclass
-class Time:
-    """The clock as systems see it (a resource, also ``app.time``).
-
-    ``dt``: seconds of the current frame; ``fixed_dt``: seconds of one UPDATE step (UPDATE
-    systems advance by this); ``elapsed``: clock seconds since startup; ``frame``: index of the
-    current frame (after a run: frames run); ``step``: fixed steps run so far; ``frame_steps``:
-    steps in the current frame; ``alpha``: leftover fraction of a step in [0, 1) for render
-    interpolation; ``fps``: frames per clock second over the last completed half second (0 before).
-    """
-
-    fixed_dt: float = 1 / 60
-    dt: float = 0.0
-    elapsed: float = 0.0
-    frame: int = 0
-    step: int = 0
-    frame_steps: int = 0
-    alpha: float = 0.0
-    fps: float = 0.0
+_current: ContextVar[App | None] = ContextVar("sinewy_current_app", default=None)
 
 
 @dataclass
@@ -109,27 +86,27 @@ class Window:
 
 
 class MissingResourceError(KeyError):
-    """``app.resource(T)`` for a type that was never inserted."""
+    """``app.resource(T)`` for a type that was never inserted (the message says who inserts it)."""
 
     def __str__(self) -> str:
         return str(self.args[0])
 
 
-_FPS_WINDOW = 0.5
-
-
 class App:
-    """One game: its world, systems, resources, events, tables and plugins.
+    """One game: its world, systems, states, resources, events, tables and plugins.
 
     ``plugins``: ``Plugin`` instances or classes, or ``PluginGroup`` sets; ``discover=True`` adds
     ``DefaultPlugins()`` (every installed plugin). The core plugin is always present.
     ``max_steps`` caps the UPDATE steps of one frame; ``clock`` replaces the default clock
-    (``FixedClock`` when headless, else ``RealClock``); ``arena`` the default arena.
+    (``FixedClock`` when headless, else ``RealClock``); ``arena`` the default arena;
+    ``game_dir`` the folder that relative game files resolve against (``resolve_path``;
+    ``sinewy run`` sets it to the game's folder).
     """
 
     def __init__(
         self,
-        plugins: Iterable[Plugin | type[Plugin] | PluginGroup] | None = None,
+        plugins: Iterable[_plugin.Plugin | type[_plugin.Plugin] | _plugin.PluginGroup]
+        | None = None,
         *,
         discover: bool = False,
         fixed_dt: float = 1 / 60,
@@ -137,6 +114,7 @@ class App:
         max_steps: int = 5,
         clock: Clock | None = None,
         arena: Arena | None = None,
+        game_dir: str | os.PathLike[str] | None = None,
     ) -> None:
         if not fixed_dt > 0:
             raise ValueError(f"App: fixed_dt must be > 0 seconds, got {fixed_dt!r}")
@@ -145,72 +123,90 @@ class App:
         self.headless = headless
         self.max_steps = max_steps
         self.clock = clock
+        self.game_dir = None if game_dir is None else Path(game_dir)
         self.time = Time(fixed_dt=fixed_dt)
         self.world = f"sinewy-app-{next(_world_ids)}"
         weakref.finalize(self, _forget_world, self.world)
-        self.plugin_manager: pluggy.PluginManager | None = None
+        self.plugin_manager: pluggy.PluginManager = _plugin.plugin_manager()
+        """The App's one pluggy manager: its plugins, registered so that a hook call runs them
+        in the order of ``app.plugins`` (requirement order once built)."""
         self._arena = arena
-        self._plugins: dict[str, Plugin] = {}
-        self._ordered: list[Plugin] = []
-        self._systems: dict[Stage, list[System]] = {stage: [] for stage in Stage}
-        self._system_keys: dict[Stage, list[tuple[int, int]]] = {stage: [] for stage in Stage}
+        self._plugins: dict[str, _plugin.Plugin] = {}
+        self._ordered: list[_plugin.Plugin] = []
+        self._systems = Systems()
+        self._adding_for: str | None = None  # the plugin whose build is adding systems
+        self._states = States()
         self._resources: dict[type, Any] = {Time: self.time}
         self._tables: dict[str, Table] = {}
-        self._events: dict[type, list[tuple[int, Any]]] = {}
-        self._last_events: dict[type, list[tuple[int, Any]]] = {}
-        self._event_seq = 0
-        self._cursors: dict[tuple[Any, type], int] = {}
+        self._events = Events()
         self._running_system: System | None = None
         self._state = "new"  # new -> built -> running -> stopped; or failed (the build raised)
-        self._started: list[Plugin] = []  # plugins whose sinewy_startup ran (or who have none)
+        self._started: list[_plugin.Plugin] = []  # plugins whose sinewy_startup ran (or none)
         self._exit = False
         self._accumulator = 0.0
-        self._fps_frames = 0
-        self._fps_time = 0.0
-        self._add(CorePlugin(), replace=False)
+        self._add(_plugin.CorePlugin(), replace=False)
         if discover:
-            self.add_plugin(DefaultPlugins())
+            self.add_plugin(_plugin.DefaultPlugins())
         for plugin in plugins or ():
             self.add_plugin(plugin)
 
+    @staticmethod
+    def current() -> App | None:
+        """The App whose world is in use (inside its ``run``, ``update``, build and hooks, a
+        ``use_world()`` block, and a game's ``setup`` under ``sinewy run``), else None."""
+        return _current.get()
+
     # plugins -----------------------------------------------------------------------------
 
-    def add_plugin(self, plugin: Plugin | type[Plugin] | PluginGroup) -> None:
+    def add_plugin(
+        self, plugin: _plugin.Plugin | type[_plugin.Plugin] | _plugin.PluginGroup
+    ) -> None:
         """Add a plugin (instance or class) or a set of them, before the App is built.
 
-        A plugin added on its own replaces an earlier one of the same class (so
-        ``App([DefaultPlugins(), RenderPlugin(1280, 720)])`` keeps the configured one), while a
-        set's member never replaces one already there. Another class under a taken name is an
-        error.
+        A plugin added on its own replaces the one of the same name when it is of the same
+        class or a subclass of it (so ``App([DefaultPlugins(), RenderPlugin(1280, 720)])`` keeps
+        the configured one, and a game's ``class MyInput(InputPlugin)`` replaces the installed
+        input plugin), while a set's member never replaces one already there. An unrelated class
+        under a taken name is a ``PluginError``.
         """
         if self._state != "new":
             raise RuntimeError(f"App: add plugins before the App is built (adding {plugin!r})")
-        if isinstance(plugin, PluginGroup):
+        if isinstance(plugin, _plugin.PluginGroup):
             for member in plugin.plugins():
                 self._add(member, replace=False)
         else:
             self._add(plugin, replace=True)
 
-    def _add(self, plugin: Plugin | type[Plugin], *, replace: bool) -> None:
-        if isinstance(plugin, type) and issubclass(plugin, Plugin):
+    def _add(self, plugin: _plugin.Plugin | type[_plugin.Plugin], *, replace: bool) -> None:
+        if isinstance(plugin, type) and issubclass(plugin, _plugin.Plugin):
             plugin = plugin()
-        if not isinstance(plugin, Plugin):
+        if not isinstance(plugin, _plugin.Plugin):
             raise TypeError(f"App.add_plugin: expected a Plugin or PluginGroup, got {plugin!r}")
         present = self._plugins.get(plugin.name)
-        if present is not None and type(present) is not type(plugin):
-            raise PluginError(
-                f"two plugins are named {plugin.name!r}: {present!r} from "
-                f"{present.distribution or '?'} and {plugin!r} from {plugin.distribution or '?'}"
-            )
-        if present is None or replace:
-            self._plugins[plugin.name] = plugin
+        if present is not None:
+            if not (isinstance(plugin, type(present)) or isinstance(present, type(plugin))):
+                raise _plugin.PluginError(
+                    f"two plugins are named {plugin.name!r}: {present!r} from "
+                    f"{present.distribution or '?'} and {plugin!r} from "
+                    f"{plugin.distribution or '?'}"
+                )
+            if not replace:  # a set's member keeps what is there
+                return
+        previous = dict(self._plugins)
+        self._plugins[plugin.name] = plugin
+        try:
+            _plugin.register(self.plugin_manager, list(self._plugins.values()))
+        except _plugin.PluginLoadError:
+            self._plugins = previous
+            _plugin.register(self.plugin_manager, list(previous.values()))
+            raise
 
     @property
-    def plugins(self) -> list[Plugin]:
+    def plugins(self) -> list[_plugin.Plugin]:
         """The plugins, in requirement order once built (else as added)."""
         return list(self._ordered or self._plugins.values())
 
-    def plugin(self, name: str) -> Plugin:
+    def plugin(self, name: str) -> _plugin.Plugin:
         """The plugin called ``name``."""
         try:
             return self._plugins[name]
@@ -227,60 +223,98 @@ class App:
             raise RuntimeError("App: its build failed; make a new App")
         if self._state != "new":
             return
-        ordered = order_plugins(list(self._plugins.values()))
-        self.plugin_manager = make_plugin_manager(ordered)
+        ordered = _plugin.order_plugins(list(self._plugins.values()))
+        _plugin.register(self.plugin_manager, ordered)
         self._ordered = ordered
         self._state = "built"
         try:
             with self.use_world():
-                for plugin, build in hook_impls(self.plugin_manager, "sinewy_build", ordered):
+                for plugin, build in _plugin.hook_impls(self.plugin_manager, "sinewy_build",
+                                                        ordered):
                     try:
-                        build(app=self)
+                        with self.adding_systems_for(plugin.name):
+                            build(app=self)
                     except Exception as exc:
-                        raise PluginLoadError.in_hook(plugin, "sinewy_build", exc) from exc
+                        raise _plugin.PluginLoadError.in_hook(plugin, "sinewy_build", exc) from exc
             try:  # every hook implementation has a spec now (plugins may add specs in build)
                 self.plugin_manager.check_pending()
             except pluggy.PluginValidationError as exc:
-                raise PluginLoadError.invalid(exc.plugin, exc) from exc
+                raise _plugin.PluginLoadError.invalid(exc.plugin, exc) from exc
         except BaseException:
             self._state = "failed"
             raise
 
-    # systems, resources, events, tables, entities -----------------------------------------
+    # systems and states -------------------------------------------------------------------
 
-    def add_system(self, system: System, stage: Stage = Stage.UPDATE, *, order: int = 0) -> System:
-        """Run ``system(app)`` in ``stage``; returns it. Within a stage systems run by ascending
-        ``order``, then in the order they were added (say ``order=100`` for a system that must
-        see what every ordinary system of the stage did)."""
-        if not isinstance(stage, Stage):
-            raise TypeError(f"App.add_system: stage must be a Stage, got {stage!r}")
-        if not callable(system):
-            raise TypeError(f"App.add_system: expected a function system(app), got {system!r}")
-        keys = self._system_keys[stage]
-        key = (order, len(keys))
-        at = bisect.bisect(keys, key)
-        keys.insert(at, key)
-        systems = list(self._systems[stage])  # a new list: a stage being run keeps its own
-        systems.insert(at, system)
-        self._systems[stage] = systems
+    def add_system(
+        self,
+        system: System,
+        stage: Schedule = Stage.UPDATE,
+        *,
+        order: Order = Order.DEFAULT,
+        run_if: Condition | None = None,
+    ) -> System:
+        """Run ``system(app)`` in ``stage`` (a ``Stage``, or ``OnEnter(state)`` /
+        ``OnExit(state)``), at the ``order`` label within it, only while ``run_if(app)`` is true
+        (such as ``in_state(Screen.PLAYING)``); returns ``system``. Systems with the same label
+        run in the order they were added. A function that cannot be called as ``system(app)``
+        is a ``TypeError`` here, not at the first frame."""
+        schedule = check_schedule("App.add_system", stage)
+        check_system("App.add_system", system)
+        order = check_order("App.add_system", order)
+        if run_if is not None:
+            check_system("App.add_system: run_if", run_if)
+        self._systems.add(SystemEntry(system, schedule, order, self._adding_for, run_if))
         return system
 
-    def systems(self, stage: Stage) -> list[System]:
+    def systems(self, stage: Schedule) -> list[System]:
         """The systems of ``stage`` in run order."""
-        return list(self._systems[stage])
+        return [entry.system for entry in self._systems.of(stage)]
+
+    def system_entries(self) -> dict[Schedule, list[SystemEntry]]:
+        """Every schedule's systems in run order, with their labels, conditions and plugins:
+        the stages in frame order, then the state schedules (``sinewy run --list-systems``)."""
+        return {schedule: list(self._systems.of(schedule))
+                for schedule in self._systems.schedules()}
+
+    @contextmanager
+    def adding_systems_for(self, plugin: str | None) -> Iterator[None]:
+        """Systems added in the block are listed as ``plugin``'s (the build does it for each
+        plugin; ``sinewy run`` for the game's ``setup``)."""
+        previous, self._adding_for = self._adding_for, plugin
+        try:
+            yield
+        finally:
+            self._adding_for = previous
+
+    def init_state(self, state: enum.Enum) -> None:
+        """Make ``type(state)`` (an ``Enum``) a state of the App, starting at ``state``: entered
+        (its ``OnEnter`` systems run) at the start of the first frame."""
+        self._states.init(state)
+
+    def state(self, kind: type[T]) -> T:
+        """The current state of the ``Enum`` type ``kind``."""
+        return self._states.current(kind)
+
+    def set_state(self, state: enum.Enum) -> None:
+        """Change to ``state`` when the next frame starts (the last request of a frame wins; the
+        current state again leaves and re-enters it)."""
+        self._states.set(state)
+
+    # resources, events, tables, entities, files -------------------------------------------
 
     def insert_resource(self, resource: Any, as_type: type | None = None) -> None:
         """Store the singleton ``resource`` under its type (or ``as_type``), replacing any."""
         self._resources[as_type or type(resource)] = resource
 
     def resource(self, kind: type[T]) -> T:
-        """The resource of type ``kind``; ``MissingResourceError`` when none was inserted."""
+        """The resource of type ``kind``; ``MissingResourceError`` when none was inserted, saying
+        which plugin inserts it and when."""
         try:
             return self._resources[kind]
         except KeyError:
-            names = ", ".join(sorted(t.__name__ for t in self._resources))
             raise MissingResourceError(
-                f"App has no {kind.__name__} resource (inserted: {names})"
+                _plugin.missing_resource(kind, self.plugins, self._resources, self._state)
             ) from None
 
     def has_resource(self, kind: type) -> bool:
@@ -289,20 +323,12 @@ class App:
 
     def send(self, event: Any) -> None:
         """Send ``event``; ``read(type(event))`` sees it this frame and the next."""
-        self._event_seq += 1
-        self._events.setdefault(type(event), []).append((self._event_seq, event))
+        self._events.send(event)
 
     def read(self, kind: type[T]) -> list[T]:
         """Events of exactly type ``kind`` sent this frame or the previous one. Inside a system,
         each call returns only the events that system has not read yet."""
-        sent = [*self._last_events.get(kind, ()), *self._events.get(kind, ())]
-        reader = self._running_system
-        if reader is None:
-            return [event for _, event in sent]
-        key = (reader, kind)
-        seen = self._cursors.get(key, 0)
-        self._cursors[key] = self._event_seq
-        return [event for seq, event in sent if seq > seen]
+        return self._events.read(kind, self._running_system)
 
     @property
     def arena(self) -> Arena:
@@ -358,13 +384,26 @@ class App:
 
     @contextmanager
     def use_world(self) -> Iterator[str]:
-        """Switch esper to the App's world for the block (then back to the previous one)."""
+        """Switch esper to the App's world for the block (then back to the previous one); the
+        App is ``App.current()`` inside."""
         previous = esper.current_world
         esper.switch_world(self.world)
+        token = _current.set(self)
         try:
             yield self.world
         finally:
+            _current.reset(token)
             esper.switch_world(previous)
+
+    def resolve_path(
+        self, path: str | os.PathLike[str], *, shipped: Iterable[Traversable | str] = (),
+        what: str = "file",
+    ) -> Path:
+        """The file a game names by ``path``: an absolute path as it is; a relative one in each
+        of the ``shipped`` folders (a plugin's own files, such as render's shaders), then in
+        ``game_dir`` (the current folder when the App has none). ``MissingFileError`` (a
+        ``FileNotFoundError``) names ``what`` and every place it looked."""
+        return find_file(path, shipped=shipped, folder=self.game_dir, what=what)
 
     # the run --------------------------------------------------------------------------------
 
@@ -380,18 +419,21 @@ class App:
             raise RuntimeError("App: this App has shut down; make a new one to run again")
         self.build()
         self._state = "running"
-        startups = dict(hook_impls(self.plugin_manager, "sinewy_startup", self._ordered))
+        startups = dict(_plugin.hook_impls(self.plugin_manager, "sinewy_startup", self._ordered))
         try:
             with self.use_world():
                 for plugin in self._ordered:
                     startup = startups.get(plugin)
                     if startup is not None:
                         try:
-                            startup(app=self)
+                            with self.adding_systems_for(plugin.name):
+                                startup(app=self)
                         except Exception as exc:
-                            raise PluginLoadError.in_hook(plugin, "sinewy_startup", exc) from exc
+                            raise _plugin.PluginLoadError.in_hook(
+                                plugin, "sinewy_startup", exc
+                            ) from exc
                     self._started.append(plugin)
-                self._run_stage(Stage.STARTUP)
+                self._run(Stage.STARTUP)
         except BaseException:
             self.shutdown()
             raise
@@ -438,10 +480,12 @@ class App:
         with self.use_world():
             if len(self._started) == len(self._ordered):
                 try:
-                    self._run_stage(Stage.SHUTDOWN)
+                    self._run(Stage.SHUTDOWN)
                 except Exception as exc:
                     errors.append(exc)
-            hooks = hook_impls(self.plugin_manager, "sinewy_shutdown", reversed(self._started))
+            hooks = _plugin.hook_impls(
+                self.plugin_manager, "sinewy_shutdown", reversed(self._started)
+            )
             for _, shutdown in hooks:
                 try:
                     shutdown(app=self)
@@ -455,13 +499,14 @@ class App:
         dt = self.clock.tick()
         time.dt = dt
         time.elapsed += dt
-        self._count_fps(dt)
-        self._last_events, self._events = self._events, {}
-        self._run_stage(Stage.INPUT)
+        time.count_fps(dt)
+        self._events.next_frame()
+        self._states.apply(self, self._run)
+        self._run(Stage.INPUT)
         self._accumulator += dt
         steps = 0
         while self._accumulator >= time.fixed_dt and steps < self.max_steps:
-            self._run_stage(Stage.UPDATE)
+            self._run(Stage.UPDATE)
             self._accumulator -= time.fixed_dt
             steps += 1
             time.step += 1
@@ -469,29 +514,35 @@ class App:
             self._accumulator %= time.fixed_dt
         time.frame_steps = steps
         time.alpha = self._accumulator / time.fixed_dt
-        self._run_stage(Stage.COLLISION)
-        self._run_stage(Stage.ANIMATION)
-        self._run_stage(Stage.RENDER)
+        self._run(Stage.COLLISION)
+        self._run(Stage.ANIMATION)
+        self._run(Stage.RENDER)
         time.frame += 1
 
-    def _count_fps(self, dt: float) -> None:
-        self._fps_frames += 1
-        self._fps_time += dt
-        if self._fps_time >= _FPS_WINDOW:
-            self.time.fps = self._fps_frames / self._fps_time
-            self._fps_frames, self._fps_time = 0, 0.0
-
-    def _run_stage(self, stage: Stage) -> None:
-        systems = self._systems[stage]
-        if not systems:
+    def _run(self, schedule: Schedule) -> None:
+        entries = self._systems.of(schedule)
+        if not entries:
             return
         try:
-            for system in systems:
-                self._running_system = system
-                system(self)
+            for entry in entries:
+                if entry.run_if is not None and not entry.run_if(self):
+                    continue
+                self._running_system = entry.system
+                entry.system(self)
         finally:
             self._running_system = None
             esper.clear_dead_entities()  # what esper.process does: deferred deletes take effect
+
+
+def resolve_path(
+    path: str | os.PathLike[str], *, shipped: Iterable[Traversable | str] = (),
+    what: str = "file",
+) -> Path:
+    """``App.resolve_path`` of the App in use (``App.current()``), for code that has no App at
+    hand (render's ``Shader`` and ``Texture.from_file``); outside any App, relative paths look
+    in the ``shipped`` folders and then the current folder."""
+    app = App.current()
+    return find_file(path, shipped=shipped, folder=None if app is None else app.game_dir, what=what)
 
 
 def _forget_world(name: str) -> None:

@@ -1,13 +1,16 @@
 """The ``sinewy`` command: ``plugins``, ``run PATH``, ``asset info``, and plugins' commands.
 
-``sinewy run PATH [--headless] [--frames N] [--plugins NAMES]`` runs a game. PATH is a ``.py``
-module or a folder with ``game.py`` (or ``__main__.py``, imported as a module of the folder's
-package, so relative imports work); the module exposes ``setup(app)`` (adds plugins, systems,
-tables and entities), or a ``Plugin`` subclass named ``GamePlugin``, or both (the plugin is
-added first). A plugin may load other kinds of PATH through ``sinewy_load_game``. The App gets
-every installed plugin (or only those named by ``--plugins`` and what they require).
+``sinewy run PATH [--headless] [--frames N] [--plugins NAMES] [--list-systems]`` runs a game.
+PATH is a ``.py`` module or a folder with ``game.py`` (or ``__main__.py``, imported as a module of
+the folder's package, so relative imports work); the module exposes ``setup(app)`` (adds plugins,
+systems, tables and entities), or a ``Plugin`` subclass named ``GamePlugin``, or both (the plugin
+is added first). A plugin may load other kinds of PATH through ``sinewy_load_game``. The App gets
+every installed plugin (or only those named by ``--plugins`` and what they require), and the
+game's folder as ``app.game_dir``. ``--list-systems`` prints the schedule instead of running.
 
-Errors (missing path, no entry function, plugin failures) print one line and exit 2.
+A plugin's own commands are ``sinewy <plugin> COMMAND`` (``sinewy_cli_commands``, see
+``sinewy.core.console.add_plugin_commands``). Errors (missing path, no entry function, plugin
+failures) print one line and exit 2.
 """
 
 from __future__ import annotations
@@ -33,12 +36,15 @@ from sinewy.core.plugin import (
     PluginError,
     PluginInfo,
     PluginLoadError,
+    call_hook,
     discover,
-    hook_impls,
-    make_plugin_manager,
+    plugin_manager,
+    register,
 )
+from sinewy.core.schedule import Stage
 
 GameSetup = Callable[[App], Any]
+_GAME_PREFIX = "_sinewy_game_"
 
 
 class GameError(Exception):
@@ -64,24 +70,38 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def build_parser(infos: list[PluginInfo]) -> argparse.ArgumentParser:
-    """The ``sinewy`` parser with the commands and ``run`` options of the loaded plugins; a
-    plugin whose hook fails here is marked failed in ``infos`` and left out."""
+    """The ``sinewy`` parser with the commands and ``run`` options of the loaded plugins, called
+    through one plugin manager; a plugin whose hooks do not fit the specs, or whose hook fails
+    here, is marked failed in ``infos`` and left out."""
+    loaded = [info.plugin for info in infos if info.plugin is not None]
+    if not any(isinstance(plugin, CorePlugin) for plugin in loaded):
+        loaded.insert(0, CorePlugin())
+    manager = plugin_manager()
+    while True:
+        try:
+            register(manager, loaded)
+            parser, commands, run = _base_parser(infos)
+            call_hook(manager, "sinewy_cli_commands", subparsers=commands)
+            call_hook(manager, "sinewy_run_options", parser=run)
+            return parser
+        except PluginLoadError as exc:  # leave the plugin out and build the parser again
+            info = next((i for i in infos if i.name == exc.plugin and i.plugin), None)
+            if info is None:
+                raise
+            loaded.remove(info.plugin)
+            info.plugin, info.error = None, exc
+
+
+def _base_parser(
+    infos: list[PluginInfo],
+) -> tuple[argparse.ArgumentParser, argparse._SubParsersAction, argparse.ArgumentParser]:
     parser = argparse.ArgumentParser(prog="sinewy", description="the sinewy game engine")
     commands = parser.add_subparsers(title="commands", metavar="COMMAND")
-
     listing = commands.add_parser("plugins", help="list the installed plugins and their status")
     listing.set_defaults(func=functools.partial(plugins_command, infos))
-
     run = commands.add_parser("run", help="run a game (a .py module or a game folder)")
-    run.add_argument("path", metavar="PATH", help="game module (.py) or folder")
-    run.add_argument("--headless", action="store_true", help="no window, fixed clock")
-    run.add_argument("--frames", type=_frame_count, metavar="N", help="stop after N frames")
-    run.add_argument(
-        "--plugins", metavar="NAMES",
-        help="comma-separated plugins to use (with what they require) instead of all installed",
-    )
-    run.set_defaults(func=functools.partial(run_command, infos))
-
+    _run_arguments(run)
+    run.set_defaults(func=functools.partial(run_command, infos, run))
     try:
         from sinewy.core.assets.cli import add_asset_command
     except ModuleNotFoundError as exc:
@@ -89,10 +109,21 @@ def build_parser(infos: list[PluginInfo]) -> argparse.ArgumentParser:
             raise
     else:
         add_asset_command(commands)
+    return parser, commands, run
 
-    _call_plugins(infos, "sinewy_cli_commands", subparsers=commands)
-    _call_plugins(infos, "sinewy_run_options", parser=run)
-    return parser
+
+def _run_arguments(run: argparse.ArgumentParser) -> None:
+    run.add_argument("path", metavar="PATH", help="game module (.py) or folder")
+    run.add_argument("--headless", action="store_true", help="no window, fixed clock")
+    run.add_argument("--frames", type=_frame_count, metavar="N", help="stop after N frames")
+    run.add_argument(
+        "--plugins", metavar="NAMES",
+        help="comma-separated plugins to use (with what they require) instead of all installed",
+    )
+    run.add_argument(
+        "--list-systems", action="store_true",
+        help="print every stage's systems in run order, with their plugins, instead of running",
+    )
 
 
 def plugins_command(infos: list[PluginInfo], options: argparse.Namespace) -> int:
@@ -107,30 +138,95 @@ def plugins_command(infos: list[PluginInfo], options: argparse.Namespace) -> int
             ",".join(r.name for r in requirements) or "-",
             _status(info, infos),
         ))
-    widths = [max(len(row[i]) for row in rows) for i in range(4)]
-    for row in rows:
-        print("  ".join(cell.ljust(width) for cell, width in zip(row, widths, strict=False))
-              + "  " + row[-1])
+    print(_columns(rows))
     return 0 if all(row[-1] == "ok" for row in rows[1:]) else 1
 
 
-def run_command(infos: list[PluginInfo], options: argparse.Namespace) -> int:
-    """``sinewy run``: load the game, make the App, run it."""
+def run_command(
+    infos: list[PluginInfo], run: argparse.ArgumentParser, options: argparse.Namespace
+) -> int:
+    """``sinewy run``: load the game, make the App, run it (or list its systems)."""
     path = Path(options.path)
     if not path.exists():
         raise GameError(f"{path}: no such file or folder")
-    app = App(plugins=_select(infos, options.plugins), headless=options.headless)
-    setup = _plugin_loader(app.plugins, path) or load_game(path)
+    folder = path.resolve() if path.is_dir() else path.resolve().parent
+    app = App(plugins=_select(infos, options.plugins), headless=options.headless,
+              game_dir=folder)
     with app.use_world():
-        setup(app)
+        setup = call_hook(app.plugin_manager, "sinewy_load_game", path=path) or load_game(path)
+        with app.adding_systems_for("game"):
+            setup(app)
         app.build()
-        for plugin, configure in hook_impls(app.plugin_manager, "sinewy_configure", app.plugins):
-            try:
-                configure(app=app, options=options)
-            except Exception as exc:
-                raise PluginLoadError.in_hook(plugin, "sinewy_configure", exc) from exc
+        _refuse_options_of_others(app, run, options, infos)
+        call_hook(app.plugin_manager, "sinewy_configure", app=app, options=options)
+    if options.list_systems:
+        print(format_systems(app))
+        return 0
     app.run(frames=options.frames)
     return 0
+
+
+def format_systems(app: App) -> str:
+    """Every stage (then every state schedule) with its systems in run order: order label,
+    plugin ("-" for systems added outside a plugin's build), system, run condition."""
+    entries = app.system_entries()
+    lines = []
+    for schedule in [*Stage, *(s for s in entries if not isinstance(s, Stage))]:
+        lines.append(schedule.name if isinstance(schedule, Stage) else str(schedule))
+        rows = [
+            ("  " + entry.order.name, entry.plugin or "-", _display(entry.name),
+             f"run_if={entry.run_if!r}" if entry.run_if is not None else "")
+            for entry in entries.get(schedule, ())
+        ]
+        lines.append(_columns(rows) if rows else "  (no systems)")
+    return "\n".join(lines)
+
+
+def _display(name: str) -> str:
+    return name[len(_GAME_PREFIX):] if name.startswith(_GAME_PREFIX) else name
+
+
+def _columns(rows: Sequence[Sequence[str]]) -> str:
+    """Rows as left-aligned columns (the last one unpadded)."""
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]) - 1)]
+    return "\n".join(
+        ("  ".join(c.ljust(w) for c, w in zip(row, widths, strict=False)) + "  " + row[-1])
+        .rstrip() for row in rows
+    )
+
+
+def _refuse_options_of_others(
+    app: App, run: argparse.ArgumentParser, options: argparse.Namespace, infos: list[PluginInfo]
+) -> None:
+    """An option given to ``sinewy run`` that belongs to an installed plugin this run leaves out
+    (``--record`` with ``--plugins core``) is an error naming the plugin, not silently ignored."""
+    accepted = _run_dests(app.plugin_manager)
+    in_app = {plugin.name for plugin in app.plugins}
+    for dest, value in vars(options).items():
+        if dest in accepted or value == run.get_default(dest):
+            continue
+        option = "--" + dest.replace("_", "-")
+        owner = next((info for info in infos if info.plugin is not None
+                      and info.name not in in_app and dest in _run_dests(info.plugin)), None)
+        whose = (f"an option of plugin {owner.name!r} ({owner.distribution})" if owner
+                 else "an option of a plugin")
+        raise PluginError(
+            f"{option} is {whose}, which this run does not use (plugins: "
+            f"{', '.join(sorted(in_app))}): add it to --plugins, or leave {option} out"
+        )
+
+
+def _run_dests(plugins: Any) -> set[str]:
+    """The ``sinewy run`` option names (dests) of a plugin manager's plugins, or of one plugin."""
+    if isinstance(plugins, Plugin):
+        manager = plugin_manager()
+        register(manager, [plugins])
+    else:
+        manager = plugins
+    scratch = argparse.ArgumentParser(add_help=False)
+    _run_arguments(scratch)
+    call_hook(manager, "sinewy_run_options", parser=scratch)
+    return {*vars(scratch.parse_known_args(["-"])[0]), "func"}
 
 
 def load_game(path: Path) -> GameSetup:
@@ -141,7 +237,9 @@ def load_game(path: Path) -> GameSetup:
     if game_plugin is not None and not (
         isinstance(game_plugin, type) and issubclass(game_plugin, Plugin)
     ):
-        raise GameError(f"{module.__file__}: GamePlugin must be a sinewy Plugin subclass")
+        raise GameError(
+            f"{module.__file__}: GamePlugin must be a sinewy.core.plugin.Plugin subclass"
+        )
     if game_plugin is not None and not _accepts(game_plugin):
         raise GameError(f"{module.__file__}: GamePlugin() must be constructible without arguments")
     if setup is not None and not (callable(setup) and _accepts(setup, None)):
@@ -169,18 +267,6 @@ def _accepts(function: Callable[..., Any], *args: Any) -> bool:
     return True
 
 
-def _plugin_loader(plugins: list[Plugin], path: Path) -> GameSetup | None:
-    """The first ``sinewy_load_game`` result of ``plugins`` for ``path`` (firstresult)."""
-    for plugin, load in hook_impls(make_plugin_manager(plugins), "sinewy_load_game", plugins):
-        try:
-            setup = load(path=path)
-        except Exception as exc:
-            raise PluginLoadError.in_hook(plugin, "sinewy_load_game", exc) from exc
-        if setup is not None:
-            return setup
-    return None
-
-
 def _import_game(path: Path) -> ModuleType:
     path = path.resolve()
     if path.is_dir():
@@ -203,7 +289,7 @@ def _import_game(path: Path) -> ModuleType:
         spec.loader.exec_module(module)
     except Exception as exc:
         del sys.modules[name]
-        raise GameError(f"{file}: failed to import: {_where(exc)}") from exc
+        raise GameError(f"{file}: {_import_failure(exc)}") from exc
     return module
 
 
@@ -226,20 +312,39 @@ def _game_package(folder: Path) -> str:
             spec.loader.exec_module(package)
         except Exception as exc:
             del sys.modules[name]
-            raise GameError(f"{init}: failed to import: {_where(exc)}") from exc
+            raise GameError(f"{init}: {_import_failure(exc)}") from exc
     return name
 
 
 def _module_name(stem: str) -> str:
-    return "_sinewy_game_" + re.sub(r"\W", "_", stem)
+    return _GAME_PREFIX + re.sub(r"\W", "_", stem)
+
+
+def _import_failure(exc: BaseException) -> str:
+    """Why a game failed to import, with where: a sinewy plugin package that is not installed
+    says which distribution to pip install."""
+    name = exc.name if isinstance(exc, ModuleNotFoundError) else None
+    parts = (name or "").split(".")
+    if len(parts) >= 2 and parts[0] == "sinewy":
+        package = ".".join(parts[:2])
+        if importlib.util.find_spec(package) is None:
+            return (f"imports {package}, which is not installed: pip install sinewy-{parts[1]} "
+                    f"({_where(exc)})")
+    return f"failed to import: {_one_line(exc)} ({_where(exc)})"
+
+
+def _one_line(exc: BaseException) -> str:
+    if isinstance(exc, SyntaxError):
+        return f"{type(exc).__name__}: {exc.msg}"
+    return f"{type(exc).__name__}: {exc}"
 
 
 def _where(exc: BaseException) -> str:
     if isinstance(exc, SyntaxError):  # in the game file or a module it imports
         where = f"{Path(exc.filename).name}:" if exc.filename else "line "
-        return f"{type(exc).__name__}: {exc.msg} ({where}{exc.lineno})"
+        return f"{where}{exc.lineno}"
     frame = traceback.extract_tb(exc.__traceback__)[-1]
-    return f"{type(exc).__name__}: {exc} ({Path(frame.filename).name}:{frame.lineno})"
+    return f"{Path(frame.filename).name}:{frame.lineno}"
 
 
 def _select(infos: list[PluginInfo], names: str | None) -> list[Plugin]:
@@ -267,21 +372,6 @@ def _select(infos: list[PluginInfo], names: str | None) -> list[Plugin]:
         assert info.plugin is not None
         plugins.append(info.plugin)
     return plugins
-
-
-def _call_plugins(infos: list[PluginInfo], hook: str, **kwargs: Any) -> None:
-    loaded = [info.plugin for info in infos if info.plugin is not None]
-    if not any(isinstance(plugin, CorePlugin) for plugin in loaded):
-        loaded.insert(0, CorePlugin())
-    manager = make_plugin_manager(loaded)
-    for plugin, impl in hook_impls(manager, hook, loaded):
-        try:
-            impl(**kwargs)
-        except Exception as exc:
-            info = next((i for i in infos if i.plugin is plugin), None)
-            if info is None:
-                raise
-            info.plugin, info.error = None, PluginLoadError.in_hook(plugin, hook, exc)
 
 
 def _status(info: PluginInfo, infos: list[PluginInfo]) -> str:

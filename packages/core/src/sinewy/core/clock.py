@@ -1,4 +1,4 @@
-"""Frame clocks: where the App's frame time comes from.
+"""Frame clocks: where the App's frame time comes from, and ``Time``, the clock as systems see it.
 
 A clock's ``tick()`` returns the seconds since the previous tick (the first tick after ``start()``
 counts from ``start()``). Headless runs use ``FixedClock`` so that they are deterministic;
@@ -8,7 +8,41 @@ windowed runs use ``RealClock``.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field
 from typing import Protocol
+
+_FPS_WINDOW = 0.5  # seconds of clock time that one fps reading averages over
+
+
+@dataclass
+class Time:
+    """The clock as systems see it (a resource, also ``app.time``).
+
+    ``dt``: seconds of the current frame; ``fixed_dt``: seconds of one UPDATE step (UPDATE
+    systems advance by this); ``elapsed``: clock seconds since startup; ``frame``: index of the
+    current frame (after a run: frames run); ``step``: fixed steps run so far; ``frame_steps``:
+    steps in the current frame; ``alpha``: leftover fraction of a step in [0, 1) for render
+    interpolation; ``fps``: frames per clock second over the last completed half second (0 before).
+    """
+
+    fixed_dt: float = 1 / 60
+    dt: float = 0.0
+    elapsed: float = 0.0
+    frame: int = 0
+    step: int = 0
+    frame_steps: int = 0
+    alpha: float = 0.0
+    fps: float = 0.0
+    _fps_frames: int = field(default=0, repr=False, compare=False)
+    _fps_time: float = field(default=0.0, repr=False, compare=False)
+
+    def count_fps(self, dt: float) -> None:
+        """Count a frame of ``dt`` seconds; ``fps`` is updated every half second of clock time."""
+        self._fps_frames += 1
+        self._fps_time += dt
+        if self._fps_time >= _FPS_WINDOW:
+            self.fps = self._fps_frames / self._fps_time
+            self._fps_frames, self._fps_time = 0, 0.0
 
 
 class Clock(Protocol):

@@ -1,12 +1,15 @@
-"""The sinewy plugin hooks (pluggy project ``"sinewy"``).
+"""The sinewy plugin hooks (pluggy project ``"sinewy"``); implement them with
+``sinewy.core.plugin.hookimpl``.
 
 Every hook is named ``sinewy_*``. Hooks run at build, startup and shutdown and while the command
 line is set up, never per frame: per-frame work is a system (``app.add_system``). Unless a
 docstring says *firstresult*, every implementation runs, in requirement order (a plugin's
-requirements before the plugin). The App calls ``sinewy_build``, ``sinewy_startup`` and
-``sinewy_configure`` plugin by plugin in that order and ``sinewy_shutdown`` in the reverse
-order, so that a failure is pinned on its plugin; ``tryfirst``/``trylast`` and hook wrappers do
-not apply to these four.
+requirements before the plugin). The App calls ``sinewy_build`` and ``sinewy_startup`` plugin by
+plugin in that order and ``sinewy_shutdown`` in the reverse order, so that a failure is pinned on
+its plugin (``tryfirst``/``trylast`` and hook wrappers do not apply to these three). The others
+are called through pluggy (``app.plugin_manager.hook.<name>``, the command line's manager for
+``sinewy_cli_commands`` and ``sinewy_run_options``); an exception raised by an implementation is
+reported as a ``PluginLoadError`` naming its plugin.
 """
 
 from __future__ import annotations
@@ -25,7 +28,6 @@ if TYPE_CHECKING:
 PROJECT = "sinewy"
 
 hookspec = pluggy.HookspecMarker(PROJECT)
-hookimpl = pluggy.HookimplMarker(PROJECT)
 
 
 @hookspec
@@ -87,7 +89,8 @@ def sinewy_configure(app: App, options: argparse.Namespace) -> None:
 def sinewy_load_game(path: Path) -> Callable[[App], Any] | None:
     """Called by ``sinewy run PATH`` to turn PATH into a game: return ``setup(app)`` for paths the
     plugin understands (say, an asset viewer for ``.snw`` files), else None. ``setup`` runs before
-    the App is built, so it may add plugins as well as systems, tables and entities.
+    the App is built, so it may add plugins as well as systems, tables and entities. The App's
+    ``game_dir`` is PATH's folder (PATH itself when it is a folder).
 
     *firstresult*: the first non-None result wins; when every plugin returns None, core loads
     PATH as a Python module or folder (``setup(app)`` or ``GamePlugin``).

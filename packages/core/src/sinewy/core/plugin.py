@@ -1,29 +1,42 @@
-"""Plugins: the ``Plugin`` base class, entry-point discovery, requirement order, plugin sets, and
-``CorePlugin`` (the ``core`` entry point).
+"""Plugins: the ``Plugin`` base class and the ``hookimpl`` marker, entry-point discovery,
+requirement order, plugin sets, the plugin errors, and ``CorePlugin`` (the ``core`` entry point).
+
+This module is the one import home of ``Plugin``, ``hookimpl``, the sets (``DefaultPlugins``,
+``HeadlessPlugins``, ``MinimalPlugins``) and the errors::
+
+    from sinewy.core.plugin import Plugin, hookimpl
 
 A plugin is a ``Plugin`` subclass whose hook implementations are methods marked ``@hookimpl``
-(see ``sinewy.core.hookspecs``). It declares its ``name``, ``version``, the plugins it
-``requires`` and the pip ``distribution`` that provides it. Installed plugins are found through
-the entry-point group ``sinewy.plugins``; the entry-point name is the plugin's name.
+(see ``sinewy.core.hookspecs``). It declares its ``name``, the pip ``distribution`` that provides
+it (its ``version`` is read from that distribution's metadata) and the plugins it ``requires``.
+Installed plugins are found through the entry-point group ``sinewy.plugins``; the entry-point
+name is the plugin's name. Each App has one pluggy manager (``app.plugin_manager``); hooks are
+called through it (``call_hook``), except build, startup and shutdown, which the App calls plugin
+by plugin (``hook_impls``) so that a failure is pinned on its plugin.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import time
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
+from importlib import metadata
 from importlib.metadata import EntryPoint, entry_points
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import pluggy
-from sinewy.core import __version__, hookspecs
-from sinewy.core.hookspecs import PROJECT, hookimpl
+from sinewy.core import hookspecs
+from sinewy.core.hookspecs import PROJECT
 
 if TYPE_CHECKING:
     from sinewy.core.app import App
 
 GROUP = "sinewy.plugins"
+
+hookimpl = pluggy.HookimplMarker(PROJECT)
+"""Marks a ``Plugin`` method as the implementation of the ``sinewy_*`` hook of its name."""
 
 
 class PluginError(Exception):
@@ -104,23 +117,34 @@ class Requirement(NamedTuple):
 class Plugin:
     """Base class of sinewy plugins; subclasses mark hook methods with ``@hookimpl``.
 
-    Class attributes: ``name`` (defaults to the class name, lower case, without ``Plugin``),
-    ``version`` and ``distribution`` (filled from the package metadata when discovered through an
-    entry point and left empty), ``requires`` (plugin names, or ``(name, distribution)`` pairs
+    Class attributes: ``name`` (a subclass of a plugin whose class body sets ``name`` keeps that
+    name, so that it replaces that plugin in an App; else the class name, lower case, without
+    ``Plugin``),
+    ``distribution`` (the pip distribution that provides it; filled from the entry point when
+    discovered and left empty), ``requires`` (plugin names, or ``(name, distribution)`` pairs
     where the distribution is not ``sinewy-<name>``) and ``needs_window`` (True for plugins that
-    cannot run without a window; ``HeadlessPlugins`` leaves them out).
+    cannot run without a window; ``HeadlessPlugins`` leaves them out). ``version`` is the
+    installed version of ``distribution`` ("" when it has none), read on first use.
     """
 
     name: str = ""
-    version: str = ""
     distribution: str = ""
     requires: tuple[str | tuple[str, str], ...] = ()
     needs_window: bool = False
 
+    _derived_name = True  # the name came from the class name (so subclasses derive their own)
+
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
-        if "name" not in cls.__dict__:
+        if "name" in cls.__dict__:
+            cls._derived_name = False
+        elif cls._derived_name:
             cls.name = cls.__name__.removesuffix("Plugin").lower() or cls.__name__.lower()
+
+    @property
+    def version(self) -> str:
+        """The installed version of ``distribution`` (from its package metadata), or ""."""
+        return _installed_version(self.distribution) if self.distribution else ""
 
     @property
     def requirements(self) -> list[Requirement]:
@@ -147,6 +171,14 @@ class PluginInfo:
     error: PluginLoadError | None = None
 
 
+@functools.cache
+def _installed_version(distribution: str) -> str:
+    try:
+        return metadata.version(distribution)
+    except metadata.PackageNotFoundError:
+        return ""
+
+
 def _installed() -> dict[str, EntryPoint]:
     return {ep.name: ep for ep in entry_points(group=GROUP)}
 
@@ -168,7 +200,7 @@ def load_entry_point(ep: EntryPoint) -> Plugin:
     if not isinstance(plugin, Plugin):
         reason = (
             f"entry point {ep.value} gives {type(plugin).__name__}, "
-            f"expected a sinewy.core.app.Plugin subclass"
+            f"expected a sinewy.core.plugin.Plugin subclass"
         )
         raise PluginLoadError(
             f"plugin {ep.name!r} from {distribution}: {reason}",
@@ -177,9 +209,8 @@ def load_entry_point(ep: EntryPoint) -> Plugin:
             reason=reason,
         )
     plugin.name = ep.name
-    if ep.dist:
-        plugin.distribution = plugin.distribution or ep.dist.name
-        plugin.version = plugin.version or ep.dist.version
+    if ep.dist and not plugin.distribution:
+        plugin.distribution = ep.dist.name
     try:
         plugin.requirements  # noqa: B018 (well-formed ``requires``)
     except PluginError as exc:
@@ -190,7 +221,6 @@ def load_entry_point(ep: EntryPoint) -> Plugin:
             distribution=distribution,
             reason=reason,
         ) from None
-    make_plugin_manager([plugin])  # its hook signatures fit the specs
     return plugin
 
 
@@ -253,17 +283,54 @@ def _missing(plugin: Plugin, requirement: Requirement) -> MissingPluginError:
     )
 
 
-def make_plugin_manager(plugins: Sequence[Plugin]) -> pluggy.PluginManager:
-    """A pluggy manager with the sinewy hookspecs and ``plugins``, whose hook calls run the
-    implementations in the order of ``plugins``."""
+def plugin_manager() -> pluggy.PluginManager:
+    """A pluggy manager with the sinewy hookspecs and no plugins (each App has one)."""
     manager = pluggy.PluginManager(PROJECT)
     manager.add_hookspecs(hookspecs)
+    return manager
+
+
+def register(manager: pluggy.PluginManager, plugins: Sequence[Plugin]) -> None:
+    """Make ``plugins`` the plugins of ``manager``, registered so that a hook call runs them in
+    the order of ``plugins``; ``PluginLoadError`` naming a plugin whose hooks do not fit the
+    specs (the manager then holds the plugins before it)."""
+    for plugin in manager.get_plugins():
+        manager.unregister(plugin)
     for plugin in reversed(plugins):  # pluggy calls the last registered first
         try:
             manager.register(plugin, name=plugin.name)
         except pluggy.PluginValidationError as exc:
             raise PluginLoadError.invalid(plugin, exc) from exc
-    return manager
+
+
+def call_hook(manager: pluggy.PluginManager, hook: str, **kwargs: Any) -> Any:
+    """``manager.hook.<hook>(**kwargs)``; an exception raised by an implementation is raised as
+    a ``PluginLoadError`` naming its plugin (found in the traceback) and the hook."""
+    caller = getattr(manager.hook, hook)
+    try:
+        return caller(**kwargs)
+    except Exception as exc:
+        plugin = raised_by(caller, exc)
+        if plugin is None:
+            raise
+        raise PluginLoadError.in_hook(plugin, hook, exc) from exc
+
+
+def raised_by(caller: pluggy.HookCaller, exc: BaseException) -> Plugin | None:
+    """The plugin whose implementation of ``caller``'s hook raised ``exc``: the outermost frame
+    of the traceback that runs one of the implementations, on that plugin."""
+    impls = [
+        (getattr(impl.function, "__func__", impl.function).__code__, impl.plugin)
+        for impl in caller.get_hookimpls()
+    ]
+    traceback = exc.__traceback__
+    while traceback is not None:
+        frame = traceback.tb_frame
+        for code, plugin in impls:
+            if frame.f_code is code and frame.f_locals.get("self", plugin) is plugin:
+                return plugin
+        traceback = traceback.tb_next
+    return None
 
 
 def hook_impls(
@@ -275,6 +342,51 @@ def hook_impls(
     for plugin in plugins:
         if id(plugin) in impls:
             yield plugin, impls[id(plugin)]
+
+
+def missing_resource(
+    kind: type, plugins: Sequence[Plugin], resources: Iterable[type], state: str
+) -> str:
+    """The message for ``app.resource(kind)`` when ``kind`` is missing: which plugin (and pip
+    distribution) inserts it, whether the App has that plugin, and, before the App is built
+    (``state`` "new"), that plugins insert their resources when they build, after ``setup``."""
+    inserted = ", ".join(sorted(t.__name__ for t in resources))
+    name = kind.__name__
+    provider = _provider(kind, plugins)
+    if provider is None:
+        message = f"App has no {name} resource (inserted: {inserted})"
+    elif provider[2]:
+        message = (f"App has no {name} resource yet: plugin {provider[0]!r} ({provider[1]}) "
+                   f"inserts it (inserted so far: {inserted})")
+    else:
+        message = (f"App has no {name} resource: it comes from plugin {provider[0]!r} "
+                   f"({provider[1]}), which this App does not have: add it, or use "
+                   f"DefaultPlugins / App(discover=True)")
+    if state == "new":
+        message += (f"; plugins insert their resources when the App is built, after setup(app) "
+                    f"ran: use {name} in a system (app.add_system(fn, Stage.STARTUP) for once "
+                    f"at start)")
+    return message
+
+
+def _provider(kind: type, plugins: Sequence[Plugin]) -> tuple[str, str, bool] | None:
+    """(plugin, distribution, in the App) of the plugin whose package defines ``kind``: one of
+    ``plugins``, else an installed entry point (read without importing it). Core's own types
+    (such as ``Window``, which render inserts) name no plugin."""
+    module = kind.__module__
+
+    def owns(plugin_module: str) -> bool:
+        package = plugin_module.rpartition(".")[0] or plugin_module
+        return package != "sinewy.core" and (module == package or
+                                             module.startswith(package + "."))
+
+    for plugin in plugins:
+        if owns(type(plugin).__module__):
+            return plugin.name, plugin.distribution or "no distribution", True
+    for ep in _installed().values():
+        if owns(ep.module):
+            return ep.name, ep.dist.name if ep.dist else "an unknown distribution", False
+    return None
 
 
 class PluginGroup:
@@ -318,7 +430,6 @@ class CorePlugin(Plugin):
     printed at shutdown: frames, fixed steps, wall time, frames per wall second)."""
 
     name = "core"
-    version = __version__
     distribution = "sinewy-core"
 
     def __init__(self) -> None:

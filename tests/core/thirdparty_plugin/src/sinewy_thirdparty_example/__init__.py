@@ -9,7 +9,8 @@ from __future__ import annotations
 import argparse
 from dataclasses import dataclass, field
 
-from sinewy.core.app import App, Plugin, Stage, hookimpl
+from sinewy.core.app import App, Stage
+from sinewy.core.plugin import Plugin, hookimpl
 
 
 @dataclass
