@@ -16,23 +16,15 @@ import numpy as np
 from _common import best_time, record
 from sinewy.core.app import App, Stage
 from sinewy.core.math import quat_from_axis_angle, trs_compose
-from sinewy.render import (
-    Camera2D,
-    Camera3D,
-    GameObject,
-    Material,
-    Model,
-    Renderer,
-    RenderPlugin,
-    Sprite,
-    Sprites,
-    SpriteSheet,
-    Texture,
-    Transforms,
-    spawn_camera,
-)
+from sinewy.render.camera import Camera2D, Camera3D, spawn_camera
+from sinewy.render.graphics import GameObject
+from sinewy.render.material import Material, Texture
+from sinewy.render.model import Model
+from sinewy.render.plugin import RenderPlugin
 from sinewy.render.shader import SHADER_DIR
-from sinewy.render.sprites import BLOCK, DRAW_CHUNK
+from sinewy.render.sprites import BLOCK, DRAW_CHUNK, Sprite, Sprites, SpriteSheet
+from sinewy.render.system import Renderer
+from sinewy.render.transform import Transforms
 
 WIDTH, HEIGHT = 640, 480
 SPRITE_SIZE = 12  # pixels: 10k sprites cover the 640x480 frame about 4.7 times

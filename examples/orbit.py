@@ -17,17 +17,11 @@ from typing import Any
 import numpy as np
 from sinewy.core.app import App, Stage, Window
 from sinewy.core.math import quat_from_axis_angle
-from sinewy.render import (
-    Camera2D,
-    Camera3D,
-    GameObject,
-    Material,
-    Model,
-    Sprite,
-    SpriteSheet,
-    Texture,
-    spawn_camera,
-)
+from sinewy.render.camera import Camera2D, Camera3D, spawn_camera
+from sinewy.render.graphics import GameObject
+from sinewy.render.material import Material, Texture
+from sinewy.render.model import Model
+from sinewy.render.sprites import Sprite, SpriteSheet
 
 Y_AXIS = np.array([0.0, 1.0, 0.0], np.float32)
 LIGHTS = 8

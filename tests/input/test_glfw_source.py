@@ -187,7 +187,7 @@ def test_render_plugin_window_drives_actions(xvfb_display, need_xdotool, monkeyp
     from sinewy.core.app import App, Stage, Window
     from sinewy.input.actions import Actions
     from sinewy.input.plugin import InputPlugin
-    from sinewy.render import RenderPlugin
+    from sinewy.render.plugin import RenderPlugin
 
     monkeypatch.setenv("DISPLAY", xvfb_display)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)

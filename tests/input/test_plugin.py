@@ -7,7 +7,8 @@ import json
 from dataclasses import dataclass
 
 import pytest
-from sinewy.core.app import App, PluginLoadError, Stage
+from sinewy.core.app import App, Stage
+from sinewy.core.plugin import PluginLoadError
 from sinewy.input.actions import Actions
 from sinewy.input.events import CursorMove, Press, Release, Scroll
 from sinewy.input.plugin import InputPlugin

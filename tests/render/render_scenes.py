@@ -5,19 +5,13 @@ from __future__ import annotations
 import numpy as np
 from sinewy.core.app import App, Stage
 from sinewy.core.math import quat_from_axis_angle
-from sinewy.render import (
-    Camera2D,
-    Camera3D,
-    GameObject,
-    Material,
-    Model,
-    Recorder,
-    RenderPlugin,
-    Sprite,
-    SpriteSheet,
-    Texture,
-    spawn_camera,
-)
+from sinewy.render.camera import Camera2D, Camera3D, spawn_camera
+from sinewy.render.capture import Recorder
+from sinewy.render.graphics import GameObject
+from sinewy.render.material import Material, Texture
+from sinewy.render.model import Model
+from sinewy.render.plugin import RenderPlugin
+from sinewy.render.sprites import Sprite, SpriteSheet
 
 SIZE = (320, 240)
 # Image tolerance (golden images, window vs headless): mean absolute difference per channel

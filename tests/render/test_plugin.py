@@ -9,7 +9,8 @@ import pytest
 from PIL import Image
 from sinewy.core.app import App, Stage, Window
 from sinewy.core.cli import main
-from sinewy.render import RenderPlugin, RenderSettings, Transforms
+from sinewy.render.plugin import RenderPlugin, RenderSettings
+from sinewy.render.transform import Transforms
 
 pytestmark = pytest.mark.gl
 
@@ -90,7 +91,7 @@ def test_a_size_or_record_target_that_cannot_work_fails_before_the_run(
 
 
 def test_a_frame_larger_than_the_driver_allows_is_a_clear_error() -> None:
-    from sinewy.render import RenderContext, RenderContextError
+    from sinewy.render.context import RenderContext, RenderContextError
 
     with pytest.raises(RenderContextError, match=r"size 100000x10: .*at most \d+"):
         RenderContext.create(100000, 10, headless=True)

@@ -4,24 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from sinewy.core.app import App, Stage, Window
-from sinewy.render import (
-    Camera2D,
-    Camera3D,
-    DirectionalLight,
-    GameObject,
-    Material,
-    Model,
-    Recorder,
-    Renderer,
-    RenderPlugin,
-    Shader,
-    ShaderError,
-    Sprite,
-    SpriteSheet,
-    Texture,
-    spawn_camera,
-)
+from sinewy.core.app import App, Order, Stage, Window
+from sinewy.render.camera import Camera2D, Camera3D, spawn_camera
+from sinewy.render.capture import Recorder
+from sinewy.render.graphics import DirectionalLight, GameObject
+from sinewy.render.material import Material, Texture
+from sinewy.render.model import Model
+from sinewy.render.plugin import RenderPlugin
+from sinewy.render.shader import Shader, ShaderError
+from sinewy.render.sprites import Sprite, SpriteSheet
+from sinewy.render.system import Renderer
 
 pytestmark = pytest.mark.gl
 
@@ -226,8 +218,9 @@ def test_models_of_removed_objects_are_freed_while_the_app_runs() -> None:
 
     uploaded: list[int] = []
     app.add_system(replace, Stage.UPDATE)
+    app.build()  # added after the render plugin's draw, at the same label: runs after it
     app.add_system(lambda app: uploaded.append(sum(bool(m._gpu) for m in models)), Stage.RENDER,
-                   order=200)  # after the frame is drawn
+                   order=Order.LAST)
     frames = _frames(app, 20)
     assert max(uploaded) == 1
     # what is drawn is the newest cube: it grows every frame
@@ -236,7 +229,7 @@ def test_models_of_removed_objects_are_freed_while_the_app_runs() -> None:
 
 
 def test_graphics_object_parts_of_the_wrong_type_are_named() -> None:
-    from sinewy.render import GraphicsObject
+    from sinewy.render.graphics import GraphicsObject
 
     with pytest.raises(TypeError, match=r"GraphicsObject.material = \(1, 0, 0\): expected a Mat"):
         GraphicsObject(Model.cube(), (1, 0, 0))

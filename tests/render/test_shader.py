@@ -53,17 +53,12 @@ FLAT_FRAG = "#version 430\nout vec4 color;\nvoid main() { color = vec4(1.0); }\n
 
 def test_a_custom_shader_without_the_renderers_inputs_is_named(tmp_path: Path) -> None:
     from sinewy.core.app import App
-    from sinewy.render import (
-        Camera2D,
-        Camera3D,
-        GameObject,
-        Model,
-        RenderPlugin,
-        Sprite,
-        SpriteSheet,
-        Texture,
-        spawn_camera,
-    )
+    from sinewy.render.camera import Camera2D, Camera3D, spawn_camera
+    from sinewy.render.graphics import GameObject
+    from sinewy.render.material import Texture
+    from sinewy.render.model import Model
+    from sinewy.render.plugin import RenderPlugin
+    from sinewy.render.sprites import Sprite, SpriteSheet
 
     (tmp_path / "flat.vert").write_text(FLAT_VERT)
     (tmp_path / "flat.frag").write_text(FLAT_FRAG)

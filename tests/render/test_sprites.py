@@ -9,19 +9,14 @@ import numpy as np
 import pytest
 import render_scenes as scenes
 from PIL import Image
-from sinewy.core.app import App, Stage
+from sinewy.core.app import App, Order, Stage
 from sinewy.core.clock import FixedClock
-from sinewy.render import (
-    Camera2D,
-    Recorder,
-    Renderer,
-    RenderPlugin,
-    Sprite,
-    Sprites,
-    SpriteSheet,
-    Texture,
-)
-from sinewy.render.sprites import DRAW_CHUNK, _wrap
+from sinewy.render.camera import Camera2D
+from sinewy.render.capture import Recorder
+from sinewy.render.material import Texture
+from sinewy.render.plugin import RenderPlugin
+from sinewy.render.sprites import DRAW_CHUNK, Sprite, Sprites, SpriteSheet, _wrap
+from sinewy.render.system import Renderer
 
 pytestmark = pytest.mark.gl
 
@@ -272,7 +267,8 @@ def test_sprites_added_every_frame_grow_the_storage_buffer_geometrically() -> No
         buffers[id(storage)] = storage
 
     app.add_system(add, Stage.UPDATE)
-    app.add_system(watch, Stage.RENDER, order=200)
+    app.build()  # added after the render plugin's draw, at the same label: runs after it
+    app.add_system(watch, Stage.RENDER, order=Order.LAST)
     app.run(frames=60)  # 6000 sprites, 100 more each frame
     assert len(app.resource(Sprites)) == 6000
     assert len(buffers) <= 5  # 1024 doubled to 8192: not one new buffer per frame
@@ -315,7 +311,8 @@ def test_a_texture_no_sprite_uses_any_more_is_dropped_with_its_batch() -> None:
         seen.append((len(sprites.batches), sum(bool(t._gpu) for t in textures)))
 
     app.add_system(rewrite, Stage.UPDATE)
-    app.add_system(watch, Stage.RENDER, order=200)
+    app.build()  # added after the render plugin's draw, at the same label: runs after it
+    app.add_system(watch, Stage.RENDER, order=Order.LAST)
     frame = _run(app, frames=30)
     assert max(seen) == (1, 1)
     assert _pixel(frame, 10, 10) == (29, 255, 0)  # the newest texture

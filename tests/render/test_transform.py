@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from sinewy.core.app import App
 from sinewy.core.math import quat_from_axis_angle, trs_compose
-from sinewy.render import RenderPlugin, Transform, TransformError, Transforms
+from sinewy.render.plugin import RenderPlugin
+from sinewy.render.transform import Transform, TransformError, Transforms
 
 
 def _app() -> App:

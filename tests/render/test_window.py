@@ -6,7 +6,10 @@ import glfw
 import pytest
 import render_scenes as scenes
 from sinewy.core.app import App, Stage, Window
-from sinewy.render import Recorder, RenderContext, RenderContextError, Renderer, RenderPlugin
+from sinewy.render.capture import Recorder
+from sinewy.render.context import RenderContext, RenderContextError
+from sinewy.render.plugin import RenderPlugin
+from sinewy.render.system import Renderer
 
 pytestmark = pytest.mark.gl
 

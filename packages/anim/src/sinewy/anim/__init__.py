@@ -1,9 +1,7 @@
 """sinewy anim: CPU clip sampling, world poses by depth level, linear blend skinning.
 
-Modules: ``sampling`` (``ClipSampler``, ``Pose``, ``blend_poses``), ``pose`` (``Skeleton``),
-``skinning``, ``plugin`` (``AnimPlugin``, the ``Animator`` component), ``cli`` (``sinewy-anim``).
+Modules: ``plugin`` (``AnimPlugin``, the ``Animator`` component), ``sampling`` (``ClipSampler``,
+``Pose``, ``blend_poses``), ``pose`` (``Skeleton``), ``skinning``, ``cli`` (``sinewy anim``, also
+``sinewy-anim``). Import what you use from its module; this package module imports nothing. The
+version is the distribution's (``sinewy plugins`` shows it).
 """
-
-from importlib.metadata import version as _version
-
-__version__ = _version("sinewy-anim")

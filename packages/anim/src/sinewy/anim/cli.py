@@ -1,6 +1,7 @@
-"""``sinewy-anim``: pose a converted file on the CPU and write the skinned meshes as OBJ.
+"""``sinewy anim`` / ``sinewy-anim``: pose a converted file on the CPU and write the skinned meshes
+as OBJ.
 
-``sinewy-anim pose FILE.snw [--clip NAME|PART|INDEX] [--time T | --rest] [--source-space]
+``sinewy anim pose FILE.snw [--clip NAME|PART|INDEX] [--time T | --rest] [--source-space]
 -o OUT.obj``
 """
 
@@ -8,12 +9,11 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 from sinewy.core.assets import Asset, AssetFormatError, Clip, load_asset
-from sinewy.core.console import console_main
+from sinewy.core.console import plugin_main
 from sinewy.core.fileio import write_atomic
 
 from .pose import Skeleton
@@ -143,10 +143,11 @@ def _check_output(output: Path) -> None:
         raise AnimError(f"cannot write {output}: the folder {folder} {what}")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The ``sinewy-anim`` argument parser (``pose``)."""
-    parser = argparse.ArgumentParser(prog="sinewy-anim", description=__doc__.splitlines()[0])
-    commands = parser.add_subparsers(dest="command", required=True)
+DESCRIPTION = "pose a converted file on the CPU and write the skinned meshes as OBJ"
+
+
+def add_commands(commands: argparse._SubParsersAction) -> None:
+    """Add ``pose`` to an argparse sub-parser set (``sinewy anim`` and ``sinewy-anim``)."""
     pose = commands.add_parser("pose", help="write the skinned meshes at a time as an OBJ")
     pose.add_argument("file", type=Path, help="a converted .snw file")
     pose.add_argument("--clip", help="clip name, a unique part of it, or its index "
@@ -158,16 +159,13 @@ def build_parser() -> argparse.ArgumentParser:
     pose.add_argument("--source-space", action="store_true",
                       help="write in the source file's units and axes")
     pose.add_argument("-o", "--output", required=True, type=Path, help="the OBJ to write")
-    pose.set_defaults(func=_pose_command)
-    return parser
+    pose.set_defaults(func=_guarded)
 
 
-@console_main
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``sinewy-anim``; returns the exit status (2 with a message on bad input)."""
-    options = build_parser().parse_args(argv)
+def _guarded(options: argparse.Namespace) -> int:
+    """Run the pose command; bad input is one line on stderr and exit status 2."""
     try:
-        return options.func(options)
+        return _pose_command(options)
     except (AnimError, AssetFormatError) as error:
         print(f"sinewy-anim: {error}", file=sys.stderr)
         return 2
@@ -176,6 +174,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as error:
         print(f"sinewy-anim: {error.filename or ''}: {error.strerror or error}", file=sys.stderr)
         return 2
+
+
+main = plugin_main("sinewy-anim", DESCRIPTION, add_commands)
+"""Entry point of ``sinewy-anim`` (the commands of ``sinewy anim``); returns the exit status
+(2 with a message on bad input)."""
 
 
 if __name__ == "__main__":

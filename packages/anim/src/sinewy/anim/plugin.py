@@ -7,15 +7,17 @@ skeleton's world matrices are recomputed, ready for skinning or drawing.
 
 from __future__ import annotations
 
+import argparse
 from dataclasses import dataclass, field
 
 import esper
 import numpy as np
-from sinewy.anim import __version__
 from sinewy.anim.pose import Skeleton
 from sinewy.anim.sampling import ClipSampler, Pose, blend_poses
-from sinewy.core.app import App, Plugin, Stage, hookimpl
+from sinewy.core.app import App, Stage
 from sinewy.core.assets import Clip, Nodes
+from sinewy.core.console import add_plugin_commands
+from sinewy.core.plugin import Plugin, hookimpl
 
 
 @dataclass
@@ -109,9 +111,16 @@ class AnimPlugin(Plugin):
     """CPU animation: samples clips and poses skeletons each frame (``Animator`` components)."""
 
     name = "anim"
-    version = __version__
+    distribution = "sinewy-anim"
 
     @hookimpl
     def sinewy_build(self, app: App) -> None:
         """Add the animation system to the ANIMATION stage."""
         app.add_system(animate, Stage.ANIMATION)
+
+    @hookimpl
+    def sinewy_cli_commands(self, subparsers: argparse._SubParsersAction) -> None:
+        """Add ``sinewy anim pose`` (also ``sinewy-anim pose``)."""
+        from sinewy.anim.cli import DESCRIPTION, add_commands  # the CLI reads assets and OBJ
+
+        add_plugin_commands(subparsers, "anim", DESCRIPTION, add_commands)

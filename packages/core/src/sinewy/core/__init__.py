@@ -1,17 +1,10 @@
-"""sinewy core: arena allocator, batch math, intrusive trees, columns, the App and its plugins.
+"""sinewy core: arena allocator, batch math, intrusive trees, columns, the App and its plugins,
+the .snw asset format and the ``sinewy`` command.
 
-Import what you use from its module (``from sinewy.core.app import App``); this package module
-stays empty so that importing one part never pulls in the others.
+Modules: ``app`` (``App``, stages, order labels, states, resources), ``plugin`` (``Plugin``,
+``hookimpl``, discovery, plugin sets; ``CorePlugin``), ``hookspecs``, ``schedule``, ``states``,
+``columns`` (``Table``), ``alloc`` (``Arena``), ``math``, ``dlink``, ``tree``, ``assets``,
+``paths``, ``fileio``, ``clock``, ``events``, ``console``, ``cli``. Import what you use from its
+module; this package module imports nothing, so that importing one part never pulls in the
+others. The version is the distribution's (``sinewy plugins`` shows it).
 """
-
-from typing import Any
-
-
-def __getattr__(name: str) -> Any:
-    """``__version__``, read from the installed distribution on first use (importlib.metadata
-    is slow to import, and worker processes that only read files never need it)."""
-    if name == "__version__":
-        from importlib.metadata import version
-
-        return version("sinewy-core")
-    raise AttributeError(f"module 'sinewy.core' has no attribute {name!r}")

@@ -1,4 +1,5 @@
-"""``sinewy-fbx``: ``convert IN... -o OUT`` and ``info FILE.fbx``. Errors are one line each."""
+"""``sinewy fbx`` / ``sinewy-fbx``: ``convert IN... -o OUT`` and ``info FILE.fbx``. Errors are one
+line each."""
 
 from __future__ import annotations
 
@@ -6,10 +7,10 @@ import argparse
 import functools
 import json
 import sys
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable
 from typing import Any
 
-from sinewy.core.console import console_main
+from sinewy.core.console import plugin_main
 
 from .adapter import read_info
 from .convert import convert_batch
@@ -94,13 +95,10 @@ def _guarded(command: Callable[[argparse.Namespace], int], options: argparse.Nam
         return 1
 
 
-@console_main
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``sinewy-fbx`` console script; returns the exit status."""
-    parser = argparse.ArgumentParser(prog="sinewy-fbx", description=__doc__)
-    add_commands(parser.add_subparsers(dest="command", required=True))
-    options = parser.parse_args(argv)
-    return options.func(options)
+DESCRIPTION = "convert FBX files to .snw, describe FBX files"
+
+main = plugin_main("sinewy-fbx", DESCRIPTION, add_commands)
+"""Entry point of the ``sinewy-fbx`` console script (the commands of ``sinewy fbx``)."""
 
 
 if __name__ == "__main__":

@@ -1,9 +1,8 @@
 """sinewy input: keyboard and mouse state per frame, action maps, and live, scripted, recorded
-and replayed input sources. The plugin is :class:`sinewy.input.plugin.InputPlugin`.
+and replayed input sources.
 
-Import what you use from its module; this package module stays empty of imports.
+Modules: ``plugin`` (``InputPlugin``), ``state`` (``InputState``), ``actions`` (``Actions``),
+``events``, ``keys``, ``sources``, ``recording``, ``replay``. Import what you use from its
+module; this package module imports nothing. The version is the distribution's (``sinewy
+plugins`` shows it).
 """
-
-from importlib.metadata import version as _version
-
-__version__ = _version("sinewy-input")

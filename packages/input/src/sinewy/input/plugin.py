@@ -18,8 +18,8 @@ import os
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
-from sinewy.core.app import App, Plugin, Stage, Window, hookimpl
-from sinewy.input import __version__
+from sinewy.core.app import App, Order, Stage, Window
+from sinewy.core.plugin import Plugin, hookimpl
 from sinewy.input.actions import Actions, load_action_map, parse_action_map
 from sinewy.input.recording import InputLog, read_input_file
 from sinewy.input.replay import ReplayClock
@@ -44,7 +44,6 @@ class InputPlugin(Plugin):
     """
 
     name = "input"
-    version = __version__
     distribution = "sinewy-input"
 
     def __init__(
@@ -112,7 +111,7 @@ class InputPlugin(Plugin):
         state = InputState(step_count=lambda: app.time.step)
         app.insert_resource(state)
         app.insert_resource(Actions(state, self._bindings))
-        app.add_system(self._read_input, Stage.INPUT, order=-100)
+        app.add_system(self._read_input, Stage.INPUT, order=Order.FIRST)
         app.add_system(self._close_source, Stage.SHUTDOWN)
 
     @hookimpl

@@ -6,8 +6,9 @@ import argparse
 import re
 from dataclasses import dataclass
 
-from sinewy.core.app import App, Plugin, Stage, Window, hookimpl
+from sinewy.core.app import App, Order, Stage, Window
 from sinewy.core.columns import Table
+from sinewy.core.plugin import Plugin, hookimpl
 from sinewy.render.capture import Recorder
 from sinewy.render.context import RenderContext, display_available
 from sinewy.render.graphics import DirectionalLight
@@ -26,9 +27,6 @@ class RenderSettings:
     title: str = "sinewy"
     headless: bool | None = None
     vsync: bool = True
-
-
-LAST = 100  # system order: after the ordinary (order 0) systems of the stage
 
 
 MAX_SIZE = 16384  # the frame size every OpenGL 4.3 driver supports (GL_MAX_RENDERBUFFER_SIZE)
@@ -77,6 +75,7 @@ class RenderPlugin(Plugin):
     ``DirectionalLight``; from startup ``Renderer`` and ``Window``."""
 
     name = "render"
+    distribution = "sinewy-render"
 
     def __init__(
         self,
@@ -120,9 +119,9 @@ class RenderPlugin(Plugin):
         app.insert_resource(Transforms(table, world=app.world))
         app.insert_resource(Sprites(app.arena, world=app.world))
         app.add_system(sync_system, Stage.INPUT)
-        # after every ordinary system of their stage: a step's end, a frame's last word
-        app.add_system(end_step_system, Stage.UPDATE, order=LAST)
-        app.add_system(render_system, Stage.RENDER, order=LAST)
+        # after every game system of their stage: a step's end, a frame's last word
+        app.add_system(end_step_system, Stage.UPDATE, order=Order.LAST)
+        app.add_system(render_system, Stage.RENDER, order=Order.LAST)
 
     @hookimpl
     def sinewy_startup(self, app: App) -> None:
