@@ -64,7 +64,7 @@ def test_texture_from_file_flips_for_gl(gl, tmp_path: Path) -> None:
 
 
 def test_texture_errors(tmp_path: Path) -> None:
-    with pytest.raises(TextureError, match="no such image file"):
+    with pytest.raises(TextureError, match=r"image .*missing\.png. not found; looked for"):
         Texture.from_file(tmp_path / "missing.png")
     (tmp_path / "junk.png").write_bytes(b"not an image at all")
     with pytest.raises(TextureError, match=r"junk\.png: not a readable image"):

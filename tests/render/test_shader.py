@@ -39,7 +39,7 @@ def test_link_error_names_both_files(gl, tmp_path: Path) -> None:
 
 
 def test_missing_file_is_named(tmp_path: Path) -> None:
-    with pytest.raises(ShaderError, match=r"nothere\.vert: cannot read"):
+    with pytest.raises(ShaderError, match=r"shader .*nothere\.vert. not found; looked for"):
         Shader(tmp_path / "nothere.vert", "sprite.frag")
 
 

@@ -138,7 +138,7 @@ def plugins_command(infos: list[PluginInfo], options: argparse.Namespace) -> int
             ",".join(r.name for r in requirements) or "-",
             _status(info, infos),
         ))
-    print(_columns(rows))
+    print("\n".join(_columns(rows)))
     return 0 if all(row[-1] == "ok" for row in rows[1:]) else 1
 
 
@@ -170,15 +170,20 @@ def format_systems(app: App) -> str:
     """Every stage (then every state schedule) with its systems in run order: order label,
     plugin ("-" for systems added outside a plugin's build), system, run condition."""
     entries = app.system_entries()
-    lines = []
-    for schedule in [*Stage, *(s for s in entries if not isinstance(s, Stage))]:
-        lines.append(schedule.name if isinstance(schedule, Stage) else str(schedule))
-        rows = [
+    schedules = [*Stage, *(s for s in entries if not isinstance(s, Stage))]
+    rows = {
+        schedule: [
             ("  " + entry.order.name, entry.plugin or "-", _display(entry.name),
              f"run_if={entry.run_if!r}" if entry.run_if is not None else "")
             for entry in entries.get(schedule, ())
         ]
-        lines.append(_columns(rows) if rows else "  (no systems)")
+        for schedule in schedules
+    }
+    table = iter(_columns([row for stage_rows in rows.values() for row in stage_rows]))
+    lines = []
+    for schedule in schedules:
+        lines.append(schedule.name if isinstance(schedule, Stage) else str(schedule))
+        lines += [next(table) for _ in rows[schedule]] or ["  (no systems)"]
     return "\n".join(lines)
 
 
@@ -186,13 +191,15 @@ def _display(name: str) -> str:
     return name[len(_GAME_PREFIX):] if name.startswith(_GAME_PREFIX) else name
 
 
-def _columns(rows: Sequence[Sequence[str]]) -> str:
-    """Rows as left-aligned columns (the last one unpadded)."""
+def _columns(rows: Sequence[Sequence[str]]) -> list[str]:
+    """Rows as lines of left-aligned columns (the last one unpadded)."""
+    if not rows:
+        return []
     widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]) - 1)]
-    return "\n".join(
+    return [
         ("  ".join(c.ljust(w) for c, w in zip(row, widths, strict=False)) + "  " + row[-1])
         .rstrip() for row in rows
-    )
+    ]
 
 
 def _refuse_options_of_others(

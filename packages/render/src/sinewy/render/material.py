@@ -8,6 +8,8 @@ from pathlib import Path
 import moderngl
 import numpy as np
 from PIL import Image, UnidentifiedImageError
+from sinewy.core.app import resolve_path
+from sinewy.core.paths import MissingFileError
 
 
 class TextureError(ValueError):
@@ -42,7 +44,12 @@ class Texture:
 
     @classmethod
     def from_file(cls, path: str | Path, *, filter: str = "linear") -> Texture:
-        """Load any image Pillow reads (PNG, JPEG, ...)."""
+        """Load any image Pillow reads (PNG, JPEG, ...); a relative path is in the game's folder
+        (``resolve_path``)."""
+        try:
+            path = resolve_path(path, what="image")
+        except MissingFileError as exc:
+            raise TextureError(str(exc)) from None
         try:
             with Image.open(path) as image:
                 if image.mode.startswith("I;16"):  # 16-bit grey: Pillow's convert would clip

@@ -7,6 +7,8 @@ from importlib import resources
 from pathlib import Path
 
 import moderngl
+from sinewy.core.app import resolve_path
+from sinewy.core.paths import MissingFileError
 
 SHADER_DIR = resources.files("sinewy.render") / "shaders"
 
@@ -20,16 +22,20 @@ class ShaderError(RuntimeError):
 
 
 def _read_source(name: str | Path) -> tuple[str, str]:
-    """(label, text) of a shader: a bare name is package data, anything else a filesystem path."""
-    path = Path(name)
-    if path.parent == Path(".") and not path.is_absolute():
-        resource = SHADER_DIR / str(name)
-        if resource.is_file():
-            return f"sinewy/render/shaders/{name}", resource.read_text(encoding="utf-8")
+    """(label, text) of a shader: a relative name is looked for among the shaders shipped with
+    sinewy-render, then in the game's folder (``resolve_path``); an absolute path is read."""
     try:
-        return str(path), path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ShaderError(f"{path}: cannot read shader source: {exc.strerror}") from exc
+        path = resolve_path(name, shipped=(SHADER_DIR,), what="shader")
+    except MissingFileError as exc:
+        raise ShaderError(str(exc)) from None
+    shipped = Path(str(SHADER_DIR))
+    label = f"sinewy/render/shaders/{path.relative_to(shipped)}" if path.is_relative_to(
+        shipped) else str(path)
+    try:
+        return label, path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) else f"not UTF-8 text ({exc.reason})"
+        raise ShaderError(f"{path}: cannot read shader source: {reason}") from exc
 
 
 def _explain(stage_file: dict[str, tuple[str, str]], message: str) -> str:
@@ -61,8 +67,8 @@ def _explain(stage_file: dict[str, tuple[str, str]], message: str) -> str:
 class Shader:
     """A vertex + fragment GLSL program, compiled lazily for each GL context it is used with.
 
-    ``Shader("mesh.vert", "mesh.frag")`` reads the shaders shipped with sinewy-render; a path
-    with a folder (``Path("my/shader.vert")``) reads the user's file.
+    ``Shader("mesh.vert", "mesh.frag")`` reads the shaders shipped with sinewy-render; another
+    relative name (``"shaders/glow.frag"``) is the game's file, in the game's folder.
     """
 
     def __init__(self, vertex: str | Path, fragment: str | Path) -> None:

@@ -1,10 +1,13 @@
 """The render system (Stage.RENDER): world matrices, sprite packing, then every camera in order.
 
 3D cameras draw the graphics objects with depth testing and the directional light; 2D cameras
-draw the sprites with alpha blending and no depth test.
+draw the sprites with alpha blending and no depth test. A frame with no camera is black and warns
+(a ``RuntimeWarning``, once per renderer).
 """
 
 from __future__ import annotations
+
+import warnings
 
 import esper
 import moderngl
@@ -16,6 +19,10 @@ from sinewy.render.sprites import Sprites
 from sinewy.render.transform import Transform, Transforms
 
 _IDENTITY = np.eye(4, dtype=np.float32)
+NO_CAMERA = (
+    "render: a frame was drawn with no camera, so it is black; spawn a Camera3D or Camera2D "
+    "(spawn_camera(app, Camera3D(), position=..., target=...)); said once per renderer"
+)
 
 
 class Renderer:
@@ -34,6 +41,7 @@ class Renderer:
         self.meshes = MeshRenderer(transforms)
         self.light = light or DirectionalLight()
         self.draw_calls = 0
+        self._warned_no_camera = False
 
     def cameras(self) -> list[tuple[int, Camera]]:
         """(entity, camera) of every camera in drawing order: ``order``, 3D before 2D, entity."""
@@ -59,6 +67,9 @@ class Renderer:
         cameras = self.cameras()
         if not cameras:
             target.clear(0.0, 0.0, 0.0, 1.0)
+            if not self._warned_no_camera:
+                self._warned_no_camera = True
+                warnings.warn(NO_CAMERA, RuntimeWarning, stacklevel=2)
         for entity, camera in cameras:
             viewport = camera.pixel_viewport(size)
             target.viewport = viewport
