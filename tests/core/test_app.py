@@ -506,3 +506,116 @@ def test_despawn_after_a_deferred_esper_delete_in_the_same_stage() -> None:
     assert doomed not in bodies
     with app.use_world():
         assert not esper.entity_exists(doomed)
+
+
+# systems are checked when added ----------------------------------------------------------
+
+
+class Mover:
+    def step(self, app: App) -> None:
+        pass
+
+    def __call__(self, app: App) -> None:
+        pass
+
+
+def test_a_system_that_cannot_take_the_app_is_refused_when_added() -> None:
+    import functools
+
+    app = App(headless=True)
+
+    def two(app: App, speed: float) -> None:
+        pass
+
+    def none() -> None:
+        pass
+
+    for bad, why in ((two, "missing a required argument: 'speed'"),
+                     (none, "too many positional arguments"),
+                     (Mover.step, "missing a required argument: 'app'")):
+        with pytest.raises(TypeError) as caught:
+            app.add_system(bad, Stage.UPDATE)
+        message = str(caught.value)
+        assert message.startswith(f"App.add_system: {__name__}.") and why in message
+        assert "cannot be called as f(app)" in message
+    for good in (lambda app: None, functools.partial(two, speed=2.0), Mover().step, Mover(),
+                 lambda *args: None, lambda app, extra=1: None, print):
+        app.add_system(good, Stage.UPDATE)
+    assert len(app.systems(Stage.UPDATE)) == 7
+    app.run(frames=1)
+
+
+# files of the game ------------------------------------------------------------------------
+
+
+def test_resolve_path_looks_in_shipped_folders_then_the_game_folder(
+    tmp_path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from sinewy.core.app import resolve_path
+    from sinewy.core.paths import MissingFileError
+
+    shipped, game, elsewhere = tmp_path / "shipped", tmp_path / "game", tmp_path / "elsewhere"
+    for folder in (shipped, game, elsewhere):
+        folder.mkdir()
+    (shipped / "common.txt").write_text("shipped")
+    (game / "common.txt").write_text("game")
+    (game / "sub").mkdir()
+    (game / "sub" / "own.txt").write_text("own")
+    monkeypatch.chdir(elsewhere)
+    app = App(headless=True, game_dir=game)
+    assert app.resolve_path("common.txt", shipped=[shipped]) == shipped / "common.txt"
+    assert app.resolve_path("sub/own.txt", shipped=[shipped]) == game / "sub" / "own.txt"
+    assert app.resolve_path(game / "common.txt") == game / "common.txt"
+    with pytest.raises(MissingFileError) as caught:
+        app.resolve_path("gone.png", shipped=[shipped], what="texture")
+    assert str(caught.value) == (
+        f"texture 'gone.png' not found; looked for {shipped / 'gone.png'}, {game / 'gone.png'}"
+    )
+    assert isinstance(caught.value, FileNotFoundError)
+    assert caught.value.looked == [shipped / "gone.png", game / "gone.png"]
+    (elsewhere / "here.txt").write_text("cwd")
+    assert resolve_path("here.txt") == elsewhere / "here.txt"  # no App in use: the current folder
+    with app.use_world():  # the App in use: its game folder
+        assert App.current() is app
+        assert resolve_path("sub/own.txt") == game / "sub" / "own.txt"
+        with pytest.raises(MissingFileError, match=r"looked for .*game/here\.txt$"):
+            resolve_path("here.txt")
+    assert App.current() is None
+    seen = []
+    app.add_system(lambda app: seen.append(resolve_path("common.txt")), Stage.UPDATE)
+    app.run(frames=1)
+    assert seen == [game / "common.txt"]
+
+
+# a missing resource says who inserts it ------------------------------------------------------
+
+
+def test_a_missing_resource_names_its_plugin_and_when_it_is_inserted() -> None:
+    from sinewy_thirdparty_example import ExamplePlugin, FrameCounter
+
+    app = App([ExamplePlugin()], headless=True)
+    with pytest.raises(MissingResourceError) as caught:
+        app.resource(FrameCounter)  # in setup: before the plugins build
+    message = str(caught.value)
+    assert message.startswith(
+        "App has no FrameCounter resource yet: plugin 'thirdparty-example' "
+        "(sinewy-thirdparty-example) inserts it"
+    )
+    assert "plugins insert their resources when the App is built, after setup(app) ran" in message
+    assert "app.add_system(fn, Stage.STARTUP)" in message
+    seen = []
+    app.add_system(lambda app: seen.append(app.resource(FrameCounter).frames), Stage.STARTUP)
+    app.run(frames=1)
+    assert seen == [0]  # in a STARTUP system it is there
+
+    bare = App(headless=True)
+    with pytest.raises(MissingResourceError) as caught:
+        bare.resource(FrameCounter)
+    assert str(caught.value).startswith(
+        "App has no FrameCounter resource: it comes from plugin 'thirdparty-example' "
+        "(sinewy-thirdparty-example), which this App does not have: add it"
+    )
+    bare.build()
+    with pytest.raises(MissingResourceError) as caught:
+        bare.resource(Position)
+    assert str(caught.value) == "App has no Position resource (inserted: Time)"

@@ -344,3 +344,96 @@ def test_a_malformed_requirement_is_a_plugin_error_naming_the_plugin(
     info = next(i for i in discover() if i.name == "wrongreq")
     assert info.plugin is None and isinstance(info.error, PluginLoadError)
     assert "requires entry 3" in info.error.reason
+
+
+# one manager per App; replacement; versions; package modules ----------------------------------
+
+
+def test_an_app_builds_one_plugin_manager_and_its_hooks_run_in_requirement_order(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    made: list[pluggy.PluginManager] = []
+    real_init = pluggy.PluginManager.__init__
+
+    def counting_init(self: pluggy.PluginManager, project_name: str) -> None:
+        made.append(self)
+        real_init(self, project_name)
+
+    monkeypatch.setattr(pluggy.PluginManager, "__init__", counting_init)
+    only_entry_points(monkeypatch, "core", "thirdparty-example")
+    log: list[str] = []
+    game = make("game", ("physics",), log)
+    physics = make("physics", (), log)
+    app = App([DefaultPlugins(), game, physics], headless=True)
+    app.run(frames=1)
+    assert made == [app.plugin_manager]
+    assert {p.name for p in app.plugin_manager.get_plugins()} == {p.name for p in app.plugins}
+
+    class Order:
+        @hookspecs.hookspec
+        def sinewy_test_order(self) -> list[str]:
+            """Called by the test."""
+
+    class Named(Plugin):
+        def __init__(self, name: str, requires: tuple = ()) -> None:
+            self.name, self.requires = name, requires
+
+        @hookimpl
+        def sinewy_test_order(self) -> str:
+            return self.name
+
+    other = App([Named("c", ("b",)), Named("b", ("a",)), Named("a")])
+    other.plugin_manager.add_hookspecs(Order)
+    assert other.plugin_manager.hook.sinewy_test_order() == ["c", "b", "a"]  # as added
+    other.build()
+    assert other.plugin_manager.hook.sinewy_test_order() == ["a", "b", "c"]
+
+
+def test_a_subclass_of_an_installed_plugin_replaces_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    only_entry_points(monkeypatch, "core", "thirdparty-example")
+    from sinewy_thirdparty_example import ExamplePlugin, FrameCounter
+
+    class Louder(ExamplePlugin):
+        @hookimpl
+        def sinewy_startup(self, app: App) -> None:
+            app.resource(FrameCounter).hooks.append("louder startup")
+
+    assert Louder.name == "thirdparty-example"
+    for plugins in ([DefaultPlugins(), Louder()], [Louder(), DefaultPlugins()]):
+        app = App(plugins, headless=True)
+        assert [type(p) for p in app.plugins] == [CorePlugin, Louder]
+        app.run(frames=4)
+        counter = app.resource(FrameCounter)
+        assert counter.frames == 4  # one counting system, not two
+        assert counter.hooks == ["build", "louder startup", "shutdown"]
+
+    class Unrelated(Plugin):
+        name = "thirdparty-example"
+
+    with pytest.raises(PluginError, match="two plugins are named 'thirdparty-example'"):
+        App([DefaultPlugins(), Unrelated()])
+
+
+def test_every_plugin_gives_its_distribution_and_its_installed_version() -> None:
+    infos = [info for info in discover() if info.plugin is not None]
+    assert {info.name for info in infos} >= {"core", "render", "input", "anim", "fbx"}
+    for info in infos:
+        expected = (info.distribution, importlib.metadata.version(info.distribution))
+        assert (info.plugin.distribution, info.plugin.version) == expected
+        made = type(info.plugin)()  # as a game makes it, not through the entry point
+        assert (made.name, made.distribution, made.version) == (info.name, *expected)
+    assert MinimalPlugins().plugins()[0].version == importlib.metadata.version("sinewy-core")
+
+
+def test_package_modules_hold_only_their_docstring() -> None:
+    import ast
+    import importlib.util
+
+    for name in ("core", "render", "input", "anim", "fbx"):
+        spec = importlib.util.find_spec(f"sinewy.{name}")
+        assert spec is not None and spec.origin and spec.origin.endswith("__init__.py"), name
+        body = ast.parse(Path(spec.origin).read_text()).body
+        assert len(body) == 1 and isinstance(body[0], ast.Expr), spec.origin
+        assert isinstance(body[0].value, ast.Constant) and isinstance(body[0].value.value, str)
+    with pytest.raises(ImportError):
+        from sinewy.core.app import Plugin as _  # noqa: F401 (its one home is sinewy.core.plugin)

@@ -27,9 +27,10 @@ def count_frame(app: App) -> None:
 
 
 class ExamplePlugin(Plugin):
-    """Counts frames; its version and distribution come from the package metadata."""
+    """Counts frames; its version comes from its distribution's package metadata."""
 
     name = "thirdparty-example"
+    distribution = "sinewy-thirdparty-example"
     requires = ("core",)
 
     @hookimpl
