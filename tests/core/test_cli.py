@@ -312,3 +312,188 @@ def test_output_into_a_closed_pipe_ends_quietly() -> None:
         os.close(write)
     assert "BrokenPipeError" not in done.stderr, done.stderr
     assert done.returncode == 141
+
+
+# errors a new user met; the schedule; plugin commands; pluggy dispatch --------------------------
+
+
+def test_a_plugin_option_without_its_plugin_is_an_error(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    out_gif = tmp_path / "out.gif"
+    code, _, err = sinewy(capsys, "run", str(HELLO), "--headless", "--frames", "2",
+                          "--plugins", "core", "--record", str(out_gif))
+    assert code == 2 and not out_gif.exists()
+    assert one_line_error(err) == (
+        "sinewy: error: --record is an option of plugin 'render' (sinewy-render), which this run "
+        "does not use (plugins: core): add it to --plugins, or leave --record out"
+    )
+    code, _, err = sinewy(capsys, "run", str(HELLO), "--headless", "--frames", "2",
+                          "--plugins", "core", "--greeting", "hi")
+    assert code == 2 and "--greeting is an option of plugin 'thirdparty-example'" in err
+
+
+def test_a_game_importing_a_plugin_that_is_not_installed_says_what_to_install(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    write(tmp_path / "g.py", "import math\nfrom sinewy.physics.bodies import Body\n")
+    code, _, err = sinewy(capsys, "run", str(tmp_path / "g.py"), "--plugins", "core")
+    assert code == 2
+    assert one_line_error(err) == (
+        f"sinewy: error: {tmp_path / 'g.py'}: imports sinewy.physics, which is not installed: "
+        "pip install sinewy-physics (g.py:2)"
+    )
+    write(tmp_path / "h.py", "from sinewy.core.nothing_like_it import x\n")  # installed, a typo
+    code, _, err = sinewy(capsys, "run", str(tmp_path / "h.py"), "--plugins", "core")
+    assert code == 2 and "failed to import: ModuleNotFoundError" in one_line_error(err)
+
+
+def test_list_systems_prints_every_stage_in_run_order_with_plugins(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    game = write(tmp_path / "g.py", '''
+import enum
+from sinewy.core.app import OnEnter, Order, Stage, in_state
+
+class Screen(enum.Enum):
+    TITLE = 1
+    PLAYING = 2
+
+def late(app): pass
+def first(app): pass
+def play(app): pass
+def title(app): pass
+
+def setup(app):
+    app.init_state(Screen.TITLE)
+    app.add_system(late, Stage.INPUT, order=Order.LATE)
+    app.add_system(first, Stage.INPUT, order=Order.FIRST)
+    app.add_system(play, Stage.UPDATE, run_if=in_state(Screen.PLAYING))
+    app.add_system(title, OnEnter(Screen.TITLE))
+''')
+    code, out, err = sinewy(capsys, "run", str(game), "--list-systems", "--plugins",
+                            "input,render,thirdparty-example")
+    assert code == 0, err
+    rows = [line.split() for line in out.splitlines()]
+    assert rows == [
+        ["STARTUP"], ["(no", "systems)"],
+        ["INPUT"],
+        ["FIRST", "game", "g.first"],
+        ["FIRST", "input", "sinewy.input.plugin.InputPlugin._read_input"],
+        ["DEFAULT", "render", "sinewy.render.plugin.sync_system"],
+        ["LATE", "game", "g.late"],
+        ["UPDATE"],
+        ["DEFAULT", "game", "g.play", "run_if=in_state(Screen.PLAYING)"],
+        ["LAST", "render", "sinewy.render.plugin.end_step_system"],
+        ["COLLISION"], ["(no", "systems)"],
+        ["ANIMATION"], ["(no", "systems)"],
+        ["RENDER"],
+        ["DEFAULT", "thirdparty-example", "sinewy_thirdparty_example.count_frame"],
+        ["LAST", "render", "sinewy.render.plugin.render_system"],
+        ["SHUTDOWN"],
+        ["DEFAULT", "input", "sinewy.input.plugin.InputPlugin._close_source"],
+        ["OnEnter(Screen.TITLE)"],
+        ["DEFAULT", "game", "g.title"],
+    ]
+
+
+def test_every_plugin_command_is_sinewy_name_and_its_own_script(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    scripts = [ep for ep in importlib.metadata.entry_points(group="console_scripts")
+               if ep.name.startswith("sinewy-") and ep.dist.name.startswith("sinewy-")]
+    assert {ep.name for ep in scripts} >= {"sinewy-fbx", "sinewy-anim"}
+    for ep in scripts:
+        plugin = ep.name.removeprefix("sinewy-")
+        for main_of, argv in ((main, [plugin, "--help"]), (ep.load(), ["--help"])):
+            with pytest.raises(SystemExit) as exited:
+                main_of(argv)
+            assert exited.value.code == 0
+        via_sinewy, own = capsys.readouterr().out.split("usage: ")[1:]
+        commands = {line.split()[0] for line in via_sinewy.splitlines()[5:] if line[:4] == " " * 4}
+        assert commands and commands == {
+            line.split()[0] for line in own.splitlines()[5:] if line[:4] == " " * 4
+        }
+    missing = tmp_path / "missing.snw"
+    code, _, err = sinewy(capsys, "anim", "pose", str(missing), "-o", str(tmp_path / "o.obj"))
+    assert code == 2 and err.count("\n") == 1 and "missing.snw" in err and "Traceback" not in err
+
+
+def test_hooks_go_through_pluggy_and_a_failure_names_its_plugin(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    for name, body in (("first", ""), ("second", "tryfirst=True")):
+        info = tmp_path / f"acme_{name}-1.0.dist-info"
+        write(info / "METADATA", f"Metadata-Version: 2.1\nName: acme-{name}\nVersion: 1.0\n")
+        write(info / "entry_points.txt", f"[sinewy.plugins]\n{name} = acme_{name}_mod:P\n")
+        write(tmp_path / f"acme_{name}_mod.py", f'''
+from sinewy.core.app import Stage
+from sinewy.core.plugin import Plugin, hookimpl
+
+class P(Plugin):
+    @hookimpl({body})
+    def sinewy_load_game(self, path):
+        if path.suffix == ".scene":
+            return lambda app: app.add_system(lambda app: print("{name}"), Stage.SHUTDOWN)
+
+    @hookimpl
+    def sinewy_configure(self, app, options):
+        if "{name}" == "second" and options.frames == 13:
+            raise ValueError("thirteen frames is bad luck")
+''')
+    monkeypatch.syspath_prepend(str(tmp_path))
+    scene = write(tmp_path / "a.scene", "")
+    code, out, err = sinewy(capsys, "run", str(scene), "--headless", "--frames", "1",
+                            "--plugins", "first,second")
+    assert (code, out) == (0, "second\n"), err  # tryfirst: pluggy's order, not the names'
+    code, _, err = sinewy(capsys, "run", str(scene), "--headless", "--frames", "13",
+                          "--plugins", "first,second")
+    assert code == 2
+    assert one_line_error(err) == (
+        "sinewy: error: plugin 'second' from acme-second failed in sinewy_configure: "
+        "ValueError: thirteen frames is bad luck"
+    )
+
+
+def test_a_games_own_plugin_replaces_the_discovered_one(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    only_entry_points(monkeypatch, "core", "thirdparty-example")
+    game = write(tmp_path / "game" / "game.py", '''
+from sinewy_thirdparty_example import ExamplePlugin, FrameCounter
+
+
+class Mine(ExamplePlugin):  # the game's own version of the installed plugin
+    pass
+
+
+def setup(app):
+    app.add_plugin(Mine())
+    app.add_plugin(ExamplePlugin)  # a second copy, of the installed class, replaces it again...
+    app.add_plugin(Mine())  # ...and the game's own wins
+''')
+    code, out, err = sinewy(capsys, "run", str(game.parent), "--headless", "--frames", "6",
+                            "--greeting", "hi")
+    assert code == 0, err
+    assert out == "hi after 6 frames\n"  # one plugin counted the frames, and got the option
+    code, out, _ = sinewy(capsys, "run", str(game.parent), "--list-systems")
+    assert out.count("count_frame") == 1
+
+
+def test_sinewy_run_gives_the_app_the_game_folder(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    game = write(tmp_path / "game" / "game.py", '''
+from sinewy.core.app import App, resolve_path
+
+AT_IMPORT = resolve_path("level.txt")
+
+
+def setup(app):
+    print(app.game_dir.name, AT_IMPORT.read_text(), app.resolve_path("level.txt").read_text())
+''')
+    write(game.parent / "level.txt", "level one")
+    monkeypatch.chdir(tmp_path)
+    code, out, err = sinewy(capsys, "run", "game", "--headless", "--frames", "1",
+                            "--plugins", "core")
+    assert (code, out) == (0, "game level one level one\n"), err
