@@ -38,6 +38,7 @@ from sinewy.core.clock import Clock, FixedClock, RealClock, Time
 from sinewy.core.columns import ColumnSpec, Table, normalise_columns
 from sinewy.core.events import Events
 from sinewy.core.paths import find_file
+from sinewy.core.resources import MissingResourceError, missing_resource
 from sinewy.core.schedule import (
     Condition,
     OnEnter,
@@ -85,13 +86,6 @@ class Window:
     height: int = 0
 
 
-class MissingResourceError(KeyError):
-    """``app.resource(T)`` for a type that was never inserted (the message says who inserts it)."""
-
-    def __str__(self) -> str:
-        return str(self.args[0])
-
-
 class App:
     """One game: its world, systems, states, resources, events, tables and plugins.
 
@@ -127,12 +121,11 @@ class App:
         self.time = Time(fixed_dt=fixed_dt)
         self.world = f"sinewy-app-{next(_world_ids)}"
         weakref.finalize(self, _forget_world, self.world)
-        self.plugin_manager: pluggy.PluginManager = _plugin.plugin_manager()
+        self._plugins = _plugin.AppPlugins()
+        self.plugin_manager: pluggy.PluginManager = self._plugins.manager
         """The App's one pluggy manager: its plugins, registered so that a hook call runs them
         in the order of ``app.plugins`` (requirement order once built)."""
         self._arena = arena
-        self._plugins: dict[str, _plugin.Plugin] = {}
-        self._ordered: list[_plugin.Plugin] = []
         self._systems = Systems()
         self._adding_for: str | None = None  # the plugin whose build is adding systems
         self._states = States()
@@ -144,7 +137,7 @@ class App:
         self._started: list[_plugin.Plugin] = []  # plugins whose sinewy_startup ran (or none)
         self._exit = False
         self._accumulator = 0.0
-        self._add(_plugin.CorePlugin(), replace=False)
+        self._plugins.add(_plugin.CorePlugin(), replace=False)
         if discover:
             self.add_plugin(_plugin.DefaultPlugins())
         for plugin in plugins or ():
@@ -163,55 +156,28 @@ class App:
     ) -> None:
         """Add a plugin (instance or class) or a set of them, before the App is built.
 
-        A plugin added on its own replaces the one of the same name when it is of the same
-        class or a subclass of it (so ``App([DefaultPlugins(), RenderPlugin(1280, 720)])`` keeps
-        the configured one, and a game's ``class MyInput(InputPlugin)`` replaces the installed
-        input plugin), while a set's member never replaces one already there. An unrelated class
-        under a taken name is a ``PluginError``.
+        A plugin added on its own replaces the one of the same name when their classes are
+        related (so ``App([DefaultPlugins(), RenderPlugin(1280, 720)])`` keeps the configured
+        one, and a game's ``class MyInput(InputPlugin)`` replaces the installed input plugin),
+        while a set's member never replaces one already there. An unrelated class under a taken
+        name is a ``PluginError``.
         """
         if self._state != "new":
             raise RuntimeError(f"App: add plugins before the App is built (adding {plugin!r})")
         if isinstance(plugin, _plugin.PluginGroup):
             for member in plugin.plugins():
-                self._add(member, replace=False)
+                self._plugins.add(member, replace=False)
         else:
-            self._add(plugin, replace=True)
-
-    def _add(self, plugin: _plugin.Plugin | type[_plugin.Plugin], *, replace: bool) -> None:
-        if isinstance(plugin, type) and issubclass(plugin, _plugin.Plugin):
-            plugin = plugin()
-        if not isinstance(plugin, _plugin.Plugin):
-            raise TypeError(f"App.add_plugin: expected a Plugin or PluginGroup, got {plugin!r}")
-        present = self._plugins.get(plugin.name)
-        if present is not None:
-            if not (isinstance(plugin, type(present)) or isinstance(present, type(plugin))):
-                raise _plugin.PluginError(
-                    f"two plugins are named {plugin.name!r}: {present!r} from "
-                    f"{present.distribution or '?'} and {plugin!r} from "
-                    f"{plugin.distribution or '?'}"
-                )
-            if not replace:  # a set's member keeps what is there
-                return
-        previous = dict(self._plugins)
-        self._plugins[plugin.name] = plugin
-        try:
-            _plugin.register(self.plugin_manager, list(self._plugins.values()))
-        except _plugin.PluginLoadError:
-            self._plugins = previous
-            _plugin.register(self.plugin_manager, list(previous.values()))
-            raise
+            self._plugins.add(plugin, replace=True)
 
     @property
     def plugins(self) -> list[_plugin.Plugin]:
         """The plugins, in requirement order once built (else as added)."""
-        return list(self._ordered or self._plugins.values())
+        return self._plugins.plugins
 
     def plugin(self, name: str) -> _plugin.Plugin:
         """The plugin called ``name``."""
-        try:
-            return self._plugins[name]
-        except KeyError:
-            raise KeyError(f"App has no plugin {name!r}; it has {list(self._plugins)}") from None
+        return self._plugins.get(name)
 
     def build(self) -> None:
         """Order the plugins by their requirements and run their ``sinewy_build`` (once; ``run``
@@ -223,9 +189,7 @@ class App:
             raise RuntimeError("App: its build failed; make a new App")
         if self._state != "new":
             return
-        ordered = _plugin.order_plugins(list(self._plugins.values()))
-        _plugin.register(self.plugin_manager, ordered)
-        self._ordered = ordered
+        ordered = self._plugins.order()
         self._state = "built"
         try:
             with self.use_world():
@@ -314,7 +278,7 @@ class App:
             return self._resources[kind]
         except KeyError:
             raise MissingResourceError(
-                _plugin.missing_resource(kind, self.plugins, self._resources, self._state)
+                missing_resource(kind, self.plugins, self._resources, self._state)
             ) from None
 
     def has_resource(self, kind: type) -> bool:
@@ -419,10 +383,10 @@ class App:
             raise RuntimeError("App: this App has shut down; make a new one to run again")
         self.build()
         self._state = "running"
-        startups = dict(_plugin.hook_impls(self.plugin_manager, "sinewy_startup", self._ordered))
+        startups = dict(_plugin.hook_impls(self.plugin_manager, "sinewy_startup", self.plugins))
         try:
             with self.use_world():
-                for plugin in self._ordered:
+                for plugin in self.plugins:
                     startup = startups.get(plugin)
                     if startup is not None:
                         try:
@@ -478,7 +442,7 @@ class App:
         self._state = "stopped"
         errors: list[BaseException] = []
         with self.use_world():
-            if len(self._started) == len(self._ordered):
+            if len(self._started) == len(self.plugins):
                 try:
                     self._run(Stage.SHUTDOWN)
                 except Exception as exc:

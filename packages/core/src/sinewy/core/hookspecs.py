@@ -63,8 +63,10 @@ def sinewy_shutdown(app: App) -> None:
 def sinewy_cli_commands(subparsers: argparse._SubParsersAction) -> None:
     """Called while the ``sinewy`` command line is built: add ``sinewy <command>`` sub-commands.
 
-    Give each sub-parser a ``func=callable(options) -> int`` default (``set_defaults``); its
-    return value is the exit status. Every implementation runs.
+    A plugin adds its commands as ``sinewy <plugin> COMMAND`` with
+    ``sinewy.core.console.add_plugin_commands`` (the same parser is its ``sinewy-<plugin>``
+    script). Give each sub-parser a ``func=callable(options) -> int`` default
+    (``set_defaults``); its return value is the exit status. Every implementation runs.
     """
 
 
@@ -72,7 +74,8 @@ def sinewy_cli_commands(subparsers: argparse._SubParsersAction) -> None:
 def sinewy_run_options(parser: argparse.ArgumentParser) -> None:
     """Called while the ``sinewy run`` parser is built: add options (such as ``--record``).
 
-    Every implementation runs.
+    The options of every installed plugin are parsed; one given to a run that leaves its plugin
+    out is an error naming the plugin. Every implementation runs.
     """
 
 

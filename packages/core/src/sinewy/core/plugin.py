@@ -179,7 +179,8 @@ def _installed_version(distribution: str) -> str:
         return ""
 
 
-def _installed() -> dict[str, EntryPoint]:
+def installed_entry_points() -> dict[str, EntryPoint]:
+    """The installed ``sinewy.plugins`` entry points by name (none of them imported)."""
     return {ep.name: ep for ep in entry_points(group=GROUP)}
 
 
@@ -228,7 +229,7 @@ def discover() -> list[PluginInfo]:
     """Every installed ``sinewy.plugins`` entry point, loaded, sorted by name; failures are kept
     (``info.error``) rather than raised."""
     infos = []
-    for name, ep in sorted(_installed().items()):
+    for name, ep in sorted(installed_entry_points().items()):
         dist, version = (ep.dist.name, ep.dist.version) if ep.dist else ("?", "?")
         info = PluginInfo(name, dist, version)
         try:
@@ -268,7 +269,7 @@ def order_plugins(plugins: Sequence[Plugin]) -> list[Plugin]:
 
 
 def _missing(plugin: Plugin, requirement: Requirement) -> MissingPluginError:
-    ep = _installed().get(requirement.name)
+    ep = installed_entry_points().get(requirement.name)
     if ep is not None and ep.dist is not None:
         how = (
             f"is installed ({ep.dist.name} {ep.dist.version}) but not added to the App: add it, "
@@ -344,49 +345,62 @@ def hook_impls(
             yield plugin, impls[id(plugin)]
 
 
-def missing_resource(
-    kind: type, plugins: Sequence[Plugin], resources: Iterable[type], state: str
-) -> str:
-    """The message for ``app.resource(kind)`` when ``kind`` is missing: which plugin (and pip
-    distribution) inserts it, whether the App has that plugin, and, before the App is built
-    (``state`` "new"), that plugins insert their resources when they build, after ``setup``."""
-    inserted = ", ".join(sorted(t.__name__ for t in resources))
-    name = kind.__name__
-    provider = _provider(kind, plugins)
-    if provider is None:
-        message = f"App has no {name} resource (inserted: {inserted})"
-    elif provider[2]:
-        message = (f"App has no {name} resource yet: plugin {provider[0]!r} ({provider[1]}) "
-                   f"inserts it (inserted so far: {inserted})")
-    else:
-        message = (f"App has no {name} resource: it comes from plugin {provider[0]!r} "
-                   f"({provider[1]}), which this App does not have: add it, or use "
-                   f"DefaultPlugins / App(discover=True)")
-    if state == "new":
-        message += (f"; plugins insert their resources when the App is built, after setup(app) "
-                    f"ran: use {name} in a system (app.add_system(fn, Stage.STARTUP) for once "
-                    f"at start)")
-    return message
+class AppPlugins:
+    """An App's plugins by name and its one pluggy manager, which holds them registered so that a
+    hook call runs them in the order of ``plugins`` (as added; requirement order once
+    ``order()`` ran)."""
 
+    def __init__(self) -> None:
+        self.manager = plugin_manager()
+        self._by_name: dict[str, Plugin] = {}
+        self._ordered: list[Plugin] = []
 
-def _provider(kind: type, plugins: Sequence[Plugin]) -> tuple[str, str, bool] | None:
-    """(plugin, distribution, in the App) of the plugin whose package defines ``kind``: one of
-    ``plugins``, else an installed entry point (read without importing it). Core's own types
-    (such as ``Window``, which render inserts) name no plugin."""
-    module = kind.__module__
+    @property
+    def plugins(self) -> list[Plugin]:
+        """The plugins, in requirement order once ordered (else as added)."""
+        return list(self._ordered or self._by_name.values())
 
-    def owns(plugin_module: str) -> bool:
-        package = plugin_module.rpartition(".")[0] or plugin_module
-        return package != "sinewy.core" and (module == package or
-                                             module.startswith(package + "."))
+    def get(self, name: str) -> Plugin:
+        """The plugin called ``name``; ``KeyError`` listing the names there."""
+        try:
+            return self._by_name[name]
+        except KeyError:
+            raise KeyError(f"App has no plugin {name!r}; it has {list(self._by_name)}") from None
 
-    for plugin in plugins:
-        if owns(type(plugin).__module__):
-            return plugin.name, plugin.distribution or "no distribution", True
-    for ep in _installed().values():
-        if owns(ep.module):
-            return ep.name, ep.dist.name if ep.dist else "an unknown distribution", False
-    return None
+    def add(self, plugin: Plugin | type[Plugin], *, replace: bool) -> None:
+        """Add ``plugin`` (a class is instantiated). One of the same name is replaced when
+        ``replace`` and their classes are related (one is the other's class or a subclass of
+        it), kept when not ``replace``; an unrelated class is a ``PluginError``. Hooks that fit
+        no spec are a ``PluginLoadError`` (and the plugin is not added)."""
+        if isinstance(plugin, type) and issubclass(plugin, Plugin):
+            plugin = plugin()
+        if not isinstance(plugin, Plugin):
+            raise TypeError(f"App.add_plugin: expected a Plugin or PluginGroup, got {plugin!r}")
+        present = self._by_name.get(plugin.name)
+        if present is not None:
+            if not (isinstance(plugin, type(present)) or isinstance(present, type(plugin))):
+                raise PluginError(
+                    f"two plugins are named {plugin.name!r}: {present!r} from "
+                    f"{present.distribution or '?'} and {plugin!r} from "
+                    f"{plugin.distribution or '?'}"
+                )
+            if not replace:
+                return
+        previous = dict(self._by_name)
+        self._by_name[plugin.name] = plugin
+        try:
+            register(self.manager, list(self._by_name.values()))
+        except PluginLoadError:
+            self._by_name = previous
+            register(self.manager, list(previous.values()))
+            raise
+
+    def order(self) -> list[Plugin]:
+        """Put the plugins in requirement order (``order_plugins``), for the manager too."""
+        ordered = order_plugins(list(self._by_name.values()))
+        register(self.manager, ordered)
+        self._ordered = ordered
+        return ordered
 
 
 class PluginGroup:
