@@ -300,6 +300,8 @@ def test_a_view_kept_across_growth_is_stale_instead_of_reading_freed_memory(aren
         lambda: kept + 1, lambda: kept[0], lambda: kept.sum(), lambda: np.sum(kept),
         lambda: np.concatenate([kept, kept]), lambda: kept_slice * 2,
         lambda: kept.__setitem__(0, 3.0), lambda: np.add(1, 1, out=kept[:1]),
+        lambda: kept.copy(), lambda: kept.tolist(), lambda: kept.astype(np.float32),
+        lambda: kept.fill(0), lambda: list(kept), lambda: kept_slice.item(0),
     ):
         with pytest.raises(StaleColumnError, match=message):
             use()

@@ -47,9 +47,10 @@ class _Storage:
 class ColumnView(np.ndarray):
     """A numpy view of a table's live rows that refuses to be used once stale.
 
-    Indexing, ufuncs (arithmetic, ``out=``, reductions) and numpy functions check the view's
-    storage and raise ``StaleColumnError`` when the table has grown or been freed since the view
-    was taken. Slices and reshapes of a view are views too; copies and results are plain arrays
+    Indexing, iteration, ufuncs (arithmetic, ``out=``, reductions), numpy functions and the
+    methods ``copy astype tolist tobytes item fill`` check the view's storage and raise
+    ``StaleColumnError`` when the table has grown or been freed since the view was taken.
+    Slices and reshapes of a view are views too; copies and results are plain arrays
     (``np.asarray(view)`` gives an unchecked plain view).
     """
 
@@ -99,6 +100,23 @@ class ColumnView(np.ndarray):
         if storage is not None and storage.stale is not None:
             return f"<stale view of column {self._column!r} of table {storage.table!r}>"
         return repr(self.view(np.ndarray))
+
+
+def _checked(name: str) -> Any:
+    """An ndarray method of ``ColumnView`` that checks the view first (the methods that read or
+    write its memory without going through indexing or a ufunc)."""
+    method = getattr(np.ndarray, name)
+
+    def checked(self: ColumnView, *args: Any, **kwargs: Any) -> Any:
+        self._check()
+        return method(self, *args, **kwargs)
+
+    checked.__name__, checked.__doc__ = name, method.__doc__
+    return checked
+
+
+for _name in ("copy", "astype", "tolist", "tobytes", "item", "fill"):
+    setattr(ColumnView, _name, _checked(_name))
 
 
 def _plain(array: Any) -> Any:
