@@ -437,3 +437,29 @@ def test_package_modules_hold_only_their_docstring() -> None:
         assert isinstance(body[0].value, ast.Constant) and isinstance(body[0].value.value, str)
     with pytest.raises(ImportError):
         from sinewy.core.app import Plugin as _  # noqa: F401 (its one home is sinewy.core.plugin)
+
+
+def test_a_hook_failure_names_the_plugin_it_came_from() -> None:
+    from sinewy.core.plugin import call_hook
+
+    class Picky(Plugin):
+        def __init__(self, name: str, fail: bool) -> None:
+            self.name, self.fail = name, fail
+
+        @hookimpl
+        def sinewy_configure(self, app: App, options: object) -> None:
+            if self.fail:
+                raise ValueError(f"{self.name} refuses")
+
+    import argparse
+
+    app = App([Picky("calm", False), Picky("grumpy", True), Picky("quiet", False)])
+    app.build()
+    options = argparse.Namespace(fixed_dt=None, stats=False)  # what core's configure reads
+    with pytest.raises(PluginLoadError) as caught:
+        call_hook(app.plugin_manager, "sinewy_configure", app=app, options=options)
+    assert caught.value.plugin == "grumpy"  # the three share one class: its code is not enough
+    assert str(caught.value) == (
+        "plugin 'grumpy' from no distribution failed in sinewy_configure: "
+        "ValueError: grumpy refuses"
+    )
