@@ -50,8 +50,9 @@ class ColumnView(np.ndarray):
     Indexing, iteration, ufuncs (arithmetic, ``out=``, reductions), numpy functions and the
     methods ``copy astype tolist tobytes item fill`` check the view's storage and raise
     ``StaleColumnError`` when the table has grown or been freed since the view was taken.
-    Slices and reshapes of a view are views too; copies and results are plain arrays
-    (``np.asarray(view)`` gives an unchecked plain view).
+    Slices and reshapes of a view are checked views too; copies and results are never stale
+    (``np.asarray(view)`` gives an unchecked plain view). The check costs a few microseconds per
+    numpy call on a view, whatever the number of rows.
     """
 
     _storage: _Storage | None = None
