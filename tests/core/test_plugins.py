@@ -425,16 +425,41 @@ def test_every_plugin_gives_its_distribution_and_its_installed_version() -> None
     assert MinimalPlugins().plugins()[0].version == importlib.metadata.version("sinewy-core")
 
 
-def test_package_modules_hold_only_their_docstring() -> None:
-    import ast
-    import importlib.util
+PACKAGES = ("core", "render", "input", "anim", "fbx")
 
-    for name in ("core", "render", "input", "anim", "fbx"):
+
+def test_package_modules_follow_the_one_rule() -> None:
+    """Each package module is its docstring and one ``exports`` call: every exported name is
+    the one its module defines, and importing the package loads none of its modules."""
+    import ast
+    import importlib
+    import importlib.util
+    import subprocess
+    import sys
+
+    for name in PACKAGES:
         spec = importlib.util.find_spec(f"sinewy.{name}")
         assert spec is not None and spec.origin and spec.origin.endswith("__init__.py"), name
         body = ast.parse(Path(spec.origin).read_text()).body
-        assert len(body) == 1 and isinstance(body[0], ast.Expr), spec.origin
-        assert isinstance(body[0].value, ast.Constant) and isinstance(body[0].value.value, str)
+        assert isinstance(body[0], ast.Expr) and isinstance(body[0].value.value, str), name
+        assert [type(node) for node in body[1:]] == [ast.ImportFrom, ast.Assign], spec.origin
+        package = importlib.import_module(f"sinewy.{name}")
+        assert package.__all__ and sorted(dir(package)) == package.__all__
+        for public in package.__all__:
+            value = getattr(package, public)
+            assert getattr(value, "__name__", public) == public, (name, public)
+        with pytest.raises(AttributeError, match="no attribute 'Nope'"):
+            package.Nope  # noqa: B018
+    code = ("import sys; import " + ", ".join(f"sinewy.{n}" for n in PACKAGES) +
+            "; print(sorted(m for m in sys.modules if m.startswith('sinewy.') and "
+            "m.count('.') > 1))")
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True).stdout.strip()
+    assert loaded == "['sinewy.core.exports']"
+    from sinewy.render import Camera3D
+    from sinewy.render.camera import Camera3D as defined
+
+    assert Camera3D is defined
     with pytest.raises(ImportError):
         from sinewy.core.app import Plugin as _  # noqa: F401 (its one home is sinewy.core.plugin)
 

@@ -1,8 +1,15 @@
 """sinewy fbx: the offline FBX -> .snw converter (ufbx in a worker process, local or Dask
 batches).
 
-Modules: ``plugin`` (``FbxPlugin``), ``cli`` (``sinewy fbx``, also ``sinewy-fbx``), ``convert``
-(``convert_file``, ``convert_batch``) and the steps it runs. Import what you use from its module;
-this package module imports nothing. The version is the distribution's (``sinewy plugins`` shows
-it).
+The public names are exported here and imported on first use (``from sinewy.fbx import
+convert_file``); the command line is ``sinewy fbx`` (also ``sinewy-fbx``), the plugin class
+``FbxPlugin``. The version is the distribution's (``sinewy plugins`` shows it).
 """
+
+from sinewy.core.exports import exports
+
+__getattr__, __dir__, __all__ = exports(__name__, {
+    "convert": ["convert_batch", "convert_file"],
+    "errors": ["FbxError"],
+    "plugin": ["FbxPlugin"],
+})

@@ -1,10 +1,22 @@
 """sinewy render: moderngl drawing in a glfw window or headless EGL, cameras, sprites, capture.
 
-Modules: ``plugin`` (``RenderPlugin``, ``RenderSettings``), ``camera`` (``Camera2D``,
-``Camera3D``, ``spawn_camera``), ``transform`` (``Transform``, ``Transforms``), ``graphics``
-(``GameObject``, ``GraphicsObject``, ``DirectionalLight``), ``model`` (``Model``), ``material``
-(``Material``, ``Texture``), ``shader`` (``Shader``), ``sprites`` (``Sprite``, ``SpriteSheet``,
-``Sprites``), ``capture`` (``Recorder``, ``save_png``, ``save_gif``), ``context``
-(``RenderContext``), ``system`` (``Renderer``). Import what you use from its module; this package
-module imports nothing. The version is the distribution's (``sinewy plugins`` shows it).
+The public names are exported here and imported on first use (``from sinewy.render import
+Camera3D``); the plugin class is ``RenderPlugin``. The version is the distribution's (``sinewy
+plugins`` shows it).
 """
+
+from sinewy.core.exports import exports
+
+__getattr__, __dir__, __all__ = exports(__name__, {
+    "camera": ["Camera2D", "Camera3D", "spawn_camera"],
+    "capture": ["Recorder", "load_png", "save_gif", "save_png"],
+    "context": ["RenderContext", "RenderContextError"],
+    "graphics": ["DirectionalLight", "GameObject", "GraphicsObject"],
+    "material": ["Material", "Texture", "TextureError"],
+    "model": ["Model", "ModelError"],
+    "plugin": ["RenderPlugin", "RenderSettings"],
+    "shader": ["Shader", "ShaderError"],
+    "sprites": ["Sprite", "SpriteSheet", "Sprites"],
+    "system": ["Renderer"],
+    "transform": ["Transform", "TransformError", "Transforms"],
+})
