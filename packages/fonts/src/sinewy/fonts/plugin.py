@@ -1,0 +1,27 @@
+"""FontsPlugin: the ``Texts`` resource and the system that lays out changed texts each frame."""
+
+from __future__ import annotations
+
+from sinewy.core.app import App, Plugin, Stage, hookimpl
+from sinewy.fonts.text import Texts
+from sinewy.render.sprites import Sprites
+
+TEXT_ORDER = 50  # RENDER systems: after the game's (order 0), before render's frame (order 100)
+
+
+def text_system(app: App) -> None:
+    """RENDER: lay out the texts changed since the last frame into their glyphs' sprite rows."""
+    app.resource(Texts).update()
+
+
+class FontsPlugin(Plugin):
+    """Text on screen: ``Text`` components drawn through render's instanced sprites by every 2D
+    camera. Resource: ``Texts`` (the glyph pools)."""
+
+    name = "fonts"
+    requires = ("render",)
+
+    @hookimpl
+    def sinewy_build(self, app: App) -> None:
+        app.insert_resource(Texts(app.resource(Sprites), world=app.world))
+        app.add_system(text_system, Stage.RENDER, order=TEXT_ORDER)

@@ -1,0 +1,368 @@
+"""Text on screen: the ``Text`` component, its glyphs taken from a pool, drawn as render sprites.
+
+A message is a list of ``Glyph`` objects, one per character, taken from the ``GlyphPool`` of its
+font. Each pool owns one sprite batch of render's instanced sprite path (the font's atlas
+texture with a shader of its own, so no other sprite shares it), in which glyph slot ``i`` is
+row ``i``; a free glyph is a zero-size quad. Changing a text lays it out again into the rows of
+the glyphs it has, taking more from the pool or giving some back only where its length changes:
+no glyph object is made or dropped per frame once the pool has grown to the most text shown.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import esper
+import numpy as np
+from sinewy.fonts.atlas import Font
+from sinewy.fonts.layout import ALIGN, ANCHORS, layout
+from sinewy.render.shader import Shader, sprite_shader
+from sinewy.render.sprites import SpriteBatch, Sprites
+from sinewy.render.transform import check_world
+
+_GROWTH = 64  # glyph slots a pool grows by at least
+
+
+class Glyph:
+    """One character of a message: a quad of its font's atlas, from the font's pool. Its
+    ``position`` (the cell's centre) and ``color`` are those of the last layout; setting the
+    colour tints this glyph until the text changes."""
+
+    __slots__ = ("_pool", "slot")
+
+    def __init__(self, pool: GlyphPool, slot: int) -> None:
+        self._pool = pool
+        self.slot = slot
+
+    def __repr__(self) -> str:
+        return f"Glyph({self.char!r}, slot {self.slot})"
+
+    @property
+    def char(self) -> str:
+        """The character this glyph shows."""
+        return chr(self._pool.codes[self.slot])
+
+    @property
+    def position(self) -> np.ndarray:
+        """Centre of the glyph's cell in world units (a copy)."""
+        return np.array(self._pool.table.position[self.slot])
+
+    @property
+    def color(self) -> np.ndarray:
+        """RGBA multiplier (a copy)."""
+        return np.array(self._pool.table.color[self.slot])
+
+    @color.setter
+    def color(self, value: Sequence[float]) -> None:
+        self._pool.table.color[self.slot] = _color(value, "Glyph.color")
+
+
+class GlyphPool:
+    """The glyphs of one font in one App: their objects by slot, the free slots, and the sprite
+    batch whose row ``i`` draws slot ``i``."""
+
+    def __init__(self, font: Font, sprites: Sprites, shader: Shader) -> None:
+        self.font = font
+        self.sprites = sprites
+        self.shader = shader
+        self.glyphs: list[Glyph] = []
+        self.codes = np.zeros(0, np.uint32)
+        self._free: list[int] = []  # a stack of free slots
+        self.batch: SpriteBatch | None = None
+
+    def __len__(self) -> int:
+        """Glyphs in use."""
+        return len(self.glyphs) - len(self._free)
+
+    @property
+    def table(self) -> Any:
+        """The sprite batch's columns (row ``i`` is slot ``i``)."""
+        assert self.batch is not None
+        return self.batch.table
+
+    def attach(self) -> bool:
+        """Make sure the pool's batch is in ``Sprites`` (it is dropped when left empty, and is
+        new in a new App); True when its rows had to be made again (every text must be laid
+        out again)."""
+        if not self.glyphs:
+            return False
+        batch = self.sprites.batch(self.font.sheet, self.shader)
+        if batch is self.batch:
+            return False
+        self.batch = batch
+        self._add_rows(0, len(self.glyphs))
+        return True
+
+    def take(self, count: int) -> list[int]:
+        """``count`` free slots (growing the pool when it has too few)."""
+        if len(self._free) < count:
+            self._grow(count - len(self._free))
+        taken = self._free[len(self._free) - count :]
+        del self._free[len(self._free) - count :]
+        taken.reverse()  # the stack's top first
+        return taken
+
+    def give(self, slots: np.ndarray) -> None:
+        """Take back glyph ``slots`` (they draw nothing until taken again)."""
+        if len(slots):
+            self.table.scale[slots] = 0
+            self._free.extend(slots.tolist())
+
+    def _grow(self, needed: int) -> None:
+        old = len(self.glyphs)
+        new = old + max(needed, old, _GROWTH)
+        self.glyphs.extend(Glyph(self, slot) for slot in range(old, new))
+        self.codes = np.concatenate([self.codes, np.zeros(new - old, np.uint32)])
+        self._free[:0] = range(new - 1, old - 1, -1)  # below the free ones: taken last
+        self.batch = self.sprites.batch(self.font.sheet, self.shader)
+        self._add_rows(old, new)
+
+    def _add_rows(self, start: int, stop: int) -> None:
+        table = self.table
+        if len(table) != start:
+            raise RuntimeError(
+                f"the sprite batch of font {self.font.name} has {len(table)} rows, expected "
+                f"{start}: only its glyph pool may add sprites to it"
+            )
+        sheet = self.font.sheet
+        table.add_many(-np.arange(start + 1, stop + 1), scale=0, color=1,
+                       grid=(sheet.columns, sheet.rows))
+
+
+def _color(value: Sequence[float], field: str) -> tuple[float, ...]:
+    rgba = tuple(float(c) for c in value)
+    if len(rgba) == 3:
+        rgba = (*rgba, 1.0)
+    if len(rgba) != 4 or not all(np.isfinite(rgba)):
+        raise ValueError(f"{field} = {value!r}: expected 3 or 4 finite numbers")
+    return rgba
+
+
+def _position(value: Sequence[float], field: str) -> tuple[float, float]:
+    pair = tuple(float(c) for c in value)
+    if len(pair) != 2 or not all(np.isfinite(pair)):
+        raise ValueError(f"{field} = {value!r}: expected 2 finite numbers")
+    return pair  # type: ignore[return-value]
+
+
+def _choice(options: Sequence[str]) -> Callable[[Any, str], str]:
+    def check(value: Any, field: str) -> str:
+        if value not in options:
+            raise ValueError(f"{field} = {value!r}: expected one of {', '.join(options)}")
+        return value
+
+    return check
+
+
+def _positive(value: Any, field: str) -> float:
+    number = float(value)
+    if not (np.isfinite(number) and number > 0):
+        raise ValueError(f"{field} = {value!r}: expected a finite number > 0")
+    return number
+
+
+def _wrap_width(value: Any, field: str) -> float | None:
+    return None if value is None else _positive(value, field)
+
+
+def _string(value: Any, field: str) -> str:
+    if not isinstance(value, str):
+        raise TypeError(f"{field} = {value!r}: expected a str")
+    return value
+
+
+def _font(value: Any, field: str) -> Font:
+    if value is None:
+        return Font.default()
+    if not isinstance(value, Font):
+        raise TypeError(f"{field} = {value!r}: expected a Font (or None for the default font)")
+    return value
+
+
+class _Setting:
+    """A checked attribute of ``Text``; setting it lays the text out again at the next frame."""
+
+    def __init__(self, check: Callable[[Any, str], Any], doc: str) -> None:
+        self.check = check
+        self.__doc__ = doc
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.field = f"{owner.__name__}.{name}"
+        self.attribute = f"_{name}"
+
+    def __get__(self, text: Text | None, owner: type) -> Any:
+        return self if text is None else getattr(text, self.attribute)
+
+    def __set__(self, text: Text, value: Any) -> None:
+        setattr(text, self.attribute, self.check(value, self.field))
+        text._dirty = True
+
+
+class Text:
+    """A text component: ``text`` in ``font`` (None: the built-in pixel font) placed at
+    ``position`` (world units; pixels under a ``Camera2D()``), drawn by every 2D camera.
+
+    ``align`` (left, center, right) places each line; ``anchor`` (baseline of the first line,
+    top, middle, bottom of the block) is where ``position`` is. ``width`` (world units) wraps
+    lines at spaces; ``line_spacing`` multiplies the font's line height; ``color`` is RGBA;
+    ``scale`` multiplies the font's pixels. ``snap`` rounds glyph corners to whole units, so
+    that with one unit per pixel and a whole ``scale`` every texel lands on one pixel.
+    Assign any of them at any time; the text is laid out again at the next render frame.
+    """
+
+    text = _Setting(_string, "The characters shown (``\\n`` breaks a line).")
+    font = _Setting(_font, "The font (its atlas); None gives the built-in pixel font.")
+    position = _Setting(_position, "The anchor point in world units.")
+    align = _Setting(_choice(tuple(ALIGN)), "left, center or right: how lines line up.")
+    anchor = _Setting(_choice(ANCHORS), "Which point of the block ``position`` is.")
+    width = _Setting(_wrap_width, "Wrap width in world units, or None.")
+    line_spacing = _Setting(_positive, "Multiplies the font's line height.")
+    color = _Setting(lambda v, f: _color(v, f), "RGBA multiplier of every glyph.")
+    scale = _Setting(_positive, "World units per font pixel.")
+    snap = _Setting(lambda v, f: bool(v), "Round glyph corners to whole world units.")
+
+    def __init__(
+        self,
+        text: str = "",
+        font: Font | None = None,
+        position: Sequence[float] = (0.0, 0.0),
+        *,
+        align: str = "left",
+        anchor: str = "baseline",
+        width: float | None = None,
+        line_spacing: float = 1.0,
+        color: Sequence[float] = (1.0, 1.0, 1.0, 1.0),
+        scale: float = 1.0,
+        snap: bool = True,
+    ) -> None:
+        self.text = text
+        self.font = font
+        self.position = position
+        self.align = align
+        self.anchor = anchor
+        self.width = width
+        self.line_spacing = line_spacing
+        self.color = color
+        self.scale = scale
+        self.snap = snap
+        self.entity: int | None = None
+        self.lines = 0
+        self.size = (0.0, 0.0)
+        self._glyphs: list[Glyph] = []
+        self._slots = np.zeros(0, np.int64)
+        self._pool: GlyphPool | None = None
+
+    def __repr__(self) -> str:
+        return f"Text({self._text!r}, font={self._font.name!r}, position={self._position})"
+
+    @property
+    def glyphs(self) -> list[Glyph]:
+        """The message: one glyph per character, as of the last layout (a copy of the list)."""
+        return list(self._glyphs)
+
+    def _resize(self, pool: GlyphPool, count: int) -> np.ndarray:
+        """Hold ``count`` glyphs of ``pool``; returns their slots."""
+        if pool is not self._pool:
+            self._release()
+            self._pool = pool
+        have = len(self._glyphs)
+        if count > len(self._slots):
+            self._slots = np.concatenate([self._slots[:have], np.zeros(count, np.int64)])
+        if count > have:
+            taken = pool.take(count - have)
+            self._slots[have:count] = taken
+            self._glyphs.extend(map(pool.glyphs.__getitem__, taken))
+        elif count < have:
+            pool.give(self._slots[count:have])
+            del self._glyphs[count:]
+        return self._slots[:count]
+
+    def _release(self) -> None:
+        if self._pool is not None:
+            self._pool.give(self._slots[: len(self._glyphs)])
+        self._glyphs.clear()
+        self._pool = None
+
+
+class Texts:
+    """Resource: the glyph pools of the App's world and the system that lays out the texts
+    changed since the last frame into their sprite rows."""
+
+    def __init__(self, sprites: Sprites, world: str | None = None) -> None:
+        self.sprites = sprites
+        self.world = world
+        self.shader = sprite_shader()  # its own instance: the glyph batches are the pools' only
+        self.pools: dict[int, GlyphPool] = {}
+        self._bound: dict[int, Text] = {}
+        self._seen: object = None
+
+    def pool(self, font: Font) -> GlyphPool:
+        """The glyph pool of ``font``."""
+        found = self.pools.get(id(font))
+        if found is None or found.font is not font:
+            found = self.pools[id(font)] = GlyphPool(font, self.sprites, self.shader)
+        return found
+
+    def update(self) -> None:
+        """Bind new Text components, free the glyphs of removed ones, lay out changed texts, and
+        put the glyph batches last so that text draws over the other sprites."""
+        check_world(self.world, "Texts")
+        components = esper.get_component(Text)
+        if components is not self._seen:
+            self._rebind(components)
+        relaid = any([pool.attach() for pool in self.pools.values()])
+        for _, text in components:
+            if text._dirty or relaid:
+                self._lay_out(text)
+        batches = self.sprites.batches
+        mine = [pool.batch for pool in self.pools.values()]
+        for key in [key for key, batch in batches.items() if batch in mine]:
+            batches[key] = batches.pop(key)
+
+    def _rebind(self, components: list[tuple[int, Text]]) -> None:
+        self._seen = components
+        live = {entity: text for entity, text in components}
+        for entity, text in list(self._bound.items()):
+            if live.get(entity) is not text:
+                text._release()
+                text.entity = None
+                del self._bound[entity]
+        for entity, text in live.items():
+            if entity not in self._bound:
+                if text.entity is not None:
+                    raise ValueError(
+                        f"entity {entity}: this Text is already the component of entity "
+                        f"{text.entity}; give each entity its own Text"
+                    )
+                text.entity = entity
+                text._dirty = True
+                self._bound[entity] = text
+
+    def _lay_out(self, text: Text) -> None:
+        font, scale = text._font, np.float32(text._scale)
+        placed = layout(font, text._text, width=None if text._width is None
+                        else text._width / text._scale, line_spacing=text._line_spacing,
+                        align=text._align, anchor=text._anchor)
+        pool = self.pool(font)
+        slots = text._resize(pool, len(placed.codes))
+        text._dirty = False
+        text.lines = placed.lines
+        text.size = (placed.width * text._scale, placed.height * text._scale)
+        if not len(slots):
+            return
+        table = pool.table
+        cell = np.array(font.cell, np.float32) * scale
+        corners = np.stack([placed.x, placed.y], axis=1)
+        corners -= np.array(font.origin, np.float32)
+        corners *= scale
+        corners += np.array(text._position, np.float32)
+        if text._snap:
+            np.floor(corners + np.float32(0.5), out=corners)
+        corners += cell / 2
+        for column in ("position", "previous_position", "latest_position"):
+            getattr(table, column)[slots] = corners
+        table.scale[slots] = cell * placed.visible[:, None]
+        table.frame[slots] = placed.index
+        table.color[slots] = text._color
+        pool.codes[slots] = placed.codes
