@@ -107,6 +107,7 @@ class Font:
                 "size or fewer characters"
             )
         pixels = np.zeros((rows * height, columns * width, 4), np.uint8)
+        pixels[..., :3] = 255  # transparent white: no dark fringe where linear filtering blends
         for index, glyph in enumerate(glyphs):
             row, column = divmod(index, columns)
             h, w = glyph.pixels.shape[:2]
@@ -116,7 +117,6 @@ class Font:
             if glyph.pixels.ndim == 3:
                 block[:] = glyph.pixels
             else:
-                block[..., :3] = 255
                 block[..., 3] = glyph.pixels
         self.texture = Texture(pixels, filter=filter, name=f"font atlas {self.name}")
         self.sheet = SpriteSheet(self.texture, columns, rows)
