@@ -6,11 +6,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 from fontTools.feaLib.builder import addOpenTypeFeaturesFromString
 from fontTools.fontBuilder import FontBuilder
 from fontTools.pens.ttGlyphPen import TTGlyphPen
 from fontTools.ttLib import newTable
 from fontTools.ttLib.tables._k_e_r_n import KernTable_format_0
+from sinewy.fonts import Font
 
 UPEM = 1000
 UNIT = 100  # font units per square
@@ -80,3 +82,13 @@ def make_font(path: Path, *, features: str | None = None,
         builder.font["kern"] = table
     builder.save(str(path))
     return path
+
+
+def cell_alpha(font: Font, code: int) -> np.ndarray:
+    """The alpha of a character's cell, cut from the atlas texture by hand (frame = index,
+    row-major from the top-left)."""
+    index = int(np.flatnonzero(font.codes == code)[0])
+    width, height = font.cell
+    row, column = divmod(index, font.sheet.columns)
+    return font.texture.pixels[row * height:(row + 1) * height,
+                               column * width:(column + 1) * width, 3]

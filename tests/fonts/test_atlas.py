@@ -5,18 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from fontmaker import cell_alpha
 from sinewy.fonts import Font, FontError, GlyphImage
 from sinewy.fonts import pixelfont as pf
-
-
-def cell_alpha(font: Font, code: int) -> np.ndarray:
-    """The alpha of a character's cell, cut from the atlas texture by hand (frame = index,
-    row-major from the top-left)."""
-    index = int(np.flatnonzero(font.codes == code)[0])
-    width, height = font.cell
-    row, column = divmod(index, font.sheet.columns)
-    return font.texture.pixels[row * height:(row + 1) * height,
-                               column * width:(column + 1) * width, 3]
 
 
 def test_default_font_has_every_printable_ascii_character_as_drawn() -> None:

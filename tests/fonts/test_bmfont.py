@@ -8,9 +8,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fontmaker import cell_alpha
 from PIL import Image
 from sinewy.fonts import Font, FontError, load_font
-from test_atlas import cell_alpha
 
 BASE, LINE = 9, 12
 # id, x, y, width, height, xoffset, yoffset, xadvance, page

@@ -7,9 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fontmaker import ASCENT, DESCENT, DESCENDS, GLYPHS, PIXELS, UNIT, UPEM, make_font
+from fontmaker import ASCENT, DESCENDS, DESCENT, GLYPHS, PIXELS, UNIT, UPEM, cell_alpha, make_font
 from sinewy.fonts import Font, FontError, load_font
-from test_atlas import cell_alpha
 
 DEJAVU = Path("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf")
 FEATURES = """
