@@ -70,14 +70,14 @@ def layout(
     starts[:1] = True
     starts[1:] = newline[:-1]
     if width is not None:
-        _wrap(starts, pen, advance, visible, codes == _SPACE, float(width))
+        _wrap(starts, pen, advance, visible, codes == _SPACE, newline, float(width))
     first = np.flatnonzero(starts)
     line = np.cumsum(starts) - 1
     x = pen - pen[first][line] if n else pen
     widths = (
         np.maximum.reduceat(np.where(visible, x + advance, 0.0), first) if n else np.zeros(1)
     )
-    lines = max(len(first), 1)
+    lines = len(first) + int(n == 0 or newline[-1])  # a final newline starts an empty line
     x -= ALIGN[align] * widths[line]
     spacing = font.line_height * line_spacing
     below = (lines - 1) * spacing + font.descent  # the last baseline's descent, from line 0
@@ -90,12 +90,14 @@ def layout(
 
 def _wrap(
     starts: np.ndarray, pen: np.ndarray, advance: np.ndarray, visible: np.ndarray,
-    space: np.ndarray, width: float,
+    space: np.ndarray, newline: np.ndarray, width: float,
 ) -> None:
-    """Mark in ``starts`` where greedy wrapping at ``width`` begins new lines: at the last space
-    before the first character whose ink passes the width, else before that character."""
+    """Mark in ``starts`` where greedy wrapping at ``width`` begins new lines: after the last
+    space before the first character whose ink passes the width, else before that character;
+    the spaces at a break end the line before."""
     n, begin = len(starts), 0
     hard = np.flatnonzero(starts)
+    blank = space | newline
     while begin < n:
         end = int(hard[hard.searchsorted(begin, "right")]) if begin < hard[-1] else n
         over = np.flatnonzero(visible[begin:end] & (pen[begin:end] - pen[begin]
@@ -106,6 +108,8 @@ def _wrap(
         k = begin + int(over[0])
         gaps = np.flatnonzero(space[begin + 1 : k])
         new = begin + 2 + int(gaps[-1]) if len(gaps) else max(k, begin + 1)
+        inked = np.flatnonzero(~blank[new:end])  # spaces at a break stay on the line before
+        new = new + int(inked[0]) if len(inked) else end
         if new < end:
             starts[new] = True
         begin = min(new, end)
