@@ -31,12 +31,13 @@ def headless() -> None:
         pytest.skip(f"no headless EGL OpenGL 4.3 context here: {exc}")
 
 
-def assert_golden(frame: np.ndarray, name: str) -> None:
-    """Compare ``frame`` with tests/fonts/golden/<name>.png; SINEWY_REGEN_GOLDEN=1 rewrites it."""
+def assert_golden(frame: np.ndarray, name: str, *, regenerate: bool = REGENERATE) -> None:
+    """Compare ``frame`` with tests/fonts/golden/<name>.png; SINEWY_REGEN_GOLDEN=1 rewrites it
+    (unless ``regenerate=False``: a frame that must not become the golden one)."""
     from sinewy.render.capture import load_png, save_png
 
     path = GOLDEN / f"{name}.png"
-    if REGENERATE:
+    if regenerate:
         save_png(frame, path)
         return
     assert path.exists(), f"{path} is missing: run with SINEWY_REGEN_GOLDEN=1 to create it"

@@ -1,9 +1,13 @@
-"""Tiny TrueType fonts made in code with fontTools, for the tests: each glyph is bit rows whose
-``#`` are squares of ``UNIT`` font units, so at ``PIXELS`` pixels per em every square is exactly
-one pixel and the expected bitmap is known without any rasteriser."""
+"""Fonts made in code for the tests.
+
+TrueType (fontTools): each glyph is bit rows whose ``#`` are squares of ``UNIT`` font units, so
+at ``PIXELS`` pixels per em every square is exactly one pixel and the expected bitmap is known
+without any rasteriser. BMFont: one description written as text, XML or binary, with two grey
+page images of random ink."""
 
 from __future__ import annotations
 
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +16,7 @@ from fontTools.fontBuilder import FontBuilder
 from fontTools.pens.ttGlyphPen import TTGlyphPen
 from fontTools.ttLib import newTable
 from fontTools.ttLib.tables._k_e_r_n import KernTable_format_0
+from PIL import Image
 from sinewy.fonts import Font
 
 UPEM = 1000
@@ -92,3 +97,69 @@ def cell_alpha(font: Font, code: int) -> np.ndarray:
     row, column = divmod(index, font.sheet.columns)
     return font.texture.pixels[row * height:(row + 1) * height,
                                column * width:(column + 1) * width, 3]
+
+
+BASE, LINE = 9, 12
+# id, x, y, width, height, xoffset, yoffset, xadvance, page
+CHARS = [
+    (65, 0, 0, 5, 7, 0, 2, 6, 0),
+    (66, 6, 0, 4, 9, 1, 0, 6, 0),
+    (32, 0, 0, 0, 0, 0, 0, 4, 0),
+    (63, 2, 3, 3, 5, 0, 4, 5, 1),
+]
+KERNINGS = [(65, 66, -1), (66, 63, 2)]
+
+
+def pages() -> list[np.ndarray]:
+    """Two grey pages of distinct random ink."""
+    rng = np.random.default_rng(7)
+    return [rng.integers(1, 256, (16, 16), dtype=np.uint8) for _ in range(2)]
+
+
+def write_pages(folder: Path, mode: str = "L") -> list[np.ndarray]:
+    drawn = pages()
+    for i, page in enumerate(drawn):
+        image = Image.fromarray(page)
+        if mode == "LA":
+            image = Image.merge("LA", (Image.new("L", image.size, 200), image))
+        image.save(folder / f"page {i}.png")
+    return drawn
+
+
+def text_fnt(chars=CHARS, kernings=KERNINGS, extra: str = "") -> str:
+    lines = ['info face="Test Face" size=12 bold=0 italic=0 charset="" padding=0,0,0,0',
+             f"common lineHeight={LINE} base={BASE} scaleW=16 scaleH=16 pages=2 packed=0",
+             'page id=0 file="page 0.png"', 'page id=1 file="page 1.png"',
+             f"chars count={len(chars)}"]
+    names = ("id", "x", "y", "width", "height", "xoffset", "yoffset", "xadvance", "page")
+    for char in chars:
+        fields = " ".join(f"{n}={v}" for n, v in zip(names, char, strict=True))
+        lines.append(f'char {fields} chnl=15 letter="{chr(char[0])}"')
+    lines.append(f"kernings count={len(kernings)}")
+    lines += [f"kerning first={a} second={b} amount={k}" for a, b, k in kernings]
+    return "\n".join(lines) + "\n" + extra
+
+
+def xml_fnt() -> str:
+    names = ("id", "x", "y", "width", "height", "xoffset", "yoffset", "xadvance", "page")
+    chars = "".join(
+        "<char " + " ".join(f'{n}="{v}"' for n, v in zip(names, c, strict=True)) + ' chnl="15"/>'
+        for c in CHARS)
+    kernings = "".join(f'<kerning first="{a}" second="{b}" amount="{k}"/>' for a, b, k in KERNINGS)
+    return (f'<?xml version="1.0"?><font><info face="Test Face" size="12"/>'
+            f'<common lineHeight="{LINE}" base="{BASE}" scaleW="16" scaleH="16" pages="2"/>'
+            '<pages><page id="0" file="page 0.png"/><page id="1" file="page 1.png"/></pages>'
+            f'<chars count="{len(CHARS)}">{chars}</chars><kernings>{kernings}</kernings></font>')
+
+
+def binary_fnt(version: int = 3) -> bytes:
+    def block(kind: int, payload: bytes) -> bytes:
+        return bytes([kind]) + struct.pack("<I", len(payload)) + payload
+
+    info = struct.pack("<hBBHBBBBBBBB", 12, 0, 0, 100, 1, 0, 0, 0, 0, 1, 1, 0) + b"Test Face\0"
+    common = struct.pack("<HHHHHBBBBB", LINE, BASE, 16, 16, 2, 0, 0, 0, 0, 0)
+    names = b"page 0.png\0page 1.png\0"
+    chars = b"".join(struct.pack("<IHHHHhhhBB", *c, 15) for c in CHARS)
+    kernings = b"".join(struct.pack("<IIh", *k) for k in KERNINGS)
+    return (b"BMF" + bytes([version]) + block(1, info) + block(2, common) + block(3, names)
+            + block(4, chars) + block(5, kernings))
