@@ -81,21 +81,18 @@ class GlyphPool:
         assert self.batch is not None
         return self.batch.table
 
-    def attach(self) -> bool:
-        """Make sure the pool's batch is in ``Sprites`` (it is dropped when left empty, and is
-        new in a new App); True when its rows had to be made again (every text must be laid
-        out again)."""
-        if not self.glyphs:
-            return False
-        batch = self.sprites.batch(self.font.sheet, self.shader)
-        if batch is self.batch:
-            return False
-        self.batch = batch
-        self._add_rows(0, len(self.glyphs))
-        return True
+    def release_unused(self) -> None:
+        """Drop the batch's rows while no glyph is in use: render then drops the empty batch
+        and frees the atlas texture; taking a glyph again makes them anew."""
+        if self.batch is not None and not len(self):
+            self.batch.table.clear()
+            self.batch = None
 
     def take(self, count: int) -> list[int]:
         """``count`` free slots (growing the pool when it has too few)."""
+        if self.batch is None and self.glyphs:
+            self.batch = self.sprites.batch(self.font.sheet, self.shader)
+            self._add_rows(0, len(self.glyphs))
         if len(self._free) < count:
             self._grow(count - len(self._free))
         taken = self._free[len(self._free) - count :]
@@ -311,10 +308,11 @@ class Texts:
         components = esper.get_component(Text)
         if components is not self._seen:
             self._rebind(components)
-        relaid = any([pool.attach() for pool in self.pools.values()])
         for _, text in components:
-            if text._dirty or relaid:
+            if text._dirty:
                 self._lay_out(text)
+        for pool in self.pools.values():
+            pool.release_unused()
         batches = self.sprites.batches
         mine = [pool.batch for pool in self.pools.values()]
         for key in [key for key, batch in batches.items() if batch in mine]:
