@@ -8,6 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from sinewy.fonts import Font, GlyphImage, layout
+from sinewy.fonts.layout import layout_many
 
 ADVANCES = {"A": 7, "V": 6, "T": 5, "o": 4.5, "i": 2, " ": 3, "?": 5, "W": 9}
 KERNING = {("A", "V"): -1.5, ("T", "o"): -2, ("V", "A"): -1, ("o", " "): 0.5}
@@ -86,7 +87,8 @@ def check(text: str, width=None, align="left", anchor="baseline", spacing=1.0) -
     assert chars == [c if c in ADVANCES else "?" for c, _, _ in placed]
     np.testing.assert_allclose(got.x[got.visible], [x for _, x, _ in placed], atol=1e-4)
     np.testing.assert_allclose(got.y[got.visible], [y for *_, y in placed], atol=1e-4)
-    assert (got.lines, got.width, got.height) == pytest.approx((lines, widest, height), abs=1e-4)
+    got_block = (got.lines[0], got.width[0], got.height[0])
+    assert got_block == pytest.approx((lines, widest, height), abs=1e-4)
 
 
 def test_kerning_moves_the_pen() -> None:
@@ -114,8 +116,8 @@ def test_alignment_and_anchors(align: str, anchor: str) -> None:
 def test_empty_and_blank_texts() -> None:
     for text in ("", "\n", "   ", " \n "):
         got = layout(FONT, text, anchor="top")
-        assert not got.visible.any() and got.width == 0
-        assert got.lines == text.count("\n") + 1
+        assert not got.visible.any() and got.width[0] == 0
+        assert got.lines[0] == text.count("\n") + 1
 
 
 @settings(max_examples=300, deadline=None)
@@ -128,3 +130,23 @@ def test_empty_and_blank_texts() -> None:
 )
 def test_layout_matches_the_reference(text, width, align, anchor, spacing) -> None:
     check(text, width, align, anchor, spacing)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.tuples(
+    st.text(alphabet="AVToiW? \n", max_size=25), st.none() | st.floats(1, 40),
+    st.floats(0.5, 2.0), st.sampled_from(["left", "center", "right"]),
+    st.sampled_from(["baseline", "top", "middle", "bottom"]),
+), max_size=6))
+def test_many_texts_at_once_match_each_alone(texts) -> None:
+    together = layout_many(FONT, *map(list, zip(*texts, strict=True))) if texts else None
+    start = 0
+    for t, (text, width, spacing, align, anchor) in enumerate(texts):
+        alone = layout(FONT, text, width=width, align=align, anchor=anchor, line_spacing=spacing)
+        span = slice(start, start + len(text))
+        start += len(text)
+        assert np.array_equal(together.text[span], np.full(len(text), t))
+        for field in ("x", "y", "index", "visible"):
+            np.testing.assert_array_equal(getattr(together, field)[span], getattr(alone, field))
+        for field in ("lines", "width", "height"):
+            assert getattr(together, field)[t] == getattr(alone, field)[0], field

@@ -1,12 +1,14 @@
-"""Text layout as array work: the pen origin of every character, in font pixels, relative to the
-anchor point (y up), with kerning, hard line breaks (``\\n``), greedy word wrapping at a width,
-line spacing, horizontal alignment of each line and a vertical anchor of the block.
+"""Text layout as array work: the pen origin of every character, in font pixels, relative to its
+text's anchor point (y up), with kerning, hard line breaks (``\\n``), greedy word wrapping at a
+width, line spacing, horizontal alignment of each line and a vertical anchor of each block.
 
-One pass of numpy over the characters; only wrapping loops, once per line it breaks.
+``layout_many`` lays out many texts of one font in one pass of numpy over all their characters
+(what the text system does each frame); only wrapping loops, once per line it breaks.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -22,19 +24,20 @@ _SPACE, _NEWLINE = 32, 10
 
 @dataclass(eq=False)
 class Layout:
-    """Where each character of a text goes: ``x``, ``y`` its pen origin (font pixels from the
-    anchor, y up), ``index`` its glyph, ``visible`` whether it draws; the block's ``lines``,
-    ``width`` (the widest line's ink) and ``height`` (first line's ascent to last line's
-    descent)."""
+    """Where each character goes: ``x``, ``y`` its pen origin (font pixels from its text's
+    anchor, y up), ``index`` its glyph, ``visible`` whether it draws, ``text`` which text it is
+    in (characters in text order, text after text); per text its ``lines``, ``width`` (the
+    widest line's advances) and ``height`` (first line's ascent to last line's descent)."""
 
     codes: np.ndarray
     x: np.ndarray
     y: np.ndarray
     index: np.ndarray
     visible: np.ndarray
-    lines: int
-    width: float
-    height: float
+    text: np.ndarray
+    lines: np.ndarray
+    width: np.ndarray
+    height: np.ndarray
 
 
 def text_codes(text: str) -> np.ndarray:
@@ -51,10 +54,25 @@ def layout(
     align: str = "left",
     anchor: str = "baseline",
 ) -> Layout:
-    """Lay ``text`` out in ``font``; ``width`` (font pixels) wraps lines at spaces (a word wider
-    than it breaks between characters)."""
-    codes = text_codes(text)
-    n = len(codes)
+    """Lay one ``text`` out in ``font``; ``width`` (font pixels) wraps lines at spaces (a word
+    wider than it breaks between characters)."""
+    return layout_many(font, [text], [width], [line_spacing], [align], [anchor])
+
+
+def layout_many(
+    font: Font,
+    texts: Sequence[str],
+    widths: Sequence[float | None],
+    line_spacings: Sequence[float],
+    aligns: Sequence[str],
+    anchors: Sequence[str],
+) -> Layout:
+    """Lay many texts out at once, each with its own wrap width, spacing, align and anchor."""
+    lengths = np.fromiter(map(len, texts), np.int64, len(texts))
+    codes = text_codes("".join(texts))
+    n, count = len(codes), len(texts)
+    first_char = np.cumsum(lengths) - lengths
+    text = np.repeat(np.arange(count), lengths)
     newline = codes == _NEWLINE
     index = font.index(codes)
     advance = font.advance[index]
@@ -63,41 +81,51 @@ def layout(
     step = advance.copy()
     kerning = font.pair_kerning(index[:-1], index[1:]) if n > 1 else None
     if kerning is not None:
-        step[:-1] += kerning
+        step[:-1] += kerning  # across a text's end it only moves a line start: no effect
     pen = np.cumsum(step, dtype=np.float64)
     pen -= step  # the pen before each character
-    starts = np.zeros(n, bool)
-    starts[:1] = True
-    starts[1:] = newline[:-1]
-    if width is not None:
-        _wrap(starts, pen, advance, visible, codes == _SPACE, newline, float(width))
+    starts = np.zeros(n + 1, bool)
+    starts[1:] = newline
+    starts[first_char] = True
+    starts = starts[:n]
+    for t, limit in enumerate(widths):
+        if limit is not None and lengths[t]:
+            span = slice(first_char[t], first_char[t] + lengths[t])
+            _wrap(starts[span], pen[span], advance[span], visible[span], codes[span],
+                  float(limit))
     first = np.flatnonzero(starts)
     line = np.cumsum(starts) - 1
     x = pen - pen[first][line] if n else pen
-    widths = (
-        np.maximum.reduceat(np.where(visible, x + advance, 0.0), first) if n else np.zeros(1)
-    )
-    lines = len(first) + int(n == 0 or newline[-1])  # a final newline starts an empty line
-    x -= ALIGN[align] * widths[line]
-    spacing = font.line_height * line_spacing
-    below = (lines - 1) * spacing + font.descent  # the last baseline's descent, from line 0
-    baseline = {"baseline": 0.0, "top": -font.ascent, "bottom": below,
-                "middle": (below - font.ascent) / 2}[anchor]
-    y = baseline - spacing * line
-    return Layout(codes, x.astype(np.float32), y.astype(np.float32), index, visible, lines,
-                  float(widths.max()), float(below + font.ascent))
+    line_width = np.maximum.reduceat(np.where(visible, x + advance, 0.0), first) if n else x
+    started = np.concatenate([[0], np.cumsum(starts)])
+    real = started[first_char + lengths] - started[first_char]  # lines with characters
+    ends_blank = np.ones(count, bool)  # empty texts and texts ending in a newline
+    ends_blank[lengths > 0] = newline[(first_char + lengths - 1)[lengths > 0]]
+    line_count = real + ends_blank
+    x -= np.array([ALIGN[a] for a in aligns])[text[first]][line] * line_width[line]
+    spacing = font.line_height * np.asarray(line_spacings, np.float64)
+    below = (line_count - 1) * spacing + font.descent  # last baseline's descent, from line 0
+    kind = np.array([ANCHORS.index(a) for a in anchors])
+    baseline = np.choose(kind, [np.zeros(count), np.full(count, -font.ascent), (
+        below - font.ascent) / 2, below])
+    first_line = np.cumsum(real) - real
+    y = baseline[text] - spacing[text] * (line - first_line[text])
+    widest = np.zeros(count)
+    if n:
+        widest[real > 0] = np.maximum.reduceat(line_width, first_line[real > 0])
+    return Layout(codes, x.astype(np.float32), y.astype(np.float32), index, visible, text,
+                  line_count, widest, below + font.ascent)
 
 
-def _wrap(
-    starts: np.ndarray, pen: np.ndarray, advance: np.ndarray, visible: np.ndarray,
-    space: np.ndarray, newline: np.ndarray, width: float,
-) -> None:
-    """Mark in ``starts`` where greedy wrapping at ``width`` begins new lines: after the last
-    space before the first character whose ink passes the width, else before that character;
-    the spaces at a break end the line before."""
+def _wrap(starts: np.ndarray, pen: np.ndarray, advance: np.ndarray, visible: np.ndarray,
+          codes: np.ndarray, width: float) -> None:
+    """Mark in ``starts`` (one text's) where greedy wrapping at ``width`` begins new lines:
+    after the last space before the first character whose ink passes the width, else before
+    that character; the spaces at a break end the line before."""
     n, begin = len(starts), 0
+    space = codes == _SPACE
+    blank = space | (codes == _NEWLINE)
     hard = np.flatnonzero(starts)
-    blank = space | newline
     while begin < n:
         end = int(hard[hard.searchsorted(begin, "right")]) if begin < hard[-1] else n
         over = np.flatnonzero(visible[begin:end] & (pen[begin:end] - pen[begin]

@@ -16,7 +16,7 @@ from typing import Any
 import esper
 import numpy as np
 from sinewy.fonts.atlas import Font
-from sinewy.fonts.layout import ALIGN, ANCHORS, layout
+from sinewy.fonts.layout import ALIGN, ANCHORS, layout_many
 from sinewy.render.shader import Shader, sprite_shader
 from sinewy.render.sprites import SpriteBatch, Sprites
 from sinewy.render.transform import check_world
@@ -308,9 +308,12 @@ class Texts:
         components = esper.get_component(Text)
         if components is not self._seen:
             self._rebind(components)
+        changed: dict[int, list[Text]] = {}
         for _, text in components:
             if text._dirty:
-                self._lay_out(text)
+                changed.setdefault(id(text._font), []).append(text)
+        for texts in changed.values():
+            self._lay_out(texts)
         for pool in self.pools.values():
             pool.release_unused()
         batches = self.sprites.batches
@@ -337,30 +340,39 @@ class Texts:
                 text._dirty = True
                 self._bound[entity] = text
 
-    def _lay_out(self, text: Text) -> None:
-        font, scale = text._font, np.float32(text._scale)
-        placed = layout(font, text._text, width=None if text._width is None
-                        else text._width / text._scale, line_spacing=text._line_spacing,
-                        align=text._align, anchor=text._anchor)
+    def _lay_out(self, texts: list[Text]) -> None:
+        """Lay out changed texts of one font together, into the rows of their glyphs."""
+        font = texts[0]._font
         pool = self.pool(font)
-        slots = text._resize(pool, len(placed.codes))
-        text._dirty = False
-        text.lines = placed.lines
-        text.size = (placed.width * text._scale, placed.height * text._scale)
-        if not len(slots):
+        placed = layout_many(
+            font, [t._text for t in texts],
+            [None if t._width is None else t._width / t._scale for t in texts],
+            [t._line_spacing for t in texts], [t._align for t in texts],
+            [t._anchor for t in texts],
+        )
+        slots = [t._resize(pool, len(t._text)) for t in texts]
+        for t, lines, width, height in zip(texts, placed.lines.tolist(), placed.width.tolist(),
+                                           placed.height.tolist(), strict=True):
+            t._dirty = False
+            t.lines = lines
+            t.size = (width * t._scale, height * t._scale)
+        if not len(placed.codes):
             return
-        table = pool.table
-        cell = np.array(font.cell, np.float32) * scale
+        rows = np.concatenate(slots)
+        of_text = placed.text
+        scale = np.array([t._scale for t in texts], np.float32)[of_text][:, None]
         corners = np.stack([placed.x, placed.y], axis=1)
         corners -= np.array(font.origin, np.float32)
         corners *= scale
-        corners += np.array(text._position, np.float32)
-        if text._snap:
-            np.floor(corners + np.float32(0.5), out=corners)
-        corners += cell / 2
+        corners += np.array([t._position for t in texts], np.float32)[of_text]
+        snap = np.array([t._snap for t in texts])[of_text]
+        corners[snap] = np.floor(corners[snap] + np.float32(0.5))
+        size = np.array(font.cell, np.float32) * scale
+        corners += size / 2
+        table = pool.table
         for column in ("position", "previous_position", "latest_position"):
-            getattr(table, column)[slots] = corners
-        table.scale[slots] = cell * placed.visible[:, None]
-        table.frame[slots] = placed.index
-        table.color[slots] = text._color
-        pool.codes[slots] = placed.codes
+            getattr(table, column)[rows] = corners
+        table.scale[rows] = size * placed.visible[:, None]
+        table.frame[rows] = placed.index
+        table.color[rows] = np.array([t._color for t in texts], np.float32)[of_text]
+        pool.codes[rows] = placed.codes
