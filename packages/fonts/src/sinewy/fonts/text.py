@@ -21,7 +21,7 @@ from sinewy.render.shader import Shader, sprite_shader
 from sinewy.render.sprites import SpriteBatch, Sprites
 from sinewy.render.transform import check_world
 
-_GROWTH = 64  # glyph slots a pool grows by at least
+_GROWTH = 64  # glyph slots a pool grows by at least (its sprite table grows by doubling)
 
 
 class Glyph:
@@ -108,7 +108,7 @@ class GlyphPool:
 
     def _grow(self, needed: int) -> None:
         old = len(self.glyphs)
-        new = old + max(needed, old, _GROWTH)
+        new = old + max(needed, _GROWTH)  # not doubling: every row is drawn, free or not
         self.glyphs.extend(Glyph(self, slot) for slot in range(old, new))
         self.codes = np.concatenate([self.codes, np.zeros(new - old, np.uint32)])
         self._free[:0] = range(new - 1, old - 1, -1)  # below the free ones: taken last
