@@ -1,19 +1,24 @@
 """Fonts benchmark: change texts totalling 10k glyphs and draw them in one frame, with pooled
 glyphs (sinewy.fonts) against re-creating the glyph objects (one render Sprite per character,
 spawned anew at each change, the way a bitmap font is done by hand without the package).
-Headless EGL (llvmpipe here); each frame is timed until glFinish returns.
+Headless EGL (llvmpipe here). The measure is the process CPU time of a frame until glFinish
+returns (every thread, llvmpipe's included; best of rounds): on a shared machine wall time
+also counts the time spent waiting for a core, so it is given in the params only.
 
     .venv/bin/python bench/bench_fonts.py
 """
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
+
 import esper
 import numpy as np
 from _common import record
-from bench_render import finisher, frame_time
+from bench_render import finisher
 from sinewy.core.app import App, Stage
-from sinewy.fonts import Font, FontsPlugin, Text
+from sinewy.fonts import Font, FontsPlugin, Text, Texts
 from sinewy.render import Camera2D, Renderer, RenderPlugin, Sprite
 
 WIDTH, HEIGHT = 640, 480
@@ -83,25 +88,50 @@ def recreated() -> App:
     return app
 
 
+def cpu_time(frame: Callable[[], None], finish: Callable[[], None], frames: int,
+             repeat: int) -> tuple[float, float]:
+    """(CPU seconds, wall seconds) per frame of the round with the least CPU."""
+    best = (float("inf"), 0.0)
+    for _ in range(repeat):
+        finish()
+        cpu, wall = time.process_time(), time.perf_counter()
+        for _ in range(frames):
+            frame()
+            finish()
+        cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+        best = min(best, (cpu / frames, wall / frames))
+    return best
+
+
 def bench_update() -> None:
     app = pooled()
     app.update()  # start up, grow the pool
     renderer = app.resource(Renderer)
     finish = finisher(renderer)
-    ours = frame_time(app.update, finish, frames=10, repeat=7)
+    ours, ours_wall = cpu_time(app.update, finish, frames=10, repeat=7)
     glyphs = sum(len(t.text) for _, t in app_texts(app))
     calls = renderer.draw_calls
+    texts = [t for _, t in app_texts(app)]
+
+    def lay_out_only() -> None:  # the text system alone: every text changed, laid out
+        for text in texts:
+            text.text = text.text[1:] + text.text[0]
+        with app.use_world():
+            app.resource(Texts).update()
+
+    layout, _ = cpu_time(lay_out_only, lambda: None, frames=10, repeat=7)
     app.shutdown()
     base = recreated()
     base.update()
-    baseline = frame_time(base.update, finisher(base.resource(Renderer)), frames=5, repeat=3)
+    baseline, baseline_wall = cpu_time(base.update, finisher(base.resource(Renderer)), frames=3,
+                                       repeat=3)
     base.shutdown()
-    record("fonts.update.10k", ours.frame * 1e3, "ms/frame", "re-creating the glyph objects",
-           baseline.frame * 1e3,
+    record("fonts.update.10k", ours * 1e3, "ms/frame (CPU)", "re-creating the glyph objects",
+           baseline * 1e3,
            {"texts": TEXTS, "glyphs": glyphs, "size": f"{WIDTH}x{HEIGHT}", "draw_calls": calls,
-            "submit_ms": round(ours.submit * 1e3, 2), "cpu_ms": round(ours.cpu * 1e3, 2),
-            "baseline_cpu_ms": round(baseline.cpu * 1e3, 2), "renderer": "llvmpipe (EGL)",
-            "measures": "whole frame until GL finished, best of rounds",
+            "text_system_cpu_ms": round(layout * 1e3, 2), "wall_ms": round(ours_wall * 1e3, 2),
+            "baseline_wall_ms": round(baseline_wall * 1e3, 2), "renderer": "llvmpipe (EGL)",
+            "measures": "process CPU time of a whole frame until GL finished, best of rounds",
             "baseline_is": "one render Sprite per character, despawned and spawned anew at "
                            "each change"})
 
