@@ -113,6 +113,12 @@ def test_alignment_and_anchors(align: str, anchor: str) -> None:
     check("AV To W i ? Vo AAA", 25, align, anchor, 0.5)
 
 
+def test_measure_gives_the_block_size() -> None:
+    _, lines, widest, height = reference("AV To\nW", None, "left", "baseline", 1.5)
+    assert FONT.measure("AV To\nW", line_spacing=1.5) == (widest, height)
+    assert lines == 2 and height == LINE * 1.5 + ASCENT + DESCENT
+
+
 def test_empty_and_blank_texts() -> None:
     for text in ("", "\n", "   ", " \n "):
         got = layout(FONT, text, anchor="top")

@@ -164,7 +164,7 @@ class Font:
         from sinewy.fonts.layout import layout
 
         placed = layout(self, text, **options)  # type: ignore[arg-type]
-        return placed.width, placed.height
+        return float(placed.width[0]), float(placed.height[0])
 
     @classmethod
     def default(cls) -> Font:
