@@ -85,8 +85,8 @@ class Font:
         self.ink = np.array([_coverage(g).any() for g in glyphs], bool)
         self._pack(glyphs, filter)
         self._set_kerning(kerning or {})
-        found = self.codes == ord(replacement) if len(replacement) == 1 else ()
-        self.replacement = int(np.flatnonzero(found)[0]) if np.any(found) else 0
+        wanted = np.flatnonzero(self.codes == ord(replacement))
+        self.replacement = int(wanted[0]) if len(wanted) else 0  # glyph index
 
     def _pack(self, glyphs: Sequence[GlyphImage], filter: str) -> None:
         """Place each glyph in its cell of a near-square grid; glyph ``i`` is frame ``i``."""
