@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from sinewy.fonts import Font, GlyphImage, layout
-from sinewy.fonts.layout import layout_many
+from sinewy.fonts import Font, GlyphImage
+from sinewy.fonts.layout import layout, layout_many
 
 ADVANCES = {"A": 7, "V": 6, "T": 5, "o": 4.5, "i": 2, " ": 3, "?": 5, "W": 9}
 KERNING = {("A", "V"): -1.5, ("T", "o"): -2, ("V", "A"): -1, ("o", " "): 0.5}

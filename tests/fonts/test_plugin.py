@@ -7,7 +7,8 @@ import sys
 from pathlib import Path
 
 import pytest
-from sinewy.core.app import App, MissingPluginError
+from sinewy.core.app import App
+from sinewy.core.plugin import MissingPluginError
 from sinewy.fonts import FontsPlugin, Texts
 
 

@@ -21,6 +21,9 @@ def exports(package: str, modules: Mapping[str, Sequence[str]]
     """``__getattr__``, ``__dir__`` and ``__all__`` of ``package`` for the public ``names`` of
     each of its ``modules`` (``{module: [names]}``), each imported on first use."""
     home = {name: module for module, names in modules.items() for name in names}
+    shadowed = sorted(set(home) & set(modules))
+    if shadowed:  # importing the module would set the package attribute to it
+        raise ValueError(f"{package}: exported names {shadowed} are also its module names")
 
     def __getattr__(name: str) -> Any:
         module = home.get(name)

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from sinewy.core.app import App, Plugin, Stage, hookimpl
+from sinewy.core.app import App, Order, Stage
+from sinewy.core.plugin import Plugin, hookimpl
 from sinewy.fonts.text import Texts
 from sinewy.render.sprites import Sprites
-
-TEXT_ORDER = 50  # RENDER systems: after the game's (order 0), before render's frame (order 100)
 
 
 def text_system(app: App) -> None:
@@ -19,9 +18,11 @@ class FontsPlugin(Plugin):
     camera. Resource: ``Texts`` (the glyph pools)."""
 
     name = "fonts"
+    distribution = "sinewy-fonts"
     requires = ("render",)
 
     @hookimpl
     def sinewy_build(self, app: App) -> None:
         app.insert_resource(Texts(app.resource(Sprites), world=app.world))
-        app.add_system(text_system, Stage.RENDER, order=TEXT_ORDER)
+        # after the game's RENDER systems, before the draw
+        app.add_system(text_system, Stage.RENDER, order=Order.LATE)
