@@ -1,0 +1,110 @@
+"""A simple computer player, as an input source: each frame it looks at the game and presses
+or releases the keys bound to ``left``, ``right`` and ``fire``, so the game reads it through
+its action map like a person (and ``--record-input`` records it like one).
+
+It starts a game from the title, shoots at the column nearest the cannon (at the saucer when
+one flies), steps away from bombs falling close above it, and plays again after a game over.
+"""
+
+from __future__ import annotations
+
+import esper
+import numpy as np
+from sinewy.core.app import App
+from sinewy.input import Actions, InputSource, Press, Release
+
+from .world import (
+    CANNON_RANGE,
+    CANNON_Y,
+    SAUCER_Y,
+    SHIELD_XS,
+    SHOT_SPEED,
+    Bomb,
+    Cannon,
+    Game,
+    Saucer,
+    Screen,
+    Shields,
+    Shot,
+)
+
+TITLE_WAIT = 45  # frames the title is shown before it plays
+DANGER = (12.0, 70.0)  # a bomb this close sideways and this high above the cannon is dodged
+
+
+class Autopilot(InputSource):
+    """Plays the game of ``app`` (see the module docstring)."""
+
+    def __init__(self, app: App) -> None:
+        self.app = app
+        self.held: set[str] = set()
+
+    def poll(self, frame: int) -> list[Press | Release]:
+        wanted = {self._key(action) for action in self._decide()}
+        events = [Release(key) for key in sorted(self.held - wanted)]
+        events += [Press(key) for key in sorted(wanted - self.held)]
+        self.held = wanted
+        return events
+
+    def _key(self, action: str) -> str:
+        return self.app.resource(Actions).bindings(action)[0]
+
+    def _decide(self) -> list[str]:
+        app = self.app
+        game = app.resource(Game)
+        screen = app.state(Screen)
+        tapped = self._key("fire") in self.held  # released for a frame between two shots
+        if screen is not Screen.PLAYING:
+            wait = TITLE_WAIT if screen is Screen.TITLE else 90
+            return ["fire"] if game.steps > wait and not tapped else []
+        with app.use_world():
+            cannon = esper.get_component(Cannon)
+            saucers = esper.get_component(Saucer)
+            bombs = [e for e, _ in esper.get_component(Bomb)]
+            shooting = bool(esper.get_component(Shot))
+        if not cannon:
+            return []
+        aliens, bodies = app.table("aliens"), app.table("bodies")
+        x = float(bodies.position[bodies.row(cannon[0][0]), 0])
+        target = self._target(x, aliens, bodies, saucers, app.resource(Shields))
+        danger = [float(bodies.position[bodies.row(b), 0]) for b in bombs
+                  if abs(bodies.position[bodies.row(b), 0] - x) < DANGER[0]
+                  and bodies.position[bodies.row(b), 1] - CANNON_Y < DANGER[1]]
+        if danger:  # step away, to the side with more room
+            away = x - float(np.mean(danger))
+            room_left, room_right = x - CANNON_RANGE[0], CANNON_RANGE[1] - x
+            right = away > 0 if min(room_left, room_right) > DANGER[0] else room_right > room_left
+            return ["right" if right else "left"]
+        keys = []
+        if target is not None and abs(target - x) > 1:
+            keys.append("right" if target > x else "left")
+        if target is not None and abs(target - x) <= 3 and not shooting and not tapped:
+            keys.append("fire")
+        return keys
+
+    @staticmethod
+    def _target(x: float, aliens, bodies, saucers, shields: Shields) -> float | None:
+        """Where to shoot from: ahead of the saucer, else under the nearest column of aliens
+        that no shield covers."""
+        if saucers:
+            row = bodies.row(saucers[0][0])
+            sx, vx = float(bodies.position[row, 0]), float(bodies.velocity[row, 0])
+            lead = sx + vx * (SAUCER_Y - CANNON_Y) / SHOT_SPEED
+            if CANNON_RANGE[0] <= lead <= CANNON_RANGE[1]:
+                return lead
+        if not len(aliens):
+            return None
+        columns = np.unique(np.round(np.asarray(aliens.position)[:, 0]))
+        clear = [c for c in columns if not covered(shields, c)]
+        candidates = np.array(clear) if clear else columns
+        return float(candidates[np.argmin(np.abs(candidates - x))])
+
+
+def covered(shields: Shields, x: float) -> bool:
+    """Whether a shot fired from ``x`` would hit a shield."""
+    width = shields.grids.shape[2]
+    for grid, centre in zip(shields.grids, SHIELD_XS, strict=True):
+        column = int(np.floor(x - 1 - (centre - width / 2)))
+        if 0 <= column < width and grid[:, column].any():
+            return True
+    return False
