@@ -1,0 +1,258 @@
+"""The broadphase: every overlapping pair of N spheres in one vectorised pass.
+
+Sort and sweep in grid rows: the spheres are sorted by (row, x bin), where a row is a cell of a
+grid in y and z with the side of the largest sphere's diameter, and x is cut into bins of a
+quarter of the largest radius. Each sphere's candidates are the spheres after it in its own row,
+then the four rows of the half neighbourhood above it, each within the x bins its radius reaches:
+contiguous ranges of the sorted order, found by a look-up in a table of where each (row, bin)
+starts. The candidates then get the exact test, squared distance <= (sum of radii) squared, in
+float64. Spheres much larger than the others would blow the cells up; they are tested against
+all spheres by brute force instead. Scratch arrays are kept between calls (no allocation per
+frame once they have grown), and candidates are tested in chunks of bounded size.
+
+Measured against scipy's cKDTree (query_pairs at the largest diameter, then the exact test) and
+a brute force: ``bench/bench_collision.py``; see docs/collision.md.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+BINS_PER_RADIUS = 4  # x bins per largest radius: finer bins, fewer candidates, a bigger table
+LARGE = 4.0  # a sphere larger than this many times the mean radius is tested by brute force
+TABLE_PER_SPHERE = 16  # the (row, bin) table holds at most this many entries per sphere
+CHUNK = 1 << 17  # candidate pairs tested at once
+
+
+class _Scratch:
+    """Named arrays that grow (by doubling) and are kept, so that a frame allocates nothing."""
+
+    def __init__(self) -> None:
+        self._arrays: dict[str, np.ndarray] = {}
+
+    def get(self, name: str, size: int, dtype: type) -> np.ndarray:
+        array = self._arrays.get(name)
+        if array is None or len(array) < size:
+            array = np.empty(max(size, 2 * len(array) if array is not None else 64), dtype)
+            self._arrays[name] = array
+        return array[:size]
+
+    def arange(self, size: int) -> np.ndarray:
+        array = self._arrays.get("arange")
+        if array is None or len(array) < size:
+            array = np.arange(max(size, 64 if array is None else 2 * len(array)), dtype=np.int64)
+            self._arrays["arange"] = array
+        return array[:size]
+
+
+def expand_ranges(
+    first: np.ndarray, start: np.ndarray, count: np.ndarray, scratch: _Scratch | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs ``(first[k], start[k] + t)`` for ``t < count[k]``, k by k (``count >= 0``).
+
+    What ``np.repeat`` does, into kept scratch arrays: each range's value minus the previous
+    range's is placed where the range begins, and the running sum repeats it over the range."""
+    s = scratch or _Scratch()
+    nonempty = np.greater(count, 0, out=s.get("nonempty", len(count), np.bool_))
+    ranges = int(np.count_nonzero(nonempty))
+    sizes = np.compress(nonempty, count, out=s.get("sizes", ranges, np.int64))
+    total = int(sizes.sum())
+    if not total:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    begin = np.cumsum(sizes, out=s.get("begin", ranges, np.int64))
+    begin -= sizes
+    a = s.get("pair_a", total, np.int64)
+    b = s.get("pair_b", total, np.int64)
+    values = s.get("values", ranges, np.int64)
+    steps = s.get("steps", ranges, np.int64)
+    for source, out in ((first, a), (start, b)):
+        np.compress(nonempty, source, out=values)
+        if out is b:
+            values -= begin
+        steps[0] = values[0]
+        np.subtract(values[1:], values[:-1], out=steps[1:])
+        out.fill(0)
+        out[begin] = steps
+        np.cumsum(out, out=out)
+    b += s.arange(total)
+    return a, b
+
+
+class Broadphase:
+    """Finds every pair of overlapping spheres; reusable from frame to frame (keeps scratch).
+
+    ``tests`` is the number of sphere-sphere tests the last call made.
+    """
+
+    def __init__(self) -> None:
+        self.tests = 0
+        self._scratch = _Scratch()
+
+    def pairs(self, centres: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Indices ``(i, j)``, ``i < j``, of the pairs with ``|c_i - c_j|^2 <= (r_i + r_j)^2``
+        (touching counts), in no particular order."""
+        n = len(radii)
+        self.tests = 0
+        if n < 2:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        radii64 = self._scratch.get("r64", n, np.float64)
+        radii64[:] = radii
+        cut = LARGE * float(radii64.mean())
+        large = np.flatnonzero(radii64 > cut) if radii64.max() > cut else np.zeros(0, np.int64)
+        small = np.flatnonzero(radii64 <= cut) if len(large) else None
+        found = []
+        if small is None or len(small) > 1:
+            i, j = self._grid(centres if small is None else centres[small],
+                              radii64 if small is None else radii64[small])
+            found.append((i, j) if small is None else (small[i], small[j]))
+        if len(large):
+            found.append(self._brute(large, centres, radii64))
+        i = np.concatenate([f[0] for f in found])
+        j = np.concatenate([f[1] for f in found])
+        return np.minimum(i, j), np.maximum(i, j)
+
+    def _grid(self, centres: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        s = self._scratch
+        n = len(radii)
+        reach = float(radii.max())
+        x, y, z = (s.get(axis, n, np.float64) for axis in "xyz")
+        for k, coordinate in enumerate((x, y, z)):
+            coordinate[:] = centres[:, k]  # (column by column: numpy's axis-0 min is slow)
+            coordinate -= coordinate.min()
+        extent = np.array([x.max(), y.max(), z.max()])
+        cell = max(2 * reach, 1e-6 * float(extent.max()), 1e-30)
+        bin_width = cell / (2 * BINS_PER_RADIUS)
+        while True:  # coarser cells where a sparse, wide world would make the table too big
+            ny, nz = (int(e / cell) + 3 for e in extent[1:])
+            bins = int(extent[0] / bin_width) + 2 * _pad(cell, bin_width) + 2
+            size = ny * nz * bins
+            if size <= max(TABLE_PER_SPHERE * n, 4096):
+                break
+            grow = (size / (TABLE_PER_SPHERE * n)) ** (1 / 3) * 1.01
+            cell, bin_width = cell * grow, bin_width * grow
+        pad = _pad(cell, bin_width)
+        # sorted order by key = (row, x bin), rows bordered so that neighbour rows exist
+        xbin = s.get("xbin", n, np.int64)
+        key = s.get("key", n, np.int64)
+        np.floor_divide(z, cell, out=key, casting="unsafe")
+        key += 1
+        key *= ny
+        np.floor_divide(y, cell, out=xbin, casting="unsafe")
+        key += xbin
+        key += 1
+        key *= bins
+        np.floor_divide(x, bin_width, out=xbin, casting="unsafe")
+        xbin += pad
+        key += xbin
+        order = np.argsort(key)
+        xs, ys, zs, rs = (_take(v, order, out=s.get(f"{v_name}s", n, np.float64))
+                          for v_name, v in (("x", x), ("y", y), ("z", z), ("r", radii)))
+        keys = _take(key, order, out=s.get("keys", n, np.int64))
+        starts = self._table(keys, size)
+        # the (row, bin) range each sphere reaches on either side: its radius plus the largest
+        wide = s.get("wide", n, np.int64)
+        reached = np.add(rs, reach, out=s.get("reached", n, np.float64))
+        np.floor_divide(reached, bin_width, out=wide, casting="unsafe")
+        wide += 1
+        lo = np.subtract(keys, wide, out=s.get("lo", n, np.int64))
+        hi = np.add(keys, wide, out=s.get("hi", n, np.int64))
+        hi += 1
+        ends = s.get("ends", n, np.int64)
+        index = s.arange(n)
+        first = s.get("first", 5 * n, np.int64).reshape(5, n)
+        begin = s.get("start", 5 * n, np.int64).reshape(5, n)
+        count = s.get("count", 5 * n, np.int64).reshape(5, n)
+        first[:] = index
+        np.add(index, 1, out=begin[0])
+        np.subtract(_take(starts, hi, out=ends), begin[0], out=count[0])
+        for k, offset in enumerate((bins, (ny - 1) * bins, ny * bins, (ny + 1) * bins), 1):
+            lo += offset
+            hi += offset
+            _take(starts, lo, out=begin[k])
+            np.subtract(_take(starts, hi, out=ends), begin[k], out=count[k])
+            lo -= offset
+            hi -= offset
+        np.maximum(count, 0, out=count)
+        return self._test(first.ravel(), begin.ravel(), count.ravel(), order, xs, ys, zs, rs)
+
+    def _table(self, keys: np.ndarray, size: int) -> np.ndarray:
+        """``starts[k]``: the first sorted position whose key is >= k, for k in [0, size]."""
+        s = self._scratch
+        n = len(keys)
+        runs = np.flatnonzero(keys[1:] != keys[:-1]) + 1
+        marks = s.get("marks", size + 1, np.int64)
+        marks.fill(n)
+        marks[keys[0]] = 0
+        marks[keys[runs]] = runs
+        starts = s.get("starts", size + 1, np.int64)
+        np.minimum.accumulate(marks[::-1], out=starts[::-1])
+        return starts
+
+    def _test(
+        self, first: np.ndarray, begin: np.ndarray, count: np.ndarray, order: np.ndarray,
+        xs: np.ndarray, ys: np.ndarray, zs: np.ndarray, rs: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Exact tests of the candidate ranges, chunk by chunk; pairs in the caller's indices."""
+        s = self._scratch
+        total = np.cumsum(count, out=s.get("total", len(count), np.int64))
+        found_i, found_j = [], []
+        lo = 0
+        while lo < len(count):
+            done = int(total[lo - 1]) if lo else 0
+            hi = max(int(np.searchsorted(total, done + CHUNK, "right")), lo + 1)
+            a, b = expand_ranges(first[lo:hi], begin[lo:hi], count[lo:hi], s)
+            m = len(a)
+            self.tests += m
+            d2 = s.get("d2", m, np.float64)
+            t = s.get("t", m, np.float64)
+            np.subtract(_take(xs, a, out=d2), _take(xs, b, out=t), out=d2)
+            np.multiply(d2, d2, out=d2)
+            for v in (ys, zs):
+                np.subtract(_take(v, a, out=t), _take(v, b, out=s.get("u", m, np.float64)),
+                            out=t)
+                np.multiply(t, t, out=t)
+                d2 += t
+            np.add(_take(rs, a, out=t), _take(rs, b, out=s.get("u", m, np.float64)), out=t)
+            np.multiply(t, t, out=t)
+            hit = np.flatnonzero(np.less_equal(d2, t, out=s.get("hit", m, np.bool_)))
+            found_i.append(order[a[hit]])
+            found_j.append(order[b[hit]])
+            lo = hi
+        if not found_i:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        return np.concatenate(found_i), np.concatenate(found_j)
+
+    def _brute(
+        self, large: np.ndarray, centres: np.ndarray, radii: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Each large sphere against every sphere (large pairs once), in blocks."""
+        n = len(radii)
+        c = centres.astype(np.float64)
+        is_large = np.zeros(n, bool)
+        is_large[large] = True
+        found_i, found_j = [], []
+        block = max(1, CHUNK // n)
+        for lo in range(0, len(large), block):
+            rows = large[lo : lo + block]
+            d = c[None, :, :] - c[rows, None, :]
+            d2 = np.einsum("ijk,ijk->ij", d, d)
+            reach = radii[rows, None] + radii[None, :]
+            hit = d2 <= reach * reach
+            # a large-large pair once (from its lower index), no sphere with itself
+            hit &= ~is_large[None, :] | (np.arange(n)[None, :] > rows[:, None])
+            self.tests += hit.size
+            r, j = np.nonzero(hit)
+            found_i.append(rows[r])
+            found_j.append(j)
+        return np.concatenate(found_i), np.concatenate(found_j)
+
+
+def _take(values: np.ndarray, index: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``values[index]`` into ``out``; the indices are valid, and numpy's default mode would
+    copy through a buffer."""
+    return np.take(values, index, out=out, mode="clip")
+
+
+def _pad(cell: float, bin_width: float) -> int:
+    """Empty bins bordering each row, so that a range never runs into the neighbour row."""
+    return int(2 * cell / bin_width) + 2
