@@ -118,9 +118,11 @@ class Broadphase:
         x, y, z = (s.get(axis, n, np.float64) for axis in "xyz")
         for k, coordinate in enumerate((x, y, z)):
             coordinate[:] = centres[:, k]  # (column by column: numpy's axis-0 min is slow)
-            coordinate -= coordinate.min()
-        extent = np.array([x.max(), y.max(), z.max()])
-        cell = max(2 * reach, 1e-6 * float(extent.max()), 1e-30)
+        low = np.array([x.min(), y.min(), z.min()])
+        extent = np.array([x.max(), y.max(), z.max()]) - low
+        # a touch over the largest diameter (and at least a millionth of the world): rounding
+        # of the cell coordinates can then never put overlapping spheres two cells apart
+        cell = max(2 * reach, 1e-6 * float(extent.max()), 1e-30) * (1 + 1e-6)
         bin_width = cell / (2 * BINS_PER_RADIUS)
         while True:  # coarser cells where a sparse, wide world would make the table too big
             ny, nz = (int(e / cell) + 3 for e in extent[1:])
@@ -134,14 +136,16 @@ class Broadphase:
         # sorted order by key = (row, x bin), rows bordered so that neighbour rows exist
         xbin = s.get("xbin", n, np.int64)
         key = s.get("key", n, np.int64)
-        np.floor_divide(z, cell, out=key, casting="unsafe")
+        shifted = s.get("shifted", n, np.float64)
+        np.floor_divide(np.subtract(z, low[2], out=shifted), cell, out=key, casting="unsafe")
         key += 1
         key *= ny
-        np.floor_divide(y, cell, out=xbin, casting="unsafe")
+        np.floor_divide(np.subtract(y, low[1], out=shifted), cell, out=xbin, casting="unsafe")
         key += xbin
         key += 1
         key *= bins
-        np.floor_divide(x, bin_width, out=xbin, casting="unsafe")
+        np.floor_divide(np.subtract(x, low[0], out=shifted), bin_width, out=xbin,
+                        casting="unsafe")
         xbin += pad
         key += xbin
         order = np.argsort(key)
@@ -153,7 +157,7 @@ class Broadphase:
         wide = s.get("wide", n, np.int64)
         reached = np.add(rs, reach, out=s.get("reached", n, np.float64))
         np.floor_divide(reached, bin_width, out=wide, casting="unsafe")
-        wide += 1
+        wide += 2  # one bin for where in its bin a sphere is, one for rounding
         lo = np.subtract(keys, wide, out=s.get("lo", n, np.int64))
         hi = np.add(keys, wide, out=s.get("hi", n, np.int64))
         hi += 1
@@ -255,4 +259,4 @@ def _take(values: np.ndarray, index: np.ndarray, out: np.ndarray) -> np.ndarray:
 
 def _pad(cell: float, bin_width: float) -> int:
     """Empty bins bordering each row, so that a range never runs into the neighbour row."""
-    return int(2 * cell / bin_width) + 2
+    return int(2 * cell / bin_width) + 3

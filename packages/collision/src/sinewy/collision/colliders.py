@@ -242,16 +242,17 @@ class Collisions:
             raise ColliderError(f"entity {entity}: this Collider already belongs to entity "
                                 f"{collider.entity}; give each entity its own Collider")
         values = dict(collider._values)
-        if values["local_radius"] is None or values["center"] is None:
-            model = collider.model or self._graphics_model(entity)
+        if values["local_radius"] is None:  # the model's sphere (the centre too, unless given)
+            model = collider.model if collider.model is not None else self._graphics_model(entity)
             if model is None:
                 raise ColliderError(
                     f"entity {entity}: Collider() has no radius, and no model (give radius= "
                     "or model=, or give the entity a GraphicsObject)")
-            centre, radius = model_sphere(model)
-            values["local_radius"] = radius if values["local_radius"] is None else \
-                values["local_radius"]
-            values["center"] = centre if values["center"] is None else values["center"]
+            centre, values["local_radius"] = model_sphere(model)
+            if values["center"] is None:
+                values["center"] = centre
+        if values["center"] is None:
+            values["center"] = np.zeros(3, np.float32)
         values["local_radius"] = _radius(values["local_radius"], entity)
         if not np.all(np.isfinite(values["center"])):
             raise ColliderError(f"entity {entity}: Collider center {values['center'].tolist()}:"

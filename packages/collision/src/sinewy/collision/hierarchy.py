@@ -130,7 +130,7 @@ class Hierarchy:
         A subtree pair (a, b) stands for every member of a against every member of b: the pair
         (a, b) itself, a's own sphere against each child subtree of b, and each child subtree
         of a against b. An (own a, subtree y) pair stands for a against every member of y."""
-        found_i, found_j = [], []
+        found_i, found_j = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
         oa = ob = np.zeros(0, np.int64)
         while len(ta) or len(oa):
             la, lb = np.concatenate([ta, oa]), np.concatenate([tb, ob])

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 from sinewy.collision import __version__
 from sinewy.collision.colliders import Collisions
 from sinewy.collision.debug import CollisionDebug, DebugDraw
 from sinewy.core.app import App, Plugin, Stage, hookimpl
+from sinewy.core.columns import Table
 
 BEFORE_RENDER = 99  # the render system runs at order 100 of the RENDER stage
 
@@ -17,20 +20,29 @@ def collision_system(app: App) -> None:
 
 class CollisionPlugin(Plugin):
     """Sphere colliders for an App: ``Collider`` components are tested each frame in the
-    COLLISION stage. ``stay_events=False`` sends only enter and exit events; ``debug=True``
-    starts with the debug draw on (``app.resource(CollisionDebug).enabled`` toggles it)."""
+    COLLISION stage. ``follow``: tables (or names of App tables) whose ``position`` column
+    places the colliders of their entities (see ``Collisions.follow``); ``stay_events=False``
+    sends only enter and exit events; ``debug=True`` starts with the debug draw on
+    (``app.resource(CollisionDebug).enabled`` toggles it)."""
 
     name = "collision"
     version = __version__
     distribution = "sinewy-collision"
 
-    def __init__(self, *, stay_events: bool = True, debug: bool = False) -> None:
+    def __init__(
+        self, *, follow: Iterable[Table | str] = (), stay_events: bool = True,
+        debug: bool = False,
+    ) -> None:
+        self.follow = tuple(follow)
         self.stay_events = stay_events
         self.debug = debug
 
     @hookimpl
     def sinewy_build(self, app: App) -> None:
-        app.insert_resource(Collisions(app, stay_events=self.stay_events))
+        collisions = Collisions(app, stay_events=self.stay_events)
+        for table in self.follow:
+            collisions.follow(app.table(table) if isinstance(table, str) else table)
+        app.insert_resource(collisions)
         app.insert_resource(CollisionDebug(enabled=self.debug))
         app.add_system(collision_system, Stage.COLLISION)
         app.add_system(DebugDraw().draw, Stage.RENDER, order=BEFORE_RENDER)
