@@ -28,7 +28,7 @@ def found_pairs(broadphase: Broadphase, centres: np.ndarray, radii: np.ndarray):
 
 @st.composite
 def scenes(draw):
-    n = draw(st.integers(0, 60))
+    n = draw(st.integers(0, 80))
     spread = draw(st.sampled_from([0.0, 1.0, 10.0, 1000.0]))
     centres = draw(hnp.arrays(np.float32, (n, 3), elements=st.floats(-1, 1, width=32)))
     radii = draw(hnp.arrays(np.float32, n, elements=st.floats(0, 1, width=32)))
@@ -38,7 +38,8 @@ def scenes(draw):
     if snap:
         centres = np.round(centres * 4) / 4
         radii = np.round(radii * 8) / 8
-    return centres * np.float32(spread), radii * np.float32(max(spread, 1) / 8)
+    density = draw(st.sampled_from([1 / 32, 1 / 8, 1 / 3]))  # sparse to crowded
+    return centres * np.float32(spread), radii * np.float32(max(spread, 1) * density)
 
 
 @settings(max_examples=300, deadline=None)
