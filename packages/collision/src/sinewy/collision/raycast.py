@@ -117,6 +117,7 @@ class RayIndex:
                               self.group_radii[group], enter_only=False)
             self.tests += len(ray)
             near = t <= max_distance[ray]
+            near &= t < np.inf
             ray, group = ray[near], group[near]
             for start in range(0, len(ray), max(1, BLOCK // GROUP)):
                 part = slice(start, start + BLOCK // GROUP)
@@ -126,11 +127,11 @@ class RayIndex:
                     r, s = r[keep[s]], s[keep[s]]
                 t = ray_distances(origins[r], directions[r], self.centres[s], self.radii[s])
                 self.tests += len(r)
-                hit = t <= max_distance[r]
+                hit = (t <= max_distance[r]) & (t < np.inf)
                 r, s, t = r[hit], s[hit], t[hit]
                 first = np.lexsort((t, r))  # per ray, nearest first
                 r, s, t = r[first], s[first], t[first]
-                lead = np.r_[True, r[1:] != r[:-1]]
+                lead = np.r_[True, r[1:] != r[:-1]][: len(r)]
                 r, s, t = r[lead], s[lead], t[lead]
                 closer = t < best[r]
                 best[r[closer]] = t[closer]
