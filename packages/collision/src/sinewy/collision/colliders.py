@@ -270,8 +270,9 @@ class Collisions:
     def _place(self, transforms: Any) -> None:
         """Compute every collider's world sphere from its source."""
         table = self.table
-        if self._sources_dirty or not all(
-            np.array_equal(source.entities[theirs], table.entities[ours])
+        if self._sources_dirty or not all(  # rows move when their tables remove rows
+            int(theirs[-1]) < len(source) and np.array_equal(source.entities[theirs],
+                                                             table.entities[ours])
             for source, _, ours, theirs in self._sources
         ):
             self._assign_sources(transforms)
@@ -298,8 +299,10 @@ class Collisions:
             rows = _rows_in(source, entities)
             ours = np.flatnonzero(unplaced & (rows >= 0))
             unplaced[ours] = False
-            if len(ours):
-                self._sources.append((source, column, ours, rows[ours]))
+            if len(ours):  # their rows ascending, so that the last is the largest
+                theirs = rows[ours]
+                ascending = np.argsort(theirs)
+                self._sources.append((source, column, ours[ascending], theirs[ascending]))
         if unplaced.any():
             entity = int(entities[np.flatnonzero(unplaced)[0]])
             followed = ", ".join(repr(t.name) for t, _ in self._follow) or "none"
