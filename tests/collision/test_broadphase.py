@@ -6,7 +6,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
-from sinewy.collision.broadphase import Broadphase, expand_ranges
+from sinewy.collision._arrays import expand_ranges
+from sinewy.collision.broadphase import Broadphase
 
 
 def brute_pairs(centres: np.ndarray, radii: np.ndarray) -> set[tuple[int, int]]:

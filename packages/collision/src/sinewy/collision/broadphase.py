@@ -17,65 +17,12 @@ a brute force: ``bench/bench_collision.py``; see docs/collision.md.
 from __future__ import annotations
 
 import numpy as np
+from sinewy.collision._arrays import Scratch, expand_ranges, take
 
 BINS_PER_RADIUS = 4  # x bins per largest radius: finer bins, fewer candidates, a bigger table
 LARGE = 4.0  # a sphere larger than this many times the mean radius is tested by brute force
 TABLE_PER_SPHERE = 16  # the (row, bin) table holds at most this many entries per sphere
 CHUNK = 1 << 17  # candidate pairs tested at once
-
-
-class _Scratch:
-    """Named arrays that grow (by doubling) and are kept, so that a frame allocates nothing."""
-
-    def __init__(self) -> None:
-        self._arrays: dict[str, np.ndarray] = {}
-
-    def get(self, name: str, size: int, dtype: type) -> np.ndarray:
-        array = self._arrays.get(name)
-        if array is None or len(array) < size:
-            array = np.empty(max(size, 2 * len(array) if array is not None else 64), dtype)
-            self._arrays[name] = array
-        return array[:size]
-
-    def arange(self, size: int) -> np.ndarray:
-        array = self._arrays.get("arange")
-        if array is None or len(array) < size:
-            array = np.arange(max(size, 64 if array is None else 2 * len(array)), dtype=np.int64)
-            self._arrays["arange"] = array
-        return array[:size]
-
-
-def expand_ranges(
-    first: np.ndarray, start: np.ndarray, count: np.ndarray, scratch: _Scratch | None = None
-) -> tuple[np.ndarray, np.ndarray]:
-    """The pairs ``(first[k], start[k] + t)`` for ``t < count[k]``, k by k (``count >= 0``).
-
-    What ``np.repeat`` does, into kept scratch arrays: each range's value minus the previous
-    range's is placed where the range begins, and the running sum repeats it over the range."""
-    s = scratch or _Scratch()
-    nonempty = np.greater(count, 0, out=s.get("nonempty", len(count), np.bool_))
-    ranges = int(np.count_nonzero(nonempty))
-    sizes = np.compress(nonempty, count, out=s.get("sizes", ranges, np.int64))
-    total = int(sizes.sum())
-    if not total:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    begin = np.cumsum(sizes, out=s.get("begin", ranges, np.int64))
-    begin -= sizes
-    a = s.get("pair_a", total, np.int64)
-    b = s.get("pair_b", total, np.int64)
-    values = s.get("values", ranges, np.int64)
-    steps = s.get("steps", ranges, np.int64)
-    for source, out in ((first, a), (start, b)):
-        np.compress(nonempty, source, out=values)
-        if out is b:
-            values -= begin
-        steps[0] = values[0]
-        np.subtract(values[1:], values[:-1], out=steps[1:])
-        out.fill(0)
-        out[begin] = steps
-        np.cumsum(out, out=out)
-    b += s.arange(total)
-    return a, b
 
 
 class Broadphase:
@@ -86,7 +33,7 @@ class Broadphase:
 
     def __init__(self) -> None:
         self.tests = 0
-        self._scratch = _Scratch()
+        self._scratch = Scratch()
 
     def pairs(self, centres: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Indices ``(i, j)``, ``i < j``, of the pairs with ``|c_i - c_j|^2 <= (r_i + r_j)^2``
@@ -149,9 +96,9 @@ class Broadphase:
         xbin += pad
         key += xbin
         order = np.argsort(key)
-        xs, ys, zs, rs = (_take(v, order, out=s.get(f"{v_name}s", n, np.float64))
+        xs, ys, zs, rs = (take(v, order, out=s.get(f"{v_name}s", n, np.float64))
                           for v_name, v in (("x", x), ("y", y), ("z", z), ("r", radii)))
-        keys = _take(key, order, out=s.get("keys", n, np.int64))
+        keys = take(key, order, out=s.get("keys", n, np.int64))
         starts = self._table(keys, size)
         # the (row, bin) range each sphere reaches on either side: its radius plus the largest
         wide = s.get("wide", n, np.int64)
@@ -168,12 +115,12 @@ class Broadphase:
         count = s.get("count", 5 * n, np.int64).reshape(5, n)
         first[:] = index
         np.add(index, 1, out=begin[0])
-        np.subtract(_take(starts, hi, out=ends), begin[0], out=count[0])
+        np.subtract(take(starts, hi, out=ends), begin[0], out=count[0])
         for k, offset in enumerate((bins, (ny - 1) * bins, ny * bins, (ny + 1) * bins), 1):
             lo += offset
             hi += offset
-            _take(starts, lo, out=begin[k])
-            np.subtract(_take(starts, hi, out=ends), begin[k], out=count[k])
+            take(starts, lo, out=begin[k])
+            np.subtract(take(starts, hi, out=ends), begin[k], out=count[k])
             lo -= offset
             hi -= offset
         np.maximum(count, 0, out=count)
@@ -209,14 +156,14 @@ class Broadphase:
             self.tests += m
             d2 = s.get("d2", m, np.float64)
             t = s.get("t", m, np.float64)
-            np.subtract(_take(xs, a, out=d2), _take(xs, b, out=t), out=d2)
+            np.subtract(take(xs, a, out=d2), take(xs, b, out=t), out=d2)
             np.multiply(d2, d2, out=d2)
             for v in (ys, zs):
-                np.subtract(_take(v, a, out=t), _take(v, b, out=s.get("u", m, np.float64)),
+                np.subtract(take(v, a, out=t), take(v, b, out=s.get("u", m, np.float64)),
                             out=t)
                 np.multiply(t, t, out=t)
                 d2 += t
-            np.add(_take(rs, a, out=t), _take(rs, b, out=s.get("u", m, np.float64)), out=t)
+            np.add(take(rs, a, out=t), take(rs, b, out=s.get("u", m, np.float64)), out=t)
             np.multiply(t, t, out=t)
             hit = np.flatnonzero(np.less_equal(d2, t, out=s.get("hit", m, np.bool_)))
             found_i.append(order[a[hit]])
@@ -249,12 +196,6 @@ class Broadphase:
             found_i.append(rows[r])
             found_j.append(j)
         return np.concatenate(found_i), np.concatenate(found_j)
-
-
-def _take(values: np.ndarray, index: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """``values[index]`` into ``out``; the indices are valid, and numpy's default mode would
-    copy through a buffer."""
-    return np.take(values, index, out=out, mode="clip")
 
 
 def _pad(cell: float, bin_width: float) -> int:

@@ -17,7 +17,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from sinewy.collision.broadphase import Broadphase, expand_ranges
+from sinewy.collision._arrays import expand_ranges, take_rows
+from sinewy.collision.broadphase import Broadphase
 
 
 @dataclass
@@ -150,7 +151,7 @@ class Hierarchy:
 
 
 def _overlap(s: Spheres, i: np.ndarray, t: Spheres, j: np.ndarray) -> np.ndarray:
-    d = s.centres[i].astype(np.float64) - t.centres[j]
+    d = take_rows(s.centres, i).astype(np.float64) - take_rows(t.centres, j)
     reach = s.radii[i].astype(np.float64) + t.radii[j]
     return np.einsum("ij,ij->i", d, d) <= reach * reach
 

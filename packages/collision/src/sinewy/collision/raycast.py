@@ -11,9 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from sinewy.collision.broadphase import expand_ranges
+from sinewy.collision._arrays import expand_ranges, take_rows
 
-GROUP = 32
+GROUP = 16
 BLOCK = 1 << 18  # ray-sphere tests at once
 
 
@@ -51,25 +51,17 @@ class RayHits:
 
 
 def ray_distances(
-    origins: np.ndarray, directions: np.ndarray, centres: np.ndarray, radii: np.ndarray,
-    *, enter_only: bool = True,
+    origins: np.ndarray, directions: np.ndarray, centres: np.ndarray, radii: np.ndarray
 ) -> np.ndarray:
-    """Distance along each unit ``directions[k]`` from ``origins[k]`` to sphere k (rows pair up),
-    inf where it misses. ``enter_only``: a sphere around the origin is a miss; else it is met
-    at 0 (the test for group spheres)."""
+    """Distance along each unit ``directions[k]`` from ``origins[k]`` to where it enters sphere
+    k (rows pair up), inf where it misses or starts inside."""
     m = origins - centres
     b = np.einsum("ij,ij->i", m, directions)
     c = np.einsum("ij,ij->i", m, m) - radii * radii
     disc = b * b - c
     with np.errstate(invalid="ignore"):
-        root = np.sqrt(disc)
-    near = -b - root
-    if enter_only:
-        meets = (c > 0) & (disc >= 0) & (near >= 0)
-    else:
-        meets = (disc >= 0) & (root - b >= 0)
-        near = np.maximum(near, 0)
-    return np.where(meets, near, np.inf)
+        near = -b - np.sqrt(disc)
+    return np.where((c > 0) & (disc >= 0) & (near >= 0), near, np.inf)
 
 
 class RayIndex:
@@ -109,34 +101,67 @@ class RayIndex:
         if not groups or not rays:
             return index, best
         keep = None if allowed is None else np.asarray(allowed, bool)[self.order]
-        block = max(1, BLOCK // groups)
-        for lo in range(0, rays, block):
-            ray = np.repeat(np.arange(lo, min(lo + block, rays)), groups)
-            group = np.tile(np.arange(groups), len(ray) // groups)
-            t = ray_distances(origins[ray], directions[ray], self.group_centres[group],
-                              self.group_radii[group], enter_only=False)
-            self.tests += len(ray)
-            near = t <= max_distance[ray]
-            near &= t < np.inf
-            ray, group = ray[near], group[near]
-            for start in range(0, len(ray), max(1, BLOCK // GROUP)):
-                part = slice(start, start + BLOCK // GROUP)
-                r, s = expand_ranges(ray[part], self.starts[group[part]],
-                                     self.counts[group[part]])
-                if keep is not None:
-                    r, s = r[keep[s]], s[keep[s]]
-                t = ray_distances(origins[r], directions[r], self.centres[s], self.radii[s])
-                self.tests += len(r)
-                hit = (t <= max_distance[r]) & (t < np.inf)
-                r, s, t = r[hit], s[hit], t[hit]
-                first = np.lexsort((t, r))  # per ray, nearest first
-                r, s, t = r[first], s[first], t[first]
-                lead = np.r_[True, r[1:] != r[:-1]][: len(r)]
-                r, s, t = r[lead], s[lead], t[lead]
-                closer = t < best[r]
-                best[r[closer]] = t[closer]
-                index[r[closer]] = self.order[s[closer]]
+        ray, group, entry = self._groups_met(origins, directions, max_distance)
+        # nearest groups first, in rounds of doubling width: a group entered beyond a ray's
+        # best hit so far cannot hold a nearer one, so most rays stop after a few groups
+        order = np.lexsort((entry, ray))
+        ray, group, entry = ray[order], group[order], entry[order]
+        rank = np.arange(len(ray)) - np.searchsorted(ray, ray)
+        low, width = 0, 1
+        while len(ray):
+            now = (rank < low + width) & (entry <= best[ray])
+            self._members(ray[now], group[now], origins, directions, max_distance, keep, best,
+                          index)
+            later = ~now & (entry <= best[ray])
+            ray, group, entry, rank = ray[later], group[later], entry[later], rank[later]
+            low, width = low + width, 2 * width
         return index, best
+
+    def _groups_met(
+        self, origins: np.ndarray, directions: np.ndarray, max_distance: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(ray, group, entry distance) of every group sphere a ray meets within its reach:
+        every ray against every group, a block of rays at a time, by broadcasting."""
+        groups = len(self.starts)
+        found = []
+        block = max(1, BLOCK // groups)
+        r2 = self.group_radii * self.group_radii
+        for lo in range(0, len(origins), block):
+            m = origins[lo : lo + block, None, :] - self.group_centres[None, :, :]
+            b = np.einsum("rgk,rk->rg", m, directions[lo : lo + block])
+            c = np.einsum("rgk,rgk->rg", m, m) - r2
+            disc = b * b - c
+            self.tests += disc.size
+            with np.errstate(invalid="ignore"):
+                root = np.sqrt(disc)
+            entry = np.maximum(-b - root, 0)
+            ray, group = np.nonzero((disc >= 0) & (root >= b)
+                                    & (entry <= max_distance[lo : lo + block, None]))
+            found.append((ray + lo, group, entry[ray, group]))
+        return tuple(np.concatenate(parts) for parts in zip(*found, strict=True))
+
+    def _members(
+        self, ray: np.ndarray, group: np.ndarray, origins: np.ndarray, directions: np.ndarray,
+        max_distance: np.ndarray, keep: np.ndarray | None, best: np.ndarray, index: np.ndarray,
+    ) -> None:
+        """Test the members of the (ray, group) pairs; keep each ray's nearest hit."""
+        step = max(1, BLOCK // GROUP)
+        for start in range(0, len(ray), step):
+            part = slice(start, start + step)
+            r, s = expand_ranges(ray[part], self.starts[group[part]], self.counts[group[part]])
+            if keep is not None:
+                r, s = r[keep[s]], s[keep[s]]
+            t = ray_distances(take_rows(origins, r), take_rows(directions, r),
+                              take_rows(self.centres, s), self.radii[s])
+            self.tests += len(r)
+            hit = (t <= max_distance[r]) & (t < best[r])
+            r, s, t = r[hit], s[hit], t[hit]
+            first = np.lexsort((t, r))  # per ray, nearest first
+            r, s, t = r[first], s[first], t[first]
+            lead = np.r_[True, r[1:] != r[:-1]][: len(r)]
+            r, s, t = r[lead], s[lead], t[lead]
+            best[r] = t
+            index[r] = self.order[s]
 
 
 def _morton(centres: np.ndarray) -> np.ndarray:
