@@ -11,10 +11,12 @@ class Scratch:
     def __init__(self) -> None:
         self._arrays: dict[str, np.ndarray] = {}
 
-    def get(self, name: str, size: int, dtype: type) -> np.ndarray:
+    def get(self, name: str, size: int, dtype: type, *row: int) -> np.ndarray:
+        """``size`` rows (of shape ``row``) of the array called ``name``."""
         array = self._arrays.get(name)
         if array is None or len(array) < size:
-            array = np.empty(max(size, 2 * len(array) if array is not None else 64), dtype)
+            rows = max(size, 2 * len(array) if array is not None else 64)
+            array = np.empty((rows, *row), dtype)
             self._arrays[name] = array
         return array[:size]
 
@@ -59,15 +61,8 @@ def expand_ranges(
     return a, b
 
 
-def take(values: np.ndarray, index: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """``values[index]`` into ``out``; the indices are valid, and numpy's default mode would
-    copy through a buffer."""
-    return np.take(values, index, out=out, mode="clip")
-
-
-
-
-def take_rows(values: np.ndarray, index: np.ndarray) -> np.ndarray:
-    """``values[index]`` for an array of rows (``(N, 3)``, ``(N, 4, 4)``): numpy's fancy
-    indexing of rows is many times slower than ``take`` along the first axis."""
-    return np.take(values, index, axis=0)
+def take(values: np.ndarray, index: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """``values[index]`` along the first axis (rows), into ``out`` if given. numpy's fancy
+    indexing of rows (``(N, 3)``, ``(N, 4, 4)``) is many times slower than ``take``; the
+    indices are valid, and ``take``'s default mode would copy through a buffer."""
+    return np.take(values, index, axis=0, out=out, mode="clip")

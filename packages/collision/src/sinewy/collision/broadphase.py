@@ -96,8 +96,11 @@ class Broadphase:
         xbin += pad
         key += xbin
         order = np.argsort(key)
-        xs, ys, zs, rs = (take(v, order, out=s.get(f"{v_name}s", n, np.float64))
-                          for v_name, v in (("x", x), ("y", y), ("z", z), ("r", radii)))
+        packed = s.get("packed", n, np.float64, 4)  # x, y, z, r rows: one gather per candidate
+        for k, values in enumerate((x, y, z, radii)):
+            packed[:, k] = values
+        spheres = take(packed, order, out=s.get("spheres", n, np.float64, 4))
+        rs = spheres[:, 3]
         keys = take(key, order, out=s.get("keys", n, np.int64))
         starts = self._table(keys, size)
         # the (row, bin) range each sphere reaches on either side: its radius plus the largest
@@ -124,7 +127,7 @@ class Broadphase:
             lo -= offset
             hi -= offset
         np.maximum(count, 0, out=count)
-        return self._test(first.ravel(), begin.ravel(), count.ravel(), order, xs, ys, zs, rs)
+        return self._test(first.ravel(), begin.ravel(), count.ravel(), order, spheres)
 
     def _table(self, keys: np.ndarray, size: int) -> np.ndarray:
         """``starts[k]``: the first sorted position whose key is >= k, for k in [0, size]."""
@@ -141,9 +144,10 @@ class Broadphase:
 
     def _test(
         self, first: np.ndarray, begin: np.ndarray, count: np.ndarray, order: np.ndarray,
-        xs: np.ndarray, ys: np.ndarray, zs: np.ndarray, rs: np.ndarray,
+        spheres: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Exact tests of the candidate ranges, chunk by chunk; pairs in the caller's indices."""
+        """Exact tests of the candidate ranges, chunk by chunk; pairs in the caller's indices.
+        ``spheres``: rows x, y, z, r in sorted order."""
         s = self._scratch
         total = np.cumsum(count, out=s.get("total", len(count), np.int64))
         found_i, found_j = [], []
@@ -154,18 +158,13 @@ class Broadphase:
             a, b = expand_ranges(first[lo:hi], begin[lo:hi], count[lo:hi], s)
             m = len(a)
             self.tests += m
-            d2 = s.get("d2", m, np.float64)
-            t = s.get("t", m, np.float64)
-            np.subtract(take(xs, a, out=d2), take(xs, b, out=t), out=d2)
-            np.multiply(d2, d2, out=d2)
-            for v in (ys, zs):
-                np.subtract(take(v, a, out=t), take(v, b, out=s.get("u", m, np.float64)),
-                            out=t)
-                np.multiply(t, t, out=t)
-                d2 += t
-            np.add(take(rs, a, out=t), take(rs, b, out=s.get("u", m, np.float64)), out=t)
-            np.multiply(t, t, out=t)
-            hit = np.flatnonzero(np.less_equal(d2, t, out=s.get("hit", m, np.bool_)))
+            one = take(spheres, a, out=s.get("one", m, np.float64, 4))
+            other = take(spheres, b, out=s.get("other", m, np.float64, 4))
+            reach = np.add(one[:, 3], other[:, 3], out=s.get("reach", m, np.float64))
+            np.multiply(reach, reach, out=reach)
+            np.subtract(one, other, out=one)
+            d2 = np.einsum("ij,ij->i", one[:, :3], one[:, :3], out=s.get("d2", m, np.float64))
+            hit = np.flatnonzero(np.less_equal(d2, reach, out=s.get("hit", m, np.bool_)))
             found_i.append(order[a[hit]])
             found_j.append(order[b[hit]])
             lo = hi

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import esper
 import numpy as np
 from sinewy.collision import _render
+from sinewy.collision._arrays import take
 from sinewy.collision.broadphase import Broadphase
 from sinewy.collision.hierarchy import Hierarchy, Spheres
 from sinewy.collision.raycast import RayHit, RayHits, RayIndex
@@ -200,7 +201,9 @@ class Collisions:
         self._by_entity: dict[int, Collider] = {}
         self._seen: object = None
         self._follow: list[tuple[Table, str]] = []
-        self._sources: list[tuple[Any, np.ndarray, np.ndarray]] = []
+        # (source table, its column or None for Transforms, our rows or None for all, their
+        # rows, the largest of them)
+        self._sources: list[tuple[Table, str | None, np.ndarray | None, np.ndarray, int]] = []
         self._sources_dirty = True
         self._hierarchy_dirty = True
         self._rays: RayIndex | None = None
@@ -271,22 +274,24 @@ class Collisions:
         """Compute every collider's world sphere from its source."""
         table = self.table
         if self._sources_dirty or not all(  # rows move when their tables remove rows
-            int(theirs[-1]) < len(source) and np.array_equal(source.entities[theirs],
-                                                             table.entities[ours])
-            for source, _, ours, theirs in self._sources
+            top < len(source) and np.array_equal(
+                take(source.entities, theirs), table.entities if ours is None else
+                take(table.entities, ours))
+            for source, _, ours, theirs, top in self._sources
         ):
             self._assign_sources(transforms)
-        for source, column, ours, theirs in self._sources:
-            centre = table.center[ours]
+        for source, column, ours, theirs, _ in self._sources:
+            rows = slice(None) if ours is None else ours
+            centre = table.center if ours is None else take(table.center, ours)
             if column is None:  # a Transform: its world matrix
-                world = source.world[theirs]
+                world = take(source.world, theirs)
                 basis = world[:, :3, :3]
-                table.position[ours] = np.einsum("nij,nj->ni", basis, centre) + world[:, :3, 3]
+                table.position[rows] = np.einsum("nij,nj->ni", basis, centre) + world[:, :3, 3]
                 scale = np.sqrt(np.einsum("nij,nij->nj", basis, basis)).max(axis=1)
-                table.radius[ours] = table.local_radius[ours] * scale
+                table.radius[rows] = table.local_radius[rows] * scale
             else:
-                table.position[ours] = source.column(column)[theirs] + centre
-                table.radius[ours] = table.local_radius[ours]
+                table.position[rows] = take(source.column(column), theirs) + centre
+                table.radius[rows] = table.local_radius[rows]
         self._check_values()
 
     def _assign_sources(self, transforms: Any) -> None:
@@ -299,10 +304,10 @@ class Collisions:
             rows = _rows_in(source, entities)
             ours = np.flatnonzero(unplaced & (rows >= 0))
             unplaced[ours] = False
-            if len(ours):  # their rows ascending, so that the last is the largest
-                theirs = rows[ours]
-                ascending = np.argsort(theirs)
-                self._sources.append((source, column, ours[ascending], theirs[ascending]))
+            if len(ours):  # ours None: every row, in order (the common case: no scatter)
+                whole = len(ours) == len(entities)
+                self._sources.append((source, column, None if whole else ours, rows[ours],
+                                      int(rows[ours].max())))
         if unplaced.any():
             entity = int(entities[np.flatnonzero(unplaced)[0]])
             followed = ", ".join(repr(t.name) for t, _ in self._follow) or "none"
@@ -380,12 +385,12 @@ class Collisions:
     def _send_events(self, keys: np.ndarray) -> None:
         previous, self._keys = self._keys, keys
         self.pairs = np.stack([keys >> 32, keys & 0xFFFFFFFF], axis=1)
+        was = _among(keys, previous)
         send = self.app.send
         for kind, found in (
-            (CollisionExit, np.setdiff1d(previous, keys, assume_unique=True)),
-            (CollisionEnter, np.setdiff1d(keys, previous, assume_unique=True)),
-            (CollisionStay, np.intersect1d(keys, previous, assume_unique=True)
-             if self.stay_events else keys[:0]),
+            (CollisionExit, previous[~_among(previous, keys)]),
+            (CollisionEnter, keys[~was]),
+            (CollisionStay, keys[was] if self.stay_events else keys[:0]),
         ):
             for key in found.tolist():
                 send(kind(key >> 32, key & 0xFFFFFFFF))
@@ -439,6 +444,14 @@ def _rays(origins: Any, directions: Any, max_distance: Any) -> tuple[np.ndarray,
     if np.isnan(limit).any() or (limit < 0).any():
         raise ColliderError(f"ray cast: max_distance {max_distance!r}: expected numbers >= 0")
     return o, d / length[:, None], limit
+
+
+def _among(values: np.ndarray, sorted_keys: np.ndarray) -> np.ndarray:
+    """Whether each of ``values`` is in ``sorted_keys``."""
+    if not len(sorted_keys):
+        return np.zeros(len(values), bool)
+    at = np.minimum(np.searchsorted(sorted_keys, values), len(sorted_keys) - 1)
+    return sorted_keys[at] == values
 
 
 def _rows_in(table: Table, entities: np.ndarray) -> np.ndarray:

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from sinewy.collision import _render
+from sinewy.collision._arrays import take
 from sinewy.collision.colliders import Collisions
 from sinewy.collision.hierarchy import Spheres
 
@@ -88,11 +89,11 @@ class DebugDraw:
                  settings: CollisionDebug) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         table = collisions.table
         centres, radii = table.position.copy(), table.radius.copy()
-        for source, column, ours, theirs in collisions._sources:
+        for source, column, ours, theirs, _ in collisions._sources:
             if column is None:  # Transform-placed: where the frame draws it
-                world = source.world[theirs]
-                basis = world[:, :3, :3]
-                centres[ours] = np.einsum("nij,nj->ni", basis, table.center[ours]) \
+                rows = slice(None) if ours is None else ours
+                world = take(source.world, theirs)
+                centres[rows] = np.einsum("nij,nj->ni", world[:, :3, :3], table.center[rows]) \
                     + world[:, :3, 3]
         touching = np.isin(table.entities, collisions.pairs)
         shown = {"idle": (centres[~touching], radii[~touching]),

@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from sinewy.collision._arrays import expand_ranges, take_rows
+from sinewy.collision._arrays import expand_ranges, take
 from sinewy.collision.broadphase import Broadphase
 
 
@@ -151,7 +151,7 @@ class Hierarchy:
 
 
 def _overlap(s: Spheres, i: np.ndarray, t: Spheres, j: np.ndarray) -> np.ndarray:
-    d = take_rows(s.centres, i).astype(np.float64) - take_rows(t.centres, j)
+    d = take(s.centres, i).astype(np.float64) - take(t.centres, j)
     reach = s.radii[i].astype(np.float64) + t.radii[j]
     return np.einsum("ij,ij->i", d, d) <= reach * reach
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from sinewy.collision._arrays import expand_ranges, take_rows
+from sinewy.collision._arrays import expand_ranges, take
 
 GROUP = 16
 BLOCK = 1 << 18  # ray-sphere tests at once
@@ -151,8 +151,8 @@ class RayIndex:
             r, s = expand_ranges(ray[part], self.starts[group[part]], self.counts[group[part]])
             if keep is not None:
                 r, s = r[keep[s]], s[keep[s]]
-            t = ray_distances(take_rows(origins, r), take_rows(directions, r),
-                              take_rows(self.centres, s), self.radii[s])
+            t = ray_distances(take(origins, r), take(directions, r),
+                              take(self.centres, s), self.radii[s])
             self.tests += len(r)
             hit = (t <= max_distance[r]) & (t < best[r])
             r, s, t = r[hit], s[hit], t[hit]
