@@ -108,16 +108,22 @@ def _circumsphere(q: np.ndarray) -> tuple[np.ndarray, float]:
         return centre, float(np.dot(q[0] - centre, q[0] - centre))
     a = q[1:] - q[0]
     if n == 3:
-        normal = np.cross(a[0], a[1])
+        normal = _cross(a[0], a[1])
         nn = float(np.dot(normal, normal))
         if nn > 1e-24 * float(np.dot(a[0], a[0]) * np.dot(a[1], a[1])):
-            offset = (np.dot(a[1], a[1]) * np.cross(normal, a[0])
-                      + np.dot(a[0], a[0]) * np.cross(a[1], normal)) / (2 * nn)
+            offset = (np.dot(a[1], a[1]) * _cross(normal, a[0])
+                      + np.dot(a[0], a[0]) * _cross(a[1], normal)) / (2 * nn)
             return q[0] + offset, float(np.dot(offset, offset))
     elif abs(np.linalg.det(a)) > 1e-12 * np.prod(np.linalg.norm(a, axis=1)):
         offset = np.linalg.solve(2 * a, np.einsum("ij,ij->i", a, a))
         return q[0] + offset, float(np.dot(offset, offset))
     return _smallest_enclosing_subset(q)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The cross product of two 3-vectors (np.cross costs far more for one pair)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
 
 
 def _smallest_enclosing_subset(q: np.ndarray) -> tuple[np.ndarray, float]:
