@@ -84,10 +84,13 @@ class Broadphase:
         xbin = s.get("xbin", n, np.int64)
         key = s.get("key", n, np.int64)
         shifted = s.get("shifted", n, np.float64)
+        within = s.get("within", n, np.float64, 2)  # where in its cell, y and z
         np.floor_divide(np.subtract(z, low[2], out=shifted), cell, out=key, casting="unsafe")
+        np.subtract(shifted, key * cell, out=within[:, 1])
         key += 1
         key *= ny
         np.floor_divide(np.subtract(y, low[1], out=shifted), cell, out=xbin, casting="unsafe")
+        np.subtract(shifted, xbin * cell, out=within[:, 0])
         key += xbin
         key += 1
         key *= bins
@@ -127,6 +130,14 @@ class Broadphase:
             lo -= offset
             hi -= offset
         np.maximum(count, 0, out=count)
+        # a neighbour row only where the sphere's reach crosses into it
+        within = take(within, order, out=s.get("within_sorted", n, np.float64, 2))
+        margin = 1e-6 * cell  # rounding of the cell offsets
+        up_y = within[:, 0] + reached >= cell - margin
+        up_z = within[:, 1] + reached >= cell - margin
+        down_y = within[:, 0] <= reached + margin
+        for k, reaches in enumerate((up_y, up_z & down_y, up_z, up_z & up_y), 1):
+            count[k] *= reaches
         return self._test(first.ravel(), begin.ravel(), count.ravel(), order, spheres)
 
     def _table(self, keys: np.ndarray, size: int) -> np.ndarray:
