@@ -6,7 +6,7 @@ import esper
 import numpy as np
 import pytest
 from collision_support import brute_overlaps
-from sinewy.collision.colliders import ALL, Collider, ColliderError, Collisions
+from sinewy.collision.colliders import ALL, Collider, ColliderError, CollisionEnter, Collisions
 
 
 def spawn_body(app, bodies, rng, radius=None):
@@ -56,6 +56,8 @@ def test_an_entity_deleted_by_esper_exits_its_pairs(bodies_app) -> None:
     bodies.add(b, position=(1, 0, 0))
     app.update()
     assert log.frames[-1]["CollisionEnter"] == {(a, b)}
+    (event,) = app.read(CollisionEnter)
+    assert a in event and b in event and event.other(a) == b and event.other(b) == a
     with app.use_world():
         esper.delete_entity(b)  # deferred: gone when the stage ends
     bodies.remove(b)

@@ -339,7 +339,9 @@ class Collisions:
         transforms = _render.transforms(self.app)
         if transforms is not None:
             self.observe(transforms)
-            transforms.update(1.0)  # world matrices of the latest step (render interpolates)
+            if esper.get_components(Collider, _render.Transform):
+                transforms.update(1.0)  # world matrices of the latest step (render draws
+                # between the last two steps, and computes them again)
         self._place(transforms)
         if self._hierarchy_dirty:
             self.hierarchy = Hierarchy(self._parents(transforms))
