@@ -4,7 +4,7 @@ colliders follow a ``bodies`` table."""
 from __future__ import annotations
 
 import numpy as np
-from sinewy.collision.colliders import CollisionEnter, CollisionExit, CollisionStay
+from sinewy.collision.colliders import Collider, CollisionEnter, CollisionExit, CollisionStay
 from sinewy.collision.plugin import CollisionPlugin
 from sinewy.core.app import App, Stage
 
@@ -38,6 +38,13 @@ def brute_overlaps(entities, centres, radii, layers=None, masks=None) -> set[tup
                 continue
             found.add((min(entities[i], entities[j]), max(entities[i], entities[j])))
     return found
+
+
+def place(app: App, bodies, radius: float, position=(0, 0, 0), **collider) -> int:
+    """A new entity with a Collider of ``radius``, at ``position`` in ``bodies``."""
+    entity = app.spawn(Collider(radius, **collider))
+    bodies.add(entity, position=position)
+    return entity
 
 
 def bodies_app() -> tuple[App, object, EventLog]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import esper
 import numpy as np
 import pytest
-from collision_support import brute_overlaps
+from collision_support import brute_overlaps, place
 from sinewy.collision.colliders import ALL, Collider, ColliderError, CollisionEnter, Collisions
 
 
@@ -50,10 +50,8 @@ def test_events_follow_the_pairs_as_bodies_move_come_and_go(bodies_app) -> None:
 
 def test_an_entity_deleted_by_esper_exits_its_pairs(bodies_app) -> None:
     app, bodies, log = bodies_app
-    a = app.spawn(Collider(1.0))
-    b = app.spawn(Collider(1.0))
-    bodies.add(a, position=(0, 0, 0))
-    bodies.add(b, position=(1, 0, 0))
+    a = place(app, bodies, 1.0, (0, 0, 0))
+    b = place(app, bodies, 1.0, (1, 0, 0))
     app.update()
     assert log.frames[-1]["CollisionEnter"] == {(a, b)}
     (event,) = app.read(CollisionEnter)

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from collision_support import place
 from sinewy.collision.colliders import Collider, ColliderError, Collisions
 from sinewy.collision.raycast import RayIndex
 
@@ -99,10 +100,8 @@ def test_raycast_on_the_app_colliders(bodies_app) -> None:
 
 def test_a_ray_from_inside_a_sphere_hits_the_next_one(bodies_app) -> None:
     app, bodies, _ = bodies_app
-    inner = app.spawn(Collider(1.0))
-    outer = app.spawn(Collider(0.5))
-    bodies.add(inner, position=(0, 0, 0))
-    bodies.add(outer, position=(3, 0, 0))
+    place(app, bodies, 1.0, (0, 0, 0))
+    outer = place(app, bodies, 0.5, (3, 0, 0))
     app.update()
     hit = app.resource(Collisions).raycast((0, 0, 0), (1, 0, 0))
     assert hit.entity == outer and hit.distance == pytest.approx(2.5)
