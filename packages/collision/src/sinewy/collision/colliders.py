@@ -394,8 +394,8 @@ class Collisions:
             (CollisionEnter, keys[~was]),
             (CollisionStay, keys[was] if self.stay_events else keys[:0]),
         ):
-            for key in found.tolist():
-                send(kind(key >> 32, key & 0xFFFFFFFF))
+            for a, b in zip((found >> 32).tolist(), (found & 0xFFFFFFFF).tolist(), strict=True):
+                send(kind(a, b))
 
     # queries ------------------------------------------------------------------------------
 
