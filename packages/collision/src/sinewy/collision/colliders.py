@@ -226,7 +226,6 @@ class Collisions:
         components = esper.get_component(Collider)
         if components is self._seen:
             return
-        self._seen = components
         live = set()
         for entity, collider in components:
             live.add(entity)
@@ -238,6 +237,7 @@ class Collisions:
                                                              "mask")}
             collider._store, collider.entity = None, None
             self.table.remove(entity)
+        self._seen = components  # (not before: a collider refused above is retried)
         self._sources_dirty = self._hierarchy_dirty = True
 
     def _bind(self, entity: int, collider: Collider) -> None:
