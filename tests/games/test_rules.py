@@ -226,11 +226,11 @@ def test_screens_title_play_game_over_and_again(invaders) -> None:
     game = app.resource(Game)
     assert (game.lives, game.score, len(entities(app, Shield))) == (3, 0, 4)
     for lives in (2, 1, 0):  # a bomb dropped onto the cannon, three times
-        cannon = run_until(app, lambda: entities(app, Cannon), 200) or entities(app, Cannon)
+        run_until(app, lambda: entities(app, Cannon), 200)
         x, y, _ = body(app, entities(app, Cannon)[0])
         spawn_body(app, Bomb("spike"), "spike0", (x, y + 8), (0, -1.5), BOMB)
         run_until(app, lambda: not entities(app, Cannon), 10)
-        assert game.lives == lives, cannon
+        assert game.lives == lives
     run_until(app, lambda: app.state(Screen) is Screen.GAME_OVER, 200)
     app.update()
     assert "GAME OVER" in texts(app) and not len(app.table("aliens"))
@@ -282,3 +282,26 @@ def test_the_art_is_bit_rows_of_the_project() -> None:
         index = art.FRAMES[name]
         cell = sheet[index // 8 * 8:(index // 8 + 1) * 8, index % 8 * 16:(index % 8 + 1) * 16]
         assert int((cell[..., 3] == 255).sum()) == sum(row.count("#") for row in rows), name
+
+
+def test_keys_rebound_in_the_users_file(invaders, hiscore) -> None:
+    config = hiscore.parent.parent / "config" / "sinewy-invaders"
+    config.mkdir(parents=True)
+    (config / "keys.toml").write_text('[actions]\nfire = ["enter", "up"]\n')
+    keys = Keys()
+    app = invaders(keys)
+    app.update()
+    assert "PRESS ENTER TO PLAY" in texts(app)
+    keys.tap("space")  # no longer bound
+    for _ in range(4):
+        app.update()
+    assert app.state(Screen) is Screen.TITLE
+    keys.tap("up")
+    run_until(app, lambda: app.state(Screen) is Screen.PLAYING, 5)
+    run_until(app, lambda: entities(app, Cannon), 5)
+    cannon = entities(app, Cannon)[0]
+    place(app, cannon, 100)
+    keys.hold("a")  # left is still bound to a and the left arrow
+    for _ in range(60):
+        app.update()
+    assert body(app, cannon)[0] == 100 - 60  # a unit a step
