@@ -20,11 +20,28 @@ $(VENV)/.synced: $(UV) uv.lock pyproject.toml packages/*/pyproject.toml
 
 venv: $(VENV)/.synced
 
-demo: venv
-	$(VENV)/bin/sinewy run examples/hello_ecs.py --headless --frames 120
-	mkdir -p build
-	$(VENV)/bin/sinewy run examples/orbit.py --headless --frames 120 --record build/orbit.gif
-	@echo "demo: wrote build/orbit.gif (120 frames of the orbit scene, rendered headless)"
+# The demo runs in a venv of its own with what a user installs: the workspace without its dev
+# group (no test tools, no test-only plugin adding options or commands to `sinewy`).
+DEMO := build/demo
+DEMO_VENV := $(DEMO)/venv
+DEMO_FRAMES := 1800
+HAS_DISPLAY := from sinewy.render.context import display_available as d; raise SystemExit(not d())
+
+$(DEMO_VENV)/.synced: $(UV) uv.lock pyproject.toml packages/*/pyproject.toml
+	UV_PROJECT_ENVIRONMENT=$(DEMO_VENV) $(UV) sync --frozen --all-packages --no-dev
+	touch $@
+
+demo: $(DEMO_VENV)/.synced
+	@mkdir -p $(DEMO)
+	@if $(DEMO_VENV)/bin/python -c "$(HAS_DISPLAY)"; then \
+	  echo "demo: opening sinewy invaders in a window (arrows or A/D move, space fires)"; \
+	  $(DEMO_VENV)/bin/sinewy run games/invaders; \
+	else \
+	  echo "demo: no display: the computer player plays $(DEMO_FRAMES) frames headless"; \
+	  $(DEMO_VENV)/bin/sinewy run games/invaders --headless --frames $(DEMO_FRAMES) \
+	    --size 224x256 --record $(DEMO)/invaders.gif && \
+	  echo "demo: wrote $(DEMO)/invaders.gif"; \
+	fi
 
 lint: venv
 	$(VENV)/bin/ruff check .
