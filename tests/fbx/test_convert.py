@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fbx_ascii import write_fbx
 from fbx_playback import world_matrices
 from sinewy.core.assets import ROTATION, load_asset
 from sinewy.fbx.adapter import read_scene
@@ -425,3 +426,17 @@ def test_an_output_that_is_a_folder_is_refused_before_converting(
     blocker.write_text("x")
     with pytest.raises(FbxError, match=r"cannot write .*file/box\.snw: .*file is a file"):
         convert_file(src, blocker / "box.snw")
+
+
+@pytest.mark.parametrize("model", [False, True])
+def test_a_stack_without_keys_or_nodes_converts_to_an_empty_clip(tmp_path: Path,
+                                                                   model: bool) -> None:
+    """A stack that animates nothing (no keys; or a scene without nodes at all) is kept as a
+    clip with its name and length and no tracks, like any clip whose tracks are all rest."""
+    src = write_fbx(tmp_path / "still.fbx", model=model, stack_seconds=1.0)
+    report = convert_file(src, tmp_path / "still.snw", detailed=True)
+    asset = load_asset(tmp_path / "still.snw")
+    assert len(asset.nodes.names) == int(model)
+    [clip] = asset.clips
+    assert (clip.name, clip.duration, clip.track_count) == ("Take 001", 1.0, 0)
+    assert "clip 'Take 001': 25 frames" in format_report(report)

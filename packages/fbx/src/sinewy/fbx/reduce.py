@@ -690,7 +690,8 @@ def _max_error(clip: Clip, channels: dict[int, np.ndarray], nodes: Nodes,
     frame_count = channels[ROTATION].shape[0]
     reference = (channels[TRANSLATION], channels[ROTATION], channels[SCALE])
     decoded = decode_tracks(clip, nodes, frame_count)
-    return float(model_space_error(nodes, reference, decoded, shell_distance=shell).max())
+    errors = model_space_error(nodes, reference, decoded, shell_distance=shell)
+    return float(errors.max(initial=0.0))  # 0.0 for a scene without nodes
 
 
 def _build_clip(raw: RawClip, tracks: list[_Track]) -> Clip:
