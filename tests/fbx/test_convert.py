@@ -12,12 +12,11 @@ from fbx_ascii import write_fbx
 from fbx_playback import world_matrices
 from sinewy.core.assets import ROTATION, load_asset
 from sinewy.fbx.adapter import read_scene
+from sinewy.fbx.batch import convert_batch, plan_jobs
 from sinewy.fbx.convert import (
     CONVERTER_VERSION,
-    convert_batch,
     convert_file,
     influence_error_mm,
-    plan_jobs,
     top_influences,
 )
 from sinewy.fbx.errors import FbxError
@@ -376,36 +375,16 @@ def test_a_scene_without_nodes_converts_to_an_empty_asset(tmp_path: Path) -> Non
 
 def test_a_pool_process_that_dies_fails_its_files(library: Path, tmp_path: Path,
                                                   monkeypatch: pytest.MonkeyPatch) -> None:
-    """With ``-j``, a worker process killed under a job (the OOM killer, say) breaks the pool:
-    its files are error lines, not a traceback that loses the other results."""
-    from concurrent.futures import Future
-    from concurrent.futures.process import BrokenProcessPool
+    """With ``-j``, a worker process killed under a job (SIGKILL, as the OOM killer sends) is
+    that file's error line; the pool starts a fresh process and the other files convert."""
+    import misbehaving
+    import sinewy.fbx.batch as batch
 
-    import sinewy.fbx.convert as convert
-
-    class DyingPool:
-        def __init__(self, **options: object) -> None:
-            pass
-
-        def __enter__(self) -> DyingPool:
-            return self
-
-        def __exit__(self, *exc: object) -> None:
-            pass
-
-        def submit(self, fn, job, options):
-            future: Future = Future()
-            if job.src.endswith("cube.fbx"):
-                future.set_exception(BrokenProcessPool("a process terminated abruptly"))
-            else:
-                future.set_result(fn(job, options))
-            return future
-
-    monkeypatch.setattr(convert, "ProcessPoolExecutor", DyingPool)
+    monkeypatch.setattr(batch, "run_remote_job", misbehaving.dies_on_cube)
     results = convert_batch([library], tmp_path / "out", jobs=2)
     assert [r.get("error") for r in results] == [
-        f"{library / 'cube.fbx'}: worker process failed: BrokenProcessPool: a process "
-        "terminated abruptly", None]
+        f"{library / 'cube.fbx'}: worker process crashed (signal 9, SIGKILL)", None]
+    assert sorted(p.name for p in (tmp_path / "out").rglob("*")) == ["box.snw", "props"]
 
 
 def test_an_output_that_is_a_folder_is_refused_before_converting(

@@ -6,8 +6,9 @@ import shutil
 from pathlib import Path
 
 import pytest
+from sinewy.fbx.batch import Job, convert_batch, run_remote_job
 from sinewy.fbx.cli import main
-from sinewy.fbx.convert import Job, convert_batch, convert_file, run_remote_job
+from sinewy.fbx.convert import convert_file
 
 distributed = pytest.importorskip("distributed")
 
@@ -57,7 +58,7 @@ def test_workers_need_no_shared_files(fbx_dir: Path, tmp_path: Path) -> None:
 def test_a_task_lost_on_the_cluster_is_that_file_error(fbx_dir: Path, tmp_path: Path,
                                                        monkeypatch: pytest.MonkeyPatch) -> None:
     """A task that raises on the cluster (a lost worker, say) fails its own file, one line."""
-    import sinewy.fbx.convert as convert
+    import sinewy.fbx.batch as convert
 
     def lost(job: Job, data: bytes, options: dict) -> tuple[dict, bytes]:
         raise RuntimeError("worker lost")
@@ -77,7 +78,7 @@ def test_a_worker_with_another_converter_is_refused(fbx_dir: Path, tmp_path: Pat
                                                     monkeypatch: pytest.MonkeyPatch) -> None:
     """A worker running other converter code writes another cache key (so the client would
     convert again forever) and other bytes: its output is refused, naming both versions."""
-    import sinewy.fbx.convert as convert
+    import sinewy.fbx.batch as convert
 
     real = convert.run_remote_job
 

@@ -12,7 +12,7 @@ from typing import Any
 from sinewy.core.console import console_main
 
 from .adapter import read_info
-from .convert import convert_batch
+from .batch import TASK_TIMEOUT, convert_batch
 from .errors import FbxError
 from .report import format_info, format_report
 
@@ -34,7 +34,11 @@ def add_commands(commands: Any) -> None:
     convert.add_argument("-j", "--jobs", type=int, default=1, metavar="N",
                          help="local worker processes (default 1)")
     convert.add_argument("--scheduler", metavar="ADDRESS",
-                         help="convert on a Dask distributed cluster at ADDRESS")
+                         help="convert on a Dask distributed cluster at ADDRESS (needs the "
+                              "[dask] extra)")
+    convert.add_argument("--timeout", type=float, default=TASK_TIMEOUT, metavar="SECONDS",
+                         help="longest a file may take on a worker, with -j or --scheduler "
+                              f"(default {TASK_TIMEOUT:g})")
     convert.set_defaults(func=functools.partial(_guarded, _convert))
     info = commands.add_parser("info", help="describe an FBX file")
     info.add_argument("file", metavar="FILE.fbx")
@@ -53,8 +57,8 @@ def _progress(items: Iterable[Any], total: int) -> Iterable[Any]:
 def _convert(options: argparse.Namespace) -> int:
     results = convert_batch(
         options.inputs, options.output, jobs=options.jobs, scheduler=options.scheduler,
-        progress=_progress, max_error_mm=options.max_error, influences=options.influences,
-        quantise=not options.no_quantise, detailed=options.report,
+        timeout=options.timeout, progress=_progress, max_error_mm=options.max_error,
+        influences=options.influences, quantise=not options.no_quantise, detailed=options.report,
     )
     failed = 0
     for result in results:

@@ -1,8 +1,11 @@
 """FBX -> ``.snw``: read (isolated adapter), cut influences, reduce clips, write atomically.
 
-``convert_file`` converts one file and returns its report; ``convert_batch`` converts many
-(a local process pool, or a Dask cluster) with a content-hash cache: an output whose metadata
-holds the same ``cache_key`` (source sha256 + options + converter version) is left as it is.
+``convert_file`` converts one file and returns its report (``batch.convert_batch`` converts
+many). Every output is bound to what made it: its metadata holds the ``cache_key`` (source
+sha256 + options + converter version) and a ``content_digest`` of that key with the crc32 of
+every other section, so ``output_problem`` can tell an intact output of this source, these
+options and this converter from anything else (an edited file, a truncated one, another
+asset carrying the right key).
 """
 
 from __future__ import annotations
@@ -10,21 +13,26 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import reprlib
 import tempfile
-from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from collections.abc import Sequence
 from importlib import metadata as package_metadata
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import sinewy.core.assets as asset_format
 import sinewy.core.math as core_math
-from sinewy.core.assets import Asset, AssetFormatError, Skin, load_asset, write_asset
-from sinewy.core.assets.layout import INFLUENCES
-from sinewy.core.fileio import write_atomic
+from sinewy.core.assets import (
+    Asset,
+    AssetFormatError,
+    SectionInfo,
+    Skin,
+    load_asset,
+    read_sections,
+    write_asset,
+)
+from sinewy.core.assets.layout import INFLUENCES, Kind
 from sinewy.core.math import trs_compose, world_matrices
 
 from .adapter import check_source, read_scene
@@ -87,14 +95,43 @@ def cache_key(source_sha256: str, options: dict[str, Any]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def cached(dst: str | os.PathLike[str], key: str) -> bool:
-    """Whether ``dst`` is a readable ``.snw`` written for ``key``."""
-    if not Path(dst).is_file():
-        return False
+def content_digest(key: str, sections: Sequence[SectionInfo]) -> str:
+    """The digest that binds an output's content to its ``cache_key``: sha256 of the key and
+    the kind, owner, count, size and crc32 of every section but the metadata (which holds it)."""
+    rows = sorted((int(s.kind), s.owner, s.count, s.size, s.crc32) for s in sections
+                  if s.kind != Kind.METADATA)
+    return hashlib.sha256(json.dumps([key, rows]).encode()).hexdigest()
+
+
+def output_problem(path: str | os.PathLike[str], source_sha256: str,
+                   options: dict[str, Any]) -> str | None:
+    """Why ``path`` is not this converter's intact output of a source with that sha256 and
+    these options (None: it is). Every section's crc32 is checked, then the metadata."""
+    key = cache_key(source_sha256, options)
     try:
-        return load_asset(dst).metadata.get("cache_key") == key
-    except (AssetFormatError, OSError, ValueError):
-        return False
+        sections = read_sections(path)
+        metadata = load_asset(path, verify=False).metadata
+    except (AssetFormatError, OSError, ValueError) as error:
+        return str(error)
+    expected = {"source_sha256": source_sha256, "options": options,
+                "converter_version": CONVERTER_VERSION, "cache_key": key,
+                "content_digest": content_digest(key, sections)}
+    for field, value in expected.items():
+        if metadata.get(field) != value:
+            return (f"metadata {field!r} is {reprlib.repr(metadata.get(field))}, expected "
+                    f"{reprlib.repr(value)}")
+    return None
+
+
+def _write_bound(dst: Path, asset: Asset, key: str) -> None:
+    """Write ``asset`` atomically with the ``content_digest`` of its sections in its metadata
+    (they do not depend on the metadata: a first encoding in a scratch file gives their crc32)."""
+    with tempfile.TemporaryDirectory(prefix="sinewy-fbx-") as scratch:
+        unbound = Path(scratch) / "unbound.snw"
+        write_asset(unbound, asset)
+        asset.metadata["content_digest"] = content_digest(key, read_sections(unbound,
+                                                                             verify=False))
+    write_asset(dst, asset)
 
 
 # ---------------------------------------------------------------------------------- skins
@@ -207,9 +244,9 @@ def convert_file(
     except OSError as error:
         raise FbxError(f"{src}: cannot read: {error.strerror or error}") from None
     key = cache_key(sha, options)
-    if use_cache and cached(dst, key):
+    if use_cache and output_problem(dst, sha, options) is None:
         return {"source": str(src), "output": str(dst), "cached": True}
-    problem = _output_problem(dst)  # before the work, not after it
+    problem = unwritable(dst)  # before the work, not after it
     if problem:
         raise FbxError(f"{src}: cannot write {dst}: {problem}")
     raw = read_scene(src, worker=worker)
@@ -230,8 +267,8 @@ def convert_file(
     asset = Asset(nodes=raw.nodes, meshes=raw.meshes, skins=skins, clips=clips,
                   metadata=metadata)
     try:
-        _make_folder(dst.parent)
-        write_asset(dst, asset)
+        make_folder(dst.parent)
+        _write_bound(dst, asset, key)
     except (AssetFormatError, OSError) as error:
         raise FbxError(f"{src}: cannot write {dst}: {error}") from None
     report = _report(src, dst, raw, skins, options["influences"], clip_reports, detailed)
@@ -239,7 +276,7 @@ def convert_file(
     return report
 
 
-def _output_problem(dst: Path) -> str | None:
+def unwritable(dst: Path) -> str | None:
     """Why ``dst`` cannot be written (it is a folder, a file is where a folder must be)."""
     return "it is a folder, expected a file" if dst.is_dir() else _folder_problem(dst.parent)
 
@@ -252,7 +289,7 @@ def _folder_problem(folder: Path) -> str | None:
     return None
 
 
-def _make_folder(folder: Path) -> None:
+def make_folder(folder: Path) -> None:
     """Make ``folder`` and its parents; a file in the way is named, not an errno."""
     problem = _folder_problem(folder)
     if problem:
@@ -299,167 +336,3 @@ def _report(src: Path, dst: Path, raw: RawScene, skins: list[Skin], influences: 
                  "raw_trs": sum(r["bytes_raw"] for r in clip_reports)},
     }
     return report
-
-
-# ---------------------------------------------------------------------------------- batches
-
-
-@dataclass(frozen=True)
-class Job:
-    """One conversion of a batch."""
-
-    src: str
-    dst: str
-
-
-def plan_jobs(inputs: Sequence[str | os.PathLike[str]], out: str | os.PathLike[str]) -> list[Job]:
-    """Pair inputs with outputs: a folder's ``*.fbx`` (recursively) mirror into ``out``;
-    a single file goes to ``out`` itself when it ends in ``.snw``, else into the folder ``out``."""
-    out = Path(out)
-    jobs: list[Job] = []
-    for item in map(Path, inputs):
-        if item.is_dir():
-            found = sorted(p for p in item.rglob("*") if p.suffix.lower() == ".fbx"
-                           and p.is_file())
-            if not found:
-                raise FbxError(f"{item}: no .fbx files in this folder")
-            jobs += [Job(str(p), str(out / p.relative_to(item).with_suffix(".snw")))
-                     for p in found]
-        elif len(inputs) == 1 and out.suffix.lower() == ".snw":
-            jobs.append(Job(str(item), str(out)))
-        else:
-            jobs.append(Job(str(item), str(out / item.with_suffix(".snw").name)))
-    seen: dict[str, str] = {}
-    for job in jobs:
-        if job.dst in seen:
-            if Path(seen[job.dst]).resolve() == Path(job.src).resolve():
-                raise FbxError(f"{job.src}: given twice")
-            raise FbxError(f"{job.src}: output {job.dst} would also be written from "
-                           f"{seen[job.dst]}")
-        seen[job.dst] = job.src
-    return jobs
-
-
-def run_job(job: Job, options: dict[str, Any]) -> dict[str, Any]:
-    """Convert one job, catching its error: ``{"source", "output", "error"?, ...report}``.
-    Any other exception (a converter bug) is also that file's error, so a batch goes on."""
-    try:
-        return convert_file(job.src, job.dst, use_cache=True, **options)
-    except FbxError as error:
-        return {"source": job.src, "output": job.dst, "error": str(error)}
-    except Exception as error:
-        return {"source": job.src, "output": job.dst,
-                "error": f"{job.src}: internal error ({type(error).__name__}: {error}); "
-                         "please report it with the file"}
-
-
-def run_remote_job(job: Job, data: bytes, options: dict[str, Any]) -> tuple[dict[str, Any], bytes]:
-    """On a cluster worker, which need not see the client's files: convert the FBX ``data``
-    (the bytes of ``job.src``) in a scratch folder; returns the report and the ``.snw`` bytes
-    (empty on error), with the job's own paths in both the report and any error."""
-    with tempfile.TemporaryDirectory(prefix="sinewy-fbx-") as scratch:
-        src = Path(scratch) / Path(job.src).name
-        src.write_bytes(data)
-        dst = src.with_suffix(".snw")
-        result = run_job(Job(str(src), str(dst)), options)
-        output = b"" if "error" in result else dst.read_bytes()
-    text = json.dumps(result).replace(json.dumps(str(src))[1:-1], json.dumps(job.src)[1:-1])
-    text = text.replace(json.dumps(str(dst))[1:-1], json.dumps(job.dst)[1:-1])
-    return {**json.loads(text), "converter_version": CONVERTER_VERSION}, output
-
-
-def _run_on_cluster(scheduler: str, planned: list[Job], options: dict[str, Any],
-                    wrap: Callable[[Iterable[Any], int], Iterable[Any]],
-                    results: dict[int, dict[str, Any]]) -> None:
-    """The Dask path: the client checks the cache and reads each input, a worker converts its
-    bytes, the client writes the output atomically. No file system is shared."""
-    from distributed import Client
-    from distributed import as_completed as dask_completed
-
-    normalised = _options(options["max_error_mm"], options["influences"], options["quantise"])
-    try:
-        client = Client(scheduler)
-    except (OSError, ValueError, TypeError) as error:
-        raise FbxError(f"--scheduler {scheduler}: cannot connect: {error}") from None
-    with client:
-        futures = {}
-        for i, job in enumerate(planned):
-            try:
-                data = Path(job.src).read_bytes()
-            except OSError as error:
-                results[i] = {"source": job.src, "output": job.dst,
-                              "error": f"{job.src}: cannot read: {error.strerror}"}
-                continue
-            key = cache_key(hashlib.sha256(data).hexdigest(), normalised)
-            if cached(job.dst, key):
-                results[i] = {"source": job.src, "output": job.dst, "cached": True}
-                continue
-            futures[client.submit(run_remote_job, job, data, options, pure=False)] = i
-        for future in wrap(dask_completed(futures), len(futures)):
-            i = futures[future]
-            job = planned[i]
-            try:
-                result, output = future.result()
-            except Exception as error:  # the task died on the cluster (worker lost, ...)
-                results[i] = {"source": job.src, "output": job.dst,
-                              "error": f"{job.src}: cluster task failed: "
-                                       f"{type(error).__name__}: {error}"}
-                continue
-            theirs = result.pop("converter_version", None)
-            if output and theirs != CONVERTER_VERSION:
-                # Its cache key and bytes differ from this client's: refuse, don't mix.
-                result = {"source": job.src, "output": job.dst,
-                          "error": f"{job.src}: the cluster worker runs another converter "
-                                   f"({theirs}) than this client ({CONVERTER_VERSION}): "
-                                   "install the same one on both"}
-            elif output:
-                try:
-                    _make_folder(Path(job.dst).parent)
-                    write_atomic(job.dst, output)
-                except OSError as error:
-                    result = {"source": job.src, "output": job.dst,
-                              "error": f"{job.src}: cannot write {job.dst}: "
-                                       f"{error.strerror or error}"}
-            results[i] = result
-
-
-def convert_batch(
-    inputs: Sequence[str | os.PathLike[str]],
-    out: str | os.PathLike[str],
-    *,
-    jobs: int = 1,
-    scheduler: str | None = None,
-    progress: Callable[[Iterable[Any], int], Iterable[Any]] | None = None,
-    **options: Any,
-) -> list[dict[str, Any]]:
-    """Convert files and folders into ``out``; returns one result per file, in plan order.
-
-    Locally with a process pool of ``jobs`` workers (1: in this process); with ``scheduler``
-    (a Dask distributed address) on that cluster, whose workers get the inputs' bytes and send
-    back the outputs' (no shared file system needed). ``progress(iterable, total)`` wraps the
-    stream of finished results (e.g. tqdm). Failures are results with an ``"error"`` line.
-    """
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise FbxError(f"-j {jobs}: expected a whole number >= 1 (local worker processes)")
-    planned = plan_jobs(inputs, out)
-    options = {**options, **_options(options.get("max_error_mm", 0.1),
-                                     options.get("influences", 4), options.get("quantise", True))}
-    wrap = progress or (lambda items, total: items)
-    results: dict[int, dict[str, Any]] = {}
-    if scheduler is not None:
-        _run_on_cluster(scheduler, planned, options, wrap, results)
-    elif jobs > 1 and len(planned) > 1:
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
-            futures = {pool.submit(run_job, job, options): i for i, job in enumerate(planned)}
-            for future in wrap(as_completed(futures), len(futures)):
-                i = futures[future]
-                try:
-                    results[i] = future.result()
-                except Exception as error:  # the process died (BrokenProcessPool, ...)
-                    results[i] = {"source": planned[i].src, "output": planned[i].dst,
-                                  "error": f"{planned[i].src}: worker process failed: "
-                                           f"{type(error).__name__}: {error}"}
-    else:
-        for i, job in enumerate(wrap(planned, len(planned))):
-            results[i] = run_job(job, options)
-    return [results[i] for i in range(len(planned))]
