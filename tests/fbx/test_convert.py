@@ -419,3 +419,26 @@ def test_a_stack_without_keys_or_nodes_converts_to_an_empty_clip(tmp_path: Path,
     [clip] = asset.clips
     assert (clip.name, clip.duration, clip.track_count) == ("Take 001", 1.0, 0)
     assert "clip 'Take 001': 25 frames" in format_report(report)
+
+
+def test_an_edited_output_with_the_right_cache_key_is_converted_again(library: Path,
+                                                                      tmp_path: Path) -> None:
+    """The cache key is bound to the content: an output rewritten by the format's own writer
+    (every crc32 right, every metadata field kept, the cache key included) with moved vertices
+    is not up to date, and converting again restores the real output."""
+    import dataclasses
+
+    from sinewy.core.assets import write_asset
+
+    out = tmp_path / "out"
+    convert_batch([library], out)
+    cube = out / "cube.snw"
+    real = cube.read_bytes()
+    asset = load_asset(cube)
+    write_asset(cube, dataclasses.replace(asset, metadata=dict(asset.metadata), meshes=[
+        dataclasses.replace(m, positions=m.positions * 2) for m in asset.meshes]))
+    assert load_asset(cube).metadata["cache_key"] == asset.metadata["cache_key"]
+    assert cube.read_bytes() != real
+    results = convert_batch([library], out)
+    assert [r["cached"] for r in results] == [False, True]
+    assert cube.read_bytes() == real

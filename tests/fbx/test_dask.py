@@ -1,11 +1,16 @@
-"""convert_batch on a Dask distributed cluster (a LocalCluster on 127.0.0.1 started here)."""
+"""convert_batch on a Dask distributed cluster (a LocalCluster on 127.0.0.1 started here) and
+in local worker processes: replies are checked before anything is written."""
 
 from __future__ import annotations
 
+import re
 import shutil
+from collections.abc import Iterator
 from pathlib import Path
 
+import misbehaving
 import pytest
+import sinewy.fbx.batch as batch
 from sinewy.fbx.batch import Job, convert_batch, run_remote_job
 from sinewy.fbx.cli import main
 from sinewy.fbx.convert import convert_file
@@ -97,3 +102,82 @@ def test_a_worker_with_another_converter_is_refused(fbx_dir: Path, tmp_path: Pat
                                f"(sinewy-fbx 0.0.9 (older)) than this client "
                                f"({convert.CONVERTER_VERSION}): install the same one on both")
     assert not out.exists()
+
+
+@pytest.fixture(scope="module")
+def cluster() -> Iterator[object]:
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  protocol="tcp", host="127.0.0.1",
+                                  dashboard_address=None) as local:
+        yield local
+
+
+@pytest.fixture()
+def two_files(fbx_dir: Path, tmp_path: Path) -> Path:
+    library = tmp_path / "library"
+    library.mkdir()
+    shutil.copy(fbx_dir / "ufbx/maya_cube_7100_binary.fbx", library / "cube.fbx")
+    shutil.copy(fbx_dir / "assimp/box.fbx", library / "box.fbx")
+    return library
+
+
+MISBEHAVING = {  # the worker's reply -> what the client says, for each file
+    "garbage": r"sent 19 bytes that are not this file's output \(reply: file is 19 bytes, "
+               r"shorter than the 48-byte header\); nothing written",
+    "flipped_byte": r"sent \d+ bytes that are not this file's output \(reply: section .*: "
+                    r"checksum mismatch \(payload corrupt\)\); nothing written$",
+    "edited": r"not this file's output \(metadata 'content_digest' is '",
+    "another_asset": r"not this file's output \(metadata 'content_digest' is '",
+    "empty": r"sent no output and no error$",
+    "not_a_pair": r"sent 'done!', expected a \(report, bytes\) pair; nothing written$",
+    "long_error": r": x{400,}\.\.\. \(the .*'s error, cut\)$",
+}
+
+
+@pytest.mark.parametrize("how", ["cluster", "local"])
+@pytest.mark.parametrize("reply", list(MISBEHAVING))
+def test_a_bad_reply_is_that_file_error_and_writes_nothing(
+        two_files: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+        request: pytest.FixtureRequest, reply: str, how: str) -> None:
+    monkeypatch.setattr(batch, "run_remote_job", getattr(misbehaving, reply))
+    where = {"scheduler": request.getfixturevalue("cluster").scheduler_address} \
+        if how == "cluster" else {"jobs": 2}
+    out = tmp_path / "out"
+    results = convert_batch([two_files], out, **where)
+    for result in results:
+        assert result["error"].startswith(f"{result['source']}: "), result["error"]
+        assert re.search(MISBEHAVING[reply], result["error"]), result["error"]
+        assert len(result["error"]) < 1000
+    assert not out.exists() or list(out.iterdir()) == []
+
+
+@pytest.mark.parametrize("how", ["cluster", "local"])
+def test_a_hung_task_times_out_naming_its_file(two_files: Path, tmp_path: Path,
+                                               monkeypatch: pytest.MonkeyPatch,
+                                               request: pytest.FixtureRequest, how: str) -> None:
+    monkeypatch.setattr(batch, "run_remote_job", misbehaving.hangs)
+    where = {"scheduler": request.getfixturevalue("cluster").scheduler_address} \
+        if how == "cluster" else {"jobs": 2}
+    misbehaving.RELEASE.clear()
+    try:
+        results = convert_batch([two_files], tmp_path / "out", timeout=3, **where)
+    finally:
+        misbehaving.RELEASE.set()  # frees the cluster's worker threads
+    what = "cluster task timed out after 3 s (cancelled)" if how == "cluster" else \
+        "worker process timed out after 3 s"
+    assert [r["error"] for r in results] == [f"{r['source']}: {what}" for r in results]
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_good_reply_is_written_and_cached(two_files: Path, tmp_path: Path, cluster: object
+                                            ) -> None:
+    """The checks pass the real thing: the outputs equal a local conversion's, and a second
+    run keeps them."""
+    out = tmp_path / "out"
+    first = convert_batch([two_files], out, scheduler=cluster.scheduler_address)
+    assert [r["cached"] for r in first] == [False, False]
+    assert [r["cached"] for r in convert_batch([two_files], out, jobs=2)] == [True, True]
+    for name in ("box", "cube"):
+        local = tmp_path / f"{name}.snw"
+        convert_file(two_files / f"{name}.fbx", local)
+        assert (out / f"{name}.snw").read_bytes() == local.read_bytes()

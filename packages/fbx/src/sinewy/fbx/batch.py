@@ -278,6 +278,8 @@ def _accept(who: str, task: _Task, outcome: Any, options: dict[str, Any]) -> dic
                                  f"({CONVERTER_VERSION}): install the same one on both"}
     if "error" in report:
         line = " ".join(str(report["error"]).split())
+        if not line.startswith(f"{job.src}: "):
+            line = f"{job.src}: the {who} says: {line}"
         return {**base, "error": line if len(line) <= _ERROR_CHARS else
                 f"{line[:_ERROR_CHARS]}... (the {who}'s error, cut)"}
     if not output:
