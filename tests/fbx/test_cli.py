@@ -5,6 +5,7 @@ from __future__ import annotations
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 from sinewy.fbx.cli import main
@@ -139,3 +140,121 @@ def test_bad_scheduler_address_is_one_line(fbx_dir: Path, tmp_path: Path,
                  "nowhere"]) == 1
     err = _one_error_line(capsys)
     assert err.startswith("error: --scheduler nowhere: cannot connect: "), err
+
+
+def _processes_marked(mark: str) -> list[int]:
+    """Live processes (zombies aside) whose environment holds ``SINEWY_TEST_MARK=mark``."""
+    import os
+
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            marked = f"SINEWY_TEST_MARK={mark}".encode() in (entry / "environ").read_bytes()
+            state = (entry / "stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if marked and state not in ("Z", "X") and int(entry.name) != os.getpid():
+            found.append(int(entry.name))
+    return found
+
+
+def _start_batch(fbx_dir: Path, tmp_path: Path, copies: int = 8) -> tuple[Any, Path, str]:
+    """``sinewy-fbx convert LIBRARY -o OUT -j 2`` on copies of a character, in its own
+    session (so that a signal can go to its whole process group, as Ctrl-C does), once the
+    first output is written."""
+    import shutil
+    import time
+    import uuid
+
+    library, out = tmp_path / "library", tmp_path / "out"
+    library.mkdir()
+    for i in range(copies):
+        shutil.copy(fbx_dir / KENNEY, library / f"hero{i}.fbx")
+    mark = uuid.uuid4().hex
+    batch = subprocess.Popen(
+        [sys.executable, "-c", "import sys; from sinewy.fbx.cli import main; "
+         "sys.exit(main(sys.argv[1:]))", "convert", str(library), "-o", str(out), "-j", "2"],
+        stderr=subprocess.PIPE, text=True, start_new_session=True,
+        env={**_env(), "SINEWY_TEST_MARK": mark})
+    deadline = time.monotonic() + 300
+    while not list(out.glob("*.snw")) and time.monotonic() < deadline and batch.poll() is None:
+        time.sleep(0.05)
+    assert batch.poll() is None, "the batch ended before it could be interrupted"
+    assert len(_processes_marked(mark)) >= 3  # the client and its two worker processes
+    return batch, out, mark
+
+
+def _outputs(out: Path) -> set[str]:
+    return {p.name for p in out.iterdir()}
+
+
+@pytest.mark.parametrize("group", [True, False], ids=["ctrl-c", "sigint-to-the-client"])
+def test_an_interrupted_batch_stops_at_once_and_writes_nothing_more(
+        fbx_dir: Path, tmp_path: Path, group: bool) -> None:
+    import os
+    import signal
+    import time
+
+    batch, out, mark = _start_batch(fbx_dir, tmp_path)
+    before = _outputs(out)
+    sent = time.monotonic()
+    if group:
+        os.killpg(batch.pid, signal.SIGINT)
+    else:
+        batch.send_signal(signal.SIGINT)
+    try:
+        stderr = batch.communicate(timeout=30)[1]
+    finally:
+        batch.kill()
+    stopped = time.monotonic() - sent
+    assert batch.returncode == 130 and stderr.splitlines()[-1] == "error: interrupted", stderr
+    assert "Traceback" not in stderr
+    assert stopped < 10, f"took {stopped:.1f} s to stop"
+    at_exit = _outputs(out)
+    assert len(at_exit - before) <= 1, "outputs written after the interrupt"
+    assert all(name.endswith(".snw") for name in at_exit), "a temporary file was left"
+    time.sleep(2)
+    assert _outputs(out) == at_exit and len(at_exit) < 8
+    assert _processes_marked(mark) == [], "a worker or reader ran on"
+
+
+def test_a_killed_batch_leaves_no_worker_or_reader_behind(fbx_dir: Path, tmp_path: Path) -> None:
+    import signal
+    import time
+
+    batch, _, mark = _start_batch(fbx_dir, tmp_path)
+    batch.send_signal(signal.SIGKILL)  # the client only: its children must follow it
+    batch.wait(30)
+    deadline = time.monotonic() + 10
+    while _processes_marked(mark) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert _processes_marked(mark) == [], "an orphan ran on"
+
+
+BLOCK_DASK = """
+import sys
+from importlib.abc import MetaPathFinder
+
+class NoDask(MetaPathFinder):  # sinewy-fbx installed without its [dask] extra
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in ("dask", "distributed"):
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+
+sys.meta_path.insert(0, NoDask())
+from sinewy.fbx.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_scheduler_without_the_dask_extra_is_one_line(fbx_dir: Path, tmp_path: Path) -> None:
+    run = subprocess.run([sys.executable, "-c", BLOCK_DASK, "convert", str(fbx_dir / CUBE),
+                          str(fbx_dir / KENNEY), "-o", str(tmp_path / "out"), "--scheduler",
+                          "tcp://127.0.0.1:8786"], capture_output=True, text=True, timeout=120,
+                         env=_env())
+    assert run.returncode == 1
+    assert run.stderr == (
+        "error: --scheduler needs Dask, which is not installed (No module named 'distributed'): "
+        "install sinewy-fbx with its [dask] extra: pip install 'sinewy-fbx[dask]'\n")
+    assert not (tmp_path / "out").exists()
