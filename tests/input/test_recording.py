@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 
 import pytest
 from sinewy.input.events import CursorMove, Press, Release, Scroll, Text
@@ -84,7 +85,7 @@ def test_missing_and_binary_files(tmp_path):
         read_input_file(tmp_path / "nope.jsonl")
     binary = tmp_path / "bin.jsonl"
     binary.write_bytes(b"\xff\xfe\x00")
-    with pytest.raises(InputFileError, match=r"bin\.jsonl: cannot read input file"):
+    with pytest.raises(InputFileError, match=r"bin\.jsonl:1: not UTF-8 text \(byte 1 of"):
         read_input_file(binary)
 
 
@@ -111,3 +112,72 @@ def test_clock_lines_round_trip_before_the_events_of_their_frame(tmp_path):
     assert lines[1] == {"frame": 0, "dt": 0.02}
     assert lines[4] == {"frame": 2, "dt": 0.0} and lines[5]["frame"] == 2
     assert read_input_file(path) == log
+
+
+LONG = ":2: line longer than 65536 bytes$"
+HOSTILE = {  # a file's text -> the error, which names the file and line, briefly
+    "100k-deep JSON": (HEADER + "[" * 100_000 + "]" * 100_000 + "\n", LONG),
+    "30k-deep JSON": (HEADER + '{"frame": 0, "press": "a"}\n' + "[" * 30_000 + "]" * 30_000
+                      + "\n", r":3: JSON nested too deeply$"),
+    "5000-digit integer": (HEADER + '{"frame": ' + "9" * 5000 + ', "press": "a"}\n',
+                           r":2: integer '9{10,20}\.\.\.9+' has more than 18 digits$"),
+    "5000-digit frames": ('{"format": "sinewy-input", "version": 1, "frames": ' + "1" * 5000
+                          + "}\n", r":1: integer .* has more than 18 digits$"),
+    "2 MB unknown key": (HEADER + '{"frame": 0, "' + "k" * 2_000_000 + '": 1}\n', LONG),
+    "60 KB unknown key": (HEADER + '{"frame": 0, "' + "k" * 60_000 + '": 1}\n',
+                          r":2: expected 'frame' and exactly one of .*; "
+                          r"got keys \['frame', 'k+\.\.\.k+'\]$"),
+    "60 KB control name": (HEADER + '{"frame": 0, "press": "' + "z" * 60_000 + '"}\n',
+                           r":2: field 'press': unknown key or button 'z+\.\.\.z+' \(keys"),
+    "60 KB clock line": (HEADER + '{"frame": 0, "dt": 0.1, "x": "' + "y" * 60_000 + '"}\n',
+                         r":2: a clock line is .*, got \{.*\.\.\..*\}$"),
+    "60 KB cursor": (HEADER + '{"frame": 0, "cursor": [' + "1," * 30_000 + "1]}\n",
+                     r":2: field 'cursor' must be \[x, y\] finite numbers, "
+                     r"got \[1, 1, .*\.\.\.\]$"),
+    "bad UTF-8 on line 3": (HEADER + '{"frame": 0, "text": "ok"}\n{"frame": 1, "text": "\xff"}\n',
+                            r":3: not UTF-8 text \(byte 23 of the line\)$"),
+}
+
+
+@pytest.mark.parametrize("name", list(HOSTILE))
+def test_hostile_files_name_file_and_line_briefly(tmp_path, name):
+    text, message = HOSTILE[name]
+    path = tmp_path / "bad.jsonl"
+    path.write_bytes(text.encode("utf-8", "surrogateescape") if "\xff" not in text else
+                     text.encode("latin-1"))
+    with pytest.raises(InputFileError) as error:
+        read_input_file(path)
+    assert str(error.value).startswith(f"{path}:"), str(error.value)[:300]
+    assert re.search(message, str(error.value)), str(error.value)[:300]
+    assert len(str(error.value)) < 400 + len(str(path))
+
+
+def test_the_event_count_is_bounded(tmp_path, monkeypatch):
+    import sinewy.input.recording as recording
+
+    monkeypatch.setattr(recording, "MAX_EVENTS", 3)
+    path = tmp_path / "long.jsonl"
+    path.write_text(HEADER + "".join(f'{{"frame": {i}, "press": "a"}}\n' for i in range(3)))
+    assert len(read_input_file(path).events) == 3
+    path.write_text(HEADER + "\n" + "".join(f'{{"frame": {i}, "press": "a"}}\n' for i in range(4)))
+    with pytest.raises(InputFileError, match=r"long\.jsonl:6: more than 3 events and clock lines"):
+        read_input_file(path)
+
+
+def test_a_long_recording_reads_in_memory_proportional_to_its_events(tmp_path):
+    """Streaming: reading 200k events peaks at the events kept (about 200 bytes each), not at
+    the file's text, its lines and their parsed objects all at once."""
+    import tracemalloc
+
+    events = [(i, CursorMove(i * 0.5, i * 0.25)) if i % 2 else (i, Press("space"))
+              for i in range(200_000)]
+    path = tmp_path / "long.jsonl"
+    write_input_file(path, InputLog(events, frames=200_000, fixed_dt=1 / 60))
+    tracemalloc.start()
+    try:
+        log = read_input_file(path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert log.events == events
+    assert peak < 300 * len(events), f"{peak / len(events):.0f} bytes per event"

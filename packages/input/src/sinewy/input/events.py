@@ -8,6 +8,7 @@ of ``press``, ``release`` (a control name), ``cursor`` ([x, y] in window coordin
 from __future__ import annotations
 
 import math
+import reprlib
 from dataclasses import dataclass
 from typing import Any
 
@@ -89,12 +90,14 @@ def event_from_json(obj: Any, where: str) -> TimedEvent:
         raise EventFormatError(f"{where}: expected a JSON object, got {type(obj).__name__}")
     frame = obj.get("frame")
     if isinstance(frame, bool) or not isinstance(frame, int) or frame < 0:
-        raise EventFormatError(f"{where}: field 'frame' must be an integer >= 0, got {frame!r}")
+        raise EventFormatError(
+            f"{where}: field 'frame' must be an integer >= 0, got {reprlib.repr(frame)}"
+        )
     kinds = [k for k in obj if k != "frame"]
     if len(kinds) != 1 or kinds[0] not in _KINDS:
         raise EventFormatError(
             f"{where}: expected 'frame' and exactly one of {', '.join(_KINDS)}; "
-            f"got keys {list(obj)}"
+            f"got keys {reprlib.repr(list(obj))}"
         )
     kind = kinds[0]
     value = obj[kind]
@@ -120,6 +123,6 @@ def _pair(value: Any, field: str, where: str) -> tuple[float, float]:
     )
     if not ok:
         raise EventFormatError(
-            f"{where}: field {field!r} must be [x, y] finite numbers, got {value!r}"
+            f"{where}: field {field!r} must be [x, y] finite numbers, got {reprlib.repr(value)}"
         )
     return float(value[0]), float(value[1])

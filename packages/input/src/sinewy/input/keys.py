@@ -9,6 +9,7 @@ share one name space so that an action can be bound to either.
 from __future__ import annotations
 
 import difflib
+import reprlib
 
 import glfw
 
@@ -57,10 +58,11 @@ def control_name(name: str) -> str:
     canonical = ALIASES.get(canonical, canonical)
     if canonical in CONTROLS:
         return canonical
-    near = difflib.get_close_matches(canonical, sorted(CONTROLS | set(ALIASES)), n=3)
+    near = difflib.get_close_matches(canonical, sorted(CONTROLS | set(ALIASES)), n=3) \
+        if len(canonical) <= 64 else []
     hint = f"; did you mean {' or '.join(repr(n) for n in near)}?" if near else ""
     raise UnknownControlError(
-        f"unknown key or button {name!r}{hint} "
+        f"unknown key or button {reprlib.repr(name)}{hint} "
         "(keys are glfw names in lower case such as 'space', 'a', 'left_shift', 'f1'; "
         "buttons are 'mouse_left', 'mouse_right', 'mouse_middle', 'mouse_4'..'mouse_8')"
     )

@@ -6,6 +6,10 @@ further line is one timed event (see :mod:`sinewy.input.events`) or a clock line
 ``{"frame": N, "dt": seconds}``: from frame N on, each frame lasted ``dt`` (until the next clock
 line), so that a replay can run the recorded frame times. Blank lines are ignored. Files are
 written atomically (temp file + ``os.replace``) and deterministically.
+
+Reading streams the file line by line within stated bounds (``MAX_LINE_BYTES`` per line,
+``MAX_EVENTS`` lines, integers of at most ``MAX_DIGITS`` digits), so memory follows the events
+kept, and every error names the file and line and echoes at most a short excerpt.
 """
 
 from __future__ import annotations
@@ -13,14 +17,24 @@ from __future__ import annotations
 import json
 import math
 import os
+import reprlib
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import BinaryIO
 
 from sinewy.core.fileio import write_atomic
 from sinewy.input.events import EventFormatError, TimedEvent, event_from_json, event_to_json
 
 FORMAT = "sinewy-input"
 VERSION = 1
+#: Longest line of an input file, in bytes (an event line is about 40).
+MAX_LINE_BYTES = 1 << 16
+#: Most event and clock lines in one file (about 9 hours of 60 frames a second, each with a
+#: cursor move); the events read take about 200 bytes each.
+MAX_EVENTS = 2_000_000
+#: Longest integer in an input file, in digits.
+MAX_DIGITS = 18
 
 
 class InputFileError(ValueError):
@@ -58,19 +72,24 @@ def read_input_file(path: str | os.PathLike[str]) -> InputLog:
     """Read and validate an input file; events come back sorted by frame (stable)."""
     path = Path(path)
     try:
-        raw = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputFileError(f"{path}: cannot read input file: {exc}") from None
-    rows = [(n, line) for n, line in enumerate(raw.splitlines(), 1) if line.strip()]
-    if not rows:
+        with path.open("rb") as data:
+            return _read(path, data)
+    except OSError as exc:
+        raise InputFileError(f"{path}: cannot read input file: {exc.strerror or exc}") from None
+
+
+def _read(path: Path, data: BinaryIO) -> InputLog:
+    lines = _objects(path, data)
+    first = next(lines, None)
+    if first is None:
         raise InputFileError(f"{path}: empty; expected a header line {_header_hint()}")
-    objects = [(n, _parse_line(path, n, line)) for n, line in rows]
-    (header_line, header), body = objects[0], objects[1:]
-    frames, fixed_dt = _check_header(path, header_line, header)
+    frames, fixed_dt = _check_header(path, *first)
     events: list[TimedEvent] = []
     frame_dts: dict[int, float] = {}
-    for n, obj in body:
+    for count, (n, obj) in enumerate(lines, 1):
         where = f"{path}:{n}"
+        if count > MAX_EVENTS:
+            raise InputFileError(f"{where}: more than {MAX_EVENTS} events and clock lines")
         if isinstance(obj, dict) and "dt" in obj:
             frame, dt = _clock_line(obj, where)
             if frame in frame_dts:
@@ -91,24 +110,59 @@ def read_input_file(path: str | os.PathLike[str]) -> InputLog:
     return InputLog(events, frames, fixed_dt, sorted(frame_dts.items()))
 
 
+def _objects(path: Path, data: BinaryIO) -> Iterator[tuple[int, object]]:
+    """(line number, parsed JSON) of every non-blank line, read one line at a time."""
+    n = 0
+    while raw := data.readline(MAX_LINE_BYTES + 2):
+        n += 1
+        if len(raw.rstrip(b"\r\n")) > MAX_LINE_BYTES:
+            raise InputFileError(f"{path}:{n}: line longer than {MAX_LINE_BYTES} bytes")
+        try:
+            line = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise InputFileError(f"{path}:{n}: not UTF-8 text (byte {exc.start + 1} of the "
+                                 "line)") from None
+        if line.strip():
+            yield n, _parse_line(path, n, line)
+
+
 def _clock_line(obj: dict, where: str) -> tuple[int, float]:
     frame, dt = obj.get("frame"), obj.get("dt")
     if sorted(obj) != ["dt", "frame"] or not _is_int(frame) or frame < 0:
         raise InputFileError(
-            f"{where}: a clock line is {{\"frame\": N >= 0, \"dt\": seconds}}, got {obj}"
+            f"{where}: a clock line is {{\"frame\": N >= 0, \"dt\": seconds}}, "
+            f"got {reprlib.repr(obj)}"
         )
     if not (_is_number(dt) and dt >= 0):
-        raise InputFileError(f"{where}: field 'dt' must be a number of seconds >= 0, got {dt!r}")
+        raise InputFileError(
+            f"{where}: field 'dt' must be a number of seconds >= 0, got {reprlib.repr(dt)}"
+        )
     return frame, float(dt)
+
+
+class _LongNumber(ValueError):
+    """An integer of more than ``MAX_DIGITS`` digits (raised while parsing)."""
+
+
+def _integer(text: str) -> int:
+    if len(text.lstrip("-")) > MAX_DIGITS:
+        raise _LongNumber(text)
+    return int(text)
 
 
 def _parse_line(path: Path, n: int, line: str) -> object:
     try:
-        return json.loads(line)
+        return json.loads(line, parse_int=_integer)
     except json.JSONDecodeError as exc:
         raise InputFileError(
             f"{path}:{n}: not valid JSON ({exc.msg} at column {exc.colno})"
         ) from None
+    except _LongNumber as exc:
+        raise InputFileError(
+            f"{path}:{n}: integer {reprlib.repr(str(exc))} has more than {MAX_DIGITS} digits"
+        ) from None
+    except RecursionError:
+        raise InputFileError(f"{path}:{n}: JSON nested too deeply") from None
 
 
 def _header_hint() -> str:
@@ -122,17 +176,18 @@ def _check_header(path: Path, n: int, header: object) -> tuple[int | None, float
     version = header.get("version")
     if version != VERSION:
         raise InputFileError(
-            f"{where}: format version {version!r} not supported (expected {VERSION})"
+            f"{where}: format version {reprlib.repr(version)} not supported (expected {VERSION})"
         )
     frames = header.get("frames")
     if frames is not None and (not _is_int(frames) or frames < 0):
         raise InputFileError(
-            f"{where}: header field 'frames' must be an integer >= 0, got {frames!r}"
+            f"{where}: header field 'frames' must be an integer >= 0, got {reprlib.repr(frames)}"
         )
     fixed_dt = header.get("fixed_dt")
     if fixed_dt is not None and not (_is_number(fixed_dt) and fixed_dt > 0):
         raise InputFileError(
-            f"{where}: header field 'fixed_dt' must be a number > 0, got {fixed_dt!r}"
+            f"{where}: header field 'fixed_dt' must be a number > 0, got "
+            f"{reprlib.repr(fixed_dt)}"
         )
     return frames, None if fixed_dt is None else float(fixed_dt)
 
