@@ -150,9 +150,12 @@ def _integer(text: str) -> int:
     return int(text)
 
 
+_DECODER = json.JSONDecoder(parse_int=_integer)
+
+
 def _parse_line(path: Path, n: int, line: str) -> object:
     try:
-        return json.loads(line, parse_int=_integer)
+        return _DECODER.decode(line)
     except json.JSONDecodeError as exc:
         raise InputFileError(
             f"{path}:{n}: not valid JSON ({exc.msg} at column {exc.colno})"
