@@ -1,6 +1,7 @@
 """Action maps: several bindings per action, run-time rebinding, axis, and file loading errors."""
 
 import json
+import re
 
 import pytest
 from sinewy.input.actions import (
@@ -98,7 +99,9 @@ def test_load_toml_and_json(tmp_path, actions):
     toml = tmp_path / "keys.toml"
     toml.write_text('[actions]\nfire = ["f", "mouse_right"]\njump = "space"\n')
     assert load_action_map(toml) == {"fire": ("f", "mouse_right"), "jump": ("space",)}
+    actions.bind("jump", "j")  # the game declares it; the file rebinds it
     actions.load(toml)
+    assert actions.bindings("jump") == ("space",)
     assert actions.bindings("fire") == ("f", "mouse_right")
     assert actions.bindings("left") == ("a", "left")
     js = tmp_path / "keys.json"
@@ -133,3 +136,60 @@ def test_file_errors_name_file_action_and_key(tmp_path, name, text, message):
 def test_missing_file_is_a_clear_error(tmp_path):
     with pytest.raises(ActionMapError, match=r"missing\.toml: cannot read action map"):
         load_action_map(tmp_path / "missing.toml")
+
+
+def test_a_file_rebinds_declared_actions_only(tmp_path, actions):
+    """The game declares its actions; a file may only rebind them: a misspelt name is an
+    error with the nearest declared one, and nothing is rebound."""
+    keys = tmp_path / "keys.toml"
+    keys.write_text('[actions]\nfire = "f"\nlefft = ["a"]\n')
+    with pytest.raises(ActionMapError) as error:
+        actions.load(keys)
+    assert str(error.value) == (
+        f"{keys}: unknown action 'lefft'; did you mean 'left'? (the game declares 'fire', "
+        "'left', 'right'; an action file only rebinds those)")
+    assert actions.bindings("fire") == ("space", "mouse_left") and "lefft" not in actions.names
+    keys.write_text('[actions]\nfire = "f"\n')
+    actions.load(keys)
+    assert actions.bindings("fire") == ("f",)
+
+
+def test_the_action_file_option_refuses_an_undeclared_action(tmp_path):
+    from sinewy.core.app import App
+    from sinewy.input.plugin import InputPlugin
+
+    keys = tmp_path / "keys.json"
+    keys.write_text('{"actions": {"jupm": "space"}}')
+    plugin = InputPlugin(actions={"jump": ["j"]})
+    plugin.actions_file = keys
+    app = App([plugin], headless=True)
+    with pytest.raises(ActionMapError, match=r"keys\.json: unknown action 'jupm'; did you mean "
+                                             r"'jump'\? \(the game declares 'jump';"):
+        app.run(frames=1)
+
+
+@pytest.mark.parametrize(("name", "text", "message"), [
+    ("deep.json", '{"actions": {"fire": ' + "[" * 100_000 + "]" * 100_000 + "}}",
+     r"deep\.json:1: not valid JSON: nested too deeply$"),
+    ("deep.toml", "[actions]\nfire = 'a'\n\njump = " + "[" * 100_000 + "]" * 100_000 + "\n",
+     r"deep\.toml:4: not valid TOML: nested too deeply$"),
+    ("long.json", '{"actions":\n {"fire": "a",\n  "x": ' + "9" * 5000 + "}}",
+     r"long\.json:3: not valid JSON: holds an integer too long to read$"),
+    ("long.toml", "[actions]\nfire = 'a'\nx = " + "9" * 5000 + "\n",
+     r"long\.toml:3: not valid TOML: holds an integer too long to read$"),
+    ("key.toml", '[actions]\n"' + "k" * 100_000 + '" = 3\n',
+     r"key\.toml: action 'k+\.\.\.k+': expected a key name or a list of key names, got 3$"),
+    ("value.json", '{"actions": {"fire": ["' + "v" * 100_000 + '"]}}',
+     r"value\.json: action 'fire': unknown key or button 'v+\.\.\.v+' \(keys"),
+    ("top.json", '{"actions": {}, "' + "t" * 100_000 + '": 1}',
+     r"top\.json: unknown top-level keys \['t+\.\.\.t+'\] \(only 'actions' is read\)$"),
+    ("big.toml", "[actions]\n" + "# padding\n" * 30_000, r"big\.toml: larger than 262144 bytes"),
+    ("utf.toml", "[actions]\nfire = 'a'\n# \udcff\n", r"utf\.toml:3: not UTF-8 text$"),
+])
+def test_hostile_action_maps_name_the_file_and_line_briefly(tmp_path, name, text, message):
+    path = tmp_path / name
+    path.write_bytes(text.encode("utf-8", "surrogateescape"))
+    with pytest.raises(ActionMapError) as error:
+        load_action_map(path)
+    assert re.search(message, str(error.value)), str(error.value)[:300]
+    assert len(str(error.value)) < 400 + len(str(path))

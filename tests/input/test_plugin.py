@@ -146,7 +146,7 @@ def test_run_options_record_and_replay(tmp_path):
     script = tmp_path / "script.jsonl"
     script.write_text('{"format":"sinewy-input","version":1}\n{"frame":0,"press":"d"}\n')
 
-    plugin = InputPlugin()
+    plugin = InputPlugin(actions={"left": [], "right": [], "jump": []})  # declared, unbound
     options = parse(
         ["--input-script", str(script), "--record-input", str(record),
          "--input-actions", str(actions)]
@@ -157,7 +157,7 @@ def test_run_options_record_and_replay(tmp_path):
     assert recorded[-1][2] == pytest.approx(5 * SPEED / 60)
     assert read_input_file(record).frames == 5
 
-    plugin = InputPlugin()
+    plugin = InputPlugin(actions={"left": [], "right": [], "jump": []})
     app, replayed = game(plugin, headless=True)
     plugin.sinewy_configure(app, parse(["--replay-input", str(record),
                                         "--input-actions", str(actions)]))

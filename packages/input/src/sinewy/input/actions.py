@@ -4,21 +4,30 @@ An action is held while any of its bindings is held. It is *pressed* in the fram
 becomes held (a second binding going down while the first is still held is no new press) and
 *released* in the frame in which its last held binding goes up.
 
-Files (TOML or JSON, chosen by the suffix) hold one table ``actions`` mapping each action to a
-control name or a list of them::
+The game declares its actions (``InputPlugin(actions=...)``, or ``bind`` in a STARTUP system);
+a file (TOML or JSON, chosen by the suffix) only rebinds them: ``Actions.load`` and
+``--input-actions`` refuse an action the game has not declared, naming the nearest declared
+ones, so a misspelt ``lefft`` is an error instead of a new action nothing reads. A file holds
+one table ``actions`` mapping each action to a control name or a list of them::
 
     [actions]
     fire = ["space", "mouse_left"]
     left = ["a", "left"]
+
+Files are at most ``MAX_FILE_BYTES``; errors name the file (and the line where the parser
+knows it, or where nesting or a number goes past what can be read) and echo briefly.
 """
 
 from __future__ import annotations
 
+import difflib
 import json
 import os
+import reprlib
 import tomllib
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
+from typing import Any
 
 from sinewy.input.keys import UnknownControlError, control_name
 from sinewy.input.state import InputState
@@ -30,6 +39,10 @@ class UnknownActionError(LookupError):
 
 class ActionMapError(ValueError):
     """An action map (file or mapping) that is not valid: names the file, action and bad key."""
+
+
+#: Largest action map file, in bytes.
+MAX_FILE_BYTES = 256 << 10
 
 
 class Actions:
@@ -82,8 +95,22 @@ class Actions:
             self._bindings[action] = controls
 
     def load(self, path: str | os.PathLike[str]) -> None:
-        """Rebind the actions named in the TOML or JSON file at ``path``."""
-        self.update(load_action_map(path))
+        """Rebind the declared actions named in the TOML or JSON file at ``path``."""
+        self.rebind_declared(load_action_map(path), str(path))
+
+    def rebind_declared(self, bindings: Mapping[str, tuple[str, ...]], source: str) -> None:
+        """Rebind the actions of a parsed action map from ``source`` (a file: it starts the
+        error). Each must be declared already; else ``ActionMapError`` with the nearest names."""
+        for action in bindings:
+            if action not in self._bindings:
+                near = difflib.get_close_matches(action, list(self._bindings), n=3) \
+                    if len(action) <= 64 else []
+                hint = f"; did you mean {' or '.join(map(repr, near))}?" if near else ""
+                raise ActionMapError(
+                    f"{source}: unknown action {reprlib.repr(action)}{hint} (the game declares "
+                    f"{_names(self._bindings)}; an action file only rebinds those)"
+                )
+        self._bindings.update(bindings)
 
     # -- queries
 
@@ -127,8 +154,15 @@ class Actions:
         try:
             return self._bindings[action]
         except KeyError:
-            known = ", ".join(repr(a) for a in self._bindings) or "none"
-            raise UnknownActionError(f"unknown action {action!r} (defined: {known})") from None
+            raise UnknownActionError(
+                f"unknown action {reprlib.repr(action)} (defined: {_names(self._bindings)})"
+            ) from None
+
+
+def _names(actions: Iterable[str], most: int = 20) -> str:
+    names = list(actions)
+    listed = ", ".join(reprlib.repr(a) for a in names[:most])
+    return (listed + (f", ... ({len(names)} in all)" if len(names) > most else "")) or "none"
 
 
 def _controls(controls: Iterable[str], where: str) -> list[str]:
@@ -146,15 +180,15 @@ def parse_action_map(data: object, source: str) -> dict[str, tuple[str, ...]]:
     for action, value in data.items():
         if not isinstance(action, str) or not action:
             raise ActionMapError(
-                f"{source}: action names must be non-empty strings, got {action!r}"
+                f"{source}: action names must be non-empty strings, got {reprlib.repr(action)}"
             )
+        where = f"{source}: action {reprlib.repr(action)}"
         controls = [value] if isinstance(value, str) else value
         if not isinstance(controls, list | tuple) or not all(isinstance(c, str) for c in controls):
             raise ActionMapError(
-                f"{source}: action {action!r}: expected a key name or a list of key names, "
-                f"got {value!r}"
+                f"{where}: expected a key name or a list of key names, got {reprlib.repr(value)}"
             )
-        parsed[action] = tuple(dict.fromkeys(_controls(controls, f"{source}: action {action!r}")))
+        parsed[action] = tuple(dict.fromkeys(_controls(controls, where)))
     return parsed
 
 
@@ -163,20 +197,71 @@ def load_action_map(path: str | os.PathLike[str]) -> dict[str, tuple[str, ...]]:
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in (".toml", ".json"):
-        raise ActionMapError(f"{path}: action maps are .toml or .json files, not {suffix!r}")
+        raise ActionMapError(
+            f"{path}: action maps are .toml or .json files, not {reprlib.repr(suffix)}"
+        )
     try:
-        if suffix == ".toml":
-            with path.open("rb") as f:
-                data = tomllib.load(f)
-        else:
-            data = json.loads(path.read_text(encoding="utf-8"))
+        with path.open("rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
-        raise ActionMapError(f"{path}: cannot read action map: {exc}") from None
-    except (tomllib.TOMLDecodeError, json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ActionMapError(f"{path}: not valid {suffix[1:].upper()}: {exc}") from None
+        raise ActionMapError(f"{path}: cannot read action map: {exc.strerror or exc}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ActionMapError(f"{path}: larger than {MAX_FILE_BYTES} bytes; an action map is a "
+                             "short table")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise ActionMapError(f"{path}:{line}: not UTF-8 text") from None
+    data = _parse(path, text, tomllib.loads if suffix == ".toml" else _JSON.decode)
     if not isinstance(data, dict) or "actions" not in data:
         raise ActionMapError(f"{path}: expected a top-level table 'actions' mapping names to keys")
     extra = sorted(set(data) - {"actions"})
     if extra:
-        raise ActionMapError(f"{path}: unknown top-level keys {extra} (only 'actions' is read)")
+        raise ActionMapError(
+            f"{path}: unknown top-level keys {reprlib.repr(extra)} (only 'actions' is read)"
+        )
     return parse_action_map(data["actions"], str(path))
+
+
+def _parse(path: Path, text: str, parse: Callable[[str], Any]) -> Any:
+    """``parse(text)``; every failure an ``ActionMapError`` naming the file and the line."""
+    kind = "TOML" if parse is tomllib.loads else "JSON"
+    try:
+        return parse(text)
+    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
+        raise ActionMapError(f"{path}: not valid {kind}: {exc}") from None
+    except (RecursionError, ValueError) as exc:  # the parser gives no position: find the line
+        line = _first_failing_line(text, parse, type(exc))
+        what = "nested too deeply" if isinstance(exc, RecursionError) else \
+            "holds an integer too long to read"
+        raise ActionMapError(f"{path}:{line}: not valid {kind}: {what}") from None
+
+
+def _first_failing_line(text: str, parse: Callable[[str], Any], error: type) -> int:
+    """The first line whose prefix of the file fails to parse with ``error`` (bisection)."""
+    lines = text.splitlines(keepends=True)
+    low, high = 1, len(lines)
+    while low < high:
+        middle = (low + high) // 2
+        try:
+            parse("".join(lines[:middle]))
+            fails = False
+        except (tomllib.TOMLDecodeError, json.JSONDecodeError):
+            fails = False  # an unfinished prefix
+        except (RecursionError, ValueError) as exc:
+            fails = isinstance(exc, error)
+        if fails:
+            high = middle
+        else:
+            low = middle + 1
+    return low
+
+
+def _integer(text: str) -> int:
+    if len(text.lstrip("-")) > 18:
+        raise ValueError("integer too long")
+    return int(text)
+
+
+_JSON = json.JSONDecoder(parse_int=_integer)

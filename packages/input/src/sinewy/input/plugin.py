@@ -128,7 +128,7 @@ class InputPlugin(Plugin):
     def _read_input(self, app: App) -> None:
         if self._first_frame:
             self._first_frame = False
-            app.resource(Actions).update(self._file_bindings)
+            app.resource(Actions).rebind_declared(self._file_bindings, str(self.actions_file))
             self._active = self._choose_source(app)
         state = app.resource(InputState)
         state.begin_frame()
