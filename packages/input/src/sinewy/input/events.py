@@ -115,14 +115,13 @@ def event_from_json(obj: Any, where: str) -> TimedEvent:
 
 
 def _pair(value: Any, field: str, where: str) -> tuple[float, float]:
-    ok = (
-        isinstance(value, list)
-        and len(value) == 2
-        and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
-        and all(math.isfinite(v) for v in value)
+    if isinstance(value, list) and len(value) == 2:
+        x, y = value  # exact types: a bool is no number here
+        if type(x) in _NUMBERS and type(y) in _NUMBERS and math.isfinite(x) and math.isfinite(y):
+            return float(x), float(y)
+    raise EventFormatError(
+        f"{where}: field {field!r} must be [x, y] finite numbers, got {reprlib.repr(value)}"
     )
-    if not ok:
-        raise EventFormatError(
-            f"{where}: field {field!r} must be [x, y] finite numbers, got {reprlib.repr(value)}"
-        )
-    return float(value[0]), float(value[1])
+
+
+_NUMBERS = (int, float)
