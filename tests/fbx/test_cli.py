@@ -258,3 +258,14 @@ def test_scheduler_without_the_dask_extra_is_one_line(fbx_dir: Path, tmp_path: P
         "error: --scheduler needs Dask, which is not installed (No module named 'distributed'): "
         "install sinewy-fbx with its [dask] extra: pip install 'sinewy-fbx[dask]'\n")
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("value", ["0", "-5", "nan", "inf"])
+def test_timeout_must_be_positive_seconds(fbx_dir: Path, tmp_path: Path,
+                                          capsys: pytest.CaptureFixture, value: str) -> None:
+    out = tmp_path / "out"
+    assert main(["convert", str(fbx_dir / CUBE), str(fbx_dir / KENNEY), "-o", str(out), "-j",
+                 "2", "--timeout", value]) == 1
+    assert _one_error_line(capsys) == (f"error: --timeout {float(value)}: expected seconds > 0 "
+                                       "(per file on a worker)\n")
+    assert not out.exists()
