@@ -8,6 +8,7 @@ of ``press``, ``release`` (a control name), ``cursor`` ([x, y] in window coordin
 from __future__ import annotations
 
 import math
+import reprlib
 from dataclasses import dataclass
 from typing import Any
 
@@ -89,12 +90,14 @@ def event_from_json(obj: Any, where: str) -> TimedEvent:
         raise EventFormatError(f"{where}: expected a JSON object, got {type(obj).__name__}")
     frame = obj.get("frame")
     if isinstance(frame, bool) or not isinstance(frame, int) or frame < 0:
-        raise EventFormatError(f"{where}: field 'frame' must be an integer >= 0, got {frame!r}")
+        raise EventFormatError(
+            f"{where}: field 'frame' must be an integer >= 0, got {reprlib.repr(frame)}"
+        )
     kinds = [k for k in obj if k != "frame"]
     if len(kinds) != 1 or kinds[0] not in _KINDS:
         raise EventFormatError(
             f"{where}: expected 'frame' and exactly one of {', '.join(_KINDS)}; "
-            f"got keys {list(obj)}"
+            f"got keys {reprlib.repr(list(obj))}"
         )
     kind = kinds[0]
     value = obj[kind]
@@ -112,14 +115,13 @@ def event_from_json(obj: Any, where: str) -> TimedEvent:
 
 
 def _pair(value: Any, field: str, where: str) -> tuple[float, float]:
-    ok = (
-        isinstance(value, list)
-        and len(value) == 2
-        and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
-        and all(math.isfinite(v) for v in value)
+    if isinstance(value, list) and len(value) == 2:
+        x, y = value  # exact types: a bool is no number here
+        if type(x) in _NUMBERS and type(y) in _NUMBERS and math.isfinite(x) and math.isfinite(y):
+            return float(x), float(y)
+    raise EventFormatError(
+        f"{where}: field {field!r} must be [x, y] finite numbers, got {reprlib.repr(value)}"
     )
-    if not ok:
-        raise EventFormatError(
-            f"{where}: field {field!r} must be [x, y] finite numbers, got {value!r}"
-        )
-    return float(value[0]), float(value[1])
+
+
+_NUMBERS = (int, float)
