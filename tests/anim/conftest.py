@@ -1,23 +1,12 @@
-"""Fixtures of the animation tests: converted shared FBX files (cached per session), and the
-SINEWY_LONG switch for slow runs."""
+"""Fixtures of the animation tests: converted shared FBX files (cached per session)."""
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 from sinewy.core.assets import Asset, load_asset
-
-
-def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    if os.environ.get("SINEWY_LONG") == "1":
-        return
-    skip = pytest.mark.skip(reason="slow: set SINEWY_LONG=1 to run")
-    for item in items:
-        if "slow" in item.keywords and item.path.is_relative_to(Path(__file__).parent):
-            item.add_marker(skip)
 
 
 @pytest.fixture(scope="session")

@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from campaign import cases
+from campaign import seed as campaign_seed
 from sinewy.core.assets import load_asset
 from sinewy.fbx.convert import convert_file
 from sinewy.fbx.errors import FbxError
@@ -55,9 +57,9 @@ def mutate(data: bytes, kind: int, rng: np.random.Generator) -> bytes:
     return bytes(out)
 
 
-def run_cases(fbx_dir: Path, tmp_path: Path, count: int) -> dict[str, int]:
+def run_cases(fbx_dir: Path, tmp_path: Path, count: int, seed: int = SEED) -> dict[str, int]:
     sources = [(fbx_dir / name).read_bytes() for name in SOURCES]
-    rng = np.random.default_rng(SEED)
+    rng = np.random.default_rng(seed)
     outcome = {"converted": 0, "error": 0, "crashed": 0}
     with IsolatedWorker() as worker:
         for case in range(count):
@@ -91,5 +93,6 @@ def test_mutated_files_fail_cleanly(fbx_dir: Path, tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_mutated_files_fail_cleanly_long(fbx_dir: Path, tmp_path: Path) -> None:
-    outcome = run_cases(fbx_dir, tmp_path, 4000)
-    assert sum(outcome.values()) == 4000
+    count = cases(4000, 60)
+    outcome = run_cases(fbx_dir, tmp_path, count, seed=campaign_seed(1))
+    assert sum(outcome.values()) == count

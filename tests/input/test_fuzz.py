@@ -4,24 +4,22 @@ and whatever loads means what its text says, as read by a separate, plain reader
 Two mutators: ``mutate`` breaks bytes (most cases must fail cleanly); ``rephrase`` keeps a file
 valid in ways a person or another tool would write it (other numbers, names in other case or as
 aliases, blank lines, reordered or repeated lines, spaces), so most of its cases load and their
-meaning is compared. CI runs a few hundred cases; ``SINEWY_LONG=1`` runs the long campaign.
+meaning is compared. CI runs a few hundred fixed cases and a bounded campaign with a rotating seed;
+``SINEWY_LONG=1`` runs the whole campaign.
 """
 
 from __future__ import annotations
 
 import json
-import os
 import random
 import re
 import tomllib
 
 import pytest
+from campaign import cases, seed
 from sinewy.input.actions import ActionMapError, load_action_map
 from sinewy.input.events import CursorMove, Press, Release, Scroll, Text
 from sinewy.input.recording import InputFileError, InputLog, read_input_file, write_input_file
-
-LONG = os.environ.get("SINEWY_LONG") == "1"
-slow = pytest.mark.skipif(not LONG, reason="long fuzz campaign: set SINEWY_LONG=1")
 
 EVENTS = [
     (0, CursorMove(1.5, 2.25)),
@@ -213,9 +211,10 @@ def test_rephrased_action_maps_mean_what_they_say(tmp_path):
     fuzz_action_maps(tmp_path, 150, seed=6, change=rephrase, least_loaded=0.5)
 
 
-@slow
 @pytest.mark.slow
 def test_long_fuzz_campaign(tmp_path):
-    for seed, change in ((3, mutate), (7, rephrase)):
-        fuzz_input_files(tmp_path, 50_000, seed=seed, change=change, least_loaded=0.0)
-        fuzz_action_maps(tmp_path, 30_000, seed=seed + 1, change=change, least_loaded=0.0)
+    for offset, change in ((3, mutate), (7, rephrase)):
+        fuzz_input_files(tmp_path, cases(50_000, 150), seed=seed(offset), change=change,
+                         least_loaded=0.0)
+        fuzz_action_maps(tmp_path, cases(30_000, 100), seed=seed(offset + 1), change=change,
+                         least_loaded=0.0)

@@ -18,15 +18,6 @@ GOLDEN = HERE / "golden"
 REGENERATE = os.environ.get("SINEWY_REGEN_GOLDEN") == "1"
 
 
-def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    if os.environ.get("SINEWY_LONG") == "1":
-        return
-    skip = pytest.mark.skip(reason="slow test: set SINEWY_LONG=1 to run it")
-    for item in items:
-        if "slow" in item.keywords and str(item.path).startswith(str(HERE)):
-            item.add_marker(skip)
-
-
 @pytest.fixture(scope="session")
 def _egl_context():
     import moderngl
