@@ -1,0 +1,262 @@
+"""The mixer: the playing voices summed into a stereo float32 buffer, by numpy, block by block.
+
+The mix of a block of frames is::
+
+    out = clip(master * sum over voices(sound.volume * voice.volume * pan_gains(voice.pan)
+                                        * samples of the voice for these frames), -1, 1)
+
+- Pan law: constant power, normalised to unity at the centre (``pan_gains``): pan 0 plays the
+  sound as it is, and ``left**2 + right**2 == 2`` at every pan, so moving a sound across
+  keeps its loudness; a hard pan puts all of its power (+3 dB) on one side.
+- Clipping: the sum is hard-clipped to [-1, 1] after the master volume (no limiter: keep the
+  volumes such that the loud moments of a game do not add up past full scale).
+- Stealing: a sound plays at most ``sound.polyphony`` voices at once and the mixer at most
+  ``max_voices`` effect voices; a new voice past either limit stops the oldest voice (the one
+  started first) of that sound, or else of the whole mixer, which ends as ``STOLEN``.
+- Music is one more voice, apart from the effects (it is never stolen), looping seamlessly:
+  the frame after the last one is the first one, within the same block.
+- Volume, pan and stops take effect at the start of the next block (a stop cuts the voice
+  there; no fade).
+
+Threads: the mixing runs on miniaudio's device thread while the game plays and stops sounds
+from its own. One lock guards the voice list and the music slot: ``play``, ``stop`` and
+``play_music`` hold it for a few list operations, ``mix`` for one block. A voice's ``volume``
+and ``pan`` are single attribute writes (atomic in Python) that the mixer reads once per block;
+its ``state`` and ``position`` are written only under the lock.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import threading
+
+import numpy as np
+from sinewy.audio.sound import CHANNELS, Sound, check_volume
+
+DEFAULT_RATE = 48000
+DEFAULT_MAX_VOICES = 32
+BLOCK = 2048
+"""Frames mixed per step: longer requests are mixed in blocks of this size (the scratch
+buffers are this long, allocated once)."""
+
+
+def pan_gains(pan: float) -> tuple[float, float]:
+    """The (left, right) gains of ``pan`` in [-1 (left), 1 (right)]: constant power, unity at
+    the centre: ``theta = (pan + 1) * pi / 4``, ``left = sqrt(2) cos theta``, ``right =
+    sqrt(2) sin theta``."""
+    theta = (pan + 1.0) * (math.pi / 4.0)
+    return math.sqrt(2.0) * math.cos(theta), math.sqrt(2.0) * math.sin(theta)
+
+
+def check_pan(value: float) -> float:
+    value = float(value)
+    if not -1.0 <= value <= 1.0:  # also refuses NaN
+        raise ValueError(f"pan must be in [-1, 1] (left to right), got {value!r}")
+    return value
+
+
+class VoiceState(enum.Enum):
+    PLAYING = "playing"
+    FINISHED = "finished"
+    """Played to its end."""
+    STOPPED = "stopped"
+    """Stopped by ``stop``, ``stop_music`` or a new ``play_music``."""
+    STOLEN = "stolen"
+    """Stopped to make room for a newer voice (polyphony or ``max_voices``)."""
+
+
+class Voice:
+    """One playing of a sound: the handle ``play`` gives. ``volume`` and ``pan`` may be
+    changed while it plays; ``state``, ``playing`` and ``position`` (the next frame it plays)
+    follow the mixer."""
+
+    __slots__ = ("_pan", "_volume", "loop", "position", "sound", "state")
+
+    def __init__(self, sound: Sound, volume: float, pan: float, loop: bool) -> None:
+        self.sound = sound
+        self.volume = volume
+        self.pan = pan
+        self.loop = loop
+        self.position = 0
+        self.state = VoiceState.PLAYING
+
+    @property
+    def volume(self) -> float:
+        return self._volume
+
+    @volume.setter
+    def volume(self, value: float) -> None:
+        self._volume = check_volume(value, "volume")
+
+    @property
+    def pan(self) -> float:
+        return self._pan
+
+    @pan.setter
+    def pan(self, value: float) -> None:
+        self._pan = check_pan(value)
+
+    @property
+    def playing(self) -> bool:
+        return self.state is VoiceState.PLAYING
+
+    def __repr__(self) -> str:
+        return f"Voice({self.sound.name!r}, {self.state.value}, frame {self.position})"
+
+
+class Mixer:
+    """The voices playing at ``rate`` Hz, mixed on request into a caller's buffer (``mix``)."""
+
+    def __init__(self, rate: int = DEFAULT_RATE, *, max_voices: int = DEFAULT_MAX_VOICES) -> None:
+        if rate <= 0:
+            raise ValueError(f"Mixer: rate must be > 0 Hz, got {rate!r}")
+        if max_voices < 1:
+            raise ValueError(f"Mixer: max_voices must be >= 1, got {max_voices!r}")
+        self.rate = int(rate)
+        self.max_voices = int(max_voices)
+        self._lock = threading.Lock()
+        self._voices: list[Voice] = []  # effects, oldest first
+        self._music: Voice | None = None
+        self._master = 1.0
+        self._scratch = np.empty((BLOCK, CHANNELS), np.float32)
+        self._gains = np.empty(CHANNELS, np.float32)
+
+    @property
+    def master(self) -> float:
+        """The master volume, a gain applied to the whole mix before clipping."""
+        return self._master
+
+    @master.setter
+    def master(self, value: float) -> None:
+        self._master = check_volume(value, "master volume")
+
+    def play(self, sound: Sound, volume: float = 1.0, pan: float = 0.0) -> Voice:
+        """Start ``sound`` at the next block; past its ``polyphony`` the oldest voice of it is
+        stolen, else past ``max_voices`` the oldest voice of all."""
+        self._check_rate(sound)
+        voice = Voice(sound, volume, pan, False)
+        with self._lock:
+            excess = 1 - sound.polyphony  # voices of the sound past its limit with this one
+            for playing in self._voices:
+                excess += playing.sound is sound
+            index = 0
+            while excess > 0:  # the oldest of the sound make room
+                if self._voices[index].sound is sound:
+                    self._end(self._voices[index], VoiceState.STOLEN)
+                    excess -= 1
+                else:
+                    index += 1
+            if len(self._voices) >= self.max_voices:
+                self._end(self._voices[0], VoiceState.STOLEN)
+            self._voices.append(voice)
+        return voice
+
+    def play_music(self, sound: Sound, *, loop: bool = True, volume: float = 1.0) -> Voice:
+        """Play ``sound`` as the music (looping by default), in place of the music playing."""
+        self._check_rate(sound)
+        voice = Voice(sound, volume, 0.0, loop)
+        with self._lock:
+            if self._music is not None:
+                self._music.state = VoiceState.STOPPED
+            self._music = voice
+        return voice
+
+    @property
+    def music(self) -> Voice | None:
+        """The music voice while it plays."""
+        music = self._music
+        return music if music is not None and music.playing else None
+
+    def stop(self, target: Voice | Sound) -> None:
+        """Stop one voice, or every voice of a sound (the music too when it is that sound).
+        A voice that already ended is left as it is."""
+        with self._lock:
+            if isinstance(target, Voice):
+                if target.playing:
+                    self._end(target, VoiceState.STOPPED)
+                return
+            for voice in [v for v in self._voices if v.sound is target]:
+                self._end(voice, VoiceState.STOPPED)
+            if self._music is not None and self._music.sound is target:
+                self._end(self._music, VoiceState.STOPPED)
+
+    def stop_music(self) -> None:
+        with self._lock:
+            if self._music is not None:
+                self._end(self._music, VoiceState.STOPPED)
+
+    def stop_all(self) -> None:
+        """Stop every effect and the music."""
+        with self._lock:
+            for voice in self._voices:
+                voice.state = VoiceState.STOPPED
+            self._voices.clear()
+            if self._music is not None:
+                self._end(self._music, VoiceState.STOPPED)
+
+    def voices(self) -> list[Voice]:
+        """The effect voices playing, oldest first (a copy)."""
+        with self._lock:
+            return list(self._voices)
+
+    def mix(self, out: np.ndarray) -> None:
+        """Fill ``out`` (float32, ``(frames, 2)``, C-contiguous) with the next ``frames`` of
+        the mix, and move the voices on by as much."""
+        if out.dtype != np.float32 or out.ndim != 2 or out.shape[1] != CHANNELS:
+            raise ValueError(f"Mixer.mix: out must be float32 (frames, {CHANNELS}), "
+                             f"got {out.dtype} {out.shape}")
+        with self._lock:
+            for start in range(0, len(out), BLOCK):
+                self._mix_block(out[start:start + BLOCK])
+
+    # under the lock ---------------------------------------------------------------------
+
+    def _end(self, voice: Voice, state: VoiceState) -> None:
+        voice.state = state
+        if voice is self._music:
+            self._music = None
+        else:
+            self._voices.remove(voice)
+
+    def _mix_block(self, out: np.ndarray) -> None:
+        out.fill(0.0)
+        ended = False
+        for voice in self._voices:
+            ended |= not self._add(voice, out)
+        if ended:
+            self._voices[:] = [voice for voice in self._voices if voice.playing]
+        music = self._music
+        if music is not None and not self._add(music, out):
+            self._music = None
+        np.clip(out, -1.0, 1.0, out=out)
+
+    def _add(self, voice: Voice, out: np.ndarray) -> bool:
+        """Add the voice's next frames into ``out``; False when it reached its end."""
+        left, right = pan_gains(voice.pan)
+        gain = self._master * voice.sound.volume * voice.volume
+        gains = self._gains
+        gains[0], gains[1] = gain * left, gain * right
+        data = voice.sound.samples
+        length, position, written, frames = len(data), voice.position, 0, len(out)
+        while written < frames:
+            take = min(frames - written, length - position)
+            part = self._scratch[:take]
+            np.multiply(data[position:position + take], gains, out=part)
+            target = out[written:written + take]
+            np.add(target, part, out=target)
+            written += take
+            position += take
+            if position == length:
+                if not voice.loop:
+                    voice.position, voice.state = position, VoiceState.FINISHED
+                    return False
+                position = 0
+        voice.position = position
+        return True
+
+    def _check_rate(self, sound: Sound) -> None:
+        if sound.rate != self.rate:
+            raise ValueError(f"{sound.name}: the sound is at {sound.rate} Hz and the mixer at "
+                             f"{self.rate} Hz; make it with this App's Audio.load or "
+                             f"Audio.from_samples")

@@ -1,0 +1,197 @@
+"""Sounds: samples decoded once into float32 stereo at the mixer's rate, with per-sound defaults.
+
+Files are WAV (PCM, float, ADPCM: what miniaudio's dr_wav reads) or Ogg Vorbis (stb_vorbis),
+decoded and resampled by miniaudio. Each file is checked before it is decoded (its RIFF chunks
+or its Ogg pages must all be there), because a decoder given a truncated file quietly returns
+the part it could read; a file that fails is a ``SoundFileError`` naming it.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import miniaudio
+import numpy as np
+
+CHANNELS = 2
+"""Every sound is stored and mixed in stereo (a mono file feeds both channels)."""
+
+DEFAULT_POLYPHONY = 8
+"""Voices of one sound that may play at once unless its ``polyphony`` says otherwise."""
+
+_FLOAT = miniaudio.SampleFormat.FLOAT32
+_OGG_END_OF_STREAM = 0x04
+
+
+class SoundFileError(ValueError):
+    """A sound file that is not a whole WAV or Ogg Vorbis file; the message names the file."""
+
+
+def check_volume(value: float, what: str) -> float:
+    """``value`` as a float when it is a finite gain >= 0, else a ``ValueError`` naming ``what``."""
+    value = float(value)
+    if not (math.isfinite(value) and value >= 0.0):
+        raise ValueError(f"{what} must be a finite number >= 0, got {value!r}")
+    return value
+
+
+def check_polyphony(value: int, what: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ValueError(f"{what} must be an int >= 1, got {value!r}")
+    return value
+
+
+class Sound:
+    """Decoded samples, ``(frames, 2)`` float32 at ``rate`` Hz (read-only, shared by every
+    voice that plays it), and the defaults of the sound: ``volume`` (a gain, multiplied with
+    the voice's) and ``polyphony`` (how many voices of it may play at once; a new one then
+    takes the place of the oldest, see ``Mixer.play``). Make one with ``Audio.load`` (a file,
+    decoded once per path) or ``Audio.from_samples`` (samples made in code)."""
+
+    __slots__ = ("_polyphony", "_volume", "name", "rate", "samples")
+
+    def __init__(self, samples: np.ndarray, rate: int, *, name: str = "<samples>",
+                 volume: float = 1.0, polyphony: int = DEFAULT_POLYPHONY) -> None:
+        if samples.dtype != np.float32 or samples.ndim != 2 or samples.shape[1] != CHANNELS:
+            raise ValueError(f"{name}: samples must be float32 of shape (frames, {CHANNELS}), "
+                             f"got {samples.dtype} {samples.shape}")
+        if len(samples) == 0:
+            raise ValueError(f"{name}: a sound needs at least one frame")
+        samples.flags.writeable = False
+        self.samples = samples
+        self.rate = int(rate)
+        self.name = name
+        self.volume = volume
+        self.polyphony = polyphony
+
+    @property
+    def volume(self) -> float:
+        return self._volume
+
+    @volume.setter
+    def volume(self, value: float) -> None:
+        self._volume = check_volume(value, f"{self.name}: volume")
+
+    @property
+    def polyphony(self) -> int:
+        return self._polyphony
+
+    @polyphony.setter
+    def polyphony(self, value: int) -> None:
+        self._polyphony = check_polyphony(value, f"{self.name}: polyphony")
+
+    @property
+    def frames(self) -> int:
+        return len(self.samples)
+
+    @property
+    def duration(self) -> float:
+        """Seconds."""
+        return len(self.samples) / self.rate
+
+    def __repr__(self) -> str:
+        return f"Sound({self.name!r}, {self.duration:.3f} s, volume={self.volume:g})"
+
+
+def read_sound(path: str | os.PathLike[str], rate: int, **defaults: float) -> Sound:
+    """The sound in the WAV or Ogg Vorbis file ``path``, decoded to stereo at ``rate`` Hz.
+    ``defaults`` are the Sound's ``volume`` and ``polyphony``. Errors name the file:
+    ``FileNotFoundError`` when it is not there, ``SoundFileError`` when it is not a whole WAV
+    or Ogg Vorbis file."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except IsADirectoryError:
+        raise SoundFileError(f"{path}: is a folder, expected a WAV or OGG sound file") from None
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{path}: sound file not found") from None
+    kind = _check_container(data, path)
+    try:
+        decoded = miniaudio.decode(data, _FLOAT, CHANNELS, rate)
+    except miniaudio.MiniaudioError as error:
+        expected = "Vorbis audio in the Ogg stream" if kind == "OGG" else "a WAV encoding"
+        raise SoundFileError(f"{path}: cannot decode this {kind} file (miniaudio result "
+                             f"{error.args[-1]}); expected {expected} that miniaudio reads"
+                             ) from None
+    samples = np.frombuffer(decoded.samples, dtype=np.float32).reshape(-1, CHANNELS)
+    if len(samples) == 0:
+        raise SoundFileError(f"{path}: the {kind} file holds no audio frames")
+    return Sound(samples, rate, name=str(path), **defaults)
+
+
+def sound_from_samples(samples: np.ndarray, sample_rate: int, rate: int, *,
+                       name: str = "<samples>", **defaults: float) -> Sound:
+    """A Sound of ``samples`` made in code (``(n,)`` mono or ``(n, 2)`` stereo, in [-1, 1], at
+    ``sample_rate`` Hz), converted to stereo at ``rate`` Hz (resampled by miniaudio when the
+    rates differ)."""
+    samples = np.asarray(samples)
+    if samples.ndim not in (1, 2) or (samples.ndim == 2 and samples.shape[1] not in (1, 2)):
+        raise ValueError(f"{name}: samples must have shape (n,) or (n, 1|2), got {samples.shape}")
+    if not np.issubdtype(samples.dtype, np.floating):
+        raise ValueError(f"{name}: samples must be floats in [-1, 1], got {samples.dtype}")
+    if not np.isfinite(samples).all():
+        raise ValueError(f"{name}: samples must be finite (found NaN or infinity)")
+    channels = 1 if samples.ndim == 1 else samples.shape[1]
+    source = np.ascontiguousarray(samples, dtype=np.float32).reshape(-1, channels)
+    if sample_rate == rate:
+        stereo = np.repeat(source, CHANNELS // channels, axis=1) if channels == 1 else source.copy()
+    else:
+        converted = miniaudio.convert_frames(_FLOAT, channels, sample_rate, source.tobytes(),
+                                             _FLOAT, CHANNELS, rate)
+        stereo = np.frombuffer(converted, dtype=np.float32).reshape(-1, CHANNELS)
+    return Sound(stereo, rate, name=name, **defaults)
+
+
+def _check_container(data: bytes, path: Path) -> str:
+    """'WAV' or 'OGG' when ``data`` is a whole file of that kind, else a ``SoundFileError``."""
+    if data[:4] == b"RIFF" and data[8:12] == b"WAVE":
+        _check_wav(data, path)
+        return "WAV"
+    if data[:4] == b"OggS":
+        _check_ogg(data, path)
+        return "OGG"
+    start = "it is empty" if not data else f"it starts with {data[:12]!r}"
+    raise SoundFileError(f"{path}: not a WAV or OGG sound file ({start}; expected b'RIFF' "
+                         f"... b'WAVE' or b'OggS')")
+
+
+def _check_wav(data: bytes, path: Path) -> None:
+    """Walk the RIFF chunks up to the data chunk: every chunk must be whole, 'fmt ' first."""
+    offset, fmt = 12, False
+    while offset + 8 <= len(data):
+        chunk = data[offset:offset + 4]
+        size = int.from_bytes(data[offset + 4:offset + 8], "little")
+        body = offset + 8
+        if body + size > len(data):
+            raise SoundFileError(
+                f"{path}: truncated WAV: the {chunk.decode('latin-1')!r} chunk at offset "
+                f"{offset} declares {size} bytes, only {len(data) - body} follow")
+        if chunk == b"data":
+            if not fmt:
+                raise SoundFileError(f"{path}: WAV data chunk at offset {offset} comes before "
+                                     f"any 'fmt ' chunk (expected 'fmt ' first)")
+            return
+        fmt = fmt or chunk == b"fmt "
+        offset = body + size + (size & 1)  # chunks are padded to an even size
+    raise SoundFileError(f"{path}: truncated WAV: no data chunk in its {len(data)} bytes")
+
+
+def _check_ogg(data: bytes, path: Path) -> None:
+    """Walk the Ogg pages: each must be whole, and the last one must end the stream."""
+    offset, flags = 0, 0
+    while offset < len(data):
+        if data[offset:offset + 4] != b"OggS":
+            raise SoundFileError(f"{path}: bad Ogg page at offset {offset}: starts with "
+                                 f"{data[offset:offset + 4]!r}, expected b'OggS'")
+        header_end = offset + 27
+        table_end = header_end + data[offset + 26] if header_end <= len(data) else header_end
+        end = table_end + sum(data[header_end:table_end])  # the segment table: body sizes
+        if end > len(data):
+            raise SoundFileError(f"{path}: truncated Ogg: the page at offset {offset} ends "
+                                 f"past the end of the file ({len(data)} bytes)")
+        flags, offset = data[offset + 5], end
+    if not flags & _OGG_END_OF_STREAM:
+        raise SoundFileError(f"{path}: truncated Ogg: its last page does not end the stream "
+                             f"(the file stops after {len(data)} bytes)")
