@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import os
+import zlib
 from pathlib import Path
 
 import miniaudio
@@ -23,6 +24,7 @@ DEFAULT_POLYPHONY = 8
 
 _FLOAT = miniaudio.SampleFormat.FLOAT32
 _OGG_END_OF_STREAM = 0x04
+_BIT_REVERSED = bytes(int(f"{byte:08b}"[::-1], 2) for byte in range(256))
 
 
 class SoundFileError(ValueError):
@@ -179,7 +181,8 @@ def _check_wav(data: bytes, path: Path) -> None:
 
 
 def _check_ogg(data: bytes, path: Path) -> None:
-    """Walk the Ogg pages: each must be whole, and the last one must end the stream."""
+    """Walk the Ogg pages: each must be whole with its checksum right, and the last one must
+    end the stream."""
     offset, flags = 0, 0
     while offset < len(data):
         if data[offset:offset + 4] != b"OggS":
@@ -191,7 +194,21 @@ def _check_ogg(data: bytes, path: Path) -> None:
         if end > len(data):
             raise SoundFileError(f"{path}: truncated Ogg: the page at offset {offset} ends "
                                  f"past the end of the file ({len(data)} bytes)")
+        page = bytearray(data[offset:end])
+        page[22:26] = bytes(4)  # the checksum is over the page with its own field zeroed
+        if ogg_crc(page) != int.from_bytes(data[offset + 22:offset + 26], "little"):
+            raise SoundFileError(f"{path}: corrupt Ogg: the checksum of the page at offset "
+                                 f"{offset} does not match its bytes")
         flags, offset = data[offset + 5], end
     if not flags & _OGG_END_OF_STREAM:
         raise SoundFileError(f"{path}: truncated Ogg: its last page does not end the stream "
                              f"(the file stops after {len(data)} bytes)")
+
+
+def ogg_crc(page: bytes | bytearray) -> int:
+    """The Ogg page checksum: CRC-32 with polynomial 0x04C11DB7, not reflected, initial value
+    and final xor 0. zlib's CRC-32 is the reflected form of the same polynomial, so it gives
+    this one over bit-reversed bytes, bit-reversed back (and zlib's initial and final
+    inversion undone)."""
+    reflected = zlib.crc32(bytes(page).translate(_BIT_REVERSED), 0xFFFFFFFF) ^ 0xFFFFFFFF
+    return int(f"{reflected:032b}"[::-1], 2)
