@@ -24,6 +24,9 @@ DEFAULT_POLYPHONY = 8
 
 _FLOAT = miniaudio.SampleFormat.FLOAT32
 _OGG_END_OF_STREAM = 0x04
+_WAV_ENCODINGS = {0x0001: "PCM", 0x0003: "IEEE float", 0x0002: "MS ADPCM", 0x0011: "IMA ADPCM",
+                  0x0006: "A-law", 0x0007: "mu-law", 0xFFFE: "extensible"}
+_WAV_SAMPLE_BITS = {0x0001: (8, 16, 24, 32), 0x0003: (32, 64), 0xFFFE: (8, 16, 24, 32, 64)}
 _BIT_REVERSED = bytes(int(f"{byte:08b}"[::-1], 2) for byte in range(256))
 
 
@@ -175,9 +178,31 @@ def _check_wav(data: bytes, path: Path) -> None:
                 raise SoundFileError(f"{path}: WAV data chunk at offset {offset} comes before "
                                      f"any 'fmt ' chunk (expected 'fmt ' first)")
             return
-        fmt = fmt or chunk == b"fmt "
+        if chunk == b"fmt ":
+            _check_wav_format(data[body:body + size], path)
+            fmt = True
         offset = body + size + (size & 1)  # chunks are padded to an even size
     raise SoundFileError(f"{path}: truncated WAV: no data chunk in its {len(data)} bytes")
+
+
+def _check_wav_format(fmt: bytes, path: Path) -> None:
+    tag = int.from_bytes(fmt[0:2], "little")
+    channels = int.from_bytes(fmt[2:4], "little")
+    rate = int.from_bytes(fmt[4:8], "little")
+    if len(fmt) < 16 or tag not in _WAV_ENCODINGS:
+        raise SoundFileError(f"{path}: WAV encoding {tag:#06x} is not one miniaudio reads "
+                             f"(expected one of: {', '.join(_WAV_ENCODINGS.values())})")
+    if channels == 0 or rate == 0:
+        raise SoundFileError(f"{path}: WAV 'fmt ' chunk gives {channels} channels at {rate} "
+                             f"Hz (expected at least 1 channel and a rate > 0)")
+    block_align = int.from_bytes(fmt[12:14], "little")
+    bits = int.from_bytes(fmt[14:16], "little")
+    sizes = _WAV_SAMPLE_BITS.get(tag)
+    if sizes and (bits not in sizes or block_align != channels * bits // 8):
+        raise SoundFileError(
+            f"{path}: WAV 'fmt ' chunk gives {bits} bits per sample and {block_align} bytes "
+            f"per frame for {channels} channels (expected {' or '.join(map(str, sizes))} bits "
+            f"and channels * bits / 8 bytes)")
 
 
 def _check_ogg(data: bytes, path: Path) -> None:
