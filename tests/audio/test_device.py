@@ -117,7 +117,7 @@ def test_the_null_sink_keeps_the_clock_and_skips_a_long_stall() -> None:
     sink.pump(7.0)  # the App stalled for seconds: one second is mixed, the rest skipped
     assert voice.position == 1600 + RATE and max(sizes) <= 2048
     sink.close()
-    with pytest.raises(RuntimeError, match="NullSink.pump: the sink is not open"):
+    with pytest.raises(RuntimeError, match=r"NullSink\.pump: the sink is not open"):
         sink.pump(8.0)
 
 
