@@ -119,8 +119,9 @@ class Mixer:
         self._voices: list[Voice] = []  # effects, oldest first
         self._music: Voice | None = None
         self._master = 1.0
-        self._scratch = np.empty((BLOCK, CHANNELS), np.float32)
-        self._gains = np.empty(CHANNELS, np.float32)
+        self._sum = np.empty((CHANNELS, BLOCK), np.float32)  # one channel after the other
+        self._scratch = np.empty((CHANNELS, BLOCK), np.float32)
+        self._gains = np.empty((CHANNELS, 1), np.float32)
 
     @property
     def master(self) -> float:
@@ -220,30 +221,32 @@ class Mixer:
             self._voices.remove(voice)
 
     def _mix_block(self, out: np.ndarray) -> None:
-        out.fill(0.0)
+        mixed = self._sum[:, :len(out)]
+        mixed.fill(0.0)
         ended = False
         for voice in self._voices:
-            ended |= not self._add(voice, out)
+            ended |= not self._add(voice, mixed)
         if ended:
             self._voices[:] = [voice for voice in self._voices if voice.playing]
         music = self._music
-        if music is not None and not self._add(music, out):
+        if music is not None and not self._add(music, mixed):
             self._music = None
-        np.clip(out, -1.0, 1.0, out=out)
+        np.clip(mixed, -1.0, 1.0, out=mixed)
+        np.copyto(out, mixed.T)  # frame by frame, as devices take it
 
-    def _add(self, voice: Voice, out: np.ndarray) -> bool:
-        """Add the voice's next frames into ``out``; False when it reached its end."""
+    def _add(self, voice: Voice, mixed: np.ndarray) -> bool:
+        """Add the voice's next frames into ``mixed``; False when it reached its end."""
         left, right = pan_gains(voice.pan)
         gain = self._master * voice.sound.volume * voice.volume
         gains = self._gains
-        gains[0], gains[1] = gain * left, gain * right
-        data = voice.sound.samples
-        length, position, written, frames = len(data), voice.position, 0, len(out)
+        gains[0, 0], gains[1, 0] = gain * left, gain * right
+        data = voice.sound.channels
+        length, position, written, frames = data.shape[1], voice.position, 0, mixed.shape[1]
         while written < frames:
             take = min(frames - written, length - position)
-            part = self._scratch[:take]
-            np.multiply(data[position:position + take], gains, out=part)
-            target = out[written:written + take]
+            part = self._scratch[:, :take]
+            np.multiply(data[:, position:position + take], gains, out=part)
+            target = mixed[:, written:written + take]
             np.add(target, part, out=target)
             written += take
             position += take

@@ -49,13 +49,15 @@ def check_polyphony(value: int, what: str) -> int:
 
 
 class Sound:
-    """Decoded samples, ``(frames, 2)`` float32 at ``rate`` Hz (read-only, shared by every
-    voice that plays it), and the defaults of the sound: ``volume`` (a gain, multiplied with
-    the voice's) and ``polyphony`` (how many voices of it may play at once; a new one then
-    takes the place of the oldest, see ``Mixer.play``). Make one with ``Audio.load`` (a file,
-    decoded once per path) or ``Audio.from_samples`` (samples made in code)."""
+    """Decoded samples at ``rate`` Hz, shared by every voice that plays it (read-only):
+    ``samples`` ``(frames, 2)`` float32, a view of ``channels``, the same stored one channel
+    after the other, ``(2, frames)``, for the mixer to scale each channel in one contiguous
+    run. And the defaults of the sound: ``volume`` (a gain, multiplied with the voice's) and
+    ``polyphony`` (how many voices of it may play at once; a new one then takes the place of
+    the oldest, see ``Mixer.play``). Make one with ``Audio.load`` (a file, decoded once per
+    path) or ``Audio.from_samples`` (samples made in code)."""
 
-    __slots__ = ("_polyphony", "_volume", "name", "rate", "samples")
+    __slots__ = ("_polyphony", "_volume", "channels", "name", "rate")
 
     def __init__(self, samples: np.ndarray, rate: int, *, name: str = "<samples>",
                  volume: float = 1.0, polyphony: int = DEFAULT_POLYPHONY) -> None:
@@ -64,12 +66,17 @@ class Sound:
                              f"got {samples.dtype} {samples.shape}")
         if len(samples) == 0:
             raise ValueError(f"{name}: a sound needs at least one frame")
-        samples.flags.writeable = False
-        self.samples = samples
+        self.channels = np.ascontiguousarray(samples.T)
+        self.channels.flags.writeable = False
         self.rate = int(rate)
         self.name = name
         self.volume = volume
         self.polyphony = polyphony
+
+    @property
+    def samples(self) -> np.ndarray:
+        """``(frames, 2)``: frame by frame, left and right."""
+        return self.channels.T
 
     @property
     def volume(self) -> float:
@@ -89,12 +96,12 @@ class Sound:
 
     @property
     def frames(self) -> int:
-        return len(self.samples)
+        return self.channels.shape[1]
 
     @property
     def duration(self) -> float:
         """Seconds."""
-        return len(self.samples) / self.rate
+        return self.frames / self.rate
 
     def __repr__(self) -> str:
         return f"Sound({self.name!r}, {self.duration:.3f} s, volume={self.volume:g})"
