@@ -207,3 +207,14 @@ def test_sinewy_run_says_it_once_on_stderr_and_nothing_else(tmp_path: Path,
         assert len(lines) == 1 and lines[0].startswith(f"sinewy audio: no audio device ({reason}")
     else:
         assert not headless and done.stderr == ""
+
+
+def test_importing_the_package_loads_none_of_its_modules() -> None:
+    code = ("import sys, sinewy.audio; print(sorted(m for m in sys.modules "
+            "if m.startswith('sinewy.') and m.count('.') > 1))")
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True).stdout.strip()
+    assert loaded == "['sinewy.core.exports']"
+    import sinewy.audio
+
+    assert sinewy.audio.AudioPlugin is AudioPlugin and "AudioPlugin" in sinewy.audio.__all__

@@ -20,9 +20,9 @@ The mix of a block of frames is::
 
 Threads: the mixing runs on miniaudio's device thread while the game plays and stops sounds
 from its own. One lock guards the voice list and the music slot: ``play``, ``stop`` and
-``play_music`` hold it for a few list operations, ``mix`` for one block. A voice's ``volume``
-and ``pan`` are single attribute writes (atomic in Python) that the mixer reads once per block;
-its ``state`` and ``position`` are written only under the lock.
+``play_music`` hold it for a few list operations, ``mix`` for one block. Volumes and pans
+(of voices, sounds, the master) are single attribute writes (atomic in Python) that the mixer
+reads once per block; a voice's ``state`` and ``position`` are written only under the lock.
 """
 
 from __future__ import annotations
