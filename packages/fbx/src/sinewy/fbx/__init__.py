@@ -9,7 +9,7 @@ convert_file``); the command line is ``sinewy fbx`` (also ``sinewy-fbx``), the p
 from sinewy.core.exports import exports
 
 __getattr__, __dir__, __all__ = exports(__name__, {
-    "convert": ["convert_batch", "convert_file"],
+    "batch": ["convert_batch"], "convert": ["convert_file"],
     "errors": ["FbxError"],
     "plugin": ["FbxPlugin"],
 })
