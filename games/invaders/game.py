@@ -21,7 +21,7 @@ from pathlib import Path
 import esper
 from sinewy.collision import Collisions
 from sinewy.core.app import App, OnEnter, OnExit, Order, Stage, in_state
-from sinewy.input import Actions
+from sinewy.input import Actions, load_action_map
 from sinewy.render import Camera2D, RenderSettings, Sprites, spawn_camera
 
 from . import hits, play, screens
@@ -76,8 +76,8 @@ def start(app: App) -> None:
     """STARTUP: keys, the hi-score, sounds, the camera and the HUD; the computer player when
     headless with no input given."""
     actions = app.resource(Actions)
-    actions.load(app.resolve_path(KEYS, what="key bindings"))
-    if user_keys().is_file():
+    actions.update(load_action_map(app.resolve_path(KEYS, what="key bindings")))  # declares
+    if user_keys().is_file():  # rebinds what it names
         actions.load(user_keys())
     session = Session(hiscore_path())
     app.insert_resource(session)
@@ -119,6 +119,8 @@ def end_wave(app: App) -> None:
 
 def report(app: App) -> None:
     """SHUTDOWN: keep the hi-score; say how it went."""
+    if not app.has_resource(Session):  # the start failed: its error says why
+        return
     session, game = app.resource(Session), app.resource(Game)
     session.save(game)
     seconds = max(time.perf_counter() - session.started, 1e-9)

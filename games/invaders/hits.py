@@ -97,14 +97,14 @@ def _centre(app: App, entity: int) -> tuple[float, float]:
 def shot_alien(app: App, shot: int, alien: int) -> set[int]:
     if not _overlap(box(app, shot, swept=True), box(app, alien)):
         return set()
-    game = app.resource(Game)
     with app.use_world():
         kind = esper.component_for_entity(alien, Alien).kind
-    spawn_effect(app, "pop", _centre(app, alien), 16, ALIEN_COLORS[kind])
-    game.add_points(Alien(kind).points)
+    centre = _centre(app, alien)
+    spawn_effect(app, "pop", centre, 16, ALIEN_COLORS[kind])
+    app.resource(Game).add_points(Alien(kind).points)
     app.despawn(shot)
     app.despawn(alien)
-    play(app, "hit")
+    play(app, "hit", centre[0])
     return {shot, alien}
 
 
@@ -131,7 +131,7 @@ def shot_saucer(app: App, shot: int, saucer: int) -> set[int]:
     stop(app, found.voice)
     app.despawn(shot)
     app.despawn(saucer)
-    play(app, "saucer_hit")
+    play(app, "saucer_hit", x)
     return {shot, saucer}
 
 

@@ -11,7 +11,7 @@ from sinewy.input import Actions
 from sinewy.render import Sprite, Sprites
 
 from . import art
-from .sounds import play, stop
+from .sounds import pan, play, stop
 from .world import (
     BOMB,
     BOMB_COLOR,
@@ -81,7 +81,7 @@ def steer_cannon(app: App) -> None:
     if actions.step_pressed("fire") and first(app, Shot) is None and not game.cleared:
         spawn_body(app, Shot(), "shot", (x, CANNON_Y + 6), (0, SHOT_SPEED), SHOT)
         game.shots_fired += 1
-        play(app, "shoot")
+        play(app, "shoot", x)
 
 
 def move_bodies(app: App) -> None:
@@ -160,9 +160,12 @@ def fly_saucer(app: App) -> None:
     saucer = first(app, Saucer)
     if saucer is not None:
         x = float(bodies.position[bodies.row(saucer), 0])
+        voice = component(app, saucer, Saucer).voice
         if not FLIGHT[0] <= x <= FLIGHT[1]:
-            stop(app, esper_component(app, saucer, Saucer).voice)
+            stop(app, voice)
             app.despawn(saucer)
+        elif voice is not None:
+            voice.pan = pan(x)  # the warble follows it across
         return
     if not game.active:
         return
@@ -177,12 +180,14 @@ def fly_saucer(app: App) -> None:
     entity = spawn_body(app, Saucer(points), "saucer",
                         (FLIGHT[0] if rightward else FLIGHT[1], SAUCER_Y),
                         (SAUCER_SPEED if rightward else -SAUCER_SPEED, 0), SAUCER, SAUCER_COLOR)
-    esper_component(app, entity, Saucer).voice = play(app, "saucer")
+    component(app, entity, Saucer).voice = play(app, "saucer", FLIGHT[0] if rightward else
+                                                FLIGHT[1])
 
 
-def esper_component(app: App, entity: int, component: type):
+def component(app: App, entity: int, kind: type):
+    """The ``kind`` component of ``entity``."""
     with app.use_world():
-        return esper.component_for_entity(entity, component)
+        return esper.component_for_entity(entity, kind)
 
 
 def expire(app: App) -> None:
@@ -228,7 +233,7 @@ def kill_cannon(app: App, *, invaded: bool = False) -> None:
     game.dying = DYING_STEPS
     game.invaded = game.invaded or invaded
     game.lives = 0 if game.invaded else game.lives - 1
-    play(app, "explosion")
+    play(app, "explosion", float(x))
 
 
 def progress(app: App) -> None:

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from sinewy.core.app import App
 
-from .world import FLIGHT_STEPS, SAUCER_SPEED
+from .world import FLIGHT_STEPS, SAUCER_SPEED, WIDTH
 
 RATE = 48000
 MARCH_NOTES = (110.0, 98.0, 87.3, 82.4)  # A2, G2, F2, E2: a falling four-note bass line
@@ -25,13 +25,15 @@ def synthesise(rate: int = RATE) -> dict[str, tuple[np.ndarray, float, int]]:
     from sinewy.audio import synth
 
     def shaped(samples: np.ndarray, attack: float, release: float) -> np.ndarray:
-        return synth.envelope(samples, attack=attack, release=release, rate=rate)
+        """Enveloped and scaled to a peak of 1 (each sound's volume sets its loudness)."""
+        shaped = synth.envelope(samples, attack=attack, release=release, rate=rate)
+        return (shaped / np.abs(shaped).max()).astype(np.float32)
 
     def falling_noise(duration: float, seed: int, cutoff: float) -> np.ndarray:
         noise = synth.noise(duration, seed=seed, rate=rate)
-        smooth = np.convolve(noise, np.ones(int(rate / cutoff)) / int(rate / cutoff), "same")
-        decay = np.exp(-np.linspace(0, 5, len(smooth)))
-        return (smooth / max(np.abs(smooth).max(), 1e-6) * decay).astype(np.float32)
+        width = int(rate / cutoff)  # a moving average: the noise loses its highs
+        smooth = np.convolve(noise, np.ones(width) / width, "same")
+        return (smooth * np.exp(-np.linspace(0, 5, len(smooth)))).astype(np.float32)
 
     flight = FLIGHT_STEPS / SAUCER_SPEED / 60
     t = np.arange(synth.frames(flight, rate)) / rate
@@ -78,12 +80,18 @@ def load_sounds(app: App) -> None:
         app.insert_resource(Sounds.make(app.resource(Audio)))
 
 
-def play(app: App, name: str) -> Any:
-    """Start sound ``name``; returns its voice (None without audio)."""
+def pan(x: float) -> float:
+    """The pan of a sound made at ``x`` on the playfield: left -0.7, right 0.7."""
+    return float(np.clip(x / WIDTH * 2 - 1, -1, 1)) * 0.7
+
+
+def play(app: App, name: str, x: float | None = None) -> Any:
+    """Start sound ``name``, panned to ``x`` when given; returns its voice (None without
+    audio)."""
     if not app.has_resource(Sounds):
         return None
     sounds = app.resource(Sounds)
-    return sounds.audio.play(sounds.sounds[name])
+    return sounds.audio.play(sounds.sounds[name], pan=0.0 if x is None else pan(x))
 
 
 def stop(app: App, voice: Any) -> None:

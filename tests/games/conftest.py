@@ -37,9 +37,9 @@ def hiscore(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
 
 @pytest.fixture
 def invaders(headless: None, hiscore: Path) -> Iterator[Callable[..., object]]:
-    """``invaders(source, size=(224, 256))``: a built App of the game, started, its input from
-    ``source`` (an ``InputSource``; None lets the computer player play). Shut down after the
-    test."""
+    """``invaders(source, size=(224, 256), plugins=())``: a built App of the game, started, its
+    input from ``source`` (an ``InputSource``; None lets the computer player play), with
+    ``plugins`` in place of the installed ones of their names. Shut down after the test."""
     from invaders import game
     from sinewy.core.app import App
     from sinewy.core.plugin import DefaultPlugins
@@ -48,9 +48,9 @@ def invaders(headless: None, hiscore: Path) -> Iterator[Callable[..., object]]:
 
     made: list[App] = []
 
-    def make(source=None, *, size: tuple[int, int] = (224, 256), **input_options):
-        app = App([DefaultPlugins(), InputPlugin(source, **input_options)], headless=True,
-                  game_dir=GAME)
+    def make(source=None, *, size: tuple[int, int] = (224, 256), plugins=(), **input_options):
+        app = App([DefaultPlugins(), InputPlugin(source, **input_options), *plugins],
+                  headless=True, game_dir=GAME)
         with app.use_world():
             game.setup(app)
         app.insert_resource(RenderSettings(*size))
