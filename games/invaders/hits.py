@@ -33,7 +33,7 @@ from .world import (
     tables,
 )
 
-ROLES = (Shot, Bomb, Alien, Saucer, Shield, Cannon)  # the order a pair's two are named in
+ROLES = (Shot, Bomb, Alien, Saucer, Shield, Cannon, None)  # the order a pair is named in
 BOXES = {art.FRAMES[name]: art.ink_box(name) for name in art.ART}
 SHIELD_BOX = (-art.SHIELD_SIZE[0] / 2, -art.SHIELD_SIZE[1] / 2, *map(float, art.SHIELD_SIZE))
 DENTS = {Shot: art.bits((".#.", "###", "###", ".#."), "shot dent"),
@@ -48,21 +48,23 @@ def resolve_hits(app: App) -> None:
     for a, b in collisions.pairs.tolist():
         if a in gone or b in gone:
             continue
-        first, second = sorted((_role(app, a), _role(app, b)), key=lambda pair: pair[0])
-        handler = HANDLERS.get((ROLES[first[0]], ROLES[second[0]]))
+        roles = sorted((_role(app, a), _role(app, b)))  # (role index, entity), in ROLES order
+        handler = HANDLERS.get((ROLES[roles[0][0]], ROLES[roles[1][0]]))
         if handler is not None:
-            gone |= handler(app, first[1], second[1])
+            gone |= handler(app, roles[0][1], roles[1][1])
     _, bodies = tables(app)
     bodies.checked = bodies.position
     app.resource(Shields).redraw()
 
 
 def _role(app: App, entity: int) -> tuple[int, int]:
+    """(index in ROLES, entity); a collider that is none of the game's (another plugin's) has
+    the index past them, in no handler's pair."""
     with app.use_world():
         for index, role in enumerate(ROLES):
             if esper.has_component(entity, role):
                 return index, entity
-    raise LookupError(f"entity {entity} has a collider but no role in the game")
+    return len(ROLES), entity
 
 
 def box(app: App, entity: int, *, swept: bool = False) -> tuple[float, float, float, float]:

@@ -149,7 +149,7 @@ def drop_bombs(app: App) -> None:
     kind = "zigzag" if aimed else "spike"
     spawn_body(app, Bomb(kind), f"{kind}0", (float(lowest[0]), float(lowest[1]) - 8),
                (0, -BOMB_SPEED), BOMB, BOMB_COLOR,
-               Animation((art.FRAMES[f"{kind}0"], art.FRAMES[f"{kind}1"]), 6))
+               (Animation((art.FRAMES[f"{kind}0"], art.FRAMES[f"{kind}1"]), 6),))
 
 
 def fly_saucer(app: App) -> None:

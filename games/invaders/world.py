@@ -182,7 +182,7 @@ class Game:
     extra_life: bool = False
     shots_fired: int = 0
     seed: int = 1978
-    rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(1978))
+    rng: np.random.Generator = field(init=False)
     # the wave in progress
     direction: int = 1  # the fleet marches right (1) or left (-1)
     descend: bool = False  # the fleet's next move is a step down
@@ -196,6 +196,9 @@ class Game:
     cleared: int = 0  # steps left before the next wave
     invaded: bool = False
     steps: int = 0  # fixed steps of the screen in progress
+
+    def __post_init__(self) -> None:
+        self.rng = np.random.default_rng(self.seed)
 
     def new_game(self) -> None:
         self.score, self.lives, self.wave, self.extra_life = 0, LIVES, 0, False
@@ -249,8 +252,9 @@ def sprite(app: App, frame: str, position: tuple[float, float], color=WHITE) -> 
 
 
 def spawn_body(app: App, role: object, frame: str, position: tuple[float, float],
-               velocity: tuple[float, float], layer: int, color=WHITE, *extra: object) -> int:
-    """An entity of the wave with a sprite, a collider on ``layer`` and a row in ``bodies``."""
+               velocity: tuple[float, float], layer: int, color=WHITE, extra=()) -> int:
+    """An entity of the wave with a sprite, a collider on ``layer`` and a row in ``bodies``
+    (and the components ``extra``)."""
     left, bottom, width, height = art.ink_box(frame)
     collider = Collider(float(np.hypot(width, height) / 2 + 1),
                         center=(left + width / 2, bottom + height / 2, 0.0),

@@ -81,3 +81,19 @@ def place(app: App, entity: int, x: float, y: float | None = None) -> None:
     if y is not None:
         bodies.position[row, 1] = y
     bodies.checked[row] = bodies.position[row]
+
+
+def playing(invaders: Callable[..., App], **options) -> tuple[App, Keys]:
+    """A game of the ``invaders`` fixture (``options`` its) started from its title, and the
+    keys that drive it."""
+    keys = Keys()
+    app = invaders(keys, **options)
+    start_game(app, keys)
+    return app, keys
+
+
+def thin_out(app: App, alive: int) -> None:
+    """Despawn aliens until ``alive`` are left."""
+    aliens = app.table("aliens")
+    while len(aliens) > alive:
+        app.despawn(int(aliens.entities[0]))

@@ -9,7 +9,7 @@ import os
 from pathlib import Path
 
 import pytest
-from driving import Keys, start_game
+from driving import Keys, playing, start_game
 from invaders.hiscore import hiscore_path, load_hiscore, save_hiscore
 from invaders.world import Game
 
@@ -70,9 +70,7 @@ def test_a_failed_write_leaves_the_old_file(tmp_path: Path, monkeypatch) -> None
 @pytest.mark.gl
 def test_the_game_keeps_the_hi_score_between_runs(invaders, hiscore: Path) -> None:
     save_hiscore(hiscore, 30)
-    keys = Keys()
-    app = invaders(keys)
-    start_game(app, keys)
+    app, keys = playing(invaders)
     game = app.resource(Game)
     assert game.hi_score == 30
     game.add_points(20)  # below the hi-score: not written
@@ -113,9 +111,7 @@ def test_an_unwritable_file_is_a_warning_not_a_crash(invaders, tmp_path: Path, m
     blocker = tmp_path / "a-file"
     blocker.write_text("")  # the hi-score's folder would have to be this file: no one can
     monkeypatch.setenv("INVADERS_HISCORE", str(blocker / "hiscore.json"))
-    keys = Keys()
-    app = invaders(keys)
-    start_game(app, keys)
+    app, _ = playing(invaders)
     app.resource(Game).add_points(10)
     with caplog.at_level(logging.WARNING, logger="sinewy.invaders"):
         app.shutdown()

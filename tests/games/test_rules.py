@@ -6,7 +6,18 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from driving import Keys, body, entities, fleet, frame, place, run_until, start_game
+from driving import (
+    Keys,
+    body,
+    entities,
+    fleet,
+    frame,
+    place,
+    playing,
+    run_until,
+    start_game,
+    thin_out,
+)
 from invaders import art
 from invaders.world import BOMB, Bomb, Cannon, Game, Screen, Shield, Shields, Shot, spawn_body
 from sinewy.fonts import Text
@@ -46,15 +57,11 @@ def disarm(app) -> None:
 
 
 def test_fleet_marches_faster_as_it_thins_out(invaders) -> None:
-    keys = Keys()
-    app = invaders(keys)
-    start_game(app, keys)
+    app, _ = playing(invaders)
     disarm(app)
-    aliens = app.table("aliens")
     gaps = {}
     for alive in (55, 30, 10, 1):
-        while len(aliens) > alive:
-            app.despawn(int(aliens.entities[0]))
+        thin_out(app, alive)
         found = moves(app, 240)
         frames = [f for f, _, _ in found]
         spacing = np.diff(frames)
@@ -68,13 +75,9 @@ def test_fleet_marches_faster_as_it_thins_out(invaders) -> None:
 
 
 def test_fleet_steps_down_at_a_side_and_turns(invaders) -> None:
-    keys = Keys()
-    app = invaders(keys)
-    start_game(app, keys)
+    app, _ = playing(invaders)
     disarm(app)
-    aliens = app.table("aliens")
-    while len(aliens) > 6:  # a small fleet: it reaches the sides soon
-        app.despawn(int(aliens.entities[0]))
+    thin_out(app, 6)  # a small fleet: it reaches the sides soon
     found = moves(app, 900)
     downs = [i for i, (_, dx, dy) in enumerate(found) if dy != 0]
     assert len(downs) >= 3, found
@@ -88,9 +91,7 @@ def test_fleet_steps_down_at_a_side_and_turns(invaders) -> None:
 
 
 def test_one_shot_on_screen_at_a_time(invaders) -> None:
-    keys = Keys()
-    app = invaders(keys)
-    start_game(app, keys)
+    app, keys = playing(invaders)
     cannon = entities(app, Cannon)[0]
     place(app, cannon, 62)  # between two shields: the shots fly to the top or hit an alien
     game = app.resource(Game)
@@ -107,9 +108,7 @@ def test_one_shot_on_screen_at_a_time(invaders) -> None:
 
 
 def test_press_while_a_shot_flies_fires_nothing(invaders) -> None:
-    keys = Keys()
-    app = invaders(keys)
-    start_game(app, keys)
+    app, keys = playing(invaders)
     place(app, entities(app, Cannon)[0], 62)
     keys.tap("space")
     run_until(app, lambda: entities(app, Shot), 5)
@@ -139,9 +138,7 @@ def lowest_ink(grid: np.ndarray, column: int) -> int:
 
 
 def test_shots_erode_a_shield_from_below_where_they_hit(invaders) -> None:
-    keys = Keys()
-    app = invaders(keys)
-    start_game(app, keys)
+    app, keys = playing(invaders)
     shields = app.resource(Shields)
     before = shields.grids.copy()
     # shield 0 is 22 x 16 pixels centred on (40, 52): columns 29..50, rows 44..59 of the frame
@@ -178,9 +175,7 @@ def test_shots_erode_a_shield_from_below_where_they_hit(invaders) -> None:
 
 
 def test_bombs_erode_a_shield_from_above(invaders) -> None:
-    keys = Keys()
-    app = invaders(keys)
-    start_game(app, keys)
+    app, _ = playing(invaders)
     disarm(app)
     shields = app.resource(Shields)
     before = shields.grids.copy()
@@ -197,9 +192,7 @@ def test_bombs_erode_a_shield_from_above(invaders) -> None:
 
 
 def test_each_wave_starts_lower_down_to_a_floor(invaders) -> None:
-    keys = Keys()
-    app = invaders(keys)
-    start_game(app, keys)
+    app, _ = playing(invaders)
     game = app.resource(Game)
     tops = []
     for wave in range(9):
@@ -248,9 +241,7 @@ def test_screens_title_play_game_over_and_again(invaders) -> None:
 
 
 def test_game_over_returns_to_the_title_when_idle(invaders) -> None:
-    keys = Keys()
-    app = invaders(keys)
-    start_game(app, keys)
+    app, _ = playing(invaders)
     app.resource(Game).lives = 1
     x, y, _ = body(app, entities(app, Cannon)[0])
     spawn_body(app, Bomb("spike"), "spike0", (x, y + 8), (0, -1.5), BOMB)
@@ -262,9 +253,7 @@ def test_game_over_returns_to_the_title_when_idle(invaders) -> None:
 
 
 def test_invasion_ends_the_game(invaders) -> None:
-    keys = Keys()
-    app = invaders(keys)
-    start_game(app, keys)
+    app, _ = playing(invaders)
     aliens = app.table("aliens")
     aliens.position[:, 1] -= 90  # the fleet's bottom row at y 30: the cannon's row
     run_until(app, lambda: not entities(app, Cannon), 60)

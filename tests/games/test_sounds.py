@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from driving import Keys, body, entities, place, run_until, start_game
+from driving import body, entities, place, playing, run_until
 from invaders.sounds import RATE, Sounds, synthesise
 from invaders.world import SAUCER_Y, SHOT, Cannon, Game, Saucer, Screen, Shot, spawn_body
 from sinewy.audio import Audio, AudioPlugin, NullSink, VoiceState
@@ -52,9 +52,7 @@ def played(monkeypatch) -> list[tuple[str, float]]:
 
 @pytest.mark.gl
 def test_sounds_play_at_their_moments(invaders, played) -> None:
-    keys = Keys()
-    app = invaders(keys)
-    start_game(app, keys)
+    app, keys = playing(invaders)
     aliens = app.table("aliens")
     place(app, entities(app, Cannon)[0], 40)  # under a shield: no bomb reaches it
     beats, before = [], None
@@ -103,10 +101,8 @@ def test_sounds_play_at_their_moments(invaders, played) -> None:
 @pytest.mark.gl
 def test_a_shot_is_heard_on_the_cannons_side(invaders) -> None:
     mixed: list[np.ndarray] = []
-    keys = Keys()
-    app = invaders(keys, plugins=[AudioPlugin(NullSink(lambda block: mixed.append(
+    app, keys = playing(invaders, plugins=[AudioPlugin(NullSink(lambda block: mixed.append(
         block.copy())))])
-    start_game(app, keys)
     app.resource(Game).pause = 10**6  # the fleet stands still: no march notes
     balance = []
     for x in (20, 204):
