@@ -35,6 +35,7 @@ from .world import (
     Game,
     Saucer,
     Screen,
+    make_tables,
     spawn_cannon,
     spawn_fleet,
     spawn_shields,
@@ -136,6 +137,7 @@ def setup(app: App) -> None:
     """Add the game's states and systems (the plugins come from the installed ones)."""
     app.insert_resource(RenderSettings(WIDTH * SCALE, HEIGHT * SCALE, title="sinewy invaders"))
     app.init_state(Screen.TITLE)
+    make_tables(app)
     playing = in_state(Screen.PLAYING)
     app.add_system(start, Stage.STARTUP)
     app.add_system(screens.show_title, OnEnter(Screen.TITLE))

@@ -241,9 +241,15 @@ BODY_COLUMNS = {"position": ((3,), np.float32), "velocity": ((3,), np.float32),
                 "checked": ((3,), np.float32)}  # position at the last hit test
 
 
+def make_tables(app: App) -> None:
+    """The ``aliens`` and ``bodies`` tables, made once in ``setup``."""
+    app.table("aliens", ALIEN_COLUMNS, 64)
+    app.table("bodies", BODY_COLUMNS, 64)
+
+
 def tables(app: App) -> tuple:
-    """The ``aliens`` and ``bodies`` tables (made on first use)."""
-    return app.table("aliens", ALIEN_COLUMNS, 64), app.table("bodies", BODY_COLUMNS, 64)
+    """The ``aliens`` and ``bodies`` tables."""
+    return app.table("aliens"), app.table("bodies")
 
 
 def sprite(app: App, frame: str, position: tuple[float, float], color=WHITE) -> Sprite:

@@ -97,7 +97,7 @@ def test_a_corrupt_file_is_replaced_by_the_next_hi_score(invaders, hiscore: Path
     with caplog.at_level(logging.WARNING, logger="sinewy.invaders"):
         app = invaders(keys)
         start_game(app, keys)
-    [record] = caplog.records
+    [record] = [r for r in caplog.records if r.name == "sinewy.invaders"]
     assert "is not JSON" in record.getMessage() and str(hiscore) in record.getMessage()
     assert app.resource(Game).hi_score == 0
     app.resource(Game).add_points(10)
