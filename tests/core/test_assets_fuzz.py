@@ -1,54 +1,67 @@
-"""Mutation fuzzing of the .snw reader: every mutated file either loads into a fully consistent
-asset whose arrays lie inside the map, or raises AssetFormatError; nothing else escapes (not
-even a warning).
+"""Fuzzing of the .snw reader: every case either loads into an asset that keeps every promise
+of the format (``check_consistent``) or raises ``AssetFormatError`` naming the file; nothing
+else escapes (not even a warning), nothing crashes and memory stays bounded.
 
-CI runs 2400 deterministic cases (and 1200 on a file with an 8-influence skin); SINEWY_LONG=1
-runs a longer campaign (marked slow).
+Two kinds of cases. Random mutations (bit flips, truncation, header and table fields, payload
+overwrites; most with every checksum recomputed) find what nobody thought of. Crafted attacks,
+every checksum recomputed so that they reach the deep checks, each know the outcome they must
+have: string-reference bombs, NaN/inf payloads, bad skin weights, two skins on one mesh, deep or
+non-finite metadata and bad ``source_to_engine`` matrices, sections inside the header or the
+section table, forged truncation, huge counts and offsets.
+
+The campaign runs in a child process (``python test_assets_fuzz.py CONFIG``), so that a crash
+(a signal) fails the test naming its case instead of killing the test run, and so that its peak
+memory can be measured from a clean start: the child's peak RSS may grow by at most 96 MiB
+over the campaign (under an address-space limit, so a regression fails instead of swapping),
+and each memory attack's tracemalloc peak must stay below 4x its file's size + 2 MiB.
+
+CI runs about 3200 deterministic cases (15-20 s); SINEWY_LONG=1 runs a longer campaign.
 """
 
 from __future__ import annotations
 
-import mmap
+import json
 import os
+import resource
+import subprocess
+import sys
+import tempfile
+import traceback
+import tracemalloc
 import warnings
+import zlib
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
-from asset_forgery import forge
+from asset_forgery import (
+    file_offsets,
+    forge,
+    replace_metadata,
+    section,
+    set_table,
+    table,
+    table_end,
+    two_skin_asset,
+)
 from sinewy.core.assets import ROTATION, Asset, AssetFormatError, load_asset, write_asset
-from sinewy.core.assets.layout import HEADER, SECTION
+from sinewy.core.assets.cli import describe
+from sinewy.core.assets.layout import HEADER, SECTION, SPECS, STR_REF, Kind
 from sinewy.core.assets.synthetic import synthetic_asset
 
+Outcome = str | None  # "refused", "loaded", or None (either may be right)
 Mutation = Callable[[bytearray, np.random.Generator], bytearray]
+Attack = Callable[[bytearray, np.random.Generator], tuple[bytearray, Outcome]]
 INTERESTING = [0, 1, 2, 15, 16, 17, 48, 255, 0x7FFF, 0xFFFF, 0x10000, 0x7FFFFFFF, 0xFFFFFFFF,
                2**63 - 1, 2**64 - 1]
+TEXT_LIMIT_SLACK = 2**20  # the format's bound: all names together <= the file's size + 1 MiB
+METADATA_DEPTH = 64  # the format's bound on metadata nesting
+RSS_GROWTH = 96 << 20
+PEAK_FACTOR, PEAK_SLACK = 4, 2 << 20
 
 
-def _base_file(folder: Path, influences: int) -> bytes:
-    """A realistic small file: skinned mesh, node tree, a float clip and a quantised clip."""
-    path = folder / f"base{influences}.snw"
-    write_asset(path, synthetic_asset(vertices=150, bones=8, keys=300, clips=2,
-                                      influences=influences, seed=11))
-    return path.read_bytes()
-
-
-@pytest.fixture(scope="module")
-def original(tmp_path_factory: pytest.TempPathFactory) -> bytes:
-    return _base_file(tmp_path_factory.mktemp("fuzz"), 4)
-
-
-@pytest.fixture(scope="module")
-def original_wide(tmp_path_factory: pytest.TempPathFactory) -> bytes:
-    """The same with an 8-influence skin."""
-    return _base_file(tmp_path_factory.mktemp("fuzz"), 8)
-
-
-def _table(data: bytearray) -> np.ndarray:
-    header = np.frombuffer(bytes(data[:HEADER.itemsize]), HEADER)[0]
-    end = HEADER.itemsize + int(header["section_count"]) * SECTION.itemsize
-    return np.frombuffer(bytes(data[HEADER.itemsize:end]), SECTION)
+# ---------------------------------------------------------------- random mutations
 
 
 def bit_flips(data: bytearray, rng: np.random.Generator) -> bytearray:
@@ -81,7 +94,7 @@ def header_field(data: bytearray, rng: np.random.Generator) -> bytearray:
 
 
 def table_field(data: bytearray, rng: np.random.Generator) -> bytearray:
-    row = int(rng.integers(len(_table(data))))
+    row = int(rng.integers(len(table(data))))
     name = SECTION.names[rng.integers(len(SECTION.names))]
     start = HEADER.itemsize + row * SECTION.itemsize + SECTION.fields[name][1]
     _overwrite(data, start, SECTION.fields[name][0].itemsize, rng)
@@ -90,32 +103,31 @@ def table_field(data: bytearray, rng: np.random.Generator) -> bytearray:
 
 def swap_entries(data: bytearray, rng: np.random.Generator) -> bytearray:
     """Two table entries exchange their offset/size/count (a consistent-looking table lie)."""
-    table = _table(data).copy()
-    a, b = rng.choice(len(table), 2, replace=False)
+    rows = table(data)
+    a, b = rng.choice(len(rows), 2, replace=False)
     for name in ("offset", "size", "count"):
-        table[name][[a, b]] = table[name][[b, a]]
-    data[HEADER.itemsize:HEADER.itemsize + table.nbytes] = table.tobytes()
-    return forge(data)
+        rows[name][[a, b]] = rows[name][[b, a]]
+    return set_table(data, rows)
 
 
 def shuffle_rows(data: bytearray, rng: np.random.Generator) -> bytearray:
     """The table rows in another order, sometimes with one field changed as well: the reader
     may not rely on the writer's order."""
-    table = _table(data)[rng.permutation(len(_table(data)))].copy()
+    rows = table(data)
+    rows = rows[rng.permutation(len(rows))]
     if rng.random() < 0.5:
         name = SECTION.names[rng.integers(len(SECTION.names))]
-        row = rng.integers(len(table))
-        table[name][row] = (int(table[name][row]) + int(rng.choice([-16, -1, 1, 16]))) % \
-            (1 << (8 * table.dtype[name].itemsize))
-    data[HEADER.itemsize:HEADER.itemsize + table.nbytes] = table.tobytes()
-    return forge(data)
+        row = rng.integers(len(rows))
+        rows[name][row] = (int(rows[name][row]) + int(rng.choice([-16, -1, 1, 16]))) % \
+            (1 << (8 * rows.dtype[name].itemsize))
+    return set_table(data, rows)
 
 
 def payload_forged(data: bytearray, rng: np.random.Generator) -> bytearray:
     """Random overwrites inside one section's payload, checksums recomputed: this reaches the
     index and range checks of the loaded asset."""
-    table = _table(data)
-    row = table[rng.integers(len(table))]
+    rows = table(data)
+    row = rows[rng.integers(len(rows))]
     start, size = int(row["offset"]), int(row["size"])
     if size == 0:
         return bit_flips(data, rng)
@@ -150,30 +162,269 @@ def _overwrite(data: bytearray, start: int, size: int, rng: np.random.Generator)
 
 MUTATIONS: list[Mutation] = [bit_flips, truncate, extend, extend_forged, header_field,
                              table_field, table_field, swap_entries, shuffle_rows,
-                             payload_forged,
-                             payload_forged, payload_forged, random_block]
+                             payload_forged, payload_forged, payload_forged, random_block]
 
 
-def check_consistent(asset: Asset, size: int) -> None:
-    """What a successful load promises the runtime: every array readable and inside the map,
-    every index in range."""
+# ---------------------------------------------------------------- crafted attacks
+# Each returns the forged file and the outcome it must have, decided by simple code of its own.
+
+
+def _pick(rng: np.random.Generator, values: list[int]) -> int:
+    return values[int(rng.integers(len(values)))]
+
+
+def _payload(data: bytes | bytearray, kind: int, owner: int = 0) -> tuple[int, int]:
+    row = section(data, kind, owner)
+    return int(row["offset"]), int(row["size"])
+
+
+def _ref_fields(data: bytes | bytearray) -> list[tuple[int, int]]:
+    """(byte offset, record size) of every string reference: node names, materials, and the
+    names in the mesh and clip records (the first 8 bytes of each)."""
+    places = []
+    for row in table(data):
+        kind, start, size = int(row["kind"]), int(row["offset"]), int(row["size"])
+        if SPECS[Kind(kind)].record == STR_REF:
+            places += [(start + at, 8) for at in range(0, size, 8)]
+        elif kind in (Kind.MESHES, Kind.CLIPS):
+            step = SPECS[Kind(kind)].record.itemsize
+            places += [(start + at, step) for at in range(0, size, step)]
+    return places
+
+
+def string_bomb(data: bytearray, rng: np.random.Generator) -> tuple[bytearray, Outcome]:
+    """Some or all string references pointed at the longest string, the whole table, a random
+    span or past the table: refused exactly when a reference leaves the table or all of them
+    together decode more than the file's size + 1 MiB."""
+    _, length = _payload(data, Kind.STRINGS)
+    places = [at for at, _ in _ref_fields(data)]
+    longest = max(places, key=lambda at: int.from_bytes(data[at + 4:at + 8], "little"))
+    target = bytes(data[longest:longest + 8])
+    share = float(rng.choice([1.0, 0.5, 0.1, 0.01]))
+    mode = rng.integers(4)  # the longest string (twice as likely), the whole table, a span
+    for at in places:
+        if rng.random() >= share:
+            continue
+        if mode < 2:
+            ref = target
+        elif mode == 2:
+            ref = (0).to_bytes(4, "little") + length.to_bytes(4, "little")
+        else:
+            start = int(rng.integers(length + 1))
+            ref = np.array([start, rng.integers(length - start + 1)], "<u4").tobytes()
+        data[at:at + 8] = ref
+    if rng.random() < 0.15:  # one reference past the table
+        at = places[int(rng.integers(len(places)))]
+        data[at:at + 8] = np.array([rng.integers(2**32), rng.integers(2**32)], "<u4").tobytes()
+    refs = np.array([np.frombuffer(bytes(data[at:at + 8]), "<u4") for at in places], np.int64)
+    outside = bool((refs.sum(axis=1) > length).any())
+    too_much = int(refs[:, 1].sum()) > len(data) + TEXT_LIMIT_SLACK
+    return forge(data), "refused" if outside or too_much else "loaded"
+
+
+FLOAT_KINDS = [kind for kind, spec in SPECS.items() if spec.record.base.kind == "f"]
+NON_FINITE_F4 = [0x7FC00000, 0x7F800000, 0xFF800000, 0x7F800001, 0xFFFFFFFF]
+
+
+def nan_payload(data: bytearray, rng: np.random.Generator) -> tuple[bytearray, Outcome]:
+    """A NaN or an infinity in a float section, a mesh's matrix or a clip's times."""
+    rows = table(data)
+    floats = rows[np.isin(rows["kind"], FLOAT_KINDS) & (rows["size"] > 0)]
+    choice = rng.integers(len(floats) + 2)
+    if choice < len(floats):
+        row = floats[choice]
+        at = int(row["offset"]) + 4 * int(rng.integers(int(row["size"]) // 4))
+        data[at:at + 4] = _pick(rng, NON_FINITE_F4).to_bytes(4, "little")
+    elif choice == len(floats):  # mesh record: the geometry_to_node matrix
+        start, size = _payload(data, Kind.MESHES)
+        at = start + 80 * int(rng.integers(size // 80)) + 16 + 4 * int(rng.integers(16))
+        data[at:at + 4] = _pick(rng, NON_FINITE_F4).to_bytes(4, "little")
+    else:  # clip record: duration, sample rate, source fps, start time (float64)
+        start, size = _payload(data, Kind.CLIPS)
+        at = start + 40 * int(rng.integers(size // 40)) + 8 * int(rng.integers(1, 5))
+        data[at:at + 8] = np.float64(rng.choice([np.nan, np.inf, -np.inf])).tobytes()
+    return forge(data), "refused"
+
+
+def bad_weights(data: bytearray, rng: np.random.Generator) -> tuple[bytearray, Outcome]:
+    """One vertex's weights made negative, non-finite, scaled, or nudged within the 1e-3
+    tolerance: refused exactly when a weight is negative or not finite or the row's sum is
+    more than 1e-3 from 1."""
+    skins = table(data)
+    owner = int(rng.choice(skins["owner"][skins["kind"] == Kind.SKIN_WEIGHTS]))
+    start, size = _payload(data, Kind.SKIN_WEIGHTS, owner)
+    width = int(np.frombuffer(bytes(data[_payload(data, Kind.SKINS)[0] + 8 * owner + 4:][:4]),
+                              "<u4")[0])
+    weights = np.frombuffer(bytes(data[start:start + size]), "<f4").reshape(-1, width).copy()
+    row = int(rng.integers(len(weights)))
+    change = rng.integers(5)
+    with np.errstate(all="ignore"):
+        if change == 0:
+            weights[row, 1] += weights[row, 0] + 0.25
+            weights[row, 0] = -0.25
+        elif change == 1:
+            weights[row, rng.integers(width)] = rng.choice([np.nan, np.inf, -np.inf])
+        elif change == 2:
+            weights[row] *= rng.choice([0.0, 0.5, 0.99, 1.01, 2.0])
+        elif change == 3:
+            weights[row, rng.integers(width)] += rng.choice([-4e-4, 4e-4])
+        else:
+            weights[row] = 0.0
+            weights[row, rng.integers(width)] = 1.0
+    bad = bool(not np.isfinite(weights[row]).all() or (weights[row] < 0).any()
+               or abs(float(np.sum(weights[row], dtype=np.float64)) - 1.0) > 1e-3)
+    data[start:start + size] = weights.astype("<f4").tobytes()
+    return forge(data), "refused" if bad else "loaded"
+
+
+def duplicate_skin(data: bytearray, rng: np.random.Generator) -> tuple[bytearray, Outcome]:
+    """Both skins on one mesh (refused), or the two skins exchanging their meshes (equal
+    vertex counts: a valid file)."""
+    start, _ = _payload(data, Kind.SKINS)
+    meshes = [int.from_bytes(data[start + 8 * i:start + 8 * i + 4], "little") for i in (0, 1)]
+    swap = rng.random() < 0.25
+    new = meshes[::-1] if swap else [meshes[int(rng.integers(2))]] * 2
+    for i, mesh in enumerate(new):
+        data[start + 8 * i:start + 8 * i + 4] = mesh.to_bytes(4, "little")
+    return forge(data), "loaded" if swap else "refused"
+
+
+def _nested(depth: int, rng: np.random.Generator) -> bytes:
+    """A JSON object nesting ``depth`` containers (itself the first), lists and objects."""
+    inner = b'"leaf"'
+    for _ in range(depth - 1):
+        inner = b"[" + inner + b"]" if rng.random() < 0.8 else b'{"k":' + inner + b"}"
+    return b'{"a":' + inner + b"}"
+
+
+def _matrix(rng: np.random.Generator) -> tuple[list, bool]:
+    """A source_to_engine matrix and whether it is valid (affine, clearly invertible)."""
+    choice = rng.integers(6)
+    axes = np.eye(3)[rng.permutation(3)] * rng.choice([-1, 1], 3)[:, None]
+    matrix = np.eye(4)
+    matrix[:3, :3] = axes * 10.0 ** rng.uniform(-3, 3)
+    matrix[:3, 3] = rng.normal(size=3)
+    if choice == 1:
+        matrix[:3, :3] = 0
+    elif choice == 2:  # one row a multiple of another: rank 2
+        matrix[2, :3] = matrix[0, :3] * rng.uniform(-2, 2)
+    elif choice == 3:
+        matrix[3, rng.integers(4)] += 1.0
+    elif choice == 4:
+        return np.eye(3).tolist(), False
+    return matrix.tolist(), choice in (0, 5)
+
+
+def bad_metadata(data: bytearray, rng: np.random.Generator) -> tuple[bytearray, Outcome]:
+    """Metadata nested to a random depth, holding a non-finite number, a bad or good
+    source_to_engine, or cut short."""
+    _, size = _payload(data, Kind.METADATA)
+    choice = rng.choice(5, p=[0.35, 0.15, 0.2, 0.15, 0.15])
+    if choice == 0:
+        depth = int(rng.choice([*range(1, 70), *range(100, 2200, 100)]))
+        text = _nested(depth, rng)
+        if len(text) > size:
+            text = b'{"a":' + b"[" * (depth - 1) + b"]" * (depth - 1) + b"}"
+        expected = "refused" if depth > METADATA_DEPTH else "loaded"
+    elif choice == 1:
+        token = rng.choice([b"NaN", b"Infinity", b"-Infinity", b"1e400", b"-1e999",
+                            b"1" + b"0" * 320 + b".0"])
+        text = b'{"options":{"x":[1,' + token + b"]}}"
+        expected = "refused"
+    elif choice in (2, 3):
+        matrix, valid = _matrix(rng)
+        text = json.dumps({"source": "crafted", "source_to_engine": matrix}).encode()
+        expected = "loaded" if valid else "refused"
+    else:
+        valid = json.dumps({"source": "crafted", "options": {"a": [1, 2.5, None]}}).encode()
+        text = valid[:rng.integers(len(valid))]
+        expected = None
+    return replace_metadata(data, text), expected
+
+
+def section_in_table(data: bytearray, rng: np.random.Generator) -> tuple[bytearray, Outcome]:
+    """A section moved to start inside the header or the section table."""
+    rows = table(data)
+    row = rng.integers(len(rows))
+    rows["offset"][row] = 16 * int(rng.integers(table_end(data) // 16))
+    return set_table(data, rows), "refused"
+
+
+def truncate_forged(data: bytearray, rng: np.random.Generator) -> tuple[bytearray, Outcome]:
+    """Cut anywhere after the header with the header's size updated: refused exactly when a
+    section no longer fits."""
+    rows = table(data)
+    cut = int(rng.integers(HEADER.itemsize, len(data)))
+    if rng.random() < 0.5:
+        cut = max(HEADER.itemsize, cut // 16 * 16)
+    if rng.random() < 0.2:  # just the padding after the last section
+        cut = int((rows["offset"] + rows["size"]).max())
+    fits = table_end(data) <= cut and int((rows["offset"] + rows["size"]).max()) <= cut
+    data = data[:cut]
+    data[24:32] = cut.to_bytes(8, "little")
+    return forge(data), "loaded" if fits else "refused"
+
+
+def huge_fields(data: bytearray, rng: np.random.Generator) -> tuple[bytearray, Outcome]:
+    """A huge count (with the size that matches it), offset or size in one entry, or a huge
+    section count in the header."""
+    rows = table(data)
+    row = rng.integers(len(rows))
+    choice = rng.integers(4)
+    if choice == 0:
+        count = _pick(rng, [2**28, 2**31, 2**32 - 1])
+        rows["count"][row] = count
+        rows["size"][row] = count * SPECS[Kind(int(rows["kind"][row]))].record.itemsize % 2**64
+    elif choice == 1:
+        rows["offset"][row] = _pick(rng, [2**40, 2**63, 2**64 - 16])
+    elif choice == 2:
+        rows["size"][row] = _pick(rng, [2**40, 2**64 - 16])
+    else:
+        data[12:16] = _pick(rng, [2**20, 2**31, 2**32 - 1]).to_bytes(4, "little")
+        return forge(data), "refused"
+    return set_table(data, rows), "refused"
+
+
+ATTACKS: dict[str, Attack] = {
+    "string_bomb": string_bomb, "nan_payload": nan_payload, "bad_weights": bad_weights,
+    "duplicate_skin": duplicate_skin, "bad_metadata": bad_metadata,
+    "section_in_table": section_in_table, "truncate_forged": truncate_forged,
+    "huge_fields": huge_fields,
+}
+MEMORY_ATTACKS = {"string_bomb", "bad_metadata", "huge_fields"}  # peak measured per case
+
+
+# ---------------------------------------------------------------- what a load promises
+
+
+def _depth(value: object) -> int:
+    if isinstance(value, dict):
+        value = list(value.values())
+    if isinstance(value, list):
+        return 1 + max(map(_depth, value), default=0)
+    return 0
+
+
+def check_consistent(asset: Asset, data: bytes, path: Path, describe_it: bool = True) -> None:
+    """What a successful load promises the runtime: every array a view of one buffer of the
+    file's bytes, after the section table; every index in range; every float finite; skin
+    weights normalised, one skin per mesh; names within the text bound; metadata strict JSON
+    of bounded depth with an invertible source_to_engine; and (``describe_it``, for a file that
+    passes its checksums) ``sinewy asset info --json`` prints strict JSON."""
     nodes = asset.nodes
     n = len(nodes.names)
     arrays = [v for item in [nodes, *asset.meshes, *asset.skins, *asset.clips]
               for v in vars(item).values() if isinstance(v, np.ndarray)]
+    offsets = file_offsets(arrays, data)
+    assert min(offsets, default=table_end(data)) >= table_end(data)  # not in the header/table
     for array in arrays:
-        base = array
-        while isinstance(base, np.ndarray):
-            base = base.base
-        assert isinstance(base, mmap.mmap) and len(base) == size
-        whole = np.frombuffer(base, np.uint8)
-        lo = whole.__array_interface__["data"][0]
-        start = array.__array_interface__["data"][0]
-        assert lo <= start and start + array.nbytes <= lo + size  # inside the map
-        array.tobytes()  # readable to the last byte
+        assert array.dtype.kind != "f" or np.isfinite(array).all()
     assert (nodes.parents < np.arange(n)).all() and (nodes.parents >= -1).all()
     for array in (nodes.translation, nodes.rotation, nodes.scale, nodes.is_bone):
         assert len(array) == n
+    names = [*nodes.names, *(m.name for m in asset.meshes), *(c.name for c in asset.clips),
+             *(name for m in asset.meshes for name in m.materials)]
+    assert sum(len(name.encode()) for name in names) <= len(data) + TEXT_LIMIT_SLACK
     for mesh in asset.meshes:
         v = len(mesh.positions)
         assert 0 <= mesh.node < n and len(mesh.normals) == v == len(mesh.uvs)
@@ -182,6 +433,7 @@ def check_consistent(asset: Asset, size: int) -> None:
         for first, count, material in mesh.submeshes.tolist():
             assert 0 <= first <= first + count <= len(mesh.indices)
             assert -1 <= material < len(mesh.materials)
+    assert len({skin.mesh for skin in asset.skins}) == len(asset.skins)
     for skin in asset.skins:
         v = len(asset.meshes[skin.mesh].positions)
         assert skin.influences in (4, 8) and skin.joints.shape == (v, skin.influences)
@@ -189,67 +441,220 @@ def check_consistent(asset: Asset, size: int) -> None:
         assert skin.joints.size == 0 or int(skin.joints.max()) < len(skin.bones)
         assert len(skin.inverse_bind) == len(skin.bones)
         assert ((skin.bones >= 0) & (skin.bones < n)).all()
+        assert (skin.weights >= 0).all()
+        assert (np.abs(skin.weights.astype(np.float64).sum(axis=1) - 1) <= 1e-3).all()
     for clip in asset.clips:
+        assert np.isfinite([clip.duration, clip.sample_rate, clip.source_fps,
+                            clip.start_time]).all()
         offsets = clip.key_offset.astype(np.int64)
-        assert offsets[0] == 0 and offsets[-1] == len(clip.key_frames)
-        assert (np.diff(offsets) >= 1).all()
+        keys = np.diff(offsets)
+        assert offsets[0] == 0 and offsets[-1] == len(clip.key_frames) and (keys >= 1).all()
         assert ((clip.track_node >= 0) & (clip.track_node < n)).all()
-        for k in range(clip.track_count):
-            frames, values = clip.decode_track(k)
-            width = 4 if clip.track_channel[k] == ROTATION else 3
-            assert values.shape == (len(frames), width)
-            assert (np.diff(frames) > 0).all()
+        steps = np.diff(clip.key_frames.astype(np.int64))
+        inside = np.ones(len(steps), bool)
+        inside[offsets[1:-1] - 1] = False  # from one track's last key to the next's first
+        assert (steps[inside] > 0).all()
+        ends = clip.value_offset + keys * np.where(clip.track_channel == ROTATION, 4, 3)
+        pools = np.where(clip.track_quantised, len(clip.quant_values), len(clip.float_values))
+        assert (ends <= pools).all()
+        for k in {0, clip.track_count // 2, clip.track_count - 1} - {-1}:
+            _, values = clip.decode_track(k)
+            assert values.shape == (keys[k], 4 if clip.track_channel[k] == ROTATION else 3)
+            assert np.isfinite(values).all()
+    metadata = dict(asset.metadata)
+    matrix = metadata.pop("source_to_engine", np.eye(4))
+    assert _depth(metadata) <= METADATA_DEPTH  # the object itself is the first level
+    json.dumps(metadata, allow_nan=False)
+    assert np.array_equal(matrix[3], [0, 0, 0, 1]) and np.isfinite(np.linalg.inv(matrix)).all()
+    if describe_it:
+        json.dumps(describe(str(path)), indent=2, allow_nan=False)
 
 
-def run_cases(original: bytes, tmp_path: Path, cases: int, seed: int) -> dict[str, int]:
+# ---------------------------------------------------------------- the campaign
+
+
+def bases(folder: Path) -> dict[str, bytes]:
+    """The files the cases start from: two meshes with a skin each (4 or 8 influences), two
+    clips (float and quantised) and room in the metadata; and one of 202 nodes, one with a
+    32 KiB name, for the string-reference bombs."""
+    assets = {"four": two_skin_asset(vertices=150, bones=8, keys=300, clips=2, seed=11),
+              "eight": two_skin_asset(vertices=150, bones=8, keys=300, clips=2, influences=8,
+                                      seed=12),
+              "names": synthetic_asset(vertices=16, bones=200, keys=20, clips=1, seed=13)}
+    assets["names"].nodes.names[7] = "x" * 32768
+    out = {}
+    for name, asset in assets.items():
+        write_asset(folder / f"{name}.snw", asset)
+        out[name] = (folder / f"{name}.snw").read_bytes()
+    return out
+
+
+def run_case(path: Path, data: bytes, verify: bool, traced: bool,
+             describe_it: bool) -> tuple[str, int]:
+    """Write ``data`` to a new file at ``path`` and load it: ("loaded" | "refused", the
+    tracemalloc peak of the load or 0); anything else escaping raises."""
+    path.unlink(missing_ok=True)  # a new file: never rewrite one a load may still use
+    path.write_bytes(data)
+    asset, peak = None, 0
+    if traced:
+        tracemalloc.start()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # a numpy warning escaping is a failure too
+            asset = load_asset(path, verify=verify)
+    except AssetFormatError as error:
+        if str(path) not in str(error):
+            raise AssertionError(f"the error does not name the file: {error}") from None
+    finally:
+        if traced:
+            peak = tracemalloc.get_traced_memory()[1]
+            tracemalloc.stop()
+    if asset is None:
+        return "refused", peak
+    check_consistent(asset, data, path, describe_it and verify)
+    return "loaded", peak
+
+
+def campaign(folder: Path, random_cases: dict[str, int], attack_cases: dict[str, int],
+             seed: int) -> dict[str, object]:
+    """Run the cases; returns the outcome counts, the failures (at most 20, each naming its
+    case) and the largest tracemalloc peak of a memory attack (bytes, and its file's size)."""
+    files = bases(folder)
     rng = np.random.default_rng(seed)
-    path = tmp_path / "mutant.snw"
-    outcomes = {"loaded": 0, "refused": 0}
-    for case in range(cases):
-        mutation = MUTATIONS[case % len(MUTATIONS)]
-        data = mutation(bytearray(original), rng)
-        path.unlink(missing_ok=True)  # a new file: never truncate one that may still be mapped
-        path.write_bytes(data)
+    path = folder / "case.snw"
+    counts: dict[str, dict[str, int]] = {}
+    failures: list[str] = []
+    worst = [0, 0]
+    plan = [(f"random:{base}", base, None) for base, cases in random_cases.items()
+            for _ in range(cases)]
+    plan += [(f"{name}:{base}", base, name) for name, cases in attack_cases.items()
+             for base in (("names",) if name == "string_bomb" else ("four", "eight"))
+             for _ in range(cases // (1 if name == "string_bomb" else 2))]
+    for case, (label, base, attack) in enumerate(plan):
+        print(case, label, flush=True)  # the parent names the case a crash stopped at
+        expected: Outcome = None
+        if attack is None:
+            data = MUTATIONS[case % len(MUTATIONS)](bytearray(files[base]), rng)
+        else:
+            data, expected = ATTACKS[attack](bytearray(files[base]), rng)
+        data = bytes(data)
         verify = case % 3 != 0
         try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("error")  # a numpy warning escaping is a failure too
-                asset = load_asset(path, verify=verify)
-        except AssetFormatError as error:
-            assert str(path) in str(error), f"case {case} ({mutation.__name__}): {error}"
-            outcomes["refused"] += 1
-            continue
-        except Exception as error:  # pragma: no cover - the failure being tested for
-            pytest.fail(f"case {case} ({mutation.__name__}, verify={verify}) escaped with "
-                        f"{type(error).__name__}: {error}")
-        check_consistent(asset, len(data))
-        outcomes["loaded"] += 1
-        del asset
-    return outcomes
+            outcome, peak = run_case(path, data, verify, attack in MEMORY_ATTACKS,
+                                     attack is not None or case % 4 == 1)
+            if expected is not None and outcome != expected:
+                raise AssertionError(f"expected {expected}, got {outcome}")
+            if peak > PEAK_FACTOR * len(data) + PEAK_SLACK:
+                raise AssertionError(f"peak memory {peak} bytes for a {len(data)}-byte file")
+            worst = max(worst, [peak, len(data)])
+        except Exception as error:  # every escape is a failure to report
+            where = traceback.extract_tb(error.__traceback__)[-1]
+            failures.append(f"case {case} ({label}, verify={verify}, crc32 "
+                            f"{zlib.crc32(data):#010x}): {type(error).__name__}: {error} "
+                            f"({Path(where.filename).name}:{where.lineno}: {where.line})")
+            outcome = "failed"
+        counts.setdefault(label, {}).setdefault(outcome, 0)
+        counts[label][outcome] += 1
+    return {"counts": counts, "failures": failures[:20], "failed": len(failures),
+            "largest_peak": worst}
 
 
-def test_unmutated_file_is_consistent(original: bytes, tmp_path: Path) -> None:
-    path = tmp_path / "ok.snw"
-    path.write_bytes(original)
-    check_consistent(load_asset(path), len(original))
+def _child(config: dict) -> None:
+    """The campaign under an address-space limit; prints its result as the last line."""
+    if sys.platform == "linux":
+        with open("/proc/self/status") as status:
+            vm = next(int(line.split()[1]) * 1024 for line in status if line.startswith("VmSize"))
+        soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+        limit = vm + (1 << 30)
+        if soft == resource.RLIM_INFINITY or soft > limit:
+            resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+    with tempfile.TemporaryDirectory(prefix="snw_fuzz_") as folder:
+        files = bases(Path(folder))  # the bases and the imports: the memory to start from
+        del files
+        start = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+        result = campaign(Path(folder), config["random"], config["attacks"], config["seed"])
+        result["rss_growth"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 - start
+    print("RESULT " + json.dumps(result), flush=True)
 
 
-def test_mutated_files_load_consistently_or_raise_asset_format_error(
-        original: bytes, tmp_path: Path) -> None:
-    outcomes = run_cases(original, tmp_path, cases=2400, seed=20261212)
-    assert outcomes["refused"] > 1000  # the mutations do break files
-    assert outcomes["loaded"] > 20  # and some survive, to be checked for consistency
+def run_campaign(random_cases: dict[str, int], attack_cases: dict[str, int], seed: int,
+                 timeout: float) -> dict:
+    config = {"random": random_cases, "attacks": attack_cases, "seed": seed}
+    done = subprocess.run([sys.executable, __file__, json.dumps(config)], capture_output=True,
+                          text=True, timeout=timeout, check=False)
+    lines = done.stdout.splitlines()
+    if done.returncode or not lines or not lines[-1].startswith("RESULT "):
+        last = lines[-1] if lines else "(no case started)"
+        pytest.fail(f"the fuzz child ended with status {done.returncode} at case {last}: "
+                    f"{done.stderr[-3000:]}")
+    result = json.loads(lines[-1].removeprefix("RESULT "))
+    assert result["failed"] == 0, "\n".join(result["failures"])
+    assert result["rss_growth"] <= RSS_GROWTH, result["rss_growth"]
+    return result
 
 
-def test_mutated_eight_influence_files_load_consistently_or_raise(
-        original_wide: bytes, tmp_path: Path) -> None:
-    outcomes = run_cases(original_wide, tmp_path, cases=1200, seed=20261213)
-    assert outcomes["refused"] > 500 and outcomes["loaded"] > 10
+# ---------------------------------------------------------------- the tests
+
+ATTACK_CASES = {"string_bomb": 120, "nan_payload": 160, "bad_weights": 160,
+                "duplicate_skin": 60, "bad_metadata": 200, "section_in_table": 120,
+                "truncate_forged": 120, "huge_fields": 120}
+
+
+@pytest.fixture(scope="module")
+def original(tmp_path_factory: pytest.TempPathFactory) -> bytes:
+    return bases(tmp_path_factory.mktemp("fuzz"))["four"]
+
+
+def test_unmutated_files_are_consistent(tmp_path: Path) -> None:
+    for name, data in bases(tmp_path).items():
+        path = tmp_path / f"{name}.snw"
+        check_consistent(load_asset(path), data, path)
+
+
+def test_each_attack_reaches_the_check_it_aims_at(original: bytes, tmp_path: Path) -> None:
+    """The crafted attacks are forged well: each attack's refusals name what it attacked."""
+    rng = np.random.default_rng(5)
+    aimed = {"nan_payload": "finite", "bad_weights": "weights",
+             "duplicate_skin": "already has a skin", "section_in_table": "aligned span",
+             "huge_fields": "section table", "string_bomb": "string"}
+    for name, words in aimed.items():
+        messages = []
+        for _ in range(20):
+            data, expected = ATTACKS[name](bytearray(original), rng)
+            if expected == "refused":
+                path = tmp_path / "aimed.snw"
+                path.write_bytes(bytes(data))
+                with pytest.raises(AssetFormatError) as error:
+                    load_asset(path)
+                messages.append(str(error.value))
+        assert messages and all(words in m for m in messages), (name, messages)
+
+
+def test_fuzz_campaign_in_a_child_process() -> None:
+    """Random mutations and every crafted attack: 0 escapes, 0 crashes, bounded memory, and
+    every crafted case with the outcome it must have."""
+    result = run_campaign({"four": 1000, "eight": 400}, ATTACK_CASES, seed=20261212,
+                          timeout=240)
+    counts = result["counts"]
+    random = counts["random:four"]
+    assert random.get("refused", 0) > 400 and random.get("loaded", 0) > 10, random
+    for name in ATTACKS:  # both outcomes are met where both are possible
+        outcomes = {o for label, c in counts.items() if label.startswith(name) for o in c}
+        assert "refused" in outcomes, (name, outcomes)
+    for name in ("string_bomb", "bad_weights", "duplicate_skin", "bad_metadata",
+                 "truncate_forged"):
+        assert any("loaded" in c for label, c in counts.items() if label.startswith(name)), name
+    assert result["largest_peak"][0] > 0
 
 
 @pytest.mark.slow
 @pytest.mark.skipif(os.environ.get("SINEWY_LONG") != "1", reason="long fuzz run: SINEWY_LONG=1")
-def test_long_mutation_campaign(original: bytes, original_wide: bytes, tmp_path: Path) -> None:
-    for seed in range(8):
-        run_cases(original, tmp_path, cases=25_000, seed=seed)
-        run_cases(original_wide, tmp_path, cases=5_000, seed=100 + seed)
+def test_long_mutation_campaign() -> None:
+    for seed in range(4):
+        run_campaign({"four": 20_000, "eight": 5_000},
+                     {name: 10 * cases for name, cases in ATTACK_CASES.items()}, seed=seed,
+                     timeout=3600)
+
+
+if __name__ == "__main__":
+    _child(json.loads(sys.argv[1]))

@@ -1,15 +1,18 @@
-"""``load_asset``: a ``.snw`` file as an ``Asset`` of read-only numpy views into its memory map.
+"""``load_asset``: a ``.snw`` file as an ``Asset`` of read-only numpy views into one buffer.
 
-Every header field, offset, size and count is checked before a view is made (``table.py``),
-and the loaded asset goes through the same cross-reference checks as the writer's input, so a
-bad file raises ``AssetFormatError`` (naming the file, the section, its offset and what was
-expected) and never gives a view past the end of the map or an index past the end of an array.
+The file is read once into an aligned buffer the asset owns, so nothing done to the file later
+(truncated, overwritten in place, replaced) can reach the loaded arrays. Every header field,
+offset, size and count is checked before a view is made (``table.py``), the text all string
+references decode is bounded by the file's size, and the loaded asset goes through the same
+cross-reference and value checks as the writer's input, so a bad file raises
+``AssetFormatError`` (naming the file, the section, its offset and what was expected) and never
+gives a view past the end of the buffer, an index past the end of an array or a NaN.
 """
 
 from __future__ import annotations
 
+import io
 import json
-import mmap
 import os
 import stat
 from operator import add
@@ -17,10 +20,21 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .layout import HEADER, INFLUENCES, SPECS, STR_REF, Kind, Owner
+from .layout import ALIGN, HEADER, INFLUENCES, SPECS, STR_REF, Kind, Owner
 from .model import Asset, AssetFormatError, Clip, Mesh, Nodes, Skin
 from .table import SectionTable
-from .validate import FieldError, check_asset
+from .validate import (
+    METADATA_DEPTH,
+    FieldError,
+    check_asset,
+    check_metadata,
+    source_to_engine_matrix,
+)
+
+# The text all string references of a file decode, together (a name referenced twice counts
+# twice), is at most the file's size plus this: a file cannot make the reader build more text
+# than it holds by pointing many references at one long string.
+TEXT_SLACK = 1 << 20
 
 # kind -> (dtype, record shape) of its numpy view: an array of shape (count, *record shape);
 # string references as (count, 2) uint32 (offset, length)
@@ -64,10 +78,11 @@ class SectionInfo(NamedTuple):
 
 
 def load_asset(path: str | os.PathLike[str], *, verify: bool = True) -> Asset:
-    """Map ``path`` and return its asset; arrays are read-only views sharing the map's memory.
+    """Read ``path`` and return its asset; arrays are read-only views of one buffer holding
+    the file's bytes, which stays alive while any of them is.
 
     ``verify=False`` skips the crc32 of the section payloads (the header and the section table
-    are always checked, and so is every index); the map stays open while any array is alive.
+    are always checked, and so is every index and value).
     """
     reader = _Reader(os.fspath(path), verify)
     try:
@@ -83,22 +98,43 @@ def read_sections(path: str | os.PathLike[str], *, verify: bool = True) -> list[
     return [SectionInfo(Kind(kind), *rest) for kind, *rest in table.sections()]
 
 
-def _map_file(path: str) -> tuple[mmap.mmap, int]:
-    """The read-only map of a regular file of at least a header's length, and its length."""
+def _read_file(path: str) -> np.ndarray:
+    """The bytes of a regular file of at least a header's length, read into one read-only
+    ``ALIGN``-aligned buffer of its own."""
     try:
         fd = os.open(path, _OPEN_FLAGS)  # non-blocking: a FIFO is refused, not waited on
         try:
             info = os.fstat(fd)
             if not stat.S_ISREG(info.st_mode):
                 raise AssetFormatError(f"{path}: cannot read: not a regular file")
-            if info.st_size < HEADER.itemsize:
-                raise AssetFormatError(f"{path}: file is {info.st_size} bytes, shorter than "
+            size = info.st_size
+            if size < HEADER.itemsize:
+                raise AssetFormatError(f"{path}: file is {size} bytes, shorter than "
                                        f"the {HEADER.itemsize}-byte header")
-            return mmap.mmap(fd, 0, access=mmap.ACCESS_READ), info.st_size
+            whole = np.empty(size + ALIGN, np.uint8)
+            skip = -whole.__array_interface__["data"][0] % ALIGN
+            done = _read_into(fd, whole[skip:skip + size])
         finally:
             os.close(fd)
     except OSError as error:
         raise AssetFormatError(f"{path}: cannot read: {error.strerror or error}") from None
+    if done != size:
+        raise AssetFormatError(f"{path}: cannot read: read {done} of {size} bytes (the file "
+                               "changed while being read)")
+    whole.flags.writeable = False  # the views' base: read-only as well
+    return whole[skip:skip + size]
+
+
+def _read_into(fd: int, data: np.ndarray) -> int:
+    """Bytes read from ``fd`` into ``data``, until it is full or the file ends."""
+    done = 0
+    with io.FileIO(fd, closefd=False) as file, memoryview(data) as view:
+        while done < len(view):
+            got = file.readinto(view[done:])
+            if not got:
+                break
+            done += got
+    return done
 
 
 class _Reader:
@@ -106,15 +142,19 @@ class _Reader:
 
     def __init__(self, path: str, verify: bool) -> None:
         self.path = path
-        self.map, size = _map_file(path)
-        self.table = SectionTable(path, self.map, size)
-        if verify:
-            self.table.verify(self.map)
+        self.data = _read_file(path)
+        with memoryview(self.data) as whole:
+            self.table = SectionTable(path, whole)
+            if verify:
+                self.table.verify(whole)
+        self.text_limit = self.text_left = len(self.data) + TEXT_SLACK
 
     def section_of(self, field: str) -> tuple[int | None, int]:
         """The section holding a model field path such as ``meshes[0].indices``."""
         head, _, attribute = field.partition(".")
         group, _, index = head.partition("[")
+        if group == "metadata":
+            return _METADATA, 0
         if group == "nodes":
             return _FIELD_KIND.get((Owner.ASSET, attribute)), 0
         if group not in _GROUP_OWNER:
@@ -125,7 +165,7 @@ class _Reader:
         return kind, int(index.rstrip("]") or 0)
 
     def asset(self) -> Asset:
-        table, rows, data = self.table, self.table.rows, self.map
+        table, rows, data = self.table, self.table.rows, self.data
         views = []  # of every section, in table order
         for kind, count, offset in zip(table.kinds, table.counts, table.offsets, strict=True):
             dtype, shape = _VIEWS[kind]
@@ -152,19 +192,30 @@ class _Reader:
             raise self.table.error(kind, owner, "booleans must be bytes 0 or 1")
         return array
 
+    def _spend(self, length: int, kind: int, owner: int) -> None:
+        """Count ``length`` bytes of text against the file's limit before decoding them."""
+        self.text_left -= length
+        if self.text_left < 0:
+            raise self.table.error(kind, owner, f"string references decode more than "
+                                   f"{self.text_limit} bytes of text, the limit for a "
+                                   f"{len(self.data)}-byte file (its size + 1 MiB)")
+
     def _text(self, refs: np.ndarray, kind: int, owner: int) -> list[str]:
         """The strings of (n, 2) uint32 string references."""
         flat = refs.ravel().tolist()
-        starts = flat[0::2]
-        ends = list(map(add, starts, flat[1::2]))
-        if ends and max(ends) > len(self.strings):
-            for i, (start, end) in enumerate(zip(starts, ends, strict=True)):
-                self._string(kind, owner, i, (start, end - start))  # raises, naming the string
-        if self.ascii is not None:  # byte offsets are character offsets
-            text = self.ascii
-            return [text[start:end] for start, end in zip(starts, ends, strict=True)]
-        return [self._string(kind, owner, i, (start, end - start))
-                for i, (start, end) in enumerate(zip(starts, ends, strict=True))]
+        starts, lengths = flat[0::2], flat[1::2]
+        self._spend(sum(lengths), kind, owner)
+        ends = list(map(add, starts, lengths))
+        if self.ascii is None or (ends and max(ends) > len(self.strings)):
+            return [self._string(kind, owner, i, ref)  # raises at a bad one, naming it
+                    for i, ref in enumerate(zip(starts, lengths, strict=True))]
+        text = self.ascii  # byte offsets are character offsets
+        return [text[start:end] for start, end in zip(starts, ends, strict=True)]
+
+    def _name(self, kind: int, row: int, ref: tuple[int, int]) -> str:
+        """The name of record ``row`` of a descriptor section."""
+        self._spend(ref[1], kind, 0)
+        return self._string(kind, 0, row, ref)
 
     def _string(self, kind: int, owner: int, row: int, ref: tuple[int, int]) -> str:
         start, length = ref
@@ -179,7 +230,7 @@ class _Reader:
     def _mesh(self, i: int, name: tuple[int, int], node: int, matrix: np.ndarray,
               views: list[np.ndarray], first: int) -> Mesh:
         positions, normals, uvs, indices, submeshes, materials, corners = views[first:first + 7]
-        return Mesh(self._string(_MESHES, 0, i, name), node, positions, normals, uvs, indices,
+        return Mesh(self._name(_MESHES, i, name), node, positions, normals, uvs, indices,
                     submeshes, self._text(materials, _MATERIALS, i), corners, matrix)
 
     def _skin(self, i: int, mesh: int, width: int, views: list[np.ndarray], first: int) -> Skin:
@@ -198,7 +249,7 @@ class _Reader:
         name, duration, sample_rate, source_fps, start_time = record
         node, channel, quantised, key_offset, key_frames, value_offset, floats, quants, ranges = \
             views[first:first + 9]
-        return Clip(self._string(_CLIPS, 0, i, name), duration, sample_rate, source_fps,
+        return Clip(self._name(_CLIPS, i, name), duration, sample_rate, source_fps,
                     start_time, node, channel, self._bools(quantised, _QUANTISED, i), key_offset,
                     key_frames, value_offset, floats, quants, ranges)
 
@@ -206,17 +257,13 @@ class _Reader:
         table = self.table
         try:
             metadata = json.loads(data.tobytes().decode("utf-8"))
-        except (ValueError, RecursionError) as error:  # UnicodeDecodeError is a ValueError
+        except RecursionError:  # nested far deeper than METADATA_DEPTH
+            raise FieldError("metadata", f"nested deeper than {METADATA_DEPTH} levels") from None
+        except ValueError as error:  # UnicodeDecodeError is a ValueError
             raise table.error(_METADATA, 0, f"expected a UTF-8 JSON object: {error}") from None
         if not isinstance(metadata, dict):
             raise table.error(_METADATA, 0, "expected a JSON object")
+        check_metadata(metadata)
         if "source_to_engine" in metadata:
-            try:
-                matrix = np.array(metadata["source_to_engine"], dtype=np.float32)
-            except (TypeError, ValueError):
-                matrix = None
-            if matrix is None or matrix.shape != (4, 4):
-                raise table.error(_METADATA, 0, "source_to_engine is not a 4x4 matrix")
-            metadata["source_to_engine"] = matrix
+            metadata["source_to_engine"] = source_to_engine_matrix(metadata["source_to_engine"])
         return metadata
-

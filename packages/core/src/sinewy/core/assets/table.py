@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import functools
 import itertools
-import mmap
 import struct
 import zlib
 from operator import add, le, mul, or_
@@ -93,8 +92,8 @@ class SectionTable:
     columns of that table.
     """
 
-    def __init__(self, path: str, data: mmap.mmap, size: int) -> None:
-        self.path = path
+    def __init__(self, path: str, data: memoryview) -> None:
+        self.path, size = path, len(data)
         self.rows: dict[tuple[int, int], int] = {}
         magic, version, count, layout_hash, file_size, table_crc, header_crc = \
             _HEADER.unpack_from(data)
@@ -155,15 +154,14 @@ class SectionTable:
                    strict=True)
         return sorted(rows, key=lambda row: (row[2], row[3]))
 
-    def verify(self, data: mmap.mmap) -> None:
+    def verify(self, data: memoryview) -> None:
         """Compare the crc32 of every payload with the table's."""
         crc32 = zlib.crc32
-        with memoryview(data) as whole:
-            for row, (start, size, crc) in enumerate(zip(self.offsets, self.sizes, self.crcs,
-                                                         strict=True)):
-                if crc32(whole[start:start + size]) != crc:
-                    raise self.error(self.kinds[row], self.owners[row],
-                                     "checksum mismatch (payload corrupt)")
+        for row, (start, size, crc) in enumerate(zip(self.offsets, self.sizes, self.crcs,
+                                                     strict=True)):
+            if crc32(data[start:start + size]) != crc:
+                raise self.error(self.kinds[row], self.owners[row],
+                                 "checksum mismatch (payload corrupt)")
 
     def error(self, kind: int | None, owner: int, message: str) -> AssetFormatError:
         """An error naming the file and, where given, the section and its offset."""

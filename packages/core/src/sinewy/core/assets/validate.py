@@ -1,6 +1,8 @@
 """Checks of an asset against the data model: dtypes and shapes (``prepare_asset``, for the
-writer, which also casts to the contract dtypes) and the cross references (``check_asset``, for
-the writer and the reader: every index in range, hierarchy order, key pools monotonic)."""
+writer, which also casts to the contract dtypes), and the cross references and values
+(``check_asset``, for the writer and the reader: every index in range, hierarchy order, key
+pools monotonic, one skin per mesh, finite floats, normalised weights; ``check_metadata`` and
+``source_to_engine_matrix`` for the metadata)."""
 
 from __future__ import annotations
 
@@ -37,13 +39,12 @@ def prepare_asset(asset: Asset) -> Asset:
         raise FieldError("metadata", f"expected a dict, got {type(asset.metadata).__name__}")
     prepared = Asset(nodes, meshes, skins, clips, _prepare_metadata(asset.metadata))
     check_asset(prepared)
-    for i, skin in enumerate(prepared.skins):
-        _check_weights(skin.weights, f"skins[{i}].weights")
     return prepared
 
 
 def check_asset(asset: Asset) -> None:
-    """Cross-reference checks on an asset whose arrays have the contract dtypes and ranks."""
+    """Cross-reference and value checks on an asset whose arrays have the contract dtypes and
+    ranks (its metadata is checked apart: ``check_metadata``)."""
     nodes = asset.nodes
     n = len(nodes.names)
     _check_hierarchy(nodes, n)
@@ -51,10 +52,122 @@ def check_asset(asset: Asset) -> None:
         _rows(getattr(nodes, name), n, f"nodes.{name}")
     for i, mesh in enumerate(asset.meshes):
         _check_mesh(mesh, n, f"meshes[{i}]")
+    skinned: dict[int, int] = {}  # mesh -> its skin
     for i, skin in enumerate(asset.skins):
         _check_skin(skin, asset.meshes, n, f"skins[{i}]")
+        first = skinned.setdefault(skin.mesh, i)
+        if first != i:
+            raise FieldError(f"skins[{i}].mesh", f"mesh {skin.mesh} already has a skin "
+                             f"(skins[{first}])")
     for i, clip in enumerate(asset.clips):
         _check_clip(clip, n, f"clips[{i}]")
+    for group, fields in FINITE_FIELDS.items():
+        items = [nodes] if group == "nodes" else getattr(asset, group)
+        for i, item in enumerate(items):
+            where = group if group == "nodes" else f"{group}[{i}]"
+            for name in fields:
+                check_finite(getattr(item, name), f"{where}.{name}")
+    for i, skin in enumerate(asset.skins):
+        check_weights(skin.weights, f"skins[{i}].weights")
+
+
+# ---------------------------------------------------------------- values
+
+# The float fields that must hold finite numbers, per part of the asset (NaN or inf would reach
+# the pose, the skinning and the renderer as silent garbage). Skin weights are checked by
+# ``check_weights`` (finite, non-negative, normalised); clip times by ``_check_clip``.
+FINITE_FIELDS = {
+    "nodes": ("translation", "rotation", "scale"),
+    "meshes": ("positions", "normals", "uvs", "geometry_to_node"),
+    "skins": ("inverse_bind",),
+    "clips": ("float_values", "track_range"),
+}
+WEIGHT_TOLERANCE = 1e-3  # how far a vertex's weights may sum from 1
+METADATA_DEPTH = 64  # JSON containers the metadata may nest, the object itself the first
+_finite = np.isfinite
+
+
+def check_finite(array: np.ndarray, field: str) -> None:
+    """Every value of a float array finite; the error names the first row that is not."""
+    if np.count_nonzero(_finite(array)) != array.size:
+        rows = array.reshape(len(array), -1)
+        row = int(np.flatnonzero(~_finite(rows).all(axis=1))[0])
+        raise FieldError(field, f"row {row} holds {_numbers(rows[row])}, expected finite "
+                         "numbers")
+
+
+def check_weights(weights: np.ndarray, field: str) -> None:
+    """Skin weights (V, influences): non-negative, each row summing to 1 within
+    ``WEIGHT_TOLERANCE``; the error names the first bad row (NaN is neither)."""
+    if not len(weights):
+        return
+    # a NaN makes the minimum NaN (not >= 0); past it the sums cannot hold a NaN
+    if _min(weights, axis=None) >= 0 and _max(np.abs(np.add.reduce(
+            weights, axis=1, dtype=np.float64) - 1.0)) <= WEIGHT_TOLERANCE:
+        return
+    finite = _finite(weights).all(axis=1)
+    negative = (weights < 0).any(axis=1)
+    sums = np.add.reduce(np.where(finite[:, None], weights, 0), axis=1, dtype=np.float64)
+    row = int(np.flatnonzero(~finite | negative | (np.abs(sums - 1.0) > WEIGHT_TOLERANCE))[0])
+    values = _numbers(weights[row])
+    if not finite[row]:
+        raise FieldError(field, f"row {row} is not finite: {values}")
+    if negative[row]:
+        raise FieldError(field, f"row {row} has a negative weight: {values}")
+    raise FieldError(field, f"row {row} sums to {sums[row]:.6g}, expected 1 (normalised)")
+
+
+def _numbers(row: np.ndarray) -> str:
+    return "[" + ", ".join(f"{value:.7g}" for value in row.tolist()) + "]"
+
+
+def check_metadata(metadata: dict[str, Any]) -> None:
+    """Metadata the reader reads back as it was written: containers nested at most
+    ``METADATA_DEPTH`` levels deep (the object itself the first) and finite numbers only
+    (JSON has no NaN or infinity; ``1e999`` would read as one). Walked without recursion."""
+    stack: list[tuple[Any, int]] = [(metadata, 1)]
+    while stack:
+        item, depth = stack.pop()
+        if depth > METADATA_DEPTH:
+            raise FieldError("metadata", f"nested deeper than {METADATA_DEPTH} levels")
+        for child in item.values() if isinstance(item, dict) else item:
+            if isinstance(child, dict | list):
+                stack.append((child, depth + 1))
+            elif isinstance(child, float) and not math.isfinite(child):
+                raise FieldError("metadata", f"{child} is not a finite number")
+
+
+def source_to_engine_matrix(value: Any) -> np.ndarray:
+    """``metadata["source_to_engine"]`` as the float32 (4, 4) array the asset holds, after
+    checking that it is an affine transform that can be inverted (``sinewy-anim pose
+    --source-space`` applies its inverse): finite numbers, last row ``0 0 0 1`` and a linear
+    part whose determinant is at least 1e-6 of its largest entry cubed (so any rotation,
+    mirror or unit scale, and no collapsed axis)."""
+    field = "metadata.source_to_engine"
+    try:
+        array = np.asarray(value)
+    except ValueError:  # ragged nested lists
+        array = np.zeros(0)
+    if array.shape != (4, 4) or array.dtype.kind not in "fiu":
+        raise FieldError(field, f"expected a 4x4 matrix of numbers, got {_describe(value)}")
+    with np.errstate(over="ignore"):  # beyond float32 becomes inf, refused below
+        matrix = np.ascontiguousarray(array, dtype=np.float32)
+    check_finite(matrix, field)
+    rows = matrix.tolist()
+    (a, b, c, _), (d, e, f, _), (g, h, i, _) = rows[:3]
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    largest = max(abs(x) for row in rows[:3] for x in row[:3])
+    if not abs(det) >= 1e-6 * largest ** 3 or largest == 0:
+        raise FieldError(field, f"not invertible: its 3x3 part {[r[:3] for r in rows[:3]]} "
+                         f"has determinant {det:.3g}")
+    if rows[3] != [0.0, 0.0, 0.0, 1.0]:
+        raise FieldError(field, f"last row is {rows[3]}, expected [0, 0, 0, 1] (affine)")
+    return matrix
+
+
+def _describe(value: Any) -> str:
+    shape = np.shape(value) if isinstance(value, list | np.ndarray) else None
+    return f"shape {shape}" if shape is not None else type(value).__name__
 
 
 # ---------------------------------------------------------------- cross references
@@ -161,10 +274,9 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
         if clip.key_offset[0] != 0 or len(clip.key_frames):
             raise FieldError(f"{where}.key_offset", "expected [0] and no keys for no tracks")
         return
-    track_range = clip.track_range
-    if (np.count_nonzero(np.isfinite(track_range)) != track_range.size
-            or _min(track_range[:, 3:], axis=None) < 0):
-        raise FieldError(f"{where}.track_range", "expected finite ranges with extent >= 0")
+    check_finite(clip.track_range, f"{where}.track_range")
+    if _min(clip.track_range[:, 3:], axis=None) < 0:
+        raise FieldError(f"{where}.track_range", "expected extents >= 0")
     _indices(clip.track_node, n_nodes, f"{where}.track_node", "node indices")
     channels = clip.track_channel
     if _max(channels) > 2:
@@ -212,16 +324,6 @@ def _indices(array: np.ndarray, n: int, field: str, what: str) -> None:
         raise FieldError(field, f"expected {what} in 0..{n - 1}")
 
 
-def _check_weights(weights: np.ndarray, field: str) -> None:
-    if not np.isfinite(weights).all() or (weights < 0).any():
-        raise FieldError(field, "expected finite non-negative weights")
-    sums = weights.sum(axis=1, dtype=np.float64)
-    bad = np.flatnonzero(np.abs(sums - 1.0) > 1e-3)
-    if len(bad):
-        raise FieldError(field, f"row {int(bad[0])} sums to {sums[bad[0]]:.6g}, expected 1 "
-                         "(normalised)")
-
-
 def _rows(array: np.ndarray, n: int, field: str) -> None:
     if len(array) != n:
         raise FieldError(field, f"expected {n} rows, got {len(array)}")
@@ -256,18 +358,16 @@ def _array(value: Any, field: str, kinds: str, dtype: Any, tail: tuple[int, ...]
         lo, hi = int(array.min()), int(array.max())
         if lo < info.min or hi > info.max:
             raise FieldError(field, f"values {lo}..{hi} do not fit {np.dtype(dtype)}")
-    if kinds == _FLOAT and not np.isfinite(array).all():
-        raise FieldError(field, "expected finite values")
-    return np.ascontiguousarray(array, dtype=dtype)
+    with np.errstate(over="ignore"):  # a float beyond float32 becomes inf: check_asset refuses it
+        return np.ascontiguousarray(array, dtype=dtype)
 
 
 def _matrix(value: Any, field: str) -> np.ndarray:
     array = np.asarray(value)
     if array.shape != (4, 4) or array.dtype.kind != "f":
         raise FieldError(field, f"expected a float (4, 4) matrix, got {array.dtype} {array.shape}")
-    if not np.isfinite(array).all():
-        raise FieldError(field, "expected finite values")
-    return np.ascontiguousarray(array, dtype=np.float32)
+    with np.errstate(over="ignore"):  # as in _array
+        return np.ascontiguousarray(array, dtype=np.float32)
 
 
 def _strings(value: Any, field: str) -> list[str]:
@@ -392,6 +492,8 @@ def _prepare_metadata(metadata: dict[str, Any]) -> dict[str, Any]:
         text = json.dumps(metadata, sort_keys=True, default=plain, allow_nan=False)
     except (TypeError, ValueError, RecursionError) as error:
         raise FieldError("metadata", f"expected JSON-serialisable values: {error}") from None
-    if "source_to_engine" in metadata:
-        _matrix(metadata["source_to_engine"], "metadata.source_to_engine")
-    return json.loads(text)
+    plain_metadata = json.loads(text)
+    check_metadata(plain_metadata)
+    if "source_to_engine" in plain_metadata:
+        source_to_engine_matrix(plain_metadata["source_to_engine"])
+    return plain_metadata
