@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -86,14 +87,15 @@ def source_mirrored(asset: Asset) -> bool:
 def write_obj(path: Path, asset: Asset, positions: list[np.ndarray], *,
               reverse_winding: bool = False) -> None:
     """An OBJ with one group per mesh node (vertices then triangles), written atomically;
-    ``reverse_winding`` writes every triangle in the opposite order."""
+    ``reverse_winding`` writes every triangle in the opposite order. Names from the file are
+    written by ``obj_name``, so none can start a line or split a group name."""
     by_node: dict[int, list[int]] = {}
     for index, mesh in enumerate(asset.meshes):
         by_node.setdefault(mesh.node, []).append(index)
-    lines = [f"# sinewy-anim: {asset.metadata.get('source', '')}"]
+    lines = [f"# sinewy-anim: {obj_name(str(asset.metadata.get('source', '')))}"]
     base = 1
     for node, meshes in by_node.items():
-        lines.append(f"g {asset.nodes.names[node]}")
+        lines.append(f"g {obj_name(asset.nodes.names[node])}")
         for index in meshes:
             lines.extend(f"v {x:.7g} {y:.7g} {z:.7g}" for x, y, z in positions[index])
             triangles = np.asarray(asset.meshes[index].indices, dtype=np.int64).reshape(-1, 3)
@@ -102,6 +104,20 @@ def write_obj(path: Path, asset: Asset, positions: list[np.ndarray], *,
             lines.extend(f"f {a} {b} {c}" for a, b, c in triangles + base)
             base += len(positions[index])
     write_atomic(path, "\n".join(lines) + "\n")
+
+
+def obj_name(name: str) -> str:
+    """``name`` as one OBJ token: percent-escaped (UTF-8, as in URLs, so ``unquote`` decodes
+    it) where a character is whitespace or a line break, not printable, or one of ``#`` (a
+    comment), ``\\`` (a line continuation) and ``%`` itself; other characters as they are."""
+    if name.isprintable() and not _OBJ_UNSAFE.search(name):
+        return name
+    return "".join(c if c.isprintable() and not _OBJ_UNSAFE.match(c) else
+                   "".join(f"%{byte:02X}" for byte in c.encode("utf-8", "surrogatepass"))
+                   for c in name)
+
+
+_OBJ_UNSAFE = re.compile(r"[\s#\\%]")
 
 
 def _pose_command(options: argparse.Namespace) -> int:
