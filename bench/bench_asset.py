@@ -1,6 +1,6 @@
-"""Opening a converted .snw asset (mmap + validated numpy views of every array) against parsing
-its FBX with ufbx, and a synthetic asset of a large character's size against numpy's .npz. The
-Kenney row also records the floor of the open: mapping and touching the file, and the crc32s.
+"""Opening a converted .snw asset (one read + validated numpy views of every array) against
+parsing its FBX with ufbx, and a synthetic asset of a large character's size against numpy's
+.npz. The Kenney row also records the floor of the open: reading the file, and the crc32s.
 
 ufbx 0.0.5 is memory-unsafe (docs: ../shared/docs/ufbx.md), so its parse is timed inside a
 child process (best of N ``ufbx.load_file`` calls, scenes never freed) and reported back.
@@ -9,7 +9,6 @@ child process (best of N ``ufbx.load_file`` calls, scenes never freed) and repor
 from __future__ import annotations
 
 import json
-import mmap
 import subprocess
 import sys
 import tempfile
@@ -54,18 +53,14 @@ def open_times(path: Path) -> tuple[float, float]:
 
 
 def floor_times(path: Path) -> dict[str, float]:
-    """What no reader of this design can skip: mapping the file and touching it (the first
-    touch of a new map faults its pages in), and the crc32 of every section payload."""
+    """What no reader of this design can skip: reading the file into memory of its own (one
+    read, so that later changes to the file cannot reach the asset), and the crc32 of every
+    section payload."""
     spans = [(s.offset, s.offset + s.size) for s in read_sections(path)]
-
-    def map_and_touch() -> None:
-        with path.open("rb") as file, mmap.mmap(file.fileno(), 0, access=mmap.ACCESS_READ) as m:
-            m[0]
-
-    with path.open("rb") as file, mmap.mmap(file.fileno(), 0, access=mmap.ACCESS_READ) as m, \
-            memoryview(m) as whole:
+    data = path.read_bytes()
+    with memoryview(data) as whole:
         crcs = best_time(lambda: [zlib.crc32(whole[a:b]) for a, b in spans], repeat=REPEAT)
-    return {"map_and_touch_s": best_time(map_and_touch, repeat=REPEAT), "checksums_s": crcs}
+    return {"read_s": best_time(path.read_bytes, repeat=REPEAT), "checksums_s": crcs}
 
 
 def bench_kenney(folder: Path) -> None:

@@ -105,6 +105,20 @@ def test_string_reference_bomb_is_refused_within_bounded_memory(tmp_path: Path,
     assert captured.out == "" and len(captured.err.strip().splitlines()) == 1
 
 
+def test_the_converters_cache_check_refuses_a_bomb_within_bounded_memory(
+        tmp_path: Path) -> None:
+    """``sinewy-fbx`` reads an existing output to see whether it is up to date."""
+    convert = pytest.importorskip("sinewy.fbx.convert")
+    path = _string_bomb(tmp_path, 2**19, 300)
+    tracemalloc.start()
+    try:
+        assert convert.cached(path, "any key") is False
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 3 * path.stat().st_size + 2**20
+
+
 def test_repeated_names_within_the_bound_load(tmp_path: Path) -> None:
     """The bound is on the text all references decode: names shared by many nodes are fine."""
     asset = synthetic_asset(vertices=16, bones=2000, keys=20, clips=1, seed=1)

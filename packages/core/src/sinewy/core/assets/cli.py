@@ -34,7 +34,7 @@ def run_info(options: argparse.Namespace) -> int:
     except AssetFormatError as error:
         print(f"sinewy asset info: error: {error}", file=sys.stderr)
         return 1
-    print(json.dumps(info, indent=2) if options.json else _text(info))
+    print(json.dumps(info, indent=2, allow_nan=False) if options.json else _text(info))
     return 0
 
 

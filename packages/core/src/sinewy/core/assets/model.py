@@ -1,7 +1,8 @@
 """The asset data model: what a converted ``.snw`` file holds (docs/architecture.md).
 
 The same dataclasses are built by the converter (owning arrays) and by ``load_asset`` (read-only
-views into the mapped file). Dtypes and shapes are the contract; ``validate.py`` checks them.
+views into the buffer the file was read into). Dtypes and shapes are the contract;
+``validate.py`` checks them.
 """
 
 from __future__ import annotations

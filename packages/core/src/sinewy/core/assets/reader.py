@@ -28,6 +28,7 @@ from .validate import (
     FieldError,
     check_asset,
     check_metadata,
+    finite_number,
     source_to_engine_matrix,
 )
 
@@ -64,6 +65,14 @@ assert [SPECS[k].field for k in sorted(SPECS) if SPECS[k].owner != Owner.ASSET
     "joints", "weights", "bones", "inverse_bind", "track_node", "track_channel",
     "track_quantised", "key_offset", "key_frames", "value_offset", "float_values",
     "quant_values", "track_range"]
+
+
+def _finite_float(text: str) -> float:
+    return finite_number(float(text))
+
+
+def _not_json(constant: str) -> float:
+    raise FieldError("metadata", f"{constant} is not a finite number (nor JSON)")
 
 
 class SectionInfo(NamedTuple):
@@ -138,15 +147,16 @@ def _read_into(fd: int, data: np.ndarray) -> int:
 
 
 class _Reader:
-    """One mapped file, its checked section table and the views that make its asset."""
+    """One file read into a buffer, its checked section table and the views that make its
+    asset."""
 
     def __init__(self, path: str, verify: bool) -> None:
         self.path = path
         self.data = _read_file(path)
-        with memoryview(self.data) as whole:
-            self.table = SectionTable(path, whole)
-            if verify:
-                self.table.verify(whole)
+        self.bytes = memoryview(self.data)  # views made from it cost half those of the array
+        self.table = SectionTable(path, self.bytes)
+        if verify:
+            self.table.verify(self.bytes)
         self.text_limit = self.text_left = len(self.data) + TEXT_SLACK
 
     def section_of(self, field: str) -> tuple[int | None, int]:
@@ -165,7 +175,7 @@ class _Reader:
         return kind, int(index.rstrip("]") or 0)
 
     def asset(self) -> Asset:
-        table, rows, data = self.table, self.table.rows, self.data
+        table, rows, data = self.table, self.table.rows, self.bytes
         views = []  # of every section, in table order
         for kind, count, offset in zip(table.kinds, table.counts, table.offsets, strict=True):
             dtype, shape = _VIEWS[kind]
@@ -254,16 +264,20 @@ class _Reader:
                     key_frames, value_offset, floats, quants, ranges)
 
     def _metadata(self, data: np.ndarray) -> dict[str, Any]:
-        table = self.table
-        try:
-            metadata = json.loads(data.tobytes().decode("utf-8"))
+        table, text = self.table, data.tobytes()
+        try:  # every float finite as it is parsed; NaN and Infinity are not JSON
+            metadata = json.loads(text.decode("utf-8"), parse_float=_finite_float,
+                                  parse_constant=_not_json)
         except RecursionError:  # nested far deeper than METADATA_DEPTH
             raise FieldError("metadata", f"nested deeper than {METADATA_DEPTH} levels") from None
+        except FieldError:
+            raise
         except ValueError as error:  # UnicodeDecodeError is a ValueError
             raise table.error(_METADATA, 0, f"expected a UTF-8 JSON object: {error}") from None
         if not isinstance(metadata, dict):
             raise table.error(_METADATA, 0, "expected a JSON object")
-        check_metadata(metadata)
+        if text.count(b"[") + text.count(b"{") > METADATA_DEPTH:  # else it cannot be deeper
+            check_metadata(metadata)
         if "source_to_engine" in metadata:
             metadata["source_to_engine"] = source_to_engine_matrix(metadata["source_to_engine"])
         return metadata

@@ -1,4 +1,4 @@
-"""The header and section table of a mapped ``.snw`` file, checked before any view is made.
+"""The header and section table of a ``.snw`` file's bytes, checked before any view is made.
 
 The common case, a well-formed file, is checked a column at a time: its rows (sorted by owner
 and kind, as the writer writes them) must be exactly the rows a file with its mesh, skin and
@@ -47,8 +47,15 @@ class _Layout(NamedTuple):
     rows: dict[tuple[int, int], int]  # (kind, owner) -> row; both index kinds for each mesh
 
 
-@functools.lru_cache(maxsize=64)
 def _layout(meshes: int, skins: int, clips: int) -> _Layout:
+    """The layout of these record counts; cached for the usual few hundred records (a cached
+    layout of a file of a million sections would hold hundreds of MB after its load)."""
+    if meshes + skins + clips <= 1024:
+        return _cached_layout(meshes, skins, clips)
+    return _build_layout(meshes, skins, clips)
+
+
+def _build_layout(meshes: int, skins: int, clips: int) -> _Layout:
     owners = {Owner.ASSET: 1, Owner.MESH: meshes, Owner.SKIN: skins, Owner.CLIP: clips}
     pairs = sorted((owner, kind) for kind in _SORTED_KINDS
                    for owner in range(owners[_GROUP_OF[kind]]))
@@ -57,6 +64,9 @@ def _layout(meshes: int, skins: int, clips: int) -> _Layout:
              if kind == _INDICES_16}
     return _Layout([kind for _, kind in pairs], [owner for owner, _ in pairs],
                    [_ITEMSIZE[kind] for _, kind in pairs], rows)
+
+
+_cached_layout = functools.lru_cache(maxsize=64)(_build_layout)
 
 
 def _table_layout(kinds: list[int], owners: list[int], counts: list[int]) -> _Layout | None:
@@ -85,7 +95,7 @@ def sort_key(kind: int, owner: int) -> tuple[int, int]:
 
 
 class SectionTable:
-    """The checked header and section table of a mapped file.
+    """The checked header and section table of a file's bytes.
 
     ``rows[kind, owner]`` is the row of a section in the table sorted by ``sort_key``; the
     lists ``kinds``, ``owners``, ``offsets``, ``sizes``, ``counts`` and ``crcs`` are the

@@ -61,12 +61,7 @@ def check_asset(asset: Asset) -> None:
                              f"(skins[{first}])")
     for i, clip in enumerate(asset.clips):
         _check_clip(clip, n, f"clips[{i}]")
-    for group, fields in FINITE_FIELDS.items():
-        items = [nodes] if group == "nodes" else getattr(asset, group)
-        for i, item in enumerate(items):
-            where = group if group == "nodes" else f"{group}[{i}]"
-            for name in fields:
-                check_finite(getattr(item, name), f"{where}.{name}")
+    _check_finite_fields(asset)
     for i, skin in enumerate(asset.skins):
         check_weights(skin.weights, f"skins[{i}].weights")
 
@@ -83,13 +78,34 @@ FINITE_FIELDS = {
     "clips": ("float_values", "track_range"),
 }
 WEIGHT_TOLERANCE = 1e-3  # how far a vertex's weights may sum from 1
+_ONES = {width: np.ones(width, np.float32) for width in INFLUENCES}
 METADATA_DEPTH = 64  # JSON containers the metadata may nest, the object itself the first
-_finite = np.isfinite
+_SMALL = 1 << 14  # arrays of fewer values are checked together (one copy, one numpy call)
+_finite, _count = np.isfinite, np.count_nonzero  # count_nonzero: far cheaper than a reduce
+
+
+def _check_finite_fields(asset: Asset) -> None:
+    """``check_finite`` on every field of ``FINITE_FIELDS``: the small arrays (most of them,
+    where each numpy call costs more than its values) flattened into one, the large ones
+    apart; the error names the first bad field."""
+    parts = {"nodes": [("nodes", asset.nodes)]} | {
+        group: [(f"{group}[{i}]", item) for i, item in enumerate(getattr(asset, group))]
+        for group in ("meshes", "skins", "clips")}
+    fields = [(getattr(item, name), f"{where}.{name}") for group, names in FINITE_FIELDS.items()
+              for where, item in parts[group] for name in names]
+    small = [array for array, _ in fields if array.size < _SMALL]
+    together = np.concatenate(small, axis=None) if small else np.zeros(0, np.float32)
+    if _count(_finite(together)) != together.size:
+        for array, field in fields:
+            check_finite(array, field)
+    for array, field in fields:
+        if array.size >= _SMALL:
+            check_finite(array, field)
 
 
 def check_finite(array: np.ndarray, field: str) -> None:
     """Every value of a float array finite; the error names the first row that is not."""
-    if np.count_nonzero(_finite(array)) != array.size:
+    if _count(_finite(array)) != array.size:
         rows = array.reshape(len(array), -1)
         row = int(np.flatnonzero(~_finite(rows).all(axis=1))[0])
         raise FieldError(field, f"row {row} holds {_numbers(rows[row])}, expected finite "
@@ -101,10 +117,13 @@ def check_weights(weights: np.ndarray, field: str) -> None:
     ``WEIGHT_TOLERANCE``; the error names the first bad row (NaN is neither)."""
     if not len(weights):
         return
-    # a NaN makes the minimum NaN (not >= 0); past it the sums cannot hold a NaN
-    if _min(weights, axis=None) >= 0 and _max(np.abs(np.add.reduce(
-            weights, axis=1, dtype=np.float64) - 1.0)) <= WEIGHT_TOLERANCE:
-        return
+    # NaN is not >= 0; past that the sums cannot be NaN. The sums as a float32 matrix-vector
+    # product (far faster than a reduction over rows of 4 or 8): their rounding error, below
+    # 1e-6, is far below the tolerance.
+    if _count(weights >= 0) == weights.size:
+        sums = weights.dot(_ONES[weights.shape[1]])
+        if _count(np.abs(sums - 1.0) <= WEIGHT_TOLERANCE) == len(sums):
+            return
     finite = _finite(weights).all(axis=1)
     negative = (weights < 0).any(axis=1)
     sums = np.add.reduce(np.where(finite[:, None], weights, 0), axis=1, dtype=np.float64)
@@ -133,41 +152,50 @@ def check_metadata(metadata: dict[str, Any]) -> None:
         for child in item.values() if isinstance(item, dict) else item:
             if isinstance(child, dict | list):
                 stack.append((child, depth + 1))
-            elif isinstance(child, float) and not math.isfinite(child):
-                raise FieldError("metadata", f"{child} is not a finite number")
+            elif isinstance(child, float):
+                finite_number(child)
+
+
+def finite_number(value: float) -> float:
+    """``value`` if finite, else the metadata error (also the reader's JSON float hook)."""
+    if value - value != 0.0:  # inf - inf and NaN - NaN are NaN
+        raise FieldError("metadata", f"{value} is not a finite number")
+    return value
 
 
 def source_to_engine_matrix(value: Any) -> np.ndarray:
-    """``metadata["source_to_engine"]`` as the float32 (4, 4) array the asset holds, after
-    checking that it is an affine transform that can be inverted (``sinewy-anim pose
-    --source-space`` applies its inverse): finite numbers, last row ``0 0 0 1`` and a linear
-    part whose determinant is at least 1e-6 of its largest entry cubed (so any rotation,
-    mirror or unit scale, and no collapsed axis)."""
+    """``metadata["source_to_engine"]`` (nested JSON lists) as the float32 (4, 4) array the
+    asset holds, after checking that it is an affine transform that can be inverted
+    (``sinewy-anim pose --source-space`` applies its inverse): finite float32 numbers, last row
+    ``0 0 0 1`` and a linear part whose determinant is at least 1e-6 of its largest entry
+    cubed (so any rotation, mirror or unit scale, and no collapsed axis). Plain Python on 16
+    numbers: cheaper than numpy here."""
     field = "metadata.source_to_engine"
-    try:
-        array = np.asarray(value)
-    except ValueError:  # ragged nested lists
-        array = np.zeros(0)
-    if array.shape != (4, 4) or array.dtype.kind not in "fiu":
+    if not (isinstance(value, list) and len(value) == 4 and all(
+            isinstance(row, list) and len(row) == 4 and all(type(x) in _NUMBER for x in row)
+            for row in value)):
         raise FieldError(field, f"expected a 4x4 matrix of numbers, got {_describe(value)}")
-    with np.errstate(over="ignore"):  # beyond float32 becomes inf, refused below
-        matrix = np.ascontiguousarray(array, dtype=np.float32)
-    check_finite(matrix, field)
-    rows = matrix.tolist()
-    (a, b, c, _), (d, e, f, _), (g, h, i, _) = rows[:3]
+    if not all(abs(x) <= _FLOAT32_MAX for row in value for x in row):  # False for NaN
+        raise FieldError(field, f"expected finite float32 numbers, got {value}")
+    (a, b, c, _), (d, e, f, _), (g, h, i, _) = value[:3]
     det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-    largest = max(abs(x) for row in rows[:3] for x in row[:3])
+    largest = max(abs(x) for row in value[:3] for x in row[:3])
     if not abs(det) >= 1e-6 * largest ** 3 or largest == 0:
-        raise FieldError(field, f"not invertible: its 3x3 part {[r[:3] for r in rows[:3]]} "
+        raise FieldError(field, f"not invertible: its 3x3 part {[r[:3] for r in value[:3]]} "
                          f"has determinant {det:.3g}")
-    if rows[3] != [0.0, 0.0, 0.0, 1.0]:
-        raise FieldError(field, f"last row is {rows[3]}, expected [0, 0, 0, 1] (affine)")
-    return matrix
+    if value[3] != [0, 0, 0, 1]:
+        raise FieldError(field, f"last row is {value[3]}, expected [0, 0, 0, 1] (affine)")
+    return np.array(value, np.float32)
+
+
+_NUMBER = (int, float)  # JSON numbers (bool is neither)
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
 def _describe(value: Any) -> str:
-    shape = np.shape(value) if isinstance(value, list | np.ndarray) else None
-    return f"shape {shape}" if shape is not None else type(value).__name__
+    if isinstance(value, list):
+        return f"a list of {len(value)}: {str(value)[:80]}"
+    return type(value).__name__
 
 
 # ---------------------------------------------------------------- cross references
