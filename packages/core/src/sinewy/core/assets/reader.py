@@ -28,7 +28,7 @@ from .validate import (
     FieldError,
     check_asset,
     check_metadata,
-    finite_number,
+    finite_float,
     source_to_engine_matrix,
 )
 
@@ -65,10 +65,6 @@ assert [SPECS[k].field for k in sorted(SPECS) if SPECS[k].owner != Owner.ASSET
     "joints", "weights", "bones", "inverse_bind", "track_node", "track_channel",
     "track_quantised", "key_offset", "key_frames", "value_offset", "float_values",
     "quant_values", "track_range"]
-
-
-def _finite_float(text: str) -> float:
-    return finite_number(float(text))
 
 
 def _not_json(constant: str) -> float:
@@ -266,7 +262,7 @@ class _Reader:
     def _metadata(self, data: np.ndarray) -> dict[str, Any]:
         table, text = self.table, data.tobytes()
         try:  # every float finite as it is parsed; NaN and Infinity are not JSON
-            metadata = json.loads(text.decode("utf-8"), parse_float=_finite_float,
+            metadata = json.loads(text.decode("utf-8"), parse_float=finite_float,
                                   parse_constant=_not_json)
         except RecursionError:  # nested far deeper than METADATA_DEPTH
             raise FieldError("metadata", f"nested deeper than {METADATA_DEPTH} levels") from None

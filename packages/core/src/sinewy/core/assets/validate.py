@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import replace
-from operator import lt, sub
+from operator import attrgetter, lt, sub
 from typing import Any
 
 import numpy as np
@@ -80,27 +80,32 @@ FINITE_FIELDS = {
 WEIGHT_TOLERANCE = 1e-3  # how far a vertex's weights may sum from 1
 _ONES = {width: np.ones(width, np.float32) for width in INFLUENCES}
 METADATA_DEPTH = 64  # JSON containers the metadata may nest, the object itself the first
-_SMALL = 1 << 14  # arrays of fewer values are checked together (one copy, one numpy call)
+_SMALL = 1 << 16  # float values up to which one copy and one call check them all
 _finite, _count = np.isfinite, np.count_nonzero  # count_nonzero: far cheaper than a reduce
+_FINITE_GET = {group: attrgetter(*names) if len(names) > 1 else
+               (lambda item, get=attrgetter(*names): (get(item),))
+               for group, names in FINITE_FIELDS.items()}  # part -> tuple of its arrays
 
 
 def _check_finite_fields(asset: Asset) -> None:
-    """``check_finite`` on every field of ``FINITE_FIELDS``: the small arrays (most of them,
-    where each numpy call costs more than its values) flattened into one, the large ones
-    apart; the error names the first bad field."""
-    parts = {"nodes": [("nodes", asset.nodes)]} | {
-        group: [(f"{group}[{i}]", item) for i, item in enumerate(getattr(asset, group))]
-        for group in ("meshes", "skins", "clips")}
-    fields = [(getattr(item, name), f"{where}.{name}") for group, names in FINITE_FIELDS.items()
-              for where, item in parts[group] for name in names]
-    small = [array for array, _ in fields if array.size < _SMALL]
-    together = np.concatenate(small, axis=None) if small else np.zeros(0, np.float32)
-    if _count(_finite(together)) != together.size:
-        for array, field in fields:
-            check_finite(array, field)
-    for array, field in fields:
-        if array.size >= _SMALL:
-            check_finite(array, field)
+    """``check_finite`` on every field of ``FINITE_FIELDS``. The common case, a file of small
+    arrays (where each numpy call costs more than its values), is one call on all of them
+    flattened together; otherwise field by field, the error naming the first bad one."""
+    arrays = list(_FINITE_GET["nodes"](asset.nodes))
+    for group in ("meshes", "skins", "clips"):
+        get = _FINITE_GET[group]
+        for item in getattr(asset, group):
+            arrays += get(item)
+    if sum(array.size for array in arrays) < _SMALL:
+        together = np.concatenate(arrays, axis=None) if arrays else np.zeros(0, np.float32)
+        if _count(_finite(together)) == together.size:
+            return
+    parts = [("nodes", "nodes", asset.nodes)] + [
+        (group, f"{group}[{i}]", item) for group in ("meshes", "skins", "clips")
+        for i, item in enumerate(getattr(asset, group))]
+    for group, where, item in parts:
+        for name in FINITE_FIELDS[group]:
+            check_finite(getattr(item, name), f"{where}.{name}")
 
 
 def check_finite(array: np.ndarray, field: str) -> None:
@@ -152,14 +157,15 @@ def check_metadata(metadata: dict[str, Any]) -> None:
         for child in item.values() if isinstance(item, dict) else item:
             if isinstance(child, dict | list):
                 stack.append((child, depth + 1))
-            elif isinstance(child, float):
-                finite_number(child)
+            elif isinstance(child, float) and child - child:  # NaN for inf and NaN
+                raise FieldError("metadata", f"{child} is not a finite number")
 
 
-def finite_number(value: float) -> float:
-    """``value`` if finite, else the metadata error (also the reader's JSON float hook)."""
-    if value - value != 0.0:  # inf - inf and NaN - NaN are NaN
-        raise FieldError("metadata", f"{value} is not a finite number")
+def finite_float(text: str) -> float:
+    """A JSON number as a float, refused unless finite (the reader's ``parse_float``)."""
+    value = float(text)
+    if value - value:  # NaN for inf and NaN, else 0.0
+        raise FieldError("metadata", f"{text[:40]} is not a finite number")
     return value
 
 
@@ -171,24 +177,27 @@ def source_to_engine_matrix(value: Any) -> np.ndarray:
     cubed (so any rotation, mirror or unit scale, and no collapsed axis). Plain Python on 16
     numbers: cheaper than numpy here."""
     field = "metadata.source_to_engine"
-    if not (isinstance(value, list) and len(value) == 4 and all(
-            isinstance(row, list) and len(row) == 4 and all(type(x) in _NUMBER for x in row)
-            for row in value)):
+    if not (type(value) is list and len(value) == 4 and all(
+            type(row) is list and len(row) == 4 for row in value)):
         raise FieldError(field, f"expected a 4x4 matrix of numbers, got {_describe(value)}")
-    if not all(abs(x) <= _FLOAT32_MAX for row in value for x in row):  # False for NaN
+    flat = value[0] + value[1] + value[2] + value[3]
+    if not {type(x) for x in flat} <= _NUMBER:
+        raise FieldError(field, f"expected a 4x4 matrix of numbers, got {_describe(value)}")
+    # the range first: it compares big ints exactly, and after it every number is a float
+    if not (max(map(abs, flat)) <= _FLOAT32_MAX and all(map(math.isfinite, flat))):
         raise FieldError(field, f"expected finite float32 numbers, got {value}")
-    (a, b, c, _), (d, e, f, _), (g, h, i, _) = value[:3]
+    a, b, c, _, d, e, f, _, g, h, i, _ = flat[:12]
     det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-    largest = max(abs(x) for row in value[:3] for x in row[:3])
+    largest = max(map(abs, (a, b, c, d, e, f, g, h, i)))
     if not abs(det) >= 1e-6 * largest ** 3 or largest == 0:
         raise FieldError(field, f"not invertible: its 3x3 part {[r[:3] for r in value[:3]]} "
                          f"has determinant {det:.3g}")
-    if value[3] != [0, 0, 0, 1]:
+    if flat[12:] != [0, 0, 0, 1]:
         raise FieldError(field, f"last row is {value[3]}, expected [0, 0, 0, 1] (affine)")
     return np.array(value, np.float32)
 
 
-_NUMBER = (int, float)  # JSON numbers (bool is neither)
+_NUMBER = {int, float}  # JSON numbers (bool is neither)
 _FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
@@ -302,8 +311,7 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
         if clip.key_offset[0] != 0 or len(clip.key_frames):
             raise FieldError(f"{where}.key_offset", "expected [0] and no keys for no tracks")
         return
-    check_finite(clip.track_range, f"{where}.track_range")
-    if _min(clip.track_range[:, 3:], axis=None) < 0:
+    if _min(clip.track_range[:, 3:], axis=None) < 0:  # NaN is refused with FINITE_FIELDS
         raise FieldError(f"{where}.track_range", "expected extents >= 0")
     _indices(clip.track_node, n_nodes, f"{where}.track_node", "node indices")
     channels = clip.track_channel
