@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))  # clip_error: the independent measure several packages'
+# tests (and the benchmarks) use
 SHARED = ROOT.parent / "shared"
 FBX_DIR = SHARED / "assets" / "fbx"
 

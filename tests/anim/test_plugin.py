@@ -7,6 +7,7 @@ from sinewy.anim.plugin import Animator, AnimPlugin
 from sinewy.anim.sampling import ClipSampler, Pose
 from sinewy.core.app import App
 from sinewy.core.assets import Clip
+from sinewy.core.assets.layout import TRACK_RECORD
 from sinewy.core.assets.synthetic import synthetic_asset
 
 
@@ -42,13 +43,9 @@ def test_crossfade_blends_then_switches() -> None:
 def _still_clip(name: str = "still") -> Clip:
     """A clip with no tracks: every node holds its rest pose (what the converter writes for a
     stack whose channels all stay at rest)."""
-    empty = np.zeros(0)
     return Clip(name=name, duration=1.0, sample_rate=30.0, source_fps=30.0, start_time=0.0,
-                track_node=empty.astype(np.int32), track_channel=empty.astype(np.uint8),
-                track_quantised=empty.astype(bool), key_offset=np.zeros(1, np.uint32),
-                key_frames=empty.astype(np.uint16), value_offset=empty.astype(np.uint32),
-                float_values=empty.astype(np.float32), quant_values=empty.astype(np.uint16),
-                track_range=np.zeros((0, 6), np.float32))
+                frames=31, tracks=np.zeros(0, TRACK_RECORD), widths=np.zeros(0, np.uint8),
+                bits=np.zeros(0, np.uint8))
 
 
 def test_untracked_channels_of_the_next_clip_are_at_rest() -> None:

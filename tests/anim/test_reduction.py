@@ -1,17 +1,21 @@
-"""Key reduction and quantisation stay within the bound on every shared animated file, measured
-through the runtime: both the unreduced (max_error_mm=0) and the default conversion are sampled
-by ``ClipSampler`` at every frame, and their virtual vertices (3 cm from each node, model space)
-compared."""
+"""Key reduction and quantisation keep the bound on every shared animated file and on the
+Mixamo motion capture, measured independently of the reducer: each converted clip is played
+through the runtime sampler at every frame and compared, by the separate code of
+``tests/clip_error.py``, with the raw keys the FBX reader baked (ACL's virtual-vertex error),
+and its skinned vertices with those of the lossless conversion."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
+from clip_error import frame_errors, matrices, model
 from sinewy.anim.sampling import ClipSampler, Pose
 from sinewy.core.assets import Asset, Clip
-from sinewy.fbx.reduce import model_space_error
+from sinewy.fbx.adapter import read_scene
+from sinewy.fbx.scene import RawScene
 
 ANIMATED = [
     "ufbx/maya_kenney_character_7700_binary.fbx",
@@ -29,42 +33,98 @@ ANIMATED = [
     "assimp/huesitos.fbx",
     "assimp/animation_with_skeleton.fbx",
 ]
+MIXAMO = ["mixamo/Idle.fbx", "mixamo/mixamo.fbx"]
 BOUND_MM = 0.1
+SKIN_BOUND_MM = 1.0
 
 
-def sample_every_frame(asset: Asset, clip: Clip) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Local TRS ``(F, N, ·)`` of ``clip`` at each of its frames, through the runtime sampler."""
+@pytest.fixture(scope="module")
+def raw_scene() -> Callable[[Path], RawScene]:
+    """``raw_scene(fbx)``: the scene as the reader bakes it (each file read once)."""
+    cache: dict[Path, RawScene] = {}
+
+    def read(fbx: Path) -> RawScene:
+        if fbx not in cache:
+            cache[fbx] = read_scene(fbx)
+        return cache[fbx]
+
+    return read
+
+
+def played(asset: Asset, clip: Clip) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Local T, R, S ``(F, N, ·)`` of ``clip`` at each of its frames, through the runtime."""
     sampler = ClipSampler(clip, len(asset.nodes))
-    frames = round(clip.duration * clip.sample_rate) + 1
     pose = Pose.rest(asset.nodes)
-    out = ([], [], [])
-    for f in range(frames):
+    out: tuple[list, list, list] = ([], [], [])
+    for f in range(clip.frames):
         sampler.sample(f / clip.sample_rate, pose)
-        for channel, values in zip(out, (pose.translation, pose.rotation, pose.scale),
-                                   strict=True):
-            channel.append(values.copy())
-    t, r, s = (np.stack(c) for c in out)
+        for rows, values in zip(out, (pose.translation, pose.rotation, pose.scale), strict=True):
+            rows.append(values.copy())
+    t, r, s = (np.stack(rows) for rows in out)
     return t, r, s
 
 
+def skinned_gap_mm(asset: Asset, a: tuple[np.ndarray, ...], b: tuple[np.ndarray, ...]) -> float:
+    """The largest distance (mm) between every skinned vertex of the asset posed by ``a`` and by
+    ``b`` (local T, R, S per frame), linear blend skinning written out here."""
+    worst = 0.0
+    for lo in range(0, len(a[0]), 8):
+        worlds = [model(asset.nodes.parents, matrices(*(x[lo:lo + 8] for x in pose)))
+                  for pose in (a, b)]
+        for skin in asset.skins:
+            mesh = asset.meshes[skin.mesh]
+            p = np.c_[mesh.positions.astype(np.float64), np.ones(len(mesh.positions))]
+            bind = skin.inverse_bind.astype(np.float64)
+            gap = worlds[0][:, skin.bones] @ bind - worlds[1][:, skin.bones] @ bind  # (f, K)
+            moved = np.zeros((gap.shape[0], len(p), 3))
+            for slot in range(skin.joints.shape[1]):
+                used = skin.weights[:, slot] > 0
+                per = np.einsum("fvij,vj->fvi", gap[:, skin.joints[used, slot], :3], p[used])
+                moved[:, used] += skin.weights[used, slot, None] * per
+            worst = max(worst, float(np.linalg.norm(moved, axis=-1).max(initial=0.0)))
+    return worst * 1000.0
+
+
+def _clip_errors_mm(asset: Asset, raw: RawScene) -> list[tuple[str, float]]:
+    nodes = asset.nodes
+    rest = (nodes.translation, nodes.rotation, nodes.scale)
+    out = []
+    for clip, raw_clip in zip(asset.clips, raw.clips, strict=True):
+        reference = (raw_clip.translation, raw_clip.rotation, raw_clip.scale)
+        error = frame_errors(nodes.parents, rest, reference, played(asset, clip)).max()
+        out.append((clip.name, float(error) * 1000.0))
+    return out
+
+
 @pytest.mark.parametrize("name", ANIMATED)
-def test_reduced_clips_within_bound(fbx_dir: Path, converted, name: str) -> None:
-    exact = converted(fbx_dir / name, max_error_mm=0.0, quantise=False)
+def test_reduced_clips_within_bound(fbx_dir: Path, converted, raw_scene, name: str) -> None:
     reduced = converted(fbx_dir / name, max_error_mm=BOUND_MM, quantise=True)
-    assert [c.name for c in reduced.clips] == [c.name for c in exact.clips]
-    assert exact.clips, name
-    for reference, clip in zip(exact.clips, reduced.clips, strict=True):
-        error = model_space_error(exact.nodes, sample_every_frame(exact, reference),
-                                  sample_every_frame(reduced, clip)).max() * 1000.0
-        assert error <= BOUND_MM, (name, clip.name, error)
-        assert clip.key_offset[-1] <= reference.key_offset[-1]
+    raw = raw_scene(fbx_dir / name)
+    assert [c.name for c in reduced.clips] == [c.name for c in raw.clips] and raw.clips
+    for clip_name, error in _clip_errors_mm(reduced, raw):
+        assert error <= BOUND_MM, (name, clip_name, error)
+
+
+@pytest.mark.parametrize("name", MIXAMO)
+def test_motion_capture_within_bound_and_skin(fbx_dir: Path, converted, raw_scene,
+                                              name: str) -> None:
+    """The Mixamo clips: the virtual vertices within the bound, every skinned vertex (25k,
+    every frame) within 1 mm of the lossless conversion's, at better than 15:1."""
+    reduced = converted(fbx_dir / name)
+    exact = converted(fbx_dir / name, max_error_mm=0.0, quantise=False)
+    raw = raw_scene(fbx_dir / name)
+    for clip_name, error in _clip_errors_mm(reduced, raw):
+        assert error <= BOUND_MM, (name, clip_name, error)
+    for clip, reference in zip(reduced.clips, exact.clips, strict=True):
+        assert skinned_gap_mm(reduced, played(exact, reference),
+                              played(reduced, clip)) <= SKIN_BOUND_MM
+        raw_bytes = clip.frames * len(reduced.nodes) * 10 * 4
+        assert raw_bytes / clip.stored_bytes >= 15.0
 
 
 def test_reduction_reduces(fbx_dir: Path, converted) -> None:
     """On a real character the default bound stores far fewer bytes than the lossless clip."""
     exact = converted(fbx_dir / ANIMATED[0], max_error_mm=0.0, quantise=False)
     reduced = converted(fbx_dir / ANIMATED[0])
-    exact_bytes = sum(c.float_values.nbytes + c.quant_values.nbytes for c in exact.clips)
-    reduced_bytes = sum(c.float_values.nbytes + c.quant_values.nbytes for c in reduced.clips)
-    assert reduced_bytes < 0.5 * exact_bytes
-    assert all(c.track_quantised.any() for c in reduced.clips)
+    assert sum(c.stored_bytes for c in reduced.clips) < 0.1 * sum(
+        c.stored_bytes for c in exact.clips)

@@ -20,16 +20,12 @@ from sinewy.core.assets import (
     Clip,
     Mesh,
     Nodes,
-    dequantise_rotations,
-    dequantise_vectors,
     load_asset,
-    quantise_rotations,
-    quantise_vectors,
     read_sections,
     write_asset,
 )
 from sinewy.core.assets.cli import add_asset_command
-from sinewy.core.assets.layout import HEADER, LAYOUT_HASH, SECTION, VERSION, Kind
+from sinewy.core.assets.layout import HEADER, LAYOUT_HASH, SECTION, TRACK_RECORD, VERSION, Kind
 from sinewy.core.assets.synthetic import synthetic_asset
 
 
@@ -91,11 +87,7 @@ def test_loaded_dtypes_are_the_contract(snw: Path) -> None:
              (mesh.submeshes, np.int32), (mesh.corner_vertices, np.uint32),
              (mesh.geometry_to_node, np.float32), (skin.joints, np.uint16),
              (skin.weights, np.float32), (skin.bones, np.int32), (skin.inverse_bind, np.float32),
-             (clip.track_node, np.int32), (clip.track_channel, np.uint8),
-             (clip.track_quantised, np.bool_), (clip.key_offset, np.uint32),
-             (clip.key_frames, np.uint16), (clip.value_offset, np.uint32),
-             (clip.float_values, np.float32), (clip.quant_values, np.uint16),
-             (clip.track_range, np.float32)]
+             (clip.tracks, TRACK_RECORD), (clip.widths, np.uint8), (clip.bits, np.uint8)]
     for array, dtype in pairs:
         assert array.dtype == dtype
     assert mesh.geometry_to_node.shape == (4, 4)
@@ -211,61 +203,6 @@ def test_empty_asset_round_trips(tmp_path: Path, asset: Asset) -> None:
     assert loaded.nodes.names == asset.nodes.names
 
 
-# ---------------------------------------------------------------- tracks and quantisation
-
-
-def test_decode_float_tracks_return_the_pool(asset: Asset) -> None:
-    clip = asset.clips[0]
-    assert not clip.track_quantised.any()
-    for k in range(clip.track_count):
-        frames, values = clip.decode_track(k)
-        keys, pool = clip.track_slices(k)
-        np.testing.assert_array_equal(frames, clip.key_frames[keys])
-        assert values.shape == (len(frames), 4 if clip.track_channel[k] == ROTATION else 3)
-        np.testing.assert_array_equal(values.ravel(), clip.float_values[pool])
-
-
-def test_decode_quantised_tracks_from_a_loaded_file(snw: Path) -> None:
-    clip = load_asset(snw).clips[1]
-    assert clip.track_quantised.all()
-    for k in range(clip.track_count):
-        frames, values = clip.decode_track(k)
-        assert frames.dtype == np.float32 and values.dtype == np.float32
-        if clip.track_channel[k] == ROTATION:
-            np.testing.assert_allclose(np.linalg.norm(values, axis=1), 1.0, atol=1e-4)
-        else:
-            lo, extent = clip.track_range[k, :3], clip.track_range[k, 3:]
-            assert (values >= lo - 1e-5).all() and (values <= lo + extent + 1e-4).all()
-
-
-def test_rotation_quantisation_round_trip() -> None:
-    rng = np.random.default_rng(0)
-    q = rng.normal(size=(5000, 4))
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    q = np.vstack([q, [[0, 0, 0, 1], [0, 0, 0, -1], [1, 0, 0, 0], [0.5, 0.5, 0.5, 0.5]]])
-    codes = quantise_rotations(q)
-    assert codes.dtype == np.uint16 and codes.shape == (len(q), 4)
-    np.testing.assert_array_equal(codes[:, 3], np.argmax(np.abs(q), axis=1))
-    back = dequantise_rotations(codes)
-    angle = 2 * np.arccos(np.clip(np.abs((back * q).sum(axis=1)), 0, 1))
-    assert angle.max() < 1e-3  # radians; 16-bit smallest three is ~3e-5 per component
-    np.testing.assert_allclose(np.linalg.norm(back, axis=1), 1.0, atol=1e-5)
-    with pytest.raises(ValueError, match=r"0\.\.3"):
-        dequantise_rotations(np.array([[0, 0, 0, 4]], np.uint16))
-
-
-def test_vector_quantisation_round_trip_and_constant_track() -> None:
-    rng = np.random.default_rng(1)
-    v = rng.normal(scale=10, size=(1000, 3))
-    codes, value_range = quantise_vectors(v)
-    assert codes.dtype == np.uint16 and value_range.shape == (6,)
-    back = dequantise_vectors(codes, value_range)
-    assert np.abs(back - v).max() <= value_range[3:].max() / 65535
-    constant, rng6 = quantise_vectors(np.tile([1.5, -2.0, 3.0], (5, 1)))
-    np.testing.assert_array_equal(rng6[3:], 0)
-    np.testing.assert_allclose(dequantise_vectors(constant, rng6), np.tile([1.5, -2, 3], (5, 1)))
-
-
 # ---------------------------------------------------------------- writer validation
 
 
@@ -275,6 +212,14 @@ def _broken(asset: Asset, change) -> Asset:
                  dict(asset.metadata))
     change(copy)
     return copy
+
+
+def _retrack(clip: Clip, track: int, **fields: int) -> None:
+    """Change fields of one track record of ``clip`` (on a copy of its records)."""
+    records = clip.tracks.copy()
+    for name, value in fields.items():
+        records[name][track] = value
+    clip.tracks = records
 
 
 @pytest.mark.parametrize(("field", "change"), [
@@ -300,19 +245,15 @@ def _broken(asset: Asset, change) -> Asset:
     ("skins[0].inverse_bind", lambda a: setattr(a.skins[0], "inverse_bind",
                                                 a.skins[0].inverse_bind[1:])),
     ("skins[0].mesh", lambda a: setattr(a.skins[0], "mesh", 1)),
-    ("clips[0].key_offset", lambda a: setattr(a.clips[0], "key_offset",
-                                              a.clips[0].key_offset[::-1].copy())),
-    ("clips[0].key_frames", lambda a: setattr(a.clips[0], "key_frames",
-                                              a.clips[0].key_frames[::-1].copy())),
-    ("clips[0].value_offset", lambda a: setattr(a.clips[0], "value_offset",
-                                                a.clips[0].value_offset + 10**6)),
-    ("clips[0].track_channel", lambda a: setattr(a.clips[0], "track_channel",
-                                                 a.clips[0].track_channel + 3)),
-    ("clips[0].track_node", lambda a: setattr(a.clips[0], "track_node",
-                                              np.zeros_like(a.clips[0].track_node))),
+    ("clips[0].tracks", lambda a: _retrack(a.clips[0], 0, channel=3)),
+    ("clips[0].tracks", lambda a: _retrack(a.clips[0], 0, node=999)),
+    ("clips[0].tracks", lambda a: _retrack(a.clips[0], 1, node=a.clips[0].tracks["node"][0],
+                                           channel=a.clips[0].tracks["channel"][0])),
+    ("clips[0].tracks", lambda a: setattr(a.clips[0], "tracks", a.clips[0].widths)),
+    ("clips[0].bits", lambda a: setattr(a.clips[0], "bits", a.clips[0].bits[:-1])),
+    ("clips[1].widths", lambda a: setattr(a.clips[1], "widths", a.clips[1].widths[1:])),
+    ("clips[0].frames", lambda a: setattr(a.clips[0], "frames", 0)),
     ("clips[0].sample_rate", lambda a: setattr(a.clips[0], "sample_rate", 0.0)),
-    ("clips[1].quant_values", lambda a: setattr(a.clips[1], "quant_values",
-                                                np.full_like(a.clips[1].quant_values, 9))),
     ("metadata", lambda a: a.metadata.update(bad=object())),
     # Lone surrogates (a name decoded with surrogateescape, say) have no UTF-8 bytes.
     ("nodes.names[1]", lambda a: setattr(a.nodes, "names", [a.nodes.names[0], "bone\udcff",
@@ -462,17 +403,13 @@ def test_overlapping_sections_are_refused_in_any_order(snw: Path) -> None:
     assert normals.size == positions.size
 
 
-@pytest.mark.parametrize(("column", "value"), [(0, np.inf), (1, np.nan), (4, -np.inf),
-                                               (5, np.nan), (3, -1.0)])
-def test_non_finite_ranges_and_negative_extents_are_refused(snw: Path, column: int,
-                                                            value: float) -> None:
-    section = _section(snw, Kind.TRACK_RANGE, 1)
+def test_clip_storage_out_of_step_with_its_records_is_refused(snw: Path) -> None:
+    section = _section(snw, Kind.CLIP_WIDTHS, 1)
     data = bytearray(snw.read_bytes())
-    at = section.offset + 4 * (6 * 2 + column)  # track 2
-    data[at:at + 4] = np.float32(value).tobytes()
+    data[section.offset + 5] = 99  # no stored number is wider than 56 bits
     snw.write_bytes(forge(data))
-    with pytest.raises(AssetFormatError, match=r"section track_range\[1\] at offset .*"
-                       r"clips\[1\]\.track_range: expected finite ranges"):
+    with pytest.raises(AssetFormatError, match=r"section clip_widths\[1\] at offset .*"
+                       r"clips\[1\]\.widths: a width of 99 bits, expected at most 56"):
         load_asset(snw)
 
 
@@ -505,7 +442,8 @@ def test_cli_info_json_describes_the_file(snw: Path, capsys) -> None:
     assert info["skins"] == [{"mesh": 0, "bones": 12, "influences": 4}]
     assert [c["name"] for c in info["clips"]] == ["clip_0", "clip_1"]
     assert info["clips"][0]["sample_rate"] == 30.0 and "duration" in info["clips"][0]
-    assert info["clips"][1]["quantised_tracks"] == info["clips"][1]["tracks"]
+    assert info["clips"][1]["keys"] > info["clips"][1]["tracks"] > 0
+    assert info["clips"][1]["stored_bytes"] == load_asset(snw).clips[1].stored_bytes
     assert info["metadata"]["source"] == "synthetic.fbx"
     offsets = {s["kind"]: s["offset"] for s in info["sections"] if s["owner"] == 0}
     assert offsets["mesh_positions"] == _section(snw, Kind.MESH_POSITIONS).offset
@@ -594,15 +532,13 @@ def test_edge_sizes_round_trip(tmp_path: Path, asset: Asset) -> None:
                         np.zeros((0, 3), np.float32), np.zeros(0, bool))
     write_asset(tmp_path / "none.snw", Asset(empty_nodes))
     assert len(load_asset(tmp_path / "none.snw").nodes) == 0
-    still = Clip("still", 0.0, 30.0, 30.0, 0.0, np.zeros(0, np.int32), np.zeros(0, np.uint8),
-                 np.zeros(0, bool), np.zeros(1, np.uint32), np.zeros(0, np.uint16),
-                 np.zeros(0, np.uint32), np.zeros(0, np.float32), np.zeros(0, np.uint16),
-                 np.zeros((0, 6), np.float32))
+    still = Clip("still", 0.0, 30.0, 30.0, 0.0, 1, np.zeros(0, TRACK_RECORD),
+                 np.zeros(0, np.uint8), np.zeros(0, np.uint8))
     bare = replace(asset.meshes[0], indices=np.zeros(0, np.uint16),
                    submeshes=np.zeros((0, 3), np.int32))
     write_asset(tmp_path / "edge.snw", Asset(asset.nodes, [bare], clips=[still]))
     loaded = load_asset(tmp_path / "edge.snw")
     assert loaded.clips[0].track_count == 0 and loaded.meshes[0].triangle_count == 0
-    with pytest.raises(AssetFormatError, match=r"clips\[0\]\.key_offset"):
+    with pytest.raises(AssetFormatError, match=r"clips\[0\]\.bits: 3 bytes, the tracks need 0"):
         write_asset(tmp_path / "bad.snw", Asset(asset.nodes, clips=[
-            replace(still, key_offset=np.array([3], np.uint32))]))
+            replace(still, bits=np.zeros(3, np.uint8))]))

@@ -190,15 +190,21 @@ def check_consistent(asset: Asset, size: int) -> None:
         assert len(skin.inverse_bind) == len(skin.bones)
         assert ((skin.bones >= 0) & (skin.bones < n)).all()
     for clip in asset.clips:
-        offsets = clip.key_offset.astype(np.int64)
-        assert offsets[0] == 0 and offsets[-1] == len(clip.key_frames)
-        assert (np.diff(offsets) >= 1).all()
         assert ((clip.track_node >= 0) & (clip.track_node < n)).all()
+        try:
+            keys = clip.decode()
+        except AssetFormatError as error:  # a value no track may hold: refused when decoded
+            assert repr(clip.name) in str(error)
+            continue
+        offsets = keys.key_offset
+        assert offsets[0] == 0 and offsets[-1] == len(keys.frames) == len(keys.values)
+        assert (np.diff(offsets) >= 1).all()
         for k in range(clip.track_count):
-            frames, values = clip.decode_track(k)
-            width = 4 if clip.track_channel[k] == ROTATION else 3
-            assert values.shape == (len(frames), width)
-            assert (np.diff(frames) > 0).all()
+            frames = keys.frames[offsets[k]:offsets[k + 1]]
+            assert (np.diff(frames) > 0).all() and frames[0] >= 0 and frames[-1] < clip.frames
+        assert np.isfinite(keys.values).all()
+        rotations = keys.values[np.repeat(keys.channel == ROTATION, np.diff(offsets))]
+        assert (np.einsum("ij,ij->i", rotations, rotations) > 0).all()
 
 
 def run_cases(original: bytes, tmp_path: Path, cases: int, seed: int) -> dict[str, int]:

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from fbx_playback import read_obj, world_matrices
 from sinewy.core.assets import Asset, load_asset
+from sinewy.core.tracks import sample_track
 from sinewy.fbx.convert import convert_file
-from sinewy.fbx.reduce import sample_track
 
 CASES = [
     ("ufbx/maya_kenney_character_7700_binary.fbx", "maya_kenney_character_9.obj", "", 9, 24),

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from sinewy.core.assets import ROTATION, SCALE, TRANSLATION, Clip
+from sinewy.core.assets.clipcodec import ClipKeys
 from sinewy.core.math import lerp, slerp
 
 #: Value width of each channel's keys.
@@ -74,23 +75,22 @@ class ChannelKeys:
     @classmethod
     def from_clip(cls, clip: Clip, channel: int) -> ChannelKeys:
         """Decode the tracks of ``channel`` of ``clip`` (dequantised to float32)."""
-        tracks = np.flatnonzero(np.asarray(clip.track_channel) == channel)
-        width = CHANNEL_WIDTH[channel]
-        frames, values = [], []
-        for k in tracks:
-            f, v = clip.decode_track(int(k))
-            frames.append(f.astype(np.float64))
-            values.append(v)
-        counts = np.array([len(f) for f in frames], dtype=np.intp)
-        start = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.intp)
-        flat = np.concatenate(frames) if frames else np.zeros(0)
+        return cls.from_keys(clip.decode(), channel)
+
+    @classmethod
+    def from_keys(cls, keys: ClipKeys, channel: int) -> ChannelKeys:
+        """The tracks of ``channel`` of a decoded clip (``Clip.decode()``)."""
+        tracks = np.flatnonzero(keys.channel == channel)
+        counts = (keys.key_offset[tracks + 1] - keys.key_offset[tracks]).astype(np.intp)
+        rows = np.repeat(keys.key_offset[tracks] - np.cumsum(counts) + counts, counts) + \
+            np.arange(counts.sum())
+        start = (np.cumsum(counts) - counts).astype(np.intp)
+        flat = keys.frames[rows].astype(np.float64)
         stride = (flat.max() + 2.0) if len(flat) else 1.0
         shift = np.arange(len(tracks)) * stride
         arrays = dict(
-            nodes=np.asarray(clip.track_node, dtype=np.intp)[tracks], start=start,
-            end=start + counts, frames=flat,
-            values=(np.concatenate(values).astype(np.float32) if values
-                    else np.zeros((0, width), np.float32)),
+            nodes=keys.node[tracks].astype(np.intp), start=start, end=start + counts,
+            frames=flat, values=np.ascontiguousarray(keys.values[rows, :CHANNEL_WIDTH[channel]]),
             packed=flat + np.repeat(shift, counts), shift=shift,
             last_segment=np.maximum(start + counts - 2, start))
         for array in arrays.values():
@@ -146,9 +146,10 @@ class DecodedClip:
 
     @classmethod
     def from_clip(cls, clip: Clip) -> DecodedClip:
-        """Decode every track of ``clip``."""
+        """Decode every track of ``clip`` (the whole clip at once: ``Clip.decode()``)."""
+        keys = clip.decode()
         return cls(clip.name, float(clip.duration), float(clip.sample_rate),
-                   *(ChannelKeys.from_clip(clip, c) for c in (TRANSLATION, ROTATION, SCALE)))
+                   *(ChannelKeys.from_keys(keys, c) for c in (TRANSLATION, ROTATION, SCALE)))
 
     @property
     def channels(self) -> tuple[ChannelKeys, ChannelKeys, ChannelKeys]:

@@ -28,17 +28,18 @@ from sinewy.core.assets.layout import INFLUENCES
 from sinewy.core.fileio import write_atomic
 from sinewy.core.math import trs_compose, world_matrices
 
+from . import reduce as reduction
 from .adapter import check_source, read_scene
 from .errors import FbxError
-from .reduce import reduce_clip
+from .reduce import check_work, reduce_clip
 from .scene import RawClip, RawScene, RawSkin
 from .worker import IsolatedWorker
 
 #: The source folders whose code decides an output's bytes: the converter, the format and the
 #: batch math the reducer and the influence cut run on; and the single core modules it samples
 #: tracks with.
-DIGESTED_FOLDERS = (Path(__file__).parent, Path(asset_format.__file__).parent,
-                    Path(core_math.__file__).parent)
+DIGESTED_FOLDERS = (Path(__file__).parent, Path(reduction.__file__).parent,
+                    Path(asset_format.__file__).parent, Path(core_math.__file__).parent)
 DIGESTED_FILES = (Path(core_tracks.__file__),)
 
 
@@ -168,6 +169,7 @@ def _skinned(palette: np.ndarray, joints: np.ndarray, weights: np.ndarray,
 def _reduce_clips(clips: list[RawClip], raw: RawScene, options: dict[str, Any],
                   detailed: bool) -> tuple[list[Any], list[dict[str, Any]]]:
     reduced, reports = [], []
+    check_work(clips, raw.nodes, options["max_error_mm"])
     for raw_clip in clips:
         clip, report = reduce_clip(raw_clip, raw.nodes, max_error_mm=options["max_error_mm"],
                                    quantise=options["quantise"])

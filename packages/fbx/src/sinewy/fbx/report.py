@@ -55,7 +55,7 @@ def format_report(report: dict[str, Any]) -> str:
             before = unquantised["bytes_stored"]
         if clip["quantised"]:
             lines.append(f"    quantisation: {clip['quantised']} of {clip['tracks_out']} tracks "
-                         f"in 16 bits, {_size(before)} -> {_size(clip['bytes_stored'])} "
+                         f"quantised, {_size(before)} -> {_size(clip['bytes_stored'])} "
                          f"({_saving(before, clip['bytes_stored'])}), max error "
                          f"{clip['max_error_mm']:.4f} mm")
     s = report["size"]

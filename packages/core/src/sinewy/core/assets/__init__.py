@@ -12,12 +12,6 @@ from .model import (
     Nodes,
     Skin,
 )
-from .quantise import (
-    dequantise_rotations,
-    dequantise_vectors,
-    quantise_rotations,
-    quantise_vectors,
-)
 from .reader import SectionInfo, load_asset, read_sections
 from .writer import write_asset
 
@@ -33,11 +27,7 @@ __all__ = [
     "Nodes",
     "SectionInfo",
     "Skin",
-    "dequantise_rotations",
-    "dequantise_vectors",
     "load_asset",
-    "quantise_rotations",
-    "quantise_vectors",
     "read_sections",
     "write_asset",
 ]

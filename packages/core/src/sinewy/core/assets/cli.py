@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from .clipcodec import storage_layout
 from .layout import LAYOUT_HASH, VERSION
 from .model import Asset, AssetFormatError
 from .reader import load_asset, read_sections
@@ -69,8 +70,8 @@ def _clip(asset: Asset, i: int) -> dict[str, Any]:
     clip = asset.clips[i]
     return {"name": clip.name, "duration": clip.duration, "sample_rate": clip.sample_rate,
             "source_fps": clip.source_fps, "start_time": clip.start_time,
-            "tracks": clip.track_count, "quantised_tracks": int(clip.track_quantised.sum()),
-            "keys": len(clip.key_frames)}
+            "frames": clip.frames, "tracks": clip.track_count,
+            "keys": int(storage_layout(clip).key_offset[-1]), "stored_bytes": clip.stored_bytes}
 
 
 def _plain(value: Any) -> Any:
@@ -89,7 +90,7 @@ def _text(info: dict[str, Any]) -> str:
     lines += [f"  skin of mesh {s['mesh']}: {s['bones']} bones, {s['influences']} influences "
               "per vertex" for s in info["skins"]]
     lines += [f"  clip {c['name']!r}: {c['duration']:.3f} s at {c['sample_rate']:g} Hz "
-              f"(source {c['source_fps']:g} fps), {c['tracks']} tracks "
-              f"({c['quantised_tracks']} quantised), {c['keys']} keys" for c in info["clips"]]
+              f"(source {c['source_fps']:g} fps, {c['frames']} frames), {c['tracks']} tracks, "
+              f"{c['keys']} keys, {c['stored_bytes']} bytes" for c in info["clips"]]
     lines += [f"  {key}: {value}" for key, value in sorted(info["metadata"].items())]
     return "\n".join(lines)

@@ -11,7 +11,7 @@ from typing import NamedTuple
 import numpy as np
 
 MAGIC = b"SNWASSET"
-VERSION = 2  # 2: skins record their influences per vertex (4 or 8)
+VERSION = 3  # 3: clips store bit-packed, delta-coded tracks (kinds 80-82)
 ALIGN = 16
 
 HEADER = np.dtype([
@@ -47,7 +47,13 @@ CLIP_RECORD = np.dtype([
     ("sample_rate", "<f8"),
     ("source_fps", "<f8"),
     ("start_time", "<f8"),
+    ("frames", "<u4"),  # samples at sample_rate: key frames lie in 0..frames-1
+    ("reserved", "<u4"),
 ])
+#: One animation track of a clip (docs/format.md, Clip tracks): the node and channel it animates
+#: and how its keys are stored (``format`` bit fields, ``step`` of the quantisation grid).
+TRACK_RECORD = np.dtype([("node", "<u2"), ("channel", "u1"), ("format", "u1"), ("step", "u1")])
+MAX_FRAMES = 65536  # samples a clip may hold
 
 
 class Owner(IntEnum):
@@ -86,15 +92,9 @@ class Kind(IntEnum):
     SKIN_WEIGHTS = 41
     SKIN_BONES = 42
     SKIN_INVERSE_BIND = 43
-    TRACK_NODE = 50
-    TRACK_CHANNEL = 51
-    TRACK_QUANTISED = 52
-    KEY_OFFSET = 53
-    KEY_FRAMES = 54
-    VALUE_OFFSET = 55
-    FLOAT_VALUES = 56
-    QUANT_VALUES = 57
-    TRACK_RANGE = 58
+    CLIP_TRACKS = 80
+    CLIP_WIDTHS = 81
+    CLIP_BITS = 82
 
 
 class SectionSpec(NamedTuple):
@@ -136,15 +136,9 @@ SPECS: dict[Kind, SectionSpec] = {
     Kind.SKIN_WEIGHTS: _spec("<f4", (), S, "weights"),
     Kind.SKIN_BONES: _spec("<i4", (), S, "bones"),
     Kind.SKIN_INVERSE_BIND: _spec("<f4", (4, 4), S, "inverse_bind"),
-    Kind.TRACK_NODE: _spec("<i4", (), C, "track_node"),
-    Kind.TRACK_CHANNEL: _spec("u1", (), C, "track_channel"),
-    Kind.TRACK_QUANTISED: _spec("?", (), C, "track_quantised"),
-    Kind.KEY_OFFSET: _spec("<u4", (), C, "key_offset"),
-    Kind.KEY_FRAMES: _spec("<u2", (), C, "key_frames"),
-    Kind.VALUE_OFFSET: _spec("<u4", (), C, "value_offset"),
-    Kind.FLOAT_VALUES: _spec("<f4", (), C, "float_values"),
-    Kind.QUANT_VALUES: _spec("<u2", (), C, "quant_values"),
-    Kind.TRACK_RANGE: _spec("<f4", (6,), C, "track_range"),
+    Kind.CLIP_TRACKS: SectionSpec(TRACK_RECORD, C, "tracks"),
+    Kind.CLIP_WIDTHS: _spec("u1", (), C, "widths"),
+    Kind.CLIP_BITS: _spec("u1", (), C, "bits"),
 }
 del A, M, S, C
 

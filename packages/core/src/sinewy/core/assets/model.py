@@ -7,11 +7,12 @@ views into the mapped file). Dtypes and shapes are the contract; ``validate.py``
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .quantise import dequantise_rotations, dequantise_vectors
+if TYPE_CHECKING:
+    from .clipcodec import ClipKeys
 
 TRANSLATION = 0
 ROTATION = 1
@@ -86,56 +87,53 @@ class Skin:
 
 @dataclass
 class Clip:
-    """One animation clip and the storage of its K tracks (see the architecture contract).
-
-    Track ``k`` animates channel ``track_channel[k]`` of node ``track_node[k]``; its keys are
-    ``key_frames[key_offset[k]:key_offset[k+1]]``. Its values are in ``float_values`` (when not
-    ``track_quantised[k]``) or ``quant_values``, starting at element ``value_offset[k]`` of that
-    flat pool, ``width`` elements per key (4 for rotations, 3 for translations and scales).
-    """
+    """One animation clip: its timing and the storage of its K tracks (docs/format.md, Clip
+    tracks). ``tracks`` holds one ``TRACK_RECORD`` per track (node, channel, format, step);
+    ``widths`` and ``bits`` hold the keys and values, read back with ``decode()``."""
 
     name: str
     duration: float  # seconds
     sample_rate: float  # Hz of the key frame numbers
     source_fps: float
     start_time: float  # seconds, the FBX stack's start
-    track_node: np.ndarray  # int32 (K,)
-    track_channel: np.ndarray  # uint8 (K,)
-    track_quantised: np.ndarray  # bool (K,)
-    key_offset: np.ndarray  # uint32 (K+1,)
-    key_frames: np.ndarray  # uint16 (total keys,)
-    value_offset: np.ndarray  # uint32 (K,): element offset in the pool of the track's format
-    float_values: np.ndarray  # float32 flat pool
-    quant_values: np.ndarray  # uint16 flat pool
-    track_range: np.ndarray  # float32 (K, 6): min xyz, extent xyz of quantised T/S tracks
+    frames: int  # samples: key frames lie in 0..frames-1
+    tracks: np.ndarray  # TRACK_RECORD (K,)
+    widths: np.ndarray  # uint8: bit widths of the first codes and residual segments
+    bits: np.ndarray  # uint8: the bit stream
 
     @property
     def track_count(self) -> int:
         """K, the number of tracks."""
-        return len(self.track_node)
+        return len(self.tracks)
 
-    def track_slices(self, k: int) -> tuple[slice, slice]:
-        """(slice of ``key_frames``, slice of the track's value pool) of track ``k``."""
-        first, end = int(self.key_offset[k]), int(self.key_offset[k + 1])
-        width = 4 if self.track_channel[k] == ROTATION else 3
-        start = int(self.value_offset[k])
-        return slice(first, end), slice(start, start + (end - first) * width)
+    @property
+    def track_node(self) -> np.ndarray:
+        """The node each track animates (int, ``(K,)``)."""
+        return np.asarray(self.tracks["node"]).astype(np.intp)
+
+    @property
+    def track_channel(self) -> np.ndarray:
+        """The channel each track animates (0 T, 1 R, 2 S; ``(K,)``)."""
+        return np.asarray(self.tracks["channel"]).astype(np.intp)
+
+    @property
+    def stored_bytes(self) -> int:
+        """Bytes of the clip's track storage (its three sections' payloads)."""
+        return int(self.tracks.nbytes + self.widths.nbytes + self.bits.nbytes)
+
+    def decode(self) -> ClipKeys:
+        """Every track decoded at once (``clipcodec.decode_clip``)."""
+        from .clipcodec import decode_clip  # the codec builds on this model
+
+        return decode_clip(self)
 
     def decode_track(self, k: int) -> tuple[np.ndarray, np.ndarray]:
-        """Track ``k`` as (key frame numbers float32 (n,), values float32 (n, 3|4)).
-
-        Quantised values are dequantised per the contract; frames are in samples at
-        ``sample_rate`` (divide by it for seconds).
-        """
-        keys, values = self.track_slices(k)
-        frames = self.key_frames[keys].astype(np.float32)
-        width = 4 if self.track_channel[k] == ROTATION else 3
-        if not self.track_quantised[k]:
-            return frames, self.float_values[values].reshape(-1, width).astype(np.float32)
-        quant = self.quant_values[values].reshape(-1, width)
-        if width == 4:
-            return frames, dequantise_rotations(quant)
-        return frames, dequantise_vectors(quant, self.track_range[k])
+        """Track ``k`` as (key frame numbers float32 ``(n,)``, values float32 ``(n, 3|4)``);
+        frames are in samples at ``sample_rate`` (divide by it for seconds)."""
+        keys = self.decode()
+        rows = slice(int(keys.key_offset[k]), int(keys.key_offset[k + 1]))
+        width = 4 if keys.channel[k] == ROTATION else 3
+        return keys.frames[rows].astype(np.float32), keys.values[rows, :width].copy()
 
 
 @dataclass

@@ -1,69 +1,73 @@
-"""The one place where track values are quantised and dequantised (the converter and runtime
-share these). Rotations: smallest three, 16 bits each, plus the dropped component's index;
-translations and scales: 16 bits per component within the track's own min/extent.
+"""The one place where clip key values are quantised and dequantised (the converter and the
+runtime share these; docs/format.md, Clip tracks).
+
+A quantised track stores integer codes on a grid of step ``2 ** (-step / 8)`` (``step`` 0..255).
+Translations and scales keep their three components. A rotation (a unit quaternion, xyzw) has a
+``layout``: 0..3 keep the other three components in order and drop component ``layout``, which
+decoding rebuilds as the non-negative square root of what the kept ones leave (each key is
+quantised on the hemisphere where that component is >= 0); ``FOUR`` keeps all four components.
+Decoded rotations are normalised.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-_SQRT2 = np.float32(np.sqrt(2.0))
-_Q = 65535.0
+from .model import ROTATION
+
+#: Grid steps per octave: the step of code ``step`` is ``2 ** (-step / STEP_DIVISIONS)``.
+STEP_DIVISIONS = 8
+#: Rotation layout that keeps all four components.
+FOUR = 4
+#: For each dropped component, the kept components in order.
+KEEP = np.array([[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]], dtype=np.intp)
 
 
-def quantise_rotations(quats: np.ndarray) -> np.ndarray:
-    """Unit quaternions ``(n, 4)`` xyzw -> uint16 ``(n, 4)``: three kept components, then the
-    index 0..3 of the dropped (largest magnitude, made positive) component."""
-    q = np.asarray(quats, dtype=np.float64).reshape(-1, 4)
-    norm = np.linalg.norm(q, axis=1, keepdims=True)
-    q = q / np.where(norm > 0, norm, 1.0)
-    dropped = np.argmax(np.abs(q), axis=1)
-    rows = np.arange(len(q))
-    q = q * np.where(q[rows, dropped] < 0, -1.0, 1.0)[:, None]
-    keep = _KEEP[dropped]  # (n, 3) column indices of the kept components
-    kept = q[rows[:, None], keep]
-    code = np.rint((np.clip(kept * np.sqrt(2.0), -1.0, 1.0) + 1.0) * 0.5 * _Q)
-    out = np.empty((len(q), 4), dtype=np.uint16)
-    out[:, :3] = code
-    out[:, 3] = dropped
-    return out
+def step_size(step: np.ndarray | int) -> np.ndarray:
+    """The grid step (float64) of step codes 0..255."""
+    return np.exp2(-np.asarray(step, dtype=np.float64) / STEP_DIVISIONS)
 
 
-def dequantise_rotations(codes: np.ndarray) -> np.ndarray:
-    """uint16 ``(n, 4)`` from ``quantise_rotations`` -> unit quaternions float32 ``(n, 4)`` xyzw.
-
-    Raises ``ValueError`` when a dropped-component index is not 0..3."""
-    codes = np.asarray(codes).reshape(-1, 4)
-    dropped = codes[:, 3].astype(np.intp)
-    if len(dropped) and int(dropped.max()) > 3:
-        raise ValueError(f"quantised rotation: dropped component index {int(dropped.max())} "
-                         "(expected 0..3)")
-    kept = (codes[:, :3].astype(np.float32) / np.float32(_Q) * 2 - 1) / _SQRT2
-    rows = np.arange(len(codes))
-    out = np.empty((len(codes), 4), dtype=np.float32)
-    out[rows[:, None], _KEEP[dropped]] = kept
-    out[rows, dropped] = np.sqrt(np.maximum(0.0, 1.0 - np.sum(kept * kept, axis=1)))
-    return out
+def value_width(channel: int, layout: int) -> int:
+    """Stored components per key: 4 for a rotation kept whole, else 3."""
+    return 4 if channel == ROTATION and layout == FOUR else 3
 
 
-def quantise_vectors(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Vectors ``(n, 3)`` -> (uint16 ``(n, 3)``, float32 ``(6,)`` range = min xyz, extent xyz)."""
-    v = np.asarray(values, dtype=np.float64).reshape(-1, 3)
-    if len(v) == 0:
-        return np.zeros((0, 3), np.uint16), np.zeros(6, np.float32)
-    lo = v.min(axis=0).astype(np.float32)
-    extent = (v.max(axis=0) - lo).astype(np.float32)
-    scale = np.where(extent > 0, _Q / np.where(extent > 0, extent, 1.0), 0.0)
-    codes = np.rint(np.clip((v - lo) * scale, 0.0, _Q)).astype(np.uint16)
-    return codes, np.concatenate([lo, extent]).astype(np.float32)
+def quantise(values: np.ndarray, channel: int, layout: int, step: np.ndarray | int) -> np.ndarray:
+    """Codes (int64 ``(..., width)``) of values ``(..., 3|4)``; ``step`` is a code or an array of
+    codes broadcasting against the leading axes."""
+    v = np.asarray(values, dtype=np.float64)
+    delta = step_size(step)[..., None]
+    if channel == ROTATION and layout != FOUR:
+        v = v * np.where(v[..., layout:layout + 1] < 0, -1.0, 1.0)
+        v = v[..., KEEP[layout]]
+    return np.rint(v / delta).astype(np.int64)
 
 
-def dequantise_vectors(codes: np.ndarray, value_range: np.ndarray) -> np.ndarray:
-    """uint16 ``(n, 3)`` and a ``(6,)`` range -> float32 ``(n, 3)``: min + extent * q / 65535."""
-    rng = np.asarray(value_range, dtype=np.float32)
-    q = np.asarray(codes).reshape(-1, 3).astype(np.float32)
-    return rng[:3] + rng[3:6] * (q / np.float32(_Q))
+def dequantise(codes: np.ndarray, channel: np.ndarray | int, layout: np.ndarray | int,
+               step: np.ndarray | int) -> np.ndarray:
+    """Values (float32 ``(..., 4)``; translations and scales in the first three columns, the
+    fourth 0) of codes ``(..., 4)`` (a track of width 3 leaves the fourth column unused).
+    ``channel``, ``layout`` and ``step`` are scalars or arrays over the leading axes."""
+    v = np.asarray(codes) * step_size(step)[..., None]
+    rotation = np.asarray(channel) == ROTATION
+    vectors = v.copy()
+    vectors[..., 3] = 0.0
+    if not rotation.any():
+        return vectors.astype(np.float32)
+    layout = np.asarray(layout, dtype=np.intp)
+    kept = v[..., :3]
+    rest = np.sqrt(np.maximum(0.0, 1.0 - np.einsum("...i,...i->...", kept, kept)))
+    dropped = np.concatenate([kept, rest[..., None]], axis=-1)  # kept components, then dropped
+    if layout.ndim == 0:  # one layout: a column permutation
+        q = v if layout == FOUR else dropped[..., _ORDER[layout]]
+    else:
+        order = np.broadcast_to(_ORDER[layout], v.shape)
+        q = np.where((layout == FOUR)[..., None], v, np.take_along_axis(dropped, order, axis=-1))
+    norm = np.sqrt(np.einsum("...i,...i->...", q, q))
+    q = q / np.where(norm > 0, norm, 1.0)[..., None]
+    return np.where(rotation[..., None], q, vectors).astype(np.float32)
 
 
-# For each dropped index, the kept component indices in order.
-_KEEP = np.array([[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]], dtype=np.intp)
+# Per layout, where each xyzw component is in (kept components, dropped one); FOUR: as stored.
+_ORDER = np.array([np.argsort([*KEEP[k], k]) for k in range(4)] + [[0, 1, 2, 3]], dtype=np.intp)

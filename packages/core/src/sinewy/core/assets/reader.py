@@ -33,13 +33,13 @@ _GROUP_TABLE = {"meshes": int(Kind.MESHES), "skins": int(Kind.SKINS), "clips": i
 _OPEN_FLAGS = os.O_RDONLY | getattr(os, "O_BINARY", 0) | getattr(os, "O_NONBLOCK", 0)
 _NAMES, _IS_BONE, _MESHES, _SKINS, _CLIPS, _METADATA = (int(kind) for kind in (
     Kind.NODE_NAMES, Kind.NODE_IS_BONE, Kind.MESHES, Kind.SKINS, Kind.CLIPS, Kind.METADATA))
-_MATERIALS, _JOINTS, _WEIGHTS, _QUANTISED = (int(kind) for kind in (
-    Kind.MESH_MATERIALS, Kind.SKIN_JOINTS, Kind.SKIN_WEIGHTS, Kind.TRACK_QUANTISED))
+_MATERIALS, _JOINTS, _WEIGHTS = (int(kind) for kind in (
+    Kind.MESH_MATERIALS, Kind.SKIN_JOINTS, Kind.SKIN_WEIGHTS))
 # In the checked table (sorted by owner, then kind) the asset-level sections are the first rows
 # and each mesh's, skin's and clip's sections are consecutive rows from its first kind on, in
 # the order ``asset()`` unpacks them.
 _MESH_FIRST, _SKIN_FIRST, _CLIP_FIRST = (int(kind) for kind in (
-    Kind.MESH_POSITIONS, Kind.SKIN_JOINTS, Kind.TRACK_NODE))
+    Kind.MESH_POSITIONS, Kind.SKIN_JOINTS, Kind.CLIP_TRACKS))
 assert [k for k, spec in sorted(SPECS.items()) if spec.owner == Owner.ASSET] == [
     Kind.STRINGS, Kind.METADATA, Kind.NODE_NAMES, Kind.NODE_PARENTS, Kind.NODE_LEVELS,
     Kind.NODE_TRANSLATION, Kind.NODE_ROTATION, Kind.NODE_SCALE, Kind.NODE_IS_BONE, Kind.MESHES,
@@ -47,9 +47,7 @@ assert [k for k, spec in sorted(SPECS.items()) if spec.owner == Owner.ASSET] == 
 assert [SPECS[k].field for k in sorted(SPECS) if SPECS[k].owner != Owner.ASSET
         and k != Kind.MESH_INDICES_U32] == [
     "positions", "normals", "uvs", "indices", "submeshes", "materials", "corner_vertices",
-    "joints", "weights", "bones", "inverse_bind", "track_node", "track_channel",
-    "track_quantised", "key_offset", "key_frames", "value_offset", "float_values",
-    "quant_values", "track_range"]
+    "joints", "weights", "bones", "inverse_bind", "tracks", "widths", "bits"]
 
 
 class SectionInfo(NamedTuple):
@@ -195,12 +193,10 @@ class _Reader:
 
     def _clip(self, i: int, record: tuple[Any, ...], views: list[np.ndarray],
               first: int) -> Clip:
-        name, duration, sample_rate, source_fps, start_time = record
-        node, channel, quantised, key_offset, key_frames, value_offset, floats, quants, ranges = \
-            views[first:first + 9]
+        name, duration, sample_rate, source_fps, start_time, frames, _ = record
+        tracks, widths, bits = views[first:first + 3]
         return Clip(self._string(_CLIPS, 0, i, name), duration, sample_rate, source_fps,
-                    start_time, node, channel, self._bools(quantised, _QUANTISED, i), key_offset,
-                    key_frames, value_offset, floats, quants, ranges)
+                    start_time, frames, tracks, widths, bits)
 
     def _metadata(self, data: np.ndarray) -> dict[str, Any]:
         table = self.table

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .clipcodec import RAW, TrackData, encode_tracks
 from .model import ROTATION, SCALE, TRANSLATION, Asset, Clip, Mesh, Nodes, Skin
-from .quantise import quantise_rotations, quantise_vectors
+from .quantise import FOUR, quantise
 
 
 def synthetic_asset(vertices: int = 2000, bones: int = 20, keys: int = 2000, *,
@@ -64,47 +65,30 @@ def synthetic_asset(vertices: int = 2000, bones: int = 20, keys: int = 2000, *,
 
 def _clip(name: str, bone_nodes: np.ndarray, keys: int, *, quantised: bool,
           rng: np.random.Generator) -> Clip:
+    """Every channel of each bone animated; every 7th track one key, the others keyed at random
+    frames; values float32 verbatim, or quantised (step 2^-12, rotations in varied layouts)
+    as first, second or third differences."""
     tracks = [(int(b), ch) for b in bone_nodes for ch in (TRANSLATION, ROTATION, SCALE)]
-    constant = len(tracks) // 7  # every 7th track has one key
+    constant = len(tracks) // 7
     per_track = max(1, (keys - constant) // max(1, len(tracks) - constant))
     frames_total = max(per_track, 2 * per_track)
-    key_offset, key_frames = [0], []
-    floats, quants, value_offset, ranges = [], [], [], []
-    float_size = quant_size = 0
-    for i, (_, channel) in enumerate(tracks):
-        count = 1 if i % 7 == 6 else per_track  # some constant one-key tracks
+    stored = []
+    for i, (node, channel) in enumerate(tracks):
+        count = 1 if i % 7 == 6 else per_track
         frames = np.sort(rng.choice(np.arange(1, frames_total), count - 1, replace=False))
         frames = np.concatenate([[0], frames])[:count]
-        key_frames.append(frames)
-        key_offset.append(key_offset[-1] + count)
         values = _unit(rng.normal(size=(count, 4))) if channel == ROTATION else \
             rng.normal(size=(count, 3)).astype(np.float32)
-        track_range = np.zeros(6, np.float32)
-        if quantised:
-            codes = quantise_rotations(values) if channel == ROTATION else None
-            if codes is None:
-                codes, track_range = quantise_vectors(values)
-            value_offset.append(quant_size)
-            quants.append(codes.ravel())
-            quant_size += codes.size
-        else:
-            value_offset.append(float_size)
-            floats.append(values.ravel())
-            float_size += values.size
-        ranges.append(track_range)
-    return Clip(
-        name, duration=(frames_total - 1) / 30.0, sample_rate=30.0, source_fps=30.0,
-        start_time=0.0,
-        track_node=np.array([t[0] for t in tracks], np.int32),
-        track_channel=np.array([t[1] for t in tracks], np.uint8),
-        track_quantised=np.full(len(tracks), quantised),
-        key_offset=np.array(key_offset, np.uint32),
-        key_frames=np.concatenate(key_frames).astype(np.uint16),
-        value_offset=np.array(value_offset, np.uint32),
-        float_values=np.concatenate(floats or [np.zeros(0)]).astype(np.float32),
-        quant_values=np.concatenate(quants or [np.zeros(0)]).astype(np.uint16),
-        track_range=np.array(ranges, np.float32),
-    )
+        if not quantised:
+            stored.append(TrackData(node, channel, FOUR if channel == ROTATION else 0, RAW, 0,
+                                    frames, values))
+            continue
+        layout = i % 5 if channel == ROTATION else 0
+        stored.append(TrackData(node, channel, layout, 1 + i % 3, 96, frames,
+                                quantise(values, channel, layout, 96)))
+    records, widths, bits = encode_tracks(stored, frames_total)
+    return Clip(name, duration=(frames_total - 1) / 30.0, sample_rate=30.0, source_fps=30.0,
+                start_time=0.0, frames=frames_total, tracks=records, widths=widths, bits=bits)
 
 
 def _unit(q: np.ndarray) -> np.ndarray:

@@ -12,8 +12,9 @@ from typing import Any
 
 import numpy as np
 
-from .layout import INFLUENCES
-from .model import ROTATION, Asset, Clip, Mesh, Nodes, Skin
+from .clipcodec import StorageError, storage_layout
+from .layout import INFLUENCES, TRACK_RECORD
+from .model import Asset, Clip, Mesh, Nodes, Skin
 
 
 class FieldError(ValueError):
@@ -153,57 +154,22 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
         if value < least or (strict and value == least):
             bound = ">" if strict else ">="
             raise FieldError(f"{where}.{name}", f"expected {bound} {least:g}, got {value}")
-    k = len(clip.track_node)
-    for name in ("track_channel", "track_quantised", "value_offset", "track_range"):
-        _rows(getattr(clip, name), k, f"{where}.{name}")
-    _rows(clip.key_offset, k + 1, f"{where}.key_offset")
-    if k == 0:
-        if clip.key_offset[0] != 0 or len(clip.key_frames):
-            raise FieldError(f"{where}.key_offset", "expected [0] and no keys for no tracks")
-        return
-    track_range = clip.track_range
-    if (np.count_nonzero(np.isfinite(track_range)) != track_range.size
-            or _min(track_range[:, 3:], axis=None) < 0):
-        raise FieldError(f"{where}.track_range", "expected finite ranges with extent >= 0")
-    _indices(clip.track_node, n_nodes, f"{where}.track_node", "node indices")
-    channels = clip.track_channel
-    if _max(channels) > 2:
-        raise FieldError(f"{where}.track_channel", "expected channels (translation, rotation, "
-                         "scale) in 0..2")
-    if len(set((clip.track_node * 3 + channels).tolist())) != k:
-        raise FieldError(f"{where}.track_node", "two tracks animate the same node channel")
-    offsets = clip.key_offset.astype(np.int64)
-    counts = offsets[1:] - offsets[:-1]
-    if offsets[0] != 0 or offsets[-1] != len(clip.key_frames) or _min(counts) < 1:
-        raise FieldError(f"{where}.key_offset", f"expected 0, increasing by at least 1 key per "
-                         f"track, ending at {len(clip.key_frames)} (the key count)")
-    frames = clip.key_frames
-    backwards = frames[1:] <= frames[:-1]
-    backwards[offsets[1:-1] - 1] = False  # the step between two tracks is not a step in time
-    if np.count_nonzero(backwards):
-        key = int(np.flatnonzero(backwards)[0]) + 1
-        raise FieldError(f"{where}.key_frames", f"key {key}: frame numbers must increase "
-                         "within a track")
-    rotation = channels == ROTATION
-    quantised = clip.track_quantised
-    ends = clip.value_offset + counts * (3 + rotation)
-    pool = np.where(quantised, len(clip.quant_values), len(clip.float_values))
-    if np.count_nonzero(ends > pool):
-        track = int(np.flatnonzero(ends > pool)[0])
-        name = "quant_values" if quantised[track] else "float_values"
-        raise FieldError(f"{where}.value_offset", f"track {track} ends at {int(ends[track])}, "
-                         f"past the {int(pool[track])} values of {name}")
-    # the 4th number of each key of a quantised rotation track is the dropped component: its
-    # place is the track's first value + 3 + 4 * (key - its first key), for the keys of those
-    # tracks in order (other tracks repeat 0 times)
-    keys = counts * (quantised & rotation)
-    before = np.cumsum(keys)
-    if before[-1]:
-        where_index = np.repeat(clip.value_offset + 3 - 4 * (before - keys), keys)
-        where_index += np.arange(0, 4 * len(where_index), 4)
-        if _max(clip.quant_values[where_index]) > 3:
-            raise FieldError(f"{where}.quant_values", "a quantised rotation's dropped component "
-                             "index is not in 0..3")
+    check_clip_tracks(clip, n_nodes, where)
+
+
+def check_clip_tracks(clip: Clip, n_nodes: int, where: str) -> None:
+    """The track storage of a clip: nodes in range, one track per node channel, and every
+    record, key set and width consistent with the stream's length (``clipcodec``)."""
+    try:
+        storage_layout(clip)
+    except StorageError as error:
+        raise FieldError(f"{where}.{error.field}", str(error)) from None
+    nodes, channels = clip.tracks["node"], clip.tracks["channel"]
+    if len(nodes) and int(_max(nodes)) >= n_nodes:
+        raise FieldError(f"{where}.tracks", f"expected node indices in 0..{n_nodes - 1}")
+    pairs = np.sort(nodes.astype(np.int64) * 3 + channels)
+    if np.count_nonzero(pairs[1:] == pairs[:-1]):
+        raise FieldError(f"{where}.tracks", "two tracks animate the same node channel")
 
 
 def _indices(array: np.ndarray, n: int, field: str, what: str) -> None:
@@ -361,6 +327,10 @@ def _prepare_skin(skin: Any, where: str) -> Skin:
 def _prepare_clip(clip: Any, where: str) -> Clip:
     if not isinstance(clip, Clip):
         raise FieldError(where, f"expected a Clip, got {type(clip).__name__}")
+    tracks = np.asarray(clip.tracks)
+    if tracks.dtype != TRACK_RECORD or tracks.ndim != 1:
+        raise FieldError(f"{where}.tracks", f"expected a 1-D array of track records "
+                         f"{TRACK_RECORD.descr}, got {tracks.dtype} {tracks.shape}")
     return replace(
         clip,
         name=_text(clip.name, f"{where}.name"),
@@ -368,16 +338,10 @@ def _prepare_clip(clip: Any, where: str) -> Clip:
         sample_rate=_float(clip.sample_rate, f"{where}.sample_rate"),
         source_fps=_float(clip.source_fps, f"{where}.source_fps"),
         start_time=_float(clip.start_time, f"{where}.start_time"),
-        track_node=_array(clip.track_node, f"{where}.track_node", _INT, np.int32, ()),
-        track_channel=_array(clip.track_channel, f"{where}.track_channel", _INT, np.uint8, ()),
-        track_quantised=_array(clip.track_quantised, f"{where}.track_quantised", _BOOL,
-                               np.bool_, ()),
-        key_offset=_array(clip.key_offset, f"{where}.key_offset", _INT, np.uint32, ()),
-        key_frames=_array(clip.key_frames, f"{where}.key_frames", _INT, np.uint16, ()),
-        value_offset=_array(clip.value_offset, f"{where}.value_offset", _INT, np.uint32, ()),
-        float_values=_array(clip.float_values, f"{where}.float_values", _FLOAT, np.float32, ()),
-        quant_values=_array(clip.quant_values, f"{where}.quant_values", _INT, np.uint16, ()),
-        track_range=_array(clip.track_range, f"{where}.track_range", _FLOAT, np.float32, (6,)),
+        frames=_int(clip.frames, f"{where}.frames"),
+        tracks=np.ascontiguousarray(tracks),
+        widths=_array(clip.widths, f"{where}.widths", _INT, np.uint8, ()),
+        bits=_array(clip.bits, f"{where}.bits", _INT, np.uint8, ()),
     )
 
 

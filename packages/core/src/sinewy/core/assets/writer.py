@@ -110,7 +110,7 @@ def _sections(asset: Asset, strings: _StringTable) -> list[Section]:
                        for m in asset.meshes], MESH_RECORD)
     skins = np.array([(s.mesh, s.influences) for s in asset.skins], SKIN_RECORD)
     clips = np.array([(strings.ref(c.name), c.duration, c.sample_rate, c.source_fps,
-                       c.start_time) for c in asset.clips], CLIP_RECORD)
+                       c.start_time, c.frames, 0) for c in asset.clips], CLIP_RECORD)
     out += [(Kind.MESHES, 0, meshes), (Kind.SKINS, 0, skins), (Kind.CLIPS, 0, clips)]
     for i, mesh in enumerate(asset.meshes):
         indices = Kind.MESH_INDICES_U16 if mesh.indices.dtype == np.uint16 else \
@@ -125,7 +125,5 @@ def _sections(asset: Asset, strings: _StringTable) -> list[Section]:
                 (Kind.SKIN_BONES, i, skin.bones), (Kind.SKIN_INVERSE_BIND, i, skin.inverse_bind)]
     for i, clip in enumerate(asset.clips):
         out += [(kind, i, getattr(clip, SPECS[kind].field)) for kind in (
-            Kind.TRACK_NODE, Kind.TRACK_CHANNEL, Kind.TRACK_QUANTISED, Kind.KEY_OFFSET,
-            Kind.KEY_FRAMES, Kind.VALUE_OFFSET, Kind.FLOAT_VALUES, Kind.QUANT_VALUES,
-            Kind.TRACK_RANGE)]
+            Kind.CLIP_TRACKS, Kind.CLIP_WIDTHS, Kind.CLIP_BITS)]
     return out
