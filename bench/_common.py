@@ -10,6 +10,7 @@ with ``ratio = baseline_value / value`` (> 1 means sinewy is faster).
 from __future__ import annotations
 
 import json
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -18,6 +19,7 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "build" / "bench" / "results.jsonl"
 SHARED = ROOT.parent / "shared"
+sys.path.insert(0, str(ROOT / "tests"))  # clip_error, clip_playback: the tests' measures
 
 
 def best_time(fn: Callable[[], object], *, repeat: int = 7, number: int = 1) -> float:

@@ -1,94 +1,133 @@
-"""Clip compression at the default bound, over the shared animated FBX files.
+"""Clip compression at the default bound, measured independently of the reducer.
 
-- ``anim.size_ratio``: raw float32 TRS bytes (nodes x frames x 10 floats x 4 bytes) / stored
-  clip track bytes, all clips together. Higher is better: the row stores our ratio as ``value``
-  and ACL's 11.1:1 (which broke the 0.1 mm bound on 4 clips) as ``baseline_value``, so the
-  row's ``ratio`` column is inverted for this measure (< 1 means better than ACL).
-- ``anim.max_error``: the largest error in mm over those clips (virtual vertices 3 cm from each
-  node, model space) of the reduced clip against the unreduced one, both sampled through the
-  runtime (``ClipSampler``) at every frame; baseline: the 0.1 mm bound.
+Each converted clip is played through the runtime (``ClipSampler``) at every frame and compared
+by ``tests/clip_error.py`` (separate code: ACL's virtual-vertex error, 3 cm from each node, model
+space) with the raw keys the FBX reader baked.
 
-Also printed, not recorded: per-clip figures, and what top-4 weights and key reduction cost
-against the authoring tools' reference frames.
+- ``anim.size_ratio`` (every clip of the shared animated files) and ``anim.size_ratio.mixamo``:
+  stored clip bytes over raw float32 TRS bytes (frames x nodes x 10 x 4), all clips together;
+  lower is better. Baseline: ACL inside the same bound, from the recorded run of
+  ``bench/acl_results.json`` (what was run, version, settings; ACL's default figures, which
+  break the bound on some clips, are in the params). So the row's ratio is ACL's size over ours:
+  > 1 means we store less, as in every other row.
+- ``anim.max_error`` and ``anim.max_error.mixamo``: the largest error in mm over those clips;
+  baseline: the 0.1 mm bound (ratio > 1: within it). The Mixamo row also gives, in its params,
+  the largest distance of a skinned vertex from the lossless conversion's at any frame.
+
+Also printed, not recorded: the per-clip table (raw -> stored bytes, ratio, error, ACL), and what
+top-4 weights and key reduction cost against the authoring tools' reference frames.
 """
 
 from __future__ import annotations
 
+import json
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
-from _common import SHARED, best_time, record
+from _common import ROOT, SHARED, best_time, record
+from clip_error import frame_errors, skinned_gap
+from clip_playback import played
 from sinewy.anim.cli import find_clip, pose_asset, to_source_space
 from sinewy.anim.pose import Skeleton
 from sinewy.anim.reference import corner_errors, read_obj, reference_frames
-from sinewy.anim.sampling import ClipSampler, Pose
+from sinewy.anim.sampling import ClipSampler
 from sinewy.anim.skinning import mesh_positions
 from sinewy.core.assets import Asset, Skin, load_asset
+from sinewy.core.assets.clipcodec import storage_layout
 from sinewy.fbx.adapter import read_scene
 from sinewy.fbx.convert import convert_file
-from sinewy.fbx.reduce import clip_bytes, model_space_error, reduce_clip
+from sinewy.fbx.reduce import reduce_clip
 
 FBX = SHARED / "assets" / "fbx"
 FILES = [
     "ufbx/maya_kenney_character_7700_binary.fbx",
+    "ufbx/blender_293_barbarian_7400_binary.fbx",
     "ufbx/blender_279_sausage_7400_binary.fbx",
+    "ufbx/blender_279_sausage_6100_ascii.fbx",
+    "ufbx/maya_game_sausage_7500_binary_combined.fbx",
+    "ufbx/maya_game_sausage_6100_binary_combined.fbx",
+    "ufbx/max7_skin_5000_binary.fbx",
+    "ufbx/max2009_cube_anim_5800_binary.fbx",
     "ufbx/maya_slime_7500_ascii.fbx",
+    "ufbx/maya_pivot_offset_7700_binary.fbx",
+    "ufbx/maya_child_pivots_7700_ascii.fbx",
+    "ufbx/maya_zero_scale_pivot_7700_binary.fbx",
     "assimp/huesitos.fbx",
     "assimp/animation_with_skeleton.fbx",
-    "ufbx/blender_293_barbarian_7400_binary.fbx",
 ]
+MIXAMO = ["mixamo/Idle.fbx", "mixamo/mixamo.fbx"]
 BOUND_MM = 0.1
+ACL_RESULTS = Path(__file__).parent / "acl_results.json"
 
 
-def every_frame(asset: Asset, index: int) -> tuple[np.ndarray, ...]:
-    clip = asset.clips[index]
-    sampler = ClipSampler(clip, len(asset.nodes))
-    pose = Pose.rest(asset.nodes)
-    rows: tuple[list, list, list] = ([], [], [])
-    for f in range(round(clip.duration * clip.sample_rate) + 1):
-        sampler.sample(f / clip.sample_rate, pose)
-        for out, values in zip(rows, (pose.translation, pose.rotation, pose.scale), strict=True):
-            out.append(values.copy())
-    return tuple(np.stack(r) for r in rows)
+def _acl() -> tuple[dict[tuple[str, str], dict], dict]:
+    data = json.loads(ACL_RESULTS.read_text())
+    return {(row["file"], row["clip"]): row for row in data["clips"]}, data
 
 
-def compression(folder: Path) -> None:
-    raw_bytes = stored_bytes = 0
-    worst = 0.0
-    print(f"{'clip':44s} {'frames':>6s} {'nodes':>5s} {'tracks':>6s} {'rot-only':>8s} "
-          f"{'keys in':>7s} {'keys out':>8s} {'raw B':>7s} {'stored B':>8s} {'ratio':>6s} "
-          f"{'err mm':>7s}")
-    for name in FILES:
-        exact_path, reduced_path = folder / "exact.snw", folder / "reduced.snw"
-        convert_file(FBX / name, exact_path, max_error_mm=0.0, quantise=False)
-        report = convert_file(FBX / name, reduced_path)
-        exact, reduced = load_asset(exact_path), load_asset(reduced_path)
-        for index, clip in enumerate(reduced.clips):
-            figures = report["clips"][index]
-            frames = round(clip.duration * clip.sample_rate) + 1
-            raw = frames * len(reduced.nodes) * 10 * 4
-            stored = clip_bytes(clip)
-            error = float(model_space_error(exact.nodes, every_frame(exact, index),
-                                            every_frame(reduced, index)).max() * 1000)
-            raw_bytes += raw
-            stored_bytes += stored
+def compression(folder: Path, files: list[str], suffix: str) -> None:
+    acl, run = _acl()
+    totals = {"raw": 0, "stored": 0, "acl": 0, "acl_default": 0}
+    worst, worst_acl_default, skin_gap = 0.0, 0.0, 0.0
+    print(f"{'clip':44s} {'frames':>6s} {'nodes':>5s} {'tracks':>6s} {'keys':>6s} {'raw B':>8s} "
+          f"{'stored B':>8s} {'ratio':>6s} {'err mm':>7s} {'ACL':>6s} {'ACL mm':>7s} "
+          f"{'ACL<=0.1':>8s}")
+    for name in files:
+        reduced_path, exact_path = folder / "reduced.snw", folder / "exact.snw"
+        convert_file(FBX / name, reduced_path)
+        reduced = load_asset(reduced_path)
+        raw = read_scene(FBX / name)
+        nodes = reduced.nodes
+        rest = (nodes.translation, nodes.rotation, nodes.scale)
+        if name in MIXAMO:
+            convert_file(FBX / name, exact_path, max_error_mm=0.0, quantise=False)
+            exact = load_asset(exact_path)
+        for index, (clip, raw_clip) in enumerate(zip(reduced.clips, raw.clips, strict=True)):
+            frames, stored = clip.frames, clip.stored_bytes
+            raw_bytes = frames * len(nodes) * 10 * 4
+            reference = (raw_clip.translation, raw_clip.rotation, raw_clip.scale)
+            error = float(frame_errors(nodes.parents, rest, reference,
+                                       played(clip, nodes)).max()) * 1000
+            if name in MIXAMO:
+                skin_gap = max(skin_gap, skinned_gap(reduced, played(exact.clips[index], nodes),
+                                                     played(clip, nodes)) * 1000)
+            row = acl[name, clip.name]
+            totals["raw"] += raw_bytes
+            totals["stored"] += stored
+            totals["acl"] += row["within_bound"]["bytes"]
+            totals["acl_default"] += row["default"]["bytes"]
             worst = max(worst, error)
+            worst_acl_default = max(worst_acl_default, row["default"]["max_error_mm"])
             label = f"{Path(name).stem[:28]}:{clip.name}"[:44]
-            print(f"{label:44s} {frames:6d} {len(reduced.nodes):5d} {clip.track_count:6d} "
-                  f"{figures['rotation_only']:8d} {figures['keys_in']:7d} "
-                  f"{int(clip.key_offset[-1]):8d} {raw:7d} {stored:8d} {raw / stored:6.2f} "
-                  f"{error:7.4f}")
-    ratio = raw_bytes / stored_bytes
-    print(f"all clips: {raw_bytes} raw bytes / {stored_bytes} stored = {ratio:.2f}:1, "
-          f"max error {worst:.4f} mm")
-    params = {"files": FILES, "bound_mm": BOUND_MM, "shell_mm": 30.0,
-              "raw_bytes": raw_bytes, "stored_bytes": stored_bytes,
-              "note": "higher is better; baseline ACL 11.1:1 broke the bound on 4 clips"}
-    record("anim.size_ratio", ratio, "x", "acl", 11.1, params)
-    record("anim.max_error", worst, "mm", "bound", BOUND_MM,
-           {"files": FILES, "shell_mm": 30.0, "measured": "runtime sampling, every frame"})
+            print(f"{label:44s} {frames:6d} {len(nodes):5d} {clip.track_count:6d} "
+                  f"{int(storage_layout(clip).key_offset[-1]):6d} {raw_bytes:8d} {stored:8d} "
+                  f"{raw_bytes / stored:6.2f} {error:7.4f} "
+                  f"{raw_bytes / row['default']['bytes']:6.2f} "
+                  f"{row['default']['max_error_mm']:7.4f} "
+                  f"{raw_bytes / row['within_bound']['bytes']:8.2f}")
+    ratio = totals["raw"] / totals["stored"]
+    print(f"all: {totals['raw']} raw bytes / {totals['stored']} stored = {ratio:.2f}:1, max error "
+          f"{worst:.4f} mm; ACL inside the bound {totals['raw'] / totals['acl']:.2f}:1, ACL "
+          f"default {totals['raw'] / totals['acl_default']:.2f}:1 at up to "
+          f"{worst_acl_default:.4f} mm")
+    params = {"files": files, "bound_mm": BOUND_MM, "shell_mm": 30.0, "raw_bytes": totals["raw"],
+              "stored_bytes": totals["stored"], "compression": f"{ratio:.2f}:1",
+              "acl_run": str(ACL_RESULTS.relative_to(ROOT)), "acl_version": run["acl"]["version"],
+              "acl_commit": run["acl"]["commit"], "acl_settings": run["settings"],
+              "acl_within_bound_bytes": totals["acl"],
+              "acl_within_bound_compression": f"{totals['raw'] / totals['acl']:.2f}:1",
+              "acl_default_bytes": totals["acl_default"],
+              "acl_default_compression": f"{totals['raw'] / totals['acl_default']:.2f}:1",
+              "acl_default_max_error_mm": worst_acl_default,
+              "measured": "runtime sampling at every frame against the raw keys, "
+                          "tests/clip_error.py"}
+    record(f"anim.size_ratio{suffix}", totals["stored"] / totals["raw"], "stored/raw",
+           "ACL inside the bound (recorded run)", totals["acl"] / totals["raw"], params)
+    extra = {"skinned_vertex_gap_mm": skin_gap} if suffix else {}
+    record(f"anim.max_error{suffix}", worst, "mm", "bound", BOUND_MM,
+           {"files": files, "shell_mm": 30.0, "measured": params["measured"], **extra})
 
 
 def _all_influences(fbx: Path) -> Asset:
@@ -177,7 +216,9 @@ def main() -> int:
         print(f"shared FBX assets not found at {FBX}", file=sys.stderr)
         return 1
     with tempfile.TemporaryDirectory() as folder:
-        compression(Path(folder))
+        compression(Path(folder), FILES, "")
+        if (FBX / MIXAMO[0]).is_file():
+            compression(Path(folder), MIXAMO, ".mixamo")
         reference_costs(Path(folder))
         top4_cost(Path(folder))
     return 0

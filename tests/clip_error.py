@@ -65,3 +65,25 @@ def frame_errors(parents: np.ndarray, rest: tuple[np.ndarray, np.ndarray, np.nda
                 for pose in part)
         out.append(np.linalg.norm(a - b, axis=-1).max(axis=-1))
     return np.concatenate(out)
+
+
+def skinned_gap(asset, a: tuple[np.ndarray, ...], b: tuple[np.ndarray, ...]) -> float:
+    """The largest distance (m) between any skinned vertex of ``asset`` (an ``Asset``) posed by
+    ``a`` and by ``b`` (local T, R, S per frame), linear blend skinning written out here:
+    ``sum_m w_m (world[bone] @ inverse_bind) @ p``."""
+    worst = 0.0
+    for lo in range(0, len(a[0]), 8):
+        worlds = [model(asset.nodes.parents, matrices(*(x[lo:lo + 8] for x in pose)))
+                  for pose in (a, b)]
+        for skin in asset.skins:
+            mesh = asset.meshes[skin.mesh]
+            p = np.c_[mesh.positions.astype(np.float64), np.ones(len(mesh.positions))]
+            bind = skin.inverse_bind.astype(np.float64)
+            gap = worlds[0][:, skin.bones] @ bind - worlds[1][:, skin.bones] @ bind  # (f, K)
+            moved = np.zeros((gap.shape[0], len(p), 3))
+            for slot in range(skin.joints.shape[1]):
+                used = skin.weights[:, slot] > 0
+                per = np.einsum("fvij,vj->fvi", gap[:, skin.joints[used, slot], :3], p[used])
+                moved[:, used] += skin.weights[used, slot, None] * per
+            worst = max(worst, float(np.linalg.norm(moved, axis=-1).max(initial=0.0)))
+    return worst

@@ -9,11 +9,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-import numpy as np
 import pytest
-from clip_error import frame_errors, matrices, model
-from sinewy.anim.sampling import ClipSampler, Pose
-from sinewy.core.assets import Asset, Clip
+from clip_error import frame_errors, skinned_gap
+from clip_playback import played
+from sinewy.core.assets import Asset
 from sinewy.fbx.adapter import read_scene
 from sinewy.fbx.scene import RawScene
 
@@ -51,47 +50,13 @@ def raw_scene() -> Callable[[Path], RawScene]:
     return read
 
 
-def played(asset: Asset, clip: Clip) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Local T, R, S ``(F, N, ·)`` of ``clip`` at each of its frames, through the runtime."""
-    sampler = ClipSampler(clip, len(asset.nodes))
-    pose = Pose.rest(asset.nodes)
-    out: tuple[list, list, list] = ([], [], [])
-    for f in range(clip.frames):
-        sampler.sample(f / clip.sample_rate, pose)
-        for rows, values in zip(out, (pose.translation, pose.rotation, pose.scale), strict=True):
-            rows.append(values.copy())
-    t, r, s = (np.stack(rows) for rows in out)
-    return t, r, s
-
-
-def skinned_gap_mm(asset: Asset, a: tuple[np.ndarray, ...], b: tuple[np.ndarray, ...]) -> float:
-    """The largest distance (mm) between every skinned vertex of the asset posed by ``a`` and by
-    ``b`` (local T, R, S per frame), linear blend skinning written out here."""
-    worst = 0.0
-    for lo in range(0, len(a[0]), 8):
-        worlds = [model(asset.nodes.parents, matrices(*(x[lo:lo + 8] for x in pose)))
-                  for pose in (a, b)]
-        for skin in asset.skins:
-            mesh = asset.meshes[skin.mesh]
-            p = np.c_[mesh.positions.astype(np.float64), np.ones(len(mesh.positions))]
-            bind = skin.inverse_bind.astype(np.float64)
-            gap = worlds[0][:, skin.bones] @ bind - worlds[1][:, skin.bones] @ bind  # (f, K)
-            moved = np.zeros((gap.shape[0], len(p), 3))
-            for slot in range(skin.joints.shape[1]):
-                used = skin.weights[:, slot] > 0
-                per = np.einsum("fvij,vj->fvi", gap[:, skin.joints[used, slot], :3], p[used])
-                moved[:, used] += skin.weights[used, slot, None] * per
-            worst = max(worst, float(np.linalg.norm(moved, axis=-1).max(initial=0.0)))
-    return worst * 1000.0
-
-
 def _clip_errors_mm(asset: Asset, raw: RawScene) -> list[tuple[str, float]]:
     nodes = asset.nodes
     rest = (nodes.translation, nodes.rotation, nodes.scale)
     out = []
     for clip, raw_clip in zip(asset.clips, raw.clips, strict=True):
         reference = (raw_clip.translation, raw_clip.rotation, raw_clip.scale)
-        error = frame_errors(nodes.parents, rest, reference, played(asset, clip)).max()
+        error = frame_errors(nodes.parents, rest, reference, played(clip, asset.nodes)).max()
         out.append((clip.name, float(error) * 1000.0))
     return out
 
@@ -116,8 +81,8 @@ def test_motion_capture_within_bound_and_skin(fbx_dir: Path, converted, raw_scen
     for clip_name, error in _clip_errors_mm(reduced, raw):
         assert error <= BOUND_MM, (name, clip_name, error)
     for clip, reference in zip(reduced.clips, exact.clips, strict=True):
-        assert skinned_gap_mm(reduced, played(exact, reference),
-                              played(reduced, clip)) <= SKIN_BOUND_MM
+        gap = skinned_gap(reduced, played(reference, exact.nodes), played(clip, reduced.nodes))
+        assert gap * 1000.0 <= SKIN_BOUND_MM
         raw_bytes = clip.frames * len(reduced.nodes) * 10 * 4
         assert raw_bytes / clip.stored_bytes >= 15.0
 

@@ -10,9 +10,9 @@ import time
 import numpy as np
 import pytest
 from clip_error import frame_errors
+from clip_playback import played
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from sinewy.anim.sampling import ClipSampler, Pose
 from sinewy.core.assets import ROTATION, SCALE, TRANSLATION, Clip, Nodes
 from sinewy.core.assets.clipcodec import RAW, storage_layout
 from sinewy.fbx import reduce as reduction
@@ -79,19 +79,6 @@ def tree(n: int, frames: int, seed: int, *, noise: float = 0.0) -> tuple[Nodes, 
     scale[:, n - 1] = 1.0 + 0.2 * np.sin(seconds)[:, None]
     return nodes, RawClip("clip", 0.0, (frames - 1) / 24.0, 24.0, 24.0, translation, rotation,
                           scale)
-
-
-def played(clip: Clip, nodes: Nodes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Local T, R, S at every frame of ``clip`` as the runtime plays it."""
-    sampler = ClipSampler(clip, len(nodes))
-    pose = Pose.rest(nodes)
-    out: tuple[list, list, list] = ([], [], [])
-    for f in range(clip.frames):
-        sampler.sample(f / clip.sample_rate, pose)
-        for rows, values in zip(out, (pose.translation, pose.rotation, pose.scale), strict=True):
-            rows.append(values.copy())
-    t, r, s = (np.stack(rows) for rows in out)
-    return t, r, s
 
 
 def error_mm(nodes: Nodes, raw: RawClip, clip: Clip) -> float:

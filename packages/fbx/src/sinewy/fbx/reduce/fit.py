@@ -31,12 +31,14 @@ from sinewy.core.assets.quantise import (
 )
 from sinewy.core.tracks import interpolate
 
-from .keys import reaches, value_errors, walk
+from .keys import select, value_errors
 
 #: The largest step code (finest grid, 2^-31.9).
 _FINEST = 255
 #: Quantisations tried per track when searching its step.
-_PROBES = 3
+_PROBES = 4
+#: The share of the tolerance a probe aims the worst error at (rounding errors are noisy).
+_AIM = 0.85
 #: Codes beyond this magnitude are not stored quantised (the track keeps float32 values).
 _LARGEST_CODE = 1 << 50
 #: Share of the tolerance the grid may use when keys are also removed.
@@ -99,8 +101,9 @@ def coarsest_steps(values: np.ndarray, tolerance: np.ndarray, channel: int,
                    layout: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per track of ``values`` ``(F, n, w)``: the coarsest step code found whose decoded values
     stay within ``tolerance`` ``(F, n)`` at every frame, and whether one does (else the track
-    keeps float32 values). Starting from a step the rounding bound guarantees, each probe moves
-    by the log of the worst error's ratio to its tolerance (the error scales with the step)."""
+    keeps float32 values). Starting from a step the rounding bound guarantees, a passing probe
+    moves coarser by the log of the worst error's ratio to its tolerance (the error scales with
+    the step), a failing one half way back to the coarsest passing step."""
     want = aligned(values, channel, layout)
     least = np.maximum(tolerance.min(axis=0), 1e-300)
     if channel != ROTATION:
@@ -118,8 +121,10 @@ def coarsest_steps(values: np.ndarray, tolerance: np.ndarray, channel: int,
         ok = (ratio <= 1) & (largest / step_size(step) < _LARGEST_CODE)
         best = np.where(ok, np.minimum(best, step), best)
         failed = np.where(ok, failed, np.maximum(failed, step))
-        move = np.ceil(STEP_DIVISIONS * np.log2(np.clip(ratio, 1e-6, 1e6))).astype(np.int64)
-        step = np.where(ok, step + np.minimum(move, -1), step + np.maximum(move, 1))
+        move = np.ceil(STEP_DIVISIONS * np.log2(np.clip(ratio, 1e-6, 1e6) / _AIM)
+                       ).astype(np.int64)
+        middle = (failed + np.minimum(best, _FINEST + 1) + 1) // 2
+        step = np.where(ok, step + np.minimum(move, -1), np.maximum(middle, step + 1))
         step = np.clip(step, failed + 1, np.minimum(best - 1, _FINEST))  # between the two
     good = best <= _FINEST
     return np.where(good, best, _FINEST), good
@@ -218,7 +223,7 @@ def _quantised_tracks(channel: int, nodes: np.ndarray, values: np.ndarray,
         for j, i in enumerate(rows):
             if not k_good[j]:
                 continue
-            kept = walk(reaches(k_decoded[:, j], values[:, i], tolerance[:, i], rotation))
+            kept = select(k_decoded[:, j], values[:, i], tolerance[:, i], rotation)
             track_codes = k_codes[kept, j, :width[i]]
             cost, k_order = delta_cost(track_codes[None])
             if cost[0] + frames < bits[i]:
@@ -259,7 +264,7 @@ def _float_tracks(channel: int, nodes: np.ndarray, values: np.ndarray,
     width = 4 if rotation else 3
     out = []
     for i, node in enumerate(nodes):
-        kept = walk(reaches(stored[:, i], values[:, i], tolerance[:, i], rotation))
+        kept = select(stored[:, i], values[:, i], tolerance[:, i], rotation)
         if len(kept) * width * 32 + frames >= frames * width * 32:
             kept = np.arange(frames)
         out.append(TrackData(int(node), channel, FOUR if rotation else 0, RAW, 0, kept,

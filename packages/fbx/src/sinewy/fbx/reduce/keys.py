@@ -2,9 +2,11 @@
 the kept (already quantised) values stays within each frame's tolerance of the raw values.
 
 From every frame, spans of growing length are tested at once (all frames whose shorter spans
-passed, all their inner frames, one batch per length), giving each frame its reach; the keys are
-then the greedy walk from frame 0 along the reaches. The work is linear in the frames (at most
-``sum(SPANS)`` interpolations per frame)."""
+passed, all their inner frames, one batch per length) up to 16 frames, giving each frame its
+reach; the keys are the greedy walk from frame 0 along the reaches, a key that reaches 16 frames
+trying longer spans on its own. The work is linear in the frames (at most ``sum(SPANS)``
+interpolations per frame).
+"""
 
 from __future__ import annotations
 
@@ -25,36 +27,52 @@ def value_errors(got: np.ndarray, want: np.ndarray, rotation: bool) -> np.ndarra
     return np.sqrt(gap)
 
 
-def reaches(stored: np.ndarray, raw: np.ndarray, tolerance: np.ndarray, rotation: bool
-            ) -> np.ndarray:
-    """Per frame, the longest span of ``SPANS`` (1 when none) over which interpolating between
+def reaches(stored: np.ndarray, raw: np.ndarray, tolerance: np.ndarray, rotation: bool,
+            spans: tuple[int, ...] = SPANS) -> np.ndarray:
+    """Per frame, the longest of ``spans`` (1 when none) over which interpolating between
     ``stored`` values (float32, the decoded keys) stays within ``tolerance`` of ``raw`` at every
-    inner frame, every shorter span of ``SPANS`` passing too."""
+    inner frame, every shorter one of ``spans`` passing too."""
     frames = len(raw)
     reach = np.ones(frames, np.int64)
     alive = np.arange(frames - 1)
-    for span in SPANS:
+    for span in spans:
         alive = alive[alive + span < frames]
         if not len(alive):
             break
-        inner = np.arange(1, span)
-        t = (inner / span).astype(np.float32)
-        got = interpolate(stored[alive, None, :], stored[alive + span, None, :], t[None, :],
-                          rotation=rotation)
-        at = alive[:, None] + inner[None, :]
-        alive = alive[np.all(value_errors(got, raw[at], rotation) <= tolerance[at], axis=1)]
+        alive = alive[_within(stored, raw, tolerance, rotation, alive, span)]
         reach[alive] = span
     return reach
 
 
-def walk(reach: np.ndarray) -> np.ndarray:
-    """Key frames: frame 0, then from each key as far as its reach goes (a reach never passes
-    the last frame, which is so always a key)."""
-    last = len(reach) - 1
+def _within(stored: np.ndarray, raw: np.ndarray, tolerance: np.ndarray, rotation: bool,
+            starts: np.ndarray, span: int) -> np.ndarray:
+    """Whether the span of ``span`` frames from each of ``starts`` keeps the tolerance."""
+    inner = np.arange(1, span)
+    t = (inner / span).astype(np.float32)
+    got = interpolate(stored[starts, None, :], stored[starts + span, None, :], t[None, :],
+                      rotation=rotation)
+    at = starts[:, None] + inner[None, :]
+    return np.all(value_errors(got, raw[at], rotation) <= tolerance[at], axis=1)
+
+
+def select(stored: np.ndarray, raw: np.ndarray, tolerance: np.ndarray, rotation: bool
+           ) -> np.ndarray:
+    """Key frames: frame 0, then from each key as far as its reach goes (the last frame is
+    always a key). Spans up to 16 frames are tested from every frame at once, the longer ones
+    only from the keys whose reach got that far."""
+    short = SPANS[:SPANS.index(16) + 1]
+    reach = reaches(stored, raw, tolerance, rotation, short).tolist()
+    last = len(raw) - 1
     keys = [0]
     at = 0
-    reach = reach.tolist()
     while at < last:
-        at += reach[at]
+        step = reach[at]
+        if step == short[-1]:
+            for span in SPANS[len(short):]:
+                if at + span > last or not _within(stored, raw, tolerance, rotation,
+                                                    np.array([at]), span)[0]:
+                    break
+                step = span
+        at += step
         keys.append(at)
     return np.array(keys, dtype=np.int64)
