@@ -6,9 +6,18 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from asset_forgery import forge
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from sinewy.core.assets import ROTATION, SCALE, TRANSLATION, AssetFormatError, Clip
+from sinewy.core.assets import (
+    ROTATION,
+    SCALE,
+    TRANSLATION,
+    AssetFormatError,
+    Clip,
+    load_asset,
+    write_asset,
+)
 from sinewy.core.assets.clipcodec import (
     RAW,
     TrackData,
@@ -18,8 +27,9 @@ from sinewy.core.assets.clipcodec import (
     unzigzag,
     zigzag,
 )
-from sinewy.core.assets.layout import TRACK_RECORD
+from sinewy.core.assets.layout import LAYOUT_HASH, TRACK_RECORD
 from sinewy.core.assets.quantise import FOUR, dequantise, quantise, step_size, value_width
+from sinewy.core.assets.synthetic import synthetic_asset
 from sinewy.core.tracks import DecodedClip
 
 
@@ -216,3 +226,19 @@ def test_codes_too_wide_are_refused_by_the_encoder() -> None:
                                  np.array([[0, 0, 0], [2**58, 0, 0]]))], 2)
     with pytest.raises(ValueError, match=r"\(2, 3\) values for 2 keys of width 4"):
         encode_tracks([TrackData(0, ROTATION, FOUR, 1, 0, np.arange(2), np.zeros((2, 3)))], 2)
+
+
+def test_a_version_2_file_is_refused_with_both_versions_and_the_command(tmp_path) -> None:
+    """A file of the previous format (version 2, its layout hash) is refused, naming both
+    versions and how to convert the source again."""
+    path = tmp_path / "old.snw"
+    write_asset(path, synthetic_asset(vertices=50, bones=3, keys=40, clips=1))
+    data = bytearray(path.read_bytes())
+    data[8:12] = (2).to_bytes(4, "little")
+    data[16:24] = (0xDE6A08A5EFD32124).to_bytes(8, "little")
+    path.write_bytes(forge(data))
+    with pytest.raises(AssetFormatError, match=(
+            rf"old\.snw: file has format version 2 layout 0xde6a08a5efd32124; this reader reads "
+            rf"version 3 layout {LAYOUT_HASH:#018x} \(convert the source again: sinewy-fbx "
+            r"convert SOURCE\.fbx -o FILE\.snw\)")):
+        load_asset(path)

@@ -131,11 +131,18 @@ def _pack(widths: np.ndarray, values: np.ndarray) -> np.ndarray:
     start = np.cumsum(widths) - widths
     words = np.zeros(total // 64 + 2, dtype=np.uint64)
     word, shift = start >> np.uint64(6), start & np.uint64(63)
-    np.bitwise_or.at(words, word, values << shift)
-    over = shift + widths > 64
-    np.bitwise_or.at(words, word[over] + np.uint64(1),
-                     values[over] >> (np.uint64(64) - shift[over]))
+    _or_into(words, word, values << shift)
+    over = shift + widths > 64  # the field's high bits spill into the next word
+    _or_into(words, word[over] + np.uint64(1), values[over] >> (np.uint64(64) - shift[over]))
     return words.astype("<u8").view(np.uint8)[:-(-total // 8)].copy()
+
+
+def _or_into(words: np.ndarray, index: np.ndarray, bits: np.ndarray) -> None:
+    """``words[index] |= bits`` where ``index`` never decreases (fields in stream order)."""
+    if not len(index):
+        return
+    first = np.flatnonzero(np.r_[True, index[1:] != index[:-1]])
+    words[index[first].astype(np.intp)] |= np.bitwise_or.reduceat(bits, first)
 
 
 def _read(words: np.ndarray, start: np.ndarray, widths: np.ndarray) -> np.ndarray:

@@ -51,22 +51,28 @@ def dequantise(codes: np.ndarray, channel: np.ndarray | int, layout: np.ndarray 
     ``channel``, ``layout`` and ``step`` are scalars or arrays over the leading axes."""
     v = np.asarray(codes) * step_size(step)[..., None]
     rotation = np.asarray(channel) == ROTATION
-    vectors = v.copy()
-    vectors[..., 3] = 0.0
-    if not rotation.any():
-        return vectors.astype(np.float32)
+    if rotation.ndim == 0 and not rotation:  # translations or scales only
+        v[..., 3] = 0.0
+        return v.astype(np.float32)
     layout = np.asarray(layout, dtype=np.intp)
-    kept = v[..., :3]
-    rest = np.sqrt(np.maximum(0.0, 1.0 - np.einsum("...i,...i->...", kept, kept)))
-    dropped = np.concatenate([kept, rest[..., None]], axis=-1)  # kept components, then dropped
-    if layout.ndim == 0:  # one layout: a column permutation
-        q = v if layout == FOUR else dropped[..., _ORDER[layout]]
+    if layout.ndim == 0 and layout == FOUR:
+        q = v
     else:
-        order = np.broadcast_to(_ORDER[layout], v.shape)
-        q = np.where((layout == FOUR)[..., None], v, np.take_along_axis(dropped, order, axis=-1))
+        kept = v[..., :3]
+        rest = np.sqrt(np.maximum(0.0, 1.0 - np.einsum("...i,...i->...", kept, kept)))
+        dropped = np.concatenate([kept, rest[..., None]], axis=-1)  # kept, then dropped
+        if layout.ndim == 0:  # one layout: a column permutation
+            q = dropped[..., _ORDER[layout]]
+        else:
+            order = np.broadcast_to(_ORDER[layout], v.shape)
+            q = np.where((layout == FOUR)[..., None], v,
+                         np.take_along_axis(dropped, order, axis=-1))
     norm = np.sqrt(np.einsum("...i,...i->...", q, q))
     q = q / np.where(norm > 0, norm, 1.0)[..., None]
-    return np.where(rotation[..., None], q, vectors).astype(np.float32)
+    if rotation.ndim == 0:
+        return q.astype(np.float32)
+    v[..., 3] = 0.0
+    return np.where(rotation[..., None], q, v).astype(np.float32)
 
 
 # Per layout, where each xyzw component is in (kept components, dropped one); FOUR: as stored.

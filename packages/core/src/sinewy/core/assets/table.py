@@ -104,7 +104,8 @@ class SectionTable:
         if version != VERSION or layout_hash != LAYOUT_HASH:
             raise self.error(None, 0, f"file has format version {version} layout "
                              f"{layout_hash:#018x}; this reader reads version {VERSION} layout "
-                             f"{LAYOUT_HASH:#018x} (convert the source again)")
+                             f"{LAYOUT_HASH:#018x} (convert the source again: sinewy-fbx "
+                             "convert SOURCE.fbx -o FILE.snw)")
         if zlib.crc32(data[40:48], zlib.crc32(bytes(4), zlib.crc32(data[:36]))) != header_crc:
             raise self.error(None, 0, "header checksum mismatch at offset 36 (header corrupt)")
         if file_size != size:
