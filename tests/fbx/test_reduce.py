@@ -190,6 +190,7 @@ def test_a_final_check_that_fails_falls_back(monkeypatch, looser: float, rounds:
     the rounds fail the exact check, then halved budgets are tried, the lossless clip last."""
     nodes, raw = tree(8, 40, seed=3)
     monkeypatch.setattr(reduction.reducer, "ROUNDS", rounds)
+    monkeypatch.setattr(reduction.reducer, "SHORT_ROUNDS", rounds)
     fit_channel = fitting.fit_channel
 
     def loose(channel, nodes_, values, rest, tolerance, quantised):

@@ -88,9 +88,25 @@ def test_budgets_along_every_path_sum_to_at_most_the_bound() -> None:
 def test_refinement_follows_the_slack_of_each_subtree() -> None:
     parents = np.array([-1, 0, 0, 2], np.int32)
     errors = np.array([0.2, 0.5, 1.5, 0.2]) * 1e-4
-    scaled = budget.refine(np.ones((4, 3)), errors, parents, 1e-4)
+    ones = np.ones((4, 3))
+    scaled = budget.refine([(ones, errors)], parents, 1e-4)
     assert scaled[1, 0] > 1 > scaled[0, 0]  # node 0 sees its worst subtree error, 1.5x the bound
     assert scaled[2, 0] == scaled[0, 0] < 1 < scaled[3, 0]
+    # a second round: errors that grew with the square of the scale move it by its square root
+    again = budget.refine([(ones, errors), (ones * 2, errors * 4)], parents, 1e-4)
+    expected = 2 * np.sqrt(0.97e-4 / subtree_worst(errors * 4, parents))
+    np.testing.assert_allclose(again[:, 0], np.clip(expected, 2 / 4, 2 * 4))
+
+
+def subtree_worst(errors: np.ndarray, parents: np.ndarray) -> np.ndarray:
+    """Per node, the largest error in its subtree (by hand)."""
+    out = errors.copy()
+    for node in range(len(parents)):
+        parent = parents[node]
+        while parent >= 0:
+            out[parent] = max(out[parent], errors[node])
+            parent = parents[parent]
+    return out
 
 
 def test_sensitivities_bound_the_displacement_they_promise() -> None:

@@ -146,8 +146,8 @@ def _or_into(words: np.ndarray, index: np.ndarray, bits: np.ndarray) -> None:
 
 
 def _read(words: np.ndarray, start: np.ndarray, widths: np.ndarray) -> np.ndarray:
-    """Fields of ``widths`` bits at bit positions ``start`` of the stream (as uint64 words
-    with a zero word past the end): uint64."""
+    """Fields of ``widths`` bits at bit positions ``start`` (arrays of one shape) of the stream
+    (as uint64 words with a zero word past the end): uint64."""
     start, widths = start.astype(np.uint64), widths.astype(np.uint64)
     word, shift = (start >> np.uint64(6)).astype(np.intp), start & np.uint64(63)
     value = words[word] >> shift
@@ -227,6 +227,7 @@ class StorageLayout:
     first_widths: np.ndarray  # (K, 4) widths of each delta track's first codes
     segment_track: np.ndarray  # per residual segment, in stream order: its track
     segment_widths: np.ndarray  # (segments, 4)
+    segment_rows: np.ndarray  # residual rows in it (1..SEGMENT)
     segment_start: np.ndarray  # its first bit
 
 
@@ -299,7 +300,8 @@ def storage_layout(clip: Clip) -> StorageLayout:
         raise StorageError("bits", f"{len(bits)} bytes, the tracks need {-(-total // 8)} "
                            f"({total} bits)")
     return StorageLayout(channel, layout, coding, width, counts, key_offset, key_frames,
-                         head_start, first_widths, segment_track, segment_widths, segment_start)
+                         head_start, first_widths, segment_track, segment_widths, segment_rows,
+                         segment_start)
 
 
 def decode_clip(clip: Clip) -> ClipKeys:
@@ -317,60 +319,59 @@ def _decode(clip: Clip) -> ClipKeys:
     records = np.asarray(clip.tracks)
     words = _words(np.asarray(clip.bits))
     track_of_key = np.repeat(np.arange(len(records)), lay.counts)
-    row = np.arange(len(track_of_key)) - lay.key_offset[track_of_key]
-    width = lay.width[track_of_key]
-    raw = (lay.coding == RAW)[track_of_key]
     values = np.zeros((len(track_of_key), 4), np.float32)
-    for c in range(4):  # raw values: key after key, 32 bits per component
-        at = raw & (c < width)
-        start = lay.head_start[track_of_key[at]] + (row[at] * width[at] + c) * 32
-        values[at, c] = _read(words, start, np.full(len(start), 32)).astype(np.uint32).view(
-            np.float32)
-    delta = ~raw
-    if delta.any():
-        t = track_of_key[delta]
-        values[delta] = dequantise(_delta_codes(lay, words, delta, track_of_key, row),
-                                   lay.channel[t], lay.layout[t], records["step"][t])
+    raw = lay.coding == RAW
+    if raw.any():  # key after key, 32 bits per component
+        keys = raw[track_of_key]
+        track = track_of_key[keys]
+        row = np.flatnonzero(keys) - lay.key_offset[track]
+        column = np.arange(4)
+        start = lay.head_start[track, None] + (row[:, None] * lay.width[track, None] + column) * 32
+        present = column < lay.width[track, None]
+        values[keys] = np.where(present, _read(words, start, np.where(present, 32, 0)), 0
+                                ).astype(np.uint32).view(np.float32)
+    if not raw.all():
+        codes = _delta_codes(lay, words, np.flatnonzero(~raw))
+        keys = ~raw[track_of_key]
+        track = track_of_key[keys]
+        steps = records["step"][track]
+        decoded = np.empty((len(track), 4), np.float32)
+        kind = np.where(lay.channel == ROTATION, lay.layout, -1)[track]  # one call per kind
+        for k in sorted(set(kind[np.r_[0, np.flatnonzero(np.diff(kind)) + 1]].tolist())):
+            rows = kind == k
+            decoded[rows] = dequantise(codes[rows], ROTATION if k >= 0 else 0, max(k, 0),
+                                       steps[rows])
+        values[keys] = decoded
     _check_values(values, lay.channel[track_of_key], track_of_key)
     return ClipKeys(records["node"].astype(np.intp), lay.channel, lay.key_offset, lay.frames,
                     values)
 
 
-def _delta_codes(lay: StorageLayout, words: np.ndarray, keys: np.ndarray,
-                 track_of_key: np.ndarray, row: np.ndarray) -> np.ndarray:
-    """Codes ``(n, 4)`` of the keys selected by ``keys`` (every key of the delta tracks)."""
-    track, row = track_of_key[keys], row[keys]
-    width = lay.width[track]
-    diffs = np.zeros((len(track), 4), np.int64)  # row 0: 0; row r: residual r
-    later = row > 0
-    # residual r of a track lies in its segment (r - 1) // SEGMENT, at row (r - 1) % SEGMENT
-    first_segment = np.searchsorted(lay.segment_track, np.arange(len(lay.counts)))
-    segment = first_segment[track[later]] + (row[later] - 1) // SEGMENT
-    seg_widths = lay.segment_widths[segment]
-    start = (lay.segment_start[segment]
-             + (row[later] - 1) % SEGMENT * seg_widths.sum(axis=1))
-    for c in range(4):
-        has = c < width[later]
-        diffs[np.flatnonzero(later)[has], c] = unzigzag(
-            _read(words, start[has], seg_widths[has, c]))
-        start += seg_widths[:, c]
-    # integrate each track ``order`` times (its row 0 is 0, so a plain cumulative sum minus
-    # what came before the track)
-    key_start = np.flatnonzero(row == 0)
-    counts = np.diff(np.r_[key_start, len(row)])
-    order = np.repeat(lay.coding[track[key_start]], counts)
-    for step in range(3):
+def _delta_codes(lay: StorageLayout, words: np.ndarray, tracks: np.ndarray) -> np.ndarray:
+    """Codes ``(keys, 4)`` of every key of the coded ``tracks`` (in order)."""
+    counts = lay.counts[tracks]
+    starts = np.cumsum(counts) - counts
+    # the residuals, segment after segment (in track order): row j of segment s, component c
+    widths = lay.segment_widths
+    rows = np.arange(SEGMENT)
+    start = (lay.segment_start[:, None, None]
+             + rows[None, :, None] * widths.sum(axis=1)[:, None, None]
+             + (np.cumsum(widths, axis=1) - widths)[:, None, :])
+    valid = rows[None, :] < lay.segment_rows[:, None]
+    residual = unzigzag(_read(words, start[valid],
+                              np.broadcast_to(widths[:, None, :], start.shape)[valid]))
+    diffs = np.zeros((int(counts.sum()), 4), np.int64)  # each track: a 0 row, then residuals
+    later = np.ones(len(diffs), bool)
+    later[starts] = False
+    diffs[later] = residual.reshape(-1, 4)
+    order = np.repeat(lay.coding[tracks], counts)
+    for step in range(int(order.max(initial=0))):  # integrate: a running sum per track
         summed = np.cumsum(diffs, axis=0)
-        summed -= np.repeat(summed[key_start], counts, axis=0)
-        use = order > step
-        diffs[use] = summed[use]
-    tracks = track[key_start]
-    first = np.zeros((len(tracks), 4), np.int64)
-    start = lay.head_start[tracks].copy()
-    for c in range(4):
-        first[:, c] = unzigzag(_read(words, start, lay.first_widths[tracks, c]))
-        start += lay.first_widths[tracks, c]
-    return np.repeat(first, counts, axis=0) + diffs
+        summed -= np.repeat(summed[starts], counts, axis=0)
+        np.copyto(diffs, summed, where=(order > step)[:, None])
+    first = lay.first_widths[tracks]
+    head = lay.head_start[tracks, None] + np.cumsum(first, axis=1) - first
+    return np.repeat(unzigzag(_read(words, head, first)), counts, axis=0) + diffs
 
 
 def _check_values(values: np.ndarray, channel: np.ndarray, track_of_key: np.ndarray) -> None:

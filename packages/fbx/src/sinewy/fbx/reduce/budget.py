@@ -16,10 +16,12 @@ from __future__ import annotations
 
 import numpy as np
 
-#: How far one refinement step moves towards the measured slack (1: all the way).
+#: How far the first refinement step moves towards the measured slack (1: all the way).
 _GAIN = 0.7
 #: The most one refinement step may scale a budget by, up or down.
 _STEP = 4.0
+#: The share of the bound a refinement aims the largest error at.
+_AIM = 0.97
 
 
 def subtree_totals(values: np.ndarray, parents: np.ndarray, reduce: np.ufunc) -> np.ndarray:
@@ -49,10 +51,20 @@ def allocate(parents: np.ndarray, weights: np.ndarray, bound: float,
     return node_budget[:, None] * share
 
 
-def refine(scale: np.ndarray, node_errors: np.ndarray, parents: np.ndarray,
+def refine(history: list[tuple[np.ndarray, np.ndarray]], parents: np.ndarray,
            bound: float) -> np.ndarray:
-    """The budget scale ``(N, 3)`` moved by the slack of each node's subtree: the bound over
-    the largest measured error below the node (``node_errors`` (N,), m)."""
-    worst = subtree_totals(node_errors, parents, np.maximum)
-    slack = bound / np.maximum(worst, bound * 1e-3)
-    return scale * np.clip(slack, 1 / _STEP, _STEP)[:, None] ** _GAIN
+    """The next budget scale ``(N, 3)`` from the rounds so far (``history``: each round's scale
+    and measured per-node error, m): each node's scale moves so that the largest error below it
+    would reach ``_AIM`` of the bound, along the power law the last two rounds show (their
+    error over scale, in logs), or ``_GAIN`` the first time."""
+    scale, errors = history[-1]
+    worst = subtree_totals(errors, parents, np.maximum)
+    exponent = np.full(len(parents), _GAIN)
+    if len(history) > 1:
+        before = subtree_totals(history[-2][1], parents, np.maximum)
+        moved = np.log(scale[:, 0] / history[-2][0][:, 0])
+        grew = np.log(np.maximum(worst, 1e-12) / np.maximum(before, 1e-12))
+        steep = np.abs(moved) > 0.05
+        exponent[steep] = 1.0 / np.clip(grew[steep] / moved[steep], 0.5, 2.0)
+    factor = (_AIM * bound / np.maximum(worst, bound * 1e-3)) ** exponent
+    return scale * np.clip(factor, 1 / _STEP, _STEP)[:, None]

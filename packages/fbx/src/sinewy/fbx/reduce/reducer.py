@@ -7,10 +7,10 @@ error bound, in a few vectorised rounds.
 2. Every channel is fitted to its per-frame tolerances at once (``fit.fit_channel``), the clip
    built and measured exactly as the runtime decodes and samples it, at every frame, over every
    node's virtual vertices (``measure.Reference``).
-3. The budgets are scaled by the slack each subtree shows (``budget.refine``) and the clip fitted
-   again; the smallest clip within the bound wins. Should no round keep the bound (only float
-   effects could make the linear bound fail), the budgets are halved, with the lossless clip as
-   the last resort.
+3. The budgets are scaled by the slack each subtree shows (``budget.refine``) and the clip
+   fitted again (``ROUNDS`` rounds); the smallest clip within the bound wins. Should no round
+   keep the bound (only float effects could make the linear bound fail), the budgets are
+   halved, with the lossless clip as the last resort.
 """
 
 from __future__ import annotations
@@ -29,8 +29,9 @@ from .fit import fit_channel, held_values
 from .keys import value_errors
 from .measure import SHELL_DISTANCE_M, Channels, Reference, sensitivities
 
-#: Fit-and-measure rounds of budget refinement.
-ROUNDS = 3
+#: Fit-and-measure rounds of budget refinement; short clips (at most ``SHORT`` node-frames)
+#: cost little and get ``SHORT_ROUNDS``.
+ROUNDS, SHORT, SHORT_ROUNDS = 3, 1 << 14, 5
 #: Halvings of the budget tried when no round keeps the bound, before the lossless clip.
 FALLBACKS = 3
 #: Node-frames (frames times nodes, all clips of a file together) past which a lossy reduction
@@ -171,10 +172,12 @@ class _Plan:
         round that breaks the bound somewhere keeps, on every path to a node it broke, the
         tracks of the best clip so far (those nodes' errors are then that clip's)."""
         scale = np.ones((len(self.parents), 3))
-        best = None
-        for _ in range(ROUNDS):
+        best, history = None, []
+        short = self.sensitivity[0].size <= SHORT
+        for _ in range(SHORT_ROUNDS if short else ROUNDS):
             result = self.attempt(raw, scale, quantise)
-            scale = budget.refine(scale, result.errors, self.parents, self.bound)
+            history.append((scale, result.errors))
+            scale = budget.refine(history, self.parents, self.bound)
             if best is not None and self.passing(result) is None:
                 result = self.measured(raw, _mixed(result, best, self.parents, self.bound))
             if self.passing(result) and (best is None
