@@ -168,9 +168,11 @@ def _words(bits: np.ndarray) -> np.ndarray:
 
 def encode_tracks(tracks: list[TrackData], frames: int) -> tuple[np.ndarray, np.ndarray,
                                                                   np.ndarray]:
-    """The (``tracks`` records, ``widths``, ``bits``) arrays of a clip of ``frames`` samples."""
+    """The (``tracks`` records, ``widths``, ``bits``) arrays of a clip of ``frames`` samples.
+    Coded tracks of one key count, width and order are encoded together."""
     records = np.zeros(len(tracks), TRACK_RECORD)
-    key_fields, head_fields, residual_fields, widths = [], [], [], []
+    key_fields, heads, residual, widths = [], [None] * len(tracks), {}, {}
+    groups: dict[tuple[int, int, int], list[int]] = {}
     for k, t in enumerate(tracks):
         keys = np.asarray(t.frames, dtype=np.int64)
         if np.shape(t.codes) != (len(keys), value_width(t.channel, t.layout)):
@@ -185,27 +187,33 @@ def encode_tracks(tracks: list[TrackData], frames: int) -> tuple[np.ndarray, np.
             key_fields.append((np.ones(frames, np.uint64), mask))
         if t.coding == RAW:
             values = np.ascontiguousarray(t.codes, dtype="<f4").view("<u4").astype(np.uint64)
-            head_fields.append((np.full(values.size, 32, np.uint64), values.ravel()))
-            continue
-        codes = np.asarray(t.codes, dtype=np.int64)
-        first = zigzag(codes[0])
-        first_widths = bit_length(first)
-        res = residuals(codes, t.coding)
+            heads[k] = (np.full(values.size, 32, np.uint64), values.ravel())
+        else:
+            groups.setdefault((len(keys), np.shape(t.codes)[1], t.coding), []).append(k)
+    for (count, _, order), members in groups.items():
+        codes = np.stack([np.asarray(tracks[k].codes, dtype=np.int64) for k in members])
+        first = zigzag(codes[:, 0])
+        res = residuals(codes, order)
         seg = segment_widths(res)
+        first_widths = bit_length(first)
         if first_widths.max(initial=0) > MAX_WIDTH or seg.max(initial=0) > MAX_WIDTH:
-            raise ValueError(f"track of node {t.node}: codes need more than {MAX_WIDTH} bits")
-        widths += [first_widths, seg.ravel()]
-        head_fields.append((first_widths, first))
-        rows = np.repeat(seg, SEGMENT, axis=0)[:len(res)]  # each residual's width
-        residual_fields.append((rows.ravel(), zigzag(res).ravel()))
-    fields = key_fields + head_fields + residual_fields
+            raise ValueError(f"track of node {tracks[members[0]].node}: codes need more than "
+                             f"{MAX_WIDTH} bits")
+        rows = np.repeat(seg, SEGMENT, axis=1)[:, :count - 1]  # each residual's width
+        zz = zigzag(res)
+        for j, k in enumerate(members):
+            heads[k] = (first_widths[j], first[j])
+            residual[k] = (rows[j].ravel(), zz[j].ravel())
+            widths[k] = np.concatenate([first_widths[j], seg[j].ravel()])
+    fields = key_fields + [heads[k] for k in range(len(tracks))] + [
+        residual[k] for k in sorted(residual)]
     if fields:
         field_widths = np.concatenate([w for w, _ in fields]).astype(np.uint64)
         bits = _pack(field_widths, np.concatenate([v for _, v in fields]).astype(np.uint64))
     else:
         bits = np.zeros(0, np.uint8)
-    width_array = (np.concatenate(widths).astype(np.uint8) if widths
-                   else np.zeros(0, np.uint8))
+    width_array = (np.concatenate([widths[k] for k in sorted(widths)]).astype(np.uint8)
+                   if widths else np.zeros(0, np.uint8))
     return records, width_array, bits
 
 

@@ -2,10 +2,9 @@
 the kept (already quantised) values stays within each frame's tolerance of the raw values.
 
 From every frame, spans of growing length are tested at once (all frames whose shorter spans
-passed, all their inner frames, one batch per length) up to 16 frames, giving each frame its
-reach; the keys are the greedy walk from frame 0 along the reaches, a key that reaches 16 frames
-trying longer spans on its own. The work is linear in the frames (at most ``sum(SPANS)``
-interpolations per frame).
+passed, all their inner frames, one batch per length), giving each frame its reach; the keys are
+the greedy walk from frame 0 along the reaches. The work is linear in the frames (at most
+``sum(SPANS)`` interpolations per frame).
 """
 
 from __future__ import annotations
@@ -27,15 +26,15 @@ def value_errors(got: np.ndarray, want: np.ndarray, rotation: bool) -> np.ndarra
     return np.sqrt(gap)
 
 
-def reaches(stored: np.ndarray, raw: np.ndarray, tolerance: np.ndarray, rotation: bool,
-            spans: tuple[int, ...] = SPANS) -> np.ndarray:
-    """Per frame, the longest of ``spans`` (1 when none) over which interpolating between
+def reaches(stored: np.ndarray, raw: np.ndarray, tolerance: np.ndarray, rotation: bool
+            ) -> np.ndarray:
+    """Per frame, the longest of ``SPANS`` (1 when none) over which interpolating between
     ``stored`` values (float32, the decoded keys) stays within ``tolerance`` of ``raw`` at every
-    inner frame, every shorter one of ``spans`` passing too."""
+    inner frame, every shorter one of ``SPANS`` passing too."""
     frames = len(raw)
     reach = np.ones(frames, np.int64)
     alive = np.arange(frames - 1)
-    for span in spans:
+    for span in SPANS:
         alive = alive[alive + span < frames]
         if not len(alive):
             break
@@ -57,22 +56,13 @@ def _within(stored: np.ndarray, raw: np.ndarray, tolerance: np.ndarray, rotation
 
 def select(stored: np.ndarray, raw: np.ndarray, tolerance: np.ndarray, rotation: bool
            ) -> np.ndarray:
-    """Key frames: frame 0, then from each key as far as its reach goes (the last frame is
-    always a key). Spans up to 16 frames are tested from every frame at once, the longer ones
-    only from the keys whose reach got that far."""
-    short = SPANS[:SPANS.index(16) + 1]
-    reach = reaches(stored, raw, tolerance, rotation, short).tolist()
+    """Key frames: frame 0, then from each key as far as its reach goes (a reach never passes
+    the last frame, which is so always a key)."""
+    reach = reaches(stored, raw, tolerance, rotation).tolist()
     last = len(raw) - 1
     keys = [0]
     at = 0
     while at < last:
-        step = reach[at]
-        if step == short[-1]:
-            for span in SPANS[len(short):]:
-                if at + span > last or not _within(stored, raw, tolerance, rotation,
-                                                    np.array([at]), span)[0]:
-                    break
-                step = span
-        at += step
+        at += reach[at]
         keys.append(at)
     return np.array(keys, dtype=np.int64)
