@@ -19,6 +19,7 @@ from .model import ROTATION
 STEP_DIVISIONS = 8
 #: Rotation layout that keeps all four components.
 FOUR = 4
+_SATURATE = float(2**62)
 #: For each dropped component, the kept components in order.
 KEEP = np.array([[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]], dtype=np.intp)
 
@@ -35,13 +36,15 @@ def value_width(channel: int, layout: int) -> int:
 
 def quantise(values: np.ndarray, channel: int, layout: int, step: np.ndarray | int) -> np.ndarray:
     """Codes (int64 ``(..., width)``) of values ``(..., 3|4)``; ``step`` is a code or an array of
-    codes broadcasting against the leading axes."""
+    codes broadcasting against the leading axes. Codes saturate at ``+-2**62`` (far past what
+    the stream stores: such a track keeps float32 values)."""
     v = np.asarray(values, dtype=np.float64)
     delta = step_size(step)[..., None]
     if channel == ROTATION and layout != FOUR:
         v = v * np.where(v[..., layout:layout + 1] < 0, -1.0, 1.0)
         v = v[..., KEEP[layout]]
-    return np.rint(v / delta).astype(np.int64)
+    limit = _SATURATE * delta
+    return np.rint(np.clip(v, -limit, limit) / delta).astype(np.int64)
 
 
 def dequantise(codes: np.ndarray, channel: np.ndarray | int, layout: np.ndarray | int,
