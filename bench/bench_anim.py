@@ -103,7 +103,7 @@ def compression(folder: Path, files: list[str], suffix: str) -> None:
             label = f"{Path(name).stem[:28]}:{clip.name}"[:44]
             print(f"{label:44s} {frames:6d} {len(nodes):5d} {clip.track_count:6d} "
                   f"{int(storage_layout(clip).key_offset[-1]):6d} {raw_bytes:8d} {stored:8d} "
-                  f"{raw_bytes / max(stored, 1e-9):6.2f} {error:7.4f} "
+                  f"{f'{raw_bytes / stored:6.2f}' if stored else '  none'} {error:7.4f} "
                   f"{raw_bytes / row['default']['bytes']:6.2f} "
                   f"{row['default']['max_error_mm']:7.4f} "
                   f"{raw_bytes / row['within_bound']['bytes']:8.2f}")

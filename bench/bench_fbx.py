@@ -89,7 +89,8 @@ def _extraction_profile() -> dict[str, float]:
     stats = pstats.Stats(profile).stats
     out = {"extract (in process, profiled)": total}
     for label, function in _STEPS.items():
-        out[label] = sum(row[3] for (_, _, name), row in stats.items() if name == function)
+        out[label] = sum(row[3] for (_, _, name), row in stats.items()
+                         if name == function or name.endswith(f".{function}>"))
     return {k: round(v, 4) for k, v in out.items()}
 
 
