@@ -1,17 +1,20 @@
-"""sinewy core: arena allocator, batch math, intrusive trees, columns, the App and its plugins.
+"""sinewy core: arena allocator, batch math, intrusive trees, columns, the App and its plugins,
+the .snw asset format and the ``sinewy`` command.
 
-Import what you use from its module (``from sinewy.core.app import App``); this package module
-stays empty so that importing one part never pulls in the others.
+Its main names are exported here and imported on first use (``from sinewy.core import App``);
+the rest live in their modules: ``math``, ``assets``, ``dlink``, ``tree``, ``schedule``,
+``states``, ``paths``, ``fileio``, ``events``, ``console``, ``cli``. The version is the
+distribution's (``sinewy plugins`` shows it).
 """
 
-from typing import Any
+from sinewy.core.exports import exports
 
-
-def __getattr__(name: str) -> Any:
-    """``__version__``, read from the installed distribution on first use (importlib.metadata
-    is slow to import, and worker processes that only read files never need it)."""
-    if name == "__version__":
-        from importlib.metadata import version
-
-        return version("sinewy-core")
-    raise AttributeError(f"module 'sinewy.core' has no attribute {name!r}")
+__getattr__, __dir__, __all__ = exports(__name__, {
+    "alloc": ["Arena"],
+    "app": ["App", "DespawnOnExit", "OnEnter", "OnExit", "Order", "Stage", "Window", "in_state"],
+    "clock": ["Time"],
+    "columns": ["Table"],
+    "plugin": ["DefaultPlugins", "HeadlessPlugins", "MinimalPlugins", "Plugin", "hookimpl"],
+    "tree": ["TreeNode"],
+    "dlink": ["DLink", "DList"],
+})
