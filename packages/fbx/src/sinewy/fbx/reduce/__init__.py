@@ -9,7 +9,9 @@ model-space error bound (docs/anim.md).
 - ``reducer``: ``reduce_clip``, the rounds that tie them together.
 """
 
-from .measure import SHELL_DISTANCE_M
-from .reducer import WORK_LIMIT, check_work, reduce_clip
+from sinewy.core.exports import exports
 
-__all__ = ["SHELL_DISTANCE_M", "WORK_LIMIT", "check_work", "reduce_clip"]
+__getattr__, __dir__, __all__ = exports(__name__, {
+    "measure": ["SHELL_DISTANCE_M"],
+    "reducer": ["WORK_LIMIT", "check_work", "reduce_clip"],
+})
