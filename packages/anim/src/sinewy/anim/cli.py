@@ -15,6 +15,7 @@ import numpy as np
 from sinewy.core.assets import Asset, AssetFormatError, Clip, load_asset
 from sinewy.core.console import console_main
 from sinewy.core.fileio import write_atomic
+from sinewy.core.morph import rest_weights, sample_weights
 
 from .pose import Skeleton
 from .sampling import ClipSampler
@@ -58,12 +59,15 @@ def find_clip(asset: Asset, selector: str | None, *, source: str = "") -> Clip:
 
 
 def pose_asset(asset: Asset, clip: Clip | None, time: float) -> list[np.ndarray]:
-    """World-space positions of every mesh with ``clip`` at ``time`` s (rest pose when None)."""
+    """World-space positions of every mesh with ``clip`` at ``time`` s (rest pose when None):
+    the clip's transforms and blend weights sampled, blend shapes, then skinning."""
     skeleton = Skeleton(asset.nodes)
     pose = skeleton.rest_pose()
+    weights = rest_weights(asset)
     if clip is not None:
         ClipSampler(clip, len(skeleton)).sample(time, pose)
-    return mesh_positions(asset, skeleton.pose_world(pose))
+        sample_weights(clip, time, weights)
+    return mesh_positions(asset, skeleton.pose_world(pose), weights)
 
 
 def _source_to_engine(asset: Asset) -> np.ndarray:

@@ -29,6 +29,9 @@ def add_commands(commands: Any) -> None:
                          help="skin influences kept per vertex (1..8, default 4; a skin "
                               "keeping more than 4 is stored 8 wide); --report shows the cost")
     convert.add_argument("--no-quantise", action="store_true", help="store keys as float32")
+    convert.add_argument("--corner-map", action="store_true",
+                         help="also store each mesh's source-corner map (for comparing with "
+                              "the authoring tool's per-corner exports)")
     convert.add_argument("--report", action="store_true",
                          help="print each step and its measured effect")
     convert.add_argument("-j", "--jobs", type=int, default=1, metavar="N",
@@ -54,7 +57,8 @@ def _convert(options: argparse.Namespace) -> int:
     results = convert_batch(
         options.inputs, options.output, jobs=options.jobs, scheduler=options.scheduler,
         progress=_progress, max_error_mm=options.max_error, influences=options.influences,
-        quantise=not options.no_quantise, detailed=options.report,
+        quantise=not options.no_quantise, corner_map=options.corner_map,
+        detailed=options.report,
     )
     failed = 0
     for result in results:

@@ -13,7 +13,7 @@ import os
 import tempfile
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import metadata as package_metadata
 from multiprocessing import get_context
 from pathlib import Path
@@ -27,6 +27,7 @@ from sinewy.core.assets.layout import INFLUENCES
 from sinewy.core.fileio import write_atomic
 from sinewy.core.math import trs_compose, world_matrices
 
+from . import morphs
 from .adapter import check_source, read_scene
 from .errors import FbxError
 from .reduce import reduce_clip
@@ -53,10 +54,10 @@ CONVERTER_VERSION = (f"sinewy-fbx {package_metadata.version('sinewy-fbx')} "
                      f"ufbx {package_metadata.version('ufbx')} ({_code_digest()})")
 #: Most skin influences per vertex the converter keeps (``--influences``).
 MAX_INFLUENCES = max(INFLUENCES)
-#: Bytes of one de-duplicated vertex: position, normal, uv (float32).
-_VERTEX_BYTES = (3 + 3 + 2) * 4
-#: Bytes of one vertex's skin influences: joints uint16, weights float32.
-_INFLUENCE_BYTES = 2 + 4
+#: Bytes of one stored vertex: position float32 x3, octahedral normal and uv 2 x 16 bits each.
+_VERTEX_BYTES = 3 * 4 + 2 * 2 + 2 * 2
+#: Bytes of one vertex's skin influence: joint uint16, weight unorm16.
+_INFLUENCE_BYTES = 2 + 2
 #: float64 elements of gathered skinning matrices ``influence_error_mm`` holds at once (16 MB).
 _PALETTE_BUDGET = 1 << 21
 
@@ -70,15 +71,19 @@ def file_sha256(path: str | os.PathLike[str]) -> str:
     return digest.hexdigest()
 
 
-def _options(max_error_mm: float, influences: int, quantise: bool) -> dict[str, Any]:
+def _options(max_error_mm: float, influences: int, quantise: bool,
+             corner_map: bool = False) -> dict[str, Any]:
     if not np.isfinite(max_error_mm) or max_error_mm < 0:
         raise FbxError(f"--max-error {max_error_mm}: expected a distance in mm >= 0")
     if isinstance(influences, bool) or not isinstance(influences, (int, np.integer)) or \
             not 1 <= influences <= MAX_INFLUENCES:
         raise FbxError(f"--influences {influences}: expected a whole number 1..{MAX_INFLUENCES} "
                        "(skin influences kept per vertex)")
-    return {"max_error_mm": float(max_error_mm), "influences": int(influences),
-            "quantise": bool(quantise)}
+    options = {"max_error_mm": float(max_error_mm), "influences": int(influences),
+               "quantise": bool(quantise)}
+    if corner_map:  # only when asked, so earlier cache keys stay valid
+        options["corner_map"] = True
+    return options
 
 
 def cache_key(source_sha256: str, options: dict[str, Any]) -> str:
@@ -164,9 +169,18 @@ def _skinned(palette: np.ndarray, joints: np.ndarray, weights: np.ndarray,
 def _reduce_clips(clips: list[RawClip], raw: RawScene, options: dict[str, Any],
                   detailed: bool) -> tuple[list[Any], list[dict[str, Any]]]:
     reduced, reports = [], []
+    slopes = morphs.channel_slopes(raw.meshes)
+    rest = np.concatenate([np.zeros(0, np.float32), *(
+        m.morph_targets.channel_weights for m in raw.meshes if m.morph_targets is not None)])
     for raw_clip in clips:
         clip, report = reduce_clip(raw_clip, raw.nodes, max_error_mm=options["max_error_mm"],
                                    quantise=options["quantise"])
+        if len(slopes):
+            tracks = morphs.weight_tracks(raw_clip.weights, rest, slopes,
+                                          options["max_error_mm"])
+            clip = replace(clip, **tracks)
+            report["weight_tracks"] = len(tracks["weight_channel"])
+            report["weight_keys"] = len(tracks["weight_values"])
         if detailed:
             # The same clip through the earlier steps alone, to measure each step's effect.
             report["lossless"] = reduce_clip(raw_clip, raw.nodes, max_error_mm=0.0)[1]
@@ -189,18 +203,21 @@ def convert_file(
     max_error_mm: float = 0.1,
     influences: int = 4,
     quantise: bool = True,
+    corner_map: bool = False,
     detailed: bool = False,
     use_cache: bool = False,
     worker: IsolatedWorker | None = None,
 ) -> dict[str, Any]:
     """Convert one FBX file to ``dst`` (.snw, written atomically); returns the report dict.
 
-    ``detailed`` also measures each step's effect on its own (extra reduction passes) for
-    ``--report``. With ``use_cache``, an up-to-date ``dst`` is kept (``report["cached"]``).
-    The FBX is read in a fresh child process, or in ``worker`` (a persistent one, restarted
-    when it dies: for many small files). Raises ``FbxError`` (one line naming the file).
+    ``corner_map`` stores each mesh's source-corner map (``Mesh.corner_vertices``, for
+    checking against the authoring tool; left out by default). ``detailed`` also measures each
+    step's effect on its own (extra reduction passes) for ``--report``. With ``use_cache``,
+    an up-to-date ``dst`` is kept (``report["cached"]``). The FBX is read in a fresh child
+    process, or in ``worker`` (a persistent one, restarted when it dies: for many small
+    files). Raises ``FbxError`` (one line naming the file).
     """
-    options = _options(max_error_mm, influences, quantise)
+    options = _options(max_error_mm, influences, quantise, corner_map)
     src, dst = Path(check_source(src)), Path(dst)
     try:
         sha = file_sha256(src)
@@ -227,8 +244,10 @@ def convert_file(
         "cache_key": key,
         "warnings": list(raw.warnings),
     }
-    asset = Asset(nodes=raw.nodes, meshes=raw.meshes, skins=skins, clips=clips,
-                  metadata=metadata)
+    meshes = raw.meshes if corner_map else [replace(m, corner_vertices=None)
+                                             for m in raw.meshes]
+    asset = Asset(nodes=raw.nodes, meshes=meshes, skins=skins, clips=clips, metadata=metadata,
+                  materials=raw.materials, images=raw.images)
     try:
         _make_folder(dst.parent)
         write_asset(dst, asset)
@@ -297,6 +316,12 @@ def _report(src: Path, dst: Path, raw: RawScene, skins: list[Skin], influences: 
         "clips": clip_reports,
         "size": {"fbx": src.stat().st_size, "snw": dst.stat().st_size,
                  "raw_trs": sum(r["bytes_raw"] for r in clip_reports)},
+        "materials": {"materials": len(raw.materials), "images": len(raw.images),
+                      "image_bytes": sum(len(i.data) for i in raw.images)},
+        "blend_shapes": {"channels": sum(m.morph_targets.channel_count for m in raw.meshes
+                                         if m.morph_targets is not None),
+                         "deltas": sum(len(m.morph_targets.vertices) for m in raw.meshes
+                                       if m.morph_targets is not None)},
     }
     return report
 
@@ -376,7 +401,8 @@ def _run_on_cluster(scheduler: str, planned: list[Job], options: dict[str, Any],
     from distributed import Client
     from distributed import as_completed as dask_completed
 
-    normalised = _options(options["max_error_mm"], options["influences"], options["quantise"])
+    normalised = _options(options["max_error_mm"], options["influences"], options["quantise"],
+                          options.get("corner_map", False))
     try:
         client = Client(scheduler)
     except (OSError, ValueError, TypeError) as error:

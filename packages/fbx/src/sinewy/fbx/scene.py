@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
-    from sinewy.core.assets import Mesh, Nodes
+    from sinewy.core.assets import ImageData, MaterialData, Mesh, Nodes
 
 
 @dataclass
@@ -23,7 +23,9 @@ class RawClip:
     ``translation (F, N, 3)``, ``rotation (F, N, 4)`` xyzw (hemisphere-continuous per node),
     ``scale (F, N, 3)``, float32; frame ``f`` is at ``start_time + f / sample_rate`` seconds and
     the last frame is at ``start_time + duration`` (``F = round(duration * sample_rate) + 1``).
-    ``N`` is the node count of the scene's ``Nodes`` in the same order.
+    ``N`` is the node count of the scene's ``Nodes`` in the same order. ``weights (F, C)``
+    float32 are the blend channel weights at each sample, channels numbered over all meshes
+    (mesh 0's first, as ``Clip.weight_channel``).
     """
 
     name: str
@@ -34,6 +36,7 @@ class RawClip:
     translation: np.ndarray
     rotation: np.ndarray
     scale: np.ndarray
+    weights: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), np.float32))
 
 
 @dataclass
@@ -55,7 +58,8 @@ class RawSkin:
 
 @dataclass
 class RawScene:
-    """What the adapter read from one FBX file, in engine space."""
+    """What the adapter read from one FBX file, in engine space. Each mesh keeps its
+    source-corner map (``corner_vertices``); the converter stores it only when asked."""
 
     nodes: Nodes
     meshes: list[Mesh]
@@ -63,3 +67,5 @@ class RawScene:
     clips: list[RawClip]
     metadata: dict[str, Any] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
+    materials: list[MaterialData] = field(default_factory=list)
+    images: list[ImageData] = field(default_factory=list)

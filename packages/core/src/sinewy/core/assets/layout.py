@@ -11,7 +11,9 @@ from typing import NamedTuple
 import numpy as np
 
 MAGIC = b"SNWASSET"
-VERSION = 2  # 2: skins record their influences per vertex (4 or 8)
+VERSION = 3  # 3: 16-bit vertex layout, optional corner map, materials/images, blend shapes
+#: The command a refused file of another version is converted again with.
+CONVERT_AGAIN = "sinewy-fbx convert {source} -o {output}"
 ALIGN = 16
 
 HEADER = np.dtype([
@@ -36,9 +38,14 @@ STR_REF = np.dtype([("offset", "<u4"), ("length", "<u4")])  # UTF-8 bytes in the
 MESH_RECORD = np.dtype([
     ("name", STR_REF),
     ("node", "<i4"),
-    ("reserved", "<u4"),
+    ("flags", "<u4"),  # MESH_CORNER_MAP | MESH_SKIN_TO_NODE
     ("geometry_to_node", "<f4", (4, 4)),
+    ("uv_range", "<f4", (4,)),  # min u, min v, extent u, extent v of the unorm16 UVs
+    ("skin_to_node", "<f4", (4, 4)),  # identity unless MESH_SKIN_TO_NODE
 ])
+MESH_CORNER_MAP = 1  # the mesh_corner_vertices section holds the source-corner map
+MESH_SKIN_TO_NODE = 2  # skinned positions are in node space (Mesh.skin_to_node)
+MESH_FLAGS = MESH_CORNER_MAP | MESH_SKIN_TO_NODE
 SKIN_RECORD = np.dtype([("mesh", "<i4"), ("influences", "<u4")])  # joints/weights per vertex
 INFLUENCES = (4, 8)  # the influence widths a skin may have
 CLIP_RECORD = np.dtype([
@@ -47,6 +54,33 @@ CLIP_RECORD = np.dtype([
     ("sample_rate", "<f8"),
     ("source_fps", "<f8"),
     ("start_time", "<f8"),
+])
+MATERIAL_RECORD = np.dtype([
+    ("name", STR_REF),
+    ("base_color", "<f4", (4,)),  # linear RGBA
+    ("emissive", "<f4", (3,)),  # linear RGB
+    ("metallic", "<f4"),
+    ("roughness", "<f4"),
+    ("base_color_texture", "<i4"),  # index into images, -1: none
+])
+IMAGE_RECORD = np.dtype([
+    ("name", STR_REF),
+    ("width", "<u4"),
+    ("height", "<u4"),
+    ("offset", "<u8"),  # bytes into image_data
+    ("size", "<u8"),
+])
+BLEND_CHANNEL_RECORD = np.dtype([
+    ("name", STR_REF),
+    ("first_shape", "<u4"),
+    ("shape_count", "<u4"),
+    ("weight", "<f4"),  # the un-animated scene's weight
+])
+BLEND_SHAPE_RECORD = np.dtype([
+    ("name", STR_REF),
+    ("full_weight", "<f4"),  # the channel weight at which the shape applies fully
+    ("first", "<u4"),  # into blend_vertices / blend_position_deltas / blend_normal_deltas
+    ("count", "<u4"),
 ])
 
 
@@ -95,6 +129,19 @@ class Kind(IntEnum):
     FLOAT_VALUES = 56
     QUANT_VALUES = 57
     TRACK_RANGE = 58
+    MATERIALS = 60
+    IMAGES = 61
+    IMAGE_DATA = 62
+    MESH_MATERIAL_IDS = 63
+    BLEND_CHANNELS = 70
+    BLEND_SHAPES = 71
+    BLEND_VERTICES = 72
+    BLEND_POSITION_DELTAS = 73
+    BLEND_NORMAL_DELTAS = 74
+    WEIGHT_CHANNEL = 75
+    WEIGHT_KEY_OFFSET = 76
+    WEIGHT_KEY_FRAMES = 77
+    WEIGHT_VALUES = 78
 
 
 class SectionSpec(NamedTuple):
@@ -124,16 +171,16 @@ SPECS: dict[Kind, SectionSpec] = {
     Kind.SKINS: SectionSpec(SKIN_RECORD, A, ""),
     Kind.CLIPS: SectionSpec(CLIP_RECORD, A, ""),
     Kind.MESH_POSITIONS: _spec("<f4", (3,), M, "positions"),
-    Kind.MESH_NORMALS: _spec("<f4", (3,), M, "normals"),
-    Kind.MESH_UVS: _spec("<f4", (2,), M, "uvs"),
+    Kind.MESH_NORMALS: _spec("<i2", (2,), M, "normals_oct16"),
+    Kind.MESH_UVS: _spec("<u2", (2,), M, "uvs_unorm16"),
     Kind.MESH_INDICES_U16: _spec("<u2", (), M, "indices"),
     Kind.MESH_INDICES_U32: _spec("<u4", (), M, "indices"),
     Kind.MESH_SUBMESHES: _spec("<i4", (3,), M, "submeshes"),
     Kind.MESH_MATERIALS: SectionSpec(STR_REF, M, "materials"),
-    Kind.MESH_CORNER_VERTICES: _spec("<u4", (), M, "corner_vertices"),
+    Kind.MESH_CORNER_VERTICES: _spec("<u4", (), M, "corner_vertices"),  # 0 records: none
     # V * influences records: the reader shapes them (V, influences) from the skin record
     Kind.SKIN_JOINTS: _spec("<u2", (), S, "joints"),
-    Kind.SKIN_WEIGHTS: _spec("<f4", (), S, "weights"),
+    Kind.SKIN_WEIGHTS: _spec("<u2", (), S, "weights_unorm16"),
     Kind.SKIN_BONES: _spec("<i4", (), S, "bones"),
     Kind.SKIN_INVERSE_BIND: _spec("<f4", (4, 4), S, "inverse_bind"),
     Kind.TRACK_NODE: _spec("<i4", (), C, "track_node"),
@@ -145,6 +192,21 @@ SPECS: dict[Kind, SectionSpec] = {
     Kind.FLOAT_VALUES: _spec("<f4", (), C, "float_values"),
     Kind.QUANT_VALUES: _spec("<u2", (), C, "quant_values"),
     Kind.TRACK_RANGE: _spec("<f4", (6,), C, "track_range"),
+    Kind.MATERIALS: SectionSpec(MATERIAL_RECORD, A, ""),
+    Kind.IMAGES: SectionSpec(IMAGE_RECORD, A, ""),
+    Kind.IMAGE_DATA: _spec("u1", (), A, ""),
+    Kind.MESH_MATERIAL_IDS: _spec("<i4", (), M, "material_ids"),
+    # a mesh's blend shapes (0 records each for a mesh without)
+    Kind.BLEND_CHANNELS: SectionSpec(BLEND_CHANNEL_RECORD, M, "morph_targets.channel_shapes"),
+    Kind.BLEND_SHAPES: SectionSpec(BLEND_SHAPE_RECORD, M, "morph_targets.shape_ranges"),
+    Kind.BLEND_VERTICES: _spec("<u4", (), M, "morph_targets.vertices"),
+    Kind.BLEND_POSITION_DELTAS: _spec("<f4", (3,), M, "morph_targets.position_deltas"),
+    Kind.BLEND_NORMAL_DELTAS: _spec("<f4", (3,), M, "morph_targets.normal_deltas"),
+    # a clip's blend channel weight tracks
+    Kind.WEIGHT_CHANNEL: _spec("<u4", (), C, "weight_channel"),
+    Kind.WEIGHT_KEY_OFFSET: _spec("<u4", (), C, "weight_key_offset"),
+    Kind.WEIGHT_KEY_FRAMES: _spec("<u2", (), C, "weight_key_frames"),
+    Kind.WEIGHT_VALUES: _spec("<f4", (), C, "weight_values"),
 }
 del A, M, S, C
 

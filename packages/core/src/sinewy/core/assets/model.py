@@ -2,15 +2,23 @@
 
 The same dataclasses are built by the converter (owning arrays) and by ``load_asset`` (read-only
 views into the mapped file). Dtypes and shapes are the contract; ``validate.py`` checks them.
+
+Normals, UVs and skin weights have two forms: float32 for code (``Mesh.normals``, ``Mesh.uvs``,
+``Skin.weights``) and the 16-bit form the file and the GPU hold (``Mesh.normals_oct16``,
+``Mesh.uvs_unorm16`` with ``Mesh.uv_range``, ``Skin.weights_unorm16``). Either may be given;
+the other is made from it on first use and cached (a loaded file decodes on first use), and
+setting one form drops the other.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from . import packing
 from .quantise import dequantise_rotations, dequantise_vectors
 
 TRANSLATION = 0
@@ -21,6 +29,60 @@ CHANNEL_NAMES = ("translation", "rotation", "scale")
 
 class AssetFormatError(ValueError):
     """A ``.snw`` file (or an asset given to the writer) is not what the format expects."""
+
+
+class _Form:
+    """One form of a value kept in two forms (float32 / stored 16-bit): reading it when only
+    the other form is set makes it from that one (cached); setting it drops the other form.
+    ``None`` sets nothing. Used as a dataclass field (``required``: no default) or a property.
+    """
+
+    def __init__(self, side: str, other: str, make: Callable[[Any], Any], *,
+                 required: bool = False) -> None:
+        self.side, self.other, self.make, self.required = side, other, make, required
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    def __get__(self, obj: Any, owner: type | None = None) -> Any:
+        if obj is None:
+            if self.required:
+                raise AttributeError(self.name)  # a dataclass field without a default
+            return self
+        forms = obj.__dict__.setdefault("_forms", {})
+        if self.name not in forms:
+            if not any(key in forms for key in _SIDES[self.other]):
+                raise AttributeError(f"{type(obj).__name__} has no {self.name} (nor its "
+                                     f"{'/'.join(_SIDES[self.other])})")
+            forms.update(self.make(obj))
+        return forms[self.name]
+
+    def __set__(self, obj: Any, value: Any) -> None:
+        if value is None:
+            return
+        forms = obj.__dict__.setdefault("_forms", {})
+        for key in _SIDES[self.other]:
+            forms.pop(key, None)
+        forms[self.name] = value
+
+
+def has_form(obj: Any, name: str) -> bool:
+    """Whether ``obj`` holds the form ``name`` now (without making it from the other)."""
+    return name in obj.__dict__.get("_forms", {})
+
+
+_SIDES = {"normals": ("normals",), "normals_stored": ("normals_oct16",),
+          "uvs": ("uvs",), "uvs_stored": ("uvs_unorm16", "uv_range"),
+          "weights": ("weights",), "weights_stored": ("weights_unorm16",)}
+
+
+def _encode_uvs(mesh: Mesh) -> dict[str, np.ndarray]:
+    value_range = packing.uv_range(mesh.uvs)
+    return {"uvs_unorm16": packing.encode_uvs(mesh.uvs, value_range), "uv_range": value_range}
+
+
+def _decode_uvs(mesh: Mesh) -> dict[str, np.ndarray]:
+    return {"uvs": packing.decode_uvs(mesh.uvs_unorm16, mesh.uv_range)}
 
 
 @dataclass
@@ -40,21 +102,63 @@ class Nodes:
 
 
 @dataclass
+class MorphTargets:
+    """The blend shapes of one mesh: channels, each with one or more shapes at increasing full
+    weights (in-between shapes at weights other than 1), and the shapes' sparse deltas.
+
+    Channel ``c`` owns shapes ``channel_shapes[c, 0] : channel_shapes[c, 0] +
+    channel_shapes[c, 1]``; shape ``s`` moves vertices ``vertices[a:a + n]`` by
+    ``position_deltas[a:a + n]`` (normals by ``normal_deltas``) with ``a, n =
+    shape_ranges[s]``, at full strength when its channel's weight is ``shape_weights[s]``.
+    ``sinewy.core.morph`` plays them.
+    """
+
+    channel_names: list[str]
+    channel_shapes: np.ndarray  # uint32 (C, 2): first shape, shape count (>= 1)
+    channel_weights: np.ndarray  # float32 (C,): the weight of the un-animated scene
+    shape_names: list[str]
+    shape_weights: np.ndarray  # float32 (S,): full weight, non-zero, increasing per channel
+    shape_ranges: np.ndarray  # uint32 (S, 2): first delta, delta count
+    vertices: np.ndarray  # uint32 (D,): the vertex of each delta, increasing within a shape
+    position_deltas: np.ndarray  # float32 (D, 3), mesh geometry space
+    normal_deltas: np.ndarray  # float32 (D, 3)
+
+    @property
+    def channel_count(self) -> int:
+        """C, the number of blend channels."""
+        return len(self.channel_names)
+
+
+@dataclass
 class Mesh:
-    """One mesh: de-duplicated vertices, triangles and the source-corner mapping."""
+    """One mesh: de-duplicated vertices, triangles and (when stored) the source-corner map.
+
+    ``normals`` and ``uvs`` are float32 to code; the file holds ``normals_oct16`` and
+    ``uvs_unorm16`` / ``uv_range`` (see the module docstring).
+    """
 
     name: str
     node: int  # index into Nodes
     positions: np.ndarray  # float32 (V, 3)
-    normals: np.ndarray  # float32 (V, 3)
-    uvs: np.ndarray  # float32 (V, 2)
+    normals: np.ndarray = _Form("normals", "normals_stored",  # float32 (V, 3), unit
+                                lambda m: {"normals": packing.decode_normals(m.normals_oct16)},
+                                required=True)
+    uvs: np.ndarray = _Form("uvs", "uvs_stored", _decode_uvs, required=True)  # float32 (V, 2)
     indices: np.ndarray  # uint16 where V <= 65535 else uint32, (T*3,)
-    submeshes: np.ndarray  # int32 (S, 3): first index, index count, material
-    materials: list[str]
-    corner_vertices: np.ndarray  # uint32 (C,): source polygon corner -> vertex
+    submeshes: np.ndarray  # int32 (S, 3): first index, index count, material slot
+    materials: list[str]  # material slot names
+    corner_vertices: np.ndarray | None  # uint32 (C,): source polygon corner -> vertex
     geometry_to_node: np.ndarray = field(
         default_factory=lambda: np.eye(4, dtype=np.float32)
     )  # float32 (4, 4)
+    material_ids: np.ndarray | None = None  # int32 (M,): slot -> Asset.materials (-1: none)
+    skin_to_node: np.ndarray | None = None  # float32 (4, 4): see docs/architecture.md
+    morph_targets: MorphTargets | None = None
+
+    normals_oct16 = _Form("normals_stored", "normals",  # int16 (V, 2)
+                          lambda m: {"normals_oct16": packing.encode_normals(m.normals)})
+    uvs_unorm16 = _Form("uvs_stored", "uvs", _encode_uvs)  # uint16 (V, 2)
+    uv_range = _Form("uvs_stored", "uvs", _encode_uvs)  # float32 (4,): min u v, extent u v
 
     @property
     def vertex_count(self) -> int:
@@ -74,9 +178,15 @@ class Skin:
 
     mesh: int  # index into Asset.meshes
     joints: np.ndarray  # uint16 (V, 4) or (V, 8): indices into bones (0..K-1)
-    weights: np.ndarray  # float32, the shape of joints; each row sums to 1
+    weights: np.ndarray = _Form(  # float32, the shape of joints; each row sums to 1
+        "weights", "weights_stored",
+        lambda s: {"weights": packing.decode_weights(s.weights_unorm16)}, required=True)
     bones: np.ndarray  # int32 (K,): node indices
     inverse_bind: np.ndarray  # float32 (K, 4, 4): mesh geometry space -> bone space
+
+    weights_unorm16 = _Form(  # uint16, the shape of joints; each row sums to 65535
+        "weights_stored", "weights",
+        lambda s: {"weights_unorm16": packing.encode_weights(s.weights)})
 
     @property
     def influences(self) -> int:
@@ -108,6 +218,13 @@ class Clip:
     float_values: np.ndarray  # float32 flat pool
     quant_values: np.ndarray  # uint16 flat pool
     track_range: np.ndarray  # float32 (K, 6): min xyz, extent xyz of quantised T/S tracks
+    # Blend channel weight tracks (W of them): track w animates the asset's blend channel
+    # weight_channel[w] (channels numbered over all meshes, mesh 0's first); its keys are
+    # weight_key_frames / weight_values [weight_key_offset[w]:weight_key_offset[w + 1]].
+    weight_channel: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint32))
+    weight_key_offset: np.ndarray = field(default_factory=lambda: np.zeros(1, np.uint32))
+    weight_key_frames: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint16))
+    weight_values: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))
 
     @property
     def track_count(self) -> int:
@@ -139,6 +256,39 @@ class Clip:
 
 
 @dataclass
+class MaterialData:
+    """A surface: base colour (linear RGBA), emissive (linear RGB), metallic, roughness and the
+    base colour texture (an index into ``Asset.images``, -1 for none)."""
+
+    name: str
+    base_color: np.ndarray  # float32 (4,)
+    emissive: np.ndarray  # float32 (3,)
+    metallic: float
+    roughness: float
+    base_color_texture: int = -1
+
+
+@dataclass
+class ImageData:
+    """An image as its encoded file (PNG or JPEG bytes, checked by decoding at conversion)."""
+
+    name: str
+    data: np.ndarray  # uint8 (n,): the PNG / JPEG file; read-only when loaded
+    width: int
+    height: int
+
+    @property
+    def format(self) -> str:
+        """``"png"`` or ``"jpeg"`` (from the data's signature), ``""`` for anything else."""
+        head = bytes(self.data[:8])
+        return "png" if head == PNG_SIGNATURE else "jpeg" if head[:3] == JPEG_SIGNATURE else ""
+
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+JPEG_SIGNATURE = b"\xff\xd8\xff"
+
+
+@dataclass
 class Asset:
     """Everything one converted file holds."""
 
@@ -147,3 +297,14 @@ class Asset:
     skins: list[Skin] = field(default_factory=list)
     clips: list[Clip] = field(default_factory=list)
     metadata: dict[str, Any] = field(default_factory=dict)
+    materials: list[MaterialData] = field(default_factory=list)
+    images: list[ImageData] = field(default_factory=list)
+
+    def blend_channel_offsets(self) -> list[int]:
+        """Where each mesh's blend channels start in the asset's channel numbering (the one
+        ``Clip.weight_channel`` uses), and the total last: ``len(meshes) + 1`` numbers."""
+        offsets = [0]
+        for mesh in self.meshes:
+            targets = mesh.morph_targets
+            offsets.append(offsets[-1] + (targets.channel_count if targets else 0))
+        return offsets

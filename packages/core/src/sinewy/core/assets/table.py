@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import functools
 import itertools
+import json
 import mmap
+import shlex
 import struct
 import zlib
 from operator import add, le, mul, or_
@@ -18,7 +20,18 @@ from typing import NamedTuple, NoReturn
 
 import numpy as np
 
-from .layout import ALIGN, HEADER, LAYOUT_HASH, MAGIC, SECTION, SPECS, VERSION, Kind, Owner
+from .layout import (
+    ALIGN,
+    CONVERT_AGAIN,
+    HEADER,
+    LAYOUT_HASH,
+    MAGIC,
+    SECTION,
+    SPECS,
+    VERSION,
+    Kind,
+    Owner,
+)
 from .model import AssetFormatError
 
 _HEADER = struct.Struct("<8sIIQQII8x")
@@ -79,6 +92,23 @@ def _table_layout(kinds: list[int], owners: list[int], counts: list[int]) -> _La
     return layout
 
 
+def convert_again(path: str, data: mmap.mmap, count: int) -> str:
+    """The command that converts the source of a file of another version again: its metadata's
+    ``source`` where a metadata section (kind 2 in every version) can be read, else SOURCE."""
+    source = "SOURCE"
+    try:
+        raw = data[TABLE_AT:TABLE_AT + min(count, 4096) * SECTION.itemsize]
+        for kind, _, offset, size, _, _ in _ENTRY.iter_unpack(raw[:len(raw) // 32 * 32]):
+            if kind == Kind.METADATA and offset + size <= len(data) and size < 1 << 24:
+                name = json.loads(data[offset:offset + size].decode()).get("source")
+                if isinstance(name, str) and name.strip() and name.isprintable():
+                    source = shlex.quote(name)
+                break
+    except (ValueError, AttributeError, RecursionError):
+        pass
+    return CONVERT_AGAIN.format(source=source, output=shlex.quote(path))
+
+
 def sort_key(kind: int, owner: int) -> tuple[int, int]:
     """Where the writer puts section (kind, owner) in the table and the file: by owner, then
     kind (the order the reader checks first)."""
@@ -104,7 +134,8 @@ class SectionTable:
         if version != VERSION or layout_hash != LAYOUT_HASH:
             raise self.error(None, 0, f"file has format version {version} layout "
                              f"{layout_hash:#018x}; this reader reads version {VERSION} layout "
-                             f"{LAYOUT_HASH:#018x} (convert the source again)")
+                             f"{LAYOUT_HASH:#018x}: convert the source again with "
+                             f"`{convert_again(path, data, count)}`")
         if zlib.crc32(data[40:48], zlib.crc32(bytes(4), zlib.crc32(data[:36]))) != header_crc:
             raise self.error(None, 0, "header checksum mismatch at offset 36 (header corrupt)")
         if file_size != size:

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from . import validate_mesh
 from .layout import INFLUENCES
 from .model import ROTATION, Asset, Clip, Mesh, Nodes, Skin
 
@@ -35,10 +36,10 @@ def prepare_asset(asset: Asset) -> Asset:
     clips = [_prepare_clip(c, f"clips[{i}]") for i, c in enumerate(_list(asset.clips, "clips"))]
     if not isinstance(asset.metadata, dict):
         raise FieldError("metadata", f"expected a dict, got {type(asset.metadata).__name__}")
-    prepared = Asset(nodes, meshes, skins, clips, _prepare_metadata(asset.metadata))
+    materials, images = validate_mesh.prepare_materials(asset)
+    prepared = Asset(nodes, meshes, skins, clips, _prepare_metadata(asset.metadata), materials,
+                     images)
     check_asset(prepared)
-    for i, skin in enumerate(prepared.skins):
-        _check_weights(skin.weights, f"skins[{i}].weights")
     return prepared
 
 
@@ -51,10 +52,16 @@ def check_asset(asset: Asset) -> None:
         _rows(getattr(nodes, name), n, f"nodes.{name}")
     for i, mesh in enumerate(asset.meshes):
         _check_mesh(mesh, n, f"meshes[{i}]")
+        validate_mesh.check_mesh_extras(mesh, len(mesh.positions), len(asset.materials),
+                                        f"meshes[{i}]")
     for i, skin in enumerate(asset.skins):
         _check_skin(skin, asset.meshes, n, f"skins[{i}]")
+        validate_mesh.check_weights_stored(skin, f"skins[{i}]")
+    channels = asset.blend_channel_offsets()[-1]
     for i, clip in enumerate(asset.clips):
         _check_clip(clip, n, f"clips[{i}]")
+        validate_mesh.check_weight_tracks(clip, channels, f"clips[{i}]")
+    validate_mesh.check_materials(asset)
 
 
 # ---------------------------------------------------------------- cross references
@@ -103,8 +110,7 @@ def _check_parent_order(parents: np.ndarray, n: int) -> None:
 def _check_mesh(mesh: Mesh, n_nodes: int, where: str) -> None:
     _index(mesh.node, n_nodes, f"{where}.node")
     v = len(mesh.positions)
-    _rows(mesh.normals, v, f"{where}.normals")
-    _rows(mesh.uvs, v, f"{where}.uvs")
+    validate_mesh.check_vertex_forms(mesh, v, where)
     expected = np.uint16 if v <= 65535 else np.uint32
     if mesh.indices.dtype != expected:
         raise FieldError(f"{where}.indices", f"expected {np.dtype(expected)} for {v} vertices, "
@@ -113,7 +119,6 @@ def _check_mesh(mesh: Mesh, n_nodes: int, where: str) -> None:
     if count % 3:
         raise FieldError(f"{where}.indices", f"length {count} is not a multiple of 3")
     _below(mesh.indices, v, f"{where}.indices", "the vertex count")
-    _below(mesh.corner_vertices, v, f"{where}.corner_vertices", "the vertex count")
     materials = len(mesh.materials)
     for first, size, material in mesh.submeshes.tolist():
         if first < 0 or size < 0 or first + size > count:
@@ -128,14 +133,15 @@ def _check_mesh(mesh: Mesh, n_nodes: int, where: str) -> None:
 def _check_skin(skin: Skin, meshes: list[Mesh], n_nodes: int, where: str) -> None:
     _index(skin.mesh, len(meshes), f"{where}.mesh")
     v = len(meshes[skin.mesh].positions)
+    weights = skin.weights_unorm16
     _rows(skin.joints, v, f"{where}.joints")
-    _rows(skin.weights, v, f"{where}.weights")
+    _rows(weights, v, f"{where}.weights_unorm16")
     if skin.joints.ndim != 2 or skin.joints.shape[1] not in INFLUENCES:
         raise FieldError(f"{where}.joints", f"expected (V, 4) or (V, 8) influences, got "
                          f"shape {skin.joints.shape}")
-    if skin.weights.shape != skin.joints.shape:
-        raise FieldError(f"{where}.weights", f"expected the shape of joints "
-                         f"{skin.joints.shape}, got {skin.weights.shape}")
+    if weights.shape != skin.joints.shape:
+        raise FieldError(f"{where}.weights_unorm16", f"expected the shape of joints "
+                         f"{skin.joints.shape}, got {weights.shape}")
     k = len(skin.bones)
     _rows(skin.inverse_bind, k, f"{where}.inverse_bind")
     _below(skin.joints, k, f"{where}.joints", "the bone count")
@@ -327,19 +333,20 @@ def _prepare_mesh(mesh: Any, where: str) -> Mesh:
         raise FieldError(where, f"expected a Mesh, got {type(mesh).__name__}")
     positions = _array(mesh.positions, f"{where}.positions", _FLOAT, np.float32, (3,))
     index_dtype = np.uint16 if len(positions) <= 65535 else np.uint32
-    return Mesh(
+    prepared = Mesh(
         name=_text(mesh.name, f"{where}.name"),
         node=_int(mesh.node, f"{where}.node"),
         positions=positions,
-        normals=_array(mesh.normals, f"{where}.normals", _FLOAT, np.float32, (3,)),
-        uvs=_array(mesh.uvs, f"{where}.uvs", _FLOAT, np.float32, (2,)),
+        normals=None,
+        uvs=None,
         indices=_array(mesh.indices, f"{where}.indices", _INT, index_dtype, ()),
         submeshes=_array(mesh.submeshes, f"{where}.submeshes", _INT, np.int32, (3,)),
         materials=_strings(mesh.materials, f"{where}.materials"),
-        corner_vertices=_array(mesh.corner_vertices, f"{where}.corner_vertices", _INT,
-                               np.uint32, ()),
         geometry_to_node=_matrix(mesh.geometry_to_node, f"{where}.geometry_to_node"),
+        **validate_mesh.prepare_mesh_extras(mesh, where),
     )
+    validate_mesh.prepare_vertex_forms(mesh, where, prepared)
+    return prepared
 
 
 def _prepare_skin(skin: Any, where: str) -> Skin:
@@ -348,14 +355,16 @@ def _prepare_skin(skin: Any, where: str) -> Skin:
     shape = np.shape(skin.joints)
     if len(shape) != 2 or shape[1] not in INFLUENCES:
         raise FieldError(f"{where}.joints", f"expected shape (n, 4) or (n, 8), got {shape}")
-    return Skin(
+    prepared = Skin(
         mesh=_int(skin.mesh, f"{where}.mesh"),
         joints=_array(skin.joints, f"{where}.joints", _INT, np.uint16, shape[1:]),
-        weights=_array(skin.weights, f"{where}.weights", _FLOAT, np.float32, shape[1:]),
+        weights=None,
         bones=_array(skin.bones, f"{where}.bones", _INT, np.int32, ()),
         inverse_bind=_array(skin.inverse_bind, f"{where}.inverse_bind", _FLOAT, np.float32,
                             (4, 4)),
     )
+    prepared.weights_unorm16 = validate_mesh.prepare_weights(skin, where, shape[1:])
+    return prepared
 
 
 def _prepare_clip(clip: Any, where: str) -> Clip:
@@ -378,6 +387,7 @@ def _prepare_clip(clip: Any, where: str) -> Clip:
         float_values=_array(clip.float_values, f"{where}.float_values", _FLOAT, np.float32, ()),
         quant_values=_array(clip.quant_values, f"{where}.quant_values", _INT, np.uint16, ()),
         track_range=_array(clip.track_range, f"{where}.track_range", _FLOAT, np.float32, (6,)),
+        **validate_mesh.prepare_weight_tracks(clip, where),
     )
 
 

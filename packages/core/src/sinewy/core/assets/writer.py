@@ -6,16 +6,23 @@ import json
 import os
 import zlib
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..fileio import write_atomic
 from .layout import (
+    BLEND_CHANNEL_RECORD,
+    BLEND_SHAPE_RECORD,
     CLIP_RECORD,
     HEADER,
+    IMAGE_RECORD,
     LAYOUT_HASH,
     MAGIC,
+    MATERIAL_RECORD,
+    MESH_CORNER_MAP,
     MESH_RECORD,
+    MESH_SKIN_TO_NODE,
     SECTION,
     SKIN_RECORD,
     SPECS,
@@ -24,7 +31,7 @@ from .layout import (
     Kind,
     aligned,
 )
-from .model import Asset, AssetFormatError
+from .model import Asset, AssetFormatError, Mesh
 from .table import sort_key
 from .validate import FieldError, prepare_asset
 
@@ -106,8 +113,7 @@ def _sections(asset: Asset, strings: _StringTable) -> list[Section]:
     out += [(kind, 0, getattr(nodes, SPECS[kind].field)) for kind in (
         Kind.NODE_PARENTS, Kind.NODE_LEVELS, Kind.NODE_TRANSLATION, Kind.NODE_ROTATION,
         Kind.NODE_SCALE, Kind.NODE_IS_BONE)]
-    meshes = np.array([(strings.ref(m.name), m.node, 0, m.geometry_to_node)
-                       for m in asset.meshes], MESH_RECORD)
+    meshes = np.array([_mesh_record(m, strings) for m in asset.meshes], MESH_RECORD)
     skins = np.array([(s.mesh, s.influences) for s in asset.skins], SKIN_RECORD)
     clips = np.array([(strings.ref(c.name), c.duration, c.sample_rate, c.source_fps,
                        c.start_time) for c in asset.clips], CLIP_RECORD)
@@ -117,15 +123,67 @@ def _sections(asset: Asset, strings: _StringTable) -> list[Section]:
             Kind.MESH_INDICES_U32
         out += [(kind, i, getattr(mesh, SPECS[kind].field)) for kind in (
             Kind.MESH_POSITIONS, Kind.MESH_NORMALS, Kind.MESH_UVS, indices, Kind.MESH_SUBMESHES,
-            Kind.MESH_CORNER_VERTICES)]
-        out.append((Kind.MESH_MATERIALS, i, strings.refs(mesh.materials)))
+            Kind.MESH_MATERIAL_IDS)]
+        corners = mesh.corner_vertices
+        out += [(Kind.MESH_MATERIALS, i, strings.refs(mesh.materials)),
+                (Kind.MESH_CORNER_VERTICES, i, np.zeros(0, np.uint32) if corners is None
+                 else corners)]
+        out += _blend_sections(i, mesh, strings)
     for i, skin in enumerate(asset.skins):  # joints and weights: V * influences records
         out += [(Kind.SKIN_JOINTS, i, skin.joints.reshape(-1)),
-                (Kind.SKIN_WEIGHTS, i, skin.weights.reshape(-1)),
+                (Kind.SKIN_WEIGHTS, i, skin.weights_unorm16.reshape(-1)),
                 (Kind.SKIN_BONES, i, skin.bones), (Kind.SKIN_INVERSE_BIND, i, skin.inverse_bind)]
     for i, clip in enumerate(asset.clips):
         out += [(kind, i, getattr(clip, SPECS[kind].field)) for kind in (
             Kind.TRACK_NODE, Kind.TRACK_CHANNEL, Kind.TRACK_QUANTISED, Kind.KEY_OFFSET,
             Kind.KEY_FRAMES, Kind.VALUE_OFFSET, Kind.FLOAT_VALUES, Kind.QUANT_VALUES,
-            Kind.TRACK_RANGE)]
-    return out
+            Kind.TRACK_RANGE, Kind.WEIGHT_CHANNEL, Kind.WEIGHT_KEY_OFFSET,
+            Kind.WEIGHT_KEY_FRAMES, Kind.WEIGHT_VALUES)]
+    return out + _material_sections(asset, strings)
+
+
+def _mesh_record(mesh: Mesh, strings: _StringTable) -> tuple[Any, ...]:
+    flags = (MESH_CORNER_MAP if mesh.corner_vertices is not None else 0) | \
+        (MESH_SKIN_TO_NODE if mesh.skin_to_node is not None else 0)
+    skin_to_node = np.eye(4, dtype=np.float32) if mesh.skin_to_node is None else \
+        mesh.skin_to_node
+    return (strings.ref(mesh.name), mesh.node, flags, mesh.geometry_to_node, mesh.uv_range,
+            skin_to_node)
+
+
+def _blend_sections(i: int, mesh: Mesh, strings: _StringTable) -> list[Section]:
+    """A mesh's blend channels, shapes and deltas (no records for a mesh without)."""
+    targets = mesh.morph_targets
+    if targets is None:
+        return [(Kind.BLEND_CHANNELS, i, np.zeros(0, BLEND_CHANNEL_RECORD)),
+                (Kind.BLEND_SHAPES, i, np.zeros(0, BLEND_SHAPE_RECORD)),
+                (Kind.BLEND_VERTICES, i, np.zeros(0, np.uint32)),
+                (Kind.BLEND_POSITION_DELTAS, i, np.zeros((0, 3), np.float32)),
+                (Kind.BLEND_NORMAL_DELTAS, i, np.zeros((0, 3), np.float32))]
+    channels = np.zeros(targets.channel_count, BLEND_CHANNEL_RECORD)
+    channels["name"] = strings.refs(targets.channel_names)
+    channels["first_shape"], channels["shape_count"] = targets.channel_shapes.T
+    channels["weight"] = targets.channel_weights
+    shapes = np.zeros(len(targets.shape_names), BLEND_SHAPE_RECORD)
+    shapes["name"] = strings.refs(targets.shape_names)
+    shapes["full_weight"] = targets.shape_weights
+    shapes["first"], shapes["count"] = targets.shape_ranges.T
+    return [(Kind.BLEND_CHANNELS, i, channels), (Kind.BLEND_SHAPES, i, shapes),
+            (Kind.BLEND_VERTICES, i, targets.vertices),
+            (Kind.BLEND_POSITION_DELTAS, i, targets.position_deltas),
+            (Kind.BLEND_NORMAL_DELTAS, i, targets.normal_deltas)]
+
+
+def _material_sections(asset: Asset, strings: _StringTable) -> list[Section]:
+    """The materials, the image records and the images' bytes, one after another."""
+    materials = np.array([(strings.ref(m.name), m.base_color, m.emissive, m.metallic,
+                           m.roughness, m.base_color_texture) for m in asset.materials],
+                         MATERIAL_RECORD)
+    sizes = [len(image.data) for image in asset.images]
+    starts = np.cumsum([0, *sizes])[:-1].tolist()
+    images = np.array([(strings.ref(image.name), image.width, image.height, start, size)
+                       for image, start, size in zip(asset.images, starts, sizes, strict=True)],
+                      IMAGE_RECORD)
+    data = np.concatenate([np.zeros(0, np.uint8), *(image.data for image in asset.images)])
+    return [(Kind.MATERIALS, 0, materials), (Kind.IMAGES, 0, images),
+            (Kind.IMAGE_DATA, 0, data)]

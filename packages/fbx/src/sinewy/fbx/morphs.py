@@ -1,0 +1,90 @@
+"""Blend channel weight tracks for the clips: a track per channel whose weight moves in the
+clip, with the keys that keep every sampled weight within the error bound (as vertex motion).
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from sinewy.core.assets import Mesh, MorphTargets
+
+
+def channel_slopes(meshes: list[Mesh]) -> np.ndarray:
+    """Per blend channel of ``meshes`` (the asset's numbering), the most a vertex moves (in
+    metres) per unit of channel weight: the steepest segment of the piecewise-linear path
+    through zero and the channel's shapes at their full weights (which the end segments
+    extend). A weight error ``e`` then moves no vertex by more than ``e`` times this."""
+    slopes = []
+    for mesh in meshes:
+        targets = mesh.morph_targets
+        if targets is None:
+            continue
+        for first, count in targets.channel_shapes.tolist():
+            slopes.append(_channel_slope(targets, first, count, len(mesh.positions)))
+    return np.array(slopes, np.float64)
+
+
+def _channel_slope(targets: MorphTargets, first: int, count: int, vertices: int) -> float:
+    weights = [0.0]
+    deltas = [np.zeros((vertices, 3))]
+    for shape in range(first, first + count):
+        start, size = targets.shape_ranges[shape].tolist()
+        dense = np.zeros((vertices, 3))
+        dense[targets.vertices[start:start + size]] = targets.position_deltas[start:start + size]
+        weights.append(float(targets.shape_weights[shape]))
+        deltas.append(dense)
+    order = np.argsort(weights, kind="stable")
+    steepest = 0.0
+    for a, b in itertools.pairwise(order):
+        step = np.linalg.norm(deltas[b] - deltas[a], axis=1).max(initial=0.0)
+        steepest = max(steepest, step / (weights[b] - weights[a]))
+    return steepest
+
+
+def weight_tracks(weights: np.ndarray, rest: np.ndarray, slopes: np.ndarray,
+                  max_error_mm: float) -> dict[str, np.ndarray]:
+    """``Clip`` weight track fields for per-frame weights ``(F, C)``: no track for a channel
+    that stays at its rest weight, one key for a constant one, else the keys of a
+    Douglas-Peucker pass (first and last frame kept) within ``max_error_mm / slope`` of every
+    sample (0: every frame where the weight does not lie on a line through its neighbours)."""
+    channels, offsets, frames, values = [], [0], [], []
+    for channel in range(weights.shape[1]):
+        track = weights[:, channel].astype(np.float64)
+        if np.all(track == rest[channel]):
+            continue
+        if np.all(track == track[0]):
+            keys = np.zeros(1, np.int64)
+        else:
+            slope = slopes[channel]
+            tolerance = max_error_mm / 1000.0 / slope if slope > 0 else np.inf
+            keys = _simplify(track, tolerance)
+        channels.append(channel)
+        frames.append(keys)
+        values.append(track[keys])
+        offsets.append(offsets[-1] + len(keys))
+    return {
+        "weight_channel": np.array(channels, np.uint32),
+        "weight_key_offset": np.array(offsets, np.uint32),
+        "weight_key_frames": np.concatenate([np.zeros(0, np.int64), *frames]).astype(np.uint16),
+        "weight_values": np.concatenate([np.zeros(0), *values]).astype(np.float32),
+    }
+
+
+def _simplify(values: np.ndarray, tolerance: float) -> np.ndarray:
+    """Sorted indices of the keys (first and last included) whose linear interpolation is
+    within ``tolerance`` of every value."""
+    keep = {0, len(values) - 1}
+    spans = [(0, len(values) - 1)]
+    while spans:
+        a, b = spans.pop()
+        if b - a < 2:
+            continue
+        t = np.arange(1, b - a) / (b - a)
+        gap = np.abs(values[a + 1:b] - (values[a] + (values[b] - values[a]) * t))
+        worst = int(np.argmax(gap))
+        if gap[worst] > tolerance:
+            middle = a + 1 + worst
+            keep.add(middle)
+            spans += [(a, middle), (middle, b)]
+    return np.array(sorted(keep), np.int64)
