@@ -19,16 +19,18 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from _common import SHARED, best_time, record
+from _common import ROOT, SHARED, best_time, record
 from sinewy.anim.cli import find_clip, pose_asset, to_source_space
 from sinewy.anim.pose import Skeleton
-from sinewy.anim.reference import corner_errors, read_obj, reference_frames
 from sinewy.anim.sampling import ClipSampler, Pose
 from sinewy.anim.skinning import mesh_positions
 from sinewy.core.assets import Asset, Skin, load_asset
 from sinewy.fbx.adapter import read_scene
 from sinewy.fbx.convert import convert_file
 from sinewy.fbx.reduce import clip_bytes, model_space_error, reduce_clip
+
+sys.path.insert(0, str(ROOT / "tests"))  # the reference-frame reader is a test helper
+from reference_frames import corner_errors, read_obj, reference_frames
 
 FBX = SHARED / "assets" / "fbx"
 FILES = [
@@ -117,7 +119,8 @@ def reference_costs(folder: Path) -> None:
                     converted[key] = _all_influences(frame.fbx)
                 else:
                     out = folder / f"{len(converted)}.snw"
-                    convert_file(frame.fbx, out, max_error_mm=variant, quantise=variant > 0)
+                    convert_file(frame.fbx, out, max_error_mm=variant, quantise=variant > 0,
+                                 corner_map=True)
                     converted[key] = load_asset(out)
             asset = converted[key]
             clip = find_clip(asset, frame.stack or None)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import pytest
@@ -9,6 +10,9 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"
 FBX_DIR = SHARED / "assets" / "fbx"
+FEATURES_DIR = SHARED / "assets" / "fbx-features"
+# Helpers shared by several packages' tests (reference_frames) are imported by name from here.
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 
 @pytest.fixture(scope="session")
@@ -17,3 +21,11 @@ def fbx_dir() -> Path:
     if not FBX_DIR.is_dir():
         pytest.skip(f"shared FBX assets not found at {FBX_DIR} (../shared beside the project root)")
     return FBX_DIR
+
+
+@pytest.fixture(scope="session")
+def features_dir() -> Path:
+    """The shared reference cases of converter features (../shared/assets/fbx-features)."""
+    if not FEATURES_DIR.is_dir():
+        pytest.skip(f"shared FBX feature cases not found at {FEATURES_DIR}")
+    return FEATURES_DIR

@@ -23,7 +23,8 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 @pytest.fixture(scope="session")
 def converted(tmp_path_factory: pytest.TempPathFactory) -> Callable[..., Asset]:
     """``converted(fbx_path, max_error_mm=..., quantise=...)``: the file through the converter,
-    loaded back from its .snw (each file and option set converted once per session)."""
+    loaded back from its .snw with its corner map (each file and option set converted once per
+    session)."""
     from sinewy.fbx.convert import convert_file
 
     folder = tmp_path_factory.mktemp("snw")
@@ -33,7 +34,8 @@ def converted(tmp_path_factory: pytest.TempPathFactory) -> Callable[..., Asset]:
         key = (str(fbx), max_error_mm, quantise)
         if key not in cache:
             out = folder / f"{fbx.stem}-{max_error_mm}-{int(quantise)}.snw"
-            convert_file(fbx, out, max_error_mm=max_error_mm, quantise=quantise)
+            convert_file(fbx, out, max_error_mm=max_error_mm, quantise=quantise,
+                         corner_map=True)
             cache[key] = load_asset(out)
         return cache[key]
 

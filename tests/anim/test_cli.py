@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from reference_frames import read_obj
 from sinewy.anim.cli import AnimError, find_clip, main, pose_asset
-from sinewy.anim.reference import read_obj
 from sinewy.core.assets import write_asset
 from sinewy.core.assets.synthetic import synthetic_asset
 

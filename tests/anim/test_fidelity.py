@@ -1,17 +1,20 @@
 """Converted without key reduction or quantisation and played back through the runtime
-(``ClipSampler`` -> ``Skeleton`` -> skinning), every reference frame of the shared FBX files
-matches the authoring tool's .obj per polygon corner, in source space, at its tolerance."""
+(``ClipSampler`` and blend weights -> ``Skeleton`` -> blend shapes -> skinning, as
+``sinewy-anim pose``), every reference frame of the shared FBX files (``fbx/`` and the feature
+cases of ``fbx-features/``) matches the authoring tool's .obj per polygon corner, in source
+space, at its tolerance, with the stack's start time honoured."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import pytest
+from reference_frames import ReferenceFrame, corner_errors, read_obj, reference_frames
 from sinewy.anim.cli import find_clip, pose_asset, to_source_space
-from sinewy.anim.reference import ReferenceFrame, corner_errors, read_obj, reference_frames
 
-FBX_DIR = Path(__file__).resolve().parents[2].parent / "shared" / "assets" / "fbx"
-FRAMES = reference_frames(FBX_DIR) if FBX_DIR.is_dir() else []
+ASSETS = Path(__file__).resolve().parents[2].parent / "shared" / "assets"
+FOLDERS = [ASSETS / "fbx", ASSETS / "fbx-features"]
+FRAMES = [f for folder in FOLDERS if folder.is_dir() for f in reference_frames(folder)]
 # ufbx 0.0.5 (ufbx C 0.21.1) predates RotationActive: 33 of its 156 nodes are wrong.
 KNOWN_GAPS = {"casegen_rotation_order"}
 
@@ -22,9 +25,12 @@ def _case(frame: ReferenceFrame) -> pytest.param:
     return pytest.param(frame, id=frame.id, marks=marks)
 
 
-def test_reference_frames_found(fbx_dir: Path) -> None:
-    assert len(FRAMES) >= 35, [f.id for f in FRAMES]
+def test_reference_frames_found(fbx_dir: Path, features_dir: Path) -> None:
+    assert len(FRAMES) >= 35 + 28, [f.id for f in FRAMES]
     assert any(f.stack for f in FRAMES) and any(f.stack is None for f in FRAMES)
+    features = {f.fbx.name for f in FRAMES if f.fbx.is_relative_to(features_dir)}
+    assert {"maya_blend_inbetween_7500_binary.fbx", "maya_transformed_skin_7700_ascii.fbx",
+            "maya_transformed_skin_6100_binary.fbx"} <= features
 
 
 @pytest.mark.parametrize("frame", [_case(f) for f in FRAMES])

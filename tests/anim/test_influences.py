@@ -14,6 +14,7 @@ from sinewy.anim.pose import Skeleton
 from sinewy.anim.sampling import ClipSampler
 from sinewy.anim.skinning import mesh_positions, skin_positions
 from sinewy.core.assets import Asset, Skin, load_asset
+from sinewy.core.morph import apply_morphs, sample_weights
 from sinewy.fbx.adapter import read_scene
 from sinewy.fbx.convert import convert_file
 from sinewy.fbx.scene import RawScene
@@ -94,12 +95,20 @@ def raw_world(parents: np.ndarray, t: np.ndarray, r: np.ndarray, s: np.ndarray) 
     return world
 
 
-def raw_positions(raw: RawScene, world: np.ndarray) -> list[np.ndarray]:
-    """Every mesh posed from the raw scene, skins blended over all their influences."""
+def raw_positions(raw: RawScene, world: np.ndarray, weights: np.ndarray) -> list[np.ndarray]:
+    """Every mesh posed from the raw scene at blend channel weights ``weights`` (blend shapes
+    by the core kernel), skins blended over all their influences."""
     skins = {s.mesh: s for s in raw.skins}
     out = []
+    channel = 0
     for index, mesh in enumerate(raw.meshes):
-        p = np.c_[mesh.positions.astype(np.float64), np.ones(len(mesh.positions))]
+        positions = mesh.positions.astype(np.float64)
+        if mesh.morph_targets is not None:
+            count = mesh.morph_targets.channel_count
+            positions, _ = apply_morphs(positions, None, mesh.morph_targets,
+                                        weights[channel:channel + count])
+            channel += count
+        p = np.c_[positions, np.ones(len(positions))]
         skin = skins.get(index)
         if skin is None:
             matrix = world[mesh.node] @ mesh.geometry_to_node.astype(np.float64)
@@ -116,8 +125,10 @@ def playback_gaps(asset: Asset, raw: RawScene) -> tuple[float, float]:
     """Largest vertex gap (engine metres) of the runtime against the raw scene over the rest
     pose and every frame of every clip; and the extent (bounding-box diagonal) at rest."""
     skeleton = Skeleton(asset.nodes)
+    rest_weights = np.concatenate([np.zeros(0), *(m.morph_targets.channel_weights
+                                                  for m in raw.meshes if m.morph_targets)])
     rest = raw_positions(raw, raw_world(raw.nodes.parents, raw.nodes.translation,
-                                        raw.nodes.rotation, raw.nodes.scale))
+                                        raw.nodes.rotation, raw.nodes.scale), rest_weights)
     points = np.concatenate(rest)
     extent = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
     ours = mesh_positions(asset, skeleton.pose_world(skeleton.rest_pose()))
@@ -126,9 +137,11 @@ def playback_gaps(asset: Asset, raw: RawScene) -> tuple[float, float]:
         sampler, pose = ClipSampler(clip, len(skeleton)), skeleton.rest_pose()
         for f in range(len(raw_clip.translation)):
             sampler.sample(f / raw_clip.sample_rate, pose)
-            ours = mesh_positions(asset, skeleton.pose_world(pose))
+            weights = sample_weights(clip, f / raw_clip.sample_rate, rest_weights.copy())
+            ours = mesh_positions(asset, skeleton.pose_world(pose), weights)
             theirs = raw_positions(raw, raw_world(raw.nodes.parents, raw_clip.translation[f],
-                                                  raw_clip.rotation[f], raw_clip.scale[f]))
+                                                  raw_clip.rotation[f], raw_clip.scale[f]),
+                                   raw_clip.weights[f])
             gap = max([gap, *(float(np.linalg.norm(a - b, axis=1).max(initial=0))
                               for a, b in zip(ours, theirs, strict=True))])
     return gap, extent
@@ -161,7 +174,7 @@ def test_eight_influences_match_the_raw_scene(conversions, name: str, most: int,
         used = int(np.count_nonzero(raw_skin.weights, axis=1).max())
         assert skin.joints.shape == (len(raw_skin.weights), 8 if used > 4 else 4)
         np.testing.assert_allclose(skin.weights[:, :used], raw_skin.weights[:, :used],
-                                   atol=1e-6)
+                                   atol=1 / 65535)  # stored as unorm16
         assert (skin.weights[:, used:] == 0).all()
     assert all(m["vertices_cut"] == 0 for m in report["influences"]["meshes"])
     gap, extent = playback_gaps(asset, raw)

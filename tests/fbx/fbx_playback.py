@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from sinewy.anim import reference
+import reference_frames
 from sinewy.core.math import trs_compose
 from sinewy.fbx.scene import RawScene
 
@@ -37,5 +37,5 @@ def posed_corners(raw: RawScene, mesh_index: int, world: np.ndarray) -> np.ndarr
 
 def read_obj(path: Path) -> tuple[dict[str, np.ndarray], dict[str, str]]:
     """Per group name, the positions of every face corner in order; and the ufbx directives."""
-    mesh = reference.read_obj(path)
+    mesh = reference_frames.read_obj(path)
     return mesh.groups, mesh.directives

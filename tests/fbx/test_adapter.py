@@ -33,17 +33,17 @@ RAW_PATTERNS = {
 SAFE_PATTERNS = """
 import gc
 import numpy as np
-from sinewy.fbx.adapter import _array, _items, _load
-s = _load(path)
-m = _items(s.meshes)[0]
-m = _items(s.meshes)[0]
+from sinewy.fbx.adapter.binding import array, items, load
+s = load(path)
+m = items(s.meshes)[0]
+m = items(s.meshes)[0]
 assert m.name == ''
-a = _array(m.vertices, np.float64, 3)
-b = _array(m.vertices, np.float64, 3)
-c = _array(m.vertices, np.float64, 3)
+a = array(m.vertices, np.float64, 3)
+b = array(m.vertices, np.float64, 3)
+c = array(m.vertices, np.float64, 3)
 assert a.shape == (804, 3) and (a == b).all() and (b == c).all()
 for _ in range(3):
-    nodes = _items(s.nodes)
+    nodes = items(s.nodes)
     assert len(nodes) == 61 and all(n.name is not None for n in nodes)
 gc.collect()
 """
@@ -109,12 +109,21 @@ def test_truncated_ascii(tmp_path: Path, fbx_dir: Path) -> None:
         read_scene(path)
 
 
-def test_blend_shapes_are_reported_unsupported(fbx_dir: Path, worker: IsolatedWorker) -> None:
+def test_blend_shapes_are_read(fbx_dir: Path, worker: IsolatedWorker) -> None:
+    """The README's 3 blend shapes of the barbarian: channels on 'hair' (2) and 'body' (1),
+    each one shape at full weight 1, with animated weights in its clip; no warning."""
     raw = worker.call(extract, str(fbx_dir / "ufbx/blender_293_barbarian_7400_binary.fbx"),
                       label="barbarian")
-    blend = [w for w in raw.warnings if "blend shape" in w]
-    assert len(blend) == 2 and all("not supported" in w for w in blend)
-    assert any(w.startswith("mesh 'body': 1 blend shape") for w in blend)
+    assert not [w for w in raw.warnings if "blend" in w]
+    targets = {m.name: m.morph_targets for m in raw.meshes if m.morph_targets is not None}
+    assert {name: t.channel_names for name, t in targets.items()} == {
+        "hair": ["Left", "Right"], "body": ["Mouth"]}
+    for t in targets.values():
+        np.testing.assert_array_equal(t.shape_weights, 1.0)
+        assert len(t.vertices) and np.abs(t.position_deltas).max() > 0
+    weights = raw.clips[0].weights
+    assert weights.shape == (len(raw.clips[0].translation), 3)
+    assert (weights.max(axis=0) - weights.min(axis=0) > 0.3).all()  # every channel moves
 
 
 def test_info_counts_match_the_readme(fbx_dir: Path) -> None:
@@ -209,13 +218,18 @@ def test_axes_and_units_of_the_file_are_converted(fbx_dir: Path, tmp_path: Path,
 
 
 def test_only_the_adapter_touches_ufbx() -> None:
-    """ufbx.md: one adapter module; never ``scene.free()``; no ``find_vec3`` (rejects defaults)."""
+    """ufbx.md: one adapter (the ``adapter`` package, whose modules alone use the pinning
+    helpers); never ``scene.free()``; no ``find_vec3`` (rejects defaults)."""
     package = Path(__file__).resolve().parents[2] / "packages/fbx/src/sinewy/fbx"
-    importers = sorted(p.name for p in package.glob("*.py") if "import ufbx" in p.read_text())
-    assert importers == ["adapter.py"]
-    source = (package / "adapter.py").read_text()
-    calls = [line for line in source.splitlines() if ".free(" in line and "``" not in line]
-    assert calls == [] and "find_vec3" not in source
+    importers = sorted(str(p.relative_to(package)) for p in package.rglob("*.py")
+                       if "import ufbx" in p.read_text())
+    assert importers == ["adapter/binding.py", "adapter/clips.py"]
+    outside = [p.name for p in package.glob("*.py") if "binding import" in p.read_text()]
+    assert outside == []
+    for source in (package / "adapter").glob("*.py"):
+        text = source.read_text()
+        calls = [line for line in text.splitlines() if ".free(" in line and "``" not in line]
+        assert calls == [] and "find_vec3" not in text, source.name
 
 
 @pytest.mark.parametrize("name", ALL)

@@ -40,7 +40,7 @@ def test_asset_round_trips(fbx_dir: Path, kenney: tuple[Path, dict]) -> None:
     np.testing.assert_array_equal(asset.nodes.parents, raw.nodes.parents)
     mesh = asset.meshes[0]
     np.testing.assert_array_equal(mesh.positions, raw.meshes[0].positions)
-    np.testing.assert_array_equal(mesh.corner_vertices, raw.meshes[0].corner_vertices)
+    assert mesh.corner_vertices is None  # stored only with corner_map=True (--corner-map)
     assert mesh.indices.dtype == np.uint16 and len(mesh.indices) == 1604 * 3
     skin = asset.skins[0]
     assert skin.joints.dtype == np.uint16 and skin.joints.shape == (len(mesh.positions), 4)

@@ -39,7 +39,7 @@ def pose(asset: Asset, clip_index: int, frame: float) -> tuple[np.ndarray, ...]:
 def test_converted_asset_matches_reference(fbx_dir: Path, tmp_path: Path, fbx: str, obj: str,
                                            stack: str, frame: int, fps: int) -> None:
     out = tmp_path / "asset.snw"
-    report = convert_file(fbx_dir / fbx, out)
+    report = convert_file(fbx_dir / fbx, out, corner_map=True)
     asset = load_asset(out)
     index = next(i for i, c in enumerate(asset.clips) if stack in c.name)
     clip = asset.clips[index]

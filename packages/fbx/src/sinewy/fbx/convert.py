@@ -34,10 +34,10 @@ from .reduce import reduce_clip
 from .scene import RawClip, RawScene, RawSkin
 from .worker import IsolatedWorker
 
-#: The source folders whose code decides an output's bytes: the converter, the format and the
-#: batch math the reducer and the influence cut run on.
-DIGESTED_FOLDERS = (Path(__file__).parent, Path(asset_format.__file__).parent,
-                    Path(core_math.__file__).parent)
+#: The source folders whose code decides an output's bytes: the converter (and its adapter),
+#: the format and the batch math the reducer and the influence cut run on.
+DIGESTED_FOLDERS = (Path(__file__).parent, Path(__file__).parent / "adapter",
+                    Path(asset_format.__file__).parent, Path(core_math.__file__).parent)
 
 
 def _code_digest() -> str:

@@ -47,6 +47,8 @@ class RawSkin:
     ``weights`` float32 ``(V, M)`` normalised per vertex, sorted by decreasing weight;
     ``bones`` int32 ``(K,)`` node indices; ``inverse_bind`` float32 ``(K, 4, 4)`` mesh geometry
     space (engine units) to bone space. ``V`` is the de-duplicated vertex count of the mesh.
+    ``bind_pose`` float64 ``(4, 4)`` is the mesh node's world matrix in the file's bind pose
+    (engine space), ``None`` where the file has none.
     """
 
     mesh: int
@@ -54,6 +56,7 @@ class RawSkin:
     weights: np.ndarray
     bones: np.ndarray
     inverse_bind: np.ndarray
+    bind_pose: np.ndarray | None = None
 
 
 @dataclass

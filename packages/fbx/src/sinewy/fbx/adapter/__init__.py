@@ -93,7 +93,7 @@ def extract(path: str) -> RawScene:
     table = MaterialTable(Path(path), warnings)
     meshes: list[Mesh] = []
     skins: list[RawSkin] = []
-    mesh_stats, channels, binds = [], [], []
+    mesh_stats, channels = [], []
     for node in items(scene.nodes):
         if node.is_root or node.mesh is None:
             continue
@@ -101,17 +101,18 @@ def extract(path: str) -> RawScene:
         read.mesh.material_ids = table.slots(read.materials)
         if read.skin is not None:
             read.skin.mesh = len(meshes)
+            if read.bind_pose is not None:
+                read.skin.bind_pose = space.convert_matrices(to_engine, read.bind_pose)
             skins.append(read.skin)
         meshes.append(read.mesh)
         mesh_stats.append(read.stats)
         channels += read.channels
-        binds.append(read.bind_pose)
     clips = read_clips(scene, native, rest, permutation, unit, fps, channels)
-    maya = scene.metadata.original_application.name == "Maya"
-    for mesh, bind in zip(meshes, binds, strict=True):
-        if maya and bind is not None:
-            mesh.skin_to_node = _skin_to_node(nodes, clips, mesh, space.convert_matrices(
-                to_engine, bind))
+    if scene.metadata.original_application.name == "Maya":
+        for skin in skins:
+            if skin.bind_pose is not None:
+                mesh = meshes[skin.mesh]
+                mesh.skin_to_node = _skin_to_node(nodes, clips, mesh, skin.bind_pose)
     metadata = {
         "fbx_version": int(scene.metadata.version),
         "fbx_ascii": bool(scene.metadata.ascii),

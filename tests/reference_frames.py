@@ -5,7 +5,13 @@ Naming (shared/assets/fbx/README.md): ``<scene>.obj`` is the un-animated scene,
 ``<scene>_<frame>.obj`` frame N of the default stack, ``<scene>_<stack>_<frame>.obj`` frame N of
 the stack whose name contains ``<stack>``; ``<scene>`` is the FBX name without its
 ``_<version>_<ascii|binary>`` suffix. Directives in comments: ``# ufbx:tolerance=X``,
-``# ufbx:bad_order`` (compare as nearest-point sets), ``# ufbx:position_scale=S``.
+``# ufbx:bad_order`` (compare as nearest-point sets), ``# ufbx:position_scale=S``,
+``# ufbx:transform_skin`` (the tool drew the skinned mesh at ``geometry_to_world @
+inverse(bind pose of the mesh node) @ skinned``: ``transform_skin`` applies that to plain
+linear blend skinning, for comparing a playback that does not).
+
+A test helper (not part of any distribution): the fidelity tests of the converter and the
+runtime, and the benchmarks, read the reference frames with it.
 """
 
 from __future__ import annotations
@@ -51,6 +57,20 @@ class ReferenceMesh:
     def tolerance(self) -> float:
         """The file's ``tolerance`` directive (source units), or the default."""
         return float(self.directives.get("tolerance", DEFAULT_TOLERANCE))
+
+    @property
+    def transform_skin(self) -> bool:
+        """Whether the tool drew skinned meshes transformed by their node a second time."""
+        return "transform_skin" in self.directives
+
+
+def transform_skin(skinned: np.ndarray, geometry_to_world: np.ndarray,
+                   bind_pose: np.ndarray) -> np.ndarray:
+    """Plain linear blend skinning results ``(n, 3)`` as the tool of a ``transform_skin``
+    reference drew them: ``geometry_to_world @ inverse(bind_pose) @ p`` (the mesh node's
+    geometry-to-world matrix at that time, its world matrix in the bind pose)."""
+    matrix = np.asarray(geometry_to_world, np.float64) @ np.linalg.inv(bind_pose)
+    return np.asarray(skinned, np.float64) @ matrix[:3, :3].T + matrix[:3, 3]
 
 
 def scene_name(fbx: Path) -> str:
@@ -134,6 +154,9 @@ def corner_errors(asset: Asset, positions: list[np.ndarray], reference: Referenc
         key = _group_for({mesh.name, asset.nodes.names[mesh.node]}, reference.groups)
         if key is None:
             continue
+        if mesh.corner_vertices is None:
+            raise ValueError(f"mesh {mesh.name!r} has no corner map (convert with "
+                             "--corner-map / corner_map=True)")
         ours = np.asarray(positions[index], dtype=np.float64)[mesh.corner_vertices] * scale
         theirs = reference.groups[key] * scale
         if ours.shape != theirs.shape:
