@@ -1,5 +1,5 @@
-"""Test helpers: play a raw scene back (world = parent @ T @ R @ S, linear blend skinning over all
-influences) and read the reference .obj frames."""
+"""Test helpers: play a raw scene back (world = parent @ T @ R @ S, blend shapes by the core
+kernel, linear blend skinning over all influences) and read the reference .obj frames."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import reference_frames
 from sinewy.core.math import trs_compose
+from sinewy.core.morph import apply_morphs
 from sinewy.fbx.scene import RawScene
 
 
@@ -20,18 +21,35 @@ def world_matrices(parents: np.ndarray, t: np.ndarray, r: np.ndarray, s: np.ndar
     return world
 
 
-def posed_corners(raw: RawScene, mesh_index: int, world: np.ndarray) -> np.ndarray:
-    """World positions (engine space) of every source polygon corner of one mesh."""
+def posed_corners(raw: RawScene, mesh_index: int, world: np.ndarray,
+                  weights: np.ndarray | None = None, *,
+                  transform_skin: bool = False) -> np.ndarray:
+    """World positions (engine space) of every source polygon corner of one mesh, its blend
+    channels at ``weights`` (the scene's numbering; default: their rest weights); with
+    ``transform_skin``, as a tool of that reference directive draws a skin (the mesh node's
+    world in its bind pose from the raw skin)."""
     mesh = raw.meshes[mesh_index]
-    p = np.c_[mesh.positions.astype(np.float64), np.ones(len(mesh.positions))]
+    positions = mesh.positions.astype(np.float64)
+    targets = mesh.morph_targets
+    if targets is not None:
+        first = sum(m.morph_targets.channel_count for m in raw.meshes[:mesh_index]
+                    if m.morph_targets is not None)
+        own = targets.channel_weights if weights is None else \
+            weights[first:first + targets.channel_count]
+        positions, _ = apply_morphs(positions, None, targets, own)
+    p = np.c_[positions, np.ones(len(positions))]
+    geometry_to_world = world[mesh.node] @ mesh.geometry_to_node.astype(np.float64)
     skin = next((k for k in raw.skins if k.mesh == mesh_index), None)
     if skin is None:
-        posed = p @ (world[mesh.node] @ mesh.geometry_to_node.astype(np.float64)).T
+        posed = p @ geometry_to_world.T
     else:
         palette = world[skin.bones] @ skin.inverse_bind.astype(np.float64)
         per_vertex = np.einsum("vm,vmij->vij", skin.weights.astype(np.float64),
                                palette[skin.joints])
         posed = np.einsum("vij,vj->vi", per_vertex, p)
+        if transform_skin:
+            posed = reference_frames.transform_skin(posed[:, :3], geometry_to_world,
+                                                    skin.bind_pose)
     return posed[mesh.corner_vertices, :3]
 
 
