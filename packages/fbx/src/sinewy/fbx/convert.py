@@ -169,15 +169,14 @@ def _skinned(palette: np.ndarray, joints: np.ndarray, weights: np.ndarray,
 def _reduce_clips(clips: list[RawClip], raw: RawScene, options: dict[str, Any],
                   detailed: bool) -> tuple[list[Any], list[dict[str, Any]]]:
     reduced, reports = [], []
-    slopes = morphs.channel_slopes(raw.meshes)
+    tolerances = morphs.weight_tolerances(raw.meshes, options["max_error_mm"])
     rest = np.concatenate([np.zeros(0, np.float32), *(
         m.morph_targets.channel_weights for m in raw.meshes if m.morph_targets is not None)])
     for raw_clip in clips:
         clip, report = reduce_clip(raw_clip, raw.nodes, max_error_mm=options["max_error_mm"],
                                    quantise=options["quantise"])
-        if len(slopes):
-            tracks = morphs.weight_tracks(raw_clip.weights, rest, slopes,
-                                          options["max_error_mm"])
+        if len(tolerances):
+            tracks = morphs.weight_tracks(raw_clip.weights, rest, tolerances)
             clip = replace(clip, **tracks)
             report["weight_tracks"] = len(tracks["weight_channel"])
             report["weight_keys"] = len(tracks["weight_values"])

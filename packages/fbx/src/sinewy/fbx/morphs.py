@@ -10,22 +10,27 @@ import numpy as np
 from sinewy.core.assets import Mesh, MorphTargets
 
 
-def channel_slopes(meshes: list[Mesh]) -> np.ndarray:
-    """Per blend channel of ``meshes`` (the asset's numbering), the most a vertex moves (in
-    metres) per unit of channel weight: the steepest segment of the piecewise-linear path
-    through zero and the channel's shapes at their full weights (which the end segments
-    extend). A weight error ``e`` then moves no vertex by more than ``e`` times this."""
-    slopes = []
+def weight_tolerances(meshes: list[Mesh], max_error_mm: float) -> np.ndarray:
+    """Per blend channel of ``meshes`` (the asset's numbering), the weight error that moves no
+    vertex by more than ``max_error_mm`` (mesh geometry space) even when every channel of its
+    mesh errs at once: ``max_error / max over vertices of sum over channels of slope``, where a
+    channel's slope at a vertex is the steepest segment (delta change per unit of weight) of
+    the piecewise-linear path through 0 and its shapes at their full weights."""
+    tolerances = []
     for mesh in meshes:
         targets = mesh.morph_targets
         if targets is None:
             continue
-        for first, count in targets.channel_shapes.tolist():
-            slopes.append(_channel_slope(targets, first, count, len(mesh.positions)))
-    return np.array(slopes, np.float64)
+        slopes = sum(_vertex_slopes(targets, first, count, len(mesh.positions))
+                     for first, count in targets.channel_shapes.tolist())
+        steepest = float(np.max(slopes, initial=0.0))
+        tolerance = max_error_mm / 1000.0 / steepest if steepest > 0 else np.inf
+        tolerances += [tolerance] * targets.channel_count
+    return np.array(tolerances, np.float64)
 
 
-def _channel_slope(targets: MorphTargets, first: int, count: int, vertices: int) -> float:
+def _vertex_slopes(targets: MorphTargets, first: int, count: int, vertices: int) -> np.ndarray:
+    """Per vertex, the most it moves (m) per unit of one channel's weight."""
     weights = [0.0]
     deltas = [np.zeros((vertices, 3))]
     for shape in range(first, first + count):
@@ -35,18 +40,18 @@ def _channel_slope(targets: MorphTargets, first: int, count: int, vertices: int)
         weights.append(float(targets.shape_weights[shape]))
         deltas.append(dense)
     order = np.argsort(weights, kind="stable")
-    steepest = 0.0
+    steepest = np.zeros(vertices)
     for a, b in itertools.pairwise(order):
-        step = np.linalg.norm(deltas[b] - deltas[a], axis=1).max(initial=0.0)
-        steepest = max(steepest, step / (weights[b] - weights[a]))
+        step = np.linalg.norm(deltas[b] - deltas[a], axis=1) / (weights[b] - weights[a])
+        steepest = np.maximum(steepest, step)
     return steepest
 
 
-def weight_tracks(weights: np.ndarray, rest: np.ndarray, slopes: np.ndarray,
-                  max_error_mm: float) -> dict[str, np.ndarray]:
+def weight_tracks(weights: np.ndarray, rest: np.ndarray, tolerances: np.ndarray
+                  ) -> dict[str, np.ndarray]:
     """``Clip`` weight track fields for per-frame weights ``(F, C)``: no track for a channel
     that stays at its rest weight, one key for a constant one, else the keys of a
-    Douglas-Peucker pass (first and last frame kept) within ``max_error_mm / slope`` of every
+    Douglas-Peucker pass (first and last frame kept) within the channel's tolerance of every
     sample (0: every frame where the weight does not lie on a line through its neighbours)."""
     channels, offsets, frames, values = [], [0], [], []
     for channel in range(weights.shape[1]):
@@ -56,9 +61,7 @@ def weight_tracks(weights: np.ndarray, rest: np.ndarray, slopes: np.ndarray,
         if np.all(track == track[0]):
             keys = np.zeros(1, np.int64)
         else:
-            slope = slopes[channel]
-            tolerance = max_error_mm / 1000.0 / slope if slope > 0 else np.inf
-            keys = _simplify(track, tolerance)
+            keys = _simplify(track, tolerances[channel])
         channels.append(channel)
         frames.append(keys)
         values.append(track[keys])
