@@ -253,6 +253,8 @@ class _Reader:
 
     def _materials(self, materials: np.ndarray, images: np.ndarray, data: np.ndarray
                    ) -> tuple[list[MaterialData], list[ImageData]]:
+        if not len(materials) and not len(images):
+            return [], []
         names = self._text(_refs(materials), _MATERIAL_TABLE, 0)
         made = [MaterialData(name, base, emissive, metallic, roughness, texture)
                 for name, base, emissive, metallic, roughness, texture in zip(

@@ -4,6 +4,7 @@ optional corner map, material slots, materials and images, blend shapes and blen
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -160,8 +161,9 @@ def check_vertex_forms(mesh: Mesh, v: int, where: str) -> None:
     """Stored normals and UVs: V rows; a finite UV range with extents >= 0."""
     base._rows(mesh.normals_oct16, v, f"{where}.normals_oct16")
     base._rows(mesh.uvs_unorm16, v, f"{where}.uvs_unorm16")
-    value_range = mesh.uv_range
-    if not np.isfinite(value_range).all() or (value_range[2:] < 0).any():
+    low_u, low_v, extent_u, extent_v = mesh.uv_range.tolist()  # few numbers: no numpy calls
+    if not all(map(math.isfinite, (low_u, low_v, extent_u, extent_v))) or \
+            min(extent_u, extent_v) < 0:
         raise base.FieldError(f"{where}.uv_range", "expected a finite range with extents >= 0")
 
 
@@ -228,6 +230,12 @@ def check_weight_tracks(clip: Clip, channels: int, where: str) -> None:
     """Tracks of distinct channels below ``channels``; keys as for transform tracks."""
     tracks = clip.weight_channel
     base._rows(clip.weight_key_offset, len(tracks) + 1, f"{where}.weight_key_offset")
+    if not len(tracks):
+        if clip.weight_key_offset[0] != 0 or len(clip.weight_key_frames) or \
+                len(clip.weight_values):
+            raise base.FieldError(f"{where}.weight_key_offset", "expected [0] and no keys for "
+                                  "no tracks")
+        return
     base._below(tracks, channels, f"{where}.weight_channel", "the blend channel count")
     if len(np.unique(tracks)) != len(tracks):
         raise base.FieldError(f"{where}.weight_channel", "two tracks animate the same channel")
