@@ -26,7 +26,7 @@ def _case(frame: ReferenceFrame) -> pytest.param:
 
 
 def test_reference_frames_found(fbx_dir: Path, features_dir: Path) -> None:
-    assert len(FRAMES) >= 35 + 28, [f.id for f in FRAMES]
+    assert len(FRAMES) >= 39 + 28, [f.id for f in FRAMES]
     assert any(f.stack for f in FRAMES) and any(f.stack is None for f in FRAMES)
     features = {f.fbx.name for f in FRAMES if f.fbx.is_relative_to(features_dir)}
     assert {"maya_blend_inbetween_7500_binary.fbx", "maya_transformed_skin_7700_ascii.fbx",

@@ -339,7 +339,7 @@ def test_the_corner_map_is_stored_with_the_flag(fbx_dir: Path, tmp_path: Path) -
 
 def test_a_mixamo_character_is_about_half_its_fbx(fbx_dir: Path, tmp_path: Path) -> None:
     """Idle.fbx (the character and 2 s of motion capture, 2.16 MB) was 2.31 MB as version 2;
-    the 16-bit layout without the corner map makes it 1.34 MB. What is left is the GPU
+    the 16-bit layout without the corner map makes it 1.35 MB. What is left is the GPU
     layout itself (positions float32, 16-bit indices, joints and weights)."""
     src = fbx_dir / "mixamo" / "Idle.fbx"
     if not src.is_file():

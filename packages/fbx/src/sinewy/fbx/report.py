@@ -33,9 +33,20 @@ def format_report(report: dict[str, Any]) -> str:
     lines.append(f"  merged inverse bind: {b['clusters']} clusters x 2 matrices -> {b['bones']} "
                  f"matrices, {_size(b['bytes_before'])} -> {_size(b['bytes_after'])} "
                  f"({_saving(b['bytes_before'], b['bytes_after'])})")
+    m = report["materials"]
+    if m["materials"]:
+        lines.append(f"  materials: {m['materials']}, base colour textures: {m['images']} "
+                     f"images, {_size(m['image_bytes'])}")
+    blend = report["blend_shapes"]
+    if blend["channels"]:
+        lines.append(f"  blend shapes: {blend['channels']} channels, {blend['deltas']} vertex "
+                     "deltas")
     for clip in report["clips"]:
         lines.append(f"  clip {clip['clip']!r}: {clip['frames']} frames x {clip['nodes']} nodes, "
                      f"raw float32 TRS {_size(clip['bytes_raw'])}")
+        if clip.get("weight_tracks"):
+            lines.append(f"    blend weights: {clip['weight_tracks']} tracks, "
+                         f"{clip['weight_keys']} keys")
         lossless = clip.get("lossless")
         if lossless:
             lines.append(f"    constant and rest-pose tracks dropped: {lossless['tracks_in']} -> "

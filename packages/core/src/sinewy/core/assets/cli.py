@@ -56,11 +56,21 @@ def describe(path: str) -> dict[str, Any]:
         "meshes": [{"name": m.name, "node": m.node, "node_name": asset.nodes.names[m.node],
                     "vertices": m.vertex_count, "triangles": m.triangle_count,
                     "index_type": str(m.indices.dtype), "submeshes": len(m.submeshes),
-                    "materials": m.materials, "corners": len(m.corner_vertices)}
+                    "materials": m.materials, "material_ids": m.material_ids.tolist(),
+                    "corners": None if m.corner_vertices is None else len(m.corner_vertices),
+                    "blend_channels": [] if m.morph_targets is None else
+                    m.morph_targets.channel_names,
+                    "skin_to_node": m.skin_to_node is not None}
                    for m in asset.meshes],
         "skins": [{"mesh": s.mesh, "bones": len(s.bones), "influences": s.influences}
                   for s in asset.skins],
         "clips": [_clip(asset, i) for i in range(len(asset.clips))],
+        "materials": [{"name": m.name, "base_color": m.base_color.tolist(),
+                       "emissive": m.emissive.tolist(), "metallic": m.metallic,
+                       "roughness": m.roughness, "base_color_texture": m.base_color_texture}
+                      for m in asset.materials],
+        "images": [{"name": i.name, "width": i.width, "height": i.height, "format": i.format,
+                    "bytes": len(i.data)} for i in asset.images],
         "metadata": _plain(asset.metadata),
     }
 
@@ -70,7 +80,7 @@ def _clip(asset: Asset, i: int) -> dict[str, Any]:
     return {"name": clip.name, "duration": clip.duration, "sample_rate": clip.sample_rate,
             "source_fps": clip.source_fps, "start_time": clip.start_time,
             "tracks": clip.track_count, "quantised_tracks": int(clip.track_quantised.sum()),
-            "keys": len(clip.key_frames)}
+            "keys": len(clip.key_frames), "weight_tracks": len(clip.weight_channel)}
 
 
 def _plain(value: Any) -> Any:
@@ -85,11 +95,20 @@ def _text(info: dict[str, Any]) -> str:
              f"  nodes: {info['nodes']} ({info['bones']} bones)"]
     lines += [f"  mesh {m['name']!r} on node {m['node_name']!r}: {m['vertices']} vertices, "
               f"{m['triangles']} triangles ({m['index_type']}), {m['submeshes']} submeshes, "
-              f"materials {m['materials']}" for m in info["meshes"]]
+              f"materials {m['materials']}"
+              + (f", blend channels {m['blend_channels']}" if m["blend_channels"] else "")
+              for m in info["meshes"]]
     lines += [f"  skin of mesh {s['mesh']}: {s['bones']} bones, {s['influences']} influences "
               "per vertex" for s in info["skins"]]
     lines += [f"  clip {c['name']!r}: {c['duration']:.3f} s at {c['sample_rate']:g} Hz "
               f"(source {c['source_fps']:g} fps), {c['tracks']} tracks "
-              f"({c['quantised_tracks']} quantised), {c['keys']} keys" for c in info["clips"]]
+              f"({c['quantised_tracks']} quantised), {c['keys']} keys, {c['weight_tracks']} "
+              "blend weight tracks" for c in info["clips"]]
+    lines += [f"  material {m['name']!r}: base colour "
+              f"({', '.join(f'{c:.4g}' for c in m['base_color'])}), metallic {m['metallic']:.3g}, "
+              f"roughness {m['roughness']:.3g}, texture {m['base_color_texture']}"
+              for m in info["materials"]]
+    lines += [f"  image {i['name']!r}: {i['width']}x{i['height']} {i['format']}, {i['bytes']} "
+              "bytes" for i in info["images"]]
     lines += [f"  {key}: {value}" for key, value in sorted(info["metadata"].items())]
     return "\n".join(lines)
