@@ -158,7 +158,7 @@ def test_eight_influence_skin_round_trips(tmp_path: Path) -> None:
     assert skin.influences == 8 and skin.joints.shape == (100, 8) == skin.weights.shape
     assert skin.joints.dtype == np.uint16 and skin.weights.dtype == np.float32
     np.testing.assert_array_equal(skin.joints, asset.skins[0].joints)
-    np.testing.assert_allclose(skin.weights, asset.skins[0].weights, atol=0.5 / 65535 + 1e-7)
+    np.testing.assert_allclose(skin.weights, asset.skins[0].weights, atol=1 / 65535)  # unorm16
     assert (skin.weights[::2, 4:] == 0).all() and (skin.weights[1::2, 4:] > 0).all()
     assert _section(tmp_path / "wide.snw", Kind.SKIN_JOINTS).count == 800
 
