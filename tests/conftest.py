@@ -7,12 +7,16 @@ from pathlib import Path
 
 import pytest
 
+# Helpers shared by several packages' tests (campaign: fuzz settings; reference_frames) are
+# imported by name from here.
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from campaign import LONG, SEED
+
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"
 FBX_DIR = SHARED / "assets" / "fbx"
 FEATURES_DIR = SHARED / "assets" / "fbx-features"
-# Helpers shared by several packages' tests (reference_frames) are imported by name from here.
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 
 @pytest.fixture(scope="session")
@@ -29,3 +33,9 @@ def features_dir() -> Path:
     if not FEATURES_DIR.is_dir():
         pytest.skip(f"shared FBX feature cases not found at {FEATURES_DIR}")
     return FEATURES_DIR
+
+
+def pytest_report_header() -> str:
+    """Say which fuzz seed this run uses, so that a failure can be repeated."""
+    size = "whole (SINEWY_LONG=1)" if LONG else "bounded (SINEWY_LONG=1 runs them whole)"
+    return f"fuzz campaigns: {size}, seed {SEED} (SINEWY_SEED={SEED} repeats it)"

@@ -11,16 +11,20 @@ import pluggy
 import pytest
 from sinewy.core import hookspecs
 from sinewy.core import plugin as plugin_module
-from sinewy.core.app import App, MissingPluginError, Plugin, PluginLoadError, Stage, hookimpl
+from sinewy.core.app import App, Stage
 from sinewy.core.plugin import (
     CorePlugin,
     DefaultPlugins,
     HeadlessPlugins,
     MinimalPlugins,
+    MissingPluginError,
+    Plugin,
     PluginCycleError,
     PluginError,
+    PluginLoadError,
     Requirement,
     discover,
+    hookimpl,
     order_plugins,
 )
 
@@ -141,7 +145,7 @@ def test_an_entry_point_that_is_not_a_plugin_is_refused(
     )
     monkeypatch.syspath_prepend(str(tmp_path))
     info = next(i for i in discover() if i.name == "odd")
-    assert "gives Thing, expected a sinewy.core.app.Plugin subclass" in str(info.error)
+    assert "gives Thing, expected a sinewy.core.plugin.Plugin subclass" in str(info.error)
 
 
 class Exploding(Plugin):
@@ -334,9 +338,153 @@ def test_a_malformed_requirement_is_a_plugin_error_naming_the_plugin(
         App([WrongPlugin()]).build()
     write_distribution(
         tmp_path, "acme-wrong", "1.0", "wrongreq = acme_wrong_mod:Wrong",
-        "from sinewy.core.app import Plugin\nclass Wrong(Plugin):\n    requires = (3,)\n",
+        "from sinewy.core.plugin import Plugin\nclass Wrong(Plugin):\n    requires = (3,)\n",
     )
     monkeypatch.syspath_prepend(str(tmp_path))
     info = next(i for i in discover() if i.name == "wrongreq")
     assert info.plugin is None and isinstance(info.error, PluginLoadError)
     assert "requires entry 3" in info.error.reason
+
+
+# one manager per App; replacement; versions; package modules ----------------------------------
+
+
+def test_an_app_builds_one_plugin_manager_and_its_hooks_run_in_requirement_order(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    made: list[pluggy.PluginManager] = []
+    real_init = pluggy.PluginManager.__init__
+
+    def counting_init(self: pluggy.PluginManager, project_name: str) -> None:
+        made.append(self)
+        real_init(self, project_name)
+
+    monkeypatch.setattr(pluggy.PluginManager, "__init__", counting_init)
+    only_entry_points(monkeypatch, "core", "thirdparty-example")
+    log: list[str] = []
+    game = make("game", ("physics",), log)
+    physics = make("physics", (), log)
+    app = App([DefaultPlugins(), game, physics], headless=True)
+    app.run(frames=1)
+    assert made == [app.plugin_manager]
+    assert {p.name for p in app.plugin_manager.get_plugins()} == {p.name for p in app.plugins}
+
+    class Order:
+        @hookspecs.hookspec
+        def sinewy_test_order(self) -> list[str]:
+            """Called by the test."""
+
+    class Named(Plugin):
+        def __init__(self, name: str, requires: tuple = ()) -> None:
+            self.name, self.requires = name, requires
+
+        @hookimpl
+        def sinewy_test_order(self) -> str:
+            return self.name
+
+    other = App([Named("c", ("b",)), Named("b", ("a",)), Named("a")])
+    other.plugin_manager.add_hookspecs(Order)
+    assert other.plugin_manager.hook.sinewy_test_order() == ["c", "b", "a"]  # as added
+    other.build()
+    assert other.plugin_manager.hook.sinewy_test_order() == ["a", "b", "c"]
+
+
+def test_a_subclass_of_an_installed_plugin_replaces_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    only_entry_points(monkeypatch, "core", "thirdparty-example")
+    from sinewy_thirdparty_example import ExamplePlugin, FrameCounter
+
+    class Louder(ExamplePlugin):
+        @hookimpl
+        def sinewy_startup(self, app: App) -> None:
+            app.resource(FrameCounter).hooks.append("louder startup")
+
+    assert Louder.name == "thirdparty-example"
+    for plugins in ([DefaultPlugins(), Louder()], [Louder(), DefaultPlugins()]):
+        app = App(plugins, headless=True)
+        assert [type(p) for p in app.plugins] == [CorePlugin, Louder]
+        app.run(frames=4)
+        counter = app.resource(FrameCounter)
+        assert counter.frames == 4  # one counting system, not two
+        assert counter.hooks == ["build", "louder startup", "shutdown"]
+
+    class Unrelated(Plugin):
+        name = "thirdparty-example"
+
+    with pytest.raises(PluginError, match="two plugins are named 'thirdparty-example'"):
+        App([DefaultPlugins(), Unrelated()])
+
+
+def test_every_plugin_gives_its_distribution_and_its_installed_version() -> None:
+    infos = [info for info in discover() if info.plugin is not None]
+    assert {info.name for info in infos} >= {"core", "render", "input", "anim", "fbx"}
+    for info in infos:
+        expected = (info.distribution, importlib.metadata.version(info.distribution))
+        assert (info.plugin.distribution, info.plugin.version) == expected
+        made = type(info.plugin)()  # as a game makes it, not through the entry point
+        assert (made.name, made.distribution, made.version) == (info.name, *expected)
+    assert MinimalPlugins().plugins()[0].version == importlib.metadata.version("sinewy-core")
+
+
+PACKAGES = ("core", "render", "input", "anim", "fbx")
+
+
+def test_package_modules_follow_the_one_rule() -> None:
+    """Each package module is its docstring and one ``exports`` call: every exported name is
+    the one its module defines, and importing the package loads none of its modules."""
+    import ast
+    import importlib
+    import importlib.util
+    import subprocess
+    import sys
+
+    for name in PACKAGES:
+        spec = importlib.util.find_spec(f"sinewy.{name}")
+        assert spec is not None and spec.origin and spec.origin.endswith("__init__.py"), name
+        body = ast.parse(Path(spec.origin).read_text()).body
+        assert isinstance(body[0], ast.Expr) and isinstance(body[0].value.value, str), name
+        assert [type(node) for node in body[1:]] == [ast.ImportFrom, ast.Assign], spec.origin
+        package = importlib.import_module(f"sinewy.{name}")
+        assert package.__all__ and sorted(dir(package)) == package.__all__
+        for public in package.__all__:
+            value = getattr(package, public)
+            assert getattr(value, "__name__", public) == public, (name, public)
+        with pytest.raises(AttributeError, match="no attribute 'Nope'"):
+            package.Nope  # noqa: B018
+    code = ("import sys; import " + ", ".join(f"sinewy.{n}" for n in PACKAGES) +
+            "; print(sorted(m for m in sys.modules if m.startswith('sinewy.') and "
+            "m.count('.') > 1))")
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True).stdout.strip()
+    assert loaded == "['sinewy.core.exports']"
+    from sinewy.render import Camera3D
+    from sinewy.render.camera import Camera3D as defined
+
+    assert Camera3D is defined
+    with pytest.raises(ImportError):
+        from sinewy.core.app import Plugin as _  # noqa: F401 (its one home is sinewy.core.plugin)
+
+
+def test_a_hook_failure_names_the_plugin_it_came_from() -> None:
+    from sinewy.core.plugin import call_hook
+
+    class Picky(Plugin):
+        def __init__(self, name: str, fail: bool) -> None:
+            self.name, self.fail = name, fail
+
+        @hookimpl
+        def sinewy_configure(self, app: App, options: object) -> None:
+            if self.fail:
+                raise ValueError(f"{self.name} refuses")
+
+    import argparse
+
+    app = App([Picky("calm", False), Picky("grumpy", True), Picky("quiet", False)])
+    app.build()
+    options = argparse.Namespace(fixed_dt=None, stats=False)  # what core's configure reads
+    with pytest.raises(PluginLoadError) as caught:
+        call_hook(app.plugin_manager, "sinewy_configure", app=app, options=options)
+    assert caught.value.plugin == "grumpy"  # the three share one class: its code is not enough
+    assert str(caught.value) == (
+        "plugin 'grumpy' from no distribution failed in sinewy_configure: "
+        "ValueError: grumpy refuses"
+    )
