@@ -351,7 +351,7 @@ def convert_batch(
         raise FbxError(f"--timeout {timeout}: expected seconds > 0 (per file on a worker)")
     planned = plan_jobs(inputs, out)
     normalised = _options(options.get("max_error_mm", 0.1), options.get("influences", 4),
-                          options.get("quantise", True))
+                          options.get("quantise", True), options.get("corner_map", False))
     options = {**options, **normalised}
     wrap = progress or (lambda items, total: items)
     results: dict[int, dict[str, Any]] = {}
