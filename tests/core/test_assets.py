@@ -606,3 +606,24 @@ def test_edge_sizes_round_trip(tmp_path: Path, asset: Asset) -> None:
     with pytest.raises(AssetFormatError, match=r"clips\[0\]\.key_offset"):
         write_asset(tmp_path / "bad.snw", Asset(asset.nodes, clips=[
             replace(still, key_offset=np.array([3], np.uint32))]))
+
+
+def test_every_single_flipped_byte_is_refused(tmp_path: Path) -> None:
+    """No byte of a file goes unchecked: payloads by their crc32, the header and table by
+    theirs, and the padding between sections must be zero. Every byte outside the payloads is
+    flipped, and a sample of the payloads' bytes."""
+    source = tmp_path / "small.snw"
+    write_asset(source, synthetic_asset(vertices=12, bones=3, keys=8, clips=1, seed=9))
+    data = source.read_bytes()
+    payload = np.zeros(len(data), bool)
+    for section in read_sections(source):
+        payload[section.offset:section.offset + section.size] = True
+    rng = np.random.default_rng(9)
+    offsets = np.concatenate([np.flatnonzero(~payload),
+                              rng.choice(np.flatnonzero(payload), 300, replace=False)])
+    assert (~payload).sum() > 100  # the header, the table and real padding are covered
+    flipped = tmp_path / "flipped.snw"
+    for offset in offsets.tolist():
+        flipped.write_bytes(data[:offset] + bytes([data[offset] ^ 0x01]) + data[offset + 1:])
+        with pytest.raises(AssetFormatError):
+            load_asset(flipped)

@@ -124,8 +124,9 @@ def two_files(fbx_dir: Path, tmp_path: Path) -> Path:
 MISBEHAVING = {  # the worker's reply -> what the client says, for each file
     "garbage": r"sent 19 bytes that are not this file's output \(reply: file is 19 bytes, "
                r"shorter than the 48-byte header\); nothing written",
-    "flipped_byte": r"sent \d+ bytes that are not this file's output \(reply: section .*: "
-                    r"checksum mismatch \(payload corrupt\)\); nothing written$",
+    "flipped_byte": r"sent \d+ bytes that are not this file's output \(reply: (section .*: "
+                    r"checksum mismatch \(payload corrupt\)|padding at offsets \d+\.\.\d+ is "
+                    r"not zero \(file corrupt\))\); nothing written$",
     "edited": r"not this file's output \(metadata 'content_digest' is '",
     "another_asset": r"not this file's output \(metadata 'content_digest' is '",
     "empty": r"sent no output and no error$",

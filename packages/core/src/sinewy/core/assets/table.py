@@ -179,6 +179,9 @@ class SectionTable:
         self.rows = layout.rows
         self.kinds, self.owners, self.offsets, self.sizes = kinds, owners, offsets, sizes
         self.counts, self.crcs = counts, crcs
+        # the padding: before the first payload, between payloads (in file order), after the last
+        self.gaps = [(a, b) for a, b in zip([table_end, *ends], [*starts, size], strict=True)
+                     if b > a]
 
     def sections(self) -> list[tuple[int, int, int, int, int, int]]:
         """Rows (kind, owner, offset, size, count, crc32) in file order."""
@@ -187,7 +190,8 @@ class SectionTable:
         return sorted(rows, key=lambda row: (row[2], row[3]))
 
     def verify(self, data: mmap.mmap) -> None:
-        """Compare the crc32 of every payload with the table's."""
+        """Compare the crc32 of every payload with the table's, and check that the padding
+        between them is zero (as the writer leaves it), so that no byte goes unchecked."""
         crc32 = zlib.crc32
         with memoryview(data) as whole:
             for row, (start, size, crc) in enumerate(zip(self.offsets, self.sizes, self.crcs,
@@ -195,6 +199,10 @@ class SectionTable:
                 if crc32(whole[start:start + size]) != crc:
                     raise self.error(self.kinds[row], self.owners[row],
                                      "checksum mismatch (payload corrupt)")
+            for start, end in self.gaps:
+                if any(whole[start:end]):
+                    raise self.error(None, 0, f"padding at offsets {start}..{end - 1} is not "
+                                              "zero (file corrupt)")
 
     def error(self, kind: int | None, owner: int, message: str) -> AssetFormatError:
         """An error naming the file and, where given, the section and its offset."""
