@@ -216,7 +216,7 @@ def test_a_25k_corner_polygon_converts(tmp_path: Path) -> None:
     points = large_polygons(25_002)["star"]
     src = write_fbx(tmp_path / "outline.fbx", corners=[(x, 0.0, -y) for x, y in points],
                     polygons=[list(range(len(points)))])
-    convert_file(src, tmp_path / "outline.snw")
+    convert_file(src, tmp_path / "outline.snw", corner_map=True)
     mesh = load_asset(tmp_path / "outline.snw").meshes[0]
     # All corners differ, so vertex i is corner i; (x, -z) is the face's own plane.
     np.testing.assert_array_equal(mesh.corner_vertices, np.arange(len(points)))
