@@ -29,9 +29,9 @@ import numpy as np
 from _common import ROOT, SHARED, best_time, record
 from clip_error import frame_errors, skinned_gap
 from clip_playback import played
+from reference_frames import corner_errors, read_obj, reference_frames
 from sinewy.anim.cli import find_clip, pose_asset, to_source_space
 from sinewy.anim.pose import Skeleton
-from sinewy.anim.reference import corner_errors, read_obj, reference_frames
 from sinewy.anim.sampling import ClipSampler
 from sinewy.anim.skinning import mesh_positions
 from sinewy.core.assets import Asset, Skin, load_asset
@@ -156,7 +156,8 @@ def reference_costs(folder: Path) -> None:
                     converted[key] = _all_influences(frame.fbx)
                 else:
                     out = folder / f"{len(converted)}.snw"
-                    convert_file(frame.fbx, out, max_error_mm=variant, quantise=variant > 0)
+                    convert_file(frame.fbx, out, max_error_mm=variant, quantise=variant > 0,
+                                 corner_map=True)
                     converted[key] = load_asset(out)
             asset = converted[key]
             clip = find_clip(asset, frame.stack or None)

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 from _common import SHARED, best_time, record
 from sinewy.core.assets import load_asset, read_sections, write_asset
+from sinewy.core.assets.clipcodec import storage_layout
 from sinewy.core.assets.synthetic import synthetic_asset
 
 KENNEY = SHARED / "assets" / "fbx" / "ufbx" / "maya_kenney_character_7700_binary.fbx"
@@ -35,6 +36,11 @@ for _ in range(repeat):
     best = min(best, time.perf_counter() - start)
 print(json.dumps({"best_s": best}))
 """
+
+
+def _keys(asset) -> int:
+    """Stored keys over all clips."""
+    return sum(int(storage_layout(c).key_offset[-1]) for c in asset.clips)
 
 
 def ufbx_parse_time(path: Path, repeat: int = 10) -> float:
@@ -84,7 +90,7 @@ def bench_kenney(folder: Path) -> None:
     record("asset.open.kenney", verified, "s", "ufbx.load_file", ufbx_parse_time(KENNEY),
            {"file_bytes": path.stat().st_size, "fbx_bytes": KENNEY.stat().st_size,
             "vertices": sum(len(m.positions) for m in asset.meshes),
-            "nodes": len(asset.nodes), "keys": sum(len(c.key_frames) for c in asset.clips),
+            "nodes": len(asset.nodes), "keys": _keys(asset),
             "verify": True, "open_without_checksums_s": unverified, **floor_times(path)})
 
 
@@ -107,7 +113,7 @@ def bench_synthetic(folder: Path) -> None:
     record("asset.open.synthetic", verified, "s", "np.load(.npz) of the same arrays",
            best_time(load_npz, repeat=REPEAT),
            {"file_bytes": path.stat().st_size, "vertices": len(asset.meshes[0].positions),
-            "bones": 65, "keys": sum(len(c.key_frames) for c in asset.clips), "verify": True,
+            "bones": 65, "keys": _keys(asset), "verify": True,
             "open_without_checksums_s": unverified})
 
 

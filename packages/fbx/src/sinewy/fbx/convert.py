@@ -16,6 +16,7 @@ import os
 import reprlib
 import tempfile
 from collections.abc import Sequence
+from dataclasses import replace
 from importlib import metadata as package_metadata
 from pathlib import Path
 from typing import Any
@@ -36,6 +37,7 @@ from sinewy.core.assets import (
 from sinewy.core.assets.layout import INFLUENCES, Kind
 from sinewy.core.math import trs_compose, world_matrices
 
+from . import morphs
 from . import reduce as reduction
 from .adapter import check_source, read_scene
 from .errors import FbxError
@@ -43,10 +45,11 @@ from .reduce import check_work, reduce_clip
 from .scene import RawClip, RawScene, RawSkin
 from .worker import IsolatedWorker
 
-#: The source folders whose code decides an output's bytes: the converter, the format and the
-#: batch math the reducer and the influence cut run on; and the single core modules it samples
-#: tracks with.
-DIGESTED_FOLDERS = (Path(__file__).parent, Path(reduction.__file__).parent,
+#: The source folders whose code decides an output's bytes: the converter (its adapter and its
+#: reducer), the format and the batch math the reducer and the influence cut run on; and the
+#: single core modules it samples tracks with.
+DIGESTED_FOLDERS = (Path(__file__).parent, Path(__file__).parent / "adapter",
+                    Path(reduction.__file__).parent,
                     Path(asset_format.__file__).parent, Path(core_math.__file__).parent)
 DIGESTED_FILES = (Path(core_tracks.__file__),)
 
@@ -66,10 +69,10 @@ CONVERTER_VERSION = (f"sinewy-fbx {package_metadata.version('sinewy-fbx')} "
                      f"ufbx {package_metadata.version('ufbx')} ({_code_digest()})")
 #: Most skin influences per vertex the converter keeps (``--influences``).
 MAX_INFLUENCES = max(INFLUENCES)
-#: Bytes of one de-duplicated vertex: position, normal, uv (float32).
-_VERTEX_BYTES = (3 + 3 + 2) * 4
-#: Bytes of one vertex's skin influences: joints uint16, weights float32.
-_INFLUENCE_BYTES = 2 + 4
+#: Bytes of one stored vertex: position float32 x3, octahedral normal and uv 2 x 16 bits each.
+_VERTEX_BYTES = 3 * 4 + 2 * 2 + 2 * 2
+#: Bytes of one vertex's skin influence: joint uint16, weight unorm16.
+_INFLUENCE_BYTES = 2 + 2
 #: float64 elements of gathered skinning matrices ``influence_error_mm`` holds at once (16 MB).
 _PALETTE_BUDGET = 1 << 21
 
@@ -83,15 +86,19 @@ def file_sha256(path: str | os.PathLike[str]) -> str:
     return digest.hexdigest()
 
 
-def _options(max_error_mm: float, influences: int, quantise: bool) -> dict[str, Any]:
+def _options(max_error_mm: float, influences: int, quantise: bool,
+             corner_map: bool = False) -> dict[str, Any]:
     if not np.isfinite(max_error_mm) or max_error_mm < 0:
         raise FbxError(f"--max-error {max_error_mm}: expected a distance in mm >= 0")
     if isinstance(influences, bool) or not isinstance(influences, (int, np.integer)) or \
             not 1 <= influences <= MAX_INFLUENCES:
         raise FbxError(f"--influences {influences}: expected a whole number 1..{MAX_INFLUENCES} "
                        "(skin influences kept per vertex)")
-    return {"max_error_mm": float(max_error_mm), "influences": int(influences),
-            "quantise": bool(quantise)}
+    options = {"max_error_mm": float(max_error_mm), "influences": int(influences),
+               "quantise": bool(quantise)}
+    if corner_map:  # only when asked, so earlier cache keys stay valid
+        options["corner_map"] = True
+    return options
 
 
 def cache_key(source_sha256: str, options: dict[str, Any]) -> str:
@@ -207,9 +214,17 @@ def _reduce_clips(clips: list[RawClip], raw: RawScene, options: dict[str, Any],
                   detailed: bool) -> tuple[list[Any], list[dict[str, Any]]]:
     reduced, reports = [], []
     check_work(clips, raw.nodes, options["max_error_mm"])
+    tolerances = morphs.weight_tolerances(raw.meshes, options["max_error_mm"])
+    rest = np.concatenate([np.zeros(0, np.float32), *(
+        m.morph_targets.channel_weights for m in raw.meshes if m.morph_targets is not None)])
     for raw_clip in clips:
         clip, report = reduce_clip(raw_clip, raw.nodes, max_error_mm=options["max_error_mm"],
                                    quantise=options["quantise"])
+        if len(tolerances):
+            tracks = morphs.weight_tracks(raw_clip.weights, rest, tolerances)
+            clip = replace(clip, **tracks)
+            report["weight_tracks"] = len(tracks["weight_channel"])
+            report["weight_keys"] = len(tracks["weight_values"])
         if detailed:
             # The same clip through the earlier steps alone, to measure each step's effect.
             report["lossless"] = reduce_clip(raw_clip, raw.nodes, max_error_mm=0.0)[1]
@@ -232,18 +247,21 @@ def convert_file(
     max_error_mm: float = 0.1,
     influences: int = 4,
     quantise: bool = True,
+    corner_map: bool = False,
     detailed: bool = False,
     use_cache: bool = False,
     worker: IsolatedWorker | None = None,
 ) -> dict[str, Any]:
     """Convert one FBX file to ``dst`` (.snw, written atomically); returns the report dict.
 
-    ``detailed`` also measures each step's effect on its own (extra reduction passes) for
-    ``--report``. With ``use_cache``, an up-to-date ``dst`` is kept (``report["cached"]``).
-    The FBX is read in a fresh child process, or in ``worker`` (a persistent one, restarted
-    when it dies: for many small files). Raises ``FbxError`` (one line naming the file).
+    ``corner_map`` stores each mesh's source-corner map (``Mesh.corner_vertices``, for
+    checking against the authoring tool; left out by default). ``detailed`` also measures each
+    step's effect on its own (extra reduction passes) for ``--report``. With ``use_cache``,
+    an up-to-date ``dst`` is kept (``report["cached"]``). The FBX is read in a fresh child
+    process, or in ``worker`` (a persistent one, restarted when it dies: for many small
+    files). Raises ``FbxError`` (one line naming the file).
     """
-    options = _options(max_error_mm, influences, quantise)
+    options = _options(max_error_mm, influences, quantise, corner_map)
     src, dst = Path(check_source(src)), Path(dst)
     try:
         sha = file_sha256(src)
@@ -270,8 +288,10 @@ def convert_file(
         "cache_key": key,
         "warnings": list(raw.warnings),
     }
-    asset = Asset(nodes=raw.nodes, meshes=raw.meshes, skins=skins, clips=clips,
-                  metadata=metadata)
+    meshes = raw.meshes if corner_map else [replace(m, corner_vertices=None)
+                                             for m in raw.meshes]
+    asset = Asset(nodes=raw.nodes, meshes=meshes, skins=skins, clips=clips, metadata=metadata,
+                  materials=raw.materials, images=raw.images)
     try:
         make_folder(dst.parent)
         _write_bound(dst, asset, key)
@@ -340,5 +360,11 @@ def _report(src: Path, dst: Path, raw: RawScene, skins: list[Skin], influences: 
         "clips": clip_reports,
         "size": {"fbx": src.stat().st_size, "snw": dst.stat().st_size,
                  "raw_trs": sum(r["bytes_raw"] for r in clip_reports)},
+        "materials": {"materials": len(raw.materials), "images": len(raw.images),
+                      "image_bytes": sum(len(i.data) for i in raw.images)},
+        "blend_shapes": {"channels": sum(m.morph_targets.channel_count for m in raw.meshes
+                                         if m.morph_targets is not None),
+                         "deltas": sum(len(m.morph_targets.vertices) for m in raw.meshes
+                                       if m.morph_targets is not None)},
     }
     return report
