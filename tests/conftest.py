@@ -2,13 +2,23 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import pytest
 
+# Helpers shared by several packages' tests (campaign: fuzz settings; reference_frames) are
+# imported by name from here.
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from campaign import LONG, SEED
+
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))  # clip_error: the independent measure several packages'
+# tests (and the benchmarks) use
 SHARED = ROOT.parent / "shared"
 FBX_DIR = SHARED / "assets" / "fbx"
+FEATURES_DIR = SHARED / "assets" / "fbx-features"
 
 
 @pytest.fixture(scope="session")
@@ -17,3 +27,17 @@ def fbx_dir() -> Path:
     if not FBX_DIR.is_dir():
         pytest.skip(f"shared FBX assets not found at {FBX_DIR} (../shared beside the project root)")
     return FBX_DIR
+
+
+@pytest.fixture(scope="session")
+def features_dir() -> Path:
+    """The shared reference cases of converter features (../shared/assets/fbx-features)."""
+    if not FEATURES_DIR.is_dir():
+        pytest.skip(f"shared FBX feature cases not found at {FEATURES_DIR}")
+    return FEATURES_DIR
+
+
+def pytest_report_header() -> str:
+    """Say which fuzz seed this run uses, so that a failure can be repeated."""
+    size = "whole (SINEWY_LONG=1)" if LONG else "bounded (SINEWY_LONG=1 runs them whole)"
+    return f"fuzz campaigns: {size}, seed {SEED} (SINEWY_SEED={SEED} repeats it)"

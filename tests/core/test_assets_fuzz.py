@@ -21,7 +21,6 @@ CI runs about 3200 deterministic cases (15-20 s); SINEWY_LONG=1 runs a longer ca
 from __future__ import annotations
 
 import json
-import os
 import resource
 import subprocess
 import sys
@@ -47,7 +46,16 @@ from asset_forgery import (
 )
 from sinewy.core.assets import ROTATION, Asset, AssetFormatError, load_asset, write_asset
 from sinewy.core.assets.cli import describe
-from sinewy.core.assets.layout import HEADER, SECTION, SPECS, STR_REF, Kind
+from sinewy.core.assets.layout import (
+    CLIP_RECORD,
+    HEADER,
+    MESH_RECORD,
+    SECTION,
+    SKIN_RECORD,
+    SPECS,
+    STR_REF,
+    Kind,
+)
 from sinewy.core.assets.synthetic import synthetic_asset
 
 Outcome = str | None  # "refused", "loaded", or None (either may be right)
@@ -237,43 +245,47 @@ def nan_payload(data: bytearray, rng: np.random.Generator) -> tuple[bytearray, O
         data[at:at + 4] = _pick(rng, NON_FINITE_F4).to_bytes(4, "little")
     elif choice == len(floats):  # mesh record: the geometry_to_node matrix
         start, size = _payload(data, Kind.MESHES)
-        at = start + 80 * int(rng.integers(size // 80)) + 16 + 4 * int(rng.integers(16))
+        record, matrix = MESH_RECORD.itemsize, MESH_RECORD.fields["geometry_to_node"][1]
+        at = start + record * int(rng.integers(size // record)) + matrix + \
+            4 * int(rng.integers(16))
         data[at:at + 4] = _pick(rng, NON_FINITE_F4).to_bytes(4, "little")
     else:  # clip record: duration, sample rate, source fps, start time (float64)
         start, size = _payload(data, Kind.CLIPS)
-        at = start + 40 * int(rng.integers(size // 40)) + 8 * int(rng.integers(1, 5))
+        record, first = CLIP_RECORD.itemsize, CLIP_RECORD.fields["duration"][1]
+        at = start + record * int(rng.integers(size // record)) + first + \
+            8 * int(rng.integers(4))
         data[at:at + 8] = np.float64(rng.choice([np.nan, np.inf, -np.inf])).tobytes()
     return forge(data), "refused"
 
 
 def bad_weights(data: bytearray, rng: np.random.Generator) -> tuple[bytearray, Outcome]:
-    """One vertex's weights made negative, non-finite, scaled, or nudged within the 1e-3
-    tolerance: refused exactly when a weight is negative or not finite or the row's sum is
-    more than 1e-3 from 1."""
+    """One vertex's unorm16 weights changed: units moved between two influences or the whole
+    weight given to one (the sum stays 65535: loaded), or units added, taken or the row zeroed
+    (refused exactly when the row no longer sums to 65535)."""
     skins = table(data)
     owner = int(rng.choice(skins["owner"][skins["kind"] == Kind.SKIN_WEIGHTS]))
     start, size = _payload(data, Kind.SKIN_WEIGHTS, owner)
-    width = int(np.frombuffer(bytes(data[_payload(data, Kind.SKINS)[0] + 8 * owner + 4:][:4]),
-                              "<u4")[0])
-    weights = np.frombuffer(bytes(data[start:start + size]), "<f4").reshape(-1, width).copy()
+    record = _payload(data, Kind.SKINS)[0] + SKIN_RECORD.itemsize * owner
+    width = int(np.frombuffer(bytes(data[record + 4:record + 8]), "<u4")[0])
+    weights = np.frombuffer(bytes(data[start:start + size]), "<u2").reshape(-1, width)
+    weights = weights.astype(np.int64)
     row = int(rng.integers(len(weights)))
-    change = rng.integers(5)
-    with np.errstate(all="ignore"):
-        if change == 0:
-            weights[row, 1] += weights[row, 0] + 0.25
-            weights[row, 0] = -0.25
-        elif change == 1:
-            weights[row, rng.integers(width)] = rng.choice([np.nan, np.inf, -np.inf])
-        elif change == 2:
-            weights[row] *= rng.choice([0.0, 0.5, 0.99, 1.01, 2.0])
-        elif change == 3:
-            weights[row, rng.integers(width)] += rng.choice([-4e-4, 4e-4])
-        else:
-            weights[row] = 0.0
-            weights[row, rng.integers(width)] = 1.0
-    bad = bool(not np.isfinite(weights[row]).all() or (weights[row] < 0).any()
-               or abs(float(np.sum(weights[row], dtype=np.float64)) - 1.0) > 1e-3)
-    data[start:start + size] = weights.astype("<f4").tobytes()
+    change = rng.integers(4)
+    if change == 0:
+        give, take = rng.choice(width, 2, replace=False)
+        units = int(rng.integers(weights[row, take] + 1))
+        weights[row, give] += units
+        weights[row, take] -= units
+    elif change == 1:
+        weights[row] = 0
+        weights[row, rng.integers(width)] = 65535
+    elif change == 2:
+        at = int(rng.integers(width))
+        weights[row, at] = np.clip(weights[row, at] + rng.choice([-300, -1, 1, 300]), 0, 65535)
+    else:
+        weights[row] = 0
+    bad = int(weights[row].sum()) != 65535
+    data[start:start + size] = weights.astype("<u2").tobytes()
     return forge(data), "refused" if bad else "loaded"
 
 
@@ -281,11 +293,12 @@ def duplicate_skin(data: bytearray, rng: np.random.Generator) -> tuple[bytearray
     """Both skins on one mesh (refused), or the two skins exchanging their meshes (equal
     vertex counts: a valid file)."""
     start, _ = _payload(data, Kind.SKINS)
-    meshes = [int.from_bytes(data[start + 8 * i:start + 8 * i + 4], "little") for i in (0, 1)]
+    at = [start + SKIN_RECORD.itemsize * i for i in (0, 1)]
+    meshes = [int.from_bytes(data[i:i + 4], "little") for i in at]
     swap = rng.random() < 0.25
     new = meshes[::-1] if swap else [meshes[int(rng.integers(2))]] * 2
-    for i, mesh in enumerate(new):
-        data[start + 8 * i:start + 8 * i + 4] = mesh.to_bytes(4, "little")
+    for i, mesh in zip(at, new, strict=True):
+        data[i:i + 4] = mesh.to_bytes(4, "little")
     return forge(data), "loaded" if swap else "refused"
 
 
@@ -429,7 +442,8 @@ def check_consistent(asset: Asset, data: bytes, path: Path, describe_it: bool = 
         v = len(mesh.positions)
         assert 0 <= mesh.node < n and len(mesh.normals) == v == len(mesh.uvs)
         assert mesh.indices.size == 0 or int(mesh.indices.max()) < v
-        assert mesh.corner_vertices.size == 0 or int(mesh.corner_vertices.max()) < v
+        corners = mesh.corner_vertices
+        assert corners is None or corners.size == 0 or int(corners.max()) < v
         for first, count, material in mesh.submeshes.tolist():
             assert 0 <= first <= first + count <= len(mesh.indices)
             assert -1 <= material < len(mesh.materials)
@@ -446,21 +460,21 @@ def check_consistent(asset: Asset, data: bytes, path: Path, describe_it: bool = 
     for clip in asset.clips:
         assert np.isfinite([clip.duration, clip.sample_rate, clip.source_fps,
                             clip.start_time]).all()
-        offsets = clip.key_offset.astype(np.int64)
-        keys = np.diff(offsets)
-        assert offsets[0] == 0 and offsets[-1] == len(clip.key_frames) and (keys >= 1).all()
         assert ((clip.track_node >= 0) & (clip.track_node < n)).all()
-        steps = np.diff(clip.key_frames.astype(np.int64))
-        inside = np.ones(len(steps), bool)
-        inside[offsets[1:-1] - 1] = False  # from one track's last key to the next's first
-        assert (steps[inside] > 0).all()
-        ends = clip.value_offset + keys * np.where(clip.track_channel == ROTATION, 4, 3)
-        pools = np.where(clip.track_quantised, len(clip.quant_values), len(clip.float_values))
-        assert (ends <= pools).all()
-        for k in {0, clip.track_count // 2, clip.track_count - 1} - {-1}:
-            _, values = clip.decode_track(k)
-            assert values.shape == (keys[k], 4 if clip.track_channel[k] == ROTATION else 3)
-            assert np.isfinite(values).all()
+        try:
+            keys = clip.decode()
+        except AssetFormatError as error:  # a value no track may hold: refused when decoded
+            assert repr(clip.name) in str(error)
+            continue
+        offsets = keys.key_offset
+        assert offsets[0] == 0 and offsets[-1] == len(keys.frames) == len(keys.values)
+        assert (np.diff(offsets) >= 1).all()
+        for k in range(clip.track_count):
+            frames = keys.frames[offsets[k]:offsets[k + 1]]
+            assert (np.diff(frames) > 0).all() and frames[0] >= 0 and frames[-1] < clip.frames
+        assert np.isfinite(keys.values).all()
+        rotations = keys.values[np.repeat(keys.channel == ROTATION, np.diff(offsets))]
+        assert (np.einsum("ij,ij->i", rotations, rotations) > 0).all()
     metadata = dict(asset.metadata)
     matrix = metadata.pop("source_to_engine", np.eye(4))
     assert _depth(metadata) <= METADATA_DEPTH  # the object itself is the first level
@@ -647,13 +661,16 @@ def test_fuzz_campaign_in_a_child_process() -> None:
     assert result["largest_peak"][0] > 0
 
 
-@pytest.mark.slow
-@pytest.mark.skipif(os.environ.get("SINEWY_LONG") != "1", reason="long fuzz run: SINEWY_LONG=1")
-def test_long_mutation_campaign() -> None:
-    for seed in range(4):
-        run_campaign({"four": 20_000, "eight": 5_000},
-                     {name: 10 * cases for name, cases in ATTACK_CASES.items()}, seed=seed,
-                     timeout=3600)
+def test_rotating_seed_campaign() -> None:
+    """The same campaign with this run's seed (``tests/campaign.py``): a bounded part in every
+    run, four long rounds under SINEWY_LONG=1; 0 escapes, 0 crashes, bounded memory."""
+    from campaign import cases, seed  # tests/ (not on the child process's path)
+
+    for round_ in range(cases(4, 1)):
+        scale = cases(10, 1)
+        run_campaign({"four": cases(20_000, 300), "eight": cases(5_000, 100)},
+                     {name: scale * count // cases(1, 4) for name, count in ATTACK_CASES.items()},
+                     seed=seed(round_), timeout=cases(3600, 240))
 
 
 if __name__ == "__main__":

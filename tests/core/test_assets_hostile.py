@@ -28,7 +28,7 @@ from asset_forgery import (
 )
 from sinewy.core.assets import Asset, AssetFormatError, Skin, load_asset, write_asset
 from sinewy.core.assets.cli import add_asset_command
-from sinewy.core.assets.layout import Kind
+from sinewy.core.assets.layout import MESH_RECORD, Kind
 from sinewy.core.assets.synthetic import synthetic_asset
 from sinewy.core.assets.validate import METADATA_DEPTH
 
@@ -112,7 +112,7 @@ def test_the_converters_cache_check_refuses_a_bomb_within_bounded_memory(
     path = _string_bomb(tmp_path, 2**19, 300)
     tracemalloc.start()
     try:
-        assert convert.cached(path, "any key") is False
+        assert "string" in convert.output_problem(path, "0" * 64, {})
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
@@ -137,10 +137,7 @@ FLOAT_SECTIONS = [  # kind, owner, element to spoil, the field and row the error
     (Kind.NODE_ROTATION, 0, 0, "nodes.rotation: row 0"),
     (Kind.NODE_SCALE, 0, 29, "nodes.scale: row 9"),
     (Kind.MESH_POSITIONS, 1, 31, "meshes[1].positions: row 10"),
-    (Kind.MESH_NORMALS, 0, 2, "meshes[0].normals: row 0"),
-    (Kind.MESH_UVS, 1, 9, "meshes[1].uvs: row 4"),
     (Kind.SKIN_INVERSE_BIND, 1, 16 * 3 + 5, "skins[1].inverse_bind: row 3"),
-    (Kind.FLOAT_VALUES, 0, 40, "clips[0].float_values: row 40"),
 ]
 
 
@@ -161,7 +158,7 @@ def test_non_finite_floats_are_refused_with_or_without_checksums(
 @pytest.mark.parametrize("value", NON_FINITE)
 def test_a_non_finite_geometry_to_node_is_refused(base: bytes, tmp_path: Path,
                                                   value: float) -> None:
-    at = 80 + 16 + 4 * 6  # mesh record 1, its matrix, element 6
+    at = MESH_RECORD.itemsize + MESH_RECORD.fields["geometry_to_node"][1] + 4 * 6  # record 1
     path = _write(tmp_path, patch(bytearray(base), Kind.MESHES, 0, at,
                                   np.float32(value).tobytes()))
     _refused(path, "section meshes at offset", "meshes[1].geometry_to_node", "finite")
@@ -182,7 +179,22 @@ def test_the_writer_refuses_floats_past_float32_without_warning(tmp_path: Path) 
 def _weights(data: bytes, owner: int) -> np.ndarray:
     row = section(data, Kind.SKIN_WEIGHTS, owner)
     start = int(row["offset"])
-    return np.frombuffer(data[start:start + int(row["size"])], "<f4").reshape(-1, 4).copy()
+    return np.frombuffer(data[start:start + int(row["size"])], "<u2").reshape(-1, 4).copy()
+
+
+@pytest.mark.parametrize(("row", "change", "expected"), [
+    (3, lambda w: w + np.array([1, 0, 0, 0]), "row 3 sums to 65536"),
+    (9, lambda w: w // 2 * [1, 0, 0, 0], "row 9 sums to"),
+    (11, lambda w: w * 0, "row 11 sums to 0"),
+])
+def test_stored_weights_that_do_not_sum_to_one_are_refused(
+        base: bytes, tmp_path: Path, row: int, change, expected: str) -> None:
+    weights = _weights(base, 1).astype(np.int64)
+    weights[row] = change(weights[row])
+    path = _write(tmp_path, patch(bytearray(base), Kind.SKIN_WEIGHTS, 1, 0,
+                                  weights.astype("<u2").tobytes()))
+    _refused(path, "section skin_weights[1] at offset", f"skins[1].weights_unorm16: {expected}",
+             verify=False)
 
 
 @pytest.mark.parametrize(("row", "change", "expected"), [
@@ -191,14 +203,15 @@ def _weights(data: bytes, owner: int) -> np.ndarray:
     (9, lambda w: w * 0.5, "row 9 sums to 0.5"),
     (11, lambda w: w * 0 + [1, 1, 0, 0], "row 11 sums to 2"),
 ])
-def test_weights_that_are_negative_nan_or_not_normalised_are_refused(
-        base: bytes, tmp_path: Path, row: int, change, expected: str) -> None:
-    weights = _weights(base, 1)
+def test_the_writer_refuses_weights_that_are_negative_nan_or_not_normalised(
+        tmp_path: Path, row: int, change, expected: str) -> None:
+    asset = synthetic_asset(vertices=16, bones=3, keys=20, clips=1)
+    weights = asset.skins[0].weights.copy()
     weights[row] = change(weights[row])
-    path = _write(tmp_path, patch(bytearray(base), Kind.SKIN_WEIGHTS, 1, 0,
-                                  weights.astype("<f4").tobytes()))
-    _refused(path, "section skin_weights[1] at offset", f"skins[1].weights: {expected}",
-             verify=False)
+    asset.skins[0].weights = weights
+    with pytest.raises(AssetFormatError, match=rf"skins\[0\]\.weights: {expected}"):
+        write_asset(tmp_path / "bad.snw", asset)
+    assert not (tmp_path / "bad.snw").exists()
 
 
 def _metadata(data: bytes) -> dict:
@@ -298,11 +311,11 @@ def test_info_json_is_strict_json(base: bytes, tmp_path: Path, capsys) -> None:
 # ---------------------------------------------------------------- sections and the table
 
 
-@pytest.mark.parametrize(("kind", "owner"), [(Kind.QUANT_VALUES, 0), (Kind.NODE_IS_BONE, 0),
-                                             (Kind.MESH_SUBMESHES, 1), (Kind.TRACK_RANGE, 0)])
+@pytest.mark.parametrize(("kind", "owner"), [(Kind.BLEND_VERTICES, 0), (Kind.NODE_IS_BONE, 0),
+                                             (Kind.MESH_SUBMESHES, 1), (Kind.CLIP_BITS, 0)])
 def test_a_section_inside_the_header_or_the_table_is_refused(base: bytes, tmp_path: Path,
                                                              kind: Kind, owner: int) -> None:
-    """Clip 0 has float tracks only: its quant_values section is empty (it starts inside the
+    """Mesh 0 has no blend shapes: its blend_vertices section is empty (it starts inside the
     header and holds nothing, still refused)."""
     end = table_end(base)
     rows = table(base)
@@ -356,7 +369,8 @@ elif how == "other":
     with open(path, "r+b") as out:
         out.write(open(other, "rb").read())
 after = [a.copy() for a in arrays], list(asset.nodes.names), repr(asset.metadata)
-same = all(np.array_equal(a, b, equal_nan=True) for a, b in zip(before[0], after[0]))
+same = all(np.array_equal(a, b, equal_nan=a.dtype.kind == "f")
+           for a, b in zip(before[0], after[0]))
 print("same" if same and before[1:] == after[1:] else "changed")
 """
 

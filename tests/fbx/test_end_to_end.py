@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from fbx_playback import read_obj, world_matrices
 from sinewy.core.assets import Asset, load_asset
+from sinewy.core.tracks import sample_track
 from sinewy.fbx.convert import convert_file
-from sinewy.fbx.reduce import sample_track
 
 CASES = [
     ("ufbx/maya_kenney_character_7700_binary.fbx", "maya_kenney_character_9.obj", "", 9, 24),
@@ -39,7 +39,7 @@ def pose(asset: Asset, clip_index: int, frame: float) -> tuple[np.ndarray, ...]:
 def test_converted_asset_matches_reference(fbx_dir: Path, tmp_path: Path, fbx: str, obj: str,
                                            stack: str, frame: int, fps: int) -> None:
     out = tmp_path / "asset.snw"
-    report = convert_file(fbx_dir / fbx, out)
+    report = convert_file(fbx_dir / fbx, out, corner_map=True)
     asset = load_asset(out)
     index = next(i for i, c in enumerate(asset.clips) if stack in c.name)
     clip = asset.clips[index]

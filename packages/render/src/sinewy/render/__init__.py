@@ -1,44 +1,22 @@
-"""sinewy-render: moderngl drawing in a glfw window or headless EGL, cameras, sprites, capture."""
+"""sinewy render: moderngl drawing in a glfw window or headless EGL, cameras, sprites, capture.
 
-from sinewy.render.camera import Camera2D, Camera3D, spawn_camera
-from sinewy.render.capture import Recorder, load_png, save_gif, save_png
-from sinewy.render.context import RenderContext, RenderContextError
-from sinewy.render.graphics import DirectionalLight, GameObject, GraphicsObject
-from sinewy.render.material import Material, Texture, TextureError
-from sinewy.render.model import Model, ModelError
-from sinewy.render.plugin import RenderPlugin, RenderSettings
-from sinewy.render.shader import Shader, ShaderError
-from sinewy.render.sprites import Sprite, Sprites, SpriteSheet
-from sinewy.render.system import Renderer
-from sinewy.render.transform import Transform, TransformError, Transforms
+The public names are exported here and imported on first use (``from sinewy.render import
+Camera3D``); the plugin class is ``RenderPlugin``. The version is the distribution's (``sinewy
+plugins`` shows it).
+"""
 
-__all__ = [
-    "Camera2D",
-    "Camera3D",
-    "DirectionalLight",
-    "GameObject",
-    "GraphicsObject",
-    "Material",
-    "Model",
-    "ModelError",
-    "Recorder",
-    "RenderContext",
-    "RenderContextError",
-    "RenderPlugin",
-    "RenderSettings",
-    "Renderer",
-    "Shader",
-    "ShaderError",
-    "Sprite",
-    "SpriteSheet",
-    "Sprites",
-    "Texture",
-    "TextureError",
-    "Transform",
-    "TransformError",
-    "Transforms",
-    "load_png",
-    "save_gif",
-    "save_png",
-    "spawn_camera",
-]
+from sinewy.core.exports import exports
+
+__getattr__, __dir__, __all__ = exports(__name__, {
+    "camera": ["Camera2D", "Camera3D", "spawn_camera"],
+    "capture": ["Recorder", "load_png", "save_gif", "save_png"],
+    "context": ["RenderContext", "RenderContextError"],
+    "graphics": ["DirectionalLight", "GameObject", "GraphicsObject"],
+    "material": ["Material", "Texture", "TextureError"],
+    "model": ["Model", "ModelError"],
+    "plugin": ["RenderPlugin", "RenderSettings"],
+    "shader": ["Shader", "ShaderError"],
+    "sprites": ["Sprite", "SpriteSheet", "Sprites"],
+    "system": ["Renderer"],
+    "transform": ["Transform", "TransformError", "Transforms"],
+})

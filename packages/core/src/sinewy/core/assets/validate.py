@@ -14,8 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from .layout import INFLUENCES
-from .model import ROTATION, Asset, Clip, Mesh, Nodes, Skin
+from . import validate_mesh
+from .clipcodec import StorageError, storage_layout
+from .layout import INFLUENCES, TRACK_RECORD
+from .model import Asset, Clip, Mesh, Nodes, Skin
 
 
 class FieldError(ValueError):
@@ -37,7 +39,9 @@ def prepare_asset(asset: Asset) -> Asset:
     clips = [_prepare_clip(c, f"clips[{i}]") for i, c in enumerate(_list(asset.clips, "clips"))]
     if not isinstance(asset.metadata, dict):
         raise FieldError("metadata", f"expected a dict, got {type(asset.metadata).__name__}")
-    prepared = Asset(nodes, meshes, skins, clips, _prepare_metadata(asset.metadata))
+    materials, images = validate_mesh.prepare_materials(asset)
+    prepared = Asset(nodes, meshes, skins, clips, _prepare_metadata(asset.metadata), materials,
+                     images)
     check_asset(prepared)
     return prepared
 
@@ -52,30 +56,35 @@ def check_asset(asset: Asset) -> None:
         _rows(getattr(nodes, name), n, f"nodes.{name}")
     for i, mesh in enumerate(asset.meshes):
         _check_mesh(mesh, n, f"meshes[{i}]")
+        validate_mesh.check_mesh_extras(mesh, len(mesh.positions), len(asset.materials),
+                                        f"meshes[{i}]")
     skinned: dict[int, int] = {}  # mesh -> its skin
     for i, skin in enumerate(asset.skins):
         _check_skin(skin, asset.meshes, n, f"skins[{i}]")
+        validate_mesh.check_weights_stored(skin, f"skins[{i}]")
         first = skinned.setdefault(skin.mesh, i)
         if first != i:
             raise FieldError(f"skins[{i}].mesh", f"mesh {skin.mesh} already has a skin "
                              f"(skins[{first}])")
+    channels = asset.blend_channel_offsets()[-1]
     for i, clip in enumerate(asset.clips):
         _check_clip(clip, n, f"clips[{i}]")
+        validate_mesh.check_weight_tracks(clip, channels, f"clips[{i}]")
+    validate_mesh.check_materials(asset)
     _check_finite_fields(asset)
-    for i, skin in enumerate(asset.skins):
-        check_weights(skin.weights, f"skins[{i}].weights")
 
 
 # ---------------------------------------------------------------- values
 
 # The float fields that must hold finite numbers, per part of the asset (NaN or inf would reach
-# the pose, the skinning and the renderer as silent garbage). Skin weights are checked by
-# ``check_weights`` (finite, non-negative, normalised); clip times by ``_check_clip``.
+# the pose, the skinning and the renderer as silent garbage). The 16-bit normals, UVs and
+# weights are finite by their type (weights' sums: ``check_weights_stored``; float weights given
+# to the writer: ``check_weights``); the UV range, blend shapes, weight tracks and clip times by
+# their own checks; a clip's stored values by its decode (``clipcodec``).
 FINITE_FIELDS = {
     "nodes": ("translation", "rotation", "scale"),
-    "meshes": ("positions", "normals", "uvs", "geometry_to_node"),
+    "meshes": ("positions", "geometry_to_node"),
     "skins": ("inverse_bind",),
-    "clips": ("float_values", "track_range"),
 }
 WEIGHT_TOLERANCE = 1e-3  # how far a vertex's weights may sum from 1
 _ONES = {width: np.ones(width, np.float32) for width in INFLUENCES}
@@ -92,7 +101,7 @@ def _check_finite_fields(asset: Asset) -> None:
     arrays (where each numpy call costs more than its values), is one call on all of them
     flattened together; otherwise field by field, the error naming the first bad one."""
     arrays = list(_FINITE_GET["nodes"](asset.nodes))
-    for group in ("meshes", "skins", "clips"):
+    for group in ("meshes", "skins"):
         get = _FINITE_GET[group]
         for item in getattr(asset, group):
             arrays += get(item)
@@ -101,7 +110,7 @@ def _check_finite_fields(asset: Asset) -> None:
         if _count(_finite(together)) == together.size:
             return
     parts = [("nodes", "nodes", asset.nodes)] + [
-        (group, f"{group}[{i}]", item) for group in ("meshes", "skins", "clips")
+        (group, f"{group}[{i}]", item) for group in ("meshes", "skins")
         for i, item in enumerate(getattr(asset, group))]
     for group, where, item in parts:
         for name in FINITE_FIELDS[group]:
@@ -253,8 +262,7 @@ def _check_parent_order(parents: np.ndarray, n: int) -> None:
 def _check_mesh(mesh: Mesh, n_nodes: int, where: str) -> None:
     _index(mesh.node, n_nodes, f"{where}.node")
     v = len(mesh.positions)
-    _rows(mesh.normals, v, f"{where}.normals")
-    _rows(mesh.uvs, v, f"{where}.uvs")
+    validate_mesh.check_vertex_forms(mesh, v, where)
     expected = np.uint16 if v <= 65535 else np.uint32
     if mesh.indices.dtype != expected:
         raise FieldError(f"{where}.indices", f"expected {np.dtype(expected)} for {v} vertices, "
@@ -263,7 +271,6 @@ def _check_mesh(mesh: Mesh, n_nodes: int, where: str) -> None:
     if count % 3:
         raise FieldError(f"{where}.indices", f"length {count} is not a multiple of 3")
     _below(mesh.indices, v, f"{where}.indices", "the vertex count")
-    _below(mesh.corner_vertices, v, f"{where}.corner_vertices", "the vertex count")
     materials = len(mesh.materials)
     for first, size, material in mesh.submeshes.tolist():
         if first < 0 or size < 0 or first + size > count:
@@ -278,14 +285,15 @@ def _check_mesh(mesh: Mesh, n_nodes: int, where: str) -> None:
 def _check_skin(skin: Skin, meshes: list[Mesh], n_nodes: int, where: str) -> None:
     _index(skin.mesh, len(meshes), f"{where}.mesh")
     v = len(meshes[skin.mesh].positions)
+    weights = skin.weights_unorm16
     _rows(skin.joints, v, f"{where}.joints")
-    _rows(skin.weights, v, f"{where}.weights")
+    _rows(weights, v, f"{where}.weights_unorm16")
     if skin.joints.ndim != 2 or skin.joints.shape[1] not in INFLUENCES:
         raise FieldError(f"{where}.joints", f"expected (V, 4) or (V, 8) influences, got "
                          f"shape {skin.joints.shape}")
-    if skin.weights.shape != skin.joints.shape:
-        raise FieldError(f"{where}.weights", f"expected the shape of joints "
-                         f"{skin.joints.shape}, got {skin.weights.shape}")
+    if weights.shape != skin.joints.shape:
+        raise FieldError(f"{where}.weights_unorm16", f"expected the shape of joints "
+                         f"{skin.joints.shape}, got {weights.shape}")
     k = len(skin.bones)
     _rows(skin.inverse_bind, k, f"{where}.inverse_bind")
     _below(skin.joints, k, f"{where}.joints", "the bone count")
@@ -303,55 +311,22 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
         if value < least or (strict and value == least):
             bound = ">" if strict else ">="
             raise FieldError(f"{where}.{name}", f"expected {bound} {least:g}, got {value}")
-    k = len(clip.track_node)
-    for name in ("track_channel", "track_quantised", "value_offset", "track_range"):
-        _rows(getattr(clip, name), k, f"{where}.{name}")
-    _rows(clip.key_offset, k + 1, f"{where}.key_offset")
-    if k == 0:
-        if clip.key_offset[0] != 0 or len(clip.key_frames):
-            raise FieldError(f"{where}.key_offset", "expected [0] and no keys for no tracks")
-        return
-    if _min(clip.track_range[:, 3:], axis=None) < 0:  # NaN is refused with FINITE_FIELDS
-        raise FieldError(f"{where}.track_range", "expected extents >= 0")
-    _indices(clip.track_node, n_nodes, f"{where}.track_node", "node indices")
-    channels = clip.track_channel
-    if _max(channels) > 2:
-        raise FieldError(f"{where}.track_channel", "expected channels (translation, rotation, "
-                         "scale) in 0..2")
-    if len(set((clip.track_node * 3 + channels).tolist())) != k:
-        raise FieldError(f"{where}.track_node", "two tracks animate the same node channel")
-    offsets = clip.key_offset.astype(np.int64)
-    counts = offsets[1:] - offsets[:-1]
-    if offsets[0] != 0 or offsets[-1] != len(clip.key_frames) or _min(counts) < 1:
-        raise FieldError(f"{where}.key_offset", f"expected 0, increasing by at least 1 key per "
-                         f"track, ending at {len(clip.key_frames)} (the key count)")
-    frames = clip.key_frames
-    backwards = frames[1:] <= frames[:-1]
-    backwards[offsets[1:-1] - 1] = False  # the step between two tracks is not a step in time
-    if np.count_nonzero(backwards):
-        key = int(np.flatnonzero(backwards)[0]) + 1
-        raise FieldError(f"{where}.key_frames", f"key {key}: frame numbers must increase "
-                         "within a track")
-    rotation = channels == ROTATION
-    quantised = clip.track_quantised
-    ends = clip.value_offset + counts * (3 + rotation)
-    pool = np.where(quantised, len(clip.quant_values), len(clip.float_values))
-    if np.count_nonzero(ends > pool):
-        track = int(np.flatnonzero(ends > pool)[0])
-        name = "quant_values" if quantised[track] else "float_values"
-        raise FieldError(f"{where}.value_offset", f"track {track} ends at {int(ends[track])}, "
-                         f"past the {int(pool[track])} values of {name}")
-    # the 4th number of each key of a quantised rotation track is the dropped component: its
-    # place is the track's first value + 3 + 4 * (key - its first key), for the keys of those
-    # tracks in order (other tracks repeat 0 times)
-    keys = counts * (quantised & rotation)
-    before = np.cumsum(keys)
-    if before[-1]:
-        where_index = np.repeat(clip.value_offset + 3 - 4 * (before - keys), keys)
-        where_index += np.arange(0, 4 * len(where_index), 4)
-        if _max(clip.quant_values[where_index]) > 3:
-            raise FieldError(f"{where}.quant_values", "a quantised rotation's dropped component "
-                             "index is not in 0..3")
+    check_clip_tracks(clip, n_nodes, where)
+
+
+def check_clip_tracks(clip: Clip, n_nodes: int, where: str) -> None:
+    """The track storage of a clip: nodes in range, one track per node channel, and every
+    record, key set and width consistent with the stream's length (``clipcodec``)."""
+    try:
+        storage_layout(clip)
+    except StorageError as error:
+        raise FieldError(f"{where}.{error.field}", str(error)) from None
+    nodes, channels = clip.tracks["node"], clip.tracks["channel"]
+    if len(nodes) and int(_max(nodes)) >= n_nodes:
+        raise FieldError(f"{where}.tracks", f"expected node indices in 0..{n_nodes - 1}")
+    pairs = np.sort(nodes.astype(np.int64) * 3 + channels)
+    if np.count_nonzero(pairs[1:] == pairs[:-1]):
+        raise FieldError(f"{where}.tracks", "two tracks animate the same node channel")
 
 
 def _indices(array: np.ndarray, n: int, field: str, what: str) -> None:
@@ -463,19 +438,20 @@ def _prepare_mesh(mesh: Any, where: str) -> Mesh:
         raise FieldError(where, f"expected a Mesh, got {type(mesh).__name__}")
     positions = _array(mesh.positions, f"{where}.positions", _FLOAT, np.float32, (3,))
     index_dtype = np.uint16 if len(positions) <= 65535 else np.uint32
-    return Mesh(
+    prepared = Mesh(
         name=_text(mesh.name, f"{where}.name"),
         node=_int(mesh.node, f"{where}.node"),
         positions=positions,
-        normals=_array(mesh.normals, f"{where}.normals", _FLOAT, np.float32, (3,)),
-        uvs=_array(mesh.uvs, f"{where}.uvs", _FLOAT, np.float32, (2,)),
+        normals=None,
+        uvs=None,
         indices=_array(mesh.indices, f"{where}.indices", _INT, index_dtype, ()),
         submeshes=_array(mesh.submeshes, f"{where}.submeshes", _INT, np.int32, (3,)),
         materials=_strings(mesh.materials, f"{where}.materials"),
-        corner_vertices=_array(mesh.corner_vertices, f"{where}.corner_vertices", _INT,
-                               np.uint32, ()),
         geometry_to_node=_matrix(mesh.geometry_to_node, f"{where}.geometry_to_node"),
+        **validate_mesh.prepare_mesh_extras(mesh, where),
     )
+    validate_mesh.prepare_vertex_forms(mesh, where, prepared)
+    return prepared
 
 
 def _prepare_skin(skin: Any, where: str) -> Skin:
@@ -484,19 +460,25 @@ def _prepare_skin(skin: Any, where: str) -> Skin:
     shape = np.shape(skin.joints)
     if len(shape) != 2 or shape[1] not in INFLUENCES:
         raise FieldError(f"{where}.joints", f"expected shape (n, 4) or (n, 8), got {shape}")
-    return Skin(
+    prepared = Skin(
         mesh=_int(skin.mesh, f"{where}.mesh"),
         joints=_array(skin.joints, f"{where}.joints", _INT, np.uint16, shape[1:]),
-        weights=_array(skin.weights, f"{where}.weights", _FLOAT, np.float32, shape[1:]),
+        weights=None,
         bones=_array(skin.bones, f"{where}.bones", _INT, np.int32, ()),
         inverse_bind=_array(skin.inverse_bind, f"{where}.inverse_bind", _FLOAT, np.float32,
                             (4, 4)),
     )
+    prepared.weights_unorm16 = validate_mesh.prepare_weights(skin, where, shape[1:])
+    return prepared
 
 
 def _prepare_clip(clip: Any, where: str) -> Clip:
     if not isinstance(clip, Clip):
         raise FieldError(where, f"expected a Clip, got {type(clip).__name__}")
+    tracks = np.asarray(clip.tracks)
+    if tracks.dtype != TRACK_RECORD or tracks.ndim != 1:
+        raise FieldError(f"{where}.tracks", f"expected a 1-D array of track records "
+                         f"{TRACK_RECORD.descr}, got {tracks.dtype} {tracks.shape}")
     return replace(
         clip,
         name=_text(clip.name, f"{where}.name"),
@@ -504,16 +486,11 @@ def _prepare_clip(clip: Any, where: str) -> Clip:
         sample_rate=_float(clip.sample_rate, f"{where}.sample_rate"),
         source_fps=_float(clip.source_fps, f"{where}.source_fps"),
         start_time=_float(clip.start_time, f"{where}.start_time"),
-        track_node=_array(clip.track_node, f"{where}.track_node", _INT, np.int32, ()),
-        track_channel=_array(clip.track_channel, f"{where}.track_channel", _INT, np.uint8, ()),
-        track_quantised=_array(clip.track_quantised, f"{where}.track_quantised", _BOOL,
-                               np.bool_, ()),
-        key_offset=_array(clip.key_offset, f"{where}.key_offset", _INT, np.uint32, ()),
-        key_frames=_array(clip.key_frames, f"{where}.key_frames", _INT, np.uint16, ()),
-        value_offset=_array(clip.value_offset, f"{where}.value_offset", _INT, np.uint32, ()),
-        float_values=_array(clip.float_values, f"{where}.float_values", _FLOAT, np.float32, ()),
-        quant_values=_array(clip.quant_values, f"{where}.quant_values", _INT, np.uint16, ()),
-        track_range=_array(clip.track_range, f"{where}.track_range", _FLOAT, np.float32, (6,)),
+        frames=_int(clip.frames, f"{where}.frames"),
+        tracks=np.ascontiguousarray(tracks),
+        widths=_array(clip.widths, f"{where}.widths", _INT, np.uint8, ()),
+        bits=_array(clip.bits, f"{where}.bits", _INT, np.uint8, ()),
+        **validate_mesh.prepare_weight_tracks(clip, where),
     )
 
 
