@@ -1,6 +1,6 @@
-"""Opening a converted .snw asset (mmap + validated numpy views of every array) against parsing
-its FBX with ufbx, and a synthetic asset of a large character's size against numpy's .npz. The
-Kenney row also records the floor of the open: mapping and touching the file, and the crc32s.
+"""Opening a converted .snw asset (one read + validated numpy views of every array) against
+parsing its FBX with ufbx, and a synthetic asset of a large character's size against numpy's
+.npz. The Kenney row also records the floor of the open: reading the file, and the crc32s.
 
 ufbx 0.0.5 is memory-unsafe (docs: ../shared/docs/ufbx.md), so its parse is timed inside a
 child process (best of N ``ufbx.load_file`` calls, scenes never freed) and reported back.
@@ -9,7 +9,6 @@ child process (best of N ``ufbx.load_file`` calls, scenes never freed) and repor
 from __future__ import annotations
 
 import json
-import mmap
 import subprocess
 import sys
 import tempfile
@@ -19,6 +18,7 @@ from pathlib import Path
 import numpy as np
 from _common import SHARED, best_time, record
 from sinewy.core.assets import load_asset, read_sections, write_asset
+from sinewy.core.assets.clipcodec import storage_layout
 from sinewy.core.assets.synthetic import synthetic_asset
 
 KENNEY = SHARED / "assets" / "fbx" / "ufbx" / "maya_kenney_character_7700_binary.fbx"
@@ -35,6 +35,11 @@ for _ in range(repeat):
     best = min(best, time.perf_counter() - start)
 print(json.dumps({"best_s": best}))
 """
+
+
+def _keys(asset) -> int:
+    """Stored keys over all clips."""
+    return sum(int(storage_layout(c).key_offset[-1]) for c in asset.clips)
 
 
 def ufbx_parse_time(path: Path, repeat: int = 10) -> float:
@@ -54,18 +59,14 @@ def open_times(path: Path) -> tuple[float, float]:
 
 
 def floor_times(path: Path) -> dict[str, float]:
-    """What no reader of this design can skip: mapping the file and touching it (the first
-    touch of a new map faults its pages in), and the crc32 of every section payload."""
+    """What no reader of this design can skip: reading the file into memory of its own (one
+    read, so that later changes to the file cannot reach the asset), and the crc32 of every
+    section payload."""
     spans = [(s.offset, s.offset + s.size) for s in read_sections(path)]
-
-    def map_and_touch() -> None:
-        with path.open("rb") as file, mmap.mmap(file.fileno(), 0, access=mmap.ACCESS_READ) as m:
-            m[0]
-
-    with path.open("rb") as file, mmap.mmap(file.fileno(), 0, access=mmap.ACCESS_READ) as m, \
-            memoryview(m) as whole:
+    data = path.read_bytes()
+    with memoryview(data) as whole:
         crcs = best_time(lambda: [zlib.crc32(whole[a:b]) for a, b in spans], repeat=REPEAT)
-    return {"map_and_touch_s": best_time(map_and_touch, repeat=REPEAT), "checksums_s": crcs}
+    return {"read_s": best_time(path.read_bytes, repeat=REPEAT), "checksums_s": crcs}
 
 
 def bench_kenney(folder: Path) -> None:
@@ -84,7 +85,7 @@ def bench_kenney(folder: Path) -> None:
     record("asset.open.kenney", verified, "s", "ufbx.load_file", ufbx_parse_time(KENNEY),
            {"file_bytes": path.stat().st_size, "fbx_bytes": KENNEY.stat().st_size,
             "vertices": sum(len(m.positions) for m in asset.meshes),
-            "nodes": len(asset.nodes), "keys": sum(len(c.key_frames) for c in asset.clips),
+            "nodes": len(asset.nodes), "keys": _keys(asset),
             "verify": True, "open_without_checksums_s": unverified, **floor_times(path)})
 
 
@@ -107,7 +108,7 @@ def bench_synthetic(folder: Path) -> None:
     record("asset.open.synthetic", verified, "s", "np.load(.npz) of the same arrays",
            best_time(load_npz, repeat=REPEAT),
            {"file_bytes": path.stat().st_size, "vertices": len(asset.meshes[0].positions),
-            "bones": 65, "keys": sum(len(c.key_frames) for c in asset.clips), "verify": True,
+            "bones": 65, "keys": _keys(asset), "verify": True,
             "open_without_checksums_s": unverified})
 
 

@@ -7,13 +7,18 @@ from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # campaign: shared fuzz settings
+# Helpers shared by several packages' tests (campaign: fuzz settings; reference_frames) are
+# imported by name from here.
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from campaign import LONG, SEED
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))  # clip_error: the independent measure several packages'
+# tests (and the benchmarks) use
 SHARED = ROOT.parent / "shared"
 FBX_DIR = SHARED / "assets" / "fbx"
+FEATURES_DIR = SHARED / "assets" / "fbx-features"
 
 
 @pytest.fixture(scope="session")
@@ -22,6 +27,14 @@ def fbx_dir() -> Path:
     if not FBX_DIR.is_dir():
         pytest.skip(f"shared FBX assets not found at {FBX_DIR} (../shared beside the project root)")
     return FBX_DIR
+
+
+@pytest.fixture(scope="session")
+def features_dir() -> Path:
+    """The shared reference cases of converter features (../shared/assets/fbx-features)."""
+    if not FEATURES_DIR.is_dir():
+        pytest.skip(f"shared FBX feature cases not found at {FEATURES_DIR}")
+    return FEATURES_DIR
 
 
 def pytest_report_header() -> str:

@@ -8,15 +8,12 @@ from .model import (
     Asset,
     AssetFormatError,
     Clip,
+    ImageData,
+    MaterialData,
     Mesh,
+    MorphTargets,
     Nodes,
     Skin,
-)
-from .quantise import (
-    dequantise_rotations,
-    dequantise_vectors,
-    quantise_rotations,
-    quantise_vectors,
 )
 from .reader import SectionInfo, load_asset, read_sections
 from .writer import write_asset
@@ -29,15 +26,14 @@ __all__ = [
     "Asset",
     "AssetFormatError",
     "Clip",
+    "ImageData",
+    "MaterialData",
     "Mesh",
+    "MorphTargets",
     "Nodes",
     "SectionInfo",
     "Skin",
-    "dequantise_rotations",
-    "dequantise_vectors",
     "load_asset",
-    "quantise_rotations",
-    "quantise_vectors",
     "read_sections",
     "write_asset",
 ]

@@ -1,4 +1,4 @@
-"""The header and section table of a mapped ``.snw`` file, checked before any view is made.
+"""The header and section table of a ``.snw`` file's bytes, checked before any view is made.
 
 The common case, a well-formed file, is checked a column at a time: its rows (sorted by owner
 and kind, as the writer writes them) must be exactly the rows a file with its mesh, skin and
@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import functools
 import itertools
-import mmap
+import json
+import shlex
 import struct
 import zlib
 from operator import add, le, mul, or_
@@ -18,7 +19,18 @@ from typing import NamedTuple, NoReturn
 
 import numpy as np
 
-from .layout import ALIGN, HEADER, LAYOUT_HASH, MAGIC, SECTION, SPECS, VERSION, Kind, Owner
+from .layout import (
+    ALIGN,
+    CONVERT_AGAIN,
+    HEADER,
+    LAYOUT_HASH,
+    MAGIC,
+    SECTION,
+    SPECS,
+    VERSION,
+    Kind,
+    Owner,
+)
 from .model import AssetFormatError
 
 _HEADER = struct.Struct("<8sIIQQII8x")
@@ -48,8 +60,15 @@ class _Layout(NamedTuple):
     rows: dict[tuple[int, int], int]  # (kind, owner) -> row; both index kinds for each mesh
 
 
-@functools.lru_cache(maxsize=64)
 def _layout(meshes: int, skins: int, clips: int) -> _Layout:
+    """The layout of these record counts; cached for the usual few hundred records (a cached
+    layout of a file of a million sections would hold hundreds of MB after its load)."""
+    if meshes + skins + clips <= 1024:
+        return _cached_layout(meshes, skins, clips)
+    return _build_layout(meshes, skins, clips)
+
+
+def _build_layout(meshes: int, skins: int, clips: int) -> _Layout:
     owners = {Owner.ASSET: 1, Owner.MESH: meshes, Owner.SKIN: skins, Owner.CLIP: clips}
     pairs = sorted((owner, kind) for kind in _SORTED_KINDS
                    for owner in range(owners[_GROUP_OF[kind]]))
@@ -58,6 +77,9 @@ def _layout(meshes: int, skins: int, clips: int) -> _Layout:
              if kind == _INDICES_16}
     return _Layout([kind for _, kind in pairs], [owner for owner, _ in pairs],
                    [_ITEMSIZE[kind] for _, kind in pairs], rows)
+
+
+_cached_layout = functools.lru_cache(maxsize=64)(_build_layout)
 
 
 def _table_layout(kinds: list[int], owners: list[int], counts: list[int]) -> _Layout | None:
@@ -79,6 +101,23 @@ def _table_layout(kinds: list[int], owners: list[int], counts: list[int]) -> _La
     return layout
 
 
+def convert_again(path: str, data: memoryview, count: int) -> str:
+    """The command that converts the source of a file of another version again: its metadata's
+    ``source`` where a metadata section (kind 2 in every version) can be read, else SOURCE."""
+    source = "SOURCE"
+    try:
+        raw = bytes(data[TABLE_AT:TABLE_AT + min(count, 4096) * SECTION.itemsize])
+        for kind, _, offset, size, _, _ in _ENTRY.iter_unpack(raw[:len(raw) // 32 * 32]):
+            if kind == Kind.METADATA and offset + size <= len(data) and size < 1 << 24:
+                name = json.loads(bytes(data[offset:offset + size]).decode()).get("source")
+                if isinstance(name, str) and name.strip() and name.isprintable():
+                    source = shlex.quote(name)
+                break
+    except (ValueError, AttributeError, RecursionError):
+        pass
+    return CONVERT_AGAIN.format(source=source, output=shlex.quote(path))
+
+
 def sort_key(kind: int, owner: int) -> tuple[int, int]:
     """Where the writer puts section (kind, owner) in the table and the file: by owner, then
     kind (the order the reader checks first)."""
@@ -86,15 +125,15 @@ def sort_key(kind: int, owner: int) -> tuple[int, int]:
 
 
 class SectionTable:
-    """The checked header and section table of a mapped file.
+    """The checked header and section table of a file's bytes.
 
     ``rows[kind, owner]`` is the row of a section in the table sorted by ``sort_key``; the
     lists ``kinds``, ``owners``, ``offsets``, ``sizes``, ``counts`` and ``crcs`` are the
     columns of that table.
     """
 
-    def __init__(self, path: str, data: mmap.mmap, size: int) -> None:
-        self.path = path
+    def __init__(self, path: str, data: memoryview) -> None:
+        self.path, size = path, len(data)
         self.rows: dict[tuple[int, int], int] = {}
         magic, version, count, layout_hash, file_size, table_crc, header_crc = \
             _HEADER.unpack_from(data)
@@ -104,7 +143,8 @@ class SectionTable:
         if version != VERSION or layout_hash != LAYOUT_HASH:
             raise self.error(None, 0, f"file has format version {version} layout "
                              f"{layout_hash:#018x}; this reader reads version {VERSION} layout "
-                             f"{LAYOUT_HASH:#018x} (convert the source again)")
+                             f"{LAYOUT_HASH:#018x}: convert the source again with "
+                             f"`{convert_again(path, data, count)}`")
         if zlib.crc32(data[40:48], zlib.crc32(bytes(4), zlib.crc32(data[:36]))) != header_crc:
             raise self.error(None, 0, "header checksum mismatch at offset 36 (header corrupt)")
         if file_size != size:
@@ -148,6 +188,9 @@ class SectionTable:
         self.rows = layout.rows
         self.kinds, self.owners, self.offsets, self.sizes = kinds, owners, offsets, sizes
         self.counts, self.crcs = counts, crcs
+        # the padding: before the first payload, between payloads (in file order), after the last
+        self.gaps = [(a, b) for a, b in zip([table_end, *ends], [*starts, size], strict=True)
+                     if b > a]
 
     def sections(self) -> list[tuple[int, int, int, int, int, int]]:
         """Rows (kind, owner, offset, size, count, crc32) in file order."""
@@ -155,15 +198,19 @@ class SectionTable:
                    strict=True)
         return sorted(rows, key=lambda row: (row[2], row[3]))
 
-    def verify(self, data: mmap.mmap) -> None:
-        """Compare the crc32 of every payload with the table's."""
+    def verify(self, data: memoryview) -> None:
+        """Compare the crc32 of every payload with the table's, and check that the padding
+        between them is zero (as the writer leaves it), so that no byte goes unchecked."""
         crc32 = zlib.crc32
-        with memoryview(data) as whole:
-            for row, (start, size, crc) in enumerate(zip(self.offsets, self.sizes, self.crcs,
-                                                         strict=True)):
-                if crc32(whole[start:start + size]) != crc:
-                    raise self.error(self.kinds[row], self.owners[row],
-                                     "checksum mismatch (payload corrupt)")
+        for row, (start, size, crc) in enumerate(zip(self.offsets, self.sizes, self.crcs,
+                                                     strict=True)):
+            if crc32(data[start:start + size]) != crc:
+                raise self.error(self.kinds[row], self.owners[row],
+                                 "checksum mismatch (payload corrupt)")
+        for start, end in self.gaps:
+            if any(data[start:end]):
+                raise self.error(None, 0, f"padding at offsets {start}..{end - 1} is not "
+                                          "zero (file corrupt)")
 
     def error(self, kind: int | None, owner: int, message: str) -> AssetFormatError:
         """An error naming the file and, where given, the section and its offset."""
