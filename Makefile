@@ -25,6 +25,8 @@ venv: $(VENV)/.synced
 DEMO := build/demo
 DEMO_VENV := $(DEMO)/venv
 DEMO_FRAMES := 1800
+# The character GIFs are converted from the shared test data (present beside the project).
+CHARACTER := ../shared/assets/fbx/ufbx/maya_kenney_character_7700_binary.fbx
 HAS_DISPLAY := from sinewy.render.context import display_available as d; raise SystemExit(not d())
 
 $(DEMO_VENV)/.synced: $(UV) uv.lock pyproject.toml packages/*/pyproject.toml
@@ -41,6 +43,17 @@ demo: $(DEMO_VENV)/.synced
 	  $(DEMO_VENV)/bin/sinewy run games/invaders --headless --frames $(DEMO_FRAMES) \
 	    --size 224x256 --record $(DEMO)/invaders.gif && \
 	  echo "demo: wrote $(DEMO)/invaders.gif"; \
+	fi
+	@if [ -f $(CHARACTER) ] && $(DEMO_VENV)/bin/python -c "import sinewy.anim.viewer" 2>/dev/null; \
+	then \
+	  $(DEMO_VENV)/bin/sinewy view $(CHARACTER) --cycle 1.5 --crossfade 0.4 --frames 360 \
+	    --size 320x240 --record $(DEMO)/character.gif && \
+	  $(DEMO_VENV)/bin/sinewy view $(CHARACTER) --crowd 36 --frames 150 --size 480x270 \
+	    --record $(DEMO)/crowd.gif && \
+	  echo "demo: wrote $(DEMO)/character.gif (the Kenney character crossfading between its" \
+	    "clips) and $(DEMO)/crowd.gif (36 of them, each at its own clip time)"; \
+	else \
+	  echo "demo: no character GIFs: $(CHARACTER) or the animation plugin is missing"; \
 	fi
 
 lint: venv
