@@ -100,7 +100,7 @@ def test_console_script(snw: Path, tmp_path: Path) -> None:
     (["--time", "nan"], "--time nan: expected seconds within clip 'clip_0' (0..0.233333)"),
     (["--rest", "--time", "0.2"], "--rest poses the un-animated scene: it takes no --time"),
     (["--rest", "--clip", "walk"], "--rest poses the un-animated scene: it takes no --clip"),
-    (["--clip", ""], "--clip '': expected a clip name, a part of one, or an index"),
+    (["--clip", ""], "clip '': expected a clip name, a part of one, or an index"),
 ])
 def test_bad_options_are_one_line(snw: Path, tmp_path: Path, capsys: pytest.CaptureFixture,
                                   arguments: list[str], expected: str) -> None:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from sinewy.anim.plugin import Animator, AnimPlugin
+from sinewy.anim import Animator, AnimPlugin
 from sinewy.anim.sampling import ClipSampler, Pose
 from sinewy.core.app import App
 from sinewy.core.assets import Clip
@@ -13,7 +13,7 @@ from sinewy.core.assets.synthetic import synthetic_asset
 def test_animator_advances_each_frame() -> None:
     asset = synthetic_asset(vertices=50, bones=5, keys=100, clips=2, seed=2)
     app = App([AnimPlugin], headless=True, fixed_dt=1 / 50)
-    animator = Animator.for_nodes(asset.nodes, asset.clips[0])
+    animator = Animator.for_asset(asset, 0)
     app.spawn(animator)
     app.run(frames=5)
     expected_time = (5 * (1 / 50)) % asset.clips[0].duration
@@ -26,7 +26,7 @@ def test_animator_advances_each_frame() -> None:
 
 def test_crossfade_blends_then_switches() -> None:
     asset = synthetic_asset(vertices=50, bones=5, keys=100, clips=2, seed=2)
-    animator = Animator.for_nodes(asset.nodes, asset.clips[0], loop=False)
+    animator = Animator.for_asset(asset, 0, loop=False)
     animator.advance(0.1)
     animator.play(asset.clips[1], crossfade=0.2)
     animator.advance(0.1)  # halfway through the fade
@@ -57,7 +57,7 @@ def test_untracked_channels_of_the_next_clip_are_at_rest() -> None:
     asset = synthetic_asset(vertices=50, bones=5, keys=100, clips=1, seed=2)
     rest = Pose.rest(asset.nodes)
     for crossfade in (0.0, 0.1):
-        animator = Animator.for_nodes(asset.nodes, asset.clips[0])
+        animator = Animator.for_asset(asset, 0)
         animator.advance(0.1)
         assert not np.allclose(animator.pose.translation, rest.translation)
         animator.play(_still_clip(), crossfade=crossfade)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from sinewy.anim.pose import Skeleton
 from sinewy.anim.sampling import ClipSampler, Pose, blend_poses
-from sinewy.anim.skinning import mesh_positions, rigid_positions, skin_palette, skin_positions
+from sinewy.anim.skinning import mesh_positions, skin_palette, skin_positions
 from sinewy.core.assets import ROTATION, Asset
 from sinewy.core.assets.synthetic import synthetic_asset
 from sinewy.core.tracks import ChannelKeys
@@ -142,10 +142,11 @@ def test_skinning_is_the_weighted_sum(asset: Asset) -> None:
     np.testing.assert_allclose(mesh_positions(asset, world)[0], want, atol=1e-4)
 
 
-def test_rigid_mesh_follows_its_node(asset: Asset) -> None:
-    world = np.tile(np.eye(4), (len(asset.nodes), 1, 1))
+def test_unskinned_mesh_follows_its_node(asset: Asset) -> None:
+    world = np.tile(np.eye(4, dtype=np.float32), (len(asset.nodes), 1, 1))
     world[asset.meshes[0].node, :3, 3] = (1.0, 2.0, 3.0)
-    moved = rigid_positions(world, asset.meshes[0])
+    rigid = Asset(asset.nodes, asset.meshes, [], [])
+    moved = mesh_positions(rigid, world)[0]
     np.testing.assert_allclose(moved, asset.meshes[0].positions + np.float32([1, 2, 3]),
                                atol=1e-6)
 

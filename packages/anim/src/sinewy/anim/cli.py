@@ -16,45 +16,12 @@ from sinewy.core.assets import Asset, AssetFormatError, Clip, load_asset
 from sinewy.core.console import console_main
 from sinewy.core.fileio import write_atomic
 
+from .clips import AnimError, find_clip
 from .pose import Skeleton
 from .sampling import ClipSampler
 from .skinning import mesh_positions
 
-
-class AnimError(Exception):
-    """A request the file cannot satisfy (unknown clip, no meshes, bad time)."""
-
-
-def find_clip(asset: Asset, selector: str | None, *, source: str = "") -> Clip:
-    """A clip by exact name, a unique part of its name, or its index; the first when ``None``."""
-    names = [clip.name for clip in asset.clips]
-    where = f"{source}: " if source else ""
-    if not names:
-        raise AnimError(f"{where}the file has no clips (use --rest for the un-animated scene)")
-    if selector is None:
-        return asset.clips[0]
-    if not selector.strip():
-        raise AnimError(f"{where}--clip {selector!r}: expected a clip name, a part of one, "
-                        "or an index")
-    exact = [i for i, name in enumerate(names) if name == selector]
-    if len(exact) > 1:
-        indices = ", ".join(map(str, exact[:-1])) + f" and {exact[-1]}"
-        raise AnimError(f"{where}{selector!r} names clips {indices}: give the index")
-    if exact:
-        return asset.clips[exact[0]]
-    if selector.lstrip("-").isdigit():
-        index = int(selector)
-        if not 0 <= index < len(names):
-            raise AnimError(f"{where}clip index {index} out of range (0..{len(names) - 1})")
-        return asset.clips[index]
-    matches = [i for i, name in enumerate(names) if selector.lower() in name.lower()]
-    if len(matches) == 1:
-        return asset.clips[matches[0]]
-    listing = ", ".join(repr(n) for n in names)
-    if not matches:
-        raise AnimError(f"{where}no clip matches {selector!r} (clips: {listing})")
-    raise AnimError(f"{where}{selector!r} matches several clips: "
-                    + ", ".join(repr(names[i]) for i in matches))
+__all__ = ["AnimError", "build_parser", "find_clip", "main", "pose_asset", "to_source_space"]
 
 
 def pose_asset(asset: Asset, clip: Clip | None, time: float) -> list[np.ndarray]:
@@ -114,6 +81,9 @@ def _pose_command(options: argparse.Namespace) -> int:
     asset = load_asset(options.file)
     if not asset.meshes:
         raise AnimError(f"{options.file}: the file has no meshes to write")
+    if not options.rest and not asset.clips:
+        raise AnimError(f"{options.file}: the file has no clips (use --rest for the un-animated "
+                        "scene)")
     clip = None if options.rest else find_clip(asset, options.clip, source=str(options.file))
     time = 0.0 if options.time is None else options.time
     # Outside the clip the pose would silently hold its first or last key (a frame number

@@ -1,10 +1,11 @@
 """Clip sampling: every track of a clip at time ``t`` at once, into a local-TRS ``Pose``.
 
-Binding a clip (``ClipSampler(clip, node_count)``) decodes it once (``sinewy.core.tracks``, the
-kernel the converter measures its error with): quantised keys are dequantised to float32 and the
-tracks of each channel are packed into flat arrays. Sampling is then vectorised over all tracks of
-a channel: a per-track cursor (the segment of the last sample) moves forward a key at a time for
-forward playback and falls back to one batched binary search after a seek.
+A clip is decoded once per process (``sinewy.anim.clips.decoded``, through
+``sinewy.core.tracks``, the kernel the converter measures its error with): quantised keys are
+dequantised to float32 and the tracks of each channel packed into flat arrays, shared by every
+player. Sampling is vectorised over all tracks of a channel: a per-track cursor (the segment of
+the last sample) moves forward a key at a time for forward playback and falls back to one batched
+binary search after a seek. ``ClipSampler`` samples one pose; ``PoseBatch`` many at once.
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ import numpy as np
 from sinewy.core.assets import Clip, Nodes
 from sinewy.core.math import lerp, slerp
 from sinewy.core.tracks import DecodedClip
+
+from .clips import decoded
 
 
 @dataclass
@@ -48,10 +51,10 @@ class ClipSampler:
 
     ``time`` is in seconds from the start of the clip (the start of its FBX stack). Channels
     without a track are left as they are in ``pose`` (start from ``Pose.rest``). The decoded
-    keys (``sinewy.core.tracks.DecodedClip``) may be shared; the sampler keeps only its cursors."""
+    keys (``sinewy.core.tracks.DecodedClip``) are shared; the sampler keeps only its cursors."""
 
-    def __init__(self, clip: Clip, node_count: int, decoded: DecodedClip | None = None) -> None:
-        self.decoded = DecodedClip.from_clip(clip) if decoded is None else decoded
+    def __init__(self, clip: Clip, node_count: int) -> None:
+        self.decoded: DecodedClip = decoded(clip)
         if self.decoded.max_node >= node_count:
             raise ValueError(f"clip {clip.name!r}: track node {self.decoded.max_node} "
                              f"out of range (the hierarchy has {node_count} nodes)")
@@ -79,10 +82,11 @@ class ClipSampler:
         return pose
 
 
-def blend_poses(a: Pose, b: Pose, weight: float, out: Pose) -> Pose:
-    """Crossfade: ``out = a`` blended towards ``b`` by ``weight`` (0..1; lerp T/S, slerp R)."""
-    w = np.float32(weight)
+def blend_poses(a: Pose, b: Pose, weight: float | np.ndarray, out: Pose) -> Pose:
+    """Crossfade: ``out = a`` blended towards ``b`` by ``weight`` (0..1, one value or one per
+    node; lerp T/S, slerp R). ``out`` may be ``a`` or ``b``."""
+    w = np.asarray(weight, dtype=np.float32)
     out.translation[:] = lerp(a.translation, b.translation, w)
-    out.rotation[:] = slerp(a.rotation, b.rotation, np.full(len(a.rotation), w))
+    out.rotation[:] = slerp(a.rotation, b.rotation, w)
     out.scale[:] = lerp(a.scale, b.scale, w)
     return out

@@ -22,11 +22,13 @@ from typing import Any
 import numpy as np
 import sinewy.core.assets as asset_format
 import sinewy.core.math as core_math
+import sinewy.core.skinning as core_skinning
 import sinewy.core.tracks as core_tracks
 from sinewy.core.assets import Asset, AssetFormatError, Skin, load_asset, write_asset
 from sinewy.core.assets.layout import INFLUENCES
 from sinewy.core.fileio import write_atomic
 from sinewy.core.math import trs_compose, world_matrices
+from sinewy.core.skinning import LinearBlendSkin
 
 from .adapter import check_source, read_scene
 from .errors import FbxError
@@ -36,10 +38,10 @@ from .worker import IsolatedWorker
 
 #: The source folders whose code decides an output's bytes: the converter, the format and the
 #: batch math the reducer and the influence cut run on; and the single core modules it samples
-#: tracks with.
+#: tracks and skins vertices with.
 DIGESTED_FOLDERS = (Path(__file__).parent, Path(asset_format.__file__).parent,
                     Path(core_math.__file__).parent)
-DIGESTED_FILES = (Path(core_tracks.__file__),)
+DIGESTED_FILES = (Path(core_tracks.__file__), Path(core_skinning.__file__))
 
 
 def _code_digest() -> str:
@@ -134,8 +136,9 @@ def influence_error_mm(raw: RawScene, skin: RawSkin, kept: Skin) -> dict[str, fl
     result = {"vertices_cut": len(cut), "rest_mm": 0.0, "clips_mm": 0.0}
     if not len(cut):
         return result
-    positions = raw.meshes[skin.mesh].positions[cut].astype(np.float64)
-    points = np.c_[positions, np.ones(len(positions))]
+    positions = raw.meshes[skin.mesh].positions[cut]
+    full_skin, top_skin = (LinearBlendSkin(each.joints[cut], each.weights[cut], positions,
+                                           dtype=np.float64) for each in (skin, kept))
     nodes = raw.nodes
     poses = {"rest_mm": [(nodes.translation[None], nodes.rotation[None], nodes.scale[None])],
              "clips_mm": [(c.translation, c.rotation, c.scale) for c in raw.clips]}
@@ -149,17 +152,10 @@ def influence_error_mm(raw: RawScene, skin: RawSkin, kept: Skin) -> dict[str, fl
                 world = world_matrices(trs_compose(t[parts], r[parts], s[parts]).astype(np.float64),
                                        nodes.parents, nodes.levels)
                 palette = world[:, skin.bones] @ inverse_bind
-                full = _skinned(palette, skin.joints[cut], skin.weights[cut], points)
-                top = _skinned(palette, kept.joints[cut], kept.weights[cut], points)
+                full, top = full_skin.skin(palette), top_skin.skin(palette)
                 gap = float(np.linalg.norm(full - top, axis=-1).max()) * 1000.0
                 result[name] = max(result[name], gap)
     return result
-
-
-def _skinned(palette: np.ndarray, joints: np.ndarray, weights: np.ndarray,
-             points: np.ndarray) -> np.ndarray:
-    blended = np.einsum("vm,fvmij->fvij", weights.astype(np.float64), palette[:, joints])
-    return np.einsum("fvij,vj->fvi", blended, points)[..., :3]
 
 
 # ---------------------------------------------------------------------------------- clips
