@@ -159,13 +159,21 @@ class PoseBatch:
 
     def world_of(self, animator: Animator) -> np.ndarray:
         """A view of ``animator``'s world matrices ``(N, 4, 4)`` of the last ``pose()``."""
+        return self.world_matrices()[self._rows(animator)]
+
+    def world_matrices(self) -> np.ndarray:
+        """Every row's world matrix ``(B, 4, 4)`` of the last ``pose()`` (computed if stale)."""
         if not self._world_valid:
             self._world()
-        return self.world[self._rows(animator)]
+        return self.world
+
+    def offset_of(self, animator: Animator) -> int:
+        """The first row of ``animator``'s nodes."""
+        self._relayout()
+        return int(self.offsets[self._index[id(animator)]])
 
     def _rows(self, animator: Animator) -> slice:
-        self._relayout()
-        start = int(self.offsets[self._index[id(animator)]])
+        start = self.offset_of(animator)
         return slice(start, start + len(animator.skeleton))
 
     def _world(self) -> None:

@@ -90,6 +90,26 @@ def _set_uniform(program: moderngl.Program, shader: Shader, name: str, value: ob
         uniform.value = value.tolist() if isinstance(value, np.ndarray) else value
 
 
+def apply_material(ctx: moderngl.Context, program: moderngl.Program, shader: Shader,
+                   material: Material, light: DirectionalLight,
+                   uniforms: dict[str, object] | None = None) -> None:
+    """Set the lit-mesh uniforms a program declares (colour, texture on unit 0, the light) and
+    the material's and the object's own uniforms (those must exist)."""
+    for name, value in (
+        ("u_color", material.color),
+        ("u_light_direction", tuple(float(v) for v in light.unit_direction())),
+        ("u_light_color", light.color),
+        ("u_ambient", light.ambient),
+    ):
+        if name in program:
+            program[name].value = value
+    if "u_texture" in program:
+        (material.texture or WHITE).texture(ctx).use(0)
+        program["u_texture"].value = 0
+    for name, value in {**material.uniforms, **(uniforms or {})}.items():
+        _set_uniform(program, shader, name, value)
+
+
 class MeshRenderer:
     """Groups the world's GraphicsObjects and draws them instanced."""
 
@@ -203,26 +223,13 @@ class MeshRenderer:
             return 0
         self._storage(ctx, len(self._rows)).bind_to_storage_buffer(1)
         matrix = np.ascontiguousarray(view_projection.T, np.float32).tobytes()
-        direction = tuple(float(v) for v in light.unit_direction())
         for group in self.groups:
             shader, material = group.shader, group.material
             program = shader.program(ctx)
             vao = self._vao(ctx, shader, program, group.model)
             program["u_view_proj"].write(matrix)
             program["u_base"].value = group.base
-            for name, value in (
-                ("u_color", material.color),
-                ("u_light_direction", direction),
-                ("u_light_color", light.color),
-                ("u_ambient", light.ambient),
-            ):
-                if name in program:
-                    program[name].value = value
-            if "u_texture" in program:
-                (material.texture or WHITE).texture(ctx).use(0)
-                program["u_texture"].value = 0
-            for name, value in {**material.uniforms, **group.uniforms}.items():
-                _set_uniform(program, shader, name, value)
+            apply_material(ctx, program, shader, material, light, group.uniforms)
             vao.render(instances=len(group.rows))
         return len(self.groups)
 

@@ -12,7 +12,8 @@ SHADER_DIR = resources.files("sinewy.render") / "shaders"
 
 # Driver log line numbers: Mesa "0:12(5): error", NVIDIA "0(12) : error", others "ERROR: 0:12: ...".
 _LOG_LINE = re.compile(r"^(?:ERROR:\s*|WARNING:\s*)?\d+[:(](\d+)\)?")
-_STAGE_TITLES = {"vertex_shader": "vertex", "fragment_shader": "fragment"}
+_STAGE_TITLES = {"vertex_shader": "vertex", "fragment_shader": "fragment",
+                 "compute_shader": "compute"}
 
 
 class ShaderError(RuntimeError):
@@ -92,6 +93,51 @@ class Shader:
                 f"cannot {what} {self.vertex_label} + {self.fragment_label}:\n"
                 + _explain(stages, str(exc))
             ) from None
+        self._programs[id(ctx)] = (ctx, program)
+        return program
+
+    def release(self, ctx: moderngl.Context) -> None:
+        """Drop the program compiled for ``ctx``."""
+        cached = self._programs.pop(id(ctx), None)
+        if cached is not None:
+            cached[1].release()
+
+
+class ComputeShader:
+    """A GLSL compute program, compiled lazily per GL context: ``source`` is the text of
+    ``label`` (a file name for messages); ``defines`` (name -> value) are set after the
+    ``#version`` line (line numbers in errors stay those of the file).
+    ``ComputeShader.from_package("sinewy.anim", "shaders/mixer.comp")`` reads package data."""
+
+    def __init__(self, label: str, source: str, defines: dict[str, object] | None = None) -> None:
+        head, newline, rest = source.partition("\n")
+        if not head.startswith("#version"):
+            raise ShaderError(f"{label}:1: a compute shader starts with its #version line")
+        lines = "".join(f"#define {name} {value}\n" for name, value in (defines or {}).items())
+        self.label = label
+        self.file_source = source  # what error messages quote
+        self.source = f"{head}{newline}{lines}#line 2\n{rest}"
+        self._programs: dict[int, tuple[moderngl.Context, moderngl.ComputeShader]] = {}
+
+    @classmethod
+    def from_package(cls, package: str, name: str, defines: dict[str, object] | None = None
+                     ) -> ComputeShader:
+        """The compute shader ``name`` shipped as data of ``package``."""
+        resource = resources.files(package) / name
+        label = f"{package.replace('.', '/')}/{name}"
+        return cls(label, resource.read_text(encoding="utf-8"), defines)
+
+    def program(self, ctx: moderngl.Context) -> moderngl.ComputeShader:
+        """The compiled program for ``ctx``; ShaderError naming the file and line."""
+        cached = self._programs.get(id(ctx))
+        if cached is not None and cached[0] is ctx:
+            return cached[1]
+        try:
+            program = ctx.compute_shader(self.source)
+        except moderngl.Error as exc:
+            raise ShaderError(f"cannot compile {self.label}:\n"
+                              + _explain({"compute": (self.label, self.file_source)}, str(exc))
+                              ) from None
         self._programs[id(ctx)] = (ctx, program)
         return program
 

@@ -13,6 +13,7 @@ from sinewy.render.camera import Camera, Camera2D, Camera3D, camera_view
 from sinewy.render.context import RenderContext
 from sinewy.render.graphics import DirectionalLight, MeshRenderer
 from sinewy.render.sprites import Sprites
+from sinewy.render.submesh import SubmeshRenderer
 from sinewy.render.transform import Transform, Transforms
 
 _IDENTITY = np.eye(4, dtype=np.float32)
@@ -32,6 +33,10 @@ class Renderer:
         self.transforms = transforms
         self.sprites = sprites
         self.meshes = MeshRenderer(transforms)
+        self.submeshes = SubmeshRenderer(transforms)
+        #: More 3D drawers (``prepare(ctx)``, ``draw(ctx, view_projection, light) -> calls``,
+        #: ``release(ctx)``), drawn by every 3D camera after the meshes, in order.
+        self.drawers: list = []
         self.light = light or DirectionalLight()
         self.draw_calls = 0
 
@@ -54,7 +59,9 @@ class Renderer:
         size = context.begin_frame()
         target = context.framebuffer
         self.sprites.prepare(ctx, alpha)
-        self.meshes.prepare(ctx)
+        drawers = [self.meshes, self.submeshes, *self.drawers]
+        for drawer in drawers:
+            drawer.prepare(ctx)
         calls = 0
         cameras = self.cameras()
         if not cameras:
@@ -70,7 +77,7 @@ class Renderer:
             if isinstance(camera, Camera3D):
                 ctx.enable(moderngl.DEPTH_TEST)
                 ctx.disable(moderngl.BLEND)
-                calls += self.meshes.draw(ctx, view_projection, self.light)
+                calls += sum(d.draw(ctx, view_projection, self.light) for d in drawers)
             else:
                 ctx.disable(moderngl.DEPTH_TEST)
                 ctx.enable(moderngl.BLEND)
@@ -89,7 +96,8 @@ class Renderer:
         """Free every GL object, then the context (and window)."""
         ctx = self.context.ctx
         with self.context.use():
-            self.meshes.release(ctx)
+            for drawer in (self.meshes, self.submeshes, *self.drawers):
+                drawer.release(ctx)
             self.sprites.release(ctx)
         self.context.release()
 

@@ -1,0 +1,251 @@
+"""GPU skinning with compute shaders (GLSL shipped in ``sinewy/anim/shaders``), the seed's way:
+
+1. the batch's local matrices of every character (``PoseBatch.local_rows``, affine 3x4, from
+   the App's arena) are uploaded once per frame into one storage buffer;
+2. world pass (``world.comp``): one dispatch per depth level, over that level's entries of the
+   parent-index table of all characters at once: ``world = world[parent] * local``;
+3. palette pass (``palette.comp``): ``world[bone] * inverse_bind`` of every skinned mesh;
+4. mixer pass (``mixer.comp``): 4- or 8-influence linear blend skinning of positions and
+   normals into the stream buffer the renderer binds as its vertex buffer.
+
+Nothing is read back in a frame. The vertex stream is compact: float positions and uvs, an
+octahedral normal in two snorm16, u16 joints and unorm16 weights (12 or 16 words a vertex).
+Palette, stream and chunk tables are images, not storage buffers: llvmpipe gathers from
+images several times faster (docs/anim.md, GPU skinning, has the figures).
+"""
+
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+from sinewy.core.assets import Asset
+from sinewy.render.shader import ComputeShader
+
+from .batch import PoseBatch
+from .skinning import mesh_bones
+from .stream import SkinnedStream
+
+#: Width of the images that hold long linear tables (a power of two).
+IMAGE_WIDTH = 4096
+GROUP = 64  # invocations per work group in the shaders
+MAX_GROUPS = 65535  # work groups per dispatch (the GL minimum)
+_UNUSED = 0xFFFFFFFF
+
+
+def octahedral(normals: np.ndarray) -> np.ndarray:
+    """Unit normals ``(V, 3)`` as octahedral coordinates in two snorm16, one uint32 each
+    (x in the low half), as GLSL's ``packSnorm2x16`` lays them out."""
+    n = np.asarray(normals, np.float64)
+    n = n / np.maximum(np.abs(n).sum(axis=1, keepdims=True), 1e-30)
+    x, y = n[:, 0].copy(), n[:, 1].copy()
+    below = n[:, 2] < 0
+    sign = np.where(np.stack([x, y], 1) >= 0, 1.0, -1.0)
+    x[below] = (1 - np.abs(n[below, 1])) * sign[below, 0]
+    y[below] = (1 - np.abs(n[below, 0])) * sign[below, 1]
+    q = np.rint(np.clip(np.stack([x, y], 1), -1, 1) * 32767).astype(np.int32) & 0xFFFF
+    return (q[:, 0] | (q[:, 1] << 16)).astype(np.uint32)
+
+
+def unorm_weights(weights: np.ndarray) -> np.ndarray:
+    """Weights ``(V, W)`` as unorm16 whose sum per vertex is exactly 65535 (the rounding left
+    over goes to the largest), uint32."""
+    w = np.asarray(weights, np.float64)
+    w = w / np.where(w.sum(axis=1, keepdims=True) > 0, w.sum(axis=1, keepdims=True), 1.0)
+    q = np.rint(w * 65535).astype(np.int64)
+    q[np.arange(len(q)), np.argmax(w, axis=1)] += 65535 - q.sum(axis=1)
+    return np.clip(q, 0, 65535).astype(np.uint32)
+
+
+def pack_stream(asset: Asset, index: int) -> tuple[np.ndarray, int]:
+    """Mesh ``index``'s vertex stream (``(V, texels * 4)`` uint32) and its influences (4 or 8):
+    the texels the mixer pass reads (see ``mixer.comp``)."""
+    mesh = asset.meshes[index]
+    _bones, _binds, joints, weights = mesh_bones(asset, index)
+    width = 4 if joints.shape[1] <= 4 else 8
+    j = np.zeros((len(joints), width), np.uint32)
+    w = np.zeros((len(joints), width), np.uint32)
+    j[:, :joints.shape[1]] = joints
+    w[:, :joints.shape[1]] = unorm_weights(weights)
+    texels = 3 if width == 4 else 4
+    words = np.zeros((len(joints), texels * 4), np.uint32)
+    words[:, 0:3] = np.asarray(mesh.positions, np.float32).view(np.uint32)
+    uvs = np.ascontiguousarray(mesh.uvs, np.float32).view(np.uint32)
+    words[:, 3], words[:, 4] = uvs[:, 0], uvs[:, 1]
+    words[:, 5] = octahedral(mesh.normals)
+    pairs = j[:, 0::2] | (j[:, 1::2] << 16)
+    weight_pairs = w[:, 0::2] | (w[:, 1::2] << 16)
+    words[:, 6:8], words[:, 8:10] = pairs[:, :2], weight_pairs[:, :2]
+    if width == 8:
+        words[:, 10:12], words[:, 12:14] = pairs[:, 2:], weight_pairs[:, 2:]
+    return words, width
+
+
+def _rows34(matrices: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(np.asarray(matrices, np.float32)[..., :3, :]).reshape(-1, 4)
+
+
+def _image_data(words: np.ndarray, texel_count: int) -> tuple[tuple[int, int], np.ndarray]:
+    """An image size holding ``texel_count`` texels (rows of IMAGE_WIDTH) and ``words`` padded
+    to it."""
+    height = max(1, -(-texel_count // IMAGE_WIDTH))
+    data = np.zeros(IMAGE_WIDTH * height * 4, words.dtype)
+    data[:words.size] = words.ravel()
+    return (IMAGE_WIDTH, height), data
+
+
+class GpuSkinning(SkinnedStream):
+    """World, palette and mixer passes for every skinned instance of a ``PoseBatch``, in
+    ``ctx`` (OpenGL 4.3 compute). ``layout(batch, instances)`` when they change, then
+    ``run(batch)`` each frame."""
+
+    def __init__(self, ctx: moderngl.Context) -> None:
+        super().__init__(ctx)
+        defines = {"IMAGE_WIDTH": f"{IMAGE_WIDTH}u"}
+        package = "sinewy.anim"
+        self.world_pass = ComputeShader.from_package(package, "shaders/world.comp")
+        self.palette_pass = ComputeShader.from_package(package, "shaders/palette.comp", defines)
+        self.mixers = {width: ComputeShader.from_package(
+            package, "shaders/mixer.comp",
+            {**defines, "INFLUENCES": width, "TEXELS": 3 if width == 4 else 4})
+            for width in (4, 8)}
+        self._gl: dict[str, moderngl.Buffer | moderngl.Texture] = {}
+        # per asset id: per mesh (first inverse bind, bone nodes, first stream texel, width)
+        self._assets: dict[int, list[tuple[int, np.ndarray, int, int]]] = {}
+        self._keep: list[Asset] = []
+        self._binds = np.zeros((0, 4), np.float32)  # every asset's inverse binds, 3 rows each
+        self._stream = np.zeros((0, 4), np.uint32)  # every asset's vertex stream texels
+        self._levels: list[tuple[int, int]] = []  # (first entry, entries) of each depth level
+        self._chunks: dict[int, tuple[int, int]] = {}  # influences -> (first chunk, chunks)
+        self._entries = 0
+
+    # layout ------------------------------------------------------------------------------
+
+    def _laid_out(self, batch: PoseBatch) -> None:
+        for instance in self.instances:
+            self._add_asset(instance.loaded.asset)
+        rows = len(batch.local_rows)
+        self._set_buffer("locals", rows * 48)
+        self._set_buffer("worlds", rows * 48)
+        parents = batch.parent_rows().astype(np.int64)
+        entries, self._levels, first = [], [], 0
+        for level in batch.level_rows():
+            parent = parents[level]
+            entries.append(np.stack([level, np.where(parent < 0, _UNUSED, parent)], 1))
+            self._levels.append((first, len(level)))
+            first += len(level)
+        self._write_buffer("levels", np.concatenate(entries) if entries
+                           else np.zeros((1, 2), np.uint32))
+        palette, chunks = [], {4: [], 8: []}
+        self._entries = 0
+        for block in self.blocks:
+            bind_base, bones, texel_base, width = self._assets[id(block.loaded.asset)][block.mesh]
+            count, texels = block.vertex_count, 3 if width == 4 else 4
+            starts = np.arange(0, count, GROUP)
+            for k, instance in enumerate(block.members):
+                offset = batch.offset_of(instance.animator)
+                palette.append(np.stack([offset + bones, bind_base + np.arange(len(bones))], 1))
+                chunks[width].append(np.stack([
+                    texel_base + starts * texels, np.full_like(starts, self._entries),
+                    block.base + k * count + starts, np.minimum(GROUP, count - starts)], 1))
+                self._entries += len(bones)
+        self._write_buffer("entries", np.concatenate(palette) if palette
+                           else np.zeros((1, 2), np.uint32))
+        self._set_image("palette", max(self._entries, 1) * 3, "f4")
+        parts, self._chunks, first = [], {}, 0
+        for width in (4, 8):
+            if chunks[width]:
+                parts.append(np.concatenate(chunks[width]))
+                self._chunks[width] = (first, len(parts[-1]))
+                first += len(parts[-1])
+        table = np.concatenate(parts) if parts else np.zeros((1, 4))
+        self._write_image("chunks", table.astype(np.uint32), len(table))
+
+    def _add_asset(self, asset: Asset) -> None:
+        """Pack a new asset's streams and inverse binds (once per asset) into the tables."""
+        if id(asset) in self._assets:
+            return
+        meshes = []
+        for index in range(len(asset.meshes)):
+            bones, inverse_bind, _joints, _weights = mesh_bones(asset, index)
+            words, width = pack_stream(asset, index)
+            meshes.append((len(self._binds) // 3, np.asarray(bones, np.int64),
+                           len(self._stream), width))
+            self._binds = np.concatenate([self._binds, _rows34(inverse_bind)])
+            self._stream = np.concatenate([self._stream, words.reshape(-1, 4)])
+        self._assets[id(asset)] = meshes
+        self._keep.append(asset)  # the ids above stay this asset's
+        self._write_buffer("binds", self._binds)
+        self._write_image("stream", self._stream, len(self._stream))
+
+    def _set_buffer(self, name: str, size: int) -> moderngl.Buffer:
+        buffer = self._gl.get(name)
+        if buffer is None or buffer.size < size:
+            if buffer is not None:
+                buffer.release()
+            buffer = self._gl[name] = self.ctx.buffer(reserve=max(size, 16))
+        return buffer
+
+    def _write_buffer(self, name: str, data: np.ndarray) -> None:
+        dtype = np.float32 if data.dtype.kind == "f" else np.uint32
+        data = np.ascontiguousarray(data, dtype=dtype)
+        self._set_buffer(name, data.nbytes).write(data)
+
+    def _set_image(self, name: str, texels: int, dtype: str) -> moderngl.Texture:
+        size = (IMAGE_WIDTH, max(1, -(-texels // IMAGE_WIDTH)))
+        image = self._gl.get(name)
+        if image is None or image.size[1] < size[1]:
+            if image is not None:
+                image.release()
+            image = self._gl[name] = self.ctx.texture(size, 4, dtype=dtype)
+        return image
+
+    def _write_image(self, name: str, words: np.ndarray, texels: int) -> None:
+        image = self._gl.get(name)
+        if image is not None:
+            image.release()
+        size, data = _image_data(words, texels)
+        self._gl[name] = self.ctx.texture(size, 4, data.tobytes(), dtype="u4")
+
+    # the frame ---------------------------------------------------------------------------
+
+    def run(self, batch: PoseBatch) -> None:
+        """Upload the batch's local matrices and skin every instance (no read-back)."""
+        if not self.vertex_total:
+            return
+        ctx, gl = self.ctx, self._gl
+        gl["locals"].write(batch.local_rows)
+        gl["locals"].bind_to_storage_buffer(0)
+        gl["worlds"].bind_to_storage_buffer(1)
+        gl["levels"].bind_to_storage_buffer(2)
+        world = self.world_pass.program(ctx)
+        for first, count in self._levels:
+            world["u_first"].value, world["u_count"].value = first, count
+            world.run(-(-count // GROUP))
+            ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
+        gl["binds"].bind_to_storage_buffer(3)
+        gl["entries"].bind_to_storage_buffer(4)
+        gl["palette"].bind_to_image(0, read=False, write=True)
+        palette = self.palette_pass.program(ctx)
+        palette["u_count"].value = self._entries
+        palette.run(-(-self._entries // GROUP))
+        ctx.memory_barrier(moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT)
+        gl["palette"].bind_to_image(0, read=True, write=False)
+        gl["stream"].bind_to_image(1, read=True, write=False)
+        gl["chunks"].bind_to_image(2, read=True, write=False)
+        self.vertex_buffer(ctx).bind_to_storage_buffer(5)
+        for width, (first, count) in self._chunks.items():
+            mixer = self.mixers[width].program(ctx)
+            for start in range(0, count, MAX_GROUPS):
+                if "u_chunk_offset" in mixer:
+                    mixer["u_chunk_offset"].value = first + start
+                mixer.run(min(MAX_GROUPS, count - start))
+        ctx.memory_barrier(moderngl.VERTEX_ATTRIB_ARRAY_BARRIER_BIT)
+
+    def release(self) -> None:
+        """Free every GL object."""
+        super().release()
+        for owner in self._gl.values():
+            owner.release()
+        self._gl.clear()
+        for shader in (self.world_pass, self.palette_pass, *self.mixers.values()):
+            shader.release(self.ctx)

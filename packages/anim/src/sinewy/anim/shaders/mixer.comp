@@ -1,0 +1,69 @@
+#version 430
+// Mixer pass: linear blend skinning of positions and normals, INFLUENCES (4 or 8) per vertex.
+// Each work group skins up to 64 vertices of one character's mesh, as its chunk says: (first
+// stream texel, first palette matrix, first output vertex, vertex count). A vertex is
+// TEXELS texels of the stream image: (position xyz, u), (v, octahedral normal snorm16 x2,
+// joints 0 1, joints 2 3) and (weights 0 1, weights 2 3, joints 4 5, joints 6 7) as u16 and
+// unorm16 pairs, then (weights 4 5, weights 6 7, -, -) when 8 wide. The output, (position, u)
+// and (normal, v) per vertex, is the vertex buffer the renderer draws.
+layout(local_size_x = 64) in;
+
+layout(rgba32f, binding = 0) readonly uniform image2D u_palette;
+layout(rgba32ui, binding = 1) readonly uniform uimage2D u_stream;
+layout(rgba32ui, binding = 2) readonly uniform uimage2D u_chunks;
+layout(std430, binding = 5) writeonly buffer Skinned { vec4 skinned[]; };
+
+uniform uint u_chunk_offset;
+
+ivec2 texel(uint i) { return ivec2(i & (IMAGE_WIDTH - 1u), i / IMAGE_WIDTH); }
+
+vec3 octahedral(uint bits) {
+    vec2 o = unpackSnorm2x16(bits);
+    vec3 n = vec3(o, 1.0 - abs(o.x) - abs(o.y));
+    if (n.z < 0.0) {
+        n.xy = (1.0 - abs(n.yx)) * vec2(n.x >= 0.0 ? 1.0 : -1.0, n.y >= 0.0 ? 1.0 : -1.0);
+    }
+    return normalize(n);
+}
+
+vec4 r0, r1, r2;  // the blended matrix rows
+
+void add(uint palette, uint joint, float weight) {
+    uint at = 3u * (palette + joint);
+    r0 += weight * imageLoad(u_palette, texel(at));
+    r1 += weight * imageLoad(u_palette, texel(at + 1u));
+    r2 += weight * imageLoad(u_palette, texel(at + 2u));
+}
+
+void add_pair(uint palette, uint joints, vec2 weights) {
+    add(palette, joints & 0xffffu, weights.x);
+    add(palette, joints >> 16, weights.y);
+}
+
+void main() {
+    uvec4 chunk = imageLoad(u_chunks, texel(u_chunk_offset + gl_WorkGroupID.x));
+    uint lane = gl_LocalInvocationID.x;
+    if (lane >= chunk.w) {
+        return;
+    }
+    uint t = chunk.x + lane * uint(TEXELS);
+    uvec4 a = imageLoad(u_stream, texel(t));
+    uvec4 b = imageLoad(u_stream, texel(t + 1u));
+    uvec4 c = imageLoad(u_stream, texel(t + 2u));
+    r0 = vec4(0.0);
+    r1 = vec4(0.0);
+    r2 = vec4(0.0);
+    add_pair(chunk.y, b.z, unpackUnorm2x16(c.x));
+    add_pair(chunk.y, b.w, unpackUnorm2x16(c.y));
+#if INFLUENCES == 8
+    uvec4 d = imageLoad(u_stream, texel(t + 3u));
+    add_pair(chunk.y, c.z, unpackUnorm2x16(d.x));
+    add_pair(chunk.y, c.w, unpackUnorm2x16(d.y));
+#endif
+    vec4 p = vec4(uintBitsToFloat(a.xyz), 1.0);
+    vec3 n = octahedral(b.y);
+    vec3 skinned_n = vec3(dot(r0.xyz, n), dot(r1.xyz, n), dot(r2.xyz, n));
+    uint o = 2u * (chunk.z + lane);
+    skinned[o] = vec4(dot(r0, p), dot(r1, p), dot(r2, p), uintBitsToFloat(a.w));
+    skinned[o + 1u] = vec4(normalize(skinned_n), uintBitsToFloat(b.x));
+}

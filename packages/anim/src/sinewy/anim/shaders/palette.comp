@@ -1,0 +1,31 @@
+#version 430
+// Skinning matrices of every character's skinned meshes: palette[e] = world[bone] * bind, with
+// (bone row, inverse bind) per entry; written as three texels per matrix into the palette
+// image the mixer pass reads (images gather much faster than storage buffers on llvmpipe).
+layout(local_size_x = 64) in;
+
+layout(std430, binding = 1) readonly buffer Worlds { vec4 worlds[]; };
+layout(std430, binding = 3) readonly buffer Binds { vec4 binds[]; };
+layout(std430, binding = 4) readonly buffer Entries { uvec2 entries[]; };  // world row, bind
+layout(rgba32f, binding = 0) writeonly uniform image2D u_palette;
+
+uniform uint u_count;
+
+ivec2 texel(uint i) { return ivec2(i & (IMAGE_WIDTH - 1u), i / IMAGE_WIDTH); }
+
+vec4 compose_row(vec4 a, vec4 b0, vec4 b1, vec4 b2) {
+    return a.x * b0 + a.y * b1 + a.z * b2 + vec4(0.0, 0.0, 0.0, a.w);
+}
+
+void main() {
+    uint e = gl_GlobalInvocationID.x;
+    if (e >= u_count) {
+        return;
+    }
+    uvec2 entry = entries[e];
+    uint w = 3u * entry.x, b = 3u * entry.y;
+    vec4 b0 = binds[b], b1 = binds[b + 1u], b2 = binds[b + 2u];
+    imageStore(u_palette, texel(3u * e), compose_row(worlds[w], b0, b1, b2));
+    imageStore(u_palette, texel(3u * e + 1u), compose_row(worlds[w + 1u], b0, b1, b2));
+    imageStore(u_palette, texel(3u * e + 2u), compose_row(worlds[w + 2u], b0, b1, b2));
+}

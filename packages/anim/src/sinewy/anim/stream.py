@@ -1,0 +1,168 @@
+"""The skinned vertex stream: every spawned character's meshes, skinned each frame into one
+vertex buffer that the render plugin draws from (``sinewy.render.submesh``).
+
+``SkinnedMeshes`` (a component, on an instance's root entity) ties an Animator to a loaded asset
+and holds one ``VertexSlot`` per mesh. ``SkinnedStream`` lays the instances out (the instances of
+one asset mesh next to each other, so the CPU path skins them in one call) and sets each slot's
+base vertex; ``CpuSkinning`` fills the stream with numpy and uploads it once per frame, and
+``sinewy.anim.gpu.GpuSkinning`` computes it on the GPU.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import moderngl
+import numpy as np
+from sinewy.render.assets import LoadedAsset
+from sinewy.render.submesh import VERTEX_FLOATS, VertexSlot
+
+from .animator import Animator
+from .batch import PoseBatch
+from .skinning import MeshSkinner
+
+
+@dataclass(eq=False)
+class SkinnedMeshes:
+    """Component: ``animator`` poses ``loaded``'s meshes; ``slots`` (one per mesh) are where
+    this instance's skinned vertices lie in the stream."""
+
+    loaded: LoadedAsset
+    animator: Animator
+    slots: list[VertexSlot] = field(default_factory=list)
+
+
+@dataclass(eq=False)
+class _Block:
+    """The instances of one asset mesh, one after another from vertex ``base``."""
+
+    loaded: LoadedAsset
+    mesh: int
+    members: list[SkinnedMeshes]
+    base: int
+
+    @property
+    def vertex_count(self) -> int:
+        return self.loaded.asset.meshes[self.mesh].vertex_count
+
+    @property
+    def stop(self) -> int:
+        return self.base + len(self.members) * self.vertex_count
+
+
+class SkinnedStream:
+    """The layout of the skinned vertices of ``instances`` and the vertex buffer holding them
+    (a ``VertexSource``: ``generation`` changes when the buffer is replaced)."""
+
+    def __init__(self, ctx: moderngl.Context) -> None:
+        self.ctx = ctx
+        self.generation = 0
+        self.instances: list[SkinnedMeshes] = []
+        self.blocks: list[_Block] = []
+        self.vertex_total = 0
+        self._buffer: moderngl.Buffer | None = None
+        self._key: tuple[int, ...] | None = None
+
+    def vertex_buffer(self, ctx: moderngl.Context) -> moderngl.Buffer:
+        """The skinned vertex buffer (two vec4 per vertex)."""
+        if ctx is not self.ctx:
+            raise RuntimeError("SkinnedStream: the vertex buffer lives in another GL context")
+        if self._buffer is None:
+            self._grow(self.vertex_total)
+        assert self._buffer is not None
+        return self._buffer
+
+    def layout(self, batch: PoseBatch, instances: Sequence[SkinnedMeshes]) -> bool:
+        """Lay ``instances`` out again when they or ``batch``'s rows changed; True if so."""
+        key = (batch.layout_version, *(id(i) for i in instances))
+        if key == self._key:
+            return False
+        for instance in instances:
+            if instance.animator._batch is not batch:
+                raise ValueError(f"SkinnedStream: {instance.animator!r} is not in the batch")
+        by_asset: dict[int, list[SkinnedMeshes]] = {}
+        for instance in instances:
+            by_asset.setdefault(id(instance.loaded), []).append(instance)
+        self.blocks, base = [], 0
+        for members in by_asset.values():
+            for mesh in range(len(members[0].loaded.asset.meshes)):
+                block = _Block(members[0].loaded, mesh, members, base)
+                for k, instance in enumerate(members):
+                    instance.slots[mesh].base = base + k * block.vertex_count
+                self.blocks.append(block)
+                base = block.stop
+        self.instances, self.vertex_total = list(instances), base
+        if self._buffer is not None and self._buffer.size < max(base, 1) * VERTEX_FLOATS * 4:
+            self._grow(base)
+        self._key = key
+        self._laid_out(batch)
+        return True
+
+    def _grow(self, vertices: int) -> None:
+        if self._buffer is not None:
+            self._buffer.release()
+        size = max(vertices * 3 // 2, 256) * VERTEX_FLOATS * 4
+        self._buffer = self.ctx.buffer(reserve=size)
+        self.generation += 1
+
+    def _laid_out(self, batch: PoseBatch) -> None:
+        """Subclasses: make what the new layout needs."""
+
+    def rows(self, batch: PoseBatch, block: _Block) -> np.ndarray:
+        """``(M, N)`` batch rows of the nodes of each member of ``block``."""
+        size = len(block.loaded.asset.nodes)
+        return (np.array([batch.offset_of(m.animator) for m in block.members])[:, None]
+                + np.arange(size)[None, :])
+
+    def read(self, instance: SkinnedMeshes) -> list[tuple[np.ndarray, np.ndarray]]:
+        """``(positions, normals)`` of each mesh of ``instance`` read back from the GPU (for
+        tests and tools; a frame never reads back)."""
+        self.ctx.finish()
+        out = []
+        for mesh, slot in zip(instance.loaded.asset.meshes, instance.slots, strict=True):
+            size = mesh.vertex_count * VERTEX_FLOATS * 4
+            data = self.vertex_buffer(self.ctx).read(size, offset=slot.base * VERTEX_FLOATS * 4)
+            stream = np.frombuffer(data, np.float32).reshape(-1, VERTEX_FLOATS)
+            out.append((stream[:, :3].copy(), stream[:, 4:7].copy()))
+        return out
+
+    def release(self) -> None:
+        """Free the GL objects."""
+        if self._buffer is not None:
+            self._buffer.release()
+            self._buffer = None
+
+
+class CpuSkinning(SkinnedStream):
+    """The numpy path: each asset mesh's instances skinned in one kernel call
+    (``MeshSkinner``), the whole stream uploaded once per frame."""
+
+    def _laid_out(self, batch: PoseBatch) -> None:
+        self._stream = np.zeros((self.vertex_total, VERTEX_FLOATS), np.float32)
+        self._work = []
+        for block in self.blocks:
+            mesh = block.loaded.asset.meshes[block.mesh]
+            view = self._stream[block.base:block.stop].reshape(len(block.members), -1,
+                                                               VERTEX_FLOATS)
+            view[..., 3], view[..., 7] = mesh.uvs[:, 0], mesh.uvs[:, 1]
+            skinner = block.loaded.derived.get("anim.cpu_skinner")
+            if skinner is None:
+                skinner = block.loaded.derived["anim.cpu_skinner"] = MeshSkinner(
+                    block.loaded.asset)
+            rows = self.rows(batch, block)
+            self._work.append((skinner.kernels[block.mesh], rows,
+                               np.empty((*rows.shape, 4, 4), np.float32),
+                               np.empty((*rows.shape[:1], mesh.vertex_count, 3), np.float32),
+                               np.empty((*rows.shape[:1], mesh.vertex_count, 3), np.float32),
+                               view))
+
+    def run(self, batch: PoseBatch) -> None:
+        """Skin every instance for the batch's world matrices and upload the stream."""
+        if not self.vertex_total:
+            return
+        for kernel, rows, world, positions, normals, view in self._work:
+            np.take(batch.world_matrices(), rows, axis=0, out=world)
+            kernel.skin_world(world, out=positions, normals_out=normals)
+            view[..., 0:3], view[..., 4:7] = positions, normals
+        self.vertex_buffer(self.ctx).write(self._stream)

@@ -1,0 +1,314 @@
+"""Meshes of loaded assets drawn submesh by submesh, static or from a skinned vertex stream.
+
+A ``MeshData`` is one mesh of an asset on the GPU: its triangles (one index buffer, the
+submeshes as ranges of it) and, for a static mesh, its vertices; uploaded once per GL context
+and shared by every instance. A ``Submesh`` component draws one range with a material at its
+entity's Transform. Its vertices are the mesh's own, or a ``VertexSlot``: one copy of the mesh's
+vertices in a buffer written on the GPU each frame (skinned characters), which the draw binds
+directly as its vertex buffer.
+
+Vertices are two vec4 each: position and u, normal and v (``in_position_u``, ``in_normal_v``).
+Every submesh sharing shader, material, mesh, range and vertex buffer is one
+``glMultiDrawElementsIndirect``: a command per skinned instance (its base vertex in the stream),
+one instanced command for static ones; the model matrices go to one storage buffer per frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import esper
+import moderngl
+import numpy as np
+from sinewy.core.assets import Mesh
+from sinewy.core.math import affine_inverse
+from sinewy.render.graphics import DEFAULT_MATERIAL, DirectionalLight, apply_material
+from sinewy.render.material import Material, Texture
+from sinewy.render.shader import Shader, require_inputs
+from sinewy.render.transform import Transform, Transforms, check_world
+
+#: Floats per vertex of a drawn stream: position, u, normal, v.
+VERTEX_FLOATS = 8
+VERTEX_FORMAT = "4f 4f"
+SUBMESH_INPUTS = ("u_view_proj", "in_instance")
+_COMMAND = 5  # uint32 per indirect command: count, instances, first index, base vertex, base
+
+
+def submesh_shader() -> Shader:
+    """The default lit shader of submeshes (``submesh.vert`` + ``mesh.frag``)."""
+    return Shader("submesh.vert", "mesh.frag")
+
+
+DEFAULT_SUBMESH_SHADER = submesh_shader()
+
+
+def vertex_stream(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray) -> np.ndarray:
+    """The ``(V, 8)`` float32 drawn stream of positions, normals and uvs."""
+    stream = np.empty((len(positions), VERTEX_FLOATS), np.float32)
+    stream[:, 0:3], stream[:, 3] = positions, uvs[:, 0]
+    stream[:, 4:7], stream[:, 7] = normals, uvs[:, 1]
+    return stream
+
+
+class MeshData:
+    """One mesh of an asset for drawing: its index buffer and submesh ranges, and (for static
+    drawing) its vertices placed by ``geometry_to_node``. GPU buffers are made once per
+    context, the first time a submesh of it is drawn."""
+
+    def __init__(self, mesh: Mesh) -> None:
+        self.name = mesh.name
+        self.vertex_count = mesh.vertex_count
+        self.indices = np.ascontiguousarray(mesh.indices, dtype=np.uint32)
+        self.parts = np.asarray(mesh.submeshes, dtype=np.int64)[:, :2]  # (first, count)
+        self.materials = list(mesh.materials)
+        self._mesh = mesh
+        self._gpu: dict[int, tuple[moderngl.Context, moderngl.Buffer, moderngl.Buffer | None]] = {}
+
+    def __repr__(self) -> str:
+        return f"MeshData({self.name!r}, {self.vertex_count} vertices, {len(self.parts)} parts)"
+
+    def static_vertices(self) -> np.ndarray:
+        """The mesh's vertices in its node's space (``geometry_to_node`` applied)."""
+        mesh = self._mesh
+        place = np.asarray(mesh.geometry_to_node, np.float32)
+        positions = mesh.positions @ place[:3, :3].T + place[:3, 3]
+        normals = mesh.normals @ affine_inverse(place)[:3, :3]  # the inverse transpose
+        normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+        return vertex_stream(positions, normals, np.asarray(mesh.uvs))
+
+    def index_buffer(self, ctx: moderngl.Context) -> moderngl.Buffer:
+        """The index buffer (uint32) in ``ctx``."""
+        return self._buffers(ctx, static=False)[1]
+
+    def vertex_buffer(self, ctx: moderngl.Context) -> moderngl.Buffer:
+        """The static vertex buffer in ``ctx`` (made on first use)."""
+        buffer = self._buffers(ctx, static=True)[2]
+        assert buffer is not None
+        return buffer
+
+    def _buffers(self, ctx: moderngl.Context, *, static: bool
+                 ) -> tuple[moderngl.Context, moderngl.Buffer, moderngl.Buffer | None]:
+        cached = self._gpu.get(id(ctx))
+        if cached is None or cached[0] is not ctx:
+            cached = (ctx, ctx.buffer(self.indices.tobytes()), None)
+        if static and cached[2] is None:
+            cached = (ctx, cached[1], ctx.buffer(self.static_vertices().tobytes()))
+        self._gpu[id(ctx)] = cached
+        return cached
+
+    def release(self, ctx: moderngl.Context) -> None:
+        """Free this mesh's buffers in ``ctx``."""
+        cached = self._gpu.pop(id(ctx), None)
+        if cached is not None:
+            for buffer in cached[1:]:
+                if buffer is not None:
+                    buffer.release()
+
+
+class VertexSource(Protocol):
+    """A buffer of drawn vertex streams (the skinned output of many instances);
+    ``generation`` changes whenever the buffer is replaced (grown)."""
+
+    generation: int
+
+    def vertex_buffer(self, ctx: moderngl.Context) -> moderngl.Buffer:
+        """The vertex buffer in ``ctx``."""
+
+
+@dataclass(eq=False)
+class VertexSlot:
+    """One instance's copy of a mesh's vertices in ``source``, from vertex ``base`` on (its
+    owner moves ``base`` when the stream is laid out again)."""
+
+    source: VertexSource
+    base: int = 0
+
+
+@dataclass(eq=False)
+class Submesh:
+    """Component: part ``part`` of ``mesh`` drawn with ``material`` (a per-submesh material
+    plugs in here) and ``shader`` at the entity's Transform; its vertices are the mesh's own
+    (``vertices=None``) or a ``VertexSlot`` of a skinned stream."""
+
+    mesh: MeshData
+    part: int = 0
+    material: Material = DEFAULT_MATERIAL
+    vertices: VertexSlot | None = None
+    shader: Shader = DEFAULT_SUBMESH_SHADER
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.mesh, MeshData):
+            raise TypeError(f"Submesh.mesh = {self.mesh!r}: expected a MeshData")
+        if not 0 <= self.part < len(self.mesh.parts):
+            raise ValueError(f"Submesh.part = {self.part!r}: mesh {self.mesh.name!r} has parts "
+                             f"0..{len(self.mesh.parts) - 1}")
+        if not isinstance(self.material, Material):
+            raise TypeError(f"Submesh.material = {self.material!r}: expected a Material")
+
+
+@dataclass(eq=False)
+class _Group:
+    shader: Shader
+    material: Material
+    mesh: MeshData
+    part: int
+    source: VertexSource | None
+    rows: np.ndarray  # transform rows of the members
+    slots: list[VertexSlot | None] = field(default_factory=list)
+    base: int = 0  # first model matrix of the group
+    first: int = 0  # first command of the group
+
+
+class SubmeshRenderer:
+    """Groups the world's Submesh components and draws each group with one indirect call."""
+
+    def __init__(self, transforms: Transforms) -> None:
+        self.transforms = transforms
+        self.groups: list[_Group] = []
+        self._seen: object = None
+        self._rows = np.zeros(0, np.intp)
+        self._gpu: dict[int, dict[str, moderngl.Buffer]] = {}
+        # (context, shader, mesh, source) -> (source generation, vertex array)
+        self._vaos: dict[tuple[int, ...], tuple[int, moderngl.VertexArray]] = {}
+        self._used: dict[int, MeshData | Shader | Texture] = {}
+        self._unused: dict[int, MeshData | Shader | Texture] = {}
+
+    def sync(self) -> None:
+        """Regroup after Submesh or Transform components were added or removed."""
+        check_world(self.transforms.world, "SubmeshRenderer")
+        components = esper.get_components(Transform, Submesh)
+        if components is self._seen:
+            return
+        self._seen = components
+        table = self.transforms.table
+        groups: dict[tuple[int, ...], _Group] = {}
+        rows: dict[tuple[int, ...], list[int]] = {}
+        for entity, (_transform, sub) in components:
+            source = None if sub.vertices is None else sub.vertices.source
+            key = (id(sub.shader), id(sub.material), id(sub.mesh), sub.part, id(source))
+            if key not in groups:
+                groups[key] = _Group(sub.shader, sub.material, sub.mesh, sub.part, source,
+                                     np.zeros(0, np.intp))
+                rows[key] = []
+            groups[key].slots.append(sub.vertices)
+            rows[key].append(table.row(entity))
+        for key, group in groups.items():
+            group.rows = np.array(rows[key], np.intp)
+        ordered = sorted(groups.values(), key=lambda g: (id(g.shader), id(g.material)))
+        base = first = 0
+        for group in ordered:
+            group.base, group.first = base, first
+            base += len(group.rows)
+            first += 1 if group.source is None else len(group.rows)
+        self.groups = ordered
+        self._rows = (np.concatenate([g.rows for g in ordered]) if ordered
+                      else np.zeros(0, np.intp))
+        used = {id(o): o for g in ordered for o in (g.mesh, g.shader, g.material.texture)
+                if o is not None}
+        self._unused.update((k, o) for k, o in self._used.items() if k not in used)
+        for key in used:
+            self._unused.pop(key, None)
+        self._used = used
+
+    def prepare(self, ctx: moderngl.Context) -> None:
+        """Write the model matrices and the draw commands of this frame; free what no submesh
+        uses any more."""
+        self.sync()
+        while self._unused:
+            self._free(ctx, self._unused.popitem()[1])
+        count = len(self._rows)
+        if not count:
+            return
+        worlds = self.transforms.table.world[self._rows]
+        self._buffer(ctx, "models", count * 64).write(
+            np.ascontiguousarray(worlds.transpose(0, 2, 1)))
+        self._buffer(ctx, "commands", count * _COMMAND * 4).write(self._commands())
+        self._instances(ctx, count)
+
+    def _commands(self) -> np.ndarray:
+        rows = []
+        for group in self.groups:
+            first, size = (int(v) for v in group.mesh.parts[group.part])
+            if group.source is None:
+                rows.append((size, len(group.rows), first, 0, group.base))
+            else:
+                rows.extend((size, 1, first, slot.base, group.base + i)
+                            for i, slot in enumerate(group.slots))
+        return np.array(rows, np.uint32)
+
+    def _buffer(self, ctx: moderngl.Context, name: str, size: int) -> moderngl.Buffer:
+        buffers = self._gpu.setdefault(id(ctx), {})
+        buffer = buffers.get(name)
+        if buffer is None or buffer.size < size:
+            if buffer is not None:
+                buffer.release()
+            buffer = buffers[name] = ctx.buffer(reserve=max(size, 64) * 2, dynamic=True)
+        return buffer
+
+    def _instances(self, ctx: moderngl.Context, count: int) -> moderngl.Buffer:
+        """The per-instance index attribute 0, 1, 2, ... (offset by each command's base)."""
+        buffers = self._gpu.setdefault(id(ctx), {})
+        buffer = buffers.get("instances")
+        if buffer is None or buffer.size < count * 4:
+            for key in [k for k in self._vaos if k[0] == id(ctx)]:
+                self._vaos.pop(key)[1].release()
+            if buffer is not None:
+                buffer.release()
+            size = max(count * 2, 256)
+            buffer = buffers["instances"] = ctx.buffer(np.arange(size, dtype=np.uint32))
+        return buffer
+
+    def _vao(self, ctx: moderngl.Context, group: _Group) -> moderngl.VertexArray:
+        source = group.source
+        key = (id(ctx), id(group.shader), id(group.mesh), id(source))
+        generation = 0 if source is None else source.generation
+        cached = self._vaos.get(key)
+        if cached is not None and cached[0] == generation:
+            return cached[1]
+        if cached is not None:
+            cached[1].release()
+        vertices = group.mesh.vertex_buffer(ctx) if source is None else source.vertex_buffer(ctx)
+        program = group.shader.program(ctx)
+        require_inputs(group.shader, program, SUBMESH_INPUTS, "submesh")
+        inputs = ("in_position_u", "in_normal_v")
+        names = [name for name in inputs if name in program]
+        fmt = " ".join("4f" if name in names else "16x" for name in inputs)
+        vao = ctx.vertex_array(
+            program, [(vertices, fmt, *names),
+                      (self._instances(ctx, len(self._rows)), "u4/i", "in_instance")],
+            index_buffer=group.mesh.index_buffer(ctx), index_element_size=4)
+        self._vaos[key] = (generation, vao)
+        return vao
+
+    def draw(self, ctx: moderngl.Context, view_projection: np.ndarray,
+             light: DirectionalLight) -> int:
+        """Draw every group (depth tested); returns the number of draw calls."""
+        if not self.groups:
+            return 0
+        buffers = self._gpu[id(ctx)]
+        buffers["models"].bind_to_storage_buffer(1)
+        matrix = np.ascontiguousarray(view_projection.T, np.float32).tobytes()
+        for group in self.groups:
+            vao = self._vao(ctx, group)
+            program = group.shader.program(ctx)
+            program["u_view_proj"].write(matrix)
+            apply_material(ctx, program, group.shader, group.material, light)
+            count = 1 if group.source is None else len(group.rows)
+            vao.render_indirect(buffers["commands"], moderngl.TRIANGLES, count=count,
+                                first=group.first)
+        return len(self.groups)
+
+    def release(self, ctx: moderngl.Context) -> None:
+        """Free the GL objects made for ``ctx``."""
+        for key in [k for k in self._vaos if k[0] == id(ctx)]:
+            self._vaos.pop(key)[1].release()
+        for buffer in self._gpu.pop(id(ctx), {}).values():
+            buffer.release()
+        for owner in (*self._used.values(), *self._unused.values()):
+            owner.release(ctx)
+
+    def _free(self, ctx: moderngl.Context, owner: MeshData | Shader | Texture) -> None:
+        for key in [k for k in self._vaos if k[0] == id(ctx) and id(owner) in k[1:3]]:
+            self._vaos.pop(key)[1].release()
+        owner.release(ctx)
