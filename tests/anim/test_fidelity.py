@@ -1,6 +1,7 @@
 """Converted without key reduction or quantisation and played back through the runtime
-(``ClipSampler`` -> ``Skeleton`` -> skinning), every reference frame of the shared FBX files
-matches the authoring tool's .obj per polygon corner, in source space, at its tolerance."""
+(``ClipSampler`` -> ``Skeleton`` -> skinning with numpy, and ``Animator`` -> GPU world, palette
+and mixer passes), every reference frame of the shared FBX files matches the authoring tool's
+.obj per polygon corner, in source space, at its tolerance, on both paths."""
 
 from __future__ import annotations
 
@@ -27,8 +28,9 @@ def test_reference_frames_found(fbx_dir: Path) -> None:
     assert any(f.stack for f in FRAMES) and any(f.stack is None for f in FRAMES)
 
 
+@pytest.mark.parametrize("path", ["cpu", "gpu"])
 @pytest.mark.parametrize("frame", [_case(f) for f in FRAMES])
-def test_matches_reference(fbx_dir: Path, converted, frame: ReferenceFrame) -> None:
+def test_matches_reference(fbx_dir: Path, converted, frame: ReferenceFrame, path: str) -> None:
     asset = converted(frame.fbx, max_error_mm=0.0, quantise=False)
     reference = read_obj(frame.obj)
     clip = None
@@ -36,7 +38,7 @@ def test_matches_reference(fbx_dir: Path, converted, frame: ReferenceFrame) -> N
     if frame.stack is not None:
         clip = find_clip(asset, frame.stack or None, source=frame.fbx.name)
         time = frame.time - clip.start_time
-    positions = to_source_space(asset, pose_asset(asset, clip, time))
+    positions = to_source_space(asset, pose_asset(asset, clip, time, gpu=path == "gpu"))
     errors = corner_errors(asset, positions, reference)
     assert errors, f"no mesh of {frame.fbx.name} matches a group of {frame.obj.name}"
     worst = max(errors.values())

@@ -23,9 +23,10 @@ from .sampling import Pose
 
 @dataclass
 class _Fade:
-    """The clip being faded out: its time, the fade's length and how far it has gone."""
+    """The clip being faded out (None: the rest pose): its time, the fade's length and how far
+    it has gone."""
 
-    clip: DecodedClip
+    clip: DecodedClip | None
     time: float
     duration: float
     elapsed: float = 0.0
@@ -77,6 +78,12 @@ class Animator:
         return 0.0 if self._clip is None else self._clip.duration
 
     @property
+    def batch(self) -> PoseBatch:
+        """The batch whose rows hold this animator's pose (its own, or the App's)."""
+        assert self._batch is not None
+        return self._batch
+
+    @property
     def fading(self) -> bool:
         """Whether a crossfade is under way."""
         return self._fade is not None
@@ -91,15 +98,14 @@ class Animator:
         """Model-space matrices ``(N, 4, 4)`` of every node in the last posed frame."""
         return self._batch.world_of(self)
 
-    def play(self, clip: Clip | str | int, *, crossfade: float = 0.0, time: float = 0.0) -> None:
-        """Switch to ``clip`` at ``time`` s, blending from the current clip over ``crossfade``
-        s. The new pose shows from the next posed frame."""
+    def play(self, clip: Clip | str | int | None, *, crossfade: float = 0.0,
+             time: float = 0.0) -> None:
+        """Switch to ``clip`` (None: the rest pose) at ``time`` s, blending from the current
+        clip over ``crossfade`` s. The new pose shows from the next posed frame."""
         if not np.isfinite(crossfade) or crossfade < 0:
             raise ValueError(f"Animator.play: crossfade {crossfade!r}: expected seconds >= 0")
-        target = self._resolve(clip)
-        previous = self._clip
-        self._fade = _Fade(previous, self.time, float(crossfade)) if (
-            crossfade > 0 and previous is not None) else None
+        target = None if clip is None else self._resolve(clip)
+        self._fade = _Fade(self._clip, self.time, float(crossfade)) if crossfade > 0 else None
         self._start(target, float(time))
 
     def advance(self, dt: float) -> None:
@@ -115,9 +121,9 @@ class Animator:
         except AnimError as error:
             raise AnimError(f"Animator.play: {error}") from None
 
-    def _start(self, clip: Clip, time: float) -> None:
-        keys = decoded(clip)
-        if keys.max_node >= len(self.skeleton):
+    def _start(self, clip: Clip | None, time: float) -> None:
+        keys = None if clip is None else decoded(clip)
+        if keys is not None and keys.max_node >= len(self.skeleton):
             raise AnimError(f"clip {clip.name!r}: track node {keys.max_node} out of range "
                             f"(the hierarchy has {len(self.skeleton)} nodes)")
         self._clip_object, self._clip = clip, keys

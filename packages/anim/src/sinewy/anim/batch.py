@@ -70,6 +70,7 @@ class PoseBatch:
         self.kinds: list[_Kind] = []
         self.layout_version = 0
         self._playing: list[_Playing] = []
+        self._fading: list[int] = []  # members crossfading
         self._arrays: list[np.ndarray] = []
         self._layout_dirty = True
         self._sampling_dirty = True
@@ -137,14 +138,13 @@ class PoseBatch:
         self.translation[:] = self.rest_translation
         self.rotation[:] = self.rest_rotation
         self.scale[:] = self.rest_scale
-        fades = [p for p in self._playing if p.fading]
-        if fades:
+        if self._fading:
             self.fade_translation[:] = self.rest_translation
             self.fade_rotation[:] = self.rest_rotation
             self.fade_scale[:] = self.rest_scale
         for playing in self._playing:
             self._sample(playing)
-        if fades:
+        if self._fading:
             self._blend()
         trs_compose(self.translation, self.rotation, self.scale, out=self.local)
         np.copyto(self.local_rows, self.local[:, :3, :])
@@ -207,12 +207,10 @@ class PoseBatch:
 
     def _blend(self) -> None:
         rows, weights = [], []
-        for index, animator in enumerate(self.members):
-            fade = animator._fade
-            if fade is not None:
-                start = int(self.offsets[index])
-                rows.append(np.arange(start, start + len(animator.skeleton)))
-                weights.append(np.full(len(animator.skeleton), fade.weight, np.float32))
+        for index in self._fading:
+            animator, start = self.members[index], int(self.offsets[index])
+            rows.append(np.arange(start, start + len(animator.skeleton)))
+            weights.append(np.full(len(animator.skeleton), animator._fade.weight, np.float32))
         at = np.concatenate(rows)
         old = Pose(self.fade_translation[at], self.fade_rotation[at], self.fade_scale[at])
         new = Pose(self.translation[at], self.rotation[at], self.scale[at])
@@ -240,6 +238,7 @@ class PoseBatch:
                                for keys in playing.clip.channels]
             playing.last = np.full(len(playing.members), -np.inf)
         self._playing = list(groups.values())
+        self._fading = [i for i, a in enumerate(self.members) if a._fade is not None]
         self._sampling_dirty = False
 
     # layout ------------------------------------------------------------------------------

@@ -1,7 +1,7 @@
 """``sinewy-anim``: pose a converted file on the CPU and write the skinned meshes as OBJ.
 
 ``sinewy-anim pose FILE.snw [--clip NAME|PART|INDEX] [--time T | --rest] [--source-space]
--o OUT.obj``
+[--gpu] -o OUT.obj`` (``--gpu`` skins with the compute shaders, the CPU path's twin)
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ from sinewy.core.assets import Asset, AssetFormatError, Clip, load_asset
 from sinewy.core.console import console_main
 from sinewy.core.fileio import write_atomic
 
+from .animator import Animator
 from .clips import AnimError, find_clip
 from .pose import Skeleton
 from .sampling import ClipSampler
@@ -24,8 +25,18 @@ from .skinning import mesh_positions
 __all__ = ["AnimError", "build_parser", "find_clip", "main", "pose_asset", "to_source_space"]
 
 
-def pose_asset(asset: Asset, clip: Clip | None, time: float) -> list[np.ndarray]:
-    """World-space positions of every mesh with ``clip`` at ``time`` s (rest pose when None)."""
+def pose_asset(asset: Asset, clip: Clip | None, time: float, *, gpu: bool = False
+               ) -> list[np.ndarray]:
+    """Model-space positions of every mesh with ``clip`` at ``time`` s (rest pose when None),
+    skinned with numpy, or on the GPU (compute shaders, read back) with ``gpu``."""
+    if gpu:
+        try:
+            from .gpu import skin_once
+        except ImportError as error:
+            raise AnimError(f"--gpu skins through sinewy-render ({error}): pip install "
+                            "'sinewy-anim[render]'") from None
+        animator = Animator(asset.nodes, asset.clips, clip, time=time, loop=False)
+        return [positions for positions, _ in skin_once(asset, animator)]
     skeleton = Skeleton(asset.nodes)
     pose = skeleton.rest_pose()
     if clip is not None:
@@ -92,7 +103,7 @@ def _pose_command(options: argparse.Namespace) -> int:
     if clip is not None and not 0.0 <= time <= clip.duration + 0.5 / clip.sample_rate:
         raise AnimError(f"--time {time:g}: expected seconds within clip {clip.name!r} "
                         f"(0..{clip.duration:g})")
-    positions = pose_asset(asset, clip, time)
+    positions = pose_asset(asset, clip, time, gpu=options.gpu)
     if options.source_space:
         positions = to_source_space(asset, positions)
     try:
@@ -127,6 +138,8 @@ def build_parser() -> argparse.ArgumentParser:
     pose.add_argument("--rest", action="store_true", help="pose the un-animated scene instead")
     pose.add_argument("--source-space", action="store_true",
                       help="write in the source file's units and axes")
+    pose.add_argument("--gpu", action="store_true",
+                      help="skin with the compute shaders (needs sinewy-render and EGL)")
     pose.add_argument("-o", "--output", required=True, type=Path, help="the OBJ to write")
     pose.set_defaults(func=_pose_command)
     return parser

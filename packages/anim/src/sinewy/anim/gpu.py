@@ -16,14 +16,20 @@ images several times faster (docs/anim.md, GPU skinning, has the figures).
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import moderngl
 import numpy as np
 from sinewy.core.assets import Asset
+from sinewy.render.assets import LoadedAsset
 from sinewy.render.shader import ComputeShader
+from sinewy.render.submesh import MeshData, VertexSlot
 
+from .animator import Animator
 from .batch import PoseBatch
+from .clips import AnimError
 from .skinning import mesh_bones
-from .stream import SkinnedStream
+from .stream import SkinnedMeshes, SkinnedStream
 
 #: Width of the images that hold long linear tables (a power of two).
 IMAGE_WIDTH = 4096
@@ -249,3 +255,26 @@ class GpuSkinning(SkinnedStream):
         self._gl.clear()
         for shader in (self.world_pass, self.palette_pass, *self.mixers.values()):
             shader.release(self.ctx)
+
+
+def skin_once(asset: Asset, animator: Animator) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``(positions, normals)`` of every mesh of ``asset`` posed by ``animator``, skinned on the
+    GPU in a headless context of its own and read back (``sinewy-anim pose --gpu``, tests)."""
+    try:
+        ctx = moderngl.create_standalone_context(backend="egl", require=430)
+    except Exception as error:
+        raise AnimError(f"GPU skinning needs a headless EGL OpenGL 4.3 context: "
+                        f"{' '.join(str(error).split())}") from None
+    try:
+        with ctx:
+            stream = GpuSkinning(ctx)
+            loaded = LoadedAsset(Path(asset.metadata.get("source", "asset")), asset,
+                                 [MeshData(mesh) for mesh in asset.meshes])
+            instance = SkinnedMeshes(loaded, animator, [VertexSlot(stream) for _ in asset.meshes])
+            stream.layout(animator.batch, [instance])
+            stream.run(animator.batch)
+            result = stream.read(instance)
+            stream.release()
+    finally:
+        ctx.release()
+    return result

@@ -79,7 +79,7 @@ class SkinnedStream:
         if key == self._key:
             return False
         for instance in instances:
-            if instance.animator._batch is not batch:
+            if instance.animator.batch is not batch:
                 raise ValueError(f"SkinnedStream: {instance.animator!r} is not in the batch")
         by_asset: dict[int, list[SkinnedMeshes]] = {}
         for instance in instances:

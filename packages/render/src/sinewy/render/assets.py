@@ -50,7 +50,7 @@ class LoadedAsset:
 
 class AssetServer:
     """Resource: loads each asset file once. ``folders`` are searched in order for relative
-    paths (besides those a caller passes, such as its own folder)."""
+    paths (after those a caller passes, such as its own folder)."""
 
     def __init__(self, folders: Sequence[str | Path] = ()) -> None:
         self.folders = [Path(folder) for folder in folders]
@@ -59,10 +59,10 @@ class AssetServer:
     def __len__(self) -> int:
         return len(self._loaded)
 
-    def load(self, path: str | Path, *, near: Sequence[str | Path] = ()) -> LoadedAsset:
-        """The asset at ``path`` (looked up in ``near``, then ``folders``, then the working
-        directory), read the first time it is asked for."""
-        resolved = resolve_asset_path(path, [*near, *self.folders, Path.cwd()])
+    def load(self, path: str | Path, *, folders: Sequence[str | Path] = ()) -> LoadedAsset:
+        """The asset at ``path`` (a relative one looked up in ``folders``, then the server's
+        ``folders``, then the working directory), read the first time it is asked for."""
+        resolved = resolve_asset_path(path, [*folders, *self.folders, Path.cwd()])
         loaded = self._loaded.get(resolved)
         if loaded is None:
             asset = load_asset(resolved)

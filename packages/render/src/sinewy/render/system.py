@@ -34,8 +34,9 @@ class Renderer:
         self.sprites = sprites
         self.meshes = MeshRenderer(transforms)
         self.submeshes = SubmeshRenderer(transforms)
-        #: More 3D drawers (``prepare(ctx)``, ``draw(ctx, view_projection, light) -> calls``,
-        #: ``release(ctx)``), drawn by every 3D camera after the meshes, in order.
+        #: More 3D passes (``prepare(ctx)``, ``draw(ctx, view_projection, light) -> calls``,
+        #: ``release(ctx)``): prepared before the meshes (so a compute pass can fill the vertex
+        #: buffers they draw from) and drawn by every 3D camera after them, in order.
         self.drawers: list = []
         self.light = light or DirectionalLight()
         self.draw_calls = 0
@@ -59,9 +60,9 @@ class Renderer:
         size = context.begin_frame()
         target = context.framebuffer
         self.sprites.prepare(ctx, alpha)
-        drawers = [self.meshes, self.submeshes, *self.drawers]
-        for drawer in drawers:
+        for drawer in (*self.drawers, self.meshes, self.submeshes):
             drawer.prepare(ctx)
+        drawers = (self.meshes, self.submeshes, *self.drawers)
         calls = 0
         cameras = self.cameras()
         if not cameras:

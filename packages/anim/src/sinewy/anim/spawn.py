@@ -1,0 +1,142 @@
+"""``spawn_asset``: one call puts a ``.snw`` asset into an App.
+
+The file is loaded once per path (the ``AssetServer`` resource); every instance shares its data
+and GPU buffers. An instance is a root entity with a ``Transform`` (where it stands) and:
+
+- for an animated asset (with skins or clips): an ``Animator`` over its node hierarchy (the
+  skeleton) and ``SkinnedMeshes``; each mesh is skinned into the App's skinned stream every
+  frame and drawn by one ``Submesh`` entity per submesh under the root;
+- for a static asset: an entity with a ``Transform`` per node, parented as in the file (the rest
+  pose), and a ``Submesh`` entity per submesh under its mesh's node.
+
+Relative paths are looked up in the folder of the module that calls ``spawn_asset`` (the
+game's), then in the working directory (``asset_folders``).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import esper
+import numpy as np
+from sinewy.core.app import App
+from sinewy.render.assets import AssetServer, LoadedAsset
+from sinewy.render.graphics import DEFAULT_MATERIAL
+from sinewy.render.material import Material
+from sinewy.render.submesh import Submesh, VertexSlot
+from sinewy.render.transform import Transform
+
+from .animator import Animator
+from .clips import AnimError
+from .drawing import SkinnedDrawing
+from .stream import SkinnedMeshes
+
+
+@dataclass(eq=False)
+class AssetInstance:
+    """What ``spawn_asset`` made: the ``root`` entity and its ``transform``, the ``animator``
+    (None for a static asset), the node entities by name (static assets) and every entity."""
+
+    app: App
+    loaded: LoadedAsset
+    root: int
+    transform: Transform
+    animator: Animator | None
+    nodes: dict[str, int] = field(default_factory=dict)
+    entities: list[int] = field(default_factory=list)
+
+    def node_world(self, name: str) -> np.ndarray:
+        """The world matrix of node ``name`` in the last frame (an animated node's pose
+        included): attach things to a hand or a weapon bone with it."""
+        names = self.loaded.asset.nodes.names
+        if name not in names:
+            raise KeyError(f"{self.loaded.path.name}: no node {name!r} (nodes: "
+                           f"{', '.join(names[:8])}{', ...' if len(names) > 8 else ''})")
+        if self.animator is None:
+            with self.app.use_world():
+                return esper.component_for_entity(self.nodes[name], Transform).world
+        return self.transform.world @ self.animator.world[names.index(name)]
+
+    def despawn(self) -> None:
+        """Remove every entity of this instance from the App."""
+        for entity in reversed(self.entities):
+            self.app.despawn(entity)
+        self.entities.clear()
+
+
+def asset_folders(caller_file: str | None) -> list[Path]:
+    """The folders a relative asset path is looked up in first: the calling module's (the
+    game's); the asset server then tries its own folders and the working directory. The one
+    place to change how games find their files."""
+    return [Path(caller_file).parent] if caller_file else []
+
+
+def submesh_material(loaded: LoadedAsset, mesh: int, part: int) -> Material:
+    """The material a submesh is drawn with: the default lit one until the format stores
+    materials (the submesh's material index is ``loaded.asset.meshes[mesh].submeshes[part, 2]``)."""
+    return DEFAULT_MATERIAL
+
+
+def spawn_asset(app: App, path: str | Path, *, position: Sequence[float] = (0.0, 0.0, 0.0),
+                rotation: Sequence[float] = (0.0, 0.0, 0.0, 1.0),
+                scale: Sequence[float] | float = 1.0, clip: str | int | None = None,
+                time: float = 0.0, speed: float = 1.0, loop: bool = True,
+                parent: Transform | None = None, material: Material | None = None,
+                ) -> AssetInstance:
+    """Spawn the asset at ``path`` at ``position``/``rotation``/``scale`` (under ``parent``):
+    an animated one plays ``clip`` (a name, a unique part of one, or an index; None: the rest
+    pose) from ``time`` at ``speed``. ``material`` replaces every submesh's material."""
+    if not app.has_resource(AssetServer):
+        app.insert_resource(AssetServer())
+    caller = sys._getframe(1).f_globals.get("__file__")
+    loaded = app.resource(AssetServer).load(path, folders=asset_folders(caller))
+    asset = loaded.asset
+    if not asset.meshes:
+        raise AnimError(f"{loaded.path}: the asset has no meshes to draw")
+    root = Transform(position, rotation, scale)
+    if parent is not None:
+        parent.add_child(root)
+    animated = bool(asset.skins or asset.clips)
+    animator = None
+    if animated:
+        animator = Animator.for_asset(asset, clip, time=time, speed=speed, loop=loop)
+    elif clip is not None:
+        raise AnimError(f"{loaded.path}: clip {clip!r} given, but the asset has no clips")
+    instance = AssetInstance(app, loaded, 0, root, animator)
+    if animated:
+        if not app.has_resource(SkinnedDrawing):
+            app.insert_resource(SkinnedDrawing())
+        slots = [VertexSlot(app.resource(SkinnedDrawing)) for _ in asset.meshes]
+        instance.root = app.spawn(root, animator, SkinnedMeshes(loaded, animator, slots))
+        instance.entities.append(instance.root)
+        holders = [root] * len(asset.meshes)
+    else:
+        instance.root = app.spawn(root)
+        instance.entities.append(instance.root)
+        holders = _spawn_nodes(instance)
+        slots = [None] * len(asset.meshes)
+    for index, mesh in enumerate(loaded.meshes):
+        for part in range(len(mesh.parts)):
+            chosen = material or submesh_material(loaded, index, part)
+            place = Transform()
+            holders[index].add_child(place)
+            instance.entities.append(app.spawn(place, Submesh(mesh, part, chosen, slots[index])))
+    return instance
+
+
+def _spawn_nodes(instance: AssetInstance) -> list[Transform]:
+    """Entities for the static asset's nodes under the root; the Transform holding each mesh."""
+    nodes = instance.loaded.asset.nodes
+    transforms: list[Transform] = []
+    for index, name in enumerate(nodes.names):
+        transform = Transform(nodes.translation[index], nodes.rotation[index], nodes.scale[index])
+        parent = int(nodes.parents[index])
+        (instance.transform if parent < 0 else transforms[parent]).add_child(transform)
+        transforms.append(transform)
+        entity = instance.app.spawn(transform)
+        instance.nodes.setdefault(name, entity)
+        instance.entities.append(entity)
+    return [transforms[mesh.node] for mesh in instance.loaded.asset.meshes]

@@ -1,0 +1,287 @@
+"""``sinewy view FILE``: the character viewer.
+
+    sinewy view hero.snw                        # a window (needs a display)
+    sinewy view hero.fbx --crowd 25             # an FBX is converted into a cache first
+    sinewy view hero.snw --record out.gif --cycle 1.5 --frames 150   # headless, recorded
+
+An orbit camera frames the character (or a grid of ``--crowd N`` copies, each at its own clip
+time). The clips are listed at the start, the rest pose last. Keys (with sinewy-input): 1..9
+pick a clip, N / P the next or previous, each switch a crossfade; + / - change the speed, space
+pauses, B shows the bones, the arrows orbit, W / S zoom. ``--cycle S`` moves to the next clip
+every S seconds (for recordings).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import math
+import os
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .clips import AnimError, find_clip
+from .pose import Skeleton
+from .skinning import mesh_positions
+
+KEYS = {"next": ["n"], "previous": ["p"], "faster": ["equal", "kp_add"],
+        "slower": ["minus", "kp_subtract"], "pause": ["space"], "bones": ["b"],
+        "orbit_left": ["left"], "orbit_right": ["right"], "orbit_up": ["up"],
+        "orbit_down": ["down"], "zoom_in": ["w"], "zoom_out": ["s"],
+        **{f"clip_{n}": [str(n)] for n in range(1, 10)}}
+
+
+def add_view_command(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``sinewy view``."""
+    view = subparsers.add_parser("view", help="show a character: clips, crossfades, a crowd",
+                                 description=__doc__.splitlines()[0])
+    view.add_argument("file", type=Path, help="a .snw file (or an .fbx, converted into a cache)")
+    view.add_argument("--clip", help="the clip to start with: name, unique part or index")
+    view.add_argument("--crowd", type=_count, default=1, metavar="N",
+                      help="N copies, each at its own clip time (default 1)")
+    view.add_argument("--speed", type=float, default=1.0, help="playback speed (default 1)")
+    view.add_argument("--crossfade", type=float, default=0.3, metavar="S",
+                      help="seconds of each clip switch's crossfade (default 0.3)")
+    view.add_argument("--cycle", type=float, default=0.0, metavar="S",
+                      help="switch to the next clip every S seconds (default: never)")
+    view.add_argument("--bones", action="store_true", help="start with the bone overlay on")
+    view.add_argument("--skinning", choices=("gpu", "cpu"), default="gpu",
+                      help="skin on the GPU (compute shaders) or with numpy")
+    view.add_argument("--headless", action="store_true", help="no window (implied by --record)")
+    view.add_argument("--record", type=Path, metavar="OUT",
+                      help="record the frames to OUT.gif (or the last to OUT.png), headless")
+    view.add_argument("--frames", type=_count, metavar="N",
+                      help="stop after N frames (default with --record: 150)")
+    view.add_argument("--size", default="640x480", metavar="WxH", help="frame size")
+    view.set_defaults(func=view_command)
+
+
+def _count(text: str) -> int:
+    value = int(text) if text.isdigit() else -1
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return value
+
+
+def view_command(options: argparse.Namespace) -> int:
+    """Run the viewer; 2 with a one-line message on bad input."""
+    try:
+        app = build_viewer(options)
+    except (AnimError, OSError, ValueError) as error:
+        print(f"sinewy view: {error}", file=sys.stderr)
+        return 2
+    frames = options.frames or (150 if options.record else None)
+    app.run(frames=frames)
+    return 0
+
+
+def snw_for(path: Path) -> Path:
+    """``path`` itself for a ``.snw``; an ``.fbx`` converted (once per content) into the user
+    cache folder (``$XDG_CACHE_HOME/sinewy/view``)."""
+    if not path.is_file():
+        raise AnimError(f"{path}: no such file")
+    if path.suffix.lower() != ".fbx":
+        return path
+    try:
+        from sinewy.fbx.convert import convert_file
+    except ImportError:
+        raise AnimError(f"{path}: viewing an .fbx needs sinewy-fbx (pip install sinewy-fbx),"
+                        " or convert it first") from None
+    cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "sinewy" / "view"
+    cache.mkdir(parents=True, exist_ok=True)
+    name = hashlib.sha256(str(path.resolve()).encode()).hexdigest()[:12]
+    out = cache / f"{path.stem}-{name}.snw"
+    report = convert_file(path, out, use_cache=True)
+    if not report.get("cached"):
+        print(f"sinewy view: converted {path} into {out}")
+    return out
+
+
+@dataclass
+class Viewer:
+    """Resource: the viewer's state (clip list, playback, camera orbit, bone overlay)."""
+
+    instances: list[Any]
+    entries: list[tuple[str, Any]]  # (label, clip or None for the rest pose)
+    current: int
+    crossfade: float
+    cycle: float
+    target: np.ndarray
+    distance: float
+    overlay: Any
+    camera: Any
+    speed: float = 1.0
+    paused: bool = False
+    yaw: float = 0.5
+    pitch: float = 0.25
+    since_switch: float = 0.0
+    log: list[str] = field(default_factory=list)
+
+    def switch(self, index: int) -> None:
+        """Crossfade every instance to entry ``index`` (each at its own time)."""
+        self.current = index % len(self.entries)
+        label, clip = self.entries[self.current]
+        for k, instance in enumerate(self.instances):
+            offset = 0.0 if clip is None else clip.duration * k / len(self.instances)
+            instance.animator.play(clip, crossfade=self.crossfade, time=offset)
+        self.since_switch = 0.0
+        self.say(f"clip {self.current + 1}: {label}")
+
+    def set_speed(self, speed: float) -> None:
+        """Playback speed of every instance (0 while paused)."""
+        self.speed = speed
+        for instance in self.instances:
+            instance.animator.speed = 0.0 if self.paused else speed
+
+    def say(self, text: str) -> None:
+        """Report a change on stdout (the viewer has no text overlay)."""
+        self.log.append(text)
+        print(f"view: {text}", flush=True)
+
+    def place_camera(self) -> None:
+        """Put the camera on its orbit around the target, looking at it."""
+        from sinewy.render.camera import look_rotation
+
+        offset = np.array([math.cos(self.pitch) * math.sin(self.yaw), math.sin(self.pitch),
+                           math.cos(self.pitch) * math.cos(self.yaw)]) * self.distance
+        eye = self.target + offset
+        self.camera.position = eye
+        self.camera.rotation = look_rotation(eye, self.target)
+
+
+def build_viewer(options: argparse.Namespace) -> Any:
+    """The viewer's App for parsed ``sinewy view`` options (not yet run)."""
+    from sinewy.core.app import App, Stage
+    from sinewy.core.assets import load_asset
+    from sinewy.render import Camera3D, GameObject, Material, Model, Recorder, RenderPlugin
+    from sinewy.render.transform import Transform
+
+    from .overlay import BoneOverlay
+    from .plugin import AnimPlugin
+    from .spawn import spawn_asset
+
+    width, _, height = options.size.partition("x")
+    if not (width.isdigit() and height.isdigit()):
+        raise ValueError(f"--size {options.size!r}: expected WIDTHxHEIGHT, like 640x480")
+    path = snw_for(options.file)
+    asset = load_asset(path)
+    if not asset.meshes:
+        raise AnimError(f"{path}: the file has no meshes to show")
+    start = find_clip(asset, options.clip, source=str(path)) if asset.clips else None
+    headless = bool(options.headless or options.record)
+    plugins: list[Any] = [RenderPlugin(int(width), int(height), headless=headless,
+                                       title=f"sinewy view {options.file.name}"),
+                          AnimPlugin(skinning=options.skinning)]
+    try:
+        from sinewy.input.plugin import InputPlugin
+    except ImportError:
+        pass
+    else:
+        plugins.append(InputPlugin())
+    app = App(plugins, headless=headless, fixed_dt=1 / 30)
+    if options.record:
+        app.insert_resource(Recorder(options.record, fps=30))
+    low, high = _bounds(asset)
+    size = high - low
+    columns = math.ceil(math.sqrt(options.crowd))
+    spacing = 1.3 * max(size[0], size[2], 1e-3)
+    instances = []
+    for k in range(options.crowd):
+        row, column = divmod(k, columns)
+        position = ((column - (columns - 1) / 2) * spacing, 0.0, -row * spacing)
+        duration = 0.0 if start is None else start.duration
+        instances.append(spawn_asset(app, path, position=position, clip=start,
+                                     time=duration * k / options.crowd, speed=options.speed))
+    rows = math.ceil(options.crowd / columns)
+    extent = np.array([spacing * (columns - 1) + size[0], size[1],
+                       spacing * (rows - 1) + size[2]])
+    target = np.array([0.0, (low[1] + high[1]) / 2, -spacing * (rows - 1) / 2])
+    floor = 4 * float(np.linalg.norm(extent))
+    GameObject(app, Model.plane(floor), Material(color=(0.42, 0.44, 0.40)),
+               position=(0.0, float(low[1]), target[2]))
+    camera = Transform()
+    app.spawn(Camera3D(clear_color=(0.16, 0.18, 0.24, 1.0), near=floor * 1e-4, far=floor * 4),
+              camera)
+    overlay = BoneOverlay(instances[:16])
+    overlay.enabled = options.bones
+    animated = [i for i in instances if i.animator is not None]
+    entries = [(f"{clip.name} ({clip.duration:.2f} s)", clip) for clip in asset.clips]
+    entries.append(("rest pose", None))
+    viewer = Viewer(animated, entries, 0 if start is None else asset.clips.index(start),
+                    options.crossfade, options.cycle, target,
+                    0.75 * float(np.linalg.norm(extent)) / math.tan(math.pi / 6) + 1e-3,
+                    overlay, camera)
+    if start is None:
+        viewer.current = len(entries) - 1
+    viewer.set_speed(options.speed)
+    app.insert_resource(viewer)
+    viewer.say(f"{path.name}: {len(instances)} instance(s); clips: "
+               + ", ".join(f"{n + 1} {label}" for n, (label, _) in enumerate(entries)))
+    app.add_system(_start, Stage.STARTUP)
+    app.add_system(_control, Stage.UPDATE)
+    return app
+
+
+def _bounds(asset: Any) -> tuple[np.ndarray, np.ndarray]:
+    skeleton = Skeleton(asset.nodes)
+    points = np.concatenate(mesh_positions(asset, skeleton.pose_world(skeleton.rest_pose())))
+    return points.min(axis=0), points.max(axis=0)
+
+
+def _start(app: Any) -> None:
+    """STARTUP: the key bindings (with sinewy-input), the bone pass, the first camera place."""
+    from sinewy.render.system import Renderer
+
+    viewer = app.resource(Viewer)
+    app.resource(Renderer).drawers.append(viewer.overlay)
+    actions = _actions(app)
+    if actions is not None:
+        for action, controls in KEYS.items():
+            actions.bind(action, *controls)
+    viewer.place_camera()
+
+
+def _actions(app: Any) -> Any:
+    try:
+        from sinewy.input.actions import Actions
+    except ImportError:
+        return None
+    return app.resource(Actions) if app.has_resource(Actions) else None
+
+
+def _control(app: Any) -> None:
+    """UPDATE: keys switch clips, change the speed, toggle the bones, orbit; ``--cycle``."""
+    viewer = app.resource(Viewer)
+    dt = app.time.fixed_dt
+    actions = _actions(app)
+    if actions is not None:
+        pressed = actions.step_pressed
+        for n in range(1, min(9, len(viewer.entries)) + 1):
+            if pressed(f"clip_{n}"):
+                viewer.switch(n - 1)
+        if pressed("next"):
+            viewer.switch(viewer.current + 1)
+        if pressed("previous"):
+            viewer.switch(viewer.current - 1)
+        if pressed("faster") or pressed("slower"):
+            viewer.set_speed(viewer.speed * (1.25 if pressed("faster") else 0.8))
+            viewer.say(f"speed {viewer.speed:.2f}")
+        if pressed("pause"):
+            viewer.paused = not viewer.paused
+            viewer.set_speed(viewer.speed)
+            viewer.say("paused" if viewer.paused else "playing")
+        if pressed("bones"):
+            viewer.overlay.enabled = not viewer.overlay.enabled
+            viewer.say(f"bones {'on' if viewer.overlay.enabled else 'off'}")
+        viewer.yaw += 1.5 * dt * actions.axis("orbit_left", "orbit_right")
+        viewer.pitch = float(np.clip(viewer.pitch + dt * actions.axis("orbit_down", "orbit_up"),
+                                     -1.2, 1.4))
+        viewer.distance *= 1.0 + dt * actions.axis("zoom_in", "zoom_out")
+    viewer.since_switch += dt
+    if viewer.cycle > 0 and viewer.since_switch >= viewer.cycle:
+        viewer.switch(viewer.current + 1)
+    viewer.place_camera()
