@@ -57,7 +57,9 @@ class LinearBlendSkin:
         wide = np.flatnonzero(np.any(weights[:, base:] != 0, axis=1))
         if len(wide) == len(joints):  # every vertex uses them all: one blend
             base, wide = joints.shape[1], wide[:0]
-        self._joints, self._weights = joints[:, :base], weights[:, :base]
+        # contiguous: np.take copies a strided index array on every call
+        self._joints = np.ascontiguousarray(joints[:, :base])
+        self._weights = np.ascontiguousarray(weights[:, :base])
         self._wide = wide
         self._wide_joints, self._wide_weights = joints[wide], weights[wide]
         self._points = np.ones((len(joints), 4), dtype=dtype)  # homogeneous rest positions
@@ -75,6 +77,7 @@ class LinearBlendSkin:
         self._blended = np.empty((*batch, v, 3, 4), self.dtype)
         self._wide_gathered = np.empty((*batch, u, self._wide_joints.shape[1], 3, 4), self.dtype)
         self._wide_blended = np.empty((*batch, u, 3, 4), self.dtype)
+        self._raw_normals = np.empty((*batch, v, 3), self.dtype)
         self._lengths = np.empty((*batch, v), self.dtype)
         if self.bones is not None:
             self._world_rows = np.empty((*batch, len(self.bones), 4, 4), self.dtype)
@@ -107,11 +110,14 @@ class LinearBlendSkin:
         if normals_out is not None:
             if self._normals is None:
                 raise ValueError("LinearBlendSkin.skin: normals_out given, but no normals bound")
-            np.einsum("...vab,vb->...va", blended[..., :3], self._normals, out=normals_out)
-            np.einsum("...a,...a->...", normals_out, normals_out, out=self._lengths)
-            np.sqrt(self._lengths, out=self._lengths)
-            np.maximum(self._lengths, np.finfo(self.dtype).tiny, out=self._lengths)
-            np.divide(normals_out, self._lengths[..., None], out=normals_out)
+            raw, scale = self._raw_normals, self._lengths
+            np.einsum("...vab,vb->...va", blended[..., :3], self._normals, out=raw)
+            np.einsum("...a,...a->...", raw, raw, out=scale)
+            np.sqrt(scale, out=scale)
+            np.maximum(scale, np.finfo(self.dtype).tiny, out=scale)
+            np.reciprocal(scale, out=scale)
+            # einsum, not a broadcast divide: that buffers (allocates) every call
+            np.einsum("...a,...->...a", raw, scale, out=normals_out)
         return positions
 
     def skin_world(self, world: np.ndarray, *, out: np.ndarray | None = None,

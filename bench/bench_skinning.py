@@ -1,0 +1,267 @@
+"""Character animation benchmarks: GPU compute skinning against numpy, the batched sampling pass
+against one call per skeleton, and a crowd of drawn characters against the per-character CPU
+path. Runs on the headless EGL context (llvmpipe here); GPU work is timed until glFinish.
+
+- ``anim.skin.gpu.100k`` / ``anim.skin.gpu.1m``: vertices per second for uploading every
+  character's local matrices, the world, palette and mixer passes, and ``glFinish``; Kenney
+  characters (1029 vertices, 60 nodes each). Baseline: numpy over the same characters (world
+  by level, then the skinning kernel), in the same run.
+- ``anim.sample.1``: one 100-node skeleton sampled and posed (local TRS, local and world
+  matrices) by the batched pass, microseconds; baseline ``ClipSampler`` + ``Skeleton``.
+- ``anim.sample.100``: 100 such skeletons in one pass, nodes per second; baseline one
+  ``ClipSampler.sample`` + ``Skeleton.pose_world`` per skeleton.
+- ``anim.crowd.100``: frames per second of an App drawing 100 animated Kenney characters
+  (spawn_asset, GPU skinning), headless 640x480; baseline the per-character CPU path (each
+  character sampled, posed, skinned with numpy and its vertex buffer written on its own).
+
+Rates (vertices/s, nodes/s, fps) are higher-is-better, so their ``ratio`` (baseline / value)
+is below 1 where sinewy is faster: 0.125 is 8 times faster. Times (us) have ratio > 1 then.
+
+    .venv/bin/python bench/bench_skinning.py
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import moderngl
+import numpy as np
+from _common import SHARED, best_time, record
+from sinewy.anim import Animator, AnimPlugin, MeshSkinner, PoseBatch, Skeleton, spawn_asset
+from sinewy.anim.gpu import GpuSkinning
+from sinewy.anim.sampling import ClipSampler
+from sinewy.anim.stream import SkinnedMeshes
+from sinewy.core.app import App
+from sinewy.core.assets import Asset, load_asset
+from sinewy.core.assets.synthetic import synthetic_asset
+from sinewy.core.math import world_matrices
+from sinewy.render import Camera3D, Renderer, RenderPlugin, spawn_camera
+from sinewy.render.assets import LoadedAsset
+from sinewy.render.submesh import VERTEX_FLOATS, MeshData, Submesh, VertexSlot
+
+KENNEY_FBX = SHARED / "assets" / "fbx" / "ufbx" / "maya_kenney_character_7700_binary.fbx"
+
+
+def kenney(folder: Path) -> Path:
+    """The Kenney character converted into ``folder`` (the shared FBX file is needed)."""
+    if not KENNEY_FBX.is_file():
+        sys.exit(f"bench_skinning: {KENNEY_FBX} is missing (the shared assets)")
+    from sinewy.fbx.convert import convert_file
+
+    out = folder / "kenney.snw"
+    convert_file(KENNEY_FBX, out)
+    return out
+
+
+def crowd_batch(asset: Asset, count: int) -> tuple[PoseBatch, list[Animator]]:
+    """``count`` animators of ``asset`` in one batch, each at its own clip time, posed."""
+    clip = asset.clips[0]
+    animators = [Animator.for_asset(asset, 0, time=clip.duration * k / count)
+                 for k in range(count)]
+    batch = PoseBatch(compute_world=False)
+    for animator in animators:
+        batch.add(animator)
+    batch.pose()
+    return batch, animators
+
+
+def gpu_and_numpy(ctx: moderngl.Context, loaded: LoadedAsset, count: int
+                  ) -> tuple[float, float]:
+    """Best seconds of one GPU skinning frame and of numpy doing the same, ``count``
+    characters."""
+    asset = loaded.asset
+    batch, animators = crowd_batch(asset, count)
+    stream = GpuSkinning(ctx)
+    stream.layout(batch, [SkinnedMeshes(loaded, a, [VertexSlot(stream)]) for a in animators])
+
+    def gpu() -> None:
+        stream.run(batch)
+        ctx.finish()
+
+    gpu_s = best_time(gpu, repeat=7)
+    stream.release()
+    skeleton = Skeleton(asset.nodes)
+    kernel = MeshSkinner(asset).kernels[0]
+    local = batch.local.reshape(count, len(skeleton), 4, 4)
+    world = np.empty_like(local)
+    positions = np.empty((count, asset.meshes[0].vertex_count, 3), np.float32)
+    normals = np.empty_like(positions)
+
+    def cpu() -> None:
+        world_matrices(local, skeleton.parents, skeleton.levels, out=world)
+        kernel.skin_world(world, out=positions, normals_out=normals)
+
+    return gpu_s, best_time(cpu, repeat=3)
+
+
+def bench_gpu_skinning(path: Path) -> None:
+    asset = load_asset(path)
+    loaded = LoadedAsset(path, asset, [MeshData(mesh) for mesh in asset.meshes])
+    ctx = moderngl.create_standalone_context(backend="egl", require=430)
+    for name, count in (("anim.skin.gpu.100k", 100), ("anim.skin.gpu.1m", 972)):
+        gpu_s, cpu_s = gpu_and_numpy(ctx, loaded, count)
+        total = count * asset.meshes[0].vertex_count
+        record(name, total / gpu_s, "vertices/s", "numpy world + skinning, same vertices",
+               total / cpu_s, {"characters": count, "vertices": total, "gpu_ms": gpu_s * 1e3,
+                               "numpy_ms": cpu_s * 1e3, "device": ctx.info["GL_RENDERER"],
+                               "goal": 8e7})
+    ctx.release()
+
+
+def hundred_node_asset() -> Asset:
+    """A 100-node skeleton (98 bones) with a dense 2 s clip of every channel at 30 Hz."""
+    return synthetic_asset(vertices=100, bones=98, keys=98 * 3 * 61, clips=1, seed=11)
+
+
+def bench_sampling() -> None:
+    asset = hundred_node_asset()
+    clip = asset.clips[0]
+    nodes = len(asset.nodes)
+    step = 1 / 60
+
+    one = Animator.for_asset(asset, 0)
+    single_s = best_time(lambda: one.advance(step), repeat=9, number=50)
+    sampler, skeleton = ClipSampler(clip, nodes), Skeleton(asset.nodes)
+    pose, clock = skeleton.rest_pose(), [0.0]
+
+    def classic() -> None:
+        clock[0] = (clock[0] + step) % clip.duration
+        sampler.sample(clock[0], pose)
+        skeleton.pose_world(pose)
+
+    classic_s = best_time(classic, repeat=9, number=50)
+    record("anim.sample.1", single_s * 1e6, "us", "ClipSampler + Skeleton.pose_world",
+           classic_s * 1e6, {"nodes": nodes, "tracks": clip.track_count, "goal_us": 100})
+
+    count = 100
+    batch, _ = crowd_batch(asset, count)
+    batch.compute_world = True
+    batch_s = best_time(lambda: batch.advance(step), repeat=7, number=10)
+    samplers = [ClipSampler(clip, nodes) for _ in range(count)]
+    skeletons = [Skeleton(asset.nodes) for _ in range(count)]
+    poses = [s.rest_pose() for s in skeletons]
+    times = [clip.duration * k / count for k in range(count)]
+
+    def per_skeleton() -> None:
+        for k in range(count):
+            times[k] = (times[k] + step) % clip.duration
+            samplers[k].sample(times[k], poses[k])
+            skeletons[k].pose_world(poses[k])
+
+    per_s = best_time(per_skeleton, repeat=5, number=2)
+    record("anim.sample.100", count * nodes / batch_s, "nodes/s", "one call per skeleton",
+           count * nodes / per_s, {"skeletons": count, "nodes": nodes, "pass_ms": batch_s * 1e3,
+                                   "goal": 4e6})
+
+
+class OwnStream:
+    """The per-character CPU path's vertex source: one character's skinned vertices, sampled,
+    posed, skinned and uploaded on its own every frame (as game code did before spawn_asset)."""
+
+    generation = 0
+
+    def __init__(self, asset: Asset, clip_time: float) -> None:
+        self.asset = asset
+        self.sampler = ClipSampler(asset.clips[0], len(asset.nodes))
+        self.skeleton = Skeleton(asset.nodes)
+        self.pose = self.skeleton.rest_pose()
+        self.skinner = MeshSkinner(asset)
+        self.positions, self.normals = self.skinner.outputs()
+        mesh = asset.meshes[0]
+        self.stream = np.zeros((mesh.vertex_count, VERTEX_FLOATS), np.float32)
+        self.stream[:, 3], self.stream[:, 7] = mesh.uvs[:, 0], mesh.uvs[:, 1]
+        self.time = clip_time
+        self.buffer: moderngl.Buffer | None = None
+
+    def vertex_buffer(self, ctx: moderngl.Context) -> moderngl.Buffer:
+        if self.buffer is None:
+            self.buffer = ctx.buffer(reserve=self.stream.nbytes)
+        return self.buffer
+
+    def prepare(self, ctx: moderngl.Context, dt: float) -> None:
+        self.time = (self.time + dt) % self.asset.clips[0].duration
+        self.pose.copy_from(self.skeleton.rest_pose())
+        self.sampler.sample(self.time, self.pose)
+        world = self.skeleton.pose_world(self.pose)
+        self.skinner.skin(world, self.positions, self.normals)
+        self.stream[:, 0:3], self.stream[:, 4:7] = self.positions[0], self.normals[0]
+        self.vertex_buffer(ctx).write(self.stream)
+
+
+class PerCharacterPass:
+    """Renderer pass running every ``OwnStream`` in turn."""
+
+    def __init__(self, streams: list[OwnStream], dt: float) -> None:
+        self.streams, self.dt = streams, dt
+
+    def prepare(self, ctx: moderngl.Context) -> None:
+        for stream in self.streams:
+            stream.prepare(ctx, self.dt)
+
+    def draw(self, ctx: moderngl.Context, view_projection: object, light: object) -> int:
+        return 0
+
+    def release(self, ctx: moderngl.Context) -> None:
+        for stream in self.streams:
+            if stream.buffer is not None:
+                stream.buffer.release()
+
+
+def crowd_fps(path: Path, *, per_character: bool, count: int = 100, frames: int = 20) -> float:
+    """Best-of-3 mean frames per second (until glFinish) of ``count`` drawn characters."""
+    from sinewy.render.transform import Transform
+
+    app = App([RenderPlugin(640, 480, headless=True), AnimPlugin()], headless=True)
+    spawn_camera(app, Camera3D(far=500.0), position=(0.0, 25.0, 60.0), target=(0.0, 0.0, -10.0))
+    positions = [((k % 10) * 4.0 - 18.0, 0.0, -(k // 10) * 4.0) for k in range(count)]
+    streams = []
+    if per_character:
+        asset = load_asset(path)
+        mesh = MeshData(asset.meshes[0])
+        for k, position in enumerate(positions):
+            stream = OwnStream(asset, asset.clips[0].duration * k / count)
+            streams.append(stream)
+            app.spawn(Transform(position), Submesh(mesh, 0, vertices=VertexSlot(stream)))
+    else:
+        duration = load_asset(path).clips[0].duration
+        for k, position in enumerate(positions):
+            spawn_asset(app, path, position=position, clip=0, time=duration * k / count)
+    app.update()
+    renderer = app.resource(Renderer)
+    if per_character:
+        renderer.drawers.insert(0, PerCharacterPass(streams, app.time.fixed_dt))
+    best = float("inf")
+    for _ in range(3):
+        with renderer.context.use():
+            renderer.context.ctx.finish()
+        start = time.perf_counter()
+        for _ in range(frames):
+            app.update()
+        with renderer.context.use():
+            renderer.context.ctx.finish()
+        best = min(best, (time.perf_counter() - start) / frames)
+    app.shutdown()
+    return 1.0 / best
+
+
+def bench_crowd(path: Path) -> None:
+    ours = crowd_fps(path, per_character=False)
+    theirs = crowd_fps(path, per_character=True)
+    # fps: higher is better, so the row's ratio (baseline / value) is below 1 when we win.
+    record("anim.crowd.100", ours, "fps", "per-character CPU path (fps)", theirs,
+           {"characters": 100, "size": "640x480", "skinning": "gpu"})
+
+
+def main() -> None:
+    with tempfile.TemporaryDirectory() as folder:
+        path = kenney(Path(folder))
+        bench_gpu_skinning(path)
+        bench_sampling()
+        bench_crowd(path)
+
+
+if __name__ == "__main__":
+    main()
