@@ -4,11 +4,14 @@ SINEWY_LONG switch for slow runs."""
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 from sinewy.core.assets import Asset, load_asset
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # playback_reference, for the tests
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
