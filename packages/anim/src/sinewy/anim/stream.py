@@ -122,7 +122,8 @@ class SkinnedStream:
         out = []
         for mesh, slot in zip(instance.loaded.asset.meshes, instance.slots, strict=True):
             size = mesh.vertex_count * VERTEX_FLOATS * 4
-            data = self.vertex_buffer(self.ctx).read(size, offset=slot.base * VERTEX_FLOATS * 4)
+            data = self.vertex_buffer(self.ctx).read(size, offset=slot.base * VERTEX_FLOATS * 4
+                                                     ) if size else b""
             stream = np.frombuffer(data, np.float32).reshape(-1, VERTEX_FLOATS)
             out.append((stream[:, :3].copy(), stream[:, 4:7].copy()))
         return out
