@@ -1,0 +1,224 @@
+"""``spawn_asset`` in a rendering App: the entities it makes (node hierarchy, submeshes, the
+Animator), one load and one upload per asset for any number of instances, paths found beside
+the calling module with an error that says where it looked, nothing read back in the frame
+loop, and the same frames from the GPU and the numpy skinning paths while characters come and
+go."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import esper
+import moderngl
+import numpy as np
+import pytest
+from sinewy.anim import Animator, AnimPlugin, mesh_positions, spawn_asset
+from sinewy.anim import gpu as gpu_module
+from sinewy.anim.drawing import SkinnedDrawing
+from sinewy.anim.stream import SkinnedMeshes
+from sinewy.core.app import App
+from sinewy.core.assets import Asset, write_asset
+from sinewy.core.assets.synthetic import synthetic_asset
+from sinewy.fbx.convert import convert_file
+from sinewy.render import Camera3D, Renderer, RenderPlugin, Transform, spawn_camera
+from sinewy.render.assets import AssetNotFoundError, AssetServer
+from sinewy.render.submesh import Submesh
+
+pytestmark = pytest.mark.gl
+
+
+def make_app(skinning: str = "gpu", size: tuple[int, int] = (160, 120)) -> App:
+    app = App([RenderPlugin(*size, headless=True), AnimPlugin(skinning=skinning)],
+              headless=True, fixed_dt=1 / 30)
+    return app
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    folder = tmp_path_factory.mktemp("spawn")
+    skinned = synthetic_asset(vertices=200, bones=8, keys=300, clips=2, seed=4)
+    static = Asset(skinned.nodes, skinned.meshes, [], [], dict(skinned.metadata))
+    paths = {"skinned": folder / "skinned.snw", "static": folder / "static.snw"}
+    write_asset(paths["skinned"], skinned)
+    write_asset(paths["static"], static)
+    return paths
+
+
+@pytest.fixture(scope="module")
+def kenney(fbx_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("kenney") / "kenney.snw"
+    convert_file(fbx_dir / "ufbx" / "maya_kenney_character_7700_binary.fbx", out)
+    return out
+
+
+def test_an_animated_asset_is_a_root_with_an_animator_and_submeshes(files) -> None:
+    app = make_app()
+    hero = spawn_asset(app, files["skinned"], position=(1, 2, 3), clip="clip_1", time=0.1)
+    asset = hero.loaded.asset
+    assert isinstance(hero.animator, Animator) and hero.animator.clip is asset.clips[1]
+    with app.use_world():
+        assert esper.component_for_entity(hero.root, Animator) is hero.animator
+        meshes = esper.component_for_entity(hero.root, SkinnedMeshes)
+        submeshes = [esper.component_for_entity(e, Submesh) for e in hero.entities[1:]]
+        parents = [esper.component_for_entity(e, Transform).parent for e in hero.entities[1:]]
+    assert meshes.animator is hero.animator and len(meshes.slots) == len(asset.meshes)
+    assert [s.part for s in submeshes] == list(range(len(asset.meshes[0].submeshes)))
+    assert all(s.vertices is meshes.slots[0] for s in submeshes)
+    assert all(p is hero.transform for p in parents)
+    app.update()
+    hand = asset.nodes.names[5]
+    want = hero.transform.world @ hero.animator.world[5]
+    np.testing.assert_allclose(hero.node_world(hand), want, atol=1e-6)
+    np.testing.assert_allclose(hero.transform.world[:3, 3], (1, 2, 3), atol=1e-6)
+    with pytest.raises(KeyError, match="no node 'tail'"):
+        hero.node_world("tail")
+    app.shutdown()
+
+
+def test_a_static_asset_is_its_node_hierarchy(files) -> None:
+    app = make_app()
+    prop = spawn_asset(app, files["static"], position=(0, 1, 0))
+    asset = prop.loaded.asset
+    assert prop.animator is None
+    assert set(prop.nodes) == set(asset.nodes.names)
+    with app.use_world():
+        for index, name in enumerate(asset.nodes.names):
+            transform = esper.component_for_entity(prop.nodes[name], Transform)
+            np.testing.assert_allclose(transform.position, asset.nodes.translation[index])
+            parent = int(asset.nodes.parents[index])
+            expected = prop.transform if parent < 0 else esper.component_for_entity(
+                prop.nodes[asset.nodes.names[parent]], Transform)
+            assert transform.parent is expected
+    app.update()
+    rest = Animator(asset.nodes).world
+    mesh_node = asset.nodes.names[asset.meshes[0].node]
+    np.testing.assert_allclose(prop.node_world(mesh_node),
+                               prop.transform.world @ rest[asset.meshes[0].node], atol=1e-5)
+    with pytest.raises(Exception, match="has no clips"):
+        spawn_asset(app, files["static"], clip=0)
+    app.shutdown()
+
+
+def test_instances_share_one_load_and_one_upload(files, monkeypatch) -> None:
+    packed = []
+    original = gpu_module.pack_stream
+    monkeypatch.setattr(gpu_module, "pack_stream",
+                        lambda asset, index: packed.append(index) or original(asset, index))
+    app = make_app()
+    first = spawn_asset(app, files["skinned"])
+    app.update()
+    for k in range(4):
+        spawn_asset(app, files["skinned"], position=(k, 0, 0), clip=k % 2)
+        app.update()
+    assert len(app.resource(AssetServer)) == 1
+    second = spawn_asset(app, files["skinned"])
+    assert second.loaded is first.loaded and second.loaded.meshes[0] is first.loaded.meshes[0]
+    app.update()
+    assert packed == [0]  # one mesh, packed and uploaded once for six instances
+    app.shutdown()
+
+
+def test_paths_resolve_beside_the_calling_module(files, tmp_path: Path, monkeypatch) -> None:
+    game = tmp_path / "game"
+    game.mkdir()
+    (game / "hero.snw").write_bytes(files["skinned"].read_bytes())
+    (game / "level.py").write_text(
+        "from sinewy.anim import spawn_asset\n\n"
+        "def setup(app):\n"
+        "    return spawn_asset(app, 'hero.snw'), spawn_asset(app, 'missing.snw')\n")
+    spec = importlib.util.spec_from_file_location("level_under_test", game / "level.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    app = make_app()
+    with pytest.raises(AssetNotFoundError) as error:
+        module.setup(app)
+    message = str(error.value)
+    assert "'missing.snw' not found" in message
+    assert str(game / "missing.snw") in message and str(elsewhere / "missing.snw") in message
+    assert app.resource(AssetServer).load(game / "hero.snw").path == (game / "hero.snw").resolve()
+
+
+def render_frames(path: Path, skinning: str, frames: int, events: dict) -> list[np.ndarray]:
+    """Frames of a small crowd: ``events`` maps a frame to what happens before it."""
+    app = make_app(skinning, (128, 96))
+    spawn_camera(app, Camera3D(clear_color=(0.1, 0.1, 0.15, 1.0), far=100.0),
+                 position=(0.0, 3.0, 9.0), target=(0.0, 1.6, 0.0))
+    live = [spawn_asset(app, path, position=(x, 0, 0), clip=0, time=0.1 * k)
+            for k, x in enumerate((-2.0, 0.0))]
+    shots = []
+    for frame in range(frames):
+        for action in events.get(frame, ()):
+            if action == "add":
+                live.append(spawn_asset(app, path, position=(2.0, 0, 0), clip=0, time=0.3))
+            elif action == "remove":
+                live.pop(0).despawn()
+            elif action == "switch":
+                live[0].animator.play(None, crossfade=0.2)
+        app.update()
+        shots.append(app.resource(Renderer).read().astype(np.int16))
+    app.shutdown()
+    return shots
+
+
+def test_gpu_and_numpy_skinning_draw_the_same_crowd(kenney: Path) -> None:
+    events = {2: ["add"], 4: ["switch"], 6: ["remove"], 7: ["add"]}
+    gpu = render_frames(kenney, "gpu", 9, events)
+    cpu = render_frames(kenney, "cpu", 9, events)
+    background = np.array([0.1, 0.1, 0.15]) * 255
+    for frame, (a, b) in enumerate(zip(gpu, cpu, strict=True)):
+        drawn = np.abs(a - background).max(axis=2) > 12
+        assert drawn.mean() > 0.03, (frame, drawn.mean())  # the characters are on screen
+        assert np.abs(a - b).mean() < 0.5, (frame, np.abs(a - b).mean())
+    assert np.abs(gpu[1] - gpu[0]).mean() > 0.05  # they move
+    assert np.abs(gpu[3] - gpu[1]).mean() > 0.05  # a third one came
+
+
+def test_the_frame_loop_reads_nothing_back(files, monkeypatch) -> None:
+    app = make_app()
+    for k in range(3):
+        spawn_asset(app, files["skinned"], position=(k, 0, 0), clip=0)
+    app.update()
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("read back from the GPU in the frame loop")
+
+    writes = []
+    original_write = moderngl.Buffer.write
+    monkeypatch.setattr(moderngl.Buffer, "read", refuse)
+    monkeypatch.setattr(moderngl.Texture, "read", refuse)
+    monkeypatch.setattr(moderngl.Buffer, "write",
+                        lambda self, *a, **k: writes.append(self.size) or original_write(
+                            self, *a, **k))
+    for _ in range(4):
+        app.update()
+    per_frame = len(writes) / 4
+    for k in range(5):
+        spawn_asset(app, files["skinned"], position=(k, 1, 0), clip=1)
+    app.update()
+    writes.clear()
+    for _ in range(4):
+        app.update()
+    assert len(writes) / 4 == per_frame == 3  # local matrices, model matrices, draw commands
+    monkeypatch.undo()
+    app.shutdown()
+
+
+def test_cpu_stream_matches_mesh_positions(files) -> None:
+    app = make_app("cpu")
+    hero = spawn_asset(app, files["skinned"], clip=1, time=0.2)
+    app.update()
+    stream = app.resource(SkinnedDrawing).stream
+    with app.resource(Renderer).context.use():
+        (positions, _normals), = stream.read(hero_meshes(app, hero))
+    np.testing.assert_allclose(positions, mesh_positions(hero.loaded.asset,
+                                                         hero.animator.world)[0], atol=1e-5)
+    app.shutdown()
+
+
+def hero_meshes(app: App, hero) -> SkinnedMeshes:
+    with app.use_world():
+        return esper.component_for_entity(hero.root, SkinnedMeshes)
