@@ -164,3 +164,29 @@ def test_a_name_shared_by_two_clips_asks_for_the_index(snw: Path) -> None:
     with pytest.raises(AnimError, match=r"'Armature\|Walk' names clips 1 and 2: give the index"):
         find_clip(asset, "Armature|Walk")
     assert find_clip(asset, "2") is asset.clips[2]
+
+
+def test_gpu_pose_matches_the_cpu_pose(snw: Path, tmp_path: Path) -> None:
+    cpu, gpu = tmp_path / "cpu.obj", tmp_path / "gpu.obj"
+    for out, extra in ((cpu, []), (gpu, ["--gpu"])):
+        assert main(["pose", str(snw), "--clip", "run", "--time", "0.15", *extra,
+                     "-o", str(out)]) == 0
+    a, b = read_vertices(cpu), read_vertices(gpu)
+    size = np.linalg.norm(a.max(axis=0) - a.min(axis=0))
+    assert a.shape == b.shape and np.abs(a - b).max() <= 1e-4 * size
+    assert cpu.read_text().splitlines()[1:][-5:] == gpu.read_text().splitlines()[1:][-5:]
+
+
+def test_gpu_without_a_gl_context_is_one_line(snw: Path, tmp_path: Path, monkeypatch,
+                                              capsys: pytest.CaptureFixture) -> None:
+    import moderngl
+
+    def no_context(**kwargs):
+        raise RuntimeError("eglInitialize failed\n(0x3001)")
+
+    monkeypatch.setattr(moderngl, "create_standalone_context", no_context)
+    out = tmp_path / "x.obj"
+    assert main(["pose", str(snw), "--gpu", "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "needs a headless EGL OpenGL 4.3 context" in err, err
+    assert not out.exists()

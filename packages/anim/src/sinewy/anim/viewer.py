@@ -57,6 +57,8 @@ def add_view_command(subparsers: argparse._SubParsersAction) -> None:
     view.add_argument("--frames", type=_count, metavar="N",
                       help="stop after N frames (default with --record: 150)")
     view.add_argument("--size", default="640x480", metavar="WxH", help="frame size")
+    view.add_argument("--input-script", type=Path, metavar="FILE",
+                      help="play the timed key presses of FILE (sinewy-input's script format)")
     view.set_defaults(func=view_command)
 
 
@@ -71,8 +73,12 @@ def view_command(options: argparse.Namespace) -> int:
     """Run the viewer; 2 with a one-line message on bad input."""
     try:
         app = build_viewer(options)
+    except ImportError as error:
+        print(f"sinewy view: the viewer draws through sinewy-render ({error}): pip install "
+              "'sinewy-anim[render]'", file=sys.stderr)
+        return 2
     except (AnimError, OSError, ValueError) as error:
-        print(f"sinewy view: {error}", file=sys.stderr)
+        print(f"sinewy view: {' '.join(str(error).split())}", file=sys.stderr)
         return 2
     frames = options.frames or (150 if options.record else None)
     app.run(frames=frames)
@@ -181,7 +187,7 @@ def build_viewer(options: argparse.Namespace) -> Any:
     except ImportError:
         pass
     else:
-        plugins.append(InputPlugin())
+        plugins.append(InputPlugin(script=options.input_script))
     app = App(plugins, headless=headless, fixed_dt=1 / 30)
     if options.record:
         app.insert_resource(Recorder(options.record, fps=30))
@@ -200,11 +206,11 @@ def build_viewer(options: argparse.Namespace) -> Any:
     extent = np.array([spacing * (columns - 1) + size[0], size[1],
                        spacing * (rows - 1) + size[2]])
     target = np.array([0.0, (low[1] + high[1]) / 2, -spacing * (rows - 1) / 2])
-    floor = 4 * float(np.linalg.norm(extent))
+    floor = 30 * float(np.linalg.norm(extent))
     GameObject(app, Model.plane(floor), Material(color=(0.42, 0.44, 0.40)),
                position=(0.0, float(low[1]), target[2]))
     camera = Transform()
-    app.spawn(Camera3D(clear_color=(0.16, 0.18, 0.24, 1.0), near=floor * 1e-4, far=floor * 4),
+    app.spawn(Camera3D(clear_color=(0.16, 0.18, 0.24, 1.0), near=floor * 1e-4, far=floor),
               camera)
     overlay = BoneOverlay(instances[:16])
     overlay.enabled = options.bones
@@ -213,7 +219,7 @@ def build_viewer(options: argparse.Namespace) -> Any:
     entries.append(("rest pose", None))
     viewer = Viewer(animated, entries, 0 if start is None else asset.clips.index(start),
                     options.crossfade, options.cycle, target,
-                    0.75 * float(np.linalg.norm(extent)) / math.tan(math.pi / 6) + 1e-3,
+                    0.55 * float(np.linalg.norm(extent)) / math.tan(math.pi / 6) + 1e-3,
                     overlay, camera)
     if start is None:
         viewer.current = len(entries) - 1
