@@ -26,6 +26,7 @@ from types import ModuleType
 from typing import Any
 
 from sinewy.core.app import App
+from sinewy.core.assets import AssetFormatError
 from sinewy.core.console import console_main
 from sinewy.core.plugin import (
     CorePlugin,
@@ -122,7 +123,10 @@ def run_command(infos: list[PluginInfo], options: argparse.Namespace) -> int:
     app = App(plugins=_select(infos, options.plugins), headless=options.headless)
     setup = _plugin_loader(app.plugins, path) or load_game(path)
     with app.use_world():
-        setup(app)
+        try:
+            setup(app)
+        except (OSError, AssetFormatError) as exc:  # a file the game loads: say which, one line
+            raise GameError(f"{path}: {exc}") from exc
         app.build()
         for plugin, configure in hook_impls(app.plugin_manager, "sinewy_configure", app.plugins):
             try:
