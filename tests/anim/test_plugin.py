@@ -66,3 +66,36 @@ def test_untracked_channels_of_the_next_clip_are_at_rest() -> None:
         np.testing.assert_array_equal(animator.pose.translation, rest.translation)
         np.testing.assert_array_equal(animator.pose.rotation, rest.rotation)
         np.testing.assert_array_equal(animator.pose.scale, rest.scale)
+
+
+def test_the_cpu_path_needs_only_core() -> None:
+    """Without sinewy-render (blocked here) the CPU path imports and runs; what draws says which
+    extra to install."""
+    import subprocess
+    import sys
+
+    code = """
+import sys
+sys.modules["sinewy.render"] = None  # as if sinewy-render were not installed
+sys.modules["moderngl"] = None
+import sinewy.anim as anim
+from sinewy.core.app import App
+from sinewy.core.assets.synthetic import synthetic_asset
+asset = synthetic_asset(vertices=30, bones=4, keys=60, clips=1)
+app = App([anim.AnimPlugin()], headless=True)
+hero = anim.Animator.for_asset(asset, 0)
+app.spawn(hero)
+app.run(frames=3)
+print("posed", hero.time > 0, anim.mesh_positions(asset, hero.world)[0].shape)
+try:
+    anim.spawn_asset
+except ImportError as error:
+    print(error)
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert lines[0].startswith("posed True (")
+    assert lines[1] == ("sinewy.anim.spawn_asset draws through sinewy-render: "
+                        "pip install 'sinewy-anim[render]'")
