@@ -104,7 +104,7 @@ def test_instances_share_one_load_and_one_upload(files, monkeypatch) -> None:
     packed = []
     original = gpu_module.pack_stream
     monkeypatch.setattr(gpu_module, "pack_stream",
-                        lambda asset, index: packed.append(index) or original(asset, index))
+                        lambda loaded, index: packed.append(index) or original(loaded, index))
     app = make_app()
     first = spawn_asset(app, files["skinned"])
     app.update()
@@ -113,7 +113,11 @@ def test_instances_share_one_load_and_one_upload(files, monkeypatch) -> None:
         app.update()
     assert len(app.resource(AssetServer)) == 1
     second = spawn_asset(app, files["skinned"])
-    assert second.loaded is first.loaded and second.loaded.meshes[0] is first.loaded.meshes[0]
+    assert second.loaded is first.loaded
+    with app.use_world():
+        drawn = {id(esper.component_for_entity(e, Submesh).mesh)
+                 for instance in (first, second) for e in instance.entities[1:]}
+    assert len(drawn) == 1  # one MeshData (one index buffer) for every instance
     app.update()
     assert packed == [0]  # one mesh, packed and uploaded once for six instances
     app.shutdown()

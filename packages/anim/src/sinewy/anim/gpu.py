@@ -23,13 +23,13 @@ import numpy as np
 from sinewy.core.assets import Asset
 from sinewy.render.assets import LoadedAsset
 from sinewy.render.shader import ComputeShader
-from sinewy.render.submesh import MeshData, VertexSlot
+from sinewy.render.submesh import VertexSlot
 
 from .animator import Animator
 from .batch import PoseBatch
 from .clips import AnimError
 from .skinning import mesh_bones
-from .stream import SkinnedMeshes, SkinnedStream
+from .stream import SkinnedMeshes, SkinnedStream, skinned_meshes, stream_order
 
 #: Width of the images that hold long linear tables (a power of two).
 IMAGE_WIDTH = 4096
@@ -62,28 +62,42 @@ def unorm_weights(weights: np.ndarray) -> np.ndarray:
     return np.clip(q, 0, 65535).astype(np.uint32)
 
 
-def pack_stream(asset: Asset, index: int) -> tuple[np.ndarray, int]:
-    """Mesh ``index``'s vertex stream (``(V, texels * 4)`` uint32) and its influences (4 or 8):
-    the texels the mixer pass reads (see ``mixer.comp``)."""
-    mesh = asset.meshes[index]
-    _bones, _binds, joints, weights = mesh_bones(asset, index)
-    width = 4 if joints.shape[1] <= 4 else 8
-    j = np.zeros((len(joints), width), np.uint32)
-    w = np.zeros((len(joints), width), np.uint32)
-    j[:, :joints.shape[1]] = joints
-    w[:, :joints.shape[1]] = unorm_weights(weights)
-    texels = 3 if width == 4 else 4
-    words = np.zeros((len(joints), texels * 4), np.uint32)
-    words[:, 0:3] = np.asarray(mesh.positions, np.float32).view(np.uint32)
-    uvs = np.ascontiguousarray(mesh.uvs, np.float32).view(np.uint32)
+#: Texels a vertex takes in the stream, per influence class.
+TEXELS = {1: 2, 2: 2, 4: 3, 8: 4}
+
+
+def pack_stream(loaded: LoadedAsset, index: int) -> np.ndarray:
+    """Mesh ``index``'s vertex stream: ``(texels, 4)`` uint32, its vertices in stream order,
+    each class laid out as ``mixer.comp`` reads it (``TEXELS[class]`` texels a vertex)."""
+    mesh, order = loaded.asset.meshes[index], stream_order(loaded, index)
+    at = order.order
+    count = len(at)
+    width = 8 if order.joints.shape[1] > 4 else 4
+    joints = np.zeros((count, 8), np.uint32)
+    weights = np.zeros((count, 8), np.uint32)
+    joints[:, :order.joints.shape[1]] = order.joints
+    weights[:, :width] = unorm_weights(np.pad(order.weights, ((0, 0), (0, width -
+                                                                     order.weights.shape[1]))))
+    pairs = joints[:, 0::2] | (joints[:, 1::2] << 16)
+    weight_pairs = weights[:, 0::2] | (weights[:, 1::2] << 16)
+    words = np.zeros((count, 16), np.uint32)  # every texel a vertex may take, then cut
+    words[:, 0:3] = np.asarray(mesh.positions, np.float32)[at].view(np.uint32)
+    uvs = np.ascontiguousarray(np.asarray(mesh.uvs, np.float32)[at]).view(np.uint32)
     words[:, 3], words[:, 4] = uvs[:, 0], uvs[:, 1]
-    words[:, 5] = octahedral(mesh.normals)
-    pairs = j[:, 0::2] | (j[:, 1::2] << 16)
-    weight_pairs = w[:, 0::2] | (w[:, 1::2] << 16)
-    words[:, 6:8], words[:, 8:10] = pairs[:, :2], weight_pairs[:, :2]
-    if width == 8:
-        words[:, 10:12], words[:, 12:14] = pairs[:, 2:], weight_pairs[:, 2:]
-    return words, width
+    words[:, 5] = octahedral(np.asarray(mesh.normals)[at])
+    words[:, 6] = pairs[:, 0]
+    parts = []
+    for influences, (first, size) in order.ranges.items():
+        rows = words[first:first + size]
+        if influences == 2:
+            rows[:, 7] = weight_pairs[first:first + size, 0]
+        elif influences > 2:
+            rows[:, 7] = pairs[first:first + size, 1]
+            rows[:, 8:12] = np.c_[weight_pairs[first:first + size, :2],
+                                  pairs[first:first + size, 2:]]
+            rows[:, 12:14] = weight_pairs[first:first + size, 2:]
+        parts.append(rows[:, :TEXELS[influences] * 4].reshape(-1, 4))
+    return np.concatenate(parts) if parts else np.zeros((0, 4), np.uint32)
 
 
 def _rows34(matrices: np.ndarray) -> np.ndarray:
@@ -110,13 +124,14 @@ class GpuSkinning(SkinnedStream):
         package = "sinewy.anim"
         self.world_pass = ComputeShader.from_package(package, "shaders/world.comp")
         self.palette_pass = ComputeShader.from_package(package, "shaders/palette.comp", defines)
-        self.mixers = {width: ComputeShader.from_package(
+        self.mixers = {influences: ComputeShader.from_package(
             package, "shaders/mixer.comp",
-            {**defines, "INFLUENCES": width, "TEXELS": 3 if width == 4 else 4})
-            for width in (4, 8)}
+            {**defines, "INFLUENCES": influences, "TEXELS": texels})
+            for influences, texels in TEXELS.items()}
         self._gl: dict[str, moderngl.Buffer | moderngl.Texture] = {}
-        # per asset id: per mesh (first inverse bind, bone nodes, first stream texel, width)
-        self._assets: dict[int, list[tuple[int, np.ndarray, int, int]]] = {}
+        # per asset id: per mesh (first inverse bind, bone nodes, per influence class its
+        # first stream texel, first stream vertex and vertex count)
+        self._assets: dict[int, list[tuple[int, np.ndarray, dict[int, tuple[int, int, int]]]]] = {}
         self._keep: list[Asset] = []
         self._binds = np.zeros((0, 4), np.float32)  # every asset's inverse binds, 3 rows each
         self._stream = np.zeros((0, 4), np.uint32)  # every asset's vertex stream texels
@@ -128,7 +143,7 @@ class GpuSkinning(SkinnedStream):
 
     def _laid_out(self, batch: PoseBatch) -> None:
         for instance in self.instances:
-            self._add_asset(instance.loaded.asset)
+            self._add_asset(instance.loaded)
         rows = len(batch.local_rows)
         self._set_buffer("locals", rows * 48)
         self._set_buffer("worlds", rows * 48)
@@ -141,43 +156,48 @@ class GpuSkinning(SkinnedStream):
             first += len(level)
         self._write_buffer("levels", np.concatenate(entries) if entries
                            else np.zeros((1, 2), np.uint32))
-        palette, chunks = [], {4: [], 8: []}
+        palette, chunks = [], {influences: [] for influences in TEXELS}
         self._entries = 0
         for block in self.blocks:
-            bind_base, bones, texel_base, width = self._assets[id(block.loaded.asset)][block.mesh]
-            count, texels = block.vertex_count, 3 if width == 4 else 4
-            starts = np.arange(0, count, GROUP)
+            bind_base, bones, classes = self._assets[id(block.loaded.asset)][block.mesh]
             for k, instance in enumerate(block.members):
                 offset = batch.offset_of(instance.animator)
                 palette.append(np.stack([offset + bones, bind_base + np.arange(len(bones))], 1))
-                chunks[width].append(np.stack([
-                    texel_base + starts * texels, np.full_like(starts, self._entries),
-                    block.base + k * count + starts, np.minimum(GROUP, count - starts)], 1))
+                out_base = block.base + k * block.vertex_count
+                for influences, (texel_base, first, count) in classes.items():
+                    starts = np.arange(0, count, GROUP)
+                    chunks[influences].append(np.stack([
+                        texel_base + starts * TEXELS[influences],
+                        np.full_like(starts, self._entries), out_base + first + starts,
+                        np.minimum(GROUP, count - starts)], 1))
                 self._entries += len(bones)
         self._write_buffer("entries", np.concatenate(palette) if palette
                            else np.zeros((1, 2), np.uint32))
         self._set_image("palette", max(self._entries, 1) * 3, "f4")
         parts, self._chunks, first = [], {}, 0
-        for width in (4, 8):
-            if chunks[width]:
-                parts.append(np.concatenate(chunks[width]))
-                self._chunks[width] = (first, len(parts[-1]))
+        for influences, found in chunks.items():
+            if found:
+                parts.append(np.concatenate(found))
+                self._chunks[influences] = (first, len(parts[-1]))
                 first += len(parts[-1])
         table = np.concatenate(parts) if parts else np.zeros((1, 4))
         self._write_image("chunks", table.astype(np.uint32), len(table))
 
-    def _add_asset(self, asset: Asset) -> None:
+    def _add_asset(self, loaded: LoadedAsset) -> None:
         """Pack a new asset's streams and inverse binds (once per asset) into the tables."""
+        asset = loaded.asset
         if id(asset) in self._assets:
             return
         meshes = []
         for index in range(len(asset.meshes)):
             bones, inverse_bind, _joints, _weights = mesh_bones(asset, index)
-            words, width = pack_stream(asset, index)
-            meshes.append((len(self._binds) // 3, np.asarray(bones, np.int64),
-                           len(self._stream), width))
+            classes, texel = {}, len(self._stream)
+            for influences, (first, count) in stream_order(loaded, index).ranges.items():
+                classes[influences] = (texel, first, count)
+                texel += count * TEXELS[influences]
+            meshes.append((len(self._binds) // 3, np.asarray(bones, np.int64), classes))
             self._binds = np.concatenate([self._binds, _rows34(inverse_bind)])
-            self._stream = np.concatenate([self._stream, words.reshape(-1, 4)])
+            self._stream = np.concatenate([self._stream, pack_stream(loaded, index)])
         self._assets[id(asset)] = meshes
         self._keep.append(asset)  # the ids above stay this asset's
         self._write_buffer("binds", self._binds)
@@ -239,8 +259,8 @@ class GpuSkinning(SkinnedStream):
         gl["stream"].bind_to_image(1, read=True, write=False)
         gl["chunks"].bind_to_image(2, read=True, write=False)
         self.vertex_buffer(ctx).bind_to_storage_buffer(5)
-        for width, (first, count) in self._chunks.items():
-            mixer = self.mixers[width].program(ctx)
+        for influences, (first, count) in self._chunks.items():
+            mixer = self.mixers[influences].program(ctx)
             for start in range(0, count, MAX_GROUPS):
                 if "u_chunk_offset" in mixer:
                     mixer["u_chunk_offset"].value = first + start
@@ -268,8 +288,8 @@ def skin_once(asset: Asset, animator: Animator) -> list[tuple[np.ndarray, np.nda
     try:
         with ctx:
             stream = GpuSkinning(ctx)
-            loaded = LoadedAsset(Path(asset.metadata.get("source", "asset")), asset,
-                                 [MeshData(mesh) for mesh in asset.meshes])
+            loaded = LoadedAsset(Path(asset.metadata.get("source", "asset")), asset, [])
+            loaded.meshes = skinned_meshes(loaded)
             instance = SkinnedMeshes(loaded, animator, [VertexSlot(stream) for _ in asset.meshes])
             stream.layout(animator.batch, [instance])
             stream.run(animator.batch)

@@ -32,7 +32,7 @@ from sinewy.render.transform import Transform
 from .animator import Animator
 from .clips import AnimError
 from .drawing import SkinnedDrawing
-from .stream import SkinnedMeshes
+from .stream import SkinnedMeshes, skinned_meshes
 
 
 @dataclass(eq=False)
@@ -118,7 +118,8 @@ def spawn_asset(app: App, path: str | Path, *, position: Sequence[float] = (0.0,
         instance.entities.append(instance.root)
         holders = _spawn_nodes(instance)
         slots = [None] * len(asset.meshes)
-    for index, mesh in enumerate(loaded.meshes):
+    meshes = skinned_meshes(loaded) if animated else loaded.meshes
+    for index, mesh in enumerate(meshes):
         for part in range(len(mesh.parts)):
             chosen = material or submesh_material(loaded, index, part)
             place = Transform()

@@ -6,6 +6,11 @@ and holds one ``VertexSlot`` per mesh. ``SkinnedStream`` lays the instances out 
 one asset mesh next to each other, so the CPU path skins them in one call) and sets each slot's
 base vertex; ``CpuSkinning`` fills the stream with numpy and uploads it once per frame, and
 ``sinewy.anim.gpu.GpuSkinning`` computes it on the GPU.
+
+In the stream a mesh's vertices are sorted by how many influences they use (1, 2, up to 4, up
+to 8: ``StreamOrder``), so that the GPU skins each class with a pass that reads only what that
+class needs (most vertices of a character follow one or two bones); the drawn index buffer
+follows the order (``skinned_meshes``).
 """
 
 from __future__ import annotations
@@ -15,12 +20,63 @@ from dataclasses import dataclass, field
 
 import moderngl
 import numpy as np
+from sinewy.core.skinning import LinearBlendSkin
 from sinewy.render.assets import LoadedAsset
-from sinewy.render.submesh import VERTEX_FLOATS, VertexSlot
+from sinewy.render.submesh import VERTEX_FLOATS, MeshData, VertexSlot
 
 from .animator import Animator
 from .batch import PoseBatch
-from .skinning import MeshSkinner
+from .skinning import mesh_bones
+
+#: Influence classes: a vertex is in the first class that holds its influences.
+CLASSES = (1, 2, 4, 8)
+
+
+@dataclass(frozen=True, eq=False)
+class StreamOrder:
+    """A mesh's vertices in stream order: ``order`` (stream position -> mesh vertex, each
+    vertex's influences sorted heaviest first in ``joints``/``weights``) and, per influence
+    class, its ``(first, count)`` positions."""
+
+    order: np.ndarray
+    ranges: dict[int, tuple[int, int]]
+    joints: np.ndarray  # (V, W) in stream order, heaviest first
+    weights: np.ndarray
+
+
+def stream_order(loaded: LoadedAsset, index: int) -> StreamOrder:
+    """Mesh ``index``'s stream order (made once per asset)."""
+    orders = loaded.derived.get("anim.stream_orders")
+    if orders is None:
+        orders = loaded.derived["anim.stream_orders"] = [
+            _stream_order(loaded, i) for i in range(len(loaded.asset.meshes))]
+    return orders[index]
+
+
+def _stream_order(loaded: LoadedAsset, index: int) -> StreamOrder:
+    _bones, _binds, joints, weights = mesh_bones(loaded.asset, index)
+    heaviest = np.argsort(-np.asarray(weights), axis=1, kind="stable")
+    joints = np.take_along_axis(np.asarray(joints), heaviest, axis=1)
+    weights = np.take_along_axis(np.asarray(weights), heaviest, axis=1)
+    used = np.count_nonzero(weights, axis=1)
+    classes = np.searchsorted(CLASSES, np.maximum(used, 1))
+    order = np.argsort(classes, kind="stable")
+    counts = np.bincount(classes, minlength=len(CLASSES))
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    ranges = {CLASSES[c]: (int(starts[c]), int(counts[c])) for c in range(len(CLASSES))
+              if counts[c]}
+    return StreamOrder(order, ranges, joints[order], weights[order])
+
+
+def skinned_meshes(loaded: LoadedAsset) -> list[MeshData]:
+    """The meshes of ``loaded`` as drawn from the skinned stream (vertices in stream order),
+    made once per asset."""
+    meshes = loaded.derived.get("anim.skinned_meshes")
+    if meshes is None:
+        meshes = loaded.derived["anim.skinned_meshes"] = [
+            MeshData(mesh, stream_order(loaded, i).order)
+            for i, mesh in enumerate(loaded.asset.meshes)]
+    return meshes
 
 
 @dataclass(eq=False)
@@ -116,16 +172,19 @@ class SkinnedStream:
                 + np.arange(size)[None, :])
 
     def read(self, instance: SkinnedMeshes) -> list[tuple[np.ndarray, np.ndarray]]:
-        """``(positions, normals)`` of each mesh of ``instance`` read back from the GPU (for
-        tests and tools; a frame never reads back)."""
+        """``(positions, normals)`` of each mesh of ``instance`` (in the mesh's vertex order)
+        read back from the GPU, for tests and tools: a frame never reads back."""
         self.ctx.finish()
         out = []
-        for mesh, slot in zip(instance.loaded.asset.meshes, instance.slots, strict=True):
+        for index, (mesh, slot) in enumerate(zip(instance.loaded.asset.meshes, instance.slots,
+                                                 strict=True)):
             size = mesh.vertex_count * VERTEX_FLOATS * 4
             data = self.vertex_buffer(self.ctx).read(size, offset=slot.base * VERTEX_FLOATS * 4
                                                      ) if size else b""
-            stream = np.frombuffer(data, np.float32).reshape(-1, VERTEX_FLOATS)
-            out.append((stream[:, :3].copy(), stream[:, 4:7].copy()))
+            stream = np.empty((mesh.vertex_count, VERTEX_FLOATS), np.float32)
+            stream[stream_order(instance.loaded, index).order] = np.frombuffer(
+                data, np.float32).reshape(-1, VERTEX_FLOATS)
+            out.append((stream[:, :3], stream[:, 4:7]))
         return out
 
     def release(self) -> None:
@@ -136,27 +195,34 @@ class SkinnedStream:
 
 
 class CpuSkinning(SkinnedStream):
-    """The numpy path: each asset mesh's instances skinned in one kernel call
-    (``MeshSkinner``), the whole stream uploaded once per frame."""
+    """The numpy path: each asset mesh's instances skinned in one kernel call (the core
+    kernel, over the mesh's vertices in stream order), the stream uploaded once per frame."""
 
     def _laid_out(self, batch: PoseBatch) -> None:
         self._stream = np.zeros((self.vertex_total, VERTEX_FLOATS), np.float32)
         self._work = []
         for block in self.blocks:
-            mesh = block.loaded.asset.meshes[block.mesh]
+            kernel, uvs = self._kernel(block.loaded, block.mesh)
             view = self._stream[block.base:block.stop].reshape(len(block.members), -1,
                                                                VERTEX_FLOATS)
-            view[..., 3], view[..., 7] = mesh.uvs[:, 0], mesh.uvs[:, 1]
-            skinner = block.loaded.derived.get("anim.cpu_skinner")
-            if skinner is None:
-                skinner = block.loaded.derived["anim.cpu_skinner"] = MeshSkinner(
-                    block.loaded.asset)
+            view[..., 3], view[..., 7] = uvs[:, 0], uvs[:, 1]
             rows = self.rows(batch, block)
-            self._work.append((skinner.kernels[block.mesh], rows,
-                               np.empty((*rows.shape, 4, 4), np.float32),
-                               np.empty((*rows.shape[:1], mesh.vertex_count, 3), np.float32),
-                               np.empty((*rows.shape[:1], mesh.vertex_count, 3), np.float32),
-                               view))
+            shape = (len(block.members), kernel.vertex_count, 3)
+            self._work.append((kernel, rows, np.empty((*rows.shape, 4, 4), np.float32),
+                               np.empty(shape, np.float32), np.empty(shape, np.float32), view))
+
+    @staticmethod
+    def _kernel(loaded: LoadedAsset, index: int) -> tuple[LinearBlendSkin, np.ndarray]:
+        """The kernel of mesh ``index`` over its vertices in stream order, and their uvs."""
+        kernels = loaded.derived.setdefault("anim.cpu_kernels", {})
+        if index not in kernels:
+            mesh, order = loaded.asset.meshes[index], stream_order(loaded, index)
+            bones, binds, _joints, _weights = mesh_bones(loaded.asset, index)
+            at = order.order
+            kernels[index] = (LinearBlendSkin(order.joints, order.weights, mesh.positions[at],
+                                              mesh.normals[at], bones=bones,
+                                              inverse_bind=binds), np.asarray(mesh.uvs)[at])
+        return kernels[index]
 
     def run(self, batch: PoseBatch) -> None:
         """Skin every instance for the batch's world matrices and upload the stream."""

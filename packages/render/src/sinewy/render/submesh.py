@@ -54,12 +54,22 @@ def vertex_stream(positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray) -
 class MeshData:
     """One mesh of an asset for drawing: its index buffer and submesh ranges, and (for static
     drawing) its vertices placed by ``geometry_to_node``. GPU buffers are made once per
-    context, the first time a submesh of it is drawn."""
+    context, the first time a submesh of it is drawn. With ``order`` (drawn vertex -> mesh
+    vertex, a permutation) the vertices are drawn in that order and the indices follow."""
 
-    def __init__(self, mesh: Mesh) -> None:
+    def __init__(self, mesh: Mesh, order: np.ndarray | None = None) -> None:
         self.name = mesh.name
         self.vertex_count = mesh.vertex_count
-        self.indices = np.ascontiguousarray(mesh.indices, dtype=np.uint32)
+        self.order = None if order is None else np.asarray(order, dtype=np.intp)
+        indices = np.asarray(mesh.indices, dtype=np.intp)
+        if self.order is not None:
+            if not np.array_equal(np.sort(self.order), np.arange(mesh.vertex_count)):
+                raise ValueError(f"MeshData {mesh.name!r}: order is not a permutation of its "
+                                 f"{mesh.vertex_count} vertices")
+            place = np.empty(mesh.vertex_count, np.intp)
+            place[self.order] = np.arange(mesh.vertex_count)
+            indices = place[indices]
+        self.indices = np.ascontiguousarray(indices, dtype=np.uint32)
         self.parts = np.asarray(mesh.submeshes, dtype=np.int64)[:, :2]  # (first, count)
         self.materials = list(mesh.materials)
         self._mesh = mesh
@@ -75,7 +85,8 @@ class MeshData:
         positions = mesh.positions @ place[:3, :3].T + place[:3, 3]
         normals = mesh.normals @ affine_inverse(place)[:3, :3]  # the inverse transpose
         normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
-        return vertex_stream(positions, normals, np.asarray(mesh.uvs))
+        stream = vertex_stream(positions, normals, np.asarray(mesh.uvs))
+        return stream if self.order is None else stream[self.order]
 
     def index_buffer(self, ctx: moderngl.Context) -> moderngl.Buffer:
         """The index buffer (uint32) in ``ctx``."""

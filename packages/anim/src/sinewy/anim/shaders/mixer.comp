@@ -1,11 +1,13 @@
 #version 430
-// Mixer pass: linear blend skinning of positions and normals, INFLUENCES (4 or 8) per vertex.
-// Each work group skins up to 64 vertices of one character's mesh, as its chunk says: (first
-// stream texel, first palette matrix, first output vertex, vertex count). A vertex is
-// TEXELS texels of the stream image: (position xyz, u), (v, octahedral normal snorm16 x2,
-// joints 0 1, joints 2 3) and (weights 0 1, weights 2 3, joints 4 5, joints 6 7) as u16 and
-// unorm16 pairs, then (weights 4 5, weights 6 7, -, -) when 8 wide. The output, (position, u)
-// and (normal, v) per vertex, is the vertex buffer the renderer draws.
+// Mixer pass: linear blend skinning of positions and normals for the vertices of one influence
+// class (INFLUENCES: 1, 2, up to 4 or up to 8 bones, heaviest first; a mesh's stream holds its
+// vertices sorted by class, so a pass reads only what its class needs). Each work group skins up
+// to 64 vertices of one character's mesh, as its chunk says: (first stream texel, first palette
+// matrix, first output vertex, vertex count). A vertex is TEXELS texels of the stream image:
+// (position xyz, u), (v, octahedral normal as snorm16 x2, joints 0 1, then weights 0 1 for two
+// influences or joints 2 3), then for 4 and 8: (weights 0 1, weights 2 3, joints 4 5, joints 6 7)
+// and (weights 4 5, weights 6 7, -, -); joints u16 and weights unorm16 pairs. The output,
+// (position, u) and (normal, v) per vertex, is the vertex buffer the renderer draws.
 layout(local_size_x = 64) in;
 
 layout(rgba32f, binding = 0) readonly uniform image2D u_palette;
@@ -49,16 +51,22 @@ void main() {
     uint t = chunk.x + lane * uint(TEXELS);
     uvec4 a = imageLoad(u_stream, texel(t));
     uvec4 b = imageLoad(u_stream, texel(t + 1u));
-    uvec4 c = imageLoad(u_stream, texel(t + 2u));
     r0 = vec4(0.0);
     r1 = vec4(0.0);
     r2 = vec4(0.0);
+#if INFLUENCES == 1
+    add(chunk.y, b.z & 0xffffu, 1.0);
+#elif INFLUENCES == 2
+    add_pair(chunk.y, b.z, unpackUnorm2x16(b.w));
+#else
+    uvec4 c = imageLoad(u_stream, texel(t + 2u));
     add_pair(chunk.y, b.z, unpackUnorm2x16(c.x));
     add_pair(chunk.y, b.w, unpackUnorm2x16(c.y));
 #if INFLUENCES == 8
     uvec4 d = imageLoad(u_stream, texel(t + 3u));
     add_pair(chunk.y, c.z, unpackUnorm2x16(d.x));
     add_pair(chunk.y, c.w, unpackUnorm2x16(d.y));
+#endif
 #endif
     vec4 p = vec4(uintBitsToFloat(a.xyz), 1.0);
     vec3 n = octahedral(b.y);
