@@ -7,9 +7,9 @@ drawn on its own.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import esper
 import moderngl
@@ -90,6 +90,33 @@ def _set_uniform(program: moderngl.Program, shader: Shader, name: str, value: ob
         uniform.value = value.tolist() if isinstance(value, np.ndarray) else value
 
 
+class GLOwners:
+    """What a renderer's groups use that holds GL objects (models, meshes, shaders, textures):
+    ``regrouped(owners)`` after each regrouping; ``dropped()`` yields those no group uses any
+    more (free them), ``everything()`` all of them (at release)."""
+
+    def __init__(self) -> None:
+        self._used: dict[int, Any] = {}
+        self._unused: dict[int, Any] = {}
+
+    def regrouped(self, owners: Iterable[Any]) -> None:
+        """Record the owners the new groups use (``None`` entries are skipped)."""
+        used = {id(owner): owner for owner in owners if owner is not None}
+        self._unused.update((key, owner) for key, owner in self._used.items() if key not in used)
+        for key in used:
+            self._unused.pop(key, None)
+        self._used = used
+
+    def dropped(self) -> Iterator[Any]:
+        """The owners no group uses since the last regrouping, each once."""
+        while self._unused:
+            yield self._unused.popitem()[1]
+
+    def everything(self) -> list[Any]:
+        """Every owner recorded and not yet dropped."""
+        return [*self._used.values(), *self._unused.values()]
+
+
 def apply_material(ctx: moderngl.Context, program: moderngl.Program, shader: Shader,
                    material: Material, light: DirectionalLight,
                    uniforms: dict[str, object] | None = None) -> None:
@@ -121,10 +148,9 @@ class MeshRenderer:
         self._gpu: dict[int, tuple[moderngl.Context, moderngl.Buffer]] = {}
         # (context, shader, model) -> vertex array
         self._vaos: dict[tuple[int, int, int], moderngl.VertexArray] = {}
-        # the models, shaders and textures the groups use (id -> object), and those no group
-        # uses since the last regrouping: the next prepare() frees their GL objects
-        self._used: dict[int, Model | Shader | Texture] = {}
-        self._unused: dict[int, Model | Shader | Texture] = {}
+        # the models, shaders and textures the groups use: the next prepare() frees those that
+        # no group uses any more
+        self._owners = GLOwners()
 
     def sync(self) -> None:
         """Regroup after GraphicsObjects or Transforms were added or removed."""
@@ -152,16 +178,8 @@ class MeshRenderer:
             _Group(*keys[key], {}, np.array(rows, np.intp)) for key, rows in shared.items()
         ] + single
         groups.sort(key=lambda g: (id(g.shader), id(g.material)))
-        used = {
-            id(owner): owner
-            for group in groups
-            for owner in (group.model, group.shader, group.material.texture)
-            if owner is not None
-        }
-        self._unused.update((key, owner) for key, owner in self._used.items() if key not in used)
-        for key in used:
-            self._unused.pop(key, None)
-        self._used = used
+        self._owners.regrouped(
+            owner for g in groups for owner in (g.model, g.shader, g.material.texture))
         base = 0
         for group in groups:
             group.base = base
@@ -173,8 +191,8 @@ class MeshRenderer:
         """Write every drawn object's world matrix (transposed for GLSL) to the storage buffer;
         free the GL objects of models, shaders and textures no object uses any more."""
         self.sync()
-        while self._unused:
-            self._free(ctx, self._unused.popitem()[1])
+        for owner in self._owners.dropped():
+            self._free(ctx, owner)
         count = len(self._rows)
         if not count:
             return
@@ -240,7 +258,7 @@ class MeshRenderer:
         cached = self._gpu.pop(id(ctx), None)
         if cached is not None:
             cached[1].release()
-        for owner in (*self._used.values(), *self._unused.values()):
+        for owner in self._owners.everything():
             owner.release(ctx)
         WHITE.release(ctx)
 

@@ -23,7 +23,7 @@ import moderngl
 import numpy as np
 from sinewy.core.assets import Mesh
 from sinewy.core.math import affine_inverse
-from sinewy.render.graphics import DEFAULT_MATERIAL, DirectionalLight, apply_material
+from sinewy.render.graphics import DEFAULT_MATERIAL, DirectionalLight, GLOwners, apply_material
 from sinewy.render.material import Material, Texture
 from sinewy.render.shader import Shader, require_inputs
 from sinewy.render.transform import Transform, Transforms, check_world
@@ -182,8 +182,7 @@ class SubmeshRenderer:
         self._gpu: dict[int, dict[str, moderngl.Buffer]] = {}
         # (context, shader, mesh, source) -> (source generation, vertex array)
         self._vaos: dict[tuple[int, ...], tuple[int, moderngl.VertexArray]] = {}
-        self._used: dict[int, MeshData | Shader | Texture] = {}
-        self._unused: dict[int, MeshData | Shader | Texture] = {}
+        self._owners = GLOwners()  # meshes, shaders and textures the groups use
 
     def sync(self) -> None:
         """Regroup after Submesh or Transform components were added or removed."""
@@ -215,19 +214,15 @@ class SubmeshRenderer:
         self.groups = ordered
         self._rows = (np.concatenate([g.rows for g in ordered]) if ordered
                       else np.zeros(0, np.intp))
-        used = {id(o): o for g in ordered for o in (g.mesh, g.shader, g.material.texture)
-                if o is not None}
-        self._unused.update((k, o) for k, o in self._used.items() if k not in used)
-        for key in used:
-            self._unused.pop(key, None)
-        self._used = used
+        self._owners.regrouped(
+            owner for g in ordered for owner in (g.mesh, g.shader, g.material.texture))
 
     def prepare(self, ctx: moderngl.Context) -> None:
         """Write the model matrices and the draw commands of this frame; free what no submesh
         uses any more."""
         self.sync()
-        while self._unused:
-            self._free(ctx, self._unused.popitem()[1])
+        for owner in self._owners.dropped():
+            self._free(ctx, owner)
         count = len(self._rows)
         if not count:
             return
@@ -316,7 +311,7 @@ class SubmeshRenderer:
             self._vaos.pop(key)[1].release()
         for buffer in self._gpu.pop(id(ctx), {}).values():
             buffer.release()
-        for owner in (*self._used.values(), *self._unused.values()):
+        for owner in self._owners.everything():
             owner.release(ctx)
 
     def _free(self, ctx: moderngl.Context, owner: MeshData | Shader | Texture) -> None:
