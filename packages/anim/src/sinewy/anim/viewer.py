@@ -24,8 +24,8 @@ from typing import Any
 
 import numpy as np
 
+from .animator import Animator
 from .clips import AnimError, find_clip
-from .pose import Skeleton
 from .skinning import mesh_positions
 
 KEYS = {"next": ["n"], "previous": ["p"], "faster": ["equal", "kp_add"],
@@ -219,7 +219,7 @@ def build_viewer(options: argparse.Namespace) -> Any:
     entries.append(("rest pose", None))
     viewer = Viewer(animated, entries, 0 if start is None else asset.clips.index(start),
                     options.crossfade, options.cycle, target,
-                    0.55 * float(np.linalg.norm(extent)) / math.tan(math.pi / 6) + 1e-3,
+                    1.05 * float(np.linalg.norm(extent)) + 1e-3,  # its bounding sphere fits
                     overlay, camera)
     if start is None:
         viewer.current = len(entries) - 1
@@ -233,8 +233,11 @@ def build_viewer(options: argparse.Namespace) -> Any:
 
 
 def _bounds(asset: Any) -> tuple[np.ndarray, np.ndarray]:
-    skeleton = Skeleton(asset.nodes)
-    points = np.concatenate(mesh_positions(asset, skeleton.pose_world(skeleton.rest_pose())))
+    """The box holding the meshes at rest and at five times of every clip."""
+    poses = [Animator(asset.nodes)]
+    poses += [Animator.for_asset(asset, clip, time=clip.duration * k / 4, loop=False)
+              for clip in asset.clips for k in range(5)]
+    points = np.concatenate([p for a in poses for p in mesh_positions(asset, a.world)])
     return points.min(axis=0), points.max(axis=0)
 
 
