@@ -210,11 +210,13 @@ class PerCharacterPass:
                 stream.buffer.release()
 
 
-def crowd_fps(path: Path, *, per_character: bool, count: int = 100, frames: int = 20) -> float:
+def crowd_fps(path: Path, *, per_character: bool, skinning: str = "gpu", count: int = 100,
+              frames: int = 20) -> float:
     """Best-of-3 mean frames per second (until glFinish) of ``count`` drawn characters."""
     from sinewy.render.transform import Transform
 
-    app = App([RenderPlugin(640, 480, headless=True), AnimPlugin()], headless=True)
+    app = App([RenderPlugin(640, 480, headless=True), AnimPlugin(skinning=skinning)],
+              headless=True)
     spawn_camera(app, Camera3D(far=500.0), position=(0.0, 25.0, 60.0), target=(0.0, 0.0, -10.0))
     positions = [((k % 10) * 4.0 - 18.0, 0.0, -(k // 10) * 4.0) for k in range(count)]
     streams = []
@@ -249,10 +251,12 @@ def crowd_fps(path: Path, *, per_character: bool, count: int = 100, frames: int 
 
 def bench_crowd(path: Path) -> None:
     ours = crowd_fps(path, per_character=False)
+    batched_cpu = crowd_fps(path, per_character=False, skinning="cpu")
     theirs = crowd_fps(path, per_character=True)
     # fps: higher is better, so the row's ratio (baseline / value) is below 1 when we win.
     record("anim.crowd.100", ours, "fps", "per-character CPU path (fps)", theirs,
-           {"characters": 100, "size": "640x480", "skinning": "gpu"})
+           {"characters": 100, "size": "640x480", "skinning": "gpu",
+            "batched_numpy_fps": batched_cpu})
 
 
 def main() -> None:

@@ -39,18 +39,20 @@ def options(*args: str) -> argparse.Namespace:
 def test_a_recorded_crowd(snw: Path, tmp_path: Path) -> None:
     gif = tmp_path / "crowd.gif"
     done = subprocess.run([str(SINEWY), "view", str(snw), "--crowd", "4", "--cycle", "0.3",
-                           "--frames", "24", "--size", "96x72", "--record", str(gif)],
+                           "--frames", "24", "--size", "160x120", "--record", str(gif)],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert "4 instance(s); clips: 1 Armature|Walk (" in done.stdout
     assert "3 rest pose" in done.stdout and "view: clip 2: Armature|Wave" in done.stdout
     with Image.open(gif) as image:
-        assert image.size == (96, 72) and image.n_frames > 10
-        image.seek(0)
-        first = np.asarray(image.convert("RGB"), np.int16)
-        image.seek(image.n_frames - 1)
-        last = np.asarray(image.convert("RGB"), np.int16)
-    assert np.abs(first - last).mean() > 0.5
+        assert image.size == (160, 120) and image.n_frames > 10
+        frames = []
+        for index in range(image.n_frames):
+            image.seek(index)
+            frames.append(np.asarray(image.convert("RGB"), np.int16))
+    changed = [(np.abs(frame - frames[0]).max(axis=2) > 16).mean() for frame in frames[1:]]
+    # the characters move (small: the view frames every pose of the synthetic clips)
+    assert max(changed) > 0.001, max(changed)
 
 
 def test_keys_crossfade_change_speed_and_show_bones(snw: Path, tmp_path: Path) -> None:

@@ -86,7 +86,7 @@ class LinearBlendSkin:
 
     def blend(self, palette: np.ndarray) -> np.ndarray:
         """Each vertex's blended matrix rows ``(..., V, 3, 4)`` (kept until the next call)."""
-        palette = np.asarray(palette)
+        palette = np.asarray(palette, dtype=self.dtype)  # no copy when it is already
         if palette.ndim < 3 or palette.shape[-2] not in (3, 4) or palette.shape[-1] != 4:
             raise ValueError(f"LinearBlendSkin: palette {palette.shape}: expected "
                              "(..., K, 3 or 4, 4)")
