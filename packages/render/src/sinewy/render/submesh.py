@@ -10,7 +10,9 @@ directly as its vertex buffer.
 Vertices are two vec4 each: position and u, normal and v (``in_position_u``, ``in_normal_v``).
 Every submesh sharing shader, material, mesh, range and vertex buffer is one
 ``glMultiDrawElementsIndirect``: a command per skinned instance (its base vertex in the stream),
-one instanced command for static ones; the model matrices go to one storage buffer per frame.
+one instanced command for static ones. The model matrices are written once per frame into one
+buffer read as an instanced attribute (each command's base instance picks its first): attribute
+fetch is vectorised in llvmpipe where a storage-buffer load per vertex is not.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from sinewy.render.transform import Transform, Transforms, check_world
 #: Floats per vertex of a drawn stream: position, u, normal, v.
 VERTEX_FLOATS = 8
 VERTEX_FORMAT = "4f 4f"
-SUBMESH_INPUTS = ("u_view_proj", "in_instance")
+SUBMESH_INPUTS = ("u_view_proj", "in_model")
 _COMMAND = 5  # uint32 per indirect command: count, instances, first index, base vertex, base
 
 
@@ -227,10 +229,8 @@ class SubmeshRenderer:
         if not count:
             return
         worlds = self.transforms.table.world[self._rows]
-        self._buffer(ctx, "models", count * 64).write(
-            np.ascontiguousarray(worlds.transpose(0, 2, 1)))
+        self._models(ctx, count).write(np.ascontiguousarray(worlds.transpose(0, 2, 1)))
         self._buffer(ctx, "commands", count * _COMMAND * 4).write(self._commands())
-        self._instances(ctx, count)
 
     def _commands(self) -> np.ndarray:
         rows = []
@@ -252,17 +252,18 @@ class SubmeshRenderer:
             buffer = buffers[name] = ctx.buffer(reserve=max(size, 64) * 2, dynamic=True)
         return buffer
 
-    def _instances(self, ctx: moderngl.Context, count: int) -> moderngl.Buffer:
-        """The per-instance index attribute 0, 1, 2, ... (offset by each command's base)."""
+    def _models(self, ctx: moderngl.Context, count: int) -> moderngl.Buffer:
+        """The model matrices' buffer (an instanced mat4 attribute of every vertex array);
+        growing it makes the vertex arrays again."""
         buffers = self._gpu.setdefault(id(ctx), {})
-        buffer = buffers.get("instances")
-        if buffer is None or buffer.size < count * 4:
+        buffer = buffers.get("models")
+        if buffer is None or buffer.size < count * 64:
             for key in [k for k in self._vaos if k[0] == id(ctx)]:
                 self._vaos.pop(key)[1].release()
             if buffer is not None:
                 buffer.release()
-            size = max(count * 2, 256)
-            buffer = buffers["instances"] = ctx.buffer(np.arange(size, dtype=np.uint32))
+            buffer = buffers["models"] = ctx.buffer(reserve=max(count * 2, 16) * 64,
+                                                    dynamic=True)
         return buffer
 
     def _vao(self, ctx: moderngl.Context, group: _Group) -> moderngl.VertexArray:
@@ -282,7 +283,7 @@ class SubmeshRenderer:
         fmt = " ".join("4f" if name in names else "16x" for name in inputs)
         vao = ctx.vertex_array(
             program, [(vertices, fmt, *names),
-                      (self._instances(ctx, len(self._rows)), "u4/i", "in_instance")],
+                      (self._models(ctx, len(self._rows)), "16f/i", "in_model")],
             index_buffer=group.mesh.index_buffer(ctx), index_element_size=4)
         self._vaos[key] = (generation, vao)
         return vao
@@ -293,7 +294,6 @@ class SubmeshRenderer:
         if not self.groups:
             return 0
         buffers = self._gpu[id(ctx)]
-        buffers["models"].bind_to_storage_buffer(1)
         matrix = np.ascontiguousarray(view_projection.T, np.float32).tobytes()
         for group in self.groups:
             vao = self._vao(ctx, group)

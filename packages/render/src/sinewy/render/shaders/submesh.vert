@@ -1,13 +1,9 @@
 #version 430
-// Lit submesh of an asset: vertices are (position, u), (normal, v); in_instance (an instanced
-// attribute offset by each indirect command's base instance) picks the model matrix.
-layout(std430, binding = 1) readonly buffer Models {
-    mat4 models[];
-};
-
+// Lit submesh of an asset: vertices are (position, u), (normal, v); the model matrix is an
+// instanced attribute (each indirect command's base instance picks its row).
 in vec4 in_position_u;
 in vec4 in_normal_v;
-in uint in_instance;
+in mat4 in_model;
 
 uniform mat4 u_view_proj;
 
@@ -15,8 +11,7 @@ out vec3 v_normal;
 out vec2 v_uv;
 
 void main() {
-    mat4 model = models[in_instance];
-    v_normal = transpose(inverse(mat3(model))) * in_normal_v.xyz;
+    v_normal = transpose(inverse(mat3(in_model))) * in_normal_v.xyz;
     v_uv = vec2(in_position_u.w, in_normal_v.w);
-    gl_Position = u_view_proj * (model * vec4(in_position_u.xyz, 1.0));
+    gl_Position = u_view_proj * (in_model * vec4(in_position_u.xyz, 1.0));
 }
