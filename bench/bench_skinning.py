@@ -22,6 +22,7 @@ is below 1 where sinewy is faster: 0.125 is 8 times faster. Times (us) have rati
 
 from __future__ import annotations
 
+import os
 import sys
 import tempfile
 import time
@@ -43,6 +44,23 @@ from sinewy.render.assets import LoadedAsset
 from sinewy.render.submesh import VERTEX_FLOATS, MeshData, Submesh, VertexSlot
 
 KENNEY_FBX = SHARED / "assets" / "fbx" / "ufbx" / "maya_kenney_character_7700_binary.fbx"
+
+
+def shared_machine() -> dict[str, float]:
+    """How busy the machine was (these are best-of-N timings on a shared machine)."""
+    return {"load_average_1min": round(os.getloadavg()[0], 2), "cpus": os.cpu_count() or 0}
+
+
+def cpu_time(fn, *, repeat: int = 7, number: int = 50) -> float:
+    """Best process CPU seconds per call of ``fn`` (less hurt by other processes' load than
+    wall time, for single-threaded numpy work)."""
+    best = float("inf")
+    for _ in range(repeat):
+        start = time.process_time()
+        for _ in range(number):
+            fn()
+        best = min(best, (time.process_time() - start) / number)
+    return best
 
 
 def kenney(folder: Path) -> Path:
@@ -107,7 +125,7 @@ def bench_gpu_skinning(path: Path) -> None:
         record(name, total / gpu_s, "vertices/s", "numpy world + skinning, same vertices",
                total / cpu_s, {"characters": count, "vertices": total, "gpu_ms": gpu_s * 1e3,
                                "numpy_ms": cpu_s * 1e3, "device": ctx.info["GL_RENDERER"],
-                               "goal": 8e7})
+                               "goal": 8e7, **shared_machine()})
     ctx.release()
 
 
@@ -134,7 +152,9 @@ def bench_sampling() -> None:
 
     classic_s = best_time(classic, repeat=9, number=50)
     record("anim.sample.1", single_s * 1e6, "us", "ClipSampler + Skeleton.pose_world",
-           classic_s * 1e6, {"nodes": nodes, "tracks": clip.track_count, "goal_us": 100})
+           classic_s * 1e6, {"nodes": nodes, "tracks": clip.track_count, "goal_us": 100,
+                             "cpu_us": cpu_time(lambda: one.advance(step)) * 1e6,
+                             **shared_machine()})
 
     count = 100
     batch, _ = crowd_batch(asset, count)
@@ -154,7 +174,9 @@ def bench_sampling() -> None:
     per_s = best_time(per_skeleton, repeat=5, number=2)
     record("anim.sample.100", count * nodes / batch_s, "nodes/s", "one call per skeleton",
            count * nodes / per_s, {"skeletons": count, "nodes": nodes, "pass_ms": batch_s * 1e3,
-                                   "goal": 4e6})
+                                   "pass_cpu_ms": cpu_time(lambda: batch.advance(step),
+                                                           repeat=5, number=5) * 1e3,
+                                   "goal": 4e6, **shared_machine()})
 
 
 class OwnStream:
@@ -256,7 +278,7 @@ def bench_crowd(path: Path) -> None:
     # fps: higher is better, so the row's ratio (baseline / value) is below 1 when we win.
     record("anim.crowd.100", ours, "fps", "per-character CPU path (fps)", theirs,
            {"characters": 100, "size": "640x480", "skinning": "gpu",
-            "batched_numpy_fps": batched_cpu})
+            "batched_numpy_fps": batched_cpu, **shared_machine()})
 
 
 def main() -> None:
