@@ -71,6 +71,7 @@ class PoseBatch:
         self.layout_version = 0
         self._playing: list[_Playing] = []
         self._fading: list[int] = []  # members crossfading
+        self._moved: dict[int, list[np.ndarray]] = {}  # poses of members from other batches
         self._arrays: list[np.ndarray] = []
         self._layout_dirty = True
         self._sampling_dirty = True
@@ -83,27 +84,24 @@ class PoseBatch:
         return len(self.members)
 
     def add(self, animator: Animator) -> None:
-        """Make ``animator`` a member (leaving the batch it was in), keeping its pose."""
+        """Make ``animator`` a member (leaving the batch it was in), keeping its pose (a new
+        animator is posed now). Adding many costs one new layout, at the next use."""
         previous = animator._batch
         if previous is self:
             return
-        pose = None
         if previous is not None:
-            pose = [a.copy() for a in previous.pose_of(animator)]
+            self._moved[id(animator)] = [a.copy() for a in previous.pose_of(animator)]
             previous.remove(animator)
         self.members.append(animator)
         animator._batch = self
         self._layout_dirty = True
-        self._relayout()
-        if pose is not None:
-            for target, values in zip(self.pose_of(animator), pose, strict=True):
-                target[:] = values
-        else:
+        if previous is None:
             self.pose()
 
     def remove(self, animator: Animator) -> None:
         """Drop ``animator`` (it keeps nothing of the batch's arrays)."""
         self.members.remove(animator)
+        self._moved.pop(id(animator), None)
         animator._batch = None
         self._layout_dirty = True
 
@@ -271,6 +269,12 @@ class PoseBatch:
         self.rotation[:] = self.rest_rotation
         self.scale[:] = self.rest_scale
         self._layout_dirty = False
+        for animator in ordered:
+            pose = self._moved.pop(id(animator), None)
+            if pose is not None:
+                for target, values in zip(self.pose_of(animator), pose, strict=True):
+                    target[:] = values
+        self._moved.clear()
         self._sampling_dirty = True
         self._world_valid = False
         self.layout_version += 1

@@ -5,12 +5,13 @@
 2. world pass (``world.comp``): one dispatch per depth level, over that level's entries of the
    parent-index table of all characters at once: ``world = world[parent] * local``;
 3. palette pass (``palette.comp``): ``world[bone] * inverse_bind`` of every skinned mesh;
-4. mixer pass (``mixer.comp``): 4- or 8-influence linear blend skinning of positions and
-   normals into the stream buffer the renderer binds as its vertex buffer.
+4. mixer pass (``mixer.comp``): linear blend skinning (up to 4 or 8 influences) of positions
+   and normals into the stream buffer the renderer binds as its vertex buffer, one pass per
+   influence class (``stream.StreamOrder``).
 
 Nothing is read back in a frame. The vertex stream is compact: float positions and uvs, an
-octahedral normal in two snorm16, u16 joints and unorm16 weights (12 or 16 words a vertex).
-Palette, stream and chunk tables are images, not storage buffers: llvmpipe gathers from
+octahedral normal in two snorm16, u16 joints and unorm16 weights (8 to 16 words a vertex by
+class). Palette, stream and chunk tables are images, not storage buffers: llvmpipe gathers from
 images several times faster (docs/anim.md, GPU skinning, has the figures).
 """
 
