@@ -4,10 +4,11 @@
         -o build/kenney.snw
     sinewy run examples/character.py --headless --frames 120 --record build/character.gif
 
-``spawn_asset`` loads the file once (however many instances), finds a relative path beside this
-file first (``../build/kenney.snw``; the ``SINEWY_CHARACTER`` environment variable names
-another), and gives each instance an ``Animator``: the two characters play at their own times and
-speeds, and every 1.5 s the first crossfades to its next clip (the rest pose after the last).
+``spawn_asset`` loads the file once (however many instances), finds a relative path in the
+game's folder, this file's (``../build/kenney.snw``; the ``SINEWY_CHARACTER`` environment
+variable names another), and gives each instance an ``Animator``: the two characters play at
+their own times and speeds, and every 1.5 s the first crossfades to its next clip (the rest pose
+after the last).
 """
 
 from __future__ import annotations

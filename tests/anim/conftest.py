@@ -1,9 +1,7 @@
-"""Fixtures of the animation tests: converted shared FBX files (cached per session), and the
-SINEWY_LONG switch for slow runs."""
+"""Fixtures of the animation tests: converted shared FBX files (cached per session)."""
 
 from __future__ import annotations
 
-import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -12,15 +10,6 @@ import pytest
 from sinewy.core.assets import Asset, load_asset
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # playback_reference, for the tests
-
-
-def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    if os.environ.get("SINEWY_LONG") == "1":
-        return
-    skip = pytest.mark.skip(reason="slow: set SINEWY_LONG=1 to run")
-    for item in items:
-        if "slow" in item.keywords and item.path.is_relative_to(Path(__file__).parent):
-            item.add_marker(skip)
 
 
 @pytest.fixture(scope="session")

@@ -69,8 +69,8 @@ def test_untracked_channels_of_the_next_clip_are_at_rest() -> None:
 
 
 def test_the_cpu_path_needs_only_core() -> None:
-    """Without sinewy-render (blocked here) the CPU path imports and runs; what draws says which
-    extra to install."""
+    """Without sinewy-render (blocked here) the CPU path imports and runs; what draws names
+    the missing package."""
     import subprocess
     import sys
 
@@ -97,5 +97,4 @@ except ImportError as error:
     assert done.returncode == 0, done.stderr
     lines = done.stdout.splitlines()
     assert lines[0].startswith("posed True (")
-    assert lines[1] == ("sinewy.anim.spawn_asset draws through sinewy-render: "
-                        "pip install 'sinewy-anim[render]'")
+    assert "sinewy.render" in lines[1]  # what draws names the missing package

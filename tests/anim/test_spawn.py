@@ -6,7 +6,6 @@ go."""
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import esper
@@ -20,17 +19,21 @@ from sinewy.anim.stream import SkinnedMeshes
 from sinewy.core.app import App
 from sinewy.core.assets import Asset, write_asset
 from sinewy.core.assets.synthetic import synthetic_asset
+from sinewy.core.paths import MissingFileError
 from sinewy.fbx.convert import convert_file
 from sinewy.render import Camera3D, Renderer, RenderPlugin, Transform, spawn_camera
-from sinewy.render.assets import AssetNotFoundError, AssetServer
+from sinewy.render.assets import AssetServer
 from sinewy.render.submesh import Submesh
 
 pytestmark = pytest.mark.gl
 
 
-def make_app(skinning: str = "gpu", size: tuple[int, int] = (160, 120)) -> App:
+def make_app(skinning: str = "gpu", size: tuple[int, int] = (160, 120), *,
+             camera: bool = True) -> App:
     app = App([RenderPlugin(*size, headless=True), AnimPlugin(skinning=skinning)],
               headless=True, fixed_dt=1 / 30)
+    if camera:
+        spawn_camera(app, Camera3D(far=100.0), position=(0.0, 3.0, 9.0), target=(0.0, 1.0, 0.0))
     return app
 
 
@@ -123,32 +126,26 @@ def test_instances_share_one_load_and_one_upload(files, monkeypatch) -> None:
     app.shutdown()
 
 
-def test_paths_resolve_beside_the_calling_module(files, tmp_path: Path, monkeypatch) -> None:
+def test_paths_resolve_in_the_games_folder(files, tmp_path: Path, monkeypatch) -> None:
     game = tmp_path / "game"
     game.mkdir()
     (game / "hero.snw").write_bytes(files["skinned"].read_bytes())
-    (game / "level.py").write_text(
-        "from sinewy.anim import spawn_asset\n\n"
-        "def setup(app):\n"
-        "    return spawn_asset(app, 'hero.snw'), spawn_asset(app, 'missing.snw')\n")
-    spec = importlib.util.spec_from_file_location("level_under_test", game / "level.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     monkeypatch.chdir(elsewhere)
-    app = make_app()
-    with pytest.raises(AssetNotFoundError) as error:
-        module.setup(app)
-    message = str(error.value)
-    assert "'missing.snw' not found" in message
-    assert str(game / "missing.snw") in message and str(elsewhere / "missing.snw") in message
-    assert app.resource(AssetServer).load(game / "hero.snw").path == (game / "hero.snw").resolve()
+    app = App([RenderPlugin(32, 24, headless=True), AnimPlugin()], headless=True, game_dir=game)
+    app.insert_resource(AssetServer(folders=[tmp_path / "art"]))
+    hero = spawn_asset(app, "hero.snw")
+    assert hero.loaded.path == (game / "hero.snw").resolve()
+    with pytest.raises(MissingFileError) as error:
+        spawn_asset(app, "missing.snw")
+    assert str(error.value) == (f"asset 'missing.snw' not found; looked for "
+                                f"{tmp_path / 'art' / 'missing.snw'}, {game / 'missing.snw'}")
 
 
 def render_frames(path: Path, skinning: str, frames: int, events: dict) -> list[np.ndarray]:
     """Frames of a small crowd: ``events`` maps a frame to what happens before it."""
-    app = make_app(skinning, (128, 96))
+    app = make_app(skinning, (128, 96), camera=False)
     spawn_camera(app, Camera3D(clear_color=(0.1, 0.1, 0.15, 1.0), far=100.0),
                  position=(0.0, 3.0, 9.0), target=(0.0, 1.6, 0.0))
     live = [spawn_asset(app, path, position=(x, 0, 0), clip=0, time=0.1 * k)

@@ -54,5 +54,5 @@ def test_a_missing_character_is_a_one_line_error(tmp_path: Path) -> None:
     done = run({"SINEWY_CHARACTER": "nowhere/hero.snw"}, "--headless", "--frames", "1")
     assert done.returncode == 2
     assert done.stderr.count("\n") == 1, done.stderr
-    assert "asset 'nowhere/hero.snw' not found: looked at " in done.stderr
+    assert "asset 'nowhere/hero.snw' not found; looked for " in done.stderr
     assert str(ROOT / "examples" / "nowhere" / "hero.snw") in done.stderr

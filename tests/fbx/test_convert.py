@@ -8,15 +8,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fbx_ascii import write_fbx
 from fbx_playback import world_matrices
 from sinewy.core.assets import ROTATION, load_asset
 from sinewy.fbx.adapter import read_scene
+from sinewy.fbx.batch import convert_batch, plan_jobs
 from sinewy.fbx.convert import (
     CONVERTER_VERSION,
-    convert_batch,
     convert_file,
     influence_error_mm,
-    plan_jobs,
     top_influences,
 )
 from sinewy.fbx.errors import FbxError
@@ -277,7 +277,8 @@ def test_converter_version_covers_every_module_that_shapes_the_output() -> None:
             "getattr(m, '__file__', None)))")
     loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                             check=True).stdout.split()
-    unaffecting = {"core/__init__.py", "core/console.py", "core/fileio.py", "fbx/__init__.py"}
+    unaffecting = {"core/__init__.py", "core/console.py", "core/exports.py", "core/fileio.py",
+                   "fbx/__init__.py"}
     missed = [f for f in loaded if not any(Path(f).parent == d for d in DIGESTED_FOLDERS)
               and Path(f) not in DIGESTED_FILES
               and "/".join(Path(f).parts[-2:]) not in unaffecting]
@@ -376,36 +377,16 @@ def test_a_scene_without_nodes_converts_to_an_empty_asset(tmp_path: Path) -> Non
 
 def test_a_pool_process_that_dies_fails_its_files(library: Path, tmp_path: Path,
                                                   monkeypatch: pytest.MonkeyPatch) -> None:
-    """With ``-j``, a worker process killed under a job (the OOM killer, say) breaks the pool:
-    its files are error lines, not a traceback that loses the other results."""
-    from concurrent.futures import Future
-    from concurrent.futures.process import BrokenProcessPool
+    """With ``-j``, a worker process killed under a job (SIGKILL, as the OOM killer sends) is
+    that file's error line; the pool starts a fresh process and the other files convert."""
+    import misbehaving
+    import sinewy.fbx.batch as batch
 
-    import sinewy.fbx.convert as convert
-
-    class DyingPool:
-        def __init__(self, **options: object) -> None:
-            pass
-
-        def __enter__(self) -> DyingPool:
-            return self
-
-        def __exit__(self, *exc: object) -> None:
-            pass
-
-        def submit(self, fn, job, options):
-            future: Future = Future()
-            if job.src.endswith("cube.fbx"):
-                future.set_exception(BrokenProcessPool("a process terminated abruptly"))
-            else:
-                future.set_result(fn(job, options))
-            return future
-
-    monkeypatch.setattr(convert, "ProcessPoolExecutor", DyingPool)
+    monkeypatch.setattr(batch, "run_remote_job", misbehaving.dies_on_cube)
     results = convert_batch([library], tmp_path / "out", jobs=2)
     assert [r.get("error") for r in results] == [
-        f"{library / 'cube.fbx'}: worker process failed: BrokenProcessPool: a process "
-        "terminated abruptly", None]
+        f"{library / 'cube.fbx'}: worker process crashed (signal 9, SIGKILL)", None]
+    assert sorted(p.name for p in (tmp_path / "out").rglob("*")) == ["box.snw", "props"]
 
 
 def test_an_output_that_is_a_folder_is_refused_before_converting(
@@ -426,3 +407,40 @@ def test_an_output_that_is_a_folder_is_refused_before_converting(
     blocker.write_text("x")
     with pytest.raises(FbxError, match=r"cannot write .*file/box\.snw: .*file is a file"):
         convert_file(src, blocker / "box.snw")
+
+
+@pytest.mark.parametrize("model", [False, True])
+def test_a_stack_without_keys_or_nodes_converts_to_an_empty_clip(tmp_path: Path,
+                                                                   model: bool) -> None:
+    """A stack that animates nothing (no keys; or a scene without nodes at all) is kept as a
+    clip with its name and length and no tracks, like any clip whose tracks are all rest."""
+    src = write_fbx(tmp_path / "still.fbx", model=model, stack_seconds=1.0)
+    report = convert_file(src, tmp_path / "still.snw", detailed=True)
+    asset = load_asset(tmp_path / "still.snw")
+    assert len(asset.nodes.names) == int(model)
+    [clip] = asset.clips
+    assert (clip.name, clip.duration, clip.track_count) == ("Take 001", 1.0, 0)
+    assert "clip 'Take 001': 25 frames" in format_report(report)
+
+
+def test_an_edited_output_with_the_right_cache_key_is_converted_again(library: Path,
+                                                                      tmp_path: Path) -> None:
+    """The cache key is bound to the content: an output rewritten by the format's own writer
+    (every crc32 right, every metadata field kept, the cache key included) with moved vertices
+    is not up to date, and converting again restores the real output."""
+    import dataclasses
+
+    from sinewy.core.assets import write_asset
+
+    out = tmp_path / "out"
+    convert_batch([library], out)
+    cube = out / "cube.snw"
+    real = cube.read_bytes()
+    asset = load_asset(cube)
+    write_asset(cube, dataclasses.replace(asset, metadata=dict(asset.metadata), meshes=[
+        dataclasses.replace(m, positions=m.positions * 2) for m in asset.meshes]))
+    assert load_asset(cube).metadata["cache_key"] == asset.metadata["cache_key"]
+    assert cube.read_bytes() != real
+    results = convert_batch([library], out)
+    assert [r["cached"] for r in results] == [False, True]
+    assert cube.read_bytes() == real

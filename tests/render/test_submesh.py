@@ -11,6 +11,7 @@ import pytest
 from sinewy.core.app import App
 from sinewy.core.assets import Asset, write_asset
 from sinewy.core.assets.synthetic import synthetic_asset
+from sinewy.core.paths import MissingFileError
 from sinewy.render import (
     Camera3D,
     GameObject,
@@ -21,7 +22,7 @@ from sinewy.render import (
     Transform,
     spawn_camera,
 )
-from sinewy.render.assets import AssetNotFoundError, AssetServer, resolve_asset_path
+from sinewy.render.assets import AssetServer
 from sinewy.render.shader import ComputeShader, ShaderError
 from sinewy.render.submesh import MeshData, Submesh, VertexSlot, vertex_stream
 
@@ -158,16 +159,15 @@ def test_the_asset_server_loads_each_file_once(tmp_path: Path, monkeypatch) -> N
     assert server.load("art/hero.snw") is first  # the working directory, the same file
     assert server.load("static.snw") is not first and len(server) == 2
     assert [m.vertex_count for m in first.meshes] == [m.vertex_count for m in asset.meshes]
-    with pytest.raises(AssetNotFoundError) as error:
-        server.load("villain.snw", folders=[tmp_path / "levels"])
-    assert str(error.value) == (
-        f"asset 'villain.snw' not found: looked at {tmp_path / 'levels' / 'villain.snw'}, "
-        f"{tmp_path / 'art' / 'villain.snw'}, {tmp_path / 'villain.snw'}")
-    with pytest.raises(AssetNotFoundError, match=r"looked at /nowhere/x\.snw"):
-        resolve_asset_path("/nowhere/x.snw", [tmp_path])
+    with pytest.raises(MissingFileError) as error:
+        server.load("villain.snw")
+    assert str(error.value) == (f"asset 'villain.snw' not found; looked for "
+                                f"{tmp_path / 'art' / 'villain.snw'}, {tmp_path / 'villain.snw'}")
+    with pytest.raises(MissingFileError, match=r"looked for /nowhere/x\.snw$"):
+        server.load("/nowhere/x.snw")
     (tmp_path / "folder.snw").mkdir()
-    with pytest.raises(AssetNotFoundError):
-        resolve_asset_path("folder.snw", [tmp_path])
+    with pytest.raises(MissingFileError):
+        server.load("folder.snw")
 
 
 def test_compute_shader_errors_name_the_file_and_line(gl) -> None:

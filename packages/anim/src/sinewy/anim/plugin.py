@@ -3,7 +3,7 @@
 
 With the render plugin in the App, skinned assets spawned by ``spawn_asset`` are also skinned
 each frame (on the GPU by default: ``AnimPlugin(skinning="cpu")`` uses the numpy path) and drawn.
-``sinewy view FILE`` opens the character viewer.
+``sinewy anim view FILE`` (also ``sinewy view``) opens the character viewer.
 """
 
 from __future__ import annotations
@@ -11,10 +11,11 @@ from __future__ import annotations
 import argparse
 
 import esper
-from sinewy.anim import __version__
 from sinewy.anim.animator import Animator
 from sinewy.anim.batch import PoseBatch
-from sinewy.core.app import App, Plugin, Stage, hookimpl
+from sinewy.core.app import App, Order, Stage
+from sinewy.core.console import add_plugin_commands
+from sinewy.core.plugin import Plugin, hookimpl
 
 SKINNING = ("gpu", "cpu")
 
@@ -33,7 +34,7 @@ class AnimPlugin(Plugin):
     with sinewy-render skins and draws spawned assets (``skinning``: ``"gpu"`` or ``"cpu"``)."""
 
     name = "anim"
-    version = __version__
+    distribution = "sinewy-anim"
 
     def __init__(self, skinning: str = "gpu") -> None:
         if skinning not in SKINNING:
@@ -42,22 +43,21 @@ class AnimPlugin(Plugin):
 
     @hookimpl
     def sinewy_build(self, app: App) -> None:
-        """The ``PoseBatch`` resource and the animation system (and skinned drawing when the
-        render plugin is in the App)."""
+        """The ``PoseBatch`` resource and the animation system, early in ANIMATION (game systems
+        of the stage see this frame's poses); skinned drawing when the render plugin is in."""
         app.insert_resource(PoseBatch(app.arena, compute_world=self.skinning == "cpu"))
-        app.add_system(animate, Stage.ANIMATION)
-        if _has_render(app):
+        app.add_system(animate, Stage.ANIMATION, order=Order.EARLY)
+        if any(plugin.name == "render" for plugin in app.plugins):
             from sinewy.anim.drawing import install
 
             install(app, self.skinning)
 
     @hookimpl
     def sinewy_cli_commands(self, subparsers: argparse._SubParsersAction) -> None:
-        """``sinewy view FILE``: the character viewer."""
+        """``sinewy anim pose`` and ``sinewy anim view`` (also ``sinewy-anim``); the viewer is
+        also ``sinewy view``."""
+        from sinewy.anim.cli import DESCRIPTION, add_commands  # the CLI reads assets and OBJ
         from sinewy.anim.viewer import add_view_command
 
+        add_plugin_commands(subparsers, "anim", DESCRIPTION, add_commands)
         add_view_command(subparsers)
-
-
-def _has_render(app: App) -> bool:
-    return any(plugin.name == "render" for plugin in app.plugins)

@@ -9,13 +9,12 @@ and GPU buffers. An instance is a root entity with a ``Transform`` (where it sta
 - for a static asset: an entity with a ``Transform`` per node, parented as in the file (the rest
   pose), and a ``Submesh`` entity per submesh under its mesh's node.
 
-Relative paths are looked up in the folder of the module that calls ``spawn_asset`` (the
-game's), then in the working directory (``asset_folders``).
+A relative path is found by ``App.resolve_path``: the asset server's folders, then the game's
+folder (``App.game_dir``; under ``sinewy run``, the game module's).
 """
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -67,13 +66,6 @@ class AssetInstance:
         self.entities.clear()
 
 
-def asset_folders(caller_file: str | None) -> list[Path]:
-    """The folders a relative asset path is looked up in first: the calling module's (the
-    game's); the asset server then tries its own folders and the working directory. The one
-    place to change how games find their files."""
-    return [Path(caller_file).parent] if caller_file else []
-
-
 def submesh_material(loaded: LoadedAsset, mesh: int, part: int) -> Material:
     """The material a submesh is drawn with: the default lit one until the format stores
     materials (the submesh's material index is ``loaded.asset.meshes[mesh].submeshes[part, 2]``)."""
@@ -91,8 +83,8 @@ def spawn_asset(app: App, path: str | Path, *, position: Sequence[float] = (0.0,
     pose) from ``time`` at ``speed``. ``material`` replaces every submesh's material."""
     if not app.has_resource(AssetServer):
         app.insert_resource(AssetServer())
-    caller = sys._getframe(1).f_globals.get("__file__")
-    loaded = app.resource(AssetServer).load(path, folders=asset_folders(caller))
+    server = app.resource(AssetServer)
+    loaded = server.load(app.resolve_path(path, shipped=server.folders, what="asset"))
     asset = loaded.asset
     if not asset.meshes:
         raise AnimError(f"{loaded.path}: the asset has no meshes to draw")

@@ -1,4 +1,5 @@
-"""``sinewy-fbx``: ``convert IN... -o OUT`` and ``info FILE.fbx``. Errors are one line each."""
+"""``sinewy fbx`` / ``sinewy-fbx``: ``convert IN... -o OUT`` and ``info FILE.fbx``. Errors are one
+line each."""
 
 from __future__ import annotations
 
@@ -6,13 +7,13 @@ import argparse
 import functools
 import json
 import sys
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable
 from typing import Any
 
-from sinewy.core.console import console_main
+from sinewy.core.console import plugin_main
 
 from .adapter import read_info
-from .convert import convert_batch
+from .batch import TASK_TIMEOUT, convert_batch
 from .errors import FbxError
 from .report import format_info, format_report
 
@@ -34,7 +35,11 @@ def add_commands(commands: Any) -> None:
     convert.add_argument("-j", "--jobs", type=int, default=1, metavar="N",
                          help="local worker processes (default 1)")
     convert.add_argument("--scheduler", metavar="ADDRESS",
-                         help="convert on a Dask distributed cluster at ADDRESS")
+                         help="convert on a Dask distributed cluster at ADDRESS (needs the "
+                              "[dask] extra)")
+    convert.add_argument("--timeout", type=float, default=TASK_TIMEOUT, metavar="SECONDS",
+                         help="longest a file may take on a worker, with -j or --scheduler "
+                              f"(default {TASK_TIMEOUT:g})")
     convert.set_defaults(func=functools.partial(_guarded, _convert))
     info = commands.add_parser("info", help="describe an FBX file")
     info.add_argument("file", metavar="FILE.fbx")
@@ -53,8 +58,8 @@ def _progress(items: Iterable[Any], total: int) -> Iterable[Any]:
 def _convert(options: argparse.Namespace) -> int:
     results = convert_batch(
         options.inputs, options.output, jobs=options.jobs, scheduler=options.scheduler,
-        progress=_progress, max_error_mm=options.max_error, influences=options.influences,
-        quantise=not options.no_quantise, detailed=options.report,
+        timeout=options.timeout, progress=_progress, max_error_mm=options.max_error,
+        influences=options.influences, quantise=not options.no_quantise, detailed=options.report,
     )
     failed = 0
     for result in results:
@@ -94,13 +99,10 @@ def _guarded(command: Callable[[argparse.Namespace], int], options: argparse.Nam
         return 1
 
 
-@console_main
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``sinewy-fbx`` console script; returns the exit status."""
-    parser = argparse.ArgumentParser(prog="sinewy-fbx", description=__doc__)
-    add_commands(parser.add_subparsers(dest="command", required=True))
-    options = parser.parse_args(argv)
-    return options.func(options)
+DESCRIPTION = "convert FBX files to .snw, describe FBX files"
+
+main = plugin_main("sinewy-fbx", DESCRIPTION, add_commands)
+"""Entry point of the ``sinewy-fbx`` console script (the commands of ``sinewy fbx``)."""
 
 
 if __name__ == "__main__":

@@ -9,7 +9,8 @@ from __future__ import annotations
 import argparse
 from dataclasses import dataclass, field
 
-from sinewy.core.app import App, Plugin, Stage, hookimpl
+from sinewy.core.app import App, Stage
+from sinewy.core.plugin import Plugin, hookimpl
 
 
 @dataclass
@@ -26,9 +27,10 @@ def count_frame(app: App) -> None:
 
 
 class ExamplePlugin(Plugin):
-    """Counts frames; its version and distribution come from the package metadata."""
+    """Counts frames; its version comes from its distribution's package metadata."""
 
     name = "thirdparty-example"
+    distribution = "sinewy-thirdparty-example"
     requires = ("core",)
 
     @hookimpl
