@@ -20,14 +20,16 @@ RESULTS = ROOT / "build" / "bench" / "results.jsonl"
 SHARED = ROOT.parent / "shared"
 
 
-def best_time(fn: Callable[[], object], *, repeat: int = 7, number: int = 1) -> float:
-    """Best wall time in seconds of ``number`` calls of ``fn``, over ``repeat`` rounds, per call."""
+def best_time(fn: Callable[[], object], *, repeat: int = 7, number: int = 1,
+              clock: Callable[[], float] = time.perf_counter) -> float:
+    """Best time in seconds of ``number`` calls of ``fn``, over ``repeat`` rounds, per call:
+    wall time, or ``clock=time.process_time`` for this process's CPU time."""
     best = float("inf")
     for _ in range(repeat):
-        start = time.perf_counter()
+        start = clock()
         for _ in range(number):
             fn()
-        best = min(best, (time.perf_counter() - start) / number)
+        best = min(best, (clock() - start) / number)
     return best
 
 

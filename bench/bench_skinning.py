@@ -51,18 +51,6 @@ def shared_machine() -> dict[str, float]:
     return {"load_average_1min": round(os.getloadavg()[0], 2), "cpus": os.cpu_count() or 0}
 
 
-def cpu_time(fn, *, repeat: int = 7, number: int = 50) -> float:
-    """Best process CPU seconds per call of ``fn`` (less hurt by other processes' load than
-    wall time, for single-threaded numpy work)."""
-    best = float("inf")
-    for _ in range(repeat):
-        start = time.process_time()
-        for _ in range(number):
-            fn()
-        best = min(best, (time.process_time() - start) / number)
-    return best
-
-
 def kenney(folder: Path) -> Path:
     """The Kenney character converted into ``folder`` (the shared FBX file is needed)."""
     if not KENNEY_FBX.is_file():
@@ -153,7 +141,8 @@ def bench_sampling() -> None:
     classic_s = best_time(classic, repeat=9, number=50)
     record("anim.sample.1", single_s * 1e6, "us", "ClipSampler + Skeleton.pose_world",
            classic_s * 1e6, {"nodes": nodes, "tracks": clip.track_count, "goal_us": 100,
-                             "cpu_us": cpu_time(lambda: one.advance(step)) * 1e6,
+                             "cpu_us": best_time(lambda: one.advance(step), number=50,
+                                                 clock=time.process_time) * 1e6,
                              **shared_machine()})
 
     count = 100
@@ -174,8 +163,9 @@ def bench_sampling() -> None:
     per_s = best_time(per_skeleton, repeat=5, number=2)
     record("anim.sample.100", count * nodes / batch_s, "nodes/s", "one call per skeleton",
            count * nodes / per_s, {"skeletons": count, "nodes": nodes, "pass_ms": batch_s * 1e3,
-                                   "pass_cpu_ms": cpu_time(lambda: batch.advance(step),
-                                                           repeat=5, number=5) * 1e3,
+                                   "pass_cpu_ms": best_time(lambda: batch.advance(step), repeat=5,
+                                                            number=5,
+                                                            clock=time.process_time) * 1e3,
                                    "goal": 4e6, **shared_machine()})
 
 
