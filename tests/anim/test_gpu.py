@@ -69,7 +69,7 @@ def gpu_against_cpu(ctx: moderngl.Context, asset: Asset, count: int) -> tuple[fl
     size = float(np.linalg.norm(rest.max(axis=0) - rest.min(axis=0)))
     gap = angle = 0.0
     for instance in instances:
-        skinner.skin(instance.animator.world, positions, normals)
+        skinner.skin(instance.animator.world, positions, normals, instance.animator.weights)
         for (p, n), want_p, want_n in zip(stream.read(instance), positions, normals,
                                           strict=True):
             gap = max(gap, float(np.linalg.norm(p - want_p, axis=1).max(initial=0)))

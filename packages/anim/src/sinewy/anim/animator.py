@@ -3,7 +3,8 @@
 An Animator keeps only its clock (clip, time, speed, a fade) and its rows of a ``PoseBatch``:
 its own batch until an App's animation system adopts it into the App's, where every playing
 character is sampled and posed in one pass. Its pose is valid from the start (the rest pose, or
-its clip at ``time``).
+its clip at ``time``). Its blend channel ``weights`` (blend shapes, the asset's numbering) are
+sampled from the clip's weight tracks with the pose, crossfaded linearly.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from sinewy.core.assets import Asset, Clip, Nodes
+from sinewy.core.morph import rest_weights, sample_weights
 from sinewy.core.tracks import DecodedClip
 
 from .batch import PoseBatch
@@ -29,6 +31,7 @@ class _Fade:
     clip: DecodedClip | None
     time: float
     duration: float
+    source: Clip | None = None
     elapsed: float = 0.0
 
     @property
@@ -41,14 +44,21 @@ class Animator:
     """Plays ``clips`` on the hierarchy ``nodes``: ``play`` a clip (a ``Clip``, a name, a unique
     part of one, or an index, as ``sinewy-anim --clip`` takes them), optionally crossfading.
 
-    ``speed`` scales time; ``loop`` wraps at the clip's end (else it holds). ``pose`` (local TRS)
-    and ``world`` (model-space matrices ``(N, 4, 4)``) are those of the last posed frame.
+    ``speed`` scales time; ``loop`` wraps at the clip's end (else it holds). ``pose`` (local TRS),
+    ``world`` (model-space matrices ``(N, 4, 4)``) and ``weights`` (blend channel weights
+    ``(C,)``, from ``rest_weights``: the un-animated ones, none by default) are those of the
+    last posed frame.
     """
 
     def __init__(self, nodes: Nodes, clips: Sequence[Clip] = (),
                  clip: Clip | str | int | None = None, *, time: float = 0.0,
-                 speed: float = 1.0, loop: bool = True) -> None:
+                 speed: float = 1.0, loop: bool = True,
+                 rest_weights: np.ndarray | None = None) -> None:
         self.skeleton = Skeleton(nodes)
+        self.rest_weights = np.zeros(0, np.float32) if rest_weights is None else \
+            np.array(rest_weights, np.float32).reshape(-1)
+        self.weights = self.rest_weights.copy()
+        self._fade_weights = self.rest_weights.copy()
         self.clips = list(clips)
         self.speed = float(speed)
         self.loop = bool(loop)
@@ -64,8 +74,9 @@ class Animator:
     @classmethod
     def for_asset(cls, asset: Asset, clip: Clip | str | int | None = None,
                   **options: float | bool) -> Animator:
-        """An animator over ``asset``'s nodes and clips, playing ``clip`` (None: rest pose)."""
-        return cls(asset.nodes, asset.clips, clip, **options)
+        """An animator over ``asset``'s nodes, clips and blend channels, playing ``clip`` (None:
+        rest pose)."""
+        return cls(asset.nodes, asset.clips, clip, rest_weights=rest_weights(asset), **options)
 
     @property
     def clip(self) -> Clip | None:
@@ -105,7 +116,8 @@ class Animator:
         if not np.isfinite(crossfade) or crossfade < 0:
             raise ValueError(f"Animator.play: crossfade {crossfade!r}: expected seconds >= 0")
         target = None if clip is None else self._resolve(clip)
-        self._fade = _Fade(self._clip, self.time, float(crossfade)) if crossfade > 0 else None
+        self._fade = _Fade(self._clip, self.time, float(crossfade), self._clip_object) \
+            if crossfade > 0 else None
         self._start(target, float(time))
 
     def advance(self, dt: float) -> None:
@@ -126,6 +138,11 @@ class Animator:
         if keys is not None and keys.max_node >= len(self.skeleton):
             raise AnimError(f"clip {clip.name!r}: track node {keys.max_node} out of range "
                             f"(the hierarchy has {len(self.skeleton)} nodes)")
+        if clip is not None and len(clip.weight_channel) and \
+                int(clip.weight_channel.max()) >= len(self.weights):
+            raise AnimError(f"clip {clip.name!r}: weight track of blend channel "
+                            f"{int(clip.weight_channel.max())}, but the animator has "
+                            f"{len(self.weights)} channels (Animator.for_asset gives them)")
         self._clip_object, self._clip = clip, keys
         self.time = self._wrap(time, keys)
         if self._batch is not None:
@@ -141,6 +158,23 @@ class Animator:
             if fade.elapsed >= fade.duration:
                 self._fade = None
                 self._batch.changed()
+
+    def _pose_weights(self) -> None:
+        """Sample the blend channel weights of this frame (the batch calls it with the pose)."""
+        if not len(self.weights):
+            return
+        self.weights[:] = self.rest_weights
+        if self._clip_object is not None:
+            sample_weights(self._clip_object, self.time, self.weights)
+        fade = self._fade
+        if fade is not None:
+            old = self._fade_weights
+            old[:] = self.rest_weights
+            if fade.source is not None:
+                sample_weights(fade.source, fade.time, old)
+            self.weights -= old
+            self.weights *= fade.weight
+            self.weights += old
 
     def _wrap(self, time: float, clip: DecodedClip | None) -> float:
         if clip is None or clip.duration <= 0:

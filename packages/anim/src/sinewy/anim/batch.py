@@ -6,6 +6,7 @@ local matrices are one ``(M, N, 4, 4)`` block: world matrices are one ``world_ma
 depth level per asset, not per character. Sampling is one call per channel of each clip being
 played (all members playing it at once: a cursor row and a frame each), not per character.
 Crossfading members also sample the clip they fade from, then blend towards the new one.
+Members with blend channels sample their weights each (``Animator.weights``).
 """
 
 from __future__ import annotations
@@ -71,6 +72,7 @@ class PoseBatch:
         self.layout_version = 0
         self._playing: list[_Playing] = []
         self._fading: list[int] = []  # members crossfading
+        self._weighted: list[Animator] = []  # members with blend channels
         self._moved: dict[int, list[np.ndarray]] = {}  # poses of members from other batches
         self._arrays: list[np.ndarray] = []
         self._layout_dirty = True
@@ -144,6 +146,8 @@ class PoseBatch:
             self._sample(playing)
         if self._fading:
             self._blend()
+        for animator in self._weighted:
+            animator._pose_weights()
         trs_compose(self.translation, self.rotation, self.scale, out=self.local)
         np.copyto(self.local_rows, self.local[:, :3, :])
         self._world_valid = False
@@ -237,6 +241,7 @@ class PoseBatch:
             playing.last = np.full(len(playing.members), -np.inf)
         self._playing = list(groups.values())
         self._fading = [i for i, a in enumerate(self.members) if a._fade is not None]
+        self._weighted = [a for a in self.members if len(a.weights)]
         self._sampling_dirty = False
 
     # layout ------------------------------------------------------------------------------

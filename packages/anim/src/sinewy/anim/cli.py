@@ -16,6 +16,7 @@ import numpy as np
 from sinewy.core.assets import Asset, AssetFormatError, Clip, load_asset
 from sinewy.core.console import plugin_main
 from sinewy.core.fileio import write_atomic
+from sinewy.core.morph import rest_weights, sample_weights
 
 from .animator import Animator
 from .clips import AnimError, find_clip
@@ -28,21 +29,24 @@ __all__ = ["AnimError", "add_commands", "find_clip", "main", "pose_asset", "to_s
 
 def pose_asset(asset: Asset, clip: Clip | None, time: float, *, gpu: bool = False
                ) -> list[np.ndarray]:
-    """Model-space positions of every mesh with ``clip`` at ``time`` s (rest pose when None),
-    skinned with numpy, or on the GPU (compute shaders, read back) with ``gpu``."""
+    """Model-space positions of every mesh with ``clip`` at ``time`` s (rest pose when None):
+    the clip's transforms and blend weights sampled, blend shapes, then skinning, with numpy,
+    or on the GPU (compute shaders, read back) with ``gpu``."""
     if gpu:
         try:
             from .gpu import skin_once
         except ImportError as error:
             raise AnimError(f"--gpu skins through sinewy-render ({error}): pip install "
                             "'sinewy-anim[render]'") from None
-        animator = Animator(asset.nodes, asset.clips, clip, time=time, loop=False)
+        animator = Animator.for_asset(asset, clip, time=time, loop=False)
         return [positions for positions, _ in skin_once(asset, animator)]
     skeleton = Skeleton(asset.nodes)
     pose = skeleton.rest_pose()
+    weights = rest_weights(asset)
     if clip is not None:
         ClipSampler(clip, len(skeleton)).sample(time, pose)
-    return mesh_positions(asset, skeleton.pose_world(pose))
+        sample_weights(clip, time, weights)
+    return mesh_positions(asset, skeleton.pose_world(pose), weights)
 
 
 def _source_to_engine(asset: Asset) -> np.ndarray:

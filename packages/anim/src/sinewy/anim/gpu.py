@@ -4,10 +4,14 @@
    the App's arena) are uploaded once per frame into one storage buffer;
 2. world pass (``world.comp``): one dispatch per depth level, over that level's entries of the
    parent-index table of all characters at once: ``world = world[parent] * local``;
-3. palette pass (``palette.comp``): ``world[bone] * inverse_bind`` of every skinned mesh;
-4. mixer pass (``mixer.comp``): linear blend skinning (up to 4 or 8 influences) of positions
-   and normals into the stream buffer the renderer binds as its vertex buffer, one pass per
-   influence class (``stream.StreamOrder``).
+3. palette pass (``palette.comp``): ``world[bone] * inverse_bind`` of every skinned mesh (placed
+   by ``world[node] * skin_to_node`` where the mesh has that);
+4. mixer pass (``mixer.comp``): blend shapes, then linear blend skinning (up to 4 or 8
+   influences) of positions and normals into the stream buffer the renderer binds as its vertex
+   buffer, one pass per influence class (``stream.StreamOrder``) and whether the mesh has blend
+   shapes. A blend-shaped mesh's deltas are uploaded once per asset, sparse (per vertex its
+   shapes' deltas); each frame uploads every character's effective shape weights
+   (``sinewy.core.morph.shape_weights`` of its ``Animator.weights``).
 
 Nothing is read back in a frame. The vertex stream is compact: float positions and uvs, an
 octahedral normal in two snorm16, u16 joints and unorm16 weights (8 to 16 words a vertex by
@@ -17,11 +21,13 @@ images several times faster (docs/anim.md, GPU skinning, has the figures).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import moderngl
 import numpy as np
-from sinewy.core.assets import Asset
+from sinewy.core.assets import Asset, MorphTargets
+from sinewy.core.morph import shape_weights
 from sinewy.render.assets import LoadedAsset
 from sinewy.render.shader import ComputeShader
 from sinewy.render.submesh import VertexSlot
@@ -29,7 +35,7 @@ from sinewy.render.submesh import VertexSlot
 from .animator import Animator
 from .batch import PoseBatch
 from .clips import AnimError
-from .skinning import mesh_bones
+from .skinning import channel_ranges, mesh_bones, mesh_place
 from .stream import SkinnedMeshes, SkinnedStream, skinned_meshes, stream_order
 
 #: Width of the images that hold long linear tables (a power of two).
@@ -101,6 +107,27 @@ def pack_stream(loaded: LoadedAsset, index: int) -> np.ndarray:
     return np.concatenate(parts) if parts else np.zeros((0, 4), np.uint32)
 
 
+def pack_morphs(targets: MorphTargets, order: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A blend-shaped mesh's deltas for ``mixer.comp``: per stream vertex the start of its
+    entries ``(V + 1,)`` uint32, and the entries ``(E, 2, 4)`` float32: (position delta, shape
+    index as uint bits), (normal delta, 0), sorted by stream vertex."""
+    place = np.empty(len(order), np.intp)
+    place[order] = np.arange(len(order))
+    counts = targets.shape_ranges[:, 1].astype(np.intp)
+    shapes = np.repeat(np.arange(len(counts), dtype=np.float32), counts)
+    firsts = targets.shape_ranges[:, 0].astype(np.intp)
+    picks = np.concatenate([np.arange(a, a + n) for a, n in zip(firsts, counts, strict=True)]
+                           + [np.zeros(0, np.intp)])
+    at = place[targets.vertices[picks].astype(np.intp)]
+    by_vertex = np.argsort(at, kind="stable")
+    entries = np.zeros((len(picks), 2, 4), np.float32)
+    entries[:, 0, :3] = targets.position_deltas[picks][by_vertex]
+    entries[:, 0, 3] = shapes[by_vertex]
+    entries[:, 1, :3] = targets.normal_deltas[picks][by_vertex]
+    starts = np.concatenate([[0], np.cumsum(np.bincount(at, minlength=len(order)))])
+    return starts.astype(np.uint32), entries
+
+
 def _rows34(matrices: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(matrices, np.float32)[..., :3, :]).reshape(-1, 4)
 
@@ -114,6 +141,19 @@ def _image_data(words: np.ndarray, texel_count: int) -> tuple[tuple[int, int], n
     return (IMAGE_WIDTH, height), data
 
 
+@dataclass(frozen=True)
+class _AssetMesh:
+    """One asset mesh in the GPU tables: its first inverse bind, bone nodes, per influence
+    class (first stream texel, first stream vertex, vertex count), its ``place`` (node,
+    skin_to_node's bind index) and its blend shapes (first morph start, shape count)."""
+
+    bind_base: int
+    bones: np.ndarray
+    classes: dict[int, tuple[int, int, int]]
+    place: tuple[int, int] | None
+    morphs: tuple[int, int] | None
+
+
 class GpuSkinning(SkinnedStream):
     """World, palette and mixer passes for every skinned instance of a ``PoseBatch``, in
     ``ctx`` (OpenGL 4.3 compute). ``layout(batch, instances)`` when they change, then
@@ -125,20 +165,25 @@ class GpuSkinning(SkinnedStream):
         package = "sinewy.anim"
         self.world_pass = ComputeShader.from_package(package, "shaders/world.comp")
         self.palette_pass = ComputeShader.from_package(package, "shaders/palette.comp", defines)
-        self.mixers = {influences: ComputeShader.from_package(
+        self.mixers = {(influences, morphs): ComputeShader.from_package(
             package, "shaders/mixer.comp",
-            {**defines, "INFLUENCES": influences, "TEXELS": texels})
-            for influences, texels in TEXELS.items()}
+            {**defines, "INFLUENCES": influences, "TEXELS": texels, "MORPHS": int(morphs)})
+            for influences, texels in TEXELS.items() for morphs in (False, True)}
         self._gl: dict[str, moderngl.Buffer | moderngl.Texture] = {}
-        # per asset id: per mesh (first inverse bind, bone nodes, per influence class its
-        # first stream texel, first stream vertex and vertex count)
-        self._assets: dict[int, list[tuple[int, np.ndarray, dict[int, tuple[int, int, int]]]]] = {}
+        # per asset id: per mesh an _AssetMesh
+        self._assets: dict[int, list[_AssetMesh]] = {}
         self._keep: list[Asset] = []
-        self._binds = np.zeros((0, 4), np.float32)  # every asset's inverse binds, 3 rows each
+        # every asset's inverse binds (and skin_to_node matrices), 3 rows each
+        self._binds = np.zeros((0, 4), np.float32)
         self._stream = np.zeros((0, 4), np.uint32)  # every asset's vertex stream texels
+        self._morph_starts = np.zeros(1, np.uint32)  # every blend-shaped mesh's, then a 0
+        self._morph_deltas = np.zeros((0, 2, 4), np.float32)
         self._levels: list[tuple[int, int]] = []  # (first entry, entries) of each depth level
-        self._chunks: dict[int, tuple[int, int]] = {}  # influences -> (first chunk, chunks)
+        # (influences, blend-shaped) -> (first chunk, chunks)
+        self._chunks: dict[tuple[int, bool], tuple[int, int]] = {}
         self._entries = 0
+        self._shape_weights = np.zeros(1, np.float32)  # this frame's, every instance's mesh
+        self._weighted: list[tuple[SkinnedMeshes, int, MorphTargets, slice, int]] = []
 
     # layout ------------------------------------------------------------------------------
 
@@ -157,32 +202,48 @@ class GpuSkinning(SkinnedStream):
             first += len(level)
         self._write_buffer("levels", np.concatenate(entries) if entries
                            else np.zeros((1, 2), np.uint32))
-        palette, chunks = [], {influences: [] for influences in TEXELS}
-        self._entries = 0
+        palette, chunks = [], {key: [] for key in self.mixers}
+        self._entries, self._weighted, weight_count = 0, [], 0
         for block in self.blocks:
-            bind_base, bones, classes = self._assets[id(block.loaded.asset)][block.mesh]
+            mesh = self._assets[id(block.loaded.asset)][block.mesh]
+            bones = mesh.bones
+            channels = channel_ranges(block.loaded.asset)[block.mesh]
             for k, instance in enumerate(block.members):
                 offset = batch.offset_of(instance.animator)
-                palette.append(np.stack([offset + bones, bind_base + np.arange(len(bones))], 1))
+                place = (_UNUSED, 0) if mesh.place is None else (offset + mesh.place[0],
+                                                                 mesh.place[1])
+                palette.append(np.stack([offset + bones, mesh.bind_base + np.arange(len(bones)),
+                                         np.full(len(bones), place[0]),
+                                         np.full(len(bones), place[1])], 1))
                 out_base = block.base + k * block.vertex_count
-                for influences, (texel_base, first, count) in classes.items():
+                morph_start, weight_base = 0, weight_count
+                if mesh.morphs is not None:
+                    morph_start, shapes = mesh.morphs
+                    targets = block.loaded.asset.meshes[block.mesh].morph_targets
+                    self._weighted.append((instance, weight_base, targets, channels, shapes))
+                    weight_count += shapes
+                for influences, (texel_base, first, count) in mesh.classes.items():
                     starts = np.arange(0, count, GROUP)
-                    chunks[influences].append(np.stack([
+                    chunks[influences, mesh.morphs is not None].append(np.stack([
                         texel_base + starts * TEXELS[influences],
                         np.full_like(starts, self._entries), out_base + first + starts,
-                        np.minimum(GROUP, count - starts)], 1))
+                        np.minimum(GROUP, count - starts), morph_start + first + starts,
+                        np.full_like(starts, weight_base)], 1))
                 self._entries += len(bones)
         self._write_buffer("entries", np.concatenate(palette) if palette
-                           else np.zeros((1, 2), np.uint32))
+                           else np.zeros((1, 4), np.uint32))
         self._set_image("palette", max(self._entries, 1) * 3, "f4")
+        self._shape_weights = np.zeros(max(weight_count, 1), np.float32)
+        self._set_buffer("morph_weights", self._shape_weights.nbytes)
         parts, self._chunks, first = [], {}, 0
-        for influences, found in chunks.items():
+        for key, found in chunks.items():
             if found:
                 parts.append(np.concatenate(found))
-                self._chunks[influences] = (first, len(parts[-1]))
+                self._chunks[key] = (first, len(parts[-1]))
                 first += len(parts[-1])
-        table = np.concatenate(parts) if parts else np.zeros((1, 4))
-        self._write_image("chunks", table.astype(np.uint32), len(table))
+        table = (np.concatenate(parts) if parts else np.zeros((1, 6))).astype(np.uint32)
+        self._write_image("chunks", table[:, :4], len(table))
+        self._write_buffer("morph_chunks", table[:, 4:])
 
     def _add_asset(self, loaded: LoadedAsset) -> None:
         """Pack a new asset's streams and inverse binds (once per asset) into the tables."""
@@ -190,18 +251,36 @@ class GpuSkinning(SkinnedStream):
         if id(asset) in self._assets:
             return
         meshes = []
-        for index in range(len(asset.meshes)):
+        for index, mesh in enumerate(asset.meshes):
             bones, inverse_bind, _joints, _weights = mesh_bones(asset, index)
+            order = stream_order(loaded, index)
             classes, texel = {}, len(self._stream)
-            for influences, (first, count) in stream_order(loaded, index).ranges.items():
+            for influences, (first, count) in order.ranges.items():
                 classes[influences] = (texel, first, count)
                 texel += count * TEXELS[influences]
-            meshes.append((len(self._binds) // 3, np.asarray(bones, np.int64), classes))
-            self._binds = np.concatenate([self._binds, _rows34(inverse_bind)])
+            bind_base = len(self._binds) // 3
+            binds = [_rows34(inverse_bind)]
+            place = mesh_place(asset, index)
+            if place is not None:
+                binds.append(_rows34(place[1][None]))
+                place = (place[0], bind_base + len(bones))
+            morphs = None
+            if mesh.morph_targets is not None:
+                starts, deltas = pack_morphs(mesh.morph_targets, order.order)
+                morphs = (len(self._morph_starts) - 1, len(mesh.morph_targets.shape_weights))
+                self._morph_starts = np.concatenate([
+                    self._morph_starts[:-1], starts + len(self._morph_deltas), [0]])
+                self._morph_deltas = np.concatenate([self._morph_deltas, deltas])
+            meshes.append(_AssetMesh(bind_base, np.asarray(bones, np.int64), classes, place,
+                                     morphs))
+            self._binds = np.concatenate([self._binds, *binds])
             self._stream = np.concatenate([self._stream, pack_stream(loaded, index)])
         self._assets[id(asset)] = meshes
         self._keep.append(asset)  # the ids above stay this asset's
         self._write_buffer("binds", self._binds)
+        self._write_buffer("morph_starts", self._morph_starts)
+        self._write_buffer("morph_deltas", self._morph_deltas.reshape(-1, 4) if
+                           len(self._morph_deltas) else np.zeros((2, 4), np.float32))
         self._write_image("stream", self._stream, len(self._stream))
 
     def _set_buffer(self, name: str, size: int) -> moderngl.Buffer:
@@ -259,14 +338,27 @@ class GpuSkinning(SkinnedStream):
         gl["palette"].bind_to_image(0, read=True, write=False)
         gl["stream"].bind_to_image(1, read=True, write=False)
         gl["chunks"].bind_to_image(2, read=True, write=False)
+        if self._weighted:
+            self._upload_shape_weights()
+        for binding, name in enumerate(("morph_starts", "morph_deltas", "morph_weights",
+                                        "morph_chunks")):
+            gl[name].bind_to_storage_buffer(binding)
         self.vertex_buffer(ctx).bind_to_storage_buffer(5)
-        for influences, (first, count) in self._chunks.items():
-            mixer = self.mixers[influences].program(ctx)
+        for key, (first, count) in self._chunks.items():
+            mixer = self.mixers[key].program(ctx)
             for start in range(0, count, MAX_GROUPS):
                 if "u_chunk_offset" in mixer:
                     mixer["u_chunk_offset"].value = first + start
                 mixer.run(min(MAX_GROUPS, count - start))
         ctx.memory_barrier(moderngl.VERTEX_ATTRIB_ARRAY_BARRIER_BIT)
+
+    def _upload_shape_weights(self) -> None:
+        """Every blend-shaped instance mesh's effective shape weights of this frame."""
+        weights = self._shape_weights
+        for instance, base, targets, channels, shapes in self._weighted:
+            shape_weights(targets, instance.animator.weights[channels],
+                          out=weights[base:base + shapes])
+        self._gl["morph_weights"].write(weights)
 
     def release(self) -> None:
         """Free every GL object."""

@@ -1,16 +1,22 @@
 """CPU skinning of an asset's meshes (the numpy path: the reference, and the fallback without a
-GL 4.3 context), on the core kernel ``sinewy.core.skinning``.
+GL 4.3 context), on the core kernels ``sinewy.core.morph`` and ``sinewy.core.skinning``.
 
 Every mesh is skinned alike: a skinned mesh over its skin's bones and inverse binds, an
 unskinned one as a one-bone skin of its own node with ``geometry_to_node`` as the inverse bind
-(so it follows its node, animated or not). ``MeshSkinner`` binds an asset once and writes
-positions and normals into the arrays it is given, so a frame allocates nothing.
+(so it follows its node, animated or not). Blend shapes move the rest positions and normals
+first (at the blend channel weights, the asset's numbering); a mesh with ``skin_to_node`` (a
+Maya skin moved after binding) places the skinned result with ``world[node] @ skin_to_node``.
+``MeshSkinner`` binds an asset once and writes positions and normals into the arrays it is
+given, so a frame allocates nothing but the blend-shaped rest vertices.
 """
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
-from sinewy.core.assets import Asset, Skin
+from sinewy.core.assets import Asset, Mesh, Skin
+from sinewy.core.morph import apply_morphs, rest_weights
 from sinewy.core.skinning import LinearBlendSkin, skinning_matrices
 
 
@@ -28,18 +34,54 @@ def mesh_bones(asset: Asset, index: int) -> tuple[np.ndarray, np.ndarray, np.nda
             np.zeros((count, 1), np.uint16), np.ones((count, 1), np.float32))
 
 
+def mesh_place(asset: Asset, index: int) -> tuple[int, np.ndarray] | None:
+    """``(node, skin_to_node)`` of a skinned mesh placed after skinning, else None."""
+    mesh = asset.meshes[index]
+    if mesh.skin_to_node is None or not any(s.mesh == index for s in asset.skins):
+        return None
+    return mesh.node, np.asarray(mesh.skin_to_node)
+
+
+def channel_ranges(asset: Asset) -> list[slice]:
+    """Each mesh's blend channels in the asset's channel numbering."""
+    return [slice(a, b) for a, b in itertools.pairwise(asset.blend_channel_offsets())]
+
+
+def morphed_rest(mesh: Mesh, weights: np.ndarray, order: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """The rest positions and normals ``(..., V, 3)`` float32 of a blend-shaped ``mesh`` at its
+    channel weights ``(..., C_mesh)`` (``sinewy.core.morph``), its vertices in ``order`` (stream
+    position -> mesh vertex) when given."""
+    weights = np.asarray(weights, np.float32)
+    batch = weights.shape[:-1]
+    count = mesh.vertex_count
+    positions = np.empty((*batch, count, 3), np.float32)
+    normals = np.empty((*batch, count, 3), np.float32)
+    rest_positions = np.asarray(mesh.positions, np.float32)
+    rest_normals = np.asarray(mesh.normals, np.float32)
+    for at in np.ndindex(batch):
+        apply_morphs(rest_positions, rest_normals, mesh.morph_targets, weights[at],
+                     out=(positions[at], normals[at]))
+    if order is None:
+        return positions, normals
+    return np.take(positions, order, axis=-2), np.take(normals, order, axis=-2)
+
+
 class MeshSkinner:
-    """Every mesh of ``asset`` bound for CPU skinning. ``skin(world, positions, normals)``
-    writes each mesh's skinned positions and unit normals ``(..., V, 3)`` (leading axes: one
-    per character, say) into the given arrays; ``outputs(batch)`` makes such arrays."""
+    """Every mesh of ``asset`` bound for CPU skinning. ``skin(world, positions, normals,
+    weights)`` writes each mesh's skinned positions and unit normals ``(..., V, 3)`` (leading
+    axes: one per character, say) into the given arrays; ``outputs(batch)`` makes such arrays."""
 
     def __init__(self, asset: Asset) -> None:
         self.asset = asset
+        self.rest_weights = rest_weights(asset)
+        self.channels = channel_ranges(asset)
         self.kernels = []
         for index, mesh in enumerate(asset.meshes):
             bones, inverse_bind, joints, weights = mesh_bones(asset, index)
             self.kernels.append(LinearBlendSkin(joints, weights, mesh.positions, mesh.normals,
-                                                bones=bones, inverse_bind=inverse_bind))
+                                                bones=bones, inverse_bind=inverse_bind,
+                                                place=mesh_place(asset, index)))
 
     def outputs(self, batch: tuple[int, ...] = ()) -> tuple[list[np.ndarray], list[np.ndarray]]:
         """Position and normal arrays ``(*batch, V, 3)`` float32 for every mesh."""
@@ -48,11 +90,23 @@ class MeshSkinner:
                 [np.empty(s, np.float32) for s in shapes])
 
     def skin(self, world: np.ndarray, positions: list[np.ndarray],
-             normals: list[np.ndarray] | None = None) -> list[np.ndarray]:
-        """Skin every mesh for ``world`` ``(..., N, 4, 4)`` into ``positions`` (and
-        ``normals``); returns ``positions``."""
+             normals: list[np.ndarray] | None = None,
+             weights: np.ndarray | None = None) -> list[np.ndarray]:
+        """Skin every mesh for ``world`` ``(..., N, 4, 4)`` and blend channel weights ``(...,
+        C)`` (default: the rest weights) into ``positions`` (and ``normals``); returns
+        ``positions``."""
+        world = np.asarray(world, np.float32)
+        batch = world.shape[:-3]
+        weights = self.rest_weights if weights is None else np.asarray(weights, np.float32)
+        if weights.shape[-1:] != self.rest_weights.shape:
+            raise ValueError(f"MeshSkinner.skin: weights {weights.shape}: expected (..., "
+                             f"{len(self.rest_weights)}) blend channel weights")
+        weights = np.broadcast_to(weights, (*batch, len(self.rest_weights)))
         for index, kernel in enumerate(self.kernels):
-            kernel.skin_world(world, out=positions[index],
+            mesh = self.asset.meshes[index]
+            rest = (None, None) if mesh.morph_targets is None else \
+                morphed_rest(mesh, weights[..., self.channels[index]])
+            kernel.skin_world(world, out=positions[index], positions=rest[0], normals=rest[1],
                               normals_out=None if normals is None else normals[index])
         return positions
 
@@ -68,8 +122,10 @@ def skin_positions(palette: np.ndarray, skin: Skin, positions: np.ndarray) -> np
     return LinearBlendSkin(skin.joints, skin.weights, positions).skin(palette)
 
 
-def mesh_positions(asset: Asset, world: np.ndarray) -> list[np.ndarray]:
-    """Model-space positions ``(V, 3)`` float32 of every mesh of ``asset`` for ``world``."""
+def mesh_positions(asset: Asset, world: np.ndarray,
+                   weights: np.ndarray | None = None) -> list[np.ndarray]:
+    """Model-space positions ``(V, 3)`` float32 of every mesh of ``asset`` for world matrices
+    and blend channel weights (the asset's numbering; default: the rest weights)."""
     skinner = MeshSkinner(asset)
     positions, _ = skinner.outputs()
-    return skinner.skin(np.asarray(world, dtype=np.float32), positions)
+    return skinner.skin(world, positions, weights=weights)

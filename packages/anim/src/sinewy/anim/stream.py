@@ -26,7 +26,7 @@ from sinewy.render.submesh import VERTEX_FLOATS, MeshData, VertexSlot
 
 from .animator import Animator
 from .batch import PoseBatch
-from .skinning import mesh_bones
+from .skinning import channel_ranges, mesh_bones, mesh_place, morphed_rest
 
 #: Influence classes: a vertex is in the first class that holds its influences.
 CLASSES = (1, 2, 4, 8)
@@ -137,6 +137,12 @@ class SkinnedStream:
         for instance in instances:
             if instance.animator.batch is not batch:
                 raise ValueError(f"SkinnedStream: {instance.animator!r} is not in the batch")
+            channels = instance.loaded.asset.blend_channel_offsets()[-1]
+            if len(instance.animator.weights) != channels:
+                raise ValueError(f"SkinnedStream: {instance.animator!r} has "
+                                 f"{len(instance.animator.weights)} blend channel weights, "
+                                 f"{instance.loaded.path.name} {channels} (make it with "
+                                 "Animator.for_asset)")
         by_asset: dict[int, list[SkinnedMeshes]] = {}
         for instance in instances:
             by_asset.setdefault(id(instance.loaded), []).append(instance)
@@ -196,7 +202,8 @@ class SkinnedStream:
 
 class CpuSkinning(SkinnedStream):
     """The numpy path: each asset mesh's instances skinned in one kernel call (the core
-    kernel, over the mesh's vertices in stream order), the stream uploaded once per frame."""
+    kernel, over the mesh's vertices in stream order; blend shapes first, per instance at its
+    animator's weights), the stream uploaded once per frame."""
 
     def _laid_out(self, batch: PoseBatch) -> None:
         self._stream = np.zeros((self.vertex_total, VERTEX_FLOATS), np.float32)
@@ -208,7 +215,7 @@ class CpuSkinning(SkinnedStream):
             view[..., 3], view[..., 7] = uvs[:, 0], uvs[:, 1]
             rows = self.rows(batch, block)
             shape = (len(block.members), kernel.vertex_count, 3)
-            self._work.append((kernel, rows, np.empty((*rows.shape, 4, 4), np.float32),
+            self._work.append((block, kernel, rows, np.empty((*rows.shape, 4, 4), np.float32),
                                np.empty(shape, np.float32), np.empty(shape, np.float32), view))
 
     @staticmethod
@@ -220,16 +227,30 @@ class CpuSkinning(SkinnedStream):
             bones, binds, _joints, _weights = mesh_bones(loaded.asset, index)
             at = order.order
             kernels[index] = (LinearBlendSkin(order.joints, order.weights, mesh.positions[at],
-                                              mesh.normals[at], bones=bones,
-                                              inverse_bind=binds), np.asarray(mesh.uvs)[at])
+                                              mesh.normals[at], bones=bones, inverse_bind=binds,
+                                              place=mesh_place(loaded.asset, index)),
+                              np.asarray(mesh.uvs)[at])
         return kernels[index]
 
     def run(self, batch: PoseBatch) -> None:
         """Skin every instance for the batch's world matrices and upload the stream."""
         if not self.vertex_total:
             return
-        for kernel, rows, world, positions, normals, view in self._work:
+        for block, kernel, rows, world, positions, normals, view in self._work:
             np.take(batch.world_matrices(), rows, axis=0, out=world)
-            kernel.skin_world(world, out=positions, normals_out=normals)
+            rest = self._morphed(block)
+            kernel.skin_world(world, out=positions, normals_out=normals, positions=rest[0],
+                              normals=rest[1])
             view[..., 0:3], view[..., 4:7] = positions, normals
         self.vertex_buffer(self.ctx).write(self._stream)
+
+    @staticmethod
+    def _morphed(block: _Block) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The rest vertices (stream order) of each member, moved by its blend shapes."""
+        asset = block.loaded.asset
+        mesh = asset.meshes[block.mesh]
+        if mesh.morph_targets is None:
+            return None, None
+        channels = channel_ranges(asset)[block.mesh]
+        weights = np.stack([m.animator.weights[channels] for m in block.members])
+        return morphed_rest(mesh, weights, stream_order(block.loaded, block.mesh).order)

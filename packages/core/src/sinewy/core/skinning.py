@@ -8,7 +8,10 @@ leading batch axes (frames, characters): ``(..., K, 3 or 4, 4)``, of which the t
 are used. ``LinearBlendSkin`` binds one vertex set and keeps its scratch arrays, so a frame
 with ``out=`` allocates nothing. In a skin wider than 4, the vertices that use only their first 4
 influences blend those; the others blend all of theirs (in one sum, so a vertex's result does not
-depend on which other vertices the skin holds).
+depend on which other vertices the skin holds). The rest positions and normals are bound, or
+given per call (blend shapes moved them: ``sinewy.core.morph`` runs first); with ``place`` a
+``(node, matrix)`` pair, the skinned result is placed by ``world[node] @ matrix`` (a Maya skin
+moved after binding: ``Mesh.skin_to_node``).
 """
 
 from __future__ import annotations
@@ -33,15 +36,18 @@ def skinning_matrices(world: np.ndarray, bones: np.ndarray, inverse_bind: np.nda
 class LinearBlendSkin:
     """One vertex set bound for skinning: ``joints``/``weights`` ``(V, W)`` into a palette,
     rest ``positions`` ``(V, 3)`` and optional ``normals`` ``(V, 3)``, computed in ``dtype``;
-    optionally the palette's ``bones`` (node indices) and ``inverse_bind`` ``(K, 4, 4)``.
+    optionally the palette's ``bones`` (node indices) and ``inverse_bind`` ``(K, 4, 4)``, and
+    ``place``: ``(node, matrix)`` placing the skinned result by ``world[node] @ matrix``.
 
     ``skin(palette, out=..., normals_out=...)`` returns ``(..., V, 3)`` positions (and writes
     the unit skinned normals); ``skin_world(world, ...)`` makes the palette of the bound bones
-    first. Scratch arrays are kept between calls of one batch shape."""
+    first. Both take ``positions``/``normals`` ``(..., V, 3)`` in place of the bound ones.
+    Scratch arrays are kept between calls of one batch shape."""
 
     def __init__(self, joints: np.ndarray, weights: np.ndarray, positions: np.ndarray,
                  normals: np.ndarray | None = None, *, bones: np.ndarray | None = None,
-                 inverse_bind: np.ndarray | None = None, dtype: type = np.float32) -> None:
+                 inverse_bind: np.ndarray | None = None,
+                 place: tuple[int, np.ndarray] | None = None, dtype: type = np.float32) -> None:
         joints = np.asarray(joints, dtype=np.intp)
         weights = np.asarray(weights, dtype=dtype)
         if joints.ndim != 2 or joints.shape != weights.shape:
@@ -67,6 +73,7 @@ class LinearBlendSkin:
         self._normals = None if normals is None else np.asarray(normals, dtype=dtype)
         self.bones = None if bones is None else np.asarray(bones, dtype=np.intp)
         self.inverse_bind = None if inverse_bind is None else np.asarray(inverse_bind, dtype)
+        self.place = None if place is None else (int(place[0]), np.asarray(place[1], dtype))
         self._batch: tuple[int, ...] | None = None
 
     def _scratch(self, batch: tuple[int, ...]) -> None:
@@ -82,6 +89,7 @@ class LinearBlendSkin:
         if self.bones is not None:
             self._world_rows = np.empty((*batch, len(self.bones), 4, 4), self.dtype)
             self._palette = np.empty((*batch, len(self.bones), 4, 4), self.dtype)
+            self._placing = np.empty((*batch, 1, 4, 4), self.dtype)
         self._batch = batch
 
     def blend(self, palette: np.ndarray) -> np.ndarray:
@@ -102,30 +110,44 @@ class LinearBlendSkin:
         return self._blended
 
     def skin(self, palette: np.ndarray, *, out: np.ndarray | None = None,
-             normals_out: np.ndarray | None = None) -> np.ndarray:
+             normals_out: np.ndarray | None = None, positions: np.ndarray | None = None,
+             normals: np.ndarray | None = None) -> np.ndarray:
         """Skinned positions ``(..., V, 3)`` for ``palette`` (into ``out`` when given); with
-        ``normals_out`` (and normals bound) also the skinned normals, normalised."""
+        ``normals_out`` (and normals bound or given) also the skinned normals, normalised."""
         blended = self.blend(palette)
-        positions = np.einsum("...vab,vb->...va", blended, self._points, out=out)
+        if positions is None:
+            skinned = np.einsum("...vab,vb->...va", blended, self._points, out=out)
+        else:
+            skinned = np.einsum("...vab,...vb->...va", blended[..., :3], positions, out=out)
+            skinned += blended[..., 3]
         if normals_out is not None:
-            if self._normals is None:
+            normals = self._normals if normals is None else normals
+            if normals is None:
                 raise ValueError("LinearBlendSkin.skin: normals_out given, but no normals bound")
             raw, scale = self._raw_normals, self._lengths
-            np.einsum("...vab,vb->...va", blended[..., :3], self._normals, out=raw)
+            np.einsum("...vab,...vb->...va", blended[..., :3], normals, out=raw)
             np.einsum("...a,...a->...", raw, raw, out=scale)
             np.sqrt(scale, out=scale)
             np.maximum(scale, np.finfo(self.dtype).tiny, out=scale)
             np.reciprocal(scale, out=scale)
             # einsum, not a broadcast divide: that buffers (allocates) every call
             np.einsum("...a,...->...a", raw, scale, out=normals_out)
-        return positions
+        return skinned
 
     def skin_world(self, world: np.ndarray, *, out: np.ndarray | None = None,
-                   normals_out: np.ndarray | None = None) -> np.ndarray:
-        """``skin`` with the palette of the bound bones for ``world`` ``(..., N, 4, 4)``."""
+                   normals_out: np.ndarray | None = None, positions: np.ndarray | None = None,
+                   normals: np.ndarray | None = None) -> np.ndarray:
+        """``skin`` with the palette of the bound bones (placed by ``place``) for ``world``
+        ``(..., N, 4, 4)``."""
         if self.bones is None or self.inverse_bind is None:
             raise ValueError("LinearBlendSkin.skin_world: no bones and inverse_bind bound")
-        self._scratch(np.shape(world)[:-3])
+        world = np.asarray(world, dtype=self.dtype)
+        self._scratch(world.shape[:-3])
         palette = skinning_matrices(world, self.bones, self.inverse_bind, out=self._palette,
                                     scratch=self._world_rows)
-        return self.skin(palette, out=out, normals_out=normals_out)
+        if self.place is not None:
+            node, matrix = self.place
+            np.matmul(world[..., node:node + 1, :, :], matrix, out=self._placing)
+            np.matmul(self._placing, palette, out=palette)
+        return self.skin(palette, out=out, normals_out=normals_out, positions=positions,
+                         normals=normals)

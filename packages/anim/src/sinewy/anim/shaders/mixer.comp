@@ -8,12 +8,24 @@
 // influences or joints 2 3), then for 4 and 8: (weights 0 1, weights 2 3, joints 4 5, joints 6 7)
 // and (weights 4 5, weights 6 7, -, -); joints u16 and weights unorm16 pairs. The output,
 // (position, u) and (normal, v) per vertex, is the vertex buffer the renderer draws.
+// With MORPHS (a blend-shaped mesh) the rest position and normal first get the mesh's blend
+// shape deltas: per chunk (first vertex of the chunk in the morph tables, first shape weight of
+// the character's mesh); per vertex its deltas morph_starts[v]..morph_starts[v + 1] of
+// morph_deltas, two vec4 each: (position delta, shape index), (normal delta, -); each
+// scaled by its shape's effective weight of this frame.
 layout(local_size_x = 64) in;
 
 layout(rgba32f, binding = 0) readonly uniform image2D u_palette;
 layout(rgba32ui, binding = 1) readonly uniform uimage2D u_stream;
 layout(rgba32ui, binding = 2) readonly uniform uimage2D u_chunks;
 layout(std430, binding = 5) writeonly buffer Skinned { vec4 skinned[]; };
+
+#if MORPHS
+layout(std430, binding = 0) readonly buffer MorphStarts { uint morph_starts[]; };
+layout(std430, binding = 1) readonly buffer MorphDeltas { vec4 morph_deltas[]; };
+layout(std430, binding = 2) readonly buffer MorphWeights { float morph_weights[]; };
+layout(std430, binding = 3) readonly buffer MorphChunks { uvec2 morph_chunks[]; };
+#endif
 
 uniform uint u_chunk_offset;
 
@@ -70,6 +82,16 @@ void main() {
 #endif
     vec4 p = vec4(uintBitsToFloat(a.xyz), 1.0);
     vec3 n = octahedral(b.y);
+#if MORPHS
+    uvec2 morph = morph_chunks[u_chunk_offset + gl_WorkGroupID.x];
+    uint v = morph.x + lane;
+    for (uint e = morph_starts[v]; e < morph_starts[v + 1u]; ++e) {
+        vec4 delta = morph_deltas[2u * e];
+        float weight = morph_weights[morph.y + uint(delta.w)];
+        p.xyz += weight * delta.xyz;
+        n += weight * morph_deltas[2u * e + 1u].xyz;
+    }
+#endif
     vec3 skinned_n = vec3(dot(r0.xyz, n), dot(r1.xyz, n), dot(r2.xyz, n));
     uint o = 2u * (chunk.z + lane);
     skinned[o] = vec4(dot(r0, p), dot(r1, p), dot(r2, p), uintBitsToFloat(a.w));
