@@ -10,6 +10,8 @@ import pytest
 from sinewy.core.assets import Asset, load_asset
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # playback_reference, for the tests
+# render_scenes: the golden-image check and its tolerance, shared with the render tests
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "render"))
 
 
 @pytest.fixture(scope="session")

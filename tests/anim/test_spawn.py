@@ -172,7 +172,8 @@ def test_gpu_and_numpy_skinning_draw_the_same_crowd(kenney: Path) -> None:
     background = np.array([0.1, 0.1, 0.15]) * 255
     for frame, (a, b) in enumerate(zip(gpu, cpu, strict=True)):
         drawn = np.abs(a - background).max(axis=2) > 12
-        assert drawn.mean() > 0.03, (frame, drawn.mean())  # the characters are on screen
+        # the characters are on screen (in their grey 'skin' material, two or three of them)
+        assert drawn.mean() > 0.02, (frame, drawn.mean())
         assert np.abs(a - b).mean() < 0.5, (frame, np.abs(a - b).mean())
     assert np.abs(gpu[1] - gpu[0]).mean() > 0.05  # they move
     assert np.abs(gpu[3] - gpu[1]).mean() > 0.05  # a third one came

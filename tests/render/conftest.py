@@ -9,13 +9,10 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE))  # render_scenes: the known scenes shared by several test modules
-GOLDEN = HERE / "golden"
-REGENERATE = os.environ.get("SINEWY_REGEN_GOLDEN") == "1"
 
 
 @pytest.fixture(scope="session")
@@ -83,21 +80,9 @@ def display(xvfb: str, monkeypatch: pytest.MonkeyPatch) -> str:
     return xvfb
 
 
-def assert_golden(frame: np.ndarray, name: str) -> None:
-    """Compare ``frame`` with tests/render/golden/<name>.png within the stated tolerance;
-    SINEWY_REGEN_GOLDEN=1 rewrites the PNG instead."""
-    from render_scenes import assert_similar
-    from sinewy.render.capture import load_png, save_png
-
-    path = GOLDEN / f"{name}.png"
-    if REGENERATE:
-        save_png(frame, path)
-        return
-    assert path.exists(), f"{path} is missing: run with SINEWY_REGEN_GOLDEN=1 to create it"
-    assert_similar(frame, load_png(path), name)
-
-
 @pytest.fixture
 def golden():
     """``golden(frame, name)``: compare with (or regenerate) tests/render/golden/<name>.png."""
+    from render_scenes import assert_golden
+
     return assert_golden

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
 from sinewy.core.app import App, Stage
 from sinewy.core.math import quat_from_axis_angle
@@ -119,3 +122,20 @@ def assert_similar(actual: np.ndarray, expected: np.ndarray, what: str) -> None:
         f"{what}: mean abs diff {mean:.3f} (tolerance {MEAN_TOLERANCE}), {fraction:.4%} of "
         f"pixels off by > {PIXEL_THRESHOLD} (tolerance {PIXEL_FRACTION_TOLERANCE:.2%})"
     )
+
+
+GOLDEN = Path(__file__).parent / "golden"
+REGENERATE = os.environ.get("SINEWY_REGEN_GOLDEN") == "1"
+
+
+def assert_golden(frame: np.ndarray, name: str) -> None:
+    """Compare ``frame`` with tests/render/golden/<name>.png within the stated tolerance;
+    SINEWY_REGEN_GOLDEN=1 rewrites the PNG instead."""
+    from sinewy.render.capture import load_png, save_png
+
+    path = GOLDEN / f"{name}.png"
+    if REGENERATE:
+        save_png(frame, path)
+        return
+    assert path.exists(), f"{path} is missing: run with SINEWY_REGEN_GOLDEN=1 to create it"
+    assert_similar(frame, load_png(path), name)

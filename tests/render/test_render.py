@@ -238,3 +238,68 @@ def test_graphics_object_parts_of_the_wrong_type_are_named() -> None:
     app = App(plugins=[RenderPlugin(8, 8)], headless=True)
     with pytest.raises(TypeError, match=r"GraphicsObject.shader = 'mesh.vert': expected a Shader"):
         GameObject(app, Model.cube(), shader="mesh.vert")
+
+
+def _front_face(material: Material, light: DirectionalLight) -> tuple[int, ...]:
+    """The centre pixel of a cube's front face (+Z) seen straight on from +Z."""
+    app = App(plugins=[RenderPlugin(64, 64)], headless=True)
+    app.insert_resource(light)
+    spawn_camera(app, Camera3D(), position=(0, 0, 4), target=(0, 0, 0))
+    GameObject(app, Model.cube(), material)
+    return _centre(_frames(app)[0])
+
+
+def _highlight(roughness: float) -> float:
+    """mesh.frag's highlight at its peak (normal, light and view aligned) per unit light."""
+    gloss = 1 - roughness
+    shininess = 2 ** (11 * gloss)
+    return gloss * (shininess + 8) / 8
+
+
+def test_emissive_adds_to_the_lit_colour() -> None:
+    away = DirectionalLight(direction=(0, 0, 1), color=(0.8, 0.8, 0.8), ambient=(0.2, 0.2, 0.2))
+    grey = Material(color=(0.5, 0.5, 0.5), emissive=(0.3, 0.0, 0.5))
+    assert _front_face(grey, away) == (102, 26, 153)  # 0.1 ambient-lit + (0.3, 0, 0.5)
+
+
+@pytest.mark.parametrize(("metallic", "roughness"), [(0.0, 1.0), (0.0, 0.5), (0.0, 0.2),
+                                                     (1.0, 0.5), (1.0, 1.0), (0.5, 0.6)])
+def test_metallic_and_roughness_at_the_highlight(metallic: float, roughness: float) -> None:
+    """Facing the light and the camera: the diffuse part (its share 1 - metallic) plus the
+    highlight, which reflects 0.04 of the light off a non-metal and the colour off a metal."""
+    light = DirectionalLight(direction=(0, 0, -1), color=(0.2, 0.2, 0.2), ambient=(0.1, 0.1, 0.1))
+    base = np.array([1.0, 0.5, 0.25])
+    got = _front_face(Material(color=tuple(base), metallic=metallic, roughness=roughness), light)
+    reflectance = 0.04 * (1 - metallic) + base * metallic
+    want = base * (0.1 + 0.2 * (1 - metallic)) + reflectance * 0.2 * _highlight(roughness)
+    # 1.5: the centre pixel is half a pixel off the exact peak (sharp at roughness 0.2)
+    assert np.abs(np.array(got) - np.clip(want, 0, 1) * 255).max() <= 1.5, (got, want * 255)
+
+
+def test_the_default_material_is_lambert() -> None:
+    light = DirectionalLight(direction=(0, 0, -1), color=(0.5, 0.5, 0.5), ambient=(0.25, 0, 0))
+    assert _front_face(Material(color=(1, 1, 1)), light) == (191, 128, 128)
+
+
+def test_camera_eye_of_perspective_and_orthographic_views() -> None:
+    from sinewy.core.math import affine_inverse, look_at
+    from sinewy.render.graphics import camera_eye
+
+    eye = np.array([1.5, 2.0, 4.0], np.float32)
+    view = look_at(eye, np.zeros(3, np.float32), np.array([0, 1, 0], np.float32))
+    got = camera_eye(Camera3D().view_projection(view, (0, 0, 64, 48)))
+    np.testing.assert_allclose(got, (*eye, 1.0), atol=1e-4)
+    ortho = Camera2D(height=10.0).view_projection(view, (0, 0, 64, 48))
+    toward = affine_inverse(view)[:3, 2]  # the camera's +Z: from the scene towards it
+    np.testing.assert_allclose(camera_eye(ortho), (*toward, 0.0), atol=1e-5)
+
+
+@pytest.mark.parametrize(("field", "value", "message"), [
+    ("metallic", 1.5, "Material metallic 1.5: expected 0..1"),
+    ("roughness", float("nan"), "Material roughness nan: expected 0..1"),
+    ("emissive", (1.0, -0.1, 0.0), "expected 3 finite components >= 0"),
+    ("emissive", (1.0, 0.0), "expected 3 finite components >= 0"),
+])
+def test_material_surface_values_are_checked(field: str, value, message: str) -> None:
+    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        Material(**{field: value})

@@ -3,9 +3,9 @@
 The file is loaded once per path (the ``AssetServer`` resource); every instance shares its data
 and GPU buffers. An instance is a root entity with a ``Transform`` (where it stands) and:
 
-- for an animated asset (with skins or clips): an ``Animator`` over its node hierarchy (the
-  skeleton) and ``SkinnedMeshes``; each mesh is skinned into the App's skinned stream every
-  frame and drawn by one ``Submesh`` entity per submesh under the root;
+- for an animated asset (with skins, clips or blend shapes): an ``Animator`` over its node
+  hierarchy (the skeleton) and ``SkinnedMeshes``; each mesh is skinned into the App's skinned
+  stream every frame and drawn by one ``Submesh`` entity per submesh under the root;
 - for a static asset: an entity with a ``Transform`` per node, parented as in the file (the rest
   pose), and a ``Submesh`` entity per submesh under its mesh's node.
 
@@ -23,7 +23,6 @@ import esper
 import numpy as np
 from sinewy.core.app import App
 from sinewy.render.assets import AssetServer, LoadedAsset
-from sinewy.render.graphics import DEFAULT_MATERIAL
 from sinewy.render.material import Material
 from sinewy.render.submesh import Submesh, VertexSlot
 from sinewy.render.transform import Transform
@@ -66,12 +65,6 @@ class AssetInstance:
         self.entities.clear()
 
 
-def submesh_material(loaded: LoadedAsset, mesh: int, part: int) -> Material:
-    """The material a submesh is drawn with: the default lit one until the format stores
-    materials (the submesh's material index is ``loaded.asset.meshes[mesh].submeshes[part, 2]``)."""
-    return DEFAULT_MATERIAL
-
-
 def spawn_asset(app: App, path: str | Path, *, position: Sequence[float] = (0.0, 0.0, 0.0),
                 rotation: Sequence[float] = (0.0, 0.0, 0.0, 1.0),
                 scale: Sequence[float] | float = 1.0, clip: str | int | None = None,
@@ -91,7 +84,8 @@ def spawn_asset(app: App, path: str | Path, *, position: Sequence[float] = (0.0,
     root = Transform(position, rotation, scale)
     if parent is not None:
         parent.add_child(root)
-    animated = bool(asset.skins or asset.clips)
+    animated = bool(asset.skins or asset.clips
+                    or any(mesh.morph_targets is not None for mesh in asset.meshes))
     animator = None
     if animated:
         animator = Animator.for_asset(asset, clip, time=time, speed=speed, loop=loop)
@@ -113,7 +107,7 @@ def spawn_asset(app: App, path: str | Path, *, position: Sequence[float] = (0.0,
     meshes = skinned_meshes(loaded) if animated else loaded.meshes
     for index, mesh in enumerate(meshes):
         for part in range(len(mesh.parts)):
-            chosen = material or submesh_material(loaded, index, part)
+            chosen = material or loaded.material(index, part)
             place = Transform()
             holders[index].add_child(place)
             instance.entities.append(app.spawn(place, Submesh(mesh, part, chosen, slots[index])))

@@ -117,19 +117,37 @@ class GLOwners:
         return [*self._used.values(), *self._unused.values()]
 
 
+def camera_eye(view_projection: np.ndarray) -> tuple[float, float, float, float]:
+    """The camera's world position ``(x, y, z, 1)`` of a perspective ``view_projection``, or
+    the unit direction towards it ``(x, y, z, 0)`` of an orthographic one: the point the
+    projection sends to w = 0 (``inverse(VP) @ (0, 0, 1, 0)``)."""
+    eye = np.linalg.solve(np.asarray(view_projection, np.float64), [0.0, 0.0, 1.0, 0.0])
+    if abs(eye[3]) > 1e-9 * max(np.abs(eye[:3]).max(), 1e-30):
+        return (*(float(v) for v in eye[:3] / eye[3]), 1.0)
+    toward = -eye[:3] / max(float(np.linalg.norm(eye[:3])), 1e-30)
+    return (*(float(v) for v in toward), 0.0)
+
+
 def apply_material(ctx: moderngl.Context, program: moderngl.Program, shader: Shader,
                    material: Material, light: DirectionalLight,
-                   uniforms: dict[str, object] | None = None) -> None:
-    """Set the lit-mesh uniforms a program declares (colour, texture on unit 0, the light) and
-    the material's and the object's own uniforms (those must exist)."""
+                   uniforms: dict[str, object] | None = None,
+                   view_projection: np.ndarray | None = None) -> None:
+    """Set the lit-mesh uniforms a program declares (colour, texture on unit 0, emissive,
+    metallic, roughness, the light, the camera's ``u_eye`` from ``view_projection``) and the
+    material's and the object's own uniforms (those must exist)."""
     for name, value in (
         ("u_color", material.color),
+        ("u_emissive", material.emissive),
+        ("u_metallic", material.metallic),
+        ("u_roughness", material.roughness),
         ("u_light_direction", tuple(float(v) for v in light.unit_direction())),
         ("u_light_color", light.color),
         ("u_ambient", light.ambient),
     ):
         if name in program:
             program[name].value = value
+    if "u_eye" in program and view_projection is not None:
+        program["u_eye"].value = camera_eye(view_projection)
     if "u_texture" in program:
         (material.texture or WHITE).texture(ctx).use(0)
         program["u_texture"].value = 0
@@ -247,7 +265,8 @@ class MeshRenderer:
             vao = self._vao(ctx, shader, program, group.model)
             program["u_view_proj"].write(matrix)
             program["u_base"].value = group.base
-            apply_material(ctx, program, shader, material, light, group.uniforms)
+            apply_material(ctx, program, shader, material, light, group.uniforms,
+                           view_projection)
             vao.render(instances=len(group.rows))
         return len(self.groups)
 

@@ -1,15 +1,25 @@
-"""Textures (images loaded by Pillow) and materials (colour and texture of a surface)."""
+"""Textures (images loaded by Pillow) and materials (colour, texture, emissive, metallic and
+roughness of a surface).
+
+The lit path works on display (sRGB-encoded) values, as images are stored: a texture is sampled
+as its pixels are, and ``Material.from_data`` encodes an asset's linear colours to sRGB.
+"""
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import moderngl
 import numpy as np
 from PIL import Image, UnidentifiedImageError
 from sinewy.core.app import resolve_path
 from sinewy.core.paths import MissingFileError
+
+if TYPE_CHECKING:
+    from sinewy.core.assets import MaterialData
 
 
 class TextureError(ValueError):
@@ -51,16 +61,30 @@ class Texture:
         except MissingFileError as exc:
             raise TextureError(str(exc)) from None
         try:
-            with Image.open(path) as image:
+            return cls._decoded(path, str(path), filter)
+        except FileNotFoundError:
+            raise TextureError(f"{path}: no such image file") from None
+
+    @classmethod
+    def from_encoded(cls, data: bytes | np.ndarray, *, name: str = "image",
+                     filter: str = "linear") -> Texture:
+        """Decode an image file held in memory (PNG, JPEG, ...: an asset's ``ImageData.data``);
+        ``TextureError`` names ``name`` when it does not decode."""
+        return cls._decoded(io.BytesIO(bytes(np.asarray(data, np.uint8).data)), name, filter)
+
+    @classmethod
+    def _decoded(cls, source: Path | io.BytesIO, name: str, filter: str) -> Texture:
+        try:
+            with Image.open(source) as image:
                 if image.mode.startswith("I;16"):  # 16-bit grey: Pillow's convert would clip
                     pixels = (np.asarray(image, np.uint16) >> 8).astype(np.uint8)
                 else:
                     pixels = np.asarray(image.convert("RGBA"))
         except FileNotFoundError:
-            raise TextureError(f"{path}: no such image file") from None
-        except (UnidentifiedImageError, OSError) as exc:
-            raise TextureError(f"{path}: not a readable image ({exc})") from None
-        return cls(pixels, filter=filter, name=str(path))
+            raise
+        except (UnidentifiedImageError, OSError, ValueError, SyntaxError) as exc:
+            raise TextureError(f"{name}: not a readable image ({exc})") from None
+        return cls(pixels, filter=filter, name=name)
 
     @classmethod
     def solid(cls, color: tuple[int, int, int, int] = (255, 255, 255, 255)) -> Texture:
@@ -96,11 +120,16 @@ WHITE = Texture.solid()
 
 @dataclass(eq=False)
 class Material:
-    """A surface: base colour (RGBA, 0..1) multiplied by an optional texture."""
+    """A surface: base colour (RGBA, 0..1) multiplied by an optional texture, ``emissive``
+    (RGB, added after lighting), ``metallic`` and ``roughness`` (0..1; the default, a rough
+    non-metal, is Lambert: ``mesh.frag`` says how the lit path uses them)."""
 
     color: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
     texture: Texture | None = None
     uniforms: dict[str, object] = field(default_factory=dict)
+    emissive: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    metallic: float = 0.0
+    roughness: float = 1.0
 
     def __post_init__(self) -> None:
         color = tuple(float(c) for c in self.color)
@@ -116,3 +145,33 @@ class Material:
                 "(Texture.from_file(path) loads one) or None"
             )
         self.color = color
+        emissive = tuple(float(c) for c in self.emissive)
+        if len(emissive) != 3 or not all(np.isfinite(emissive)) or min(emissive) < 0:
+            raise ValueError(f"Material emissive {self.emissive!r}: expected 3 finite "
+                             "components >= 0")
+        self.emissive = emissive
+        for name in ("metallic", "roughness"):
+            value = float(getattr(self, name))
+            if not 0.0 <= value <= 1.0:  # also refuses NaN
+                raise ValueError(f"Material {name} {getattr(self, name)!r}: expected 0..1")
+            setattr(self, name, value)
+
+    @classmethod
+    def from_data(cls, data: MaterialData, texture: Texture | None = None) -> Material:
+        """The material of an asset's ``MaterialData`` (linear colours, encoded to sRGB here),
+        with ``texture`` its decoded base colour image or None. A texture takes the place of
+        the base colour's RGB (as an FBX mapped property: the map instead of the value, the
+        value being the tool's unused default); the alpha (opacity) stays."""
+        base = np.asarray(data.base_color, np.float64)
+        rgb = (1.0, 1.0, 1.0) if texture is not None else srgb_encode(base[:3])
+        return cls((*rgb, float(np.clip(base[3], 0.0, 1.0))), texture,
+                   emissive=srgb_encode(data.emissive),
+                   metallic=float(np.clip(data.metallic, 0.0, 1.0)),
+                   roughness=float(np.clip(data.roughness, 0.0, 1.0)))
+
+
+def srgb_encode(linear: np.ndarray) -> tuple[float, ...]:
+    """Linear colour components (clipped to 0..1) in sRGB encoding (IEC 61966-2-1)."""
+    c = np.clip(np.asarray(linear, np.float64), 0.0, 1.0)
+    encoded = np.where(c <= 0.0031308, 12.92 * c, 1.055 * c ** (1 / 2.4) - 0.055)
+    return tuple(float(v) for v in encoded)

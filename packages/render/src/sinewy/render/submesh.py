@@ -299,7 +299,8 @@ class SubmeshRenderer:
             vao = self._vao(ctx, group)
             program = group.shader.program(ctx)
             program["u_view_proj"].write(matrix)
-            apply_material(ctx, program, group.shader, group.material, light)
+            apply_material(ctx, program, group.shader, group.material, light,
+                           view_projection=view_projection)
             count = 1 if group.source is None else len(group.rows)
             vao.render_indirect(buffers["commands"], moderngl.TRIANGLES, count=count,
                                 first=group.first)

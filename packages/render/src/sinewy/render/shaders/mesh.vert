@@ -13,10 +13,13 @@ uniform int u_base;
 
 out vec3 v_normal;
 out vec2 v_uv;
+out vec3 v_world;
 
 void main() {
     mat4 model = models[u_base + gl_InstanceID];
     v_normal = transpose(inverse(mat3(model))) * in_normal;
     v_uv = in_uv;
-    gl_Position = u_view_proj * (model * vec4(in_position, 1.0));
+    vec4 world = model * vec4(in_position, 1.0);
+    v_world = world.xyz;
+    gl_Position = u_view_proj * world;
 }
