@@ -34,3 +34,17 @@ def converted(tmp_path_factory: pytest.TempPathFactory) -> Callable[..., Asset]:
         return cache[key]
 
     return convert
+
+
+@pytest.fixture(scope="module")
+def ctx():
+    """A headless EGL OpenGL 4.3 context, current in the module's tests (skips without one)."""
+    import moderngl
+
+    try:
+        context = moderngl.create_standalone_context(backend="egl", require=430)
+    except Exception as exc:
+        pytest.skip(f"no headless EGL OpenGL 4.3 context here: {exc}")
+    with context:
+        yield context
+    context.release()

@@ -28,17 +28,6 @@ ANIMATED = sorted(
 ) if FBX_DIR.is_dir() else []
 
 
-@pytest.fixture(scope="module")
-def ctx():
-    try:
-        context = moderngl.create_standalone_context(backend="egl", require=430)
-    except Exception as exc:
-        pytest.skip(f"no headless EGL OpenGL 4.3 context here: {exc}")
-    with context:
-        yield context
-    context.release()
-
-
 def characters(asset: Asset, count: int) -> tuple[PoseBatch, list[Animator]]:
     """``count`` animators cycling through the clips, each at its own time, in one batch."""
     batch = PoseBatch(compute_world=True)
