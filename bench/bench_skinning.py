@@ -6,6 +6,10 @@ path. Runs on the headless EGL context (llvmpipe here); GPU work is timed until 
   character's local matrices, the world, palette and mixer passes, and ``glFinish``; Kenney
   characters (1029 vertices, 60 nodes each). Baseline: numpy over the same characters (world
   by level, then the skinning kernel), in the same run.
+- ``anim.skin.gpu.morphs.100``: vertices per second of the same GPU frame for 100 blend-shaped
+  Blender barbarians (38 meshes, two with blend shapes whose weights the clip animates): the
+  effective shape weights computed and uploaded, the passes, ``glFinish``. Baseline: numpy
+  (``MeshSkinner``: blend shapes, then skinning) over the same characters, in the same run.
 - ``anim.sample.1``: one 100-node skeleton sampled and posed (local TRS, local and world
   matrices) by the batched pass, microseconds; baseline ``ClipSampler`` + ``Skeleton``.
 - ``anim.sample.100``: 100 such skeletons in one pass, nodes per second; baseline one
@@ -44,6 +48,7 @@ from sinewy.render.assets import LoadedAsset
 from sinewy.render.submesh import VERTEX_FLOATS, MeshData, Submesh, VertexSlot
 
 KENNEY_FBX = SHARED / "assets" / "fbx" / "ufbx" / "maya_kenney_character_7700_binary.fbx"
+BARBARIAN_FBX = SHARED / "assets" / "fbx" / "ufbx" / "blender_293_barbarian_7400_binary.fbx"
 
 
 def shared_machine() -> dict[str, float]:
@@ -51,14 +56,14 @@ def shared_machine() -> dict[str, float]:
     return {"load_average_1min": round(os.getloadavg()[0], 2), "cpus": os.cpu_count() or 0}
 
 
-def kenney(folder: Path) -> Path:
-    """The Kenney character converted into ``folder`` (the shared FBX file is needed)."""
-    if not KENNEY_FBX.is_file():
-        sys.exit(f"bench_skinning: {KENNEY_FBX} is missing (the shared assets)")
+def converted(fbx: Path, folder: Path) -> Path:
+    """The shared FBX file ``fbx`` converted into ``folder``."""
+    if not fbx.is_file():
+        sys.exit(f"bench_skinning: {fbx} is missing (the shared assets)")
     from sinewy.fbx.convert import convert_file
 
-    out = folder / "kenney.snw"
-    convert_file(KENNEY_FBX, out)
+    out = folder / f"{fbx.stem}.snw"
+    convert_file(fbx, out)
     return out
 
 
@@ -115,6 +120,38 @@ def bench_gpu_skinning(path: Path) -> None:
                                "numpy_ms": cpu_s * 1e3, "device": ctx.info["GL_RENDERER"],
                                "goal": 8e7, **shared_machine()})
     ctx.release()
+
+
+def bench_morphs(path: Path, count: int = 100) -> None:
+    asset = load_asset(path)
+    loaded = LoadedAsset(path, asset, [MeshData(mesh) for mesh in asset.meshes])
+    batch, animators = crowd_batch(asset, count)
+    batch.pose()
+    ctx = moderngl.create_standalone_context(backend="egl", require=430)
+    stream = GpuSkinning(ctx)
+    stream.layout(batch, [SkinnedMeshes(loaded, a, [VertexSlot(stream) for _ in asset.meshes])
+                          for a in animators])
+
+    def gpu() -> None:
+        stream.run(batch)
+        ctx.finish()
+
+    gpu_s = best_time(gpu, repeat=7)
+    stream.release()
+    renderer = ctx.info["GL_RENDERER"]
+    ctx.release()
+    skinner = MeshSkinner(asset)
+    world = batch.world_matrices().reshape(count, len(asset.nodes), 4, 4)
+    weights = np.stack([a.weights for a in animators])
+    positions, normals = skinner.outputs((count,))
+    numpy_s = best_time(lambda: skinner.skin(world, positions, normals, weights), repeat=3)
+    total = count * sum(mesh.vertex_count for mesh in asset.meshes)
+    shaped = sum(m.vertex_count for m in asset.meshes if m.morph_targets is not None)
+    record("anim.skin.gpu.morphs.100", total / gpu_s, "vertices/s",
+           "numpy blend shapes + skinning, same vertices", total / numpy_s,
+           {"characters": count, "vertices": total, "blend_shaped_vertices": count * shaped,
+            "channels": len(animators[0].weights), "gpu_ms": gpu_s * 1e3,
+            "numpy_ms": numpy_s * 1e3, "device": renderer, **shared_machine()})
 
 
 def hundred_node_asset() -> Asset:
@@ -273,8 +310,9 @@ def bench_crowd(path: Path) -> None:
 
 def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
-        path = kenney(Path(folder))
+        path = converted(KENNEY_FBX, Path(folder))
         bench_gpu_skinning(path)
+        bench_morphs(converted(BARBARIAN_FBX, Path(folder)))
         bench_sampling()
         bench_crowd(path)
 
