@@ -207,3 +207,21 @@ def test_the_skinned_stream_draws_the_same_textured_cube(cubes, tmp_path: Path,
     skinned = app.resource(Renderer).read()
     app.shutdown()
     assert_similar(skinned, static, f"{skinning}-skinned vs static textured cube")
+
+
+def test_an_image_that_does_not_decode_warns_and_shows_the_base_colour(cubes,
+                                                                        tmp_path: Path) -> None:
+    asset = load_asset(cubes["textures"])
+    image = asset.images[0]
+    broken = np.frombuffer(b"\x89PNG\r\n\x1a\n" + b"\x00" * 64, np.uint8)
+    path = tmp_path / "broken.snw"
+    write_asset(path, dataclasses.replace(
+        asset, images=[dataclasses.replace(image, data=broken)]))
+    app = App([RenderPlugin(*SIZE, headless=True), AnimPlugin()], headless=True)
+    with pytest.warns(UserWarning, match=r"broken.snw: image 0 'checkerboard_diffuse.png': not "
+                                         r"a readable image .*; the material shows its base"):
+        cube = spawn_asset(app, path)
+    material = cube.loaded.material(0, 0)
+    assert material.texture is None
+    assert material.color[:3] == pytest.approx([srgb(0.8)] * 3, abs=1e-6)
+    app.shutdown()
