@@ -14,6 +14,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from campaign import LONG, SEED
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))  # clip_error: the independent measure several packages'
+# tests (and the benchmarks) use
 SHARED = ROOT.parent / "shared"
 FBX_DIR = SHARED / "assets" / "fbx"
 FEATURES_DIR = SHARED / "assets" / "fbx-features"

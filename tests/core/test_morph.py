@@ -9,6 +9,7 @@ import itertools
 import numpy as np
 import pytest
 from sinewy.core.assets import Clip, MorphTargets
+from sinewy.core.assets.layout import TRACK_RECORD
 from sinewy.core.morph import apply_morphs, sample_weights, shape_weights
 
 
@@ -118,10 +119,8 @@ def test_apply_morphs_is_the_dense_sum_and_writes_into_out() -> None:
 
 
 def test_weight_tracks_interpolate_and_hold() -> None:
-    clip = Clip("c", 1.0, 10.0, 10.0, 0.0, *(np.zeros(0, t) for t in (np.int32, np.uint8,
-                                                                     bool)),
-                np.zeros(1, np.uint32), np.zeros(0, np.uint16), np.zeros(0, np.uint32),
-                np.zeros(0, np.float32), np.zeros(0, np.uint16), np.zeros((0, 6), np.float32),
+    clip = Clip("c", 1.0, 10.0, 10.0, 0.0, 11, np.zeros(0, TRACK_RECORD), np.zeros(0, np.uint8),
+                np.zeros(0, np.uint8),
                 weight_channel=np.array([2, 0], np.uint32),
                 weight_key_offset=np.array([0, 3, 4], np.uint32),
                 weight_key_frames=np.array([2, 4, 8, 0], np.uint16),

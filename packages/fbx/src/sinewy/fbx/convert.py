@@ -40,16 +40,18 @@ from sinewy.core.math import trs_compose, world_matrices
 from sinewy.core.skinning import LinearBlendSkin
 
 from . import morphs
+from . import reduce as reduction
 from .adapter import check_source, read_scene
 from .errors import FbxError
-from .reduce import reduce_clip
+from .reduce import check_work, reduce_clip
 from .scene import RawClip, RawScene, RawSkin
 from .worker import IsolatedWorker
 
-#: The source folders whose code decides an output's bytes: the converter (and its adapter),
-#: the format and the batch math the reducer and the influence cut run on; and the single core
-#: modules it samples tracks and skins vertices with.
+#: The source folders whose code decides an output's bytes: the converter (its adapter and its
+#: reducer), the format and the batch math the reducer and the influence cut run on; and the
+#: single core modules it samples tracks and skins vertices with.
 DIGESTED_FOLDERS = (Path(__file__).parent, Path(__file__).parent / "adapter",
+                    Path(reduction.__file__).parent,
                     Path(asset_format.__file__).parent, Path(core_math.__file__).parent)
 DIGESTED_FILES = (Path(core_tracks.__file__), Path(core_skinning.__file__))
 
@@ -207,6 +209,7 @@ def influence_error_mm(raw: RawScene, skin: RawSkin, kept: Skin) -> dict[str, fl
 def _reduce_clips(clips: list[RawClip], raw: RawScene, options: dict[str, Any],
                   detailed: bool) -> tuple[list[Any], list[dict[str, Any]]]:
     reduced, reports = [], []
+    check_work(clips, raw.nodes, options["max_error_mm"])
     tolerances = morphs.weight_tolerances(raw.meshes, options["max_error_mm"])
     rest = np.concatenate([np.zeros(0, np.float32), *(
         m.morph_targets.channel_weights for m in raw.meshes if m.morph_targets is not None)])

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from .clipcodec import storage_layout
 from .layout import LAYOUT_HASH, VERSION
 from .model import Asset, AssetFormatError
 from .reader import load_asset, read_sections
@@ -34,7 +35,7 @@ def run_info(options: argparse.Namespace) -> int:
     except AssetFormatError as error:
         print(f"sinewy asset info: error: {error}", file=sys.stderr)
         return 1
-    print(json.dumps(info, indent=2) if options.json else _text(info))
+    print(json.dumps(info, indent=2, allow_nan=False) if options.json else _text(info))
     return 0
 
 
@@ -79,8 +80,9 @@ def _clip(asset: Asset, i: int) -> dict[str, Any]:
     clip = asset.clips[i]
     return {"name": clip.name, "duration": clip.duration, "sample_rate": clip.sample_rate,
             "source_fps": clip.source_fps, "start_time": clip.start_time,
-            "tracks": clip.track_count, "quantised_tracks": int(clip.track_quantised.sum()),
-            "keys": len(clip.key_frames), "weight_tracks": len(clip.weight_channel)}
+            "frames": clip.frames, "tracks": clip.track_count,
+            "keys": int(storage_layout(clip).key_offset[-1]), "stored_bytes": clip.stored_bytes,
+            "weight_tracks": len(clip.weight_channel)}
 
 
 def _plain(value: Any) -> Any:
@@ -101,9 +103,9 @@ def _text(info: dict[str, Any]) -> str:
     lines += [f"  skin of mesh {s['mesh']}: {s['bones']} bones, {s['influences']} influences "
               "per vertex" for s in info["skins"]]
     lines += [f"  clip {c['name']!r}: {c['duration']:.3f} s at {c['sample_rate']:g} Hz "
-              f"(source {c['source_fps']:g} fps), {c['tracks']} tracks "
-              f"({c['quantised_tracks']} quantised), {c['keys']} keys, {c['weight_tracks']} "
-              "blend weight tracks" for c in info["clips"]]
+              f"(source {c['source_fps']:g} fps, {c['frames']} frames), {c['tracks']} tracks, "
+              f"{c['keys']} keys, {c['stored_bytes']} bytes, {c['weight_tracks']} blend weight "
+              "tracks" for c in info["clips"]]
     lines += [f"  material {m['name']!r}: base colour "
               f"({', '.join(f'{c:.4g}' for c in m['base_color'])}), metallic {m['metallic']:.3g}, "
               f"roughness {m['roughness']:.3g}, texture {m['base_color_texture']}"

@@ -11,7 +11,8 @@ from typing import NamedTuple
 import numpy as np
 
 MAGIC = b"SNWASSET"
-VERSION = 3  # 3: 16-bit vertex layout, optional corner map, materials/images, blend shapes
+VERSION = 3  # 3: 16-bit vertex layout, optional corner map, materials/images, blend shapes,
+#              bit-packed delta-coded clip tracks (kinds 80-82)
 #: The command a refused file of another version is converted again with.
 CONVERT_AGAIN = "sinewy-fbx convert {source} -o {output}"
 ALIGN = 16
@@ -54,7 +55,13 @@ CLIP_RECORD = np.dtype([
     ("sample_rate", "<f8"),
     ("source_fps", "<f8"),
     ("start_time", "<f8"),
+    ("frames", "<u4"),  # samples at sample_rate: key frames lie in 0..frames-1
+    ("reserved", "<u4"),
 ])
+#: One animation track of a clip (docs/format.md, Clip tracks): the node and channel it animates
+#: and how its keys are stored (``format`` bit fields, ``step`` of the quantisation grid).
+TRACK_RECORD = np.dtype([("node", "<u2"), ("channel", "u1"), ("format", "u1"), ("step", "u1")])
+MAX_FRAMES = 65536  # samples a clip may hold
 MATERIAL_RECORD = np.dtype([
     ("name", STR_REF),
     ("base_color", "<f4", (4,)),  # linear RGBA
@@ -120,15 +127,6 @@ class Kind(IntEnum):
     SKIN_WEIGHTS = 41
     SKIN_BONES = 42
     SKIN_INVERSE_BIND = 43
-    TRACK_NODE = 50
-    TRACK_CHANNEL = 51
-    TRACK_QUANTISED = 52
-    KEY_OFFSET = 53
-    KEY_FRAMES = 54
-    VALUE_OFFSET = 55
-    FLOAT_VALUES = 56
-    QUANT_VALUES = 57
-    TRACK_RANGE = 58
     MATERIALS = 60
     IMAGES = 61
     IMAGE_DATA = 62
@@ -142,6 +140,9 @@ class Kind(IntEnum):
     WEIGHT_KEY_OFFSET = 76
     WEIGHT_KEY_FRAMES = 77
     WEIGHT_VALUES = 78
+    CLIP_TRACKS = 80
+    CLIP_WIDTHS = 81
+    CLIP_BITS = 82
 
 
 class SectionSpec(NamedTuple):
@@ -183,15 +184,6 @@ SPECS: dict[Kind, SectionSpec] = {
     Kind.SKIN_WEIGHTS: _spec("<u2", (), S, "weights_unorm16"),
     Kind.SKIN_BONES: _spec("<i4", (), S, "bones"),
     Kind.SKIN_INVERSE_BIND: _spec("<f4", (4, 4), S, "inverse_bind"),
-    Kind.TRACK_NODE: _spec("<i4", (), C, "track_node"),
-    Kind.TRACK_CHANNEL: _spec("u1", (), C, "track_channel"),
-    Kind.TRACK_QUANTISED: _spec("?", (), C, "track_quantised"),
-    Kind.KEY_OFFSET: _spec("<u4", (), C, "key_offset"),
-    Kind.KEY_FRAMES: _spec("<u2", (), C, "key_frames"),
-    Kind.VALUE_OFFSET: _spec("<u4", (), C, "value_offset"),
-    Kind.FLOAT_VALUES: _spec("<f4", (), C, "float_values"),
-    Kind.QUANT_VALUES: _spec("<u2", (), C, "quant_values"),
-    Kind.TRACK_RANGE: _spec("<f4", (6,), C, "track_range"),
     Kind.MATERIALS: SectionSpec(MATERIAL_RECORD, A, ""),
     Kind.IMAGES: SectionSpec(IMAGE_RECORD, A, ""),
     Kind.IMAGE_DATA: _spec("u1", (), A, ""),
@@ -207,6 +199,10 @@ SPECS: dict[Kind, SectionSpec] = {
     Kind.WEIGHT_KEY_OFFSET: _spec("<u4", (), C, "weight_key_offset"),
     Kind.WEIGHT_KEY_FRAMES: _spec("<u2", (), C, "weight_key_frames"),
     Kind.WEIGHT_VALUES: _spec("<f4", (), C, "weight_values"),
+    # a clip's transform tracks (docs/format.md, Clip tracks)
+    Kind.CLIP_TRACKS: SectionSpec(TRACK_RECORD, C, "tracks"),
+    Kind.CLIP_WIDTHS: _spec("u1", (), C, "widths"),
+    Kind.CLIP_BITS: _spec("u1", (), C, "bits"),
 }
 del A, M, S, C
 

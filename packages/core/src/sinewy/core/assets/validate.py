@@ -1,20 +1,23 @@
 """Checks of an asset against the data model: dtypes and shapes (``prepare_asset``, for the
-writer, which also casts to the contract dtypes) and the cross references (``check_asset``, for
-the writer and the reader: every index in range, hierarchy order, key pools monotonic)."""
+writer, which also casts to the contract dtypes), and the cross references and values
+(``check_asset``, for the writer and the reader: every index in range, hierarchy order, key
+pools monotonic, one skin per mesh, finite floats, normalised weights; ``check_metadata`` and
+``source_to_engine_matrix`` for the metadata)."""
 
 from __future__ import annotations
 
 import json
 import math
 from dataclasses import replace
-from operator import lt, sub
+from operator import attrgetter, lt, sub
 from typing import Any
 
 import numpy as np
 
 from . import validate_mesh
-from .layout import INFLUENCES
-from .model import ROTATION, Asset, Clip, Mesh, Nodes, Skin
+from .clipcodec import StorageError, storage_layout
+from .layout import INFLUENCES, TRACK_RECORD
+from .model import Asset, Clip, Mesh, Nodes, Skin
 
 
 class FieldError(ValueError):
@@ -44,7 +47,8 @@ def prepare_asset(asset: Asset) -> Asset:
 
 
 def check_asset(asset: Asset) -> None:
-    """Cross-reference checks on an asset whose arrays have the contract dtypes and ranks."""
+    """Cross-reference and value checks on an asset whose arrays have the contract dtypes and
+    ranks (its metadata is checked apart: ``check_metadata``)."""
     nodes = asset.nodes
     n = len(nodes.names)
     _check_hierarchy(nodes, n)
@@ -54,14 +58,162 @@ def check_asset(asset: Asset) -> None:
         _check_mesh(mesh, n, f"meshes[{i}]")
         validate_mesh.check_mesh_extras(mesh, len(mesh.positions), len(asset.materials),
                                         f"meshes[{i}]")
+    skinned: dict[int, int] = {}  # mesh -> its skin
     for i, skin in enumerate(asset.skins):
         _check_skin(skin, asset.meshes, n, f"skins[{i}]")
         validate_mesh.check_weights_stored(skin, f"skins[{i}]")
+        first = skinned.setdefault(skin.mesh, i)
+        if first != i:
+            raise FieldError(f"skins[{i}].mesh", f"mesh {skin.mesh} already has a skin "
+                             f"(skins[{first}])")
     channels = asset.blend_channel_offsets()[-1]
     for i, clip in enumerate(asset.clips):
         _check_clip(clip, n, f"clips[{i}]")
         validate_mesh.check_weight_tracks(clip, channels, f"clips[{i}]")
     validate_mesh.check_materials(asset)
+    _check_finite_fields(asset)
+
+
+# ---------------------------------------------------------------- values
+
+# The float fields that must hold finite numbers, per part of the asset (NaN or inf would reach
+# the pose, the skinning and the renderer as silent garbage). The 16-bit normals, UVs and
+# weights are finite by their type (weights' sums: ``check_weights_stored``; float weights given
+# to the writer: ``check_weights``); the UV range, blend shapes, weight tracks and clip times by
+# their own checks; a clip's stored values by its decode (``clipcodec``).
+FINITE_FIELDS = {
+    "nodes": ("translation", "rotation", "scale"),
+    "meshes": ("positions", "geometry_to_node"),
+    "skins": ("inverse_bind",),
+}
+WEIGHT_TOLERANCE = 1e-3  # how far a vertex's weights may sum from 1
+_ONES = {width: np.ones(width, np.float32) for width in INFLUENCES}
+METADATA_DEPTH = 64  # JSON containers the metadata may nest, the object itself the first
+_SMALL = 1 << 16  # float values up to which one copy and one call check them all
+_finite, _count = np.isfinite, np.count_nonzero  # count_nonzero: far cheaper than a reduce
+_FINITE_GET = {group: attrgetter(*names) if len(names) > 1 else
+               (lambda item, get=attrgetter(*names): (get(item),))
+               for group, names in FINITE_FIELDS.items()}  # part -> tuple of its arrays
+
+
+def _check_finite_fields(asset: Asset) -> None:
+    """``check_finite`` on every field of ``FINITE_FIELDS``. The common case, a file of small
+    arrays (where each numpy call costs more than its values), is one call on all of them
+    flattened together; otherwise field by field, the error naming the first bad one."""
+    arrays = list(_FINITE_GET["nodes"](asset.nodes))
+    for group in ("meshes", "skins"):
+        get = _FINITE_GET[group]
+        for item in getattr(asset, group):
+            arrays += get(item)
+    if sum(array.size for array in arrays) < _SMALL:
+        together = np.concatenate(arrays, axis=None) if arrays else np.zeros(0, np.float32)
+        if _count(_finite(together)) == together.size:
+            return
+    parts = [("nodes", "nodes", asset.nodes)] + [
+        (group, f"{group}[{i}]", item) for group in ("meshes", "skins")
+        for i, item in enumerate(getattr(asset, group))]
+    for group, where, item in parts:
+        for name in FINITE_FIELDS[group]:
+            check_finite(getattr(item, name), f"{where}.{name}")
+
+
+def check_finite(array: np.ndarray, field: str) -> None:
+    """Every value of a float array finite; the error names the first row that is not."""
+    if _count(_finite(array)) != array.size:
+        rows = array.reshape(len(array), -1)
+        row = int(np.flatnonzero(~_finite(rows).all(axis=1))[0])
+        raise FieldError(field, f"row {row} holds {_numbers(rows[row])}, expected finite "
+                         "numbers")
+
+
+def check_weights(weights: np.ndarray, field: str) -> None:
+    """Skin weights (V, influences): non-negative, each row summing to 1 within
+    ``WEIGHT_TOLERANCE``; the error names the first bad row (NaN is neither)."""
+    if not len(weights):
+        return
+    # NaN is not >= 0; past that the sums cannot be NaN. The sums as a float32 matrix-vector
+    # product (far faster than a reduction over rows of 4 or 8): their rounding error, below
+    # 1e-6, is far below the tolerance.
+    if _count(weights >= 0) == weights.size:
+        sums = weights.dot(_ONES[weights.shape[1]])
+        if _count(np.abs(sums - 1.0) <= WEIGHT_TOLERANCE) == len(sums):
+            return
+    finite = _finite(weights).all(axis=1)
+    negative = (weights < 0).any(axis=1)
+    sums = np.add.reduce(np.where(finite[:, None], weights, 0), axis=1, dtype=np.float64)
+    row = int(np.flatnonzero(~finite | negative | (np.abs(sums - 1.0) > WEIGHT_TOLERANCE))[0])
+    values = _numbers(weights[row])
+    if not finite[row]:
+        raise FieldError(field, f"row {row} is not finite: {values}")
+    if negative[row]:
+        raise FieldError(field, f"row {row} has a negative weight: {values}")
+    raise FieldError(field, f"row {row} sums to {sums[row]:.6g}, expected 1 (normalised)")
+
+
+def _numbers(row: np.ndarray) -> str:
+    return "[" + ", ".join(f"{value:.7g}" for value in row.tolist()) + "]"
+
+
+def check_metadata(metadata: dict[str, Any]) -> None:
+    """Metadata the reader reads back as it was written: containers nested at most
+    ``METADATA_DEPTH`` levels deep (the object itself the first) and finite numbers only
+    (JSON has no NaN or infinity; ``1e999`` would read as one). Walked without recursion."""
+    stack: list[tuple[Any, int]] = [(metadata, 1)]
+    while stack:
+        item, depth = stack.pop()
+        if depth > METADATA_DEPTH:
+            raise FieldError("metadata", f"nested deeper than {METADATA_DEPTH} levels")
+        for child in item.values() if isinstance(item, dict) else item:
+            if isinstance(child, dict | list):
+                stack.append((child, depth + 1))
+            elif isinstance(child, float) and child - child:  # NaN for inf and NaN
+                raise FieldError("metadata", f"{child} is not a finite number")
+
+
+def finite_float(text: str) -> float:
+    """A JSON number as a float, refused unless finite (the reader's ``parse_float``)."""
+    value = float(text)
+    if value - value:  # NaN for inf and NaN, else 0.0
+        raise FieldError("metadata", f"{text[:40]} is not a finite number")
+    return value
+
+
+def source_to_engine_matrix(value: Any) -> np.ndarray:
+    """``metadata["source_to_engine"]`` (nested JSON lists) as the float32 (4, 4) array the
+    asset holds, after checking that it is an affine transform that can be inverted
+    (``sinewy-anim pose --source-space`` applies its inverse): finite float32 numbers, last row
+    ``0 0 0 1`` and a linear part whose determinant is at least 1e-6 of its largest entry
+    cubed (so any rotation, mirror or unit scale, and no collapsed axis). Plain Python on 16
+    numbers: cheaper than numpy here."""
+    field = "metadata.source_to_engine"
+    if not (type(value) is list and len(value) == 4 and all(
+            type(row) is list and len(row) == 4 for row in value)):
+        raise FieldError(field, f"expected a 4x4 matrix of numbers, got {_describe(value)}")
+    flat = value[0] + value[1] + value[2] + value[3]
+    if not {type(x) for x in flat} <= _NUMBER:
+        raise FieldError(field, f"expected a 4x4 matrix of numbers, got {_describe(value)}")
+    # the range first: it compares big ints exactly, and after it every number is a float
+    if not (max(map(abs, flat)) <= _FLOAT32_MAX and all(map(math.isfinite, flat))):
+        raise FieldError(field, f"expected finite float32 numbers, got {value}")
+    a, b, c, _, d, e, f, _, g, h, i, _ = flat[:12]
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    largest = max(map(abs, (a, b, c, d, e, f, g, h, i)))
+    if not abs(det) >= 1e-6 * largest ** 3 or largest == 0:
+        raise FieldError(field, f"not invertible: its 3x3 part {[r[:3] for r in value[:3]]} "
+                         f"has determinant {det:.3g}")
+    if flat[12:] != [0, 0, 0, 1]:
+        raise FieldError(field, f"last row is {value[3]}, expected [0, 0, 0, 1] (affine)")
+    return np.array(value, np.float32)
+
+
+_NUMBER = {int, float}  # JSON numbers (bool is neither)
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
+def _describe(value: Any) -> str:
+    if isinstance(value, list):
+        return f"a list of {len(value)}: {str(value)[:80]}"
+    return type(value).__name__
 
 
 # ---------------------------------------------------------------- cross references
@@ -159,73 +311,28 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
         if value < least or (strict and value == least):
             bound = ">" if strict else ">="
             raise FieldError(f"{where}.{name}", f"expected {bound} {least:g}, got {value}")
-    k = len(clip.track_node)
-    for name in ("track_channel", "track_quantised", "value_offset", "track_range"):
-        _rows(getattr(clip, name), k, f"{where}.{name}")
-    _rows(clip.key_offset, k + 1, f"{where}.key_offset")
-    if k == 0:
-        if clip.key_offset[0] != 0 or len(clip.key_frames):
-            raise FieldError(f"{where}.key_offset", "expected [0] and no keys for no tracks")
-        return
-    track_range = clip.track_range
-    if (np.count_nonzero(np.isfinite(track_range)) != track_range.size
-            or _min(track_range[:, 3:], axis=None) < 0):
-        raise FieldError(f"{where}.track_range", "expected finite ranges with extent >= 0")
-    _indices(clip.track_node, n_nodes, f"{where}.track_node", "node indices")
-    channels = clip.track_channel
-    if _max(channels) > 2:
-        raise FieldError(f"{where}.track_channel", "expected channels (translation, rotation, "
-                         "scale) in 0..2")
-    if len(set((clip.track_node * 3 + channels).tolist())) != k:
-        raise FieldError(f"{where}.track_node", "two tracks animate the same node channel")
-    offsets = clip.key_offset.astype(np.int64)
-    counts = offsets[1:] - offsets[:-1]
-    if offsets[0] != 0 or offsets[-1] != len(clip.key_frames) or _min(counts) < 1:
-        raise FieldError(f"{where}.key_offset", f"expected 0, increasing by at least 1 key per "
-                         f"track, ending at {len(clip.key_frames)} (the key count)")
-    frames = clip.key_frames
-    backwards = frames[1:] <= frames[:-1]
-    backwards[offsets[1:-1] - 1] = False  # the step between two tracks is not a step in time
-    if np.count_nonzero(backwards):
-        key = int(np.flatnonzero(backwards)[0]) + 1
-        raise FieldError(f"{where}.key_frames", f"key {key}: frame numbers must increase "
-                         "within a track")
-    rotation = channels == ROTATION
-    quantised = clip.track_quantised
-    ends = clip.value_offset + counts * (3 + rotation)
-    pool = np.where(quantised, len(clip.quant_values), len(clip.float_values))
-    if np.count_nonzero(ends > pool):
-        track = int(np.flatnonzero(ends > pool)[0])
-        name = "quant_values" if quantised[track] else "float_values"
-        raise FieldError(f"{where}.value_offset", f"track {track} ends at {int(ends[track])}, "
-                         f"past the {int(pool[track])} values of {name}")
-    # the 4th number of each key of a quantised rotation track is the dropped component: its
-    # place is the track's first value + 3 + 4 * (key - its first key), for the keys of those
-    # tracks in order (other tracks repeat 0 times)
-    keys = counts * (quantised & rotation)
-    before = np.cumsum(keys)
-    if before[-1]:
-        where_index = np.repeat(clip.value_offset + 3 - 4 * (before - keys), keys)
-        where_index += np.arange(0, 4 * len(where_index), 4)
-        if _max(clip.quant_values[where_index]) > 3:
-            raise FieldError(f"{where}.quant_values", "a quantised rotation's dropped component "
-                             "index is not in 0..3")
+    check_clip_tracks(clip, n_nodes, where)
+
+
+def check_clip_tracks(clip: Clip, n_nodes: int, where: str) -> None:
+    """The track storage of a clip: nodes in range, one track per node channel, and every
+    record, key set and width consistent with the stream's length (``clipcodec``)."""
+    try:
+        storage_layout(clip)
+    except StorageError as error:
+        raise FieldError(f"{where}.{error.field}", str(error)) from None
+    nodes, channels = clip.tracks["node"], clip.tracks["channel"]
+    if len(nodes) and int(_max(nodes)) >= n_nodes:
+        raise FieldError(f"{where}.tracks", f"expected node indices in 0..{n_nodes - 1}")
+    pairs = np.sort(nodes.astype(np.int64) * 3 + channels)
+    if np.count_nonzero(pairs[1:] == pairs[:-1]):
+        raise FieldError(f"{where}.tracks", "two tracks animate the same node channel")
 
 
 def _indices(array: np.ndarray, n: int, field: str, what: str) -> None:
     """Signed indices all in 0..n-1 (one pass: negative ones are huge when read unsigned)."""
     if len(array) and _max(array.view(np.uint32)) >= n:
         raise FieldError(field, f"expected {what} in 0..{n - 1}")
-
-
-def _check_weights(weights: np.ndarray, field: str) -> None:
-    if not np.isfinite(weights).all() or (weights < 0).any():
-        raise FieldError(field, "expected finite non-negative weights")
-    sums = weights.sum(axis=1, dtype=np.float64)
-    bad = np.flatnonzero(np.abs(sums - 1.0) > 1e-3)
-    if len(bad):
-        raise FieldError(field, f"row {int(bad[0])} sums to {sums[bad[0]]:.6g}, expected 1 "
-                         "(normalised)")
 
 
 def _rows(array: np.ndarray, n: int, field: str) -> None:
@@ -262,18 +369,16 @@ def _array(value: Any, field: str, kinds: str, dtype: Any, tail: tuple[int, ...]
         lo, hi = int(array.min()), int(array.max())
         if lo < info.min or hi > info.max:
             raise FieldError(field, f"values {lo}..{hi} do not fit {np.dtype(dtype)}")
-    if kinds == _FLOAT and not np.isfinite(array).all():
-        raise FieldError(field, "expected finite values")
-    return np.ascontiguousarray(array, dtype=dtype)
+    with np.errstate(over="ignore"):  # a float beyond float32 becomes inf: check_asset refuses it
+        return np.ascontiguousarray(array, dtype=dtype)
 
 
 def _matrix(value: Any, field: str) -> np.ndarray:
     array = np.asarray(value)
     if array.shape != (4, 4) or array.dtype.kind != "f":
         raise FieldError(field, f"expected a float (4, 4) matrix, got {array.dtype} {array.shape}")
-    if not np.isfinite(array).all():
-        raise FieldError(field, "expected finite values")
-    return np.ascontiguousarray(array, dtype=np.float32)
+    with np.errstate(over="ignore"):  # as in _array
+        return np.ascontiguousarray(array, dtype=np.float32)
 
 
 def _strings(value: Any, field: str) -> list[str]:
@@ -370,6 +475,10 @@ def _prepare_skin(skin: Any, where: str) -> Skin:
 def _prepare_clip(clip: Any, where: str) -> Clip:
     if not isinstance(clip, Clip):
         raise FieldError(where, f"expected a Clip, got {type(clip).__name__}")
+    tracks = np.asarray(clip.tracks)
+    if tracks.dtype != TRACK_RECORD or tracks.ndim != 1:
+        raise FieldError(f"{where}.tracks", f"expected a 1-D array of track records "
+                         f"{TRACK_RECORD.descr}, got {tracks.dtype} {tracks.shape}")
     return replace(
         clip,
         name=_text(clip.name, f"{where}.name"),
@@ -377,16 +486,10 @@ def _prepare_clip(clip: Any, where: str) -> Clip:
         sample_rate=_float(clip.sample_rate, f"{where}.sample_rate"),
         source_fps=_float(clip.source_fps, f"{where}.source_fps"),
         start_time=_float(clip.start_time, f"{where}.start_time"),
-        track_node=_array(clip.track_node, f"{where}.track_node", _INT, np.int32, ()),
-        track_channel=_array(clip.track_channel, f"{where}.track_channel", _INT, np.uint8, ()),
-        track_quantised=_array(clip.track_quantised, f"{where}.track_quantised", _BOOL,
-                               np.bool_, ()),
-        key_offset=_array(clip.key_offset, f"{where}.key_offset", _INT, np.uint32, ()),
-        key_frames=_array(clip.key_frames, f"{where}.key_frames", _INT, np.uint16, ()),
-        value_offset=_array(clip.value_offset, f"{where}.value_offset", _INT, np.uint32, ()),
-        float_values=_array(clip.float_values, f"{where}.float_values", _FLOAT, np.float32, ()),
-        quant_values=_array(clip.quant_values, f"{where}.quant_values", _INT, np.uint16, ()),
-        track_range=_array(clip.track_range, f"{where}.track_range", _FLOAT, np.float32, (6,)),
+        frames=_int(clip.frames, f"{where}.frames"),
+        tracks=np.ascontiguousarray(tracks),
+        widths=_array(clip.widths, f"{where}.widths", _INT, np.uint8, ()),
+        bits=_array(clip.bits, f"{where}.bits", _INT, np.uint8, ()),
         **validate_mesh.prepare_weight_tracks(clip, where),
     )
 
@@ -402,6 +505,8 @@ def _prepare_metadata(metadata: dict[str, Any]) -> dict[str, Any]:
         text = json.dumps(metadata, sort_keys=True, default=plain, allow_nan=False)
     except (TypeError, ValueError, RecursionError) as error:
         raise FieldError("metadata", f"expected JSON-serialisable values: {error}") from None
-    if "source_to_engine" in metadata:
-        _matrix(metadata["source_to_engine"], "metadata.source_to_engine")
-    return json.loads(text)
+    plain_metadata = json.loads(text)
+    check_metadata(plain_metadata)
+    if "source_to_engine" in plain_metadata:
+        source_to_engine_matrix(plain_metadata["source_to_engine"])
+    return plain_metadata

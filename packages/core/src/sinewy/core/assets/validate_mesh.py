@@ -97,7 +97,7 @@ def prepare_weights(skin: Any, where: str, width: tuple[int, ...]) -> np.ndarray
                            width)
     weights = base._array(_form(skin, "weights", where), f"{where}.weights", _F, np.float32,
                           width)
-    base._check_weights(weights, f"{where}.weights")
+    base.check_weights(weights, f"{where}.weights")
     return packing.encode_weights(weights)
 
 
@@ -176,6 +176,8 @@ def check_mesh_extras(mesh: Mesh, v: int, materials: int, where: str) -> None:
     if len(ids) and (base._min(ids) < -1 or base._max(ids) >= materials):
         raise base.FieldError(f"{where}.material_ids", f"expected -1 (none) or material "
                               f"indices in 0..{materials - 1}")
+    if mesh.skin_to_node is not None:
+        base.check_finite(mesh.skin_to_node, f"{where}.skin_to_node")
     if mesh.morph_targets is not None:
         _check_morph_targets(mesh.morph_targets, v, f"{where}.morph_targets")
 
@@ -189,6 +191,8 @@ def _check_morph_targets(targets: MorphTargets, v: int, where: str) -> None:
     deltas = len(targets.vertices)
     base._rows(targets.position_deltas, deltas, f"{where}.position_deltas")
     base._rows(targets.normal_deltas, deltas, f"{where}.normal_deltas")
+    base.check_finite(targets.position_deltas, f"{where}.position_deltas")
+    base.check_finite(targets.normal_deltas, f"{where}.normal_deltas")
     first, count = channels[:, 0].astype(np.int64), channels[:, 1].astype(np.int64)
     if len(channels) and (first[0] != 0 or (count < 1).any()
                           or (first[1:] != (first + count)[:-1]).any()
@@ -250,6 +254,9 @@ def check_weight_tracks(clip: Clip, channels: int, where: str) -> None:
     if not rising.all():
         raise base.FieldError(f"{where}.weight_key_frames", "frame numbers must increase within "
                               "a track")
+    if int(clip.weight_key_frames.max()) >= clip.frames:
+        raise base.FieldError(f"{where}.weight_key_frames", f"frame numbers must be below "
+                              f"{clip.frames} (the clip's frames)")
     if not np.isfinite(clip.weight_values).all():
         raise base.FieldError(f"{where}.weight_values", "expected finite values")
 
