@@ -18,6 +18,7 @@ from render_scenes import assert_golden, assert_similar
 from sinewy.anim import AnimPlugin, spawn_asset
 from sinewy.core.app import App
 from sinewy.core.assets import Clip, load_asset, write_asset
+from sinewy.core.assets.layout import TRACK_RECORD
 from sinewy.fbx.convert import convert_file
 from sinewy.render import Camera3D, Renderer, RenderPlugin, spawn_camera
 from sinewy.render.submesh import Submesh
@@ -188,10 +189,8 @@ def test_the_skinned_stream_draws_the_same_textured_cube(cubes, tmp_path: Path,
     """With a clip (that moves nothing) the cube is an animated asset: its mesh is skinned into
     the stream each frame (uvs carried through) and drawn with the same material."""
     asset = load_asset(cubes["textures"])
-    still = Clip("still", 1.0, 30.0, 30.0, 0.0, np.zeros(0, np.int32), np.zeros(0, np.uint8),
-                 np.zeros(0, bool), np.zeros(1, np.uint32), np.zeros(0, np.uint16),
-                 np.zeros(0, np.uint32), np.zeros(0, np.float32), np.zeros(0, np.uint16),
-                 np.zeros((0, 6), np.float32))
+    still = Clip("still", 1.0, 30.0, 30.0, 0.0, 31, np.zeros(0, TRACK_RECORD),
+                 np.zeros(0, np.uint8), np.zeros(0, np.uint8))
     animated = tmp_path / "animated.snw"
     write_asset(animated, dataclasses.replace(asset, clips=[still]))
     static, app, _ = render(cubes["textures"])
