@@ -4,7 +4,9 @@ Every benchmark appends one JSON object per measure to ``build/bench/results.jso
 
     {"name", "value", "unit", "baseline", "baseline_value", "ratio", "params"}
 
-with ``ratio = baseline_value / value`` (> 1 means sinewy is faster).
+with ``ratio`` > 1 meaning sinewy is faster: ``baseline_value / value`` for times and sizes
+(lower is better), ``value / baseline_value`` for rates (units ending in ``/s``, and ``fps``:
+higher is better), so that every row reads the same way.
 """
 
 from __future__ import annotations
@@ -35,6 +37,16 @@ def best_time(fn: Callable[[], object], *, repeat: int = 7, number: int = 1,
     return best
 
 
+def is_rate(unit: str) -> bool:
+    """Whether a unit is higher-is-better (``vertices/s``, ``fps``)."""
+    return unit.endswith("/s") or unit == "fps"
+
+
+def _ratio(value: float, baseline_value: float, unit: str) -> float:
+    better, worse = (value, baseline_value) if is_rate(unit) else (baseline_value, value)
+    return better / worse if worse else float("inf")
+
+
 def record(
     name: str,
     value: float,
@@ -50,7 +62,7 @@ def record(
         "unit": unit,
         "baseline": baseline,
         "baseline_value": baseline_value,
-        "ratio": baseline_value / value if value else float("inf"),
+        "ratio": _ratio(value, baseline_value, unit),
         "params": params or {},
     }
     RESULTS.parent.mkdir(parents=True, exist_ok=True)

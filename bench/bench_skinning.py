@@ -18,8 +18,8 @@ path. Runs on the headless EGL context (llvmpipe here); GPU work is timed until 
   (spawn_asset, GPU skinning), headless 640x480; baseline the per-character CPU path (each
   character sampled, posed, skinned with numpy and its vertex buffer written on its own).
 
-Rates (vertices/s, nodes/s, fps) are higher-is-better, so their ``ratio`` (baseline / value)
-is below 1 where sinewy is faster: 0.125 is 8 times faster. Times (us) have ratio > 1 then.
+Rates (vertices/s, nodes/s, fps) are higher-is-better, so their ``ratio`` is value / baseline
+(``_common.record``): like every row's, > 1 means sinewy is faster (8 is 8 times faster).
 
     .venv/bin/python bench/bench_skinning.py
 """
@@ -302,7 +302,6 @@ def bench_crowd(path: Path) -> None:
     ours = crowd_fps(path, per_character=False)
     batched_cpu = crowd_fps(path, per_character=False, skinning="cpu")
     theirs = crowd_fps(path, per_character=True)
-    # fps: higher is better, so the row's ratio (baseline / value) is below 1 when we win.
     record("anim.crowd.100", ours, "fps", "per-character CPU path (fps)", theirs,
            {"characters": 100, "size": "640x480", "skinning": "gpu",
             "batched_numpy_fps": batched_cpu, **shared_machine()})
