@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 from sinewy.core.assets import Asset, load_asset
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # playback_reference, for the tests
+# render_scenes: the golden-image check and its tolerance, shared with the render tests
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "render"))
 
 
 @pytest.fixture(scope="session")
@@ -29,3 +34,17 @@ def converted(tmp_path_factory: pytest.TempPathFactory) -> Callable[..., Asset]:
         return cache[key]
 
     return convert
+
+
+@pytest.fixture(scope="module")
+def ctx():
+    """A headless EGL OpenGL 4.3 context, current in the module's tests (skips without one)."""
+    import moderngl
+
+    try:
+        context = moderngl.create_standalone_context(backend="egl", require=430)
+    except Exception as exc:
+        pytest.skip(f"no headless EGL OpenGL 4.3 context here: {exc}")
+    with context:
+        yield context
+    context.release()

@@ -1,8 +1,9 @@
 """Converted without key reduction or quantisation and played back through the runtime
-(``ClipSampler`` and blend weights -> ``Skeleton`` -> blend shapes -> skinning, as
-``sinewy-anim pose``), every reference frame of the shared FBX files (``fbx/`` and the feature
-cases of ``fbx-features/``) matches the authoring tool's .obj per polygon corner, in source
-space, at its tolerance, with the stack's start time honoured."""
+(``ClipSampler`` and blend weights -> ``Skeleton`` -> blend shapes -> skinning with numpy, as
+``sinewy-anim pose``, and ``Animator`` -> GPU world, palette and mixer passes with the blend
+shapes), every reference frame of the shared FBX files (``fbx/`` and the feature cases of
+``fbx-features/``) matches the authoring tool's .obj per polygon corner, in source space, at its
+tolerance, with the stack's start time honoured, on both paths."""
 
 from __future__ import annotations
 
@@ -33,8 +34,9 @@ def test_reference_frames_found(fbx_dir: Path, features_dir: Path) -> None:
             "maya_transformed_skin_6100_binary.fbx"} <= features
 
 
+@pytest.mark.parametrize("path", ["cpu", "gpu"])
 @pytest.mark.parametrize("frame", [_case(f) for f in FRAMES])
-def test_matches_reference(fbx_dir: Path, converted, frame: ReferenceFrame) -> None:
+def test_matches_reference(fbx_dir: Path, converted, frame: ReferenceFrame, path: str) -> None:
     asset = converted(frame.fbx, max_error_mm=0.0, quantise=False)
     reference = read_obj(frame.obj)
     clip = None
@@ -42,7 +44,7 @@ def test_matches_reference(fbx_dir: Path, converted, frame: ReferenceFrame) -> N
     if frame.stack is not None:
         clip = find_clip(asset, frame.stack or None, source=frame.fbx.name)
         time = frame.time - clip.start_time
-    positions = to_source_space(asset, pose_asset(asset, clip, time))
+    positions = to_source_space(asset, pose_asset(asset, clip, time, gpu=path == "gpu"))
     errors = corner_errors(asset, positions, reference)
     assert errors, f"no mesh of {frame.fbx.name} matches a group of {frame.obj.name}"
     worst = max(errors.values())

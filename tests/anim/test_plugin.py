@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from sinewy.anim.plugin import Animator, AnimPlugin
+from sinewy.anim import Animator, AnimPlugin
 from sinewy.anim.sampling import ClipSampler, Pose
 from sinewy.core.app import App
 from sinewy.core.assets import Clip
@@ -14,7 +14,7 @@ from sinewy.core.assets.synthetic import synthetic_asset
 def test_animator_advances_each_frame() -> None:
     asset = synthetic_asset(vertices=50, bones=5, keys=100, clips=2, seed=2)
     app = App([AnimPlugin], headless=True, fixed_dt=1 / 50)
-    animator = Animator.for_nodes(asset.nodes, asset.clips[0])
+    animator = Animator.for_asset(asset, 0)
     app.spawn(animator)
     app.run(frames=5)
     expected_time = (5 * (1 / 50)) % asset.clips[0].duration
@@ -27,7 +27,7 @@ def test_animator_advances_each_frame() -> None:
 
 def test_crossfade_blends_then_switches() -> None:
     asset = synthetic_asset(vertices=50, bones=5, keys=100, clips=2, seed=2)
-    animator = Animator.for_nodes(asset.nodes, asset.clips[0], loop=False)
+    animator = Animator.for_asset(asset, 0, loop=False)
     animator.advance(0.1)
     animator.play(asset.clips[1], crossfade=0.2)
     animator.advance(0.1)  # halfway through the fade
@@ -54,7 +54,7 @@ def test_untracked_channels_of_the_next_clip_are_at_rest() -> None:
     asset = synthetic_asset(vertices=50, bones=5, keys=100, clips=1, seed=2)
     rest = Pose.rest(asset.nodes)
     for crossfade in (0.0, 0.1):
-        animator = Animator.for_nodes(asset.nodes, asset.clips[0])
+        animator = Animator.for_asset(asset, 0)
         animator.advance(0.1)
         assert not np.allclose(animator.pose.translation, rest.translation)
         animator.play(_still_clip(), crossfade=crossfade)
@@ -63,3 +63,35 @@ def test_untracked_channels_of_the_next_clip_are_at_rest() -> None:
         np.testing.assert_array_equal(animator.pose.translation, rest.translation)
         np.testing.assert_array_equal(animator.pose.rotation, rest.rotation)
         np.testing.assert_array_equal(animator.pose.scale, rest.scale)
+
+
+def test_the_cpu_path_needs_only_core() -> None:
+    """Without sinewy-render (blocked here) the CPU path imports and runs; what draws names
+    the missing package."""
+    import subprocess
+    import sys
+
+    code = """
+import sys
+sys.modules["sinewy.render"] = None  # as if sinewy-render were not installed
+sys.modules["moderngl"] = None
+import sinewy.anim as anim
+from sinewy.core.app import App
+from sinewy.core.assets.synthetic import synthetic_asset
+asset = synthetic_asset(vertices=30, bones=4, keys=60, clips=1)
+app = App([anim.AnimPlugin()], headless=True)
+hero = anim.Animator.for_asset(asset, 0)
+app.spawn(hero)
+app.run(frames=3)
+print("posed", hero.time > 0, anim.mesh_positions(asset, hero.world)[0].shape)
+try:
+    anim.spawn_asset
+except ImportError as error:
+    print(error)
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert lines[0].startswith("posed True (")
+    assert "sinewy.render" in lines[1]  # what draws names the missing package

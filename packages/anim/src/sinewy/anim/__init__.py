@@ -1,14 +1,28 @@
-"""sinewy anim: CPU clip sampling, world poses by depth level, linear blend skinning.
+"""sinewy anim: clips sampled in one batched pass, world poses by depth level, linear blend
+skinning on the CPU (numpy, needs only sinewy-core) or the GPU (compute shaders, with
+sinewy-render: ``pip install 'sinewy-anim[render]'``), and assets spawned into an App.
+
+    from sinewy.anim import spawn_asset
+    hero = spawn_asset(app, "hero.snw", clip="walk")
+    hero.animator.play("run", crossfade=0.3)
 
 The public names are exported here and imported on first use (``from sinewy.anim import
-Animator``); the plugin class is ``AnimPlugin``, the command line ``sinewy anim`` (also
-``sinewy-anim``). The version is the distribution's (``sinewy plugins`` shows it).
+Animator``); ``spawn_asset``, ``AssetInstance``, ``GpuSkinning`` and ``BoneOverlay`` import
+sinewy-render. The plugin class is ``AnimPlugin``, the command line ``sinewy anim`` (also
+``sinewy-anim``; the viewer is also ``sinewy view``).
 """
 
 from sinewy.core.exports import exports
 
 __getattr__, __dir__, __all__ = exports(__name__, {
-    "plugin": ["AnimPlugin", "Animator"],
+    "animator": ["Animator"],
+    "batch": ["PoseBatch"],
+    "clips": ["AnimError", "decoded", "find_clip"],
+    "gpu": ["GpuSkinning"],
+    "overlay": ["BoneOverlay"],
+    "plugin": ["AnimPlugin"],
     "pose": ["Skeleton"],
     "sampling": ["ClipSampler", "Pose", "blend_poses"],
+    "skinning": ["MeshSkinner", "mesh_positions"],
+    "spawn": ["AssetInstance", "spawn_asset"],
 })

@@ -2,7 +2,8 @@
 as OBJ.
 
 ``sinewy anim pose FILE.snw [--clip NAME|PART|INDEX] [--time T | --rest] [--source-space]
--o OUT.obj``
+[--gpu] -o OUT.obj`` (``--gpu`` skins with the compute shaders, the CPU path's twin);
+``sinewy anim view FILE`` is the character viewer (``sinewy.anim.viewer``).
 """
 
 from __future__ import annotations
@@ -18,50 +19,28 @@ from sinewy.core.console import plugin_main
 from sinewy.core.fileio import write_atomic
 from sinewy.core.morph import rest_weights, sample_weights
 
+from .animator import Animator
+from .clips import AnimError, find_clip
 from .pose import Skeleton
 from .sampling import ClipSampler
 from .skinning import mesh_positions
 
-
-class AnimError(Exception):
-    """A request the file cannot satisfy (unknown clip, no meshes, bad time)."""
+__all__ = ["AnimError", "add_commands", "find_clip", "main", "pose_asset", "to_source_space"]
 
 
-def find_clip(asset: Asset, selector: str | None, *, source: str = "") -> Clip:
-    """A clip by exact name, a unique part of its name, or its index; the first when ``None``."""
-    names = [clip.name for clip in asset.clips]
-    where = f"{source}: " if source else ""
-    if not names:
-        raise AnimError(f"{where}the file has no clips (use --rest for the un-animated scene)")
-    if selector is None:
-        return asset.clips[0]
-    if not selector.strip():
-        raise AnimError(f"{where}--clip {selector!r}: expected a clip name, a part of one, "
-                        "or an index")
-    exact = [i for i, name in enumerate(names) if name == selector]
-    if len(exact) > 1:
-        indices = ", ".join(map(str, exact[:-1])) + f" and {exact[-1]}"
-        raise AnimError(f"{where}{selector!r} names clips {indices}: give the index")
-    if exact:
-        return asset.clips[exact[0]]
-    if selector.lstrip("-").isdigit():
-        index = int(selector)
-        if not 0 <= index < len(names):
-            raise AnimError(f"{where}clip index {index} out of range (0..{len(names) - 1})")
-        return asset.clips[index]
-    matches = [i for i, name in enumerate(names) if selector.lower() in name.lower()]
-    if len(matches) == 1:
-        return asset.clips[matches[0]]
-    listing = ", ".join(repr(n) for n in names)
-    if not matches:
-        raise AnimError(f"{where}no clip matches {selector!r} (clips: {listing})")
-    raise AnimError(f"{where}{selector!r} matches several clips: "
-                    + ", ".join(repr(names[i]) for i in matches))
-
-
-def pose_asset(asset: Asset, clip: Clip | None, time: float) -> list[np.ndarray]:
-    """World-space positions of every mesh with ``clip`` at ``time`` s (rest pose when None):
-    the clip's transforms and blend weights sampled, blend shapes, then skinning."""
+def pose_asset(asset: Asset, clip: Clip | None, time: float, *, gpu: bool = False
+               ) -> list[np.ndarray]:
+    """Model-space positions of every mesh with ``clip`` at ``time`` s (rest pose when None):
+    the clip's transforms and blend weights sampled, blend shapes, then skinning, with numpy,
+    or on the GPU (compute shaders, read back) with ``gpu``."""
+    if gpu:
+        try:
+            from .gpu import skin_once
+        except ImportError as error:
+            raise AnimError(f"--gpu skins through sinewy-render ({error}): pip install "
+                            "'sinewy-anim[render]'") from None
+        animator = Animator.for_asset(asset, clip, time=time, loop=False)
+        return [positions for positions, _ in skin_once(asset, animator)]
     skeleton = Skeleton(asset.nodes)
     pose = skeleton.rest_pose()
     weights = rest_weights(asset)
@@ -134,6 +113,9 @@ def _pose_command(options: argparse.Namespace) -> int:
     asset = load_asset(options.file)
     if not asset.meshes:
         raise AnimError(f"{options.file}: the file has no meshes to write")
+    if not options.rest and not asset.clips:
+        raise AnimError(f"{options.file}: the file has no clips (use --rest for the un-animated "
+                        "scene)")
     clip = None if options.rest else find_clip(asset, options.clip, source=str(options.file))
     time = 0.0 if options.time is None else options.time
     # Outside the clip the pose would silently hold its first or last key (a frame number
@@ -142,7 +124,7 @@ def _pose_command(options: argparse.Namespace) -> int:
     if clip is not None and not 0.0 <= time <= clip.duration + 0.5 / clip.sample_rate:
         raise AnimError(f"--time {time:g}: expected seconds within clip {clip.name!r} "
                         f"(0..{clip.duration:g})")
-    positions = pose_asset(asset, clip, time)
+    positions = pose_asset(asset, clip, time, gpu=options.gpu)
     if options.source_space:
         positions = to_source_space(asset, positions)
     try:
@@ -163,11 +145,16 @@ def _check_output(output: Path) -> None:
         raise AnimError(f"cannot write {output}: the folder {folder} {what}")
 
 
-DESCRIPTION = "pose a converted file on the CPU and write the skinned meshes as OBJ"
+DESCRIPTION = ("pose a converted file and write the skinned meshes as OBJ; view a character "
+               "(clips, crossfades, a crowd)")
 
 
 def add_commands(commands: argparse._SubParsersAction) -> None:
-    """Add ``pose`` to an argparse sub-parser set (``sinewy anim`` and ``sinewy-anim``)."""
+    """Add ``pose`` and ``view`` to an argparse sub-parser set (``sinewy anim`` and
+    ``sinewy-anim``)."""
+    from .viewer import add_view_command
+
+    add_view_command(commands)
     pose = commands.add_parser("pose", help="write the skinned meshes at a time as an OBJ")
     pose.add_argument("file", type=Path, help="a converted .snw file")
     pose.add_argument("--clip", help="clip name, a unique part of it, or its index "
@@ -178,6 +165,8 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     pose.add_argument("--rest", action="store_true", help="pose the un-animated scene instead")
     pose.add_argument("--source-space", action="store_true",
                       help="write in the source file's units and axes")
+    pose.add_argument("--gpu", action="store_true",
+                      help="skin with the compute shaders (needs sinewy-render and EGL)")
     pose.add_argument("-o", "--output", required=True, type=Path, help="the OBJ to write")
     pose.set_defaults(func=_guarded)
 

@@ -29,6 +29,7 @@ from types import ModuleType
 from typing import Any
 
 from sinewy.core.app import App
+from sinewy.core.assets import AssetFormatError
 from sinewy.core.console import console_main
 from sinewy.core.plugin import (
     CorePlugin,
@@ -155,7 +156,10 @@ def run_command(
     with app.use_world():
         setup = call_hook(app.plugin_manager, "sinewy_load_game", path=path) or load_game(path)
         with app.adding_systems_for("game"):
-            setup(app)
+            try:
+                setup(app)
+            except (OSError, AssetFormatError) as exc:  # a file the game loads: which, one line
+                raise GameError(f"{path}: {exc}") from exc
         app.build()
         _refuse_options_of_others(app, run, options, infos)
         call_hook(app.plugin_manager, "sinewy_configure", app=app, options=options)

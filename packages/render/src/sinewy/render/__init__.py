@@ -8,6 +8,7 @@ plugins`` shows it).
 from sinewy.core.exports import exports
 
 __getattr__, __dir__, __all__ = exports(__name__, {
+    "assets": ["AssetServer", "LoadedAsset"],
     "camera": ["Camera2D", "Camera3D", "spawn_camera"],
     "capture": ["Recorder", "load_png", "save_gif", "save_png"],
     "context": ["RenderContext", "RenderContextError"],
@@ -15,8 +16,9 @@ __getattr__, __dir__, __all__ = exports(__name__, {
     "material": ["Material", "Texture", "TextureError"],
     "model": ["Model", "ModelError"],
     "plugin": ["RenderPlugin", "RenderSettings"],
-    "shader": ["Shader", "ShaderError"],
+    "shader": ["ComputeShader", "Shader", "ShaderError"],
     "sprites": ["Sprite", "SpriteSheet", "Sprites"],
+    "submesh": ["MeshData", "Submesh", "VertexSlot"],
     "system": ["Renderer"],
     "transform": ["Transform", "TransformError", "Transforms"],
 })

@@ -7,9 +7,9 @@ drawn on its own.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import esper
 import moderngl
@@ -90,6 +90,71 @@ def _set_uniform(program: moderngl.Program, shader: Shader, name: str, value: ob
         uniform.value = value.tolist() if isinstance(value, np.ndarray) else value
 
 
+class GLOwners:
+    """What a renderer's groups use that holds GL objects (models, meshes, shaders, textures):
+    ``regrouped(owners)`` after each regrouping; ``dropped()`` yields those no group uses any
+    more (free them), ``everything()`` all of them (at release)."""
+
+    def __init__(self) -> None:
+        self._used: dict[int, Any] = {}
+        self._unused: dict[int, Any] = {}
+
+    def regrouped(self, owners: Iterable[Any]) -> None:
+        """Record the owners the new groups use (``None`` entries are skipped)."""
+        used = {id(owner): owner for owner in owners if owner is not None}
+        self._unused.update((key, owner) for key, owner in self._used.items() if key not in used)
+        for key in used:
+            self._unused.pop(key, None)
+        self._used = used
+
+    def dropped(self) -> Iterator[Any]:
+        """The owners no group uses since the last regrouping, each once."""
+        while self._unused:
+            yield self._unused.popitem()[1]
+
+    def everything(self) -> list[Any]:
+        """Every owner recorded and not yet dropped."""
+        return [*self._used.values(), *self._unused.values()]
+
+
+def camera_eye(view_projection: np.ndarray) -> tuple[float, float, float, float]:
+    """The camera's world position ``(x, y, z, 1)`` of a perspective ``view_projection``, or
+    the unit direction towards it ``(x, y, z, 0)`` of an orthographic one: the point the
+    projection sends to w = 0 (``inverse(VP) @ (0, 0, 1, 0)``)."""
+    eye = np.linalg.solve(np.asarray(view_projection, np.float64), [0.0, 0.0, 1.0, 0.0])
+    if abs(eye[3]) > 1e-9 * max(np.abs(eye[:3]).max(), 1e-30):
+        return (*(float(v) for v in eye[:3] / eye[3]), 1.0)
+    toward = -eye[:3] / max(float(np.linalg.norm(eye[:3])), 1e-30)
+    return (*(float(v) for v in toward), 0.0)
+
+
+def apply_material(ctx: moderngl.Context, program: moderngl.Program, shader: Shader,
+                   material: Material, light: DirectionalLight,
+                   uniforms: dict[str, object] | None = None,
+                   view_projection: np.ndarray | None = None) -> None:
+    """Set the lit-mesh uniforms a program declares (colour, texture on unit 0, emissive,
+    metallic, roughness, the light, the camera's ``u_eye`` from ``view_projection``) and the
+    material's and the object's own uniforms (those must exist)."""
+    for name, value in (
+        ("u_color", material.color),
+        ("u_emissive", material.emissive),
+        ("u_metallic", material.metallic),
+        ("u_roughness", material.roughness),
+        ("u_light_direction", tuple(float(v) for v in light.unit_direction())),
+        ("u_light_color", light.color),
+        ("u_ambient", light.ambient),
+    ):
+        if name in program:
+            program[name].value = value
+    if "u_eye" in program and view_projection is not None:
+        program["u_eye"].value = camera_eye(view_projection)
+    if "u_texture" in program:
+        (material.texture or WHITE).texture(ctx).use(0)
+        program["u_texture"].value = 0
+    for name, value in {**material.uniforms, **(uniforms or {})}.items():
+        _set_uniform(program, shader, name, value)
+
+
 class MeshRenderer:
     """Groups the world's GraphicsObjects and draws them instanced."""
 
@@ -101,10 +166,9 @@ class MeshRenderer:
         self._gpu: dict[int, tuple[moderngl.Context, moderngl.Buffer]] = {}
         # (context, shader, model) -> vertex array
         self._vaos: dict[tuple[int, int, int], moderngl.VertexArray] = {}
-        # the models, shaders and textures the groups use (id -> object), and those no group
-        # uses since the last regrouping: the next prepare() frees their GL objects
-        self._used: dict[int, Model | Shader | Texture] = {}
-        self._unused: dict[int, Model | Shader | Texture] = {}
+        # the models, shaders and textures the groups use: the next prepare() frees those that
+        # no group uses any more
+        self._owners = GLOwners()
 
     def sync(self) -> None:
         """Regroup after GraphicsObjects or Transforms were added or removed."""
@@ -132,16 +196,8 @@ class MeshRenderer:
             _Group(*keys[key], {}, np.array(rows, np.intp)) for key, rows in shared.items()
         ] + single
         groups.sort(key=lambda g: (id(g.shader), id(g.material)))
-        used = {
-            id(owner): owner
-            for group in groups
-            for owner in (group.model, group.shader, group.material.texture)
-            if owner is not None
-        }
-        self._unused.update((key, owner) for key, owner in self._used.items() if key not in used)
-        for key in used:
-            self._unused.pop(key, None)
-        self._used = used
+        self._owners.regrouped(
+            owner for g in groups for owner in (g.model, g.shader, g.material.texture))
         base = 0
         for group in groups:
             group.base = base
@@ -153,8 +209,8 @@ class MeshRenderer:
         """Write every drawn object's world matrix (transposed for GLSL) to the storage buffer;
         free the GL objects of models, shaders and textures no object uses any more."""
         self.sync()
-        while self._unused:
-            self._free(ctx, self._unused.popitem()[1])
+        for owner in self._owners.dropped():
+            self._free(ctx, owner)
         count = len(self._rows)
         if not count:
             return
@@ -203,26 +259,14 @@ class MeshRenderer:
             return 0
         self._storage(ctx, len(self._rows)).bind_to_storage_buffer(1)
         matrix = np.ascontiguousarray(view_projection.T, np.float32).tobytes()
-        direction = tuple(float(v) for v in light.unit_direction())
         for group in self.groups:
             shader, material = group.shader, group.material
             program = shader.program(ctx)
             vao = self._vao(ctx, shader, program, group.model)
             program["u_view_proj"].write(matrix)
             program["u_base"].value = group.base
-            for name, value in (
-                ("u_color", material.color),
-                ("u_light_direction", direction),
-                ("u_light_color", light.color),
-                ("u_ambient", light.ambient),
-            ):
-                if name in program:
-                    program[name].value = value
-            if "u_texture" in program:
-                (material.texture or WHITE).texture(ctx).use(0)
-                program["u_texture"].value = 0
-            for name, value in {**material.uniforms, **group.uniforms}.items():
-                _set_uniform(program, shader, name, value)
+            apply_material(ctx, program, shader, material, light, group.uniforms,
+                           view_projection)
             vao.render(instances=len(group.rows))
         return len(self.groups)
 
@@ -233,7 +277,7 @@ class MeshRenderer:
         cached = self._gpu.pop(id(ctx), None)
         if cached is not None:
             cached[1].release()
-        for owner in (*self._used.values(), *self._unused.values()):
+        for owner in self._owners.everything():
             owner.release(ctx)
         WHITE.release(ctx)
 
