@@ -54,6 +54,18 @@ def _continuous(rotation: np.ndarray) -> np.ndarray:
         out[frame, flip] *= -1
     return out
 
+def _end_keys(curve: Any) -> tuple[Any, Any]:
+    """A curve's first and last keyframes (pinned), or (None, None): only those two are read
+    (a motion-capture curve has thousands)."""
+    if curve is None:
+        return None, None
+    keyframes = pin(pin(curve).keyframes)
+    count = len(keyframes)
+    if not count:
+        return None, None
+    return pin(keyframes[0]), pin(keyframes[count - 1])
+
+
 def _extrapolated_nodes(stack: Any, node_rows: dict[int, int], begin: float, end: float
                         ) -> set[int]:
     """Rows of the nodes with a curve that ends (or starts) inside the stack and goes on past
@@ -66,9 +78,10 @@ def _extrapolated_nodes(stack: Any, node_rows: dict[int, int], begin: float, end
             if row is None or row in rows:
                 continue
             for curve in pin(prop.anim_value).curves:
-                keys = items(pin(curve).keyframes) if curve is not None else []
-                if keys and ((keys[0].time > begin and int(curve.pre_extrapolation.mode))
-                             or (keys[-1].time < end and int(curve.post_extrapolation.mode))):
+                first, last = _end_keys(curve)
+                if first is not None and (
+                        (first.time > begin and int(curve.pre_extrapolation.mode))
+                        or (last.time < end and int(curve.post_extrapolation.mode))):
                     rows.add(row)
                     break
     return rows
