@@ -15,8 +15,8 @@ import pytest
 from sinewy.anim import Animator, AnimPlugin, mesh_positions, spawn_asset
 from sinewy.anim import gpu as gpu_module
 from sinewy.anim.drawing import SkinnedDrawing
-from sinewy.anim.stream import SkinnedMeshes
-from sinewy.core.app import App
+from sinewy.anim.stream import CpuSkinning, SkinnedMeshes
+from sinewy.core.app import App, Stage
 from sinewy.core.assets import Asset, write_asset
 from sinewy.core.assets.synthetic import synthetic_asset
 from sinewy.core.paths import MissingFileError
@@ -224,3 +224,22 @@ def test_cpu_stream_matches_mesh_positions(files) -> None:
 def hero_meshes(app: App, hero) -> SkinnedMeshes:
     with app.use_world():
         return esper.component_for_entity(hero.root, SkinnedMeshes)
+
+
+def test_a_context_without_compute_shaders_skins_with_numpy(files, monkeypatch) -> None:
+    """GPU skinning asked for, but the context is OpenGL 4.1 (macOS's, say): one warning, and
+    the numpy path draws the same vertices."""
+    app = make_app("gpu")
+    app.add_system(lambda app: monkeypatch.setattr(app.resource(Renderer).context.ctx,
+                                                   "version_code", 410), Stage.STARTUP)
+    hero = spawn_asset(app, files["skinned"], clip=1, time=0.2)
+    with pytest.warns(RuntimeWarning, match=r"context is 4\.1, compute shaders need 4\.3"):
+        app.update()
+    stream = app.resource(SkinnedDrawing).stream
+    assert isinstance(stream, CpuSkinning)
+    app.update()
+    with app.resource(Renderer).context.use():
+        (positions, _normals), = stream.read(hero_meshes(app, hero))
+    np.testing.assert_allclose(positions, mesh_positions(hero.loaded.asset,
+                                                         hero.animator.world)[0], atol=1e-5)
+    app.shutdown()

@@ -1,9 +1,12 @@
 """Skinned drawing in an App with the render plugin: the ``SkinnedDrawing`` resource holds the
 skinned vertex stream of every spawned character and fills it each frame, as a pass the
-renderer prepares before drawing (GPU compute, or numpy with ``AnimPlugin(skinning="cpu")``).
+renderer prepares before drawing (GPU compute, or numpy with ``AnimPlugin(skinning="cpu")``,
+and where the context is older than OpenGL 4.3: no compute shaders).
 """
 
 from __future__ import annotations
+
+import warnings
 
 import esper
 import moderngl
@@ -13,6 +16,8 @@ from sinewy.render.system import Renderer
 from .batch import PoseBatch
 from .gpu import GpuSkinning
 from .stream import CpuSkinning, SkinnedMeshes, SkinnedStream
+
+COMPUTE_VERSION = 430  # the OpenGL version (moderngl's version_code) with compute shaders
 
 
 class SkinnedDrawing:
@@ -35,7 +40,13 @@ class SkinnedDrawing:
 
     def _stream(self, ctx: moderngl.Context) -> SkinnedStream:
         if self.stream is None:
-            self.stream = (GpuSkinning if self.skinning == "gpu" else CpuSkinning)(ctx)
+            gpu = self.skinning == "gpu" and ctx.version_code >= COMPUTE_VERSION
+            if self.skinning == "gpu" and not gpu:
+                warnings.warn(f"sinewy-anim: the OpenGL context is {ctx.version_code // 100}."
+                              f"{ctx.version_code // 10 % 10}, compute shaders need 4.3: "
+                              "skinning with numpy instead (AnimPlugin(skinning='cpu') chooses "
+                              "it without this warning)", RuntimeWarning, stacklevel=2)
+            self.stream = (GpuSkinning if gpu else CpuSkinning)(ctx)
         return self.stream
 
     def prepare(self, ctx: moderngl.Context) -> None:
