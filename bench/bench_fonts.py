@@ -17,7 +17,7 @@ import esper
 import numpy as np
 from _common import record
 from bench_render import finisher
-from sinewy.core.app import App, Stage
+from sinewy.core.app import App, Order, Stage
 from sinewy.fonts import Font, FontsPlugin, Text, Texts
 from sinewy.render import Camera2D, Renderer, RenderPlugin, Sprite
 
@@ -84,7 +84,7 @@ def recreated() -> App:
                 x += float(font.advance[index])
             glyphs[i] = sprites
 
-    app.add_system(change, Stage.INPUT, order=-1)  # before render's INPUT sync binds them
+    app.add_system(change, Stage.INPUT, order=Order.EARLY)  # before render's INPUT sync binds them
     return app
 
 
