@@ -43,8 +43,9 @@ KENNEY = FBX / "ufbx" / "maya_kenney_character_7700_binary.fbx"
 MIXAMO = FBX / "mixamo" / "mixamo.fbx"
 LOAD = "import sys, ufbx; ufbx.load_file(sys.argv[1])"
 #: Where the reader child's time goes (cumulative seconds of these functions, in process).
-_STEPS = {"ufbx load": "_load", "nodes": "_read_nodes", "meshes and skins": "_read_mesh",
-          "clips (bake and resample)": "_read_clips", "of which bake_anim": "bake_anim"}
+_STEPS = {"ufbx load": "load", "nodes": "_read_nodes", "meshes and skins": "read_mesh",
+          "clips (bake and resample)": "read_clips", "of which bake_anim": "bake_anim",
+          "of which the extrapolation check": "_extrapolated_nodes"}
 
 
 def _measure(out: Path) -> dict[str, float]:
