@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -44,6 +45,8 @@ def test_a_recorded_crowd(snw: Path, tmp_path: Path) -> None:
     assert done.returncode == 0, done.stderr
     assert "4 instance(s); clips: 1 Armature|Walk (" in done.stdout
     assert "3 rest pose" in done.stdout and "view: clip 2: Armature|Wave" in done.stdout
+    assert re.search(r"^view: 24 frames in [\d.]+ s: [\d.]+ FPS \(headless\)$", done.stdout,
+                     re.MULTILINE), done.stdout
     with Image.open(gif) as image:
         assert image.size == (160, 120) and image.n_frames > 10
         frames = []

@@ -18,6 +18,7 @@ import hashlib
 import math
 import os
 import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -81,7 +82,11 @@ def view_command(options: argparse.Namespace) -> int:
         print(f"sinewy view: {' '.join(str(error).split())}", file=sys.stderr)
         return 2
     frames = options.frames or (150 if options.record else None)
+    start = time.perf_counter()
     app.run(frames=frames)
+    seconds, done = max(time.perf_counter() - start, 1e-9), app.time.frame
+    print(f"view: {done} frames in {seconds:.2f} s: {done / seconds:.1f} FPS "
+          f"({'headless' if app.headless else 'window'})")
     return 0
 
 
