@@ -6,7 +6,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-_HEADER = """; FBX 7.5.0 project file
+#: The header and global settings (Y up, 1 unit = 1 m, 24 fps), before ``Objects``.
+HEADER = """; FBX 7.5.0 project file
 FBXHeaderExtension:  {
 \tFBXHeaderVersion: 1003
 \tFBXVersion: 7500
@@ -54,6 +55,6 @@ def write_fbx(path: Path, *, corners: Sequence[tuple[float, float, float]] | Non
             f'\t\t\tP: "LocalStop", "KTime", "Time", "",{round(stack_seconds * KTIME)}\n'
             '\t\t}\n\t}\n\tAnimationLayer: 301, "AnimLayer::BaseLayer", "" {\n\t}\n')
         links.append('\tC: "OO",301,300\n')
-    path.write_text(f"{_HEADER}Objects:  {{\n{''.join(objects)}}}\n"
+    path.write_text(f"{HEADER}Objects:  {{\n{''.join(objects)}}}\n"
                     f"Connections:  {{\n{''.join(links)}}}\n")
     return path

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fbx_ascii import HEADER, KTIME
 from PIL import Image
 from sinewy.anim.cli import pose_asset
 from sinewy.anim.sampling import ClipSampler, Pose
@@ -143,7 +144,6 @@ def test_weight_tracks_keep_vertices_within_the_bound(features_dir: Path,
 
 # ---------------------------------------------------------------- past the last key
 
-KTIME = 46186158000  # FBX time units per second
 MODES = {"C": "constant", "R": "cycle", "A": "cycle with offset", "M": "oscillate",
          "K": "linear"}
 
@@ -154,26 +154,7 @@ def crafted_fbx(pre: str, post: str, keys: list[tuple[int, float]], stop: int) -
     frame = KTIME // 24
     times = ",".join(str(f * frame) for f, _ in keys)
     values = ",".join(repr(v) for _, v in keys)
-    return f"""; FBX 7.4.0 project file
-FBXHeaderExtension:  {{
-\tFBXHeaderVersion: 1003
-\tFBXVersion: 7400
-\tCreator: "sinewy test"
-}}
-GlobalSettings:  {{
-\tVersion: 1000
-\tProperties70:  {{
-\t\tP: "UpAxis", "int", "Integer", "",1
-\t\tP: "UpAxisSign", "int", "Integer", "",1
-\t\tP: "FrontAxis", "int", "Integer", "",2
-\t\tP: "FrontAxisSign", "int", "Integer", "",1
-\t\tP: "CoordAxis", "int", "Integer", "",0
-\t\tP: "CoordAxisSign", "int", "Integer", "",1
-\t\tP: "UnitScaleFactor", "double", "Number", "",100
-\t\tP: "TimeMode", "enum", "", "",11
-\t}}
-}}
-Objects:  {{
+    return HEADER + f"""Objects:  {{
 \tModel: 1000, "Model::mover", "Null" {{
 \t\tVersion: 232
 \t\tProperties70:  {{
