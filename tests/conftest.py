@@ -7,18 +7,27 @@ from pathlib import Path
 
 import pytest
 
-# Helpers shared by several packages' tests (campaign: fuzz settings; reference_frames) are
-# imported by name from here.
+# Helpers shared by several packages' tests (and the benchmarks) are imported by name from here:
+# campaign (fuzz settings), reference_frames, clip_error (the independent measure of clips).
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from campaign import LONG, SEED
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))  # clip_error: the independent measure several packages'
-# tests (and the benchmarks) use
 SHARED = ROOT.parent / "shared"
 FBX_DIR = SHARED / "assets" / "fbx"
 FEATURES_DIR = SHARED / "assets" / "fbx-features"
+
+
+@pytest.fixture(scope="session")
+def headless() -> None:
+    """Skips where no headless EGL OpenGL 4.3 context can be made."""
+    import moderngl
+
+    try:
+        moderngl.create_standalone_context(backend="egl", require=430).release()
+    except Exception as exc:
+        pytest.skip(f"no headless EGL OpenGL 4.3 context here: {exc}")
 
 
 @pytest.fixture(scope="session")

@@ -20,17 +20,6 @@ PIXEL_THRESHOLD = 24
 MEAN_TOLERANCE = 0.05
 
 
-@pytest.fixture(scope="session")
-def headless() -> None:
-    """Skips where no headless EGL OpenGL 4.3 context can be made."""
-    import moderngl
-
-    try:
-        moderngl.create_standalone_context(backend="egl", require=430).release()
-    except Exception as exc:
-        pytest.skip(f"no headless EGL OpenGL 4.3 context here: {exc}")
-
-
 def assert_golden(frame: np.ndarray, name: str, *, regenerate: bool = REGENERATE) -> None:
     """Compare ``frame`` with tests/fonts/golden/<name>.png; SINEWY_REGEN_GOLDEN=1 rewrites it
     (unless ``regenerate=False``: a frame that must not become the golden one)."""

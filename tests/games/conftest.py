@@ -15,17 +15,6 @@ sys.path.insert(0, str(GAME.parent))  # import invaders.<module>
 sys.path.insert(0, str(Path(__file__).parent))  # driving: helpers of the tests
 
 
-@pytest.fixture(scope="session")
-def headless() -> None:
-    """Skips where no headless EGL OpenGL 4.3 context can be made."""
-    import moderngl
-
-    try:
-        moderngl.create_standalone_context(backend="egl", require=430).release()
-    except Exception as exc:
-        pytest.skip(f"no headless EGL OpenGL 4.3 context here: {exc}")
-
-
 @pytest.fixture
 def hiscore(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     """A hi-score file of this test only (none there yet), and no user key bindings."""
