@@ -667,9 +667,8 @@ def test_rotating_seed_campaign() -> None:
     from campaign import cases, seed  # tests/ (not on the child process's path)
 
     for round_ in range(cases(4, 1)):
-        scale = cases(10, 1)
         run_campaign({"four": cases(20_000, 300), "eight": cases(5_000, 100)},
-                     {name: scale * count // cases(1, 4) for name, count in ATTACK_CASES.items()},
+                     {name: cases(10 * count, count // 4) for name, count in ATTACK_CASES.items()},
                      seed=seed(round_), timeout=cases(3600, 240))
 
 
