@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from sinewy.core.alloc import Arena
-from sinewy.core.columns import StaleColumnError, Table
+from sinewy.core.columns import StaleColumnError, Table, TableRow
 
 LONG = os.environ.get("SINEWY_LONG") == "1"
 COLUMNS = {"position": ((3,), np.float32), "mass": ((), np.float64), "flags": ((2,), np.uint8)}
@@ -316,3 +316,33 @@ def test_a_view_kept_across_growth_is_stale_instead_of_reading_freed_memory(aren
     table.free()
     with pytest.raises(StaleColumnError, match="taken before the table was freed"):
         fresh.max()
+
+
+class _Point(TableRow):
+    """A component of one column, ``x``, held by ``owner`` once adopted."""
+
+    def __init__(self, x: float) -> None:
+        self._values = {"x": np.float32(x)}
+        self.owner: Table | None = None
+        self.entity: int | None = None
+
+    def _table(self) -> Table | None:
+        return self.owner
+
+
+def test_a_table_row_component_reads_and_writes_where_its_values_live(arena) -> None:
+    """Own values before adoption; its row after, also once other rows were removed (the
+    swap-remove moves rows) and when the column is written through the table."""
+    table = Table(arena, {"x": ((), np.float32)})
+    points = [_Point(float(i)) for i in range(5)]
+    points[2]._set("x", 20.0)
+    assert points[2]._live("x") == 20.0 and len(table) == 0
+    for entity, point in enumerate(points):
+        table.add(entity, x=point._live("x"))
+        point.owner, point.entity = table, entity
+    table.remove(0)
+    table.remove(1)
+    table.x += 1.0
+    points[4]._set("x", 40.0)
+    assert [float(p._live("x")) for p in points[2:]] == [21.0, 4.0, 40.0]
+    assert sorted(table.x.tolist()) == [4.0, 21.0, 40.0]

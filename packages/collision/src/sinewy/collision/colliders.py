@@ -22,7 +22,7 @@ from sinewy.collision.broadphase import Broadphase
 from sinewy.collision.hierarchy import Hierarchy, Spheres
 from sinewy.collision.raycast import RayHit, RayHits, RayIndex
 from sinewy.collision.sphere import model_sphere
-from sinewy.core.columns import Table
+from sinewy.core.columns import Table, TableRow
 
 if TYPE_CHECKING:
     from sinewy.core.app import App
@@ -81,7 +81,7 @@ def _bits(value: int, field: str, entity: int | None) -> int:
     return int(value)
 
 
-class Collider:
+class Collider(TableRow):
     """Component: a sphere that collides, placed by the entity's Transform or followed table.
 
     ``radius`` and ``center`` (local, in the entity's space) default to the bounding sphere of
@@ -112,18 +112,12 @@ class Collider:
         self._store: Collisions | None = None
         self.entity: int | None = None
 
-    def _get(self, column: str) -> Any:
-        if self._store is None:
-            return self._values[column]
-        table = self._store.table
-        return getattr(table, column)[table.row(self.entity)].copy()
+    def _table(self) -> Table | None:
+        return None if self._store is None else self._store.table
 
-    def _set(self, column: str, value: Any) -> None:
-        if self._store is None:
-            self._values[column] = value
-        else:
-            table = self._store.table
-            getattr(table, column)[table.row(self.entity)] = value
+    def _get(self, column: str) -> Any:
+        value = self._live(column)  # own values are as given (None, a number, an array)
+        return value if self._store is None else value.copy()
 
     @property
     def radius(self) -> float | None:

@@ -13,7 +13,7 @@ __getattr__, __dir__, __all__ = exports(__name__, {
     "alloc": ["Arena"],
     "app": ["App", "DespawnOnExit", "OnEnter", "OnExit", "Order", "Stage", "Window", "in_state"],
     "clock": ["Time"],
-    "columns": ["Table"],
+    "columns": ["Table", "TableRow"],
     "plugin": ["DefaultPlugins", "HeadlessPlugins", "MinimalPlugins", "Plugin", "hookimpl"],
     "tree": ["TreeNode"],
     "dlink": ["DLink", "DList"],

@@ -376,6 +376,34 @@ class Table:
 _RESERVED = frozenset(dir(Table)) | {"name"}
 
 
+class TableRow:
+    """Mixin of a component whose values live in its own ``_values`` until an owner takes it
+    in, then in its row of the owner's ``Table`` (the owner sets ``entity``, and ``_table()``
+    says where the row is). ``Transform``, ``Sprite`` and ``Collider`` are such components."""
+
+    _values: dict[str, Any]
+    entity: int | None
+
+    def _table(self) -> Table | None:
+        """The table that holds this component's row; None while it holds its own values."""
+        raise NotImplementedError
+
+    def _live(self, column: str) -> Any:
+        """A column's value where it lives now: a view of the table row, or the own value."""
+        table = self._table()
+        if table is None:
+            return self._values[column]
+        return getattr(table, column)[table.row(self.entity)]
+
+    def _set(self, column: str, value: Any) -> None:
+        """Write a column's value where it lives now."""
+        table = self._table()
+        if table is None:
+            self._values[column] = value
+        else:
+            getattr(table, column)[table.row(self.entity)] = value
+
+
 def normalise_columns(
     columns: Mapping[str, ColumnSpec], table: str = "table"
 ) -> dict[str, tuple[tuple[int, ...], np.dtype]]:

@@ -15,13 +15,13 @@ from typing import TYPE_CHECKING
 import esper
 import moderngl
 import numpy as np
+from sinewy.core.columns import Table, TableRow
 from sinewy.render.material import Texture
 from sinewy.render.shader import Shader, require_inputs, sprite_shader
 from sinewy.render.transform import check_world
 
 if TYPE_CHECKING:
     from sinewy.core.alloc import Arena
-    from sinewy.core.columns import Table
 
 SPRITE_COLUMNS = {
     "position": ((2,), np.float32),
@@ -119,7 +119,7 @@ def _grid(sheet: SpriteSheet) -> np.ndarray:
     return np.array((sheet.columns, sheet.rows), np.float32)
 
 
-class Sprite:
+class Sprite(TableRow):
     """A sprite component: a frame of a sheet at ``position`` (2D), ``rotation`` (radians),
     ``scale`` (width, height in world units; default the frame's pixel size), ``color`` (RGBA
     multiplier) and ``frame`` index. Reading gives copies; assign to change."""
@@ -172,18 +172,11 @@ class Sprite:
         if self._sprites is not None:
             self._sprites.rebatch(self)
 
-    def _get(self, column: str) -> np.ndarray:
-        if self._batch is None:
-            return np.array(self._values[column])
-        table = self._batch.table
-        return np.array(getattr(table, column)[table.row(self.entity)])
+    def _table(self) -> Table | None:
+        return None if self._batch is None else self._batch.table
 
-    def _set(self, column: str, value: object) -> None:
-        if self._batch is None:
-            self._values[column] = value
-        else:
-            table = self._batch.table
-            getattr(table, column)[table.row(self.entity)] = value
+    def _get(self, column: str) -> np.ndarray:
+        return np.array(self._live(column))
 
     position = property(lambda self: self._get("position"),
                         lambda self, v: self._set("position", _pair(v, "position")),
@@ -207,8 +200,6 @@ class SpriteBatch:
     their draw call."""
 
     def __init__(self, arena: Arena, texture: Texture, shader: Shader, capacity: int) -> None:
-        from sinewy.core.columns import Table
-
         self.texture = texture
         self.shader = shader
         self.table: Table = Table(arena, SPRITE_COLUMNS, capacity=capacity, name="sprites")

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 import esper
 import numpy as np
+from sinewy.core.columns import Table, TableRow
 from sinewy.core.math import nlerp, trs_compose, world_matrices
 from sinewy.core.tree import TreeNode, flatten
 
@@ -62,7 +63,7 @@ def check_world(world: str | None, who: str) -> None:
         )
 
 
-class Transform(TreeNode):
+class Transform(TreeNode, TableRow):
     """An entity's place: ``position`` (3), ``rotation`` (xyzw quaternion), ``scale`` (3).
 
     A component: add it to an entity (or use ``GameObject``). ``parent.add_child(child)`` makes
@@ -87,18 +88,11 @@ class Transform(TreeNode):
         self._store: Transforms | None = None
         self.entity: int | None = None
 
-    def _get(self, column: str) -> np.ndarray:
-        if self._store is None:
-            return self._values[column].copy()
-        table = self._store.table
-        return getattr(table, column)[table.row(self.entity)].copy()
+    def _table(self) -> Table | None:
+        return None if self._store is None else self._store.table
 
-    def _set(self, column: str, value: np.ndarray) -> None:
-        if self._store is None:
-            self._values[column] = value
-        else:
-            table = self._store.table
-            getattr(table, column)[table.row(self.entity)] = value
+    def _get(self, column: str) -> np.ndarray:
+        return self._live(column).copy()
 
     @property
     def position(self) -> np.ndarray:
