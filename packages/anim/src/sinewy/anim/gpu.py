@@ -27,7 +27,7 @@ from pathlib import Path
 import moderngl
 import numpy as np
 from sinewy.core.assets import Asset, MorphTargets
-from sinewy.core.morph import shape_weights
+from sinewy.core.morph import channel_ranges, shape_weights
 from sinewy.render.assets import LoadedAsset
 from sinewy.render.shader import ComputeShader
 from sinewy.render.submesh import VertexSlot
@@ -35,7 +35,7 @@ from sinewy.render.submesh import VertexSlot
 from .animator import Animator
 from .batch import PoseBatch
 from .clips import AnimError
-from .skinning import channel_ranges, mesh_bones, mesh_place
+from .skinning import mesh_bones, mesh_place
 from .stream import SkinnedMeshes, SkinnedStream, skinned_meshes, stream_order
 
 #: Width of the images that hold long linear tables (a power of two).

@@ -12,11 +12,9 @@ given, so a frame allocates nothing but the blend-shaped rest vertices.
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 from sinewy.core.assets import Asset, Mesh, Skin
-from sinewy.core.morph import apply_morphs, rest_weights
+from sinewy.core.morph import apply_morphs, channel_ranges, rest_weights
 from sinewy.core.skinning import LinearBlendSkin, skinning_matrices
 
 
@@ -40,11 +38,6 @@ def mesh_place(asset: Asset, index: int) -> tuple[int, np.ndarray] | None:
     if mesh.skin_to_node is None or not any(s.mesh == index for s in asset.skins):
         return None
     return mesh.node, np.asarray(mesh.skin_to_node)
-
-
-def channel_ranges(asset: Asset) -> list[slice]:
-    """Each mesh's blend channels in the asset's channel numbering."""
-    return [slice(a, b) for a, b in itertools.pairwise(asset.blend_channel_offsets())]
 
 
 def morphed_rest(mesh: Mesh, weights: np.ndarray, order: np.ndarray | None = None

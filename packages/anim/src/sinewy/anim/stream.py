@@ -20,13 +20,14 @@ from dataclasses import dataclass, field
 
 import moderngl
 import numpy as np
+from sinewy.core.morph import channel_ranges
 from sinewy.core.skinning import LinearBlendSkin
 from sinewy.render.assets import LoadedAsset
 from sinewy.render.submesh import VERTEX_FLOATS, MeshData, VertexSlot
 
 from .animator import Animator
 from .batch import PoseBatch
-from .skinning import channel_ranges, mesh_bones, mesh_place, morphed_rest
+from .skinning import mesh_bones, mesh_place, morphed_rest
 
 #: Influence classes: a vertex is in the first class that holds its influences.
 CLASSES = (1, 2, 4, 8)

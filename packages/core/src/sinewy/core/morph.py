@@ -104,7 +104,7 @@ def sample_weights(clip: Clip, time: float, out: np.ndarray) -> np.ndarray:
     return out
 
 
-def mesh_weights(asset: Asset, weights: np.ndarray) -> list[np.ndarray]:
-    """The asset's channel weights ``(C,)`` split into each mesh's ``(C_mesh,)`` (views)."""
-    bounds = asset.blend_channel_offsets()
-    return [weights[a:b] for a, b in itertools.pairwise(bounds)]
+def channel_ranges(asset: Asset) -> list[slice]:
+    """Each mesh's blend channels in the asset's channel numbering (``weights[ranges[m]]`` are
+    mesh ``m``'s)."""
+    return [slice(a, b) for a, b in itertools.pairwise(asset.blend_channel_offsets())]
