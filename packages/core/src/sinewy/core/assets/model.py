@@ -157,6 +157,7 @@ class Mesh:
     material_ids: np.ndarray | None = None  # int32 (M,): slot -> Asset.materials (-1: none)
     skin_to_node: np.ndarray | None = None  # float32 (4, 4): see docs/architecture.md
     morph_targets: MorphTargets | None = None
+    tangents: np.ndarray | None = None  # float32 (V, 4): unit xyz, handedness w = +-1
 
     normals_oct16 = _Form("normals_stored", "normals",  # int16 (V, 2)
                           lambda m: {"normals_oct16": packing.encode_normals(m.normals)})
@@ -255,17 +256,40 @@ class Clip:
         return keys.frames[rows].astype(np.float32), keys.values[rows, :width].copy()
 
 
+#: The texture slots of a material, in the order of ``uv_sets`` and ``uv_transforms``.
+TEXTURE_SLOTS = ("base_color", "metallic_roughness", "normal", "occlusion", "emissive")
+ALPHA_OPAQUE, ALPHA_MASK, ALPHA_BLEND = 0, 1, 2  # MaterialData.alpha_mode (glTF alphaMode)
+
+
+def _identity_uv_transforms() -> np.ndarray:
+    return np.tile(np.eye(3, dtype=np.float32)[:2], (len(TEXTURE_SLOTS), 1, 1))
+
+
 @dataclass
 class MaterialData:
-    """A surface: base colour (linear RGBA), emissive (linear RGB), metallic, roughness and the
-    base colour texture (an index into ``Asset.images``, -1 for none)."""
+    """A metallic-roughness surface (glTF 2.0's model). Colours are linear; each texture is an
+    index into ``Asset.images`` (-1: none), sampled with UV set ``uv_sets[slot]`` through the
+    2x3 matrix ``uv_transforms[slot]`` (``uv' = M @ (u, v, 1)``, KHR_texture_transform), slots
+    in ``TEXTURE_SLOTS`` order."""
 
     name: str
-    base_color: np.ndarray  # float32 (4,)
-    emissive: np.ndarray  # float32 (3,)
+    base_color: np.ndarray  # float32 (4,) linear RGBA
+    emissive: np.ndarray  # float32 (3,) linear RGB (an emissive strength multiplied in)
     metallic: float
     roughness: float
-    base_color_texture: int = -1
+    base_color_texture: int = -1  # sRGB
+    metallic_roughness_texture: int = -1  # linear: roughness in G, metallic in B
+    normal_texture: int = -1  # tangent-space normal map
+    normal_scale: float = 1.0
+    occlusion_texture: int = -1  # linear: occlusion in R
+    occlusion_strength: float = 1.0
+    emissive_texture: int = -1  # sRGB
+    alpha_mode: int = ALPHA_OPAQUE
+    alpha_cutoff: float = 0.5  # ALPHA_MASK only
+    double_sided: bool = False
+    uv_sets: np.ndarray = field(
+        default_factory=lambda: np.zeros(len(TEXTURE_SLOTS), np.uint8))  # uint8 (5,)
+    uv_transforms: np.ndarray = field(default_factory=_identity_uv_transforms)  # f4 (5, 2, 3)
 
 
 @dataclass
