@@ -100,8 +100,8 @@ def snw_for(path: Path) -> Path:
     try:
         from sinewy.fbx.convert import convert_file
     except ImportError:
-        raise AnimError(f"{path}: viewing an .fbx needs sinewy-fbx (pip install sinewy-fbx),"
-                        " or convert it first") from None
+        raise AnimError(f"{path}: viewing an .fbx needs sinewy-fbx (pip install "
+                        "'sinewy-anim[viewer]'), or convert it first") from None
     cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "sinewy" / "view"
     cache.mkdir(parents=True, exist_ok=True)
     name = hashlib.sha256(str(path.resolve()).encode()).hexdigest()[:12]
