@@ -8,7 +8,7 @@ export UV_PYTHON := $(shell command -v $(PY))
 export UV_PYTHON_DOWNLOADS := never
 export UV_PROJECT_ENVIRONMENT := $(VENV)
 
-.PHONY: venv demo test lint bench clean
+.PHONY: venv demo test lint bench dist clean
 
 $(UV):
 	$(PY) -m venv $(TOOLS)
@@ -67,6 +67,11 @@ bench: venv
 	mkdir -p build/bench
 	for b in bench/bench_*.py; do $(VENV)/bin/python $$b || exit 1; done
 	$(VENV)/bin/python bench/report.py
+
+# Wheels and sdists of every distribution (the engine's and each plugin's), as PyPI users get them.
+DIST := build/dist
+dist: $(UV)
+	$(UV) build --all-packages -q -o $(DIST)
 
 clean:
 	rm -rf $(VENV) build

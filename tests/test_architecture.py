@@ -123,9 +123,11 @@ def test_a_planted_forbidden_import_fails(tmp_path):
         assert any("planted.py" in problem for problem in found), name
 
 
-@pytest.mark.parametrize("name", sorted(distributions()))
+@pytest.mark.parametrize("name", sorted(n for n, p in distributions().items()
+                                         if (p / "src").is_dir()))
 def test_plugin_distribution_declares_its_entry_point(name):
-    """Every distribution but core registers one plugin in ``sinewy.plugins``."""
+    """Every distribution with code registers one plugin in ``sinewy.plugins`` (the ``sinewy``
+    distribution only gathers the usual plugins)."""
     project = _project(distributions()[name])
     plugins = project.get("entry-points", {}).get("sinewy.plugins", {})
     assert len(plugins) == 1, f"{name}: expected one sinewy.plugins entry point, got {plugins}"
