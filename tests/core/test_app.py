@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gc
+import time
 from dataclasses import dataclass
 
 import esper
@@ -115,11 +116,11 @@ def test_headless_runs_are_deterministic_one_step_per_frame() -> None:
             return app.time, esper.component_for_entity(body, Position).x
 
     (time_a, x_a), (time_b, x_b) = run_once(), run_once()
-    assert time_a == time_b and x_a == x_b
+    assert (time_a.frame, time_a.step, time_a.elapsed) == (time_b.frame, time_b.step,
+                                                           time_b.elapsed) and x_a == x_b
     assert time_a.frame == 100 and time_a.step == 100 and time_a.frame_steps == 1
     assert time_a.alpha == 0.0 and time_a.dt == 1 / 50
     assert time_a.elapsed == pytest.approx(2.0)
-    assert time_a.fps == pytest.approx(50.0)
     assert x_a == pytest.approx(6.0)
 
 
@@ -134,14 +135,24 @@ def test_fixed_steps_accumulate_and_alpha_interpolates() -> None:
     assert app.time.step == 4 and app.time.elapsed == 1.125
 
 
-def test_fps_counts_frames_per_clock_second() -> None:
-    app = App(fixed_dt=0.125, clock=ScriptedClock([0.125] * 4 + [0.25] * 2))
+def test_fps_is_the_real_rate_whatever_the_clock() -> None:
+    """A headless App's clock says 60 frames a second; frames that take 25 ms of real time run
+    at 40 a second, and fps says so (measured here with time.perf_counter, by the test)."""
+    app = App(headless=True, fixed_dt=1 / 60)
     rates: list[float] = []
-    app.add_system(lambda app: rates.append(app.time.fps), Stage.RENDER)
-    app.run(frames=6)
-    # 0 until half a second was measured, then 4 frames in it, then 2 frames in the next
-    assert rates == [0.0, 0.0, 0.0, 8.0, 8.0, 4.0]
-    assert app.time.frame_steps == 2
+
+    def slow(app: App) -> None:
+        end = time.perf_counter() + 0.025
+        while time.perf_counter() < end:
+            pass
+        rates.append(app.time.fps)
+
+    app.add_system(slow, Stage.RENDER)
+    start = time.perf_counter()
+    app.run(frames=60)
+    real = 60 / (time.perf_counter() - start)
+    assert rates[0] == 0.0 and rates[-1] > 0
+    assert rates[-1] == pytest.approx(real, rel=0.25) and rates[-1] < 45
 
 
 def test_max_steps_clamps_a_long_frame() -> None:

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
-from sinewy.render.capture import Recorder, load_png, save_gif, save_png
+from sinewy.render.capture import GifStream, Recorder, load_png, save_gif, save_png
 
 
 def _frames(count: int) -> list[np.ndarray]:
@@ -48,7 +48,7 @@ def test_recorder_keeps_every_nth_and_saves(tmp_path: Path) -> None:
     recorder = Recorder(tmp_path / "r.gif", every=2)
     for _ in range(6):
         recorder.offer(lambda: next(frames))
-    assert len(recorder.frames) == 3
+    assert recorder.frames == []  # encoded into the file as they come, not kept
     recorder.save()
     with Image.open(tmp_path / "r.gif") as gif:
         assert gif.n_frames == 3
@@ -76,11 +76,56 @@ def test_frames_of_different_sizes(tmp_path: Path) -> None:
     recorder = Recorder(tmp_path / "r.gif")
     for _ in range(2):
         recorder.offer(lambda: next(frames))
-    recorder.save()  # each frame centred on a canvas of the largest width and height
+    recorder.save()  # a streamed GIF keeps the first frame's size: later ones centred/cropped
     with Image.open(tmp_path / "r.gif") as gif:
-        assert gif.size == (16, 8) and gif.n_frames == 2
+        assert gif.size == (10, 8) and gif.n_frames == 2
         first = np.asarray(gif.convert("RGB"))
         gif.seek(1)
         second = np.asarray(gif.convert("RGB"))
-    assert first[0, 3].tolist() == [255, 255, 255] and first[:, :3].max() == 0
+    assert first[0, 0].tolist() == [255, 255, 255] and first[:, 1:].max() == 0
     assert second[2:6].min() == 200 and second[:2].max() == 0 and second[6:].max() == 0
+
+
+def test_streamed_gif_is_the_frames_exactly(tmp_path: Path) -> None:
+    """Frames of at most 256 colours come back from Pillow's decoder pixel for pixel, each with
+    its own colours; identical frames in a row become one longer frame."""
+    rng = np.random.default_rng(5)
+    palettes = [rng.integers(0, 256, (200, 3), dtype=np.uint8) for _ in range(5)]
+    frames = [p[rng.integers(0, 200, (24, 31))] for p in palettes]
+    sequence = [frames[0], frames[1], frames[1], frames[1], frames[2], frames[3], frames[4]]
+    stream = GifStream(tmp_path / "s.gif", fps=25)
+    for frame in sequence:
+        stream.add(frame)
+    assert not (tmp_path / "s.gif").exists()  # appears whole at close
+    stream.close()
+    with Image.open(tmp_path / "s.gif") as gif:
+        assert gif.n_frames == 5 and gif.info.get("loop") == 0
+        decoded, durations = [], []
+        for index in range(gif.n_frames):
+            gif.seek(index)
+            decoded.append(np.asarray(gif.convert("RGB")))
+            durations.append(gif.info["duration"])
+    for got, want in zip(decoded, frames, strict=True):
+        assert np.array_equal(got, want)
+    assert durations == [40, 120, 40, 40, 40]
+    assert [p.name for p in tmp_path.iterdir()] == ["s.gif"]
+
+
+def test_a_long_recording_stays_in_bounded_memory(tmp_path: Path) -> None:
+    """600 frames of 320x240 (2 minutes of a 640x480 window kept as frames would be gigabytes):
+    the recorder keeps none, and the file grows while it records."""
+    rng = np.random.default_rng(2)
+    base = rng.integers(0, 256, (64, 3), dtype=np.uint8)[rng.integers(0, 64, (240, 320))]
+    recorder = Recorder(tmp_path / "long.gif", fps=20)
+    sizes = []
+    for i in range(600):
+        frame = np.roll(base, i, axis=1)
+        recorder.offer(lambda frame=frame: frame)
+        if i % 200 == 199:
+            temporary = next(tmp_path.glob(".long.gif.*.tmp"))
+            sizes.append(temporary.stat().st_size)
+            assert recorder.frames == []
+    recorder.save()
+    assert sizes[0] < sizes[1] < sizes[2]
+    with Image.open(tmp_path / "long.gif") as gif:
+        assert gif.n_frames == 600

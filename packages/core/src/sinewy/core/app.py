@@ -53,6 +53,7 @@ from sinewy.core.schedule import (
     check_schedule,
     check_system,
 )
+from sinewy.core.signals import stop_on_signals
 from sinewy.core.states import DespawnOnExit, States, in_state
 
 __all__ = [
@@ -136,6 +137,8 @@ class App:
         self._state = "new"  # new -> built -> running -> stopped; or failed (the build raised)
         self._started: list[_plugin.Plugin] = []  # plugins whose sinewy_startup ran (or none)
         self._exit = False
+        self.stop_signal: int | None = None
+        """The signal (SIGTERM, SIGINT) that stopped the run at a frame boundary, if one did."""
         self._accumulator = 0.0
         self._plugins.add(_plugin.CorePlugin(), replace=False)
         if discover:
@@ -413,12 +416,13 @@ class App:
 
     def run(self, frames: int | None = None) -> None:
         """Start up, run frames until ``exit()`` (or ``frames`` of them), then shut down, also
-        when a system or hook raises."""
+        when a system or hook raises. SIGTERM and SIGINT stop it at the next frame boundary
+        (``sinewy.core.signals``), so the shutdown still saves what it saves."""
         if frames is not None and frames < 0:
             raise ValueError(f"App.run: frames must be >= 0, got {frames}")
         self.startup()
         try:
-            with self.use_world():
+            with self.use_world(), stop_on_signals(self):
                 count = itertools.count() if frames is None else range(frames)
                 for _ in count:
                     if self._exit or self._state != "running":  # exit() or shutdown() called
@@ -463,7 +467,7 @@ class App:
         dt = self.clock.tick()
         time.dt = dt
         time.elapsed += dt
-        time.count_fps(dt)
+        time.count_fps()
         self._events.next_frame()
         self._states.apply(self, self._run)
         self._run(Stage.INPUT)

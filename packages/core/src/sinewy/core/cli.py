@@ -21,6 +21,7 @@ import importlib.machinery
 import importlib.util
 import inspect
 import re
+import signal
 import sys
 import traceback
 from collections.abc import Callable, Sequence
@@ -167,6 +168,10 @@ def run_command(
         print(format_systems(app))
         return 0
     app.run(frames=options.frames)
+    if app.stop_signal is not None:  # stopped cleanly at a frame boundary: say so, as a shell does
+        print(f"sinewy run: stopped by {signal.Signals(app.stop_signal).name} after "
+              f"{app.time.frame} frames (shut down cleanly)", file=sys.stderr)
+        return 128 + app.stop_signal
     return 0
 
 

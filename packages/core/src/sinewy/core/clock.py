@@ -11,7 +11,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Protocol
 
-_FPS_WINDOW = 0.5  # seconds of clock time that one fps reading averages over
+_FPS_WINDOW = 0.5  # seconds of wall time that one fps reading averages over
 
 
 @dataclass
@@ -22,7 +22,8 @@ class Time:
     systems advance by this); ``elapsed``: clock seconds since startup; ``frame``: index of the
     current frame (after a run: frames run); ``step``: fixed steps run so far; ``frame_steps``:
     steps in the current frame; ``alpha``: leftover fraction of a step in [0, 1) for render
-    interpolation; ``fps``: frames per clock second over the last completed half second (0 before).
+    interpolation; ``fps``: frames per second of real (wall) time over the last completed half
+    second (0 before), the rate the game runs at, headless too, whatever the clock says.
     """
 
     fixed_dt: float = 1 / 60
@@ -36,13 +37,16 @@ class Time:
     _fps_frames: int = field(default=0, repr=False, compare=False)
     _fps_time: float = field(default=0.0, repr=False, compare=False)
 
-    def count_fps(self, dt: float) -> None:
-        """Count a frame of ``dt`` seconds; ``fps`` is updated every half second of clock time."""
+    def count_fps(self) -> None:
+        """Count a frame; ``fps`` is updated every half second of wall time."""
+        now = time.perf_counter()
+        if not self._fps_time:
+            self._fps_time = now
+            return
         self._fps_frames += 1
-        self._fps_time += dt
-        if self._fps_time >= _FPS_WINDOW:
-            self.fps = self._fps_frames / self._fps_time
-            self._fps_frames, self._fps_time = 0, 0.0
+        if now - self._fps_time >= _FPS_WINDOW:
+            self.fps = self._fps_frames / (now - self._fps_time)
+            self._fps_frames, self._fps_time = 0, now
 
 
 class Clock(Protocol):
