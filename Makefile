@@ -8,7 +8,7 @@ export UV_PYTHON := $(shell command -v $(PY))
 export UV_PYTHON_DOWNLOADS := never
 export UV_PROJECT_ENVIRONMENT := $(VENV)
 
-.PHONY: venv demo test lint bench dist clean
+.PHONY: venv demo test lint bench dist docs clean
 
 $(UV):
 	$(PY) -m venv $(TOOLS)
@@ -72,6 +72,10 @@ bench: venv
 DIST := build/dist
 dist: $(UV)
 	$(UV) build --all-packages -q -o $(DIST)
+
+# The docs site (mkdocs-material), warnings as errors; `make test` builds it too (tests/test_docs.py).
+docs: venv
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
 
 clean:
 	rm -rf $(VENV) build
