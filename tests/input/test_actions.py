@@ -164,7 +164,7 @@ def test_the_action_file_option_refuses_an_undeclared_action(tmp_path):
     plugin.actions_file = keys
     app = App([plugin], headless=True)
     with pytest.raises(ActionMapError, match=r"keys\.json: unknown action 'jupm'; did you mean "
-                                             r"'jump'\? \(the game declares 'jump';"):
+                                             r"'jump'\? \(the game declares 'jump', 'quit';"):
         app.run(frames=1)
 
 

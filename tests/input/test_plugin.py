@@ -295,3 +295,17 @@ def test_plugin_actions_are_bound_before_startup_systems():
     app.add_system(lambda app: seen.append(app.resource(Actions).bindings("jump")), Stage.STARTUP)
     app.run(frames=1)
     assert seen == [("space", "mouse_left")]
+
+
+@pytest.mark.parametrize(("plugin_options", "game_binds", "stops_at"), [
+    ({}, None, 6),  # escape, pressed in frame 5: the run ends with that frame
+    ({}, ("q",), 9),  # the game bound quit to q: escape does nothing, q (frame 8) quits
+    ({"quit_on": None}, None, 20),  # turned off: the run goes on
+])
+def test_quit_action_ends_the_run(plugin_options, game_binds, stops_at) -> None:
+    script = [(5, Press("escape")), (6, Release("escape")), (8, Press("q"))]
+    bindings = {} if game_binds is None else {"quit": game_binds}
+    app = App([InputPlugin(ScriptedSource(script), actions=bindings, **plugin_options)],
+              headless=True)
+    app.run(frames=20)
+    assert app.time.frame == stops_at

@@ -33,6 +33,10 @@ class InputConfigError(ValueError):
     """Input options that do not fit together or do not fit the App."""
 
 
+QUIT = "quit"  # the action that ends a run
+QUIT_KEYS = ("escape",)  # its binding where neither the game nor an action file gives one
+
+
 class InputPlugin(Plugin):
     """Keyboard and mouse input for an App.
 
@@ -40,7 +44,9 @@ class InputPlugin(Plugin):
     ``actions``: initial action map, a mapping ``{action: [controls]}`` or a TOML/JSON file;
     ``script`` / ``replay``: an input file to play (a replay also replays the frame times and
     stops the App when it ends, unless ``exit_after_replay=False``); ``record``: a file to record
-    the session to.
+    the session to. The action ``quit`` (bound to ``escape`` unless the game or an action file
+    binds it otherwise) stops the App at the end of the frame it is pressed in, windowed or
+    not; ``quit_on=None`` turns that off for a game that uses escape itself.
     """
 
     name = "input"
@@ -55,6 +61,7 @@ class InputPlugin(Plugin):
         replay: PathLike | None = None,
         record: PathLike | None = None,
         exit_after_replay: bool = True,
+        quit_on: str | None = QUIT,
     ) -> None:
         self.source = source
         self.actions = actions
@@ -64,6 +71,7 @@ class InputPlugin(Plugin):
         self.replay = replay
         self.record = record
         self.exit_after_replay = exit_after_replay
+        self.quit_on = quit_on
         self._bindings: dict[str, tuple[str, ...]] = {}
         self._file_bindings: dict[str, tuple[str, ...]] = {}
         self._log: InputLog | None = None
@@ -110,7 +118,10 @@ class InputPlugin(Plugin):
         self._prepare(app)
         state = InputState(step_count=lambda: app.time.step)
         app.insert_resource(state)
-        app.insert_resource(Actions(state, self._bindings))
+        bindings = self._bindings
+        if self.quit_on is not None and self.quit_on not in bindings:
+            bindings = {**bindings, self.quit_on: QUIT_KEYS}
+        app.insert_resource(Actions(state, bindings))
         app.add_system(self._read_input, Stage.INPUT, order=Order.FIRST)
         app.add_system(self._close_source, Stage.SHUTDOWN)
 
@@ -135,6 +146,9 @@ class InputPlugin(Plugin):
             for event in self._active.poll(state.frame):
                 state.apply(event)
         if self._replay_frames is not None and state.frame >= self._replay_frames - 1:
+            app.exit()
+        actions = app.resource(Actions)
+        if self.quit_on in actions.names and actions.pressed(self.quit_on):
             app.exit()
 
     def _close_source(self, app: App) -> None:
