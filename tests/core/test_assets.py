@@ -450,6 +450,47 @@ def test_cli_info_text(snw: Path, capsys) -> None:
     assert "12 bones, 4 influences per vertex" in out
 
 
+def _reference_world(nodes) -> np.ndarray:
+    """Rest world matrices the plain way: each node's T @ R @ S from its own quaternion formula,
+    times its parent's, one node at a time."""
+    world = np.zeros((len(nodes), 4, 4))
+    for i in range(len(nodes)):
+        x, y, z, w = np.asarray(nodes.rotation[i], np.float64)
+        rotation = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                             [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                             [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+        local = np.eye(4)
+        local[:3, :3] = rotation * np.asarray(nodes.scale[i], np.float64)
+        local[:3, 3] = nodes.translation[i]
+        parent = int(nodes.parents[i])
+        world[i] = local if parent < 0 else world[parent] @ local
+    return world
+
+
+def test_cli_info_gives_rest_bounds_and_skeleton_height(snw: Path, capsys) -> None:
+    """Against plain numpy: the skinned rest pose's box (each vertex the weighted sum of its
+    bones' world @ inverse bind) and the bones' vertical extent."""
+    assert _cli("asset", "info", str(snw), "--json") == 0
+    info = json.loads(capsys.readouterr().out)
+    asset = load_asset(snw)
+    world = _reference_world(asset.nodes)
+    mesh, skin = asset.meshes[0], asset.skins[0]
+    points = np.c_[np.asarray(mesh.positions, np.float64), np.ones(mesh.vertex_count)]
+    skinned = np.zeros((mesh.vertex_count, 3))
+    for slot in range(skin.influences):
+        bones = np.asarray(skin.bones)[np.asarray(skin.joints[:, slot], int)]
+        palette = world[bones] @ np.asarray(skin.inverse_bind, np.float64)[skin.joints[:, slot]]
+        skinned += skin.weights[:, slot, None] * np.einsum("vab,vb->va", palette, points)[:, :3]
+    np.testing.assert_allclose(info["meshes"][0]["bounds_min"], skinned.min(axis=0), atol=1e-5)
+    np.testing.assert_allclose(info["meshes"][0]["size"], np.ptp(skinned, axis=0), atol=1e-5)
+    np.testing.assert_allclose(info["bounds"]["max"], skinned.max(axis=0), atol=1e-5)
+    heights = world[np.asarray(asset.nodes.is_bone, bool), 1, 3]
+    assert info["skeleton_height"] == pytest.approx(np.ptp(heights), abs=1e-6)
+    assert info["skeleton_height"] > 0 and min(info["meshes"][0]["size"]) > 0
+    assert _cli("asset", "info", str(snw)) == 0
+    assert f"skeleton {np.ptp(heights):.3f} m tall" in capsys.readouterr().out
+
+
 def test_cli_error_is_one_line_and_non_zero(tmp_path: Path, capsys) -> None:
     bad = tmp_path / "bad.snw"
     bad.write_bytes(b"x" * 100)
