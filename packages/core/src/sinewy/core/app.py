@@ -21,6 +21,7 @@ from __future__ import annotations
 import enum
 import itertools
 import os
+import time
 import weakref
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
@@ -38,6 +39,7 @@ from sinewy.core.clock import Clock, FixedClock, RealClock, Time
 from sinewy.core.columns import ColumnSpec, Table, normalise_columns
 from sinewy.core.events import Events
 from sinewy.core.paths import find_file
+from sinewy.core.profile import FrameProfile
 from sinewy.core.resources import MissingResourceError, missing_resource
 from sinewy.core.schedule import (
     Condition,
@@ -137,6 +139,8 @@ class App:
         self._state = "new"  # new -> built -> running -> stopped; or failed (the build raised)
         self._started: list[_plugin.Plugin] = []  # plugins whose sinewy_startup ran (or none)
         self._exit = False
+        self.profile: FrameProfile | None = None
+        """Set to a ``FrameProfile`` to time every system and frame (``sinewy run --profile``)."""
         self.stop_signal: int | None = None
         """The signal (SIGTERM, SIGINT) that stopped the run at a frame boundary, if one did."""
         self._accumulator = 0.0
@@ -463,6 +467,14 @@ class App:
             raise errors[0]
 
     def _frame(self) -> None:
+        if self.profile is None:
+            self._frame_steps()
+            return
+        self.profile.begin_frame()
+        self._frame_steps()
+        self.profile.end_frame()
+
+    def _frame_steps(self) -> None:
         time = self.time
         dt = self.clock.tick()
         time.dt = dt
@@ -491,12 +503,19 @@ class App:
         entries = self._systems.of(schedule)
         if not entries:
             return
+        profile = self.profile
         try:
             for entry in entries:
                 if entry.run_if is not None and not entry.run_if(self):
                     continue
                 self._running_system = entry.system
+                if profile is None:
+                    entry.system(self)
+                    continue
+                start = time.perf_counter()
                 entry.system(self)
+                profile.add(schedule.name if isinstance(schedule, Stage) else str(schedule),
+                            entry.name, entry.plugin or "-", time.perf_counter() - start)
         finally:
             self._running_system = None
             esper.clear_dead_entities()  # what esper.process does: deferred deletes take effect
