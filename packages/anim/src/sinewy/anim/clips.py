@@ -12,10 +12,11 @@ import weakref
 from collections.abc import Sequence
 
 from sinewy.core.assets import Asset, Clip
+from sinewy.core.errors import SinewyError
 from sinewy.core.tracks import DecodedClip
 
 
-class AnimError(Exception):
+class AnimError(SinewyError):
     """A request the file cannot satisfy (unknown clip, no meshes, bad time)."""
 
 

@@ -19,9 +19,10 @@ import miniaudio
 import numpy as np
 from sinewy.audio.mixer import BLOCK, Mixer
 from sinewy.audio.sound import CHANNELS
+from sinewy.core.errors import SinewyError
 
 
-class AudioDeviceError(RuntimeError):
+class AudioDeviceError(SinewyError, RuntimeError):
     """No playback device could be opened (the plugin then uses a ``NullSink``)."""
 
 

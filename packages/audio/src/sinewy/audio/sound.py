@@ -15,6 +15,7 @@ from pathlib import Path
 
 import miniaudio
 import numpy as np
+from sinewy.core.errors import SinewyError
 
 CHANNELS = 2
 """Every sound is stored and mixed in stereo (a mono file feeds both channels)."""
@@ -30,7 +31,7 @@ _WAV_SAMPLE_BITS = {0x0001: (8, 16, 24, 32), 0x0003: (32, 64), 0xFFFE: (8, 16, 2
 _BIT_REVERSED = bytes(int(f"{byte:08b}"[::-1], 2) for byte in range(256))
 
 
-class SoundFileError(ValueError):
+class SoundFileError(SinewyError, ValueError):
     """A sound file that is not a whole WAV or Ogg Vorbis file; the message names the file."""
 
 

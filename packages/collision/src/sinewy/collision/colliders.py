@@ -23,6 +23,7 @@ from sinewy.collision.hierarchy import Hierarchy, Spheres
 from sinewy.collision.raycast import RayHit, RayHits, RayIndex
 from sinewy.collision.sphere import model_sphere
 from sinewy.core.columns import Table, TableRow
+from sinewy.core.errors import SinewyError
 
 if TYPE_CHECKING:
     from sinewy.core.app import App
@@ -38,7 +39,7 @@ COLLIDER_COLUMNS = {
 }
 
 
-class ColliderError(ValueError):
+class ColliderError(SinewyError, ValueError):
     """A collider with a bad value or without a place in the world; the message names the
     entity."""
 

@@ -13,6 +13,7 @@ import weakref
 from typing import Any
 
 import numpy as np
+from sinewy.core.errors import SinewyError
 
 _DIRECTIONS = np.array(
     [(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 0), (1, -1, 0), (1, 0, 1), (1, 0, -1), (0, 1, 1),
@@ -25,7 +26,7 @@ _EMPTY = (np.zeros(3), -1.0)
 _cache: weakref.WeakKeyDictionary[Any, tuple[np.ndarray, float]] = weakref.WeakKeyDictionary()
 
 
-class SphereError(ValueError):
+class SphereError(SinewyError, ValueError):
     """Points that have no bounding sphere (none, the wrong shape, NaN or infinite)."""
 
 

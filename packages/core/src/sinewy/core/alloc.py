@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import DTypeLike
+from sinewy.core.errors import SinewyError
 
 __all__ = [
     "Arena",
@@ -64,7 +65,7 @@ _POISON = 0xDD
 _MIN_CANARY = 8
 
 
-class ArenaError(Exception):
+class ArenaError(SinewyError):
     """A misuse of an ``Arena`` (the message names the block)."""
 
 

@@ -32,6 +32,7 @@ from typing import Any
 from sinewy.core.app import App
 from sinewy.core.assets import AssetFormatError
 from sinewy.core.console import console_main
+from sinewy.core.errors import SinewyError
 from sinewy.core.plugin import (
     CorePlugin,
     Plugin,
@@ -49,7 +50,7 @@ GameSetup = Callable[[App], Any]
 _GAME_PREFIX = "_sinewy_game_"
 
 
-class GameError(Exception):
+class GameError(SinewyError):
     """PATH is not a game sinewy can run (the message names the file and what was expected)."""
 
 

@@ -25,12 +25,13 @@ from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, DTypeLike
+from sinewy.core.errors import SinewyError
 
 ColumnSpec = tuple[tuple[int, ...], DTypeLike]
 """A column's per-row shape (``()`` for a scalar) and dtype."""
 
 
-class StaleColumnError(RuntimeError):
+class StaleColumnError(SinewyError, RuntimeError):
     """A column view used after its table reallocated or freed the memory it points at."""
 
 

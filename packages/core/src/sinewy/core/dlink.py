@@ -11,12 +11,14 @@ from __future__ import annotations
 from collections.abc import Iterator
 from typing import Any, Generic, TypeVar
 
+from sinewy.core.errors import SinewyError
+
 __all__ = ["DLink", "DList", "LinkError", "link", "unlink"]
 
 N = TypeVar("N", bound="DLink")
 
 
-class LinkError(ValueError):
+class LinkError(SinewyError, ValueError):
     """A node was inserted while already linked, or removed from a list it is not in."""
 
 

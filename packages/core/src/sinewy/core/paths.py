@@ -12,8 +12,10 @@ from collections.abc import Iterable, Sequence
 from importlib.resources.abc import Traversable
 from pathlib import Path
 
+from sinewy.core.errors import SinewyError
 
-class MissingFileError(FileNotFoundError):
+
+class MissingFileError(SinewyError, FileNotFoundError):
     """A file found nowhere; ``looked`` lists every place, in the order they were tried."""
 
     def __init__(self, what: str, path: Path, looked: Sequence[Path]) -> None:

@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 import pluggy
 from sinewy.core import hookspecs
+from sinewy.core.errors import SinewyError
 from sinewy.core.hookspecs import PROJECT
 
 if TYPE_CHECKING:
@@ -39,7 +40,7 @@ hookimpl = pluggy.HookimplMarker(PROJECT)
 """Marks a ``Plugin`` method as the implementation of the ``sinewy_*`` hook of its name."""
 
 
-class PluginError(Exception):
+class PluginError(SinewyError):
     """Base of the plugin errors; its message is one line that says what to do."""
 
 

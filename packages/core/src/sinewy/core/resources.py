@@ -5,13 +5,14 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING
 
+from sinewy.core.errors import SinewyError
 from sinewy.core.plugin import installed_entry_points
 
 if TYPE_CHECKING:
     from sinewy.core.plugin import Plugin
 
 
-class MissingResourceError(KeyError):
+class MissingResourceError(SinewyError, KeyError):
     """``app.resource(T)`` for a type that was never inserted (the message says who inserts it)."""
 
     def __str__(self) -> str:

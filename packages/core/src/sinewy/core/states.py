@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import esper
+from sinewy.core.errors import SinewyError
 from sinewy.core.schedule import OnEnter, OnExit
 
 if TYPE_CHECKING:
@@ -55,7 +56,7 @@ class in_state:
         return f"in_state({type(self.state).__name__}.{self.state.name})"
 
 
-class StateError(KeyError):
+class StateError(SinewyError, KeyError):
     """A state type that was never initialised with ``app.init_state``."""
 
     def __str__(self) -> str:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from sinewy.core.errors import SinewyError
 
-class FbxError(Exception):
+
+class FbxError(SinewyError):
     """Reading or converting an FBX file failed; ``str(error)`` is one line naming the file."""

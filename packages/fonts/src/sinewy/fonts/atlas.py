@@ -15,6 +15,7 @@ from functools import cache
 from pathlib import Path
 
 import numpy as np
+from sinewy.core.errors import SinewyError
 from sinewy.render.material import Texture
 from sinewy.render.sprites import SpriteSheet
 
@@ -24,7 +25,7 @@ PRINTABLE_ASCII = "".join(map(chr, range(32, 127)))
 NEWLINE = 10
 
 
-class FontError(ValueError):
+class FontError(SinewyError, ValueError):
     """A font file that cannot be read or makes no usable atlas; the message names the file."""
 
 

@@ -29,15 +29,16 @@ from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
+from sinewy.core.errors import SinewyError
 from sinewy.input.keys import UnknownControlError, control_name
 from sinewy.input.state import InputState
 
 
-class UnknownActionError(LookupError):
+class UnknownActionError(SinewyError, LookupError):
     """A query or change for an action that has not been defined."""
 
 
-class ActionMapError(ValueError):
+class ActionMapError(SinewyError, ValueError):
     """An action map (file or mapping) that is not valid: names the file, action and bad key."""
 
 

@@ -12,6 +12,7 @@ import reprlib
 from dataclasses import dataclass
 from typing import Any
 
+from sinewy.core.errors import SinewyError
 from sinewy.input.keys import UnknownControlError, control_name
 
 
@@ -64,7 +65,7 @@ TimedEvent = tuple[int, InputEvent]
 _KINDS = ("press", "release", "cursor", "scroll", "text")
 
 
-class EventFormatError(ValueError):
+class EventFormatError(SinewyError, ValueError):
     """An invalid timed event in JSON form; the message says where and what was expected."""
 
 

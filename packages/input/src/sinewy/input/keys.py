@@ -12,9 +12,10 @@ import difflib
 import reprlib
 
 import glfw
+from sinewy.core.errors import SinewyError
 
 
-class UnknownControlError(ValueError):
+class UnknownControlError(SinewyError, ValueError):
     """A key or mouse-button name that is not in :data:`CONTROLS`."""
 
 

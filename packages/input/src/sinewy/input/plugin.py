@@ -19,6 +19,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 from sinewy.core.app import App, Order, Stage, Window
+from sinewy.core.errors import SinewyError
 from sinewy.core.plugin import Plugin, hookimpl
 from sinewy.input.actions import Actions, load_action_map, parse_action_map
 from sinewy.input.recording import InputLog, read_input_file
@@ -29,7 +30,7 @@ from sinewy.input.state import InputState
 PathLike = str | os.PathLike[str]
 
 
-class InputConfigError(ValueError):
+class InputConfigError(SinewyError, ValueError):
     """Input options that do not fit together or do not fit the App."""
 
 

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import BinaryIO
 
+from sinewy.core.errors import SinewyError
 from sinewy.core.fileio import write_atomic
 from sinewy.input.events import EventFormatError, TimedEvent, event_from_json, event_to_json
 
@@ -37,7 +38,7 @@ MAX_EVENTS = 2_000_000
 MAX_DIGITS = 18
 
 
-class InputFileError(ValueError):
+class InputFileError(SinewyError, ValueError):
     """An input file that cannot be read; the message names the file, the line and the problem."""
 
 

@@ -14,11 +14,12 @@ from typing import Any
 import glfw
 import moderngl
 import numpy as np
+from sinewy.core.errors import SinewyError
 
 GL_REQUIRE = 430
 
 
-class RenderContextError(RuntimeError):
+class RenderContextError(SinewyError, RuntimeError):
     """The GL context or window could not be created."""
 
 

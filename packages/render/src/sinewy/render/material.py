@@ -16,13 +16,14 @@ import moderngl
 import numpy as np
 from PIL import Image, UnidentifiedImageError
 from sinewy.core.app import resolve_path
+from sinewy.core.errors import SinewyError
 from sinewy.core.paths import MissingFileError
 
 if TYPE_CHECKING:
     from sinewy.core.assets import MaterialData
 
 
-class TextureError(ValueError):
+class TextureError(SinewyError, ValueError):
     """An image that cannot be read or has the wrong shape."""
 
 

@@ -6,9 +6,10 @@ from collections.abc import Mapping
 
 import moderngl
 import numpy as np
+from sinewy.core.errors import SinewyError
 
 
-class ModelError(ValueError):
+class ModelError(SinewyError, ValueError):
     """Vertex or index data with the wrong shape, type or range."""
 
 

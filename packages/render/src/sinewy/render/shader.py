@@ -8,6 +8,7 @@ from pathlib import Path
 
 import moderngl
 from sinewy.core.app import resolve_path
+from sinewy.core.errors import SinewyError
 from sinewy.core.paths import MissingFileError
 
 SHADER_DIR = resources.files("sinewy.render") / "shaders"
@@ -18,7 +19,7 @@ _STAGE_TITLES = {"vertex_shader": "vertex", "fragment_shader": "fragment",
                  "compute_shader": "compute"}
 
 
-class ShaderError(RuntimeError):
+class ShaderError(SinewyError, RuntimeError):
     """A GLSL program failed to compile or link; the message names the files and lines."""
 
 

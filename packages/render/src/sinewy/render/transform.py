@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 import esper
 import numpy as np
 from sinewy.core.columns import Table, TableRow
+from sinewy.core.errors import SinewyError
 from sinewy.core.math import nlerp, trs_compose, world_matrices
 from sinewy.core.tree import TreeNode, flatten
 
@@ -35,7 +36,7 @@ TRANSFORM_COLUMNS = {
 _VALUES = ("position", "rotation", "scale")
 
 
-class TransformError(ValueError):
+class TransformError(SinewyError, ValueError):
     """A transform value of the wrong shape, or a hierarchy the store cannot use."""
 
 

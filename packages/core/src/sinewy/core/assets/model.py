@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from sinewy.core.errors import SinewyError
 
 from . import packing
 
@@ -30,7 +31,7 @@ SCALE = 2
 CHANNEL_NAMES = ("translation", "rotation", "scale")
 
 
-class AssetFormatError(ValueError):
+class AssetFormatError(SinewyError, ValueError):
     """A ``.snw`` file (or an asset given to the writer) is not what the format expects."""
 
 

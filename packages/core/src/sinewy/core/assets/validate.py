@@ -13,6 +13,7 @@ from operator import attrgetter, lt, sub
 from typing import Any
 
 import numpy as np
+from sinewy.core.errors import SinewyError
 
 from . import validate_mesh
 from .clipcodec import StorageError, storage_layout
@@ -20,7 +21,7 @@ from .layout import INFLUENCES, TRACK_RECORD
 from .model import Asset, Clip, Mesh, Nodes, Skin
 
 
-class FieldError(ValueError):
+class FieldError(SinewyError, ValueError):
     """An asset field is wrong; ``field`` names it (``meshes[0].indices``)."""
 
     def __init__(self, field: str, message: str) -> None:
