@@ -58,6 +58,7 @@ demo: $(DEMO_VENV)/.synced
 
 lint: venv
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/python scripts/typecheck.py
 
 test: venv lint
 	bash scripts/ensure-system-deps
