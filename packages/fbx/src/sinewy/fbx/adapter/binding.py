@@ -1,4 +1,4 @@
-"""The ufbx 0.0.5 binding made safe (shared/docs/ufbx.md): loading, pinning every element
+"""The ufbx 0.0.5 binding made safe (docs/fbx.md, The ufbx binding): loading, pinning every element
 wrapper and native list with a large extra reference count, reading lists once by index and
 copying into numpy. Only the ``adapter`` package imports ufbx; it runs in a worker child."""
 
@@ -21,7 +21,7 @@ _PIN = 1 << 24
 
 
 def pin(obj: Any) -> Any:
-    """Give a binding object a large extra reference count so it is never freed (ufbx.md)."""
+    """Give a binding object a large extra reference count so it is never freed (docs/fbx.md)."""
     if obj is not None:
         ctypes.c_ssize_t.from_address(id(obj)).value += _PIN
     return obj
@@ -51,7 +51,7 @@ def matrix(m: Any) -> np.ndarray:
 
 
 def load(path: str) -> Any:
-    """The scene of an FBX file, loaded as ufbx.md says, every element pinned."""
+    """The scene of an FBX file, loaded as docs/fbx.md says, every element pinned."""
     import ufbx
 
     try:
