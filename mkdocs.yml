@@ -27,6 +27,9 @@ plugins:
                     members_order: source, show_if_no_docstring: false}
 nav:
   - Home: index.md
+  - How-to:
+      - Sounds and music: howto/sound.md
+      - Input maps and scripted input: howto/input-maps.md
   - Explanation:
       - Architecture: architecture.md
       - The App: app.md
