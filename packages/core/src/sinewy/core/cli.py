@@ -29,7 +29,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from sinewy.core.app import App
+from sinewy.core.app import App, Order
 from sinewy.core.assets import AssetFormatError
 from sinewy.core.console import console_main
 from sinewy.core.errors import SinewyError
@@ -45,6 +45,7 @@ from sinewy.core.plugin import (
     register,
 )
 from sinewy.core.schedule import Stage
+from sinewy.core.watch import Watcher, poll_watched
 
 GameSetup = Callable[[App], Any]
 _GAME_PREFIX = "_sinewy_game_"
@@ -127,6 +128,10 @@ def _run_arguments(run: argparse.ArgumentParser) -> None:
         "--list-systems", action="store_true",
         help="print every stage's systems in run order, with their plugins, instead of running",
     )
+    run.add_argument(
+        "--watch", action="store_true",
+        help="reload assets, textures, shaders, fonts, sounds and action maps changed on disk",
+    )
 
 
 def plugins_command(infos: list[PluginInfo], options: argparse.Namespace) -> int:
@@ -155,6 +160,9 @@ def run_command(
     folder = path.resolve() if path.is_dir() else path.resolve().parent
     app = App(plugins=_select(infos, options.plugins), headless=options.headless,
               game_dir=folder)
+    if options.watch:
+        app.insert_resource(Watcher())
+        app.add_system(poll_watched, Stage.INPUT, order=Order.FIRST)
     with app.use_world():
         setup = call_hook(app.plugin_manager, "sinewy_load_game", path=path) or load_game(path)
         with app.adding_systems_for("game"):

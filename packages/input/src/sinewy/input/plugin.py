@@ -21,6 +21,7 @@ from pathlib import Path
 from sinewy.core.app import App, Order, Stage, Window
 from sinewy.core.errors import SinewyError
 from sinewy.core.plugin import Plugin, hookimpl
+from sinewy.core.watch import watch_file
 from sinewy.input.actions import Actions, load_action_map, parse_action_map
 from sinewy.input.recording import InputLog, read_input_file
 from sinewy.input.replay import ReplayClock
@@ -122,7 +123,11 @@ class InputPlugin(Plugin):
         bindings = self._bindings
         if self.quit_on is not None and self.quit_on not in bindings:
             bindings = {**bindings, self.quit_on: QUIT_KEYS}
-        app.insert_resource(Actions(state, bindings))
+        actions = Actions(state, bindings)
+        app.insert_resource(actions)
+        if self.actions is not None and not isinstance(self.actions, Mapping):
+            watch_file(app, self.actions, lambda path: actions.update(load_action_map(path)),
+                       what="action map")
         app.add_system(self._read_input, Stage.INPUT, order=Order.FIRST)
         app.add_system(self._close_source, Stage.SHUTDOWN)
 
@@ -140,6 +145,10 @@ class InputPlugin(Plugin):
         if self._first_frame:
             self._first_frame = False
             app.resource(Actions).rebind_declared(self._file_bindings, str(self.actions_file))
+            if self.actions_file is not None:
+                watch_file(app, self.actions_file, lambda path: app.resource(
+                    Actions).rebind_declared(load_action_map(path), str(path)),
+                    what="action map")
             self._active = self._choose_source(app)
         state = app.resource(InputState)
         state.begin_frame()
