@@ -27,6 +27,8 @@ plugins:
                     members_order: source, show_if_no_docstring: false}
 nav:
   - Home: index.md
+  - Tutorials:
+      - A first 3D scene: tutorials/first-3d-scene.md
   - How-to:
       - Sounds and music: howto/sound.md
       - Input maps and scripted input: howto/input-maps.md
