@@ -29,6 +29,7 @@ nav:
   - Home: index.md
   - Tutorials:
       - A first 3D scene: tutorials/first-3d-scene.md
+      - Converting assets: tutorials/converting-assets.md
       - Testing a game headless: tutorials/testing-headless.md
   - How-to:
       - Sounds and music: howto/sound.md
