@@ -30,6 +30,7 @@ nav:
   - Tutorials:
       - A first 3D scene: tutorials/first-3d-scene.md
       - Converting assets: tutorials/converting-assets.md
+      - Writing a plugin: tutorials/writing-a-plugin.md
       - Testing a game headless: tutorials/testing-headless.md
   - How-to:
       - Sounds and music: howto/sound.md
