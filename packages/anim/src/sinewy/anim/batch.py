@@ -74,6 +74,9 @@ class PoseBatch:
         self._fading: list[int] = []  # members crossfading
         self._weighted: list[Animator] = []  # members with blend channels
         self._moved: dict[int, list[np.ndarray]] = {}  # poses of members from other batches
+        # graph players, IK passes: ``step(dt)`` after the clocks, ``write(batch)`` over the
+        # sampled pose before the matrices, in this order
+        self.drivers: list = []
         self._arrays: list[np.ndarray] = []
         self._layout_dirty = True
         self._sampling_dirty = True
@@ -124,9 +127,13 @@ class PoseBatch:
     # the pass --------------------------------------------------------------------------
 
     def advance(self, dt: float, members: Iterable[Animator] | None = None) -> None:
-        """Move the clocks of ``members`` (default: all) by ``dt`` seconds, then ``pose()``."""
+        """Move the clocks of ``members`` (default: all, and the drivers) by ``dt`` seconds,
+        then ``pose()``."""
         for animator in self.members if members is None else members:
             animator._step(dt)
+        if members is None:
+            for driver in self.drivers:
+                driver.step(dt)
         self.pose()
 
     def pose(self) -> None:
@@ -148,6 +155,8 @@ class PoseBatch:
             self._blend()
         for animator in self._weighted:
             animator._pose_weights()
+        for driver in self.drivers:
+            driver.write(self)
         trs_compose(self.translation, self.rotation, self.scale, out=self.local)
         np.copyto(self.local_rows, self.local[:, :3, :])
         self._world_valid = False
