@@ -124,5 +124,5 @@ def world(parents: np.ndarray, t: np.ndarray, r: np.ndarray, s: np.ndarray) -> n
 
 def same_rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The angle (rad) between rotations (either sign of quaternion)."""
-    d = np.abs(np.sum(unit(a) * unit(b), axis=-1)).clip(max=1.0)
-    return 2 * np.arccos(d)
+    d = qmul(unit(np.asarray(a, float)) * np.array([-1, -1, -1, 1]), unit(np.asarray(b, float)))
+    return 2 * np.arctan2(np.linalg.norm(d[..., :3], axis=-1), np.abs(d[..., 3]))

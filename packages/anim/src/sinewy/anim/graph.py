@@ -15,6 +15,7 @@ graph on many characters at once; ``load_graph`` reads one from TOML (docs/anim.
 
 from __future__ import annotations
 
+import math
 import operator
 import re
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -40,6 +41,18 @@ class ClipNode:
     additive: bool = False
     reference: str | Clip | DecodedClip | None = None
     reference_time: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("speed", "reference_time"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float) or \
+                    not math.isfinite(value):
+                raise ValueError(f"clip {self.clip!r}: {name} {value!r}: expected a number")
+        for name in ("loop", "additive"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"clip {self.clip!r}: {name}: expected true or false")
+        if not isinstance(self.clip, str | Clip | DecodedClip):
+            raise ValueError(f"clip {self.clip!r}: expected a clip name")
 
 
 @dataclass(frozen=True)
