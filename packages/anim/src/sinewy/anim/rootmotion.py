@@ -3,10 +3,11 @@
 The root's model-space position (through its parents' rest pose) and its yaw (the twist of its
 model-space rotation about y) are tabled once per clip at each sample frame (yaw unwrapped, so a
 clip may turn any amount). The pose keeps the first frame's values on the extracted axes and
-yaw; the motion between two clip times is a planar rigid motion ``(dx, dy, dz, dyaw)`` in the
-character's frame at the start time. Steps across loop ends compose the tail of the loop, the
-whole loop as often as it is passed (by repeated squaring) and the head of the next, so loops
-wrap exactly; a backward step is the inverse of the forward motion.
+yaw; the motion between two clip times is the planar rigid motion ``(dx, dy, dz, dyaw)``, in the
+character's frame at the start time, that carries the root's place and heading at the start to
+those at the end (turning about the root's first-frame place). Steps across loop ends compose
+the tail of the loop, the whole loop as often as it is passed (by repeated squaring) and the
+head of the next, so loops wrap exactly; a backward step is the inverse of the forward motion.
 """
 
 from __future__ import annotations
@@ -104,8 +105,12 @@ class RootTable:
         """The motion from clip time ``a`` to ``b`` (both within one loop)."""
         moved = (self.position(b) - self.position(a)) * self.mask
         turned = self.yaw_at(a) - self.yaws[0]
-        return np.concatenate([rotate_y(moved, -turned),
-                               (self.yaw_at(b) - self.yaw_at(a))[:, None]], axis=1)
+        spin = self.yaw_at(b) - self.yaw_at(a)
+        moved = rotate_y(moved, -turned)
+        if self.yaw:  # the character turns about the root's first-frame place, not its origin
+            pivot = np.repeat(self.positions[:1] * [1.0, 0.0, 1.0], len(a), axis=0)
+            moved += pivot - rotate_y(pivot, spin)
+        return np.concatenate([moved, spin[:, None]], axis=1)
 
     def motion(self, t0: np.ndarray, step: np.ndarray, loop: bool) -> np.ndarray:
         """The motion ``(M, 4)`` of a step of ``step`` s from clip time ``t0``."""
