@@ -140,8 +140,9 @@ def test_blend_space_1d_weights_and_phases_in_sync(rig) -> None:
             close(animators[m], nlerp_ref([p for p, k in zip(poses, live, strict=True) if k],
                                           weights[m][live]))
     # every clip of the space at the same phase
-    np.testing.assert_allclose(player.times / durations, phase[:, None] * np.ones(3),
-                               atol=1e-9)
+    apart = (player.times / durations - phase[:, None] + 0.5) % 1.0 - 0.5
+    assert np.abs(apart).max() < 1e-9
+    assert phase.min() < 0.5 < phase.max()
 
 
 def test_blend_space_2d_exact_at_points_and_weights_sum_to_one(rig) -> None:

@@ -41,6 +41,8 @@ from .graph import (
 from .rootmotion import RootTable
 
 if TYPE_CHECKING:
+    from sinewy.core.app import App
+
     from .animator import Animator
     from .batch import PoseBatch
 
@@ -62,7 +64,7 @@ class _Clip:
         self.clip = player._decoded(node.clip)
         self.duration = max(self.clip.duration, 0.0)
         self.speed, self.loop, self.additive = float(node.speed), node.loop, node.additive
-        self.group = -1  # its sync group's column of ``GraphPlayer.phase``
+        self.group = -1  # its sync group's index (their times stay at one phase)
         self.reference = None
         if node.additive:
             source = self.clip if node.reference is None else player._decoded(node.reference)
@@ -87,8 +89,9 @@ class _Clip:
 
     def reset(self, player: GraphPlayer, who: np.ndarray) -> None:
         player.times[who, self.index] = 0.0
-        if self.group >= 0:
-            player.phase[who, self.group] = 0.0
+        if self.group >= 0:  # the whole group restarts: its phases stay equal
+            for clip in player._groups[self.group]:
+                player.times[who, clip.index] = 0.0
 
     def clips(self) -> list[_Clip]:
         return [self]
@@ -313,7 +316,6 @@ class GraphPlayer:
         for group in named.values():
             self._sync(group)
         self.times = np.zeros((m, len(self._clips)))
-        self.phase = np.zeros((m, len(self._groups)))
         self._ended = np.zeros((m, len(self._clips)), bool)
         self._weight = np.zeros((m, len(self._clips)))
         self._root_weight = np.zeros_like(self._weight)
@@ -326,6 +328,17 @@ class GraphPlayer:
         self._layout = -1
         self.batch.drivers.append(self)
         self.batch.pose()
+
+    @classmethod
+    def in_app(cls, app: App, graph: Graph, characters: Sequence) -> GraphPlayer:
+        """``graph`` on ``characters`` (``spawn_asset`` instances or Animators) in ``app``'s
+        batch (the App is built first if it was not): events are sent as App events, root
+        motion moves the characters' transforms."""
+        from .batch import PoseBatch
+
+        app.build()
+        animators = [getattr(c, "animator", c) for c in characters]
+        return cls(graph, animators, batch=app.resource(PoseBatch))
 
     # the user's side ----------------------------------------------------------------------
 
@@ -449,11 +462,12 @@ class GraphPlayer:
         return np.full(self.count, float(weight))
 
     def _steps(self, dt: float) -> np.ndarray:
-        """Each clip's step this frame (s, unwrapped); synced clips move by their group's
-        phase, at the weighted mean rate of the group's clips."""
+        """Each clip's step this frame (s, unwrapped); the clips of a sync group start together
+        and move by one phase step (a fraction of each one's duration), at the weighted mean
+        rate of the group's clips."""
         speeds = np.array([c.speed for c in self._clips])
         steps = dt * self.speed[:, None] * speeds[None, :]
-        for g, group in enumerate(self._groups):
+        for group in self._groups:
             cols = [c.index for c in group]
             durations = np.array([max(c.duration, 1e-9) for c in group])
             rates = speeds[cols] / durations
@@ -461,10 +475,7 @@ class GraphPlayer:
             total = w.sum(axis=1)
             rate = np.where(total > 0, (w * rates).sum(axis=1) / np.where(total > 0, total, 1),
                             rates.mean())
-            dphase = dt * self.speed * rate
-            steps[:, cols] = dphase[:, None] * durations[None, :]
-            self.times[:, cols] = self.phase[:, g, None] * durations[None, :]
-            self.phase[:, g] = np.mod(self.phase[:, g] + dphase, 1.0)
+            steps[:, cols] = (dt * self.speed * rate)[:, None] * durations[None, :]
         return steps
 
     def _send(self, clip: _Clip, t0: np.ndarray, step: np.ndarray) -> None:

@@ -22,11 +22,14 @@ SKINNING = ("gpu", "cpu")
 
 def animate(app: App) -> None:
     """The ANIMATION-stage system: the world's Animators join the App's batch, which moves every
-    clock by this frame's ``dt`` and poses them all."""
+    clock by this frame's ``dt`` and poses them all; graph players' events are sent."""
     batch = app.resource(PoseBatch)
     with app.use_world():
         batch.sync(animator for _, animator in esper.get_component(Animator))
     batch.advance(app.time.dt)
+    for driver in batch.drivers:  # graph players' clip events of this frame
+        for event in getattr(driver, "events", ()):
+            app.send(event)
 
 
 class AnimPlugin(Plugin):
@@ -48,9 +51,10 @@ class AnimPlugin(Plugin):
         app.insert_resource(PoseBatch(app.arena, compute_world=self.skinning == "cpu"))
         app.add_system(animate, Stage.ANIMATION, order=Order.EARLY)
         if any(plugin.name == "render" for plugin in app.plugins):
-            from sinewy.anim.drawing import install
+            from sinewy.anim import attach, drawing
 
-            install(app, self.skinning)
+            drawing.install(app, self.skinning)
+            attach.install(app)
 
     @hookimpl
     def sinewy_cli_commands(self, subparsers: argparse._SubParsersAction) -> None:
