@@ -42,21 +42,38 @@ class Poses:
 def blend(poses: Sequence[Poses], weights: np.ndarray) -> Poses:
     """The weighted blend of ``poses`` by ``weights`` ``(M, k)`` (or ``(M, N, k)`` per node),
     normalised per character (a row of zeros gives the first input)."""
-    w = np.asarray(weights, np.float32)
-    w = w[:, None, :] if w.ndim == 2 else w
-    total = w.sum(axis=-1, keepdims=True)
-    w = np.where(total > 0, w / np.where(total > 0, total, 1), np.eye(w.shape[-1])[0])
-    lead = poses[0].rotation
-    translation = np.zeros_like(poses[0].translation)
-    rotation = np.zeros_like(lead)
-    scale = np.zeros_like(poses[0].scale)
+    w = normalised(np.asarray(weights, np.float32))
+    out = Poses(*(np.zeros_like(a) for a in poses[0].arrays))
+    rows = np.arange(len(w))
     for i, pose in enumerate(poses):
-        wi = w[..., i:i + 1]
-        translation += wi * pose.translation
-        scale += wi * pose.scale
-        sign = np.where(np.sum(pose.rotation * lead, axis=-1, keepdims=True) < 0, -1, 1)
-        rotation += (wi * sign) * pose.rotation
-    return Poses(translation, quat_normalize(rotation, out=rotation), scale)
+        blend_into(out, rows, pose, w[..., i])
+    return finish(out)
+
+
+def normalised(weights: np.ndarray) -> np.ndarray:
+    """``weights`` ``(M, k)`` or ``(M, N, k)`` scaled to sum to 1 over the last axis (a row of
+    zeros becomes the first input alone)."""
+    total = weights.sum(axis=-1, keepdims=True)
+    first = np.eye(weights.shape[-1], dtype=weights.dtype)[0]
+    return np.where(total > 0, weights / np.where(total > 0, total, 1), first)
+
+
+def blend_into(out: Poses, rows: np.ndarray, pose: Poses, weight: np.ndarray) -> None:
+    """Add ``weight`` ``(k,)`` or ``(k, N)`` times ``pose`` (``k`` characters) to rows ``rows``
+    of the running sum ``out``; each rotation joins the hemisphere of the sum so far."""
+    w = np.asarray(weight, np.float32)
+    lane = (w[:, None] if w.ndim == 1 else w)[..., None]
+    out.translation[rows] += lane * pose.translation
+    out.scale[rows] += lane * pose.scale
+    so_far = out.rotation[rows]
+    sign = np.where(np.sum(pose.rotation * so_far, axis=-1, keepdims=True) < 0, -1, 1)
+    out.rotation[rows] = so_far + (lane * sign) * pose.rotation
+
+
+def finish(out: Poses) -> Poses:
+    """The running sum of ``blend_into`` as a pose (rotations normalised), in place."""
+    quat_normalize(out.rotation, out=out.rotation)
+    return out
 
 
 def crossfade(a: Poses, b: Poses, weight: np.ndarray) -> Poses:

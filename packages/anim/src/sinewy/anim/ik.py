@@ -17,7 +17,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
-from sinewy.core.math import quat_conj, quat_mul, quat_normalize, quat_rotate, slerp, trs_compose
+from sinewy.core.math import quat_conj, quat_mul, quat_normalize, quat_rotate, slerp
 
 if TYPE_CHECKING:
     from .animator import Animator
@@ -51,22 +51,36 @@ def ancestors(parents: np.ndarray, node: int) -> list[int]:
 
 
 def model_frames(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray,
-                 parents: np.ndarray, nodes: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
-    """Model-space matrices ``(M, 4, 4)`` and rotations ``(M, 4)`` (float64) of the parent of
-    ``nodes[0]`` then of each of ``nodes`` (a parent chain), from local TRS ``(M, N, .)``."""
-    m = len(translation)
-    matrix = np.repeat(np.eye(4)[None], m, axis=0)
-    quat = np.repeat(np.array([[0, 0, 0, 1.0]]), m, axis=0)
-    for p in ancestors(parents, nodes[0]):
-        matrix = matrix @ trs_compose(translation[:, p], rotation[:, p], scale[:, p])
-        quat = quat_mul(quat, rotation[:, p].astype(np.float64))
-    matrices, quats = [matrix], [quat]
+                 parents: np.ndarray, nodes: Sequence[int],
+                 base: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Model-space positions ``(M, K + 1, 3)``, rotations ``(M, K + 1, 4)`` and scales of the
+    parent of ``nodes[0]`` then of each of ``nodes`` (a parent chain), float64, from local TRS
+    ``(M, N, .)`` (scales compose per axis: exact for uniform scale). ``base`` is the parent's
+    frame when already known (``parent_frame``)."""
+    position, quat, size = parent_frame(translation, rotation, scale, parents, nodes[0]) \
+        if base is None else base
+    positions, quats, sizes = [position], [quat], [size]
     for node in nodes:
-        matrix = matrix @ trs_compose(translation[:, node], rotation[:, node], scale[:, node])
+        position = position + quat_rotate(quat, size * translation[:, node])
         quat = quat_mul(quat, rotation[:, node].astype(np.float64))
-        matrices.append(matrix)
+        size = size * scale[:, node]
+        positions.append(position)
         quats.append(quat)
-    return np.stack(matrices, 1), np.stack(quats, 1)
+        sizes.append(size)
+    return np.stack(positions, 1), np.stack(quats, 1), np.stack(sizes, 1)
+
+
+def parent_frame(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray,
+                 parents: np.ndarray, node: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The model-space position, rotation and scale of ``node``'s parent (float64)."""
+    m = len(translation)
+    position, quat, size = np.zeros((m, 3)), np.tile([0, 0, 0, 1.0], (m, 1)), np.ones((m, 3))
+    for p in ancestors(parents, node):
+        position = position + quat_rotate(quat, size * translation[:, p])
+        quat = quat_mul(quat, rotation[:, p].astype(np.float64))
+        size = size * scale[:, p]
+    return position, quat, size
 
 
 def turn_local(rotation: np.ndarray, parent: np.ndarray, turn: np.ndarray) -> np.ndarray:
@@ -82,8 +96,8 @@ def two_bone(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray,
     """Two-bone IK on ``chain`` (upper, middle, end) of ``M`` characters' poses (in place on
     ``rotation``)."""
     a, b, _ = chain
-    frames, quats = model_frames(translation, rotation, scale, parents, chain)
-    pa, pb, pc = (frames[:, i, :3, 3] for i in (1, 2, 3))
+    positions, quats, _ = model_frames(translation, rotation, scale, parents, chain)
+    pa, pb, pc = (positions[:, i] for i in (1, 2, 3))
     l1 = np.linalg.norm(pb - pa, axis=1)
     l2 = np.linalg.norm(pc - pb, axis=1)
     to = np.asarray(target, np.float64) - pa
@@ -126,9 +140,10 @@ def aim(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray,
     remaining = shares[::-1].cumsum()[::-1]
     first = None
     identity = np.tile([0, 0, 0, 1.0], (len(translation), 1))
+    base = parent_frame(translation, rotation, scale, parents, chain[0])
     for i, node in enumerate(chain):
-        frames, quats = model_frames(translation, rotation, scale, parents, chain)
-        eye = frames[:, -1, :3, 3]
+        positions, quats, _ = model_frames(translation, rotation, scale, parents, chain, base)
+        eye = positions[:, -1]
         pointing = quat_rotate(quats[:, -1], np.broadcast_to(axis, eye.shape))
         first = pointing if first is None else first
         # where to point: towards the target from here, within ``limit`` of where it pointed
@@ -141,7 +156,7 @@ def aim(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray,
         rotation[:, node] = turn_local(rotation[:, node].astype(np.float64), quats[:, i],
                                        turn).astype(np.float32)
     if up is not None:  # roll the last joint about the aim axis towards ``up``
-        _, quats = model_frames(translation, rotation, scale, parents, chain)
+        _, quats, _ = model_frames(translation, rotation, scale, parents, chain, base)
         last = quats[:, -1]
         pointing = quat_rotate(last, np.broadcast_to(axis, (len(last), 3)))
         side = np.cross(axis, [0.0, 1.0, 0.0]) if abs(axis[1]) < 0.9 else np.cross(axis,

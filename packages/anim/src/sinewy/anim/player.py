@@ -21,7 +21,16 @@ import numpy as np
 from sinewy.core.assets import Clip
 from sinewy.core.tracks import DecodedClip
 
-from .blend import Poses, add, blend, crossfade, make_additive, subtree_mask
+from .blend import (
+    Poses,
+    add,
+    blend_into,
+    crossfade,
+    finish,
+    make_additive,
+    normalised,
+    subtree_mask,
+)
 from .clips import AnimError, decoded, find_clip
 from .events import AnimEvent, crossings
 from .graph import (
@@ -58,6 +67,25 @@ def sample_clip(clip: DecodedClip, rest: Poses, times: np.ndarray) -> Poses:
     return out
 
 
+def mix(inputs: Sequence, weights: np.ndarray, player: GraphPlayer, who: np.ndarray) -> Poses:
+    """The blend of ``inputs`` by ``weights`` ``(len(who), k)`` (normalised), each input
+    evaluated only for the characters it weighs in for."""
+    if len(who) == 0 or len(inputs) == 1:
+        return inputs[0].evaluate(player, who)
+    out = None
+    for i, node in enumerate(inputs):
+        rows = np.flatnonzero(weights[:, i] > 0)
+        if len(rows) == len(who) and weights[:, i].min() >= 1:
+            return node.evaluate(player, who)
+        if not len(rows):
+            continue
+        pose = node.evaluate(player, who[rows])
+        if out is None:
+            out = Poses(*(np.zeros((len(who), *a.shape[1:]), a.dtype) for a in pose.arrays))
+        blend_into(out, rows, pose, weights[rows, i])
+    return finish(out)
+
+
 class _Clip:
     def __init__(self, player: GraphPlayer, node: ClipNode, index: int) -> None:
         self.index = index
@@ -80,8 +108,8 @@ class _Clip:
         player._weight[:, self.index] += w
         player._root_weight[:, self.index] += wr
 
-    def evaluate(self, player: GraphPlayer) -> Poses:
-        times = player.times[:, self.index]
+    def evaluate(self, player: GraphPlayer, who: np.ndarray) -> Poses:
+        times = player.times[who, self.index]
         poses = sample_clip(self.clip, player.rest, times)
         if self.root is not None:
             self.root.extract(poses, times)
@@ -148,12 +176,8 @@ class _Mixer:
         for i, child in enumerate(self.inputs):
             child.weigh(player, w * weights[:, i], wr * weights[:, i])
 
-    def evaluate(self, player: GraphPlayer) -> Poses:
-        weights = self.weights(player)
-        live = [i for i in range(len(self.inputs)) if weights[:, i].any()] or [0]
-        if len(live) == 1:
-            return self.inputs[live[0]].evaluate(player)
-        return blend([self.inputs[i].evaluate(player) for i in live], weights[:, live])
+    def evaluate(self, player: GraphPlayer, who: np.ndarray) -> Poses:
+        return mix(self.inputs, normalised(self.weights(player)[who]), player, who)
 
     def reset(self, player: GraphPlayer, who: np.ndarray) -> None:
         for child in self.inputs:
@@ -184,15 +208,20 @@ class _Over:
         self.base.weigh(player, w, wr * (1 - share))
         self.top.weigh(player, w * amount, wr * share)
 
-    def evaluate(self, player: GraphPlayer) -> Poses:
-        base = self.base.evaluate(player)
-        amount = player._value(self.node.weight).astype(np.float32)
-        if not amount.any():
+    def evaluate(self, player: GraphPlayer, who: np.ndarray) -> Poses:
+        base = self.base.evaluate(player, who)
+        amount = player._value(self.node.weight)[who].astype(np.float32)
+        on = np.flatnonzero(amount)
+        if not len(on):
             return base
-        weights = amount[:, None] * self.mask[None, :]
-        top = self.top.evaluate(player)
-        return add(base, top, weights) if isinstance(self.node, Add) else \
-            crossfade(base, top, np.clip(weights, 0.0, 1.0))
+        weights = amount[on, None] * self.mask[None, :]
+        top = self.top.evaluate(player, who[on])
+        under = Poses(*(a[on] for a in base.arrays))
+        done = add(under, top, weights) if isinstance(self.node, Add) else \
+            crossfade(under, top, np.clip(weights, 0.0, 1.0))
+        for target, values in zip(base.arrays, done.arrays, strict=True):
+            target[on] = values
+        return base
 
     def reset(self, player: GraphPlayer, who: np.ndarray) -> None:
         self.base.reset(player, who)
@@ -258,12 +287,8 @@ class _States:
         for i, state in enumerate(self.states):
             state.weigh(player, w * weights[:, i], wr * weights[:, i])
 
-    def evaluate(self, player: GraphPlayer) -> Poses:
-        weights = self.weights()
-        live = [i for i in range(len(self.states)) if weights[:, i].any()]
-        if len(live) == 1:
-            return self.states[live[0]].evaluate(player)
-        return blend([self.states[i].evaluate(player) for i in live], weights[:, live])
+    def evaluate(self, player: GraphPlayer, who: np.ndarray) -> Poses:
+        return mix(self.states, self.weights()[who], player, who)
 
     def reset(self, player: GraphPlayer, who: np.ndarray) -> None:
         for state in self.states:
@@ -301,6 +326,7 @@ class GraphPlayer:
             first.nodes.translation, first.nodes.rotation, first.nodes.scale)))
         self.parameters = {name: np.full(m, float(v)) for name, v in graph.parameters.items()}
         self.speed = np.ones(m)
+        self._everyone = np.arange(m)
         motion = graph.root_motion
         self.root_node = -1 if motion is None else self._node_index(motion.node, "root_motion")
         self._groups: list[list[_Clip]] = []
@@ -410,7 +436,7 @@ class GraphPlayer:
             offsets = np.array([batch.offset_of(a) for a in self.animators], np.intp)
             self._rows = offsets[:, None] + np.arange(size)[None, :]
             self._layout = batch.layout_version
-        poses = self._root.evaluate(self)
+        poses = self._root.evaluate(self, self._everyone)
         rows = self._rows
         batch.translation[rows] = poses.translation
         batch.rotation[rows] = poses.rotation
