@@ -8,7 +8,8 @@ An orbit camera frames the character (or a grid of ``--crowd N`` copies, each at
 time). The clips are listed at the start, the rest pose last. Keys (with sinewy-input): 1..9
 pick a clip, N / P the next or previous, each switch a crossfade; + / - change the speed, space
 pauses, B shows the bones, the arrows orbit, W / S zoom. ``--cycle S`` moves to the next clip
-every S seconds (for recordings).
+every S seconds (for recordings). ``--blend`` (a blend space of the asset's clips, a layer,
+look-at) or ``--graph FILE.toml`` plays a graph, with parameter keys (``viewgraph``).
 """
 
 from __future__ import annotations
@@ -50,6 +51,11 @@ def add_view_command(subparsers: argparse._SubParsersAction) -> None:
     view.add_argument("--cycle", type=float, default=0.0, metavar="S",
                       help="switch to the next clip every S seconds (default: never)")
     view.add_argument("--bones", action="store_true", help="start with the bone overlay on")
+    view.add_argument("--blend", action="store_true",
+                      help="play a blend space of the clips with a layer and look-at (keys ] [ "
+                      "L M)")
+    view.add_argument("--graph", type=Path, metavar="FILE.toml",
+                      help="play the animation graph of FILE.toml (keys ] [ L M)")
     view.add_argument("--skinning", choices=("gpu", "cpu"), default="gpu",
                       help="skin on the GPU (compute shaders) or with numpy")
     view.add_argument("--headless", action="store_true", help="no window (implied by --record)")
@@ -232,6 +238,10 @@ def build_viewer(options: argparse.Namespace) -> Any:
     app.insert_resource(viewer)
     viewer.say(f"{path.name}: {len(instances)} instance(s); clips: "
                + ", ".join(f"{n + 1} {label}" for n, (label, _) in enumerate(entries)))
+    if (options.blend or options.graph) and animated:
+        from .viewgraph import install
+
+        install(app, viewer, asset, options.graph, (int(width), int(height)))
     app.add_system(_start, Stage.STARTUP)
     app.add_system(_control, Stage.UPDATE)
     return app
