@@ -88,7 +88,7 @@ def test_blend_normalises_weights_and_nlerps_within_a_bound_of_slerp(rig) -> Non
         idle, walk = ref(rig, "idle", frame * DT), ref(rig, "walk", frame * DT)
         for i in range(2):  # 0.3/0.7 and 3/7: the same blend
             close(animators[i], nlerp_ref([idle, walk], [0.3, 0.7]))
-            # nlerp against slerp: within 0.01 rad for these inputs (up to ~1.3 rad apart)
+            # nlerp against slerp: within 0.01 rad for these inputs (up to 0.97 rad apart)
             assert same_rotation(animators[i].pose.rotation,
                                  slerp64(idle[1], walk[1], 0.7)).max() < 1e-2
         close(animators[2], walk)
