@@ -27,7 +27,7 @@ from sinewy.core.assets.clipcodec import (
     unzigzag,
     zigzag,
 )
-from sinewy.core.assets.layout import LAYOUT_HASH, TRACK_RECORD
+from sinewy.core.assets.layout import LAYOUT_HASH, TRACK_RECORD, VERSION
 from sinewy.core.assets.quantise import FOUR, dequantise, quantise, step_size, value_width
 from sinewy.core.assets.synthetic import synthetic_asset
 from sinewy.core.tracks import DecodedClip
@@ -228,17 +228,20 @@ def test_codes_too_wide_are_refused_by_the_encoder() -> None:
         encode_tracks([TrackData(0, ROTATION, FOUR, 1, 0, np.arange(2), np.zeros((2, 3)))], 2)
 
 
-def test_a_version_2_file_is_refused_with_both_versions_and_the_command(tmp_path) -> None:
-    """A file of the previous format (version 2, its layout hash) is refused, naming both
+@pytest.mark.parametrize(("version", "layout"), [(2, 0xDE6A08A5EFD32124),
+                                               (3, 0xFB8ADD76AFC8CAA2)])
+def test_an_older_file_is_refused_with_both_versions_and_the_command(tmp_path, version,
+                                                                     layout) -> None:
+    """A file of a previous format (version 2 or 3, its layout hash) is refused, naming both
     versions and how to convert the source again."""
     path = tmp_path / "old.snw"
     write_asset(path, synthetic_asset(vertices=50, bones=3, keys=40, clips=1))
     data = bytearray(path.read_bytes())
-    data[8:12] = (2).to_bytes(4, "little")
-    data[16:24] = (0xDE6A08A5EFD32124).to_bytes(8, "little")
+    data[8:12] = version.to_bytes(4, "little")
+    data[16:24] = layout.to_bytes(8, "little")
     path.write_bytes(forge(data))
     with pytest.raises(AssetFormatError, match=(
-            rf"old\.snw: file has format version 2 layout 0xde6a08a5efd32124; this reader reads "
-            rf"version 3 layout {LAYOUT_HASH:#018x}: convert the source again with "
-            r"`sinewy-fbx convert synthetic\.fbx -o .*old\.snw`")):
+            rf"old\.snw: file has format version {version} layout {layout:#018x}; this reader "
+            rf"reads version {VERSION} layout {LAYOUT_HASH:#018x}: convert the source again "
+            r"with `sinewy-fbx convert synthetic\.fbx -o .*old\.snw`")):
         load_asset(path)

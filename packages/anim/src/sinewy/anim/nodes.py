@@ -70,8 +70,8 @@ class PlayedClip:
         if node.additive:
             source = self.clip if node.reference is None else player._decoded(node.reference)
             self.reference = sample_clip(source, player.rest, np.array([node.reference_time]))
-        self.events = sorted(player.graph.events.get(self.clip.name, {}).items(),
-                             key=lambda item: item[1])
+        named = {**player._stored_events(node.clip), **player.graph.events.get(self.clip.name, {})}
+        self.events = sorted(named.items(), key=lambda item: item[1])
         motion = player.graph.root_motion
         self.root = None if motion is None or node.additive else RootTable(
             self.clip, player.root_node, player.rest, player.parents, player.levels,

@@ -225,6 +225,14 @@ class GraphPlayer:
                             "(sinewy.anim.retarget)")
         return found
 
+    def _stored_events(self, clip: str | Clip | DecodedClip) -> dict[str, float]:
+        """The events stored with a clip (``Clip.event_names``/``event_times``: a sidecar
+        read by the converter); a graph's ``events`` for the clip take precedence."""
+        if isinstance(clip, DecodedClip):
+            return {}
+        found = clip if isinstance(clip, Clip) else find_clip(self.clip_list, clip)
+        return dict(zip(found.event_names, map(float, found.event_times), strict=True))
+
     def _node_index(self, name: str, where: str) -> int:
         if name not in self.names:
             raise AnimError(f"graph: {where}: no node {name!r} in the skeleton")

@@ -43,6 +43,7 @@ from . import morphs
 from . import reduce as reduction
 from .adapter import check_source, read_scene
 from .errors import FbxError
+from .events import apply_events, read_sidecar, sidecar_path
 from .reduce import check_work, reduce_clip
 from .scene import RawClip, RawScene, RawSkin
 from .worker import IsolatedWorker
@@ -259,6 +260,9 @@ def convert_file(
     """
     options = _options(max_error_mm, influences, quantise, corner_map)
     src, dst = Path(check_source(src)), Path(dst)
+    sidecar = read_sidecar(src)
+    if sidecar is not None:  # editing the events converts again
+        options["events_sha256"] = sidecar[1]
     try:
         sha = file_sha256(src)
     except OSError as error:
@@ -275,6 +279,8 @@ def convert_file(
         clips, clip_reports = _reduce_clips(raw.clips, raw, options, detailed)
     except (ValueError, ArithmeticError, IndexError) as error:
         raise FbxError(f"{src}: animation reduction failed: {error}") from None
+    if sidecar is not None:
+        clips = apply_events(clips, sidecar[0], sidecar_path(src))
     metadata = {
         **{k: v for k, v in raw.metadata.items() if k != "mesh_stats"},
         "source": src.name,

@@ -11,8 +11,8 @@ from typing import NamedTuple
 import numpy as np
 
 MAGIC = b"SNWASSET"
-VERSION = 3  # 3: 16-bit vertex layout, optional corner map, materials/images, blend shapes,
-#              bit-packed delta-coded clip tracks (kinds 80-82)
+VERSION = 4  # 3: 16-bit vertex layout, optional corner map, materials/images, blend shapes,
+#              bit-packed delta-coded clip tracks (kinds 80-82); 4: clip events (120-121)
 #: The command a refused file of another version is converted again with.
 CONVERT_AGAIN = "sinewy-fbx convert {source} -o {output}"
 ALIGN = 16
@@ -143,6 +143,8 @@ class Kind(IntEnum):
     CLIP_TRACKS = 80
     CLIP_WIDTHS = 81
     CLIP_BITS = 82
+    CLIP_EVENT_NAMES = 120
+    CLIP_EVENT_TIMES = 121
 
 
 class SectionSpec(NamedTuple):
@@ -203,6 +205,10 @@ SPECS: dict[Kind, SectionSpec] = {
     Kind.CLIP_TRACKS: SectionSpec(TRACK_RECORD, C, "tracks"),
     Kind.CLIP_WIDTHS: _spec("u1", (), C, "widths"),
     Kind.CLIP_BITS: _spec("u1", (), C, "bits"),
+    # a clip's named times (docs/format.md, Clip events): event e is event_names[e] at
+    # event_times[e] seconds
+    Kind.CLIP_EVENT_NAMES: SectionSpec(STR_REF, C, "event_names"),
+    Kind.CLIP_EVENT_TIMES: _spec("<f8", (), C, "event_times"),
 }
 del A, M, S, C
 

@@ -220,6 +220,9 @@ class Clip:
     weight_key_offset: np.ndarray = field(default_factory=lambda: np.zeros(1, np.uint32))
     weight_key_frames: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint16))
     weight_values: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))
+    # Named times (docs/format.md, Clip events): event e is event_names[e] at event_times[e] s.
+    event_names: list[str] = field(default_factory=list)
+    event_times: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float64))
 
     @property
     def track_count(self) -> int:

@@ -85,6 +85,7 @@ _ASSET_EXTRA, _MESH_FIRST, _MESH_IDS, _MESH_BLEND, _SKIN_FIRST, _CLIP_FIRST, _CL
     int(kind) for kind in (Kind.MATERIALS, Kind.MESH_POSITIONS, Kind.MESH_MATERIAL_IDS,
                            Kind.BLEND_CHANNELS, Kind.SKIN_JOINTS, Kind.CLIP_TRACKS,
                            Kind.WEIGHT_CHANNEL))
+_CLIP_EVENTS = int(Kind.CLIP_EVENT_NAMES)
 assert [k for k, spec in sorted(SPECS.items()) if spec.owner == Owner.ASSET] == [
     Kind.STRINGS, Kind.METADATA, Kind.NODE_NAMES, Kind.NODE_PARENTS, Kind.NODE_LEVELS,
     Kind.NODE_TRANSLATION, Kind.NODE_ROTATION, Kind.NODE_SCALE, Kind.NODE_IS_BONE, Kind.MESHES,
@@ -95,7 +96,8 @@ assert [SPECS[k].field for k in sorted(SPECS) if SPECS[k].owner != Owner.ASSET
     "corner_vertices", "joints", "weights_unorm16", "bones", "inverse_bind", "material_ids",
     "morph_targets.channel_shapes", "morph_targets.shape_ranges", "morph_targets.vertices",
     "morph_targets.position_deltas", "morph_targets.normal_deltas", "weight_channel",
-    "weight_key_offset", "weight_key_frames", "weight_values", "tracks", "widths", "bits"]
+    "weight_key_offset", "weight_key_frames", "weight_values", "tracks", "widths", "bits",
+    "event_names", "event_times"]
 assert max(k for k in SPECS if SPECS[k].owner == Owner.ASSET and k < _MESH_FIRST) < _MESH_FIRST
 
 
@@ -227,8 +229,8 @@ class _Reader:
                                                  strict=True))]
         skins = [self._skin(i, mesh, width, views, rows[_SKIN_FIRST, i])
                  for i, (mesh, width) in enumerate(skins.tolist())]
-        clips = [self._clip(i, record, views, rows[_CLIP_FIRST, i], rows[_CLIP_WEIGHTS, i])
-                 for i, record in enumerate(clips.tolist())]
+        clips = [self._clip(i, record, views, rows[_CLIP_FIRST, i], rows[_CLIP_WEIGHTS, i],
+                            rows[_CLIP_EVENTS, i]) for i, record in enumerate(clips.tolist())]
         first = rows[_ASSET_EXTRA, 0]
         materials, images = self._materials(*views[first:first + 3])
         asset = Asset(nodes, meshes, skins, clips, self._metadata(metadata), materials, images)
@@ -341,11 +343,13 @@ class _Reader:
         return skin
 
     def _clip(self, i: int, record: tuple[Any, ...], views: list[np.ndarray],
-              first: int, weights: int) -> Clip:
+              first: int, weights: int, events: int) -> Clip:
         name, duration, sample_rate, source_fps, start_time, frames, _ = record
         tracks, widths, bits = views[first:first + 3]
+        names, times = views[events:events + 2]
         return Clip(self._name(_CLIPS, i, name), duration, sample_rate, source_fps,
-                    start_time, frames, tracks, widths, bits, *views[weights:weights + 4])
+                    start_time, frames, tracks, widths, bits, *views[weights:weights + 4],
+                    self._text(names, _CLIP_EVENTS, i), times)
 
     def _metadata(self, data: np.ndarray) -> dict[str, Any]:
         table, text = self.table, data.tobytes()

@@ -312,6 +312,20 @@ def _check_clip(clip: Clip, n_nodes: int, where: str) -> None:
             bound = ">" if strict else ">="
             raise FieldError(f"{where}.{name}", f"expected {bound} {least:g}, got {value}")
     check_clip_tracks(clip, n_nodes, where)
+    _check_events(clip, where)
+
+
+def _check_events(clip: Clip, where: str) -> None:
+    """One time per event name, each a finite number of seconds within the clip."""
+    times = clip.event_times
+    if len(times) != len(clip.event_names):
+        raise FieldError(f"{where}.event_times", f"{len(times)} times for "
+                         f"{len(clip.event_names)} event names: expected one each")
+    bad = ~np.isfinite(times) | (times < 0) | (times > clip.duration)
+    if bad.any():
+        e = int(np.flatnonzero(bad)[0])
+        raise FieldError(f"{where}.event_times[{e}]", f"{float(times[e])!r}: expected seconds "
+                         f"in 0..{clip.duration:g} (the clip's duration)")
 
 
 def check_clip_tracks(clip: Clip, n_nodes: int, where: str) -> None:
@@ -491,6 +505,9 @@ def _prepare_clip(clip: Any, where: str) -> Clip:
         widths=_array(clip.widths, f"{where}.widths", _INT, np.uint8, ()),
         bits=_array(clip.bits, f"{where}.bits", _INT, np.uint8, ()),
         **validate_mesh.prepare_weight_tracks(clip, where),
+        event_names=_strings(clip.event_names, f"{where}.event_names"),
+        event_times=_array(clip.event_times, f"{where}.event_times", _FLOAT + _INT, np.float64,
+                           ()),
     )
 
 

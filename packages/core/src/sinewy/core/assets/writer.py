@@ -137,6 +137,8 @@ def _sections(asset: Asset, strings: _StringTable) -> list[Section]:
         out += [(kind, i, getattr(clip, SPECS[kind].field)) for kind in (
             Kind.WEIGHT_CHANNEL, Kind.WEIGHT_KEY_OFFSET, Kind.WEIGHT_KEY_FRAMES,
             Kind.WEIGHT_VALUES, Kind.CLIP_TRACKS, Kind.CLIP_WIDTHS, Kind.CLIP_BITS)]
+        out += [(Kind.CLIP_EVENT_NAMES, i, strings.refs(clip.event_names)),
+                (Kind.CLIP_EVENT_TIMES, i, np.asarray(clip.event_times, np.float64))]
     return out + _material_sections(asset, strings)
 
 
