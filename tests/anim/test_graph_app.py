@@ -138,3 +138,36 @@ def test_a_crowd_plays_a_graph_in_an_app(tmp_path, asset) -> None:
     # (the synthetic clips scale bones unevenly: a sheared node is followed in place only)
     np.testing.assert_allclose(got[:3, 3], want[:3, 3], atol=1e-5)
     app.shutdown()
+
+
+def test_a_despawned_character_leaves_its_player_and_ik(tmp_path, asset) -> None:
+    path = tmp_path / "hero.snw"
+    write_asset(path, asset)
+    app = App([RenderPlugin(64, 48, headless=True), AnimPlugin(skinning="cpu")],
+              headless=True, fixed_dt=DT)
+    spawn_camera(app, Camera3D(), position=(0, 2, 8), target=(0, 1, 0))
+    heroes = [spawn_asset(app, path, position=(k, 0, 0)) for k in range(3)]
+    first = asset.clips[0].name
+    player = GraphPlayer.in_app(app, graph_for(asset, events={first: {"step": 0.1}}), heroes)
+    chain = chain_of_three(asset.nodes)
+    leg = TwoBoneIK([h.animator for h in heroes], *chain, batch=app.resource(PoseBatch))
+    leg.target[:] = [0.0, 0.5, 0.3]
+    for _ in range(4):
+        app.update()
+    heroes[1].despawn()
+    heard = []
+    for _ in range(30):
+        app.update()
+        heard += player.events
+        assert not any(e.index == 1 for e in player.events)
+    assert {e.index for e in heard} == {0, 2}
+    # the others are posed as a crowd that never lost anyone would be
+    batch = PoseBatch(compute_world=True)
+    twins = [Animator.for_asset(asset) for _ in range(2)]
+    solo = GraphPlayer(graph_for(asset, events={first: {"step": 0.1}}), twins, batch=batch)
+    TwoBoneIK(twins, *chain, batch=batch).target[:] = [0.0, 0.5, 0.3]
+    for _ in range(34):
+        solo.advance(DT)
+    for hero, twin in zip((heroes[0], heroes[2]), twins, strict=True):
+        np.testing.assert_allclose(hero.animator.world, twin.world, atol=1e-5)
+    app.shutdown()

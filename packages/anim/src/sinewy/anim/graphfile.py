@@ -10,10 +10,11 @@ the field.
 
 from __future__ import annotations
 
-import tomllib
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+
+from sinewy.core.fileio import read_small, toml_table
 
 from .clips import AnimError
 from .graph import (
@@ -30,8 +31,6 @@ from .graph import (
     StateMachine,
     Transition,
 )
-
-MAX_BYTES = 1 << 20  # a graph file is small: refuse anything larger before parsing
 
 
 class GraphFileError(AnimError):
@@ -52,18 +51,10 @@ _TOP = {"output", "parameters", "events", "root_motion", "nodes", "event_weight"
 
 def load_graph(path: str | Path) -> Graph:
     """The graph of the TOML file at ``path`` (``GraphFileError`` names what is wrong)."""
-    path = Path(path)
     try:
-        with path.open("rb") as handle:
-            data = handle.read(MAX_BYTES + 1)
-    except OSError as error:
-        raise GraphFileError(f"{path}: cannot read the graph file: {error.strerror}") from None
-    if len(data) > MAX_BYTES:
-        raise GraphFileError(f"{path}: over {MAX_BYTES} bytes: expected a small graph file")
-    try:
-        table = tomllib.loads(data.decode("utf-8"))
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
-        raise GraphFileError(f"{path}: not a TOML file: {error}") from None
+        table = toml_table(read_small(path, "graph file"), path)
+    except ValueError as error:
+        raise GraphFileError(str(error)) from None
     return graph_from_table(table, str(path))
 
 

@@ -19,6 +19,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from sinewy.core.math import quat_conj, quat_mul, quat_normalize, quat_rotate, slerp
 
+from .player import member_rows
+
 if TYPE_CHECKING:
     from .animator import Animator
     from .batch import PoseBatch
@@ -196,21 +198,21 @@ class _Pass:
         self.batch = batch if batch is not None else self.animators[0].batch
         for animator in self.animators:
             self.batch.add(animator)
-        self._rows, self._layout = None, -1
+        self._present, self._rows, self._layout = None, None, -1
         self.batch.drivers.append(self)
 
     def step(self, dt: float) -> None:
         """IK has no clock."""
 
     def write(self, batch: PoseBatch) -> None:
-        """Solve on the members' rows of ``batch`` (after sampling and graphs)."""
+        """Solve on the members' rows of ``batch`` (after sampling and graphs); a character
+        whose animator left the batch (despawned) is skipped."""
         if self._layout != batch.layout_version:
-            offsets = np.array([batch.offset_of(a) for a in self.animators], np.intp)
-            self._rows = offsets[:, None] + np.arange(len(self.parents))[None, :]
+            self._present, self._rows = member_rows(batch, self.animators, len(self.parents))
             self._layout = batch.layout_version
         rows = self._rows
         t, r, s = batch.translation[rows], batch.rotation[rows], batch.scale[rows]
-        self.solve(t, r, s)
+        self.solve(t, r, s, self._present)
         batch.rotation[rows] = r
 
 
@@ -225,9 +227,9 @@ class TwoBoneIK(_Pass):
         self.pole[:, 2] = 1.0
         self.soft = float(soft)
 
-    def solve(self, t: np.ndarray, r: np.ndarray, s: np.ndarray) -> None:
-        two_bone(t, r, s, self.parents, self.chain, self.target, self.pole, self.weight,
-                 self.soft)
+    def solve(self, t: np.ndarray, r: np.ndarray, s: np.ndarray, who: np.ndarray) -> None:
+        two_bone(t, r, s, self.parents, self.chain, self.target[who], self.pole[who],
+                 self.weight[who], self.soft)
 
 
 class AimIK(_Pass):
@@ -245,6 +247,6 @@ class AimIK(_Pass):
         self.shares = np.ones(len(self.chain)) if shares is None else np.asarray(shares, float)
         self.limit = float(limit)
 
-    def solve(self, t: np.ndarray, r: np.ndarray, s: np.ndarray) -> None:
-        aim(t, r, s, self.parents, self.chain, self.shares, self.target, self.axis, self.up,
-            self.limit, self.weight)
+    def solve(self, t: np.ndarray, r: np.ndarray, s: np.ndarray, who: np.ndarray) -> None:
+        aim(t, r, s, self.parents, self.chain, self.shares, self.target[who], self.axis,
+            self.up, self.limit, self.weight[who])

@@ -46,6 +46,15 @@ if TYPE_CHECKING:
     from .batch import PoseBatch
 
 
+def member_rows(batch: PoseBatch, animators: Sequence[Animator],
+                size: int) -> tuple[np.ndarray, np.ndarray]:
+    """Which of ``animators`` are members of ``batch`` (indices) and their rows ``(K, size)``."""
+    members = {id(m) for m in batch.members}
+    present = np.array([i for i, a in enumerate(animators) if id(a) in members], np.intp)
+    offsets = np.array([batch.offset_of(animators[i]) for i in present], np.intp)
+    return present, offsets.reshape(-1, 1) + np.arange(size)[None, :]
+
+
 class GraphPlayer:
     """``graph`` played on ``animators`` (instances of one hierarchy), resolving clip names in
     ``clips`` (default: the first animator's). It puts them in one batch (``batch``, default
@@ -98,6 +107,8 @@ class GraphPlayer:
         self.batch = batch if batch is not None else self.animators[0].batch
         for animator in self.animators:
             self.batch.add(animator)
+        self._present = self._everyone
+        self._alive = np.ones(m, bool)  # characters in the batch: the others send no events
         self._rows: np.ndarray | None = None
         self._layout = -1
         self.batch.drivers.append(self)
@@ -178,13 +189,14 @@ class GraphPlayer:
         self.root_delta[used] /= total[used, None]
 
     def write(self, batch: PoseBatch) -> None:
-        """Pose every character into its rows of ``batch`` (after sampling, before matrices)."""
+        """Pose every character into its rows of ``batch`` (after sampling, before matrices);
+        a character whose animator left the batch (despawned) is skipped."""
         if self._layout != batch.layout_version:
-            size = len(self.names)
-            offsets = np.array([batch.offset_of(a) for a in self.animators], np.intp)
-            self._rows = offsets[:, None] + np.arange(size)[None, :]
+            self._present, self._rows = member_rows(batch, self.animators, len(self.names))
+            self._alive[:] = False
+            self._alive[self._present] = True
             self._layout = batch.layout_version
-        poses = self._root.evaluate(self, self._everyone)
+        poses = self._root.evaluate(self, self._present)
         rows = self._rows
         batch.translation[rows] = poses.translation
         batch.rotation[rows] = poses.rotation
@@ -261,7 +273,7 @@ class GraphPlayer:
         return steps
 
     def _send(self, clip: PlayedClip, t0: np.ndarray, step: np.ndarray) -> None:
-        heavy = self._weight[:, clip.index] >= self.graph.event_weight
+        heavy = (self._weight[:, clip.index] >= self.graph.event_weight) & self._alive
         for name, at in clip.events:
             counts = np.where(heavy, crossings(t0, step, float(at), clip.duration,
                                                loop=clip.loop), 0)

@@ -1,10 +1,12 @@
-"""Atomic file writes: a file is either its old self or completely new, never half-written."""
+"""Atomic file writes: a file is either its old self or completely new, never half-written;
+and bounded reads of the small files users give (``read_small``, ``toml_table``)."""
 
 from __future__ import annotations
 
 import os
 import stat
 import tempfile
+import tomllib
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -57,3 +59,27 @@ def write_atomic(path: str | os.PathLike[str], data: bytes | str) -> None:
             temporary.write_text(data, encoding="utf-8")
         else:
             temporary.write_bytes(data)
+
+
+
+def read_small(path: str | os.PathLike[str], what: str, limit: int = 1 << 20) -> bytes:
+    """The bytes of the small file at ``path`` (a user's: at most ``limit`` read); a
+    ``ValueError`` line naming the file when it cannot be read or is larger (``what``: the kind
+    of file, for the message)."""
+    path = Path(path)
+    try:
+        with path.open("rb") as handle:
+            data = handle.read(limit + 1)
+    except OSError as error:
+        raise ValueError(f"{path}: cannot read the {what}: {error.strerror or error}") from None
+    if len(data) > limit:
+        raise ValueError(f"{path}: over {limit} bytes: expected a small {what}")
+    return data
+
+
+def toml_table(data: bytes, path: str | os.PathLike[str]) -> dict:
+    """``data`` (read from ``path``) parsed as TOML; a ``ValueError`` line when it is not."""
+    try:
+        return tomllib.loads(data.decode("utf-8"))
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
+        raise ValueError(f"{path}: not a TOML file: {' '.join(str(error).split())}") from None

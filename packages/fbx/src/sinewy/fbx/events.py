@@ -14,16 +14,14 @@ from __future__ import annotations
 
 import hashlib
 import math
-import tomllib
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 from sinewy.core.assets import Clip
+from sinewy.core.fileio import read_small, toml_table
 
 from .errors import FbxError
-
-MAX_BYTES = 1 << 20  # an events file is small: refuse anything larger before parsing
 
 
 def sidecar_path(src: Path) -> Path:
@@ -41,16 +39,10 @@ def read_sidecar(src: Path) -> tuple[dict[str, dict[str, float]], str] | None:
         raise FbxError(f"{path}: expected a plain events file beside the source, not a link "
                        "or a folder")
     try:
-        with path.open("rb") as handle:
-            data = handle.read(MAX_BYTES + 1)
-    except OSError as error:
-        raise FbxError(f"{path}: cannot read: {error.strerror or error}") from None
-    if len(data) > MAX_BYTES:
-        raise FbxError(f"{path}: over {MAX_BYTES} bytes: expected a small events file")
-    try:
-        table = tomllib.loads(data.decode("utf-8"))
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
-        raise FbxError(f"{path}: not a TOML file: {error}") from None
+        data = read_small(path, "events file")
+        table = toml_table(data, path)
+    except ValueError as error:
+        raise FbxError(str(error)) from None
     events: dict[str, dict[str, float]] = {}
     for clip, times in table.items():
         if not isinstance(times, dict):
