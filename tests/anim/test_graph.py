@@ -336,3 +336,30 @@ def test_unknown_clips_and_mismatched_skeletons_are_errors(rig) -> None:
     with pytest.raises(AnimError, match="hierarchies differ"):
         GraphPlayer(Graph("idle"), [Animator(nodes, list(clips.values())),
                                     Animator(other, list(clips.values()))])
+
+
+def test_blend_channel_weights_blend_with_the_clips(rig) -> None:
+    """Face morphs: each clip's weight tracks, blended by the clips' weights (plain np.interp
+    on the keys here)."""
+    from dataclasses import replace
+
+    nodes, clips, _ = rig
+    keys = {"idle": ([0, 20], [0.0, 1.0]), "walk": ([0, 10, 24], [1.0, 0.0, 0.5])}
+    morphing = {name: replace(clips[name], weight_channel=np.array([1], np.uint32),
+                              weight_key_offset=np.array([0, len(f)], np.uint32),
+                              weight_key_frames=np.array(f, np.uint16),
+                              weight_values=np.array(v, np.float32))
+                for name, (f, v) in keys.items()}
+    animators = [Animator(nodes, list(morphing.values()), rest_weights=[0.25, 0.5])
+                 for _ in range(2)]
+    graph = Graph(Blend(("idle", "walk"), ("a", "b")), parameters={"a": 1.0, "b": 1.0})
+    player = GraphPlayer(graph, animators)
+    player.parameters["a"][:] = [1.0, 0.3]
+    player.parameters["b"][:] = [0.0, 0.7]
+    for frame in range(1, 15):
+        player.advance(DT)
+        f = frame * DT * 30
+        idle, walk = (np.interp(f, *keys[n]) for n in ("idle", "walk"))
+        for animator, (wa, wb) in zip(animators, [(1.0, 0.0), (0.3, 0.7)], strict=True):
+            want = 0.5 + wa * (idle - 0.5) + wb * (walk - 0.5)
+            np.testing.assert_allclose(animator.weights, [0.25, want], atol=1e-6)

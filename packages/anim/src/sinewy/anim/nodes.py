@@ -63,6 +63,7 @@ class PlayedClip:
     def __init__(self, player: GraphPlayer, node: ClipNode, index: int) -> None:
         self.index = index
         self.clip = player._decoded(node.clip)
+        self.source = player._source(node.clip)  # the Clip (blend channel weight tracks)
         self.duration = max(self.clip.duration, 0.0)
         self.speed, self.loop, self.additive = float(node.speed), node.loop, node.additive
         self.group = -1  # its sync group's index (their times stay at one phase)

@@ -197,6 +197,8 @@ class GraphPlayer:
             self._alive[self._present] = True
             self._layout = batch.layout_version
         poses = self._root.evaluate(self, self._present)
+        if len(self.animators[0].weights):
+            self._write_weights()
         rows = self._rows
         batch.translation[rows] = poses.translation
         batch.rotation[rows] = poses.rotation
@@ -237,13 +239,38 @@ class GraphPlayer:
                             "(sinewy.anim.retarget)")
         return found
 
+    def _source(self, clip: str | Clip | DecodedClip) -> Clip | None:
+        if isinstance(clip, DecodedClip):
+            return None
+        return clip if isinstance(clip, Clip) else find_clip(self.clip_list, clip)
+
     def _stored_events(self, clip: str | Clip | DecodedClip) -> dict[str, float]:
         """The events stored with a clip (``Clip.event_names``/``event_times``: a sidecar
         read by the converter); a graph's ``events`` for the clip take precedence."""
-        if isinstance(clip, DecodedClip):
+        found = self._source(clip)
+        if found is None:
             return {}
-        found = clip if isinstance(clip, Clip) else find_clip(self.clip_list, clip)
         return dict(zip(found.event_names, map(float, found.event_times), strict=True))
+
+    def _write_weights(self) -> None:
+        """Blend channel weights (face morphs): the rest weights plus each clip's change from
+        them by its weight in the output, one interpolation per weight track for every
+        character at once."""
+        rest = self.animators[0].rest_weights
+        weights = np.repeat(rest[None].astype(np.float64), self.count, axis=0)
+        for clip in self._clips:
+            source, w = clip.source, self._weight[:, clip.index]
+            if source is None or not len(source.weight_channel) or not w.any():
+                continue
+            frames = self.times[:, clip.index] * source.sample_rate
+            offsets = source.weight_key_offset.tolist()
+            for track, channel in enumerate(source.weight_channel.tolist()):
+                keys = slice(offsets[track], offsets[track + 1])
+                sampled = np.interp(frames, source.weight_key_frames[keys].astype(np.float64),
+                                    source.weight_values[keys])
+                weights[:, channel] += w * (sampled - rest[channel])
+        for index in self._present:
+            self.animators[index].weights[:] = weights[index]
 
     def _node_index(self, name: str, where: str) -> int:
         if name not in self.names:
