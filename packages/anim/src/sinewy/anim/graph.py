@@ -185,8 +185,8 @@ class StateMachine:
         if not states or len(set(names)) != len(names):
             raise ValueError("StateMachine: expected states with distinct names")
         for t in self.transitions:
-            for end in (t.source, t.target):
-                if end not in names and not (end == "*" and end is t.source):
+            for end, any_state in ((t.source, True), (t.target, False)):
+                if end not in names and not (any_state and end == "*"):
                     raise ValueError(f"StateMachine: transition {t.source}->{t.target}: no "
                                      f"state {end!r} (states: {', '.join(names)})")
         if self.start is not None and self.start not in names:

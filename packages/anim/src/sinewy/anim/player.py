@@ -1,7 +1,7 @@
 """``GraphPlayer``: one graph played on many characters at once, as a driver of a PoseBatch.
 
 Every per-character value is a row of an array: parameters ``(M,)``, clip times ``(M, C)``,
-sync phases, state machine states. Each node evaluates for all ``M`` characters in one numpy
+state machine states. Each node evaluates for all ``M`` characters in one numpy
 call over ``(M, N, .)`` poses (a Python loop over the graph's nodes, never over characters or
 joints), and the result is written into the characters' rows of the batch after its sampling
 and before its local and world matrices (and the GPU passes, which read them).
