@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from sinewy.core.math import quat_conj, quat_mul, quat_normalize, quat_rotate, slerp
 
-from .player import member_rows
+from .player import member_rows, read_rows, write_rows
 
 if TYPE_CHECKING:
     from .animator import Animator
@@ -210,10 +210,11 @@ class _Pass:
         if self._layout != batch.layout_version:
             self._present, self._rows = member_rows(batch, self.animators, len(self.parents))
             self._layout = batch.layout_version
-        rows = self._rows
-        t, r, s = batch.translation[rows], batch.rotation[rows], batch.scale[rows]
+        rows, count = self._rows, len(self._present)
+        t, r, s = (read_rows(a, rows, count) for a in (batch.translation, batch.rotation,
+                                                        batch.scale))
         self.solve(t, r, s, self._present)
-        batch.rotation[rows] = r
+        write_rows(batch.rotation, rows, r)
 
 
 class TwoBoneIK(_Pass):

@@ -171,6 +171,7 @@ class PlayedOver:
         self.mask = np.ones(len(player.parents), np.float32) if node.mask is None else \
             player.mask(node.mask)
         self.root_share = float(self.mask[player.root_node]) if player.root_node >= 0 else 0.0
+        self.columns = np.flatnonzero(self.mask > 0)
 
     def weigh(self, player: GraphPlayer, w: np.ndarray, wr: np.ndarray) -> None:
         amount = np.clip(player._value(self.node.weight), 0.0, 1.0)
@@ -188,13 +189,16 @@ class PlayedOver:
         on = np.flatnonzero(amount)
         if not len(on):
             return base
-        weights = amount[on, None] * self.mask[None, :]
+        cols = self.columns  # only the mask's nodes change
+        weights = amount[on, None] * self.mask[None, cols]
         top = self.top.evaluate(player, who[on])
-        under = Poses(*(a[on] for a in base.arrays))
-        done = add(under, top, weights) if isinstance(self.node, Add) else \
-            crossfade(under, top, np.clip(weights, 0.0, 1.0))
+        at = np.ix_(on, cols)
+        under = Poses(*(a[at] for a in base.arrays))
+        over = Poses(*(a[:, cols] for a in top.arrays))
+        done = add(under, over, weights) if isinstance(self.node, Add) else \
+            crossfade(under, over, np.clip(weights, 0.0, 1.0))
         for target, values in zip(base.arrays, done.arrays, strict=True):
-            target[on] = values
+            target[at] = values
         return base
 
     def reset(self, player: GraphPlayer, who: np.ndarray) -> None:

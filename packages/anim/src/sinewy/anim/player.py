@@ -48,11 +48,27 @@ if TYPE_CHECKING:
 
 def member_rows(batch: PoseBatch, animators: Sequence[Animator],
                 size: int) -> tuple[np.ndarray, np.ndarray]:
-    """Which of ``animators`` are members of ``batch`` (indices) and their rows ``(K, size)``."""
+    """Which of ``animators`` are members of ``batch`` (indices) and their rows: ``(K, size)``
+    indices, or one slice when they lie in one block (``read_rows``, ``write_rows``)."""
     members = {id(m) for m in batch.members}
     present = np.array([i for i, a in enumerate(animators) if id(a) in members], np.intp)
     offsets = np.array([batch.offset_of(animators[i]) for i in present], np.intp)
-    return present, offsets.reshape(-1, 1) + np.arange(size)[None, :]
+    rows = offsets.reshape(-1, 1) + np.arange(size)[None, :]
+    if len(rows) and np.array_equal(rows.ravel(), np.arange(rows[0, 0], rows[0, 0] + rows.size)):
+        return present, slice(int(rows[0, 0]), int(rows[0, 0]) + rows.size)  # one block
+    return present, rows
+
+
+def read_rows(array: np.ndarray, rows: np.ndarray | slice, count: int) -> np.ndarray:
+    """``array``'s rows ``rows`` (from ``member_rows``) as ``(K, size, .)``."""
+    if isinstance(rows, slice):
+        return array[rows].reshape(count, -1, *array.shape[1:])
+    return array[rows]
+
+
+def write_rows(array: np.ndarray, rows: np.ndarray | slice, values: np.ndarray) -> None:
+    """Write ``(K, size, .)`` ``values`` into ``array``'s rows ``rows``."""
+    array[rows] = values.reshape(-1, *array.shape[1:]) if isinstance(rows, slice) else values
 
 
 class GraphPlayer:
@@ -199,10 +215,9 @@ class GraphPlayer:
         poses = self._root.evaluate(self, self._present)
         if len(self.animators[0].weights):
             self._write_weights()
-        rows = self._rows
-        batch.translation[rows] = poses.translation
-        batch.rotation[rows] = poses.rotation
-        batch.scale[rows] = poses.scale
+        for target, values in zip((batch.translation, batch.rotation, batch.scale),
+                                  poses.arrays, strict=True):
+            write_rows(target, self._rows, values)
 
     # building -----------------------------------------------------------------------------
 
