@@ -1,11 +1,14 @@
 """Animation graphs and IK on many characters, in CPU time, each against the same numpy code
 run per character (``bench_anim.py`` measures clips, compression and skinning).
 
-- ``anim.graph.100``: 100 characters of a 66-node skeleton, each a 1D blend space of 3 clips
-  (speeds spread over the space) under an additive upper-body layer with a mask, and look-at
-  on the neck and head; one frame is the batch's step, graph, aim, local and world matrices.
-  joints/s, higher is better. Baseline: each character a player and aim pass of its own,
-  stepped one after another (the same numpy code per character).
+- ``anim.graph.100``: 100 Mixamo characters (83 nodes; ``../shared/assets/fbx/mixamo``: the
+  idle and the samba clips, the idle again at 1.5x as the third point), each a 1D blend space
+  of 3 clips (speeds spread over the space) under the samba as an additive upper-body layer
+  (masked to Spine1's subtree), and look-at on the neck and head; one frame is the batch's
+  step, graph, aim, local and world matrices. joints/s, higher is better. Baseline: each
+  character a player and aim pass of its own, stepped one after another (the same numpy code
+  per character). Without the shared files: a synthetic 66-node skeleton whose clips animate
+  every channel of every bone (``params["asset"]`` says which).
 - ``anim.ik.1000``: two-bone IK over 1000 chains in one pass, chains/s. Baseline: the same
   kernel called once per chain.
 """
@@ -20,10 +23,12 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
-from _common import best_time, record
+from _common import SHARED, best_time, record
 from sinewy.anim import Animator, PoseBatch
 from sinewy.anim.graph import Add, BlendSpace1D, ClipNode, Graph, Mask
 from sinewy.anim.ik import AimIK, two_bone
@@ -47,35 +52,60 @@ def chain(nodes, length: int) -> list[int]:
     raise ValueError("no chain that long")
 
 
-def crowd(asset, count: int, batch: PoseBatch) -> tuple[GraphPlayer, AimIK]:
+MIXAMO = SHARED / "assets" / "fbx" / "mixamo"
+
+
+def workload(folder: Path) -> tuple[object, Graph, list[str], str]:
+    """The asset, its graph, the look-at chain and the asset's name."""
+    if (MIXAMO / "Idle.fbx").is_file() and (MIXAMO / "mixamo.fbx").is_file():
+        from sinewy.core.assets import load_asset
+        from sinewy.fbx.convert import convert_file
+
+        for name in ("Idle", "mixamo"):
+            convert_file(MIXAMO / f"{name}.fbx", folder / f"{name}.snw")
+        asset, dance = (load_asset(folder / f"{n}.snw") for n in ("Idle", "mixamo"))
+        if asset.nodes.names != dance.nodes.names:
+            raise SystemExit("the two Mixamo files have different skeletons")
+        idle, samba = asset.clips[0], dance.clips[0]
+        space = [(0.0, ClipNode(idle)), (1.5, ClipNode(samba)), (4.0, ClipNode(idle, speed=1.5))]
+        return asset, Graph(Add(BlendSpace1D("speed", space), ClipNode(samba, additive=True),
+                                "wave", Mask(("mixamorig:Spine1",))),
+                            parameters={"speed": 0.0, "wave": 1.0}), \
+            ["mixamorig:Neck", "mixamorig:Head"], "mixamo Idle.fbx + mixamo.fbx"
+    asset = synthetic_asset(vertices=50, bones=64, keys=64 * 3 * 40, clips=4, seed=11)
     names = [c.name for c in asset.clips]
     upper = asset.nodes.names[int(np.asarray(asset.nodes.parents)[chain(asset.nodes, 3)[0]])]
     graph = Graph(Add(BlendSpace1D("speed", [(0.0, names[0]), (1.5, names[1]),
                                              (4.0, names[2])]),
                       ClipNode(names[3], additive=True), "wave", Mask((upper,))),
                   parameters={"speed": 0.0, "wave": 1.0})
+    return asset, graph, [asset.nodes.names[i] for i in chain(asset.nodes, 2)], "synthetic"
+
+
+def crowd(asset, graph: Graph, look_chain: list[str], count: int,
+          batch: PoseBatch) -> tuple[GraphPlayer, AimIK]:
     animators = [Animator.for_asset(asset) for _ in range(count)]
     player = GraphPlayer(graph, animators, batch=batch)
-    neck, head = (asset.nodes.names[i] for i in chain(asset.nodes, 2))
-    look = AimIK(animators, [neck, head], batch=batch, limit=1.2)
+    look = AimIK(animators, look_chain, batch=batch, limit=1.2)
     return player, look
 
 
 def graph_bench() -> None:
-    asset = synthetic_asset(vertices=50, bones=64, keys=64 * 3 * 40, clips=4, seed=11)
+    with tempfile.TemporaryDirectory() as folder:
+        asset, graph, look_chain, source = workload(Path(folder))
     joints = len(asset.nodes)
     speeds = np.linspace(0.0, 4.0, CHARACTERS)
     targets = np.random.default_rng(0).normal(size=(CHARACTERS, 3)) + np.array([0, 1.5, 2])
 
     batch = PoseBatch(compute_world=True)
-    player, look = crowd(asset, CHARACTERS, batch)
+    player, look = crowd(asset, graph, look_chain, CHARACTERS, batch)
     player.parameters["speed"][:] = speeds
     look.target[:] = targets
 
     singles = []
     for k in range(CHARACTERS):
         own = PoseBatch(compute_world=True)
-        p, a = crowd(asset, 1, own)
+        p, a = crowd(asset, graph, look_chain, 1, own)
         p.parameters["speed"][:] = speeds[k]
         a.target[:] = targets[k]
         singles.append(own)
@@ -90,7 +120,8 @@ def graph_bench() -> None:
     rate = CHARACTERS * joints / batched
     record("anim.graph.100", rate, "joints/s", "each character by the same numpy code",
            CHARACTERS * joints / separate,
-           {"characters": CHARACTERS, "joints": joints, "frame_ms": batched * 1e3,
+           {"characters": CHARACTERS, "joints": joints, "asset": source,
+            "frame_ms": batched * 1e3,
             "baseline_frame_ms": separate * 1e3, "clock": "process_time"})
 
 
