@@ -42,6 +42,24 @@ def from_to(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return quat_normalize(np.concatenate([axis, w], axis=-1))
 
 
+def partial(q: np.ndarray, fraction: np.ndarray | float) -> np.ndarray:
+    """``fraction`` of each rotation ``q`` ``(M, 4)`` (``slerp(identity, q, fraction)``, along
+    the shorter arc), float64."""
+    q = np.where(q[:, 3:] < 0, -q, q).astype(np.float64)
+    sine = np.linalg.norm(q[:, :3], axis=1)
+    half = np.arctan2(sine, q[:, 3]) * fraction
+    axis = q[:, :3] / np.maximum(sine, _EPS)[:, None]
+    return np.concatenate([axis * np.sin(half)[:, None], np.cos(half)[:, None]], axis=1)
+
+
+def blend_back(original: np.ndarray, done: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """``done`` rotations ``(M, K, 4)`` blended back towards ``original`` by ``1 - weight``."""
+    w = np.clip(np.asarray(weight, np.float32), 0, 1)
+    if (w == 1).all():
+        return done
+    return slerp(original, done, np.repeat(w[:, None], done.shape[1], axis=1))
+
+
 def ancestors(parents: np.ndarray, node: int) -> list[int]:
     """``node``'s ancestors from the root down, without ``node``."""
     path = []
@@ -127,8 +145,7 @@ def two_bone(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray,
     b_parent = quat_mul(turn_a, quats[:, 1])  # the upper joint's model rotation once turned
     new_b = turn_local(rotation[:, b].astype(np.float64), b_parent, turn_b)
     done = np.stack([new_a, new_b], 1).astype(np.float32)
-    w = np.clip(np.asarray(weight, np.float32), 0, 1)[:, None] * np.ones((1, 2), np.float32)
-    rotation[:, [a, b]] = slerp(original, done, w)
+    rotation[:, [a, b]] = blend_back(original, done, weight)
 
 
 def aim(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray,
@@ -141,7 +158,6 @@ def aim(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray,
     shares = np.asarray(shares, np.float64)
     remaining = shares[::-1].cumsum()[::-1]
     first = None
-    identity = np.tile([0, 0, 0, 1.0], (len(translation), 1))
     base = parent_frame(translation, rotation, scale, parents, chain[0])
     for i, node in enumerate(chain):
         positions, quats, _ = model_frames(translation, rotation, scale, parents, chain, base)
@@ -149,12 +165,15 @@ def aim(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray,
         pointing = quat_rotate(quats[:, -1], np.broadcast_to(axis, eye.shape))
         first = pointing if first is None else first
         # where to point: towards the target from here, within ``limit`` of where it pointed
-        full = from_to(first, np.asarray(target, np.float64) - eye)
-        angle = 2 * np.arctan2(np.linalg.norm(full[:, :3], axis=1), np.abs(full[:, 3]))
-        part = np.where(angle > limit, limit / np.maximum(angle, _EPS), 1.0)
-        goal = quat_rotate(slerp(identity, full, part), first)
+        goal = np.asarray(target, np.float64) - eye
+        if limit < np.pi:
+            full = from_to(first, goal)
+            angle = 2 * np.arctan2(np.linalg.norm(full[:, :3], axis=1), np.abs(full[:, 3]))
+            part = np.where(angle > limit, limit / np.maximum(angle, _EPS), 1.0)
+            goal = quat_rotate(partial(full, part), first)
         fraction = shares[i] / remaining[i] if remaining[i] > 0 else 0.0
-        turn = slerp(identity, from_to(pointing, goal), np.full(len(eye), fraction))
+        turn = from_to(pointing, goal)
+        turn = turn if fraction == 1 else partial(turn, fraction)
         rotation[:, node] = turn_local(rotation[:, node].astype(np.float64), quats[:, i],
                                        turn).astype(np.float32)
     if up is not None:  # roll the last joint about the aim axis towards ``up``
@@ -170,9 +189,7 @@ def aim(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray,
         roll = from_to(*flat)
         rotation[:, chain[-1]] = turn_local(rotation[:, chain[-1]].astype(np.float64),
                                             quats[:, -2], roll).astype(np.float32)
-    w = np.clip(np.asarray(weight, np.float32), 0, 1)[:, None] * np.ones((1, len(chain)),
-                                                                         np.float32)
-    rotation[:, list(chain)] = slerp(original, rotation[:, list(chain)], w)
+    rotation[:, list(chain)] = blend_back(original, rotation[:, list(chain)], weight)
 
 
 class _Pass:
