@@ -86,13 +86,18 @@ def test_gpu_world_and_skinning_match_the_cpu_with_graphs_and_ik(ctx, asset) -> 
     stream.release()
 
 
-def test_a_crowd_plays_a_graph_in_an_app(tmp_path, asset) -> None:
+def crowd_app(tmp_path, asset, count: int) -> tuple[App, list]:
+    """A headless App (numpy skinning) with ``count`` instances of ``asset`` in a row."""
     path = tmp_path / "hero.snw"
     write_asset(path, asset)
     app = App([RenderPlugin(96, 64, headless=True), AnimPlugin(skinning="cpu")],
               headless=True, fixed_dt=DT)
     spawn_camera(app, Camera3D(), position=(0, 2, 8), target=(0, 1, 0))
-    heroes = [spawn_asset(app, path, position=(k, 0, 0)) for k in range(4)]
+    return app, [spawn_asset(app, path, position=(k, 0, 0)) for k in range(count)]
+
+
+def test_a_crowd_plays_a_graph_in_an_app(tmp_path, asset) -> None:
+    app, heroes = crowd_app(tmp_path, asset, 4)
     root = asset.nodes.names[2]
     first = asset.clips[0].name
     graph = graph_for(asset, root_motion=RootMotion(root, yaw=False),
@@ -141,12 +146,7 @@ def test_a_crowd_plays_a_graph_in_an_app(tmp_path, asset) -> None:
 
 
 def test_a_despawned_character_leaves_its_player_and_ik(tmp_path, asset) -> None:
-    path = tmp_path / "hero.snw"
-    write_asset(path, asset)
-    app = App([RenderPlugin(64, 48, headless=True), AnimPlugin(skinning="cpu")],
-              headless=True, fixed_dt=DT)
-    spawn_camera(app, Camera3D(), position=(0, 2, 8), target=(0, 1, 0))
-    heroes = [spawn_asset(app, path, position=(k, 0, 0)) for k in range(3)]
+    app, heroes = crowd_app(tmp_path, asset, 3)
     first = asset.clips[0].name
     player = GraphPlayer.in_app(app, graph_for(asset, events={first: {"step": 0.1}}), heroes)
     chain = chain_of_three(asset.nodes)
