@@ -363,3 +363,22 @@ def test_blend_channel_weights_blend_with_the_clips(rig) -> None:
         for animator, (wa, wb) in zip(animators, [(1.0, 0.0), (0.3, 0.7)], strict=True):
             want = 0.5 + wa * (idle - 0.5) + wb * (walk - 0.5)
             np.testing.assert_allclose(animator.weights, [0.25, want], atol=1e-6)
+
+
+def test_per_joint_mask_weights(rig) -> None:
+    """A soft mask: chest 0.25 (and its arm), neck and head 0.75, the rest 0."""
+    graph = Graph(Layer("walk", "wave", 1.0, Mask(("chest",), weights={"chest": 0.25,
+                                                                       "neck": 0.75})))
+    player, animators = players(rig, graph, count=1)
+    per_node = np.zeros(12)
+    per_node[[4, 7, 9, 11]] = 0.25  # chest, arm_r, hand_r, fore_r
+    per_node[[6, 8]] = 0.75  # neck, head
+    for frame in range(1, 6):
+        player.advance(DT)
+        walk, wave = ref(rig, "walk", frame * DT), ref(rig, "wave", frame * DT)
+        want = np.array([slerp64(walk[1][i], wave[1][i], per_node[i]) for i in range(12)])
+        assert same_rotation(animators[0].pose.rotation, want).max() < 1e-4
+        np.testing.assert_allclose(animators[0].pose.translation,
+                                   walk[0] + (wave[0] - walk[0]) * per_node[:, None], atol=1e-5)
+    with pytest.raises(AnimError, match="no node 'tail'"):
+        players(rig, Graph(Layer("walk", "wave", 1.0, Mask(("chest",), weights={"tail": 1}))))

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 from sinewy.core.math import quat_conj, quat_mul, quat_normalize, slerp
 
+from .clips import AnimError
+
 _IDENTITY = np.float32([0, 0, 0, 1])
 
 
@@ -106,18 +108,22 @@ def add(base: Poses, delta: Poses, weight: np.ndarray) -> Poses:
 
 
 def subtree_mask(parents: np.ndarray, names: Sequence[str], include: Sequence[str],
-                 exclude: Sequence[str] = (), *, where: str = "mask") -> np.ndarray:
+                 exclude: Sequence[str] = (), weights: Sequence[tuple[str, float]] = (), *,
+                 where: str = "mask") -> np.ndarray:
     """Per-node weights (float32 ``(N,)``): 1 on each ``include`` node and its subtree, 0 on
-    each ``exclude`` node and its subtree (inside an included one), 0 elsewhere."""
+    each ``exclude`` node and its subtree (inside an included one), 0 elsewhere; then each
+    ``(node, weight)`` of ``weights`` over that node's subtree, shallower nodes first."""
     index = {name: i for i, name in enumerate(names)}
     chosen = np.zeros(len(names), np.float32)
-    for group, value in ((include, 1.0), (exclude, 0.0)):
-        for name in group:
-            if name not in index:
-                raise KeyError(f"{where}: no node {name!r} in the skeleton")
-            inside = np.zeros(len(names), bool)
-            inside[index[name]] = True
-            for i in range(index[name] + 1, len(names)):  # depth order: parents come first
-                inside[i] = parents[i] >= 0 and inside[parents[i]]
-            chosen[inside] = value
+    steps = [(name, 1.0) for name in include] + [(name, 0.0) for name in exclude]
+    missing = [name for name, _ in [*steps, *weights] if name not in index]
+    if missing:
+        raise AnimError(f"{where}: no node {missing[0]!r} in the skeleton")
+    steps += sorted(weights, key=lambda item: index[item[0]])  # depth order: parents first
+    for name, value in steps:
+        inside = np.zeros(len(names), bool)
+        inside[index[name]] = True
+        for i in range(index[name] + 1, len(names)):  # depth order: parents come first
+            inside[i] = parents[i] >= 0 and inside[parents[i]]
+        chosen[inside] = value
     return chosen

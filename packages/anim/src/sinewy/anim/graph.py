@@ -107,15 +107,23 @@ class BlendSpace2D:
 
 @dataclass(frozen=True)
 class Mask:
-    """Nodes ``include`` and their subtrees, less ``exclude`` and theirs (by node name)."""
+    """Nodes ``include`` and their subtrees, less ``exclude`` and theirs (by node name), then
+    per-joint ``weights`` (``{node: weight}``, each over the node's subtree, deeper nodes
+    last): ``Mask(("Spine",), weights={"Spine": 0.3, "Spine1": 0.7})`` fades a layer in."""
 
     include: tuple[str, ...]
     exclude: tuple[str, ...] = ()
+    weights: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("include", "exclude"):
             value = getattr(self, name)
             object.__setattr__(self, name, (value,) if isinstance(value, str) else tuple(value))
+        items = self.weights.items() if isinstance(self.weights, Mapping) else self.weights
+        weights = tuple((str(node), float(w)) for node, w in items)
+        if any(not 0.0 <= w <= 1.0 for _, w in weights):
+            raise ValueError(f"Mask: weights {dict(weights)}: expected weights in 0..1")
+        object.__setattr__(self, "weights", weights)
 
 
 @dataclass(frozen=True)

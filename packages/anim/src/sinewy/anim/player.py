@@ -160,7 +160,7 @@ class GraphPlayer:
         """Per-node weights of ``mask`` on this skeleton."""
         if mask not in self._masks:
             self._masks[mask] = subtree_mask(self.parents, self.names, mask.include,
-                                             mask.exclude, where="Mask")
+                                             mask.exclude, mask.weights, where="graph: Mask")
         return self._masks[mask]
 
     def advance(self, dt: float) -> None:
