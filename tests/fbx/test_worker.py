@@ -123,14 +123,18 @@ def test_the_child_respects_the_parent_address_space_limits(
 
 
 def test_a_failed_setrlimit_is_reported(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """Where the cap cannot be set (planted here: a sitecustomize whose setrlimit refuses), every
-    task fails with that reason instead of running uncapped or dying as exit status 1."""
-    (tmp_path / "sitecustomize.py").write_text(
-        "import resource\n"
+    """Where the cap cannot be set (planted here: a ``resource`` module early on the path the
+    child is given, whose setrlimit refuses), every task fails with that reason instead of
+    running uncapped or dying as exit status 1."""
+    (tmp_path / "resource.py").write_text(
+        "import importlib, sys\n"
+        f"sys.path.remove({str(tmp_path)!r})\n"
+        "del sys.modules['resource']\n"
+        "real = importlib.import_module('resource')\n"
         "def refuse(*args):\n"
         "    raise PermissionError(1, 'Operation not permitted')\n"
-        "resource.setrlimit = refuse\n")
-    monkeypatch.setenv("PYTHONPATH", str(tmp_path))
+        "real.setrlimit = refuse\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
     with IsolatedWorker() as worker, pytest.raises(FbxError) as error:
         worker.call(len, "", label="hero.fbx")
     assert str(error.value) == (
@@ -138,3 +142,16 @@ def test_a_failed_setrlimit_is_reported(tmp_path: Path, monkeypatch: pytest.Monk
         "[Errno 1] Operation not permitted); refusing to run without the cap")
     with IsolatedWorker(memory_limit=None) as uncapped:  # a child that needs no cap runs
         assert uncapped.call(len, "abc", label="x") == 3
+
+
+def test_a_reader_child_never_imports_code_from_the_current_folder(tmp_path, monkeypatch) -> None:
+    """An unpacked asset pack holding ``sinewy/__init__.py`` (sinewy is a namespace package, so
+    a regular package on the path wins) must not run when a converter child starts there."""
+    planted = tmp_path / "sinewy"
+    planted.mkdir()
+    marker = tmp_path / "ran"
+    (planted / "__init__.py").write_text(f"open({str(marker)!r}, 'w').close()\n")
+    monkeypatch.chdir(tmp_path)
+    with IsolatedWorker() as worker:
+        assert worker.call(len, "abc", label="planted") == 3
+    assert not marker.exists()

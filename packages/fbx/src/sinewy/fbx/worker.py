@@ -10,6 +10,10 @@ child dies, so each task is still isolated from the caller and a crash only cost
 A child never outlives its parent: on Linux the kernel kills it when the thread that started it
 ends (``PR_SET_PDEATHSIG``), also while native code holds the GIL; everywhere a thread of the
 child ends it when the parent's end of a pipe closes.
+
+The child runs isolated (``python -I``): the current folder (an unpacked asset pack, say) is not
+on its path, nor are ``PYTHON*`` variables or the user's site folder; it gets the parent's
+``sys.path`` explicitly instead.
 """
 
 from __future__ import annotations
@@ -139,9 +143,9 @@ class IsolatedWorker:
         parent, child = socket.socketpair()
         watch, self._watch = os.pipe()
         fd = child.fileno()
-        path = [p for p in sys.path if p]
+        path = [p for p in sys.path if p]  # the parent's own path: the child runs -I, isolated
         self._process = subprocess.Popen(
-            [sys.executable, "-c", _BOOT, str(fd), str(watch), str(self.memory_limit or 0),
+            [sys.executable, "-I", "-c", _BOOT, str(fd), str(watch), str(self.memory_limit or 0),
              *path],
             pass_fds=(fd, watch), stdin=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
             env={**{k: v for k, v in os.environ.items() if k != "PYTHONFAULTHANDLER"},
