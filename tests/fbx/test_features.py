@@ -61,7 +61,8 @@ def test_a_missing_texture_is_a_warning_naming_it(fbx_dir: Path, tmp_path: Path)
     (warning,) = report["warnings"]
     assert "'Material.001'" in warning and "textures\\\\checkerboard_diffuse.png" in warning
     assert "not found" in warning and "base colour" in warning
-    assert str(tmp_path / "alone" / "textures" / DIFFUSE) in warning  # where it looked
+    assert f"'textures/{DIFFUSE}', '{DIFFUSE}'" in warning  # where it looked, relative
+    assert str(tmp_path) not in warning  # no machine paths
     assert asset.images == [] and asset.materials[0].base_color_texture == -1
     np.testing.assert_allclose(asset.materials[0].base_color, [0.8, 0.8, 0.8, 1.0], atol=1e-6)
     assert asset.metadata["warnings"] == [warning]

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import errno
 import os
+import stat
 from collections.abc import Iterable, Sequence
 from importlib.resources.abc import Traversable
 from pathlib import Path
@@ -42,3 +43,59 @@ def find_file(
         if place.is_file():
             return place
     raise MissingFileError(what, path, places)
+
+
+class OutsideFolderError(ValueError):
+    """A name that points out of the folder it must stay in; the message names it as given."""
+
+
+def resolve_inside(folder: str | os.PathLike[str], name: str, *, what: str = "file") -> Path:
+    """``folder``/``name`` with symlinks resolved, when that lies inside ``folder`` (also
+    resolved); else ``OutsideFolderError``. ``name`` is a name from an untrusted file (an FBX
+    texture, a glTF ``uri``, a BMFont page): ``\\`` counts as a separator, and an absolute
+    name, a drive, ``..`` or a symlink that leaves the folder is refused. Existence is not
+    checked (``read_inside`` reads)."""
+    if "\0" in name or not name.strip():
+        raise OutsideFolderError(f"{what} {name!r}: expected a file name")
+    parts = name.replace("\\", "/")
+    if parts.startswith("/") or (len(parts) > 1 and parts[1] == ":"):
+        raise OutsideFolderError(f"{what} {name!r}: an absolute name; expected one relative to "
+                                 "its file's folder")
+    root = Path(folder).resolve()
+    path = (root / parts).resolve()
+    if not path.is_relative_to(root):
+        raise OutsideFolderError(f"{what} {name!r} leaves its file's folder")
+    return path
+
+
+def read_inside(folder: str | os.PathLike[str], name: str, *, max_bytes: int,
+                what: str = "file") -> bytes:
+    """The bytes of the regular file ``resolve_inside(folder, name)``, at most ``max_bytes``
+    (checked from its size before reading, and again while reading). ``OutsideFolderError``
+    for a name outside; ``OSError`` whose message names ``name`` as given (never the absolute
+    path) for a missing file, one that is not a regular file (a FIFO is never opened) or one
+    too large."""
+    path = resolve_inside(folder, name, what=what)
+    try:
+        size = _regular_size(os.stat(path), what, name)
+        if size > max_bytes:
+            raise OSError(errno.EFBIG, f"{what} {name!r}: {size} bytes, more than {max_bytes}")
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOFOLLOW", 0))
+    except FileNotFoundError:
+        raise FileNotFoundError(errno.ENOENT, f"{what} {name!r} not found") from None
+    except OSError as error:
+        if error.errno in (errno.EFBIG, errno.EINVAL):
+            raise
+        raise OSError(error.errno, f"{what} {name!r}: cannot be read ({error.strerror})") from None
+    with os.fdopen(fd, "rb") as file:
+        _regular_size(os.fstat(fd), what, name)  # the file opened is the one checked
+        data = file.read(max_bytes + 1)
+    if len(data) > max_bytes:
+        raise OSError(errno.EFBIG, f"{what} {name!r}: more than {max_bytes} bytes")
+    return data
+
+
+def _regular_size(status: os.stat_result, what: str, name: str) -> int:
+    if not stat.S_ISREG(status.st_mode):
+        raise OSError(errno.EINVAL, f"{what} {name!r} is not a regular file")
+    return status.st_size

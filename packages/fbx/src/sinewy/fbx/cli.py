@@ -29,6 +29,9 @@ def add_commands(commands: Any) -> None:
     convert.add_argument("--influences", type=int, default=4, metavar="N",
                          help="skin influences kept per vertex (1..8, default 4; a skin "
                               "keeping more than 4 is stored 8 wide); --report shows the cost")
+    convert.add_argument("--texture-dir", metavar="DIR",
+                         help="also look for texture files here (else only inside each FBX's "
+                              "folder)")
     convert.add_argument("--no-quantise", action="store_true", help="store keys as float32")
     convert.add_argument("--corner-map", action="store_true",
                          help="also store each mesh's source-corner map (for comparing with "
@@ -64,6 +67,7 @@ def _convert(options: argparse.Namespace) -> int:
         timeout=options.timeout, progress=_progress, max_error_mm=options.max_error,
         influences=options.influences, quantise=not options.no_quantise,
         corner_map=options.corner_map, detailed=options.report,
+        **({"texture_dir": options.texture_dir} if options.texture_dir else {}),
     )
     failed = 0
     for result in results:

@@ -247,6 +247,7 @@ def convert_file(
     detailed: bool = False,
     use_cache: bool = False,
     worker: IsolatedWorker | None = None,
+    texture_dir: str | os.PathLike[str] | None = None,
 ) -> dict[str, Any]:
     """Convert one FBX file to ``dst`` (.snw, written atomically); returns the report dict.
 
@@ -255,10 +256,14 @@ def convert_file(
     step's effect on its own (extra reduction passes) for ``--report``. With ``use_cache``,
     an up-to-date ``dst`` is kept (``report["cached"]``). The FBX is read in a fresh child
     process, or in ``worker`` (a persistent one, restarted when it dies: for many small
-    files). Raises ``FbxError`` (one line naming the file).
+    files). Texture files are read only from inside the FBX's folder, or ``texture_dir``.
+    Raises ``FbxError`` (one line naming the file).
     """
     options = _options(max_error_mm, influences, quantise, corner_map)
     src, dst = Path(check_source(src)), Path(dst)
+    texture_dirs = () if texture_dir is None else (str(Path(texture_dir).resolve()),)
+    if texture_dirs:  # in the key (it changes the output), relative to the source
+        options["texture_dir"] = os.path.relpath(texture_dirs[0], src.parent.resolve())
     try:
         sha = file_sha256(src)
     except OSError as error:
@@ -269,7 +274,7 @@ def convert_file(
     problem = unwritable(dst)  # before the work, not after it
     if problem:
         raise FbxError(f"{src}: cannot write {dst}: {problem}")
-    raw = read_scene(src, worker=worker)
+    raw = read_scene(src, worker=worker, texture_dirs=texture_dirs)
     skins = [top_influences(s, influences) for s in raw.skins]
     try:
         clips, clip_reports = _reduce_clips(raw.clips, raw, options, detailed)

@@ -1,47 +1,62 @@
-"""Texture images for the ``.snw``: found beside the FBX (or embedded in it), checked by
-decoding them with Pillow, kept as their PNG or JPEG bytes (other formats become PNG)."""
+"""Texture images for the ``.snw``: embedded in the FBX, or files inside the FBX's folder (or a
+texture folder given explicitly), checked by decoding them with Pillow, kept as their PNG or
+JPEG bytes (other formats become PNG). Names in an FBX are untrusted: one that leaves its
+folder is never read."""
 
 from __future__ import annotations
 
 import io
 import warnings
-from pathlib import Path, PureWindowsPath
+from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 from PIL import Image
 from sinewy.core.assets import ImageData
+from sinewy.core.paths import OutsideFolderError, read_inside
 
 #: The largest image side the format takes.
 MAX_SIDE = 65536
+#: The largest texture file read (checked from its size before reading).
+MAX_BYTES = 256 << 20
 _KEPT = {"PNG", "JPEG"}
 
 
-def candidates(fbx: Path, filename: str, relative: str, absolute: str) -> list[Path]:
-    """Where a texture file may be, in order: the relative name beside the FBX (also with
-    Windows separators), the name ufbx resolved, the absolute name as written, and the bare
-    file name beside the FBX."""
-    folder = fbx.parent
-    names = [folder / PureWindowsPath(relative).as_posix() if relative else None,
-             Path(filename) if filename else None,
-             Path(PureWindowsPath(absolute).as_posix()) if absolute else None]
-    names += [folder / PureWindowsPath(name).name for name in (relative, absolute, filename)
-              if name]
-    found: list[Path] = []
-    for path in names:
-        if path is not None and path not in found:
-            found.append(path)
+def texture_names(relative: str, filename: str, absolute: str) -> list[str]:
+    """The names to look for in each texture folder, in order: the relative name as written
+    (``\\`` or ``/`` separators), then the bare file name of each name. An absolute name is
+    only ever used by its bare name (``read_inside`` refuses names that leave the folder)."""
+    names = [name.replace("\\", "/") for name in (relative, filename, absolute) if name]
+    found: list[str] = []
+    for name in [n for n in names if not absolute_name(n)] + [n.rsplit("/", 1)[-1] for n in names]:
+        if name and name not in found:
+            found.append(name)
     return found
 
 
-def read_texture(paths: list[Path]) -> tuple[bytes, Path] | None:
-    """The bytes and path of the first of ``paths`` that is a readable regular file."""
-    for path in paths:
-        try:
-            if path.is_file():
-                return path.read_bytes(), path
-        except OSError:
-            continue
-    return None
+def absolute_name(name: str) -> bool:
+    """Whether a file name as an FBX writes it is absolute (POSIX, or Windows with a drive)."""
+    name = name.replace("\\", "/")
+    return name.startswith("/") or (len(name) > 1 and name[1] == ":")
+
+
+def read_texture(folders: Sequence[Path], names: Sequence[str]) -> tuple[bytes, str] | str:
+    """The bytes and name of the first of ``names`` found as a regular file of at most
+    ``MAX_BYTES`` inside one of ``folders`` (tried in order); else why none was read, naming
+    the names only as written (never an absolute path, nor whether a file outside exists)."""
+    problems: list[str] = []
+    for name in names:
+        for folder in folders:
+            try:
+                return read_inside(folder, name, max_bytes=MAX_BYTES, what="texture"), name
+            except FileNotFoundError:
+                continue
+            except (OutsideFolderError, OSError) as error:
+                problems.append(str(error).removeprefix(f"[Errno {error.errno}] ")
+                                if isinstance(error, OSError) and error.errno else str(error))
+                break
+    return "; ".join(dict.fromkeys(problems)) if problems else (
+        f"not found (looked for {', '.join(map(repr, names)) or 'no name'})")
 
 
 def image_data(name: str, data: bytes) -> ImageData:

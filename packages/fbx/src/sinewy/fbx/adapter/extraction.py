@@ -69,8 +69,9 @@ def _read_nodes(
     return nodes, [native[i] for i in order], trs
 
 
-def extract(path: str) -> RawScene:
-    """Read one FBX file into a ``RawScene`` (engine space). Call through ``read_scene``."""
+def extract(path: str, texture_dirs: tuple[str, ...] = ()) -> RawScene:
+    """Read one FBX file into a ``RawScene`` (engine space), its texture files looked for in
+    its folder, then ``texture_dirs``. Call through ``read_scene``."""
     scene = load(path)
     warnings = [f"ufbx: {w.description}" for w in items(scene.metadata.warnings)]
     permutation, unit = conversion(scene, warnings)
@@ -80,7 +81,7 @@ def extract(path: str) -> RawScene:
     nodes, native, rest = _read_nodes([n for n in items(scene.nodes) if not n.is_root], clusters,
                                       permutation, unit)
     rows = {node.typed_id: row for row, node in enumerate(native)}
-    table = MaterialTable(Path(path), warnings)
+    table = MaterialTable(Path(path), warnings, texture_dirs)
     meshes: list[Mesh] = []
     skins: list[RawSkin] = []
     mesh_stats, channels = [], []
@@ -213,12 +214,13 @@ def check_source(path: str | os.PathLike[str]) -> str:
 
 
 def read_scene(path: str | os.PathLike[str], *, timeout: float = 120.0,
-               worker: IsolatedWorker | None = None) -> RawScene:
+               worker: IsolatedWorker | None = None,
+               texture_dirs: tuple[str, ...] = ()) -> RawScene:
     """Extract ``path`` in a spawned child (or in ``worker``, restarted when it dies)."""
     name = check_source(path)
     if worker is not None:
-        return worker.call(extract, name, label=name, timeout=timeout)
-    return run_isolated(extract, name, label=name, timeout=timeout)
+        return worker.call(extract, name, texture_dirs, label=name, timeout=timeout)
+    return run_isolated(extract, name, texture_dirs, label=name, timeout=timeout)
 
 
 def read_info(path: str | os.PathLike[str], *, timeout: float = 60.0) -> dict[str, Any]:

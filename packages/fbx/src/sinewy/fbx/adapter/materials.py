@@ -1,9 +1,11 @@
 """Materials of the meshes' slots: base colour, emissive, metallic, roughness and the base
-colour texture, whose image is embedded in the FBX or a file found beside it."""
+colour texture, whose image is embedded in the FBX or a file inside its folder (or the texture
+folders given)."""
 
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Sequence
 from pathlib import Path, PureWindowsPath
 from typing import Any
 
@@ -18,8 +20,9 @@ class MaterialTable:
     """The asset's materials and images, each made once (materials by ufbx element, images by
     their bytes), in first-use order."""
 
-    def __init__(self, fbx: Path, warnings: list[str]) -> None:
-        self.fbx, self.warnings = fbx, warnings
+    def __init__(self, fbx: Path, warnings: list[str], texture_dirs: Sequence[str] = ()) -> None:
+        self.folders = [fbx.parent, *map(Path, texture_dirs)]
+        self.warnings = warnings
         self.materials: list[MaterialData] = []
         self.images: list[ImageData] = []
         self._material_rows: dict[int, int] = {}
@@ -59,20 +62,20 @@ class MaterialTable:
         files = items(texture.file_textures) or [texture]
         texture = files[0]
         label = texture.relative_filename or texture.filename or texture.name
+        if images.absolute_name(label):
+            label = PureWindowsPath(label).name  # an absolute name: the author's machine
         name = PureWindowsPath(label).name or texture.name
         data = bytes(texture.content)
         where = "embedded"
         if not data:
-            paths = images.candidates(self.fbx, texture.filename, texture.relative_filename,
-                                      texture.absolute_filename)
-            found = images.read_texture(paths)
-            if found is None:
-                looked = ", ".join(str(p) for p in paths) or "nowhere (no file name)"
+            names = images.texture_names(texture.relative_filename, texture.filename,
+                                         texture.absolute_filename)
+            found = images.read_texture(self.folders, names)
+            if isinstance(found, str):
                 self.warnings.append(f"material {material!r}: base colour texture {label!r} "
-                                     f"not found (looked at {looked}); using the base colour")
+                                     f"{found}; using the base colour")
                 return -1
-            data, path = found
-            where = str(path)
+            data, where = found
         key = hashlib.sha256(data).hexdigest()
         if key not in self._image_rows:
             try:
