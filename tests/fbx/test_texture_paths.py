@@ -8,6 +8,7 @@ import io
 import os
 from pathlib import Path
 
+import crafted_images
 import pytest
 from fbx_ascii import HEADER
 from PIL import Image
@@ -119,3 +120,12 @@ def test_a_huge_or_special_texture_is_refused_before_reading(layout: Path,
         (warning,) = [w for w in report["warnings"] if "texture" in w]
         assert asset.images == []
         assert ("more than" in warning) if name == "big.png" else ("not a regular" in warning)
+
+
+def test_a_texture_over_the_pixel_budget_is_refused_from_its_header(layout: Path) -> None:
+    side = 8192  # side x (side + 1): one row over MAX_IMAGE_PIXELS, a small file
+    (layout / "pack" / "bomb.png").write_bytes(crafted_images.png(side, side + 1))
+    fbx = textured_fbx(layout / "pack" / "m.fbx", "bomb.png", "bomb.png")
+    asset, report = _convert(fbx, layout / "bomb.snw")
+    (warning,) = [w for w in report["warnings"] if "texture" in w]
+    assert asset.images == [] and f"{side}x{side + 1} pixels, more than" in warning

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 from PIL import Image
-from sinewy.core.assets import ImageData
+from sinewy.core.assets import MAX_IMAGE_PIXELS, ImageData
 from sinewy.core.paths import OutsideFolderError, read_inside
 
 #: The largest image side the format takes.
@@ -66,6 +66,10 @@ def image_data(name: str, data: bytes) -> ImageData:
         with warnings.catch_warnings():
             warnings.simplefilter("error", Image.DecompressionBombWarning)
             with Image.open(io.BytesIO(data)) as image:
+                if image.size[0] * image.size[1] > MAX_IMAGE_PIXELS:  # before decoding
+                    raise Image.DecompressionBombError(
+                        f"{image.size[0]}x{image.size[1]} pixels, more than the "
+                        f"{MAX_IMAGE_PIXELS} pixels an image may have")
                 image.load()
                 size, kind = image.size, image.format
                 if kind not in _KEPT:

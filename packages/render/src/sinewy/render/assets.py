@@ -8,7 +8,9 @@ stream, say). A relative path is found by ``sinewy.core.app.resolve_path`` (the 
 
 ``LoadedAsset.material(mesh, part)`` is the ``Material`` a submesh draws with: its slot's asset
 material (``Material.from_data``), made once per asset with each image decoded once into a
-``Texture``, so every instance shares them (and their GPU textures, made once per context).
+``Texture``, so every instance shares them (and their GPU textures, made once per context). An
+image over the pixel budget (``MAX_IMAGE_PIXELS``, from its header) or of another size than its
+record states is a warning, and the material keeps its base colour.
 """
 
 from __future__ import annotations
@@ -67,7 +69,7 @@ class LoadedAsset:
         image = self.asset.images[index]
         try:
             return Texture.from_encoded(image.data, name=f"{self.path.name}: image {index} "
-                                        f"{image.name!r}")
+                                        f"{image.name!r}", expected=(image.width, image.height))
         except TextureError as error:
             warnings.warn(f"{error}; the material shows its base colour", stacklevel=3)
             return None

@@ -8,6 +8,10 @@ as its pixels are, and ``Material.from_data`` encodes an asset's linear colours 
 from __future__ import annotations
 
 import io
+import os
+import stat
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -16,6 +20,7 @@ import moderngl
 import numpy as np
 from PIL import Image, UnidentifiedImageError
 from sinewy.core.app import resolve_path
+from sinewy.core.assets.model import MAX_IMAGE_PIXELS
 from sinewy.core.paths import MissingFileError
 
 if TYPE_CHECKING:
@@ -24,6 +29,48 @@ if TYPE_CHECKING:
 
 class TextureError(ValueError):
     """An image that cannot be read or has the wrong shape."""
+
+
+@contextmanager
+def open_image(source: Path | io.BytesIO, name: str, *,
+               expected: tuple[int, int] | None = None) -> Iterator[Image.Image]:
+    """``source`` opened by Pillow once its header's size is known to be within
+    ``MAX_IMAGE_PIXELS`` (and to be ``expected``, (width, height), when given), before any
+    pixel is decoded; every failure, in the ``with`` body too, is a ``TextureError`` naming
+    ``name``. A path must be a regular file (a FIFO is never opened)."""
+    if isinstance(source, Path):
+        try:
+            if not stat.S_ISREG(os.stat(source).st_mode):
+                raise TextureError(f"{name}: not a regular file")
+        except OSError as exc:
+            raise TextureError(f"{name}: cannot be read ({exc.strerror})") from None
+    try:
+        with Image.open(source) as image:
+            width, height = image.size
+            if width * height > MAX_IMAGE_PIXELS:
+                raise TextureError(f"{name}: {width}x{height} pixels, more than the "
+                                   f"{MAX_IMAGE_PIXELS} pixels an image may have")
+            if expected is not None and (width, height) != tuple(expected):
+                raise TextureError(f"{name}: the image is {width}x{height} pixels, its record "
+                                   f"says {expected[0]}x{expected[1]}")
+            yield image
+    except TextureError:
+        raise
+    except Image.DecompressionBombError as exc:  # Pillow's own limit, past ours
+        raise TextureError(f"{name}: more than the {MAX_IMAGE_PIXELS} pixels an image may "
+                           f"have ({exc})") from None
+    except (UnidentifiedImageError, OSError, ValueError, SyntaxError, EOFError) as exc:
+        raise TextureError(f"{name}: not a readable image ({exc})") from None
+
+
+def decode_image(source: Path | io.BytesIO, name: str, *,
+                 expected: tuple[int, int] | None = None) -> np.ndarray:
+    """The pixels of an image file as (h, w, 4) RGBA8, or (h, w) for 16-bit grey (its high
+    byte: Pillow's convert would clip), within the pixel budget (``open_image``)."""
+    with open_image(source, name, expected=expected) as image:
+        if image.mode.startswith("I;16"):
+            return (np.asarray(image, np.uint16) >> 8).astype(np.uint8)
+        return np.asarray(image.convert("RGBA"))
 
 
 class Texture:
@@ -60,31 +107,17 @@ class Texture:
             path = resolve_path(path, what="image")
         except MissingFileError as exc:
             raise TextureError(str(exc)) from None
-        try:
-            return cls._decoded(path, str(path), filter)
-        except FileNotFoundError:
-            raise TextureError(f"{path}: no such image file") from None
+        return cls(decode_image(path, str(path)), filter=filter, name=str(path))
 
     @classmethod
     def from_encoded(cls, data: bytes | np.ndarray, *, name: str = "image",
-                     filter: str = "linear") -> Texture:
-        """Decode an image file held in memory (PNG, JPEG, ...: an asset's ``ImageData.data``);
-        ``TextureError`` names ``name`` when it does not decode."""
-        return cls._decoded(io.BytesIO(bytes(np.asarray(data, np.uint8).data)), name, filter)
-
-    @classmethod
-    def _decoded(cls, source: Path | io.BytesIO, name: str, filter: str) -> Texture:
-        try:
-            with Image.open(source) as image:
-                if image.mode.startswith("I;16"):  # 16-bit grey: Pillow's convert would clip
-                    pixels = (np.asarray(image, np.uint16) >> 8).astype(np.uint8)
-                else:
-                    pixels = np.asarray(image.convert("RGBA"))
-        except FileNotFoundError:
-            raise
-        except (UnidentifiedImageError, OSError, ValueError, SyntaxError) as exc:
-            raise TextureError(f"{name}: not a readable image ({exc})") from None
-        return cls(pixels, filter=filter, name=name)
+                     filter: str = "linear", expected: tuple[int, int] | None = None) -> Texture:
+        """Decode an image file held in memory (PNG, JPEG, ...: an asset's ``ImageData.data``,
+        whose record's ``expected`` (width, height) it must have); ``TextureError`` names
+        ``name`` when it does not decode."""
+        raw = data if isinstance(data, bytes) else bytes(np.asarray(data, np.uint8).data)
+        source = io.BytesIO(raw)
+        return cls(decode_image(source, name, expected=expected), filter=filter, name=name)
 
     @classmethod
     def solid(cls, color: tuple[int, int, int, int] = (255, 255, 255, 255)) -> Texture:

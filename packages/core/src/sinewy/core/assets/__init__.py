@@ -2,6 +2,7 @@
 
 from .model import (
     CHANNEL_NAMES,
+    MAX_IMAGE_PIXELS,
     ROTATION,
     SCALE,
     TRANSLATION,
@@ -20,6 +21,7 @@ from .writer import write_asset
 
 __all__ = [
     "CHANNEL_NAMES",
+    "MAX_IMAGE_PIXELS",
     "ROTATION",
     "SCALE",
     "TRANSLATION",

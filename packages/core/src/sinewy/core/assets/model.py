@@ -292,6 +292,11 @@ class MaterialData:
     uv_transforms: np.ndarray = field(default_factory=_identity_uv_transforms)  # f4 (5, 2, 3)
 
 
+#: The most pixels any image may decode to (8192 x 8192; 256 MB as RGBA8), in every loader
+#: (textures, asset images, font pages): checked from the image's header, before decoding.
+MAX_IMAGE_PIXELS = 1 << 26
+
+
 @dataclass
 class ImageData:
     """An image as its encoded file (PNG or JPEG bytes, checked by decoding at conversion)."""

@@ -11,7 +11,17 @@ import numpy as np
 
 from . import packing
 from . import validate as base
-from .model import Asset, Clip, ImageData, MaterialData, Mesh, MorphTargets, Skin, has_form
+from .model import (
+    MAX_IMAGE_PIXELS,
+    Asset,
+    Clip,
+    ImageData,
+    MaterialData,
+    Mesh,
+    MorphTargets,
+    Skin,
+    has_form,
+)
 
 _F, _I = "f", "iu"  # float and integer dtype kinds (as validate.py)
 
@@ -273,3 +283,6 @@ def check_materials(asset: Asset) -> None:
         if not 0 < image.width <= 65536 or not 0 < image.height <= 65536:
             raise base.FieldError(f"images[{i}]", f"size {image.width}x{image.height}, "
                                   "expected 1..65536 pixels each way")
+        if image.width * image.height > MAX_IMAGE_PIXELS:
+            raise base.FieldError(f"images[{i}]", f"size {image.width}x{image.height}, expected "
+                                  f"at most {MAX_IMAGE_PIXELS} pixels")

@@ -1,0 +1,100 @@
+"""Images are decoded within one pixel budget, checked from the header before decoding (a small
+file that decodes to gigabytes is refused with one line naming it), and an asset image must be
+the size its record states."""
+
+from __future__ import annotations
+
+import os
+import threading
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+import pytest
+from crafted_images import png
+from sinewy.core.assets import MAX_IMAGE_PIXELS, Asset, ImageData, MaterialData, Nodes
+from sinewy.render.assets import LoadedAsset
+from sinewy.render.material import Texture, TextureError
+
+SIDE = 8192  # SIDE x (SIDE + 1) is just over the budget
+
+
+def test_the_budget_is_what_the_test_assumes() -> None:
+    assert SIDE * SIDE == MAX_IMAGE_PIXELS
+
+
+@pytest.mark.parametrize("width, height", [(SIDE, SIDE + 1), (100_000, 100_000),
+                                           (2**31 - 1, 2**31 - 1)])
+def test_a_bomb_is_refused_from_its_header(tmp_path: Path, width: int, height: int) -> None:
+    path = tmp_path / "bomb.png"
+    path.write_bytes(png(width, height, rows=height if width <= SIDE else 0))
+    tracemalloc.start()
+    try:
+        with pytest.raises(TextureError) as error:
+            Texture.from_file(path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    message = str(error.value)  # ours, or Pillow's own check (past ours) for the hugest
+    assert message.startswith(f"{path}: ") and "\n" not in message
+    assert f"more than the {MAX_IMAGE_PIXELS} pixels an image may have" in message
+    assert peak < 32 << 20  # refused before decoding (a decode would take hundreds of MB)
+    with pytest.raises(TextureError, match="more than"):
+        Texture.from_encoded(path.read_bytes(), name="in memory")
+
+
+def test_an_image_within_the_budget_decodes(tmp_path: Path) -> None:
+    path = tmp_path / "ok.png"
+    path.write_bytes(png(64, 32, colour=77))
+    texture = Texture.from_file(path)
+    assert texture.size == (64, 32)
+    np.testing.assert_array_equal(texture.pixels[5, 7], [77, 77, 77, 255])
+
+
+def test_an_asset_image_must_be_the_size_its_record_says() -> None:
+    data = png(16, 8)
+    assert Texture.from_encoded(data, name="ok", expected=(16, 8)).size == (16, 8)
+    with pytest.raises(TextureError, match=r"^rec: the image is 16x8 pixels, its record says "
+                                           r"4x4$"):
+        Texture.from_encoded(data, name="rec", expected=(4, 4))
+
+
+def test_a_fifo_is_not_opened(tmp_path: Path) -> None:
+    os.mkfifo(tmp_path / "pipe.png")
+    errors: list[BaseException] = []
+
+    def attempt() -> None:
+        try:
+            Texture.from_file(tmp_path / "pipe.png")
+        except TextureError as error:
+            errors.append(error)
+
+    thread = threading.Thread(target=attempt, daemon=True)
+    thread.start()
+    thread.join(5)
+    assert not thread.is_alive(), "opening a FIFO hung"
+    assert str(tmp_path / "pipe.png") in str(errors[0])
+
+
+@pytest.mark.parametrize("data, record, message", [
+    (png(100_000, 100_000, rows=0), (16, 16), "pixels an image may have"),
+    (png(SIDE, SIDE + 1), (SIDE, SIDE + 1), "pixels an image may have"),
+    (png(16, 8), (8, 16), "its record says 8x16"),
+])
+def test_an_asset_image_bomb_is_a_warning_and_the_base_colour(data: bytes, record, message):
+    """What ``spawn_asset`` and ``sinewy view`` draw with: the asset's material, whose image is
+    decoded once; a bad one leaves the base colour, with a warning naming the file and image."""
+    image = ImageData("bomb.png", np.frombuffer(data, np.uint8), *record)
+    material = MaterialData("paint", np.ones(4, np.float32), np.zeros(3, np.float32), 0.0, 1.0,
+                            base_color_texture=0)
+    nodes = Nodes(["root"], np.array([-1], np.int32), np.array([[0, 1]], np.int32),
+                  np.zeros((1, 3), np.float32), np.array([[0, 0, 0, 1]], np.float32),
+                  np.ones((1, 3), np.float32), np.zeros(1, bool))
+    asset = Asset(nodes, materials=[material], images=[image])
+    loaded = LoadedAsset(Path("pack.snw"), asset, [])
+    with pytest.warns(UserWarning) as caught:
+        (made,) = loaded.materials()
+    assert made.texture is None
+    (warning,) = caught
+    assert str(warning.message).startswith("pack.snw: image 0 'bomb.png': ")
+    assert message in str(warning.message)
