@@ -5,6 +5,10 @@ many pages it has).
 Pixels: a glyph packed into one channel (``chnl`` 1 blue, 2 green, 4 red, 8 alpha) becomes
 white with that channel as its coverage; otherwise a page with alpha is taken as it is (RGBA),
 and a page without alpha gives its grey level as coverage.
+
+Files are untrusted: only the pages that glyphs use are decoded (at most ``MAX_PAGES`` named,
+within one pixel budget, ``MAX_IMAGE_PIXELS``, together), page files must be regular files
+inside the font's folder, and numbers are 32-bit.
 """
 
 from __future__ import annotations
@@ -16,9 +20,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from PIL import Image, UnidentifiedImageError
+from sinewy.core.assets import MAX_IMAGE_PIXELS
+from sinewy.core.paths import OutsideFolderError, resolve_inside
 from sinewy.fonts.atlas import NEWLINE, Font, FontError, GlyphImage
+from sinewy.render.material import TextureError, open_image
 
+MAX_PAGES = 256  # page lines a font may have (only the pages its glyphs use are decoded)
 CHAR_FIELDS = ("id", "x", "y", "width", "height", "xoffset", "yoffset", "xadvance", "page")
 _CHANNELS = {1: 2, 2: 1, 4: 0, 8: 3}  # chnl bit -> RGBA channel
 _NUMBERS = {
@@ -65,10 +72,17 @@ def load_bmfont(path: str | Path, *, filter: str = "nearest") -> Font:
 
 
 def _int(path: Path, where: str, field: str, value: str) -> int:
+    text = value.strip()
+    if len(text) > 12:  # before int(): a 5000-digit number costs time and overflows later
+        raise FontError(f"{path}: {where}: {field}={text[:12]}... is out of range "
+                        f"({len(text)} characters)")
     try:
-        return int(value)
+        number = int(text)
     except ValueError:
         raise FontError(f"{path}: {where}: {field}={value!r} is not a whole number") from None
+    if not -(1 << 31) <= number < 1 << 31:
+        raise FontError(f"{path}: {where}: {field}={number} is out of range (32-bit)")
+    return number
 
 
 def _record(path: Path, where: str, fields: dict[str, str], kind: str) -> dict[str, int]:
@@ -179,7 +193,9 @@ def _build(path: Path, described: _Description, filter: str) -> Font:
     for field in ("lineHeight", "base"):
         if field not in common:
             raise FontError(f"{path}: the common line has no {field}=")
-    pages = {page: _page(path, file) for page, file in described.pages.items()}
+    if len(described.pages) > MAX_PAGES:
+        raise FontError(f"{path}: {len(described.pages)} pages, at most {MAX_PAGES}")
+    pages = _Pages(path, described.pages)
     glyphs = []
     for where, char in described.chars:
         missing = [field for field in CHAR_FIELDS if field not in char]
@@ -187,9 +203,9 @@ def _build(path: Path, described: _Description, filter: str) -> Font:
             raise FontError(f"{path}: {where}: char lacks {', '.join(missing)}")
         if char["id"] == NEWLINE:
             continue  # a newline always breaks the line
-        if char["page"] not in pages:
+        if char["page"] not in described.pages:
             raise FontError(f"{path}: {where}: char {char['id']} is on page {char['page']}, "
-                            f"which the file does not name (it has {sorted(pages)})")
+                            f"which the file does not name (it has {sorted(described.pages)})")
         glyphs.append(_glyph(path, where, char, pages[char["page"]], common["base"]))
     kerning: dict[tuple[int, int], float] = {}
     for where, pair in described.kernings:
@@ -204,17 +220,41 @@ def _build(path: Path, described: _Description, filter: str) -> Font:
                 line_height=line_height, kerning=kerning, filter=filter)
 
 
-def _page(path: Path, file: str) -> np.ndarray:
-    """A page as (h, w, 4) RGBA, or (h, w) grey where it has no alpha."""
-    page_path = path.parent / file
-    try:
-        with Image.open(page_path) as image:
-            alpha = "A" in image.getbands() or "transparency" in image.info
-            return np.asarray(image.convert("RGBA" if alpha else "L"))
-    except FileNotFoundError:
-        raise FontError(f"{path}: page image {file!r} not found (looked at {page_path})") from None
-    except (UnidentifiedImageError, OSError) as exc:
-        raise FontError(f"{path}: page image {file!r} cannot be read ({exc})") from None
+class _Pages:
+    """The page images of a font, each decoded when a glyph first needs it (never the unused
+    ones), all within one pixel budget together, read only from inside the font's folder."""
+
+    def __init__(self, path: Path, files: dict[int, str]) -> None:
+        self.path, self.files = path, files
+        self.decoded: dict[int, np.ndarray] = {}
+        self.pixels = 0
+
+    def __getitem__(self, page: int) -> np.ndarray:
+        if page not in self.decoded:
+            self.decoded[page] = self._read(page, self.files[page])
+        return self.decoded[page]
+
+    def _read(self, page: int, file: str) -> np.ndarray:
+        """A page as (h, w, 4) RGBA, or (h, w) grey where it has no alpha."""
+        path = self.path
+        if "\0" in file:
+            raise FontError(f"{path}: page {page} file name holds a NUL byte ({file!r})")
+        try:
+            found = resolve_inside(path.parent, file, what="page image")
+        except OutsideFolderError as exc:
+            raise FontError(f"{path}: {exc} (pages must be inside the font's folder)") from None
+        if not found.exists():
+            raise FontError(f"{path}: page image {file!r} not found in the font's folder")
+        try:
+            with open_image(found, f"page image {file!r}") as image:
+                self.pixels += image.size[0] * image.size[1]
+                if self.pixels > MAX_IMAGE_PIXELS:
+                    raise FontError(f"{path}: the pages used have more than the "
+                                    f"{MAX_IMAGE_PIXELS} pixels a font's pages may have")
+                alpha = "A" in image.getbands() or "transparency" in image.info
+                return np.asarray(image.convert("RGBA" if alpha else "L"))
+        except TextureError as exc:
+            raise FontError(f"{path}: {exc}") from None
 
 
 def _glyph(path: Path, where: str, char: dict[str, Any], page: np.ndarray, base: int) -> GlyphImage:
