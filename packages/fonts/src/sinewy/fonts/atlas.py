@@ -174,17 +174,20 @@ class Font:
     @classmethod
     def from_truetype(
         cls, path: str | Path, size: int, *, chars: Iterable[str] = PRINTABLE_ASCII,
-        antialias: bool = True, filter: str = "nearest",
+        antialias: bool = True, filter: str = "nearest", face: int = 0,
     ) -> Font:
-        """Rasterise a TrueType/OpenType font at ``size`` pixels per em (FreeType), with its
-        kerning (the GPOS ``kern`` feature, else the legacy ``kern`` table)."""
+        """Rasterise a TrueType/OpenType/WOFF font at ``size`` pixels per em (FreeType), with
+        its kerning (the GPOS ``kern`` feature, else the legacy ``kern`` table); ``face``
+        picks the font of a collection (``.ttc``). A relative path is in the game's folder."""
         from sinewy.fonts.truetype import load_truetype
 
-        return load_truetype(path, size, chars=chars, antialias=antialias, filter=filter)
+        return load_truetype(path, size, chars=chars, antialias=antialias, filter=filter,
+                             face=face)
 
     @classmethod
     def from_bmfont(cls, path: str | Path, *, filter: str = "nearest") -> Font:
-        """Load an AngelCode BMFont (text, XML or binary ``.fnt``) and its page images."""
+        """Load an AngelCode BMFont (text, XML or binary ``.fnt``) and its page images; a
+        relative path is in the game's folder."""
         from sinewy.fonts.bmfont import load_bmfont
 
         return load_bmfont(path, filter=filter)

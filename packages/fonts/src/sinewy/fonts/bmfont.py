@@ -13,15 +13,18 @@ inside the font's folder, and numbers are 32-bit.
 
 from __future__ import annotations
 
+import os
 import re
+import stat
 import struct
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from sinewy.core.app import resolve_path
 from sinewy.core.assets import MAX_IMAGE_PIXELS
-from sinewy.core.paths import OutsideFolderError, resolve_inside
+from sinewy.core.paths import MissingFileError, OutsideFolderError, resolve_inside
 from sinewy.fonts.atlas import NEWLINE, Font, FontError, GlyphImage
 from sinewy.render.material import TextureError, open_image
 
@@ -52,9 +55,15 @@ class _Description:
 
 
 def load_bmfont(path: str | Path, *, filter: str = "nearest") -> Font:
-    """The font of a BMFont descriptor and its pages (paths relative to the ``.fnt``)."""
-    path = Path(path)
+    """The font of a BMFont descriptor and its pages (paths relative to the ``.fnt``); a
+    relative ``path`` is found through ``resolve_path`` (the game's folder)."""
     try:
+        path = resolve_path(path, what="BMFont")
+    except MissingFileError as exc:
+        raise FontError(f"{path}: cannot read the BMFont file ({exc})") from None
+    try:
+        if not stat.S_ISREG(os.stat(path).st_mode):
+            raise FontError(f"{path}: not a regular file")
         data = path.read_bytes()
     except OSError as exc:
         raise FontError(f"{path}: cannot read the BMFont file ({exc.strerror})") from None

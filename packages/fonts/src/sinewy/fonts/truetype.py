@@ -8,55 +8,71 @@ work over pooled glyphs rather than a shaping run per frame.
 from __future__ import annotations
 
 import io
-from collections.abc import Iterable
+import os
+import stat
+from collections.abc import Collection, Iterable
 from pathlib import Path
 from typing import Any
 
 import freetype
 import numpy as np
 from fontTools.ttLib import TTFont
+from sinewy.core.app import resolve_path
+from sinewy.core.paths import MissingFileError
 from sinewy.fonts.atlas import NEWLINE, Font, FontError, GlyphImage
+from sinewy.fonts.gpos import gpos_kerning
 
 MAX_SIZE = 1024  # pixels per em
+MAX_FONT_BYTES = 64 << 20  # a font file, and a WOFF / WOFF2 font once decompressed
+MAX_GLYPH_EMS = 4  # a glyph's bitmap may be this many em wide and tall (checked before drawing)
+MAX_PAIRS = 1 << 20  # kerning pairs between the characters asked for
 
 
 def load_truetype(
     path: str | Path, size: int, *, chars: Iterable[str], antialias: bool = True,
-    filter: str = "nearest",
+    filter: str = "nearest", face: int = 0,
 ) -> Font:
-    """The atlas of ``chars`` (those the font has) at ``size`` pixels per em."""
-    path = Path(path)
+    """The atlas of ``chars`` (those the font has) at ``size`` pixels per em, from face ``face``
+    of a collection (``.ttc``; 0 for a single font). A relative ``path`` is found through
+    ``resolve_path`` (the game's folder)."""
+    path = _resolved(path)
     if isinstance(size, bool) or not isinstance(size, int) or not 1 <= size <= MAX_SIZE:
         raise FontError(f"{path}: size {size!r}, expected whole pixels from 1 to {MAX_SIZE}")
+    if isinstance(face, bool) or not isinstance(face, int) or face < 0:
+        raise FontError(f"{path}: face {face!r}, expected a face index >= 0")
     codes = sorted({ord(c) for c in chars} - {NEWLINE})
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise FontError(f"{path}: cannot read the font file ({exc.strerror})") from None
-    face = _face(path, data, size)
-    flags = freetype.FT_LOAD_RENDER | (
-        freetype.FT_LOAD_TARGET_NORMAL if antialias else freetype.FT_LOAD_TARGET_MONO
-    )
+    data = _read(path)
+    loaded = _face(path, data, size, face)
+    render = freetype.FT_RENDER_MODE_NORMAL if antialias else freetype.FT_RENDER_MODE_MONO
+    flags = freetype.FT_LOAD_TARGET_NORMAL if antialias else freetype.FT_LOAD_TARGET_MONO
+    limit = MAX_GLYPH_EMS * size + 2
     glyphs, names = [], {}
     for code in codes:
-        index = face.get_char_index(code)
+        index = loaded.get_char_index(code)
         if not index:
             continue  # not in the font: drawn as the replacement character
         try:
-            face.load_glyph(index, flags)
+            loaded.load_glyph(index, flags)  # the outline and its metrics, not yet pixels
+            slot = loaded.glyph
+            width, height = -(-slot.metrics.width // 64) + 2, -(-slot.metrics.height // 64) + 2
+            if width > limit or height > limit:
+                raise FontError(
+                    f"{path}: character {code} (U+{code:04X}) is {width - 2}x{height - 2} "
+                    f"pixels at size {size}, more than {MAX_GLYPH_EMS} em each way")
+            slot.render(render)
         except freetype.FT_Exception as exc:
             raise FontError(
                 f"{path}: cannot render character {code} (U+{code:04X}): {exc}"
             ) from None
-        slot = face.glyph
         glyphs.append(GlyphImage(code, _pixels(slot.bitmap), slot.bitmap_left, slot.bitmap_top,
                                  slot.advance.x / 64))
         names[code] = index
     if not glyphs:
         raise FontError(f"{path}: has none of the {len(codes)} characters asked for")
-    metrics = face.size
-    scale = size / face.units_per_EM
-    kerning = {pair: units * scale for pair, units in font_kerning(path, data, names).items()}
+    metrics = loaded.size
+    scale = size / loaded.units_per_EM
+    kerning = {pair: units * scale
+               for pair, units in font_kerning(path, data, names, face).items()}
     return Font(
         f"{path.name} {size}px", glyphs, ascent=metrics.ascender / 64,
         descent=-metrics.descender / 64, line_height=metrics.height / 64, kerning=kerning,
@@ -64,15 +80,48 @@ def load_truetype(
     )
 
 
-def _face(path: Path, data: bytes, size: int) -> freetype.Face:
+def _resolved(path: str | Path) -> Path:
     try:
-        face = freetype.Face(io.BytesIO(data))
+        return resolve_path(path, what="font")
+    except MissingFileError as exc:
+        raise FontError(f"{path}: cannot read the font file ({exc})") from None
+
+
+def _read(path: Path) -> bytes:
+    """The file's bytes, at most ``MAX_FONT_BYTES`` (from its size, before reading), and for a
+    WOFF / WOFF2 font at most that many once decompressed (from its header)."""
+    try:
+        status = os.stat(path)
+        if not stat.S_ISREG(status.st_mode):
+            raise FontError(f"{path}: not a regular file")
+        if status.st_size > MAX_FONT_BYTES:
+            raise FontError(f"{path}: {status.st_size} bytes, more than the {MAX_FONT_BYTES} "
+                            "a font file may have")
+        data = path.read_bytes()
+    except OSError as exc:
+        raise FontError(f"{path}: cannot read the font file ({exc.strerror})") from None
+    if data[:4] in (b"wOFF", b"wOF2") and len(data) >= 20:
+        inflated = int.from_bytes(data[16:20], "big")  # totalSfntSize
+        if data[:4] == b"wOFF":  # and what the table directory says each table inflates to
+            count = int.from_bytes(data[12:14], "big")
+            inflated = max(inflated, sum(int.from_bytes(data[44 + 20 * i + 12:44 + 20 * i + 16],
+                                                        "big") for i in range(count)))
+        if inflated > MAX_FONT_BYTES:
+            raise FontError(f"{path}: a WOFF font that decompresses to {inflated} bytes, more "
+                            f"than the {MAX_FONT_BYTES} a font may have")
+    return data
+
+
+def _face(path: Path, data: bytes, size: int, index: int = 0) -> freetype.Face:
+    try:
+        face = freetype.Face(io.BytesIO(data), index=index)
         if not face.is_scalable:
             raise FontError(f"{path}: a bitmap-only font; load its bitmaps as a BMFont instead")
         face.set_pixel_sizes(0, size)
     except freetype.FT_Exception as exc:
         raise FontError(
             f"{path}: not a TrueType/OpenType font that FreeType can read ({exc})"
+            + (f", or it has no face {index}" if index else "")
         ) from None
     return face
 
@@ -88,80 +137,35 @@ def _pixels(bitmap: Any) -> np.ndarray:
     return np.ascontiguousarray(raw[:, :width])
 
 
-def font_kerning(path: Path, data: bytes, glyph_of: dict[int, int]) -> dict[tuple[int, int], int]:
+def font_kerning(path: Path, data: bytes, glyph_of: dict[int, int],
+                 face: int = 0) -> dict[tuple[int, int], int]:
     """Horizontal kerning in font units between the characters of ``glyph_of`` (code -> glyph
-    index), as harfbuzz applies it: the GPOS ``kern`` feature where the font has one, else
-    the format 0 subtables of the ``kern`` table."""
+    index), as harfbuzz applies it: the GPOS ``kern`` feature where the font has one (read in
+    bounded work, ``sinewy.fonts.gpos``), else the format 0 subtables of the ``kern`` table."""
+    codes_of: dict[int, list[int]] = {}
+    for code, index in glyph_of.items():
+        codes_of.setdefault(index, []).append(code)
     try:
-        font = TTFont(io.BytesIO(data), lazy=True)
-        order = font.getGlyphOrder()
-        names: dict[str, list[int]] = {}
-        for code, index in glyph_of.items():
-            names.setdefault(order[index], []).append(code)
-        if "GPOS" in font and _kern_lookups(font["GPOS"].table):
-            by_name = _gpos_pairs(font["GPOS"].table, names)
-        elif "kern" in font:
-            by_name = _kern_table_pairs(font["kern"], names)
-        else:
-            return {}
+        font = TTFont(io.BytesIO(data), lazy=True, fontNumber=face)
+        by_index = gpos_kerning(font.getTableData("GPOS"), codes_of) if "GPOS" in font else None
+        if by_index is None and "kern" in font:
+            order = font.getGlyphOrder()
+            named = {order[index]: index for index in codes_of}
+            by_index = {(named[a], named[b]): value for (a, b), value in
+                        _kern_table_pairs(font["kern"], named).items()}
     except Exception as exc:  # fontTools raises many kinds on a damaged table
         raise FontError(
             f"{path}: cannot read its kerning ({type(exc).__name__}: {exc})"
         ) from None
-    return {(a, b): value for (first, second), value in by_name.items()
-            for a in names[first] for b in names[second]}
+    pairs = sum(len(codes_of[a]) * len(codes_of[b]) for a, b in by_index or {})
+    if pairs > MAX_PAIRS:
+        raise FontError(f"{path}: {pairs} kerning pairs between the characters asked for, more "
+                        f"than {MAX_PAIRS}")
+    return {(a, b): value for (first, second), value in (by_index or {}).items()
+            for a in codes_of[first] for b in codes_of[second]}
 
 
-def _kern_lookups(gpos: Any) -> list[int]:
-    if gpos.FeatureList is None or gpos.LookupList is None:
-        return []
-    return sorted({index for record in gpos.FeatureList.FeatureRecord
-                   if record.FeatureTag == "kern" for index in record.Feature.LookupListIndex})
-
-
-def _gpos_pairs(gpos: Any, names: dict[str, list[int]]) -> dict[tuple[str, str], int]:
-    """Pair adjustments (lookup type 2, also inside extension lookups) of the ``kern`` lookups:
-    within a lookup the first subtable that covers a pair applies; lookups add up."""
-    pairs: dict[tuple[str, str], int] = {}
-    for index in _kern_lookups(gpos):
-        lookup = gpos.LookupList.Lookup[index]
-        covered: set[tuple[str, str]] = set()
-        for subtable in lookup.SubTable:
-            kind = lookup.LookupType
-            if kind == 9:  # extension: the real subtable inside
-                kind, subtable = subtable.ExtensionLookupType, subtable.ExtSubTable
-            if kind != 2:
-                continue
-            for pair, value in _pair_subtable(subtable, names):
-                if pair not in covered:
-                    covered.add(pair)
-                    if value:
-                        pairs[pair] = pairs.get(pair, 0) + value
-    return pairs
-
-
-def _pair_subtable(subtable: Any, names: dict[str, list[int]]) -> Iterable[tuple[Any, int]]:
-    wanted = [name for name in subtable.Coverage.glyphs if name in names]
-    if subtable.Format == 1:
-        position = {name: i for i, name in enumerate(subtable.Coverage.glyphs)}
-        for first in wanted:
-            for record in subtable.PairSet[position[first]].PairValueRecord:
-                if record.SecondGlyph in names:
-                    yield (first, record.SecondGlyph), _x_advance(record.Value1)
-    elif subtable.Format == 2:
-        first_class = subtable.ClassDef1.classDefs
-        second_class = subtable.ClassDef2.classDefs
-        for first in wanted:
-            row = subtable.Class1Record[first_class.get(first, 0)].Class2Record
-            for second in names:
-                yield (first, second), _x_advance(row[second_class.get(second, 0)].Value1)
-
-
-def _x_advance(value: Any) -> int:
-    return int(getattr(value, "XAdvance", 0) or 0) if value is not None else 0
-
-
-def _kern_table_pairs(table: Any, names: dict[str, list[int]]) -> dict[tuple[str, str], int]:
+def _kern_table_pairs(table: Any, names: Collection[str]) -> dict[tuple[str, str], int]:
     pairs: dict[tuple[str, str], int] = {}
     for subtable in table.kernTables:
         horizontal = getattr(subtable, "coverage", 1) & 1
