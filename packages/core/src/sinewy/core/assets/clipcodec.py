@@ -239,6 +239,21 @@ class StorageLayout:
     segment_start: np.ndarray  # its first bit
 
 
+def key_count(clip: Clip) -> int:
+    """The keys ``clip`` decodes to, from its records and key sets only (nothing allocated per
+    key; 0 for a clip whose frames are out of range, which ``storage_layout`` refuses)."""
+    records = np.asarray(clip.tracks)
+    frames = int(clip.frames)
+    if not 1 <= frames <= MAX_FRAMES:
+        return 0
+    _, _, mode = unpack_format(records["format"])
+    key_bits = int(np.count_nonzero(mode == BITSET)) * frames
+    stored = np.asarray(clip.bits)[:-(-key_bits // 8)]
+    bitset = int(np.unpackbits(stored, bitorder="little")[:key_bits].sum()) if key_bits else 0
+    return int(np.count_nonzero(mode == EVERY)) * frames + int(
+        np.count_nonzero(mode == SINGLE)) + bitset
+
+
 def storage_layout(clip: Clip) -> StorageLayout:
     """Check a clip's track storage for consistency and say where everything lies; raises
     ``StorageError`` naming the field. A few vectorised passes; no value is decoded."""

@@ -20,6 +20,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from .clipcodec import key_count
 from .layout import (
     ALIGN,
     HEADER,
@@ -57,6 +58,10 @@ from .validate import (
 # twice), is at most the file's size plus this: a file cannot make the reader build more text
 # than it holds by pointing many references at one long string.
 TEXT_SLACK = 1 << 20
+# The keys all clips decode, together, are at most one per byte of the file plus this: a key
+# stored in no bits (every frame keyed, all residual widths 0) still decodes to 16 bytes and
+# takes some 200 while decoding, so a file cannot make clips far larger than itself.
+KEY_SLACK = 1 << 20
 
 # kind -> (dtype, record shape) of its numpy view: an array of shape (count, *record shape);
 # string references as (count, 2) uint32 (offset, length)
@@ -229,11 +234,25 @@ class _Reader:
                  for i, (mesh, width) in enumerate(skins.tolist())]
         clips = [self._clip(i, record, views, rows[_CLIP_FIRST, i], rows[_CLIP_WEIGHTS, i])
                  for i, record in enumerate(clips.tolist())]
+        self._bound_keys(clips)
         first = rows[_ASSET_EXTRA, 0]
         materials, images = self._materials(*views[first:first + 3])
         asset = Asset(nodes, meshes, skins, clips, self._metadata(metadata), materials, images)
         check_asset(asset)
         return asset
+
+    def _bound_keys(self, clips: list[Clip]) -> None:
+        """Refuse clips that decode to more keys than the file's size allows (``KEY_SLACK``),
+        counted from their records before any key is decoded."""
+        limit = len(self.data) + KEY_SLACK
+        keys = 0
+        for i, clip in enumerate(clips):
+            keys += key_count(clip)
+            if keys > limit:
+                total = keys + sum(key_count(later) for later in clips[i + 1:])
+                raise self.table.error(_CLIPS, i, f"the clips decode to {total} keys, more "
+                                       f"than the {limit} a {len(self.data)}-byte file may "
+                                       "hold (one a byte + 1 Mi)")
 
     def _bools(self, array: np.ndarray, kind: int, owner: int) -> np.ndarray:
         if len(array) and np.maximum.reduce(array.view(np.uint8)) > 1:
