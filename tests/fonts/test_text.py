@@ -196,7 +196,7 @@ def test_bad_values_are_refused_by_field(headless) -> None:
         (dict(position=(1, float("nan"))), ValueError, "Text.position .* 2 finite numbers"),
         (dict(align="middle"), ValueError, "Text.align = 'middle': expected one of left"),
         (dict(anchor="centre"), ValueError, "Text.anchor = 'centre': expected one of"),
-        (dict(scale=0), ValueError, "Text.scale = 0: expected a finite number > 0"),
+        (dict(scale=0), ValueError, r"Text.scale = 0: expected a finite number in \(0, 1e\+06\]"),
         (dict(width=-5), ValueError, "Text.width = -5"),
         (dict(color=(1, 1)), ValueError, "Text.color .* 3 or 4 finite numbers"),
     ]

@@ -8,7 +8,7 @@ width, line spacing, horizontal alignment of each line and a vertical anchor of 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -19,6 +19,7 @@ if TYPE_CHECKING:
 
 ALIGN = {"left": 0.0, "center": 0.5, "right": 1.0}
 ANCHORS = ("baseline", "top", "middle", "bottom")
+MAX_LINE_SPACING = 1000.0  # line heights from one baseline to the next
 _SPACE, _NEWLINE = 32, 10
 
 
@@ -41,8 +42,30 @@ class Layout:
 
 
 def text_codes(text: str) -> np.ndarray:
-    """The character codes of ``text``, uint32."""
-    return np.frombuffer(text.encode("utf-32-le"), np.uint32)
+    """The character codes of ``text``, uint32 (``ValueError`` for a lone surrogate)."""
+    try:
+        return np.frombuffer(text.encode("utf-32-le"), np.uint32)
+    except UnicodeEncodeError as error:
+        raise ValueError(surrogate_message(error)) from None
+
+
+def surrogate_message(error: UnicodeEncodeError) -> str:
+    """What is wrong with a text that holds a lone surrogate (no character: unencodable)."""
+    return (f"a lone surrogate U+{ord(error.object[error.start]):04X} at index {error.start}: "
+            "expected Unicode text")
+
+
+def check_options(width: float | None, line_spacing: float, align: str, anchor: str) -> None:
+    """Refuse layout options no layout can use, naming the option (``ValueError``)."""
+    if align not in ALIGN:
+        raise ValueError(f"align {align!r}: expected one of {', '.join(ALIGN)}")
+    if anchor not in ANCHORS:
+        raise ValueError(f"anchor {anchor!r}: expected one of {', '.join(ANCHORS)}")
+    if not 0 < line_spacing <= MAX_LINE_SPACING:  # also refuses NaN
+        raise ValueError(f"line_spacing {line_spacing!r}: expected a finite number in "
+                         f"(0, {MAX_LINE_SPACING:g}]")
+    if width is not None and not (0 < width < float("inf")):
+        raise ValueError(f"width {width!r}: expected a finite number > 0, or None")
 
 
 def layout(
@@ -68,6 +91,8 @@ def layout_many(
     anchors: Sequence[str],
 ) -> Layout:
     """Lay many texts out at once, each with its own wrap width, spacing, align and anchor."""
+    for options in zip(widths, line_spacings, aligns, anchors, strict=True):
+        check_options(*options)
     lengths = np.fromiter(map(len, texts), np.int64, len(texts))
     codes = text_codes("".join(texts))
     n, count = len(codes), len(texts)
@@ -121,23 +146,35 @@ def _wrap(starts: np.ndarray, pen: np.ndarray, advance: np.ndarray, visible: np.
           codes: np.ndarray, width: float) -> None:
     """Mark in ``starts`` (one text's) where greedy wrapping at ``width`` begins new lines:
     after the last space before the first character whose ink passes the width, else before
-    that character; the spaces at a break end the line before."""
+    that character; the spaces at a break end the line before. Linear: each search looks at
+    a window that doubles until it finds what it looks for, so a line costs about its length."""
     n, begin = len(starts), 0
     space = codes == _SPACE
     blank = space | (codes == _NEWLINE)
     hard = np.flatnonzero(starts)
     while begin < n:
         end = int(hard[hard.searchsorted(begin, "right")]) if begin < hard[-1] else n
-        over = np.flatnonzero(visible[begin:end] & (pen[begin:end] - pen[begin]
-                                                    + advance[begin:end] > width))
-        if not len(over):
+        k = _first(lambda a, b, o=pen[begin]: visible[a:b] & (pen[a:b] - o + advance[a:b] > width),
+                   begin, end)
+        if k == end:
             begin = end
             continue
-        k = begin + int(over[0])
         gaps = np.flatnonzero(space[begin + 1 : k])
         new = begin + 2 + int(gaps[-1]) if len(gaps) else max(k, begin + 1)
-        inked = np.flatnonzero(~blank[new:end])  # spaces at a break stay on the line before
-        new = new + int(inked[0]) if len(inked) else end
+        new = _first(lambda a, b: ~blank[a:b], new, end)  # spaces at a break stay before
         if new < end:
             starts[new] = True
         begin = min(new, end)
+
+
+def _first(test: Callable[[int, int], np.ndarray], start: int, end: int) -> int:
+    """The first index in ``start..end`` where ``test(a, b)`` (a mask of ``a..b``) holds, else
+    ``end``; windows of 64, 128, ... elements, so the work is about the distance found."""
+    size = 64
+    while start < end:
+        stop = min(end, start + size)
+        found = np.flatnonzero(test(start, stop))
+        if len(found):
+            return start + int(found[0])
+        start, size = stop, 2 * size
+    return end

@@ -16,11 +16,18 @@ from typing import Any
 import esper
 import numpy as np
 from sinewy.fonts.atlas import Font
-from sinewy.fonts.layout import ALIGN, ANCHORS, layout_many
+from sinewy.fonts.layout import (
+    ALIGN,
+    ANCHORS,
+    MAX_LINE_SPACING,
+    layout_many,
+    surrogate_message,
+)
 from sinewy.render.shader import Shader, sprite_shader
 from sinewy.render.sprites import SpriteBatch, Sprites
 from sinewy.render.transform import check_world
 
+MAX_SCALE = 1e6  # world units per font pixel
 _GROWTH = 64  # glyph slots a pool grows by at least (its sprite table grows by doubling)
 
 
@@ -163,9 +170,23 @@ def _wrap_width(value: Any, field: str) -> float | None:
     return None if value is None else _positive(value, field)
 
 
+def _bounded(limit: float) -> Callable[[Any, str], float]:
+    def check(value: Any, field: str) -> float:
+        number = float(value)
+        if not 0 < number <= limit:  # also refuses NaN
+            raise ValueError(f"{field} = {value!r}: expected a finite number in (0, {limit:g}]")
+        return number
+
+    return check
+
+
 def _string(value: Any, field: str) -> str:
     if not isinstance(value, str):
         raise TypeError(f"{field} = {value!r}: expected a str")
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError as error:  # the renderer could never draw it
+        raise ValueError(f"{field} = {value!r}: {surrogate_message(error)}") from None
     return value
 
 
@@ -214,9 +235,9 @@ class Text:
     align = _Setting(_choice(tuple(ALIGN)), "left, center or right: how lines line up.")
     anchor = _Setting(_choice(ANCHORS), "Which point of the block ``position`` is.")
     width = _Setting(_wrap_width, "Wrap width in world units, or None.")
-    line_spacing = _Setting(_positive, "Multiplies the font's line height.")
+    line_spacing = _Setting(_bounded(MAX_LINE_SPACING), "Multiplies the font's line height.")
     color = _Setting(lambda v, f: _color(v, f), "RGBA multiplier of every glyph.")
-    scale = _Setting(_positive, "World units per font pixel.")
+    scale = _Setting(_bounded(MAX_SCALE), "World units per font pixel.")
     snap = _Setting(lambda v, f: bool(v), "Round glyph corners to whole world units.")
 
     def __init__(
