@@ -109,6 +109,8 @@ class Font:
         pixels = np.zeros((rows * height, columns * width, 4), np.uint8)
         pixels[..., :3] = 255  # transparent white: no dark fringe where linear filtering blends
         for index, glyph in enumerate(glyphs):
+            if not self.ink[index]:
+                continue  # draws nothing (and may not fit the cell, which the ink sets)
             row, column = divmod(index, columns)
             h, w = glyph.pixels.shape[:2]
             x = column * width + self.origin[0] + glyph.left

@@ -225,8 +225,11 @@ def _build(path: Path, described: _Description, filter: str) -> Font:
     base, line_height = common["base"], common["lineHeight"]
     if line_height < 0 or base < 0:
         raise FontError(f"{path}: lineHeight {line_height} and base {base} must be >= 0")
-    return Font(path.name, glyphs, ascent=base, descent=max(line_height - base, 0),
-                line_height=line_height, kerning=kerning, filter=filter)
+    try:
+        return Font(path.name, glyphs, ascent=base, descent=max(line_height - base, 0),
+                    line_height=line_height, kerning=kerning, filter=filter)
+    except FontError as exc:  # named by the font's name: name the file
+        raise FontError(f"{path}: {str(exc).removeprefix(f'{path.name}: ')}") from None
 
 
 class _Pages:

@@ -73,11 +73,12 @@ def load_truetype(
     scale = size / loaded.units_per_EM
     kerning = {pair: units * scale
                for pair, units in font_kerning(path, data, names, face).items()}
-    return Font(
-        f"{path.name} {size}px", glyphs, ascent=metrics.ascender / 64,
-        descent=-metrics.descender / 64, line_height=metrics.height / 64, kerning=kerning,
-        filter=filter,
-    )
+    name = f"{path.name} {size}px"
+    try:
+        return Font(name, glyphs, ascent=metrics.ascender / 64, descent=-metrics.descender / 64,
+                    line_height=metrics.height / 64, kerning=kerning, filter=filter)
+    except FontError as exc:  # named by the font's name: name the file
+        raise FontError(f"{path}: {str(exc).removeprefix(f'{name}: ')}") from None
 
 
 def _resolved(path: str | Path) -> Path:

@@ -27,6 +27,9 @@ if TYPE_CHECKING:
     from sinewy.core.assets import MaterialData
 
 
+MAX_IMAGE_BYTES = 256 << 20  # an image file read from disk
+
+
 class TextureError(ValueError):
     """An image that cannot be read or has the wrong shape."""
 
@@ -38,10 +41,15 @@ def open_image(source: Path | io.BytesIO, name: str, *,
     ``MAX_IMAGE_PIXELS`` (and to be ``expected``, (width, height), when given), before any
     pixel is decoded; every failure, in the ``with`` body too, is a ``TextureError`` naming
     ``name``. A path must be a regular file (a FIFO is never opened)."""
-    if isinstance(source, Path):
+    if isinstance(source, Path):  # read whole, bounded: Pillow may ask a file for 4 GB
         try:
-            if not stat.S_ISREG(os.stat(source).st_mode):
+            status = os.stat(source)
+            if not stat.S_ISREG(status.st_mode):
                 raise TextureError(f"{name}: not a regular file")
+            if status.st_size > MAX_IMAGE_BYTES:
+                raise TextureError(f"{name}: {status.st_size} bytes, more than the "
+                                   f"{MAX_IMAGE_BYTES} an image file may have")
+            source = io.BytesIO(source.read_bytes())
         except OSError as exc:
             raise TextureError(f"{name}: cannot be read ({exc.strerror})") from None
     try:
@@ -56,6 +64,9 @@ def open_image(source: Path | io.BytesIO, name: str, *,
             yield image
     except TextureError:
         raise
+    except MemoryError:  # a damaged file whose decoder asks for more than there is
+        raise TextureError(f"{name}: not a readable image (it asks for more memory than "
+                           "there is)") from None
     except Image.DecompressionBombError as exc:  # Pillow's own limit, past ours
         raise TextureError(f"{name}: more than the {MAX_IMAGE_PIXELS} pixels an image may "
                            f"have ({exc})") from None
