@@ -5,10 +5,10 @@ name them as given, never as absolute machine paths."""
 from __future__ import annotations
 
 import os
-import threading
 from pathlib import Path
 
 import pytest
+from hang_guard import raised_within
 from sinewy.core.paths import OutsideFolderError, read_inside, resolve_inside
 
 
@@ -59,19 +59,8 @@ def test_size_is_checked_before_reading(pack: Path) -> None:
 
 def test_a_fifo_is_refused_without_opening_it(pack: Path) -> None:
     os.mkfifo(pack / "pipe.png")
-    result: list[BaseException] = []
-
-    def attempt() -> None:
-        try:
-            read_inside(pack, "pipe.png", max_bytes=100)
-        except OSError as error:
-            result.append(error)
-
-    thread = threading.Thread(target=attempt, daemon=True)
-    thread.start()
-    thread.join(5)
-    assert not thread.is_alive(), "reading a FIFO hung"
-    assert "not a regular file" in str(result[0])
+    error = raised_within(lambda: read_inside(pack, "pipe.png", max_bytes=100))
+    assert isinstance(error, OSError) and "not a regular file" in str(error)
     with pytest.raises(OSError, match="not a regular file"):
         read_inside(pack, "textures", max_bytes=100)  # a folder neither
 

@@ -5,7 +5,6 @@ line naming the file. Also the ``chnl`` rule on coloured pages (a red/blue swap 
 from __future__ import annotations
 
 import os
-import threading
 import tracemalloc
 from pathlib import Path
 
@@ -13,6 +12,7 @@ import crafted_images
 import numpy as np
 import pytest
 from fontmaker import binary_fnt, cell_alpha, text_fnt, write_pages
+from hang_guard import raised_within
 from PIL import Image
 from sinewy.fonts import Font, FontError, load_font
 from sinewy.fonts.bmfont import MAX_PAGES
@@ -68,19 +68,8 @@ def test_a_fifo_page_is_refused_without_hanging(tmp_path: Path) -> None:
     os.mkfifo(tmp_path / "page 0.png")
     path = tmp_path / "f.fnt"
     path.write_text(text_fnt())
-    errors: list[BaseException] = []
-
-    def attempt() -> None:
-        try:
-            load_font(path)
-        except FontError as error:
-            errors.append(error)
-
-    thread = threading.Thread(target=attempt, daemon=True)
-    thread.start()
-    thread.join(10)
-    assert not thread.is_alive(), "a FIFO page hung the load"
-    assert "not a regular file" in str(errors[0])
+    error = raised_within(lambda: load_font(path))
+    assert isinstance(error, FontError) and "not a regular file" in str(error)
 
 
 def test_a_page_over_the_pixel_budget_is_refused(tmp_path: Path) -> None:

@@ -5,13 +5,13 @@ the size its record states."""
 from __future__ import annotations
 
 import os
-import threading
 import tracemalloc
 from pathlib import Path
 
 import numpy as np
 import pytest
 from crafted_images import png
+from hang_guard import raised_within
 from sinewy.core.assets import MAX_IMAGE_PIXELS, Asset, ImageData, MaterialData, Nodes
 from sinewy.render.assets import LoadedAsset
 from sinewy.render.material import Texture, TextureError
@@ -61,19 +61,8 @@ def test_an_asset_image_must_be_the_size_its_record_says() -> None:
 
 def test_a_fifo_is_not_opened(tmp_path: Path) -> None:
     os.mkfifo(tmp_path / "pipe.png")
-    errors: list[BaseException] = []
-
-    def attempt() -> None:
-        try:
-            Texture.from_file(tmp_path / "pipe.png")
-        except TextureError as error:
-            errors.append(error)
-
-    thread = threading.Thread(target=attempt, daemon=True)
-    thread.start()
-    thread.join(5)
-    assert not thread.is_alive(), "opening a FIFO hung"
-    assert str(tmp_path / "pipe.png") in str(errors[0])
+    error = raised_within(lambda: Texture.from_file(tmp_path / "pipe.png"))
+    assert isinstance(error, TextureError) and str(tmp_path / "pipe.png") in str(error)
 
 
 @pytest.mark.parametrize("data, record, message", [

@@ -71,31 +71,38 @@ def resolve_inside(folder: str | os.PathLike[str], name: str, *, what: str = "fi
 def read_inside(folder: str | os.PathLike[str], name: str, *, max_bytes: int,
                 what: str = "file") -> bytes:
     """The bytes of the regular file ``resolve_inside(folder, name)``, at most ``max_bytes``
-    (checked from its size before reading, and again while reading). ``OutsideFolderError``
-    for a name outside; ``OSError`` whose message names ``name`` as given (never the absolute
-    path) for a missing file, one that is not a regular file (a FIFO is never opened) or one
-    too large."""
-    path = resolve_inside(folder, name, what=what)
+    (``read_bounded``). ``OutsideFolderError`` for a name outside; ``OSError`` whose message
+    names ``name`` as given, never the absolute path."""
+    return read_bounded(resolve_inside(folder, name, what=what), max_bytes=max_bytes,
+                        what=f"{what} {name!r}")
+
+
+def read_bounded(path: str | os.PathLike[str], *, max_bytes: int, what: str | None = None) -> bytes:
+    """The bytes of the regular file ``path``, at most ``max_bytes`` (checked from its size
+    before reading, and again while reading; a FIFO is never opened). ``OSError`` whose
+    message (``strerror``) begins with ``what`` (default: the path) for a missing file, one
+    that is not a regular file, one too large or one that cannot be read."""
+    label = str(path) if what is None else what
     try:
-        size = _regular_size(os.stat(path), what, name)
+        size = _regular_size(os.stat(path), label)
         if size > max_bytes:
-            raise OSError(errno.EFBIG, f"{what} {name!r}: {size} bytes, more than {max_bytes}")
+            raise OSError(errno.EFBIG, f"{label}: {size} bytes, more than {max_bytes}")
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOFOLLOW", 0))
     except FileNotFoundError:
-        raise FileNotFoundError(errno.ENOENT, f"{what} {name!r} not found") from None
+        raise FileNotFoundError(errno.ENOENT, f"{label} not found") from None
     except OSError as error:
         if error.errno in (errno.EFBIG, errno.EINVAL):
             raise
-        raise OSError(error.errno, f"{what} {name!r}: cannot be read ({error.strerror})") from None
+        raise OSError(error.errno, f"{label}: cannot be read ({error.strerror})") from None
     with os.fdopen(fd, "rb") as file:
-        _regular_size(os.fstat(fd), what, name)  # the file opened is the one checked
-        data = file.read(max_bytes + 1)
+        size = _regular_size(os.fstat(fd), label)  # the file opened is the one checked
+        data = file.read(min(size, max_bytes) + 1)  # read(n) sets n bytes aside at once
     if len(data) > max_bytes:
-        raise OSError(errno.EFBIG, f"{what} {name!r}: more than {max_bytes} bytes")
+        raise OSError(errno.EFBIG, f"{label}: more than {max_bytes} bytes")
     return data
 
 
-def _regular_size(status: os.stat_result, what: str, name: str) -> int:
+def _regular_size(status: os.stat_result, label: str) -> int:
     if not stat.S_ISREG(status.st_mode):
-        raise OSError(errno.EINVAL, f"{what} {name!r} is not a regular file")
+        raise OSError(errno.EINVAL, f"{label} is not a regular file")
     return status.st_size

@@ -7,9 +7,8 @@ work over pooled glyphs rather than a shaping run per frame.
 
 from __future__ import annotations
 
+import errno
 import io
-import os
-import stat
 from collections.abc import Collection, Iterable
 from pathlib import Path
 from typing import Any
@@ -18,7 +17,7 @@ import freetype
 import numpy as np
 from fontTools.ttLib import TTFont
 from sinewy.core.app import resolve_path
-from sinewy.core.paths import MissingFileError
+from sinewy.core.paths import MissingFileError, read_bounded
 from sinewy.fonts.atlas import NEWLINE, Font, FontError, GlyphImage
 from sinewy.fonts.gpos import gpos_kerning
 
@@ -92,15 +91,11 @@ def _read(path: Path) -> bytes:
     """The file's bytes, at most ``MAX_FONT_BYTES`` (from its size, before reading), and for a
     WOFF / WOFF2 font at most that many once decompressed (from its header)."""
     try:
-        status = os.stat(path)
-        if not stat.S_ISREG(status.st_mode):
-            raise FontError(f"{path}: not a regular file")
-        if status.st_size > MAX_FONT_BYTES:
-            raise FontError(f"{path}: {status.st_size} bytes, more than the {MAX_FONT_BYTES} "
-                            "a font file may have")
-        data = path.read_bytes()
+        data = read_bounded(path, max_bytes=MAX_FONT_BYTES)
     except OSError as exc:
-        raise FontError(f"{path}: cannot read the font file ({exc.strerror})") from None
+        raise FontError(f"{exc.strerror} (a font file may have at most {MAX_FONT_BYTES})"
+                        if exc.errno == errno.EFBIG else f"{path}: cannot read the font file "
+                        f"({exc.strerror.removeprefix(f'{path}: ')})") from None
     if data[:4] in (b"wOFF", b"wOF2") and len(data) >= 20:
         inflated = int.from_bytes(data[16:20], "big")  # totalSfntSize
         if data[:4] == b"wOFF":  # and what the table directory says each table inflates to

@@ -8,8 +8,6 @@ as its pixels are, and ``Material.from_data`` encodes an asset's linear colours 
 from __future__ import annotations
 
 import io
-import os
-import stat
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -21,7 +19,7 @@ import numpy as np
 from PIL import Image, UnidentifiedImageError
 from sinewy.core.app import resolve_path
 from sinewy.core.assets.model import MAX_IMAGE_PIXELS
-from sinewy.core.paths import MissingFileError
+from sinewy.core.paths import MissingFileError, read_bounded
 
 if TYPE_CHECKING:
     from sinewy.core.assets import MaterialData
@@ -43,15 +41,9 @@ def open_image(source: Path | io.BytesIO, name: str, *,
     ``name``. A path must be a regular file (a FIFO is never opened)."""
     if isinstance(source, Path):  # read whole, bounded: Pillow may ask a file for 4 GB
         try:
-            status = os.stat(source)
-            if not stat.S_ISREG(status.st_mode):
-                raise TextureError(f"{name}: not a regular file")
-            if status.st_size > MAX_IMAGE_BYTES:
-                raise TextureError(f"{name}: {status.st_size} bytes, more than the "
-                                   f"{MAX_IMAGE_BYTES} an image file may have")
-            source = io.BytesIO(source.read_bytes())
+            source = io.BytesIO(read_bounded(source, max_bytes=MAX_IMAGE_BYTES, what=name))
         except OSError as exc:
-            raise TextureError(f"{name}: cannot be read ({exc.strerror})") from None
+            raise TextureError(exc.strerror) from None
     try:
         with Image.open(source) as image:
             width, height = image.size
