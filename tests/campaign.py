@@ -7,8 +7,14 @@ run and print a reproduction on failure.
 
 from __future__ import annotations
 
+import json
 import os
+import resource
+import subprocess
+import sys
 from datetime import date
+
+import pytest
 
 LONG = os.environ.get("SINEWY_LONG") == "1"
 SEED = int(os.environ.get("SINEWY_SEED") or date.today().toordinal())
@@ -22,3 +28,33 @@ def cases(long: int, bounded: int) -> int:
 def seed(offset: int = 0) -> int:
     """This run's seed for one campaign (``offset`` tells campaigns apart)."""
     return SEED + offset
+
+
+def cap_address_space(extra: int) -> None:
+    """In a campaign's child: cap the address space at its size now + ``extra`` bytes (Linux;
+    a lower cap in force is kept), so a regression fails instead of swapping."""
+    if sys.platform != "linux":
+        return
+    with open("/proc/self/status") as status:
+        vm = next(int(line.split()[1]) * 1024 for line in status if line.startswith("VmSize"))
+    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+    if soft == resource.RLIM_INFINITY or soft > vm + extra:
+        resource.setrlimit(resource.RLIMIT_AS, (vm + extra, hard))
+
+
+def run_child(script: str, config: dict, timeout: float) -> dict:
+    """Run ``python script CONFIG`` (a campaign printing each case, then ``RESULT {json}``)
+    and return the result; a crash, a hang or no result fails the test naming the last case."""
+    try:
+        done = subprocess.run([sys.executable, script, json.dumps(config)], capture_output=True,
+                              text=True, timeout=timeout, check=False)
+    except subprocess.TimeoutExpired as expired:
+        out = expired.stdout or ""
+        lines = (out.decode() if isinstance(out, bytes) else out).splitlines()
+        pytest.fail(f"the fuzz child hung at case {lines[-1] if lines else '(none)'}")
+    lines = done.stdout.splitlines()
+    if done.returncode or not lines or not lines[-1].startswith("RESULT "):
+        last = lines[-1] if lines else "(no case started)"
+        pytest.fail(f"the fuzz child ended with status {done.returncode} at case {last}: "
+                    f"{done.stderr[-3000:]}")
+    return json.loads(lines[-1].removeprefix("RESULT "))

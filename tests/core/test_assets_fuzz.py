@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import json
 import resource
-import subprocess
 import sys
 import tempfile
 import traceback
@@ -575,13 +574,9 @@ def campaign(folder: Path, random_cases: dict[str, int], attack_cases: dict[str,
 
 def _child(config: dict) -> None:
     """The campaign under an address-space limit; prints its result as the last line."""
-    if sys.platform == "linux":
-        with open("/proc/self/status") as status:
-            vm = next(int(line.split()[1]) * 1024 for line in status if line.startswith("VmSize"))
-        soft, hard = resource.getrlimit(resource.RLIMIT_AS)
-        limit = vm + (1 << 30)
-        if soft == resource.RLIM_INFINITY or soft > limit:
-            resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+    from campaign import cap_address_space
+
+    cap_address_space(1 << 30)
     with tempfile.TemporaryDirectory(prefix="snw_fuzz_") as folder:
         files = bases(Path(folder))  # the bases and the imports: the memory to start from
         del files
@@ -593,15 +588,10 @@ def _child(config: dict) -> None:
 
 def run_campaign(random_cases: dict[str, int], attack_cases: dict[str, int], seed: int,
                  timeout: float) -> dict:
+    from campaign import run_child
+
     config = {"random": random_cases, "attacks": attack_cases, "seed": seed}
-    done = subprocess.run([sys.executable, __file__, json.dumps(config)], capture_output=True,
-                          text=True, timeout=timeout, check=False)
-    lines = done.stdout.splitlines()
-    if done.returncode or not lines or not lines[-1].startswith("RESULT "):
-        last = lines[-1] if lines else "(no case started)"
-        pytest.fail(f"the fuzz child ended with status {done.returncode} at case {last}: "
-                    f"{done.stderr[-3000:]}")
-    result = json.loads(lines[-1].removeprefix("RESULT "))
+    result = run_child(__file__, config, timeout)
     assert result["failed"] == 0, "\n".join(result["failures"])
     assert result["rss_growth"] <= RSS_GROWTH, result["rss_growth"]
     return result
@@ -664,7 +654,7 @@ def test_fuzz_campaign_in_a_child_process() -> None:
 def test_rotating_seed_campaign() -> None:
     """The same campaign with this run's seed (``tests/campaign.py``): a bounded part in every
     run, four long rounds under SINEWY_LONG=1; 0 escapes, 0 crashes, bounded memory."""
-    from campaign import cases, seed  # tests/ (not on the child process's path)
+    from campaign import cases, seed
 
     for round_ in range(cases(4, 1)):
         run_campaign({"four": cases(20_000, 300), "eight": cases(5_000, 100)},
@@ -673,4 +663,5 @@ def test_rotating_seed_campaign() -> None:
 
 
 if __name__ == "__main__":
+    sys.path.insert(1, str(Path(__file__).parent.parent))  # tests/, for campaign
     _child(json.loads(sys.argv[1]))

@@ -20,7 +20,6 @@ from __future__ import annotations
 import json
 import os
 import resource
-import subprocess
 import sys
 import tempfile
 import time
@@ -31,7 +30,6 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 RSS_GROWTH = 192 << 20
 FEATURES = ("@tall = [H T];\n@round = [o g];\n"
@@ -224,13 +222,9 @@ def campaign(folder: Path, random_cases: int, attack_cases: int, seed: int) -> d
 
 
 def _child(config: dict) -> None:
-    if sys.platform == "linux":
-        with open("/proc/self/status") as status:
-            vm = next(int(line.split()[1]) * 1024 for line in status if line.startswith("VmSize"))
-        soft, hard = resource.getrlimit(resource.RLIMIT_AS)
-        limit = vm + (2 << 30)
-        if soft == resource.RLIM_INFINITY or soft > limit:
-            resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+    from campaign import cap_address_space
+
+    cap_address_space(2 << 30)
     with tempfile.TemporaryDirectory(prefix="font_fuzz_") as folder:
         bases(Path(folder))  # the imports and the bases: the memory to start from
         start = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
@@ -240,20 +234,10 @@ def _child(config: dict) -> None:
 
 
 def run_campaign(random_cases: int, attack_cases: int, seed: int, timeout: float) -> dict:
-    config = {"random": random_cases, "attacks": attack_cases, "seed": seed}
-    try:
-        done = subprocess.run([sys.executable, __file__, json.dumps(config)],
-                              capture_output=True, text=True, timeout=timeout, check=False)
-    except subprocess.TimeoutExpired as expired:
-        lines = (expired.stdout or b"").decode().splitlines() if isinstance(
-            expired.stdout, bytes) else (expired.stdout or "").splitlines()
-        pytest.fail(f"the fuzz child hung at case {lines[-1] if lines else '(none)'}")
-    lines = done.stdout.splitlines()
-    if done.returncode or not lines or not lines[-1].startswith("RESULT "):
-        last = lines[-1] if lines else "(no case started)"
-        pytest.fail(f"the fuzz child ended with status {done.returncode} at case {last}: "
-                    f"{done.stderr[-3000:]}")
-    result = json.loads(lines[-1].removeprefix("RESULT "))
+    from campaign import run_child
+
+    result = run_child(__file__, {"random": random_cases, "attacks": attack_cases,
+                                  "seed": seed}, timeout)
     assert result["failed"] == 0, "\n".join(result["failures"])
     assert result["rss_growth"] <= RSS_GROWTH, result["rss_growth"]
     return result
