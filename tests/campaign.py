@@ -12,7 +12,10 @@ import os
 import resource
 import subprocess
 import sys
+import tempfile
+from collections.abc import Callable
 from datetime import date
+from pathlib import Path
 
 import pytest
 
@@ -42,9 +45,24 @@ def cap_address_space(extra: int) -> None:
         resource.setrlimit(resource.RLIMIT_AS, (vm + extra, hard))
 
 
-def run_child(script: str, config: dict, timeout: float) -> dict:
+def serve(config: dict, *, address_space: int, warm: Callable[[Path], object],
+          run: Callable[[Path, dict], dict]) -> None:
+    """A campaign child's main: ``warm(folder)`` (the imports and bases: the memory to start
+    from), then ``run(folder, config)`` under the address-space cap; prints ``RESULT`` with
+    the peak RSS growth over the run."""
+    cap_address_space(address_space)
+    with tempfile.TemporaryDirectory(prefix="sinewy_fuzz_") as folder:
+        warm(Path(folder))
+        start = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+        result = run(Path(folder), config)
+        result["rss_growth"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 - start
+    print("RESULT " + json.dumps(result), flush=True)
+
+
+def run_child(script: str, config: dict, timeout: float, rss_growth: int) -> dict:
     """Run ``python script CONFIG`` (a campaign printing each case, then ``RESULT {json}``)
-    and return the result; a crash, a hang or no result fails the test naming the last case."""
+    and return the result; a crash, a hang or no result fails the test naming the last case,
+    and so does any failed case or a peak RSS growth over ``rss_growth`` bytes."""
     try:
         done = subprocess.run([sys.executable, script, json.dumps(config)], capture_output=True,
                               text=True, timeout=timeout, check=False)
@@ -57,4 +75,7 @@ def run_child(script: str, config: dict, timeout: float) -> dict:
         last = lines[-1] if lines else "(no case started)"
         pytest.fail(f"the fuzz child ended with status {done.returncode} at case {last}: "
                     f"{done.stderr[-3000:]}")
-    return json.loads(lines[-1].removeprefix("RESULT "))
+    result = json.loads(lines[-1].removeprefix("RESULT "))
+    assert result["failed"] == 0, "\n".join(result["failures"])
+    assert result["rss_growth"] <= rss_growth, result["rss_growth"]
+    return result

@@ -21,9 +21,7 @@ CI runs about 3200 deterministic cases (15-20 s); SINEWY_LONG=1 runs a longer ca
 from __future__ import annotations
 
 import json
-import resource
 import sys
-import tempfile
 import traceback
 import tracemalloc
 import warnings
@@ -572,29 +570,12 @@ def campaign(folder: Path, random_cases: dict[str, int], attack_cases: dict[str,
             "largest_peak": worst}
 
 
-def _child(config: dict) -> None:
-    """The campaign under an address-space limit; prints its result as the last line."""
-    from campaign import cap_address_space
-
-    cap_address_space(1 << 30)
-    with tempfile.TemporaryDirectory(prefix="snw_fuzz_") as folder:
-        files = bases(Path(folder))  # the bases and the imports: the memory to start from
-        del files
-        start = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-        result = campaign(Path(folder), config["random"], config["attacks"], config["seed"])
-        result["rss_growth"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 - start
-    print("RESULT " + json.dumps(result), flush=True)
-
-
 def run_campaign(random_cases: dict[str, int], attack_cases: dict[str, int], seed: int,
                  timeout: float) -> dict:
     from campaign import run_child
 
     config = {"random": random_cases, "attacks": attack_cases, "seed": seed}
-    result = run_child(__file__, config, timeout)
-    assert result["failed"] == 0, "\n".join(result["failures"])
-    assert result["rss_growth"] <= RSS_GROWTH, result["rss_growth"]
-    return result
+    return run_child(__file__, config, timeout, RSS_GROWTH)
 
 
 # ---------------------------------------------------------------- the tests
@@ -664,4 +645,7 @@ def test_rotating_seed_campaign() -> None:
 
 if __name__ == "__main__":
     sys.path.insert(1, str(Path(__file__).parent.parent))  # tests/, for campaign
-    _child(json.loads(sys.argv[1]))
+    from campaign import serve
+
+    serve(json.loads(sys.argv[1]), address_space=1 << 30, warm=bases,
+          run=lambda folder, c: campaign(folder, c["random"], c["attacks"], c["seed"]))

@@ -19,9 +19,7 @@ from __future__ import annotations
 
 import json
 import os
-import resource
 import sys
-import tempfile
 import time
 import traceback
 import warnings
@@ -221,26 +219,11 @@ def campaign(folder: Path, random_cases: int, attack_cases: int, seed: int) -> d
             "slowest": slowest}
 
 
-def _child(config: dict) -> None:
-    from campaign import cap_address_space
-
-    cap_address_space(2 << 30)
-    with tempfile.TemporaryDirectory(prefix="font_fuzz_") as folder:
-        bases(Path(folder))  # the imports and the bases: the memory to start from
-        start = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-        result = campaign(Path(folder), config["random"], config["attacks"], config["seed"])
-        result["rss_growth"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 - start
-    print("RESULT " + json.dumps(result), flush=True)
-
-
 def run_campaign(random_cases: int, attack_cases: int, seed: int, timeout: float) -> dict:
     from campaign import run_child
 
-    result = run_child(__file__, {"random": random_cases, "attacks": attack_cases,
-                                  "seed": seed}, timeout)
-    assert result["failed"] == 0, "\n".join(result["failures"])
-    assert result["rss_growth"] <= RSS_GROWTH, result["rss_growth"]
-    return result
+    return run_child(__file__, {"random": random_cases, "attacks": attack_cases, "seed": seed},
+                     timeout, RSS_GROWTH)
 
 
 # ---------------------------------------------------------------- the tests
@@ -273,4 +256,7 @@ def test_fonts_and_images_fuzz_campaign_in_a_child_process() -> None:
 
 if __name__ == "__main__":
     sys.path[:0] = [str(Path(__file__).parent), str(Path(__file__).parent.parent)]
-    _child(json.loads(sys.argv[1]))
+    from campaign import serve
+
+    serve(json.loads(sys.argv[1]), address_space=2 << 30, warm=bases,
+          run=lambda folder, c: campaign(folder, c["random"], c["attacks"], c["seed"]))
