@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 import sinewy.core.assets as asset_format
 import sinewy.core.math as core_math
+import sinewy.core.paths as core_paths
 import sinewy.core.skinning as core_skinning
 import sinewy.core.tracks as core_tracks
 from sinewy.core.assets import (
@@ -49,11 +50,12 @@ from .worker import IsolatedWorker
 
 #: The source folders whose code decides an output's bytes: the converter (its adapter and its
 #: reducer), the format and the batch math the reducer and the influence cut run on; and the
-#: single core modules it samples tracks and skins vertices with.
+#: single core modules it samples tracks, skins vertices and finds texture files with.
 DIGESTED_FOLDERS = (Path(__file__).parent, Path(__file__).parent / "adapter",
                     Path(reduction.__file__).parent,
                     Path(asset_format.__file__).parent, Path(core_math.__file__).parent)
-DIGESTED_FILES = (Path(core_tracks.__file__), Path(core_skinning.__file__))
+DIGESTED_FILES = (Path(core_tracks.__file__), Path(core_skinning.__file__),
+                  Path(core_paths.__file__))
 
 
 def _code_digest() -> str:
