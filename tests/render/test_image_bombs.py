@@ -87,3 +87,28 @@ def test_an_asset_image_bomb_is_a_warning_and_the_base_colour(data: bytes, recor
     (warning,) = caught
     assert str(warning.message).startswith("pack.snw: image 0 'bomb.png': ")
     assert message in str(warning.message)
+
+
+def test_a_snw_whose_image_is_a_bomb_loads_and_shows_its_base_colour(tmp_path: Path) -> None:
+    """The 2.8 KB .snw that crashed ``spawn_asset`` and ``sinewy view``: a small PNG whose
+    header says 100000 x 100000, in a record that says 16 x 16, loaded through the asset
+    server as they load it."""
+    from dataclasses import replace
+
+    from sinewy.core.assets import write_asset
+    from sinewy.core.assets.synthetic import synthetic_asset
+    from sinewy.render.assets import AssetServer
+
+    bomb = png(100_000, 100_000, rows=0)
+    asset = synthetic_asset(vertices=50, bones=2, keys=20, clips=1)
+    material = MaterialData("paint", np.array([0.2, 0.4, 0.6, 1.0], np.float32),
+                            np.zeros(3, np.float32), 0.0, 1.0, base_color_texture=0)
+    path = tmp_path / "bomb.snw"
+    write_asset(path, replace(asset, materials=[material],
+                              images=[ImageData("bomb.png", np.frombuffer(bomb, np.uint8), 16,
+                                                16)]))
+    assert path.stat().st_size < 64_000
+    loaded = AssetServer().load(path)
+    with pytest.warns(UserWarning, match=r"bomb\.snw: image 0 'bomb\.png': .*pixels an image"):
+        (made,) = loaded.materials()
+    assert made.texture is None and made.color[:3] != (1.0, 1.0, 1.0)
