@@ -91,8 +91,8 @@ def layout_many(
     anchors: Sequence[str],
 ) -> Layout:
     """Lay many texts out at once, each with its own wrap width, spacing, align and anchor."""
-    for options in zip(widths, line_spacings, aligns, anchors, strict=True):
-        check_options(*options)
+    for options in set(zip(widths, line_spacings, aligns, anchors, strict=True)):
+        check_options(*options)  # each distinct set of options once
     lengths = np.fromiter(map(len, texts), np.int64, len(texts))
     codes = text_codes("".join(texts))
     n, count = len(codes), len(texts)
