@@ -15,21 +15,27 @@ from fontTools.ttLib.tables.DefaultTable import DefaultTable
 
 
 def font(path: Path, *, upem: int = 1000, side: int = 500, gpos: bytes | None = None,
-         flavor: str | None = None) -> Path:
-    """A font mapping A-Z to one square glyph of ``side`` units (``upem`` units per em), with
-    ``gpos`` as its raw GPOS table."""
-    names = [".notdef", "square"]
+         flavor: str | None = None, at: int = 0) -> Path:
+    """A font mapping A-Z to one square glyph of ``side`` units (``upem`` units per em), but B
+    to a copy of it ``at`` units right of and above the pen, with ``gpos`` as its raw GPOS
+    table."""
+    names = [".notdef", "square", "moved"]
     builder = FontBuilder(upem, isTTF=True)
     builder.setupGlyphOrder(names)
-    builder.setupCharacterMap({code: "square" for code in range(65, 91)})
-    pen = TTGlyphPen(None)
-    pen.moveTo((0, 0))
-    pen.lineTo((0, side))
-    pen.lineTo((side, side))
-    pen.lineTo((side, 0))
-    pen.closePath()
-    builder.setupGlyf({".notdef": TTGlyphPen(None).glyph(), "square": pen.glyph()})
-    builder.setupHorizontalMetrics({".notdef": (upem // 2, 0), "square": (upem, 0)})
+    builder.setupCharacterMap({code: "moved" if code == 66 else "square"
+                               for code in range(65, 91)})
+    outlines = {".notdef": TTGlyphPen(None).glyph()}
+    for name, shift in (("square", 0), ("moved", at)):
+        pen = TTGlyphPen(None)
+        pen.moveTo((shift, shift))
+        pen.lineTo((shift, shift + side))
+        pen.lineTo((shift + side, shift + side))
+        pen.lineTo((shift + side, shift))
+        pen.closePath()
+        outlines[name] = pen.glyph()
+    builder.setupGlyf(outlines)
+    builder.setupHorizontalMetrics({".notdef": (upem // 2, 0), "square": (upem, 0),
+                                    "moved": (upem, at)})
     builder.setupHorizontalHeader(ascent=upem, descent=0)
     builder.setupNameTable({"familyName": "Bomb", "styleName": "Regular"})
     builder.setupOS2(sTypoAscender=upem, usWinAscent=upem)

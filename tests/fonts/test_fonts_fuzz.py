@@ -4,10 +4,11 @@ hangs, and memory stays bounded.
 
 Random mutations (bit flips, truncation, overwritten bytes) of a TrueType font, a WOFF, BMFont
 text, XML and binary descriptors and their PNG pages, and PNG images; and every crafted
-category of issue 16: a glyph far larger than its em, GPOS kerning bombs (shared pair sets,
-zero-sized class records), a WOFF that inflates past the bound, BMFont files with hundreds of
-pages, unused bomb pages, pages outside the font's folder, a FIFO page, 400-digit numbers, NUL
-page names, and image headers stating billions of pixels or another size than their record.
+category of issue 16: a glyph far larger than its em or drawn far from its pen, GPOS kerning
+bombs (shared pair sets, zero-sized class records), a WOFF that inflates past the bound, BMFont
+files with hundreds of pages, unused bomb pages, pages outside the font's folder, a FIFO page,
+400-digit numbers, NUL page names, and image headers stating billions of pixels or another
+size than their record.
 
 The campaign runs in a child process (``python test_fonts_fuzz.py CONFIG``) under an
 address-space limit, so that a crash fails the test naming its case, a hang is stopped by the
@@ -96,7 +97,9 @@ def crafted(name: str, folder: Path, rng: np.random.Generator) -> tuple[str, byt
     from fontmaker import text_fnt
 
     if name == "huge_glyph":
-        path = font_bombs.font(folder / "a.ttf", upem=16, side=int(rng.integers(2000, 32000)))
+        far = rng.random() < 0.5  # or a small glyph far from its pen
+        path = font_bombs.font(folder / "a.ttf", upem=16, side=16 if far else int(
+            rng.integers(2000, 32000)), at=int(rng.integers(1000, 30000)) if far else 0)
         return "ttf", path.read_bytes()
     if name == "kern_bomb":
         sub = font_bombs.shared_pair_sets() if rng.random() < 0.5 else \

@@ -30,6 +30,17 @@ def test_a_glyph_far_larger_than_its_em_is_refused_from_its_metrics(tmp_path: Pa
     assert seconds < 2
 
 
+def test_a_small_glyph_drawn_far_from_its_pen_is_refused(tmp_path: Path) -> None:
+    """B a 16 x 16 square 94 em off its pen: small to render, but every glyph's cell (the atlas
+    holds them in cells of one size, placed from the pen) would be 1500 pixels a side, a
+    276 MB atlas for 26 letters."""
+    path = font_bombs.font(tmp_path / "far.ttf", upem=16, side=16, at=1500)
+    error, seconds = timed(lambda: Font.from_truetype(path, 16))
+    assert isinstance(error, FontError), error
+    assert str(error).startswith(f"{path}: character 66 (U+0042) is drawn 1500, 1516 pixels")
+    assert "from its pen" in str(error) and seconds < 2
+
+
 def test_a_glyph_of_normal_size_still_renders(tmp_path: Path) -> None:
     path = font_bombs.font(tmp_path / "ok.ttf", upem=16, side=16)
     font = Font.from_truetype(path, 16)

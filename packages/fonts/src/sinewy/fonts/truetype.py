@@ -58,6 +58,11 @@ def load_truetype(
                 raise FontError(
                     f"{path}: character {code} (U+{code:04X}) is {width - 2}x{height - 2} "
                     f"pixels at size {size}, more than {MAX_GLYPH_EMS} em each way")
+            x, y = slot.metrics.horiBearingX // 64, slot.metrics.horiBearingY // 64
+            if max(abs(x), abs(y), abs(y - height)) > limit:  # every cell would be that large
+                raise FontError(
+                    f"{path}: character {code} (U+{code:04X}) is drawn {x}, {y} pixels from its "
+                    f"pen at size {size}, more than {MAX_GLYPH_EMS} em")
             slot.render(render)
         except freetype.FT_Exception as exc:
             raise FontError(
