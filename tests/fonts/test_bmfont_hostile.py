@@ -15,7 +15,7 @@ from fontmaker import binary_fnt, cell_alpha, text_fnt, write_pages
 from hang_guard import raised_within
 from PIL import Image
 from sinewy.fonts import Font, FontError, load_font
-from sinewy.fonts.bmfont import MAX_PAGES
+from sinewy.fonts.bmfont import MAX_FNT_BYTES, MAX_PAGES
 
 
 def test_only_the_pages_glyphs_use_are_decoded(tmp_path: Path) -> None:
@@ -123,3 +123,15 @@ def test_chnl_takes_the_named_channel_of_a_coloured_page(tmp_path: Path) -> None
         inked = alpha[alpha > 0]
         expected = rgba[y:y + h, x:x + w, channel]
         assert sorted(inked.tolist()) == sorted(expected.ravel().tolist()), bit
+
+
+def test_a_huge_or_special_descriptor_is_refused_before_reading(tmp_path: Path) -> None:
+    path = tmp_path / "big.fnt"
+    with open(path, "wb") as file:
+        file.truncate(MAX_FNT_BYTES + 1)
+    with pytest.raises(FontError, match=rf"big\.fnt: cannot read the BMFont file "
+                                        rf"\({MAX_FNT_BYTES + 1} bytes, more than"):
+        load_font(path)
+    os.mkfifo(tmp_path / "pipe.fnt")
+    error = raised_within(lambda: load_font(tmp_path / "pipe.fnt"))
+    assert isinstance(error, FontError), error

@@ -13,9 +13,7 @@ inside the font's folder, and numbers are 32-bit.
 
 from __future__ import annotations
 
-import os
 import re
-import stat
 import struct
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
@@ -24,11 +22,12 @@ from typing import Any
 import numpy as np
 from sinewy.core.app import resolve_path
 from sinewy.core.assets import MAX_IMAGE_PIXELS
-from sinewy.core.paths import MissingFileError, OutsideFolderError, resolve_inside
+from sinewy.core.paths import MissingFileError, OutsideFolderError, read_bounded, resolve_inside
 from sinewy.fonts.atlas import NEWLINE, Font, FontError, GlyphImage
 from sinewy.render.material import TextureError, open_image
 
 MAX_PAGES = 256  # page lines a font may have (only the pages its glyphs use are decoded)
+MAX_FNT_BYTES = 16 << 20  # a descriptor file
 CHAR_FIELDS = ("id", "x", "y", "width", "height", "xoffset", "yoffset", "xadvance", "page")
 _CHANNELS = {1: 2, 2: 1, 4: 0, 8: 3}  # chnl bit -> RGBA channel
 _NUMBERS = {
@@ -62,11 +61,10 @@ def load_bmfont(path: str | Path, *, filter: str = "nearest") -> Font:
     except MissingFileError as exc:
         raise FontError(f"{path}: cannot read the BMFont file ({exc})") from None
     try:
-        if not stat.S_ISREG(os.stat(path).st_mode):
-            raise FontError(f"{path}: not a regular file")
-        data = path.read_bytes()
+        data = read_bounded(path, max_bytes=MAX_FNT_BYTES, what="")
     except OSError as exc:
-        raise FontError(f"{path}: cannot read the BMFont file ({exc.strerror})") from None
+        raise FontError(f"{path}: cannot read the BMFont file "
+                        f"({exc.strerror.removeprefix(': ').strip()})") from None
     if data.startswith(b"BMF"):
         described = _parse_binary(path, data)
     else:
