@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 import sinewy.core.assets as asset_format
 import sinewy.core.math as core_math
+import sinewy.core.paths as core_paths
 import sinewy.core.skinning as core_skinning
 import sinewy.core.tracks as core_tracks
 from sinewy.core.assets import (
@@ -50,11 +51,12 @@ from .worker import IsolatedWorker
 
 #: The source folders whose code decides an output's bytes: the converter (its adapter and its
 #: reducer), the format and the batch math the reducer and the influence cut run on; and the
-#: single core modules it samples tracks and skins vertices with.
+#: single core modules it samples tracks, skins vertices and finds texture files with.
 DIGESTED_FOLDERS = (Path(__file__).parent, Path(__file__).parent / "adapter",
                     Path(reduction.__file__).parent,
                     Path(asset_format.__file__).parent, Path(core_math.__file__).parent)
-DIGESTED_FILES = (Path(core_tracks.__file__), Path(core_skinning.__file__))
+DIGESTED_FILES = (Path(core_tracks.__file__), Path(core_skinning.__file__),
+                  Path(core_paths.__file__))
 
 
 def _code_digest() -> str:
@@ -248,6 +250,7 @@ def convert_file(
     detailed: bool = False,
     use_cache: bool = False,
     worker: IsolatedWorker | None = None,
+    texture_dir: str | os.PathLike[str] | None = None,
 ) -> dict[str, Any]:
     """Convert one FBX file to ``dst`` (.snw, written atomically); returns the report dict.
 
@@ -256,13 +259,17 @@ def convert_file(
     step's effect on its own (extra reduction passes) for ``--report``. With ``use_cache``,
     an up-to-date ``dst`` is kept (``report["cached"]``). The FBX is read in a fresh child
     process, or in ``worker`` (a persistent one, restarted when it dies: for many small
-    files). Raises ``FbxError`` (one line naming the file).
+    files). Texture files are read only from inside the FBX's folder, or ``texture_dir``.
+    Raises ``FbxError`` (one line naming the file).
     """
     options = _options(max_error_mm, influences, quantise, corner_map)
     src, dst = Path(check_source(src)), Path(dst)
     sidecar = read_sidecar(src)
     if sidecar is not None:  # editing the events converts again
         options["events_sha256"] = sidecar[1]
+    texture_dirs = () if texture_dir is None else (str(Path(texture_dir).resolve()),)
+    if texture_dirs:  # in the key (it changes the output), relative to the source
+        options["texture_dir"] = os.path.relpath(texture_dirs[0], src.parent.resolve())
     try:
         sha = file_sha256(src)
     except OSError as error:
@@ -273,7 +280,7 @@ def convert_file(
     problem = unwritable(dst)  # before the work, not after it
     if problem:
         raise FbxError(f"{src}: cannot write {dst}: {problem}")
-    raw = read_scene(src, worker=worker)
+    raw = read_scene(src, worker=worker, texture_dirs=texture_dirs)
     skins = [top_influences(s, influences) for s in raw.skins]
     try:
         clips, clip_reports = _reduce_clips(raw.clips, raw, options, detailed)
