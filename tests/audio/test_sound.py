@@ -93,7 +93,7 @@ def test_audio_load_resolves_relative_paths_once_per_file(tmp_path) -> None:
 
 def test_missing_and_foreign_files_are_errors_naming_them(tmp_path) -> None:
     missing = tmp_path / "gone.wav"
-    with pytest.raises(FileNotFoundError, match=f"{missing}: sound file not found"):
+    with pytest.raises(FileNotFoundError, match=f"{missing}: not found, expected a WAV or OGG"):
         read_sound(missing, RATE)
     with pytest.raises(SoundFileError, match=f"{tmp_path}: is a folder, expected a WAV or OGG"):
         read_sound(tmp_path, RATE)
@@ -216,7 +216,7 @@ def test_the_ogg_checksum_is_the_one_libogg_writes() -> None:
 def test_an_ogg_without_vorbis_is_a_clear_error(tmp_path) -> None:
     opus = ogg_file(tmp_path / "voice.ogg", np.zeros(4800), subtype="OPUS")
     with pytest.raises(SoundFileError, match=r"voice.ogg: cannot decode this OGG file \(miniaudio"
-                                              r" result -?\d+\); expected Vorbis audio in the Ogg"):
+                                              r": [^)]+\); expected Vorbis audio in the Ogg"):
         read_sound(opus, RATE)
     page = bytearray(b"OggS" + bytes(23))  # one whole, empty page that ends the stream
     page[5] = 0x04

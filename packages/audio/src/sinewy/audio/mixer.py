@@ -15,6 +15,9 @@ The mix of a block of frames is::
   started first) of that sound, or else of the whole mixer, which ends as ``STOLEN``.
 - Music is one more voice, apart from the effects (it is never stolen), looping seamlessly:
   the frame after the last one is the first one, within the same block.
+- Gains: a voice's gain (``master * sound.volume * voice.volume``) is capped at
+  ``LOUDEST / sound.peak``, so that no voice goes past a million times full scale and no product
+  of finite volumes overflows float32 (the mix is clipped to full scale anyway).
 - Volume, pan and stops take effect at the start of the next block (a stop cuts the voice
   there; no fade).
 
@@ -32,10 +35,14 @@ import math
 import threading
 
 import numpy as np
-from sinewy.audio.sound import CHANNELS, Sound, check_volume
+from sinewy.audio.sound import CHANNELS, Sound, check_rate, check_volume
 
 DEFAULT_RATE = 48000
 DEFAULT_MAX_VOICES = 32
+MAX_VOICES = 1 << 16
+"""The most effect voices a mixer may play at once (``max_voices``)."""
+LOUDEST = 1e6
+"""The largest magnitude a voice's samples may reach after its gain."""
 BLOCK = 2048
 """Frames mixed per step: longer requests are mixed in blocks of this size (the scratch
 buffers are this long, allocated once)."""
@@ -109,14 +116,16 @@ class Mixer:
     """The voices playing at ``rate`` Hz, mixed on request into a caller's buffer (``mix``)."""
 
     def __init__(self, rate: int = DEFAULT_RATE, *, max_voices: int = DEFAULT_MAX_VOICES) -> None:
-        if rate <= 0:
-            raise ValueError(f"Mixer: rate must be > 0 Hz, got {rate!r}")
-        if max_voices < 1:
-            raise ValueError(f"Mixer: max_voices must be >= 1, got {max_voices!r}")
-        self.rate = int(rate)
-        self.max_voices = int(max_voices)
+        self.rate = check_rate(rate, "Mixer: rate")
+        if (isinstance(max_voices, bool) or not isinstance(max_voices, int)
+                or not 1 <= max_voices <= MAX_VOICES):
+            raise ValueError(f"Mixer: max_voices must be an int from 1 to {MAX_VOICES}, got "
+                             f"{max_voices!r}")
+        self.max_voices = max_voices
         self._lock = threading.Lock()
-        self._voices: list[Voice] = []  # effects, oldest first
+        # effects, oldest first, in insertion-ordered dicts: all of them, and each sound's
+        self._voices: dict[Voice, None] = {}
+        self._of_sound: dict[Sound, dict[Voice, None]] = {}
         self._music: Voice | None = None
         self._master = 1.0
         self._sum = np.empty((CHANNELS, BLOCK), np.float32)  # one channel after the other
@@ -138,19 +147,13 @@ class Mixer:
         self._check_rate(sound)
         voice = Voice(sound, volume, pan, False)
         with self._lock:
-            excess = 1 - sound.polyphony  # voices of the sound past its limit with this one
-            for playing in self._voices:
-                excess += playing.sound is sound
-            index = 0
-            while excess > 0:  # the oldest of the sound make room
-                if self._voices[index].sound is sound:
-                    self._end(self._voices[index], VoiceState.STOLEN)
-                    excess -= 1
-                else:
-                    index += 1
+            same = self._of_sound.setdefault(sound, {})
+            while len(same) >= sound.polyphony:  # the oldest of the sound make room
+                self._end(next(iter(same)), VoiceState.STOLEN)
             if len(self._voices) >= self.max_voices:
-                self._end(self._voices[0], VoiceState.STOLEN)
-            self._voices.append(voice)
+                self._end(next(iter(self._voices)), VoiceState.STOLEN)
+            self._voices[voice] = None
+            self._of_sound.setdefault(sound, {})[voice] = None
         return voice
 
     def play_music(self, sound: Sound, *, loop: bool = True, volume: float = 1.0) -> Voice:
@@ -177,7 +180,7 @@ class Mixer:
                 if target.playing:
                     self._end(target, VoiceState.STOPPED)
                 return
-            for voice in [v for v in self._voices if v.sound is target]:
+            for voice in list(self._of_sound.get(target, ())):
                 self._end(voice, VoiceState.STOPPED)
             if self._music is not None and self._music.sound is target:
                 self._end(self._music, VoiceState.STOPPED)
@@ -193,6 +196,7 @@ class Mixer:
             for voice in self._voices:
                 voice.state = VoiceState.STOPPED
             self._voices.clear()
+            self._of_sound.clear()
             if self._music is not None:
                 self._end(self._music, VoiceState.STOPPED)
 
@@ -217,27 +221,31 @@ class Mixer:
         voice.state = state
         if voice is self._music:
             self._music = None
-        else:
-            self._voices.remove(voice)
+            return
+        del self._voices[voice]
+        same = self._of_sound[voice.sound]
+        del same[voice]
+        if not same:
+            del self._of_sound[voice.sound]
 
     def _mix_block(self, out: np.ndarray) -> None:
         mixed = self._sum[:, :len(out)]
         mixed.fill(0.0)
-        ended = False
-        for voice in self._voices:
-            ended |= not self._add(voice, mixed)
-        if ended:
-            self._voices[:] = [voice for voice in self._voices if voice.playing]
+        ended = [voice for voice in self._voices if not self._add(voice, mixed)]
+        for voice in ended:
+            self._end(voice, VoiceState.FINISHED)
         music = self._music
         if music is not None and not self._add(music, mixed):
-            self._music = None
+            self._end(music, VoiceState.FINISHED)
         np.clip(mixed, -1.0, 1.0, out=mixed)
         np.copyto(out, mixed.T)  # frame by frame, as devices take it
 
     def _add(self, voice: Voice, mixed: np.ndarray) -> bool:
         """Add the voice's next frames into ``mixed``; False when it reached its end."""
         left, right = pan_gains(voice.pan)
-        gain = self._master * voice.sound.volume * voice.volume
+        sound = voice.sound
+        gain = self._master * sound.volume * voice.volume  # float64: may be inf, never NaN
+        gain = min(gain, LOUDEST / sound.peak) if sound.peak > 0.0 else 0.0
         gains = self._gains
         gains[0, 0], gains[1, 0] = gain * left, gain * right
         data = voice.sound.channels
@@ -252,7 +260,7 @@ class Mixer:
             position += take
             if position == length:
                 if not voice.loop:
-                    voice.position, voice.state = position, VoiceState.FINISHED
+                    voice.position = position
                     return False
                 position = 0
         voice.position = position

@@ -57,3 +57,36 @@ def write_atomic(path: str | os.PathLike[str], data: bytes | str) -> None:
             temporary.write_text(data, encoding="utf-8")
         else:
             temporary.write_bytes(data)
+
+
+def read_regular(path: str | os.PathLike[str], limit: int, what: str,
+                 error: type[Exception] = ValueError) -> bytes:
+    """The bytes of ``path`` (``what`` it should be, e.g. "a WAV or OGG sound file") when it
+    is a regular file of at most ``limit`` bytes. It is opened without blocking, so a FIFO
+    never hangs, and nothing is read when it states more than ``limit`` bytes. A missing file is a
+    ``FileNotFoundError``; a folder, a FIFO or device, or a larger file is ``error``; every
+    message names the file."""
+    path = Path(path)
+    try:
+        handle = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{path}: not found, expected {what}") from None
+    except IsADirectoryError:
+        raise error(f"{path}: is a folder, expected {what}") from None
+    try:
+        status = os.fstat(handle)
+        mode = status.st_mode
+        if stat.S_ISDIR(mode):
+            raise error(f"{path}: is a folder, expected {what}")
+        if not stat.S_ISREG(mode):
+            raise error(f"{path}: is not a regular file (a FIFO, device or socket), "
+                        f"expected {what}")
+        data = b""
+        if status.st_size <= limit:  # read one byte more than stated: it may have grown
+            with os.fdopen(os.dup(handle), "rb") as file:
+                data = file.read(status.st_size + 1)
+    finally:
+        os.close(handle)
+    if status.st_size > limit or len(data) > limit:
+        raise error(f"{path}: is larger than {limit} bytes, the most read as {what}")
+    return data
