@@ -25,6 +25,8 @@ venv: $(VENV)/.synced
 DEMO := build/demo
 DEMO_VENV := $(DEMO)/venv
 DEMO_FRAMES := 1800
+# The demo's hi-score is its own, in the build folder: a fresh demo starts from 0.
+DEMO_INVADERS = INVADERS_HISCORE=$(DEMO)/invaders-hiscore.json $(DEMO_VENV)/bin/sinewy run games/invaders
 # The character GIFs are converted from the shared test data (present beside the project).
 CHARACTER := ../shared/assets/fbx/ufbx/maya_kenney_character_7700_binary.fbx
 HAS_DISPLAY := from sinewy.render.context import display_available as d; raise SystemExit(not d())
@@ -37,10 +39,10 @@ demo: $(DEMO_VENV)/.synced
 	@mkdir -p $(DEMO)
 	@if $(DEMO_VENV)/bin/python -c "$(HAS_DISPLAY)"; then \
 	  echo "demo: opening sinewy invaders in a window (arrows or A/D move, space fires)"; \
-	  $(DEMO_VENV)/bin/sinewy run games/invaders; \
+	  $(DEMO_INVADERS); \
 	else \
 	  echo "demo: no display: the computer player plays $(DEMO_FRAMES) frames headless"; \
-	  $(DEMO_VENV)/bin/sinewy run games/invaders --headless --frames $(DEMO_FRAMES) \
+	  $(DEMO_INVADERS) --headless --frames $(DEMO_FRAMES) \
 	    --size 224x256 --record $(DEMO)/invaders.gif && \
 	  echo "demo: wrote $(DEMO)/invaders.gif"; \
 	fi

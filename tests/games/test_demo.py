@@ -36,3 +36,14 @@ def test_the_demo_venv_is_a_users(tmp_path: Path) -> None:
     for tool in ("pytest", "ruff", "hypothesis"):
         found = subprocess.run([python, "-c", f"import {tool}"], capture_output=True)
         assert found.returncode != 0, f"{tool} is in the demo venv"
+
+
+def test_the_demo_and_the_tests_keep_the_hi_score_out_of_the_users_home(tmp_path: Path) -> None:
+    if shutil.which("make") is None:
+        pytest.skip("make is missing")
+    planned = subprocess.run(["make", "-n", f"DEMO={tmp_path}", "demo"], cwd=ROOT,
+                             capture_output=True, text=True, timeout=60).stdout
+    runs = [line for line in planned.splitlines() if "sinewy run games/invaders" in line]
+    assert len(runs) == 2, planned  # with a display and without
+    assert all(f"INVADERS_HISCORE={tmp_path}/invaders-hiscore.json" in run for run in runs)
+    assert not Path(os.environ["INVADERS_HISCORE"]).is_relative_to(Path.home() / ".local")

@@ -53,6 +53,72 @@ def test_a_bad_file_is_ignored_with_a_warning(tmp_path: Path, caplog, content: b
     assert str(path) in record.getMessage() and reason in record.getMessage()
 
 
+@pytest.mark.parametrize(("content", "reason"), [
+    (b"[" * 5000, "is not JSON (maximum recursion depth exceeded"),
+    (b'{"format": "sinewy-invaders-hiscore", "version": 1, "hi_score": ' + b"7" * 5000 + b"}",
+     "is not JSON (Exceeds the limit (4300 digits) for integer string conversion"),
+    (b'{"format": "sinewy-invaders-hiscore", "version": 1, "hi_score": ' + b"7" * 4000 + b"}",
+     "field 'hi_score' is 777"),
+    (b" " * 70000, "cannot be read (" + "{path}: is larger than 65536 bytes"),
+])
+def test_a_hostile_file_is_a_warning_not_a_traceback(tmp_path: Path, caplog, content: bytes,
+                                                     reason: str) -> None:
+    path = tmp_path / "hiscore.json"
+    path.write_bytes(content)
+    with caplog.at_level(logging.WARNING, logger="sinewy.invaders"):
+        assert load_hiscore(path) == 0
+    [record] = caplog.records
+    message = record.getMessage()
+    assert reason.format(path=path) in message and len(message) < 400, message
+
+
+def test_a_fifo_at_the_path_is_a_warning_not_a_hang(tmp_path: Path, caplog) -> None:
+    path = tmp_path / "hiscore.json"
+    os.mkfifo(path)
+    with caplog.at_level(logging.WARNING, logger="sinewy.invaders"):
+        assert load_hiscore(path) == 0  # the test would hang here if the FIFO were opened
+    assert "is not a regular file (a FIFO" in caplog.records[0].getMessage()
+    with pytest.raises(FileExistsError, match="is not a hi-score file; it is left as it is"):
+        save_hiscore(path, 10)
+    assert path.is_fifo()
+
+
+def test_saving_never_follows_a_link_nor_replaces_a_foreign_file(tmp_path: Path) -> None:
+    precious = tmp_path / "notes.txt"
+    precious.write_text("my notes\n")
+    link = tmp_path / "hiscore.json"
+    link.symlink_to(precious)
+    with pytest.raises(FileExistsError, match=f"{link} is a symbolic link; it is left as it"):
+        save_hiscore(link, 500)
+    assert precious.read_text() == "my notes\n" and link.is_symlink()
+    foreign = tmp_path / "other.json"
+    foreign.write_text('{"name": "a settings file"}')
+    with pytest.raises(FileExistsError, match=r"other\.json is not a hi-score file; it is left"):
+        save_hiscore(foreign, 500)
+    assert foreign.read_text() == '{"name": "a settings file"}'
+    for content in ("", '{"format": "sinewy-invaders-hiscore", "version": 7}', "{\"format"
+                    "\": \"sinewy-invaders-hiscore\", \"ver"):
+        foreign.write_text(content)  # ours, though empty, newer or damaged: replaced
+        save_hiscore(foreign, 500)
+        assert load_hiscore(foreign) == 500
+    dangling = tmp_path / "gone.json"
+    dangling.symlink_to(tmp_path / "nowhere" / "file")
+    with pytest.raises(FileExistsError, match="is a symbolic link"):
+        save_hiscore(dangling, 1)
+    assert not (tmp_path / "nowhere").exists()
+
+
+def test_write_atomic_without_following_replaces_the_link_not_its_target(tmp_path) -> None:
+    from sinewy.core.fileio import write_atomic
+
+    target = tmp_path / "target"
+    target.write_text("kept")
+    link = tmp_path / "link"
+    link.symlink_to(target)
+    write_atomic(link, "new", follow_symlinks=False)
+    assert target.read_text() == "kept" and not link.is_symlink() and link.read_text() == "new"
+
+
 def test_a_failed_write_leaves_the_old_file(tmp_path: Path, monkeypatch) -> None:
     path = tmp_path / "hiscore.json"
     save_hiscore(path, 100)
@@ -89,10 +155,10 @@ def test_the_game_keeps_the_hi_score_between_runs(invaders, hiscore: Path) -> No
 
 
 @pytest.mark.gl
-def test_a_corrupt_file_is_replaced_by_the_next_hi_score(invaders, hiscore: Path, caplog
-                                                         ) -> None:
+def test_a_damaged_file_of_ours_is_replaced_by_the_next_hi_score(invaders, hiscore: Path,
+                                                                 caplog) -> None:
     hiscore.parent.mkdir(parents=True)
-    hiscore.write_text("not json")
+    hiscore.write_text('{"format": "sinewy-invaders-hiscore", "version": 1, "hi_')  # cut
     keys = Keys()
     with caplog.at_level(logging.WARNING, logger="sinewy.invaders"):
         app = invaders(keys)

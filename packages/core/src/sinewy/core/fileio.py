@@ -11,20 +11,26 @@ from pathlib import Path
 
 
 @contextmanager
-def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
+def atomic_path(path: str | os.PathLike[str], *, follow_symlinks: bool = True
+                ) -> Iterator[Path]:
     """A temporary file beside ``path`` for the block to write (by name: ``open``, Pillow's
     ``save``...). When the block succeeds the file is synced and renamed over ``path``; when it
     raises, the temporary file is removed and ``path`` is left as it was. A replaced file keeps
     its permissions; a new one gets the usual ``0o666 & ~umask``. A symlink keeps pointing at
-    the (new) file; a stream target (FIFO, device such as ``/dev/stdout``) is written directly."""
+    the (new) file; a stream target (FIFO, device such as ``/dev/stdout``) is written directly.
+    With ``follow_symlinks=False`` no link is followed: a link or a stream at ``path`` is
+    replaced by the new file (what it pointed to is left alone)."""
     path = Path(path)
-    if path.is_dir():
+    if path.is_dir() and (follow_symlinks or not path.is_symlink()):
         raise IsADirectoryError(f"{path}: cannot write, it is a folder")
-    if path.exists() and not path.is_file():
+    if not follow_symlinks:
+        path = path.parent.resolve() / path.name  # the folder resolved, never the name
+    elif path.exists() and not path.is_file():
         # a stream (a FIFO, a device, /dev/stdout): there is no file to replace, write into it
         yield path
         return
-    path = path.resolve()  # through symlinks: replace the file a link names, not the link
+    else:
+        path = path.resolve()  # through symlinks: replace the file a link names, not the link
     try:
         handle, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     except FileNotFoundError:
@@ -36,6 +42,8 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     try:
         try:
             mode = stat.S_IMODE(path.stat().st_mode)
+            if not follow_symlinks and path.is_symlink():
+                raise FileNotFoundError  # the link's target's mode is not this file's
         except FileNotFoundError:
             mask = os.umask(0)
             os.umask(mask)
@@ -50,9 +58,10 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
         raise
 
 
-def write_atomic(path: str | os.PathLike[str], data: bytes | str) -> None:
+def write_atomic(path: str | os.PathLike[str], data: bytes | str, *,
+                 follow_symlinks: bool = True) -> None:
     """Write ``data`` (bytes, or text as UTF-8) to ``path`` atomically (see ``atomic_path``)."""
-    with atomic_path(path) as temporary:
+    with atomic_path(path, follow_symlinks=follow_symlinks) as temporary:
         if isinstance(data, str):
             temporary.write_text(data, encoding="utf-8")
         else:
