@@ -40,14 +40,16 @@ class Autopilot(InputSource):
         self.held: set[str] = set()
 
     def poll(self, frame: int) -> list[Press | Release]:
-        wanted = {self._key(action) for action in self._decide()}
+        wanted = {key for action in self._decide() if (key := self._key(action)) is not None}
         events = [Release(key) for key in sorted(self.held - wanted)]
         events += [Press(key) for key in sorted(wanted - self.held)]
         self.held = wanted
         return events
 
-    def _key(self, action: str) -> str:
-        return self.app.resource(Actions).bindings(action)[0]
+    def _key(self, action: str) -> str | None:
+        """The first control bound to ``action``; None when it is unbound (not pressed)."""
+        bound = self.app.resource(Actions).bindings(action)
+        return bound[0] if bound else None
 
     def _decide(self) -> list[str]:
         app = self.app

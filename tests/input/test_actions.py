@@ -193,3 +193,15 @@ def test_hostile_action_maps_name_the_file_and_line_briefly(tmp_path, name, text
         load_action_map(path)
     assert re.search(message, str(error.value)), str(error.value)[:300]
     assert len(str(error.value)) < 400 + len(str(path))
+
+
+def test_a_file_starting_with_a_utf8_bom_loads(tmp_path):
+    """Windows editors write a byte order mark first; TOML and JSON both mean the same without
+    it."""
+    (tmp_path / "keys.toml").write_bytes(b'\xef\xbb\xbf[actions]\nfire = ["enter"]\n')
+    (tmp_path / "keys.json").write_bytes(b'\xef\xbb\xbf{"actions": {"fire": ["enter"]}}')
+    for name in ("keys.toml", "keys.json"):
+        assert load_action_map(tmp_path / name) == {"fire": ("enter",)}
+    (tmp_path / "twice.toml").write_bytes(b'\xef\xbb\xbf\xef\xbb\xbf[actions]\n')
+    with pytest.raises(ActionMapError, match=r"twice\.toml: not valid TOML"):
+        load_action_map(tmp_path / "twice.toml")

@@ -71,6 +71,14 @@ HEADER = '{"format": "sinewy-input", "version": 1}\n'
          r":3: a second clock line for frame 1"),
         ('{"format": "sinewy-input", "version": 1, "frames": 2}\n{"frame": 2, "press": "a"}\n',
          r":2: line for frame 2 but the header says the session ran 2 frames"),
+        (HEADER + '{"frame": 0, "dt": 1e308}\n',  # overflowed the audio sink's clock
+         r":2: field 'dt' must be a number of seconds from 0 to 86400, got 1e\+308"),
+        (HEADER + '{"frame": 0, "dt": 86400.5}\n', r":2: field 'dt' must be a number of sec"),
+        (HEADER + '{"frame": 2000000, "dt": 0.01}\n', r":2: field 'frame' must be below 2000000"),
+        ('{"format": "sinewy-input", "version": 1, "frames": 1000000000000000}\n',
+         r":1: header field 'frames' must be an integer from 0 to 2000000, got 1000000000000000"),
+        ('{"format": "sinewy-input", "version": 1, "fixed_dt": 1e300}\n',
+         r":1: header field 'fixed_dt' must be a number of seconds > 0 and at most 86400"),
     ],
 )
 def test_bad_files_name_the_file_line_and_field(tmp_path, text, message):

@@ -22,6 +22,7 @@ from pathlib import Path
 import miniaudio
 import numpy as np
 from sinewy.core.fileio import read_regular
+from sinewy.core.paths import UserFileError
 
 CHANNELS = 2
 """Every sound is stored and mixed in stereo (a mono file feeds both channels)."""
@@ -49,7 +50,7 @@ _BIT_REVERSED = bytes(int(f"{byte:08b}"[::-1], 2) for byte in range(256))
 _DECODE_FRAMES = 1 << 16  # frames decoded per step
 
 
-class SoundFileError(ValueError):
+class SoundFileError(UserFileError):
     """A sound file that is not a whole WAV or Ogg Vorbis file; the message names the file."""
 
 

@@ -31,6 +31,7 @@ from typing import Any
 from sinewy.core.app import App
 from sinewy.core.assets import AssetFormatError
 from sinewy.core.console import console_main
+from sinewy.core.paths import MissingFileError, UserFileError
 from sinewy.core.plugin import (
     CorePlugin,
     Plugin,
@@ -158,7 +159,7 @@ def run_command(
         with app.adding_systems_for("game"):
             try:
                 setup(app)
-            except (OSError, AssetFormatError) as exc:  # a file the game loads: which, one line
+            except (OSError, AssetFormatError, UserFileError) as exc:  # a file it loads: one line
                 raise GameError(f"{path}: {exc}") from exc
         app.build()
         _refuse_options_of_others(app, run, options, infos)
@@ -166,7 +167,10 @@ def run_command(
     if options.list_systems:
         print(format_systems(app))
         return 0
-    app.run(frames=options.frames)
+    try:
+        app.run(frames=options.frames)
+    except (UserFileError, MissingFileError) as exc:  # a file a system loads: one line
+        raise GameError(str(exc)) from exc
     return 0
 
 

@@ -13,6 +13,12 @@ from importlib.resources.abc import Traversable
 from pathlib import Path
 
 
+class UserFileError(ValueError):
+    """A file from the user (key bindings, a recording, a sound...) that is not what it should
+    be; the message names the file and what was expected. ``sinewy run`` prints it as one line
+    wherever in the run it is raised."""
+
+
 class MissingFileError(FileNotFoundError):
     """A file found nowhere; ``looked`` lists every place, in the order they were tried."""
 

@@ -29,6 +29,7 @@ from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
+from sinewy.core.paths import UserFileError
 from sinewy.input.keys import UnknownControlError, control_name
 from sinewy.input.state import InputState
 
@@ -37,7 +38,7 @@ class UnknownActionError(LookupError):
     """A query or change for an action that has not been defined."""
 
 
-class ActionMapError(ValueError):
+class ActionMapError(UserFileError):
     """An action map (file or mapping) that is not valid: names the file, action and bad key."""
 
 
@@ -209,7 +210,7 @@ def load_action_map(path: str | os.PathLike[str]) -> dict[str, tuple[str, ...]]:
         raise ActionMapError(f"{path}: larger than {MAX_FILE_BYTES} bytes; an action map is a "
                              "short table")
     try:
-        text = raw.decode("utf-8")
+        text = raw.decode("utf-8").removeprefix("\ufeff")  # editors may start with a BOM
     except UnicodeDecodeError as exc:
         line = raw[:exc.start].count(b"\n") + 1
         raise ActionMapError(f"{path}:{line}: not UTF-8 text") from None

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import BinaryIO
 
 from sinewy.core.fileio import write_atomic
+from sinewy.core.paths import UserFileError
 from sinewy.input.events import EventFormatError, TimedEvent, event_from_json, event_to_json
 
 FORMAT = "sinewy-input"
@@ -35,9 +36,13 @@ MAX_LINE_BYTES = 1 << 16
 MAX_EVENTS = 2_000_000
 #: Longest integer in an input file, in digits.
 MAX_DIGITS = 18
+#: Most frames a header may count (as many as event lines: about 9 hours at 60 a second).
+MAX_FRAMES = MAX_EVENTS
+#: Longest frame a clock line may give, in seconds (a day: a machine asleep mid-session).
+MAX_FRAME_DT = 86400.0
 
 
-class InputFileError(ValueError):
+class InputFileError(UserFileError):
     """An input file that cannot be read; the message names the file, the line and the problem."""
 
 
@@ -133,10 +138,13 @@ def _clock_line(obj: dict, where: str) -> tuple[int, float]:
             f"{where}: a clock line is {{\"frame\": N >= 0, \"dt\": seconds}}, "
             f"got {reprlib.repr(obj)}"
         )
-    if not (_is_number(dt) and dt >= 0):
+    if not (_is_number(dt) and 0 <= dt <= MAX_FRAME_DT):
         raise InputFileError(
-            f"{where}: field 'dt' must be a number of seconds >= 0, got {reprlib.repr(dt)}"
+            f"{where}: field 'dt' must be a number of seconds from 0 to {MAX_FRAME_DT:g}, got "
+            f"{reprlib.repr(dt)}"
         )
+    if frame >= MAX_FRAMES:
+        raise InputFileError(f"{where}: field 'frame' must be below {MAX_FRAMES}, got {frame}")
     return frame, float(dt)
 
 
@@ -182,15 +190,16 @@ def _check_header(path: Path, n: int, header: object) -> tuple[int | None, float
             f"{where}: format version {reprlib.repr(version)} not supported (expected {VERSION})"
         )
     frames = header.get("frames")
-    if frames is not None and (not _is_int(frames) or frames < 0):
+    if frames is not None and (not _is_int(frames) or not 0 <= frames <= MAX_FRAMES):
         raise InputFileError(
-            f"{where}: header field 'frames' must be an integer >= 0, got {reprlib.repr(frames)}"
+            f"{where}: header field 'frames' must be an integer from 0 to {MAX_FRAMES}, got "
+            f"{reprlib.repr(frames)}"
         )
     fixed_dt = header.get("fixed_dt")
-    if fixed_dt is not None and not (_is_number(fixed_dt) and fixed_dt > 0):
+    if fixed_dt is not None and not (_is_number(fixed_dt) and 0 < fixed_dt <= MAX_FRAME_DT):
         raise InputFileError(
-            f"{where}: header field 'fixed_dt' must be a number > 0, got "
-            f"{reprlib.repr(fixed_dt)}"
+            f"{where}: header field 'fixed_dt' must be a number of seconds > 0 and at most "
+            f"{MAX_FRAME_DT:g}, got {reprlib.repr(fixed_dt)}"
         )
     return frames, None if fixed_dt is None else float(fixed_dt)
 
