@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import time
 
 import numpy as np
 import pytest
@@ -143,8 +144,74 @@ def test_mesh_of_an_asset_and_plain_arrays() -> None:
         (np.zeros((4, 2)), r"shape \(4, 2\)"),
         (np.array([(0, 0, 0), (1, np.nan, 0)]), "point 1 is"),
         (np.array([(0, 0, np.inf)]), "point 0 is"),
+        (np.array([(0, 0, 0), (1e39, 0, 0)]), r"point 1 is \[1e\+39, 0.0, 0.0\], expected finite "
+                                              r"numbers within float32's range"),
     ],
 )
 def test_bad_points(points: np.ndarray, message: str) -> None:
     with pytest.raises(SphereError, match=message):
         bounding_sphere(points)
+
+
+def degenerate_sets(rng: np.random.Generator, n: int) -> dict[str, np.ndarray]:
+    """Float64 point sets that starved the rounds of growth: tiny magnitudes, spreads of 1e-9
+    or less of the offset, points on one sphere, one line, one point."""
+    directions = rng.normal(size=(n, 3))
+    on_sphere = directions / np.linalg.norm(directions, axis=1, keepdims=True)
+    return {
+        "tiny": rng.normal(size=(n, 3)) * 1e-155,
+        "tiny-offset": 1e-150 + rng.normal(size=(n, 3)) * 1e-160,
+        "spread-1e-9": 1.0 + rng.normal(size=(n, 3)) * 1e-9,
+        "spread-1e-12-far": 1e6 + rng.normal(size=(n, 3)) * 1e-6,
+        "cospherical": on_sphere * 3.0 + 7.0,
+        "cospherical-tiny": on_sphere * 1e-150,
+        "collinear": np.outer(rng.uniform(-1, 1, n), [1.0, 2.0, 3.0]) * 1e-140,
+        "one-point": np.full((n, 3), 1e-155),
+    }
+
+
+def test_degenerate_float64_sets_terminate_and_enclose() -> None:
+    rng = np.random.default_rng(31)
+    for n in (3, 9, 2000):
+        for kind, points in degenerate_sets(rng, n).items():
+            start = time.process_time()
+            centre, radius = bounding_sphere(points)
+            assert time.process_time() - start < 5.0, (kind, n)
+            assert encloses(points.astype(np.float32), centre, radius), (kind, n)
+            p32 = points.astype(np.float32)
+            if n == 9 and np.ptp(p32, axis=0).max() > 0:  # small: against the brute force
+                scale = float(np.abs(p32).max())
+                assert radius <= exhaustive_sphere(p32) * (1 + 1e-5) + 1e-6 * scale, kind
+
+
+def test_a_cloud_shifted_far_off_has_its_sphere_shifted() -> None:
+    """The arithmetic runs at unit scale about the box centre: a cloud of 1e-3 at 1e6 (a
+    relative spread of 1e-9) is no harder than at the origin."""
+    rng = np.random.default_rng(32)
+    cloud = rng.uniform(-1, 1, (300, 3))
+    centre, radius = bounding_sphere(cloud)
+    far = cloud * 1e-3 + 1e6  # float64: its float32 copy rounds to 1/16, the result's grain
+    far_centre, far_radius = bounding_sphere(far)
+    assert encloses(far.astype(np.float32), far_centre, far_radius)
+    np.testing.assert_allclose(far_centre, centre * 1e-3 + 1e6, atol=0.07)
+    assert far_radius <= radius * 1e-3 + 0.2
+
+
+def test_the_rounds_are_bounded_with_a_sure_fallback(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A unit sphere's points and one at 1.05 between the 13 directions: the first core set
+    misses it, so one round is not enough; cut to one round, the sphere is widened to it."""
+    rng = np.random.default_rng(33)
+    v = rng.normal(size=(5000, 3))
+    outlier = np.array([0.2, 0.55, 0.81]) / np.linalg.norm([0.2, 0.55, 0.81]) * 1.05
+    cloud = np.vstack([v / np.linalg.norm(v, axis=1, keepdims=True), outlier])
+    rounds: list[int] = []
+    real = sphere_module._welzl
+    monkeypatch.setattr(sphere_module, "_welzl", lambda p: rounds.append(len(p)) or real(p))
+    _, exact = bounding_sphere(cloud)
+    assert len(rounds) > 2 and exact == pytest.approx(1.025, abs=1e-3)  # (1 + 1.05) / 2
+    rounds.clear()
+    monkeypatch.setattr(sphere_module, "_ROUNDS", 1)
+    centre, radius = bounding_sphere(cloud)
+    assert len(rounds) == 1
+    assert encloses(cloud.astype(np.float32), centre, radius)
+    assert exact < radius <= exact * 1.01

@@ -4,6 +4,12 @@
 core set (the extreme points along 13 directions), every point is checked against the result in
 one vectorised pass, and the farthest points outside join the core set until none is outside.
 The returned float32 sphere encloses every float32 input point.
+
+It terminates on any input: the points are first moved and scaled exactly (by powers of two)
+to span about [-1, 1], so that neither tiny magnitudes (1e-155, whose squares underflow) nor a
+spread of 1e-9 relative to the offset starve the arithmetic; and after ``_ROUNDS`` rounds the
+sphere found so far is widened to the farthest point (a sure enclosing sphere, minimal to
+rounding in practice).
 """
 
 from __future__ import annotations
@@ -20,6 +26,8 @@ _DIRECTIONS = np.array(
 )
 _SLACK = 1e-10  # relative: a point this close outside the current sphere counts as inside
 _ADD = 8  # outside points added to the core set per round (the farthest first)
+_ROUNDS = 32  # rounds of core growth before the fallback
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
 _EMPTY = (np.zeros(3), -1.0)
 
 _cache: weakref.WeakKeyDictionary[Any, tuple[np.ndarray, float]] = weakref.WeakKeyDictionary()
@@ -34,21 +42,35 @@ def bounding_sphere(points: Any, *, name: str = "points") -> tuple[np.ndarray, f
     p = np.asarray(points, np.float64)
     if p.ndim != 2 or p.shape[1] != 3 or not len(p):
         raise SphereError(f"{name}: shape {p.shape}, expected (N, 3) points with N >= 1")
-    if not np.all(np.isfinite(p)):
-        row = int(np.flatnonzero(~np.isfinite(p).all(axis=1))[0])
-        raise SphereError(f"{name}: point {row} is {p[row].tolist()}, expected finite numbers")
-    projections = _DIRECTIONS @ p.T  # (13, N): a row per direction
+    bad = ~(np.abs(p) <= _FLOAT32_MAX).all(axis=1)  # also NaN
+    if bad.any():
+        row = int(np.flatnonzero(bad)[0])
+        raise SphereError(f"{name}: point {row} is {p[row].tolist()}, expected finite numbers "
+                          f"within float32's range (|x| <= {_FLOAT32_MAX:.6g})")
+    scaled, origin, exponent = _normalised(p)
+    projections = _DIRECTIONS @ scaled.T  # (13, N): a row per direction
     core = np.unique(np.concatenate([projections.argmin(1), projections.argmax(1)]))
     np.random.default_rng(0).shuffle(core)  # Welzl's expected linear time needs a random order
-    while True:
-        centre, r2 = _welzl(p[core])
-        d2 = _squared_distances(p, centre)
+    for _ in range(_ROUNDS):
+        centre, r2 = _welzl(scaled[core])
+        d2 = _squared_distances(scaled, centre)
         outside = np.flatnonzero(d2 > r2 * (1 + 2 * _SLACK))
         if not len(outside):
             break
         farthest = outside[np.argsort(d2[outside])[-_ADD:]]
         core = np.concatenate([farthest, core])  # new points first: they shape the sphere
-    return _as_float32(p, centre)
+    # (after the last round the radius is taken from every point: see _as_float32)
+    return _as_float32(p, np.ldexp(centre, exponent) + origin)
+
+
+def _normalised(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """``(p - origin) * 2**-exponent`` spanning about [-1, 1] (exact: the origin is the box
+    centre rounded, the scale a power of two), with ``origin`` and ``exponent``."""
+    origin = p.min(axis=0) / 2 + p.max(axis=0) / 2  # halves first: no overflow
+    offset = p - origin
+    extent = float(np.abs(offset).max())
+    exponent = int(np.frexp(extent)[1]) if extent > 0 else 0
+    return np.ldexp(offset, -exponent), origin, exponent
 
 
 def _as_float32(p: np.ndarray, centre: np.ndarray) -> tuple[np.ndarray, float]:
