@@ -143,3 +143,44 @@ def test_without_render_installed(monkeypatch: pytest.MonkeyPatch) -> None:
         esper.add_component(app.spawn(), Collider())
     with pytest.raises(ColliderError, match=r"no radius, and no model"):
         app.update()
+
+
+def test_a_huge_transform_scale_names_the_entity() -> None:
+    """Radius 1 times a scale of 1e20 overflows float32 (the scale's square first): the
+    broadphase raised 'cannot convert float NaN to integer'."""
+    from sinewy.render.transform import Transform
+    from test_hierarchy import transforms_app
+
+    app = transforms_app()
+    app.spawn(Transform((0, 0, 0)), Collider(1.0))
+    huge = app.spawn(Transform((0, 0, 0), scale=1e20), Collider(1.0))
+    with pytest.raises(ColliderError, match=rf"^entity {huge}: collider radius in the world inf "
+                                            r"\(its radius 1.0 times its Transform's scale\): "
+                                            "expected a finite float32$"):
+        app.update()
+
+
+def test_many_colliders_at_one_point_stop_at_the_pair_bound(bodies_app) -> None:
+    """8000 colliders at one point are 32 million pairs: a clear error in bounded memory and
+    time, not a MemoryError after gigabytes."""
+    import time
+    import tracemalloc
+
+    from collision_support import place
+    from sinewy.collision.broadphase import MAX_PAIRS, PairLimitError
+
+    app, bodies, _ = bodies_app
+    entities = [place(app, bodies, 1.0) for _ in range(8000)]
+    tracemalloc.start()
+    start = time.process_time()
+    with pytest.raises(PairLimitError, match=rf"^collision: more than {MAX_PAIRS} overlapping "
+                                             r"pairs among 8000 spheres, the most one frame"):
+        app.update()
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 200 << 20 and time.process_time() - start < 20
+    for entity in entities[362:]:  # 362 at one point: 65341 pairs, within the bound
+        bodies.remove(entity)
+        app.despawn(entity)
+    app.update()
+    assert len(app.resource(Collisions).pairs) == 362 * 361 // 2 <= MAX_PAIRS

@@ -112,7 +112,12 @@ def test_a_ray_from_inside_a_sphere_hits_the_next_one(bodies_app) -> None:
 @pytest.mark.parametrize(
     ("origins", "directions", "limit", "message"),
     [
-        ([(0, 0, 0)], [(0, 0, 0)], 1.0, "ray 0: .* a non-zero direction"),
+        ([(0, 0, 0)], [(0, 0, 0)], 1.0, r"ray 0: direction \[0.0, 0.0, 0.0\]: expected finite "
+                                        "numbers, not all 0"),
+        ([(0, 0, 0)], [(1e308, np.inf, 0)], 1.0, "ray 0: direction .*: expected finite"),
+        ([(0, 0, 0), (1e200, 0, 0)], [(1, 0, 0), (-1, 0, 0)], 1.0,
+         r"ray 1: origin \[1e\+200, 0.0, 0.0\]: expected finite numbers within float32's range "
+         r"\(\|x\| <= 3.40282e\+38\), as collider positions are"),
         ([(0, 0, 0), (np.nan, 0, 0)], [(1, 0, 0), (1, 0, 0)], 1.0, "ray 1: origin"),
         ([(0, 0)], [(1, 0)], 1.0, r"expected two \(R, 3\) arrays"),
         ([(0, 0, 0)], [(1, 0, 0)], -1.0, "max_distance -1.0"),
@@ -123,3 +128,20 @@ def test_bad_rays(bodies_app, origins, directions, limit, message) -> None:
     app.update()
     with pytest.raises(ColliderError, match=message):
         app.resource(Collisions).raycast_many(origins, directions, limit)
+
+
+def test_huge_and_tiny_directions_are_directions(bodies_app) -> None:
+    """Only the direction of ``direction`` counts: 1e300 (whose square overflows) and 1e-320
+    (whose square is 0) aim as well as 1."""
+    app, bodies, _ = bodies_app
+    target = place(app, bodies, 0.5, (3, 4, 0))
+    app.update()
+    collisions = app.resource(Collisions)
+    for scale in (1.0, 1e300, 2.0**-1072, 2.0**1021):  # (3, 4) * 2**-1072 is about 1e-322
+        hit = collisions.raycast((0, 0, 0), (3 * scale, 4 * scale, 0))
+        assert hit is not None and hit.entity == target, scale
+        assert hit.distance == pytest.approx(4.5) and hit.point == pytest.approx((2.7, 3.6, 0))
+    hit = collisions.raycast((0, 0, 0), (0.6e-320, 0.8e-320, 0))  # subnormal: 11 bits
+    assert hit.entity == target and hit.distance == pytest.approx(4.5, rel=1e-3)
+    far = collisions.raycast((3e38, 4, 0), (-1, 0, 0))  # within float32's range: cast
+    assert far is not None and far.entity == target

@@ -10,6 +10,10 @@ float64. Spheres much larger than the others would blow the cells up; they are t
 all spheres by brute force instead. Scratch arrays are kept between calls (no allocation per
 frame once they have grown), and candidates are tested in chunks of bounded size.
 
+The pairs found are bounded too: past ``max_pairs`` (``MAX_PAIRS`` unless set) a call stops
+with a ``PairLimitError`` (8000 spheres at one point are 32 million pairs: gigabytes, then a
+bare ``MemoryError``); with their events a frame costs about 350 bytes per pair allowed.
+
 Measured against scipy's cKDTree (query_pairs at the largest diameter, then the exact test) and
 a brute force: ``bench/bench_collision.py``; see docs/collision.md.
 """
@@ -23,6 +27,11 @@ BINS_PER_RADIUS = 4  # x bins per largest radius: finer bins, fewer candidates, 
 LARGE = 4.0  # a sphere larger than this many times the mean radius is tested by brute force
 TABLE_PER_SPHERE = 16  # the (row, bin) table holds at most this many entries per sphere
 CHUNK = 1 << 17  # candidate pairs tested at once
+MAX_PAIRS = 1 << 16  # overlapping pairs one call may find (each an event a frame)
+
+
+class PairLimitError(RuntimeError):
+    """More overlapping pairs than the broadphase's ``max_pairs``."""
 
 
 class Broadphase:
@@ -31,15 +40,17 @@ class Broadphase:
     ``tests`` is the number of sphere-sphere tests the last call made.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, max_pairs: int = MAX_PAIRS) -> None:
         self.tests = 0
+        self.max_pairs = max_pairs
+        self._found = 0
         self._scratch = Scratch()
 
     def pairs(self, centres: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Indices ``(i, j)``, ``i < j``, of the pairs with ``|c_i - c_j|^2 <= (r_i + r_j)^2``
         (touching counts), in no particular order."""
         n = len(radii)
-        self.tests = 0
+        self.tests = self._found = 0
         if n < 2:
             return np.zeros(0, np.int64), np.zeros(0, np.int64)
         radii64 = self._scratch.get("r64", n, np.float64)
@@ -176,6 +187,7 @@ class Broadphase:
             np.subtract(one, other, out=one)
             d2 = np.einsum("ij,ij->i", one[:, :3], one[:, :3], out=s.get("d2", m, np.float64))
             hit = np.flatnonzero(np.less_equal(d2, reach, out=s.get("hit", m, np.bool_)))
+            self._count(len(hit), len(count) // 5)
             found_i.append(order[a[hit]])
             found_j.append(order[b[hit]])
             lo = hi
@@ -203,9 +215,19 @@ class Broadphase:
             hit &= ~is_large[None, :] | (np.arange(n)[None, :] > rows[:, None])
             self.tests += hit.size
             r, j = np.nonzero(hit)
+            self._count(len(r), n)
             found_i.append(rows[r])
             found_j.append(j)
         return np.concatenate(found_i), np.concatenate(found_j)
+
+
+    def _count(self, found: int, spheres: int) -> None:
+        self._found += found
+        if self._found > self.max_pairs:
+            raise PairLimitError(
+                f"collision: more than {self.max_pairs} overlapping pairs among {spheres} "
+                f"spheres, the most one frame may find (Broadphase.max_pairs); are many "
+                f"colliders at one place?")
 
 
 def _pad(cell: float, bin_width: float) -> int:

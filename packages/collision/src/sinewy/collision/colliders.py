@@ -28,6 +28,7 @@ if TYPE_CHECKING:
     from sinewy.core.app import App
 
 ALL = 0xFFFFFFFF
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
 COLLIDER_COLUMNS = {
     "center": ((3,), np.float32),
     "local_radius": ((), np.float32),
@@ -324,6 +325,12 @@ class Collisions:
             raise ColliderError(f"entity {int(table.entities[row])}: collider centre "
                                 f"{table.position[row].tolist()}: expected finite numbers (from "
                                 "its Transform or followed table)")
+        if not np.isfinite(table.radius).all():  # a finite radius times a huge scale
+            row = int(np.flatnonzero(~np.isfinite(table.radius))[0])
+            raise ColliderError(f"entity {int(table.entities[row])}: collider radius in the "
+                                f"world {float(table.radius[row])!r} (its radius "
+                                f"{float(radius[row])!r} times its Transform's scale): expected "
+                                "a finite float32")
 
     # the frame ----------------------------------------------------------------------------
 
@@ -430,12 +437,20 @@ def _rays(origins: Any, directions: Any, max_distance: Any) -> tuple[np.ndarray,
     if o.ndim != 2 or o.shape[1] != 3 or d.shape != o.shape:
         raise ColliderError(f"ray cast: origins {o.shape} and directions {d.shape}: expected "
                             "two (R, 3) arrays")
-    length = np.linalg.norm(d, axis=1)
-    bad = ~(np.isfinite(o).all(axis=1) & np.isfinite(length) & (length > 0))
+    far = ~(np.abs(o) <= _FLOAT32_MAX).all(axis=1)  # also NaN
+    if far.any():
+        ray = int(np.flatnonzero(far)[0])
+        raise ColliderError(f"ray {ray}: origin {o[ray].tolist()}: expected finite numbers "
+                            f"within float32's range (|x| <= {_FLOAT32_MAX:.6g}), as collider "
+                            "positions are")
+    largest = np.abs(d).max(axis=1)  # scaled first: 1e300 and 1e-320 have unit directions
+    bad = ~(np.isfinite(largest) & (largest > 0))
     if bad.any():
         ray = int(np.flatnonzero(bad)[0])
-        raise ColliderError(f"ray {ray}: origin {o[ray].tolist()}, direction {d[ray].tolist()}:"
-                            " expected finite numbers and a non-zero direction")
+        raise ColliderError(f"ray {ray}: direction {d[ray].tolist()}: expected finite numbers, "
+                            "not all 0")
+    d = d / largest[:, None]
+    length = np.linalg.norm(d, axis=1)
     limit = np.broadcast_to(np.asarray(max_distance, np.float64), (len(o),))
     if np.isnan(limit).any() or (limit < 0).any():
         raise ColliderError(f"ray cast: max_distance {max_distance!r}: expected numbers >= 0")
