@@ -243,3 +243,22 @@ def test_a_context_without_compute_shaders_skins_with_numpy(files, monkeypatch) 
     np.testing.assert_allclose(positions, mesh_positions(hero.loaded.asset,
                                                          hero.animator.world)[0], atol=1e-5)
     app.shutdown()
+
+
+def test_a_nan_speed_is_an_error_and_an_unknown_node_lists_the_names() -> None:
+    from sinewy.anim.spawn import unknown_node
+
+    asset = synthetic_asset(vertices=40, bones=3, keys=20, clips=1, seed=2)
+    animator = Animator.for_asset(asset, 0, speed=2.0)
+    for bad in (float("nan"), float("inf")):
+        with pytest.raises(ValueError, match=rf"Animator: speed {bad!r}: expected a finite"):
+            animator.speed = bad
+    assert animator.speed == 2.0
+    with pytest.raises(ValueError, match="Animator: speed nan"):
+        Animator.for_asset(asset, 0, speed=float("nan"))
+    names = [f"bone_{k}" for k in range(70)]
+    message = unknown_node("hero.snw", "bone_7x", names)
+    assert message.startswith("hero.snw: no node 'bone_7x' (did you mean 'bone_7'")
+    assert "its 70 nodes: bone_0, bone_1, " in message and "bone_63, and 6 more)" in message
+    assert "more" not in unknown_node("hero.snw", "x", names[:9]) and "bone_8" in unknown_node(
+        "hero.snw", "x", names[:9])

@@ -119,3 +119,19 @@ def test_bad_input_is_one_line(snw: Path, tmp_path: Path, args: list[str], messa
                           capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert done.returncode == 2
     assert done.stderr.count("\n") == 1 and message in done.stderr, done.stderr
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--crossfade", "nan"], "argument --crossfade: expected a finite number, got 'nan'"),
+    (["--crossfade", "-5"], "argument --crossfade: expected seconds >= 0, got '-5'"),
+    (["--cycle", "inf"], "argument --cycle: expected a finite number, got 'inf'"),
+    (["--speed", "nan"], "argument --speed: expected a finite number, got 'nan'"),
+    (["--speed", "fast"], "argument --speed: expected a finite number, got 'fast'"),
+])
+def test_bad_numbers_are_refused_at_the_boundary(snw: Path, capsys, args, message) -> None:
+    """They failed mid-run with a traceback (a crossfade of NaN at the first switch) or were
+    taken silently (a speed of NaN hid the character)."""
+    with pytest.raises(SystemExit) as exit_:
+        options(str(snw), *args)
+    assert exit_.value.code == 2 and message in capsys.readouterr().err
+    assert options(str(snw), "--speed", "-0.5", "--crossfade", "0").speed == -0.5

@@ -71,6 +71,18 @@ class Animator:
             self._start(self._resolve(clip), self.time)
         PoseBatch().add(self)  # posed now: valid before the first frame
 
+    @property
+    def speed(self) -> float:
+        """The factor on time (0 holds the pose, negative plays backwards)."""
+        return self._speed
+
+    @speed.setter
+    def speed(self, value: float) -> None:
+        speed = float(value)
+        if not np.isfinite(speed):  # NaN would make the character vanish, silently
+            raise ValueError(f"Animator: speed {value!r}: expected a finite number")
+        self._speed = speed
+
     @classmethod
     def for_asset(cls, asset: Asset, clip: Clip | str | int | None = None,
                   **options: float | bool) -> Animator:

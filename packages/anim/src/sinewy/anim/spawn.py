@@ -15,6 +15,7 @@ folder (``App.game_dir``; under ``sinewy run``, the game module's).
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -51,8 +52,7 @@ class AssetInstance:
         included): attach things to a hand or a weapon bone with it."""
         names = self.loaded.asset.nodes.names
         if name not in names:
-            raise KeyError(f"{self.loaded.path.name}: no node {name!r} (nodes: "
-                           f"{', '.join(names[:8])}{', ...' if len(names) > 8 else ''})")
+            raise KeyError(unknown_node(self.loaded.path.name, name, names))
         if self.animator is None:
             with self.app.use_world():
                 return esper.component_for_entity(self.nodes[name], Transform).world
@@ -127,3 +127,13 @@ def _spawn_nodes(instance: AssetInstance) -> list[Transform]:
         instance.nodes.setdefault(name, entity)
         instance.entities.append(entity)
     return [transforms[mesh.node] for mesh in instance.loaded.asset.meshes]
+
+
+def unknown_node(file: str, name: str, names: list[str], shown: int = 64) -> str:
+    """``file`` has no node ``name``: the closest names, then every name (past ``shown``, how
+    many more)."""
+    close = difflib.get_close_matches(name, names, n=3)
+    hint = f"did you mean {', '.join(map(repr, close))}? " if close else ""
+    more = f", and {len(names) - shown} more" if len(names) > shown else ""
+    return (f"{file}: no node {name!r} ({hint}its {len(names)} nodes: "
+            f"{', '.join(names[:shown])}{more})")

@@ -44,10 +44,10 @@ def add_view_command(subparsers: argparse._SubParsersAction) -> None:
     view.add_argument("--clip", help="the clip to start with: name, unique part or index")
     view.add_argument("--crowd", type=_count, default=1, metavar="N",
                       help="N copies, each at its own clip time (default 1)")
-    view.add_argument("--speed", type=float, default=1.0, help="playback speed (default 1)")
-    view.add_argument("--crossfade", type=float, default=0.3, metavar="S",
+    view.add_argument("--speed", type=_finite, default=1.0, help="playback speed (default 1)")
+    view.add_argument("--crossfade", type=_seconds, default=0.3, metavar="S",
                       help="seconds of each clip switch's crossfade (default 0.3)")
-    view.add_argument("--cycle", type=float, default=0.0, metavar="S",
+    view.add_argument("--cycle", type=_seconds, default=0.0, metavar="S",
                       help="switch to the next clip every S seconds (default: never)")
     view.add_argument("--bones", action="store_true", help="start with the bone overlay on")
     view.add_argument("--skinning", choices=("gpu", "cpu"), default="gpu",
@@ -61,6 +61,23 @@ def add_view_command(subparsers: argparse._SubParsersAction) -> None:
     view.add_argument("--input-script", type=Path, metavar="FILE",
                       help="play the timed key presses of FILE (sinewy-input's script format)")
     view.set_defaults(func=view_command)
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def _seconds(text: str) -> float:
+    value = _finite(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected seconds >= 0, got {text!r}")
+    return value
 
 
 def _count(text: str) -> int:
