@@ -160,11 +160,14 @@ def _processes_marked(mark: str) -> list[int]:
     return found
 
 
-def _start_batch(fbx_dir: Path, tmp_path: Path, copies: int = 8) -> tuple[Any, Path, str]:
+def _start_batch(fbx_dir: Path, tmp_path: Path, copies: int = 8, sigint=None
+                 ) -> tuple[Any, Path, str]:
     """``sinewy-fbx convert LIBRARY -o OUT -j 2`` on copies of a character, in its own
     session (so that a signal can go to its whole process group, as Ctrl-C does), once the
-    first output is written."""
+    first output is written. SIGINT is ``sigint`` in the child (default: SIG_DFL, as in a
+    terminal's foreground job, whatever this process inherited: ``make test &`` ignores it)."""
     import shutil
+    import signal
     import time
     import uuid
 
@@ -177,6 +180,8 @@ def _start_batch(fbx_dir: Path, tmp_path: Path, copies: int = 8) -> tuple[Any, P
         [sys.executable, "-c", "import sys; from sinewy.fbx.cli import main; "
          "sys.exit(main(sys.argv[1:]))", "convert", str(library), "-o", str(out), "-j", "2"],
         stderr=subprocess.PIPE, text=True, start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL if sigint is None
+                                         else sigint),
         env={**_env(), "SINEWY_TEST_MARK": mark})
     deadline = time.monotonic() + 300
     while not list(out.glob("*.snw")) and time.monotonic() < deadline and batch.poll() is None:
@@ -218,6 +223,23 @@ def test_an_interrupted_batch_stops_at_once_and_writes_nothing_more(
     time.sleep(2)
     assert _outputs(out) == at_exit and len(at_exit) < 8
     assert _processes_marked(mark) == [], "a worker or reader ran on"
+
+
+def test_a_batch_that_ignores_sigint_finishes_its_work(fbx_dir: Path, tmp_path: Path) -> None:
+    """A background job (``sinewy-fbx convert ... &``) inherits SIGINT ignored: Ctrl-C at the
+    terminal is not for it, so it converts every file and exits 0, as does each worker."""
+    import os
+    import signal
+
+    batch, out, mark = _start_batch(fbx_dir, tmp_path, copies=3, sigint=signal.SIG_IGN)
+    os.killpg(batch.pid, signal.SIGINT)
+    try:
+        stderr = batch.communicate(timeout=300)[1]
+    finally:
+        batch.kill()
+    assert batch.returncode == 0 and "interrupted" not in stderr, stderr
+    assert _outputs(out) == {f"hero{i}.snw" for i in range(3)}
+    assert _processes_marked(mark) == []
 
 
 def test_a_killed_batch_leaves_no_worker_or_reader_behind(fbx_dir: Path, tmp_path: Path) -> None:
