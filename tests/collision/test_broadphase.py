@@ -96,3 +96,28 @@ def test_expand_ranges_is_repeat() -> None:
     assert a.tolist() == [5, 5, 9, 9, 9, 11]
     assert b.tolist() == [100, 101, 50, 51, 52, 3]
     assert expand_ranges(first, start, np.zeros(4, int))[0].tolist() == []
+
+
+def test_each_neighbour_row_finds_the_pair_straddling_its_cell_corner() -> None:
+    """Rows are grid cells in (y, z) of a side just over the largest diameter (1 here, with an
+    anchor sphere at the origin fixing the grid). Per row a sphere looks in its own row after
+    it and in four rows above it: +y, -y+z, +z, +y+z. Per row, a scene of its own (small: a
+    wide one gets coarser cells) with a pair straddling the cell edge or corner between the
+    two rows 0.85 apart (radii 0.5: overlapping), and a pair 1.02 apart (not)."""
+    corner = 2.0 * (1 + 1e-6)  # a cell boundary in y and z: two cells from the anchor's
+    steps = {"same": ((-1, 0, 0), (1, 0, 0)), "+y": ((0, -1, 0), (0, 1, 0)),
+             "-y+z": ((0, 1, -1), (0, -1, 1)), "+z": ((0, 0, -1), (0, 0, 1)),
+             "+y+z": ((0, -1, -1), (0, 1, 1))}
+    for name, (a, b) in steps.items():
+        centres = [(0.0, 0.0, 0.0)]
+        for x, apart in ((0.5, 0.85), (2.5, 1.02)):
+            half = apart / 2 / np.sqrt(np.count_nonzero(a))
+            base = np.array([x, corner, corner])
+            centres += [tuple(base + half * np.array(a)), tuple(base + half * np.array(b))]
+        points = np.array(centres, np.float32)
+        radii = np.full(len(points), 0.5, np.float32)
+        expected = brute_pairs(points, radii)
+        assert (1, 2) in expected and (3, 4) not in expected, name  # as constructed
+        assert found_pairs(Broadphase(), points, radii) == expected, name
+        assert found_pairs(Broadphase(), points[::-1].copy(), radii) == {
+            (4 - j, 4 - i) for i, j in expected}, name
