@@ -18,6 +18,10 @@ from sinewy.render import Recorder
 pytestmark = pytest.mark.gl
 SESSION = Path(__file__).parent / "data" / "session.jsonl"  # the computer player, 600 frames
 SINEWY = Path(sys.executable).with_name("sinewy")
+# what the committed session plays to: a change to a rule, a sprite or the renderer shows here
+# (then look at a recording of it, and pin the new values only if the change is meant)
+SESSION_SCORE, SESSION_SHOTS = 220, 17
+SESSION_DIGEST = "227c2ece507026f0d4899d3620b7bbb2d7cc46e17bdb847e79866d5af2956cde"
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -54,6 +58,9 @@ def test_the_recorded_session_replays_to_the_same_frames_every_run(invaders, mon
     assert score > 0 and shots > 10  # a game was played: the title left, shots hit
     assert len(set(hashes)) > 300  # the frames change (nearly) every frame
     assert first == second
+    digest = hashlib.sha256("".join(hashes).encode()).hexdigest()
+    assert (score, shots, digest) == (SESSION_SCORE, SESSION_SHOTS, SESSION_DIGEST), (
+        score, shots, digest)
 
 
 def test_a_recording_of_the_computer_player_replays_exactly(invaders, monkeypatch,

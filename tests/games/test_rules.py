@@ -72,6 +72,8 @@ def test_fleet_marches_faster_as_it_thins_out(invaders) -> None:
     assert gaps[55] > gaps[30] > gaps[10] > gaps[1], gaps
     assert gaps[1] <= 2, gaps  # the last alien runs
     assert gaps[55] >= 20, gaps
+    # the documented rule, a step per frame: a move every 1 + alive // 2 steps
+    assert gaps == {55: 28, 30: 16, 10: 6, 1: 1}, gaps
 
 
 def test_fleet_steps_down_at_a_side_and_turns(invaders) -> None:
@@ -172,6 +174,11 @@ def test_shots_erode_a_shield_from_below_where_they_hit(invaders) -> None:
     # the first shot dented the shield at the lowest inked pixel above the cannon, no higher
     hit = lowest_ink(before[0], 6)
     assert first_dent[hit, 6] and not first_dent[: hit - 3].any(), np.argwhere(first_dent)
+    # the dent is the shot's 4-row, 3-column diamond, centred on that pixel (row - 2 .. + 1)
+    diamond = np.array([[0, 1, 0], [1, 1, 1], [1, 1, 1], [0, 1, 0]], bool)
+    expected = np.zeros_like(before[0])
+    expected[hit - 2:hit + 2, 5:8] = diamond
+    assert np.array_equal(first_dent, expected & before[0]), np.argwhere(first_dent)
 
 
 def test_bombs_erode_a_shield_from_above(invaders) -> None:
@@ -294,3 +301,100 @@ def test_keys_rebound_in_the_users_file(invaders, hiscore) -> None:
     for _ in range(60):
         app.update()
     assert body(app, cannon)[0] == 100 - 60  # a unit a step
+
+
+ARCADE_POINTS = {0: 30, 1: 20, 2: 10}  # per alien kind, top row (jelly) first, as in 1978
+SAUCER_SCORES = {50, 100, 150, 300}
+
+
+def shoot_down(app, keys, target: int) -> int:
+    """Clear the column below ``target`` and the shields, fire from under it, and return the
+    points the hit scored."""
+    import esper
+    from invaders.world import Alien
+
+    aliens = app.table("aliens")
+    x = float(aliens.position[aliens.row(target), 0])
+    y = float(aliens.position[aliens.row(target), 1])
+    for entity, position in zip(aliens.entities.tolist(), aliens.position.tolist(),
+                                strict=True):
+        if abs(position[0] - x) < 1 and position[1] < y:
+            app.despawn(int(entity))
+    app.resource(Shields).grids[:] = False
+    place(app, entities(app, Cannon)[0], x)
+    game = app.resource(Game)
+    before = game.score
+    keys.tap("space")
+    run_until(app, lambda: game.score != before, 200)
+    with app.use_world():
+        assert not esper.entity_exists(target) or not esper.has_component(target, Alien)
+    return game.score - before
+
+
+def test_each_alien_kind_scores_its_points(invaders) -> None:
+    import esper
+    from invaders.world import Alien
+
+    app, keys = playing(invaders)
+    for bomb in entities(app, Bomb):
+        app.despawn(bomb)
+    aliens = app.table("aliens")
+    middle = float(np.median(np.unique(aliens.position[:, 0])))
+    column = [int(e) for e, p in zip(aliens.entities, aliens.position, strict=True)
+              if abs(p[0] - middle) < 1]
+    with app.use_world():
+        kinds = {e: esper.component_for_entity(e, Alien).kind for e in column}
+    lowest_first = sorted(column, key=lambda e: aliens.position[aliens.row(e), 1])
+    for kind in (2, 1, 0):  # the lowest alien of each kind in the column, bottom up
+        target = next(e for e in lowest_first if kinds[e] == kind and e in
+                      set(app.table("aliens").entities.tolist()))
+        assert shoot_down(app, keys, target) == ARCADE_POINTS[kind], kind
+
+
+def test_one_extra_life_at_1500_points_once() -> None:
+    game = Game()
+    game.new_game()
+    lives = game.lives
+    game.add_points(1490)
+    assert game.lives == lives
+    game.add_points(10)  # 1500: the extra life
+    assert game.lives == lives + 1
+    game.add_points(1500)
+    game.add_points(10_000)
+    assert game.lives == lives + 1 and game.score == 13_000
+    game.new_game()  # a new game may earn it again
+    game.add_points(2000)
+    assert game.lives == lives + 1
+
+
+def test_the_saucer_scores_one_of_its_four_values(invaders) -> None:
+    import esper
+    from invaders.world import Saucer
+
+    app, keys = playing(invaders)
+    game = app.resource(Game)
+    run_until(app, lambda: game.active, 120)
+    game.saucer_timer = 1  # a saucer now
+    run_until(app, lambda: entities(app, Saucer), 5)
+    [saucer] = entities(app, Saucer)
+    with app.use_world():
+        worth = esper.component_for_entity(saucer, Saucer).points
+    assert worth in SAUCER_SCORES
+    app.resource(Shields).grids[:] = False
+    for bomb in entities(app, Bomb):
+        app.despawn(bomb)
+    thin_out(app, 1)  # the shots fly up through the fleet: one alien is left in the way
+    before = game.score
+    for _ in range(300):  # shoot where the saucer will be when the shot gets there
+        if not entities(app, Saucer):
+            break
+        if not entities(app, Shot):
+            x, y = body(app, saucer)[:2]
+            bodies = app.table("bodies")
+            lead = x + float(bodies.velocity[bodies.row(saucer), 0]) * (y - 34) / 4.0
+            if 12 < lead < 212:
+                place(app, entities(app, Cannon)[0], lead)
+                keys.tap("space")
+        app.update()
+    assert not entities(app, Saucer)
+    assert game.score - before - worth in {0, *ARCADE_POINTS.values()}  # (the last alien too)
