@@ -103,19 +103,21 @@ def test_animator_weights_follow_the_clip_and_fade(blend: Asset) -> None:
         Animator(blend.nodes, blend.clips, 0)
 
 
-@pytest.mark.parametrize("path", ["gpu", "cpu"])
-def test_the_mixer_pass_adds_the_blend_shapes(ctx, blend: Asset, path: str) -> None:
+def mixer_errors(ctx, asset: Asset, path: str) -> tuple[float, float, float]:
+    """Eight frames of three characters (one replaced, one fading) through the GPU or CPU
+    mixer pass: the largest shape movement and position gap (of the mesh's size) and normal
+    angle against ``reference``."""
     batch = PoseBatch(compute_world=True)
     stream = GpuSkinning(ctx) if path == "gpu" else CpuSkinning(ctx)
-    loaded = LoadedAsset(Path("blend.snw"), blend, [MeshData(m) for m in blend.meshes])
+    loaded = LoadedAsset(Path("blend.snw"), asset, [MeshData(m) for m in asset.meshes])
 
     def character(time: float) -> SkinnedMeshes:
-        animator = Animator.for_asset(blend, 0, time=time)
+        animator = Animator.for_asset(asset, 0, time=time)
         batch.add(animator)
         return SkinnedMeshes(loaded, animator, [VertexSlot(stream)])
 
     live = [character(t) for t in (0.0, 1.3, 2.9)]
-    size = float(np.ptp(blend.meshes[0].positions, axis=0).max())
+    size = float(np.ptp(asset.meshes[0].positions, axis=0).max())
     moved = gap = angle = 0.0
     for frame in range(8):
         if frame == 3:
@@ -128,13 +130,41 @@ def test_the_mixer_pass_adds_the_blend_shapes(ctx, blend: Asset, path: str) -> N
         stream.run(batch)
         for instance in live:
             (positions, normals), = stream.read(instance)
-            want_p, want_n = reference(blend, instance.animator, instance.animator.weights)
-            rest_p, _ = reference(blend, instance.animator, np.zeros(2))
+            want_p, want_n = reference(asset, instance.animator, instance.animator.weights)
+            rest_p, _ = reference(asset, instance.animator, np.zeros(2))
             moved = max(moved, float(np.linalg.norm(want_p - rest_p, axis=1).max()) / size)
             gap = max(gap, float(np.linalg.norm(positions - want_p, axis=1).max()) / size)
             cos = np.clip(np.sum(normals * want_n, axis=1), -1, 1)
             angle = max(angle, float(np.arccos(cos).max()))
     stream.release()
+    return moved, gap, angle
+
+
+@pytest.mark.parametrize("path", ["gpu", "cpu"])
+def test_the_mixer_pass_adds_the_blend_shapes(ctx, blend: Asset, path: str) -> None:
+    moved, gap, angle = mixer_errors(ctx, blend, path)
     assert moved > 0.1  # the shapes move the mesh by a tenth of its size or more
     assert gap <= 1e-5, gap
     assert angle <= 2e-3, angle  # octahedral snorm16 rest normals on the GPU
+
+
+@pytest.mark.parametrize("path", ["gpu", "cpu"])
+def test_the_mixer_pass_adds_random_normal_deltas(ctx, blend: Asset, path: str) -> None:
+    """Every normal delta of the shared files is 0, so a mixer that dropped them passed: the
+    same mesh with seeded random normal deltas, which turn the normals by tenths of a radian."""
+    import copy
+
+    asset = copy.deepcopy(blend)
+    targets = asset.meshes[0].morph_targets
+    assert not np.any(blend.meshes[0].morph_targets.normal_deltas)  # why this test exists
+    deltas = np.random.default_rng(17).normal(0, 0.4, targets.normal_deltas.shape)
+    targets.normal_deltas = deltas.astype(targets.normal_deltas.dtype)
+    assert np.all(np.any(targets.normal_deltas != 0, axis=1))  # every delta non-zero
+    animator = Animator.for_asset(asset, 0, time=1.3)
+    with_deltas = reference(asset, animator, animator.weights)[1]
+    without = reference(blend, animator, animator.weights)[1]
+    turned = np.arccos(np.clip(np.sum(with_deltas * without, axis=1), -1, 1)).max()
+    assert turned > 0.1, turned  # the deltas matter far past the tolerance below
+    _, gap, angle = mixer_errors(ctx, asset, path)
+    assert gap <= 1e-5, gap
+    assert angle <= 2e-3, angle
