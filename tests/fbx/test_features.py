@@ -333,3 +333,26 @@ def test_a_mixamo_character_is_about_half_its_fbx(fbx_dir: Path, tmp_path: Path)
     indices = sum(m.indices.nbytes for m in asset.meshes)
     assert vertices * per_vertex + indices <= size["snw"] <= vertices * per_vertex + indices \
         + 0.05 * size["fbx"]
+
+
+def test_an_emissive_material_arrives_factored_and_srgb_encoded(fbx_dir: Path,
+                                                               tmp_path: Path) -> None:
+    """Every shared material has emissive 0, so dropping the emission factor or the sRGB
+    encoding passed. A Maya lambert given an emissive colour (0.2, 0.5, 0.9) and factor 0.5:
+    the asset holds the linear product, the render Material its sRGB encoding (IEC 61966-2-1,
+    written out here; tests/render draws a Material's emissive)."""
+    from sinewy.render.material import Material
+
+    text = (fbx_dir / "ufbx" / "maya_pivots_7500_ascii.fbx").read_text()
+    marker = 'P: "Emissive", "Vector3D", "Vector", "",0,0,0'
+    assert text.count(marker) == 1
+    text = text.replace(marker, 'P: "EmissiveColor", "Color", "", "A",0.2,0.5,0.9\n'
+                                '\t\t\tP: "EmissiveFactor", "Number", "", "A",0.5\n\t\t\t' + marker)
+    (tmp_path / "glow.fbx").write_text(text)
+    asset, _ = _convert(tmp_path / "glow.fbx", tmp_path / "glow.snw")
+    (material,) = asset.materials
+    np.testing.assert_allclose(material.emissive, [0.1, 0.25, 0.45], atol=1e-6)
+    encoded = Material.from_data(material).emissive
+    by_hand = [1.055 * c ** (1 / 2.4) - 0.055 for c in (0.1, 0.25, 0.45)]  # all above 0.0031308
+    np.testing.assert_allclose(encoded, by_hand, atol=1e-6)
+    np.testing.assert_allclose(encoded, [0.349190, 0.537099, 0.701411], atol=1e-6)
