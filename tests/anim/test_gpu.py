@@ -76,6 +76,22 @@ def test_gpu_matches_cpu_on_every_shared_animated_asset(ctx, converted, fbx_dir:
     assert angle <= 2e-3, angle  # octahedral snorm16 normals, blended in float32
 
 
+TRANSFORMED_SKINS = [f"ufbx/maya_transformed_skin_{v}.fbx" for v in
+                     ("6100_ascii", "6100_binary", "7700_ascii", "7700_binary")]
+
+
+@pytest.mark.parametrize("name", TRANSFORMED_SKINS)
+def test_gpu_matches_cpu_on_skins_moved_after_binding(ctx, converted, features_dir: Path,
+                                                     name: str) -> None:
+    """The Maya skins moved after binding carry ``skin_to_node``: both paths must apply it
+    (the CPU path's own use of it is checked against Maya's frames in test_fidelity)."""
+    asset = converted(features_dir / name)
+    assert any(m.skin_to_node is not None for m in asset.meshes)
+    relative, angle = gpu_against_cpu(ctx, asset, 3)
+    assert relative <= 1e-4, relative
+    assert angle <= 2e-3, angle
+
+
 def test_eight_influences_on_the_gpu(ctx, fbx_dir: Path, tmp_path: Path) -> None:
     from sinewy.core.assets import load_asset
 

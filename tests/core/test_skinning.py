@@ -135,3 +135,26 @@ def test_bad_palette_and_missing_normals() -> None:
         kernel.skin(np.zeros((1, 4, 4)), normals_out=np.zeros((2, 3), np.float32))
     with pytest.raises(ValueError, match="no bones"):
         kernel.skin_world(np.zeros((1, 4, 4)))
+
+
+def test_place_puts_the_skinned_vertex_at_world_node_times_matrix_written_out() -> None:
+    """A Maya skin moved after binding (``skin_to_node``): one vertex, one bone, every number
+    by hand. The bone (node 1) is translated by (0, 2, 0) with inverse bind identity, so the
+    vertex (1, 0, 0) skins to (1, 2, 0); the mesh's node (node 0) is turned 90 deg about z
+    and moved by (10, 0, 0); the correction matrix is a translation by (0, 0, 5). So the
+    placed vertex is R_z(90) (1, 2, 5) + (10, 0, 0) = (-2 + 10, 1, 5); its normal (1, 0, 0)
+    turns to (0, 1, 0)."""
+    node = np.array([[0.0, -1, 0, 10], [1, 0, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+    bone = np.eye(4)
+    bone[1, 3] = 2.0
+    correction = np.eye(4)
+    correction[2, 3] = 5.0
+    world = np.stack([node, bone])
+    for dtype in (np.float32, np.float64):
+        skin = LinearBlendSkin([[0]], [[1.0]], [[1.0, 0.0, 0.0]], [[1.0, 0.0, 0.0]],
+                               bones=np.array([1]), inverse_bind=np.eye(4)[None],
+                               place=(0, correction), dtype=dtype)
+        normals = np.empty((1, 3), dtype)
+        positions = skin.skin_world(world, normals_out=normals)
+        np.testing.assert_allclose(positions, [[8.0, 1.0, 5.0]], atol=1e-6)
+        np.testing.assert_allclose(normals, [[0.0, 1.0, 0.0]], atol=1e-6)

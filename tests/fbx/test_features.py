@@ -356,3 +356,34 @@ def test_an_emissive_material_arrives_factored_and_srgb_encoded(fbx_dir: Path,
     by_hand = [1.055 * c ** (1 / 2.4) - 0.055 for c in (0.1, 0.25, 0.45)]  # all above 0.0031308
     np.testing.assert_allclose(encoded, by_hand, atol=1e-6)
     np.testing.assert_allclose(encoded, [0.349190, 0.537099, 0.701411], atol=1e-6)
+
+
+def test_a_bind_pose_off_by_1_mm_or_a_tenth_of_a_degree_is_detected() -> None:
+    """``skin_to_node`` is kept where the node's world matrix times geometry_to_node @
+    inverse(bind) is not the identity (to 1e-5). A root node at (0.3, 1.2, -0.4), scale 1,
+    its matrix written out by hand: the bind equal to it is no correction; moved by 1 mm, or
+    turned by 0.1 deg about z, it is one (a tolerance widened to 1e-2 missed both)."""
+    from types import SimpleNamespace
+
+    from sinewy.fbx.adapter.extraction import _skin_to_node
+
+    t = np.array([0.3, 1.2, -0.4])
+    nodes = SimpleNamespace(translation=t[None], rotation=np.array([[0.0, 0.0, 0.0, 1.0]]),
+                            scale=np.ones((1, 3)), parents=np.array([-1]),
+                            levels=np.array([[0, 1]]))
+    mesh = SimpleNamespace(geometry_to_node=np.eye(4, dtype=np.float32), node=0)
+    bind = np.eye(4)
+    bind[:3, 3] = t  # the node's world matrix at rest
+    assert _skin_to_node(nodes, [], mesh, bind) is None
+    moved = bind.copy()
+    moved[0, 3] += 0.001
+    angle = np.radians(0.1)
+    turned = bind @ np.array([[np.cos(angle), -np.sin(angle), 0, 0],
+                              [np.sin(angle), np.cos(angle), 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+    for off in (moved, turned):
+        correction = _skin_to_node(nodes, [], mesh, off)
+        assert correction is not None
+        np.testing.assert_allclose(correction, np.linalg.inv(off), atol=1e-6)
+    clip = SimpleNamespace(translation=(t + np.array([0, 0, 0.001]))[None],
+                           rotation=nodes.rotation, scale=nodes.scale)  # moved in a frame only
+    assert _skin_to_node(nodes, [clip], mesh, bind) is not None
