@@ -242,3 +242,32 @@ def test_a_version_2_file_is_refused_with_both_versions_and_the_command(tmp_path
             rf"version 3 layout {LAYOUT_HASH:#018x}: convert the source again with "
             r"`sinewy-fbx convert synthetic\.fbx -o .*old\.snw`")):
         load_asset(path)
+
+
+def test_a_hand_written_stream_decodes_to_its_known_codes() -> None:
+    """One translation track of 18 keys (every frame), codes as first differences at step 8
+    (a code is worth 2**-1), every bit placed here by hand from docs/format.md: so the segment
+    length (16 residual rows), the width and zigzag rules and the field order are pinned (a
+    segment of 8 would read 3 segments of widths, not 2, and fail).
+
+    First key: codes (3, -2, 0), zigzag (6, 3, 0), widths (3, 2, 0). Segment 0, residuals 1-16:
+    (+1, -1, 0) each, zigzag (2, 1, 0), widths (2, 1, 0). Segment 1, residual 17: (+5, 0, -3),
+    zigzag (10, 0, 5), widths (4, 0, 3)."""
+    from sinewy.core.assets.clipcodec import decode_clip
+    from sinewy.core.assets.layout import TRACK_RECORD
+    from sinewy.core.assets.model import Clip
+
+    fields = [(6, 3), (3, 2)] + [(2, 2), (1, 1)] * 16 + [(10, 4), (5, 3)]  # (value, bits)
+    bits = [(value >> i) & 1 for value, width in fields for i in range(width)]
+    assert len(bits) == 5 + 16 * 3 + 7
+    stream = np.packbits(np.array(bits + [0] * (-len(bits) % 8), np.uint8), bitorder="little")
+    tracks = np.array([(0, 0, 1 << 3, 8)], TRACK_RECORD)  # node 0, translation, DELTA1, every
+    clip = Clip(name="hand", duration=17 / 30, sample_rate=30.0, source_fps=30.0,
+                start_time=0.0, frames=18, tracks=tracks,
+                widths=np.array([3, 2, 0, 2, 1, 0, 4, 0, 3], np.uint8), bits=stream)
+    keys = decode_clip(clip)
+    k = np.arange(18)
+    codes = np.stack([3 + np.minimum(k, 16) + 5 * (k == 17), -2 - np.minimum(k, 16),
+                      -3 * (k == 17)], axis=1)
+    assert keys.key_offset.tolist() == [0, 18] and keys.frames.tolist() == k.tolist()
+    np.testing.assert_array_equal(keys.values[:, :3], codes * 0.5)
