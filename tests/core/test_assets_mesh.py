@@ -361,7 +361,7 @@ def test_bad_weight_tracks_are_refused_by_name(tmp_path: Path, asset: Asset, fie
 
 
 def _as_version(path: Path, version: int, *, metadata: bytes | None = None) -> None:
-    """The (version 3) file as one of another version would start: its version differs;
+    """The (current version) file as one of another version would start: its version differs;
     ``metadata`` replaces the metadata payload's bytes."""
     section = next(s for s in read_sections(path) if s.kind == Kind.METADATA)
     data = bytearray(path.read_bytes())

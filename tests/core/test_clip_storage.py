@@ -27,7 +27,7 @@ from sinewy.core.assets.clipcodec import (
     unzigzag,
     zigzag,
 )
-from sinewy.core.assets.layout import LAYOUT_HASH, TRACK_RECORD
+from sinewy.core.assets.layout import LAYOUT_HASH, TRACK_RECORD, VERSION
 from sinewy.core.assets.quantise import FOUR, dequantise, quantise, step_size, value_width
 from sinewy.core.assets.synthetic import synthetic_asset
 from sinewy.core.tracks import DecodedClip
@@ -239,7 +239,7 @@ def test_a_version_2_file_is_refused_with_both_versions_and_the_command(tmp_path
     path.write_bytes(forge(data))
     with pytest.raises(AssetFormatError, match=(
             rf"old\.snw: file has format version 2 layout 0xde6a08a5efd32124; this reader reads "
-            rf"version 3 layout {LAYOUT_HASH:#018x}: convert the source again with "
+            rf"version {VERSION} layout {LAYOUT_HASH:#018x}: convert the source again with "
             r"`sinewy-fbx convert synthetic\.fbx -o .*old\.snw`")):
         load_asset(path)
 
@@ -271,3 +271,15 @@ def test_a_hand_written_stream_decodes_to_its_known_codes() -> None:
                       -3 * (k == 17)], axis=1)
     assert keys.key_offset.tolist() == [0, 18] and keys.frames.tolist() == k.tolist()
     np.testing.assert_array_equal(keys.values[:, :3], codes * 0.5)
+
+
+def test_the_codec_numbers_are_part_of_the_layout_hash(monkeypatch) -> None:
+    """A reader with another segment length (or coding number) must refuse a file, not read
+    its bits in the wrong places."""
+    from sinewy.core.assets import layout
+
+    assert layout._layout_hash() == LAYOUT_HASH
+    for name, other in (("segment", 8), ("max_width", 48), ("delta1", 3), ("bitset", 2)):
+        monkeypatch.setitem(layout.CLIP_CODEC, name, other)
+        assert layout._layout_hash() != LAYOUT_HASH, name
+        monkeypatch.undo()

@@ -14,15 +14,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .layout import MAX_FRAMES, TRACK_RECORD
+from .layout import CLIP_CODEC, MAX_FRAMES, TRACK_RECORD
 from .model import ROTATION, AssetFormatError, Clip
 from .quantise import FOUR, dequantise, value_width
 
-RAW = 0  # coding: float32 values verbatim
-DELTA1, DELTA2, DELTA3 = 1, 2, 3  # coding: codes as first, second or third differences
-EVERY, BITSET, SINGLE = 0, 1, 2  # key modes
-SEGMENT = 16  # residual rows per width
-MAX_WIDTH = 56  # bits of one stored number
+RAW = CLIP_CODEC["raw"]  # coding: float32 values verbatim
+# coding: codes as first, second or third differences
+DELTA1, DELTA2, DELTA3 = CLIP_CODEC["delta1"], CLIP_CODEC["delta2"], CLIP_CODEC["delta3"]
+EVERY, BITSET, SINGLE = CLIP_CODEC["every"], CLIP_CODEC["bitset"], CLIP_CODEC["single"]  # keys
+SEGMENT = CLIP_CODEC["segment"]  # residual rows per width
+MAX_WIDTH = CLIP_CODEC["max_width"]  # bits of one stored number
 _POWERS = np.left_shift(np.uint64(1), np.arange(MAX_WIDTH + 1, dtype=np.uint64))
 
 

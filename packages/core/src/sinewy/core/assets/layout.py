@@ -11,8 +11,9 @@ from typing import NamedTuple
 import numpy as np
 
 MAGIC = b"SNWASSET"
-VERSION = 3  # 3: 16-bit vertex layout, optional corner map, materials/images, blend shapes,
-#              bit-packed delta-coded clip tracks (kinds 80-82)
+VERSION = 4  # 3: 16-bit vertex layout, optional corner map, materials/images, blend shapes,
+#              bit-packed delta-coded clip tracks (kinds 80-82); 4: the clip codec's
+#              constants in the layout hash
 #: The command a refused file of another version is converted again with.
 CONVERT_AGAIN = "sinewy-fbx convert {source} -o {output}"
 ALIGN = 16
@@ -61,6 +62,11 @@ CLIP_RECORD = np.dtype([
 #: One animation track of a clip (docs/format.md, Clip tracks): the node and channel it animates
 #: and how its keys are stored (``format`` bit fields, ``step`` of the quantisation grid).
 TRACK_RECORD = np.dtype([("node", "<u2"), ("channel", "u1"), ("format", "u1"), ("step", "u1")])
+#: The numbers of the clip track stream (docs/format.md, Clip tracks; ``clipcodec`` reads them
+#: here): value codings, key modes, residual rows per segment, the widest field. They are part
+#: of the layout hash: a reader with another segment length refuses the file.
+CLIP_CODEC = {"raw": 0, "delta1": 1, "delta2": 2, "delta3": 3,
+              "every": 0, "bitset": 1, "single": 2, "segment": 16, "max_width": 56}
 MAX_FRAMES = 65536  # samples a clip may hold
 MATERIAL_RECORD = np.dtype([
     ("name", STR_REF),
@@ -211,6 +217,7 @@ def _layout_hash() -> int:
     parts = [repr(HEADER.descr), repr(SECTION.descr)]
     parts += [f"{int(kind)}:{kind.name}:{spec.owner.name}:{spec.field}"
               f":{spec.record.base.descr}:{spec.record.shape}" for kind, spec in SPECS.items()]
+    parts += [f"clip codec {name}={value}" for name, value in CLIP_CODEC.items()]
     digest = hashlib.blake2b("\n".join(parts).encode(), digest_size=8).digest()
     return int.from_bytes(digest, "little")
 
