@@ -42,6 +42,13 @@ def test_saved_and_read_back(tmp_path: Path) -> None:
     (b'{"format": "sinewy-invaders-hiscore", "version": 1, "hi_score": 1.5}', "is 1.5"),
     (b'{"format": "sinewy-invaders-hiscore", "version": 1, "hi_score": true}', "is True"),
     (b'{"format": "sinewy-invaders-hiscore", "version": 1}', "'hi_score' is None"),
+    # hostile: each a short warning, not a traceback
+    (b"[" * 5000, "is not JSON (maximum recursion depth exceeded"),
+    (b'{"format": "sinewy-invaders-hiscore", "version": 1, "hi_score": ' + b"7" * 5000 + b"}",
+     "is not JSON (Exceeds the limit (4300 digits) for integer string conversion"),
+    (b'{"format": "sinewy-invaders-hiscore", "version": 1, "hi_score": ' + b"7" * 4000 + b"}",
+     "field 'hi_score' is 777"),
+    (b" " * 70000, "cannot be read (" + "{path}: is larger than 65536 bytes"),
 ])
 def test_a_bad_file_is_ignored_with_a_warning(tmp_path: Path, caplog, content: bytes,
                                               reason: str) -> None:
@@ -50,26 +57,9 @@ def test_a_bad_file_is_ignored_with_a_warning(tmp_path: Path, caplog, content: b
     with caplog.at_level(logging.WARNING, logger="sinewy.invaders"):
         assert load_hiscore(path) == 0
     [record] = caplog.records
-    assert str(path) in record.getMessage() and reason in record.getMessage()
-
-
-@pytest.mark.parametrize(("content", "reason"), [
-    (b"[" * 5000, "is not JSON (maximum recursion depth exceeded"),
-    (b'{"format": "sinewy-invaders-hiscore", "version": 1, "hi_score": ' + b"7" * 5000 + b"}",
-     "is not JSON (Exceeds the limit (4300 digits) for integer string conversion"),
-    (b'{"format": "sinewy-invaders-hiscore", "version": 1, "hi_score": ' + b"7" * 4000 + b"}",
-     "field 'hi_score' is 777"),
-    (b" " * 70000, "cannot be read (" + "{path}: is larger than 65536 bytes"),
-])
-def test_a_hostile_file_is_a_warning_not_a_traceback(tmp_path: Path, caplog, content: bytes,
-                                                     reason: str) -> None:
-    path = tmp_path / "hiscore.json"
-    path.write_bytes(content)
-    with caplog.at_level(logging.WARNING, logger="sinewy.invaders"):
-        assert load_hiscore(path) == 0
-    [record] = caplog.records
     message = record.getMessage()
-    assert reason.format(path=path) in message and len(message) < 400, message
+    assert str(path) in message and reason.format(path=path) in message, message
+    assert len(message) < 400, message
 
 
 def test_a_fifo_at_the_path_is_a_warning_not_a_hang(tmp_path: Path, caplog) -> None:
