@@ -33,6 +33,7 @@ from sinewy.core.app import App, Order
 from sinewy.core.assets import AssetFormatError
 from sinewy.core.console import console_main
 from sinewy.core.errors import SinewyError
+from sinewy.core.paths import MissingFileError, UserFileError
 from sinewy.core.plugin import (
     CorePlugin,
     Plugin,
@@ -168,7 +169,7 @@ def run_command(
         with app.adding_systems_for("game"):
             try:
                 setup(app)
-            except (OSError, AssetFormatError) as exc:  # a file the game loads: which, one line
+            except (OSError, AssetFormatError, UserFileError) as exc:  # a file it loads: one line
                 raise GameError(f"{path}: {exc}") from exc
         app.build()
         _refuse_options_of_others(app, run, options, infos)
@@ -176,7 +177,10 @@ def run_command(
     if options.list_systems:
         print(format_systems(app))
         return 0
-    app.run(frames=options.frames)
+    try:
+        app.run(frames=options.frames)
+    except (UserFileError, MissingFileError) as exc:  # a file a system loads: one line
+        raise GameError(str(exc)) from exc
     if app.stop_signal is not None:  # stopped cleanly at a frame boundary: say so, as a shell does
         print(f"sinewy run: stopped by {signal.Signals(app.stop_signal).name} after "
               f"{app.time.frame} frames (shut down cleanly)", file=sys.stderr)

@@ -16,6 +16,12 @@ from pathlib import Path
 from sinewy.core.errors import SinewyError
 
 
+class UserFileError(SinewyError, ValueError):
+    """A file from the user (key bindings, a recording, a sound...) that is not what it should
+    be; the message names the file and what was expected. ``sinewy run`` prints it as one line
+    wherever in the run it is raised."""
+
+
 class MissingFileError(SinewyError, FileNotFoundError):
     """A file found nowhere; ``looked`` lists every place, in the order they were tried."""
 
