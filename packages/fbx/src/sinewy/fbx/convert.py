@@ -103,9 +103,11 @@ def _options(max_error_mm: float, influences: int, quantise: bool,
     return options
 
 
-def cache_key(source_sha256: str, options: dict[str, Any]) -> str:
-    """The key under which an output is valid: input hash, options and converter version."""
-    text = json.dumps([source_sha256, options, CONVERTER_VERSION], sort_keys=True)
+def cache_key(source_sha256: str, options: dict[str, Any],
+              version: str = CONVERTER_VERSION) -> str:
+    """The key under which an output is valid: input hash, options and converter version (a
+    front-end's own)."""
+    text = json.dumps([source_sha256, options, version], sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -118,17 +120,18 @@ def content_digest(key: str, sections: Sequence[SectionInfo]) -> str:
 
 
 def output_problem(path: str | os.PathLike[str], source_sha256: str,
-                   options: dict[str, Any]) -> str | None:
-    """Why ``path`` is not this converter's intact output of a source with that sha256 and
-    these options (None: it is). Every section's crc32 is checked, then the metadata."""
-    key = cache_key(source_sha256, options)
+                   options: dict[str, Any], version: str = CONVERTER_VERSION) -> str | None:
+    """Why ``path`` is not this converter's (``version``'s) intact output of a source with that
+    sha256 and these options (None: it is). Every section's crc32 is checked, then the
+    metadata."""
+    key = cache_key(source_sha256, options, version)
     try:
         sections = read_sections(path)
         metadata = load_asset(path, verify=False).metadata
     except (AssetFormatError, OSError, ValueError) as error:
         return str(error)
     expected = {"source_sha256": source_sha256, "options": options,
-                "converter_version": CONVERTER_VERSION, "cache_key": key,
+                "converter_version": version, "cache_key": key,
                 "content_digest": content_digest(key, sections)}
     for field, value in expected.items():
         if metadata.get(field) != value:
@@ -263,14 +266,23 @@ def convert_file(
         sha = file_sha256(src)
     except OSError as error:
         raise FbxError(f"{src}: cannot read: {error.strerror or error}") from None
-    key = cache_key(sha, options)
     if use_cache and output_problem(dst, sha, options) is None:
         return {"source": str(src), "output": str(dst), "cached": True}
     problem = unwritable(dst)  # before the work, not after it
     if problem:
         raise FbxError(f"{src}: cannot write {dst}: {problem}")
     raw = read_scene(src, worker=worker)
-    skins = [top_influences(s, influences) for s in raw.skins]
+    return convert_raw(raw, src, dst, sha=sha, options=options, version=CONVERTER_VERSION,
+                       detailed=detailed)
+
+
+def convert_raw(raw: RawScene, src: Path, dst: Path, *, sha: str, options: dict[str, Any],
+                version: str, detailed: bool = False) -> dict[str, Any]:
+    """The shared back half of every front-end: a ``RawScene`` read from ``src`` (sha256
+    ``sha``) cut to its influences, its clips reduced, written atomically to ``dst`` bound to
+    ``cache_key(sha, options, version)``; returns the report dict."""
+    key = cache_key(sha, options, version)
+    skins = [top_influences(s, options["influences"]) for s in raw.skins]
     try:
         clips, clip_reports = _reduce_clips(raw.clips, raw, options, detailed)
     except (ValueError, ArithmeticError, IndexError) as error:
@@ -279,13 +291,13 @@ def convert_file(
         **{k: v for k, v in raw.metadata.items() if k != "mesh_stats"},
         "source": src.name,
         "source_sha256": sha,
-        "converter_version": CONVERTER_VERSION,
+        "converter_version": version,
         "options": options,
         "cache_key": key,
         "warnings": list(raw.warnings),
     }
-    meshes = raw.meshes if corner_map else [replace(m, corner_vertices=None)
-                                             for m in raw.meshes]
+    meshes = raw.meshes if options.get("corner_map") else [
+        replace(m, corner_vertices=None) for m in raw.meshes]
     asset = Asset(nodes=raw.nodes, meshes=meshes, skins=skins, clips=clips, metadata=metadata,
                   materials=raw.materials, images=raw.images)
     try:

@@ -1,0 +1,56 @@
+"""glTF/GLB -> ``.snw``: read the file (in process: the reader is numpy over the file's own
+bytes, no native code to isolate), then the offline pipeline's shared back half
+(``sinewy.fbx.convert.convert_raw``: influence cut, key reduction, bound atomic write).
+
+``CONVERTER_VERSION`` covers this front-end's code and the shared pipeline's, so a change of
+either invalidates cached outputs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from importlib import metadata as package_metadata
+from pathlib import Path
+from typing import Any
+
+from sinewy.fbx import convert as pipeline
+
+from .errors import GltfError
+from .extraction import check_source, read_scene
+
+
+def _code_digest() -> str:
+    digest = hashlib.sha256(pipeline.CONVERTER_VERSION.encode())
+    for source in sorted(Path(__file__).parent.glob("*.py")):
+        digest.update(source.name.encode() + b"\0" + source.read_bytes())
+    return digest.hexdigest()[:12]
+
+
+CONVERTER_VERSION = f"sinewy-gltf {package_metadata.version('sinewy-gltf')} ({_code_digest()})"
+
+
+def convert_file(src: str | os.PathLike[str], dst: str | os.PathLike[str], *,
+                 max_error_mm: float = 0.1, influences: int = 4, quantise: bool = True,
+                 corner_map: bool = False, detailed: bool = False, use_cache: bool = False,
+                 scene: int | None = None, **_: Any) -> dict[str, Any]:
+    """Convert one ``.glb``/``.gltf`` file to ``dst`` (.snw, written atomically); returns the
+    report dict. Options as ``sinewy.fbx.convert_file``'s; ``scene`` picks a scene other than
+    the file's default. Raises ``GltfError`` (one line naming the file and the field); nothing
+    is written then."""
+    options = pipeline._options(max_error_mm, influences, quantise, corner_map)
+    if scene is not None:
+        options["scene"] = int(scene)
+    src, dst = check_source(src), Path(dst)
+    try:
+        sha = pipeline.file_sha256(src)
+    except OSError as error:
+        raise GltfError(f"{src}: cannot read: {error.strerror or error}") from None
+    if use_cache and pipeline.output_problem(dst, sha, options, CONVERTER_VERSION) is None:
+        return {"source": str(src), "output": str(dst), "cached": True}
+    problem = pipeline.unwritable(dst)
+    if problem:
+        raise GltfError(f"{src}: cannot write {dst}: {problem}")
+    raw = read_scene(src, scene=scene)
+    return pipeline.convert_raw(raw, src, dst, sha=sha, options=options,
+                                version=CONVERTER_VERSION, detailed=detailed)
