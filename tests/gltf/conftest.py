@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 from sinewy.core.assets import Asset, load_asset
 
+# The shared helper (gltf_build) is imported by name from this folder.
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 THREEJS = Path(__file__).resolve().parents[2].parent / "shared" / "assets" / "gltf" / "threejs"
 
 
