@@ -7,7 +7,6 @@ for the spline, between grid frames too."""
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -104,7 +103,7 @@ def test_grid_frames_match_the_spec(animated: tuple) -> None:
     asset = animated[0]
     clip = asset.clips[0]
     assert clip.sample_rate >= 120  # curves get a fine grid
-    for frame in range(0, int(round(2.0 * clip.sample_rate)) + 1, 7):
+    for frame in range(0, round(2.0 * clip.sample_rate) + 1, 7):
         t = frame / clip.sample_rate
         ours = pose_asset(asset, clip, t)[0].astype(np.float64)
         np.testing.assert_allclose(ours, _expected(animated, t), atol=2e-5, err_msg=f"t={t}")
