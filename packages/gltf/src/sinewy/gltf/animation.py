@@ -151,7 +151,7 @@ def _tracks(doc: Document, animation: dict[str, Any], where: str, rows: dict[int
             warnings.append(f"{field}.target.path {path!r}: not animated (KHR_animation_pointer "
                             "and others are not read)")
             continue
-        if node not in rows:
+        if not isinstance(node, int) or node not in rows:
             continue
         if path == "weights" and node not in channels:
             raise doc.fail(f"{field}.target", f"weights of node {node}, which has no morph "

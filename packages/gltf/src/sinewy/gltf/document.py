@@ -185,11 +185,11 @@ class Document:
         integer type; sparse substitutions applied. A new array, safe to modify."""
         accessor = self.item("accessors", index, field)
         where = f"accessors[{index}]"
-        dtype = COMPONENTS.get(accessor.get("componentType"))
+        dtype = _lookup(COMPONENTS, accessor.get("componentType"))
         if dtype is None:
             raise self.fail(f"{where}.componentType", f"{accessor.get('componentType')!r}: "
                             f"expected one of {sorted(COMPONENTS)}")
-        shape = SHAPES.get(accessor.get("type"))
+        shape = _lookup(SHAPES, accessor.get("type"))
         if shape is None:
             raise self.fail(f"{where}.type", f"{accessor.get('type')!r}: expected one of "
                             f"{sorted(SHAPES)}")
@@ -250,7 +250,7 @@ class Document:
         indices, substitutes = sparse.get("indices"), sparse.get("values")
         if not isinstance(indices, dict) or not isinstance(substitutes, dict):
             raise self.fail(where, "expected indices and values objects")
-        index_type = COMPONENTS.get(indices.get("componentType"))
+        index_type = _lookup(COMPONENTS, indices.get("componentType"))
         if index_type is None or index_type.kind != "u":
             raise self.fail(f"{where}.indices.componentType",
                             f"{indices.get('componentType')!r}: expected 5121, 5123 or 5125")
@@ -266,6 +266,11 @@ class Document:
                                      self.integer(substitutes.get("byteOffset", 0),
                                                   f"{where}.values.byteOffset"),
                                      dtype, shape, changed)
+
+
+def _lookup(table: dict[Any, Any], key: Any) -> Any:
+    """``table[key]``, or None for a key of any other type (a list where a number belongs)."""
+    return table.get(key) if isinstance(key, (int, str)) and not isinstance(key, bool) else None
 
 
 def _normalize(values: np.ndarray) -> np.ndarray:

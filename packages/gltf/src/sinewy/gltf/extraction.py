@@ -141,7 +141,7 @@ def _skin(doc: Document, index: int, rows: dict[int, int], joints: np.ndarray,
     if not isinstance(joint_nodes, list) or not joint_nodes:
         raise doc.fail(f"{where}.joints", "expected a non-empty array of nodes")
     for j, node in enumerate(joint_nodes):
-        if node not in rows:
+        if not isinstance(node, int) or node not in rows:
             raise doc.fail(f"{where}.joints[{j}]", f"{node!r}: expected a node of the scene")
     count = len(joint_nodes)
     if "inverseBindMatrices" in skin:
@@ -168,8 +168,17 @@ def _skin(doc: Document, index: int, rows: dict[int, int], joints: np.ndarray,
 
 
 def read_scene(path: str | os.PathLike[str], *, scene: int | None = None) -> RawScene:
-    """Read one glTF/GLB file into a ``RawScene``; ``GltfError`` names file and field."""
-    doc = Document.read(check_source(path))
+    """Read one glTF/GLB file into a ``RawScene``; ``GltfError`` names file and field (and a
+    value of a JSON type no check foresaw is still one line naming the file)."""
+    path = check_source(path)
+    try:
+        return _read_scene(Document.read(path), scene)
+    except (TypeError, ValueError, KeyError, IndexError, AttributeError, OverflowError) as error:
+        raise GltfError(f"{path}: malformed glTF ({type(error).__name__}: {error}), expected "
+                        "the types the glTF 2.0 schema gives") from None
+
+
+def _read_scene(doc: Document, scene: int | None) -> RawScene:
     warnings: list[str] = []
     _extensions(doc, warnings)
     order, parents = _scene_order(doc, scene)

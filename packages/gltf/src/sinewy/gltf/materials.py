@@ -125,6 +125,7 @@ class MaterialTable:
             names = sorted((texture.get("extensions") or {}).keys())
             raise self.doc.fail(f"textures[{index}].source", f"missing (the image is in "
                                 f"extension {', '.join(names) or 'none'}, not read)")
+        self.doc.item("images", source, f"textures[{index}].source")
         if source not in self._image_rows:
             self._image_rows[source] = len(self.images)
             self.images.append(self._image(source))

@@ -79,7 +79,7 @@ def _primitive(doc: Document, primitive: Any, where: str, target_count: int | No
     attributes = primitive.get("attributes")
     if not isinstance(attributes, dict) or "POSITION" not in attributes:
         raise doc.fail(f"{where}.attributes", "expected an object with POSITION")
-    mode = primitive.get("mode", TRIANGLES)
+    mode = doc.integer(primitive.get("mode", TRIANGLES), f"{where}.mode", high=6)
     if mode in _MODE_NAMES:
         return None
 
