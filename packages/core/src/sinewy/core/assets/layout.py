@@ -11,8 +11,8 @@ from typing import NamedTuple
 import numpy as np
 
 MAGIC = b"SNWASSET"
-VERSION = 3  # 3: 16-bit vertex layout, optional corner map, materials/images, blend shapes,
-#              bit-packed delta-coded clip tracks (kinds 80-82)
+VERSION = 4  # 3: 16-bit vertex layout, optional corner map, materials/images, blend shapes,
+#              bit-packed delta-coded clip tracks (kinds 80-82); 4: glTF's material fields
 #: The command a refused file of another version is converted again with.
 CONVERT_AGAIN = "sinewy-fbx convert {source} -o {output}"
 ALIGN = 16
@@ -69,6 +69,18 @@ MATERIAL_RECORD = np.dtype([
     ("metallic", "<f4"),
     ("roughness", "<f4"),
     ("base_color_texture", "<i4"),  # index into images, -1: none
+    ("metallic_roughness_texture", "<i4"),
+    ("normal_texture", "<i4"),
+    ("normal_scale", "<f4"),
+    ("occlusion_texture", "<i4"),
+    ("occlusion_strength", "<f4"),
+    ("emissive_texture", "<i4"),
+    ("alpha_cutoff", "<f4"),
+    ("alpha_mode", "u1"),  # 0 OPAQUE, 1 MASK, 2 BLEND
+    ("double_sided", "u1"),  # 0 or 1
+    ("uv_sets", "u1", (5,)),  # per texture slot (model.TEXTURE_SLOTS): UV set 0 or 1
+    ("reserved", "u1"),  # zero
+    ("uv_transforms", "<f4", (5, 2, 3)),  # per texture slot: uv' = M @ (u, v, 1)
 ])
 IMAGE_RECORD = np.dtype([
     ("name", STR_REF),

@@ -24,6 +24,7 @@ from .layout import (
     ALIGN,
     HEADER,
     INFLUENCES,
+    MATERIAL_RECORD,
     MESH_CORNER_MAP,
     MESH_FLAGS,
     MESH_SKIN_TO_NODE,
@@ -76,6 +77,9 @@ _NAMES, _IS_BONE, _MESHES, _SKINS, _CLIPS, _METADATA = (int(kind) for kind in (
     Kind.NODE_NAMES, Kind.NODE_IS_BONE, Kind.MESHES, Kind.SKINS, Kind.CLIPS, Kind.METADATA))
 _MATERIALS, _JOINTS, _WEIGHTS = (int(kind) for kind in (
     Kind.MESH_MATERIALS, Kind.SKIN_JOINTS, Kind.SKIN_WEIGHTS))
+#: The material record's fields that are ``MaterialData`` fields (all but name and reserved).
+MATERIAL_FIELDS = [name for name in MATERIAL_RECORD.names if name not in ("name", "reserved")]
+_MATERIAL_SCALARS = [name for name in MATERIAL_FIELDS if MATERIAL_RECORD[name].shape == ()]
 _MATERIAL_TABLE, _IMAGES, _CHANNELS, _SHAPES = (int(kind) for kind in (
     Kind.MATERIALS, Kind.IMAGES, Kind.BLEND_CHANNELS, Kind.BLEND_SHAPES))
 # In the checked table (sorted by owner, then kind) the asset-level sections are the first rows
@@ -312,11 +316,16 @@ class _Reader:
         if not len(materials) and not len(images):
             return [], []
         names = self._text(_refs(materials), _MATERIAL_TABLE, 0)
-        made = [MaterialData(name, base, emissive, metallic, roughness, texture)
-                for name, base, emissive, metallic, roughness, texture in zip(
-                    names, materials["base_color"], materials["emissive"],
-                    materials["metallic"].tolist(), materials["roughness"].tolist(),
-                    materials["base_color_texture"].tolist(), strict=True)]
+        fields = {name: materials[name] for name in MATERIAL_FIELDS}
+        made = [MaterialData(name, **{key: value[i] for key, value in fields.items()})
+                for i, name in enumerate(names)]
+        for i, material in enumerate(made):
+            for key in _MATERIAL_SCALARS:
+                setattr(material, key, getattr(material, key).item())
+            material.double_sided = bool(material.double_sided)
+            if materials["reserved"][i]:
+                raise self.table.error(_MATERIAL_TABLE, 0, f"materials[{i}].reserved: "
+                                       "expected zero")
         image_names = self._text(_refs(images), _IMAGES, 0)
         pictures = []
         for i, (name, width, height, start, size) in enumerate(zip(

@@ -11,7 +11,20 @@ import numpy as np
 
 from . import packing
 from . import validate as base
-from .model import Asset, Clip, ImageData, MaterialData, Mesh, MorphTargets, Skin, has_form
+from .model import (
+    ALPHA_BLEND,
+    ALPHA_MASK,
+    ALPHA_OPAQUE,
+    TEXTURE_SLOTS,
+    Asset,
+    Clip,
+    ImageData,
+    MaterialData,
+    Mesh,
+    MorphTargets,
+    Skin,
+    has_form,
+)
 
 _F, _I = "f", "iu"  # float and integer dtype kinds (as validate.py)
 
@@ -126,9 +139,16 @@ def prepare_materials(asset: Asset) -> tuple[list[MaterialData], list[ImageData]
             base._text(material.name, f"{where}.name"),
             _vector(material.base_color, f"{where}.base_color", 4),
             _vector(material.emissive, f"{where}.emissive", 3),
-            base._float(material.metallic, f"{where}.metallic"),
-            base._float(material.roughness, f"{where}.roughness"),
-            base._int(material.base_color_texture, f"{where}.base_color_texture")))
+            **{key: base._float(getattr(material, key), f"{where}.{key}") for key in (
+                "metallic", "roughness", "normal_scale", "occlusion_strength",
+                "alpha_cutoff")},
+            **{f"{key}_texture": base._int(getattr(material, f"{key}_texture"),
+                                           f"{where}.{key}_texture") for key in TEXTURE_SLOTS},
+            alpha_mode=base._int(material.alpha_mode, f"{where}.alpha_mode"),
+            double_sided=bool(material.double_sided),
+            uv_sets=_slots(material.uv_sets, f"{where}.uv_sets", _I, np.uint8, ()),
+            uv_transforms=_slots(material.uv_transforms, f"{where}.uv_transforms", _F,
+                                 np.float32, (2, 3))))
     images = []
     for i, image in enumerate(base._list(asset.images, "images")):
         where = f"images[{i}]"
@@ -142,6 +162,16 @@ def prepare_materials(asset: Asset) -> tuple[list[MaterialData], list[ImageData]
                                 base._int(image.width, f"{where}.width"),
                                 base._int(image.height, f"{where}.height")))
     return materials, images
+
+
+def _slots(value: Any, field: str, kinds: str, dtype: Any, tail: tuple[int, ...]
+           ) -> np.ndarray:
+    """One ``tail``-shaped value per texture slot (``TEXTURE_SLOTS``)."""
+    array = base._array(value, field, kinds, dtype, tail)
+    if len(array) != len(TEXTURE_SLOTS):
+        raise base.FieldError(field, f"expected {len(TEXTURE_SLOTS)} rows (one per texture "
+                              f"slot), got {len(array)}")
+    return array
 
 
 def _vector(value: Any, field: str, size: int) -> np.ndarray:
@@ -264,9 +294,21 @@ def check_weight_tracks(clip: Clip, channels: int, where: str) -> None:
 def check_materials(asset: Asset) -> None:
     """Texture indices in range; each image's data starts like a PNG or a JPEG file."""
     for i, material in enumerate(asset.materials):
-        if not -1 <= material.base_color_texture < len(asset.images):
-            raise base.FieldError(f"materials[{i}].base_color_texture", f"expected -1 (none) "
-                                  f"or an image index in 0..{len(asset.images) - 1}")
+        where = f"materials[{i}]"
+        for slot in TEXTURE_SLOTS:
+            if not -1 <= getattr(material, f"{slot}_texture") < len(asset.images):
+                raise base.FieldError(f"{where}.{slot}_texture", f"expected -1 (none) or an "
+                                      f"image index in 0..{len(asset.images) - 1}")
+        if material.alpha_mode not in (ALPHA_OPAQUE, ALPHA_MASK, ALPHA_BLEND):
+            raise base.FieldError(f"{where}.alpha_mode", "expected 0 (OPAQUE), 1 (MASK) or 2 "
+                                  "(BLEND)")
+        if int(np.max(material.uv_sets)) > 1:
+            raise base.FieldError(f"{where}.uv_sets", "expected UV set 0 or 1 per texture")
+        for key in ("normal_scale", "occlusion_strength", "alpha_cutoff"):
+            if not math.isfinite(getattr(material, key)):
+                raise base.FieldError(f"{where}.{key}", "expected a finite number")
+        if not np.isfinite(material.uv_transforms).all():
+            raise base.FieldError(f"{where}.uv_transforms", "expected finite values")
     for i, image in enumerate(asset.images):
         if not image.format:
             raise base.FieldError(f"images[{i}].data", "expected PNG or JPEG file bytes")

@@ -174,9 +174,11 @@ def _blend_sections(i: int, mesh: Mesh, strings: _StringTable) -> list[Section]:
 
 def _material_sections(asset: Asset, strings: _StringTable) -> list[Section]:
     """The materials, the image records and the images' bytes, one after another."""
-    materials = np.array([(strings.ref(m.name), m.base_color, m.emissive, m.metallic,
-                           m.roughness, m.base_color_texture) for m in asset.materials],
-                         MATERIAL_RECORD)
+    materials = np.zeros(len(asset.materials), MATERIAL_RECORD)
+    materials["name"] = strings.refs([m.name for m in asset.materials])
+    for field in MATERIAL_RECORD.names[1:]:
+        if field != "reserved" and asset.materials:
+            materials[field] = [getattr(m, field) for m in asset.materials]
     sizes = [len(image.data) for image in asset.images]
     starts = np.cumsum([0, *sizes])[:-1].tolist()
     images = np.array([(strings.ref(image.name), image.width, image.height, start, size)
