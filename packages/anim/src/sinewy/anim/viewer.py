@@ -40,7 +40,8 @@ def add_view_command(subparsers: argparse._SubParsersAction) -> None:
     """Add ``sinewy view``."""
     view = subparsers.add_parser("view", help="show a character: clips, crossfades, a crowd",
                                  description=__doc__.splitlines()[0])
-    view.add_argument("file", type=Path, help="a .snw file (or an .fbx, converted into a cache)")
+    view.add_argument("file", type=Path,
+                      help="a .snw file (or an .fbx/.glb/.gltf, converted into a cache)")
     view.add_argument("--clip", help="the clip to start with: name, unique part or index")
     view.add_argument("--crowd", type=_count, default=1, metavar="N",
                       help="N copies, each at its own clip time (default 1)")
@@ -91,22 +92,32 @@ def view_command(options: argparse.Namespace) -> int:
 
 
 def snw_for(path: Path) -> Path:
-    """``path`` itself for a ``.snw``; an ``.fbx`` converted (once per content) into the user
-    cache folder (``$XDG_CACHE_HOME/sinewy/view``)."""
+    """``path`` itself for a ``.snw``; an ``.fbx``, ``.glb`` or ``.gltf`` converted (once per
+    content) into the user cache folder (``$XDG_CACHE_HOME/sinewy/view``)."""
     if not path.is_file():
         raise AnimError(f"{path}: no such file")
-    if path.suffix.lower() != ".fbx":
+    suffix = path.suffix.lower()
+    if suffix not in (".fbx", ".glb", ".gltf"):
         return path
+    distribution = "sinewy-fbx" if suffix == ".fbx" else "sinewy-gltf"
     try:
-        from sinewy.fbx.convert import convert_file
+        from sinewy.fbx.errors import FbxError  # the glTF front-end's errors are FbxErrors
+
+        if suffix == ".fbx":
+            from sinewy.fbx.convert import convert_file
+        else:
+            from sinewy.gltf.convert import convert_file
     except ImportError:
-        raise AnimError(f"{path}: viewing an .fbx needs sinewy-fbx (pip install sinewy-fbx),"
-                        " or convert it first") from None
+        raise AnimError(f"{path}: viewing a {suffix} needs {distribution} (pip install "
+                        f"{distribution}), or convert it first") from None
     cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "sinewy" / "view"
     cache.mkdir(parents=True, exist_ok=True)
     name = hashlib.sha256(str(path.resolve()).encode()).hexdigest()[:12]
     out = cache / f"{path.stem}-{name}.snw"
-    report = convert_file(path, out, use_cache=True)
+    try:
+        report = convert_file(path, out, use_cache=True)
+    except FbxError as error:
+        raise AnimError(str(error)) from None
     if not report.get("cached"):
         print(f"sinewy view: converted {path} into {out}")
     return out

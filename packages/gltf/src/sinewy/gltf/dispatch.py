@@ -1,0 +1,111 @@
+"""``sinewy convert IN... -o OUT``: each input file converted by the front-end its extension
+names (``.fbx``: sinewy-fbx; ``.glb``/``.gltf``: this one); a folder's files of those kinds
+(recursively) mirror into ``OUT``. It lives here until the offline pipeline has its own
+distribution (both front-ends are installed with this one)."""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+from sinewy.fbx import convert as fbx_convert
+from sinewy.fbx.errors import FbxError
+from sinewy.fbx.report import format_report
+from sinewy.fbx.worker import IsolatedWorker
+
+from . import convert as gltf_convert
+
+SUFFIXES = (".fbx", ".glb", ".gltf")
+
+
+def plan(inputs: list[str | os.PathLike[str]], out: str | os.PathLike[str]
+         ) -> list[tuple[Path, Path]]:
+    """(source, output) pairs: a folder's ``.fbx``/``.glb``/``.gltf`` files mirror into
+    ``out``; one input file goes to ``out`` itself when it ends in ``.snw``."""
+    out = Path(out)
+    pairs: list[tuple[Path, Path]] = []
+    for item in map(Path, inputs):
+        if item.is_dir():
+            found = sorted(p for p in item.rglob("*") if p.suffix.lower() in SUFFIXES
+                           and p.is_file())
+            if not found:
+                raise FbxError(f"{item}: no .fbx, .glb or .gltf files in this folder")
+            pairs += [(p, out / p.relative_to(item).with_suffix(".snw")) for p in found]
+            continue
+        if item.suffix.lower() not in SUFFIXES:
+            raise FbxError(f"{item}: extension {item.suffix or '(none)'!r}, expected one of "
+                           f"{', '.join(SUFFIXES)}")
+        if len(inputs) == 1 and out.suffix.lower() == ".snw":
+            pairs.append((item, out))
+        else:
+            pairs.append((item, out / item.with_suffix(".snw").name))
+    outputs: dict[Path, Path] = {}
+    for src, dst in pairs:
+        if dst in outputs:
+            raise FbxError(f"{src}: output {dst} would also be written from {outputs[dst]}")
+        outputs[dst] = src
+    return pairs
+
+
+def convert_any(src: Path, dst: Path, *, worker: IsolatedWorker | None = None,
+                **options: Any) -> dict[str, Any]:
+    """Convert one file with the front-end its extension names."""
+    if src.suffix.lower() == ".fbx":
+        options.pop("scene", None)
+        return fbx_convert.convert_file(src, dst, worker=worker, **options)
+    return gltf_convert.convert_file(src, dst, **options)
+
+
+def add_convert(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``sinewy convert``."""
+    parser = subparsers.add_parser("convert", help="convert .fbx/.glb/.gltf files or folders "
+                                                   "to .snw (the front-end by extension)")
+    parser.add_argument("inputs", nargs="+", metavar="IN", help="files or folders")
+    parser.add_argument("-o", "--output", required=True, metavar="OUT",
+                        help="output .snw (one input file) or folder (mirrors input names)")
+    parser.add_argument("--max-error", type=float, default=0.1, metavar="MM",
+                        help="largest animation error in mm (0: keep every key; default 0.1)")
+    parser.add_argument("--influences", type=int, default=4, metavar="N",
+                        help="skin influences kept per vertex (1..8, default 4)")
+    parser.add_argument("--no-quantise", action="store_true", help="store keys as float32")
+    parser.add_argument("--corner-map", action="store_true",
+                        help="also store each mesh's source-corner map")
+    parser.add_argument("--scene", type=int, metavar="N",
+                        help="glTF: the scene to convert (default: the file's default scene)")
+    parser.add_argument("--report", action="store_true", help="print each file's report")
+    parser.set_defaults(func=functools.partial(_guarded, _convert))
+
+
+def _convert(options: argparse.Namespace) -> int:
+    pairs = plan(options.inputs, options.output)
+    failed = cached = 0
+    settings = {"max_error_mm": options.max_error, "influences": options.influences,
+                "quantise": not options.no_quantise, "corner_map": options.corner_map,
+                "detailed": options.report, "use_cache": True, "scene": options.scene}
+    with IsolatedWorker() as worker:
+        for src, dst in pairs:
+            try:
+                report = convert_any(src, dst, worker=worker, **settings)
+            except FbxError as error:
+                failed += 1
+                print(f"error: {error}", file=sys.stderr)
+                continue
+            cached += bool(report.get("cached"))
+            if options.report and not report.get("cached"):
+                print(format_report(report))
+    if len(pairs) != 1 or failed:
+        print(f"{len(pairs) - failed - cached} converted, {cached} unchanged, {failed} failed",
+              file=sys.stderr)
+    return 1 if failed else 0
+
+
+def _guarded(command: Any, options: argparse.Namespace) -> int:
+    try:
+        return command(options)
+    except FbxError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 1
