@@ -1,0 +1,61 @@
+"""sinewy-gltf installed alone with core and the offline pipeline (sinewy-fbx, for now), into a
+fresh virtual environment: found through its entry point, it converts a glTF file built here
+and the result loads, with no runtime plugin installed."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+SCRIPT = '''
+import importlib.util, json, sys
+sys.path.insert(0, sys.argv[1])
+from gltf_build import Builder, triangle_scene
+from sinewy.core.assets import load_asset
+from sinewy.core.plugin import discover
+from sinewy.gltf import convert_file
+
+b = Builder()
+triangle_scene(b, indices=[0, 1, 2, 0, 2, 3])
+convert_file(b.glb(__import__("pathlib").Path("q.glb")), "q.snw")
+print(json.dumps({
+    "plugins": sorted(info.name for info in discover()),
+    "triangles": load_asset("q.snw").meshes[0].triangle_count,
+    "runtime": [n for n in ("render", "anim") if importlib.util.find_spec("sinewy." + n)],
+}))
+'''
+
+
+def uv() -> str:
+    tool = ROOT / "build" / "tools" / "bin" / "uv"
+    found = str(tool) if tool.exists() else shutil.which("uv")
+    if found is None:
+        pytest.fail("uv not found: `make venv` installs it in build/tools")
+    return found
+
+
+def test_the_distribution_alone_installs_and_converts(tmp_path: Path) -> None:
+    venv = tmp_path / "venv"
+    python = venv / "bin" / "python"
+    subprocess.run([uv(), "venv", "-q", "--python", sys.executable, str(venv)], check=True,
+                   timeout=120)
+    install = [uv(), "pip", "install", "-q", "--python", str(python),
+               *(str(ROOT / "packages" / name) for name in ("core", "fbx", "gltf"))]
+    # from uv's cache when it has every wheel (as on a machine that ran `make venv`), else
+    # from the package registry
+    done = subprocess.run([*install, "--offline"], capture_output=True, text=True, timeout=300)
+    if done.returncode != 0:
+        done = subprocess.run(install, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    ran = subprocess.run([str(python), "-c", SCRIPT, str(Path(__file__).parent)],
+                         capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert ran.returncode == 0, ran.stderr
+    assert json.loads(ran.stdout) == {"plugins": ["core", "fbx", "gltf"], "triangles": 2,
+                                      "runtime": []}
