@@ -22,6 +22,7 @@ from .document import Document
 from .errors import GltfError
 from .materials import MaterialTable
 from .meshes import read_mesh
+from .tangents import generate_tangents
 
 #: Extensions read; ``extensionsRequired`` naming any other refuses the file.
 SUPPORTED = ("KHR_mesh_quantization", "KHR_texture_transform",
@@ -199,6 +200,10 @@ def _read_scene(doc: Document, scene: int | None) -> RawScene:
             continue
         mesh = parts.mesh
         mesh.material_ids = table.slots(parts.materials)
+        if mesh.tangents is None and any(table.materials[m].normal_texture >= 0
+                                         for m in mesh.material_ids if m >= 0):
+            mesh.tangents = generate_tangents(mesh.positions, mesh.normals, mesh.uvs,
+                                              mesh.indices)
         targets = mesh.morph_targets
         if targets is not None:
             if "weights" in node:

@@ -208,6 +208,7 @@ def read_mesh(doc: Document, index: int, node: int, name: str, warnings: list[st
     tangents = None
     if all(p.tangents is not None for p in parts):
         tangents = np.concatenate([p.tangents for p in parts])
+        tangents[:, :3] = _unit(tangents[:, :3])
         tangents[:, 3] = np.where(tangents[:, 3] < 0, -1.0, 1.0)
     mesh = Mesh(
         name=str(gltf_mesh.get("name") or name),

@@ -155,6 +155,7 @@ class Kind(IntEnum):
     CLIP_TRACKS = 80
     CLIP_WIDTHS = 81
     CLIP_BITS = 82
+    MESH_TANGENTS = 90
 
 
 class SectionSpec(NamedTuple):
@@ -215,6 +216,8 @@ SPECS: dict[Kind, SectionSpec] = {
     Kind.CLIP_TRACKS: SectionSpec(TRACK_RECORD, C, "tracks"),
     Kind.CLIP_WIDTHS: _spec("u1", (), C, "widths"),
     Kind.CLIP_BITS: _spec("u1", (), C, "bits"),
+    # a mesh's tangents, xyz unit and handedness w = +-1 (0 records: none)
+    Kind.MESH_TANGENTS: _spec("<f4", (4,), M, "tangents"),
 }
 del A, M, S, C
 

@@ -78,6 +78,8 @@ def prepare_mesh_extras(mesh: Any, where: str) -> dict[str, Any]:
             mesh.skin_to_node, f"{where}.skin_to_node"),
         "morph_targets": None if mesh.morph_targets is None else _prepare_morph_targets(
             mesh.morph_targets, f"{where}.morph_targets"),
+        "tangents": None if mesh.tangents is None else base._array(
+            mesh.tangents, f"{where}.tangents", _F, np.float32, (4,)),
     }
 
 
@@ -164,6 +166,20 @@ def prepare_materials(asset: Asset) -> tuple[list[MaterialData], list[ImageData]
     return materials, images
 
 
+#: How far a stored tangent's length may be from 1.
+TANGENT_TOLERANCE = 1e-3
+
+
+def _check_tangents(tangents: np.ndarray, v: int, field: str) -> None:
+    base._rows(tangents, v, field)
+    if not np.isfinite(tangents).all():
+        raise base.FieldError(field, "expected finite values")
+    length = np.sqrt(np.einsum("ij,ij->i", tangents[:, :3], tangents[:, :3]))
+    if len(tangents) and (np.abs(length - 1).max() > TANGENT_TOLERANCE or
+                          not np.all(np.abs(tangents[:, 3]) == 1)):
+        raise base.FieldError(field, "expected unit xyz and handedness w of +1 or -1")
+
+
 def _slots(value: Any, field: str, kinds: str, dtype: Any, tail: tuple[int, ...]
            ) -> np.ndarray:
     """One ``tail``-shaped value per texture slot (``TEXTURE_SLOTS``)."""
@@ -198,7 +214,10 @@ def check_vertex_forms(mesh: Mesh, v: int, where: str) -> None:
 
 
 def check_mesh_extras(mesh: Mesh, v: int, materials: int, where: str) -> None:
-    """Corner map, material slots (one id per slot, -1..materials-1) and blend shapes."""
+    """Corner map, material slots (one id per slot, -1..materials-1), tangents (V rows,
+    finite, unit xyz, w = +-1) and blend shapes."""
+    if mesh.tangents is not None:
+        _check_tangents(np.asarray(mesh.tangents), v, f"{where}.tangents")
     if mesh.corner_vertices is not None:
         base._below(mesh.corner_vertices, v, f"{where}.corner_vertices", "the vertex count")
     ids = mesh.material_ids

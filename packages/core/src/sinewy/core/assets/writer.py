@@ -129,6 +129,8 @@ def _sections(asset: Asset, strings: _StringTable) -> list[Section]:
                 (Kind.MESH_CORNER_VERTICES, i, np.zeros(0, np.uint32) if corners is None
                  else corners)]
         out += _blend_sections(i, mesh, strings)
+        out.append((Kind.MESH_TANGENTS, i, np.zeros((0, 4), np.float32)
+                    if mesh.tangents is None else mesh.tangents))
     for i, skin in enumerate(asset.skins):  # joints and weights: V * influences records
         out += [(Kind.SKIN_JOINTS, i, skin.joints.reshape(-1)),
                 (Kind.SKIN_WEIGHTS, i, skin.weights_unorm16.reshape(-1)),
