@@ -121,6 +121,16 @@ def test_spline_between_grid_frames(animated: tuple) -> None:
                                    err_msg=f"t={t}")
 
 
+def test_grid_rates() -> None:
+    from sinewy.gltf.animation import grid_rate
+
+    assert grid_rate([np.arange(10) / 30], False, 0.3) == 30
+    assert grid_rate([np.arange(10) / 24, np.arange(10) / 60], False, 0.4) == 120
+    assert grid_rate([np.array([0.0, 0.0123, 0.5])], False, 0.5) == 240
+    assert grid_rate([np.arange(10) / 30], True, 0.3) == 120  # curves: at least 120 Hz
+    assert grid_rate([np.array([0.0, 0.0123, 1000.0])], False, 1000.0) == 60  # <= 65536 frames
+
+
 def test_spec_reader_is_not_trivial() -> None:
     # The hand-written reader itself: at a key, the key's value; halfway, not the average.
     keys = np.array([[[0.0], [0.0], [2.0]], [[4.0], [1.0], [0.0]]])

@@ -10,6 +10,7 @@ a clip with STEP or CUBICSPLINE samplers gets at least ``CURVE_RATE`` to follow 
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -30,9 +31,10 @@ _PATHS = {"translation": 3, "rotation": 4, "scale": 3}
 
 
 def grid_rate(times: list[np.ndarray], curves: bool, duration: float) -> float:
-    """The lowest rate of ``RATES`` on whose grid every key time lies (the highest that keeps
-    the clip under ``MAX_FRAMES`` when none does)."""
-    fits = [r for r in RATES if round(duration * r) + 1 <= MAX_FRAMES]
+    """The lowest rate of ``RATES`` on whose grid every key time lies (with ``curves``, at
+    least ``CURVE_RATE``); the highest that keeps the clip under ``MAX_FRAMES`` when none
+    does (LINEAR keys off the grid are then resampled within 1/240 s)."""
+    fits = [r for r in RATES if math.ceil(duration * r) + 1 <= MAX_FRAMES]
     if not fits:
         return (MAX_FRAMES - 1) / max(duration, 1e-9)
     for rate in fits:
@@ -40,7 +42,7 @@ def grid_rate(times: list[np.ndarray], curves: bool, duration: float) -> float:
             continue
         if all(np.abs(t * rate - np.round(t * rate)).max(initial=0.0) <= ON_GRID for t in times):
             return rate
-    return fits[-1] if curves else max((r for r in fits if r <= 60.0), default=fits[-1])
+    return fits[-1]
 
 
 def sample(times: np.ndarray, values: np.ndarray, interpolation: str, at: np.ndarray, *,
@@ -106,7 +108,7 @@ def read_clips(doc: Document, rows: dict[int, int], nodes: Nodes,
         duration = max(float(t[-1]) for _, _, t, _, _ in tracks)
         curves = any(kind != "LINEAR" for _, _, _, _, kind in tracks)
         rate = grid_rate([t for _, _, t, _, _ in tracks], curves, duration)
-        frames = round(duration * rate) + 1
+        frames = math.ceil(duration * rate - ON_GRID) + 1
         at = np.arange(frames, dtype=np.float64) / rate
         trs = {"translation": np.broadcast_to(nodes.translation, (frames, len(nodes), 3)),
                "rotation": np.broadcast_to(nodes.rotation, (frames, len(nodes), 4)),
