@@ -96,3 +96,29 @@ def test_no_normal_map_no_tangents(tmp_path: Path) -> None:
     triangle_scene(b, indices=[0, 1, 2])
     convert_file(b.glb(tmp_path / "plain.glb"), tmp_path / "plain.snw")
     assert load_asset(tmp_path / "plain.snw").meshes[0].tangents is None
+
+
+def test_second_uvs_and_colours_stored(tmp_path: Path) -> None:
+    b = Builder()
+    positions = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0]], np.float32)
+    uv1 = np.array([[0.0, 0.0], [0.5, 0.25], [1.0, 1.0]], np.float32)
+    rgb = np.array([[255, 0, 0], [0, 255, 0], [0, 0, 51]], np.uint8)  # normalized
+    rgba = np.array([[0.1, 0.2, 0.3, 0.4]] * 3, np.float32)
+    first = {"POSITION": b.accessor(positions, minmax=True),
+             "TEXCOORD_1": b.accessor(uv1), "COLOR_0": b.accessor(rgb, normalized=True)}
+    second = {"POSITION": b.accessor(positions + np.float32(1), minmax=True),
+              "COLOR_0": b.accessor(rgba)}
+    b.add("meshes", {"primitives": [{"attributes": first}, {"attributes": second}]})
+    b.add("nodes", {"mesh": 0})
+    b.json["scenes"], b.json["scene"] = [{"nodes": [0]}], 0
+    convert_file(b.glb(tmp_path / "attributes.glb"), tmp_path / "a.snw", corner_map=True)
+    mesh = load_asset(tmp_path / "a.snw").meshes[0]
+    assert mesh.vertex_count == 6  # flat normals: one vertex per corner, 3 + 3
+    corners = np.asarray(mesh.corner_vertices)
+    # The second UV set in the engine's space (v up: 1 - v), zeros where a primitive lacks it.
+    np.testing.assert_allclose(np.asarray(mesh.uvs1)[corners[:3]],
+                               np.column_stack([uv1[:, 0], 1 - uv1[:, 1]]))
+    np.testing.assert_array_equal(np.asarray(mesh.uvs1)[corners[3:]], 0)
+    expected = np.column_stack([rgb / 255.0, np.ones(3)])  # VEC3: alpha 1
+    np.testing.assert_allclose(np.asarray(mesh.colors)[corners[:3]], expected, atol=1e-7)
+    np.testing.assert_allclose(np.asarray(mesh.colors)[corners[3:]], rgba)

@@ -26,6 +26,8 @@ class _Primitive:
     positions: np.ndarray
     normals: np.ndarray | None
     uvs: np.ndarray
+    uvs1: np.ndarray | None
+    colors: np.ndarray | None
     tangents: np.ndarray | None
     triangles: np.ndarray  # int64 (T, 3) into this primitive's vertices
     joints: np.ndarray | None
@@ -109,8 +111,13 @@ def _primitive(doc: Document, primitive: Any, where: str, target_count: int | No
         indices = np.arange(count, dtype=np.int64)
     triangles = triangles_of(doc, mode, indices, where)
     uvs = attribute("TEXCOORD_0", (2,))
-    uvs = np.zeros((count, 2), np.float32) if uvs is None else \
-        np.column_stack([uvs[:, 0], 1.0 - uvs[:, 1]]).astype(np.float32)
+    uvs = np.zeros((count, 2), np.float32) if uvs is None else _flip_v(uvs)
+    uvs1 = attribute("TEXCOORD_1", (2,))
+    colors = attribute("COLOR_0", (3, 4))
+    if colors is not None:
+        colors = colors.astype(np.float32)
+        if colors.shape[1] == 3:
+            colors = np.column_stack([colors, np.ones(count, np.float32)])
     normals = attribute("NORMAL", (3,))
     tangents = attribute("TANGENT", (4,))
     joints, weights = _influences(doc, attributes, where, count)
@@ -138,6 +145,7 @@ def _primitive(doc: Document, primitive: Any, where: str, target_count: int | No
     if material != -1:
         doc.item("materials", material, f"{where}.material")
     return _Primitive(positions, None if normals is None else normals.astype(np.float32), uvs,
+                      None if uvs1 is None else _flip_v(uvs1), colors,
                       None if tangents is None else tangents.astype(np.float32), triangles,
                       joints, weights, targets, material)
 
@@ -189,7 +197,7 @@ def read_mesh(doc: Document, index: int, node: int, name: str, warnings: list[st
         if part.normals is None:
             corners = part.triangles.reshape(-1)
             part.normals = _flat(part.triangles, part.positions).astype(np.float32)
-            for key in ("positions", "uvs", "tangents", "joints", "weights"):
+            for key in ("positions", "uvs", "uvs1", "colors", "tangents", "joints", "weights"):
                 value = getattr(part, key)
                 if value is not None:
                     setattr(part, key, value[corners])
@@ -211,6 +219,8 @@ def read_mesh(doc: Document, index: int, node: int, name: str, warnings: list[st
         tangents[:, :3] = _unit(tangents[:, :3])
         tangents[:, 3] = np.where(tangents[:, 3] < 0, -1.0, 1.0)
     mesh = Mesh(
+        uvs1=_joined([p.uvs1 for p in parts], [len(p.positions) for p in parts], 2, 0.0),
+        colors=_joined([p.colors for p in parts], [len(p.positions) for p in parts], 4, 1.0),
         name=str(gltf_mesh.get("name") or name),
         node=node,
         positions=np.concatenate([p.positions for p in parts]),
@@ -230,6 +240,20 @@ def read_mesh(doc: Document, index: int, node: int, name: str, warnings: list[st
     stats = {"corners": len(corners), "triangles": int(len(corners) // 3),
              "vertices": int(vertices)}
     return MeshParts(mesh, joints, weights, stats, slots)
+
+
+def _flip_v(uvs: np.ndarray) -> np.ndarray:
+    """glTF texture coordinates (origin top left) in the engine's (bottom left)."""
+    return np.column_stack([uvs[:, 0], 1.0 - uvs[:, 1]]).astype(np.float32)
+
+
+def _joined(values: list[np.ndarray | None], counts: list[int], width: int, fill: float
+            ) -> np.ndarray | None:
+    """An optional attribute over all primitives (``fill`` where one lacks it), or None."""
+    if all(v is None for v in values):
+        return None
+    return np.concatenate([np.full((n, width), fill, np.float32) if v is None else v
+                           for v, n in zip(values, counts, strict=True)])
 
 
 def _unit(normals: np.ndarray) -> np.ndarray:

@@ -156,6 +156,8 @@ class Kind(IntEnum):
     CLIP_WIDTHS = 81
     CLIP_BITS = 82
     MESH_TANGENTS = 90
+    MESH_UVS1 = 91
+    MESH_COLORS = 92
 
 
 class SectionSpec(NamedTuple):
@@ -218,7 +220,11 @@ SPECS: dict[Kind, SectionSpec] = {
     Kind.CLIP_BITS: _spec("u1", (), C, "bits"),
     # a mesh's tangents, xyz unit and handedness w = +-1 (0 records: none)
     Kind.MESH_TANGENTS: _spec("<f4", (4,), M, "tangents"),
+    Kind.MESH_UVS1: _spec("<f4", (2,), M, "uvs1"),  # the second UV set (0 records: none)
+    Kind.MESH_COLORS: _spec("<f4", (4,), M, "colors"),  # linear RGBA (0 records: none)
 }
+#: The optional per-vertex mesh sections (0 records: the mesh has none), and their widths.
+OPTIONAL_VERTEX_KINDS = {Kind.MESH_TANGENTS: 4, Kind.MESH_UVS1: 2, Kind.MESH_COLORS: 4}
 del A, M, S, C
 
 

@@ -158,6 +158,8 @@ class Mesh:
     skin_to_node: np.ndarray | None = None  # float32 (4, 4): see docs/architecture.md
     morph_targets: MorphTargets | None = None
     tangents: np.ndarray | None = None  # float32 (V, 4): unit xyz, handedness w = +-1
+    uvs1: np.ndarray | None = None  # float32 (V, 2): the second UV set (MaterialData.uv_sets)
+    colors: np.ndarray | None = None  # float32 (V, 4): linear RGBA vertex colours
 
     normals_oct16 = _Form("normals_stored", "normals",  # int16 (V, 2)
                           lambda m: {"normals_oct16": packing.encode_normals(m.normals)})

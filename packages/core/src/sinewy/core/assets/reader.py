@@ -28,6 +28,7 @@ from .layout import (
     MESH_CORNER_MAP,
     MESH_FLAGS,
     MESH_SKIN_TO_NODE,
+    OPTIONAL_VERTEX_KINDS,
     SPECS,
     STR_REF,
     Kind,
@@ -89,7 +90,7 @@ _ASSET_EXTRA, _MESH_FIRST, _MESH_IDS, _MESH_BLEND, _SKIN_FIRST, _CLIP_FIRST, _CL
     int(kind) for kind in (Kind.MATERIALS, Kind.MESH_POSITIONS, Kind.MESH_MATERIAL_IDS,
                            Kind.BLEND_CHANNELS, Kind.SKIN_JOINTS, Kind.CLIP_TRACKS,
                            Kind.WEIGHT_CHANNEL))
-_MESH_TANGENTS = int(Kind.MESH_TANGENTS)
+_MESH_OPTIONAL = [(int(kind), SPECS[kind].field) for kind in OPTIONAL_VERTEX_KINDS]
 assert [k for k, spec in sorted(SPECS.items()) if spec.owner == Owner.ASSET] == [
     Kind.STRINGS, Kind.METADATA, Kind.NODE_NAMES, Kind.NODE_PARENTS, Kind.NODE_LEVELS,
     Kind.NODE_TRANSLATION, Kind.NODE_ROTATION, Kind.NODE_SCALE, Kind.NODE_IS_BONE, Kind.MESHES,
@@ -101,7 +102,7 @@ assert [SPECS[k].field for k in sorted(SPECS) if SPECS[k].owner != Owner.ASSET
     "morph_targets.channel_shapes", "morph_targets.shape_ranges", "morph_targets.vertices",
     "morph_targets.position_deltas", "morph_targets.normal_deltas", "weight_channel",
     "weight_key_offset", "weight_key_frames", "weight_values", "tracks", "widths", "bits",
-    "tangents"]
+    "tangents", "uvs1", "colors"]
 assert max(k for k in SPECS if SPECS[k].owner == Owner.ASSET and k < _MESH_FIRST) < _MESH_FIRST
 
 
@@ -301,8 +302,9 @@ class _Reader:
                     self._morph_targets(i, views, rows[_MESH_BLEND, i]))
         mesh.normals_oct16 = normals
         mesh.uvs_unorm16, mesh.uv_range = uvs, uv_range
-        tangents = views[rows[_MESH_TANGENTS, i]]
-        mesh.tangents = tangents if len(tangents) else None
+        for kind, field in _MESH_OPTIONAL:
+            values = views[rows[kind, i]]
+            setattr(mesh, field, values if len(values) else None)
         return mesh
 
     def _morph_targets(self, i: int, views: list[np.ndarray], first: int) -> MorphTargets | None:

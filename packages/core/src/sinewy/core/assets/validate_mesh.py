@@ -78,8 +78,9 @@ def prepare_mesh_extras(mesh: Any, where: str) -> dict[str, Any]:
             mesh.skin_to_node, f"{where}.skin_to_node"),
         "morph_targets": None if mesh.morph_targets is None else _prepare_morph_targets(
             mesh.morph_targets, f"{where}.morph_targets"),
-        "tangents": None if mesh.tangents is None else base._array(
-            mesh.tangents, f"{where}.tangents", _F, np.float32, (4,)),
+        **{field: None if getattr(mesh, field) is None else base._array(
+            getattr(mesh, field), f"{where}.{field}", _F, np.float32, (width,))
+           for field, width in (("tangents", 4), ("uvs1", 2), ("colors", 4))},
     }
 
 
@@ -215,9 +216,15 @@ def check_vertex_forms(mesh: Mesh, v: int, where: str) -> None:
 
 def check_mesh_extras(mesh: Mesh, v: int, materials: int, where: str) -> None:
     """Corner map, material slots (one id per slot, -1..materials-1), tangents (V rows,
-    finite, unit xyz, w = +-1) and blend shapes."""
+    finite, unit xyz, w = +-1), second UVs and colours (V rows, finite) and blend shapes."""
     if mesh.tangents is not None:
         _check_tangents(np.asarray(mesh.tangents), v, f"{where}.tangents")
+    for field in ("uvs1", "colors"):
+        values = getattr(mesh, field)
+        if values is not None:
+            base._rows(values, v, f"{where}.{field}")
+            if not np.isfinite(values).all():
+                raise base.FieldError(f"{where}.{field}", "expected finite values")
     if mesh.corner_vertices is not None:
         base._below(mesh.corner_vertices, v, f"{where}.corner_vertices", "the vertex count")
     ids = mesh.material_ids

@@ -23,6 +23,7 @@ from .layout import (
     MESH_CORNER_MAP,
     MESH_RECORD,
     MESH_SKIN_TO_NODE,
+    OPTIONAL_VERTEX_KINDS,
     SECTION,
     SKIN_RECORD,
     SPECS,
@@ -129,8 +130,10 @@ def _sections(asset: Asset, strings: _StringTable) -> list[Section]:
                 (Kind.MESH_CORNER_VERTICES, i, np.zeros(0, np.uint32) if corners is None
                  else corners)]
         out += _blend_sections(i, mesh, strings)
-        out.append((Kind.MESH_TANGENTS, i, np.zeros((0, 4), np.float32)
-                    if mesh.tangents is None else mesh.tangents))
+        for kind, width in OPTIONAL_VERTEX_KINDS.items():
+            values = getattr(mesh, SPECS[kind].field)
+            out.append((kind, i, np.zeros((0, width), np.float32) if values is None
+                        else values))
     for i, skin in enumerate(asset.skins):  # joints and weights: V * influences records
         out += [(Kind.SKIN_JOINTS, i, skin.joints.reshape(-1)),
                 (Kind.SKIN_WEIGHTS, i, skin.weights_unorm16.reshape(-1)),
