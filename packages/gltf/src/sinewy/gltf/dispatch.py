@@ -12,12 +12,16 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from sinewy.fbx import adapter as fbx_adapter
 from sinewy.fbx import convert as fbx_convert
 from sinewy.fbx.errors import FbxError
 from sinewy.fbx.report import format_report
+from sinewy.fbx.scene import RawScene
 from sinewy.fbx.worker import IsolatedWorker
 
 from . import convert as gltf_convert
+from .extraction import read_scene
+from .merge import merge_clips
 
 SUFFIXES = (".fbx", ".glb", ".gltf")
 
@@ -51,6 +55,46 @@ def plan(inputs: list[str | os.PathLike[str]], out: str | os.PathLike[str]
     return pairs
 
 
+def _read(path: Path, worker: IsolatedWorker | None, scene: int | None) -> RawScene:
+    """The raw scene of one file, read by the front-end its extension names."""
+    if path.suffix.lower() == ".fbx":
+        return fbx_adapter.read_scene(path, worker=worker)
+    if path.suffix.lower() in (".glb", ".gltf"):
+        return read_scene(path, scene=scene)
+    raise FbxError(f"{path}: extension {path.suffix or '(none)'!r}, expected one of "
+                   f"{', '.join(SUFFIXES)}")
+
+
+def convert_with_clips(src: Path, dst: Path, clip_files: list[Path], *,
+                       clip_names: list[str] | None = None,
+                       worker: IsolatedWorker | None = None, scene: int | None = None,
+                       max_error_mm: float = 0.1, influences: int = 4, quantise: bool = True,
+                       corner_map: bool = False, detailed: bool = False,
+                       **_: Any) -> dict[str, Any]:
+    """Convert ``src`` with the clips of ``clip_files`` merged onto its skeleton
+    (``merge.merge_clips``); the report's ``merged_clips`` says, per clip, which nodes it
+    lacked and where its rest pose differed."""
+    options = fbx_convert._options(max_error_mm, influences, quantise, corner_map)
+    try:
+        shas = [fbx_convert.file_sha256(p) for p in (src, *clip_files)]
+    except OSError as error:
+        raise FbxError(f"{error.filename}: cannot read: {error.strerror or error}") from None
+    options["clips"] = [[name, sha] for name, sha in zip(
+        clip_names or [p.stem for p in clip_files], shas[1:], strict=True)]
+    character = _read(src, worker, scene)
+    sources = [(path, _read(path, worker, None)) for path in clip_files]
+    try:
+        raw, reports = merge_clips(character, sources, clip_names)
+    except ValueError as error:
+        raise FbxError(f"{src}: --clips: {error}") from None
+    version = fbx_convert.CONVERTER_VERSION if src.suffix.lower() == ".fbx" else \
+        gltf_convert.CONVERTER_VERSION
+    report = fbx_convert.convert_raw(raw, src, dst, sha=shas[0], options=options,
+                                     version=version, detailed=detailed)
+    report["merged_clips"] = reports
+    return report
+
+
 def convert_any(src: Path, dst: Path, *, worker: IsolatedWorker | None = None,
                 **options: Any) -> dict[str, Any]:
     """Convert one file with the front-end its extension names."""
@@ -76,12 +120,35 @@ def add_convert(subparsers: argparse._SubParsersAction) -> None:
                         help="also store each mesh's source-corner map")
     parser.add_argument("--scene", type=int, metavar="N",
                         help="glTF: the scene to convert (default: the file's default scene)")
+    parser.add_argument("--clips", nargs="+", type=Path, metavar="FILE",
+                        help="animation-only files whose clips join the one input's skeleton "
+                             "(matched by node name); each clip takes its file's name")
+    parser.add_argument("--clip-name", nargs="+", metavar="NAME",
+                        help="names for the --clips files' clips, one per file, in order")
     parser.add_argument("--report", action="store_true", help="print each file's report")
     parser.set_defaults(func=functools.partial(_guarded, _convert))
 
 
 def _convert(options: argparse.Namespace) -> int:
     pairs = plan(options.inputs, options.output)
+    if options.clip_name and not options.clips:
+        raise FbxError("--clip-name: expected --clips FILE... to name")
+    if options.clips:
+        if len(pairs) != 1:
+            raise FbxError("--clips: expected one input file (the character)")
+        with IsolatedWorker() as worker:
+            report = convert_with_clips(*pairs[0], list(options.clips),
+                                        clip_names=options.clip_name, worker=worker,
+                                        scene=options.scene, max_error_mm=options.max_error,
+                                        influences=options.influences,
+                                        quantise=not options.no_quantise,
+                                        corner_map=options.corner_map,
+                                        detailed=options.report)
+        for line in report["warnings"]:
+            print(f"warning: {line}", file=sys.stderr)
+        if options.report:
+            print(format_report(report))
+        return 0
     failed = cached = 0
     settings = {"max_error_mm": options.max_error, "influences": options.influences,
                 "quantise": not options.no_quantise, "corner_map": options.corner_map,

@@ -1,0 +1,91 @@
+"""Several sources into one asset: the clips of animation-only files (one FBX per Mixamo
+motion, say) taken onto a character's skeleton, matched by node name.
+
+A merged clip drives every character node whose name the clip's file has (its values there,
+key for key); a character node the file lacks keeps its rest pose and is reported, as is a
+matched node whose rest pose in the clip's file differs from the character's beyond
+``REST_TOLERANCE`` (the clip then moves it from another rest). Clip names are their file's name
+(``walk.fbx`` -> ``walk``; ``walk/Take 001`` where the file has several clips) unless renamed.
+Blend shape weights of merged clips stay at the character's rest weights.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from sinewy.fbx.scene import RawScene
+
+#: Rest-pose differences reported: translation (m) and rotation (radians), scale (ratio).
+REST_TOLERANCE = {"translation": 1e-4, "rotation": 1e-3, "scale": 1e-4}
+
+
+def _rest_differences(character: RawScene, source: RawScene, pairs: list[tuple[int, int]]
+                      ) -> list[str]:
+    ours, theirs = character.nodes, source.nodes
+    problems = []
+    for row, column in pairs:
+        name = ours.names[row]
+        moved = float(np.linalg.norm(ours.translation[row] - theirs.translation[column]))
+        dot = abs(float(np.dot(ours.rotation[row], theirs.rotation[column])))
+        turned = 2.0 * float(np.arccos(min(1.0, dot)))
+        scaled = float(np.abs(ours.scale[row] / np.where(theirs.scale[column] == 0, 1,
+                                                           theirs.scale[column]) - 1).max())
+        for what, gap in (("translation", moved), ("rotation", turned), ("scale", scaled)):
+            if gap > REST_TOLERANCE[what]:
+                problems.append(f"{name} ({what} {gap:.3g})")
+    return problems
+
+
+def merge_clips(character: RawScene, sources: list[tuple[Path, RawScene]],
+                names: list[str] | None = None) -> tuple[RawScene, list[dict[str, Any]]]:
+    """``character`` with the clips of each source appended (its own clips first), and a
+    report per merged clip: its name, source, the character nodes it lacks and the matched
+    nodes whose rest differs. ``names`` renames the sources' clips, one per source file."""
+    if names and len(names) != len(sources):
+        raise ValueError(f"{len(names)} clip names for {len(sources)} clip files: expected one "
+                         "per file")
+    nodes = character.nodes
+    rest = np.concatenate([np.zeros(0, np.float32), *(
+        m.morph_targets.channel_weights for m in character.meshes
+        if m.morph_targets is not None)])
+    clips = list(character.clips)
+    reports = []
+    taken = {clip.name for clip in clips}
+    for number, (path, source) in enumerate(sources):
+        columns = {name: j for j, name in enumerate(source.nodes.names)}
+        pairs = [(row, columns[name]) for row, name in enumerate(nodes.names)
+                 if name in columns]
+        missing = [name for name in nodes.names if name not in columns]
+        differs = _rest_differences(character, source, pairs)
+        base = names[number] if names else path.stem
+        for clip in source.clips:
+            name = base if len(source.clips) == 1 else f"{base}/{clip.name}"
+            if name in taken:
+                raise ValueError(f"{path}: clip name {name!r} is taken (rename it with "
+                                 "--clip-name)")
+            taken.add(name)
+            frames = len(clip.translation)
+            merged = {key: np.repeat(getattr(nodes, key)[None], frames, axis=0)
+                      for key in ("translation", "rotation", "scale")}
+            rows = [r for r, _ in pairs]
+            cols = [c for _, c in pairs]
+            for key, values in merged.items():
+                values[:, rows] = getattr(clip, key)[:, cols]
+            clips.append(replace(clip, name=name, **merged,
+                                 weights=np.repeat(rest[None], frames, axis=0)))
+            reports.append({"clip": name, "source": str(path), "missing_nodes": missing,
+                            "rest_differences": differs, "matched_nodes": len(pairs)})
+    warnings = list(character.warnings)
+    for report in reports:
+        if report["missing_nodes"]:
+            warnings.append(f"clip {report['clip']!r}: {len(report['missing_nodes'])} nodes of "
+                            f"the character are not in {report['source']} (held at rest): "
+                            f"{', '.join(report['missing_nodes'][:8])}")
+        if report["rest_differences"]:
+            warnings.append(f"clip {report['clip']!r}: rest pose differs from the character's "
+                            f"at {', '.join(report['rest_differences'][:8])}")
+    return replace(character, clips=clips, warnings=warnings), reports
+
