@@ -1,8 +1,8 @@
 """Animation sampling against a plain reading of the spec written here (scalar Python, no
 code of the converter): a node animated by CUBICSPLINE translation and rotation and STEP scale,
 and STEP morph weights, converted losslessly, loaded and played through the runtime
-(``pose_asset``), matches the spec's Hermite spline and step rule at the clip's sample grid and,
-for the spline, between grid frames too."""
+(``pose_asset``, on the CPU and, at the grid, the GPU path), matches the spec's Hermite spline
+and step rule at the clip's sample grid and, for the spline, between grid frames too."""
 
 from __future__ import annotations
 
@@ -99,13 +99,14 @@ def _expected(animated: tuple, t: float) -> np.ndarray:
     return world + spec_cubic(TIMES, translation, t) + [0, 1, 0]
 
 
-def test_grid_frames_match_the_spec(animated: tuple) -> None:
+@pytest.mark.parametrize("path", ["cpu", "gpu"])
+def test_grid_frames_match_the_spec(animated: tuple, path: str) -> None:
     asset = animated[0]
     clip = asset.clips[0]
     assert clip.sample_rate >= 120  # curves get a fine grid
-    for frame in range(0, round(2.0 * clip.sample_rate) + 1, 7):
+    for frame in range(0, round(2.0 * clip.sample_rate) + 1, 7 if path == "cpu" else 37):
         t = frame / clip.sample_rate
-        ours = pose_asset(asset, clip, t)[0].astype(np.float64)
+        ours = pose_asset(asset, clip, t, gpu=path == "gpu")[0].astype(np.float64)
         np.testing.assert_allclose(ours, _expected(animated, t), atol=2e-5, err_msg=f"t={t}")
 
 
