@@ -115,3 +115,37 @@ def test_soldier_clips_onto_itself(tmp_path: Path) -> None:
     theirs = pose_asset(asset, find_clip(asset, "Walk"), 0.4)
     for a, b in zip(ours, theirs, strict=True):
         np.testing.assert_allclose(a, b, atol=1e-6)
+
+
+def test_cut_out_of_a_take(tmp_path: Path) -> None:
+    hero = _character(tmp_path / "hero.glb")
+    take = _motion(tmp_path / "take.glb", math.pi)  # hip turns pi over 1 s (keys at 0, 1)
+    report = convert_with_clips(hero, tmp_path / "cut.snw", [take],
+                                cuts=["early=take:6-12", "late=take:18-24"],
+                                max_error_mm=0.0, quantise=False)
+    asset = load_asset(tmp_path / "cut.snw")
+    assert [c.name for c in asset.clips] == ["early", "late"]  # the take itself is dropped
+    assert report["merged_clips"][0]["clip"] == "take"
+    early, late = asset.clips
+    rate = early.sample_rate
+    assert math.isclose(early.duration, 6 / rate) and math.isclose(late.start_time, 18 / rate)
+    # Each cut's time 0 is its first frame of the take: the hip turned by pi * frame / rate.
+    for clip, frame in ((early, 6), (late, 18)):
+        angle = math.pi * frame / rate
+        c, s = math.cos(angle), math.sin(angle)
+        expected = QUAD @ np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]).T + [0, 1.5, 0]
+        np.testing.assert_allclose(pose_asset(asset, clip, 0.0)[0], expected, atol=1e-5)
+
+
+@pytest.mark.parametrize(("cut", "expected"), [("x=take:5", "NAME=CLIP:FIRST-LAST"),
+                                               ("x=take:9-3", "FIRST < LAST"),
+                                               ("x=nothing:0-3", "'nothing' names 0"),
+                                               ("x=take:0-9999", "past the end")])
+def test_bad_cuts(tmp_path: Path, cut: str, expected: str) -> None:
+    from sinewy.fbx.errors import FbxError
+
+    hero = _character(tmp_path / "hero.glb")
+    take = _motion(tmp_path / "take.glb", 1.0)
+    with pytest.raises(FbxError, match=expected):
+        convert_with_clips(hero, tmp_path / "bad.snw", [take], cuts=[cut])
+    assert not (tmp_path / "bad.snw").exists()

@@ -21,7 +21,7 @@ from sinewy.fbx.worker import IsolatedWorker
 
 from . import convert as gltf_convert
 from .extraction import read_scene
-from .merge import merge_clips
+from .merge import cut_clips, merge_clips, parse_cut
 
 SUFFIXES = (".fbx", ".glb", ".gltf")
 
@@ -66,25 +66,36 @@ def _read(path: Path, worker: IsolatedWorker | None, scene: int | None) -> RawSc
 
 
 def convert_with_clips(src: Path, dst: Path, clip_files: list[Path], *,
-                       clip_names: list[str] | None = None,
+                       clip_names: list[str] | None = None, cuts: list[str] | None = None,
                        worker: IsolatedWorker | None = None, scene: int | None = None,
                        max_error_mm: float = 0.1, influences: int = 4, quantise: bool = True,
                        corner_map: bool = False, detailed: bool = False,
                        **_: Any) -> dict[str, Any]:
     """Convert ``src`` with the clips of ``clip_files`` merged onto its skeleton
-    (``merge.merge_clips``); the report's ``merged_clips`` says, per clip, which nodes it
+    (``merge.merge_clips``), then clips cut out of takes (``cuts``: ``NAME=CLIP:FIRST-LAST``,
+    ``merge.cut_clips``); the report's ``merged_clips`` says, per merged clip, which nodes it
     lacked and where its rest pose differed."""
     options = fbx_convert._options(max_error_mm, influences, quantise, corner_map)
     try:
         shas = [fbx_convert.file_sha256(p) for p in (src, *clip_files)]
     except OSError as error:
         raise FbxError(f"{error.filename}: cannot read: {error.strerror or error}") from None
+    if clip_names and len(clip_names) != len(clip_files):
+        raise FbxError(f"--clip-name: {len(clip_names)} names for {len(clip_files)} clip "
+                       "files, expected one per file")
     options["clips"] = [[name, sha] for name, sha in zip(
         clip_names or [p.stem for p in clip_files], shas[1:], strict=True)]
+    try:
+        parsed = [parse_cut(text) for text in cuts or []]
+    except ValueError as error:
+        raise FbxError(str(error)) from None
+    if parsed:
+        options["cuts"] = [list(cut) for cut in parsed]
     character = _read(src, worker, scene)
     sources = [(path, _read(path, worker, None)) for path in clip_files]
     try:
         raw, reports = merge_clips(character, sources, clip_names)
+        raw = cut_clips(raw, parsed)
     except ValueError as error:
         raise FbxError(f"{src}: --clips: {error}") from None
     version = fbx_convert.CONVERTER_VERSION if src.suffix.lower() == ".fbx" else \
@@ -125,6 +136,9 @@ def add_convert(subparsers: argparse._SubParsersAction) -> None:
                              "(matched by node name); each clip takes its file's name")
     parser.add_argument("--clip-name", nargs="+", metavar="NAME",
                         help="names for the --clips files' clips, one per file, in order")
+    parser.add_argument("--cut", action="append", metavar="NAME=CLIP:FIRST-LAST",
+                        help="a clip NAME cut out of clip CLIP (a name or unique part) by "
+                             "source frames FIRST..LAST; the cut take is dropped (repeatable)")
     parser.add_argument("--report", action="store_true", help="print each file's report")
     parser.set_defaults(func=functools.partial(_guarded, _convert))
 
@@ -133,12 +147,13 @@ def _convert(options: argparse.Namespace) -> int:
     pairs = plan(options.inputs, options.output)
     if options.clip_name and not options.clips:
         raise FbxError("--clip-name: expected --clips FILE... to name")
-    if options.clips:
+    if options.clips or options.cut:
         if len(pairs) != 1:
-            raise FbxError("--clips: expected one input file (the character)")
+            raise FbxError("--clips / --cut: expected one input file (the character)")
         with IsolatedWorker() as worker:
-            report = convert_with_clips(*pairs[0], list(options.clips),
-                                        clip_names=options.clip_name, worker=worker,
+            report = convert_with_clips(*pairs[0], list(options.clips or []),
+                                        clip_names=options.clip_name, cuts=options.cut,
+                                        worker=worker,
                                         scene=options.scene, max_error_mm=options.max_error,
                                         influences=options.influences,
                                         quantise=not options.no_quantise,

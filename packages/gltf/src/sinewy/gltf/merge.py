@@ -89,3 +89,44 @@ def merge_clips(character: RawScene, sources: list[tuple[Path, RawScene]],
                             f"at {', '.join(report['rest_differences'][:8])}")
     return replace(character, clips=clips, warnings=warnings), reports
 
+
+
+def parse_cut(text: str) -> tuple[str, str, int, int]:
+    """``NAME=CLIP:FIRST-LAST`` -> (name, clip, first, last); ``ValueError`` says what is
+    expected."""
+    name, equals, rest = text.partition("=")
+    clip, colon, span = rest.rpartition(":")
+    first, dash, last = span.partition("-")
+    if not (equals and colon and dash and name and clip and first.isdigit() and
+            last.isdigit() and int(first) < int(last)):
+        raise ValueError(f"--cut {text!r}: expected NAME=CLIP:FIRST-LAST (source frames, "
+                         "FIRST < LAST)")
+    return name, clip, int(first), int(last)
+
+
+def cut_clips(raw: RawScene, cuts: list[tuple[str, str, int, int]]) -> RawScene:
+    """Clips cut out of longer takes by source frame range (``FIRST..LAST`` inclusive, at the
+    take's ``source_fps``), named ``NAME``; a take that is cut is dropped."""
+    taken = {clip.name for clip in raw.clips}
+    made, used = [], set()
+    for name, wanted, first, last in cuts:
+        matches = [c for c in raw.clips if c.name == wanted] or \
+            [c for c in raw.clips if wanted in c.name]
+        if len(matches) != 1:
+            raise ValueError(f"--cut {name}: clip {wanted!r} names {len(matches)} of the clips "
+                             f"{sorted(taken)}, expected one")
+        take = matches[0]
+        start = round(first / take.source_fps * take.sample_rate)
+        end = round(last / take.source_fps * take.sample_rate)
+        if end >= len(take.translation):
+            raise ValueError(f"--cut {name}: frame {last} is past the end of {take.name!r} "
+                             f"({take.duration * take.source_fps:.0f} source frames)")
+        if name in taken - {take.name} or any(c.name == name for c in made):
+            raise ValueError(f"--cut {name}: the clip name is taken")
+        span = slice(start, end + 1)
+        made.append(replace(take, name=name, start_time=take.start_time + start /
+                            take.sample_rate, duration=(end - start) / take.sample_rate,
+                            translation=take.translation[span], rotation=take.rotation[span],
+                            scale=take.scale[span], weights=take.weights[span]))
+        used.add(take.name)
+    return replace(raw, clips=[c for c in raw.clips if c.name not in used] + made)
