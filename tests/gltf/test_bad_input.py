@@ -105,6 +105,10 @@ CASES = {
                          "KHR_draco_mesh_compression"),
     "basisu": (lambda p: _glb(p, _set("extensionsRequired", ["KHR_texture_basisu"])),
                "KHR_texture_basisu"),
+    "zeros bomb": (lambda p: _glb(p, lambda b: b.json["accessors"].append(
+        {"componentType": 5126, "count": 2_000_000_000, "type": "MAT4"}) or b.json[
+        "meshes"][0]["primitives"][0]["attributes"].update(TEXCOORD_1=3)), "accessors[3].count"),
+    "endless clip": (lambda p: _glb(p, _times_with(1e30)), "animations[0]"),
     "node cycle": (lambda p: _glb(p, _set("nodes.0.children", [0])), "nodes[0].children"),
 }
 

@@ -17,6 +17,7 @@ import numpy as np
 from sinewy.core.assets import Nodes
 from sinewy.core.assets.layout import MAX_FRAMES
 from sinewy.core.math import slerp
+from sinewy.fbx.reduce import WORK_LIMIT
 from sinewy.fbx.scene import RawClip
 
 from .document import Document
@@ -28,15 +29,15 @@ ON_GRID = 1e-3
 #: The least rate of a clip that has STEP or CUBICSPLINE samplers.
 CURVE_RATE = 120.0
 _PATHS = {"translation": 3, "rotation": 4, "scale": 3}
+#: The longest clip (s): MAX_FRAMES samples at the lowest rate.
+LONGEST = (MAX_FRAMES - 1) / RATES[0]
 
 
 def grid_rate(times: list[np.ndarray], curves: bool, duration: float) -> float:
     """The lowest rate of ``RATES`` on whose grid every key time lies (with ``curves``, at
     least ``CURVE_RATE``); the highest that keeps the clip under ``MAX_FRAMES`` when none
     does (LINEAR keys off the grid are then resampled within 1/240 s)."""
-    fits = [r for r in RATES if math.ceil(duration * r) + 1 <= MAX_FRAMES]
-    if not fits:
-        return (MAX_FRAMES - 1) / max(duration, 1e-9)
+    fits = [r for r in RATES if math.ceil(duration * r) + 1 <= MAX_FRAMES] or [RATES[0]]
     for rate in fits:
         if curves and rate < CURVE_RATE:
             continue
@@ -106,9 +107,16 @@ def read_clips(doc: Document, rows: dict[int, int], nodes: Nodes,
             warnings.append(f"{where}: no channel animates a node of the scene, skipped")
             continue
         duration = max(float(t[-1]) for _, _, t, _, _ in tracks)
+        if duration > LONGEST:
+            raise doc.fail(where, f"keys up to {duration:.6g} s, expected a clip of at most "
+                                  f"{LONGEST:.0f} s ({MAX_FRAMES} frames at {RATES[0]:g} Hz)")
         curves = any(kind != "LINEAR" for _, _, _, _, kind in tracks)
         rate = grid_rate([t for _, _, t, _, _ in tracks], curves, duration)
         frames = math.ceil(duration * rate - ON_GRID) + 1
+        if frames * max(len(nodes), len(rest_weights), 1) > WORK_LIMIT:
+            raise doc.fail(where, f"{frames} frames ({duration:.6g} s at {rate:g} Hz) of "
+                                  f"{len(nodes)} nodes, expected at most {WORK_LIMIT} "
+                                  "node-frames per clip")
         at = np.arange(frames, dtype=np.float64) / rate
         trs = {"translation": np.broadcast_to(nodes.translation, (frames, len(nodes), 3)),
                "rotation": np.broadcast_to(nodes.rotation, (frames, len(nodes), 4)),

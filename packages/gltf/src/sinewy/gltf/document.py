@@ -25,6 +25,9 @@ SHAPES = {"SCALAR": (1, 1), "VEC2": (1, 2), "VEC3": (1, 3), "VEC4": (1, 4),
           "MAT2": (2, 2), "MAT3": (3, 3), "MAT4": (4, 4)}
 #: The largest file (and buffer) read: 2 GiB, as GLB's 32-bit lengths allow.
 MAX_BYTES = 1 << 31
+#: The most bytes an accessor without a buffer view (all zeros, or sparse over zeros) may
+#: decode to: such an accessor costs no bytes in the file, so its size is bounded here.
+MAX_ZERO_BYTES = 1 << 26
 
 
 class Document:
@@ -214,6 +217,11 @@ class Document:
                shape: tuple[int, int], count: int) -> np.ndarray:
         columns, rows = shape
         if "bufferView" not in accessor:
+            size = count * columns * rows * dtype.itemsize
+            if size > MAX_ZERO_BYTES:
+                raise self.fail(f"{where}.count", f"{count} elements without a bufferView "
+                                f"({size} bytes of zeros), expected at most {MAX_ZERO_BYTES} "
+                                "bytes")
             return np.zeros((count, columns * rows), dtype.newbyteorder("="))
         return self._strided(accessor.get("bufferView"), f"{where}.bufferView",
                              self.integer(accessor.get("byteOffset", 0), f"{where}.byteOffset"),
