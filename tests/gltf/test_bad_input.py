@@ -109,6 +109,8 @@ CASES = {
         {"componentType": 5126, "count": 2_000_000_000, "type": "MAT4"}) or b.json[
         "meshes"][0]["primitives"][0]["attributes"].update(TEXCOORD_1=3)), "accessors[3].count"),
     "endless clip": (lambda p: _glb(p, _times_with(1e30)), "animations[0]"),
+    "deep JSON": (lambda p: (p / "deep.gltf").write_text("[" * 200_000) and p / "deep.gltf",
+                  "JSON"),
     "node cycle": (lambda p: _glb(p, _set("nodes.0.children", [0])), "nodes[0].children"),
 }
 

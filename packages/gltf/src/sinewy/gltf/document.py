@@ -58,6 +58,9 @@ class Document:
             gltf = json.loads(text)
         except (UnicodeDecodeError, json.JSONDecodeError) as error:
             raise GltfError(f"{path}: JSON: not valid JSON ({error})") from None
+        except RecursionError:
+            raise GltfError(f"{path}: JSON: nested too deeply, expected a glTF document"
+                            ) from None
         if not isinstance(gltf, dict):
             raise GltfError(f"{path}: JSON: expected an object at the top")
         version = str(_get(gltf, "asset", dict, path, "asset").get("version", ""))
