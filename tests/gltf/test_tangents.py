@@ -122,3 +122,20 @@ def test_second_uvs_and_colours_stored(tmp_path: Path) -> None:
     expected = np.column_stack([rgb / 255.0, np.ones(3)])  # VEC3: alpha 1
     np.testing.assert_allclose(np.asarray(mesh.colors)[corners[:3]], expected, atol=1e-7)
     np.testing.assert_allclose(np.asarray(mesh.colors)[corners[3:]], rgba)
+
+
+@pytest.mark.parametrize(("value", "expected"), [(0.0, "handedness"), (2.0, "unit xyz"),
+                                                 (float("nan"), "finite")])
+def test_bad_stored_tangents_are_refused(tmp_path: Path, value: float, expected: str) -> None:
+    from sinewy.core.assets import AssetFormatError, read_sections
+    from sinewy.core.assets.layout import Kind
+
+    out = tmp_path / "t.snw"
+    convert_file(_file(tmp_path, True), out)
+    section = next(s for s in read_sections(out) if s.kind == Kind.MESH_TANGENTS)
+    data = bytearray(out.read_bytes())
+    at = section.offset + (12 if expected == "handedness" else 0)  # w, or x, of vertex 0
+    data[at:at + 4] = np.float32(value).tobytes()
+    out.write_bytes(bytes(data))
+    with pytest.raises(AssetFormatError, match=expected):
+        load_asset(out, verify=False)

@@ -175,8 +175,8 @@ def _check_tangents(tangents: np.ndarray, v: int, field: str) -> None:
     base._rows(tangents, v, field)
     if not np.isfinite(tangents).all():
         raise base.FieldError(field, "expected finite values")
-    length = np.sqrt(np.einsum("ij,ij->i", tangents[:, :3], tangents[:, :3]))
-    if len(tangents) and (np.abs(length - 1).max() > TANGENT_TOLERANCE or
+    squares = np.einsum("ij,ij->i", tangents[:, :3], tangents[:, :3])  # no sqrt: |l^2 - 1|
+    if len(tangents) and (np.abs(squares - 1).max() > 2 * TANGENT_TOLERANCE or
                           not np.all(np.abs(tangents[:, 3]) == 1)):
         raise base.FieldError(field, "expected unit xyz and handedness w of +1 or -1")
 
