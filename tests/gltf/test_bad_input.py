@@ -101,8 +101,8 @@ CASES = {
     "PNG bomb": (lambda p: _image(p, {"uri": "bomb.png"}, {"bomb.png": _png(60000, 60000)}),
                  "images[0]"),
     "needed extension": (lambda p: _glb(p, _set("extensionsRequired",
-                                                ["KHR_draco_mesh_compression"])),
-                         "KHR_draco_mesh_compression"),
+                                                ["EXT_meshopt_compression"])),
+                         "EXT_meshopt_compression"),
     "basisu": (lambda p: _glb(p, _set("extensionsRequired", ["KHR_texture_basisu"])),
                "KHR_texture_basisu"),
     "zeros bomb": (lambda p: _glb(p, lambda b: b.json["accessors"].append(

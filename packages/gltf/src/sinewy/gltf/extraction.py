@@ -17,6 +17,7 @@ from sinewy.core.assets import Mesh, Nodes
 from sinewy.core.math import trs_decompose
 from sinewy.fbx.scene import RawScene, RawSkin
 
+from . import draco
 from .animation import read_clips
 from .document import Document
 from .errors import GltfError
@@ -28,7 +29,7 @@ from .tangents import generate_tangents
 SUPPORTED = ("KHR_mesh_quantization", "KHR_texture_transform",
              "KHR_materials_emissive_strength")
 #: What would read the extensions the converter lacks (named in the refusal).
-READERS = {"KHR_draco_mesh_compression": "a Draco decoder (DracoPy; not in sinewy-gltf yet)",
+READERS = {"KHR_draco_mesh_compression": f"DracoPy: {draco.EXTRA}",
            "EXT_meshopt_compression": "a meshopt decoder (meshoptimizer; not in sinewy-gltf "
                                       "yet)",
            "KHR_texture_basisu": "a KTX2/Basis Universal transcoder (not in sinewy-gltf)",
@@ -54,12 +55,14 @@ def _extensions(doc: Document, warnings: list[str]) -> None:
         if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
             raise doc.fail(key, "expected an array of names")
     for name in doc.json.get("extensionsRequired", []):
+        if name == draco.EXTENSION and draco.available():
+            continue
         if name not in SUPPORTED:
             reader = READERS.get(name, "a reader sinewy-gltf does not have")
             raise doc.fail("extensionsRequired", f"{name} is needed to read this file: it "
                                                  f"takes {reader}")
     for name in doc.json.get("extensionsUsed", []):
-        if name not in SUPPORTED:
+        if name not in SUPPORTED and name != draco.EXTENSION:
             warnings.append(f"extension {name} ({SKIPPED.get(name, 'optional')}) is not read")
     for key, what in (("cameras", "cameras"),):
         if doc.items(key):

@@ -16,6 +16,7 @@ import numpy as np
 from sinewy.core.assets import Mesh, MorphTargets
 
 from .document import Document
+from .draco import EXTENSION, DracoPrimitive
 
 TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN = 4, 5, 6
 _MODE_NAMES = {0: "POINTS", 1: "LINES", 2: "LINE_LOOP", 3: "LINE_STRIP"}
@@ -85,21 +86,34 @@ def _primitive(doc: Document, primitive: Any, where: str, target_count: int | No
     if mode in _MODE_NAMES:
         return None
 
+    extensions = primitive.get("extensions") or {}
+    draco = DracoPrimitive(doc, extensions[EXTENSION], attributes, where) \
+        if EXTENSION in extensions else None
+
     def attribute(name: str, widths: tuple[int, ...]) -> np.ndarray | None:
         if name not in attributes:
             return None
-        values = doc.accessor(attributes[name], f"{where}.attributes.{name}")
+        values = draco.attribute(name) if draco is not None else None
+        if values is None:
+            values = doc.accessor(attributes[name], f"{where}.attributes.{name}")
         if values.ndim != 2 or values.shape[1] not in widths or len(values) != len(positions):
             raise doc.fail(f"{where}.attributes.{name}", f"{values.shape}: expected "
                            f"{len(positions)} rows of {' or '.join(map(str, widths))}")
         return values
 
-    positions = doc.accessor(attributes["POSITION"], f"{where}.attributes.POSITION")
+    positions = draco.attribute("POSITION") if draco is not None else None
+    if positions is None:
+        positions = doc.accessor(attributes["POSITION"], f"{where}.attributes.POSITION")
     if positions.ndim != 2 or positions.shape[1] != 3:
         raise doc.fail(f"{where}.attributes.POSITION", "expected a VEC3 accessor")
     positions = positions.astype(np.float32)
     count = len(positions)
-    if "indices" in primitive:
+    if draco is not None and draco.indices is not None:
+        indices = draco.indices
+        if len(indices) and (indices.min() < 0 or indices.max() >= count):
+            raise doc.fail(f"{where}.extensions.{EXTENSION}", f"a face names vertex "
+                                                             f"{int(indices.max())} of {count}")
+    elif "indices" in primitive:
         indices = doc.accessor(primitive["indices"], f"{where}.indices")
         if indices.shape[1:] != (1,) or indices.dtype.kind != "u":
             raise doc.fail(f"{where}.indices", "expected an unsigned SCALAR accessor")
@@ -120,7 +134,7 @@ def _primitive(doc: Document, primitive: Any, where: str, target_count: int | No
             colors = np.column_stack([colors, np.ones(count, np.float32)])
     normals = attribute("NORMAL", (3,))
     tangents = attribute("TANGENT", (4,))
-    joints, weights = _influences(doc, attributes, where, count)
+    joints, weights = _influences(doc, attributes, where, count, attribute)
     raw_targets = primitive.get("targets", [])
     if not isinstance(raw_targets, list) or (target_count is not None and
                                              len(raw_targets) != target_count):
@@ -150,15 +164,17 @@ def _primitive(doc: Document, primitive: Any, where: str, target_count: int | No
                       joints, weights, targets, material)
 
 
-def _influences(doc: Document, attributes: dict[str, Any], where: str, count: int
-                ) -> tuple[np.ndarray | None, np.ndarray | None]:
+def _influences(doc: Document, attributes: dict[str, Any], where: str, count: int,
+                attribute: Any) -> tuple[np.ndarray | None, np.ndarray | None]:
     """JOINTS_n / WEIGHTS_n side by side ``(V, 4n)``, or ``(None, None)``."""
     joints, weights = [], []
     for n in range(8):
         if f"JOINTS_{n}" not in attributes:
             break
-        j = doc.accessor(attributes[f"JOINTS_{n}"], f"{where}.attributes.JOINTS_{n}")
-        w = doc.accessor(attributes.get(f"WEIGHTS_{n}"), f"{where}.attributes.WEIGHTS_{n}")
+        if f"WEIGHTS_{n}" not in attributes:
+            raise doc.fail(f"{where}.attributes", f"JOINTS_{n} without WEIGHTS_{n}")
+        j = attribute(f"JOINTS_{n}", (4,))
+        w = attribute(f"WEIGHTS_{n}", (4,))
         if j.shape != (count, 4) or j.dtype.kind != "u" or w.shape != (count, 4):
             raise doc.fail(f"{where}.attributes.JOINTS_{n}", f"expected {count} unsigned VEC4 "
                            "joints and VEC4 weights")
