@@ -75,3 +75,17 @@ def test_view_a_glb_headless(tmp_path: Path) -> None:
     broken.write_bytes(b"glTF" + bytes(30))
     bad = _run("view", str(broken), "--headless", "--frames", "1", env=env)
     assert bad.returncode == 2 and str(broken) in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_a_changed_bin_is_a_changed_source(tmp_path: Path) -> None:
+    from sinewy.gltf import convert_file
+
+    source = _quad(tmp_path / "q.gltf")  # with q.bin beside it
+    out = tmp_path / "q.snw"
+    assert convert_file(source, out, use_cache=True)["cached"] is False
+    assert convert_file(source, out, use_cache=True)["cached"] is True
+    data = bytearray((tmp_path / "q.bin").read_bytes())
+    data[12:16] = np.float32(2.0).tobytes()  # vertex 1's x: 1 -> 2
+    (tmp_path / "q.bin").write_bytes(bytes(data))
+    assert convert_file(source, out, use_cache=True)["cached"] is False
+    assert load_asset(out).meshes[0].positions[1][0] == 2.0

@@ -16,6 +16,7 @@ from typing import Any
 
 from sinewy.fbx import convert as pipeline
 
+from .document import Document
 from .errors import GltfError
 from .extraction import check_source, read_scene
 
@@ -30,6 +31,27 @@ def _code_digest() -> str:
 CONVERTER_VERSION = f"sinewy-gltf {package_metadata.version('sinewy-gltf')} ({_code_digest()})"
 
 
+def source_sha256(path: Path) -> str:
+    """The sha256 that binds an output to its source: the file's bytes, and for a ``.gltf``
+    also every file its buffers and images name (a changed ``.bin`` or texture is a changed
+    source)."""
+    try:
+        digest = pipeline.file_sha256(path)
+    except OSError as error:
+        raise GltfError(f"{path}: cannot read: {error.strerror or error}") from None
+    if path.suffix.lower() != ".gltf":
+        return digest
+    doc = Document.read(path)
+    combined = hashlib.sha256(digest.encode())
+    for key in ("buffers", "images"):
+        for index, item in enumerate(doc.items(key)):
+            uri = item.get("uri") if isinstance(item, dict) else None
+            if isinstance(uri, str) and not uri.startswith("data:"):
+                combined.update(hashlib.sha256(
+                    doc.uri_bytes(uri, f"{key}[{index}].uri")).digest())
+    return combined.hexdigest()
+
+
 def convert_file(src: str | os.PathLike[str], dst: str | os.PathLike[str], *,
                  max_error_mm: float = 0.1, influences: int = 4, quantise: bool = True,
                  corner_map: bool = False, detailed: bool = False, use_cache: bool = False,
@@ -42,10 +64,7 @@ def convert_file(src: str | os.PathLike[str], dst: str | os.PathLike[str], *,
     if scene is not None:
         options["scene"] = int(scene)
     src, dst = check_source(src), Path(dst)
-    try:
-        sha = pipeline.file_sha256(src)
-    except OSError as error:
-        raise GltfError(f"{src}: cannot read: {error.strerror or error}") from None
+    sha = source_sha256(src)
     if use_cache and pipeline.output_problem(dst, sha, options, CONVERTER_VERSION) is None:
         return {"source": str(src), "output": str(dst), "cached": True}
     problem = pipeline.unwritable(dst)
