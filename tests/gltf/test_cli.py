@@ -89,3 +89,27 @@ def test_a_changed_bin_is_a_changed_source(tmp_path: Path) -> None:
     (tmp_path / "q.bin").write_bytes(bytes(data))
     assert convert_file(source, out, use_cache=True)["cached"] is False
     assert load_asset(out).meshes[0].positions[1][0] == 2.0
+
+
+def test_scene_choice_and_cuts_on_the_command_line(tmp_path: Path) -> None:
+    b = Builder()
+    triangle_scene(b, indices=[0, 1, 2])  # scene 0: the quad's node
+    other = b.add("nodes", {"name": "empty", "children": [0]})
+    b.json["scenes"].append({"nodes": [other]})
+    times = b.accessor(np.array([0.0, 1.0], np.float32))
+    values = b.accessor(np.array([[0, 0, 0], [0, 2, 0]], np.float32))
+    b.add("animations", {"name": "Take", "samplers": [{"input": times, "output": values}],
+                         "channels": [{"sampler": 0,
+                                       "target": {"node": 0, "path": "translation"}}]})
+    glb = b.glb(tmp_path / "s.glb")
+    done = _run("gltf", "convert", str(glb), "--max-error", "0", "--scene", "1", "-o",
+                str(tmp_path / "s1.snw"))
+    assert done.returncode == 0, done.stderr
+    assert load_asset(tmp_path / "s1.snw").nodes.names == ["empty", "quad"]
+    done = _run("convert", str(glb), "--cut", "up=Take:0-12", "--cut", "top=Take:12-24",
+                "-o", str(tmp_path / "cut.snw"))
+    assert done.returncode == 0, done.stderr
+    clips = load_asset(tmp_path / "cut.snw").clips
+    assert [c.name for c in clips] == ["up", "top"] and clips[1].start_time == 0.5
+    bad = _run("convert", str(glb), "--cut", "up=Take:12", "-o", str(tmp_path / "bad.snw"))
+    assert bad.returncode == 1 and "NAME=CLIP:FIRST-LAST" in bad.stderr
