@@ -322,16 +322,16 @@ class _Reader:
         if not len(materials) and not len(images):
             return [], []
         names = self._text(_refs(materials), _MATERIAL_TABLE, 0)
-        fields = {name: materials[name] for name in MATERIAL_FIELDS}
+        if materials["reserved"].any():
+            row = int(np.argmax(materials["reserved"]))
+            raise self.table.error(_MATERIAL_TABLE, 0, f"materials[{row}].reserved: expected "
+                                   "zero")
+        # Scalars as Python numbers (double_sided a bool), arrays as views of the records.
+        fields = {key: materials[key].tolist() if key in _MATERIAL_SCALARS else materials[key]
+                  for key in MATERIAL_FIELDS}
+        fields["double_sided"] = [bool(value) for value in fields["double_sided"]]
         made = [MaterialData(name, **{key: value[i] for key, value in fields.items()})
                 for i, name in enumerate(names)]
-        for i, material in enumerate(made):
-            for key in _MATERIAL_SCALARS:
-                setattr(material, key, getattr(material, key).item())
-            material.double_sided = bool(material.double_sided)
-            if materials["reserved"][i]:
-                raise self.table.error(_MATERIAL_TABLE, 0, f"materials[{i}].reserved: "
-                                       "expected zero")
         image_names = self._text(_refs(images), _IMAGES, 0)
         pictures = []
         for i, (name, width, height, start, size) in enumerate(zip(
