@@ -135,6 +135,15 @@ def test_sensitivities_bound_the_displacement_they_promise() -> None:
         assert shift <= gain[channel, frame, node] * np.linalg.norm(step) * (1 + 1e-3)
 
 
+def test_a_track_held_at_zero_gets_a_step_code() -> None:
+    # Every step code passes for exact zeros: the search stops at the coarsest code, 0 (it
+    # went on to -1, which no record can store: a glTF node held at translation 0).
+    values = np.zeros((3, 2, 3))
+    step, good = fit.coarsest_steps(values, np.full((3, 2), 1e-4), TRANSLATION,
+                                    np.zeros(2, np.int64))
+    assert good.all() and (step == 0).all()
+
+
 def test_the_grid_step_found_keeps_the_tolerance_and_is_near_the_coarsest() -> None:
     rng = np.random.default_rng(9)
     values = np.cumsum(rng.normal(size=(50, 6, 3)) * 0.01, axis=0)

@@ -125,7 +125,8 @@ def coarsest_steps(values: np.ndarray, tolerance: np.ndarray, channel: int,
                        ).astype(np.int64)
         middle = (failed + np.minimum(best, _FINEST + 1) + 1) // 2
         step = np.where(ok, step + np.minimum(move, -1), np.maximum(middle, step + 1))
-        step = np.clip(step, failed + 1, np.minimum(best - 1, _FINEST))  # between the two
+        # between the two; where none lies between (best is step 0), stay at the coarsest
+        step = np.clip(step, failed + 1, np.maximum(np.minimum(best - 1, _FINEST), failed + 1))
     good = best <= _FINEST
     return np.where(good, best, _FINEST), good
 
