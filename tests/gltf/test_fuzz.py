@@ -20,14 +20,49 @@ ODD = [None, -1, 0, 1, 2**31, 1e308, float("nan"), "x", [], {}, True, [0] * 17, 
 
 
 def _scene() -> Builder:
+    """A small file with every part the reader has: a skinned, morphed, textured quad on a
+    two-joint skeleton, LINEAR, STEP and CUBICSPLINE samplers, a sparse accessor."""
+    import io
+
+    from PIL import Image
+
     b = Builder()
     node = triangle_scene(b, indices=[0, 1, 2, 0, 2, 3])
+    primitive = b.json["meshes"][0]["primitives"][0]
+    primitive["attributes"]["TEXCOORD_0"] = b.accessor(np.array([[0, 0], [1, 0], [1, 1], [0, 1]],
+                                                                np.float32))
+    primitive["attributes"]["JOINTS_0"] = b.accessor(np.array([[0, 1, 0, 0]] * 4, np.uint8))
+    primitive["attributes"]["WEIGHTS_0"] = b.accessor(
+        np.array([[200, 55, 0, 0]] * 4, np.uint8), normalized=True)
+    primitive["targets"] = [{"POSITION": b.sparse(4, 3, np.array([1, 3]),
+                                                  np.array([[0, 0, 1], [0, 0, -1]]))}]
+    picture = io.BytesIO()
+    Image.new("RGB", (2, 2), (9, 9, 9)).save(picture, format="PNG")
+    b.json["images"] = [{"bufferView": b.view(picture.getvalue()), "mimeType": "image/png"}]
+    b.json["textures"] = [{"source": 0}]
+    b.json["materials"] = [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}},
+                            "normalTexture": {"index": 0}, "alphaMode": "MASK"}]
+    primitive["material"] = 0
+    hip = b.add("nodes", {"name": "hip", "translation": [0, 1, 0]})
+    knee = b.add("nodes", {"name": "knee", "rotation": [0, 0, 0.3827, 0.9239]})
+    b.json["nodes"][hip]["children"] = [knee]
+    b.json["scenes"][0]["nodes"].append(hip)
+    binds = np.tile(np.eye(4, dtype=np.float32).reshape(1, 16), (2, 1))
+    b.add("skins", {"joints": [hip, knee], "inverseBindMatrices": b.accessor(
+        binds, type_name="MAT4")})
+    b.json["nodes"][node]["skin"] = 0
     times = b.accessor(np.array([0.0, 0.5, 1.0], np.float32), minmax=True)
     values = b.accessor(np.array([[0, 0, 0, 1], [0, 0.7071, 0, 0.7071], [0, 1, 0, 0]],
                                  np.float32))
-    b.add("animations", {"name": "spin", "samplers": [{"input": times, "output": values}],
-                         "channels": [{"sampler": 0, "target": {"node": node,
-                                                                "path": "rotation"}}]})
+    cubic = b.accessor(np.zeros((9, 3), np.float32))
+    step = b.accessor(np.array([[0.0], [1.0], [0.5]], np.float32))
+    b.add("animations", {"name": "spin", "samplers": [
+        {"input": times, "output": values},
+        {"input": times, "output": cubic, "interpolation": "CUBICSPLINE"},
+        {"input": times, "output": step, "interpolation": "STEP"}],
+        "channels": [{"sampler": 0, "target": {"node": knee, "path": "rotation"}},
+                     {"sampler": 1, "target": {"node": hip, "path": "translation"}},
+                     {"sampler": 2, "target": {"node": node, "path": "weights"}}]})
     return b
 
 
@@ -96,6 +131,14 @@ def _campaign(tmp_path: Path, count: int, offset: int) -> None:
             source.write_text(json.dumps(_edit_json(json.loads(json.dumps(gltf)), rng)))
         _check(source, tmp_path / "out.snw")
         source.unlink()
+
+
+def test_the_base_scene_converts(tmp_path: Path) -> None:
+    out = tmp_path / "base.snw"
+    convert_file(_scene().glb(tmp_path / "base.glb"), out)
+    asset = load_asset(out)
+    assert len(asset.skins) == 1 and asset.meshes[0].morph_targets is not None
+    assert len(asset.images) == 1 and asset.meshes[0].tangents is not None
 
 
 def test_mutated_and_crafted_files_fail_cleanly(tmp_path: Path) -> None:
