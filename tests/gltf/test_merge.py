@@ -149,3 +149,27 @@ def test_bad_cuts(tmp_path: Path, cut: str, expected: str) -> None:
     with pytest.raises(FbxError, match=expected):
         convert_with_clips(hero, tmp_path / "bad.snw", [take], cuts=[cut])
     assert not (tmp_path / "bad.snw").exists()
+
+
+def test_a_manifest(tmp_path: Path) -> None:
+    _character(tmp_path / "hero.glb")
+    (tmp_path / "motions").mkdir()
+    _motion(tmp_path / "motions" / "walk.glb", 1.0)
+    _motion(tmp_path / "motions" / "take.glb", 2.0)
+    manifest = tmp_path / "hero.toml"
+    manifest.write_text('character = "hero.glb"\noutput = "out/hero.snw"\n'
+                        '[[clips]]\nfile = "motions/walk.glb"\nname = "Walk"\n'
+                        '[[clips]]\nfile = "motions/take.glb"\nname = "Take"\n'
+                        '[[cuts]]\nname = "wave"\nclip = "Take"\nfirst = 0\nlast = 12\n')
+    sinewy = Path(sys.executable).parent / "sinewy"
+    done = subprocess.run([str(sinewy), "convert", "--manifest", str(manifest)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert [c.name for c in load_asset(tmp_path / "out" / "hero.snw").clips] == ["Walk",
+                                                                               "wave"]
+    manifest.write_text('character = "hero.glb"\noutput = "x.snw"\n[[cuts]]\nname = "w"\n'
+                        'clip = "Take"\nfirst = "0"\nlast = 3\n')
+    done = subprocess.run([str(sinewy), "convert", "--manifest", str(manifest)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 1 and "cuts[0].first" in done.stderr
+    assert done.stderr.count("\n") == 1

@@ -106,6 +106,48 @@ def convert_with_clips(src: Path, dst: Path, clip_files: list[Path], *,
     return report
 
 
+def read_manifest(path: Path) -> dict[str, Any]:
+    """A conversion manifest (TOML): ``character``, ``output``, ``[[clips]]`` with ``file``
+    (and ``name``), ``[[cuts]]`` with ``name``, ``clip``, ``first``, ``last``; paths relative
+    to the manifest. Returns ``convert_with_clips``' arguments; ``FbxError`` names the field."""
+    import tomllib
+
+    try:
+        data = tomllib.loads(path.read_text())
+    except OSError as error:
+        raise FbxError(f"{path}: cannot read: {error.strerror or error}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+        raise FbxError(f"{path}: not valid TOML ({error})") from None
+
+    def text(table: dict[str, Any], key: str, where: str) -> str:
+        value = table.get(key)
+        if not isinstance(value, str) or not value:
+            raise FbxError(f"{path}: {where}{key}: expected a string")
+        return value
+
+    folder = path.parent
+    clips = data.get("clips", [])
+    cuts = data.get("cuts", [])
+    if not isinstance(clips, list) or not all(isinstance(c, dict) for c in clips) or \
+            not isinstance(cuts, list) or not all(isinstance(c, dict) for c in cuts):
+        raise FbxError(f"{path}: clips / cuts: expected arrays of tables ([[clips]], [[cuts]])")
+    names = [c.get("name") for c in clips]
+    if any(n is not None for n in names) and not all(isinstance(n, str) and n for n in names):
+        raise FbxError(f"{path}: clips.name: expected a name for every clip file or none")
+    for i, cut in enumerate(cuts):
+        for key in ("first", "last"):
+            if isinstance(cut.get(key), bool) or not isinstance(cut.get(key), int):
+                raise FbxError(f"{path}: cuts[{i}].{key}: expected a whole number (frame)")
+    return {
+        "src": folder / text(data, "character", ""),
+        "dst": folder / text(data, "output", ""),
+        "clip_files": [folder / text(c, "file", f"clips[{i}].") for i, c in enumerate(clips)],
+        "clip_names": names if all(isinstance(n, str) for n in names) and names else None,
+        "cuts": [f"{text(c, 'name', f'cuts[{i}].')}={text(c, 'clip', f'cuts[{i}].')}:"
+                 f"{c['first']}-{c['last']}" for i, c in enumerate(cuts)],
+    }
+
+
 def convert_any(src: Path, dst: Path, *, worker: IsolatedWorker | None = None,
                 **options: Any) -> dict[str, Any]:
     """Convert one file with the front-end its extension names."""
@@ -119,8 +161,11 @@ def add_convert(subparsers: argparse._SubParsersAction) -> None:
     """Add ``sinewy convert``."""
     parser = subparsers.add_parser("convert", help="convert .fbx/.glb/.gltf files or folders "
                                                    "to .snw (the front-end by extension)")
-    parser.add_argument("inputs", nargs="+", metavar="IN", help="files or folders")
-    parser.add_argument("-o", "--output", required=True, metavar="OUT",
+    parser.add_argument("inputs", nargs="*", metavar="IN", help="files or folders")
+    parser.add_argument("--manifest", type=Path, metavar="FILE.toml",
+                        help="a character, its clip files and cuts, and the output, in TOML "
+                             "(docs/gltf.md); instead of IN and -o")
+    parser.add_argument("-o", "--output", metavar="OUT",
                         help="output .snw (one input file) or folder (mirrors input names)")
     parser.add_argument("--max-error", type=float, default=0.1, metavar="MM",
                         help="largest animation error in mm (0: keep every key; default 0.1)")
@@ -144,26 +189,20 @@ def add_convert(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _convert(options: argparse.Namespace) -> int:
+    if options.manifest is not None:
+        if options.inputs or options.output or options.clips or options.cut:
+            raise FbxError("--manifest: expected no IN, -o, --clips or --cut beside it")
+        return _with_clips(options, **read_manifest(options.manifest))
+    if not options.inputs or not options.output:
+        raise FbxError("convert: expected IN... and -o OUT (or --manifest FILE.toml)")
     pairs = plan(options.inputs, options.output)
     if options.clip_name and not options.clips:
         raise FbxError("--clip-name: expected --clips FILE... to name")
     if options.clips or options.cut:
         if len(pairs) != 1:
             raise FbxError("--clips / --cut: expected one input file (the character)")
-        with IsolatedWorker() as worker:
-            report = convert_with_clips(*pairs[0], list(options.clips or []),
-                                        clip_names=options.clip_name, cuts=options.cut,
-                                        worker=worker,
-                                        scene=options.scene, max_error_mm=options.max_error,
-                                        influences=options.influences,
-                                        quantise=not options.no_quantise,
-                                        corner_map=options.corner_map,
-                                        detailed=options.report)
-        for line in report["warnings"]:
-            print(f"warning: {line}", file=sys.stderr)
-        if options.report:
-            print(format_report(report))
-        return 0
+        return _with_clips(options, *pairs[0], list(options.clips or []),
+                           clip_names=options.clip_name, cuts=options.cut)
     failed = cached = 0
     settings = {"max_error_mm": options.max_error, "influences": options.influences,
                 "quantise": not options.no_quantise, "corner_map": options.corner_map,
@@ -183,6 +222,23 @@ def _convert(options: argparse.Namespace) -> int:
         print(f"{len(pairs) - failed - cached} converted, {cached} unchanged, {failed} failed",
               file=sys.stderr)
     return 1 if failed else 0
+
+
+def _with_clips(options: argparse.Namespace, src: Path, dst: Path, clip_files: list[Path],
+                **clips: Any) -> int:
+    """``convert_with_clips`` with the command line's options; its warnings on stderr."""
+    with IsolatedWorker() as worker:
+        report = convert_with_clips(src, dst, clip_files, worker=worker, scene=options.scene,
+                                    max_error_mm=options.max_error,
+                                    influences=options.influences,
+                                    quantise=not options.no_quantise,
+                                    corner_map=options.corner_map, detailed=options.report,
+                                    **clips)
+    for line in report["warnings"]:
+        print(f"warning: {line}", file=sys.stderr)
+    if options.report:
+        print(format_report(report))
+    return 0
 
 
 def _guarded(command: Any, options: argparse.Namespace) -> int:
