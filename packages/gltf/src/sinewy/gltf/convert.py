@@ -55,7 +55,7 @@ def source_sha256(path: Path) -> str:
 def convert_file(src: str | os.PathLike[str], dst: str | os.PathLike[str], *,
                  max_error_mm: float = 0.1, influences: int = 4, quantise: bool = True,
                  corner_map: bool = False, detailed: bool = False, use_cache: bool = False,
-                 scene: int | None = None, **_: Any) -> dict[str, Any]:
+                 scene: int | None = None) -> dict[str, Any]:
     """Convert one ``.glb``/``.gltf`` file to ``dst`` (.snw, written atomically); returns the
     report dict. Options as ``sinewy.fbx.convert_file``'s; ``scene`` picks a scene other than
     the file's default. Raises ``GltfError`` (one line naming the file and the field); nothing

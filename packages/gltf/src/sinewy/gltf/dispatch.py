@@ -69,8 +69,7 @@ def convert_with_clips(src: Path, dst: Path, clip_files: list[Path], *,
                        clip_names: list[str] | None = None, cuts: list[str] | None = None,
                        worker: IsolatedWorker | None = None, scene: int | None = None,
                        max_error_mm: float = 0.1, influences: int = 4, quantise: bool = True,
-                       corner_map: bool = False, detailed: bool = False,
-                       **_: Any) -> dict[str, Any]:
+                       corner_map: bool = False, detailed: bool = False) -> dict[str, Any]:
     """Convert ``src`` with the clips of ``clip_files`` merged onto its skeleton
     (``merge.merge_clips``), then clips cut out of takes (``cuts``: ``NAME=CLIP:FIRST-LAST``,
     ``merge.cut_clips``); the report's ``merged_clips`` says, per merged clip, which nodes it
