@@ -2,6 +2,7 @@
 
     sinewy view hero.snw                        # a window (needs a display)
     sinewy view hero.fbx --crowd 25             # an FBX is converted into a cache first
+    sinewy view robot.glb --clip Dance          # so is a glTF/GLB (sinewy-gltf)
     sinewy view hero.snw --record out.gif --cycle 1.5 --frames 150   # headless, recorded
 
 An orbit camera frames the character (or a grid of ``--crowd N`` copies, each at its own clip
