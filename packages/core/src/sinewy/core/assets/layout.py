@@ -76,6 +76,18 @@ MATERIAL_RECORD = np.dtype([
     ("metallic", "<f4"),
     ("roughness", "<f4"),
     ("base_color_texture", "<i4"),  # index into images, -1: none
+    ("metallic_roughness_texture", "<i4"),
+    ("normal_texture", "<i4"),
+    ("normal_scale", "<f4"),
+    ("occlusion_texture", "<i4"),
+    ("occlusion_strength", "<f4"),
+    ("emissive_texture", "<i4"),
+    ("alpha_cutoff", "<f4"),
+    ("alpha_mode", "u1"),  # 0 OPAQUE, 1 MASK, 2 BLEND
+    ("double_sided", "u1"),  # 0 or 1
+    ("uv_sets", "u1", (5,)),  # per texture slot (model.TEXTURE_SLOTS): UV set 0 or 1
+    ("reserved", "u1"),  # zero
+    ("uv_transforms", "<f4", (5, 2, 3)),  # per texture slot: uv' = M @ (u, v, 1)
 ])
 IMAGE_RECORD = np.dtype([
     ("name", STR_REF),
@@ -150,6 +162,9 @@ class Kind(IntEnum):
     CLIP_TRACKS = 80
     CLIP_WIDTHS = 81
     CLIP_BITS = 82
+    MESH_TANGENTS = 90
+    MESH_UVS1 = 91
+    MESH_COLORS = 92
     CLIP_EVENT_NAMES = 120
     CLIP_EVENT_TIMES = 121
 
@@ -212,11 +227,17 @@ SPECS: dict[Kind, SectionSpec] = {
     Kind.CLIP_TRACKS: SectionSpec(TRACK_RECORD, C, "tracks"),
     Kind.CLIP_WIDTHS: _spec("u1", (), C, "widths"),
     Kind.CLIP_BITS: _spec("u1", (), C, "bits"),
+    # a mesh's tangents, xyz unit and handedness w = +-1 (0 records: none)
+    Kind.MESH_TANGENTS: _spec("<f4", (4,), M, "tangents"),
+    Kind.MESH_UVS1: _spec("<f4", (2,), M, "uvs1"),  # the second UV set (0 records: none)
+    Kind.MESH_COLORS: _spec("<f4", (4,), M, "colors"),  # linear RGBA (0 records: none)
     # a clip's named times (docs/format.md, Clip events): event e is event_names[e] at
     # event_times[e] seconds
     Kind.CLIP_EVENT_NAMES: SectionSpec(STR_REF, C, "event_names"),
     Kind.CLIP_EVENT_TIMES: _spec("<f8", (), C, "event_times"),
 }
+#: The optional per-vertex mesh sections (0 records: the mesh has none), and their widths.
+OPTIONAL_VERTEX_KINDS = {Kind.MESH_TANGENTS: 4, Kind.MESH_UVS1: 2, Kind.MESH_COLORS: 4}
 del A, M, S, C
 
 

@@ -25,9 +25,11 @@ from .layout import (
     ALIGN,
     HEADER,
     INFLUENCES,
+    MATERIAL_RECORD,
     MESH_CORNER_MAP,
     MESH_FLAGS,
     MESH_SKIN_TO_NODE,
+    OPTIONAL_VERTEX_KINDS,
     SPECS,
     STR_REF,
     Kind,
@@ -81,6 +83,9 @@ _NAMES, _IS_BONE, _MESHES, _SKINS, _CLIPS, _METADATA = (int(kind) for kind in (
     Kind.NODE_NAMES, Kind.NODE_IS_BONE, Kind.MESHES, Kind.SKINS, Kind.CLIPS, Kind.METADATA))
 _MATERIALS, _JOINTS, _WEIGHTS = (int(kind) for kind in (
     Kind.MESH_MATERIALS, Kind.SKIN_JOINTS, Kind.SKIN_WEIGHTS))
+#: The material record's fields that are ``MaterialData`` fields (all but name and reserved).
+MATERIAL_FIELDS = [name for name in MATERIAL_RECORD.names if name not in ("name", "reserved")]
+_MATERIAL_SCALARS = [name for name in MATERIAL_FIELDS if MATERIAL_RECORD[name].shape == ()]
 _MATERIAL_TABLE, _IMAGES, _CHANNELS, _SHAPES = (int(kind) for kind in (
     Kind.MATERIALS, Kind.IMAGES, Kind.BLEND_CHANNELS, Kind.BLEND_SHAPES))
 # In the checked table (sorted by owner, then kind) the asset-level sections are the first rows
@@ -91,6 +96,7 @@ _ASSET_EXTRA, _MESH_FIRST, _MESH_IDS, _MESH_BLEND, _SKIN_FIRST, _CLIP_FIRST, _CL
                            Kind.BLEND_CHANNELS, Kind.SKIN_JOINTS, Kind.CLIP_TRACKS,
                            Kind.WEIGHT_CHANNEL))
 _CLIP_EVENTS = int(Kind.CLIP_EVENT_NAMES)
+_MESH_OPTIONAL = [(int(kind), SPECS[kind].field) for kind in OPTIONAL_VERTEX_KINDS]
 assert [k for k, spec in sorted(SPECS.items()) if spec.owner == Owner.ASSET] == [
     Kind.STRINGS, Kind.METADATA, Kind.NODE_NAMES, Kind.NODE_PARENTS, Kind.NODE_LEVELS,
     Kind.NODE_TRANSLATION, Kind.NODE_ROTATION, Kind.NODE_SCALE, Kind.NODE_IS_BONE, Kind.MESHES,
@@ -102,7 +108,7 @@ assert [SPECS[k].field for k in sorted(SPECS) if SPECS[k].owner != Owner.ASSET
     "morph_targets.channel_shapes", "morph_targets.shape_ranges", "morph_targets.vertices",
     "morph_targets.position_deltas", "morph_targets.normal_deltas", "weight_channel",
     "weight_key_offset", "weight_key_frames", "weight_values", "tracks", "widths", "bits",
-    "event_names", "event_times"]
+    "tangents", "uvs1", "colors", "event_names", "event_times"]
 assert max(k for k in SPECS if SPECS[k].owner == Owner.ASSET and k < _MESH_FIRST) < _MESH_FIRST
 
 
@@ -316,6 +322,9 @@ class _Reader:
                     self._morph_targets(i, views, rows[_MESH_BLEND, i]))
         mesh.normals_oct16 = normals
         mesh.uvs_unorm16, mesh.uv_range = uvs, uv_range
+        for kind, field in _MESH_OPTIONAL:
+            values = views[rows[kind, i]]
+            setattr(mesh, field, values if len(values) else None)
         return mesh
 
     def _morph_targets(self, i: int, views: list[np.ndarray], first: int) -> MorphTargets | None:
@@ -333,11 +342,16 @@ class _Reader:
         if not len(materials) and not len(images):
             return [], []
         names = self._text(_refs(materials), _MATERIAL_TABLE, 0)
-        made = [MaterialData(name, base, emissive, metallic, roughness, texture)
-                for name, base, emissive, metallic, roughness, texture in zip(
-                    names, materials["base_color"], materials["emissive"],
-                    materials["metallic"].tolist(), materials["roughness"].tolist(),
-                    materials["base_color_texture"].tolist(), strict=True)]
+        if materials["reserved"].any():
+            row = int(np.argmax(materials["reserved"]))
+            raise self.table.error(_MATERIAL_TABLE, 0, f"materials[{row}].reserved: expected "
+                                   "zero")
+        # Scalars as Python numbers (double_sided a bool), arrays as views of the records.
+        fields = {key: materials[key].tolist() if key in _MATERIAL_SCALARS else materials[key]
+                  for key in MATERIAL_FIELDS}
+        fields["double_sided"] = [bool(value) for value in fields["double_sided"]]
+        made = [MaterialData(name, **{key: value[i] for key, value in fields.items()})
+                for i, name in enumerate(names)]
         image_names = self._text(_refs(images), _IMAGES, 0)
         pictures = []
         for i, (name, width, height, start, size) in enumerate(zip(

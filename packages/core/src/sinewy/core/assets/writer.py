@@ -23,6 +23,7 @@ from .layout import (
     MESH_CORNER_MAP,
     MESH_RECORD,
     MESH_SKIN_TO_NODE,
+    OPTIONAL_VERTEX_KINDS,
     SECTION,
     SKIN_RECORD,
     SPECS,
@@ -129,6 +130,10 @@ def _sections(asset: Asset, strings: _StringTable) -> list[Section]:
                 (Kind.MESH_CORNER_VERTICES, i, np.zeros(0, np.uint32) if corners is None
                  else corners)]
         out += _blend_sections(i, mesh, strings)
+        for kind, width in OPTIONAL_VERTEX_KINDS.items():
+            values = getattr(mesh, SPECS[kind].field)
+            out.append((kind, i, np.zeros((0, width), np.float32) if values is None
+                        else values))
     for i, skin in enumerate(asset.skins):  # joints and weights: V * influences records
         out += [(Kind.SKIN_JOINTS, i, skin.joints.reshape(-1)),
                 (Kind.SKIN_WEIGHTS, i, skin.weights_unorm16.reshape(-1)),
@@ -176,9 +181,11 @@ def _blend_sections(i: int, mesh: Mesh, strings: _StringTable) -> list[Section]:
 
 def _material_sections(asset: Asset, strings: _StringTable) -> list[Section]:
     """The materials, the image records and the images' bytes, one after another."""
-    materials = np.array([(strings.ref(m.name), m.base_color, m.emissive, m.metallic,
-                           m.roughness, m.base_color_texture) for m in asset.materials],
-                         MATERIAL_RECORD)
+    materials = np.zeros(len(asset.materials), MATERIAL_RECORD)
+    materials["name"] = strings.refs([m.name for m in asset.materials])
+    for field in MATERIAL_RECORD.names[1:]:
+        if field != "reserved" and asset.materials:
+            materials[field] = [getattr(m, field) for m in asset.materials]
     sizes = [len(image.data) for image in asset.images]
     starts = np.cumsum([0, *sizes])[:-1].tolist()
     images = np.array([(strings.ref(image.name), image.width, image.height, start, size)
