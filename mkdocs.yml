@@ -22,7 +22,7 @@ plugins:
         python:
           paths: [packages/core/src, packages/render/src, packages/input/src, packages/anim/src,
                   packages/collision/src, packages/fonts/src, packages/audio/src,
-                  packages/fbx/src]
+                  packages/fbx/src, packages/gltf/src, packages/profile/src]
           options: {show_source: false, docstring_style: sphinx, show_root_heading: true,
                     members_order: source, show_if_no_docstring: false}
 nav:
@@ -44,6 +44,7 @@ nav:
       - Rendering: render.md
       - Animation: anim.md
       - FBX conversion: fbx.md
+      - glTF import: gltf.md
       - Input: input.md
       - Collision: collision.md
       - Fonts: fonts.md
@@ -58,3 +59,5 @@ nav:
       - sinewy-fonts: reference/fonts.md
       - sinewy-audio: reference/audio.md
       - sinewy-fbx: reference/fbx.md
+      - sinewy-gltf: reference/gltf.md
+      - sinewy-profile: reference/profile.md
