@@ -111,8 +111,8 @@ def test_one_collider_on_two_entities(bodies_app) -> None:
     second = app.spawn(shared)
     bodies.add(first)
     bodies.add(second)
-    with pytest.raises(ColliderError, match=rf"entity {second}: this Collider already belongs "
-                                            rf"to entity {first}"):
+    with pytest.raises(ColliderError, match=rf"entity {second}: this Collider is already the "
+                                            rf"component of entity {first}"):
         app.update()
 
 

@@ -23,6 +23,7 @@ from sinewy.collision.hierarchy import Hierarchy, Spheres
 from sinewy.collision.raycast import RayHit, RayHits, RayIndex
 from sinewy.collision.sphere import model_sphere
 from sinewy.core.columns import Table, TableRow
+from sinewy.core.store import Store
 
 if TYPE_CHECKING:
     from sinewy.core.app import App
@@ -109,11 +110,6 @@ class Collider(TableRow):
         }
         if self._values["center"] is not None and self._values["center"].shape != (3,):
             raise ColliderError(f"Collider center {center!r}: expected 3 numbers")
-        self._store: Collisions | None = None
-        self.entity: int | None = None
-
-    def _table(self) -> Table | None:
-        return None if self._store is None else self._store.table
 
     def _get(self, column: str) -> Any:
         value = self._live(column)  # own values are as given (None, a number, an array)
@@ -175,7 +171,7 @@ class Collider(TableRow):
         return self._store.overlapping(self.entity)
 
 
-class Collisions:
+class Collisions(Store):
     """Resource: every collider of the App's world, tested once per frame in COLLISION.
 
     ``pairs``: the overlapping entity pairs ``(P, 2)``, ``a < b``, sorted; ``tests``: sphere
@@ -183,7 +179,10 @@ class Collisions:
     (turn off where thousands of contacts make the events cost).
     """
 
+    kind = Collider
+
     def __init__(self, app: App, *, stay_events: bool = True) -> None:
+        super().__init__(app.world)
         self.app = app
         self.table = Table(app.arena, COLLIDER_COLUMNS, name="collision")
         self.stay_events = stay_events
@@ -192,8 +191,6 @@ class Collisions:
         self.broadphase = Broadphase()
         self.hierarchy = Hierarchy(np.zeros(0, np.int64))
         self._keys = np.zeros(0, np.int64)  # pair keys a << 32 | b, sorted
-        self._by_entity: dict[int, Collider] = {}
-        self._seen: object = None
         self._follow: list[tuple[Table, str]] = []
         # (source table, its column or None for Transforms, our rows or None for all, their
         # rows, the largest of them)
@@ -215,29 +212,23 @@ class Collisions:
 
     # the world ----------------------------------------------------------------------------
 
-    def sync(self) -> None:
+    def sync(self) -> bool:
         """Bind Collider components added to the world, unbind those removed."""
-        components = esper.get_component(Collider)
-        if components is self._seen:
-            return
-        live = set()
-        for entity, collider in components:
-            live.add(entity)
-            if collider._store is not self or collider.entity != entity:
-                self._bind(entity, collider)
-        for entity in [e for e in self._by_entity if e not in live]:
-            collider = self._by_entity.pop(entity)
-            collider._values = {c: collider._get(c) for c in ("local_radius", "center", "layer",
-                                                             "mask")}
-            collider._store, collider.entity = None, None
-            self.table.remove(entity)
-        self._seen = components  # (not before: a collider refused above is retried)
-        self._sources_dirty = self._hierarchy_dirty = True
+        changed = super().sync()
+        if changed:
+            self._sources_dirty = self._hierarchy_dirty = True
+        return changed
 
-    def _bind(self, entity: int, collider: Collider) -> None:
-        if collider._store is not None:
-            raise ColliderError(f"entity {entity}: this Collider already belongs to entity "
-                                f"{collider.entity}; give each entity its own Collider")
+    def bind(self, entity: int, collider: Collider) -> None:
+        try:
+            super().bind(entity, collider)
+        except ValueError as exc:
+            if isinstance(exc, ColliderError):
+                raise
+            raise ColliderError(str(exc)) from None
+
+    def row_values(self, entity: int, collider: Collider) -> dict[str, Any]:
+        """The collider's values, its radius (and centre) from its model when not given."""
         values = dict(collider._values)
         if values["local_radius"] is None:  # the model's sphere (the centre too, unless given)
             model = collider.model if collider.model is not None else self._graphics_model(entity)
@@ -254,9 +245,7 @@ class Collisions:
         if not np.all(np.isfinite(values["center"])):
             raise ColliderError(f"entity {entity}: Collider center {values['center'].tolist()}:"
                                 " expected finite numbers")
-        self.table.add(entity, **values)
-        collider._store, collider.entity = self, entity
-        self._by_entity[entity] = collider
+        return values
 
     @staticmethod
     def _graphics_model(entity: int) -> Any:
@@ -295,7 +284,7 @@ class Collisions:
         self._sources = []
         candidates = [] if transforms is None else [(transforms.table, None)]
         for source, column in [*candidates, *self._follow]:
-            rows = _rows_in(source, entities)
+            rows = source.rows_of(entities)
             ours = np.flatnonzero(unplaced & (rows >= 0))
             unplaced[ours] = False
             if len(ours):  # ours None: every row, in order (the common case: no scatter)
@@ -395,7 +384,7 @@ class Collisions:
 
     def overlapping(self, entity: int) -> np.ndarray:
         """The entities ``entity``'s collider overlaps (as of the last COLLISION stage)."""
-        if entity not in self._by_entity:
+        if entity not in self.bound:
             raise ColliderError(f"entity {entity} has no Collider in this App")
         a, b = self.pairs[:, 0], self.pairs[:, 1]
         return np.concatenate([b[a == entity], a[b == entity]])
@@ -448,13 +437,3 @@ def _among(values: np.ndarray, sorted_keys: np.ndarray) -> np.ndarray:
         return np.zeros(len(values), bool)
     at = np.minimum(np.searchsorted(sorted_keys, values), len(sorted_keys) - 1)
     return sorted_keys[at] == values
-
-
-def _rows_in(table: Table, entities: np.ndarray) -> np.ndarray:
-    """The row of each entity in ``table``, -1 where it has none."""
-    theirs = table.entities
-    if not len(theirs):
-        return np.full(len(entities), -1, np.int64)
-    order = np.argsort(theirs)
-    at = np.minimum(np.searchsorted(theirs[order], entities), len(theirs) - 1)
-    return np.where(theirs[order][at] == entities, order[at], -1)

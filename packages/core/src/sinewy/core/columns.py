@@ -249,6 +249,16 @@ class Table:
         except KeyError:
             raise KeyError(f"entity {entity} has no row in table {self.name!r}") from None
 
+    def rows_of(self, entities: ArrayLike) -> np.ndarray:
+        """The row of each of ``entities`` (intp), -1 where the entity has none."""
+        wanted = np.asarray(entities, np.int64).reshape(-1)
+        theirs = np.asarray(self._entities[: self._len])
+        if not len(theirs):
+            return np.full(len(wanted), -1, np.intp)
+        order = np.argsort(theirs)
+        at = np.minimum(np.searchsorted(theirs[order], wanted), len(theirs) - 1)
+        return np.where(theirs[order][at] == wanted, order[at], -1).astype(np.intp)
+
     def add(self, entity: int, **values: ArrayLike) -> int:
         """Give ``entity`` a new row (columns not given are zero) and return the row."""
         if entity in self._rows:
@@ -377,16 +387,19 @@ _RESERVED = frozenset(dir(Table)) | {"name"}
 
 
 class TableRow:
-    """Mixin of a component whose values live in its own ``_values`` until an owner takes it
-    in, then in its row of the owner's ``Table`` (the owner sets ``entity``, and ``_table()``
-    says where the row is). ``Transform``, ``Sprite`` and ``Collider`` are such components."""
+    """Mixin of a component whose values live in its own ``_values`` until a
+    ``sinewy.core.store.Store`` adopts it, then in its row of the store's table (the store sets
+    ``entity`` and ``_row_table``). ``Transform``, ``Sprite`` and ``Collider`` are such
+    components."""
 
     _values: dict[str, Any]
-    entity: int | None
+    _store: Any = None
+    _row_table: Table | None = None
+    entity: int | None = None
 
     def _table(self) -> Table | None:
         """The table that holds this component's row; None while it holds its own values."""
-        raise NotImplementedError
+        return self._row_table
 
     def _live(self, column: str) -> Any:
         """A column's value where it lives now: a view of the table row, or the own value."""

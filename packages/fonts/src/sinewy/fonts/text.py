@@ -13,13 +13,12 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
-import esper
 import numpy as np
+from sinewy.core.store import Store
 from sinewy.fonts.atlas import Font
 from sinewy.fonts.layout import ALIGN, ANCHORS, layout_many
 from sinewy.render.shader import Shader, sprite_shader
 from sinewy.render.sprites import SpriteBatch, Sprites
-from sinewy.render.transform import check_world
 
 _GROWTH = 64  # glyph slots a pool grows by at least (its sprite table grows by doubling)
 
@@ -244,6 +243,7 @@ class Text:
         self.scale = scale
         self.snap = snap
         self.entity: int | None = None
+        self._store: Texts | None = None
         self.lines = 0
         self.size = (0.0, 0.0)
         self._glyphs: list[Glyph] = []
@@ -282,17 +282,18 @@ class Text:
         self._pool = None
 
 
-class Texts:
+class Texts(Store):
     """Resource: the glyph pools of the App's world and the system that lays out the texts
-    changed since the last frame into their sprite rows."""
+    changed since the last frame into their sprite rows (a store of Text components: a bound
+    text's rows are its glyphs')."""
+
+    kind = Text
 
     def __init__(self, sprites: Sprites, world: str | None = None) -> None:
+        super().__init__(world)
         self.sprites = sprites
-        self.world = world
         self.shader = sprite_shader()  # its own instance: the glyph batches are the pools' only
         self.pools: dict[int, GlyphPool] = {}
-        self._bound: dict[int, Text] = {}
-        self._seen: object = None
 
     def pool(self, font: Font) -> GlyphPool:
         """The glyph pool of ``font``."""
@@ -301,15 +302,18 @@ class Texts:
             found = self.pools[id(font)] = GlyphPool(font, self.sprites, self.shader)
         return found
 
+    def adopt(self, entity: int, text: Text) -> None:
+        text._dirty = True
+
+    def disown(self, entity: int, text: Text) -> None:
+        text._release()
+
     def update(self) -> None:
         """Bind new Text components, free the glyphs of removed ones, lay out changed texts, and
         put the glyph batches last so that text draws over the other sprites."""
-        check_world(self.world, "Texts")
-        components = esper.get_component(Text)
-        if components is not self._seen:
-            self._rebind(components)
+        self.sync()
         changed: dict[int, list[Text]] = {}
-        for _, text in components:
+        for _, text in self._watch.current():  # in the world's order, as bound
             if text._dirty:
                 changed.setdefault(id(text._font), []).append(text)
         for texts in changed.values():
@@ -320,25 +324,6 @@ class Texts:
         mine = [pool.batch for pool in self.pools.values()]
         for key in [key for key, batch in batches.items() if batch in mine]:
             batches[key] = batches.pop(key)
-
-    def _rebind(self, components: list[tuple[int, Text]]) -> None:
-        self._seen = components
-        live = {entity: text for entity, text in components}
-        for entity, text in list(self._bound.items()):
-            if live.get(entity) is not text:
-                text._release()
-                text.entity = None
-                del self._bound[entity]
-        for entity, text in live.items():
-            if entity not in self._bound:
-                if text.entity is not None:
-                    raise ValueError(
-                        f"entity {entity}: this Text is already the component of entity "
-                        f"{text.entity}; give each entity its own Text"
-                    )
-                text.entity = entity
-                text._dirty = True
-                self._bound[entity] = text
 
     def _lay_out(self, texts: list[Text]) -> None:
         """Lay out changed texts of one font together, into the rows of their glyphs."""

@@ -11,13 +11,13 @@ from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-import esper
 import moderngl
 import numpy as np
+from sinewy.core.store import Watch, check_world
 from sinewy.render.material import WHITE, Material, Texture
 from sinewy.render.model import Model
 from sinewy.render.shader import Shader, ShaderError, mesh_shader, require_inputs
-from sinewy.render.transform import Transform, Transforms, check_world
+from sinewy.render.transform import Transform, Transforms
 
 if TYPE_CHECKING:
     from sinewy.core.app import App
@@ -161,7 +161,7 @@ class MeshRenderer:
     def __init__(self, transforms: Transforms) -> None:
         self.transforms = transforms
         self.groups: list[_Group] = []
-        self._seen: object = None
+        self._watch = Watch(Transform, GraphicsObject)
         self._rows = np.zeros(0, np.intp)  # transform rows of every drawn object, group by group
         self._gpu: dict[int, tuple[moderngl.Context, moderngl.Buffer]] = {}
         # (context, shader, model) -> vertex array
@@ -173,10 +173,9 @@ class MeshRenderer:
     def sync(self) -> None:
         """Regroup after GraphicsObjects or Transforms were added or removed."""
         check_world(self.transforms.world, "MeshRenderer")
-        components = esper.get_components(Transform, GraphicsObject)
-        if components is self._seen:
+        components = self._watch.current()
+        if not self._watch.changed(components):
             return
-        self._seen = components
         table = self.transforms.table
         shared: dict[tuple[int, int, int], list[int]] = {}
         keys: dict[tuple[int, int, int], tuple[Shader, Material, Model]] = {}

@@ -12,13 +12,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import esper
 import moderngl
 import numpy as np
 from sinewy.core.columns import Table, TableRow
+from sinewy.core.store import Store
 from sinewy.render.material import Texture
 from sinewy.render.shader import Shader, require_inputs, sprite_shader
-from sinewy.render.transform import check_world
 
 if TYPE_CHECKING:
     from sinewy.core.alloc import Arena
@@ -144,9 +143,6 @@ class Sprite(TableRow):
             "frame": _number(frame, "frame"),
             "grid": _grid(sheet),
         }
-        self._sprites: Sprites | None = None
-        self._batch: SpriteBatch | None = None
-        self.entity: int | None = None
 
     @property
     def sheet(self) -> SpriteSheet:
@@ -158,8 +154,8 @@ class Sprite(TableRow):
     def sheet(self, sheet: SpriteSheet) -> None:
         self._sheet = _check_sheet(sheet)
         self._set("grid", _grid(sheet))
-        if self._sprites is not None:
-            self._sprites.rebatch(self)
+        if self._store is not None:
+            self._store.rebatch(self)
 
     @property
     def shader(self) -> Shader | None:
@@ -169,11 +165,8 @@ class Sprite(TableRow):
     @shader.setter
     def shader(self, shader: Shader | None) -> None:
         self._shader = shader
-        if self._sprites is not None:
-            self._sprites.rebatch(self)
-
-    def _table(self) -> Table | None:
-        return None if self._batch is None else self._batch.table
+        if self._store is not None:
+            self._store.rebatch(self)
 
     def _get(self, column: str) -> np.ndarray:
         return np.array(self._live(column))
@@ -208,19 +201,23 @@ class SpriteBatch:
         return len(self.table)
 
 
-class Sprites:
-    """Resource: every sprite batch of the App's world, their staging array and storage buffer."""
+class Sprites(Store):
+    """Resource: every sprite batch of the App's world, their staging array and storage buffer.
+
+    A store of Sprite components (``sinewy.core.store``): each sprite's row is in the batch of
+    its texture and shader."""
+
+    kind = Sprite
+    interpolated = ("position", "rotation")
 
     def __init__(self, arena: Arena, capacity: int = 1024, world: str | None = None) -> None:
+        super().__init__(world)
         self.arena = arena
-        self.world = world
         self.capacity = capacity
         self.default_shader = sprite_shader()
         self.interpolate = True
         self.batches: dict[tuple[int, int], SpriteBatch] = {}
         self._shaders: dict[int, Shader] = {}  # every shader a batch was made with: id -> shader
-        self._by_entity: dict[int, Sprite] = {}
-        self._seen: object = None
         self._stage = np.zeros((capacity, _STRIDE), np.float32)
         self._bases: list[int] = []
         self._gpu: dict[int, _SpriteBuffers] = {}
@@ -228,6 +225,12 @@ class Sprites:
 
     def __len__(self) -> int:
         return sum(len(batch) for batch in self.batches.values())
+
+    def tables(self) -> list[Table]:
+        return [batch.table for batch in self.batches.values()]
+
+    def table_for(self, sprite: Sprite) -> Table:
+        return self.batch(sprite.sheet, sprite.shader).table
 
     def batch(self, sheet: SpriteSheet | Texture, shader: Shader | None = None) -> SpriteBatch:
         """The batch of the sheet's texture drawn with ``shader`` (default: the sprite shader).
@@ -241,80 +244,19 @@ class Sprites:
             self._shaders[id(shader)] = shader
         return found
 
-    def sync(self) -> None:
-        """Bind Sprite components added to the world, drop deleted ones."""
-        check_world(self.world, "Sprites")
-        components = esper.get_component(Sprite)
-        if components is self._seen:
-            return
-        self._seen = components
-        live: set[int] = set()
-        for entity, sprite in components:
-            live.add(entity)
-            if sprite._batch is None or sprite.entity != entity:
-                self.bind(entity, sprite)
-        for entity in [e for e in self._by_entity if e not in live]:
-            self.unbind(entity)
-
-    def bind(self, entity: int, sprite: Sprite) -> None:
-        """Store ``sprite``'s values in its batch under ``entity``."""
-        if sprite._batch is not None:
-            raise ValueError(
-                f"entity {entity}: this Sprite is already the component of entity "
-                f"{sprite.entity}; give each entity its own Sprite"
-            )
-        batch = self.batch(sprite.sheet, sprite.shader)
-        values = sprite._values
-        batch.table.add(
-            entity,
-            previous_position=values["position"],
-            previous_rotation=values["rotation"],
-            latest_position=values["position"],
-            latest_rotation=values["rotation"],
-            **values,
-        )
-        sprite._sprites = self
-        sprite._batch = batch
-        sprite.entity = entity
-        self._by_entity[entity] = sprite
-
     def rebatch(self, sprite: Sprite) -> None:
         """Move a bound sprite to the batch of its sheet's texture and its shader (after either
         changed), keeping its values."""
-        old = sprite._batch
+        old = sprite._row_table
         assert old is not None and sprite.entity is not None
-        new = self.batch(sprite.sheet, sprite.shader)
+        new = self.table_for(sprite)
         if new is old:
             return
-        row = old.table.row(sprite.entity)
-        values = {name: np.array(getattr(old.table, name)[row]) for name in SPRITE_COLUMNS}
-        old.table.remove(sprite.entity)
-        new.table.add(sprite.entity, **values)
-        sprite._batch = new
-
-    def unbind(self, entity: int) -> None:
-        """Forget the sprite of a deleted entity."""
-        sprite = self._by_entity.pop(entity)
-        sprite._values = {
-            name: sprite._get(name)
-            for name in ("position", "rotation", "scale", "color", "frame", "grid")
-        }
-        assert sprite._batch is not None
-        sprite._batch.table.remove(entity)
-        sprite._sprites = None
-        sprite._batch = None
-        sprite.entity = None
-
-    def end_step(self) -> None:
-        """After a fixed step: keep positions and rotations of the last two steps (see
-        ``Transforms.end_step``)."""
-        self.sync()
-        for batch in self.batches.values():
-            table = batch.table
-            for column in ("position", "rotation"):
-                latest = getattr(table, f"latest_{column}")
-                getattr(table, f"previous_{column}")[:] = latest
-                latest[:] = getattr(table, column)
+        row = old.row(sprite.entity)
+        values = {name: np.array(getattr(old, name)[row]) for name in SPRITE_COLUMNS}
+        old.remove(sprite.entity)
+        new.add(sprite.entity, **values)
+        sprite._row_table = new
 
     def prepare(self, ctx: moderngl.Context, alpha: float = 1.0) -> None:
         """Pack every sprite into the staging array and write it to the storage buffer once;

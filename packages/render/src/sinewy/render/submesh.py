@@ -20,15 +20,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Protocol
 
-import esper
 import moderngl
 import numpy as np
 from sinewy.core.assets import Mesh
 from sinewy.core.math import affine_inverse
+from sinewy.core.store import Watch, check_world
 from sinewy.render.graphics import DEFAULT_MATERIAL, DirectionalLight, GLOwners, apply_material
 from sinewy.render.material import Material, Texture
 from sinewy.render.shader import Shader, require_inputs
-from sinewy.render.transform import Transform, Transforms, check_world
+from sinewy.render.transform import Transform, Transforms
 
 #: Floats per vertex of a drawn stream: position, u, normal, v.
 VERTEX_FLOATS = 8
@@ -179,7 +179,7 @@ class SubmeshRenderer:
     def __init__(self, transforms: Transforms) -> None:
         self.transforms = transforms
         self.groups: list[_Group] = []
-        self._seen: object = None
+        self._watch = Watch(Transform, Submesh)
         self._rows = np.zeros(0, np.intp)
         self._gpu: dict[int, dict[str, moderngl.Buffer]] = {}
         # (context, shader, mesh, source) -> (source generation, vertex array)
@@ -189,10 +189,9 @@ class SubmeshRenderer:
     def sync(self) -> None:
         """Regroup after Submesh or Transform components were added or removed."""
         check_world(self.transforms.world, "SubmeshRenderer")
-        components = esper.get_components(Transform, Submesh)
-        if components is self._seen:
+        components = self._watch.current()
+        if not self._watch.changed(components):
             return
-        self._seen = components
         table = self.transforms.table
         groups: dict[tuple[int, ...], _Group] = {}
         rows: dict[tuple[int, ...], list[int]] = {}

@@ -7,16 +7,14 @@ frame for all transforms at once, one vectorised step per depth level of the hie
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
 
-import esper
 import numpy as np
 from sinewy.core.columns import Table, TableRow
 from sinewy.core.math import nlerp, trs_compose, world_matrices
+from sinewy.core.store import Store, check_world
 from sinewy.core.tree import TreeNode, flatten
 
-if TYPE_CHECKING:
-    from sinewy.core.columns import Table
+__all__ = ["TRANSFORM_COLUMNS", "Transform", "TransformError", "Transforms", "check_world"]
 
 TRANSFORM_COLUMNS = {
     "position": ((3,), np.float32),
@@ -54,15 +52,6 @@ def _unit_quaternion(value: Sequence[float] | np.ndarray) -> np.ndarray:
     return quat / np.float32(norm)
 
 
-def check_world(world: str | None, who: str) -> None:
-    """Refuse to read components from another esper world than the App's."""
-    if world is not None and esper.current_world != world:
-        raise RuntimeError(
-            f"{who}: esper's current world is {esper.current_world!r}, not the App's {world!r}; "
-            "call it inside `with app.use_world():`"
-        )
-
-
 class Transform(TreeNode, TableRow):
     """An entity's place: ``position`` (3), ``rotation`` (xyzw quaternion), ``scale`` (3).
 
@@ -85,11 +74,6 @@ class Transform(TreeNode, TableRow):
             "rotation": _unit_quaternion(rotation),
             "scale": _vector(scale, 3, "scale"),
         }
-        self._store: Transforms | None = None
-        self.entity: int | None = None
-
-    def _table(self) -> Table | None:
-        return None if self._store is None else self._store.table
 
     def _get(self, column: str) -> np.ndarray:
         return self._live(column).copy()
@@ -151,7 +135,7 @@ class Transform(TreeNode, TableRow):
             self._store.hierarchy_changed = True
 
 
-class Transforms:
+class Transforms(Store):
     """Resource: the table of every Transform in the App's world and their world matrices.
 
     ``update(alpha)`` syncs with the esper world (new and deleted Transform components), then
@@ -160,83 +144,42 @@ class Transforms:
     (``interpolate = False`` draws the current values).
     """
 
+    kind = Transform
+    interpolated = _VALUES
+
     def __init__(self, table: Table, world: str | None = None) -> None:
+        super().__init__(world)
         self.table = table
-        self.world = world
         self.interpolate = True
         self.hierarchy_changed = True
-        self._by_entity: dict[int, Transform] = {}
-        self._seen: object = None
         self._rows = np.zeros(0, np.intp)
         self._parents = np.zeros(0, np.intp)
         self._levels = np.zeros((0, 2), np.intp)
         self._world = np.zeros((0, 4, 4), np.float32)
 
-    def __len__(self) -> int:
-        return len(self._by_entity)
-
-    def sync(self) -> None:
-        """Bind Transform components added to the world, unbind deleted ones."""
-        check_world(self.world, "Transforms")
-        components = esper.get_component(Transform)
-        if components is self._seen:
-            return
-        self._seen = components
-        live: set[int] = set()
-        for entity, transform in components:
-            live.add(entity)
-            if transform._store is not self or transform.entity != entity:
-                self.bind(entity, transform)
-        for entity in [e for e in self._by_entity if e not in live]:
-            self.unbind(entity)
-
     def bind(self, entity: int, transform: Transform) -> None:
         """Store ``transform``'s values in the table under ``entity``."""
-        if transform._store is not None and transform._store is not self:
-            raise TransformError(
-                f"entity {entity}: this Transform already belongs to another App's world"
-            )
-        if transform._store is self:
-            if transform.entity == entity:
-                return
-            raise TransformError(
-                f"entity {entity}: this Transform is already the component of entity "
-                f"{transform.entity}; give each entity its own Transform"
-            )
-        values = transform._values
-        self.table.add(
-            entity,
-            position=values["position"],
-            rotation=values["rotation"],
-            scale=values["scale"],
-            previous_position=values["position"],
-            previous_rotation=values["rotation"],
-            previous_scale=values["scale"],
-            latest_position=values["position"],
-            latest_rotation=values["rotation"],
-            latest_scale=values["scale"],
-            world=np.eye(4, dtype=np.float32),
-        )
-        transform._store = self
-        transform.entity = entity
-        self._by_entity[entity] = transform
+        try:
+            super().bind(entity, transform)
+        except ValueError as exc:
+            raise TransformError(str(exc)) from None
         self.hierarchy_changed = True
+
+    def row_values(self, entity: int, transform: Transform) -> dict[str, np.ndarray]:
+        return {**super().row_values(entity, transform), "world": np.eye(4, dtype=np.float32)}
 
     def unbind(self, entity: int) -> None:
         """Forget the transform of a deleted entity (it keeps its values); its children become
         roots."""
-        transform = self._by_entity.pop(entity)
-        transform._values = {name: transform._get(name) for name in _VALUES}
-        self.table.remove(entity)
-        transform._store = None
-        transform.entity = None
+        transform = self.bound[entity]
+        super().unbind(entity)
         for child in list(transform.children()):
             child.detach()
         transform.detach()
         self.hierarchy_changed = True
 
     def _rebuild_order(self) -> None:
-        roots = [t for t in self._by_entity.values() if t.parent is None]
+        roots = [t for t in self.bound.values() if t.parent is None]
         flat = flatten(roots)
         rows = np.empty(len(flat.nodes), np.intp)
         for index, node in enumerate(flat.nodes):
@@ -247,9 +190,9 @@ class Transforms:
                     "component of any entity: add every Transform of a hierarchy to an entity"
                 )
             rows[index] = self.table.row(node.entity)
-        if len(rows) != len(self._by_entity):
+        if len(rows) != len(self.bound):
             reached = {id(node) for node in flat.nodes}
-            lost = next(e for e, t in self._by_entity.items() if id(t) not in reached)
+            lost = next(e for e, t in self.bound.items() if id(t) not in reached)
             raise TransformError(
                 f"the Transform of entity {lost} has a parent that is not the component of any "
                 "entity: add every Transform of a hierarchy to an entity"
@@ -259,15 +202,6 @@ class Transforms:
         self._levels = np.asarray(flat.levels, np.intp)
         self._world = np.empty((len(rows), 4, 4), np.float32)
         self.hierarchy_changed = False
-
-    def end_step(self) -> None:
-        """After a fixed step: the latest values become the previous, the current the latest."""
-        self.sync()
-        table = self.table
-        for column in _VALUES:
-            latest = getattr(table, f"latest_{column}")
-            getattr(table, f"previous_{column}")[:] = latest
-            latest[:] = getattr(table, column)
 
     def update(self, alpha: float = 1.0) -> None:
         """Compute every world matrix, interpolating ``alpha`` of the way from the previous step."""
