@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from sinewy.core import App
 from sinewy.core.alloc import Arena
-from sinewy.core.columns import Table, TableRow
+from sinewy.core.columns import Join, Table, TableRow
 from sinewy.core.store import Store, Watch
 
 
@@ -129,3 +129,25 @@ def test_rows_of_matches_brute_force() -> None:
         rows = table.rows_of(asked)
         brute = [next((r for r, e in enumerate(table.entities) if e == a), -1) for a in asked]
         assert rows.tolist() == brute
+
+
+def test_join_follows_both_tables_over_many_changes() -> None:
+    arena = Arena(1 << 18)
+    left = Table(arena, {"x": ((), np.float32)}, capacity=2, name="left")
+    right = Table(arena, {"y": ((), np.float32)}, capacity=2, name="right")
+    join = Join(left, right)
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        table = left if rng.random() < 0.5 else right
+        entity = int(rng.integers(0, 30))
+        if entity in table:  # a remove then an add keeps the length: only the rows tell
+            table.remove(entity)
+            other = int(rng.integers(30, 40))
+            if other not in table:
+                table.add(other)
+        else:
+            table.add(entity)
+        ours, theirs = join.rows()
+        brute = [(r, right.entities.tolist().index(e)) for r, e in enumerate(left.entities)
+                 if e in right.entities.tolist()]
+        assert list(zip(ours.tolist(), theirs.tolist(), strict=True)) == brute

@@ -224,3 +224,45 @@ def test_texts_need_their_app_world(headless) -> None:
     assert isinstance(app.resource(Texts).sprites, Sprites)
     with pytest.raises(Exception, match="Texts"):
         app.resource(Texts).update()  # outside app.use_world()
+
+
+def test_a_text_parented_to_a_moving_thing_follows_it(headless) -> None:
+    from sinewy.render.transform import Transform, Transforms
+
+    app = scenes.text_app()
+    app.spawn(Camera2D())
+    app.build()
+    app.resource(Transforms).interpolate = False
+    ship = Transform(position=(50, 40, 0))
+    label = Transform(position=(0, 12, 0))
+    ship.add_child(label)
+    app.spawn(ship)
+    moving = Text("HP 3", position=(999, 999), snap=False)  # its own position is not used
+    entity = app.spawn(label, moving)
+    still = Text("HP 3", position=(0, 0), snap=False)  # the same text laid out at the origin
+    app.spawn(still)
+    seen = []
+
+    def fly(app) -> None:
+        ship.position = (50 + 3 * app.time.step, 40 + 0.5 * app.time.step, 0)
+
+    def look(app) -> None:
+        seen.append((ship.position[:2] + (0, 12), np.array([g.position for g in moving.glyphs]),
+                     np.array([g.position for g in still.glyphs])))
+
+    app.add_system(fly, Stage.UPDATE)
+    app.add_system(look, Stage.COLLISION)  # after the step, before the next layout
+    app.run(frames=10)
+    for place, glyphs, origin in seen[1:]:  # the layout of the frame before: one step behind
+        assert np.allclose(glyphs, origin + place - (3, 0.5), atol=1e-4)
+    app = scenes.text_app()
+    app.spawn(Camera2D())
+    label = Transform(position=(30, 20, 0))
+    text = Text("A", position=(5, 5), snap=False)
+    entity = app.spawn(label, text)
+    app.update()
+    at_transform = text.glyphs[0].position
+    with app.use_world():
+        esper.remove_component(entity, Transform)
+    app.update()
+    assert np.allclose(text.glyphs[0].position - at_transform, (-25, -15))  # its own place again

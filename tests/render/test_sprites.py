@@ -316,3 +316,40 @@ def test_a_texture_no_sprite_uses_any_more_is_dropped_with_its_batch() -> None:
     frame = _run(app, frames=30)
     assert max(seen) == (1, 1)
     assert _pixel(frame, 10, 10) == (29, 255, 0)  # the newest texture
+
+
+def test_a_sprite_on_a_child_transform_is_drawn_where_its_transform_is() -> None:
+    from sinewy.render.transform import Transform, Transforms
+
+    app = App(plugins=[RenderPlugin(120, 120)], headless=True)
+    app.spawn(Camera2D(clear_color=(0, 0, 0, 1)))
+    app.build()
+    app.resource(Transforms).interpolate = False  # each frame draws the current step
+    parent = Transform(position=(60, 60, 0))
+    child = Transform(position=(30, 0, 5))  # z does not move a 2D sprite
+    parent.add_child(child)
+    app.spawn(parent)
+    sprite = Sprite(SpriteSheet(Texture.solid()), position=(5, 5), scale=4)
+    app.spawn(child, sprite)
+    frames: list[tuple[float, np.ndarray]] = []
+    recorder = Recorder()
+    app.insert_resource(recorder)
+
+    def turn(app: App) -> None:
+        angle = 0.3 * app.time.step
+        parent.rotation = (0, 0, np.sin(angle / 2), np.cos(angle / 2))
+        parent.position = (60 + app.time.step, 60, 0)
+        frames.append((angle, np.array([60 + app.time.step, 60.0])))
+
+    app.add_system(turn, Stage.UPDATE)
+    app.run(frames=12)
+    for (angle, centre), frame in zip(frames, recorder.frames, strict=True):
+        expected = centre + 30 * np.array([np.cos(angle), np.sin(angle)])  # plain trigonometry
+        lit = np.argwhere(frame[::-1, :, 0] > 128)
+        assert len(lit), f"angle {angle}: the sprite is not on screen"
+        assert np.allclose(lit.mean(axis=0)[::-1] + 0.5, expected, atol=0.6)
+    last_angle, last_centre = frames[-1]
+    assert np.allclose(sprite.position, last_centre + 30 * np.array(
+        [np.cos(last_angle), np.sin(last_angle)]), atol=1e-3)
+    assert sprite.rotation == pytest.approx(np.arctan2(np.sin(last_angle), np.cos(last_angle)),
+                                            abs=1e-5)

@@ -167,12 +167,19 @@ class Table:
         self._entities = np.empty(0, np.int64)
         self._storage = _Storage(name)
         self._entities_view: ColumnView | None = None
+        self._generation = 0
         self._reallocate(capacity)
 
     @property
     def columns(self) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
         """The column specs, normalised: ``{name: (row_shape, dtype)}``."""
         return dict(self._specs)
+
+    @property
+    def generation(self) -> int:
+        """Counts the changes of which entity is in which row (adds, removes, clears), so that
+        a cached join (``Join``) knows when to look again."""
+        return self._generation
 
     @property
     def capacity(self) -> int:
@@ -371,6 +378,7 @@ class Table:
 
     def _forget_views(self) -> None:
         """Drop the cached views: the live rows changed."""
+        self._generation += 1
         cached = self.__dict__
         for column in self._specs:
             cached.pop(column, None)
@@ -384,6 +392,27 @@ class Table:
 
 
 _RESERVED = frozenset(dir(Table)) | {"name"}
+
+
+class Join:
+    """The rows of the entities that two tables share: ``rows()`` gives ``(left, right)``, the
+    row of each shared entity in each table (in ``left``'s row order), looked up again only
+    after either table's rows changed (``Table.generation``)."""
+
+    def __init__(self, left: Table, right: Table) -> None:
+        self.left, self.right = left, right
+        self._key: tuple[int, int] | None = None
+        self._rows = (np.zeros(0, np.intp), np.zeros(0, np.intp))
+
+    def rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(left rows, right rows)`` of the shared entities (do not modify them)."""
+        left, right = self.left, self.right
+        key = (left.generation, right.generation)
+        if key != self._key:
+            theirs = right.rows_of(left.entities)
+            ours = np.flatnonzero(theirs >= 0)
+            self._rows, self._key = (ours, theirs[ours]), key
+        return self._rows
 
 
 class TableRow:

@@ -13,12 +13,14 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import esper
 import numpy as np
 from sinewy.core.store import Store
 from sinewy.fonts.atlas import Font
 from sinewy.fonts.layout import ALIGN, ANCHORS, layout_many
 from sinewy.render.shader import Shader, sprite_shader
 from sinewy.render.sprites import SpriteBatch, Sprites
+from sinewy.render.transform import Transform, Transforms
 
 _GROWTH = 64  # glyph slots a pool grows by at least (its sprite table grows by doubling)
 
@@ -205,6 +207,10 @@ class Text:
     ``scale`` multiplies the font's pixels. ``snap`` rounds glyph corners to whole units, so
     that with one unit per pixel and a whole ``scale`` every texel lands on one pixel.
     Assign any of them at any time; the text is laid out again at the next render frame.
+
+    On an entity with a ``Transform``, that Transform places it: ``position`` is then the
+    Transform's world x, y (read each frame, so a text parented to a moving thing follows it);
+    the text's own ``position`` is used again once the Transform is gone.
     """
 
     text = _Setting(_string, "The characters shown (``\\n`` breaks a line).")
@@ -244,6 +250,7 @@ class Text:
         self.snap = snap
         self.entity: int | None = None
         self._store: Texts | None = None
+        self._placed: tuple[float, float] | None = None  # by the entity's Transform
         self.lines = 0
         self.size = (0.0, 0.0)
         self._glyphs: list[Glyph] = []
@@ -289,9 +296,12 @@ class Texts(Store):
 
     kind = Text
 
-    def __init__(self, sprites: Sprites, world: str | None = None) -> None:
+    def __init__(
+        self, sprites: Sprites, world: str | None = None, transforms: Transforms | None = None
+    ) -> None:
         super().__init__(world)
         self.sprites = sprites
+        self.transforms = transforms
         self.shader = sprite_shader()  # its own instance: the glyph batches are the pools' only
         self.pools: dict[int, GlyphPool] = {}
 
@@ -308,10 +318,29 @@ class Texts(Store):
     def disown(self, entity: int, text: Text) -> None:
         text._release()
 
-    def update(self) -> None:
-        """Bind new Text components, free the glyphs of removed ones, lay out changed texts, and
-        put the glyph batches last so that text draws over the other sprites."""
+    def place(self, alpha: float = 1.0) -> None:
+        """Note the world x, y of each text's Transform (the matrices of this frame, ``alpha``
+        of the way from the last step); a text whose place changed is laid out again."""
+        placed = esper.get_components(Text, Transform) if self.transforms is not None else []
+        if placed:
+            assert self.transforms is not None
+            self.transforms.update(alpha)
+        table = self.transforms.table if self.transforms is not None else None
+        on_transform = set()
+        for entity, (text, _) in placed:
+            on_transform.add(entity)
+            x, y = table.world[table.row(entity), :2, 3].tolist()
+            if text._placed != (x, y):
+                text._placed, text._dirty = (x, y), True
+        for entity, text in self.bound.items():
+            if text._placed is not None and entity not in on_transform:
+                text._placed, text._dirty = None, True
+
+    def update(self, alpha: float = 1.0) -> None:
+        """Bind new Text components, free the glyphs of removed ones, place and lay out changed
+        texts, and put the glyph batches last so that text draws over the other sprites."""
         self.sync()
+        self.place(alpha)
         changed: dict[int, list[Text]] = {}
         for _, text in self._watch.current():  # in the world's order, as bound
             if text._dirty:
@@ -349,7 +378,8 @@ class Texts(Store):
         corners = np.stack([placed.x, placed.y], axis=1)
         corners -= np.array(font.origin, np.float32)
         corners *= scale
-        corners += np.array([t._position for t in texts], np.float32)[of_text]
+        corners += np.array([t._position if t._placed is None else t._placed for t in texts],
+                            np.float32)[of_text]
         snap = np.array([t._snap for t in texts])[of_text]
         corners[snap] = np.floor(corners[snap] + np.float32(0.5))
         size = np.array(font.cell, np.float32) * scale

@@ -14,13 +14,14 @@ from typing import TYPE_CHECKING
 
 import moderngl
 import numpy as np
-from sinewy.core.columns import Table, TableRow
+from sinewy.core.columns import Join, Table, TableRow
 from sinewy.core.store import Store
 from sinewy.render.material import Texture
 from sinewy.render.shader import Shader, require_inputs, sprite_shader
 
 if TYPE_CHECKING:
     from sinewy.core.alloc import Arena
+    from sinewy.render.transform import Transforms
 
 SPRITE_COLUMNS = {
     "position": ((2,), np.float32),
@@ -121,7 +122,11 @@ def _grid(sheet: SpriteSheet) -> np.ndarray:
 class Sprite(TableRow):
     """A sprite component: a frame of a sheet at ``position`` (2D), ``rotation`` (radians),
     ``scale`` (width, height in world units; default the frame's pixel size), ``color`` (RGBA
-    multiplier) and ``frame`` index. Reading gives copies; assign to change."""
+    multiplier) and ``frame`` index. Reading gives copies; assign to change.
+
+    On an entity with a ``Transform``, that Transform places it: each frame draws it at the
+    Transform's world x, y (z is ignored: 2D is z = 0) turned by its rotation about z, and
+    ``position`` and ``rotation`` read back that place (move the Transform instead)."""
 
     def __init__(
         self,
@@ -196,6 +201,7 @@ class SpriteBatch:
         self.texture = texture
         self.shader = shader
         self.table: Table = Table(arena, SPRITE_COLUMNS, capacity=capacity, name="sprites")
+        self.placed: Join | None = None  # its rows of entities with a Transform
 
     def __len__(self) -> int:
         return len(self.table)
@@ -258,10 +264,33 @@ class Sprites(Store):
         new.add(sprite.entity, **values)
         sprite._row_table = new
 
-    def prepare(self, ctx: moderngl.Context, alpha: float = 1.0) -> None:
-        """Pack every sprite into the staging array and write it to the storage buffer once;
-        drop the batches left empty (and free their textures)."""
+    def place(self, transforms: Transforms) -> None:
+        """Put each sprite of an entity with a Transform where that Transform is: its world
+        matrix's x, y and its rotation about z (already interpolated, as ``transforms.update``
+        computed it this frame)."""
+        world = transforms.table.world
+        for batch in self.batches.values():
+            if batch.placed is None or batch.placed.right is not transforms.table:
+                batch.placed = Join(batch.table, transforms.table)
+            ours, theirs = batch.placed.rows()
+            if not len(ours):
+                continue
+            matrices = world[theirs]
+            table = batch.table
+            position = matrices[:, :2, 3]
+            rotation = np.arctan2(matrices[:, 1, 0], matrices[:, 0, 0])
+            table.position[ours] = table.previous_position[ours] = position
+            table.rotation[ours] = table.previous_rotation[ours] = rotation
+
+    def prepare(
+        self, ctx: moderngl.Context, alpha: float = 1.0, transforms: Transforms | None = None
+    ) -> None:
+        """Pack every sprite into the staging array and write it to the storage buffer once
+        (placing those on an entity with a Transform by it first); drop the batches left empty
+        (and free their textures)."""
         self.sync()
+        if transforms is not None:
+            self.place(transforms)
         for key in [key for key, batch in self.batches.items() if not len(batch)]:
             self._drop(ctx, self.batches.pop(key))
         total = len(self)

@@ -67,7 +67,7 @@ class Renderer:
         context, ctx = self.context, self.context.ctx
         size = context.begin_frame()
         target = context.framebuffer
-        self.sprites.prepare(ctx, alpha)
+        self.sprites.prepare(ctx, alpha, self.transforms)
         for drawer in (*self.drawers, self.meshes, self.submeshes):
             drawer.prepare(ctx)
         drawers = (self.meshes, self.submeshes, *self.drawers)
