@@ -247,7 +247,8 @@ def test_a_text_parented_to_a_moving_thing_follows_it(headless) -> None:
         ship.position = (50 + 3 * app.time.step, 40 + 0.5 * app.time.step, 0)
 
     def look(app) -> None:
-        seen.append((ship.position[:2] + (0, 12), np.array([g.position for g in moving.glyphs]),
+        place = ship.position[:2] + np.array([0, 12])
+        seen.append((place, np.array([g.position for g in moving.glyphs]),
                      np.array([g.position for g in still.glyphs])))
 
     app.add_system(fly, Stage.UPDATE)
