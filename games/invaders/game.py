@@ -90,9 +90,8 @@ def start(app: App) -> None:
     load_sounds(app)
     spawn_camera(app, Camera2D(height=HEIGHT), position=(WIDTH / 2, HEIGHT / 2, 0))
     screens.spawn_hud(app)
-    given = app.plugin("input")
-    if app.headless and not any((given.source, given.script, given.replay)):
-        given.source = Autopilot(app)
+    if app.headless:
+        app.plugin("input").use_source(Autopilot(app), fallback=True)
     session.started = time.perf_counter()
 
 

@@ -23,7 +23,7 @@ import itertools
 import os
 import weakref
 from collections.abc import Iterable, Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from contextvars import ContextVar
 from dataclasses import dataclass
 from importlib.resources.abc import Traversable
@@ -33,6 +33,7 @@ from typing import Any, TypeVar
 import esper
 import pluggy
 from sinewy.core import plugin as _plugin
+from sinewy.core import world as _world
 from sinewy.core.alloc import Arena
 from sinewy.core.clock import Clock, FixedClock, RealClock, Time
 from sinewy.core.columns import ColumnSpec, Table, normalise_columns
@@ -152,9 +153,11 @@ class App:
     # plugins -----------------------------------------------------------------------------
 
     def add_plugin(
-        self, plugin: _plugin.Plugin | type[_plugin.Plugin] | _plugin.PluginGroup
+        self,
+        plugin: _plugin.Plugin | type[_plugin.Plugin] | _plugin.PluginGroup | _plugin.BuildFn,
     ) -> None:
-        """Add a plugin (instance or class) or a set of them, before the App is built.
+        """Add a plugin (instance or class), a set of them, or a bare function ``fn(app)`` (a
+        build-only plugin named after the function), before the App is built.
 
         A plugin added on its own replaces the one of the same name when their classes are
         related (so ``App([DefaultPlugins(), RenderPlugin(1280, 720)])`` keeps the configured
@@ -167,6 +170,10 @@ class App:
         if isinstance(plugin, _plugin.PluginGroup):
             for member in plugin.plugins():
                 self._plugins.add(member, replace=False)
+        elif not isinstance(plugin, _plugin.Plugin) and not (
+            isinstance(plugin, type) and issubclass(plugin, _plugin.Plugin)
+        ):
+            self._plugins.add(_plugin.FunctionPlugin(plugin), replace=True)
         else:
             self._plugins.add(plugin, replace=True)
 
@@ -327,9 +334,38 @@ class App:
         with self.use_world():
             return esper.create_entity(*components)
 
+    def query(self, *kinds: type) -> list[Any]:
+        """The entities that have every component type of ``kinds``, as a new list (despawning
+        while looping over it is safe): ``[(entity, a)]`` for one type, ``[(entity, (a, b))]``
+        for several, in esper's order."""
+        with self.use_world():
+            return _world.query(kinds)
+
+    def single(self, kind: type[T], default: Any = _world.MISSING) -> tuple[int, T]:
+        """``(entity, component)`` of the one entity with a ``kind`` component; ``default``
+        when there is none (given), else a ``LookupError`` (also when there are several)."""
+        with self.use_world():
+            return _world.single(kind, default)
+
+    def get(self, entity: int, kind: type[T], default: Any = _world.MISSING) -> T:
+        """The ``kind`` component of ``entity``; ``default`` when it has none or is gone
+        (given), else a ``KeyError`` naming both."""
+        with self.use_world():
+            return _world.get(entity, kind, default)
+
     def despawn(self, entity: int) -> None:
-        """Delete ``entity`` from the world and from every table holding it (also when esper
-        already deleted it); ``KeyError`` when neither has it."""
+        """Delete ``entity`` and its descendants (the entities of the children of its
+        ``TreeNode`` components, such as a spawned asset's Transforms) from the world and from
+        every table holding them (also when esper already deleted them); ``KeyError`` when
+        neither has ``entity``."""
+        with self.use_world():
+            descendants = _world.descendants(entity)
+        self._despawn_one(entity)
+        for child in descendants:
+            with suppress(KeyError):  # despawned already (a node shared by two entities' trees)
+                self._despawn_one(child)
+
+    def _despawn_one(self, entity: int) -> None:
         found = True
         with self.use_world():
             try:

@@ -20,15 +20,16 @@ from __future__ import annotations
 import argparse
 import functools
 import time
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from importlib import metadata
 from importlib.metadata import EntryPoint, entry_points
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple, TypeAlias
 
 import pluggy
 from sinewy.core import hookspecs
 from sinewy.core.hookspecs import PROJECT
+from sinewy.core.schedule import check_system
 
 if TYPE_CHECKING:
     from sinewy.core.app import App
@@ -401,6 +402,28 @@ class AppPlugins:
         register(self.manager, ordered)
         self._ordered = ordered
         return ordered
+
+
+BuildFn: TypeAlias = "Callable[[App], None]"
+"""A bare build function ``fn(app)`` given to ``app.add_plugin``."""
+
+
+class FunctionPlugin(Plugin):
+    """A bare function ``fn(app)`` added as a plugin (``app.add_plugin(fn)``): its build. It is
+    named after the function (``module.qualname``), so adding the same function twice keeps
+    one."""
+
+    def __init__(self, build: BuildFn) -> None:
+        check_system("App.add_plugin", build)
+        self.build = build
+        self.name = f"{build.__module__}.{getattr(build, '__qualname__', repr(build))}"
+
+    @hookimpl
+    def sinewy_build(self, app: App) -> None:
+        self.build(app)
+
+    def __repr__(self) -> str:
+        return f"<FunctionPlugin {self.name}>"
 
 
 class PluginGroup:

@@ -71,6 +71,21 @@ class InputPlugin(Plugin):
         self._first_frame = True
         self._replay_frames: int | None = None
 
+    def use_source(self, source: InputSource, *, fallback: bool = False) -> bool:
+        """Read the events from ``source`` (call it before the first frame, such as in
+        ``setup`` or a STARTUP system). ``fallback=True`` uses it only where no source, script
+        or replay was given (by the game or the command line); returns whether it is used."""
+        if not self._first_frame:
+            raise InputConfigError("input: use_source after the first frame; call it in setup "
+                                   "or a STARTUP system")
+        given = [n for n in ("source", "script", "replay") if getattr(self, n) is not None]
+        if fallback and given:
+            return False
+        if given and given != ["source"]:
+            raise InputConfigError(f"input: use_source while {given[0]} is given; give one")
+        self.source = source
+        return True
+
     # hooks
 
     @hookimpl
