@@ -8,9 +8,8 @@ one flies), steps away from bombs falling close above it, and plays again after 
 
 from __future__ import annotations
 
-import esper
 import numpy as np
-from sinewy.core.app import App
+from sinewy.core import App
 from sinewy.input import Actions, InputSource, Press, Release
 
 from .world import (
@@ -19,6 +18,7 @@ from .world import (
     SAUCER_Y,
     SHIELD_XS,
     SHOT_SPEED,
+    Body,
     Bomb,
     Cannon,
     Game,
@@ -26,6 +26,8 @@ from .world import (
     Screen,
     Shields,
     Shot,
+    alien_positions,
+    position,
 )
 
 TITLE_WAIT = 45  # frames the title is shown before it plays
@@ -57,19 +59,15 @@ class Autopilot(InputSource):
         if screen is not Screen.PLAYING:
             wait = TITLE_WAIT if screen is Screen.TITLE else 90
             return ["fire"] if game.steps > wait and not tapped else []
-        with app.use_world():
-            cannon = esper.get_component(Cannon)
-            saucers = esper.get_component(Saucer)
-            bombs = [e for e, _ in esper.get_component(Bomb)]
-            shooting = bool(esper.get_component(Shot))
-        if not cannon:
+        cannon = app.single(Cannon, None)
+        if cannon is None:
             return []
-        aliens, bodies = app.table("aliens"), app.table("bodies")
-        x = float(bodies.position[bodies.row(cannon[0][0]), 0])
-        target = self._target(x, aliens, bodies, saucers, app.resource(Shields))
-        danger = [float(bodies.position[bodies.row(b), 0]) for b in bombs
-                  if abs(bodies.position[bodies.row(b), 0] - x) < DANGER[0]
-                  and bodies.position[bodies.row(b), 1] - CANNON_Y < DANGER[1]]
+        x = float(position(app, cannon[0])[0])
+        target = self._target(app, x)
+        bombs = [position(app, bomb) for bomb, _ in app.query(Bomb)]
+        danger = [float(b[0]) for b in bombs
+                  if abs(b[0] - x) < DANGER[0] and b[1] - CANNON_Y < DANGER[1]]
+        shooting = bool(app.query(Shot))
         if danger:  # step away, to the side with more room
             away = x - float(np.mean(danger))
             room_left, room_right = x - CANNON_RANGE[0], CANNON_RANGE[1] - x
@@ -83,19 +81,21 @@ class Autopilot(InputSource):
         return keys
 
     @staticmethod
-    def _target(x: float, aliens, bodies, saucers, shields: Shields) -> float | None:
+    def _target(app: App, x: float) -> float | None:
         """Where to shoot from: ahead of the saucer, else under the nearest column of aliens
         that no shield covers."""
+        saucers = app.query(Saucer)
         if saucers:
-            row = bodies.row(saucers[0][0])
-            sx, vx = float(bodies.position[row, 0]), float(bodies.velocity[row, 0])
+            saucer = saucers[0][0]
+            sx, vx = float(position(app, saucer)[0]), float(app.get(saucer, Body).velocity[0])
             lead = sx + vx * (SAUCER_Y - CANNON_Y) / SHOT_SPEED
             if CANNON_RANGE[0] <= lead <= CANNON_RANGE[1]:
                 return lead
+        aliens = alien_positions(app)
         if not len(aliens):
             return None
-        columns = np.unique(np.round(np.asarray(aliens.position)[:, 0]))
-        clear = [c for c in columns if not covered(shields, c)]
+        columns = np.unique(np.round(aliens[:, 0]))
+        clear = [c for c in columns if not covered(app.resource(Shields), c)]
         candidates = np.array(clear) if clear else columns
         return float(candidates[np.argmin(np.abs(candidates - x))])
 

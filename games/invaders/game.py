@@ -18,11 +18,9 @@ import sys
 import time
 from pathlib import Path
 
-import esper
-from sinewy.collision import Collisions
-from sinewy.core.app import App, OnEnter, OnExit, Order, Stage, in_state
+from sinewy.core import App, OnEnter, OnExit, Order, Stage, in_state
 from sinewy.input import Actions, load_action_map
-from sinewy.render import Camera2D, RenderSettings, Sprites, spawn_camera
+from sinewy.render import Camera2D, RenderSettings, Sprites, Transforms, spawn_camera
 
 from . import hits, play, screens
 from .autopilot import Autopilot
@@ -35,11 +33,9 @@ from .world import (
     Game,
     Saucer,
     Screen,
-    make_tables,
     spawn_cannon,
     spawn_fleet,
     spawn_shields,
-    tables,
 )
 
 SCALE = 2  # window pixels per playfield pixel
@@ -84,9 +80,10 @@ def start(app: App) -> None:
     app.insert_resource(session)
     app.insert_resource(Game(hi_score=session.saved))
     app.insert_resource(Art())
-    app.resource(Sprites).interpolate = False  # pixel art stays on whole pixels
-    for table in tables(app):
-        app.resource(Collisions).follow(table)
+    sprites = app.resource(Sprites)
+    sprites.interpolate = False  # pixel art stays on whole pixels: each frame draws its step,
+    sprites.snap = True  # at the whole pixel nearest each thing's Transform
+    app.resource(Transforms).interpolate = False
     load_sounds(app)
     spawn_camera(app, Camera2D(height=HEIGHT), position=(WIDTH / 2, HEIGHT / 2, 0))
     screens.spawn_hud(app)
@@ -112,9 +109,8 @@ def new_wave(app: App) -> None:
 def end_wave(app: App) -> None:
     """OnExit(PLAYING): keep the hi-score; the saucer's sound ends with it."""
     app.resource(Session).save(app.resource(Game))
-    with app.use_world():
-        for _, saucer in esper.get_component(Saucer):
-            stop(app, saucer.voice)
+    for _, saucer in app.query(Saucer):
+        stop(app, saucer.voice)
 
 
 def report(app: App) -> None:
@@ -136,7 +132,6 @@ def setup(app: App) -> None:
     """Add the game's states and systems (the plugins come from the installed ones)."""
     app.insert_resource(RenderSettings(WIDTH * SCALE, HEIGHT * SCALE, title="sinewy invaders"))
     app.init_state(Screen.TITLE)
-    make_tables(app)
     playing = in_state(Screen.PLAYING)
     app.add_system(start, Stage.STARTUP)
     app.add_system(screens.show_title, OnEnter(Screen.TITLE))
@@ -153,7 +148,7 @@ def setup(app: App) -> None:
         app.add_system(system, Stage.UPDATE, run_if=playing)
     app.add_system(screens.blink, Stage.UPDATE, order=Order.LATE)
     app.add_system(play.animate, Stage.UPDATE, order=Order.LATE)
-    app.add_system(play.place_sprites, Stage.UPDATE, order=Order.LATE, run_if=playing)
+    app.add_system(play.flap, Stage.UPDATE, order=Order.LATE, run_if=playing)
     app.add_system(hits.resolve_hits, Stage.COLLISION, order=Order.LATE, run_if=playing)
     app.add_system(screens.update_hud, Stage.RENDER)
     app.add_system(report, Stage.SHUTDOWN)

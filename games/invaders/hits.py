@@ -5,12 +5,11 @@ the shot or bomb struck."""
 
 from __future__ import annotations
 
-import esper
 import numpy as np
 from sinewy.collision import Collisions
-from sinewy.core.app import App, DespawnOnExit
+from sinewy.core import App, DespawnOnExit
 from sinewy.fonts import Text
-from sinewy.render import Sprite
+from sinewy.render import Sprite, Transform
 
 from . import art
 from .play import kill_cannon
@@ -20,6 +19,7 @@ from .world import (
     BOMB_COLOR,
     SAUCER_COLOR,
     Alien,
+    Body,
     Bomb,
     Cannon,
     Fade,
@@ -30,7 +30,6 @@ from .world import (
     Shields,
     Shot,
     spawn_effect,
-    tables,
 )
 
 ROLES = (Shot, Bomb, Alien, Saucer, Shield, Cannon, None)  # the order a pair is named in
@@ -52,36 +51,31 @@ def resolve_hits(app: App) -> None:
         handler = HANDLERS.get((ROLES[roles[0][0]], ROLES[roles[1][0]]))
         if handler is not None:
             gone |= handler(app, roles[0][1], roles[1][1])
-    _, bodies = tables(app)
-    bodies.checked = bodies.position
+    for _, (transform, body) in app.query(Transform, Body):
+        body.checked = transform.position
     app.resource(Shields).redraw()
 
 
 def _role(app: App, entity: int) -> tuple[int, int]:
     """(index in ROLES, entity); a collider that is none of the game's (another plugin's) has
     the index past them, in no handler's pair."""
-    with app.use_world():
-        for index, role in enumerate(ROLES):
-            if esper.has_component(entity, role):
-                return index, entity
+    for index, role in enumerate(ROLES):
+        if role is not None and app.get(entity, role, None) is not None:
+            return index, entity
     return len(ROLES), entity
 
 
 def box(app: App, entity: int, *, swept: bool = False) -> tuple[float, float, float, float]:
     """The entity's ink as (x0, y0, x1, y1); ``swept``: over its way since the last check."""
-    aliens, bodies = tables(app)
-    table = aliens if entity in aliens else bodies
-    row = table.row(entity)
-    with app.use_world():
-        if esper.has_component(entity, Shield):
-            left, bottom, width, height = SHIELD_BOX
-        else:
-            left, bottom, width, height = BOXES[esper.component_for_entity(entity, Sprite).frame]
-    x, y = np.round(table.position[row, :2])
+    if app.get(entity, Shield, None) is not None:
+        left, bottom, width, height = SHIELD_BOX
+    else:
+        left, bottom, width, height = BOXES[app.get(entity, Sprite).frame]
+    x, y = np.round(app.get(entity, Transform).position[:2])
     x0, y0 = x + left, y + bottom
     x1, y1 = x0 + width, y0 + height
     if swept:
-        cx, cy = np.round(table.checked[row, :2])
+        cx, cy = np.round(app.get(entity, Body).checked[:2])
         x0, y0 = min(x0, cx + left), min(y0, cy + bottom)
         x1, y1 = max(x1, cx + left + width), max(y1, cy + bottom + height)
     return float(x0), float(y0), float(x1), float(y1)
@@ -99,8 +93,7 @@ def _centre(app: App, entity: int) -> tuple[float, float]:
 def shot_alien(app: App, shot: int, alien: int) -> set[int]:
     if not _overlap(box(app, shot, swept=True), box(app, alien)):
         return set()
-    with app.use_world():
-        kind = esper.component_for_entity(alien, Alien).kind
+    kind = app.get(alien, Alien).kind
     centre = _centre(app, alien)
     spawn_effect(app, "pop", centre, 16, ALIEN_COLORS[kind])
     app.resource(Game).add_points(Alien(kind).points)
@@ -123,8 +116,7 @@ def shot_saucer(app: App, shot: int, saucer: int) -> set[int]:
     if not _overlap(box(app, shot, swept=True), box(app, saucer)):
         return set()
     game = app.resource(Game)
-    with app.use_world():
-        found = esper.component_for_entity(saucer, Saucer)
+    found = app.get(saucer, Saucer)
     x, y = _centre(app, saucer)
     spawn_effect(app, "saucer_pop", (x, y), 24, SAUCER_COLOR)
     app.spawn(Text(str(found.points), position=(x, y - 12), align="center", anchor="middle",
@@ -156,9 +148,8 @@ def projectile_shield(app: App, projectile: int, shield: int) -> set[int]:
     """A shot or bomb meets the first inked pixel on its way through the shield: the shield
     loses a dent of pixels there and the projectile is gone."""
     shields = app.resource(Shields)
-    with app.use_world():
-        grid = shields.grids[esper.component_for_entity(shield, Shield).index]
-        role = Shot if esper.has_component(projectile, Shot) else Bomb
+    grid = shields.grids[app.get(shield, Shield).index]
+    role = Shot if app.get(projectile, Shot, None) is not None else Bomb
     rows, columns = _cells(grid, box(app, projectile, swept=True), box(app, shield))
     if not len(rows) or not len(columns):
         return set()
@@ -177,8 +168,7 @@ def projectile_shield(app: App, projectile: int, shield: int) -> set[int]:
 def alien_shield(app: App, alien: int, shield: int) -> set[int]:
     """An alien marching over a shield wipes out the pixels under it."""
     shields = app.resource(Shields)
-    with app.use_world():
-        grid = shields.grids[esper.component_for_entity(shield, Shield).index]
+    grid = shields.grids[app.get(shield, Shield).index]
     rows, columns = _cells(grid, box(app, alien), box(app, shield))
     if len(rows) and len(columns) and grid[np.ix_(rows, columns)].any():
         grid[np.ix_(rows, columns)] = False

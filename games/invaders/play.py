@@ -1,14 +1,12 @@
 """The systems of a wave in play (``Stage.UPDATE``, once per fixed step, while PLAYING): the
-cannon and its shot, the fleet's march, bombs, the saucer, effects, and the wave's progress;
-then ``place_sprites`` copies the tables' positions into the sprite batch."""
+cannon and its shot, the fleet's march, bombs, the saucer, effects, and the wave's progress."""
 
 from __future__ import annotations
 
-import esper
 import numpy as np
-from sinewy.core.app import App
+from sinewy.core import App
 from sinewy.input import Actions
-from sinewy.render import Sprite, Sprites
+from sinewy.render import Sprite, Transform
 
 from . import art
 from .sounds import pan, play, stop
@@ -39,8 +37,9 @@ from .world import (
     STEP_DOWN,
     WAVE_PAUSE,
     WIDTH,
+    Alien,
     Animation,
-    Art,
+    Body,
     Bomb,
     Cannon,
     Fade,
@@ -48,11 +47,12 @@ from .world import (
     Saucer,
     Screen,
     Shot,
+    alien_positions,
     march_interval,
+    position,
     spawn_body,
     spawn_cannon,
     spawn_effect,
-    tables,
 )
 
 ALIEN_HALF_WIDTH = 6  # half the ink width of every alien
@@ -61,8 +61,7 @@ SHOT_TOP = SAUCER_Y + 12
 
 def first(app: App, component: type) -> int | None:
     """The entity with ``component`` (the one cannon, the one shot, the saucer), or None."""
-    with app.use_world():
-        found = esper.get_component(component)
+    found = app.query(component)
     return found[0][0] if found else None
 
 
@@ -73,11 +72,9 @@ def steer_cannon(app: App) -> None:
     if cannon is None or game.dying or game.invaded:
         return
     actions = app.resource(Actions)
-    _, bodies = tables(app)
-    row = bodies.row(cannon)
-    x = float(bodies.position[row, 0])
+    x = float(position(app, cannon)[0])
     speed = CANNON_SPEED * actions.axis("left", "right")
-    bodies.velocity[row] = (float(np.clip(x + speed, *CANNON_RANGE) - x), 0, 0)
+    app.get(cannon, Body).velocity[:] = (float(np.clip(x + speed, *CANNON_RANGE) - x), 0, 0)
     if actions.step_pressed("fire") and first(app, Shot) is None and not game.cleared:
         spawn_body(app, Shot(), "shot", (x, CANNON_Y + 6), (0, SHOT_SPEED), SHOT)
         game.shots_fired += 1
@@ -86,27 +83,27 @@ def steer_cannon(app: App) -> None:
 
 def move_bodies(app: App) -> None:
     """Every body moves by its velocity (units per step)."""
-    _, bodies = tables(app)
-    bodies.position += bodies.velocity
+    for _, (transform, body) in app.query(Transform, Body):
+        transform.position = transform.position + body.velocity
 
 
 def march(app: App) -> None:
     """The fleet moves as one block every ``march_interval(alive)`` steps: sideways, or one
     step down where it reached a side (then it turns). Each move is a beat of the march."""
     game = app.resource(Game)
-    aliens, _ = tables(app)
-    if not game.active or not len(aliens):
+    aliens = app.query(Alien, Transform)
+    if not game.active or not aliens:
         return
     game.march_timer += 1
     if game.march_timer < march_interval(len(aliens)):
         return
     game.march_timer = 0
-    if game.descend:
-        aliens.position[:, 1] -= STEP_DOWN
-        game.descend = False
-    else:
-        aliens.position[:, 0] += MARCH_DX * game.direction
-    xs = aliens.position[:, 0]
+    move = (0, -STEP_DOWN, 0) if game.descend else (MARCH_DX * game.direction, 0, 0)
+    game.descend = False
+    for _, (_, transform) in aliens:
+        transform.position = transform.position + np.array(move, np.float32)
+    positions = alien_positions(app)
+    xs = positions[:, 0]
     if game.direction > 0:
         turn = xs.max() + ALIEN_HALF_WIDTH + MARCH_DX > WIDTH - EDGE
     else:
@@ -116,7 +113,7 @@ def march(app: App) -> None:
     game.phase ^= 1
     play(app, f"beat{game.beat}")
     game.beat = (game.beat + 1) % 4
-    if aliens.position[:, 1].min() - 4 <= CANNON_Y + 4:  # the fleet reached the cannon's row
+    if positions[:, 1].min() - 4 <= CANNON_Y + 4:  # the fleet reached the cannon's row
         kill_cannon(app, invaded=True)
 
 
@@ -124,23 +121,20 @@ def drop_bombs(app: App) -> None:
     """Every ``BOMB_RELOAD`` steps, while fewer than ``MAX_BOMBS`` fall, the lowest alien of a
     column drops a bomb: every other bomb from the column nearest the cannon."""
     game = app.resource(Game)
-    aliens, bodies = tables(app)
-    if not game.active or not len(aliens):
+    positions = alien_positions(app)
+    if not game.active or not len(positions):
         return
     game.bomb_timer -= 1
     if game.bomb_timer > 0:
         return
     game.bomb_timer = BOMB_RELOAD
-    with app.use_world():
-        falling = len(esper.get_component(Bomb))
-    if falling >= MAX_BOMBS:
+    if len(app.query(Bomb)) >= MAX_BOMBS:
         return
-    positions = np.asarray(aliens.position)
     columns = np.unique(np.round(positions[:, 0]))
     aimed = game.rng.random() < 0.5
     cannon = first(app, Cannon)
     if aimed and cannon is not None:
-        x = float(bodies.position[bodies.row(cannon), 0])
+        x = float(position(app, cannon)[0])
         column = columns[np.argmin(np.abs(columns - x))]
     else:
         column = columns[game.rng.integers(len(columns))]
@@ -156,11 +150,10 @@ def fly_saucer(app: App) -> None:
     """Every ``SAUCER_EVERY`` steps (while enough aliens are left) the mystery saucer crosses
     the top, from the side that the count of shots fired picks; it leaves at the other."""
     game = app.resource(Game)
-    aliens, bodies = tables(app)
     saucer = first(app, Saucer)
     if saucer is not None:
-        x = float(bodies.position[bodies.row(saucer), 0])
-        voice = component(app, saucer, Saucer).voice
+        x = float(position(app, saucer)[0])
+        voice = app.get(saucer, Saucer).voice
         if not FLIGHT[0] <= x <= FLIGHT[1]:
             stop(app, voice)
             app.despawn(saucer)
@@ -173,41 +166,30 @@ def fly_saucer(app: App) -> None:
     if game.saucer_timer > 0:
         return
     game.saucer_timer = SAUCER_EVERY
-    if len(aliens) < SAUCER_MIN_ALIENS:
+    if len(app.query(Alien)) < SAUCER_MIN_ALIENS:
         return
     rightward = game.shots_fired % 2 == 0
     points = int(game.rng.choice(SAUCER_POINTS))
     entity = spawn_body(app, Saucer(points), "saucer",
                         (FLIGHT[0] if rightward else FLIGHT[1], SAUCER_Y),
                         (SAUCER_SPEED if rightward else -SAUCER_SPEED, 0), SAUCER, SAUCER_COLOR)
-    component(app, entity, Saucer).voice = play(app, "saucer", FLIGHT[0] if rightward else
-                                                FLIGHT[1])
-
-
-def component(app: App, entity: int, kind: type):
-    """The ``kind`` component of ``entity``."""
-    with app.use_world():
-        return esper.component_for_entity(entity, kind)
+    app.get(entity, Saucer).voice = play(app, "saucer", FLIGHT[0] if rightward else FLIGHT[1])
 
 
 def expire(app: App) -> None:
     """Effects end after their steps; the shot bursts at the top, bombs on the ground."""
-    with app.use_world():
-        fades = esper.get_component(Fade)
-        shots = [e for e, _ in esper.get_component(Shot)]
-        bombs = [e for e, _ in esper.get_component(Bomb)]
-    for entity, fade in fades:
+    shots, bombs = app.query(Shot, Transform), app.query(Bomb, Transform)
+    for entity, fade in app.query(Fade):
         fade.steps -= 1
         if fade.steps <= 0:
             app.despawn(entity)
-    _, bodies = tables(app)
-    for entity in shots:
-        x, y, _ = bodies.position[bodies.row(entity)]
+    for entity, (_, transform) in shots:
+        x, y, _ = transform.position
         if y > SHOT_TOP:
             app.despawn(entity)
             spawn_effect(app, "burst", (float(x), SHOT_TOP + 2), 12, SAUCER_COLOR)
-    for entity in bombs:
-        x, y, _ = bodies.position[bodies.row(entity)]
+    for entity, (_, transform) in bombs:
+        x, y, _ = transform.position
         if y < GROUND_Y + 4:
             app.despawn(entity)
             spawn_effect(app, "splat", (float(x), GROUND_Y + 4), 12, BOMB_COLOR)
@@ -220,12 +202,9 @@ def kill_cannon(app: App, *, invaded: bool = False) -> None:
     cannon = first(app, Cannon)
     if game.dying or cannon is None:
         return
-    _, bodies = tables(app)
-    x, y, _ = bodies.position[bodies.row(cannon)]
+    x, y, _ = position(app, cannon)
     app.despawn(cannon)
-    with app.use_world():
-        bombs = [e for e, _ in esper.get_component(Bomb)]
-    for bomb in bombs:
+    for bomb, _ in app.query(Bomb):
         app.despawn(bomb)
     wreck = (art.FRAMES["wreck0"], art.FRAMES["wreck1"])
     spawn_effect(app, "wreck0", (float(x), float(y)), DYING_STEPS, (0.35, 1.0, 0.45, 1.0),
@@ -240,7 +219,6 @@ def progress(app: App) -> None:
     """The wave's clock: the pause before it marches, the cannon's explosion (then a new cannon
     or the game over), and the pause after the last alien (then the next wave, lower)."""
     game = app.resource(Game)
-    aliens, _ = tables(app)
     game.steps += 1
     if game.pause:
         game.pause -= 1
@@ -252,7 +230,7 @@ def progress(app: App) -> None:
                 return
             spawn_cannon(app)
             game.pause = START_PAUSE // 2
-    if not len(aliens) and not game.cleared and not game.dying:
+    if not app.query(Alien) and not game.cleared and not game.dying:
         game.cleared = WAVE_PAUSE
     elif game.cleared:
         game.cleared -= 1
@@ -264,31 +242,12 @@ def progress(app: App) -> None:
 def animate(app: App) -> None:
     """Sprites with an ``Animation`` show its frames in turn."""
     steps = app.resource(Game).steps
-    with app.use_world():
-        for _, (sprite, animation) in esper.get_components(Sprite, Animation):
-            sprite.frame = animation.frames[steps // animation.period % len(animation.frames)]
+    for _, (sprite, animation) in app.query(Sprite, Animation):
+        sprite.frame = animation.frames[steps // animation.period % len(animation.frames)]
 
 
-def place_sprites(app: App) -> None:
-    """Copy the tables' positions (rounded to whole pixels) into the sprite batch, and the
-    aliens' animation frame."""
-    game = app.resource(Game)
-    sprites = app.resource(Sprites)
-    sprites.sync()  # sprites spawned this step join their batch now
-    batch = sprites.batch(app.resource(Art).sheet).table
-    aliens, bodies = tables(app)
-    for table in (aliens, bodies):
-        rows = rows_in(np.asarray(batch.entities), np.asarray(table.entities))
-        placed = rows >= 0
-        batch.position[rows[placed]] = np.round(np.asarray(table.position)[placed, :2])
-        if table is aliens:
-            batch.frame[rows[placed]] = np.asarray(aliens.frame)[placed] + game.phase
-
-
-def rows_in(entities: np.ndarray, wanted: np.ndarray) -> np.ndarray:
-    """The row of each of ``wanted`` in a table whose rows hold ``entities``; -1 where none."""
-    if not len(entities):
-        return np.full(len(wanted), -1, np.int64)
-    order = np.argsort(entities)
-    at = np.minimum(np.searchsorted(entities[order], wanted), len(entities) - 1)
-    return np.where(entities[order][at] == wanted, order[at], -1)
+def flap(app: App) -> None:
+    """Each alien shows the pose of the march's beat (while PLAYING)."""
+    phase = app.resource(Game).phase
+    for _, (alien, sprite) in app.query(Alien, Sprite):
+        sprite.frame = alien.frame + phase

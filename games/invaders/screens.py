@@ -6,8 +6,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import esper
-from sinewy.core.app import App, DespawnOnExit
+from sinewy.core import App, DespawnOnExit
 from sinewy.fonts import Text
 from sinewy.input import Actions
 from sinewy.render import Sprite
@@ -130,10 +129,9 @@ class Blink:
 def blink(app: App) -> None:
     """UPDATE: texts with ``Blink`` blink."""
     steps = app.resource(Game).steps
-    with app.use_world():
-        for _, (text, blinking) in esper.get_components(Text, Blink):
-            visible = steps >= blinking.after and steps // 30 % 2 == 0
-            text.color = (1.0, 1.0, 1.0, 1.0 if visible else 0.0)
+    for _, (text, blinking) in app.query(Text, Blink):
+        visible = steps >= blinking.after and steps // 30 % 2 == 0
+        text.color = (1.0, 1.0, 1.0, 1.0 if visible else 0.0)
 
 
 def title_keys(app: App) -> None:

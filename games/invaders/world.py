@@ -1,11 +1,10 @@
 """What the game is made of: the screens (game states), the rules' numbers, the components,
-the ``Game`` resource, the two position tables, and the functions that spawn things.
+the ``Game`` resource, and the functions that spawn things.
 
 The playfield is 224 x 256 world units (one unit one art pixel), origin bottom-left, y up.
-Positions live in two core tables, which the collision plugin follows and which
-``place_sprites`` copies into the sprite batch each step: ``aliens`` (the fleet, moved as one
-block) and ``bodies`` (the cannon, its shot, bombs, the saucer and the shields; moved by their
-``velocity`` in units per step).
+Each thing of a wave (an alien, the cannon, its shot, a bomb, the saucer, a shield) has one
+``Transform``, which places its sprite (rounded to whole pixels) and its collider; the things
+that move by themselves have a ``Body`` (their velocity in units per step).
 """
 
 from __future__ import annotations
@@ -15,8 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from sinewy.collision import Collider
-from sinewy.core.app import App, DespawnOnExit
-from sinewy.render import Sprite, SpriteSheet, Texture
+from sinewy.core import App, DespawnOnExit
+from sinewy.render import Sprite, SpriteSheet, Texture, Transform
 
 from . import art
 
@@ -101,6 +100,20 @@ class Alien:
     @property
     def points(self) -> int:
         return POINTS[self.kind]
+
+    @property
+    def frame(self) -> int:
+        """The sheet frame of its first pose (the second is the next frame)."""
+        return art.FRAMES[f"{art.ALIEN_KINDS[self.kind]}0"]
+
+
+@dataclass
+class Body:
+    """A thing that moves by itself: ``velocity`` in units per step, and ``checked``, where it
+    was at the last hit test (a hit is tested on its way since)."""
+
+    velocity: np.ndarray
+    checked: np.ndarray
 
 
 @dataclass
@@ -234,22 +247,7 @@ class Art:
         -(-len(art.ART) // art.COLUMNS)))
 
 
-# tables and spawning ------------------------------------------------------------------------
-
-ALIEN_COLUMNS = {"position": ((3,), np.float32), "frame": ((), np.float32)}
-BODY_COLUMNS = {"position": ((3,), np.float32), "velocity": ((3,), np.float32),
-                "checked": ((3,), np.float32)}  # position at the last hit test
-
-
-def make_tables(app: App) -> None:
-    """The ``aliens`` and ``bodies`` tables, made once in ``setup``."""
-    app.table("aliens", ALIEN_COLUMNS, 64)
-    app.table("bodies", BODY_COLUMNS, 64)
-
-
-def tables(app: App) -> tuple:
-    """The ``aliens`` and ``bodies`` tables."""
-    return app.table("aliens"), app.table("bodies")
+# spawning -----------------------------------------------------------------------------------
 
 
 def sprite(app: App, frame: str, position: tuple[float, float], color=WHITE) -> Sprite:
@@ -259,22 +257,22 @@ def sprite(app: App, frame: str, position: tuple[float, float], color=WHITE) -> 
 
 def spawn_body(app: App, role: object, frame: str, position: tuple[float, float],
                velocity: tuple[float, float], layer: int, color=WHITE, extra=()) -> int:
-    """An entity of the wave with a sprite, a collider on ``layer`` and a row in ``bodies``
+    """A moving thing of the wave: a Transform, a sprite, a collider on ``layer`` and a Body
     (and the components ``extra``)."""
     left, bottom, width, height = art.ink_box(frame)
     collider = Collider(float(np.hypot(width, height) / 2 + 1),
                         center=(left + width / 2, bottom + height / 2, 0.0),
                         layer=layer, mask=MASKS[layer])
-    entity = app.spawn(role, sprite(app, frame, position, color), collider,
-                       DespawnOnExit(Screen.PLAYING), *extra)
     x, y = position
-    tables(app)[1].add(entity, position=(x, y, 0), velocity=(*velocity, 0), checked=(x, y, 0))
-    return entity
+    body = Body(np.array((*velocity, 0), np.float32), np.array((x, y, 0), np.float32))
+    return app.spawn(role, Transform((x, y, 0)), sprite(app, frame, position, color), collider,
+                     body, DespawnOnExit(Screen.PLAYING), *extra)
 
 
 def spawn_effect(app: App, frame: str, position: tuple[float, float], steps: int,
                  color=WHITE, animation: Animation | None = None) -> int:
-    """An explosion or burst shown for ``steps`` steps (no collider, no table row)."""
+    """An explosion or burst shown for ``steps`` steps where it happened (a sprite that does not
+    move, placed by itself: no Transform, no collider)."""
     extra = () if animation is None else (animation,)
     return app.spawn(sprite(app, frame, position, color), Fade(steps),
                      DespawnOnExit(Screen.PLAYING), *extra)
@@ -282,7 +280,6 @@ def spawn_effect(app: App, frame: str, position: tuple[float, float], steps: int
 
 def spawn_fleet(app: App, wave: int) -> None:
     """Five rows of eleven aliens, the top row at ``wave_top(wave)``."""
-    aliens, _ = tables(app)
     top = wave_top(wave)
     left = WIDTH / 2 - (COLUMNS - 1) * SPACING[0] / 2
     for row, kind in enumerate(ROW_KINDS):
@@ -293,9 +290,8 @@ def spawn_fleet(app: App, wave: int) -> None:
             collider = Collider(float(np.hypot(width, height) / 2),
                                 center=(left_ink + width / 2, bottom + height / 2, 0.0),
                                 layer=ALIEN, mask=MASKS[ALIEN])
-            entity = app.spawn(Alien(kind), collider, DespawnOnExit(Screen.PLAYING),
-                               sprite(app, f"{name}0", (x, y), ALIEN_COLORS[kind]))
-            aliens.add(entity, position=(x, y, 0), frame=art.FRAMES[f"{name}0"])
+            app.spawn(Alien(kind), collider, DespawnOnExit(Screen.PLAYING),
+                      sprite(app, f"{name}0", (x, y), ALIEN_COLORS[kind]), Transform((x, y, 0)))
 
 
 def spawn_shields(app: App) -> None:
@@ -306,13 +302,23 @@ def spawn_shields(app: App) -> None:
     for index, x in enumerate(SHIELD_XS):
         shield_sprite = Sprite(sheet, position=(x, SHIELD_Y), color=GREEN, frame=index)
         shields.sprites.append(shield_sprite)
-        entity = app.spawn(Shield(index), shield_sprite, DespawnOnExit(Screen.PLAYING),
-                           Collider(float(np.hypot(width, height) / 2), layer=SHIELD,
-                                    mask=MASKS[SHIELD]))
-        tables(app)[1].add(entity, position=(x, SHIELD_Y, 0), velocity=0,
-                           checked=(x, SHIELD_Y, 0))
+        app.spawn(Shield(index), shield_sprite, DespawnOnExit(Screen.PLAYING),
+                  Collider(float(np.hypot(width, height) / 2), layer=SHIELD, mask=MASKS[SHIELD]),
+                  Transform((x, SHIELD_Y, 0)))
     app.insert_resource(shields)
 
 
 def spawn_cannon(app: App, x: float = CANNON_RANGE[0] + 8) -> int:
     return spawn_body(app, Cannon(), "cannon", (x, CANNON_Y), (0, 0), CANNON, GREEN)
+
+
+def position(app: App, entity: int) -> np.ndarray:
+    """Where ``entity`` is: its Transform's position (x, y, z)."""
+    return app.get(entity, Transform).position
+
+
+def alien_positions(app: App) -> np.ndarray:
+    """The fleet's positions ``(A, 3)``, in entity order."""
+    placed = sorted((entity, transform.position)
+                    for entity, (_, transform) in app.query(Alien, Transform))
+    return np.array([p for _, p in placed], np.float32).reshape(-1, 3)

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-import esper
 import numpy as np
-from sinewy.core.app import App
+from sinewy.core import App
 from sinewy.input import InputSource, Press, Release
+from sinewy.render import Transform
 
 
 class Keys(InputSource):
@@ -40,8 +40,7 @@ def run_until(app: App, done: Callable[[], bool], limit: int) -> int:
 
 
 def entities(app: App, component: type) -> list[int]:
-    with app.use_world():
-        return sorted(e for e, _ in esper.get_component(component))
+    return sorted(e for e, _ in app.query(component))
 
 
 def frame(app: App) -> np.ndarray:
@@ -59,28 +58,34 @@ def start_game(app: App, keys: Keys) -> None:
 
     app.update()
     keys.tap("space")
-    run_until(app, lambda: app.state(Screen) is Screen.PLAYING and len(app.table("aliens")),
-              10)
+    run_until(app, lambda: app.state(Screen) is Screen.PLAYING and aliens(app), 10)
+
+
+def aliens(app: App) -> list[int]:
+    """The aliens' entities, in order."""
+    from invaders.world import Alien
+
+    return entities(app, Alien)
 
 
 def fleet(app: App) -> np.ndarray:
-    """The aliens' positions (x, y), a copy."""
-    return np.asarray(app.table("aliens").position)[:, :2].copy()
+    """The aliens' positions (x, y), in entity order."""
+    return np.array([body(app, alien)[:2] for alien in aliens(app)]).reshape(-1, 2)
 
 
 def body(app: App, entity: int) -> np.ndarray:
-    bodies = app.table("bodies")
-    return np.asarray(bodies.position[bodies.row(entity)]).copy()
+    """Where ``entity`` is (its Transform's position, x y z)."""
+    return app.get(entity, Transform).position
 
 
 def place(app: App, entity: int, x: float, y: float | None = None) -> None:
     """Move a body (the cannon, a bomb) to ``x`` (and ``y``)."""
-    bodies = app.table("bodies")
-    row = bodies.row(entity)
-    bodies.position[row, 0] = x
-    if y is not None:
-        bodies.position[row, 1] = y
-    bodies.checked[row] = bodies.position[row]
+    from invaders.world import Body
+
+    transform = app.get(entity, Transform)
+    now = transform.position
+    transform.position = (x, now[1] if y is None else y, now[2])
+    app.get(entity, Body).checked = transform.position
 
 
 def playing(invaders: Callable[..., App], **options) -> tuple[App, Keys]:
@@ -94,6 +99,5 @@ def playing(invaders: Callable[..., App], **options) -> tuple[App, Keys]:
 
 def thin_out(app: App, alive: int) -> None:
     """Despawn aliens until ``alive`` are left."""
-    aliens = app.table("aliens")
-    while len(aliens) > alive:
-        app.despawn(int(aliens.entities[0]))
+    for alien in aliens(app)[: max(len(aliens(app)) - alive, 0)]:
+        app.despawn(alien)

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from driving import (
     Keys,
+    aliens,
     body,
     entities,
     fleet,
@@ -21,6 +22,7 @@ from driving import (
 from invaders import art
 from invaders.world import BOMB, Bomb, Cannon, Game, Screen, Shield, Shields, Shot, spawn_body
 from sinewy.fonts import Text
+from sinewy.render import Transform
 
 pytestmark = pytest.mark.gl
 
@@ -30,10 +32,7 @@ def texts(app) -> list[str]:
 
 
 def app_components(app, component) -> list:
-    import esper
-
-    with app.use_world():
-        return [c for _, c in esper.get_component(component)]
+    return [c for _, c in app.query(component)]
 
 
 def moves(app, frames: int) -> list[tuple[int, float, float]]:
@@ -198,11 +197,10 @@ def test_each_wave_starts_lower_down_to_a_floor(invaders) -> None:
     for wave in range(9):
         assert game.wave == wave
         tops.append(float(fleet(app)[:, 1].max()))
-        assert len(app.table("aliens")) == 55 and len(entities(app, Shield)) == 4
-        aliens = app.table("aliens")
-        for alien in list(aliens.entities):
-            app.despawn(int(alien))
-        run_until(app, lambda w=wave: game.wave == w + 1 and len(app.table("aliens")), 200)
+        assert len(aliens(app)) == 55 and len(entities(app, Shield)) == 4
+        for alien in aliens(app):
+            app.despawn(alien)
+        run_until(app, lambda w=wave: game.wave == w + 1 and aliens(app), 200)
     drops = np.diff(tops)
     assert list(drops[:6]) == [-8.0] * 6 and list(drops[6:]) == [0.0] * 2, tops
     assert tops[0] == 184.0
@@ -213,7 +211,7 @@ def test_screens_title_play_game_over_and_again(invaders) -> None:
     app = invaders(keys)
     app.update()
     assert app.state(Screen) is Screen.TITLE
-    assert "PRESS SPACE TO PLAY" in texts(app) and not len(app.table("aliens"))
+    assert "PRESS SPACE TO PLAY" in texts(app) and not aliens(app)
     start_game(app, keys)
     assert "PRESS SPACE TO PLAY" not in texts(app)  # the title's entities left with it
     game = app.resource(Game)
@@ -226,7 +224,7 @@ def test_screens_title_play_game_over_and_again(invaders) -> None:
         assert game.lives == lives
     run_until(app, lambda: app.state(Screen) is Screen.GAME_OVER, 200)
     app.update()
-    assert "GAME OVER" in texts(app) and not len(app.table("aliens"))
+    assert "GAME OVER" in texts(app) and not aliens(app)
     assert not entities(app, Shield)  # the wave's entities are gone
     keys.tap("space")  # too soon: the game over screen is shown for a moment first
     for _ in range(5):
@@ -236,7 +234,7 @@ def test_screens_title_play_game_over_and_again(invaders) -> None:
     keys.tap("space")
     run_until(app, lambda: app.state(Screen) is Screen.PLAYING, 5)
     app.update()
-    assert (game.lives, game.score, game.wave, len(app.table("aliens"))) == (3, 0, 0, 55)
+    assert (game.lives, game.score, game.wave, len(aliens(app))) == (3, 0, 0, 55)
     assert "GAME OVER" not in texts(app)
 
 
@@ -254,8 +252,9 @@ def test_game_over_returns_to_the_title_when_idle(invaders) -> None:
 
 def test_invasion_ends_the_game(invaders) -> None:
     app, _ = playing(invaders)
-    aliens = app.table("aliens")
-    aliens.position[:, 1] -= 90  # the fleet's bottom row at y 30: the cannon's row
+    for alien in aliens(app):  # the fleet's bottom row at y 30: the cannon's row
+        transform = app.get(alien, Transform)
+        transform.position = transform.position - (0, 90, 0)
     run_until(app, lambda: not entities(app, Cannon), 60)
     assert app.resource(Game).lives == 0
     run_until(app, lambda: app.state(Screen) is Screen.GAME_OVER, 200)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from driving import body, entities, place, playing, run_until
+from driving import body, entities, fleet, place, playing, run_until
 from invaders.sounds import RATE, Sounds, synthesise
 from invaders.world import SAUCER_Y, SHOT, Cannon, Game, Saucer, Screen, Shot, spawn_body
 from sinewy.audio import Audio, AudioPlugin, NullSink, VoiceState
@@ -53,12 +53,11 @@ def played(monkeypatch) -> list[tuple[str, float]]:
 @pytest.mark.gl
 def test_sounds_play_at_their_moments(invaders, played) -> None:
     app, keys = playing(invaders)
-    aliens = app.table("aliens")
     place(app, entities(app, Cannon)[0], 40)  # under a shield: no bomb reaches it
     beats, before = [], None
     for _ in range(300):  # the march: one note a move, the four in turn
         app.update()
-        now = np.asarray(aliens.position).copy()
+        now = fleet(app)
         if before is not None and not np.array_equal(now, before):
             beats.append(played[-1][0])
         before = now

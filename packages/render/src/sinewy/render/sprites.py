@@ -222,6 +222,9 @@ class Sprites(Store):
         self.capacity = capacity
         self.default_shader = sprite_shader()
         self.interpolate = True
+        self.snap = False
+        """Round the place a Transform gives a sprite to whole world units (``np.round``, half
+        to even), so that pixel art at one unit per pixel stays on whole pixels."""
         self.batches: dict[tuple[int, int], SpriteBatch] = {}
         self._shaders: dict[int, Shader] = {}  # every shader a batch was made with: id -> shader
         self._stage = np.zeros((capacity, _STRIDE), np.float32)
@@ -277,7 +280,7 @@ class Sprites(Store):
                 continue
             matrices = world[theirs]
             table = batch.table
-            position = matrices[:, :2, 3]
+            position = np.round(matrices[:, :2, 3]) if self.snap else matrices[:, :2, 3]
             rotation = np.arctan2(matrices[:, 1, 0], matrices[:, 0, 0])
             table.position[ours] = table.previous_position[ours] = position
             table.rotation[ours] = table.previous_rotation[ours] = rotation
