@@ -55,6 +55,7 @@ def test_query_single_and_get_over_many_frames() -> None:
         assert found == pytest.approx(expected)
         assert {e for e, _ in app.query(Position)} == {*expected, still, hero}
         assert app.single(Player)[0] == hero
+        assert sorted(app.entities()) == sorted({*expected, still, hero})
         assert app.get(still, Position).x == 100
     assert app.get(still, Velocity, None) is None
     with pytest.raises(KeyError, match=rf"entity {still} has no Velocity component"):

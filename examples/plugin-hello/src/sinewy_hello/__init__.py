@@ -11,9 +11,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
-import esper
-from sinewy.core.app import App, Stage, Window
-from sinewy.core.plugin import Plugin, hookimpl
+from sinewy.core import App, Plugin, Stage, Window, hookimpl
 from sinewy.fonts import Text
 from sinewy.render import Camera2D, Transform
 
@@ -35,14 +33,14 @@ class Overlay:
 def corner(app: App) -> tuple[tuple[float, float], float]:
     """The bottom-right corner (less the margin) of what the frontmost 2D camera shows, in its
     world units, and its world units per pixel (cameras turned about their axis aside)."""
-    cameras = sorted(esper.get_component(Camera2D), key=lambda found: found[1].order)
+    cameras = sorted(app.query(Camera2D), key=lambda found: found[1].order)
     if not cameras:  # a 3D game: a 2D camera over it that draws the overlay (and its sprites)
-        esper.create_entity(Camera2D(clear_color=None, order=1 << 30))
-        cameras = sorted(esper.get_component(Camera2D), key=lambda found: found[1].order)
+        app.spawn(Camera2D(clear_color=None, order=1 << 30))
+        cameras = app.query(Camera2D)
     entity, camera = cameras[-1]
     window = app.resource(Window)
     _, _, width, height = camera.pixel_viewport((window.width, window.height))
-    transform = esper.try_component(entity, Transform)
+    transform = app.get(entity, Transform, None)
     x, y = (0.0, 0.0) if transform is None else transform.position[:2]
     if camera.height is None:  # a pixel a unit, the camera's position at the bottom-left
         per_pixel, right, bottom = 1.0, x + width, y
@@ -60,7 +58,7 @@ def draw_overlay(app: App) -> None:
     if now - overlay.since >= EVERY:
         overlay.fps = overlay.frames / (now - overlay.since)
         overlay.frames, overlay.since = 0, now
-    count = sum(1 for _ in esper.get_entities())
+    count = len(app.entities())
     text = overlay.text
     message = f"{overlay.fps:.0f} FPS  {count} ENTITIES"
     position, scale = corner(app)

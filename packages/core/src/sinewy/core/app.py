@@ -341,6 +341,11 @@ class App:
         with self.use_world():
             return _world.query(kinds)
 
+    def entities(self) -> list[int]:
+        """Every entity of the App's world (a new list)."""
+        with self.use_world():
+            return _world.entities()
+
     def single(self, kind: type[T], default: Any = _world.MISSING) -> tuple[int, T]:
         """``(entity, component)`` of the one entity with a ``kind`` component; ``default``
         when there is none (given), else a ``LookupError`` (also when there are several)."""

@@ -22,6 +22,11 @@ def query(kinds: tuple[type, ...]) -> list[Any]:
     return list(esper.get_components(*kinds))
 
 
+def entities() -> list[int]:
+    """Every entity of the world."""
+    return list(esper.get_entities())
+
+
 def single(kind: type, default: Any = MISSING) -> Any:
     """``(entity, component)`` of the one entity with ``kind``, else ``default`` or an error."""
     found = query((kind,))
