@@ -1,30 +1,31 @@
-"""``spawn_asset``: one call puts a ``.snw`` asset into an App.
+"""``spawn_asset``: one call puts a ``.snw`` asset into an App, animated or static.
 
-The file is loaded once per path (the ``AssetServer`` resource); every instance shares its data
-and GPU buffers. An instance is a root entity with a ``Transform`` (where it stands) and:
-
-- for an animated asset (with skins, clips or blend shapes): an ``Animator`` over its node
-  hierarchy (the skeleton) and ``SkinnedMeshes``; each mesh is skinned into the App's skinned
-  stream every frame and drawn by one ``Submesh`` entity per submesh under the root;
-- for a static asset: an entity with a ``Transform`` per node, parented as in the file (the rest
-  pose), and a ``Submesh`` entity per submesh under its mesh's node.
-
-A relative path is found by ``App.resolve_path``: the asset server's folders, then the game's
-folder (``App.game_dir``; under ``sinewy run``, the game module's).
+It extends sinewy-render's ``spawn_asset`` (``sinewy.render.spawn``), which spawns a static
+asset (its node hierarchy and submeshes; see there for loading, paths and ``components``), to an
+animated one (with skins, clips or blend shapes): a root entity with a ``Transform``, an
+``Animator`` over its node hierarchy (the skeleton) and ``SkinnedMeshes``; each mesh is skinned
+into the App's skinned stream every frame and drawn by one ``Submesh`` entity per submesh under
+the root.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
-import esper
-import numpy as np
 from sinewy.core.app import App
-from sinewy.render.assets import AssetServer, LoadedAsset
 from sinewy.render.material import Material
-from sinewy.render.submesh import Submesh, VertexSlot
+from sinewy.render.spawn import (
+    AssetInstance,
+    SpawnError,
+    animated,
+    load_for,
+    root_transform,
+    spawn_static,
+    spawn_submeshes,
+)
+from sinewy.render.submesh import VertexSlot
 from sinewy.render.transform import Transform
 
 from .animator import Animator
@@ -32,37 +33,7 @@ from .clips import AnimError
 from .drawing import SkinnedDrawing
 from .stream import SkinnedMeshes, skinned_meshes
 
-
-@dataclass(eq=False)
-class AssetInstance:
-    """What ``spawn_asset`` made: the ``root`` entity and its ``transform``, the ``animator``
-    (None for a static asset), the node entities by name (static assets) and every entity."""
-
-    app: App
-    loaded: LoadedAsset
-    root: int
-    transform: Transform
-    animator: Animator | None
-    nodes: dict[str, int] = field(default_factory=dict)
-    entities: list[int] = field(default_factory=list)
-
-    def node_world(self, name: str) -> np.ndarray:
-        """The world matrix of node ``name`` in the last frame (an animated node's pose
-        included): attach things to a hand or a weapon bone with it."""
-        names = self.loaded.asset.nodes.names
-        if name not in names:
-            raise KeyError(f"{self.loaded.path.name}: no node {name!r} (nodes: "
-                           f"{', '.join(names[:8])}{', ...' if len(names) > 8 else ''})")
-        if self.animator is None:
-            with self.app.use_world():
-                return esper.component_for_entity(self.nodes[name], Transform).world
-        return self.transform.world @ self.animator.world[names.index(name)]
-
-    def despawn(self) -> None:
-        """Remove every entity of this instance from the App."""
-        for entity in reversed(self.entities):
-            self.app.despawn(entity)
-        self.entities.clear()
+__all__ = ["AssetInstance", "spawn_asset"]
 
 
 def spawn_asset(app: App, path: str | Path, *, position: Sequence[float] = (0.0, 0.0, 0.0),
@@ -70,60 +41,30 @@ def spawn_asset(app: App, path: str | Path, *, position: Sequence[float] = (0.0,
                 scale: Sequence[float] | float = 1.0, clip: str | int | None = None,
                 time: float = 0.0, speed: float = 1.0, loop: bool = True,
                 parent: Transform | None = None, material: Material | None = None,
+                components: Iterable[Any] = (),
                 ) -> AssetInstance:
-    """Spawn the asset at ``path`` at ``position``/``rotation``/``scale`` (under ``parent``):
-    an animated one plays ``clip`` (a name, a unique part of one, or an index; None: the rest
-    pose) from ``time`` at ``speed``. ``material`` replaces every submesh's material."""
-    if not app.has_resource(AssetServer):
-        app.insert_resource(AssetServer())
-    server = app.resource(AssetServer)
-    loaded = server.load(app.resolve_path(path, shipped=server.folders, what="asset"))
-    asset = loaded.asset
-    if not asset.meshes:
-        raise AnimError(f"{loaded.path}: the asset has no meshes to draw")
-    root = Transform(position, rotation, scale)
-    if parent is not None:
-        parent.add_child(root)
-    animated = bool(asset.skins or asset.clips
-                    or any(mesh.morph_targets is not None for mesh in asset.meshes))
-    animator = None
-    if animated:
-        animator = Animator.for_asset(asset, clip, time=time, speed=speed, loop=loop)
-    elif clip is not None:
-        raise AnimError(f"{loaded.path}: clip {clip!r} given, but the asset has no clips")
+    """Spawn the asset at ``path`` at ``position``/``rotation``/``scale`` (under ``parent``),
+    its root carrying ``components`` too: an animated one plays ``clip`` (a name, a unique part
+    of one, or an index; None: the rest pose) from ``time`` at ``speed``. ``material`` replaces
+    every submesh's material."""
+    try:
+        loaded = load_for(app, path)
+    except SpawnError as exc:
+        raise AnimError(str(exc)) from None
+    if not animated(loaded.asset):
+        if clip is not None:
+            raise AnimError(f"{loaded.path}: clip {clip!r} given, but the asset has no clips")
+        root = root_transform(position, rotation, scale, parent)
+        return spawn_static(app, loaded, root, material=material, components=components)
+    animator = Animator.for_asset(loaded.asset, clip, time=time, speed=speed, loop=loop)
+    root = root_transform(position, rotation, scale, parent)
+    if not app.has_resource(SkinnedDrawing):
+        app.insert_resource(SkinnedDrawing())
+    slots = [VertexSlot(app.resource(SkinnedDrawing)) for _ in loaded.asset.meshes]
     instance = AssetInstance(app, loaded, 0, root, animator)
-    if animated:
-        if not app.has_resource(SkinnedDrawing):
-            app.insert_resource(SkinnedDrawing())
-        slots = [VertexSlot(app.resource(SkinnedDrawing)) for _ in asset.meshes]
-        instance.root = app.spawn(root, animator, SkinnedMeshes(loaded, animator, slots))
-        instance.entities.append(instance.root)
-        holders = [root] * len(asset.meshes)
-    else:
-        instance.root = app.spawn(root)
-        instance.entities.append(instance.root)
-        holders = _spawn_nodes(instance)
-        slots = [None] * len(asset.meshes)
-    meshes = skinned_meshes(loaded) if animated else loaded.meshes
-    for index, mesh in enumerate(meshes):
-        for part in range(len(mesh.parts)):
-            chosen = material or loaded.material(index, part)
-            place = Transform()
-            holders[index].add_child(place)
-            instance.entities.append(app.spawn(place, Submesh(mesh, part, chosen, slots[index])))
+    instance.root = app.spawn(root, animator, SkinnedMeshes(loaded, animator, slots),
+                              *components)
+    instance.entities.append(instance.root)
+    meshes = skinned_meshes(loaded)
+    spawn_submeshes(instance, meshes, [root] * len(meshes), slots, material)
     return instance
-
-
-def _spawn_nodes(instance: AssetInstance) -> list[Transform]:
-    """Entities for the static asset's nodes under the root; the Transform holding each mesh."""
-    nodes = instance.loaded.asset.nodes
-    transforms: list[Transform] = []
-    for index, name in enumerate(nodes.names):
-        transform = Transform(nodes.translation[index], nodes.rotation[index], nodes.scale[index])
-        parent = int(nodes.parents[index])
-        (instance.transform if parent < 0 else transforms[parent]).add_child(transform)
-        transforms.append(transform)
-        entity = instance.app.spawn(transform)
-        instance.nodes.setdefault(name, entity)
-        instance.entities.append(entity)
-    return [transforms[mesh.node] for mesh in instance.loaded.asset.meshes]

@@ -17,6 +17,7 @@ __getattr__, __dir__, __all__ = exports(__name__, {
     "model": ["Model", "ModelError"],
     "plugin": ["RenderPlugin", "RenderSettings"],
     "shader": ["ComputeShader", "Shader", "ShaderError"],
+    "spawn": ["AssetInstance", "SpawnError", "spawn_asset"],
     "sprites": ["Sprite", "SpriteSheet", "Sprites"],
     "submesh": ["MeshData", "Submesh", "VertexSlot"],
     "system": ["Renderer"],

@@ -1,0 +1,140 @@
+"""``spawn_asset``: one call puts a static ``.snw`` asset into an App (sinewy-anim's
+``spawn_asset`` extends it to animated ones).
+
+The file is loaded once per path (the ``AssetServer`` resource); every instance shares its data
+and GPU buffers. An instance is a root entity with a ``Transform`` (where it stands, and any
+extra ``components``: ``DespawnOnExit``, game tags), an entity with a ``Transform`` per node,
+parented as in the file, and a ``Submesh`` entity per submesh under its mesh's node. Despawning
+the root (``app.despawn(instance.root)``) despawns them all.
+
+A relative path is found once, by ``App.resolve_path``: the asset server's folders, then the
+game's folder (``App.game_dir``; under ``sinewy run``, the game module's).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from sinewy.core.app import App
+from sinewy.core.assets import Asset
+from sinewy.render.assets import AssetServer, LoadedAsset
+from sinewy.render.material import Material
+from sinewy.render.submesh import MeshData, Submesh, VertexSlot
+from sinewy.render.transform import Transform
+
+
+class SpawnError(ValueError):
+    """An asset that cannot be spawned so (no meshes, or animated without the anim plugin)."""
+
+
+@dataclass(eq=False)
+class AssetInstance:
+    """What ``spawn_asset`` made: the ``root`` entity and its ``transform``, the ``animator``
+    (None for a static asset), the node entities by name (static assets) and every entity."""
+
+    app: App
+    loaded: LoadedAsset
+    root: int
+    transform: Transform
+    animator: Any = None
+    nodes: dict[str, int] = field(default_factory=dict)
+    entities: list[int] = field(default_factory=list)
+
+    def node_world(self, name: str) -> np.ndarray:
+        """The world matrix of node ``name`` in the last frame (an animated node's pose
+        included): attach things to a hand or a weapon bone with it."""
+        names = self.loaded.asset.nodes.names
+        if name not in names:
+            raise KeyError(f"{self.loaded.path.name}: no node {name!r} (nodes: "
+                           f"{', '.join(names[:8])}{', ...' if len(names) > 8 else ''})")
+        if self.animator is None:
+            return self.app.get(self.nodes[name], Transform).world
+        return self.transform.world @ self.animator.world[names.index(name)]
+
+    def despawn(self) -> None:
+        """Remove every entity of this instance from the App."""
+        for entity in reversed(self.entities):
+            self.app.despawn(entity)
+        self.entities.clear()
+
+
+def animated(asset: Asset) -> bool:
+    """Whether ``asset`` moves: skins, clips or blend shapes."""
+    return bool(asset.skins or asset.clips
+                or any(mesh.morph_targets is not None for mesh in asset.meshes))
+
+
+def load_for(app: App, path: str | Path) -> LoadedAsset:
+    """The asset at ``path`` from the App's ``AssetServer`` (inserted if missing), its path
+    resolved once against the App's folders; ``SpawnError`` when it has no meshes."""
+    if not app.has_resource(AssetServer):
+        app.insert_resource(AssetServer())
+    with app.use_world():  # App.current() resolves the path: the server's folders, game_dir
+        loaded = app.resource(AssetServer).load(path)
+    if not loaded.asset.meshes:
+        raise SpawnError(f"{loaded.path}: the asset has no meshes to draw")
+    return loaded
+
+
+def root_transform(position: Sequence[float], rotation: Sequence[float],
+                   scale: Sequence[float] | float, parent: Transform | None) -> Transform:
+    """The Transform of an instance's root (under ``parent`` when given)."""
+    root = Transform(position, rotation, scale)
+    if parent is not None:
+        parent.add_child(root)
+    return root
+
+
+def spawn_submeshes(instance: AssetInstance, meshes: Sequence[MeshData],
+                    holders: Sequence[Transform], slots: Sequence[VertexSlot | None],
+                    material: Material | None) -> None:
+    """A ``Submesh`` entity per submesh of each mesh, under its holder's Transform."""
+    loaded = instance.loaded
+    for index, mesh in enumerate(meshes):
+        for part in range(len(mesh.parts)):
+            chosen = material or loaded.material(index, part)
+            place = Transform()
+            holders[index].add_child(place)
+            instance.entities.append(
+                instance.app.spawn(place, Submesh(mesh, part, chosen, slots[index])))
+
+
+def spawn_static(app: App, loaded: LoadedAsset, root: Transform, *,
+                 material: Material | None = None, components: Iterable[Any] = ()
+                 ) -> AssetInstance:
+    """The node hierarchy and submeshes of a loaded static asset under ``root``."""
+    instance = AssetInstance(app, loaded, app.spawn(root, *components), root)
+    instance.entities.append(instance.root)
+    nodes = loaded.asset.nodes
+    transforms: list[Transform] = []
+    for index, name in enumerate(nodes.names):
+        transform = Transform(nodes.translation[index], nodes.rotation[index], nodes.scale[index])
+        parent = int(nodes.parents[index])
+        (root if parent < 0 else transforms[parent]).add_child(transform)
+        transforms.append(transform)
+        entity = app.spawn(transform)
+        instance.nodes.setdefault(name, entity)
+        instance.entities.append(entity)
+    holders = [transforms[mesh.node] for mesh in loaded.asset.meshes]
+    spawn_submeshes(instance, loaded.meshes, holders, [None] * len(holders), material)
+    return instance
+
+
+def spawn_asset(app: App, path: str | Path, *, position: Sequence[float] = (0.0, 0.0, 0.0),
+                rotation: Sequence[float] = (0.0, 0.0, 0.0, 1.0),
+                scale: Sequence[float] | float = 1.0, parent: Transform | None = None,
+                material: Material | None = None, components: Iterable[Any] = (),
+                ) -> AssetInstance:
+    """Spawn the static asset at ``path`` at ``position``/``rotation``/``scale`` (under
+    ``parent``), its root carrying ``components`` too. ``material`` replaces every submesh's
+    material. An animated asset is a ``SpawnError``: ``sinewy.anim.spawn_asset`` spawns it."""
+    loaded = load_for(app, path)
+    if animated(loaded.asset):
+        raise SpawnError(f"{loaded.path}: the asset is animated (skins, clips or blend shapes): "
+                         "spawn it with sinewy.anim.spawn_asset (the anim plugin)")
+    root = root_transform(position, rotation, scale, parent)
+    return spawn_static(app, loaded, root, material=material, components=components)
