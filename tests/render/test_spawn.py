@@ -83,6 +83,6 @@ def test_a_static_asset_with_components_goes_with_its_state(files, monkeypatch) 
 
 def test_an_animated_asset_is_sinewy_anims(files) -> None:
     app = App([RenderPlugin(64, 48, headless=True)], headless=True)
-    with pytest.raises(SpawnError, match="animated.*sinewy.anim.spawn_asset"):
+    with pytest.raises(SpawnError, match=r"animated.*sinewy\.anim\.spawn_asset"):
         spawn_asset(app, files["skinned"])
     assert not app.entities()
