@@ -8,13 +8,13 @@ from sinewy.collision.colliders import Collisions
 from sinewy.collision.debug import CollisionDebug
 from sinewy.collision.plugin import CollisionPlugin
 from sinewy.core.app import App, Stage
-from sinewy.core.plugin import HeadlessPlugins
+from sinewy.core.plugin import DefaultPlugins
 
 
 def test_entry_point_and_default_set() -> None:
     (point,) = [p for p in entry_points(group="sinewy.plugins") if p.name == "collision"]
     assert point.load() is CollisionPlugin
-    app = App([HeadlessPlugins()], headless=True)
+    app = App([DefaultPlugins()], headless=True)
     assert isinstance(app.plugin("collision"), CollisionPlugin)
     app.build()
     assert app.has_resource(Collisions) and app.has_resource(CollisionDebug)

@@ -15,7 +15,6 @@ from sinewy.core.app import App, Stage
 from sinewy.core.plugin import (
     CorePlugin,
     DefaultPlugins,
-    HeadlessPlugins,
     MinimalPlugins,
     MissingPluginError,
     Plugin,
@@ -85,11 +84,6 @@ def test_plugin_sets(monkeypatch: pytest.MonkeyPatch) -> None:
     only_entry_points(monkeypatch, "core", "thirdparty-example")
     assert [p.name for p in DefaultPlugins().plugins()] == ["core", "thirdparty-example"]
     assert [p.name for p in MinimalPlugins().plugins()] == ["core"]
-
-    from sinewy_thirdparty_example import ExamplePlugin
-
-    monkeypatch.setattr(ExamplePlugin, "needs_window", True)
-    assert [p.name for p in HeadlessPlugins().plugins()] == ["core"]
     app = App([DefaultPlugins(), CorePlugin])  # the core plugin is not added twice
     assert [p.name for p in app.plugins] == ["core", "thirdparty-example"]
 

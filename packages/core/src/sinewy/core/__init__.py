@@ -16,7 +16,7 @@ __getattr__, __dir__, __all__ = exports(__name__, {
             "Stage", "Window", "in_state", "resolve_path"],
     "clock": ["Time"],
     "columns": ["Join", "Table", "TableRow"],
-    "plugin": ["DefaultPlugins", "HeadlessPlugins", "MinimalPlugins", "Plugin", "PluginError",
+    "plugin": ["DefaultPlugins", "MinimalPlugins", "Plugin", "PluginError",
                "PluginGroup", "hookimpl"],
     "store": ["Store", "Watch"],
     "tree": ["TreeNode"],

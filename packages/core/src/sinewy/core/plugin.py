@@ -2,7 +2,7 @@
 requirement order, plugin sets, the plugin errors, and ``CorePlugin`` (the ``core`` entry point).
 
 This module is the one import home of ``Plugin``, ``hookimpl``, the sets (``DefaultPlugins``,
-``HeadlessPlugins``, ``MinimalPlugins``) and the errors::
+``MinimalPlugins``) and the errors::
 
     from sinewy.core.plugin import Plugin, hookimpl
 
@@ -123,15 +123,13 @@ class Plugin:
     ``Plugin``),
     ``distribution`` (the pip distribution that provides it; filled from the entry point when
     discovered and left empty), ``requires`` (plugin names, or ``(name, distribution)`` pairs
-    where the distribution is not ``sinewy-<name>``) and ``needs_window`` (True for plugins that
-    cannot run without a window; ``HeadlessPlugins`` leaves them out). ``version`` is the
+    where the distribution is not ``sinewy-<name>``). ``version`` is the
     installed version of ``distribution`` ("" when it has none), read on first use.
     """
 
     name: str = ""
     distribution: str = ""
     requires: tuple[str | tuple[str, str], ...] = ()
-    needs_window: bool = False
 
     _derived_name = True  # the name came from the class name (so subclasses derive their own)
 
@@ -446,13 +444,6 @@ class DefaultPlugins(PluginGroup):
             assert info.plugin is not None
             loaded.append(info.plugin)
         return loaded
-
-
-class HeadlessPlugins(DefaultPlugins):
-    """Every installed plugin that can run without a window (``needs_window`` False)."""
-
-    def plugins(self) -> list[Plugin]:
-        return [plugin for plugin in super().plugins() if not plugin.needs_window]
 
 
 class MinimalPlugins(PluginGroup):
