@@ -193,8 +193,9 @@ class Collisions(Store):
         self._keys = np.zeros(0, np.int64)  # pair keys a << 32 | b, sorted
         self._follow: list[tuple[Table, str]] = []
         # (source table, its column or None for Transforms, our rows or None for all, their
-        # rows, the largest of them)
-        self._sources: list[tuple[Table, str | None, np.ndarray | None, np.ndarray, int]] = []
+        # rows), looked up again when a table's rows change (``_sources_key``)
+        self._sources: list[tuple[Table, str | None, np.ndarray | None, np.ndarray]] = []
+        self._sources_key: tuple[int | None, ...] = ()
         self._sources_dirty = True
         self._hierarchy_dirty = True
         self._rays: RayIndex | None = None
@@ -256,14 +257,13 @@ class Collisions(Store):
     def _place(self, transforms: Any) -> None:
         """Compute every collider's world sphere from its source."""
         table = self.table
-        if self._sources_dirty or not all(  # rows move when their tables remove rows
-            top < len(source) and np.array_equal(
-                take(source.entities, theirs), table.entities if ours is None else
-                take(table.entities, ours))
-            for source, _, ours, theirs, top in self._sources
-        ):
+        followed = [source for source, _ in self._follow]
+        key = (table.generation, *(t.generation for t in followed),
+               None if transforms is None else transforms.table.generation)
+        if self._sources_dirty or key != self._sources_key:  # rows moved, or joined a table
             self._assign_sources(transforms)
-        for source, column, ours, theirs, _ in self._sources:
+            self._sources_key = key
+        for source, column, ours, theirs in self._sources:
             rows = slice(None) if ours is None else ours
             centre = table.center if ours is None else take(table.center, ours)
             if column is None:  # a Transform: its world matrix
@@ -289,8 +289,7 @@ class Collisions(Store):
             unplaced[ours] = False
             if len(ours):  # ours None: every row, in order (the common case: no scatter)
                 whole = len(ours) == len(entities)
-                self._sources.append((source, column, None if whole else ours, rows[ours],
-                                      int(rows[ours].max())))
+                self._sources.append((source, column, None if whole else ours, rows[ours]))
         if unplaced.any():
             entity = int(entities[np.flatnonzero(unplaced)[0]])
             followed = ", ".join(repr(t.name) for t, _ in self._follow) or "none"

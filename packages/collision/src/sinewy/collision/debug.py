@@ -89,7 +89,7 @@ class DebugDraw:
                  settings: CollisionDebug) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         table = collisions.table
         centres, radii = table.position.copy(), table.radius.copy()
-        for source, column, ours, theirs, _ in collisions._sources:
+        for source, column, ours, theirs in collisions._sources:
             if column is None:  # Transform-placed: where the frame draws it
                 rows = slice(None) if ours is None else ours
                 world = take(source.world, theirs)
