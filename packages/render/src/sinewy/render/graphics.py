@@ -161,6 +161,7 @@ class MeshRenderer:
     def __init__(self, transforms: Transforms) -> None:
         self.transforms = transforms
         self.groups: list[_Group] = []
+        self._generation = -1
         self._watch = Watch(Transform, GraphicsObject)
         self._rows = np.zeros(0, np.intp)  # transform rows of every drawn object, group by group
         self._gpu: dict[int, tuple[moderngl.Context, moderngl.Buffer]] = {}
@@ -174,8 +175,10 @@ class MeshRenderer:
         """Regroup after GraphicsObjects or Transforms were added or removed."""
         check_world(self.transforms.world, "MeshRenderer")
         components = self._watch.current()
-        if not self._watch.changed(components):
+        generation = self.transforms.table.generation  # the rows of the transforms moved
+        if not self._watch.changed(components) and generation == self._generation:
             return
+        self._generation = generation
         table = self.transforms.table
         shared: dict[tuple[int, int, int], list[int]] = {}
         keys: dict[tuple[int, int, int], tuple[Shader, Material, Model]] = {}

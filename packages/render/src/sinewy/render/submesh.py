@@ -179,6 +179,7 @@ class SubmeshRenderer:
     def __init__(self, transforms: Transforms) -> None:
         self.transforms = transforms
         self.groups: list[_Group] = []
+        self._generation = -1
         self._watch = Watch(Transform, Submesh)
         self._rows = np.zeros(0, np.intp)
         self._gpu: dict[int, dict[str, moderngl.Buffer]] = {}
@@ -190,8 +191,10 @@ class SubmeshRenderer:
         """Regroup after Submesh or Transform components were added or removed."""
         check_world(self.transforms.world, "SubmeshRenderer")
         components = self._watch.current()
-        if not self._watch.changed(components):
+        generation = self.transforms.table.generation  # the rows of the transforms moved
+        if not self._watch.changed(components) and generation == self._generation:
             return
+        self._generation = generation
         table = self.transforms.table
         groups: dict[tuple[int, ...], _Group] = {}
         rows: dict[tuple[int, ...], list[int]] = {}
