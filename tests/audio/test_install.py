@@ -18,7 +18,7 @@ import importlib.util, json
 import numpy as np
 from sinewy.audio import Audio, NullSink, synth
 from sinewy.core.app import App, Stage
-from sinewy.core.plugin import discover
+from sinewy.core.discovery import discover
 
 heard, voices = [], []
 app = App(discover=True, headless=True)

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from sinewy.core import plugin as plugin_module
+from sinewy.core import discovery as discovery_module
 from sinewy.core.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -17,9 +17,9 @@ HELLO = ROOT / "examples" / "hello_ecs.py"
 
 
 def only_entry_points(monkeypatch: pytest.MonkeyPatch, *names: str) -> None:
-    real = importlib.metadata.entry_points(group=plugin_module.GROUP)
+    real = importlib.metadata.entry_points(group=discovery_module.GROUP)
     kept = importlib.metadata.EntryPoints(ep for ep in real if ep.name in names)
-    monkeypatch.setattr(plugin_module, "entry_points", lambda group: kept)
+    monkeypatch.setattr(discovery_module, "entry_points", lambda group: kept)
 
 
 def sinewy(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:

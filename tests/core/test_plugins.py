@@ -9,9 +9,10 @@ from pathlib import Path
 
 import pluggy
 import pytest
+from sinewy.core import discovery as discovery_module
 from sinewy.core import hookspecs
-from sinewy.core import plugin as plugin_module
 from sinewy.core.app import App, Stage
+from sinewy.core.discovery import discover
 from sinewy.core.plugin import (
     CorePlugin,
     DefaultPlugins,
@@ -22,17 +23,16 @@ from sinewy.core.plugin import (
     PluginError,
     PluginLoadError,
     Requirement,
-    discover,
     hookimpl,
-    order_plugins,
 )
+from sinewy.core.registry import order_plugins
 
 
 def only_entry_points(monkeypatch: pytest.MonkeyPatch, *names: str) -> None:
     """Restrict discovery to some of the really installed entry points of sinewy.plugins."""
-    real = importlib.metadata.entry_points(group=plugin_module.GROUP)
+    real = importlib.metadata.entry_points(group=discovery_module.GROUP)
     kept = importlib.metadata.EntryPoints(ep for ep in real if ep.name in names)
-    monkeypatch.setattr(plugin_module, "entry_points", lambda group: kept)
+    monkeypatch.setattr(discovery_module, "entry_points", lambda group: kept)
 
 
 def write_distribution(root: Path, name: str, version: str, entry: str, module: str) -> None:
@@ -123,10 +123,10 @@ def test_an_entry_point_that_fails_to_import_names_its_distribution(
     assert "plugin 'broken' from acme-broken failed to load" in str(info.error)
     assert "No module named 'acme_missing_dependency'" in str(info.error)
     only = importlib.metadata.EntryPoints(
-        ep for ep in importlib.metadata.entry_points(group=plugin_module.GROUP)
+        ep for ep in importlib.metadata.entry_points(group=discovery_module.GROUP)
         if ep.name in ("core", "broken")
     )
-    monkeypatch.setattr(plugin_module, "entry_points", lambda group: only)
+    monkeypatch.setattr(discovery_module, "entry_points", lambda group: only)
     with pytest.raises(PluginLoadError, match="from acme-broken failed to load"):
         App(discover=True)
 
@@ -459,7 +459,7 @@ def test_package_modules_follow_the_one_rule() -> None:
 
 
 def test_a_hook_failure_names_the_plugin_it_came_from() -> None:
-    from sinewy.core.plugin import call_hook
+    from sinewy.core.registry import call_hook
 
     class Picky(Plugin):
         def __init__(self, name: str, fail: bool) -> None:

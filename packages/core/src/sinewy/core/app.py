@@ -33,6 +33,7 @@ from typing import Any, TypeVar
 import esper
 import pluggy
 from sinewy.core import plugin as _plugin
+from sinewy.core import registry as _registry
 from sinewy.core import world as _world
 from sinewy.core.alloc import Arena
 from sinewy.core.clock import Clock, FixedClock, RealClock, Time
@@ -122,7 +123,7 @@ class App:
         self.time = Time(fixed_dt=fixed_dt)
         self.world = f"sinewy-app-{next(_world_ids)}"
         weakref.finalize(self, _forget_world, self.world)
-        self._plugins = _plugin.AppPlugins()
+        self._plugins = _registry.AppPlugins()
         self.plugin_manager: pluggy.PluginManager = self._plugins.manager
         """The App's one pluggy manager: its plugins, registered so that a hook call runs them
         in the order of ``app.plugins`` (requirement order once built)."""
@@ -200,7 +201,7 @@ class App:
         self._state = "built"
         try:
             with self.use_world():
-                for plugin, build in _plugin.hook_impls(self.plugin_manager, "sinewy_build",
+                for plugin, build in _registry.hook_impls(self.plugin_manager, "sinewy_build",
                                                         ordered):
                     try:
                         with self.adding_systems_for(plugin.name):
@@ -424,7 +425,7 @@ class App:
             raise RuntimeError("App: this App has shut down; make a new one to run again")
         self.build()
         self._state = "running"
-        startups = dict(_plugin.hook_impls(self.plugin_manager, "sinewy_startup", self.plugins))
+        startups = dict(_registry.hook_impls(self.plugin_manager, "sinewy_startup", self.plugins))
         try:
             with self.use_world():
                 for plugin in self.plugins:
@@ -488,7 +489,7 @@ class App:
                     self._run(Stage.SHUTDOWN)
                 except Exception as exc:
                     errors.append(exc)
-            hooks = _plugin.hook_impls(
+            hooks = _registry.hook_impls(
                 self.plugin_manager, "sinewy_shutdown", reversed(self._started)
             )
             for _, shutdown in hooks:

@@ -31,17 +31,9 @@ from typing import Any
 from sinewy.core.app import App
 from sinewy.core.assets import AssetFormatError
 from sinewy.core.console import console_main
-from sinewy.core.plugin import (
-    CorePlugin,
-    Plugin,
-    PluginError,
-    PluginInfo,
-    PluginLoadError,
-    call_hook,
-    discover,
-    plugin_manager,
-    register,
-)
+from sinewy.core.discovery import PluginInfo, discover
+from sinewy.core.plugin import CorePlugin, Plugin, PluginError, PluginLoadError
+from sinewy.core.registry import call_hook, plugin_manager, register
 from sinewy.core.schedule import Stage
 
 GameSetup = Callable[[App], Any]

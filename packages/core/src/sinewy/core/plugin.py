@@ -1,5 +1,7 @@
-"""Plugins: the ``Plugin`` base class and the ``hookimpl`` marker, entry-point discovery,
-requirement order, plugin sets, the plugin errors, and ``CorePlugin`` (the ``core`` entry point).
+"""Plugins: the ``Plugin`` base class and the ``hookimpl`` marker, the plugin errors, the plugin
+sets and ``CorePlugin`` (the ``core`` entry point). Discovery of installed plugins is
+``sinewy.core.discovery``; an App's plugins in requirement order, its pluggy manager and hook
+calls are ``sinewy.core.registry``.
 
 This module is the one import home of ``Plugin``, ``hookimpl``, the sets (``DefaultPlugins``,
 ``MinimalPlugins``) and the errors::
@@ -10,9 +12,7 @@ A plugin is a ``Plugin`` subclass whose hook implementations are methods marked 
 (see ``sinewy.core.hookspecs``). It declares its ``name``, the pip ``distribution`` that provides
 it (its ``version`` is read from that distribution's metadata) and the plugins it ``requires``.
 Installed plugins are found through the entry-point group ``sinewy.plugins``; the entry-point
-name is the plugin's name. Each App has one pluggy manager (``app.plugin_manager``); hooks are
-called through it (``call_hook``), except build, startup and shutdown, which the App calls plugin
-by plugin (``hook_impls``) so that a failure is pinned on its plugin.
+name is the plugin's name.
 """
 
 from __future__ import annotations
@@ -20,21 +20,16 @@ from __future__ import annotations
 import argparse
 import functools
 import time
-from collections.abc import Callable, Iterable, Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable
 from importlib import metadata
-from importlib.metadata import EntryPoint, entry_points
 from typing import TYPE_CHECKING, Any, NamedTuple, TypeAlias
 
 import pluggy
-from sinewy.core import hookspecs
 from sinewy.core.hookspecs import PROJECT
 from sinewy.core.schedule import check_system
 
 if TYPE_CHECKING:
     from sinewy.core.app import App
-
-GROUP = "sinewy.plugins"
 
 hookimpl = pluggy.HookimplMarker(PROJECT)
 """Marks a ``Plugin`` method as the implementation of the ``sinewy_*`` hook of its name."""
@@ -159,247 +154,12 @@ class Plugin:
         return f"<{type(self).__name__} {self.name} {self.version or '-'}>"
 
 
-@dataclass
-class PluginInfo:
-    """One installed entry point of ``sinewy.plugins``: the plugin, or why it did not load."""
-
-    name: str
-    distribution: str
-    version: str
-    plugin: Plugin | None = None
-    error: PluginLoadError | None = None
-
-
 @functools.cache
 def _installed_version(distribution: str) -> str:
     try:
         return metadata.version(distribution)
     except metadata.PackageNotFoundError:
         return ""
-
-
-def installed_entry_points() -> dict[str, EntryPoint]:
-    """The installed ``sinewy.plugins`` entry points by name (none of them imported)."""
-    return {ep.name: ep for ep in entry_points(group=GROUP)}
-
-
-def load_entry_point(ep: EntryPoint) -> Plugin:
-    """Import the plugin behind ``ep`` and instantiate it; ``PluginLoadError`` when that fails."""
-    distribution = ep.dist.name if ep.dist else "an unknown distribution"
-    try:
-        obj = ep.load()
-        plugin = obj() if isinstance(obj, type) else obj
-    except Exception as exc:
-        raise PluginLoadError(
-            f"plugin {ep.name!r} from {distribution} failed to load "
-            f"({ep.value}): {_one_line(exc)}",
-            plugin=ep.name,
-            distribution=distribution,
-            reason=_one_line(exc),
-        ) from exc
-    if not isinstance(plugin, Plugin):
-        reason = (
-            f"entry point {ep.value} gives {type(plugin).__name__}, "
-            f"expected a sinewy.core.plugin.Plugin subclass"
-        )
-        raise PluginLoadError(
-            f"plugin {ep.name!r} from {distribution}: {reason}",
-            plugin=ep.name,
-            distribution=distribution,
-            reason=reason,
-        )
-    plugin.name = ep.name
-    if ep.dist and not plugin.distribution:
-        plugin.distribution = ep.dist.name
-    try:
-        plugin.requirements  # noqa: B018 (well-formed ``requires``)
-    except PluginError as exc:
-        reason = str(exc).removeprefix(f"plugin {ep.name!r}: ")
-        raise PluginLoadError(
-            f"plugin {ep.name!r} from {distribution}: {reason}",
-            plugin=ep.name,
-            distribution=distribution,
-            reason=reason,
-        ) from None
-    return plugin
-
-
-def discover() -> list[PluginInfo]:
-    """Every installed ``sinewy.plugins`` entry point, loaded, sorted by name; failures are kept
-    (``info.error``) rather than raised."""
-    infos = []
-    for name, ep in sorted(installed_entry_points().items()):
-        dist, version = (ep.dist.name, ep.dist.version) if ep.dist else ("?", "?")
-        info = PluginInfo(name, dist, version)
-        try:
-            info.plugin = load_entry_point(ep)
-        except PluginLoadError as exc:
-            info.error = exc
-        infos.append(info)
-    return infos
-
-
-def order_plugins(plugins: Sequence[Plugin]) -> list[Plugin]:
-    """``plugins`` in requirement order (each after what it requires; otherwise as given).
-
-    ``MissingPluginError`` names a missing requirement and how to get it; ``PluginCycleError``
-    spells out a cycle.
-    """
-    by_name = {plugin.name: plugin for plugin in plugins}
-    done: set[str] = set()
-    ordered: list[Plugin] = []
-
-    def visit(plugin: Plugin, path: list[str]) -> None:
-        if plugin.name in done:
-            return
-        if plugin.name in path:
-            cycle = [*path[path.index(plugin.name) :], plugin.name]
-            raise PluginCycleError(f"plugin requirements form a cycle: {' -> '.join(cycle)}")
-        for requirement in plugin.requirements:
-            if requirement.name not in by_name:
-                raise _missing(plugin, requirement)
-            visit(by_name[requirement.name], [*path, plugin.name])
-        done.add(plugin.name)
-        ordered.append(plugin)
-
-    for plugin in plugins:
-        visit(plugin, [])
-    return ordered
-
-
-def _missing(plugin: Plugin, requirement: Requirement) -> MissingPluginError:
-    ep = installed_entry_points().get(requirement.name)
-    if ep is not None and ep.dist is not None:
-        how = (
-            f"is installed ({ep.dist.name} {ep.dist.version}) but not added to the App: add it, "
-            f"or use DefaultPlugins / App(discover=True)"
-        )
-    else:
-        how = f"is not installed: pip install {requirement.distribution}"
-    return MissingPluginError(
-        f"plugin {plugin.name!r} requires plugin {requirement.name!r}, which {how}",
-        plugin=plugin.name,
-        requirement=requirement,
-    )
-
-
-def plugin_manager() -> pluggy.PluginManager:
-    """A pluggy manager with the sinewy hookspecs and no plugins (each App has one)."""
-    manager = pluggy.PluginManager(PROJECT)
-    manager.add_hookspecs(hookspecs)
-    return manager
-
-
-def register(manager: pluggy.PluginManager, plugins: Sequence[Plugin]) -> None:
-    """Make ``plugins`` the plugins of ``manager``, registered so that a hook call runs them in
-    the order of ``plugins``; ``PluginLoadError`` naming a plugin whose hooks do not fit the
-    specs (the manager then holds the plugins before it)."""
-    for plugin in manager.get_plugins():
-        manager.unregister(plugin)
-    for plugin in reversed(plugins):  # pluggy calls the last registered first
-        try:
-            manager.register(plugin, name=plugin.name)
-        except pluggy.PluginValidationError as exc:
-            raise PluginLoadError.invalid(plugin, exc) from exc
-
-
-def call_hook(manager: pluggy.PluginManager, hook: str, **kwargs: Any) -> Any:
-    """``manager.hook.<hook>(**kwargs)``; an exception raised by an implementation is raised as
-    a ``PluginLoadError`` naming its plugin (found in the traceback) and the hook."""
-    caller = getattr(manager.hook, hook)
-    try:
-        return caller(**kwargs)
-    except Exception as exc:
-        plugin = raised_by(caller, exc)
-        if plugin is None:
-            raise
-        raise PluginLoadError.in_hook(plugin, hook, exc) from exc
-
-
-def raised_by(caller: pluggy.HookCaller, exc: BaseException) -> Plugin | None:
-    """The plugin whose implementation of ``caller``'s hook raised ``exc``: the outermost frame
-    of the traceback that runs one of the implementations, on that plugin."""
-    impls = [
-        (getattr(impl.function, "__func__", impl.function).__code__, impl.plugin)
-        for impl in caller.get_hookimpls()
-    ]
-    traceback = exc.__traceback__
-    while traceback is not None:
-        frame = traceback.tb_frame
-        for code, plugin in impls:
-            if frame.f_code is code and frame.f_locals.get("self", plugin) is plugin:
-                return plugin
-        traceback = traceback.tb_next
-    return None
-
-
-def hook_impls(
-    manager: pluggy.PluginManager, hook: str, plugins: Iterable[Plugin]
-) -> Iterator[tuple[Plugin, Any]]:
-    """``(plugin, bound implementation)`` of ``hook`` for each of ``plugins`` that has one, in
-    the order of ``plugins``: to call them one by one, knowing which plugin a failure is from."""
-    impls = {id(impl.plugin): impl.function for impl in getattr(manager.hook, hook).get_hookimpls()}
-    for plugin in plugins:
-        if id(plugin) in impls:
-            yield plugin, impls[id(plugin)]
-
-
-class AppPlugins:
-    """An App's plugins by name and its one pluggy manager, which holds them registered so that a
-    hook call runs them in the order of ``plugins`` (as added; requirement order once
-    ``order()`` ran)."""
-
-    def __init__(self) -> None:
-        self.manager = plugin_manager()
-        self._by_name: dict[str, Plugin] = {}
-        self._ordered: list[Plugin] = []
-
-    @property
-    def plugins(self) -> list[Plugin]:
-        """The plugins, in requirement order once ordered (else as added)."""
-        return list(self._ordered or self._by_name.values())
-
-    def get(self, name: str) -> Plugin:
-        """The plugin called ``name``; ``KeyError`` listing the names there."""
-        try:
-            return self._by_name[name]
-        except KeyError:
-            raise KeyError(f"App has no plugin {name!r}; it has {list(self._by_name)}") from None
-
-    def add(self, plugin: Plugin | type[Plugin], *, replace: bool) -> None:
-        """Add ``plugin`` (a class is instantiated). One of the same name is replaced when
-        ``replace`` and their classes are related (one is the other's class or a subclass of
-        it), kept when not ``replace``; an unrelated class is a ``PluginError``. Hooks that fit
-        no spec are a ``PluginLoadError`` (and the plugin is not added)."""
-        if isinstance(plugin, type) and issubclass(plugin, Plugin):
-            plugin = plugin()
-        if not isinstance(plugin, Plugin):
-            raise TypeError(f"App.add_plugin: expected a Plugin or PluginGroup, got {plugin!r}")
-        present = self._by_name.get(plugin.name)
-        if present is not None:
-            if not (isinstance(plugin, type(present)) or isinstance(present, type(plugin))):
-                raise PluginError(
-                    f"two plugins are named {plugin.name!r}: {present!r} from "
-                    f"{present.distribution or '?'} and {plugin!r} from "
-                    f"{plugin.distribution or '?'}"
-                )
-            if not replace:
-                return
-        previous = dict(self._by_name)
-        self._by_name[plugin.name] = plugin
-        try:
-            register(self.manager, list(self._by_name.values()))
-        except PluginLoadError:
-            self._by_name = previous
-            register(self.manager, list(previous.values()))
-            raise
-
-    def order(self) -> list[Plugin]:
-        """Put the plugins in requirement order (``order_plugins``), for the manager too."""
-        ordered = order_plugins(list(self._by_name.values()))
-        register(self.manager, ordered)
-        self._ordered = ordered
-        return ordered
 
 
 BuildFn: TypeAlias = "Callable[[App], None]"
@@ -438,6 +198,8 @@ class DefaultPlugins(PluginGroup):
 
     def plugins(self) -> list[Plugin]:
         loaded = []
+        from sinewy.core.discovery import discover  # (discovery loads Plugin subclasses)
+
         for info in discover():
             if info.error is not None:
                 raise info.error

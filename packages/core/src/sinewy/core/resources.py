@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING
 
-from sinewy.core.plugin import installed_entry_points
+from sinewy.core.discovery import installed_entry_points
 
 if TYPE_CHECKING:
     from sinewy.core.plugin import Plugin
