@@ -353,3 +353,20 @@ def test_a_sprite_on_a_child_transform_is_drawn_where_its_transform_is() -> None
         [np.cos(last_angle), np.sin(last_angle)]), atol=1e-3)
     assert sprite.rotation == pytest.approx(np.arctan2(np.sin(last_angle), np.cos(last_angle)),
                                             abs=1e-5)
+
+
+def test_snap_rounds_the_place_a_transform_gives_half_to_even() -> None:
+    from sinewy.render.transform import Transform
+
+    app = App(plugins=[RenderPlugin(64, 64)], headless=True)
+    app.spawn(Camera2D())
+    app.build()
+    app.resource(Sprites).snap = True
+    places = [(10.5, 20.5), (11.5, 3.25), (-2.5, 7.75)]
+    sprites = [Sprite(SpriteSheet(Texture.solid()), scale=1) for _ in places]
+    for (x, y), sprite in zip(places, sprites, strict=True):
+        app.spawn(Transform((x, y, 0)), sprite)
+    app.run(frames=2)
+    expected = [(10, 20), (12, 3), (-2, 8)]  # Python's round: half to even, as np.round
+    assert [tuple(s.position) for s in sprites] == [tuple(map(float, e)) for e in expected]
+    assert expected == [(round(x), round(y)) for x, y in places]
