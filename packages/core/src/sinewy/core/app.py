@@ -23,7 +23,7 @@ import itertools
 import os
 import weakref
 from collections.abc import Iterable, Iterator
-from contextlib import contextmanager, suppress
+from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass
 from importlib.resources.abc import Traversable
@@ -365,28 +365,7 @@ class App:
         every table holding them (also when esper already deleted them); ``KeyError`` when
         neither has ``entity``."""
         with self.use_world():
-            descendants = _world.descendants(entity)
-        self._despawn_one(entity)
-        for child in descendants:
-            with suppress(KeyError):  # despawned already (a node shared by two entities' trees)
-                self._despawn_one(child)
-
-    def _despawn_one(self, entity: int) -> None:
-        found = True
-        with self.use_world():
-            try:
-                esper.components_for_entity(entity)
-            except KeyError:
-                found = False
-            else:  # deferred (a no-op if esper.delete_entity already was), then done now
-                esper.delete_entity(entity)
-                esper.clear_dead_entities()
-        for table in self._tables.values():
-            if entity in table:
-                table.remove(entity)
-                found = True
-        if not found:
-            raise KeyError(f"App.despawn: no entity {entity} in the world or any table")
+            _world.despawn(entity, self._tables.values())
 
     @contextmanager
     def use_world(self) -> Iterator[str]:

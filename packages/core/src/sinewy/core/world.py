@@ -1,12 +1,16 @@
-"""Queries of the esper world in use, behind ``App.query``, ``single``, ``get`` and the
-hierarchy walk of ``App.despawn`` (call them inside ``app.use_world()``; the App does)."""
+"""Queries of the esper world in use, behind ``App.query``, ``single``, ``get``,
+``entities`` and ``App.despawn`` with its hierarchy walk (call them inside
+``app.use_world()``; the App does)."""
 
 from __future__ import annotations
 
 import itertools
+from collections.abc import Iterable
+from contextlib import suppress
 from typing import Any
 
 import esper
+from sinewy.core.columns import Table
 from sinewy.core.tree import TreeNode
 
 MISSING: Any = object()
@@ -70,3 +74,31 @@ def descendants(entity: int) -> list[int]:
         if owner is not None and owner != entity and owner not in found:
             found.append(owner)
     return found
+
+
+def despawn(entity: int, tables: Iterable[Table]) -> None:
+    """Delete ``entity`` and its ``descendants`` from the world and from ``tables`` (also when
+    esper already deleted them); ``KeyError`` when neither has ``entity``."""
+    tables = list(tables)
+    below = descendants(entity)
+    _delete(entity, tables)
+    for child in below:
+        with suppress(KeyError):  # despawned already (a node shared by two entities' trees)
+            _delete(child, tables)
+
+
+def _delete(entity: int, tables: list[Table]) -> None:
+    found = True
+    try:
+        esper.components_for_entity(entity)
+    except KeyError:
+        found = False
+    else:  # deferred (a no-op if esper.delete_entity already was), then done now
+        esper.delete_entity(entity)
+        esper.clear_dead_entities()
+    for table in tables:
+        if entity in table:
+            table.remove(entity)
+            found = True
+    if not found:
+        raise KeyError(f"App.despawn: no entity {entity} in the world or any table")
