@@ -246,7 +246,7 @@ def test_a_context_without_compute_shaders_skins_with_numpy(files, monkeypatch) 
 
 
 def test_a_nan_speed_is_an_error_and_an_unknown_node_lists_the_names() -> None:
-    from sinewy.anim.spawn import unknown_node
+    from sinewy.render.spawn import unknown_node
 
     asset = synthetic_asset(vertices=40, bones=3, keys=20, clips=1, seed=2)
     animator = Animator.for_asset(asset, 0, speed=2.0)

@@ -34,6 +34,8 @@ from typing import Any, TypeVar
 import esper
 import pluggy
 from sinewy.core import plugin as _plugin
+from sinewy.core import registry as _registry
+from sinewy.core import world as _world
 from sinewy.core.alloc import Arena
 from sinewy.core.clock import Clock, FixedClock, RealClock, Time
 from sinewy.core.columns import ColumnSpec, Table, normalise_columns
@@ -124,7 +126,7 @@ class App:
         self.time = Time(fixed_dt=fixed_dt)
         self.world = f"sinewy-app-{next(_world_ids)}"
         weakref.finalize(self, _forget_world, self.world)
-        self._plugins = _plugin.AppPlugins()
+        self._plugins = _registry.AppPlugins()
         self.plugin_manager: pluggy.PluginManager = self._plugins.manager
         """The App's one pluggy manager: its plugins, registered so that a hook call runs them
         in the order of ``app.plugins`` (requirement order once built)."""
@@ -159,9 +161,11 @@ class App:
     # plugins -----------------------------------------------------------------------------
 
     def add_plugin(
-        self, plugin: _plugin.Plugin | type[_plugin.Plugin] | _plugin.PluginGroup
+        self,
+        plugin: _plugin.Plugin | type[_plugin.Plugin] | _plugin.PluginGroup | _plugin.BuildFn,
     ) -> None:
-        """Add a plugin (instance or class) or a set of them, before the App is built.
+        """Add a plugin (instance or class), a set of them, or a bare function ``fn(app)`` (a
+        build-only plugin named after the function), before the App is built.
 
         A plugin added on its own replaces the one of the same name when their classes are
         related (so ``App([DefaultPlugins(), RenderPlugin(1280, 720)])`` keeps the configured
@@ -174,6 +178,10 @@ class App:
         if isinstance(plugin, _plugin.PluginGroup):
             for member in plugin.plugins():
                 self._plugins.add(member, replace=False)
+        elif not isinstance(plugin, _plugin.Plugin) and not (
+            isinstance(plugin, type) and issubclass(plugin, _plugin.Plugin)
+        ):
+            self._plugins.add(_plugin.FunctionPlugin(plugin), replace=True)
         else:
             self._plugins.add(plugin, replace=True)
 
@@ -200,7 +208,7 @@ class App:
         self._state = "built"
         try:
             with self.use_world():
-                for plugin, build in _plugin.hook_impls(self.plugin_manager, "sinewy_build",
+                for plugin, build in _registry.hook_impls(self.plugin_manager, "sinewy_build",
                                                         ordered):
                     try:
                         with self.adding_systems_for(plugin.name):
@@ -334,24 +342,37 @@ class App:
         with self.use_world():
             return esper.create_entity(*components)
 
-    def despawn(self, entity: int) -> None:
-        """Delete ``entity`` from the world and from every table holding it (also when esper
-        already deleted it); ``KeyError`` when neither has it."""
-        found = True
+    def query(self, *kinds: type) -> list[Any]:
+        """The entities that have every component type of ``kinds``, as a new list (despawning
+        while looping over it is safe): ``[(entity, a)]`` for one type, ``[(entity, (a, b))]``
+        for several, in esper's order."""
         with self.use_world():
-            try:
-                esper.components_for_entity(entity)
-            except KeyError:
-                found = False
-            else:  # deferred (a no-op if esper.delete_entity already was), then done now
-                esper.delete_entity(entity)
-                esper.clear_dead_entities()
-        for table in self._tables.values():
-            if entity in table:
-                table.remove(entity)
-                found = True
-        if not found:
-            raise KeyError(f"App.despawn: no entity {entity} in the world or any table")
+            return _world.query(kinds)
+
+    def entities(self) -> list[int]:
+        """Every entity of the App's world (a new list)."""
+        with self.use_world():
+            return _world.entities()
+
+    def single(self, kind: type[T], default: Any = _world.MISSING) -> tuple[int, T]:
+        """``(entity, component)`` of the one entity with a ``kind`` component; ``default``
+        when there is none (given), else a ``LookupError`` (also when there are several)."""
+        with self.use_world():
+            return _world.single(kind, default)
+
+    def get(self, entity: int, kind: type[T], default: Any = _world.MISSING) -> T:
+        """The ``kind`` component of ``entity``; ``default`` when it has none or is gone
+        (given), else a ``KeyError`` naming both."""
+        with self.use_world():
+            return _world.get(entity, kind, default)
+
+    def despawn(self, entity: int) -> None:
+        """Delete ``entity`` and its descendants (the entities of the children of its
+        ``TreeNode`` components, such as a spawned asset's Transforms) from the world and from
+        every table holding them (also when esper already deleted them); ``KeyError`` when
+        neither has ``entity``."""
+        with self.use_world():
+            _world.despawn(entity, self._tables.values())
 
     @contextmanager
     def use_world(self) -> Iterator[str]:
@@ -390,7 +411,7 @@ class App:
             raise RuntimeError("App: this App has shut down; make a new one to run again")
         self.build()
         self._state = "running"
-        startups = dict(_plugin.hook_impls(self.plugin_manager, "sinewy_startup", self.plugins))
+        startups = dict(_registry.hook_impls(self.plugin_manager, "sinewy_startup", self.plugins))
         try:
             with self.use_world():
                 for plugin in self.plugins:
@@ -455,7 +476,7 @@ class App:
                     self._run(Stage.SHUTDOWN)
                 except Exception as exc:
                     errors.append(exc)
-            hooks = _plugin.hook_impls(
+            hooks = _registry.hook_impls(
                 self.plugin_manager, "sinewy_shutdown", reversed(self._started)
             )
             for _, shutdown in hooks:

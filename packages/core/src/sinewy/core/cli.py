@@ -32,19 +32,11 @@ from typing import Any
 from sinewy.core.app import App, Order
 from sinewy.core.assets import AssetFormatError
 from sinewy.core.console import console_main
+from sinewy.core.discovery import PluginInfo, discover
 from sinewy.core.errors import SinewyError
 from sinewy.core.paths import MissingFileError, UserFileError
-from sinewy.core.plugin import (
-    CorePlugin,
-    Plugin,
-    PluginError,
-    PluginInfo,
-    PluginLoadError,
-    call_hook,
-    discover,
-    plugin_manager,
-    register,
-)
+from sinewy.core.plugin import CorePlugin, Plugin, PluginError, PluginLoadError
+from sinewy.core.registry import call_hook, plugin_manager, register
 from sinewy.core.schedule import Stage
 from sinewy.core.watch import Watcher, poll_watched
 

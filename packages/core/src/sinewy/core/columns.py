@@ -168,12 +168,19 @@ class Table:
         self._entities = np.empty(0, np.int64)
         self._storage = _Storage(name)
         self._entities_view: ColumnView | None = None
+        self._generation = 0
         self._reallocate(capacity)
 
     @property
     def columns(self) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
         """The column specs, normalised: ``{name: (row_shape, dtype)}``."""
         return dict(self._specs)
+
+    @property
+    def generation(self) -> int:
+        """Counts the changes of which entity is in which row (adds, removes, clears), so that
+        a cached join (``Join``) knows when to look again."""
+        return self._generation
 
     @property
     def capacity(self) -> int:
@@ -249,6 +256,16 @@ class Table:
             return self._rows[entity]
         except KeyError:
             raise KeyError(f"entity {entity} has no row in table {self.name!r}") from None
+
+    def rows_of(self, entities: ArrayLike) -> np.ndarray:
+        """The row of each of ``entities`` (intp), -1 where the entity has none."""
+        wanted = np.asarray(entities, np.int64).reshape(-1)
+        theirs = np.asarray(self._entities[: self._len])
+        if not len(theirs):
+            return np.full(len(wanted), -1, np.intp)
+        order = np.argsort(theirs)
+        at = np.minimum(np.searchsorted(theirs[order], wanted), len(theirs) - 1)
+        return np.where(theirs[order][at] == wanted, order[at], -1).astype(np.intp)
 
     def add(self, entity: int, **values: ArrayLike) -> int:
         """Give ``entity`` a new row (columns not given are zero) and return the row."""
@@ -362,6 +379,7 @@ class Table:
 
     def _forget_views(self) -> None:
         """Drop the cached views: the live rows changed."""
+        self._generation += 1
         cached = self.__dict__
         for column in self._specs:
             cached.pop(column, None)
@@ -377,17 +395,41 @@ class Table:
 _RESERVED = frozenset(dir(Table)) | {"name"}
 
 
+class Join:
+    """The rows of the entities that two tables share: ``rows()`` gives ``(left, right)``, the
+    row of each shared entity in each table (in ``left``'s row order), looked up again only
+    after either table's rows changed (``Table.generation``)."""
+
+    def __init__(self, left: Table, right: Table) -> None:
+        self.left, self.right = left, right
+        self._key: tuple[int, int] | None = None
+        self._rows = (np.zeros(0, np.intp), np.zeros(0, np.intp))
+
+    def rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(left rows, right rows)`` of the shared entities (do not modify them)."""
+        left, right = self.left, self.right
+        key = (left.generation, right.generation)
+        if key != self._key:
+            theirs = right.rows_of(left.entities)
+            ours = np.flatnonzero(theirs >= 0)
+            self._rows, self._key = (ours, theirs[ours]), key
+        return self._rows
+
+
 class TableRow:
-    """Mixin of a component whose values live in its own ``_values`` until an owner takes it
-    in, then in its row of the owner's ``Table`` (the owner sets ``entity``, and ``_table()``
-    says where the row is). ``Transform``, ``Sprite`` and ``Collider`` are such components."""
+    """Mixin of a component whose values live in its own ``_values`` until a
+    ``sinewy.core.store.Store`` adopts it, then in its row of the store's table (the store sets
+    ``entity`` and ``_row_table``). ``Transform``, ``Sprite`` and ``Collider`` are such
+    components."""
 
     _values: dict[str, Any]
-    entity: int | None
+    _store: Any = None
+    _row_table: Table | None = None
+    entity: int | None = None
 
     def _table(self) -> Table | None:
         """The table that holds this component's row; None while it holds its own values."""
-        raise NotImplementedError
+        return self._row_table
 
     def _live(self, column: str) -> Any:
         """A column's value where it lives now: a view of the table row, or the own value."""
