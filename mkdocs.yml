@@ -28,6 +28,7 @@ plugins:
 nav:
   - Home: index.md
   - Tutorials:
+      - A first 2D game: tutorials/first-2d-game.md
       - A first 3D scene: tutorials/first-3d-scene.md
       - Converting assets: tutorials/converting-assets.md
       - Writing a plugin: tutorials/writing-a-plugin.md
@@ -35,6 +36,7 @@ nav:
   - How-to:
       - Sounds and music: howto/sound.md
       - Input maps and scripted input: howto/input-maps.md
+      - Screens with states: howto/states.md
   - Explanation:
       - Architecture: architecture.md
       - The App: app.md
