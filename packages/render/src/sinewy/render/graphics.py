@@ -7,7 +7,7 @@ drawn on its own.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -16,6 +16,7 @@ import moderngl
 import numpy as np
 from sinewy.render.material import WHITE, Material, Texture
 from sinewy.render.model import Model
+from sinewy.render.pbr import PBR_MESH_SHADER, PbrMaterial
 from sinewy.render.shader import Shader, ShaderError, mesh_shader, require_inputs
 from sinewy.render.transform import Transform, Transforms, check_world
 
@@ -29,25 +30,28 @@ DEFAULT_MATERIAL = Material()
 
 @dataclass(eq=False)
 class GraphicsObject:
-    """Component: draw ``model`` with ``shader`` (default: the lit mesh shader) and ``material``,
-    at the entity's Transform. ``uniforms`` are extra values for this object's shader.
+    """Component: draw ``model`` with ``shader`` and ``material`` at the entity's Transform
+    (the default shader is the lit mesh shader, the PBR one for a ``PbrMaterial``).
+    ``uniforms`` are extra values for this object's shader.
 
     Objects are grouped when components are added or removed: to change an object's model,
     material or shader (or hide it), replace or remove the component.
     """
 
     model: Model
-    material: Material = DEFAULT_MATERIAL
+    material: Material | PbrMaterial = DEFAULT_MATERIAL
     shader: Shader = DEFAULT_MESH_SHADER
     uniforms: dict[str, object] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        for name, kind in (("model", Model), ("material", Material), ("shader", Shader)):
+        for name, kinds in (("model", (Model,)), ("material", (Material, PbrMaterial)),
+                            ("shader", (Shader,))):
             value = getattr(self, name)
-            if not isinstance(value, kind):
-                raise TypeError(
-                    f"GraphicsObject.{name} = {value!r}: expected a {kind.__name__}"
-                )
+            if not isinstance(value, kinds):
+                raise TypeError(f"GraphicsObject.{name} = {value!r}: expected a "
+                                f"{' or '.join(kind.__name__ for kind in kinds)}")
+        if isinstance(self.material, PbrMaterial) and self.shader is DEFAULT_MESH_SHADER:
+            self.shader = PBR_MESH_SHADER
 
 
 @dataclass
@@ -129,12 +133,20 @@ def camera_eye(view_projection: np.ndarray) -> tuple[float, float, float, float]
 
 
 def apply_material(ctx: moderngl.Context, program: moderngl.Program, shader: Shader,
-                   material: Material, light: DirectionalLight,
+                   material: Material | PbrMaterial, light: DirectionalLight,
                    uniforms: dict[str, object] | None = None,
                    view_projection: np.ndarray | None = None) -> None:
     """Set the lit-mesh uniforms a program declares (colour, texture on unit 0, emissive,
-    metallic, roughness, the light, the camera's ``u_eye`` from ``view_projection``) and the
-    material's and the object's own uniforms (those must exist)."""
+    metallic, roughness, the light, the camera's ``u_eye`` from ``view_projection``; a
+    ``PbrMaterial`` binds its own) and the material's and the object's own uniforms (those must
+    exist)."""
+    if "u_eye" in program and view_projection is not None:
+        program["u_eye"].value = camera_eye(view_projection)
+    if isinstance(material, PbrMaterial):
+        material.bind(ctx, program)
+        for name, value in {**material.uniforms, **(uniforms or {})}.items():
+            _set_uniform(program, shader, name, value)
+        return
     for name, value in (
         ("u_color", material.color),
         ("u_emissive", material.emissive),
@@ -146,13 +158,33 @@ def apply_material(ctx: moderngl.Context, program: moderngl.Program, shader: Sha
     ):
         if name in program:
             program[name].value = value
-    if "u_eye" in program and view_projection is not None:
-        program["u_eye"].value = camera_eye(view_projection)
     if "u_texture" in program:
         (material.texture or WHITE).texture(ctx).use(0)
         program["u_texture"].value = 0
     for name, value in {**material.uniforms, **(uniforms or {})}.items():
         _set_uniform(program, shader, name, value)
+
+
+def is_blended(material: Material | PbrMaterial) -> bool:
+    """True for a material drawn after the opaque ones, back to front."""
+    return isinstance(material, PbrMaterial) and material.blended
+
+
+def cull_faces(ctx: moderngl.Context, material: Material | PbrMaterial) -> None:
+    """Cull back faces for a single-sided ``PbrMaterial`` (glTF's rule), else draw both."""
+    if isinstance(material, PbrMaterial) and not material.double_sided:
+        ctx.enable(moderngl.CULL_FACE)
+    else:
+        ctx.disable(moderngl.CULL_FACE)
+
+
+def eye_distances(points: np.ndarray, eye: tuple[float, float, float, float]) -> np.ndarray:
+    """Distances of world ``points`` (N, 3) from ``camera_eye``'s eye (a position, or for an
+    orthographic camera the direction towards it: then the depth along it)."""
+    position = np.asarray(eye[:3], np.float64)
+    if eye[3] > 0.5:
+        return np.linalg.norm(points - position, axis=1)
+    return -(points @ position)
 
 
 class MeshRenderer:
@@ -197,7 +229,7 @@ class MeshRenderer:
         ] + single
         groups.sort(key=lambda g: (id(g.shader), id(g.material)))
         self._owners.regrouped(
-            owner for g in groups for owner in (g.model, g.shader, g.material.texture))
+            owner for g in groups for owner in (g.model, g.shader, *g.material.textures()))
         base = 0
         for group in groups:
             group.base = base
@@ -254,21 +286,48 @@ class MeshRenderer:
     def draw(
         self, ctx: moderngl.Context, view_projection: np.ndarray, light: DirectionalLight
     ) -> int:
-        """Draw every group with depth testing; returns the number of draw calls."""
+        """Draw every group but the blended ones with depth testing; returns the number of draw
+        calls."""
         if not self.groups:
             return 0
         self._storage(ctx, len(self._rows)).bind_to_storage_buffer(1)
-        matrix = np.ascontiguousarray(view_projection.T, np.float32).tobytes()
+        calls = 0
         for group in self.groups:
-            shader, material = group.shader, group.material
-            program = shader.program(ctx)
-            vao = self._vao(ctx, shader, program, group.model)
-            program["u_view_proj"].write(matrix)
-            program["u_base"].value = group.base
-            apply_material(ctx, program, shader, material, light, group.uniforms,
-                           view_projection)
-            vao.render(instances=len(group.rows))
-        return len(self.groups)
+            if not is_blended(group.material):
+                self._draw(ctx, group, view_projection, light, group.base, len(group.rows))
+                calls += 1
+        ctx.disable(moderngl.CULL_FACE)
+        return calls
+
+    def blended_draws(self, ctx: moderngl.Context, view_projection: np.ndarray,
+                      light: DirectionalLight) -> list[tuple[float, Callable[[], None]]]:
+        """(distance from the camera, draw) of every object with a blended material, each
+        drawn on its own (the caller sorts them back to front)."""
+        draws: list[tuple[float, Callable[[], None]]] = []
+        groups = [g for g in self.groups if is_blended(g.material)]
+        if not groups:
+            return draws
+        storage = self._storage(ctx, len(self._rows))
+        eye = camera_eye(view_projection)
+        for group in groups:
+            centres = self.transforms.table.world[group.rows][:, :3, 3]
+            for i, distance in enumerate(eye_distances(centres, eye)):
+                def draw(group: _Group = group, base: int = group.base + i) -> None:
+                    storage.bind_to_storage_buffer(1)
+                    self._draw(ctx, group, view_projection, light, base, 1)
+                draws.append((float(distance), draw))
+        return draws
+
+    def _draw(self, ctx: moderngl.Context, group: _Group, view_projection: np.ndarray,
+              light: DirectionalLight, base: int, instances: int) -> None:
+        program = group.shader.program(ctx)
+        vao = self._vao(ctx, group.shader, program, group.model)
+        program["u_view_proj"].write(np.ascontiguousarray(view_projection.T, np.float32).tobytes())
+        program["u_base"].value = base
+        apply_material(ctx, program, group.shader, group.material, light, group.uniforms,
+                       view_projection)
+        cull_faces(ctx, group.material)
+        vao.render(instances=instances)
 
     def release(self, ctx: moderngl.Context) -> None:
         """Free the GL objects made for ``ctx``."""

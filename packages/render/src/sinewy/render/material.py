@@ -156,6 +156,10 @@ class Material:
                 raise ValueError(f"Material {name} {getattr(self, name)!r}: expected 0..1")
             setattr(self, name, value)
 
+    def textures(self) -> list[Texture]:
+        """The textures this material samples (for freeing them when no longer drawn)."""
+        return [] if self.texture is None else [self.texture]
+
     @classmethod
     def from_data(cls, data: MaterialData, texture: Texture | None = None) -> Material:
         """The material of an asset's ``MaterialData`` (linear colours, encoded to sRGB here),

@@ -12,6 +12,7 @@ from sinewy.core.plugin import Plugin, hookimpl
 from sinewy.render.capture import Recorder
 from sinewy.render.context import RenderContext, display_available
 from sinewy.render.graphics import DirectionalLight
+from sinewy.render.lights import Output, Sky
 from sinewy.render.sprites import Sprites
 from sinewy.render.system import Renderer
 from sinewy.render.transform import TRANSFORM_COLUMNS, Transforms
@@ -20,13 +21,24 @@ from sinewy.render.transform import TRANSFORM_COLUMNS, Transforms
 @dataclass
 class RenderSettings:
     """Resource: the frame size, the window title, whether to render headless (None: when the
-    App is headless or no display is there) and whether a window waits for vertical sync."""
+    App is headless or no display is there) and whether a window waits for vertical sync; how
+    the PBR path shows linear light: ``exposure`` (a multiplier), ``tone_mapping``
+    (``"neutral"``: Khronos PBR Neutral, ``"aces"`` or ``"none"``), and exponential fog of
+    ``fog_density`` per world unit (0: none) towards linear ``fog_color``."""
 
     width: int = 640
     height: int = 480
     title: str = "sinewy"
     headless: bool | None = None
     vsync: bool = True
+    exposure: float = 1.0
+    tone_mapping: str = "neutral"
+    fog_color: tuple[float, float, float] = (0.5, 0.6, 0.7)
+    fog_density: float = 0.0
+
+    def output(self) -> Output:
+        """The output settings, checked."""
+        return Output(self.exposure, self.tone_mapping, self.fog_color, self.fog_density)
 
 
 MAX_SIZE = 16384  # the frame size every OpenGL 4.3 driver supports (GL_MAX_RENDERBUFFER_SIZE)
@@ -58,6 +70,8 @@ def render_system(app: App) -> None:
     """RENDER: draw the frame (interpolated by ``app.time.alpha``), record it, present it."""
     renderer = app.resource(Renderer)
     renderer.light = app.resource(DirectionalLight)  # the resource may have been replaced
+    renderer.sky = app.resource(Sky)
+    renderer.output = app.resource(RenderSettings).output()
     with renderer.context.use():
         renderer.render(app.time.alpha)
         if app.has_resource(Recorder):
@@ -72,7 +86,7 @@ def render_system(app: App) -> None:
 class RenderPlugin(Plugin):
     """Draws the world: Transforms, GraphicsObjects, Sprites and Cameras, in a glfw window or
     headless (EGL, offscreen). Resources: ``RenderSettings``, ``Transforms``, ``Sprites``,
-    ``DirectionalLight``; from startup ``Renderer`` and ``Window``."""
+    ``DirectionalLight``, ``Sky``; from startup ``Renderer`` and ``Window``."""
 
     name = "render"
     distribution = "sinewy-render"
@@ -115,6 +129,8 @@ class RenderPlugin(Plugin):
             app.insert_resource(self.settings)
         if not app.has_resource(DirectionalLight):
             app.insert_resource(DirectionalLight())
+        if not app.has_resource(Sky):
+            app.insert_resource(Sky())
         table = Table(app.arena, TRANSFORM_COLUMNS, name="transform")
         app.insert_resource(Transforms(table, world=app.world))
         app.insert_resource(Sprites(app.arena, world=app.world))

@@ -17,6 +17,7 @@ fetch is vectorised in llvmpipe where a storage-buffer load per vertex is not.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -25,8 +26,18 @@ import moderngl
 import numpy as np
 from sinewy.core.assets import Mesh
 from sinewy.core.math import affine_inverse
-from sinewy.render.graphics import DEFAULT_MATERIAL, DirectionalLight, GLOwners, apply_material
+from sinewy.render.graphics import (
+    DEFAULT_MATERIAL,
+    DirectionalLight,
+    GLOwners,
+    apply_material,
+    camera_eye,
+    cull_faces,
+    eye_distances,
+    is_blended,
+)
 from sinewy.render.material import Material, Texture
+from sinewy.render.pbr import PBR_SUBMESH_SHADER, PbrMaterial
 from sinewy.render.shader import Shader, require_inputs
 from sinewy.render.transform import Transform, Transforms, check_world
 
@@ -141,12 +152,13 @@ class VertexSlot:
 @dataclass(eq=False)
 class Submesh:
     """Component: part ``part`` of ``mesh`` drawn with ``material`` (a per-submesh material
-    plugs in here) and ``shader`` at the entity's Transform; its vertices are the mesh's own
-    (``vertices=None``) or a ``VertexSlot`` of a skinned stream."""
+    plugs in here) and ``shader`` (the PBR one for a ``PbrMaterial``) at the entity's
+    Transform; its vertices are the mesh's own (``vertices=None``) or a ``VertexSlot`` of a
+    skinned stream."""
 
     mesh: MeshData
     part: int = 0
-    material: Material = DEFAULT_MATERIAL
+    material: Material | PbrMaterial = DEFAULT_MATERIAL
     vertices: VertexSlot | None = None
     shader: Shader = DEFAULT_SUBMESH_SHADER
 
@@ -156,14 +168,17 @@ class Submesh:
         if not 0 <= self.part < len(self.mesh.parts):
             raise ValueError(f"Submesh.part = {self.part!r}: mesh {self.mesh.name!r} has parts "
                              f"0..{len(self.mesh.parts) - 1}")
-        if not isinstance(self.material, Material):
-            raise TypeError(f"Submesh.material = {self.material!r}: expected a Material")
+        if not isinstance(self.material, (Material, PbrMaterial)):
+            raise TypeError(f"Submesh.material = {self.material!r}: expected a Material or "
+                            "PbrMaterial")
+        if isinstance(self.material, PbrMaterial) and self.shader is DEFAULT_SUBMESH_SHADER:
+            self.shader = PBR_SUBMESH_SHADER
 
 
 @dataclass(eq=False)
 class _Group:
     shader: Shader
-    material: Material
+    material: Material | PbrMaterial
     mesh: MeshData
     part: int
     source: VertexSource | None
@@ -171,6 +186,11 @@ class _Group:
     slots: list[VertexSlot | None] = field(default_factory=list)
     base: int = 0  # first model matrix of the group
     first: int = 0  # first command of the group
+
+    @property
+    def instanced(self) -> bool:
+        """One instanced command for every member (static, not blended), else one each."""
+        return self.source is None and not is_blended(self.material)
 
 
 class SubmeshRenderer:
@@ -212,12 +232,12 @@ class SubmeshRenderer:
         for group in ordered:
             group.base, group.first = base, first
             base += len(group.rows)
-            first += 1 if group.source is None else len(group.rows)
+            first += 1 if group.instanced else len(group.rows)
         self.groups = ordered
         self._rows = (np.concatenate([g.rows for g in ordered]) if ordered
                       else np.zeros(0, np.intp))
         self._owners.regrouped(
-            owner for g in ordered for owner in (g.mesh, g.shader, g.material.texture))
+            owner for g in ordered for owner in (g.mesh, g.shader, *g.material.textures()))
 
     def prepare(self, ctx: moderngl.Context) -> None:
         """Write the model matrices and the draw commands of this frame; free what no submesh
@@ -236,10 +256,10 @@ class SubmeshRenderer:
         rows = []
         for group in self.groups:
             first, size = (int(v) for v in group.mesh.parts[group.part])
-            if group.source is None:
+            if group.instanced:
                 rows.append((size, len(group.rows), first, 0, group.base))
             else:
-                rows.extend((size, 1, first, slot.base, group.base + i)
+                rows.extend((size, 1, first, 0 if slot is None else slot.base, group.base + i)
                             for i, slot in enumerate(group.slots))
         return np.array(rows, np.uint32)
 
@@ -290,21 +310,43 @@ class SubmeshRenderer:
 
     def draw(self, ctx: moderngl.Context, view_projection: np.ndarray,
              light: DirectionalLight) -> int:
-        """Draw every group (depth tested); returns the number of draw calls."""
-        if not self.groups:
-            return 0
-        buffers = self._gpu[id(ctx)]
-        matrix = np.ascontiguousarray(view_projection.T, np.float32).tobytes()
+        """Draw every group but the blended ones (depth tested); returns the number of draw
+        calls."""
+        calls = 0
         for group in self.groups:
-            vao = self._vao(ctx, group)
-            program = group.shader.program(ctx)
-            program["u_view_proj"].write(matrix)
-            apply_material(ctx, program, group.shader, group.material, light,
-                           view_projection=view_projection)
-            count = 1 if group.source is None else len(group.rows)
-            vao.render_indirect(buffers["commands"], moderngl.TRIANGLES, count=count,
-                                first=group.first)
-        return len(self.groups)
+            if not is_blended(group.material):
+                count = 1 if group.instanced else len(group.rows)
+                self._draw(ctx, group, view_projection, light, group.first, count)
+                calls += 1
+        ctx.disable(moderngl.CULL_FACE)
+        return calls
+
+    def blended_draws(self, ctx: moderngl.Context, view_projection: np.ndarray,
+                      light: DirectionalLight) -> list[tuple[float, Callable[[], None]]]:
+        """(distance from the camera, draw) of every submesh with a blended material, each
+        drawn on its own (the caller sorts them back to front)."""
+        draws: list[tuple[float, Callable[[], None]]] = []
+        eye = camera_eye(view_projection) if self.groups else (0.0, 0.0, 0.0, 1.0)
+        for group in self.groups:
+            if not is_blended(group.material):
+                continue
+            centres = self.transforms.table.world[group.rows][:, :3, 3]
+            for i, distance in enumerate(eye_distances(centres, eye)):
+                def draw(group: _Group = group, first: int = group.first + i) -> None:
+                    self._draw(ctx, group, view_projection, light, first, 1)
+                draws.append((float(distance), draw))
+        return draws
+
+    def _draw(self, ctx: moderngl.Context, group: _Group, view_projection: np.ndarray,
+              light: DirectionalLight, first: int, count: int) -> None:
+        vao = self._vao(ctx, group)
+        program = group.shader.program(ctx)
+        program["u_view_proj"].write(np.ascontiguousarray(view_projection.T, np.float32).tobytes())
+        apply_material(ctx, program, group.shader, group.material, light,
+                       view_projection=view_projection)
+        cull_faces(ctx, group.material)
+        vao.render_indirect(self._gpu[id(ctx)]["commands"], moderngl.TRIANGLES, count=count,
+                            first=first)
 
     def release(self, ctx: moderngl.Context) -> None:
         """Free the GL objects made for ``ctx``."""

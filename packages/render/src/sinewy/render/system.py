@@ -15,6 +15,7 @@ import numpy as np
 from sinewy.render.camera import Camera, Camera2D, Camera3D, camera_view
 from sinewy.render.context import RenderContext
 from sinewy.render.graphics import DirectionalLight, MeshRenderer
+from sinewy.render.lights import Lighting, Output, Sky
 from sinewy.render.sprites import Sprites
 from sinewy.render.submesh import SubmeshRenderer
 from sinewy.render.transform import Transform, Transforms
@@ -46,6 +47,11 @@ class Renderer:
         #: buffers they draw from) and drawn by every 3D camera after them, in order.
         self.drawers: list = []
         self.light = light or DirectionalLight()
+        #: The PBR path's ambient light and output (tone mapping, exposure, fog); the plugin
+        #: sets them from the ``Sky`` resource and ``RenderSettings`` each frame.
+        self.sky = Sky()
+        self.output = Output()
+        self.lighting = Lighting()
         self.draw_calls = 0
         self._warned_no_camera = False
 
@@ -73,6 +79,8 @@ class Renderer:
         drawers = (self.meshes, self.submeshes, *self.drawers)
         calls = 0
         cameras = self.cameras()
+        self.lighting.gather(self.light, self.sky, self.output)
+        self.lighting.bind(ctx)
         if not cameras:
             target.clear(0.0, 0.0, 0.0, 1.0)
             if not self._warned_no_camera:
@@ -90,6 +98,7 @@ class Renderer:
                 ctx.enable(moderngl.DEPTH_TEST)
                 ctx.disable(moderngl.BLEND)
                 calls += sum(d.draw(ctx, view_projection, self.light) for d in drawers)
+                calls += self._draw_blended(ctx, target, view_projection, drawers)
             else:
                 ctx.disable(moderngl.DEPTH_TEST)
                 ctx.enable(moderngl.BLEND)
@@ -98,6 +107,24 @@ class Renderer:
         target.scissor = None
         target.viewport = (0, 0, *size)
         self.draw_calls = calls
+
+    def _draw_blended(self, ctx: moderngl.Context, target: moderngl.Framebuffer,
+                      view_projection: np.ndarray, drawers: tuple) -> int:
+        """Draw every blended object after the opaque ones, back to front, depth tested but
+        not written; returns the draw calls."""
+        draws = [item for d in drawers if hasattr(d, "blended_draws")
+                 for item in d.blended_draws(ctx, view_projection, self.light)]
+        if not draws:
+            return 0
+        draws.sort(key=lambda item: -item[0])
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        target.depth_mask = False
+        for _, draw in draws:
+            draw()
+        target.depth_mask = True
+        ctx.disable(moderngl.BLEND | moderngl.CULL_FACE)
+        return len(draws)
 
     def read(self) -> np.ndarray:
         """The frame drawn last, (height, width, 3) uint8, top row first. In a window, read it
@@ -111,6 +138,7 @@ class Renderer:
             for drawer in (self.meshes, self.submeshes, *self.drawers):
                 drawer.release(ctx)
             self.sprites.release(ctx)
+            self.lighting.release(ctx)
         self.context.release()
 
 

@@ -1,0 +1,241 @@
+"""PBR shading: the rendered material grid and normal map against an independent numpy
+evaluation of glTF 2.0's metallic-roughness BRDF (specification Appendix B), golden images,
+alpha modes, lights and output settings."""
+
+from __future__ import annotations
+
+import numpy as np
+import pbr_scenes as scenes
+import pytest
+import render_scenes
+from render_scenes import SIZE
+from sinewy.core.app import App, Stage
+from sinewy.render.camera import Camera3D, spawn_camera
+from sinewy.render.graphics import DirectionalLight, GameObject
+from sinewy.render.lights import Output, PointLight, Sky, SpotLight, SunLight, spawn_light
+from sinewy.render.material import Texture
+from sinewy.render.pbr import PbrMaterial
+from sinewy.render.plugin import RenderSettings
+
+pytestmark = pytest.mark.gl
+
+# The rendered 8-bit sRGB value of each sampled pixel is within this many levels (of 255) of
+# the numpy evaluation (on llvmpipe it matches exactly; float32 shading may round a pixel the
+# other way); a planted bug in the shader moves thousands of pixels by far more.
+LEVELS = 1
+
+
+def srgb_decode(c: np.ndarray) -> np.ndarray:
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def srgb_encode(c: np.ndarray) -> np.ndarray:
+    c = np.clip(c, 0.0, 1.0)
+    return np.where(c <= 0.0031308, 12.92 * c, 1.055 * c ** (1 / 2.4) - 0.055)
+
+
+def brdf(n, light, v, base, metallic, roughness):
+    """glTF 2.0 Appendix B for unit vectors (..., 3): f = f_diffuse + f_specular with
+    f_diffuse = (1 - F) c_diff / pi, f_specular = F D G / (4 |N.L| |N.V|)."""
+    dot = lambda a, b: np.sum(a * b, axis=-1, keepdims=True)  # noqa: E731
+    h = light + v
+    h /= np.linalg.norm(h, axis=-1, keepdims=True)
+    alpha2 = (roughness ** 2) ** 2
+    n_l, n_v = np.clip(dot(n, light), 0, 1), np.abs(dot(n, v))
+    n_h, v_h = np.clip(dot(n, h), 0, 1), np.clip(dot(v, h), 0, 1)
+    c_diff = base * (1 - metallic)
+    f0 = 0.04 * (1 - metallic) + base * metallic
+    fresnel = f0 + (1 - f0) * (1 - v_h) ** 5
+    d = alpha2 / (np.pi * (n_h ** 2 * (alpha2 - 1) + 1) ** 2)
+    # height-correlated Smith: G / (4 N.L N.V) = 0.5 / (N.L sqrt(..V) + N.V sqrt(..L))
+    g = 2 * n_l * n_v / (n_l * np.sqrt(alpha2 + (1 - alpha2) * n_v ** 2)
+                         + n_v * np.sqrt(alpha2 + (1 - alpha2) * n_l ** 2))
+    specular = fresnel * d * g / np.maximum(4 * n_l * n_v, 1e-12)
+    return (1 - fresnel) * c_diff / np.pi + specular, n_l
+
+
+def plane_points() -> tuple[np.ndarray, np.ndarray]:
+    """(pixel rows, cols) grid and the world point on z = 0 under each pixel's centre."""
+    width, height = SIZE
+    rows, cols = np.mgrid[0:height, 0:width]
+    tan = np.tan(scenes.FOV_Y / 2)
+    x_ndc = (cols + 0.5) / width * 2 - 1
+    y_ndc = 1 - (rows + 0.5) / height * 2
+    eye = np.array(scenes.EYE)
+    direction = np.stack([x_ndc * tan * width / height, y_ndc * tan,
+                          -np.ones_like(x_ndc)], axis=-1)
+    points = eye + direction * (eye[2] / 1.0)  # the ray eye + t d meets z = 0 at t = eye.z
+    return np.stack([rows, cols], axis=-1), points
+
+
+def shade(points: np.ndarray, n: np.ndarray, base, metallic, roughness) -> np.ndarray:
+    """The expected 8-bit sRGB colour at world ``points`` with normals ``n``: the point light
+    (candela / d^2) plus the sun (lux), no sky, no tone mapping, exposure 1."""
+    v = np.array(scenes.EYE) - points
+    v /= np.linalg.norm(v, axis=-1, keepdims=True)
+    to_light = np.array(scenes.LIGHT) - points
+    d2 = np.sum(to_light ** 2, axis=-1, keepdims=True)
+    f, n_l = brdf(n, to_light / np.sqrt(d2), v, base, metallic, roughness)
+    color = f * n_l * scenes.LIGHT_CANDELA / d2
+    sun = -np.array(scenes.SUN_DIRECTION) / np.linalg.norm(scenes.SUN_DIRECTION)
+    f, n_l = brdf(n, np.broadcast_to(sun, points.shape), v, base, metallic, roughness)
+    color += f * n_l * scenes.SUN_LUX
+    return np.round(srgb_encode(color) * 255)
+
+
+def test_material_grid_matches_the_numpy_brdf(gl) -> None:
+    frame = render_scenes.render_scene(scenes.material_grid).astype(np.float64)
+    pixels, points = plane_points()
+    base = srgb_decode(np.array(scenes.BASE_SRGB) / 255.0)
+    checked = 0
+    for column in range(scenes.GRID):
+        for row in range(scenes.GRID):
+            cx, cy = scenes.tile_centre(column, row)
+            inside = ((np.abs(points[..., 0] - cx) < 0.45 * scenes.TILE)
+                      & (np.abs(points[..., 1] - cy) < 0.45 * scenes.TILE))
+            metallic, roughness = scenes.grid_values(column, row)
+            n = np.broadcast_to([0.0, 0.0, 1.0], points[inside].shape)
+            expected = shade(points[inside], n, base, metallic, roughness)
+            rendered = frame[pixels[inside][:, 0], pixels[inside][:, 1]]
+            error = np.abs(rendered - expected).max()
+            assert error <= LEVELS, (
+                f"tile metallic {metallic:.2f} roughness {roughness:.2f}: a pixel is {error:.0f} "
+                f"levels off the numpy BRDF (tolerance {LEVELS})")
+            checked += int(inside.sum())
+    assert checked > 5000  # the tiles cover many pixels: the check is not vacuous
+
+
+def test_normal_map_matches_the_numpy_brdf(gl) -> None:
+    """The derivative tangent frame of a quad with u along +x and v along +y: a texel's
+    normal (x, y, z) is x along +x, y along +y, z along the face normal."""
+    frame = render_scenes.render_scene(scenes.normal_mapped).astype(np.float64)
+    pixels, points = plane_points()
+    u, v = (points[..., 0] + 2) / 4, (points[..., 1] + 2) / 4
+    texels = u * 64
+    edge = np.abs(texels / 8 - np.round(texels / 8)) * 8  # texels from a slope boundary
+    inside = (u > 0.02) & (u < 0.98) & (v > 0.02) & (v < 0.98) & (edge > 0.3)
+    map_pixels = scenes.bumps()
+    texel = map_pixels[0, np.clip(texels[inside].astype(int), 0, 63), :3] / 255.0 * 2 - 1
+    n = texel / np.linalg.norm(texel, axis=-1, keepdims=True)
+    expected = shade(points[inside], n, np.full(3, 0.6), 0.0, 0.6)
+    rendered = frame[pixels[inside][:, 0], pixels[inside][:, 1]]
+    error = np.abs(rendered - expected).max(axis=1)
+    assert inside.sum() > 5000
+    assert np.quantile(error, 0.999) <= LEVELS, f"normal map: {np.quantile(error, 0.999)} levels"
+
+
+@pytest.mark.parametrize("name", ["material_grid", "spheres", "normal_mapped", "alpha"])
+def test_pbr_scene_matches_golden(name: str, golden, gl) -> None:
+    golden(render_scenes.render_scene(getattr(scenes, name)), f"pbr_{name}")
+
+
+def one_quad(material: PbrMaterial, *, rotation=(0.0, 0.0, 0.0, 1.0), light=None, sky=0.0,
+             settings=None):
+    """The centre pixel of a frame with one quad facing the camera (lit by ``light``)."""
+
+    def setup(app: App) -> None:
+        if light is None:
+            scenes.lit_setup(app, sky=sky)
+        else:
+            app.insert_resource(Sky(intensity=sky))
+            spawn_camera(app, Camera3D(fov_y=scenes.FOV_Y, clear_color=(0, 0, 0, 1)),
+                         position=scenes.EYE, target=(0, 0, 0))
+            light(app)
+        if settings is not None:
+            app.add_system(settings, Stage.STARTUP)
+        GameObject(app, scenes.quad(3.0), material, rotation=rotation)
+
+    return render_scenes.render_scene(setup)[SIZE[1] // 2, SIZE[0] // 2].astype(int)
+
+
+def test_back_faces_are_culled_unless_double_sided(gl) -> None:
+    turned = (0.0, 1.0, 0.0, 0.0)  # half a turn about y: the back face looks at the camera
+    assert one_quad(PbrMaterial(), rotation=turned).max() == 0
+    lit = one_quad(PbrMaterial(double_sided=True), rotation=turned)
+    assert (one_quad(PbrMaterial()) == lit).all() and lit.min() > 20
+
+
+def test_alpha_mask_drops_fragments_below_the_cutoff(gl) -> None:
+    dim = Texture(np.array([[(255, 255, 255, 100)]], np.uint8))
+    assert one_quad(PbrMaterial(base_color_texture=dim, alpha_mode="mask")).max() == 0
+    shown = one_quad(PbrMaterial(base_color_texture=dim, alpha_mode="mask", alpha_cutoff=0.3))
+    assert shown.min() > 20
+
+
+def dark(app: App) -> None:
+    """No light at all (without a light component the DirectionalLight resource lights)."""
+    app.insert_resource(DirectionalLight(color=(0.0, 0.0, 0.0)))
+
+
+def output(exposure: float = 1.0, tone_mapping: str = "none"):
+    """A startup system setting the RenderSettings' exposure and tone mapping."""
+    def set_output(app: App) -> None:
+        app.resource(RenderSettings).exposure = exposure
+        app.resource(RenderSettings).tone_mapping = tone_mapping
+
+    return set_output
+
+
+def test_emissive_and_exposure(gl) -> None:
+    glow = one_quad(PbrMaterial((0, 0, 0), emissive=(0.5, 0.25, 0.0)), light=dark,
+                    settings=output())
+    assert np.abs(glow - np.round(srgb_encode(np.array([0.5, 0.25, 0.0])) * 255)).max() <= 1
+    brighter = one_quad(PbrMaterial((0, 0, 0), emissive=(0.25, 0.125, 0.0)), light=dark,
+                        settings=output(exposure=2.0))
+    assert np.abs(brighter - glow).max() <= 1
+
+
+def pbr_neutral(color: np.ndarray) -> np.ndarray:
+    """Khronos PBR Neutral (written from the Khronos specification's listing)."""
+    x = color.min()
+    color = color - (x - 6.25 * x * x if x < 0.08 else 0.04)
+    peak = color.max()
+    start, d = 0.76, 0.24
+    if peak < start:
+        return color
+    new_peak = 1 - d * d / (peak + d - start)
+    color = color * new_peak / peak
+    g = 1 - 1 / (0.15 * (peak - new_peak) + 1)
+    return (1 - g) * color + g * new_peak
+
+
+@pytest.mark.parametrize("emissive", [(0.05, 0.3, 0.6), (2.0, 1.0, 0.4)])
+def test_neutral_tone_mapping(emissive, gl) -> None:
+    shown = one_quad(PbrMaterial((0, 0, 0), emissive=emissive), light=dark,
+                     settings=output(tone_mapping="neutral"))
+    expected = np.round(srgb_encode(pbr_neutral(np.array(emissive))) * 255)
+    assert np.abs(shown - expected).max() <= 1
+
+
+def test_spot_light_lights_inside_its_cone_only(gl) -> None:
+    def spot(angle: float):
+        return lambda app: spawn_light(app, SpotLight(20.0, inner_angle=angle * 0.8,
+                                                      outer_angle=angle),
+                                       position=(2.0, 0.0, 2.0), target=(0.0, 0.0, 0.0))
+
+    assert one_quad(PbrMaterial(), light=spot(0.6)).min() > 20
+    aside = lambda app: spawn_light(app, SpotLight(20.0, outer_angle=0.2),  # noqa: E731
+                                    position=(2.0, 0.0, 2.0), target=(4.0, 0.0, 0.0))
+    assert one_quad(PbrMaterial(), light=aside).max() == 0
+
+
+def test_point_light_range_fades_to_nothing(gl) -> None:
+    near = lambda rng: lambda app: spawn_light(app, PointLight(5.0, range=rng),  # noqa: E731
+                                               position=(0.0, 0.0, 2.0))
+    assert one_quad(PbrMaterial(), light=near(0.0)).min() > 20
+    assert one_quad(PbrMaterial(), light=near(1.9)).max() == 0
+
+
+def test_bad_values_are_refused_with_their_field() -> None:
+    with pytest.raises(ValueError, match="roughness"):
+        PbrMaterial(roughness=1.5)
+    with pytest.raises(ValueError, match="alpha_mode"):
+        PbrMaterial(alpha_mode="glass")
+    with pytest.raises(TypeError, match="normal_texture"):
+        PbrMaterial(normal_texture="bumps.png")
+    with pytest.raises(ValueError, match="illuminance"):
+        SunLight(float("nan"))
+    with pytest.raises(ValueError, match="angles"):
+        SpotLight(inner_angle=0.5, outer_angle=0.4)
+    with pytest.raises(ValueError, match="tone_mapping"):
+        Output(tone_mapping="filmic")
