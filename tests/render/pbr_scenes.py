@@ -121,3 +121,28 @@ def alpha(app: App) -> None:
     for i, color in enumerate(((1.0, 0.2, 0.2, 0.5), (0.2, 0.4, 1.0, 0.5), (1.0, 1.0, 0.2, 0.5))):
         GameObject(app, quad(1.6), PbrMaterial(color, roughness=0.3, alpha_mode="blend"),
                    position=(0.6 + 0.5 * i, 0.4 * i - 0.4, 1.6 - 0.8 * i))  # near first
+
+
+SHADOW_EYE = (0.0, 6.0, 7.0)
+SHADOW_SUN = (0.35, -1.0, 0.25)  # the direction the sun's light travels
+BOX_CENTRE, BOX_SIZE = (0.0, 1.5, 0.0), 1.0
+
+
+def shadowed(app: App, *, sun: float = 3.0, shadows: bool = True, bias: float | None = None
+             ) -> None:
+    """A unit cube floating above a ground plane, lit by a sun (``sun`` lux) and the sky: its
+    shadow lies where the sun's rays through the cube meet the ground."""
+
+    def configure(app: App) -> None:
+        settings = app.resource(RenderSettings)
+        settings.shadows = shadows
+        if bias is not None:
+            settings.shadow_bias = bias
+
+    app.add_system(configure, Stage.STARTUP)
+    spawn_camera(app, Camera3D(fov_y=FOV_Y, clear_color=(0.3, 0.36, 0.45, 1)),
+                 position=SHADOW_EYE, target=(0, 0, 0))
+    spawn_light(app, SunLight(sun), position=(0, 0, 0), target=SHADOW_SUN)
+    GameObject(app, Model.plane(12.0), PbrMaterial((0.6, 0.6, 0.55)))
+    GameObject(app, Model.cube(BOX_SIZE), PbrMaterial((0.8, 0.3, 0.2), roughness=0.5),
+               position=BOX_CENTRE)

@@ -124,7 +124,8 @@ def test_normal_map_matches_the_numpy_brdf(gl) -> None:
     assert np.quantile(error, 0.999) <= LEVELS, f"normal map: {np.quantile(error, 0.999)} levels"
 
 
-@pytest.mark.parametrize("name", ["material_grid", "spheres", "normal_mapped", "alpha"])
+@pytest.mark.parametrize("name", ["material_grid", "spheres", "normal_mapped", "alpha",
+                                  "shadowed"])
 def test_pbr_scene_matches_golden(name: str, golden, gl) -> None:
     golden(render_scenes.render_scene(getattr(scenes, name)), f"pbr_{name}")
 
@@ -239,3 +240,67 @@ def test_bad_values_are_refused_with_their_field() -> None:
         SpotLight(inner_angle=0.5, outer_angle=0.4)
     with pytest.raises(ValueError, match="tone_mapping"):
         Output(tone_mapping="filmic")
+
+
+def box_hit(origins: np.ndarray, directions: np.ndarray, lo: np.ndarray,
+            hi: np.ndarray) -> np.ndarray:
+    """Whether each ray origin + t direction (t > 0) passes through the box [lo, hi]."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a, b = (lo - origins) / directions, (hi - origins) / directions
+    near = np.nanmax(np.minimum(a, b), axis=-1)
+    far = np.nanmin(np.maximum(a, b), axis=-1)
+    return (far >= np.maximum(near, 0.0))
+
+
+def ground_pixels() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The camera ray of every pixel (built from the eye, target and field of view), the ground
+    point it meets, and whether it meets the ground before anything else could."""
+    width, height = SIZE
+    eye = np.array(scenes.SHADOW_EYE)
+    forward = -eye / np.linalg.norm(eye)
+    right = np.cross(forward, (0.0, 1.0, 0.0))
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    rows, cols = np.mgrid[0:height, 0:width]
+    tan = np.tan(scenes.FOV_Y / 2)
+    x = ((cols + 0.5) / width * 2 - 1) * tan * width / height
+    y = (1 - (rows + 0.5) / height * 2) * tan
+    rays = forward + x[..., None] * right + y[..., None] * up
+    t = -eye[1] / np.minimum(rays[..., 1], -1e-9)
+    points = eye + rays * t[..., None]
+    return rays, points, (rays[..., 1] < 0) & (np.abs(points[..., [0, 2]]).max(axis=-1) < 5.5)
+
+
+def shadow_frames(**options) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The shadowed scene rendered with ``options``, without shadows, and without the sun."""
+    frames = [render_scenes.render_scene(lambda app, o=o: scenes.shadowed(app, **o))
+              for o in (options, {"shadows": False}, {"sun": 0.0})]
+    return tuple(frame.astype(int) for frame in frames)
+
+
+def check_shadow(shadowed: np.ndarray, unshadowed: np.ndarray, sunless: np.ndarray) -> None:
+    """The ground is lit exactly as without shadows outside the cube's shadow (no acne) and
+    lit by the sky alone inside it, where the sun's rays through the cube meet the ground;
+    pixels within ``margin`` of the shadow's edge (the PCF blur) are not judged."""
+    rays, points, ground = ground_pixels()
+    eye = np.array(scenes.SHADOW_EYE)
+    centre, half, margin = np.array(scenes.BOX_CENTRE), scenes.BOX_SIZE / 2, 0.12
+    seen = ground & ~box_hit(eye, rays, centre - half - 0.05, centre + half + 0.05)
+    towards_sun = np.broadcast_to(-np.array(scenes.SHADOW_SUN), points.shape)
+    core = seen & box_hit(points, towards_sun, centre - half + margin, centre + half - margin)
+    lit = seen & ~box_hit(points, towards_sun, centre - half - margin, centre + half + margin)
+    assert core.sum() > 300 and lit.sum() > 20000
+    acne = np.abs(shadowed[lit] - unshadowed[lit]).max(axis=1)
+    assert acne.max() <= 1, f"{(acne > 1).sum()} lit ground pixels are darkened (acne)"
+    missing = np.abs(shadowed[core] - sunless[core]).max(axis=1)
+    assert missing.max() <= 1, f"{(missing > 1).sum()} pixels of the shadow are lit"
+    assert (unshadowed[core] - sunless[core]).min() > 30  # the sun does light the ground
+
+
+def test_a_floating_cube_casts_its_shadow_where_geometry_puts_it(gl) -> None:
+    check_shadow(*shadow_frames())
+
+
+def test_shadow_bias_zero_shows_acne(gl) -> None:
+    with pytest.raises(AssertionError, match="acne"):
+        check_shadow(*shadow_frames(bias=0.0))

@@ -16,8 +16,15 @@ import moderngl
 import numpy as np
 from sinewy.render.material import WHITE, Material, Texture
 from sinewy.render.model import Model
-from sinewy.render.pbr import PBR_MESH_SHADER, PbrMaterial
+from sinewy.render.pbr import (
+    DEPTH_MESH_SHADER,
+    FLAT_NORMAL,
+    PBR_MESH_SHADER,
+    PbrMaterial,
+    casts_shadow,
+)
 from sinewy.render.shader import Shader, ShaderError, mesh_shader, require_inputs
+from sinewy.render.shadows import SHADOW_UNIT
 from sinewy.render.transform import Transform, Transforms, check_world
 
 if TYPE_CHECKING:
@@ -144,6 +151,8 @@ def apply_material(ctx: moderngl.Context, program: moderngl.Program, shader: Sha
         program["u_eye"].value = camera_eye(view_projection)
     if isinstance(material, PbrMaterial):
         material.bind(ctx, program)
+        if "u_shadow_atlas" in program:
+            program["u_shadow_atlas"].value = SHADOW_UNIT
         for name, value in {**material.uniforms, **(uniforms or {})}.items():
             _set_uniform(program, shader, name, value)
         return
@@ -318,6 +327,21 @@ class MeshRenderer:
                 draws.append((float(distance), draw))
         return draws
 
+    def draw_depth(self, ctx: moderngl.Context, view_projection: np.ndarray) -> int:
+        """Draw the shadow casters' depth (``casts_shadow``) for the shadow pass."""
+        casters = [g for g in self.groups if casts_shadow(g.material)]
+        if not casters:
+            return 0
+        self._storage(ctx, len(self._rows)).bind_to_storage_buffer(1)
+        program = DEPTH_MESH_SHADER.program(ctx)
+        program["u_view_proj"].write(np.ascontiguousarray(view_projection.T, np.float32).tobytes())
+        for group in casters:
+            program["u_base"].value = group.base
+            group.material.bind(ctx, program)
+            self._vao(ctx, DEPTH_MESH_SHADER, program, group.model).render(
+                instances=len(group.rows))
+        return len(casters)
+
     def _draw(self, ctx: moderngl.Context, group: _Group, view_projection: np.ndarray,
               light: DirectionalLight, base: int, instances: int) -> None:
         program = group.shader.program(ctx)
@@ -338,7 +362,8 @@ class MeshRenderer:
             cached[1].release()
         for owner in self._owners.everything():
             owner.release(ctx)
-        WHITE.release(ctx)
+        for shared in (WHITE, FLAT_NORMAL, DEPTH_MESH_SHADER):
+            shared.release(ctx)
 
     def _free(self, ctx: moderngl.Context, owner: Model | Shader | Texture) -> None:
         """Free ``owner``'s GL objects in ``ctx`` and the vertex arrays made with them."""

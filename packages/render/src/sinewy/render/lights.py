@@ -21,6 +21,7 @@ import esper
 import moderngl
 import numpy as np
 from sinewy.render.camera import look_rotation
+from sinewy.render.shadows import MAX_SHADOW_LAYERS
 from sinewy.render.transform import Transform
 
 if TYPE_CHECKING:
@@ -28,6 +29,13 @@ if TYPE_CHECKING:
     from sinewy.render.graphics import DirectionalLight
 
 MAX_LIGHTS = 8  # as pbr.frag's MAX_LIGHTS
+#: Rows (vec4) of the Lighting block after the lights, written by the shadow pass: name ->
+#: (first row, rows); as pbr.frag's u_light_shadow, u_shadow_matrix, u_shadow_tile, u_shadow_bias
+SHADOW_ROWS = {"light": (4 + 4 * MAX_LIGHTS, MAX_LIGHTS),
+               "matrix": (4 + 5 * MAX_LIGHTS, 4 * MAX_SHADOW_LAYERS),
+               "tile": (4 + 5 * MAX_LIGHTS + 4 * MAX_SHADOW_LAYERS, MAX_SHADOW_LAYERS),
+               "bias": (4 + 5 * MAX_LIGHTS + 5 * MAX_SHADOW_LAYERS, MAX_SHADOW_LAYERS)}
+_BLOCK_ROWS = 4 + 5 * MAX_LIGHTS + 6 * MAX_SHADOW_LAYERS
 TONE_MAPPINGS = ("none", "neutral", "aces")  # index = pbr.frag's u_output.y
 _KINDS = {"sun": 0.0, "point": 1.0, "spot": 2.0}
 
@@ -48,10 +56,12 @@ def _positive(value: float, what: str) -> float:
 
 @dataclass
 class SunLight:
-    """Component: a directional light of ``illuminance`` lux and linear ``color``."""
+    """Component: a directional light of ``illuminance`` lux and linear ``color``; the first
+    sun with ``shadows`` casts cascaded shadows."""
 
     illuminance: float = 3.0
     color: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    shadows: bool = True
 
     def __post_init__(self) -> None:
         self.illuminance = _positive(self.illuminance, "SunLight illuminance")
@@ -76,13 +86,15 @@ class PointLight:
 @dataclass
 class SpotLight:
     """Component: a point light limited to a cone down -Z: full inside ``inner_angle``,
-    fading to nothing at ``outer_angle`` (radians from the axis, as glTF's spot)."""
+    fading to nothing at ``outer_angle`` (radians from the axis, as glTF's spot); with
+    ``shadows`` it casts them (a map of its own)."""
 
     intensity: float = 10.0
     color: tuple[float, float, float] = (1.0, 1.0, 1.0)
     range: float = 0.0
     inner_angle: float = 0.0
     outer_angle: float = np.pi / 4
+    shadows: bool = False
 
     def __post_init__(self) -> None:
         self.intensity = _positive(self.intensity, "SpotLight intensity")
@@ -147,24 +159,27 @@ class Lighting:
     uniform block (binding 0) once per frame."""
 
     BINDING = 0
-    SIZE = (4 + 4 * MAX_LIGHTS) * 16
 
     def __init__(self) -> None:
-        self.block = np.zeros((4 + 4 * MAX_LIGHTS, 4), np.float32)
+        self.block = np.zeros((_BLOCK_ROWS, 4), np.float32)
         self.count = 0
+        #: (slot, light, world matrix) of this frame's lights that cast shadows
+        self.casters: list[tuple[int, object, np.ndarray]] = []
         self._gpu: dict[int, tuple[moderngl.Context, moderngl.Buffer]] = {}
 
     def gather(self, fallback: DirectionalLight, sky: Sky, output: Output) -> np.ndarray:
         """Fill ``block`` from the world's lights (the first ``MAX_LIGHTS``, in entity order;
-        ``fallback`` when there are none), ``sky`` and ``output``; returns it."""
+        ``fallback`` when there are none), ``sky`` and ``output``, and ``casters``; returns
+        it."""
         block = self.block
         block[:] = 0.0
+        self.casters = []
         block[0, :3] = np.asarray(sky.sky) * sky.intensity
         block[1, :3] = np.asarray(sky.ground) * sky.intensity
         block[2] = (*output.fog_color, output.fog_density)
         colors, positions = block[4:4 + MAX_LIGHTS], block[4 + MAX_LIGHTS:4 + 2 * MAX_LIGHTS]
         directions = block[4 + 2 * MAX_LIGHTS:4 + 3 * MAX_LIGHTS]
-        cones = block[4 + 3 * MAX_LIGHTS:]
+        cones = block[4 + 3 * MAX_LIGHTS:4 + 4 * MAX_LIGHTS]
         found: list[tuple[int, object]] = []
         for kind in (SunLight, PointLight, SpotLight):
             found += esper.get_component(kind)
@@ -176,6 +191,8 @@ class Lighting:
             direction = -np.asarray(world[:3, 2], np.float64)
             directions[i, :3] = direction / max(float(np.linalg.norm(direction)), 1e-12)
             positions[i, :3] = world[:3, 3]
+            if getattr(light, "shadows", False):
+                self.casters.append((i, light, np.asarray(world, np.float64)))
             if isinstance(light, SunLight):
                 colors[i] = (*(np.asarray(light.color) * light.illuminance), _KINDS["sun"])
             else:
@@ -197,7 +214,8 @@ class Lighting:
         """Write ``block`` to the uniform buffer of ``ctx`` and bind it."""
         cached = self._gpu.get(id(ctx))
         if cached is None or cached[0] is not ctx:
-            cached = self._gpu[id(ctx)] = (ctx, ctx.buffer(reserve=self.SIZE, dynamic=True))
+            cached = self._gpu[id(ctx)] = (ctx, ctx.buffer(reserve=self.block.nbytes,
+                                                           dynamic=True))
         cached[1].write(self.block.tobytes())
         cached[1].bind_to_uniform_block(self.BINDING)
 

@@ -38,6 +38,14 @@ def pbr_submesh_shader() -> Shader:
 
 PBR_MESH_SHADER = pbr_mesh_shader()
 PBR_SUBMESH_SHADER = pbr_submesh_shader()
+#: The shadow pass's shaders: the same vertex stages, depth only.
+DEPTH_MESH_SHADER = Shader("mesh.vert", "depth.frag")
+DEPTH_SUBMESH_SHADER = Shader("submesh.vert", "depth.frag")
+
+
+def casts_shadow(material: object) -> bool:
+    """True for a material whose objects cast shadows: an opaque or masked ``PbrMaterial``."""
+    return isinstance(material, PbrMaterial) and not material.blended
 
 
 @dataclass(eq=False)

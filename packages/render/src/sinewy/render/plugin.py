@@ -13,6 +13,7 @@ from sinewy.render.capture import Recorder
 from sinewy.render.context import RenderContext, display_available
 from sinewy.render.graphics import DirectionalLight
 from sinewy.render.lights import Output, Sky
+from sinewy.render.shadows import ShadowSettings
 from sinewy.render.sprites import Sprites
 from sinewy.render.system import Renderer
 from sinewy.render.transform import TRANSFORM_COLUMNS, Transforms
@@ -35,10 +36,20 @@ class RenderSettings:
     tone_mapping: str = "neutral"
     fog_color: tuple[float, float, float] = (0.5, 0.6, 0.7)
     fog_density: float = 0.0
+    shadows: bool = True
+    shadow_size: int = 1024
+    shadow_cascades: int = 3
+    shadow_distance: float = 40.0
+    shadow_bias: float = 1.5
 
     def output(self) -> Output:
         """The output settings, checked."""
         return Output(self.exposure, self.tone_mapping, self.fog_color, self.fog_density)
+
+    def shadow_settings(self) -> ShadowSettings:
+        """The shadow settings, checked (``shadows`` says what each field means)."""
+        return ShadowSettings(self.shadows, self.shadow_size, self.shadow_cascades,
+                              self.shadow_distance, self.shadow_bias)
 
 
 MAX_SIZE = 16384  # the frame size every OpenGL 4.3 driver supports (GL_MAX_RENDERBUFFER_SIZE)
@@ -71,7 +82,8 @@ def render_system(app: App) -> None:
     renderer = app.resource(Renderer)
     renderer.light = app.resource(DirectionalLight)  # the resource may have been replaced
     renderer.sky = app.resource(Sky)
-    renderer.output = app.resource(RenderSettings).output()
+    settings = app.resource(RenderSettings)
+    renderer.output, renderer.shadow_settings = settings.output(), settings.shadow_settings()
     with renderer.context.use():
         renderer.render(app.time.alpha)
         if app.has_resource(Recorder):

@@ -37,7 +37,7 @@ from sinewy.render.graphics import (
     is_blended,
 )
 from sinewy.render.material import Material, Texture
-from sinewy.render.pbr import PBR_SUBMESH_SHADER, PbrMaterial
+from sinewy.render.pbr import DEPTH_SUBMESH_SHADER, PBR_SUBMESH_SHADER, PbrMaterial, casts_shadow
 from sinewy.render.shader import Shader, require_inputs
 from sinewy.render.transform import Transform, Transforms, check_world
 
@@ -286,9 +286,10 @@ class SubmeshRenderer:
                                                     dynamic=True)
         return buffer
 
-    def _vao(self, ctx: moderngl.Context, group: _Group) -> moderngl.VertexArray:
-        source = group.source
-        key = (id(ctx), id(group.shader), id(group.mesh), id(source))
+    def _vao(self, ctx: moderngl.Context, group: _Group,
+             shader: Shader | None = None) -> moderngl.VertexArray:
+        source, shader = group.source, shader or group.shader
+        key = (id(ctx), id(shader), id(group.mesh), id(source))
         generation = 0 if source is None else source.generation
         cached = self._vaos.get(key)
         if cached is not None and cached[0] == generation:
@@ -296,8 +297,8 @@ class SubmeshRenderer:
         if cached is not None:
             cached[1].release()
         vertices = group.mesh.vertex_buffer(ctx) if source is None else source.vertex_buffer(ctx)
-        program = group.shader.program(ctx)
-        require_inputs(group.shader, program, SUBMESH_INPUTS, "submesh")
+        program = shader.program(ctx)
+        require_inputs(shader, program, SUBMESH_INPUTS, "submesh")
         inputs = ("in_position_u", "in_normal_v")
         names = [name for name in inputs if name in program]
         fmt = " ".join("4f" if name in names else "16x" for name in inputs)
@@ -337,6 +338,22 @@ class SubmeshRenderer:
                 draws.append((float(distance), draw))
         return draws
 
+    def draw_depth(self, ctx: moderngl.Context, view_projection: np.ndarray) -> int:
+        """Draw the shadow casters' depth (``casts_shadow``) from the vertex buffers the
+        submeshes draw from (a skinned stream as it was skinned this frame)."""
+        casters = [g for g in self.groups if casts_shadow(g.material)]
+        if not casters:
+            return 0
+        program = DEPTH_SUBMESH_SHADER.program(ctx)
+        program["u_view_proj"].write(np.ascontiguousarray(view_projection.T, np.float32).tobytes())
+        for group in casters:
+            count = 1 if group.instanced else len(group.rows)
+            group.material.bind(ctx, program)
+            self._vao(ctx, group, DEPTH_SUBMESH_SHADER).render_indirect(
+                self._gpu[id(ctx)]["commands"], moderngl.TRIANGLES, count=count,
+                first=group.first)
+        return len(casters)
+
     def _draw(self, ctx: moderngl.Context, group: _Group, view_projection: np.ndarray,
               light: DirectionalLight, first: int, count: int) -> None:
         vao = self._vao(ctx, group)
@@ -356,6 +373,7 @@ class SubmeshRenderer:
             buffer.release()
         for owner in self._owners.everything():
             owner.release(ctx)
+        DEPTH_SUBMESH_SHADER.release(ctx)
 
     def _free(self, ctx: moderngl.Context, owner: MeshData | Shader | Texture) -> None:
         for key in [k for k in self._vaos if k[0] == id(ctx) and id(owner) in k[1:3]]:

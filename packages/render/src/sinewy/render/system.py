@@ -16,6 +16,7 @@ from sinewy.render.camera import Camera, Camera2D, Camera3D, camera_view
 from sinewy.render.context import RenderContext
 from sinewy.render.graphics import DirectionalLight, MeshRenderer
 from sinewy.render.lights import Lighting, Output, Sky
+from sinewy.render.shadows import Shadows, ShadowSettings
 from sinewy.render.sprites import Sprites
 from sinewy.render.submesh import SubmeshRenderer
 from sinewy.render.transform import Transform, Transforms
@@ -51,7 +52,9 @@ class Renderer:
         #: sets them from the ``Sky`` resource and ``RenderSettings`` each frame.
         self.sky = Sky()
         self.output = Output()
+        self.shadow_settings = ShadowSettings()
         self.lighting = Lighting()
+        self.shadows = Shadows()
         self.draw_calls = 0
         self._warned_no_camera = False
 
@@ -80,7 +83,6 @@ class Renderer:
         calls = 0
         cameras = self.cameras()
         self.lighting.gather(self.light, self.sky, self.output)
-        self.lighting.bind(ctx)
         if not cameras:
             target.clear(0.0, 0.0, 0.0, 1.0)
             if not self._warned_no_camera:
@@ -88,12 +90,15 @@ class Renderer:
                 warnings.warn(NO_CAMERA, RuntimeWarning, stacklevel=2)
         for entity, camera in cameras:
             viewport = camera.pixel_viewport(size)
-            target.viewport = viewport
-            target.scissor = viewport
-            _clear(target, camera, viewport)
             transform = esper.try_component(entity, Transform)
             view = _IDENTITY if transform is None else camera_view(transform.world)
             view_projection = camera.view_projection(view, viewport)
+            if isinstance(camera, Camera3D):
+                calls += self._shadow_pass(ctx, camera, view_projection, drawers)
+                target.use()
+            target.viewport = viewport
+            target.scissor = viewport
+            _clear(target, camera, viewport)
             if isinstance(camera, Camera3D):
                 ctx.enable(moderngl.DEPTH_TEST)
                 ctx.disable(moderngl.BLEND)
@@ -107,6 +112,18 @@ class Renderer:
         target.scissor = None
         target.viewport = (0, 0, *size)
         self.draw_calls = calls
+
+    def _shadow_pass(self, ctx: moderngl.Context, camera: Camera3D,
+                     view_projection: np.ndarray, drawers: tuple) -> int:
+        """Render the shadow maps for this camera and write the Lighting block; returns the
+        draw calls."""
+        settings = self.shadow_settings
+        casters = self.lighting.casters if settings.shadows else []
+        layers = self.shadows.layers(casters, settings, view_projection, camera.near,
+                                     camera.far)
+        calls = self.shadows.render(ctx, layers, self.lighting.block, settings, drawers)
+        self.lighting.bind(ctx)
+        return calls
 
     def _draw_blended(self, ctx: moderngl.Context, target: moderngl.Framebuffer,
                       view_projection: np.ndarray, drawers: tuple) -> int:
@@ -139,6 +156,7 @@ class Renderer:
                 drawer.release(ctx)
             self.sprites.release(ctx)
             self.lighting.release(ctx)
+            self.shadows.release(ctx)
         self.context.release()
 
 

@@ -6,6 +6,7 @@
 // Without tangents in the vertex stream, the tangent frame comes from the screen-space
 // derivatives of position and uv (as the Sample Viewer does for meshes without tangents).
 const int MAX_LIGHTS = 8;
+const int MAX_SHADOW_LAYERS = 8;
 const float PI = 3.14159265358979;
 
 layout(std140, binding = 0) uniform Lighting {
@@ -18,7 +19,12 @@ layout(std140, binding = 0) uniform Lighting {
     vec4 u_light_position[MAX_LIGHTS];   // xyz position, w range (0: unlimited)
     vec4 u_light_direction[MAX_LIGHTS];  // xyz the unit direction the light travels
     vec4 u_light_cone[MAX_LIGHTS];       // x cos(outer angle), y 1 / (cos inner - cos outer)
+    vec4 u_light_shadow[MAX_LIGHTS];     // x first shadow layer (-1: none), y its layers
+    mat4 u_shadow_matrix[MAX_SHADOW_LAYERS];  // world -> atlas uv, depth (after dividing by w)
+    vec4 u_shadow_tile[MAX_SHADOW_LAYERS];    // the layer's tile in the atlas (uv min, max)
+    vec4 u_shadow_bias[MAX_SHADOW_LAYERS];    // normal offset: x constant, y per unit distance
 };
+uniform sampler2DShadow u_shadow_atlas;
 
 in vec3 v_normal;
 in vec2 v_uv;
@@ -73,6 +79,29 @@ vec3 aces(vec3 color) {  // ACES fitted by Stephen Hill (as the glTF-Sample-View
     vec3 v = to_rrt * color;
     v = (v * (v + 0.0245786) - 0.000090537) / (v * (0.983729 * v + 0.4329510) + 0.238081);
     return from_odt * v;
+}
+
+// The light reaching p from light i (0..1): the first of its layers whose tile holds p,
+// 3x3 taps of 2x2 hardware comparisons; 1 outside every layer.
+float shadow(int i, vec3 p, vec3 ng) {
+    int first = int(u_light_shadow[i].x);
+    if (first < 0) return 1.0;
+    float distance = length(u_light_position[i].xyz - p);
+    for (int k = first; k < first + int(u_light_shadow[i].y); ++k) {
+        vec3 offset = ng * (u_shadow_bias[k].x + u_shadow_bias[k].y * distance);
+        vec4 q = u_shadow_matrix[k] * vec4(p + offset, 1.0);
+        vec3 s = q.xyz / q.w;
+        vec4 tile = u_shadow_tile[k];
+        if (any(lessThan(s.xy, tile.xy)) || any(greaterThan(s.xy, tile.zw)) || s.z > 1.0)
+            continue;
+        vec2 texel = 1.0 / vec2(textureSize(u_shadow_atlas, 0));
+        float lit = 0.0;
+        for (int x = -1; x <= 1; ++x)
+            for (int y = -1; y <= 1; ++y)
+                lit += texture(u_shadow_atlas, vec3(s.xy + vec2(x, y) * texel, s.z));
+        return lit / 9.0;
+    }
+    return 1.0;
 }
 
 vec3 sky(vec3 direction) {
@@ -134,6 +163,7 @@ void main() {
         }
         float n_l = clamp(dot(n, l), 0.0, 1.0);
         if (n_l <= 0.0) continue;
+        radiance *= shadow(i, v_world, ng);
         vec3 h = normalize(l + v);
         float n_h = clamp(dot(n, h), 0.0, 1.0);
         float v_h = clamp(dot(v, h), 0.0, 1.0);
