@@ -23,7 +23,7 @@ ALPHA_MODES = ("opaque", "mask", "blend")  # index = MaterialData.alpha_mode (gl
 #: Texture units of the PBR shader's samplers, in ``MaterialData``'s TEXTURE_SLOTS order.
 TEXTURE_UNITS = {"u_base_color_texture": 0, "u_metallic_roughness_texture": 1,
                  "u_normal_texture": 2, "u_occlusion_texture": 3, "u_emissive_texture": 4}
-FLAT_NORMAL = Texture.solid((128, 128, 255, 255))  # bound with u_normal_scale 0: no tilt
+FLAT_NORMAL = Texture.solid((128, 128, 255, 255))  # bound where a material has no normal map
 
 
 def pbr_mesh_shader() -> Shader:
@@ -139,7 +139,9 @@ class PbrMaterial:
         for name, value in (
             ("u_base_color", self.base_color), ("u_metallic", self.metallic),
             ("u_roughness", self.roughness), ("u_emissive", self.emissive),
-            ("u_normal_scale", 0.0 if self.normal_texture is None else self.normal_scale),
+            ("u_normal_scale", self.normal_scale),
+            ("u_texture_mask", sum(1 << unit for name, unit in TEXTURE_UNITS.items()
+                                   if getattr(self, name[2:]) is not None)),
             ("u_occlusion_strength", self.occlusion_strength),
             ("u_alpha_cutoff", self.alpha_cutoff if self.alpha_mode == "mask" else -1.0),
             ("u_double_sided", self.double_sided),

@@ -163,7 +163,6 @@ class Shadows:
         if not layers:
             return 0
         framebuffer.use()
-        framebuffer.clear(depth=1.0)
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
         ctx.polygon_offset = (settings.shadow_bias, settings.shadow_bias)
@@ -172,6 +171,7 @@ class Shadows:
         for index, (slot, matrix, offset, per_distance) in enumerate(layers):
             column, row = index % _COLUMNS, index // _COLUMNS
             framebuffer.viewport = (column * size, row * size, size, size)
+            framebuffer.clear(depth=1.0, viewport=framebuffer.viewport)
             for drawer in drawers:
                 if hasattr(drawer, "draw_depth"):
                     calls += drawer.draw_depth(ctx, matrix.astype(np.float32))
