@@ -13,6 +13,7 @@ from pathlib import Path
 import esper
 import numpy as np
 import pytest
+from brdf_reference import brdf, srgb_decode, srgb_encode
 from PIL import Image
 from render_scenes import assert_golden, assert_similar
 from sinewy.anim import AnimPlugin, spawn_asset
@@ -20,7 +21,7 @@ from sinewy.core.app import App
 from sinewy.core.assets import Clip, load_asset, write_asset
 from sinewy.core.assets.layout import TRACK_RECORD
 from sinewy.fbx.convert import convert_file
-from sinewy.render import Camera3D, Renderer, RenderPlugin, spawn_camera
+from sinewy.render import Camera3D, Renderer, RenderPlugin, RenderSettings, Sky, spawn_camera
 from sinewy.render.submesh import Submesh
 
 pytestmark = pytest.mark.gl
@@ -50,10 +51,19 @@ def cubes(fbx_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> dict[str, 
     return out
 
 
-def render(path: Path, count: int = 1) -> tuple[np.ndarray, App, list]:
-    app = App([RenderPlugin(*SIZE, headless=True), AnimPlugin()], headless=True)
+def scene(skinning: str = "gpu") -> App:
+    """The camera, lit by the DirectionalLight resource alone (no sky, no tone mapping)."""
+    app = App([RenderPlugin(*SIZE, headless=True), AnimPlugin(skinning=skinning)],
+              headless=True)
+    app.insert_resource(RenderSettings(*SIZE, headless=True, tone_mapping="none"))
+    app.insert_resource(Sky(intensity=0.0))
     spawn_camera(app, Camera3D(clear_color=(0.08, 0.1, 0.16, 1.0), fov_y=FOV_Y, near=NEAR,
                                far=FAR), position=tuple(EYE), target=tuple(TARGET))
+    return app
+
+
+def render(path: Path, count: int = 1) -> tuple[np.ndarray, App, list]:
+    app = scene()
     cubes = [spawn_asset(app, path, position=(3.0 * k, 0.0, 0.0)) for k in range(count)]
     app.update()
     app.update()
@@ -94,15 +104,12 @@ def view_projection(aspect: float) -> np.ndarray:
     return projection @ view
 
 
-def srgb(linear: float) -> float:
-    return 12.92 * linear if linear <= 0.0031308 else 1.055 * linear ** (1 / 2.4) - 0.055
-
-
 def expected_face_colours(frame: np.ndarray, app: App, cube, texture: np.ndarray | None,
                           base: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Rendered and expected colours (0..255) at sample points inside every visible face: the
-    texel at the point's uv (or ``base``) x (ambient + light x lambert) + the highlight of the
-    material's roughness, for the point projected to its pixel."""
+    """Rendered and expected colours (0..255) at sample points inside every visible face: glTF's
+    BRDF of the texel at the point's uv (sRGB-decoded; or ``base``) times the base colour
+    factor, lit by the DirectionalLight resource as a sun of pi x its colour (lux), for the point
+    projected to its pixel."""
     light = app.resource(Renderer).light
     to_light = -np.asarray(light.direction, np.float64)
     to_light /= np.linalg.norm(to_light)
@@ -113,8 +120,7 @@ def expected_face_colours(frame: np.ndarray, app: App, cube, texture: np.ndarray
     world = mesh.positions @ place[:3, :3].T + place[:3, 3]
     normals = mesh.normals @ np.linalg.inv(place[:3, :3])
     vp = view_projection(SIZE[0] / SIZE[1])
-    gloss = 1.0 - material.roughness
-    shininess = 2.0 ** (11 * gloss)
+    factor = np.asarray(material.base_color[:3], np.float64)
     got, want = [], []
     grid = [(a, b) for a in np.linspace(0.1, 0.8, 8) for b in np.linspace(0.1, 0.8, 8)
             if a + b <= 0.9]
@@ -131,22 +137,19 @@ def expected_face_colours(frame: np.ndarray, app: App, cube, texture: np.ndarray
             y = (1 - clip[1] / clip[3]) / 2 * SIZE[1]  # frames are top row first
             column, row = int(x), int(y)
             if texture is None:
-                colour = base
+                colour = base * factor
             else:
                 height, width = texture.shape[:2]
                 tx, ty = int(uv[0] * width), int((1 - uv[1]) * height)
                 window = texture[ty - 2:ty + 3, tx - 2:tx + 3].reshape(-1, texture.shape[2])
                 if ty < 2 or tx < 2 or len(window) < 25 or np.ptp(window, axis=0).max() > 2:
                     continue  # near a square's edge the filtered texel is a mix
-                colour = texture[ty, tx, :3] / 255.0
-            lambert = max(float(normal @ to_light), 0.0)
+                colour = srgb_decode(texture[ty, tx, :3] / 255.0) * factor
             toward_eye = (EYE - point) / np.linalg.norm(EYE - point)
-            half = (to_light + toward_eye) / np.linalg.norm(to_light + toward_eye)
-            highlight = (0.04 * np.asarray(light.color) * lambert * gloss * (shininess + 8) / 8
-                         * max(float(normal @ half), 0.0) ** shininess)
-            lit = colour * (np.asarray(light.ambient) + np.asarray(light.color) * lambert)
+            f, n_l = brdf(normal, to_light, toward_eye, colour, material.metallic,
+                          material.roughness)
             got.append(frame[row, column])
-            want.append(np.clip(lit + highlight, 0, 1) * 255)
+            want.append(srgb_encode(f * n_l * np.pi * np.asarray(light.color)) * 255)
     return np.array(got, np.float64), np.array(want)
 
 
@@ -165,8 +168,7 @@ def test_a_missing_texture_shows_the_base_colour(cubes) -> None:
     frame, app, (cube,) = render(cubes["missing"])
     material = cube.loaded.asset.materials[0]
     assert material.base_color_texture == -1
-    base = np.array([srgb(float(c)) for c in material.base_color[:3]])
-    got, want = expected_face_colours(frame, app, cube, None, base)
+    got, want = expected_face_colours(frame, app, cube, None, np.ones(3))
     app.shutdown()
     assert len(got) >= 60, len(got)
     assert np.abs(got - want).max() <= 3.0, np.abs(got - want).max()
@@ -178,8 +180,9 @@ def test_instances_share_one_material_and_one_gpu_texture(cubes) -> None:
         materials = {id(sub.material) for _, sub in esper.get_component(Submesh)}
     (material,) = instances[0].loaded.materials()
     assert materials == {id(material)}
-    assert material.texture is not None and len(material.texture._gpu) == 1
-    assert material.texture.size == (128, 128)
+    texture = material.base_color_texture
+    assert texture is not None and len(texture._gpu) == 1
+    assert texture.size == (128, 128)
     app.shutdown()
 
 
@@ -195,12 +198,9 @@ def test_the_skinned_stream_draws_the_same_textured_cube(cubes, tmp_path: Path,
     write_asset(animated, dataclasses.replace(asset, clips=[still]))
     static, app, _ = render(cubes["textures"])
     app.shutdown()
-    app = App([RenderPlugin(*SIZE, headless=True), AnimPlugin(skinning=skinning)],
-              headless=True)
-    spawn_camera(app, Camera3D(clear_color=(0.08, 0.1, 0.16, 1.0), fov_y=FOV_Y, near=NEAR,
-                               far=FAR), position=tuple(EYE), target=tuple(TARGET))
+    app = scene(skinning)
     cube = spawn_asset(app, animated, clip="still")
-    assert cube.animator is not None and cube.loaded.material(0, 0).texture is not None
+    assert cube.animator is not None and cube.loaded.material(0, 0).base_color_texture is not None
     app.update()
     app.update()
     skinned = app.resource(Renderer).read()
@@ -221,6 +221,6 @@ def test_an_image_that_does_not_decode_warns_and_shows_the_base_colour(cubes,
                                          r"a readable image .*; the material shows its base"):
         cube = spawn_asset(app, path)
     material = cube.loaded.material(0, 0)
-    assert material.texture is None
-    assert material.color[:3] == pytest.approx([srgb(0.8)] * 3, abs=1e-6)
+    assert material.base_color_texture is None
+    assert material.base_color[:3] == pytest.approx([0.8] * 3, abs=1e-6)
     app.shutdown()

@@ -204,7 +204,8 @@ def test_the_frame_loop_reads_nothing_back(files, monkeypatch) -> None:
     writes.clear()
     for _ in range(4):
         app.update()
-    assert len(writes) / 4 == per_frame == 3  # local matrices, model matrices, draw commands
+    # local matrices, model matrices, draw commands, the Lighting block (lights, shadows)
+    assert len(writes) / 4 == per_frame == 4
     monkeypatch.undo()
     app.shutdown()
 

@@ -6,9 +6,10 @@ which other plugins keep what they compute once per asset (the animation plugin'
 stream, say). A relative path is found by ``sinewy.core.app.resolve_path`` (the server's
 ``folders``, then the game's folder); a missing file is an error that says where it looked.
 
-``LoadedAsset.material(mesh, part)`` is the ``Material`` a submesh draws with: its slot's asset
-material (``Material.from_data``), made once per asset with each image decoded once into a
-``Texture``, so every instance shares them (and their GPU textures, made once per context).
+``LoadedAsset.material(mesh, part)`` is the ``PbrMaterial`` a submesh draws with: its slot's
+asset material (``PbrMaterial.from_data``), made once per asset with each image it uses decoded
+once into a ``Texture``, so every instance shares them (and their GPU textures, made once per
+context).
 """
 
 from __future__ import annotations
@@ -22,8 +23,8 @@ from typing import Any
 
 from sinewy.core.app import resolve_path
 from sinewy.core.assets import Asset, load_asset
-from sinewy.render.graphics import DEFAULT_MATERIAL
-from sinewy.render.material import Material, Texture, TextureError
+from sinewy.render.material import Texture, TextureError
+from sinewy.render.pbr import DEFAULT_PBR_MATERIAL, PbrMaterial
 from sinewy.render.submesh import MeshData
 
 
@@ -36,11 +37,11 @@ class LoadedAsset:
     asset: Asset
     meshes: list[MeshData]
     derived: dict[str, Any] = field(default_factory=dict)
-    _materials: list[Material] | None = field(default=None, repr=False)
+    _materials: list[PbrMaterial] | None = field(default=None, repr=False)
 
-    def material(self, mesh: int, part: int) -> Material:
-        """The material of submesh ``part`` of mesh ``mesh``: its slot's asset material, the
-        default lit one where the slot has none."""
+    def material(self, mesh: int, part: int) -> PbrMaterial:
+        """The material of submesh ``part`` of mesh ``mesh``: its slot's asset material, a
+        white rough non-metal where the slot has none."""
         submeshes = self.asset.meshes[mesh].submeshes
         if not 0 <= part < len(submeshes):
             raise IndexError(f"{self.path.name}: mesh {mesh} has submeshes 0..{len(submeshes) - 1}"
@@ -48,19 +49,19 @@ class LoadedAsset:
         ids = self.asset.meshes[mesh].material_ids
         slot = int(submeshes[part][2])
         row = -1 if ids is None or not 0 <= slot < len(ids) else int(ids[slot])
-        return DEFAULT_MATERIAL if row < 0 else self.materials()[row]
+        return DEFAULT_PBR_MATERIAL if row < 0 else self.materials()[row]
 
-    def materials(self) -> list[Material]:
-        """Every asset material as a ``Material`` (made on first use, then shared)."""
+    def materials(self) -> list[PbrMaterial]:
+        """Every asset material as a ``PbrMaterial`` (made on first use, then shared)."""
         if self._materials is None:
-            textures: dict[int, Texture | None] = {}
-            made = []
-            for data in self.asset.materials:
-                index = data.base_color_texture
-                if index >= 0 and index not in textures:
-                    textures[index] = self._texture(index)
-                made.append(Material.from_data(data, textures.get(index)))
-            self._materials = made
+            used = {index for data in self.asset.materials for index in (
+                data.base_color_texture, data.metallic_roughness_texture, data.normal_texture,
+                data.occlusion_texture, data.emissive_texture)
+                if 0 <= index < len(self.asset.images)}
+            images = [self._texture(index) if index in used else None
+                      for index in range(len(self.asset.images))]
+            self._materials = [PbrMaterial.from_data(data, images)
+                               for data in self.asset.materials]
         return self._materials
 
     def _texture(self, index: int) -> Texture | None:

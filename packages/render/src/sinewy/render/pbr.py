@@ -155,3 +155,6 @@ class PbrMaterial:
                     texture = FLAT_NORMAL if name == "u_normal_texture" else WHITE
                 texture.texture(ctx).use(unit)
                 program[name].value = unit
+
+
+DEFAULT_PBR_MATERIAL = PbrMaterial()  # white, rough, non-metal: an asset slot with no material
