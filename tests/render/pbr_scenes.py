@@ -146,3 +146,19 @@ def shadowed(app: App, *, sun: float = 3.0, shadows: bool = True, bias: float | 
     GameObject(app, Model.plane(12.0), PbrMaterial((0.6, 0.6, 0.55)))
     GameObject(app, Model.cube(BOX_SIZE), PbrMaterial((0.8, 0.3, 0.2), roughness=0.5),
                position=BOX_CENTRE)
+
+
+def character(app: App, path, *, shadows: bool = True) -> None:
+    """The Kenney character (``path``, a converted .snw) playing its clip on a floor under a
+    low sun: its shadow is cast from the GPU-skinned stream."""
+    from sinewy.anim import spawn_asset
+
+    def configure(app: App) -> None:
+        app.resource(RenderSettings).shadows = shadows
+
+    app.add_system(configure, Stage.STARTUP)
+    spawn_camera(app, Camera3D(fov_y=FOV_Y, clear_color=(0.3, 0.36, 0.45, 1)),
+                 position=(3.2, 3.4, 5.2), target=(-0.6, 1.2, -0.6))
+    spawn_light(app, SunLight(3.0), position=(0, 0, 0), target=(-0.7, -0.6, -0.6))
+    GameObject(app, Model.plane(30.0), PbrMaterial((0.35, 0.36, 0.32), roughness=0.9))
+    spawn_asset(app, path, clip=0, time=0.3)

@@ -4,6 +4,8 @@ alpha modes, lights and output settings."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pbr_scenes as scenes
 import pytest
@@ -12,11 +14,12 @@ from brdf_reference import brdf, srgb_decode, srgb_encode
 from render_scenes import SIZE
 from sinewy.core.app import App, Stage
 from sinewy.render.camera import Camera3D, spawn_camera
+from sinewy.render.capture import Recorder
 from sinewy.render.graphics import DirectionalLight, GameObject
 from sinewy.render.lights import Output, PointLight, Sky, SpotLight, SunLight, spawn_light
 from sinewy.render.material import Texture
 from sinewy.render.pbr import PbrMaterial
-from sinewy.render.plugin import RenderSettings
+from sinewy.render.plugin import RenderPlugin, RenderSettings
 
 pytestmark = pytest.mark.gl
 
@@ -276,3 +279,34 @@ def test_a_floating_cube_casts_its_shadow_where_geometry_puts_it(gl) -> None:
 def test_shadow_bias_zero_shows_acne(gl) -> None:
     with pytest.raises(AssertionError, match="acne"):
         check_shadow(*shadow_frames(bias=0.0))
+
+
+@pytest.fixture(scope="module")
+def kenney(fbx_dir, tmp_path_factory) -> Path:
+    """The Kenney character converted (its clip plays through GPU skinning)."""
+    pytest.importorskip("sinewy.anim")
+    from sinewy.fbx.convert import convert_file
+
+    path = tmp_path_factory.mktemp("kenney") / "kenney.snw"
+    convert_file(fbx_dir / "ufbx" / "maya_kenney_character_7700_binary.fbx", path)
+    return path
+
+
+def character_frame(path: Path, shadows: bool = True) -> np.ndarray:
+    from sinewy.anim import AnimPlugin
+
+    app = App([RenderPlugin(*SIZE, headless=True), AnimPlugin()], headless=True)
+    scenes.character(app, path, shadows=shadows)
+    recorder = Recorder()
+    app.insert_resource(recorder)
+    app.run(frames=2)
+    return recorder.frames[-1]
+
+
+def test_the_skinned_character_casts_its_shadow(kenney, golden, gl) -> None:
+    """Golden image; and the floor is darker with shadows on than off, over a patch the size of
+    the character's shadow (the depth pass draws the GPU-skinned stream)."""
+    frame = character_frame(kenney)
+    golden(frame, "pbr_character")
+    darker = (frame.astype(int) - character_frame(kenney, shadows=False)).max(axis=2) < -15
+    assert darker.sum() > 800, darker.sum()

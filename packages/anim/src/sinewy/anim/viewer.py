@@ -168,7 +168,16 @@ def build_viewer(options: argparse.Namespace) -> Any:
     """The viewer's App for parsed ``sinewy view`` options (not yet run)."""
     from sinewy.core.app import App, Stage
     from sinewy.core.assets import load_asset
-    from sinewy.render import Camera3D, GameObject, Material, Model, Recorder, RenderPlugin
+    from sinewy.render import (
+        Camera3D,
+        GameObject,
+        Model,
+        PbrMaterial,
+        Recorder,
+        RenderPlugin,
+        SunLight,
+        spawn_light,
+    )
     from sinewy.render.transform import Transform
 
     from .overlay import BoneOverlay
@@ -212,8 +221,9 @@ def build_viewer(options: argparse.Namespace) -> Any:
                        spacing * (rows - 1) + size[2]])
     target = np.array([0.0, (low[1] + high[1]) / 2, -spacing * (rows - 1) / 2])
     floor = 30 * float(np.linalg.norm(extent))
-    GameObject(app, Model.plane(floor), Material(color=(0.42, 0.44, 0.40)),
+    GameObject(app, Model.plane(floor), PbrMaterial((0.18, 0.19, 0.16), roughness=0.9),
                position=(0.0, float(low[1]), target[2]))
+    spawn_light(app, SunLight(3.0), target=(-0.4, -1.0, -0.6))
     camera = Transform()
     app.spawn(Camera3D(clear_color=(0.16, 0.18, 0.24, 1.0), near=floor * 1e-4, far=floor),
               camera)
@@ -248,10 +258,12 @@ def _bounds(asset: Any) -> tuple[np.ndarray, np.ndarray]:
 
 def _start(app: Any) -> None:
     """STARTUP: the key bindings (with sinewy-input), the bone pass, the first camera place."""
+    from sinewy.render import RenderSettings
     from sinewy.render.system import Renderer
 
     viewer = app.resource(Viewer)
     app.resource(Renderer).drawers.append(viewer.overlay)
+    app.resource(RenderSettings).shadow_distance = 3.0 * viewer.distance  # the whole crowd
     actions = _actions(app)
     if actions is not None:
         for action, controls in KEYS.items():
