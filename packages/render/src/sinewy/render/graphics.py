@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import esper
 import moderngl
 import numpy as np
+from sinewy.render.culling import runs, visible, world_spheres
 from sinewy.render.material import WHITE, Material, Texture
 from sinewy.render.model import Model
 from sinewy.render.pbr import (
@@ -204,6 +205,7 @@ class MeshRenderer:
         self.groups: list[_Group] = []
         self._seen: object = None
         self._rows = np.zeros(0, np.intp)  # transform rows of every drawn object, group by group
+        self._centres, self._radii = np.zeros((0, 3)), np.zeros(0)  # bounding spheres, world
         self._gpu: dict[int, tuple[moderngl.Context, moderngl.Buffer]] = {}
         # (context, shader, model) -> vertex array
         self._vaos: dict[tuple[int, int, int], moderngl.VertexArray] = {}
@@ -258,6 +260,20 @@ class MeshRenderer:
         worlds = self.transforms.table.world[self._rows]
         storage = self._storage(ctx, count)
         storage.write(np.ascontiguousarray(worlds.transpose(0, 2, 1)))
+        spheres = [world_spheres(worlds[g.base:g.base + len(g.rows)], *g.model.sphere)
+                   for g in self.groups]
+        self._centres = np.concatenate([centres for centres, _ in spheres])
+        self._radii = np.concatenate([radii for _, radii in spheres])
+
+    def _visible_runs(self, view_projection: np.ndarray, group: _Group) -> np.ndarray:
+        """(first row in the storage buffer, rows) of each run of the group's members inside
+        the view."""
+        end = group.base + len(group.rows)
+        inside = visible(view_projection, self._centres[group.base:end],
+                         self._radii[group.base:end])
+        found = runs(inside)
+        found[:, 0] += group.base
+        return found
 
     def _storage(self, ctx: moderngl.Context, count: int) -> moderngl.Buffer:
         cached = self._gpu.get(id(ctx))
@@ -303,8 +319,8 @@ class MeshRenderer:
         calls = 0
         for group in self.groups:
             if not is_blended(group.material):
-                self._draw(ctx, group, view_projection, light, group.base, len(group.rows))
-                calls += 1
+                calls += self._draw(ctx, group, view_projection, light,
+                                    self._visible_runs(view_projection, group))
         ctx.disable(moderngl.CULL_FACE)
         return calls
 
@@ -319,11 +335,14 @@ class MeshRenderer:
         storage = self._storage(ctx, len(self._rows))
         eye = camera_eye(view_projection)
         for group in groups:
-            centres = self.transforms.table.world[group.rows][:, :3, 3]
-            for i, distance in enumerate(eye_distances(centres, eye)):
-                def draw(group: _Group = group, base: int = group.base + i) -> None:
+            members = np.concatenate([np.arange(base, base + count) for base, count
+                                      in self._visible_runs(view_projection, group)] + [[]])
+            members = members.astype(np.intp)
+            centres = self.transforms.table.world[self._rows[members]][:, :3, 3]
+            for member, distance in zip(members, eye_distances(centres, eye), strict=True):
+                def draw(group: _Group = group, base: int = int(member)) -> None:
                     storage.bind_to_storage_buffer(1)
-                    self._draw(ctx, group, view_projection, light, base, 1)
+                    self._draw(ctx, group, view_projection, light, np.array([[base, 1]]))
                 draws.append((float(distance), draw))
         return draws
 
@@ -335,23 +354,33 @@ class MeshRenderer:
         self._storage(ctx, len(self._rows)).bind_to_storage_buffer(1)
         program = DEPTH_MESH_SHADER.program(ctx)
         program["u_view_proj"].write(np.ascontiguousarray(view_projection.T, np.float32).tobytes())
+        calls = 0
         for group in casters:
-            program["u_base"].value = group.base
             group.material.bind(ctx, program)
-            self._vao(ctx, DEPTH_MESH_SHADER, program, group.model).render(
-                instances=len(group.rows))
-        return len(casters)
+            vao = self._vao(ctx, DEPTH_MESH_SHADER, program, group.model)
+            for base, count in self._visible_runs(view_projection, group):
+                program["u_base"].value = int(base)
+                vao.render(instances=int(count))
+                calls += 1
+        return calls
 
     def _draw(self, ctx: moderngl.Context, group: _Group, view_projection: np.ndarray,
-              light: DirectionalLight, base: int, instances: int) -> None:
+              light: DirectionalLight, drawn: np.ndarray) -> int:
+        """Draw the ``drawn`` runs (first storage row, rows) of ``group``; returns the draw
+        calls."""
+        if not len(drawn):
+            return 0
         program = group.shader.program(ctx)
         vao = self._vao(ctx, group.shader, program, group.model)
         program["u_view_proj"].write(np.ascontiguousarray(view_projection.T, np.float32).tobytes())
-        program["u_base"].value = base
         apply_material(ctx, program, group.shader, group.material, light, group.uniforms,
                        view_projection)
         cull_faces(ctx, group.material)
-        vao.render(instances=instances)
+        base = program["u_base"]
+        for first, count in drawn.tolist():
+            base.value = first
+            vao.render(instances=count)
+        return len(drawn)
 
     def release(self, ctx: moderngl.Context) -> None:
         """Free the GL objects made for ``ctx``."""

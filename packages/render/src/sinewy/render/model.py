@@ -6,6 +6,7 @@ from collections.abc import Mapping
 
 import moderngl
 import numpy as np
+from sinewy.render.culling import bounding_sphere
 
 
 class ModelError(ValueError):
@@ -50,6 +51,8 @@ class Model:
             self.layout[key] = array.shape[1]
             columns.append(array)
         self.name = name
+        #: (centre, radius) of a sphere holding the positions, for culling
+        self.sphere = bounding_sphere(columns[list(attributes).index("position")][:, :3])
         self.vertex_count = int(count or 0)
         self.vertices = np.ascontiguousarray(np.concatenate(columns, axis=1))
         self.indices: np.ndarray | None = None

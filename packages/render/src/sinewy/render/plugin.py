@@ -38,7 +38,7 @@ class RenderSettings:
     fog_density: float = 0.0
     shadows: bool = True
     shadow_size: int = 1024
-    shadow_cascades: int = 3
+    shadow_cascades: int = 2
     shadow_distance: float = 40.0
     shadow_bias: float = 1.5
 

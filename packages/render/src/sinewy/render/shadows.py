@@ -1,6 +1,6 @@
 """Shadow maps: cascades for the first shadow-casting sun, one map per shadow-casting spot,
 all tiles of one depth atlas, rendered before each 3D camera draws and sampled by
-``pbr.frag`` with 3x3 PCF (each tap a hardware 2x2 comparison).
+``pbr.frag`` with PCF: four taps, each a hardware 2x2 comparison (a 3x3 texel tent).
 
 A sun's cascades split the camera's view, out to ``shadow_distance``, into slices whose
 bounding spheres each get an orthographic map snapped to whole texels (the shadow does not
@@ -35,7 +35,7 @@ class ShadowSettings:
 
     shadows: bool = True
     shadow_size: int = 1024
-    shadow_cascades: int = 3
+    shadow_cascades: int = 2
     shadow_distance: float = 40.0
     shadow_bias: float = 1.5
 

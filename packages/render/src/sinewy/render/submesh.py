@@ -26,6 +26,7 @@ import moderngl
 import numpy as np
 from sinewy.core.assets import Mesh
 from sinewy.core.math import affine_inverse
+from sinewy.render.culling import bounding_sphere, runs, visible, world_spheres
 from sinewy.render.graphics import (
     DEFAULT_MATERIAL,
     DirectionalLight,
@@ -46,6 +47,9 @@ VERTEX_FLOATS = 8
 VERTEX_FORMAT = "4f 4f"
 SUBMESH_INPUTS = ("u_view_proj", "in_model")
 _COMMAND = 5  # uint32 per indirect command: count, instances, first index, base vertex, base
+#: A skinned submesh is culled by its rest pose's bounding sphere this many times larger (a pose
+#: reaches past the rest one).
+SKINNED_MARGIN = 1.5
 
 
 def submesh_shader() -> Shader:
@@ -86,6 +90,7 @@ class MeshData:
         self.parts = np.asarray(mesh.submeshes, dtype=np.int64)[:, :2]  # (first, count)
         self.materials = list(mesh.materials)
         self._mesh = mesh
+        self._sphere: tuple[np.ndarray, float] | None = None
         self._gpu: dict[int, tuple[moderngl.Context, moderngl.Buffer, moderngl.Buffer | None]] = {}
 
     def __repr__(self) -> str:
@@ -100,6 +105,14 @@ class MeshData:
         normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
         stream = vertex_stream(positions, normals, np.asarray(mesh.uvs))
         return stream if self.order is None else stream[self.order]
+
+    def bounds(self, *, skinned: bool = False) -> tuple[np.ndarray, float]:
+        """(centre, radius) of a sphere holding the static vertices; ``skinned``: the radius
+        times ``SKINNED_MARGIN``."""
+        if self._sphere is None:
+            self._sphere = bounding_sphere(self.static_vertices()[:, :3])
+        centre, radius = self._sphere
+        return centre, radius * (SKINNED_MARGIN if skinned else 1.0)
 
     def index_buffer(self, ctx: moderngl.Context) -> moderngl.Buffer:
         """The index buffer (uint32) in ``ctx``."""
@@ -185,7 +198,6 @@ class _Group:
     rows: np.ndarray  # transform rows of the members
     slots: list[VertexSlot | None] = field(default_factory=list)
     base: int = 0  # first model matrix of the group
-    first: int = 0  # first command of the group
 
     @property
     def instanced(self) -> bool:
@@ -201,6 +213,9 @@ class SubmeshRenderer:
         self.groups: list[_Group] = []
         self._seen: object = None
         self._rows = np.zeros(0, np.intp)
+        # each member's bounding sphere in the world (this frame), and the commands written last
+        self._centres, self._radii = np.zeros((0, 3)), np.zeros(0)
+        self._commands = np.zeros((0, _COMMAND), np.uint32)
         self._gpu: dict[int, dict[str, moderngl.Buffer]] = {}
         # (context, shader, mesh, source) -> (source generation, vertex array)
         self._vaos: dict[tuple[int, ...], tuple[int, moderngl.VertexArray]] = {}
@@ -228,11 +243,10 @@ class SubmeshRenderer:
         for key, group in groups.items():
             group.rows = np.array(rows[key], np.intp)
         ordered = sorted(groups.values(), key=lambda g: (id(g.shader), id(g.material)))
-        base = first = 0
+        base = 0
         for group in ordered:
-            group.base, group.first = base, first
+            group.base = base
             base += len(group.rows)
-            first += 1 if group.instanced else len(group.rows)
         self.groups = ordered
         self._rows = (np.concatenate([g.rows for g in ordered]) if ordered
                       else np.zeros(0, np.intp))
@@ -240,8 +254,8 @@ class SubmeshRenderer:
             owner for g in ordered for owner in (g.mesh, g.shader, *g.material.textures()))
 
     def prepare(self, ctx: moderngl.Context) -> None:
-        """Write the model matrices and the draw commands of this frame; free what no submesh
-        uses any more."""
+        """Write the model matrices of this frame and place the members' bounding spheres;
+        free what no submesh uses any more."""
         self.sync()
         for owner in self._owners.dropped():
             self._free(ctx, owner)
@@ -250,18 +264,38 @@ class SubmeshRenderer:
             return
         worlds = self.transforms.table.world[self._rows]
         self._models(ctx, count).write(np.ascontiguousarray(worlds.transpose(0, 2, 1)))
-        self._buffer(ctx, "commands", count * _COMMAND * 4).write(self._commands())
+        spheres = [world_spheres(worlds[g.base:g.base + len(g.rows)],
+                                 *g.mesh.bounds(skinned=g.source is not None))
+                   for g in self.groups]
+        self._centres = np.concatenate([centres for centres, _ in spheres])
+        self._radii = np.concatenate([radii for _, radii in spheres])
 
-    def _commands(self) -> np.ndarray:
-        rows = []
-        for group in self.groups:
+    def _cull(self, ctx: moderngl.Context, view_projection: np.ndarray,
+              groups: list[_Group]) -> list[tuple[_Group, int, int]]:
+        """Write the draw commands of the members of ``groups`` inside the view (a static
+        group's visible runs instanced, a command per other member); (group, first command,
+        commands) of each group with any."""
+        if not groups:
+            return []
+        seen = visible(view_projection, self._centres, self._radii)
+        rows: list[tuple[int, ...]] = []
+        drawn = []
+        for group in groups:
             first, size = (int(v) for v in group.mesh.parts[group.part])
+            inside = seen[group.base:group.base + len(group.rows)]
+            start = len(rows)
             if group.instanced:
-                rows.append((size, len(group.rows), first, 0, group.base))
+                rows.extend((size, int(n), first, 0, group.base + int(s))
+                            for s, n in runs(inside))
             else:
                 rows.extend((size, 1, first, 0 if slot is None else slot.base, group.base + i)
-                            for i, slot in enumerate(group.slots))
-        return np.array(rows, np.uint32)
+                            for i, slot in enumerate(group.slots) if inside[i])
+            if len(rows) > start:
+                drawn.append((group, start, len(rows) - start))
+        self._commands = np.array(rows, np.uint32).reshape(-1, _COMMAND)
+        if rows:
+            self._buffer(ctx, "commands", self._commands.nbytes).write(self._commands)
+        return drawn
 
     def _buffer(self, ctx: moderngl.Context, name: str, size: int) -> moderngl.Buffer:
         buffers = self._gpu.setdefault(id(ctx), {})
@@ -311,48 +345,48 @@ class SubmeshRenderer:
 
     def draw(self, ctx: moderngl.Context, view_projection: np.ndarray,
              light: DirectionalLight) -> int:
-        """Draw every group but the blended ones (depth tested); returns the number of draw
-        calls."""
-        calls = 0
-        for group in self.groups:
-            if not is_blended(group.material):
-                count = 1 if group.instanced else len(group.rows)
-                self._draw(ctx, group, view_projection, light, group.first, count)
-                calls += 1
+        """Draw the members inside the view of every group but the blended ones (depth
+        tested); returns the number of draw calls."""
+        drawn = self._cull(ctx, view_projection,
+                           [g for g in self.groups if not is_blended(g.material)])
+        for group, first, count in drawn:
+            self._draw(ctx, group, view_projection, light, first, count)
         ctx.disable(moderngl.CULL_FACE)
-        return calls
+        return len(drawn)
 
     def blended_draws(self, ctx: moderngl.Context, view_projection: np.ndarray,
                       light: DirectionalLight) -> list[tuple[float, Callable[[], None]]]:
         """(distance from the camera, draw) of every submesh with a blended material, each
         drawn on its own (the caller sorts them back to front)."""
         draws: list[tuple[float, Callable[[], None]]] = []
-        eye = camera_eye(view_projection) if self.groups else (0.0, 0.0, 0.0, 1.0)
-        for group in self.groups:
-            if not is_blended(group.material):
-                continue
-            centres = self.transforms.table.world[group.rows][:, :3, 3]
+        drawn = self._cull(ctx, view_projection,
+                           [g for g in self.groups if is_blended(g.material)])
+        if not drawn:
+            return draws
+        eye = camera_eye(view_projection)
+        for group, first, count in drawn:
+            members = self._commands[first:first + count, 4]  # each a model matrix
+            centres = self.transforms.table.world[self._rows[members]][:, :3, 3]
             for i, distance in enumerate(eye_distances(centres, eye)):
-                def draw(group: _Group = group, first: int = group.first + i) -> None:
-                    self._draw(ctx, group, view_projection, light, first, 1)
+                def draw(group: _Group = group, command: int = first + i) -> None:
+                    self._draw(ctx, group, view_projection, light, command, 1)
                 draws.append((float(distance), draw))
         return draws
 
     def draw_depth(self, ctx: moderngl.Context, view_projection: np.ndarray) -> int:
         """Draw the shadow casters' depth (``casts_shadow``) from the vertex buffers the
         submeshes draw from (a skinned stream as it was skinned this frame)."""
-        casters = [g for g in self.groups if casts_shadow(g.material)]
-        if not casters:
+        drawn = self._cull(ctx, view_projection,
+                           [g for g in self.groups if casts_shadow(g.material)])
+        if not drawn:
             return 0
         program = DEPTH_SUBMESH_SHADER.program(ctx)
         program["u_view_proj"].write(np.ascontiguousarray(view_projection.T, np.float32).tobytes())
-        for group in casters:
-            count = 1 if group.instanced else len(group.rows)
+        for group, first, count in drawn:
             group.material.bind(ctx, program)
             self._vao(ctx, group, DEPTH_SUBMESH_SHADER).render_indirect(
-                self._gpu[id(ctx)]["commands"], moderngl.TRIANGLES, count=count,
-                first=group.first)
-        return len(casters)
+                self._gpu[id(ctx)]["commands"], moderngl.TRIANGLES, count=count, first=first)
+        return len(drawn)
 
     def _draw(self, ctx: moderngl.Context, group: _Group, view_projection: np.ndarray,
               light: DirectionalLight, first: int, count: int) -> None:

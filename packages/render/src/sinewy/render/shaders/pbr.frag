@@ -83,7 +83,8 @@ vec3 aces(vec3 color) {  // ACES fitted by Stephen Hill (as the glTF-Sample-View
 }
 
 // The light reaching p from light i (0..1): the first of its layers whose tile holds p,
-// 3x3 taps of 2x2 hardware comparisons; 1 outside every layer.
+// four taps half a texel apart, each a 2x2 hardware comparison (a 3x3 texel tent); 1 outside
+// every layer.
 float shadow(int i, vec3 p, vec3 ng) {
     int first = int(u_light_shadow[i].x);
     if (first < 0) return 1.0;
@@ -95,12 +96,11 @@ float shadow(int i, vec3 p, vec3 ng) {
         vec4 tile = u_shadow_tile[k];
         if (any(lessThan(s.xy, tile.xy)) || any(greaterThan(s.xy, tile.zw)) || s.z > 1.0)
             continue;
-        vec2 texel = 1.0 / vec2(textureSize(u_shadow_atlas, 0));
-        float lit = 0.0;
-        for (int x = -1; x <= 1; ++x)
-            for (int y = -1; y <= 1; ++y)
-                lit += texture(u_shadow_atlas, vec3(s.xy + vec2(x, y) * texel, s.z));
-        return lit / 9.0;
+        vec2 texel = 0.5 / vec2(textureSize(u_shadow_atlas, 0));
+        return 0.25 * (texture(u_shadow_atlas, vec3(s.xy + vec2(-texel.x, -texel.y), s.z))
+                     + texture(u_shadow_atlas, vec3(s.xy + vec2(texel.x, -texel.y), s.z))
+                     + texture(u_shadow_atlas, vec3(s.xy + vec2(-texel.x, texel.y), s.z))
+                     + texture(u_shadow_atlas, vec3(s.xy + vec2(texel.x, texel.y), s.z)));
     }
     return 1.0;
 }
