@@ -15,6 +15,7 @@ from render_scenes import SIZE
 from sinewy.core.app import App, Stage
 from sinewy.render.camera import Camera3D, spawn_camera
 from sinewy.render.capture import Recorder
+from sinewy.render.context import RenderContext, RenderContextError
 from sinewy.render.graphics import DirectionalLight, GameObject
 from sinewy.render.lights import Output, PointLight, Sky, SpotLight, SunLight, spawn_light
 from sinewy.render.material import Texture
@@ -310,3 +311,36 @@ def test_the_skinned_character_casts_its_shadow(kenney, golden, gl) -> None:
     golden(frame, "pbr_character")
     darker = (frame.astype(int) - character_frame(kenney, shadows=False)).max(axis=2) < -15
     assert darker.sum() > 800, darker.sum()
+
+
+def edge_frame(msaa: int, *, headless: bool = True) -> np.ndarray:
+    """A white square turned 30 degrees on black, unlit (emissive), drawn with ``msaa``."""
+
+    def setup(app: App) -> None:
+        app.insert_resource(RenderSettings(*SIZE, headless=headless, msaa=msaa,
+                                           tone_mapping="none", shadows=False))
+        dark(app)
+        spawn_camera(app, Camera3D(fov_y=scenes.FOV_Y, clear_color=(0, 0, 0, 1)),
+                     position=scenes.EYE, target=(0, 0, 0))
+        GameObject(app, scenes.quad(3.0), PbrMaterial((0, 0, 0), emissive=(1, 1, 1)),
+                   rotation=(0.0, 0.0, np.sin(np.pi / 12), np.cos(np.pi / 12)))
+
+    return render_scenes.render_scene(setup, headless=headless).astype(int)
+
+
+def test_msaa_smooths_edges(gl) -> None:
+    """Without MSAA every pixel is black or white; with 4 samples the edge pixels take the
+    covered fraction (quarters), and the square's area is the same."""
+    plain, smooth = edge_frame(0), edge_frame(4)
+    assert set(np.unique(plain)) == {0, 255}
+    partial = (smooth[..., 0] > 0) & (smooth[..., 0] < 255)
+    assert partial.sum() > 150  # the edges, four of about 100 pixels
+    assert abs(srgb_decode(smooth / 255).mean() - srgb_decode(plain / 255).mean()) < 0.002
+    with pytest.raises(RenderContextError, match="msaa"):
+        RenderContext.create(8, 8, headless=True, samples=3)
+
+
+def test_msaa_in_a_window_smooths_edges(display) -> None:
+    window = edge_frame(4, headless=False)
+    partial = (window[..., 0] > 0) & (window[..., 0] < 255)
+    assert partial.sum() > 150, partial.sum()

@@ -194,7 +194,7 @@ def build_viewer(options: argparse.Namespace) -> Any:
     start = find_clip(asset, options.clip, source=str(path)) if asset.clips else None
     headless = bool(options.headless or options.record)
     plugins: list[Any] = [RenderPlugin(int(width), int(height), headless=headless,
-                                       title=f"sinewy view {options.file.name}"),
+                                       title=f"sinewy view {options.file.name}", msaa=4),
                           AnimPlugin(skinning=options.skinning)]
     try:
         from sinewy.input.plugin import InputPlugin

@@ -36,11 +36,14 @@ class RenderContext:
     """
 
     def __init__(
-        self, ctx: moderngl.Context, window: Any | None, size: tuple[int, int]
+        self, ctx: moderngl.Context, window: Any | None, size: tuple[int, int],
+        samples: int = 0,
     ) -> None:
         self.ctx = ctx
         self.window = window
+        self.samples = samples  # MSAA samples per pixel (0: none)
         self._offscreen: moderngl.Framebuffer | None = None
+        self._resolved: moderngl.Framebuffer | None = None  # MSAA frames resolved for read()
         self._egl_handle: int | None = None
         self._window_depth = 0  # nesting of use() blocks on a window's context
         self._gl_flush: Any = None  # glFlush of this context, resolved on first use
@@ -58,19 +61,25 @@ class RenderContext:
         title: str = "sinewy",
         visible: bool = True,
         vsync: bool = True,
+        samples: int = 0,
     ) -> RenderContext:
-        """A window when ``headless`` is False (or None and a display is there), else EGL."""
+        """A window when ``headless`` is False (or None and a display is there), else EGL;
+        ``samples`` per pixel of multisample anti-aliasing (0, 2, 4 or 8)."""
         if width <= 0 or height <= 0:
             raise RenderContextError(f"size {width}x{height}: expected positive width and height")
+        if samples not in (0, 2, 4, 8):
+            raise RenderContextError(f"msaa {samples!r}: expected 0, 2, 4 or 8 samples")
         if headless is None:
             headless = not display_available()
         if headless:
-            return cls.headless(width, height)
-        return cls.windowed(width, height, title=title, visible=visible, vsync=vsync)
+            return cls.headless(width, height, samples)
+        return cls.windowed(width, height, title=title, visible=visible, vsync=vsync,
+                            samples=samples)
 
     @classmethod
-    def headless(cls, width: int, height: int) -> RenderContext:
-        """A standalone EGL context rendering into an offscreen RGBA8 + depth framebuffer."""
+    def headless(cls, width: int, height: int, samples: int = 0) -> RenderContext:
+        """A standalone EGL context rendering into an offscreen RGBA8 + depth framebuffer
+        (multisampled with ``samples``)."""
         try:
             ctx = moderngl.create_standalone_context(backend="egl", require=GL_REQUIRE)
         except Exception as exc:
@@ -78,7 +87,10 @@ class RenderContext:
                 f"cannot create a headless EGL OpenGL 4.3 context: {exc}"
             ) from exc
         try:
-            context = cls(ctx, None, (width, height))
+            if samples > ctx.max_samples:
+                raise RenderContextError(f"msaa {samples}: this GL driver has at most "
+                                         f"{ctx.max_samples} samples")
+            context = cls(ctx, None, (width, height), samples)
         except BaseException:
             ctx.release()
             raise
@@ -94,9 +106,10 @@ class RenderContext:
         title: str = "sinewy",
         visible: bool = True,
         vsync: bool = True,
+        samples: int = 0,
     ) -> RenderContext:
         """A glfw window with an OpenGL 4.3 core context (``vsync``: swap on the display's
-        refresh)."""
+        refresh; ``samples`` of MSAA)."""
         _release_egl_current()
         if not glfw.init():
             raise RenderContextError(f"cannot initialise glfw: {_glfw_error()}")
@@ -106,6 +119,7 @@ class RenderContext:
         glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
         glfw.window_hint(glfw.VISIBLE, visible)
         glfw.window_hint(glfw.DEPTH_BITS, 24)
+        glfw.window_hint(glfw.SAMPLES, samples)
         window = glfw.create_window(width, height, title, None, None)
         if not window:
             message = _glfw_error()
@@ -121,7 +135,7 @@ class RenderContext:
             raise RenderContextError(f"the window's OpenGL context is unusable: {exc}") from exc
         finally:
             glfw.make_context_current(None)
-        return cls(ctx, window, tuple(glfw.get_framebuffer_size(window)))
+        return cls(ctx, window, tuple(glfw.get_framebuffer_size(window)), samples)
 
     @contextmanager
     def use(self) -> Iterator[RenderContext]:
@@ -180,8 +194,8 @@ class RenderContext:
                 )
             self._free_offscreen()
             self._offscreen = self.ctx.framebuffer(
-                color_attachments=[self.ctx.renderbuffer(size, 4)],
-                depth_attachment=self.ctx.depth_renderbuffer(size),
+                color_attachments=[self.ctx.renderbuffer(size, 4, samples=self.samples)],
+                depth_attachment=self.ctx.depth_renderbuffer(size, samples=self.samples),
             )
         self.size = size
 
@@ -216,15 +230,22 @@ class RenderContext:
         width, height = self.size
         with self.use():
             self.ctx.finish()
-            data = self.framebuffer.read(
-                viewport=(0, 0, width, height), components=3, alignment=1
-            )
+            source = self.framebuffer
+            if self.samples:  # a multisampled frame is resolved before it is read
+                if self._resolved is None or self._resolved.size != (width, height):
+                    self._free_resolved()
+                    self._resolved = self.ctx.framebuffer(
+                        color_attachments=[self.ctx.renderbuffer((width, height), 4)])
+                self.ctx.copy_framebuffer(self._resolved, source)
+                source = self._resolved
+            data = source.read(viewport=(0, 0, width, height), components=3, alignment=1)
         return np.frombuffer(data, np.uint8).reshape(height, width, 3)[::-1].copy()
 
     def release(self) -> None:
         """Free the GL objects, the context and the window."""
         with self.use():
             self._free_offscreen()
+            self._free_resolved()
         self.ctx.release()
         if self.window is None:
             _release_egl_current()
@@ -232,6 +253,12 @@ class RenderContext:
             glfw.destroy_window(self.window)
             glfw.terminate()
             self.window = None
+
+    def _free_resolved(self) -> None:
+        if self._resolved is not None:
+            self._resolved.color_attachments[0].release()
+            self._resolved.release()
+            self._resolved = None
 
     def _free_offscreen(self) -> None:
         if self._offscreen is None:

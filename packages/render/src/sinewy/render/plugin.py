@@ -22,7 +22,9 @@ from sinewy.render.transform import TRANSFORM_COLUMNS, Transforms
 @dataclass
 class RenderSettings:
     """Resource: the frame size, the window title, whether to render headless (None: when the
-    App is headless or no display is there) and whether a window waits for vertical sync; how
+    App is headless or no display is there), whether a window waits for vertical sync and its
+    ``msaa`` samples per pixel (0, 2, 4 or 8: multisample anti-aliasing, windows and headless;
+    0 by default, as the golden images are drawn; 4 smooths every edge); how
     the PBR path shows linear light: ``exposure`` (a multiplier), ``tone_mapping``
     (``"neutral"``: Khronos PBR Neutral, ``"aces"`` or ``"none"``), and exponential fog of
     ``fog_density`` per world unit (0: none) towards linear ``fog_color``."""
@@ -32,6 +34,7 @@ class RenderSettings:
     title: str = "sinewy"
     headless: bool | None = None
     vsync: bool = True
+    msaa: int = 0
     exposure: float = 1.0
     tone_mapping: str = "neutral"
     fog_color: tuple[float, float, float] = (0.5, 0.6, 0.7)
@@ -111,8 +114,9 @@ class RenderPlugin(Plugin):
         headless: bool | None = None,
         title: str = "sinewy",
         vsync: bool = True,
+        msaa: int = 0,
     ) -> None:
-        self.settings = RenderSettings(width, height, title, headless, vsync)
+        self.settings = RenderSettings(width, height, title, headless, vsync, msaa)
 
     @hookimpl
     def sinewy_run_options(self, parser: argparse.ArgumentParser) -> None:
@@ -159,7 +163,7 @@ class RenderPlugin(Plugin):
             headless = app.headless or not display_available()
         context = RenderContext.create(
             settings.width, settings.height, headless=headless, title=settings.title,
-            vsync=settings.vsync,
+            vsync=settings.vsync, samples=settings.msaa,
         )
         renderer = Renderer(
             context, app.resource(Transforms), app.resource(Sprites), app.resource(DirectionalLight)
