@@ -344,3 +344,36 @@ def test_msaa_in_a_window_smooths_edges(display) -> None:
     window = edge_frame(4, headless=False)
     partial = (window[..., 0] > 0) & (window[..., 0] < 255)
     assert partial.sum() > 150, partial.sum()
+
+
+def aces(color: np.ndarray) -> np.ndarray:
+    """Stephen Hill's ACES fit (the glTF-Sample-Viewer's), written from its listing."""
+    to_rrt = np.array([[0.59719, 0.35458, 0.04823], [0.07600, 0.90834, 0.01566],
+                       [0.02840, 0.13383, 0.83777]])
+    from_odt = np.array([[1.60475, -0.53108, -0.07367], [-0.10208, 1.10813, -0.00605],
+                         [-0.00327, -0.07276, 1.07602]])
+    v = to_rrt @ color
+    v = (v * (v + 0.0245786) - 0.000090537) / (v * (0.983729 * v + 0.4329510) + 0.238081)
+    return from_odt @ v
+
+
+def test_aces_tone_mapping(gl) -> None:
+    emissive = np.array([1.5, 0.6, 0.1])
+    shown = one_quad(PbrMaterial((0, 0, 0), emissive=tuple(emissive)), light=dark,
+                     settings=output(tone_mapping="aces"))
+    assert np.abs(shown - np.round(srgb_encode(aces(emissive)) * 255)).max() <= 1
+
+
+def test_fog_blends_towards_its_colour_with_distance(gl) -> None:
+    fog, density = np.array([0.2, 0.3, 0.5]), 0.15
+
+    def foggy(app: App) -> None:
+        output()(app)
+        app.resource(RenderSettings).fog_density = density
+        app.resource(RenderSettings).fog_color = tuple(fog)
+
+    shown = one_quad(PbrMaterial((0, 0, 0), emissive=(1.0, 0.5, 0.0)), light=dark,
+                     settings=foggy)
+    distance = scenes.EYE[2]  # the centre pixel looks straight at the quad
+    expected = fog + (np.array([1.0, 0.5, 0.0]) - fog) * np.exp(-density * distance)
+    assert np.abs(shown - np.round(srgb_encode(expected) * 255)).max() <= 1

@@ -35,15 +35,15 @@ class RenderSettings:
     headless: bool | None = None
     vsync: bool = True
     msaa: int = 0
-    exposure: float = 1.0
-    tone_mapping: str = "neutral"
-    fog_color: tuple[float, float, float] = (0.5, 0.6, 0.7)
-    fog_density: float = 0.0
-    shadows: bool = True
-    shadow_size: int = 1024
-    shadow_cascades: int = 2
-    shadow_distance: float = 40.0
-    shadow_bias: float = 1.5
+    exposure: float = Output.exposure  # defaults kept once, by Output and ShadowSettings
+    tone_mapping: str = Output.tone_mapping
+    fog_color: tuple[float, float, float] = Output.fog_color
+    fog_density: float = Output.fog_density
+    shadows: bool = ShadowSettings.shadows
+    shadow_size: int = ShadowSettings.shadow_size
+    shadow_cascades: int = ShadowSettings.shadow_cascades
+    shadow_distance: float = ShadowSettings.shadow_distance
+    shadow_bias: float = ShadowSettings.shadow_bias
 
     def output(self) -> Output:
         """The output settings, checked."""
