@@ -377,3 +377,44 @@ def test_fog_blends_towards_its_colour_with_distance(gl) -> None:
     distance = scenes.EYE[2]  # the centre pixel looks straight at the quad
     expected = fog + (np.array([1.0, 0.5, 0.0]) - fog) * np.exp(-density * distance)
     assert np.abs(shown - np.round(srgb_encode(expected) * 255)).max() <= 1
+
+
+def png(color) -> np.ndarray:
+    import io
+
+    from PIL import Image
+
+    out = io.BytesIO()
+    Image.new("RGBA", (2, 2), color).save(out, format="PNG")
+    return np.frombuffer(out.getvalue(), np.uint8)
+
+
+def test_an_assets_materials_become_pbr_materials(tmp_path: Path) -> None:
+    """Each texture slot takes its image (decoded once, shared), alpha modes map, and a bad
+    value names the file and material."""
+    import dataclasses
+
+    from sinewy.core.assets import Asset, ImageData, MaterialData
+    from sinewy.core.assets.model import ALPHA_MASK
+    from sinewy.render.assets import LoadedAsset
+
+    images = [ImageData(f"i{k}.png", png((40 * k, 0, 0, 255)), 2, 2) for k in range(3)]
+    base = MaterialData("metal", np.array([0.5, 0.4, 0.3, 1.0], np.float32),
+                        np.array([0.0, 0.1, 0.0], np.float32), 0.9, 0.2,
+                        base_color_texture=0, metallic_roughness_texture=1, normal_texture=2,
+                        normal_scale=0.5, occlusion_texture=1, emissive_texture=-1,
+                        alpha_mode=ALPHA_MASK, alpha_cutoff=0.25, double_sided=True)
+    asset = Asset(None, materials=[base], images=images)  # no nodes: only materials are read
+    (material,) = LoadedAsset(tmp_path / "a.snw", asset, []).materials()
+    assert material.base_color == pytest.approx((0.5, 0.4, 0.3, 1.0))
+    assert (material.metallic, material.roughness) == pytest.approx((0.9, 0.2))
+    assert material.emissive == pytest.approx((0.0, 0.1, 0.0))
+    assert material.metallic_roughness_texture is material.occlusion_texture  # decoded once
+    assert material.base_color_texture.pixels[0, 0, 0] == 0
+    assert material.normal_texture.pixels[0, 0, 0] == 80 and material.emissive_texture is None
+    assert (material.alpha_mode, material.alpha_cutoff, material.double_sided,
+            material.normal_scale) == ("mask", 0.25, True, 0.5)
+    broken = dataclasses.replace(base, base_color=np.array([np.nan, 0, 0, 1], np.float32))
+    asset.materials = [broken]
+    with pytest.raises(ValueError, match=r"a.snw: material 0 'metal': PbrMaterial base_color"):
+        LoadedAsset(tmp_path / "a.snw", asset, []).materials()

@@ -60,8 +60,14 @@ class LoadedAsset:
                 if 0 <= index < len(self.asset.images)}
             images = [self._texture(index) if index in used else None
                       for index in range(len(self.asset.images))]
-            self._materials = [PbrMaterial.from_data(data, images)
-                               for data in self.asset.materials]
+            made = []
+            for index, data in enumerate(self.asset.materials):
+                try:
+                    made.append(PbrMaterial.from_data(data, images))
+                except (TypeError, ValueError) as error:
+                    raise ValueError(f"{self.path.name}: material {index} {data.name!r}: "
+                                     f"{error}") from None
+            self._materials = made
         return self._materials
 
     def _texture(self, index: int) -> Texture | None:
