@@ -1,8 +1,8 @@
 """Graphics objects (a model with its shader, material and uniforms) and their instanced drawing.
 
-Objects that share shader, material and model are drawn with one instanced call; their world
-matrices go to one storage buffer written once per frame. An object with its own uniforms is
-drawn on its own.
+Objects that share shader, material and model are drawn instanced, one call per run of them
+inside the view (frustum culling by bounding spheres); their world matrices go to one storage
+buffer written once per frame. An object with its own uniforms is drawn on its own.
 """
 
 from __future__ import annotations

@@ -9,8 +9,9 @@ directly as its vertex buffer.
 
 Vertices are two vec4 each: position and u, normal and v (``in_position_u``, ``in_normal_v``).
 Every submesh sharing shader, material, mesh, range and vertex buffer is one
-``glMultiDrawElementsIndirect``: a command per skinned instance (its base vertex in the stream),
-one instanced command for static ones. The model matrices are written once per frame into one
+``glMultiDrawElementsIndirect`` per view, of the members inside it (frustum culling by
+bounding spheres): a command per skinned instance (its base vertex in the stream), an
+instanced command per run of static ones. The model matrices are written once per frame into one
 buffer read as an instanced attribute (each command's base instance picks its first): attribute
 fetch is vectorised in llvmpipe where a storage-buffer load per vertex is not.
 """

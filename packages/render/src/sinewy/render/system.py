@@ -1,8 +1,10 @@
 """The render system (Stage.RENDER): world matrices, sprite packing, then every camera in order.
 
-3D cameras draw the graphics objects with depth testing and the directional light; 2D cameras
-draw the sprites with alpha blending and no depth test. A frame with no camera is black and warns
-(a ``RuntimeWarning``, once per renderer).
+Each 3D camera first renders the shadow maps for its view (``shadows.py``), then draws the
+graphics objects and submeshes inside its view with depth testing (the lit path with the
+directional light, PBR materials with the Lighting block), then the blended ones back to front;
+2D cameras draw the sprites with alpha blending and no depth test. A frame with no camera is
+black and warns (a ``RuntimeWarning``, once per renderer).
 """
 
 from __future__ import annotations
