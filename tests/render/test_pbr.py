@@ -19,6 +19,7 @@ from sinewy.render.context import RenderContext, RenderContextError
 from sinewy.render.graphics import DirectionalLight, GameObject
 from sinewy.render.lights import Output, PointLight, Sky, SpotLight, SunLight, spawn_light
 from sinewy.render.material import Texture
+from sinewy.render.model import Model
 from sinewy.render.pbr import PbrMaterial
 from sinewy.render.plugin import RenderPlugin, RenderSettings
 
@@ -418,3 +419,34 @@ def test_an_assets_materials_become_pbr_materials(tmp_path: Path) -> None:
     asset.materials = [broken]
     with pytest.raises(ValueError, match=r"a.snw: material 0 'metal': PbrMaterial base_color"):
         LoadedAsset(tmp_path / "a.snw", asset, []).materials()
+
+
+def test_a_shadowed_spot_light_casts_the_cube_shadow_below_it(gl) -> None:
+    """A spot straight above the floating cube: with shadows the floor under the cube (where
+    the light's rays through the cube land, a disc about the cube's size) is unlit."""
+
+    def spot(shadows: bool):
+        def setup(app: App) -> None:
+            app.insert_resource(Sky(intensity=0.0))
+            spawn_camera(app, Camera3D(fov_y=scenes.FOV_Y, clear_color=(0, 0, 0, 1)),
+                         position=scenes.SHADOW_EYE, target=(0, 0, 0))
+            spawn_light(app, SpotLight(60.0, outer_angle=0.7, shadows=shadows),
+                        position=(0.0, 5.0, 0.0), target=(0.0, 0.0, 0.0))
+            GameObject(app, Model.plane(12.0), PbrMaterial((0.6, 0.6, 0.55)))
+            GameObject(app, Model.cube(scenes.BOX_SIZE), PbrMaterial((0.8, 0.3, 0.2)),
+                       position=scenes.BOX_CENTRE)
+
+        return render_scenes.render_scene(setup).astype(int)
+
+    lit, shadowed = spot(False), spot(True)
+    rays, points, ground = ground_pixels()
+    eye = np.array(scenes.SHADOW_EYE)
+    centre, half = np.array(scenes.BOX_CENTRE), scenes.BOX_SIZE / 2
+    seen = ground & ~box_hit(eye, rays, centre - half - 0.05, centre + half + 0.05)
+    to_spot = np.array([0.0, 5.0, 0.0]) - points
+    under = seen & box_hit(points, to_spot, centre - half + 0.1, centre + half - 0.1)
+    apart = seen & ~box_hit(points, to_spot, centre - half - 0.1, centre + half + 0.1) & (
+        np.linalg.norm(points[..., [0, 2]], axis=-1) < 2.5)
+    assert under.sum() > 100 and apart.sum() > 1000
+    assert shadowed[under].max() == 0 and lit[under].min() > 30
+    assert np.abs(shadowed[apart] - lit[apart]).max() <= 1
