@@ -44,6 +44,7 @@ class RenderSettings:
     shadow_cascades: int = ShadowSettings.shadow_cascades
     shadow_distance: float = ShadowSettings.shadow_distance
     shadow_bias: float = ShadowSettings.shadow_bias
+    shadow_taps: int = ShadowSettings.shadow_taps
 
     def output(self) -> Output:
         """The output settings, checked."""
@@ -52,7 +53,7 @@ class RenderSettings:
     def shadow_settings(self) -> ShadowSettings:
         """The shadow settings, checked (``shadows`` says what each field means)."""
         return ShadowSettings(self.shadows, self.shadow_size, self.shadow_cascades,
-                              self.shadow_distance, self.shadow_bias)
+                              self.shadow_distance, self.shadow_bias, self.shadow_taps)
 
 
 MAX_SIZE = 16384  # the frame size every OpenGL 4.3 driver supports (GL_MAX_RENDERBUFFER_SIZE)

@@ -1,6 +1,7 @@
 """Shadow maps: cascades for the first shadow-casting sun, one map per shadow-casting spot,
 all tiles of one depth atlas, rendered before each 3D camera draws and sampled by
-``pbr.frag`` with PCF: four taps, each a hardware 2x2 comparison (a 3x3 texel tent).
+``pbr.frag`` with PCF: one hardware 2x2 comparison (``shadow_taps=1``), or four of them half
+a texel apart (``shadow_taps=4``: a 3x3 texel tent, softer, about three times the cost).
 
 A sun's cascades split the camera's view, out to ``shadow_distance``, into slices whose
 bounding spheres each get an orthographic map snapped to whole texels (the shadow does not
@@ -31,13 +32,14 @@ class ShadowSettings:
     """``RenderSettings``' shadow fields: ``shadows`` on or off, ``shadow_size`` (pixels of
     one map), ``shadow_cascades`` (1..4) out to ``shadow_distance`` (world units from the
     camera), ``shadow_bias`` (in shadow texels: the receiver's offset along its normal, and
-    the casters' slope-scaled depth offset)."""
+    the casters' slope-scaled depth offset), ``shadow_taps`` (PCF: 1 or 4 comparisons)."""
 
     shadows: bool = True
     shadow_size: int = 1024
     shadow_cascades: int = 2
     shadow_distance: float = 40.0
     shadow_bias: float = 1.5
+    shadow_taps: int = 1
 
     def __post_init__(self) -> None:
         if not 16 <= int(self.shadow_size) <= 4096:
@@ -46,6 +48,8 @@ class ShadowSettings:
         if not 1 <= int(self.shadow_cascades) <= 4:
             raise ValueError(f"RenderSettings shadow_cascades {self.shadow_cascades!r}: "
                              "expected 1..4")
+        if self.shadow_taps not in (1, 4):
+            raise ValueError(f"RenderSettings shadow_taps {self.shadow_taps!r}: expected 1 or 4")
         for name in ("shadow_distance", "shadow_bias"):
             value = float(getattr(self, name))
             if not (np.isfinite(value) and value >= 0):
@@ -157,6 +161,7 @@ class Shadows:
         for name in rows:
             rows[name][:] = 0.0
         rows["light"][:, 0] = -1.0
+        block[3, 3] = settings.shadow_taps
         size = int(settings.shadow_size)
         texture, framebuffer = self.atlas(ctx, size)
         texture.use(SHADOW_UNIT)

@@ -14,7 +14,7 @@ layout(std140, binding = 0) uniform Lighting {
     vec4 u_ground;       // rgb: radiance from straight down
     vec4 u_fog;          // rgb: fog colour (linear), w: density per world unit (0: none)
     vec4 u_output;       // x exposure, y tone mapping (0 none, 1 Khronos PBR Neutral, 2 ACES),
-                         // z the number of lights
+                         // z the number of lights, w shadow taps (1 or 4)
     vec4 u_light_color[MAX_LIGHTS];      // rgb colour x intensity (lux or candela), w kind
     vec4 u_light_position[MAX_LIGHTS];   // xyz position, w range (0: unlimited)
     vec4 u_light_direction[MAX_LIGHTS];  // xyz the unit direction the light travels
@@ -83,8 +83,8 @@ vec3 aces(vec3 color) {  // ACES fitted by Stephen Hill (as the glTF-Sample-View
 }
 
 // The light reaching p from light i (0..1): the first of its layers whose tile holds p,
-// four taps half a texel apart, each a 2x2 hardware comparison (a 3x3 texel tent); 1 outside
-// every layer.
+// one 2x2 hardware comparison, or four half a texel apart (a 3x3 texel tent); 1 outside every
+// layer.
 float shadow(int i, vec3 p, vec3 ng) {
     int first = int(u_light_shadow[i].x);
     if (first < 0) return 1.0;
@@ -96,6 +96,7 @@ float shadow(int i, vec3 p, vec3 ng) {
         vec4 tile = u_shadow_tile[k];
         if (any(lessThan(s.xy, tile.xy)) || any(greaterThan(s.xy, tile.zw)) || s.z > 1.0)
             continue;
+        if (u_output.w < 1.5) return texture(u_shadow_atlas, s);
         vec2 texel = 0.5 / vec2(textureSize(u_shadow_atlas, 0));
         return 0.25 * (texture(u_shadow_atlas, vec3(s.xy + vec2(-texel.x, -texel.y), s.z))
                      + texture(u_shadow_atlas, vec3(s.xy + vec2(texel.x, -texel.y), s.z))
