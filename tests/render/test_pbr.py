@@ -450,3 +450,28 @@ def test_a_shadowed_spot_light_casts_the_cube_shadow_below_it(gl) -> None:
     assert under.sum() > 100 and apart.sum() > 1000
     assert shadowed[under].max() == 0 and lit[under].min() > 30
     assert np.abs(shadowed[apart] - lit[apart]).max() <= 1
+
+
+def test_uv_transforms_move_each_texture(gl) -> None:
+    """A base colour texture red on its left half, green on its right: offset by half in u
+    (KHR_texture_transform's matrix), the quad's left half shows green."""
+    halves = np.zeros((1, 2, 4), np.uint8)
+    halves[0, 0], halves[0, 1] = (255, 0, 0, 255), (0, 255, 0, 255)
+    texture = Texture(halves, filter="nearest")
+    shifted = np.tile(np.eye(3, dtype=np.float32)[:2], (5, 1, 1))
+    shifted[0, 0, 2] = 0.5  # u' = u + 0.5 for the base colour only
+
+    def left(material: PbrMaterial) -> np.ndarray:
+        frame = render_scenes.render_scene(lambda app: (
+            dark(app), spawn_camera(app, Camera3D(fov_y=scenes.FOV_Y), position=scenes.EYE,
+                                    target=(0, 0, 0)),
+            GameObject(app, scenes.quad(3.0), material)))
+        return frame[SIZE[1] // 2, SIZE[0] // 2 - 30].astype(int)
+
+    plain = left(PbrMaterial((0, 0, 0), emissive=(1, 1, 1), emissive_texture=texture))
+    moved = left(PbrMaterial((0, 0, 0), emissive=(1, 1, 1), emissive_texture=texture,
+                             uv_transforms=np.roll(shifted, 4, axis=0)))  # slot 4: emissive
+    assert plain[0] > 200 and plain[1] < 50, plain
+    assert moved[1] > 200 and moved[0] < 50, moved
+    with pytest.raises(ValueError, match="uv_transforms"):
+        PbrMaterial(uv_transforms=np.eye(3))

@@ -58,7 +58,10 @@ class PbrMaterial:
     light by ``occlusion_strength``. ``alpha_mode`` is ``"opaque"``, ``"mask"`` (fragments
     with alpha below ``alpha_cutoff`` are dropped) or ``"blend"`` (drawn after the opaque
     objects, back to front); a ``double_sided`` surface is lit on both faces, another has its
-    back faces culled. ``uniforms`` are extra values for a custom shader."""
+    back faces culled. ``uv_transforms`` (5, 2, 3), one per texture in ``TEXTURE_UNITS``
+    order, map the vertex uv to the texture's (``uv' = M @ (u, v, 1)``, glTF's
+    KHR_texture_transform; identity by default). ``uniforms`` are extra values for a custom
+    shader."""
 
     base_color: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
     metallic: float = 0.0
@@ -74,6 +77,8 @@ class PbrMaterial:
     alpha_mode: str = "opaque"
     alpha_cutoff: float = 0.5
     double_sided: bool = False
+    uv_transforms: np.ndarray = field(default_factory=lambda: np.tile(
+        np.eye(3, dtype=np.float32)[:2], (len(TEXTURE_UNITS), 1, 1)))
     uniforms: dict[str, object] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -103,6 +108,11 @@ class PbrMaterial:
             if value is not None and not isinstance(value, Texture):
                 raise TypeError(f"PbrMaterial {name[2:]} {value!r}: expected a Texture or None")
         self.double_sided = bool(self.double_sided)
+        transforms = np.asarray(self.uv_transforms, np.float32)
+        if transforms.shape != (len(TEXTURE_UNITS), 2, 3) or not np.isfinite(transforms).all():
+            raise ValueError(f"PbrMaterial uv_transforms of shape {transforms.shape}: expected "
+                             f"({len(TEXTURE_UNITS)}, 2, 3) finite numbers")
+        self.uv_transforms = transforms
 
     @property
     def blended(self) -> bool:
@@ -117,7 +127,8 @@ class PbrMaterial:
     def from_data(cls, data: MaterialData, images: list[Texture | None]) -> PbrMaterial:
         """The material of an asset's ``MaterialData``; ``images`` are the asset's decoded
         images (None where one did not decode: that texture is left out). Every texture is
-        sampled with the first UV set (the drawn vertex stream has one)."""
+        sampled with the first UV set (the drawn vertex stream has one), through its
+        ``uv_transforms``."""
 
         def image(index: int) -> Texture | None:
             return images[index] if 0 <= index < len(images) else None
@@ -131,7 +142,8 @@ class PbrMaterial:
             image(data.normal_texture), float(np.clip(data.normal_scale, -16, 16)),
             image(data.occlusion_texture), float(np.clip(data.occlusion_strength, 0.0, 1.0)),
             image(data.emissive_texture), ALPHA_MODES[mode if 0 <= mode < 3 else 0],
-            float(np.clip(data.alpha_cutoff, 0.0, 1.0)), bool(data.double_sided))
+            float(np.clip(data.alpha_cutoff, 0.0, 1.0)), bool(data.double_sided),
+            np.array(data.uv_transforms, np.float32))
 
     def bind(self, ctx: moderngl.Context, program: moderngl.Program) -> None:
         """Set the factors and bind the textures (units ``TEXTURE_UNITS``) that ``program``
@@ -148,6 +160,9 @@ class PbrMaterial:
         ):
             if name in program:
                 program[name].value = value
+        if "u_uv_transforms" in program:  # mat3x2: three columns of two
+            program["u_uv_transforms"].write(
+                np.ascontiguousarray(self.uv_transforms.transpose(0, 2, 1)).tobytes())
         for name, unit in TEXTURE_UNITS.items():
             if name in program:
                 texture = getattr(self, name[2:])

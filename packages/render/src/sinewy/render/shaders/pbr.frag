@@ -44,6 +44,7 @@ uniform sampler2D u_normal_texture;
 uniform sampler2D u_occlusion_texture;
 uniform sampler2D u_emissive_texture;
 uniform int u_texture_mask;  // which textures the material has: bit k for TEXTURE_UNITS' k
+uniform mat3x2 u_uv_transforms[5];  // each texture's uv' = M (u, v, 1), KHR_texture_transform
 uniform vec4 u_eye;  // the camera's position (w = 1), or the direction towards it (w = 0)
 
 out vec4 f_color;
@@ -113,13 +114,13 @@ vec3 sky(vec3 direction) {
 void main() {
     vec4 base = u_base_color;
     if ((u_texture_mask & 1) != 0) {
-        vec4 texel = texture(u_base_color_texture, v_uv);
+        vec4 texel = texture(u_base_color_texture, u_uv_transforms[0] * vec3(v_uv, 1.0));
         base *= vec4(srgb_decode(texel.rgb), texel.a);
     }
     if (base.a < u_alpha_cutoff) discard;
     float metallic = u_metallic, roughness = u_roughness;
     if ((u_texture_mask & 2) != 0) {
-        vec4 mr = texture(u_metallic_roughness_texture, v_uv);
+        vec4 mr = texture(u_metallic_roughness_texture, u_uv_transforms[1] * vec3(v_uv, 1.0));
         metallic = clamp(metallic * mr.b, 0.0, 1.0);
         roughness = clamp(roughness * mr.g, 0.0, 1.0);
     }
@@ -132,14 +133,15 @@ void main() {
     vec3 n = ng;
     if ((u_texture_mask & 4) != 0) {  // tangent frame from derivatives: dp = T du + B dv
         vec3 dp_dx = dFdx(v_world), dp_dy = dFdy(v_world);
-        vec2 duv_dx = dFdx(v_uv), duv_dy = dFdy(v_uv);
+        vec2 uv = u_uv_transforms[2] * vec3(v_uv, 1.0);
+        vec2 duv_dx = dFdx(uv), duv_dy = dFdy(uv);
         vec3 t = duv_dy.t * dp_dx - duv_dx.t * dp_dy;
         float det = duv_dx.s * duv_dy.t - duv_dy.s * duv_dx.t;
         if (abs(det) > 1e-20 && dot(t, t) > 1e-30) {
             t = normalize((t - ng * dot(ng, t)) * sign(det));
             vec3 b_uv = (duv_dx.s * dp_dy - duv_dy.s * dp_dx) * sign(det);
             vec3 b = cross(ng, t) * (dot(cross(ng, t), b_uv) < 0.0 ? -1.0 : 1.0);  // mirrored
-            vec3 m = texture(u_normal_texture, v_uv).rgb * 2.0 - 1.0;
+            vec3 m = texture(u_normal_texture, uv).rgb * 2.0 - 1.0;
             m.xy *= u_normal_scale;
             n = normalize(mat3(t, b, ng) * m);
         }
@@ -188,7 +190,8 @@ void main() {
     // ambient: the sky's radiance, diffuse along the normal, specular along the reflection
     // (Karis's analytic fit of the split-sum's scale and bias for a rough environment)
     float occlusion = (u_texture_mask & 8) == 0 ? 1.0
-        : 1.0 + u_occlusion_strength * (texture(u_occlusion_texture, v_uv).r - 1.0);
+        : 1.0 + u_occlusion_strength
+              * (texture(u_occlusion_texture, u_uv_transforms[3] * vec3(v_uv, 1.0)).r - 1.0);
     const vec4 c0 = vec4(-1.0, -0.0275, -0.572, 0.022);
     const vec4 c1 = vec4(1.0, 0.0425, 1.04, -0.04);
     vec4 r = roughness * c0 + c1;
@@ -196,7 +199,10 @@ void main() {
     vec2 env = vec2(-1.04, 1.04) * a004 + r.zw;
     color += occlusion * (c_diff * sky(n) + (f0 * env.x + env.y) * sky(reflect(-v, n)));
     vec3 emissive = u_emissive;
-    if ((u_texture_mask & 16) != 0) emissive *= srgb_decode(texture(u_emissive_texture, v_uv).rgb);
+    if ((u_texture_mask & 16) != 0) {
+        vec2 uv = u_uv_transforms[4] * vec3(v_uv, 1.0);
+        emissive *= srgb_decode(texture(u_emissive_texture, uv).rgb);
+    }
     color += emissive;
     if (u_fog.w > 0.0) {
         float distance = length(u_eye.w > 0.5 ? u_eye.xyz - v_world : vec3(0.0));
