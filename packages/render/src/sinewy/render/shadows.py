@@ -162,11 +162,11 @@ class Shadows:
             rows[name][:] = 0.0
         rows["light"][:, 0] = -1.0
         block[3, 3] = settings.shadow_taps
+        if not layers:  # the atlas is made (and bound) only when something casts
+            return 0
         size = int(settings.shadow_size)
         texture, framebuffer = self.atlas(ctx, size)
         texture.use(SHADOW_UNIT)
-        if not layers:
-            return 0
         framebuffer.use()
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
