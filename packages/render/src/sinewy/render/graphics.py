@@ -1,22 +1,31 @@
 """Graphics objects (a model with its shader, material and uniforms) and their instanced drawing.
 
-Objects that share shader, material and model are drawn with one instanced call; their world
-matrices go to one storage buffer written once per frame. An object with its own uniforms is
-drawn on its own.
+Objects that share shader, material and model are drawn instanced, one call per run of them
+inside the view (frustum culling by bounding spheres); their world matrices go to one storage
+buffer written once per frame. An object with its own uniforms is drawn on its own.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import moderngl
 import numpy as np
 from sinewy.core.store import Watch, check_world
+from sinewy.render.culling import runs, visible, world_spheres
 from sinewy.render.material import WHITE, Material, Texture
 from sinewy.render.model import Model
+from sinewy.render.pbr import (
+    DEPTH_MESH_SHADER,
+    FLAT_NORMAL,
+    PBR_MESH_SHADER,
+    PbrMaterial,
+    casts_shadow,
+)
 from sinewy.render.shader import Shader, ShaderError, mesh_shader, require_inputs
+from sinewy.render.shadows import SHADOW_UNIT
 from sinewy.render.transform import Transform, Transforms
 
 if TYPE_CHECKING:
@@ -29,25 +38,28 @@ DEFAULT_MATERIAL = Material()
 
 @dataclass(eq=False)
 class GraphicsObject:
-    """Component: draw ``model`` with ``shader`` (default: the lit mesh shader) and ``material``,
-    at the entity's Transform. ``uniforms`` are extra values for this object's shader.
+    """Component: draw ``model`` with ``shader`` and ``material`` at the entity's Transform
+    (the default shader is the lit mesh shader, the PBR one for a ``PbrMaterial``).
+    ``uniforms`` are extra values for this object's shader.
 
     Objects are grouped when components are added or removed: to change an object's model,
     material or shader (or hide it), replace or remove the component.
     """
 
     model: Model
-    material: Material = DEFAULT_MATERIAL
+    material: Material | PbrMaterial = DEFAULT_MATERIAL
     shader: Shader = DEFAULT_MESH_SHADER
     uniforms: dict[str, object] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        for name, kind in (("model", Model), ("material", Material), ("shader", Shader)):
+        for name, kinds in (("model", (Model,)), ("material", (Material, PbrMaterial)),
+                            ("shader", (Shader,))):
             value = getattr(self, name)
-            if not isinstance(value, kind):
-                raise TypeError(
-                    f"GraphicsObject.{name} = {value!r}: expected a {kind.__name__}"
-                )
+            if not isinstance(value, kinds):
+                raise TypeError(f"GraphicsObject.{name} = {value!r}: expected a "
+                                f"{' or '.join(kind.__name__ for kind in kinds)}")
+        if isinstance(self.material, PbrMaterial) and self.shader is DEFAULT_MESH_SHADER:
+            self.shader = PBR_MESH_SHADER
 
 
 @dataclass
@@ -129,12 +141,22 @@ def camera_eye(view_projection: np.ndarray) -> tuple[float, float, float, float]
 
 
 def apply_material(ctx: moderngl.Context, program: moderngl.Program, shader: Shader,
-                   material: Material, light: DirectionalLight,
+                   material: Material | PbrMaterial, light: DirectionalLight,
                    uniforms: dict[str, object] | None = None,
                    view_projection: np.ndarray | None = None) -> None:
     """Set the lit-mesh uniforms a program declares (colour, texture on unit 0, emissive,
-    metallic, roughness, the light, the camera's ``u_eye`` from ``view_projection``) and the
-    material's and the object's own uniforms (those must exist)."""
+    metallic, roughness, the light, the camera's ``u_eye`` from ``view_projection``; a
+    ``PbrMaterial`` binds its own) and the material's and the object's own uniforms (those must
+    exist)."""
+    if "u_eye" in program and view_projection is not None:
+        program["u_eye"].value = camera_eye(view_projection)
+    if isinstance(material, PbrMaterial):
+        material.bind(ctx, program)
+        if "u_shadow_atlas" in program:
+            program["u_shadow_atlas"].value = SHADOW_UNIT
+        for name, value in {**material.uniforms, **(uniforms or {})}.items():
+            _set_uniform(program, shader, name, value)
+        return
     for name, value in (
         ("u_color", material.color),
         ("u_emissive", material.emissive),
@@ -146,13 +168,33 @@ def apply_material(ctx: moderngl.Context, program: moderngl.Program, shader: Sha
     ):
         if name in program:
             program[name].value = value
-    if "u_eye" in program and view_projection is not None:
-        program["u_eye"].value = camera_eye(view_projection)
     if "u_texture" in program:
         (material.texture or WHITE).texture(ctx).use(0)
         program["u_texture"].value = 0
     for name, value in {**material.uniforms, **(uniforms or {})}.items():
         _set_uniform(program, shader, name, value)
+
+
+def is_blended(material: Material | PbrMaterial) -> bool:
+    """True for a material drawn after the opaque ones, back to front."""
+    return isinstance(material, PbrMaterial) and material.blended
+
+
+def cull_faces(ctx: moderngl.Context, material: Material | PbrMaterial) -> None:
+    """Cull back faces for a single-sided ``PbrMaterial`` (glTF's rule), else draw both."""
+    if isinstance(material, PbrMaterial) and not material.double_sided:
+        ctx.enable(moderngl.CULL_FACE)
+    else:
+        ctx.disable(moderngl.CULL_FACE)
+
+
+def eye_distances(points: np.ndarray, eye: tuple[float, float, float, float]) -> np.ndarray:
+    """Distances of world ``points`` (N, 3) from ``camera_eye``'s eye (a position, or for an
+    orthographic camera the direction towards it: then the depth along it)."""
+    position = np.asarray(eye[:3], np.float64)
+    if eye[3] > 0.5:
+        return np.linalg.norm(points - position, axis=1)
+    return -(points @ position)
 
 
 class MeshRenderer:
@@ -164,6 +206,7 @@ class MeshRenderer:
         self._generation = -1
         self._watch = Watch(Transform, GraphicsObject)
         self._rows = np.zeros(0, np.intp)  # transform rows of every drawn object, group by group
+        self._centres, self._radii = np.zeros((0, 3)), np.zeros(0)  # bounding spheres, world
         self._gpu: dict[int, tuple[moderngl.Context, moderngl.Buffer]] = {}
         # (context, shader, model) -> vertex array
         self._vaos: dict[tuple[int, int, int], moderngl.VertexArray] = {}
@@ -199,7 +242,7 @@ class MeshRenderer:
         ] + single
         groups.sort(key=lambda g: (id(g.shader), id(g.material)))
         self._owners.regrouped(
-            owner for g in groups for owner in (g.model, g.shader, g.material.texture))
+            owner for g in groups for owner in (g.model, g.shader, *g.material.textures()))
         base = 0
         for group in groups:
             group.base = base
@@ -219,6 +262,20 @@ class MeshRenderer:
         worlds = self.transforms.table.world[self._rows]
         storage = self._storage(ctx, count)
         storage.write(np.ascontiguousarray(worlds.transpose(0, 2, 1)))
+        spheres = [world_spheres(worlds[g.base:g.base + len(g.rows)], *g.model.sphere)
+                   for g in self.groups]
+        self._centres = np.concatenate([centres for centres, _ in spheres])
+        self._radii = np.concatenate([radii for _, radii in spheres])
+
+    def _visible_runs(self, view_projection: np.ndarray, group: _Group) -> np.ndarray:
+        """(first row in the storage buffer, rows) of each run of the group's members inside
+        the view."""
+        end = group.base + len(group.rows)
+        inside = visible(view_projection, self._centres[group.base:end],
+                         self._radii[group.base:end])
+        found = runs(inside)
+        found[:, 0] += group.base
+        return found
 
     def _storage(self, ctx: moderngl.Context, count: int) -> moderngl.Buffer:
         cached = self._gpu.get(id(ctx))
@@ -256,21 +313,76 @@ class MeshRenderer:
     def draw(
         self, ctx: moderngl.Context, view_projection: np.ndarray, light: DirectionalLight
     ) -> int:
-        """Draw every group with depth testing; returns the number of draw calls."""
+        """Draw every group but the blended ones with depth testing; returns the number of draw
+        calls."""
         if not self.groups:
             return 0
         self._storage(ctx, len(self._rows)).bind_to_storage_buffer(1)
-        matrix = np.ascontiguousarray(view_projection.T, np.float32).tobytes()
+        calls = 0
         for group in self.groups:
-            shader, material = group.shader, group.material
-            program = shader.program(ctx)
-            vao = self._vao(ctx, shader, program, group.model)
-            program["u_view_proj"].write(matrix)
-            program["u_base"].value = group.base
-            apply_material(ctx, program, shader, material, light, group.uniforms,
-                           view_projection)
-            vao.render(instances=len(group.rows))
-        return len(self.groups)
+            if not is_blended(group.material):
+                calls += self._draw(ctx, group, view_projection, light,
+                                    self._visible_runs(view_projection, group))
+        ctx.disable(moderngl.CULL_FACE)
+        return calls
+
+    def blended_draws(self, ctx: moderngl.Context, view_projection: np.ndarray,
+                      light: DirectionalLight) -> list[tuple[float, Callable[[], None]]]:
+        """(distance from the camera, draw) of every object with a blended material, each
+        drawn on its own (the caller sorts them back to front)."""
+        draws: list[tuple[float, Callable[[], None]]] = []
+        groups = [g for g in self.groups if is_blended(g.material)]
+        if not groups:
+            return draws
+        storage = self._storage(ctx, len(self._rows))
+        eye = camera_eye(view_projection)
+        for group in groups:
+            members = np.concatenate([np.arange(base, base + count) for base, count
+                                      in self._visible_runs(view_projection, group)] + [[]])
+            members = members.astype(np.intp)
+            centres = self.transforms.table.world[self._rows[members]][:, :3, 3]
+            for member, distance in zip(members, eye_distances(centres, eye), strict=True):
+                def draw(group: _Group = group, base: int = int(member)) -> None:
+                    storage.bind_to_storage_buffer(1)
+                    self._draw(ctx, group, view_projection, light, np.array([[base, 1]]))
+                draws.append((float(distance), draw))
+        return draws
+
+    def draw_depth(self, ctx: moderngl.Context, view_projection: np.ndarray) -> int:
+        """Draw the shadow casters' depth (``casts_shadow``) for the shadow pass."""
+        casters = [g for g in self.groups if casts_shadow(g.material)]
+        if not casters:
+            return 0
+        self._storage(ctx, len(self._rows)).bind_to_storage_buffer(1)
+        program = DEPTH_MESH_SHADER.program(ctx)
+        program["u_view_proj"].write(np.ascontiguousarray(view_projection.T, np.float32).tobytes())
+        calls = 0
+        for group in casters:
+            group.material.bind(ctx, program)
+            vao = self._vao(ctx, DEPTH_MESH_SHADER, program, group.model)
+            for base, count in self._visible_runs(view_projection, group):
+                program["u_base"].value = int(base)
+                vao.render(instances=int(count))
+                calls += 1
+        return calls
+
+    def _draw(self, ctx: moderngl.Context, group: _Group, view_projection: np.ndarray,
+              light: DirectionalLight, drawn: np.ndarray) -> int:
+        """Draw the ``drawn`` runs (first storage row, rows) of ``group``; returns the draw
+        calls."""
+        if not len(drawn):
+            return 0
+        program = group.shader.program(ctx)
+        vao = self._vao(ctx, group.shader, program, group.model)
+        program["u_view_proj"].write(np.ascontiguousarray(view_projection.T, np.float32).tobytes())
+        apply_material(ctx, program, group.shader, group.material, light, group.uniforms,
+                       view_projection)
+        cull_faces(ctx, group.material)
+        base = program["u_base"]
+        for first, count in drawn.tolist():
+            base.value = first
+            vao.render(instances=count)
+        return len(drawn)
 
     def release(self, ctx: moderngl.Context) -> None:
         """Free the GL objects made for ``ctx``."""
@@ -281,7 +393,8 @@ class MeshRenderer:
             cached[1].release()
         for owner in self._owners.everything():
             owner.release(ctx)
-        WHITE.release(ctx)
+        for shared in (WHITE, FLAT_NORMAL, DEPTH_MESH_SHADER):
+            shared.release(ctx)
 
     def _free(self, ctx: moderngl.Context, owner: Model | Shader | Texture) -> None:
         """Free ``owner``'s GL objects in ``ctx`` and the vertex arrays made with them."""

@@ -12,6 +12,8 @@ from sinewy.core.plugin import Plugin, hookimpl
 from sinewy.render.capture import Recorder
 from sinewy.render.context import RenderContext, display_available
 from sinewy.render.graphics import DirectionalLight
+from sinewy.render.lights import Output, Sky
+from sinewy.render.shadows import ShadowSettings
 from sinewy.render.sprites import Sprites
 from sinewy.render.system import Renderer
 from sinewy.render.transform import TRANSFORM_COLUMNS, Transforms
@@ -20,13 +22,38 @@ from sinewy.render.transform import TRANSFORM_COLUMNS, Transforms
 @dataclass
 class RenderSettings:
     """Resource: the frame size, the window title, whether to render headless (None: when the
-    App is headless or no display is there) and whether a window waits for vertical sync."""
+    App is headless or no display is there), whether a window waits for vertical sync and its
+    ``msaa`` samples per pixel (0, 2, 4 or 8: multisample anti-aliasing, windows and headless;
+    0 by default, as the golden images are drawn; 4 smooths every edge); how
+    the PBR path shows linear light: ``exposure`` (a multiplier), ``tone_mapping``
+    (``"neutral"``: Khronos PBR Neutral, ``"aces"`` or ``"none"``), and exponential fog of
+    ``fog_density`` per world unit (0: none) towards linear ``fog_color``."""
 
     width: int = 640
     height: int = 480
     title: str = "sinewy"
     headless: bool | None = None
     vsync: bool = True
+    msaa: int = 0
+    exposure: float = Output.exposure  # defaults kept once, by Output and ShadowSettings
+    tone_mapping: str = Output.tone_mapping
+    fog_color: tuple[float, float, float] = Output.fog_color
+    fog_density: float = Output.fog_density
+    shadows: bool = ShadowSettings.shadows
+    shadow_size: int = ShadowSettings.shadow_size
+    shadow_cascades: int = ShadowSettings.shadow_cascades
+    shadow_distance: float = ShadowSettings.shadow_distance
+    shadow_bias: float = ShadowSettings.shadow_bias
+    shadow_taps: int = ShadowSettings.shadow_taps
+
+    def output(self) -> Output:
+        """The output settings, checked."""
+        return Output(self.exposure, self.tone_mapping, self.fog_color, self.fog_density)
+
+    def shadow_settings(self) -> ShadowSettings:
+        """The shadow settings, checked (``shadows`` says what each field means)."""
+        return ShadowSettings(self.shadows, self.shadow_size, self.shadow_cascades,
+                              self.shadow_distance, self.shadow_bias, self.shadow_taps)
 
 
 MAX_SIZE = 16384  # the frame size every OpenGL 4.3 driver supports (GL_MAX_RENDERBUFFER_SIZE)
@@ -58,6 +85,9 @@ def render_system(app: App) -> None:
     """RENDER: draw the frame (interpolated by ``app.time.alpha``), record it, present it."""
     renderer = app.resource(Renderer)
     renderer.light = app.resource(DirectionalLight)  # the resource may have been replaced
+    renderer.sky = app.resource(Sky)
+    settings = app.resource(RenderSettings)
+    renderer.output, renderer.shadow_settings = settings.output(), settings.shadow_settings()
     with renderer.context.use():
         renderer.render(app.time.alpha)
         if app.has_resource(Recorder):
@@ -72,7 +102,7 @@ def render_system(app: App) -> None:
 class RenderPlugin(Plugin):
     """Draws the world: Transforms, GraphicsObjects, Sprites and Cameras, in a glfw window or
     headless (EGL, offscreen). Resources: ``RenderSettings``, ``Transforms``, ``Sprites``,
-    ``DirectionalLight``; from startup ``Renderer`` and ``Window``."""
+    ``DirectionalLight``, ``Sky``; from startup ``Renderer`` and ``Window``."""
 
     name = "render"
     distribution = "sinewy-render"
@@ -85,8 +115,9 @@ class RenderPlugin(Plugin):
         headless: bool | None = None,
         title: str = "sinewy",
         vsync: bool = True,
+        msaa: int = 0,
     ) -> None:
-        self.settings = RenderSettings(width, height, title, headless, vsync)
+        self.settings = RenderSettings(width, height, title, headless, vsync, msaa)
 
     @hookimpl
     def sinewy_run_options(self, parser: argparse.ArgumentParser) -> None:
@@ -115,6 +146,8 @@ class RenderPlugin(Plugin):
             app.insert_resource(self.settings)
         if not app.has_resource(DirectionalLight):
             app.insert_resource(DirectionalLight())
+        if not app.has_resource(Sky):
+            app.insert_resource(Sky())
         table = Table(app.arena, TRANSFORM_COLUMNS, name="transform")
         app.insert_resource(Transforms(table, world=app.world))
         app.insert_resource(Sprites(app.arena, world=app.world))
@@ -131,7 +164,7 @@ class RenderPlugin(Plugin):
             headless = app.headless or not display_available()
         context = RenderContext.create(
             settings.width, settings.height, headless=headless, title=settings.title,
-            vsync=settings.vsync,
+            vsync=settings.vsync, samples=settings.msaa,
         )
         renderer = Renderer(
             context, app.resource(Transforms), app.resource(Sprites), app.resource(DirectionalLight)

@@ -9,14 +9,16 @@ directly as its vertex buffer.
 
 Vertices are two vec4 each: position and u, normal and v (``in_position_u``, ``in_normal_v``).
 Every submesh sharing shader, material, mesh, range and vertex buffer is one
-``glMultiDrawElementsIndirect``: a command per skinned instance (its base vertex in the stream),
-one instanced command for static ones. The model matrices are written once per frame into one
+``glMultiDrawElementsIndirect`` per view, of the members inside it (frustum culling by
+bounding spheres): a command per skinned instance (its base vertex in the stream), an
+instanced command per run of static ones. The model matrices are written once per frame into one
 buffer read as an instanced attribute (each command's base instance picks its first): attribute
 fetch is vectorised in llvmpipe where a storage-buffer load per vertex is not.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -25,8 +27,19 @@ import numpy as np
 from sinewy.core.assets import Mesh
 from sinewy.core.math import affine_inverse
 from sinewy.core.store import Watch, check_world
-from sinewy.render.graphics import DEFAULT_MATERIAL, DirectionalLight, GLOwners, apply_material
+from sinewy.render.culling import bounding_sphere, runs, visible, world_spheres
+from sinewy.render.graphics import (
+    DEFAULT_MATERIAL,
+    DirectionalLight,
+    GLOwners,
+    apply_material,
+    camera_eye,
+    cull_faces,
+    eye_distances,
+    is_blended,
+)
 from sinewy.render.material import Material, Texture
+from sinewy.render.pbr import DEPTH_SUBMESH_SHADER, PBR_SUBMESH_SHADER, PbrMaterial, casts_shadow
 from sinewy.render.shader import Shader, require_inputs
 from sinewy.render.transform import Transform, Transforms
 
@@ -35,6 +48,9 @@ VERTEX_FLOATS = 8
 VERTEX_FORMAT = "4f 4f"
 SUBMESH_INPUTS = ("u_view_proj", "in_model")
 _COMMAND = 5  # uint32 per indirect command: count, instances, first index, base vertex, base
+#: A skinned submesh is culled by its rest pose's bounding sphere this many times larger (a pose
+#: reaches past the rest one).
+SKINNED_MARGIN = 1.5
 
 
 def submesh_shader() -> Shader:
@@ -75,6 +91,7 @@ class MeshData:
         self.parts = np.asarray(mesh.submeshes, dtype=np.int64)[:, :2]  # (first, count)
         self.materials = list(mesh.materials)
         self._mesh = mesh
+        self._sphere: tuple[np.ndarray, float] | None = None
         self._gpu: dict[int, tuple[moderngl.Context, moderngl.Buffer, moderngl.Buffer | None]] = {}
 
     def __repr__(self) -> str:
@@ -89,6 +106,14 @@ class MeshData:
         normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
         stream = vertex_stream(positions, normals, np.asarray(mesh.uvs))
         return stream if self.order is None else stream[self.order]
+
+    def bounds(self, *, skinned: bool = False) -> tuple[np.ndarray, float]:
+        """(centre, radius) of a sphere holding the static vertices; ``skinned``: the radius
+        times ``SKINNED_MARGIN``."""
+        if self._sphere is None:
+            self._sphere = bounding_sphere(self.static_vertices()[:, :3])
+        centre, radius = self._sphere
+        return centre, radius * (SKINNED_MARGIN if skinned else 1.0)
 
     def index_buffer(self, ctx: moderngl.Context) -> moderngl.Buffer:
         """The index buffer (uint32) in ``ctx``."""
@@ -141,12 +166,13 @@ class VertexSlot:
 @dataclass(eq=False)
 class Submesh:
     """Component: part ``part`` of ``mesh`` drawn with ``material`` (a per-submesh material
-    plugs in here) and ``shader`` at the entity's Transform; its vertices are the mesh's own
-    (``vertices=None``) or a ``VertexSlot`` of a skinned stream."""
+    plugs in here) and ``shader`` (the PBR one for a ``PbrMaterial``) at the entity's
+    Transform; its vertices are the mesh's own (``vertices=None``) or a ``VertexSlot`` of a
+    skinned stream."""
 
     mesh: MeshData
     part: int = 0
-    material: Material = DEFAULT_MATERIAL
+    material: Material | PbrMaterial = DEFAULT_MATERIAL
     vertices: VertexSlot | None = None
     shader: Shader = DEFAULT_SUBMESH_SHADER
 
@@ -156,21 +182,28 @@ class Submesh:
         if not 0 <= self.part < len(self.mesh.parts):
             raise ValueError(f"Submesh.part = {self.part!r}: mesh {self.mesh.name!r} has parts "
                              f"0..{len(self.mesh.parts) - 1}")
-        if not isinstance(self.material, Material):
-            raise TypeError(f"Submesh.material = {self.material!r}: expected a Material")
+        if not isinstance(self.material, (Material, PbrMaterial)):
+            raise TypeError(f"Submesh.material = {self.material!r}: expected a Material or "
+                            "PbrMaterial")
+        if isinstance(self.material, PbrMaterial) and self.shader is DEFAULT_SUBMESH_SHADER:
+            self.shader = PBR_SUBMESH_SHADER
 
 
 @dataclass(eq=False)
 class _Group:
     shader: Shader
-    material: Material
+    material: Material | PbrMaterial
     mesh: MeshData
     part: int
     source: VertexSource | None
     rows: np.ndarray  # transform rows of the members
     slots: list[VertexSlot | None] = field(default_factory=list)
     base: int = 0  # first model matrix of the group
-    first: int = 0  # first command of the group
+
+    @property
+    def instanced(self) -> bool:
+        """One instanced command for every member (static, not blended), else one each."""
+        return self.source is None and not is_blended(self.material)
 
 
 class SubmeshRenderer:
@@ -182,6 +215,9 @@ class SubmeshRenderer:
         self._generation = -1
         self._watch = Watch(Transform, Submesh)
         self._rows = np.zeros(0, np.intp)
+        # each member's bounding sphere in the world (this frame), and the commands written last
+        self._centres, self._radii = np.zeros((0, 3)), np.zeros(0)
+        self._commands = np.zeros((0, _COMMAND), np.uint32)
         self._gpu: dict[int, dict[str, moderngl.Buffer]] = {}
         # (context, shader, mesh, source) -> (source generation, vertex array)
         self._vaos: dict[tuple[int, ...], tuple[int, moderngl.VertexArray]] = {}
@@ -210,20 +246,19 @@ class SubmeshRenderer:
         for key, group in groups.items():
             group.rows = np.array(rows[key], np.intp)
         ordered = sorted(groups.values(), key=lambda g: (id(g.shader), id(g.material)))
-        base = first = 0
+        base = 0
         for group in ordered:
-            group.base, group.first = base, first
+            group.base = base
             base += len(group.rows)
-            first += 1 if group.source is None else len(group.rows)
         self.groups = ordered
         self._rows = (np.concatenate([g.rows for g in ordered]) if ordered
                       else np.zeros(0, np.intp))
         self._owners.regrouped(
-            owner for g in ordered for owner in (g.mesh, g.shader, g.material.texture))
+            owner for g in ordered for owner in (g.mesh, g.shader, *g.material.textures()))
 
     def prepare(self, ctx: moderngl.Context) -> None:
-        """Write the model matrices and the draw commands of this frame; free what no submesh
-        uses any more."""
+        """Write the model matrices of this frame and place the members' bounding spheres;
+        free what no submesh uses any more."""
         self.sync()
         for owner in self._owners.dropped():
             self._free(ctx, owner)
@@ -232,18 +267,38 @@ class SubmeshRenderer:
             return
         worlds = self.transforms.table.world[self._rows]
         self._models(ctx, count).write(np.ascontiguousarray(worlds.transpose(0, 2, 1)))
-        self._buffer(ctx, "commands", count * _COMMAND * 4).write(self._commands())
+        spheres = [world_spheres(worlds[g.base:g.base + len(g.rows)],
+                                 *g.mesh.bounds(skinned=g.source is not None))
+                   for g in self.groups]
+        self._centres = np.concatenate([centres for centres, _ in spheres])
+        self._radii = np.concatenate([radii for _, radii in spheres])
 
-    def _commands(self) -> np.ndarray:
-        rows = []
-        for group in self.groups:
+    def _cull(self, ctx: moderngl.Context, view_projection: np.ndarray,
+              groups: list[_Group]) -> list[tuple[_Group, int, int]]:
+        """Write the draw commands of the members of ``groups`` inside the view (a static
+        group's visible runs instanced, a command per other member); (group, first command,
+        commands) of each group with any."""
+        if not groups:
+            return []
+        seen = visible(view_projection, self._centres, self._radii)
+        rows: list[tuple[int, ...]] = []
+        drawn = []
+        for group in groups:
             first, size = (int(v) for v in group.mesh.parts[group.part])
-            if group.source is None:
-                rows.append((size, len(group.rows), first, 0, group.base))
+            inside = seen[group.base:group.base + len(group.rows)]
+            start = len(rows)
+            if group.instanced:
+                rows.extend((size, int(n), first, 0, group.base + int(s))
+                            for s, n in runs(inside))
             else:
-                rows.extend((size, 1, first, slot.base, group.base + i)
-                            for i, slot in enumerate(group.slots))
-        return np.array(rows, np.uint32)
+                rows.extend((size, 1, first, 0 if slot is None else slot.base, group.base + i)
+                            for i, slot in enumerate(group.slots) if inside[i])
+            if len(rows) > start:
+                drawn.append((group, start, len(rows) - start))
+        self._commands = np.array(rows, np.uint32).reshape(-1, _COMMAND)
+        if rows:
+            self._buffer(ctx, "commands", self._commands.nbytes).write(self._commands)
+        return drawn
 
     def _buffer(self, ctx: moderngl.Context, name: str, size: int) -> moderngl.Buffer:
         buffers = self._gpu.setdefault(id(ctx), {})
@@ -268,9 +323,10 @@ class SubmeshRenderer:
                                                     dynamic=True)
         return buffer
 
-    def _vao(self, ctx: moderngl.Context, group: _Group) -> moderngl.VertexArray:
-        source = group.source
-        key = (id(ctx), id(group.shader), id(group.mesh), id(source))
+    def _vao(self, ctx: moderngl.Context, group: _Group,
+             shader: Shader | None = None) -> moderngl.VertexArray:
+        source, shader = group.source, shader or group.shader
+        key = (id(ctx), id(shader), id(group.mesh), id(source))
         generation = 0 if source is None else source.generation
         cached = self._vaos.get(key)
         if cached is not None and cached[0] == generation:
@@ -278,8 +334,8 @@ class SubmeshRenderer:
         if cached is not None:
             cached[1].release()
         vertices = group.mesh.vertex_buffer(ctx) if source is None else source.vertex_buffer(ctx)
-        program = group.shader.program(ctx)
-        require_inputs(group.shader, program, SUBMESH_INPUTS, "submesh")
+        program = shader.program(ctx)
+        require_inputs(shader, program, SUBMESH_INPUTS, "submesh")
         inputs = ("in_position_u", "in_normal_v")
         names = [name for name in inputs if name in program]
         fmt = " ".join("4f" if name in names else "16x" for name in inputs)
@@ -292,21 +348,59 @@ class SubmeshRenderer:
 
     def draw(self, ctx: moderngl.Context, view_projection: np.ndarray,
              light: DirectionalLight) -> int:
-        """Draw every group (depth tested); returns the number of draw calls."""
-        if not self.groups:
+        """Draw the members inside the view of every group but the blended ones (depth
+        tested); returns the number of draw calls."""
+        drawn = self._cull(ctx, view_projection,
+                           [g for g in self.groups if not is_blended(g.material)])
+        for group, first, count in drawn:
+            self._draw(ctx, group, view_projection, light, first, count)
+        ctx.disable(moderngl.CULL_FACE)
+        return len(drawn)
+
+    def blended_draws(self, ctx: moderngl.Context, view_projection: np.ndarray,
+                      light: DirectionalLight) -> list[tuple[float, Callable[[], None]]]:
+        """(distance from the camera, draw) of every submesh with a blended material, each
+        drawn on its own (the caller sorts them back to front)."""
+        draws: list[tuple[float, Callable[[], None]]] = []
+        drawn = self._cull(ctx, view_projection,
+                           [g for g in self.groups if is_blended(g.material)])
+        if not drawn:
+            return draws
+        eye = camera_eye(view_projection)
+        for group, first, count in drawn:
+            members = self._commands[first:first + count, 4]  # each a model matrix
+            centres = self.transforms.table.world[self._rows[members]][:, :3, 3]
+            for i, distance in enumerate(eye_distances(centres, eye)):
+                def draw(group: _Group = group, command: int = first + i) -> None:
+                    self._draw(ctx, group, view_projection, light, command, 1)
+                draws.append((float(distance), draw))
+        return draws
+
+    def draw_depth(self, ctx: moderngl.Context, view_projection: np.ndarray) -> int:
+        """Draw the shadow casters' depth (``casts_shadow``) from the vertex buffers the
+        submeshes draw from (a skinned stream as it was skinned this frame)."""
+        drawn = self._cull(ctx, view_projection,
+                           [g for g in self.groups if casts_shadow(g.material)])
+        if not drawn:
             return 0
-        buffers = self._gpu[id(ctx)]
-        matrix = np.ascontiguousarray(view_projection.T, np.float32).tobytes()
-        for group in self.groups:
-            vao = self._vao(ctx, group)
-            program = group.shader.program(ctx)
-            program["u_view_proj"].write(matrix)
-            apply_material(ctx, program, group.shader, group.material, light,
-                           view_projection=view_projection)
-            count = 1 if group.source is None else len(group.rows)
-            vao.render_indirect(buffers["commands"], moderngl.TRIANGLES, count=count,
-                                first=group.first)
-        return len(self.groups)
+        program = DEPTH_SUBMESH_SHADER.program(ctx)
+        program["u_view_proj"].write(np.ascontiguousarray(view_projection.T, np.float32).tobytes())
+        for group, first, count in drawn:
+            group.material.bind(ctx, program)
+            self._vao(ctx, group, DEPTH_SUBMESH_SHADER).render_indirect(
+                self._gpu[id(ctx)]["commands"], moderngl.TRIANGLES, count=count, first=first)
+        return len(drawn)
+
+    def _draw(self, ctx: moderngl.Context, group: _Group, view_projection: np.ndarray,
+              light: DirectionalLight, first: int, count: int) -> None:
+        vao = self._vao(ctx, group)
+        program = group.shader.program(ctx)
+        program["u_view_proj"].write(np.ascontiguousarray(view_projection.T, np.float32).tobytes())
+        apply_material(ctx, program, group.shader, group.material, light,
+                       view_projection=view_projection)
+        cull_faces(ctx, group.material)
+        vao.render_indirect(self._gpu[id(ctx)]["commands"], moderngl.TRIANGLES, count=count,
+                            first=first)
 
     def release(self, ctx: moderngl.Context) -> None:
         """Free the GL objects made for ``ctx``."""
@@ -316,6 +410,7 @@ class SubmeshRenderer:
             buffer.release()
         for owner in self._owners.everything():
             owner.release(ctx)
+        DEPTH_SUBMESH_SHADER.release(ctx)
 
     def _free(self, ctx: moderngl.Context, owner: MeshData | Shader | Texture) -> None:
         for key in [k for k in self._vaos if k[0] == id(ctx) and id(owner) in k[1:3]]:
