@@ -253,3 +253,23 @@ def test_bad_input_is_named() -> None:
         reduce_clip(raw, nodes, max_error_mm=float("nan"))
     with pytest.raises(ValueError, match="max_error_mm -1"):
         reduce_clip(raw, nodes, max_error_mm=-1)
+
+
+def test_pinned_blas_reduces_to_the_same_keys(monkeypatch) -> None:
+    """The converter pins BLAS (``sinewy.core.blas``): on numpy's 2 threads and on 1 the
+    reduction keeps the same keys, whose values agree to float32 rounding."""
+    from sinewy.core import blas
+    from threadpoolctl import threadpool_limits
+
+    nodes, raw = tree(40, 200, seed=5, noise=0.002)
+    monkeypatch.setattr(blas, "_pinned", None)
+    with threadpool_limits(limits=2, user_api="blas"):
+        two, _ = reduce_clip(raw, nodes, max_error_mm=0.1, quantise=False)
+        blas.pin_blas_threads(1)
+        one, _ = reduce_clip(raw, nodes, max_error_mm=0.1, quantise=False)
+    np.testing.assert_array_equal(one.track_node, two.track_node)
+    for k in range(len(one.track_node)):
+        (f1, v1), (f2, v2) = one.decode_track(k), two.decode_track(k)
+        np.testing.assert_array_equal(f1, f2)
+        np.testing.assert_allclose(v1, v2, rtol=0, atol=1e-6)
+    assert error_mm(nodes, raw, one) <= 0.1

@@ -34,6 +34,7 @@ import esper
 import pluggy
 from sinewy.core import plugin as _plugin
 from sinewy.core.alloc import Arena
+from sinewy.core.blas import pin_blas_threads
 from sinewy.core.clock import Clock, FixedClock, RealClock, Time
 from sinewy.core.columns import ColumnSpec, Table, normalise_columns
 from sinewy.core.events import Events
@@ -114,6 +115,7 @@ class App:
             raise ValueError(f"App: fixed_dt must be > 0 seconds, got {fixed_dt!r}")
         if max_steps < 1:
             raise ValueError(f"App: max_steps must be >= 1, got {max_steps!r}")
+        pin_blas_threads()  # SINEWY_BLAS_THREADS (sinewy.core.blas)
         self.headless = headless
         self.max_steps = max_steps
         self.clock = clock

@@ -36,6 +36,7 @@ from sinewy.core.assets import (
     write_asset,
 )
 from sinewy.core.assets.layout import INFLUENCES, Kind
+from sinewy.core.blas import pin_blas_threads
 from sinewy.core.math import trs_compose, world_matrices
 from sinewy.core.skinning import LinearBlendSkin
 
@@ -257,6 +258,7 @@ def convert_file(
     process, or in ``worker`` (a persistent one, restarted when it dies: for many small
     files). Raises ``FbxError`` (one line naming the file).
     """
+    pin_blas_threads()  # the key reduction's small products (sinewy.core.blas)
     options = _options(max_error_mm, influences, quantise, corner_map)
     src, dst = Path(check_source(src)), Path(dst)
     try:
