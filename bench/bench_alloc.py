@@ -11,7 +11,6 @@ coalesced arena. Baseline: 100k single ``alloc(64)`` calls from the same coalesc
 from __future__ import annotations
 
 import random
-import time
 
 import numpy as np
 from _common import best_time, record
@@ -47,15 +46,17 @@ def bench_single() -> None:
 def bench_bulk() -> None:
     arena = Arena(BULK * 64 + (1 << 16))
 
+    made: list = []
+
+    def free_and_coalesce() -> None:
+        while made:
+            arena.free_bulk(made.pop())
+        arena.consolidate()
+
     def best_of(make) -> float:
-        best = float("inf")
-        for _ in range(5):
-            arena.consolidate()
-            start = time.perf_counter()
-            handles = make()
-            best = min(best, time.perf_counter() - start)
-            arena.free_bulk(handles)
-        return best / BULK * 1e9
+        timing = best_time(lambda: made.append(make()), repeat=5, setup=free_and_coalesce)
+        free_and_coalesce()
+        return timing / BULK * 1e9
 
     value = best_of(lambda: arena.alloc_bulk(BULK, 48))  # 48 + 16 header = 64-byte blocks
     alloc = arena.alloc

@@ -30,9 +30,9 @@ import ufbx
 path, repeat = sys.argv[1], int(sys.argv[2])
 scenes, best = [], float("inf")
 for _ in range(repeat):
-    start = time.perf_counter()
+    start = time.process_time()
     scenes.append(ufbx.load_file(path))  # kept alive: freeing scenes is unsafe in 0.0.5
-    best = min(best, time.perf_counter() - start)
+    best = min(best, time.process_time() - start)
 print(json.dumps({"best_s": best}))
 """
 
@@ -43,7 +43,7 @@ def _keys(asset) -> int:
 
 
 def ufbx_parse_time(path: Path, repeat: int = 10) -> float:
-    """Best wall time of ``ufbx.load_file(path)``, measured in a child process."""
+    """Best CPU time of ``ufbx.load_file(path)``, measured in a child process."""
     done = subprocess.run([sys.executable, "-c", UFBX_CHILD, str(path), str(repeat)],
                           capture_output=True, text=True, timeout=300, check=False)
     if done.returncode:

@@ -82,11 +82,11 @@ def kenney(folder: Path) -> None:
 
 
 def _extraction_profile() -> dict[str, float]:
-    """Seconds of each step of the reader's extraction of mixamo.fbx, run in process."""
+    """CPU seconds of each step of the reader's extraction of mixamo.fbx, run in process."""
     profile = cProfile.Profile()
-    start = time.perf_counter()
+    start = time.process_time()
     profile.runcall(extract, str(MIXAMO))
-    total = time.perf_counter() - start
+    total = time.process_time() - start
     stats = pstats.Stats(profile).stats
     out = {"extract (in process, profiled)": total}
     for label, function in _STEPS.items():

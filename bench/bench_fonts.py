@@ -10,12 +10,11 @@ also counts the time spent waiting for a core, so it is given in the params only
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 
 import esper
 import numpy as np
-from _common import record
+from _common import Timing, best_time, record
 from bench_render import finisher
 from sinewy.core.app import App, Order, Stage
 from sinewy.fonts import Font, FontsPlugin, Text, Texts
@@ -89,18 +88,9 @@ def recreated() -> App:
 
 
 def cpu_time(frame: Callable[[], None], finish: Callable[[], None], frames: int,
-             repeat: int) -> tuple[float, float]:
-    """(CPU seconds, wall seconds) per frame of the round with the least CPU."""
-    best = (float("inf"), 0.0)
-    for _ in range(repeat):
-        finish()
-        cpu, wall = time.process_time(), time.perf_counter()
-        for _ in range(frames):
-            frame()
-            finish()
-        cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
-        best = min(best, (cpu / frames, wall / frames))
-    return best
+             repeat: int) -> Timing:
+    """CPU seconds per frame (``frame`` then ``finish``), best of ``repeat`` rounds."""
+    return best_time(lambda: (frame(), finish()), repeat=repeat, number=frames, setup=finish)
 
 
 def bench_update() -> None:
@@ -108,7 +98,7 @@ def bench_update() -> None:
     app.update()  # start up, grow the pool
     renderer = app.resource(Renderer)
     finish = finisher(renderer)
-    ours, ours_wall = cpu_time(app.update, finish, frames=10, repeat=7)
+    ours = cpu_time(app.update, finish, frames=10, repeat=7)
     glyphs = sum(len(t.text) for _, t in app_texts(app))
     calls = renderer.draw_calls
     texts = [t for _, t in app_texts(app)]
@@ -119,18 +109,17 @@ def bench_update() -> None:
         with app.use_world():
             app.resource(Texts).update()
 
-    layout, _ = cpu_time(lay_out_only, lambda: None, frames=10, repeat=7)
+    layout = cpu_time(lay_out_only, lambda: None, frames=10, repeat=7)
     app.shutdown()
     base = recreated()
     base.update()
-    baseline, baseline_wall = cpu_time(base.update, finisher(base.resource(Renderer)), frames=3,
+    baseline = cpu_time(base.update, finisher(base.resource(Renderer)), frames=3,
                                        repeat=3)
     base.shutdown()
     record("fonts.update.10k", ours * 1e3, "ms/frame (CPU)", "re-creating the glyph objects",
            baseline * 1e3,
            {"texts": TEXTS, "glyphs": glyphs, "size": f"{WIDTH}x{HEIGHT}", "draw_calls": calls,
-            "text_system_cpu_ms": round(layout * 1e3, 2), "wall_ms": round(ours_wall * 1e3, 2),
-            "baseline_wall_ms": round(baseline_wall * 1e3, 2), "renderer": "llvmpipe (EGL)",
+            "text_system_cpu_ms": round(layout * 1e3, 2), "renderer": "llvmpipe (EGL)",
             "measures": "process CPU time of a whole frame until GL finished, best of rounds",
             "baseline_is": "one render Sprite per character, despawned and spawned anew at "
                            "each change"})

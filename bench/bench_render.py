@@ -1,6 +1,7 @@
 """Render benchmarks: instanced sprites vs one draw call per sprite, vectorised transforms vs a
 Python loop, and headless frames per second. Runs on the headless EGL context (llvmpipe here);
-every frame is timed until glFinish returns, so the driver's raster threads are counted.
+every frame is timed in process CPU time until glFinish returns, so the driver's raster threads
+are counted (wall time in the params).
 
     .venv/bin/python bench/bench_render.py
 """
@@ -13,7 +14,7 @@ from dataclasses import dataclass
 
 import moderngl
 import numpy as np
-from _common import best_time, record
+from _common import Timing, best_time, record
 from pyglm import glm
 from sinewy.core.app import App, Stage
 from sinewy.core.math import quat_from_axis_angle, trs_compose
@@ -63,34 +64,28 @@ def sheet() -> SpriteSheet:
 
 @dataclass
 class FrameTime:
-    """Mean seconds per frame of the best round: ``frame`` is the whole frame until the GL work
-    is finished, ``submit`` the part until the frame function returned (the driver still drawing
-    on its threads), ``cpu`` the process CPU time (every thread, llvmpipe's included)."""
+    """Seconds per frame: ``frame`` the whole frame until the GL work is finished, in process CPU
+    time (every thread, llvmpipe's included; a ``Timing``, its wall time along), ``submit`` the
+    wall time until the frame function returned (the driver still drawing on its threads)."""
 
-    frame: float
+    frame: Timing
     submit: float
-    cpu: float
 
 
 def frame_time(frame: Callable[[], None], finish: Callable[[], None], frames: int = 10,
                repeat: int = 5) -> FrameTime:
     """Time ``frame`` followed by ``finish`` (glFinish: llvmpipe has drawn everything), so the
     driver's vertex, raster and fragment work is counted; best of ``repeat`` rounds."""
-    best = FrameTime(float("inf"), 0.0, 0.0)
-    for _ in range(repeat):
-        total = submitted = cpu = 0.0
-        for _ in range(frames):
-            finish()
-            cpu_start, start = time.process_time(), time.perf_counter()
-            frame()
-            returned = time.perf_counter()
-            finish()
-            total += time.perf_counter() - start
-            submitted += returned - start
-            cpu += time.process_time() - cpu_start
-        if total / frames < best.frame:
-            best = FrameTime(total / frames, submitted / frames, cpu / frames)
-    return best
+    submitted: list[float] = []
+
+    def one() -> None:
+        start = time.perf_counter()
+        frame()
+        submitted.append(time.perf_counter() - start)
+        finish()
+
+    timing = best_time(one, repeat=repeat, number=frames, setup=finish)
+    return FrameTime(timing, min(submitted))
 
 
 def sprite_app(
@@ -205,7 +200,6 @@ def bench_sprites() -> None:
                         " glFinish: the frame is drawn; baseline also finished",
             "goal_ms": 4,
             "submit_ms": round(ours.submit * 1e3, 3),
-            "process_cpu_ms": round(ours.cpu * 1e3, 3),
             "update_and_pack_ms": round(packing.submit * 1e3, 3),
             "tiny_sprites_ms": round(tiny.frame * 1e3, 3),
             "tiny_sprite_px": 0.25,

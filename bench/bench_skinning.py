@@ -18,8 +18,10 @@ path. Runs on the headless EGL context (llvmpipe here); GPU work is timed until 
   (spawn_asset, GPU skinning), headless 640x480; baseline the per-character CPU path (each
   character sampled, posed, skinned with numpy and its vertex buffer written on its own).
 
-Rates (vertices/s, nodes/s, fps) are higher-is-better, so their ``ratio`` is value / baseline
-(``_common.record``): like every row's, > 1 means sinewy is faster (8 is 8 times faster).
+Every measure is process CPU time (all threads, llvmpipe's too; wall time in the params), so
+rates are per CPU-second. Rates (vertices/s, nodes/s, fps) are higher-is-better, so their
+``ratio`` is value / baseline (``_common.record``): like every row's, > 1 means sinewy is
+faster (8 is 8 times faster).
 
     .venv/bin/python bench/bench_skinning.py
 """
@@ -29,12 +31,11 @@ from __future__ import annotations
 import os
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import moderngl
 import numpy as np
-from _common import SHARED, best_time, record
+from _common import SHARED, Timing, best_time, record
 from sinewy.anim import Animator, AnimPlugin, MeshSkinner, PoseBatch, Skeleton, spawn_asset
 from sinewy.anim.gpu import GpuSkinning
 from sinewy.anim.sampling import ClipSampler
@@ -178,8 +179,6 @@ def bench_sampling() -> None:
     classic_s = best_time(classic, repeat=9, number=50)
     record("anim.sample.1", single_s * 1e6, "us", "ClipSampler + Skeleton.pose_world",
            classic_s * 1e6, {"nodes": nodes, "tracks": clip.track_count, "goal_us": 100,
-                             "cpu_us": best_time(lambda: one.advance(step), number=50,
-                                                 clock=time.process_time) * 1e6,
                              **shared_machine()})
 
     count = 100
@@ -200,9 +199,6 @@ def bench_sampling() -> None:
     per_s = best_time(per_skeleton, repeat=5, number=2)
     record("anim.sample.100", count * nodes / batch_s, "nodes/s", "one call per skeleton",
            count * nodes / per_s, {"skeletons": count, "nodes": nodes, "pass_ms": batch_s * 1e3,
-                                   "pass_cpu_ms": best_time(lambda: batch.advance(step), repeat=5,
-                                                            number=5,
-                                                            clock=time.process_time) * 1e3,
                                    "goal": 4e6, **shared_machine()})
 
 
@@ -260,8 +256,9 @@ class PerCharacterPass:
 
 
 def crowd_fps(path: Path, *, per_character: bool, skinning: str = "gpu", count: int = 100,
-              frames: int = 20) -> float:
-    """Best-of-3 mean frames per second (until glFinish) of ``count`` drawn characters."""
+              frames: int = 20) -> Timing:
+    """Frames per CPU-second (each frame until glFinish), best of 3 rounds, of ``count`` drawn
+    characters."""
     from sinewy.render.transform import Transform
 
     app = App([RenderPlugin(640, 480, headless=True), AnimPlugin(skinning=skinning)],
@@ -284,27 +281,23 @@ def crowd_fps(path: Path, *, per_character: bool, skinning: str = "gpu", count: 
     renderer = app.resource(Renderer)
     if per_character:
         renderer.drawers.insert(0, PerCharacterPass(streams, app.time.fixed_dt))
-    best = float("inf")
-    for _ in range(3):
+    def finish() -> None:
         with renderer.context.use():
             renderer.context.ctx.finish()
-        start = time.perf_counter()
-        for _ in range(frames):
-            app.update()
-        with renderer.context.use():
-            renderer.context.ctx.finish()
-        best = min(best, (time.perf_counter() - start) / frames)
+
+    frame = best_time(lambda: (app.update(), finish()), repeat=3, number=frames, setup=finish)
     app.shutdown()
-    return 1.0 / best
+    return 1.0 / frame
 
 
 def bench_crowd(path: Path) -> None:
     ours = crowd_fps(path, per_character=False)
     batched_cpu = crowd_fps(path, per_character=False, skinning="cpu")
-    theirs = crowd_fps(path, per_character=True)
-    record("anim.crowd.100", ours, "fps", "per-character CPU path (fps)", theirs,
-           {"characters": 100, "size": "640x480", "skinning": "gpu",
-            "batched_numpy_fps": batched_cpu, **shared_machine()})
+    per_character = crowd_fps(path, per_character=True)
+    record("anim.crowd.100", ours, "fps", "the batched numpy path (skinning='cpu')",
+           batched_cpu, {"characters": 100, "size": "640x480", "skinning": "gpu",
+                         "per_character_cpu_path_fps": float(per_character),
+                         "fps_is": "frames per CPU-second", **shared_machine()})
 
 
 def main() -> None:

@@ -1,4 +1,5 @@
-"""Print build/bench/results.jsonl as a table (the newest row of each measure)."""
+"""Print build/bench/results.jsonl as a table (the newest row of each measure): the value in CPU
+time, its wall time, and the ratio on the best round and on the median round."""
 
 from __future__ import annotations
 
@@ -17,12 +18,17 @@ def main() -> None:
         if line.strip():
             row = json.loads(line)
             rows[row["name"]] = row
-    print(f"| {'measure':30s} | {'value':>12s} | {'unit':8s} | {'baseline':34s} | "
-          f"{'baseline value':>14s} | {'ratio':>7s} |")
-    print(f"|{'-' * 32}|{'-' * 14}|{'-' * 10}|{'-' * 36}|{'-' * 16}|{'-' * 9}|")
+    print(f"| {'measure':30s} | {'value (CPU)':>12s} | {'wall':>10s} | {'unit':8s} | "
+          f"{'baseline':34s} | {'baseline value':>14s} | {'ratio':>7s} | {'median':>7s} |")
+    print(f"|{'-' * 32}|{'-' * 14}|{'-' * 12}|{'-' * 10}|{'-' * 36}|{'-' * 16}|{'-' * 9}|"
+          f"{'-' * 9}|")
     for row in rows.values():
-        print(f"| {row['name']:30s} | {row['value']:12.4g} | {row['unit']:8s} | "
-              f"{row['baseline']:34s} | {row['baseline_value']:14.4g} | {row['ratio']:7.2f} |")
+        params = row.get("params", {})
+        wall = f"{params['wall']:10.4g}" if "wall" in params else f"{'':10s}"
+        median = f"{params['ratio_median']:7.2f}" if "ratio_median" in params else f"{'':7s}"
+        print(f"| {row['name']:30s} | {row['value']:12.4g} | {wall} | {row['unit']:8s} | "
+              f"{row['baseline']:34s} | {row['baseline_value']:14.4g} | {row['ratio']:7.2f} | "
+              f"{median} |")
 
 
 if __name__ == "__main__":
