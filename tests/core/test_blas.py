@@ -78,3 +78,16 @@ def test_pinning_changes_no_result(unpinned) -> None:
         np.testing.assert_allclose(a, b, rtol=0, atol=8 * eps * float(np.abs(b).max()))
     for a, again in zip(one, _math_results(), strict=True):
         np.testing.assert_array_equal(a, again)
+
+
+def test_pinning_before_numpy_is_imported_still_pins_it() -> None:
+    """A program (or bench/_common.py) that pins first and imports numpy after."""
+    import subprocess
+    import sys
+
+    code = ("from sinewy.core.blas import pin_blas_threads; pin_blas_threads(1); "
+            "from threadpoolctl import threadpool_info; "
+            "print({lib['num_threads'] for lib in threadpool_info() if lib['user_api'] == 'blas'})")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True, timeout=60)
+    assert done.stdout.strip() == "{1}"

@@ -46,6 +46,7 @@ def pin_blas_threads(threads: int | None = None) -> int | None:
     if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
         raise ValueError(f"pin_blas_threads: expected a whole number >= 1, got {threads!r}")
     if _pinned != threads:
+        import numpy  # noqa: F401  (loads its BLAS: threadpoolctl sets only loaded libraries)
         from threadpoolctl import threadpool_limits
 
         threadpool_limits(limits=threads, user_api="blas")
