@@ -3,8 +3,9 @@ composed and posed together.
 
 Members sharing a node hierarchy (instances of one asset) lie next to each other, so that their
 local matrices are one ``(M, N, 4, 4)`` block: world matrices are one ``world_matrices`` call per
-depth level per asset, not per character. Sampling is one call per channel of each clip being
-played (all members playing it at once: a cursor row and a frame each), not per character.
+depth level per asset, not per character. Sampling is one call per clip being played: every
+track of every channel of all members playing it at once (``DecodedClip.tracks``: a frame per
+member, each track's segment found by one batched search), not per character or channel.
 Crossfading members also sample the clip they fade from, then blend towards the new one.
 Members with blend channels sample their weights each (``Animator.weights``).
 """
@@ -17,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from sinewy.core.alloc import Arena
+from sinewy.core.assets import ROTATION, SCALE, TRANSLATION
 from sinewy.core.math import trs_compose, world_matrices
 from sinewy.core.tracks import DecodedClip
 
@@ -49,9 +51,8 @@ class _Playing:
     clip: DecodedClip
     fading: bool
     members: list[int]
-    rows: list[np.ndarray] = field(default_factory=list)  # per channel (M, K): pose rows
-    cursors: list[np.ndarray] = field(default_factory=list)  # per channel (M, K)
-    last: np.ndarray = field(default_factory=lambda: np.zeros(0))  # frames sampled last
+    rows: list[np.ndarray] = field(default_factory=list)  # per channel (M, K_c): pose rows
+    spans: list[slice] = field(default_factory=list)  # per channel, its tracks in clip.tracks
 
 
 class PoseBatch:
@@ -190,22 +191,21 @@ class PoseBatch:
     # sampling ----------------------------------------------------------------------------
 
     def _sample(self, playing: _Playing) -> None:
-        members = [self.members[m] for m in playing.members]
-        times = [a._fade.time if playing.fading else a.time for a in members]
-        frames = np.array(times, dtype=np.float64) * playing.clip.sample_rate
-        column = frames[:, None]
-        back = frames < playing.last
+        tracks = playing.clip.tracks
+        if not len(tracks):
+            return
+        members = self.members
+        times = [members[m]._fade.time if playing.fading else members[m].time
+                 for m in playing.members]
+        column = np.array(times, dtype=np.float64)[:, None]
+        column *= playing.clip.sample_rate
+        values = tracks.sample(tracks.seek(column), column)
         targets = (self.fade_translation, self.fade_rotation, self.fade_scale) if \
             playing.fading else (self.translation, self.rotation, self.scale)
-        for channel, keys in enumerate(playing.clip.channels):
-            if not len(keys):
-                continue
-            cursor = playing.cursors[channel]
-            if back.any():
-                cursor[back] = keys.seek(column[back])
-            cursor = playing.cursors[channel] = keys.advance(cursor, column)
-            targets[channel][playing.rows[channel]] = keys.sample(cursor, column)
-        playing.last = frames
+        for target, rows, span, width in zip(targets, playing.rows, playing.spans, _WIDTHS,
+                                             strict=True):
+            if rows.shape[1]:
+                target[rows] = values[:, span, :width]
 
     def _blend(self) -> None:
         rows, weights = [], []
@@ -235,10 +235,9 @@ class PoseBatch:
                 groups[key].members.append(index)
         for playing in groups.values():
             offsets = self.offsets[playing.members][:, None]
-            playing.rows = [offsets + keys.nodes[None, :] for keys in playing.clip.channels]
-            playing.cursors = [keys.seek(np.zeros((len(playing.members), 1)))
-                               for keys in playing.clip.channels]
-            playing.last = np.full(len(playing.members), -np.inf)
+            tracks = playing.clip.tracks
+            playing.spans = [tracks.channel_span(c) for c in (TRANSLATION, ROTATION, SCALE)]
+            playing.rows = [offsets + tracks.nodes[None, span] for span in playing.spans]
         self._playing = list(groups.values())
         self._fading = [i for i, a in enumerate(self.members) if a._fade is not None]
         self._weighted = [a for a in self.members if len(a.weights)]

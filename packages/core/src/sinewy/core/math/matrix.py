@@ -429,6 +429,6 @@ def world_matrices(
         if parents[start] < 0:  # the root level
             world[..., start:end, :, :] = local[..., start:end, :, :]
         else:
-            np.matmul(world[..., parents[start:end], :, :], local[..., start:end, :, :],
-                      out=world[..., start:end, :, :])
+            np.matmul(world.take(parents[start:end], axis=-3), local[..., start:end, :, :],
+                      out=world[..., start:end, :, :])  # (take: far faster than [..., rows])
     return world
