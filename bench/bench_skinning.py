@@ -10,10 +10,13 @@ path. Runs on the headless EGL context (llvmpipe here); GPU work is timed until 
   Blender barbarians (38 meshes, two with blend shapes whose weights the clip animates): the
   effective shape weights computed and uploaded, the passes, ``glFinish``. Baseline: numpy
   (``MeshSkinner``: blend shapes, then skinning) over the same characters, in the same run.
-- ``anim.sample.1``: one 100-node skeleton sampled and posed (local TRS, local and world
-  matrices) by the batched pass, microseconds; baseline ``ClipSampler`` + ``Skeleton``.
-- ``anim.sample.100``: 100 such skeletons in one pass, nodes per second; baseline one
-  ``ClipSampler.sample`` + ``Skeleton.pose_world`` per skeleton.
+- ``anim.sample.1``: one Kenney character (60 nodes) sampled and posed (local TRS, local and
+  world matrices) by the batched pass, microseconds of CPU; baseline ``ClipSampler`` +
+  ``Skeleton``. ``.mixamo``: the Mixamo character (83 nodes, dense motion capture keys);
+  ``.synthetic``: a 100-node synthetic skeleton.
+- ``anim.sample.100`` (and ``.mixamo``, ``.synthetic``): 100 such characters in one pass,
+  nodes per CPU-second; baseline one ``ClipSampler.sample`` + ``Skeleton.pose_world`` per
+  character.
 - ``anim.crowd.100``: frames per second of an App drawing 100 animated Kenney characters
   (spawn_asset, GPU skinning), headless 640x480; baseline the per-character CPU path (each
   character sampled, posed, skinned with numpy and its vertex buffer written on its own).
@@ -50,6 +53,7 @@ from sinewy.render.submesh import VERTEX_FLOATS, MeshData, Submesh, VertexSlot
 
 KENNEY_FBX = SHARED / "assets" / "fbx" / "ufbx" / "maya_kenney_character_7700_binary.fbx"
 BARBARIAN_FBX = SHARED / "assets" / "fbx" / "ufbx" / "blender_293_barbarian_7400_binary.fbx"
+MIXAMO_FBX = SHARED / "assets" / "fbx" / "mixamo" / "mixamo.fbx"
 
 
 def shared_machine() -> dict[str, float]:
@@ -160,14 +164,15 @@ def hundred_node_asset() -> Asset:
     return synthetic_asset(vertices=100, bones=98, keys=98 * 3 * 61, clips=1, seed=11)
 
 
-def bench_sampling() -> None:
-    asset = hundred_node_asset()
+def bench_sampling(asset: Asset, suffix: str, source: str) -> None:
+    """``anim.sample.1{suffix}`` and ``anim.sample.100{suffix}`` on ``asset``'s first clip."""
     clip = asset.clips[0]
     nodes = len(asset.nodes)
     step = 1 / 60
+    about = {"file": source, "nodes": nodes, "tracks": clip.track_count,
+             "levels": len(asset.nodes.levels), "clip": clip.name}
 
     one = Animator.for_asset(asset, 0)
-    single_s = best_time(lambda: one.advance(step), repeat=9, number=50)
     sampler, skeleton = ClipSampler(clip, nodes), Skeleton(asset.nodes)
     pose, clock = skeleton.rest_pose(), [0.0]
 
@@ -176,15 +181,14 @@ def bench_sampling() -> None:
         sampler.sample(clock[0], pose)
         skeleton.pose_world(pose)
 
+    single = best_time(lambda: one.advance(step), repeat=9, number=50)
     classic_s = best_time(classic, repeat=9, number=50)
-    record("anim.sample.1", single_s * 1e6, "us", "ClipSampler + Skeleton.pose_world",
-           classic_s * 1e6, {"nodes": nodes, "tracks": clip.track_count, "goal_us": 100,
-                             **shared_machine()})
+    record(f"anim.sample.1{suffix}", single * 1e6, "us", "ClipSampler + Skeleton.pose_world",
+           classic_s * 1e6, {**about, "goal_us": 100, **shared_machine()})
 
     count = 100
     batch, _ = crowd_batch(asset, count)
     batch.compute_world = True
-    batch_s = best_time(lambda: batch.advance(step), repeat=7, number=10)
     samplers = [ClipSampler(clip, nodes) for _ in range(count)]
     skeletons = [Skeleton(asset.nodes) for _ in range(count)]
     poses = [s.rest_pose() for s in skeletons]
@@ -196,10 +200,12 @@ def bench_sampling() -> None:
             samplers[k].sample(times[k], poses[k])
             skeletons[k].pose_world(poses[k])
 
-    per_s = best_time(per_skeleton, repeat=5, number=2)
-    record("anim.sample.100", count * nodes / batch_s, "nodes/s", "one call per skeleton",
-           count * nodes / per_s, {"skeletons": count, "nodes": nodes, "pass_ms": batch_s * 1e3,
-                                   "goal": 4e6, **shared_machine()})
+    batch_s = best_time(lambda: batch.advance(step), repeat=7, number=5)
+    per_s = best_time(per_skeleton, repeat=7, number=5)
+    record(f"anim.sample.100{suffix}", count * nodes / batch_s, "nodes/s",
+           "one call per skeleton", count * nodes / per_s,
+           {**about, "skeletons": count, "pass_ms": batch_s * 1e3, "goal": 4e6,
+            **shared_machine()})
 
 
 class OwnStream:
@@ -305,7 +311,10 @@ def main() -> None:
         path = converted(KENNEY_FBX, Path(folder))
         bench_gpu_skinning(path)
         bench_morphs(converted(BARBARIAN_FBX, Path(folder)))
-        bench_sampling()
+        bench_sampling(load_asset(path), "", KENNEY_FBX.name)
+        bench_sampling(load_asset(converted(MIXAMO_FBX, Path(folder))), ".mixamo",
+                       MIXAMO_FBX.name)
+        bench_sampling(hundred_node_asset(), ".synthetic", "synthetic 100-node skeleton")
         bench_crowd(path)
 
 

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from playback_reference import blend_reference, pose_reference, same_rotations, world_reference
 from sinewy.anim import Animator, AnimError, AnimPlugin, PoseBatch, decoded
-from sinewy.anim import batch as batch_module
 from sinewy.core.app import App
 from sinewy.core.assets import Asset
 from sinewy.core.assets.synthetic import synthetic_asset
+from sinewy.core.math import WorldPass
 from sinewy.core.tracks import ChannelKeys, DecodedClip
 
 DT = 1 / 30
@@ -138,22 +138,22 @@ def test_a_clip_is_decoded_once_for_every_player(monkeypatch: pytest.MonkeyPatch
 
 
 def test_one_pass_whatever_the_number_of_characters(assets, monkeypatch) -> None:
-    """Sampling and world matrices are one numpy pass per clip and per hierarchy: the calls per
-    frame do not grow with the characters."""
+    """Sampling is one call per clip played (every channel's tracks at once) and world matrices
+    one pass per hierarchy: the calls per frame do not grow with the characters."""
     big, _ = assets
     counts = {"sample": 0, "world": 0}
-    sample, world = ChannelKeys.sample, batch_module.world_matrices
+    sample, world = ChannelKeys.sample, WorldPass.run
 
     def counting_sample(self, *args, **kwargs):
         counts["sample"] += 1
         return sample(self, *args, **kwargs)
 
-    def counting_world(*args, **kwargs):
+    def counting_world(self, *args, **kwargs):
         counts["world"] += 1
-        return world(*args, **kwargs)
+        return world(self, *args, **kwargs)
 
     monkeypatch.setattr(ChannelKeys, "sample", counting_sample)
-    monkeypatch.setattr(batch_module, "world_matrices", counting_world)
+    monkeypatch.setattr(WorldPass, "run", counting_world)
     per_frame = []
     for characters in (1, 30):
         batch = PoseBatch()
@@ -164,7 +164,8 @@ def test_one_pass_whatever_the_number_of_characters(assets, monkeypatch) -> None
             batch.advance(DT)
         per_frame.append(dict(counts))
     assert per_frame[0]["world"] == per_frame[1]["world"] == 5
-    assert per_frame[1]["sample"] <= 2 * per_frame[0]["sample"]  # two clips played, not 30
+    assert per_frame[0]["sample"] == 5  # one clip played
+    assert per_frame[1]["sample"] == 10  # two clips played, not 30 characters nor 3 channels
 
 
 def test_the_pose_is_valid_as_soon_as_the_animator_exists(assets) -> None:

@@ -552,6 +552,28 @@ def test_world_matrices_by_level_match_a_per_node_walk() -> None:
         assert world_matrices(local[0, 0], parents, [(0, 2), (2, 5), (5, 7)]).shape == (7, 4, 4)
 
 
+def test_a_world_pass_follows_its_arrays_over_frames() -> None:
+    """``WorldPass`` made once over fixed arrays, run each frame as the local matrices change
+    in place (as ``PoseBatch`` does), against a per-node walk."""
+    from sinewy.core.math import WorldPass
+
+    parents = np.array([-1, 0, 1, 1, 3, 4], np.intp)
+    levels = [(0, 1), (1, 2), (2, 4), (4, 5), (5, 6)]
+    rng = np.random.default_rng(8)
+    local = np.zeros((4, 6, 4, 4), np.float32)
+    world = np.empty_like(local)
+    world_pass = WorldPass(local, parents, levels, world)
+    for _ in range(6):
+        local[..., :3, :] = rng.normal(size=(4, 6, 3, 4))
+        local[..., 3, 3] = 1
+        expected = local.astype(np.float64)
+        for i, p in enumerate(parents):
+            if p >= 0:
+                expected[:, i] = expected[:, p] @ expected[:, i]
+        assert world_pass.run() is world
+        np.testing.assert_allclose(world, expected, rtol=1e-4, atol=1e-5)
+
+
 def test_world_matrices_name_bad_shapes() -> None:
     from sinewy.core.math import world_matrices
 

@@ -2,10 +2,11 @@
 composed and posed together.
 
 Members sharing a node hierarchy (instances of one asset) lie next to each other, so that their
-local matrices are one ``(M, N, 4, 4)`` block: world matrices are one ``world_matrices`` call per
-depth level per asset, not per character. Sampling is one call per clip being played: every
-track of every channel of all members playing it at once (``DecodedClip.tracks``: a frame per
-member, each track's segment found by one batched search), not per character or channel.
+local matrices are one ``(M, N, 4, 4)`` block: world matrices are one batched product per depth
+level per asset (a ``WorldPass`` made with the layout), not per character. Sampling is one call
+per clip being played: every track of every channel of all members playing it at once
+(``DecodedClip.tracks``: a frame per member, each track's segment found by one batched search),
+not per character or channel.
 Crossfading members also sample the clip they fade from, then blend towards the new one.
 Members with blend channels sample their weights each (``Animator.weights``).
 """
@@ -19,7 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from sinewy.core.alloc import Arena
 from sinewy.core.assets import ROTATION, SCALE, TRANSLATION
-from sinewy.core.math import trs_compose, world_matrices
+from sinewy.core.math import WorldPass, trs_compose
 from sinewy.core.tracks import DecodedClip
 
 from .pose import Skeleton
@@ -76,6 +77,7 @@ class PoseBatch:
         self._weighted: list[Animator] = []  # members with blend channels
         self._moved: dict[int, list[np.ndarray]] = {}  # poses of members from other batches
         self._arrays: list[np.ndarray] = []
+        self._world_passes: list[WorldPass] = []
         self._layout_dirty = True
         self._sampling_dirty = True
         self._world_valid = False
@@ -180,12 +182,8 @@ class PoseBatch:
         return slice(start, start + len(animator.skeleton))
 
     def _world(self) -> None:
-        for kind in self.kinds:
-            size = len(kind.skeleton)
-            block = (kind.count, size, 4, 4)
-            world_matrices(self.local[kind.start:kind.stop].reshape(block),
-                           kind.skeleton.parents, kind.skeleton.levels,
-                           out=self.world[kind.start:kind.stop].reshape(block))
+        for world_pass in self._world_passes:
+            world_pass.run()
         self._world_valid = True
 
     # sampling ----------------------------------------------------------------------------
@@ -263,6 +261,12 @@ class PoseBatch:
             self.kinds.append(_Kind(group[0].skeleton, at, len(group)))
             at += len(group) * len(group[0].skeleton)
         self._allocate(int(offsets[-1]))
+        self._world_passes = []
+        for kind in self.kinds:
+            block = (kind.count, len(kind.skeleton), 4, 4)
+            self._world_passes.append(WorldPass(
+                self.local[kind.start:kind.stop].reshape(block), kind.skeleton.parents,
+                kind.skeleton.levels, self.world[kind.start:kind.stop].reshape(block)))
         for animator, start in zip(ordered, self.offsets, strict=True):
             nodes = animator.skeleton.nodes
             rows = slice(int(start), int(start) + len(nodes))

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 from sinewy.core.assets import Nodes
-from sinewy.core.math import trs_compose, world_matrices
+from sinewy.core.math import WorldPass, trs_compose
 
 from .sampling import Pose
 
@@ -22,6 +22,7 @@ class Skeleton:
         self.levels = [(int(a), int(b)) for a, b in np.asarray(nodes.levels)]
         self.local = np.zeros((len(nodes), 4, 4), dtype=np.float32)
         self.world = np.zeros((len(nodes), 4, 4), dtype=np.float32)
+        self._world_pass = WorldPass(self.local, self.parents, self.levels, self.world)
 
     def __len__(self) -> int:
         return len(self.nodes)
@@ -33,6 +34,6 @@ class Skeleton:
     def pose_world(self, pose: Pose) -> np.ndarray:
         """World matrices ``(N, 4, 4)`` of ``pose`` (into ``self.world``, which is returned)."""
         trs_compose(pose.translation, pose.rotation, pose.scale, out=self.local)
-        return world_matrices(self.local, self.parents, self.levels, out=self.world)
+        return self._world_pass.run()
 
 

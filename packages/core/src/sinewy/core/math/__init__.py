@@ -8,6 +8,7 @@ docs/math.md.
 """
 
 from sinewy.core.math.matrix import (
+    WorldPass,
     affine_inverse,
     look_at,
     mat_to_quat,
@@ -43,6 +44,7 @@ __all__ = [
     "Mat4",
     "Quat",
     "Vec3",
+    "WorldPass",
     "affine_inverse",
     "cross",
     "dot",

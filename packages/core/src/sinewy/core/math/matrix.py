@@ -418,17 +418,40 @@ def world_matrices(
     ``tree.flatten`` and the asset's ``Nodes`` give them; roots have parent -1).
 
     ``local`` is ``(..., N, 4, 4)``: leading axes (frames, say) are carried along. The result has
-    ``local``'s dtype; ``out`` may be given (not ``local`` itself)."""
+    ``local``'s dtype; ``out`` may be given (not ``local`` itself). For the same arrays every
+    frame, ``WorldPass`` does the set-up once."""
     local = np.asarray(local)
-    if local.ndim < 3 or local.shape[-2:] != (4, 4):
-        raise ValueError(f"world_matrices: local: expected shape (..., N, 4, 4), got {local.shape}")
-    world = np.empty_like(local) if out is None else out
-    if world.shape != local.shape:
-        raise ValueError(f"world_matrices: out: expected shape {local.shape}, got {world.shape}")
-    for start, end in levels:
-        if parents[start] < 0:  # the root level
-            world[..., start:end, :, :] = local[..., start:end, :, :]
-        else:
-            np.matmul(world.take(parents[start:end], axis=-3), local[..., start:end, :, :],
-                      out=world[..., start:end, :, :])  # (take: far faster than [..., rows])
-    return world
+    return WorldPass(local, parents, levels, np.empty_like(local) if out is None else out).run()
+
+
+class WorldPass:
+    """``world_matrices`` from fixed ``local`` into fixed ``out`` arrays, its per-level views
+    and parent rows made once: each ``run()`` is a gather of the parents' world matrices and one
+    batched product per depth level (the root level a copy)."""
+
+    def __init__(self, local: np.ndarray, parents: np.ndarray,
+                 levels: np.ndarray | Sequence[tuple[int, int]], out: np.ndarray) -> None:
+        if local.ndim < 3 or local.shape[-2:] != (4, 4):
+            raise ValueError(f"world_matrices: local: expected shape (..., N, 4, 4), got "
+                             f"{local.shape}")
+        if out.shape != local.shape:
+            raise ValueError(f"world_matrices: out: expected shape {local.shape}, got "
+                             f"{out.shape}")
+        self.world = out
+        self._roots, self._levels = [], []
+        for start, end in levels:
+            rows = slice(int(start), int(end))
+            views = (local[..., rows, :, :], out[..., rows, :, :])
+            if parents[start] < 0:  # the root level
+                self._roots.append(views)
+            else:
+                self._levels.append((np.asarray(parents[rows], np.intp), *views))
+
+    def run(self) -> np.ndarray:
+        """Compute the world matrices into ``out`` (returned)."""
+        world, matmul = self.world, np.matmul
+        for source, dest in self._roots:
+            np.copyto(dest, source)
+        for parent_rows, source, dest in self._levels:  # (take: far faster than [..., rows])
+            matmul(world.take(parent_rows, axis=-3), source, out=dest)
+        return world
