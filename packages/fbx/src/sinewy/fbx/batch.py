@@ -42,10 +42,8 @@ from .convert import (
     unwritable,
 )
 from .errors import FbxError
-from .worker import IsolatedWorker
+from .worker import TASK_TIMEOUT, IsolatedWorker
 
-#: Seconds a batch task may take (``--timeout``).
-TASK_TIMEOUT = 600.0
 #: Longest error line taken from a worker's reply.
 _ERROR_CHARS = 500
 

@@ -12,10 +12,11 @@ from typing import Any
 
 from sinewy.core.console import plugin_main
 
-from .adapter import read_info
-from .batch import TASK_TIMEOUT, convert_batch
 from .errors import FbxError
-from .report import format_info, format_report
+from .worker import TASK_TIMEOUT
+
+# The converter (numpy, ufbx's reader, the reduction) is imported by the commands that run it,
+# not to build the parser: ``sinewy-fbx --help`` starts in a fraction of the time.
 
 
 def add_commands(commands: Any) -> None:
@@ -59,6 +60,9 @@ def _progress(items: Iterable[Any], total: int) -> Iterable[Any]:
 
 
 def _convert(options: argparse.Namespace) -> int:
+    from .batch import convert_batch
+    from .report import format_report
+
     results = convert_batch(
         options.inputs, options.output, jobs=options.jobs, scheduler=options.scheduler,
         timeout=options.timeout, progress=_progress, max_error_mm=options.max_error,
@@ -80,6 +84,9 @@ def _convert(options: argparse.Namespace) -> int:
 
 
 def _info(options: argparse.Namespace) -> int:
+    from .adapter import read_info
+    from .report import format_info
+
     info = read_info(options.file)
     print(json.dumps(info, indent=2) if options.json else format_info(options.file, info))
     return 0

@@ -32,6 +32,8 @@ from .errors import FbxError
 
 #: Address-space limit of a reader child, in bytes (a lower limit already in force is kept).
 MEMORY_LIMIT = 8 << 30
+#: Seconds a batch task may take on a worker (``--timeout``).
+TASK_TIMEOUT = 600.0
 _PR_SET_PDEATHSIG = 1
 
 _BOOT = (
