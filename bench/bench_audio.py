@@ -1,6 +1,7 @@
-"""Benchmarks of sinewy.audio's mixer: one block of 32 voices against the same mix written as
-numpy users write it (temporaries per voice), and against real time (the block's duration: the
-most a device thread may spend on it); and one ``Audio.play`` call from game code.
+"""Benchmarks of sinewy.audio's mixer: one block of 32 voices against the same mix in plain numpy
+over contiguous float32 ``(frames, 2)`` samples (one in-place multiply and add per voice into a
+scratch block: the best a numpy user writes), and against real time (the block's duration: the
+most a device thread may spend on it); and one ``Audio.play`` call from game code. CPU time.
 
 Run: ``.venv/bin/python bench/bench_audio.py``. Values are microseconds.
 """
@@ -25,12 +26,23 @@ def sounds(rng: np.random.Generator) -> list[Sound]:
                   polyphony=VOICES) for i in range(VOICES)]
 
 
-def numpy_mix(voices: list[tuple[Sound, float, float]], out: np.ndarray, position: int) -> None:
-    """The plain numpy mix: a gain times a slice per voice, added with temporaries."""
-    out[:] = 0
-    for sound, gain, pan in voices:
-        out += sound.samples[position:position + len(out)] * (gain * np.array(pan_gains(pan)))
-    np.clip(out, -1, 1, out=out)
+class NumpyMix:
+    """The plain numpy mix over contiguous float32 copies of the samples: per voice, its slice
+    times its two channel gains into a scratch block, added in place; clipped at the end."""
+
+    def __init__(self, voices: list[tuple[Sound, float, float]], frames: int) -> None:
+        self.voices = [(np.ascontiguousarray(sound.samples, np.float32),
+                        (gain * np.asarray(pan_gains(pan))).astype(np.float32))
+                       for sound, gain, pan in voices]
+        self.scratch = np.empty((frames, 2), np.float32)
+
+    def mix(self, out: np.ndarray, position: int) -> None:
+        out[:] = 0
+        scratch, end = self.scratch, position + len(out)
+        for samples, gains in self.voices:
+            np.multiply(samples[position:end], gains, out=scratch)
+            out += scratch
+        np.clip(out, -1, 1, out=out)
 
 
 def main() -> None:
@@ -48,10 +60,11 @@ def main() -> None:
             voice.position = 0  # keep every voice playing, block after block
         mixer.mix(out)
 
+    plain, expected = NumpyMix(plan, FRAMES), np.empty_like(out)
     value = best_time(ours, repeat=9, number=50) * 1e6
-    base = best_time(lambda: numpy_mix(plan, out, 0), repeat=9, number=50) * 1e6
+    base = best_time(lambda: plain.mix(expected, 0), repeat=9, number=50) * 1e6
     params = {"voices": VOICES, "frames": FRAMES, "rate": RATE}
-    record("audio.mix.32voices", value, "us", "numpy with temporaries per voice", base, params)
+    record("audio.mix.32voices", value, "us", "contiguous float32 numpy mix", base, params)
     record("audio.mix.32voices.realtime", value, "us", "the block's duration (real time)",
            FRAMES / RATE * 1e6, params)
 

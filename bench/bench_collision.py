@@ -64,9 +64,9 @@ def bench_broadphase(rng: np.random.Generator) -> None:
     pairs = len(broadphase.pairs(centres, radii)[0])
     tests = broadphase.tests
     assert kdtree_pairs(centres, radii) == pairs
-    kd = best_time(lambda: kdtree_pairs(centres, radii), repeat=9, number=3)
+    kd = best_time(lambda: kdtree_pairs(centres, radii), repeat=9, number=10)
     small = centres[:BRUTE_N].copy(), radii[:BRUTE_N].copy()
-    brute = best_time(lambda: brute_pairs(*small), repeat=3) * (N / BRUTE_N) ** 2
+    brute = best_time(lambda: brute_pairs(*small), repeat=9) * (N / BRUTE_N) ** 2
     params = {"n": N, "world_m": WORLD, "radii_m": list(RADII), "pairs_per_frame": pairs,
               "tests_per_frame": tests, "moving": True, "cpus": os.cpu_count(),
               "baseline_n": BRUTE_N, "baseline_scaled": "(n / baseline_n)^2",
@@ -89,25 +89,28 @@ def bench_raycast(rng: np.random.Generator) -> None:
     def ours() -> np.ndarray:  # the index is built per frame, as the spheres move
         return RayIndex(c64, r64).cast(origins, directions, limit)[0]
 
-    def per_ray() -> np.ndarray:
+    def blocks(block: int = 32) -> np.ndarray:  # every sphere against a block of rays at once
         nearest = np.full(RAYS, -1)
-        for k in range(RAYS):
-            m = origins[k] - c64
-            b = m @ directions[k]
-            c = np.einsum("ij,ij->i", m, m) - r64 * r64
+        c_term = np.einsum("ij,ij->i", c64, c64) - r64 * r64  # |c|^2 - r^2, per sphere
+        for lo in range(0, RAYS, block):
+            o, d = origins[lo:lo + block], directions[lo:lo + block]
+            oc = o @ c64.T  # (B, N): o . c
+            b = (o * d).sum(axis=1)[:, None] - d @ c64.T  # (o - c) . d
+            c = (o * o).sum(axis=1)[:, None] - 2 * oc + c_term  # |o - c|^2 - r^2
             disc = b * b - c
             t = -b - np.sqrt(np.maximum(disc, 0))
-            t = np.where((c > 0) & (disc >= 0) & (t >= 0), t, np.inf)
-            best = int(np.argmin(t))
-            nearest[k] = best if t[best] < np.inf else -1
+            t[~((c > 0) & (disc >= 0) & (t >= 0))] = np.inf
+            best = np.argmin(t, axis=1)
+            nearest[lo:lo + block] = np.where(t[np.arange(len(o)), best] < np.inf, best, -1)
         return nearest
 
-    assert np.array_equal(ours(), per_ray())
+    assert np.array_equal(ours(), blocks())
     index = RayIndex(c64, r64)
     index.cast(origins, directions, limit)
     value = best_time(ours, repeat=7)
-    baseline = best_time(per_ray, repeat=3)
-    record("collision.raycast.10k", value * 1e3, "ms", "per-ray numpy pass over all spheres",
+    baseline = best_time(blocks, repeat=7)
+    record("collision.raycast.10k", value * 1e3, "ms",
+           "block-vectorised numpy (32 rays x every sphere per pass)",
            baseline * 1e3, {"rays": RAYS, "spheres": N, "world_m": WORLD, "radii_m": list(RADII),
                             "max_distance": "inf", "tests": index.tests,
                             "hits": int((ours() >= 0).sum()), "includes_index_build": True,
