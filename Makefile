@@ -65,6 +65,8 @@ test: venv lint
 
 bench: venv
 	mkdir -p build/bench
+	@[ -d build/bench/arcade/arcade ] || $(TOOLS)/bin/pip install -q --target build/bench/arcade \
+	  arcade || echo "bench: arcade could not be installed: no fonts.update.10k.arcade row"
 	for b in bench/bench_*.py; do $(VENV)/bin/python $$b || exit 1; done
 	$(VENV)/bin/python bench/report.py
 

@@ -1,6 +1,8 @@
 """Fonts benchmark: change texts totalling 10k glyphs and draw them in one frame, with pooled
-glyphs (sinewy.fonts) against re-creating the glyph objects (one render Sprite per character,
-spawned anew at each change, the way a bitmap font is done by hand without the package).
+glyphs (sinewy.fonts) against a sprite pool written by hand (one render Sprite per character
+slot, spawned once, frames and positions set at each change: a bitmap font done by hand
+without the package), and (``fonts.update.10k.arcade``) against ``arcade.Text`` where arcade
+can be installed for the bench.
 Headless EGL (llvmpipe here). The measure is the process CPU time of a frame until glFinish
 returns (every thread, llvmpipe's included; best of rounds): on a shared machine wall time
 also counts the time spent waiting for a core, so it is given in the params only.
@@ -14,7 +16,7 @@ from collections.abc import Callable
 
 import esper
 import numpy as np
-from _common import Timing, best_time, record
+from _common import ROOT, Timing, best_time, record
 from bench_render import finisher
 from sinewy.core.app import App, Order, Stage
 from sinewy.fonts import Font, FontsPlugin, Text, Texts
@@ -60,28 +62,34 @@ def pooled() -> App:
     return app
 
 
-def recreated() -> App:
-    """The baseline: each change despawns the text's glyph sprites and spawns new ones, laid out
-    character by character with the same font's advances."""
+def hand_pooled() -> App:
+    """The baseline: a bitmap font done by hand with a sprite pool, as a user writes it without
+    the package: each text owns one render Sprite per character slot, spawned once; a change
+    sets each slot's frame and position from the same font's indices and advances, and shrinks
+    the unused slots to nothing."""
     app = text_app([])
     font = Font.default()
     sheet, (cell_w, cell_h), (ox, oy) = font.sheet, font.cell, font.origin
-    glyphs: list[list[int]] = [[] for _ in range(TEXTS)]
     pool = messages(4 * TEXTS)
+    slots = LENGTH + 5  # the longest message
+    glyphs = [[Sprite(sheet, scale=(0, 0)) for _ in range(slots)] for _ in range(TEXTS)]
+    for sprites in glyphs:
+        for sprite in sprites:
+            app.spawn(sprite)
 
     def change(app: App) -> None:
         start = app.time.frame % (3 * TEXTS)
         for i, message in enumerate(pool[start:start + TEXTS]):
-            for entity in glyphs[i]:
-                esper.delete_entity(entity)
             x, y = 4.0, HEIGHT - 2 - 12 * (i % 40) - font.ascent
-            sprites = []
-            for char in message:
-                index = int(font.index(np.array([ord(char)], np.uint32))[0])
-                sprites.append(app.spawn(Sprite(
-                    sheet, position=(x - ox + cell_w / 2, y - oy + cell_h / 2), frame=index)))
+            indices = font.index(np.fromiter(map(ord, message), np.uint32, len(message)))
+            sprites = glyphs[i]
+            for sprite, index in zip(sprites, indices.tolist(), strict=False):
+                sprite.frame = index
+                sprite.position = (x - ox + cell_w / 2, y - oy + cell_h / 2)
+                sprite.scale = (cell_w, cell_h)
                 x += float(font.advance[index])
-            glyphs[i] = sprites
+            for sprite in sprites[len(message):]:
+                sprite.scale = (0, 0)
 
     app.add_system(change, Stage.INPUT, order=Order.EARLY)  # before render's INPUT sync binds them
     return app
@@ -111,18 +119,81 @@ def bench_update() -> None:
 
     layout = cpu_time(lay_out_only, lambda: None, frames=10, repeat=7)
     app.shutdown()
-    base = recreated()
+    base = hand_pooled()
     base.update()
-    baseline = cpu_time(base.update, finisher(base.resource(Renderer)), frames=3,
-                                       repeat=3)
+    baseline = cpu_time(base.update, finisher(base.resource(Renderer)), frames=10, repeat=7)
     base.shutdown()
-    record("fonts.update.10k", ours * 1e3, "ms/frame (CPU)", "re-creating the glyph objects",
+    record("fonts.update.10k", ours * 1e3, "ms/frame (CPU)", "a sprite pool written by hand",
            baseline * 1e3,
            {"texts": TEXTS, "glyphs": glyphs, "size": f"{WIDTH}x{HEIGHT}", "draw_calls": calls,
             "text_system_cpu_ms": round(layout * 1e3, 2), "renderer": "llvmpipe (EGL)",
             "measures": "process CPU time of a whole frame until GL finished, best of rounds",
-            "baseline_is": "one render Sprite per character, despawned and spawned anew at "
-                           "each change"})
+            "baseline_is": "one render Sprite per character slot, spawned once; each change "
+                           "sets the slots' frames and positions"})
+    bench_arcade()
+
+
+ARCADE = ROOT / "build" / "bench" / "arcade"  # make bench installs arcade here when it can
+ARCADE_CHILD = """
+import json, os, sys, time
+os.environ["ARCADE_HEADLESS"] = "1"
+import arcade
+texts_n, height, frames, rounds = (int(a) for a in sys.argv[1:5])
+messages = json.loads(sys.stdin.read())
+window = arcade.Window(640, 480, visible=False)
+texts = [arcade.Text("", 4, height - 2 - 12 * (i % 40), font_size=8, anchor_y="top")
+         for i in range(texts_n)]
+
+def frame(k):
+    window.clear()
+    start = k % (3 * texts_n)
+    for text, message in zip(texts, messages[start:start + texts_n]):
+        text.text = message
+        text.draw()
+    window.ctx.finish()
+
+frame(0)
+best, k = float("inf"), 1
+for _ in range(rounds):
+    cpu = time.process_time()
+    for _ in range(frames):
+        frame(k)
+        k += 1
+    best = min(best, (time.process_time() - cpu) / frames)
+print(json.dumps({"cpu_s": best, "version": arcade.version.VERSION}))
+"""
+
+
+def bench_arcade() -> None:
+    """``fonts.update.10k.arcade``: the same changes drawn with ``arcade.Text`` (arcade 3,
+    headless EGL), where ``make bench`` could install arcade (under build/bench/arcade). arcade
+    runs in a child process of its own (its dependencies beside this venv's), which reports its
+    CPU time per frame; sinewy's side is measured here with the same frames and rounds."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    if not (ARCADE / "arcade").is_dir():
+        print(f"skipped fonts.update.10k.arcade: arcade is not installed under {ARCADE}")
+        return
+    env = {**os.environ, "PYTHONPATH": str(ARCADE)}
+    done = subprocess.run([sys.executable, "-c", ARCADE_CHILD, str(TEXTS), str(HEIGHT), "10",
+                           "7"], input=json.dumps(messages(4 * TEXTS)), capture_output=True,
+                          text=True, env=env, timeout=600, check=False)
+    if done.returncode:
+        print(f"skipped fonts.update.10k.arcade: {done.stderr.strip().splitlines()[-1:]}")
+        return
+    theirs = json.loads(done.stdout.splitlines()[-1])
+    app = pooled()
+    app.update()
+    ours = cpu_time(app.update, finisher(app.resource(Renderer)), frames=10, repeat=7)
+    app.shutdown()
+    record("fonts.update.10k.arcade", ours * 1e3, "ms/frame (CPU)",
+           f"arcade.Text (arcade {theirs['version']}), set and drawn", theirs["cpu_s"] * 1e3,
+           {"texts": TEXTS, "size": f"{WIDTH}x{HEIGHT}", "renderer": "llvmpipe (EGL)",
+            "baseline_process": "a child process (arcade's dependencies), CPU time per frame, "
+                                "best of 7 rounds of 10 frames, as sinewy's"})
 
 
 def app_texts(app: App) -> list[tuple[int, Text]]:
