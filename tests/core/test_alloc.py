@@ -406,3 +406,25 @@ def test_long_random_sequences(machine: type[ArenaMachine]) -> None:
     run_state_machine_as_test(machine, settings=settings(
         max_examples=cases(500, 10), stateful_step_count=80, deadline=None,
         suppress_health_check=[HealthCheck.too_slow]))
+
+
+def test_free_array_takes_the_handle_alloc_array_kept() -> None:
+    """``free_array`` finds an ``alloc_array`` array's block without reading its address (the
+    kept handle), so many pairs reuse one block; a second free and a view are still refused."""
+    arena = Arena(1 << 16)
+    first = arena.alloc_array((5, 3), np.float32)
+    handle = arena.handle_of(first)
+    assert arena.locate(first) == (0, handle & ((1 << 40) - 1))
+    arena.free_array(first)
+    for _ in range(100):
+        again = arena.alloc_array((5, 3), np.float32)
+        assert arena.handle_of(again) == handle  # the deferred block taken back
+        arena.free_array(again)
+    with pytest.raises(DoubleFreeError):
+        arena.free_array(again)
+    live = arena.alloc_array(16, np.float64)
+    with pytest.raises(ArenaError):
+        arena.free_array(live[2:])  # not the start of a block
+    arena.free_array(live)
+    assert arena.stats().bytes_in_use == 0
+    arena.check()

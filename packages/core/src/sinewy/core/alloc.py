@@ -141,6 +141,7 @@ class Arena:
 
     __slots__ = (
         "_addresses",
+        "_arrays",
         "_bins",
         "_chunks",
         "_debug",
@@ -176,6 +177,9 @@ class Arena:
         self._peak = 0
         self._live: dict[int, tuple[int, str]] = {}
         self._freed: set[int] = set()
+        # id(array) -> (handle, array) of each live ``alloc_array`` array: its handle without
+        # reading its address (held, so the id stays its own until ``free_array``)
+        self._arrays: dict[int, tuple[int, np.ndarray]] = {}
         self._add_chunk(capacity)
         if debug:
             self.alloc = self._alloc_debug
@@ -427,18 +431,29 @@ class Arena:
     # -- arrays and bulk ----------------------------------------------------------------------
 
     def alloc_array(self, shape: int | tuple[int, ...], dtype: DTypeLike) -> np.ndarray:
-        """A new C-contiguous array of ``shape`` and ``dtype`` living in the arena (16-aligned)."""
-        shape = (shape,) if isinstance(shape, int | np.integer) else tuple(shape)
+        """A new C-contiguous array of ``shape`` and ``dtype`` living in the arena (16-aligned);
+        give it back with ``free_array``."""
+        if shape.__class__ is not tuple:
+            shape = (shape,) if isinstance(shape, int | np.integer) else tuple(shape)
         dtype = np.dtype(dtype)
-        if any(operator.index(n) < 0 for n in shape):
-            raise ValueError(f"Arena.alloc_array: negative dimension in shape {shape}")
-        handle = self.alloc(math.prod(shape) * dtype.itemsize)
-        return np.ndarray(shape, dtype, buffer=self._chunks[handle >> 40],
-                          offset=handle & _OFFSET)
+        count = 1
+        for n in shape:
+            n = operator.index(n)
+            if n < 0:
+                raise ValueError(f"Arena.alloc_array: negative dimension in shape {shape}")
+            count *= n
+        handle = self.alloc(count * dtype.itemsize)
+        # (frombuffer: a third of the ndarray(buffer=, offset=) constructor's cost)
+        array = np.frombuffer(self._chunks[handle >> 40], dtype, count, handle & _OFFSET)
+        if len(shape) != 1:
+            array = array.reshape(shape)
+        self._arrays[id(array)] = (handle, array)
+        return array
 
     def free_array(self, array: np.ndarray) -> None:
         """Free the block of an array made by ``alloc_array``."""
-        self.free(self.handle_of(array))
+        made = self._arrays.pop(id(array), None)
+        self.free(made[0] if made is not None else self._address_handle(array))
 
     def view(self, handle: int, shape: int | tuple[int, ...], dtype: DTypeLike) -> np.ndarray:
         """An array of ``shape`` and ``dtype`` over the payload of the live block ``handle``."""
@@ -456,7 +471,12 @@ class Arena:
         return np.ndarray(shape, dtype, buffer=self._chunks[info.chunk], offset=info.offset)
 
     def handle_of(self, array: np.ndarray) -> int:
-        """The handle of the block whose payload ``array`` starts at."""
+        """The handle of the block whose payload ``array`` starts at (a dictionary look-up for a
+        live ``alloc_array`` array; any other array by its address)."""
+        made = self._arrays.get(id(array))
+        return made[0] if made is not None else self._address_handle(array)
+
+    def _address_handle(self, array: object) -> int:
         if not isinstance(array, np.ndarray):
             raise ForeignBlockError(f"expected a numpy array from Arena.alloc_array, got "
                                     f"{type(array).__name__}")
