@@ -99,10 +99,11 @@ def test_synthetic_skins_and_many_characters(ctx, influences: int) -> None:
 
 def test_the_world_pass_by_depth_level(ctx) -> None:
     """The GPU's world matrices (read back from its storage buffer) equal the CPU's for
-    characters of two hierarchies in one batch."""
+    characters of two hierarchies in one batch, more of each than a work group takes (so the
+    one dispatch's groups split them: 16 + 4)."""
     batch = PoseBatch(compute_world=True)
     assets = [synthetic_asset(vertices=20, bones=b, keys=200, clips=1, seed=b) for b in (9, 25)]
-    animators = [Animator.for_asset(assets[k % 2], 0, time=0.02 * k) for k in range(6)]
+    animators = [Animator.for_asset(assets[k % 2], 0, time=0.02 * k) for k in range(40)]
     for animator in animators:
         batch.add(animator)
     batch.pose()

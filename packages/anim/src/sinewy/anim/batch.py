@@ -305,23 +305,3 @@ class PoseBatch:
         self.local = make(rows, 4, 4)
         self.world = make(rows, 4, 4)
         self.local_rows = make(rows, 3, 4)
-
-    # tables for the GPU world pass -------------------------------------------------------
-
-    def parent_rows(self) -> np.ndarray:
-        """Each row's parent row (-1 for roots), int32 ``(B,)``."""
-        parents = np.empty(len(self.translation), np.int32)
-        for animator, start in zip(self.members, self.offsets, strict=True):
-            own = animator.skeleton.parents
-            parents[start:start + len(own)] = np.where(own < 0, -1, own + start)
-        return parents
-
-    def level_rows(self) -> list[np.ndarray]:
-        """Per depth level, the rows of every member at that depth (uint32)."""
-        levels: list[list[np.ndarray]] = []
-        for animator, start in zip(self.members, self.offsets, strict=True):
-            for depth, (a, b) in enumerate(animator.skeleton.levels):
-                while len(levels) <= depth:
-                    levels.append([])
-                levels[depth].append(np.arange(start + a, start + b, dtype=np.uint32))
-        return [np.concatenate(parts) for parts in levels]

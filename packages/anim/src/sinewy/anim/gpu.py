@@ -2,8 +2,9 @@
 
 1. the batch's local matrices of every character (``PoseBatch.local_rows``, affine 3x4, from
    the App's arena) are uploaded once per frame into one storage buffer;
-2. world pass (``world.comp``): one dispatch per depth level, over that level's entries of the
-   parent-index table of all characters at once: ``world = world[parent] * local``;
+2. world pass (``world.comp``): one dispatch for every character, a work group per 16 of one
+   hierarchy walking its depth levels with a work-group barrier between them (not a dispatch
+   and a memory barrier per level): ``world = world[parent] * local``;
 3. palette pass (``palette.comp``): ``world[bone] * inverse_bind`` of every skinned mesh (placed
    by ``world[node] * skin_to_node`` where the mesh has that);
 4. mixer pass (``mixer.comp``): blend shapes, then linear blend skinning (up to 4 or 8
@@ -43,6 +44,7 @@ IMAGE_WIDTH = 4096
 GROUP = 64  # invocations per work group in the shaders
 MAX_GROUPS = 65535  # work groups per dispatch (the GL minimum)
 _UNUSED = 0xFFFFFFFF
+WORLD_CHARACTERS = 16  # characters of one hierarchy per work group of the world pass
 
 
 def octahedral(normals: np.ndarray) -> np.ndarray:
@@ -178,7 +180,7 @@ class GpuSkinning(SkinnedStream):
         self._stream = np.zeros((0, 4), np.uint32)  # every asset's vertex stream texels
         self._morph_starts = np.zeros(1, np.uint32)  # every blend-shaped mesh's, then a 0
         self._morph_deltas = np.zeros((0, 2, 4), np.float32)
-        self._levels: list[tuple[int, int]] = []  # (first entry, entries) of each depth level
+        self._groups = 0  # work groups of the world pass
         # (influences, blend-shaped) -> (first chunk, chunks)
         self._chunks: dict[tuple[int, bool], tuple[int, int]] = {}
         self._entries = 0
@@ -193,15 +195,10 @@ class GpuSkinning(SkinnedStream):
         rows = len(batch.local_rows)
         self._set_buffer("locals", rows * 48)
         self._set_buffer("worlds", rows * 48)
-        parents = batch.parent_rows().astype(np.int64)
-        entries, self._levels, first = [], [], 0
-        for level in batch.level_rows():
-            parent = parents[level]
-            entries.append(np.stack([level, np.where(parent < 0, _UNUSED, parent)], 1))
-            self._levels.append((first, len(level)))
-            first += len(level)
-        self._write_buffer("levels", np.concatenate(entries) if entries
-                           else np.zeros((1, 2), np.uint32))
+        groups, tree = world_tables(batch)
+        self._groups = len(groups)
+        self._write_buffer("groups", groups if len(groups) else np.zeros((1, 4), np.uint32))
+        self._write_buffer("tree", tree if len(tree) else np.zeros(1, np.uint32))
         palette, chunks = [], {key: [] for key in self.mixers}
         self._entries, self._weighted, weight_count = 0, [], 0
         for block in self.blocks:
@@ -322,12 +319,13 @@ class GpuSkinning(SkinnedStream):
         gl["locals"].write(batch.local_rows)
         gl["locals"].bind_to_storage_buffer(0)
         gl["worlds"].bind_to_storage_buffer(1)
-        gl["levels"].bind_to_storage_buffer(2)
+        gl["groups"].bind_to_storage_buffer(2)
+        gl["tree"].bind_to_storage_buffer(3)
         world = self.world_pass.program(ctx)
-        for first, count in self._levels:
-            world["u_first"].value, world["u_count"].value = first, count
-            world.run(-(-count // GROUP))
-            ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
+        for start in range(0, self._groups, MAX_GROUPS):
+            world["u_group_offset"].value = start
+            world.run(min(MAX_GROUPS, self._groups - start))
+        ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT)
         gl["binds"].bind_to_storage_buffer(3)
         gl["entries"].bind_to_storage_buffer(4)
         gl["palette"].bind_to_image(0, read=False, write=True)
@@ -368,6 +366,27 @@ class GpuSkinning(SkinnedStream):
         self._gl.clear()
         for shader in (self.world_pass, self.palette_pass, *self.mixers.values()):
             shader.release(self.ctx)
+
+
+def world_tables(batch: PoseBatch) -> tuple[np.ndarray, np.ndarray]:
+    """The world pass's tables (uint32): per work group (up to ``WORLD_CHARACTERS`` members of
+    one hierarchy, consecutive rows) ``(first row, parents at, level bounds at, members << 16 |
+    levels)``, and the tree: per hierarchy its parents (local indices, ~0 for roots) and its
+    levels' ``(start, end)`` rows."""
+    groups, parts, at = [], [], 0
+    for kind in batch.kinds:
+        skeleton = kind.skeleton
+        parents = np.where(skeleton.parents < 0, _UNUSED, skeleton.parents)
+        bounds = np.asarray(skeleton.levels).reshape(-1)
+        levels = len(skeleton.levels)
+        for first in range(0, kind.count, WORLD_CHARACTERS):
+            members = min(WORLD_CHARACTERS, kind.count - first)
+            groups.append((kind.start + first * len(skeleton), at, at + len(parents),
+                           members << 16 | levels))
+        parts += [parents, bounds]
+        at += len(parents) + len(bounds)
+    tree = np.concatenate(parts).astype(np.uint32) if parts else np.zeros(0, np.uint32)
+    return np.array(groups, np.uint32).reshape(-1, 4), tree
 
 
 def skin_once(asset: Asset, animator: Animator) -> list[tuple[np.ndarray, np.ndarray]]:
