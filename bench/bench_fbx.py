@@ -8,8 +8,10 @@
   nodes, 28k vertices) in process, against the same conversion with the key reduction of before
   (``_baseline_reducer``: the reducer of commit a95e956, read from git history) in its place:
   the same reader child, the old ``reduce_clip`` on each clip, the asset written without its
-  clips (the old clips do not fit the current format). Goal: <= 0.5 s in process, <= 1.0 s as a
-  whole ``sinewy-fbx convert`` process (in the row's params, with where the time goes).
+  clips (the old clips do not fit the current format). Goal: <= 0.5 s in process (where the
+  time goes in the row's params).
+- ``fbx.convert.mixamo.process``: the whole ``sinewy-fbx convert`` process, against its goal of
+  1.0 s (ratio >= 1: met). Every figure is CPU time (the reader child's included).
 
 This workspace sets PYTHONDONTWRITEBYTECODE and its virtualenv holds no bytecode, so every fresh
 interpreter compiles numpy from source (~0.3 s here). The measure is taken as an installed
@@ -135,6 +137,10 @@ def mixamo(folder: Path) -> None:
             "parts_s": times, "extraction_profile_s": profile,
             "snw_bytes": out.stat().st_size, "fbx_bytes": MIXAMO.stat().st_size,
             "machine": "shared 2-core machine, best of 2-3 runs"})
+    record("fbx.convert.mixamo.process", process, "s", "the goal (a whole process)", 1.0,
+           {"command": "sinewy-fbx convert mixamo.fbx -o OUT.snw", "bytecode_caches": True,
+            "in_process_s": float(times["convert"]),
+            "measures": "CPU time of the whole process and its reader child"})
 
 
 def main() -> None:
