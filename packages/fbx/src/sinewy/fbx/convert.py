@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 import sinewy.core.assets as asset_format
+import sinewy.core.blas as core_blas
 import sinewy.core.math as core_math
 import sinewy.core.skinning as core_skinning
 import sinewy.core.tracks as core_tracks
@@ -36,7 +37,6 @@ from sinewy.core.assets import (
     write_asset,
 )
 from sinewy.core.assets.layout import INFLUENCES, Kind
-from sinewy.core.blas import pin_blas_threads
 from sinewy.core.math import trs_compose, world_matrices
 from sinewy.core.skinning import LinearBlendSkin
 
@@ -54,7 +54,9 @@ from .worker import IsolatedWorker
 DIGESTED_FOLDERS = (Path(__file__).parent, Path(__file__).parent / "adapter",
                     Path(reduction.__file__).parent,
                     Path(asset_format.__file__).parent, Path(core_math.__file__).parent)
-DIGESTED_FILES = (Path(core_tracks.__file__), Path(core_skinning.__file__))
+# (core.blas: the BLAS thread count can move the last bit of the reduction's products)
+DIGESTED_FILES = (Path(core_tracks.__file__), Path(core_skinning.__file__),
+                  Path(core_blas.__file__))
 
 
 def _code_digest() -> str:
@@ -258,7 +260,7 @@ def convert_file(
     process, or in ``worker`` (a persistent one, restarted when it dies: for many small
     files). Raises ``FbxError`` (one line naming the file).
     """
-    pin_blas_threads()  # the key reduction's small products (sinewy.core.blas)
+    core_blas.pin_blas_threads()  # the key reduction's small products
     options = _options(max_error_mm, influences, quantise, corner_map)
     src, dst = Path(check_source(src)), Path(dst)
     try:
