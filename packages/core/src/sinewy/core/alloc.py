@@ -112,6 +112,11 @@ class BlockInfo:
                 f"{size} bytes){where}")
 
 
+#: The dtypes arrays are most made of, looked up without ``np.dtype``'s parsing.
+_DTYPES = {t: np.dtype(t) for t in (np.float32, np.float64, np.int32, np.int64, np.uint8,
+                                    np.uint32, np.intp)}
+
+
 def _bin(size: int) -> int:
     """The bin of a block of ``size`` bytes."""
     units = size >> 4
@@ -435,10 +440,9 @@ class Arena:
         give it back with ``free_array``."""
         if shape.__class__ is not tuple:
             shape = (shape,) if isinstance(shape, int | np.integer) else tuple(shape)
-        dtype = np.dtype(dtype)
+        dtype = _DTYPES.get(dtype) or np.dtype(dtype)
         count = 1
-        for n in shape:
-            n = operator.index(n)
+        for n in shape:  # (a float dimension fails in frombuffer, as in np.empty)
             if n < 0:
                 raise ValueError(f"Arena.alloc_array: negative dimension in shape {shape}")
             count *= n
