@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 import sinewy.core.assets as asset_format
+import sinewy.core.blas as core_blas
 import sinewy.core.math as core_math
 import sinewy.core.paths as core_paths
 import sinewy.core.skinning as core_skinning
@@ -55,8 +56,9 @@ from .worker import IsolatedWorker
 DIGESTED_FOLDERS = (Path(__file__).parent, Path(__file__).parent / "adapter",
                     Path(reduction.__file__).parent,
                     Path(asset_format.__file__).parent, Path(core_math.__file__).parent)
+# (core.blas: the BLAS thread count can move the last bit of the reduction's products)
 DIGESTED_FILES = (Path(core_tracks.__file__), Path(core_skinning.__file__),
-                  Path(core_paths.__file__))
+                  Path(core_paths.__file__), Path(core_blas.__file__))
 
 
 def _code_digest() -> str:
@@ -265,6 +267,7 @@ def convert_file(
     files). Texture files are read only from inside the FBX's folder, or ``texture_dir``.
     Raises ``FbxError`` (one line naming the file).
     """
+    core_blas.pin_blas_threads()  # the key reduction's small products
     options = _options(max_error_mm, influences, quantise, corner_map)
     src, dst = Path(check_source(src)), Path(dst)
     sidecar = read_sidecar(src)
