@@ -33,7 +33,7 @@ def ray_triangle(o: np.ndarray, d: np.ndarray, a: np.ndarray, b: np.ndarray, c: 
         q = np.cross(s, e1)
         v = dot(d, q) * inv
         t = dot(e2, q) * inv
-    hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0)
+        hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0)
     return np.where(hit, t, np.inf)
 
 
