@@ -179,7 +179,7 @@ class TriangleMesh:
                  which: np.ndarray) -> None:
         t = narrow(sq, st)
         self.tests += len(sq)
-        better = t <= best[sq]
+        better = (t <= best[sq]) & (t < np.inf)
         sq, st, t = sq[better], st[better], t[better]
         if not len(sq):
             return
@@ -255,8 +255,7 @@ class TriangleMesh:
                    m: np.ndarray, r: np.ndarray) -> MeshHits:
         hit = which >= 0
         fraction = np.where(hit, t, np.inf)
-        distance = fraction * np.linalg.norm(m, axis=1)
-        distance[hit & (fraction == 0)] = 0.0
+        distance = np.where(hit, np.where(hit, t, 0) * np.linalg.norm(m, axis=1), np.inf)
         point = np.full_like(p, np.nan)
         normal = np.full_like(p, np.nan)
         if hit.any():

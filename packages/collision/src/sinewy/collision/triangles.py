@@ -51,7 +51,7 @@ def closest_on_triangle(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarr
     with np.errstate(divide="ignore", invalid="ignore"):
         v = vb / denom
         w = vc / denom
-    out = a + ab * v[:, None] + ac * w[:, None]  # inside the face
+        out = a + ab * v[:, None] + ac * w[:, None]  # inside the face
     # edges and corners, the last assignment winning where regions are decided in this order
     regions = [
         ((vc <= 0) & (d1 >= 0) & (d3 <= 0), a, ab, d1, d1 - d3),  # edge ab
