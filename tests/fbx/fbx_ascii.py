@@ -32,12 +32,12 @@ KTIME = 46186158000
 
 def write_fbx(path: Path, *, corners: Sequence[tuple[float, float, float]] | None = None,
               polygons: Sequence[Sequence[int]] = (), stack_seconds: float | None = None,
-              model: bool = True) -> Path:
-    """An FBX file with one mesh node (``corners``, ``polygons`` as corner indices) unless
-    ``model`` is false, and one animation stack of ``stack_seconds`` with no curves."""
+              model: bool = True, name: str = "shape") -> Path:
+    """An FBX file with one mesh node ``name`` (``corners``, ``polygons`` as corner indices)
+    unless ``model`` is false, and one animation stack of ``stack_seconds`` with no curves."""
     objects, links = [], []
     if model:
-        objects.append('\tModel: 100, "Model::shape", "Mesh" {\n\t\tVersion: 232\n\t}\n')
+        objects.append(f'\tModel: 100, "Model::{name}", "Mesh" {{\n\t\tVersion: 232\n\t}}\n')
         links.append('\tC: "OO",100,0\n')
     if model and corners is not None:
         index = [i for polygon in polygons for i in (*polygon[:-1], -polygon[-1] - 1)]

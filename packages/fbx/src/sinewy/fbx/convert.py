@@ -35,6 +35,7 @@ from sinewy.core.assets import (
     read_sections,
     write_asset,
 )
+from sinewy.core.assets.collision import split_collision_meshes
 from sinewy.core.assets.layout import INFLUENCES, Kind
 from sinewy.core.math import trs_compose, world_matrices
 from sinewy.core.skinning import LinearBlendSkin
@@ -286,8 +287,9 @@ def convert_file(
     }
     meshes = raw.meshes if corner_map else [replace(m, corner_vertices=None)
                                              for m in raw.meshes]
-    asset = Asset(nodes=raw.nodes, meshes=meshes, skins=skins, clips=clips, metadata=metadata,
-                  materials=raw.materials, images=raw.images)
+    asset = split_collision_meshes(Asset(
+        nodes=raw.nodes, meshes=meshes, skins=skins, clips=clips, metadata=metadata,
+        materials=raw.materials, images=raw.images))
     try:
         make_folder(dst.parent)
         _write_bound(dst, asset, key)

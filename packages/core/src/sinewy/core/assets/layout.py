@@ -10,9 +10,12 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..bvh import NODE as BVH_NODE_RECORD
+
 MAGIC = b"SNWASSET"
-VERSION = 3  # 3: 16-bit vertex layout, optional corner map, materials/images, blend shapes,
-#              bit-packed delta-coded clip tracks (kinds 80-82)
+VERSION = 4  # 3: 16-bit vertex layout, optional corner map, materials/images, blend shapes,
+#              bit-packed delta-coded clip tracks (kinds 80-82); 4: collision meshes with
+#              their BVH (kinds 100-103)
 #: The command a refused file of another version is converted again with.
 CONVERT_AGAIN = "sinewy-fbx convert {source} -o {output}"
 ALIGN = 16
@@ -89,6 +92,18 @@ BLEND_SHAPE_RECORD = np.dtype([
     ("first", "<u4"),  # into blend_vertices / blend_position_deltas / blend_normal_deltas
     ("count", "<u4"),
 ])
+#: One collision mesh: its rows of the collision_positions / collision_triangles / bvh_nodes
+#: sections (each mesh's triangles and tree nodes index its own rows from 0).
+COLLISION_MESH_RECORD = np.dtype([
+    ("name", STR_REF),
+    ("node", "<i4"),
+    ("first_vertex", "<u4"),
+    ("vertex_count", "<u4"),
+    ("first_triangle", "<u4"),
+    ("triangle_count", "<u4"),
+    ("first_node", "<u4"),
+    ("node_count", "<u4"),
+])
 
 
 class Owner(IntEnum):
@@ -143,6 +158,10 @@ class Kind(IntEnum):
     CLIP_TRACKS = 80
     CLIP_WIDTHS = 81
     CLIP_BITS = 82
+    COLLISION_MESHES = 100
+    COLLISION_POSITIONS = 101
+    COLLISION_TRIANGLES = 102
+    BVH_NODES = 103
 
 
 class SectionSpec(NamedTuple):
@@ -203,6 +222,11 @@ SPECS: dict[Kind, SectionSpec] = {
     Kind.CLIP_TRACKS: SectionSpec(TRACK_RECORD, C, "tracks"),
     Kind.CLIP_WIDTHS: _spec("u1", (), C, "widths"),
     Kind.CLIP_BITS: _spec("u1", (), C, "bits"),
+    # the collision meshes, every mesh's rows one after another (docs/format.md)
+    Kind.COLLISION_MESHES: SectionSpec(COLLISION_MESH_RECORD, A, ""),
+    Kind.COLLISION_POSITIONS: _spec("<f4", (3,), A, "collision_meshes.positions"),
+    Kind.COLLISION_TRIANGLES: _spec("<u4", (3,), A, "collision_meshes.triangles"),
+    Kind.BVH_NODES: SectionSpec(BVH_NODE_RECORD, A, "collision_meshes.bvh"),
 }
 del A, M, S, C
 

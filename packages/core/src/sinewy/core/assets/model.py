@@ -313,6 +313,19 @@ JPEG_SIGNATURE = b"\xff\xd8\xff"
 
 
 @dataclass
+class CollisionMesh:
+    """A static, collision-only triangle mesh with its BVH (``sinewy.core.bvh``; docs/format.md,
+    Collision meshes): ``positions`` in the space of node ``node``, ``triangles`` in the tree's
+    order (leaf ranges index them). Never drawn; ``assets.collision`` picks them by name."""
+
+    name: str
+    node: int  # index into Nodes
+    positions: np.ndarray  # float32 (V, 3)
+    triangles: np.ndarray  # uint32 (T, 3): vertex indices
+    bvh: np.ndarray  # bvh.NODE (N,): node 0 the root, children after their parent
+
+
+@dataclass
 class Asset:
     """Everything one converted file holds."""
 
@@ -323,6 +336,7 @@ class Asset:
     metadata: dict[str, Any] = field(default_factory=dict)
     materials: list[MaterialData] = field(default_factory=list)
     images: list[ImageData] = field(default_factory=list)
+    collision_meshes: list[CollisionMesh] = field(default_factory=list)
 
     def blend_channel_offsets(self) -> list[int]:
         """Where each mesh's blend channels start in the asset's channel numbering (the one

@@ -36,6 +36,7 @@ from .model import (
     Asset,
     AssetFormatError,
     Clip,
+    CollisionMesh,
     ImageData,
     MaterialData,
     Mesh,
@@ -78,6 +79,9 @@ _MATERIALS, _JOINTS, _WEIGHTS = (int(kind) for kind in (
     Kind.MESH_MATERIALS, Kind.SKIN_JOINTS, Kind.SKIN_WEIGHTS))
 _MATERIAL_TABLE, _IMAGES, _CHANNELS, _SHAPES = (int(kind) for kind in (
     Kind.MATERIALS, Kind.IMAGES, Kind.BLEND_CHANNELS, Kind.BLEND_SHAPES))
+_COLLISION = int(Kind.COLLISION_MESHES)
+_COLLISION_PARTS = {"vertex": int(Kind.COLLISION_POSITIONS),
+                    "triangle": int(Kind.COLLISION_TRIANGLES), "node": int(Kind.BVH_NODES)}
 # In the checked table (sorted by owner, then kind) the asset-level sections are the first rows
 # and each mesh's, skin's and clip's sections are runs of consecutive rows, each run from its
 # first kind on, in the order ``asset()`` unpacks them.
@@ -88,7 +92,8 @@ _ASSET_EXTRA, _MESH_FIRST, _MESH_IDS, _MESH_BLEND, _SKIN_FIRST, _CLIP_FIRST, _CL
 assert [k for k, spec in sorted(SPECS.items()) if spec.owner == Owner.ASSET] == [
     Kind.STRINGS, Kind.METADATA, Kind.NODE_NAMES, Kind.NODE_PARENTS, Kind.NODE_LEVELS,
     Kind.NODE_TRANSLATION, Kind.NODE_ROTATION, Kind.NODE_SCALE, Kind.NODE_IS_BONE, Kind.MESHES,
-    Kind.SKINS, Kind.CLIPS, Kind.MATERIALS, Kind.IMAGES, Kind.IMAGE_DATA]
+    Kind.SKINS, Kind.CLIPS, Kind.MATERIALS, Kind.IMAGES, Kind.IMAGE_DATA, Kind.COLLISION_MESHES,
+    Kind.COLLISION_POSITIONS, Kind.COLLISION_TRIANGLES, Kind.BVH_NODES]
 assert [SPECS[k].field for k in sorted(SPECS) if SPECS[k].owner != Owner.ASSET
         and k != Kind.MESH_INDICES_U32] == [
     "positions", "normals_oct16", "uvs_unorm16", "indices", "submeshes", "materials",
@@ -200,6 +205,8 @@ class _Reader:
             return _METADATA, 0
         if group == "nodes":
             return _FIELD_KIND.get((Owner.ASSET, attribute)), 0
+        if group == "collision_meshes":
+            return _FIELD_KIND.get((Owner.ASSET, f"{group}.{attribute}"), _COLLISION), 0
         if group in ("materials", "images"):
             return (int(Kind.IMAGE_DATA) if attribute == "data" else _GROUP_TABLE[group]), 0
         if group not in _GROUP_OWNER:
@@ -231,7 +238,10 @@ class _Reader:
                  for i, record in enumerate(clips.tolist())]
         first = rows[_ASSET_EXTRA, 0]
         materials, images = self._materials(*views[first:first + 3])
-        asset = Asset(nodes, meshes, skins, clips, self._metadata(metadata), materials, images)
+        first = rows[_COLLISION, 0]
+        collision = self._collision_meshes(*views[first:first + 4])
+        asset = Asset(nodes, meshes, skins, clips, self._metadata(metadata), materials, images,
+                      collision)
         check_asset(asset)
         return asset
 
@@ -327,6 +337,27 @@ class _Reader:
                                        f" lie past the {len(data)} bytes of image_data")
             pictures.append(ImageData(name, data[start:start + size], width, height))
         return made, pictures
+
+    def _collision_meshes(self, records: np.ndarray, positions: np.ndarray,
+                          triangles: np.ndarray, bvh: np.ndarray) -> list[CollisionMesh]:
+        """Each record's rows of the three shared sections (bounds checked here; indices and
+        values by ``check_asset``)."""
+        names = self._text(_refs(records), _COLLISION, 0)
+        parts = {"vertex": positions, "triangle": triangles, "node": bvh}
+        meshes = []
+        for i, (name, row) in enumerate(zip(names, records.tolist(), strict=True)):
+            node, ranges = row[1], row[2:]
+            views = []
+            for (part, array), (first, count) in zip(parts.items(),
+                                                    zip(ranges[0::2], ranges[1::2], strict=True),
+                                                    strict=True):
+                if first + count > len(array):
+                    raise self.table.error(_COLLISION_PARTS[part], 0, f"collision_meshes[{i}]:"
+                                           f" {part} rows {first}..{first + count} lie past its "
+                                           f"{len(array)} rows")
+                views.append(array[first:first + count])
+            meshes.append(CollisionMesh(name, node, *views))
+        return meshes
 
     def _skin(self, i: int, mesh: int, width: int, views: list[np.ndarray], first: int) -> Skin:
         if width not in INFLUENCES:

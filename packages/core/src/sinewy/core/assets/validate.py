@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from . import validate_mesh
+from . import collision, validate_mesh
 from .clipcodec import StorageError, storage_layout
 from .layout import INFLUENCES, TRACK_RECORD
 from .model import Asset, Clip, Mesh, Nodes, Skin
@@ -41,7 +41,7 @@ def prepare_asset(asset: Asset) -> Asset:
         raise FieldError("metadata", f"expected a dict, got {type(asset.metadata).__name__}")
     materials, images = validate_mesh.prepare_materials(asset)
     prepared = Asset(nodes, meshes, skins, clips, _prepare_metadata(asset.metadata), materials,
-                     images)
+                     images, collision.prepare_collision_meshes(asset))
     check_asset(prepared)
     return prepared
 
@@ -71,6 +71,7 @@ def check_asset(asset: Asset) -> None:
         _check_clip(clip, n, f"clips[{i}]")
         validate_mesh.check_weight_tracks(clip, channels, f"clips[{i}]")
     validate_mesh.check_materials(asset)
+    collision.check_collision_meshes(asset, n)
     _check_finite_fields(asset)
 
 

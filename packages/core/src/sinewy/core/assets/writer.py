@@ -15,6 +15,7 @@ from .layout import (
     BLEND_CHANNEL_RECORD,
     BLEND_SHAPE_RECORD,
     CLIP_RECORD,
+    COLLISION_MESH_RECORD,
     HEADER,
     IMAGE_RECORD,
     LAYOUT_HASH,
@@ -137,7 +138,7 @@ def _sections(asset: Asset, strings: _StringTable) -> list[Section]:
         out += [(kind, i, getattr(clip, SPECS[kind].field)) for kind in (
             Kind.WEIGHT_CHANNEL, Kind.WEIGHT_KEY_OFFSET, Kind.WEIGHT_KEY_FRAMES,
             Kind.WEIGHT_VALUES, Kind.CLIP_TRACKS, Kind.CLIP_WIDTHS, Kind.CLIP_BITS)]
-    return out + _material_sections(asset, strings)
+    return out + _material_sections(asset, strings) + _collision_sections(asset, strings)
 
 
 def _mesh_record(mesh: Mesh, strings: _StringTable) -> tuple[Any, ...]:
@@ -185,3 +186,21 @@ def _material_sections(asset: Asset, strings: _StringTable) -> list[Section]:
     data = np.concatenate([np.zeros(0, np.uint8), *(image.data for image in asset.images)])
     return [(Kind.MATERIALS, 0, materials), (Kind.IMAGES, 0, images),
             (Kind.IMAGE_DATA, 0, data)]
+
+
+def _collision_sections(asset: Asset, strings: _StringTable) -> list[Section]:
+    """The collision mesh records and every mesh's positions, triangles and tree nodes, one
+    mesh's rows after another's."""
+    meshes = asset.collision_meshes
+    sizes = [(len(m.positions), len(m.triangles), len(m.bvh)) for m in meshes]
+    starts = np.cumsum([(0, 0, 0), *sizes], axis=0)[:-1].tolist() if meshes else []
+    records = np.array([(strings.ref(m.name), m.node, first[0], size[0], first[1], size[1],
+                         first[2], size[2])
+                        for m, first, size in zip(meshes, starts, sizes, strict=True)],
+                       COLLISION_MESH_RECORD)
+    parts = [(Kind.COLLISION_POSITIONS, "positions", np.zeros((0, 3), np.float32)),
+             (Kind.COLLISION_TRIANGLES, "triangles", np.zeros((0, 3), np.uint32)),
+             (Kind.BVH_NODES, "bvh", np.zeros(0, SPECS[Kind.BVH_NODES].record))]
+    return [(Kind.COLLISION_MESHES, 0, records)] + [
+        (kind, 0, np.concatenate([empty, *(getattr(m, name) for m in meshes)]))
+        for kind, name, empty in parts]
