@@ -96,29 +96,34 @@ class TriangleMesh:
     def __init__(self, positions: Any, triangles: Any, *, nodes: np.ndarray | None = None,
                  name: str = "mesh") -> None:
         self.name = name
-        self.positions = _points(positions, f"{name}: positions")
+        p = np.asarray(positions)
+        if p.dtype.kind != "f" or p.ndim != 2 or p.shape[1] != 3:
+            raise MeshError(f"{name}: positions {p.dtype} {p.shape}: expected floats (V, 3)")
+        if not np.isfinite(p).all():
+            row = int(np.flatnonzero(~np.isfinite(p).all(axis=1))[0])
+            raise MeshError(f"{name}: positions[{row}]: {p[row].tolist()}, expected finite "
+                            "numbers")
+        self.positions = p
         t = np.asarray(triangles)
         if t.dtype.kind not in "iu" or t.size % 3 or (t.ndim == 2 and t.shape[1] != 3):
             raise MeshError(f"{name}: triangles {t.dtype} {t.shape}: expected integer "
                             "(T, 3) vertex indices")
-        t = t.reshape(-1, 3).astype(np.int64)
-        if len(t) and (t.min() < 0 or t.max() >= len(self.positions)):
+        t = t.reshape(-1, 3)
+        if len(t) and (t.min() < 0 or t.max() >= len(p)):
             raise MeshError(f"{name}: triangles index vertices {int(t.min())}..{int(t.max())}"
-                            f", expected 0..{len(self.positions) - 1}")
+                            f", expected 0..{len(p) - 1}")
         if nodes is None:
-            nodes, order = build_bvh(self.positions, t)
+            nodes, order = build_bvh(p, t)
             self.source = order
             t = t[order]
         else:
             self.source = np.arange(len(t))
         self.triangles = t
         self.nodes = nodes
-        self._low = nodes["low"].astype(np.float64)
-        self._high = nodes["high"].astype(np.float64)
+        self._low, self._high = nodes["low"], nodes["high"]  # float32 views, as stored
         self._first = nodes["first"].astype(np.int64)
         self._count = nodes["count"].astype(np.int64)
-        corners = self.positions[t] if len(t) else np.zeros((0, 3, 3))
-        self._a, self._b, self._c = corners[:, 0], corners[:, 1], corners[:, 2]
+        self._corner_arrays: tuple[np.ndarray, ...] | None = None
         self.tests = 0  # exact triangle tests of the last query
 
     @classmethod
@@ -191,7 +196,12 @@ class TriangleMesh:
         best[sq[closer]], which[sq[closer]] = t[closer], st[closer]
 
     def _corners(self, triangle: np.ndarray) -> tuple[np.ndarray, ...]:
-        return self._a[triangle], self._b[triangle], self._c[triangle]
+        """The float64 corners (a, b, c) of the triangles (all of them made on first use)."""
+        if self._corner_arrays is None:
+            corners = self.positions.astype(np.float64)[self.triangles]
+            self._corner_arrays = corners[:, 0], corners[:, 1], corners[:, 2]
+        a, b, c = self._corner_arrays
+        return a[triangle], b[triangle], c[triangle]
 
     # queries -------------------------------------------------------------------------------
 

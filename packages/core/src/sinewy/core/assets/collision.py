@@ -108,14 +108,20 @@ def _check_tree(bvh: np.ndarray, triangles: int, field: str) -> None:
         k = int(bad[0])
         raise base.FieldError(field, f"node {k}: children at {int(first[k])}, expected after "
                               f"the node and before {n - 1}")
-    children = np.concatenate([first[inner], first[inner] + 1])
-    if len(np.unique(children)) != len(children) or len(children) != n - 1:
+    children = np.bincount(np.concatenate([first[inner], first[inner] + 1]), minlength=n)
+    if children[0] or (children[1:] != 1).any():
         raise base.FieldError(field, "expected every node but the root to be the child of "
                               "exactly one node")
-    leaves = np.flatnonzero(count > 0)
-    order = leaves[np.argsort(first[leaves], kind="stable")]
-    ends = first[order] + count[order]
-    if first[order][0] != 0 or ends[-1] != triangles or (first[order][1:] != ends[:-1]).any():
+    # leaf ranges tile 0..T-1 when their starts are distinct, begin at 0, each later start is
+    # another's end and the counts sum to T (no histogram of a start beyond T: checked first)
+    leaves = count > 0
+    ends = first[leaves] + count[leaves]
+    if ends.max() > triangles or count.sum() != triangles:
+        raise base.FieldError(field, f"expected the leaves to hold triangles 0..{triangles - 1}"
+                              " once each, in contiguous ranges")
+    starts = np.bincount(first[leaves], minlength=triangles + 1)
+    stops = np.bincount(ends, minlength=triangles + 1)
+    if starts[0] != 1 or starts.max() > 1 or (starts[1:triangles] != stops[1:triangles]).any():
         raise base.FieldError(field, f"expected the leaves to hold triangles 0..{triangles - 1}"
                               " once each, in contiguous ranges")
     low, high = bvh["low"], bvh["high"]

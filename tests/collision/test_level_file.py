@@ -1,0 +1,133 @@
+"""A level with a collision mesh: picked by name at conversion (FBX, and an Asset built in
+code), stored with its BVH in the .snw, loaded in place and collided with; a hostile file's
+collision sections are refused naming the field."""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from course import Level
+from sinewy.collision.controller import CharacterControllers
+from sinewy.collision.mesh import TriangleMesh
+from sinewy.core.assets import AssetFormatError, Mesh, load_asset, write_asset
+from sinewy.core.assets.collision import is_collision_name, split_collision_meshes
+from sinewy.core.assets.synthetic import synthetic_asset
+from sinewy.core.assets.validate import prepare_asset
+from sinewy.core.assets.writer import encode_asset
+from sinewy.core.bvh import build_bvh
+
+sys.path.insert(0, str(Path(__file__).parents[1] / "fbx"))
+from fbx_ascii import write_fbx  # noqa: E402
+
+
+def level_mesh(name: str) -> Mesh:
+    p, t = Level().floor(10).step(0.2, 1).arrays()
+    n = len(p)
+    return Mesh(name, 0, p.astype(np.float32), np.tile(np.float32([0, 1, 0]), (n, 1)),
+                np.zeros((n, 2), np.float32), t.reshape(-1).astype(np.uint16),
+                np.array([[0, t.size, 0]], np.int32), ["stone"], None)
+
+
+@pytest.mark.parametrize("name, picked", [
+    ("level_collision", True), ("UCX_wall", True), ("COL_floor", True), ("level", False),
+    ("collision_level", False), ("ucx_lower", False)])
+def test_the_naming_convention(name, picked):
+    assert is_collision_name(name) is picked
+
+
+def test_an_asset_with_a_collision_mesh_round_trips_and_collides(tmp_path):
+    asset = synthetic_asset(200, 5, 100)
+    asset.meshes.append(level_mesh("level_collision"))
+    split = split_collision_meshes(asset)
+    assert [m.name for m in split.meshes] == [m.name for m in asset.meshes[:-1]]
+    assert split.skins[0].mesh == 0
+    write_asset(tmp_path / "level.snw", split)
+    loaded = load_asset(tmp_path / "level.snw")
+    (mesh,) = loaded.collision_meshes
+    assert mesh.name == "level_collision" and not mesh.bvh.flags.writeable
+    p, t = Level().floor(10).step(0.2, 1).arrays()
+    nodes, order = build_bvh(p, t)
+    assert np.array_equal(mesh.bvh, nodes)  # the converter's tree is the runtime's
+    assert np.array_equal(mesh.triangles, t[order])
+    level = TriangleMesh.from_collision_mesh(mesh)
+    hits = level.raycast([[3, 5, 0], [0, 5, 0]], [[0, -1, 0]] * 2)
+    assert hits.distance.tolist() == pytest.approx([4.8, 5.0])
+    chars = CharacterControllers([(0, 0.02, 0)])
+    for _ in range(40):
+        chars.move(level, [(3 / 60, -0.05, 0)])
+    assert chars.grounded[0] and chars.positions[0, 1] == pytest.approx(0.2, abs=0.03)
+
+
+def test_opening_the_tree_costs_no_build(tmp_path):
+    asset = synthetic_asset(200, 5, 100)
+    asset.meshes.append(level_mesh("UCX_level"))
+    write_asset(tmp_path / "level.snw", split_collision_meshes(asset))
+    mesh = load_asset(tmp_path / "level.snw").collision_meshes[0]
+    start = time.process_time()
+    for _ in range(20):
+        TriangleMesh.from_collision_mesh(mesh)
+    assert (time.process_time() - start) / 20 < 0.01
+
+
+def test_an_fbx_level_converts_loads_and_collides(tmp_path):
+    from sinewy.fbx.convert import convert_file
+
+    corners = [(-5, 0, -5), (5, 0, -5), (5, 0, 5), (-5, 0, 5)]
+    src = write_fbx(tmp_path / "level.fbx", corners=corners, polygons=[(0, 1, 2, 3)],
+                    name="UCX_floor")
+    convert_file(src, tmp_path / "level.snw")
+    asset = load_asset(tmp_path / "level.snw")
+    assert asset.meshes == [] and [m.name for m in asset.collision_meshes] == ["UCX_floor"]
+    level = TriangleMesh.from_collision_mesh(asset.collision_meshes[0])
+    assert level.raycast([[1, 3, 1]], [[0, -1, 0]]).distance[0] == pytest.approx(3)
+    chars = CharacterControllers([(0, 1, 0)])
+    for _ in range(60):
+        chars.move(level, [(0, -0.1, 0)])
+    assert chars.grounded[0] and abs(chars.positions[0, 1]) < 0.03
+
+
+def _forged(tmp_path, **change) -> Path:
+    """A file whose collision mesh has ``change`` applied, written without the writer's
+    checks (as a hostile file would be)."""
+    asset = synthetic_asset(200, 5, 100)
+    asset.meshes.append(level_mesh("level_collision"))
+    prepared = prepare_asset(split_collision_meshes(asset))
+    mesh = prepared.collision_meshes[0]
+    prepared.collision_meshes[0] = replace(mesh, **{k: v(mesh) for k, v in change.items()})
+    path = tmp_path / "forged.snw"
+    path.write_bytes(encode_asset(prepared))
+    return path
+
+
+def _bvh(edit):
+    def make(mesh):
+        bvh = mesh.bvh.copy()
+        edit(bvh)
+        return bvh
+    return make
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"node": lambda m: 99}, r"collision_meshes\[0\]\.node: 99 is out of range"),
+    ({"triangles": lambda m: np.where(m.triangles == 0, 9999, m.triangles).astype(np.uint32)},
+     r"collision_meshes\[0\]\.triangles: expected vertex indices"),
+    ({"positions": lambda m: np.where(np.arange(len(m.positions))[:, None] == 3, np.nan,
+                                      m.positions).astype(np.float32)},
+     r"collision_meshes\[0\]\.positions: row 3"),
+    ({"bvh": _bvh(lambda b: b["first"].__setitem__(0, 0))}, r"node 0: children at 0"),
+    ({"bvh": _bvh(lambda b: b["first"].__setitem__(0, 10**6))}, r"node 0: children at"),
+    ({"bvh": _bvh(lambda b: b["count"].__setitem__(np.flatnonzero(b["count"])[0], 500))},
+     r"leaves to hold triangles"),
+    ({"bvh": _bvh(lambda b: b["low"].__setitem__(0, np.inf))}, r"bvh\.low: row 0"),
+    ({"bvh": lambda m: m.bvh[:0]}, r"at least the root node"),
+])
+def test_hostile_collision_sections_are_refused_by_field(tmp_path, change, message):
+    path = _forged(tmp_path, **change)
+    with pytest.raises(AssetFormatError, match=message) as error:
+        load_asset(path)
+    assert str(path) in str(error.value)
