@@ -22,7 +22,7 @@ from sinewy.core.assets.writer import encode_asset
 from sinewy.core.bvh import build_bvh
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "fbx"))
-from fbx_ascii import write_fbx  # noqa: E402
+from fbx_ascii import write_fbx
 
 
 def level_mesh(name: str) -> Mesh:
