@@ -6,6 +6,7 @@ from collections.abc import Iterable
 
 from sinewy.collision.colliders import Collisions
 from sinewy.collision.debug import CollisionDebug, DebugDraw
+from sinewy.collision.world import MeshColliders, mesh_collision_system
 from sinewy.core.app import App, Order, Stage
 from sinewy.core.columns import Table
 from sinewy.core.plugin import Plugin, hookimpl
@@ -42,4 +43,6 @@ class CollisionPlugin(Plugin):
         app.insert_resource(collisions)
         app.insert_resource(CollisionDebug(enabled=self.debug))
         app.add_system(collision_system, Stage.COLLISION)
+        app.insert_resource(MeshColliders(app))  # spheres against static meshes, after them
+        app.add_system(mesh_collision_system, Stage.COLLISION, order=Order.LATE)
         app.add_system(DebugDraw().draw, Stage.RENDER, order=Order.LATE)  # before the draw
