@@ -91,3 +91,39 @@ def test_the_rings_follow_a_moving_sphere_and_change_colour() -> None:
         < before[:, int(after.shape[1] * 0.6):].sum()
     assert len(left) == 2
     app.shutdown()
+
+
+def test_mesh_boxes_capsules_and_contacts_are_drawn_when_on() -> None:
+    from course import Level
+    from sinewy.collision import MeshCollider, TriangleMesh
+    from sinewy.render import Camera3D, Renderer, RenderPlugin, Transform, spawn_camera
+
+    app = App([RenderPlugin(320, 192, headless=True), CollisionPlugin()], headless=True)
+    spawn_camera(app, Camera3D(clear_color=(0, 0, 0, 1)), position=(0, 2.5, 5), target=(0, 0, 0))
+    app.spawn(MeshCollider(TriangleMesh(*Level().floor(3).arrays())))
+    app.spawn(Transform((-1.5, 0.3, 0)), Collider(0.5))  # sinks 0.2 into the floor
+    frames: list[np.ndarray] = []
+    app.build()
+    app.add_system(lambda app: frames.append(app.resource(Renderer).read()), Stage.RENDER,
+                   order=Order.LAST)
+    settings = app.resource(CollisionDebug)
+    app.update()
+    kinds = ("bvh", "capsule", "contact")
+    assert all(colour_mask(frames[-1], getattr(settings, k)).sum() <= 5 for k in kinds)
+    settings.enabled = True
+    settings.capsules = (np.array([[2.0, 0.4, 0]]), np.array([[2.0, 1.4, 0]]), 0.4)
+    settings.contact_size = 0.4
+    app.update()
+    frame = frames[-1]
+    width = frame.shape[1]
+    for kind in kinds:
+        mask = colour_mask(frame, getattr(settings, kind))
+        assert mask.sum() > 20, kind
+    xs = np.nonzero(colour_mask(frame, settings.capsule))[1]
+    assert xs.min() > width / 2  # the capsule, right of centre
+    xs = np.nonzero(colour_mask(frame, settings.contact))[1]
+    assert xs.max() < width / 2  # the contact under the ball, left
+    settings.enabled = False
+    app.update()
+    assert all(colour_mask(frames[-1], getattr(settings, k)).sum() <= 5 for k in kinds)
+    app.shutdown()

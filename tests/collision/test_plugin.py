@@ -18,5 +18,6 @@ def test_entry_point_and_default_set() -> None:
     assert isinstance(app.plugin("collision"), CollisionPlugin)
     app.build()
     assert app.has_resource(Collisions) and app.has_resource(CollisionDebug)
-    assert [s.__name__ for s in app.systems(Stage.COLLISION)] == ["collision_system"]
+    assert [s.__name__ for s in app.systems(Stage.COLLISION)] == ["collision_system",
+                                                                  "mesh_collision_system"]
     assert app.plugin("collision").distribution == "sinewy-collision"

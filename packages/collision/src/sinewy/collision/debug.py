@@ -1,5 +1,8 @@
 """The debug draw: every collider's sphere, and the subtree spheres of the hierarchy, drawn as
-three rings each through the render plugin; ``app.resource(CollisionDebug).enabled = True``.
+three rings each through the render plugin; the top levels of each mesh collider's BVH as wire
+boxes, the capsules a game lists (``CollisionDebug.capsules``) as rings at their ends and around
+their length, and the sphere-mesh contacts as small rings; ``app.resource(CollisionDebug).enabled
+= True``.
 
 Runs in RENDER just before the render system, where the render plugin is in the App (without it
 the flag does nothing). The spheres are drawn where the frame draws their entities: from the
@@ -19,6 +22,7 @@ from sinewy.collision import _render
 from sinewy.collision._arrays import take
 from sinewy.collision.colliders import Collisions
 from sinewy.collision.hierarchy import Spheres
+from sinewy.collision.world import MeshColliders
 
 if TYPE_CHECKING:
     from sinewy.core.app import App
@@ -37,6 +41,35 @@ class CollisionDebug:
     idle: tuple[float, float, float, float] = (0.2, 0.9, 0.3, 1.0)
     touching: tuple[float, float, float, float] = (1.0, 0.15, 0.1, 1.0)
     bounds: tuple[float, float, float, float] = (0.3, 0.5, 1.0, 1.0)
+    bvh: tuple[float, float, float, float] = (1.0, 0.7, 0.1, 1.0)
+    capsule: tuple[float, float, float, float] = (0.2, 0.9, 0.9, 1.0)
+    contact: tuple[float, float, float, float] = (1.0, 0.2, 0.9, 1.0)
+    bvh_levels: int = 3  # the BVH levels drawn from the root (level k has up to 2^k boxes)
+    contact_size: float = 0.1  # the contact rings' radius
+    #: (starts, ends, radius) of capsules to draw this frame, e.g. ``chars.segments()`` and
+    #: ``chars.radius`` of a ``CharacterControllers``; None draws none
+    capsules: tuple[Any, Any, float] | None = None
+
+
+def box_model() -> Any:
+    """The twelve edges of the cube of corners +-1 as thin bars, a render ``Model``."""
+    from sinewy.render.model import Model
+
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    edges = [(i, j) for i in range(8) for j in range(i + 1, 8)
+             if np.abs(corners[i] - corners[j]).sum() == 2]
+    bar = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    faces = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                      [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]])
+    positions, indices = [], []
+    for k, (i, j) in enumerate(edges):
+        middle, half = (corners[i] + corners[j]) / 2, np.abs(corners[j] - corners[i]) / 2
+        positions.append(middle + bar * np.maximum(half, 2 * TUBE))
+        indices.append(faces + 8 * k)
+    p = np.concatenate(positions)
+    return Model({"position": p, "normal": p, "uv": np.zeros((len(p), 2))},
+                 np.concatenate(indices).reshape(-1).astype(np.uint32),
+                 name="collision-debug-boxes")
 
 
 def ring_model() -> Any:
@@ -63,9 +96,10 @@ class DebugDraw:
     """The pooled ring entities of the debug draw (made on first use)."""
 
     def __init__(self) -> None:
-        self._pools: dict[str, list[int]] = {"idle": [], "touching": [], "bounds": []}
+        self._pools: dict[str, list[int]] = {kind: [] for kind in (
+            "idle", "touching", "bounds", "bvh", "capsule", "contact")}
         self._materials: dict[str, Any] = {}
-        self._model: Any = None
+        self._models: dict[str, Any] = {}
         self._shader: Any = None
 
     def draw(self, app: App) -> None:
@@ -81,9 +115,13 @@ class DebugDraw:
             return
         transforms.update(app.time.alpha)  # the world matrices the frame will draw
         shown = self._spheres(collisions, transforms, settings)
-        for kind, (centres, radii) in shown.items():
+        shown |= _mesh_shapes(app, settings)
+        for kind, (centres, scales) in shown.items():
             colour = getattr(settings, kind)
-            self._place(app, transforms, kind, colour, centres, radii)
+            scales = np.asarray(scales, np.float32)
+            scales = np.broadcast_to(scales[:, None] if scales.ndim == 1 else scales,
+                                     (len(scales), 3))
+            self._place(app, transforms, kind, colour, centres, scales)
 
     def _spheres(self, collisions: Collisions, transforms: Any,
                  settings: CollisionDebug) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -110,24 +148,26 @@ class DebugDraw:
         return shown
 
     def _place(self, app: App, transforms: Any, kind: str, colour: tuple[float, ...],
-               centres: np.ndarray, radii: np.ndarray) -> None:
+               centres: np.ndarray, scales: np.ndarray) -> None:
         from sinewy.render.graphics import GraphicsObject
         from sinewy.render.material import Material
         from sinewy.render.shader import Shader
 
-        if self._model is None:
-            self._model = ring_model()
+        if self._shader is None:
             frag = Path(str(resources.files("sinewy.collision") / "debug.frag"))
             self._shader = Shader("mesh.vert", frag)
+        model = self._models.get(kind)
+        if model is None:
+            model = self._models[kind] = box_model() if kind == "bvh" else ring_model()
         material = self._materials.get(kind)
         if material is None or tuple(material.color) != tuple(colour):
             material = self._materials[kind] = Material(color=colour)
             self._despawn(app, kind)  # their GraphicsObject has the old colour
         pool = self._pools[kind]
-        while len(pool) < len(radii):
+        while len(pool) < len(scales):
             pool.append(app.spawn(_render.Transform(), GraphicsObject(
-                self._model, material, self._shader)))
-        while len(pool) > len(radii):
+                model, material, self._shader)))
+        while len(pool) > len(scales):
             app.despawn(pool.pop())
         if not pool:
             return
@@ -136,7 +176,7 @@ class DebugDraw:
         rows = np.array([table.row(entity) for entity in pool])
         for prefix in ("", "previous_", "latest_"):  # no interpolation: placed where drawn
             getattr(table, f"{prefix}position")[rows] = centres
-            getattr(table, f"{prefix}scale")[rows] = radii[:, None]
+            getattr(table, f"{prefix}scale")[rows] = scales
             getattr(table, f"{prefix}rotation")[rows] = (0, 0, 0, 1)
 
     def _despawn(self, app: App, kind: str) -> None:
@@ -147,3 +187,43 @@ class DebugDraw:
     def _clear(self, app: App) -> None:
         for kind in self._pools:
             self._despawn(app, kind)
+
+
+def _mesh_shapes(app: App, settings: CollisionDebug) -> dict[str, tuple[np.ndarray, Any]]:
+    """The BVH boxes of the mesh colliders' top levels, the listed capsules (end spheres and a
+    ring stretched over the length, for an upright capsule) and the sphere-mesh contacts:
+    (centres, scales) per kind."""
+    empty = (np.zeros((0, 3)), np.zeros((0, 3)))
+    shown = {"bvh": empty, "capsule": empty, "contact": empty}
+    if not app.has_resource(MeshColliders):
+        return shown
+    meshes = app.resource(MeshColliders)
+    boxes = []
+    for _, collider in meshes.colliders():
+        nodes = collider.mesh.nodes
+        level, rows = np.zeros(1, np.int64), []
+        for _ in range(settings.bvh_levels):
+            rows.append(level)
+            inner = level[nodes["count"][level] == 0]
+            level = np.concatenate([nodes["first"][inner], nodes["first"][inner] + 1]).astype(
+                np.int64)
+        picked = nodes[np.concatenate(rows)]
+        boxes.append(((picked["low"] + picked["high"]) / 2, (picked["high"] - picked["low"]) / 2))
+    if boxes:
+        shown["bvh"] = tuple(np.concatenate(part) for part in zip(*boxes, strict=True))
+    if settings.capsules is not None:
+        starts, ends, radius = settings.capsules
+        starts, ends = np.asarray(starts, float), np.asarray(ends, float)
+        middle, half = (starts + ends) / 2, np.linalg.norm(ends - starts, axis=1) / 2
+        r = np.full(len(starts), float(radius))
+        stretched = np.stack([r, half + r, r], 1)
+        shown["capsule"] = (np.concatenate([starts, ends, middle]),
+                            np.concatenate([np.repeat(r[:, None], 3, 1)] * 2 + [stretched]))
+    if len(meshes.pairs):
+        centres, _, _, entities = app.resource(Collisions)._snapshot
+        order = np.argsort(entities)
+        rows = order[np.searchsorted(entities[order], meshes.pairs[:, 0])]
+        radius = app.resource(Collisions).table.radius[rows].astype(float)
+        points = centres[rows] - meshes.normal * (radius - meshes.depth)[:, None]
+        shown["contact"] = (points, np.full((len(points), 3), settings.contact_size))
+    return shown
