@@ -14,7 +14,18 @@ EPS = 1e-12
 
 
 def dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return np.einsum("ij,ij->i", u, v)
+    """Row-wise dot products of ``(P, 3)`` arrays."""
+    return u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1] + u[:, 2] * v[:, 2]
+
+
+def cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Row-wise cross products of ``(P, 3)`` arrays (``np.cross`` costs several times more on
+    the small batches of a tree walk)."""
+    out = np.empty(np.broadcast_shapes(u.shape, v.shape))
+    out[:, 0] = u[:, 1] * v[:, 2] - u[:, 2] * v[:, 1]
+    out[:, 1] = u[:, 2] * v[:, 0] - u[:, 0] * v[:, 2]
+    out[:, 2] = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+    return out
 
 
 def ray_triangle(o: np.ndarray, d: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray
@@ -22,7 +33,7 @@ def ray_triangle(o: np.ndarray, d: np.ndarray, a: np.ndarray, b: np.ndarray, c: 
     """The ``t >= 0`` at which ``o + t d`` meets the triangle's face (Moller-Trumbore, edges
     included), inf where it misses, runs parallel or the triangle has no area."""
     e1, e2 = b - a, c - a
-    p = np.cross(d, e2)
+    p = cross(d, e2)
     det = dot(e1, p)
     scale = np.sqrt(dot(e1, e1) * dot(e2, e2) * dot(d, d))
     ok = np.abs(det) > EPS * np.maximum(scale, EPS)
@@ -30,7 +41,7 @@ def ray_triangle(o: np.ndarray, d: np.ndarray, a: np.ndarray, b: np.ndarray, c: 
         inv = 1.0 / det
         s = o - a
         u = dot(s, p) * inv
-        q = np.cross(s, e1)
+        q = cross(s, e1)
         v = dot(d, q) * inv
         t = dot(e2, q) * inv
         hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0)
@@ -180,7 +191,7 @@ def sphere_cast(o: np.ndarray, d: np.ndarray, r: np.ndarray, a: np.ndarray, b: n
     closest = closest_on_triangle(o, a, b, c)
     gap = o - closest
     start = dot(gap, gap) <= r * r
-    n = np.cross(b - a, c - a)
+    n = cross(b - a, c - a)
     length = np.sqrt(dot(n, n))
     with np.errstate(divide="ignore", invalid="ignore"):
         n = n / length[:, None]
@@ -220,7 +231,7 @@ def _edge_side(p: np.ndarray, u: np.ndarray, d: np.ndarray, r: np.ndarray, s: np
                v: np.ndarray) -> np.ndarray:
     """Segment ``p + x u`` moving by ``t d`` against edge ``s + y v``: the ``t`` where their
     distance along the common normal falls to ``r`` with both nearest points inside."""
-    n = np.cross(u, v)
+    n = cross(u, v)
     nn = np.sqrt(dot(n, n))
     scale = np.sqrt(dot(u, u) * dot(v, v))
     with np.errstate(divide="ignore", invalid="ignore"):
