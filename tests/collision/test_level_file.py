@@ -12,16 +12,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 from course import Level
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from sinewy.collision.controller import CharacterControllers
 from sinewy.collision.mesh import TriangleMesh
 from sinewy.core.assets import AssetFormatError, Mesh, load_asset, write_asset
 from sinewy.core.assets.collision import is_collision_name, split_collision_meshes
+from sinewy.core.assets.layout import Kind
 from sinewy.core.assets.synthetic import synthetic_asset
 from sinewy.core.assets.validate import prepare_asset
 from sinewy.core.assets.writer import encode_asset
 from sinewy.core.bvh import build_bvh
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "fbx"))
+sys.path.insert(0, str(Path(__file__).parents[1] / "core"))
+from asset_forgery import forge, table
 from fbx_ascii import write_fbx
 
 
@@ -131,3 +136,38 @@ def test_hostile_collision_sections_are_refused_by_field(tmp_path, change, messa
     with pytest.raises(AssetFormatError, match=message) as error:
         load_asset(path)
     assert str(path) in str(error.value)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.data())
+def test_random_bytes_in_the_collision_sections_are_refused_or_safe(tmp_path_factory, data):
+    """Any bytes written over the collision sections (checksums made to pass) load as a
+    checked asset whose queries work, or are refused with AssetFormatError."""
+    path = _level_file(tmp_path_factory.mktemp("fuzz"))
+    raw = bytearray(path.read_bytes())
+    rows = table(raw)
+    kinds = [int(k) for k in (Kind.COLLISION_MESHES, Kind.COLLISION_POSITIONS,
+                              Kind.COLLISION_TRIANGLES, Kind.BVH_NODES)]
+    row = rows[rows["kind"] == data.draw(st.sampled_from(kinds))][0]
+    start, size = int(row["offset"]), int(row["size"])
+    at = data.draw(st.integers(start, start + size - 1))
+    junk = data.draw(st.binary(min_size=1, max_size=16))
+    raw[at:at + len(junk)] = junk
+    path.write_bytes(forge(raw))
+    try:
+        asset = load_asset(path)
+    except AssetFormatError as error:
+        assert str(path) in str(error)
+        return
+    for mesh in asset.collision_meshes:
+        level = TriangleMesh.from_collision_mesh(mesh)
+        level.raycast([[0, 5, 0]], [[0, -1, 0]])
+        level.capsule_cast([[0, 3, 0]], [[0, 4, 0]], 0.4, [[0, -5, 0]])
+
+
+def _level_file(folder: Path) -> Path:
+    asset = synthetic_asset(50, 2, 20, clips=1)
+    asset.meshes.append(level_mesh("level_collision"))
+    path = folder / "level.snw"
+    write_asset(path, split_collision_meshes(asset))
+    return path
