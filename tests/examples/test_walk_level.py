@@ -26,9 +26,9 @@ def test_walk_level_climbs_the_steps_and_records_a_gif(tmp_path: Path) -> None:
     assert found, done.stdout
     x, y, z, highest = (float(found.group(i)) for i in range(1, 5))
     # from (-6, 3) east over five 0.2 m steps (the top at 1 m, x -4.3..-1.3), down again to
-    # (1, 3), then south: 10 m at 4 m/s in 150 steps of 1/60 s
+    # (1, 3), then south towards (1, -1): 10 m at 4 m/s in 150 steps of 1/60 s
     assert 0.97 <= highest <= 1.03
-    assert abs(x - 1) < 0.3 and 0 < z < 3 and found.group(6) == "True" and abs(y) < 0.03
+    assert abs(x - 1) < 0.3 and -1.3 < z < 3 and found.group(6) == "True" and abs(y) < 0.03
     with Image.open(gif) as image:
         assert image.size == (96, 72)
         frames = []

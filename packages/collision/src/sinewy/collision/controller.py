@@ -6,12 +6,14 @@ Each ``move`` is swept, not sampled (capsule casts), so no speed tunnels through
 2. slide the horizontal part of the motion: sweep, stop at the hit (``skin`` off the surface),
    keep what remains along the surface, up to ``iterations`` sweeps; a floor no steeper than
    ``max_slope`` is walked along, anything steeper blocks like a vertical wall;
-3. a grounded character also tries the same slide lifted by ``step_height`` and set down
-   again, and takes it when it gets farther and lands on walkable floor (a step up);
+3. a grounded character that was blocked also tries the same slide lifted by
+   ``step_height`` and set down again, and takes it when it gets farther and lands on
+   walkable floor (a step up);
 4. the vertical part (the game's gravity or jump) is swept, sliding down steeper slopes;
 5. a character that was grounded and is not moving up snaps down to the floor within
    ``snap`` (walking down ramps and steps), and ``grounded``, ``floor_normal`` and
-   ``floor_triangle`` say what it stands on.
+   ``floor_triangle`` say what it stands on: the walkable surface the downward sweep meets,
+   or, where it meets an edge, the most upright walkable face the bottom sphere touches.
 Up is +Y. The position is the bottom of the capsule (its feet).
 """
 
@@ -73,7 +75,9 @@ class CharacterControllers:
         up = d @ UP
         across = d - np.outer(up, UP)
         moved = self._slide(mesh, pos, across, walls_only=True)
-        step = was_grounded & (np.linalg.norm(across, axis=1) > 0)
+        wanted = np.linalg.norm(across, axis=1)
+        blocked = _progress(moved - pos, across) < wanted - self.skin  # a step may get farther
+        step = was_grounded & (wanted > 0) & blocked
         if self.step_height > 0 and step.any():
             k = np.flatnonzero(step)
             stepped, ok = self._step(mesh, pos[k], across[k])
@@ -160,8 +164,12 @@ class CharacterControllers:
         down = self._cast(mesh, self.positions, -np.outer(reach, UP))
         drop = np.where(down.hit, np.maximum(down.fraction * reach - self.skin, 0), 0)
         below = self.positions - np.outer(drop, UP)
-        floor, normal, triangle = self._stands(mesh, below)
-        floor &= down.hit
+        floor = down.hit & ((down.normal @ UP) >= self.walkable)  # on a walkable face
+        normal = np.where(floor[:, None], down.normal, np.nan)
+        triangle = np.where(floor, down.triangle, NONE)
+        edge = np.flatnonzero(down.hit & ~floor)  # on an edge: the faces it touches decide
+        if len(edge):
+            floor[edge], normal[edge], triangle[edge] = self._stands(mesh, below[edge])
         self.positions = np.where(floor[:, None], below, self.positions)
         self.grounded = floor
         self.floor_normal = np.where(floor[:, None], normal, np.nan)
