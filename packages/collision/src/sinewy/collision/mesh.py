@@ -160,11 +160,8 @@ class TriangleMesh:
                          self._high[node] + half[q], reach)
             q, node = q[keep], node[keep]
             leaf = self._count[node] > 0
-            lq, ln = q[leaf], node[leaf]
-            if len(lq):
-                sq = np.repeat(lq, self._count[ln])
-                st = np.repeat(self._first[ln] - np.cumsum(self._count[ln]) + self._count[ln],
-                               self._count[ln]) + np.arange(len(sq))
+            sq, st = self._leaf_pairs(q[leaf], node[leaf])
+            if len(sq):
                 if nearest:
                     for lo in range(0, len(sq), BLOCK):
                         self._nearest(sq[lo:lo + BLOCK], st[lo:lo + BLOCK], narrow, best,
@@ -179,6 +176,13 @@ class TriangleMesh:
         if not found:
             return (np.zeros(0, np.int64),) * 2
         return tuple(np.concatenate(part) for part in zip(*found, strict=True))
+
+    def _leaf_pairs(self, q: np.ndarray, leaf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(shape, triangle) for every triangle of each (shape, leaf) pair."""
+        count = self._count[leaf]
+        shapes = np.repeat(q, count)
+        start = np.repeat(self._first[leaf] - np.cumsum(count) + count, count)
+        return shapes, start + np.arange(len(shapes))
 
     def _nearest(self, sq: np.ndarray, st: np.ndarray, narrow: Any, best: np.ndarray,
                  which: np.ndarray) -> None:
@@ -316,12 +320,8 @@ class TriangleMesh:
             keep = self._box_gap(p[q], node) <= best[q] ** 2
             q, node = q[keep], node[keep]
             leaf = self._count[node] > 0
-            lq, ln = q[leaf], node[leaf]
-            if len(lq):
-                sq = np.repeat(lq, self._count[ln])
-                st = np.repeat(self._first[ln] - np.cumsum(self._count[ln]) + self._count[ln],
-                               self._count[ln]) + np.arange(len(sq))
-
+            sq, st = self._leaf_pairs(q[leaf], node[leaf])
+            if len(sq):
                 def narrow(k: np.ndarray, t: np.ndarray) -> np.ndarray:
                     on = tri.closest_on_triangle(p[k], *self._corners(t))
                     return np.sqrt(tri.dot(p[k] - on, p[k] - on))
