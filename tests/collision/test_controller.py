@@ -7,8 +7,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from course import Level, rotation_y
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from sinewy.collision.controller import CharacterControllers
 from sinewy.collision.mesh import MeshError, TriangleMesh
+from test_mesh import SAMPLES, ref_segment_distance
 
 DT = 1 / 60
 GRAVITY = 9.81
@@ -137,3 +140,29 @@ def test_bad_settings_are_refused_by_name():
     with pytest.raises(MeshError, match="displacement"):
         CharacterControllers([(0, 0, 0)]).move(TriangleMesh(*Level().floor().arrays()),
                                                [(np.inf, 0, 0)])
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.integers(0, 2**31))
+def test_random_levels_never_hold_a_character_inside_or_let_it_through(seed):
+    """Random boxes, random moves up to 20 m/s: after every move the capsule is outside every
+    triangle (plain-numpy distance, all triangles), and one that started on one side of a thin
+    wall never ends on the other."""
+    rng = np.random.default_rng(seed)
+    level = Level().floor(10).box((0, 1.5, 0), (0.01, 1.5, 6))  # the thin wall at x = 0
+    for _ in range(5):
+        level.box(rng.uniform((-6, 0, -6), (6, 0.6, 6)), rng.uniform(0.1, 1.5, 3),
+                  rotation_y(rng.uniform(0, 90)))
+    positions, triangles = level.arrays()
+    tris = positions[triangles]
+    mesh = TriangleMesh(positions, triangles)
+    chars = CharacterControllers([(-3, 4, rng.uniform(-3, 3))], radius=RADIUS, height=HEIGHT)
+    spacing = (HEIGHT - 2 * RADIUS) / (SAMPLES - 1)
+    for _ in range(25):
+        move = rng.normal(0, 1, 3) * rng.uniform(0, 20 / 60)
+        move[1] -= 0.1
+        chars.move(mesh, move[None, :])
+        p, q = chars.segments()
+        gap = ref_segment_distance(p, q, tris).min()
+        assert gap >= RADIUS - spacing / 2 - 1e-4, gap
+        assert chars.positions[0, 0] <= -0.01 - RADIUS + 1e-6  # never through the wall
