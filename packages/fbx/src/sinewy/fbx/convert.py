@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 import sinewy.core.assets as asset_format
+import sinewy.core.bvh as core_bvh
 import sinewy.core.math as core_math
 import sinewy.core.skinning as core_skinning
 import sinewy.core.tracks as core_tracks
@@ -54,7 +55,8 @@ from .worker import IsolatedWorker
 DIGESTED_FOLDERS = (Path(__file__).parent, Path(__file__).parent / "adapter",
                     Path(reduction.__file__).parent,
                     Path(asset_format.__file__).parent, Path(core_math.__file__).parent)
-DIGESTED_FILES = (Path(core_tracks.__file__), Path(core_skinning.__file__))
+DIGESTED_FILES = (Path(core_tracks.__file__), Path(core_skinning.__file__),
+                  Path(core_bvh.__file__))
 
 
 def _code_digest() -> str:
