@@ -61,3 +61,30 @@ def test_ray_casts_over_spheres_and_meshes_take_the_nearest():
     assert hits.distance.tolist() == pytest.approx([6.0, 10.0])
     assert hits.normal[0] == pytest.approx((0, 1, 0)) and hits.triangle[0] == -1
     assert np.allclose(hits.point, [[2, 4, 0], [-2, 0, 0]])
+
+
+def test_capsule_and_box_colliders_touch_meshes_through_the_events():
+    from sinewy.collision import BoxCollider, CapsuleCollider
+
+    app, _, log = bodies_app()
+    floor = app.spawn(MeshCollider(TriangleMesh(*Level().floor(5).arrays())))
+    capsule = CapsuleCollider((0, 2, 0), (0, 3, 0), 0.5)
+    box = BoxCollider((2, 2, 0), (0.5, 0.5, 0.5))
+    walker, crate = app.spawn(capsule), app.spawn(box)
+    app.update()
+    assert app.resource(MeshColliders).pairs.tolist() == []
+    capsule.start, capsule.end = np.array([0, 0.4, 0]), np.array([0, 1.4, 0])  # 0.1 deep
+    turn = np.radians(45)  # a corner down: 0.5 * sqrt(2) below its centre
+    box.rotation = np.array([[np.cos(turn), -np.sin(turn), 0], [np.sin(turn), np.cos(turn), 0],
+                             [0, 0, 1]])
+    box.centre = np.array([2, 0.6, 0])
+    app.update()
+    meshes = app.resource(MeshColliders)
+    by_shape = {int(a): row for row, (a, b) in enumerate(meshes.pairs) if b == floor}
+    assert set(by_shape) == {walker, crate}
+    assert meshes.depth[by_shape[walker]] == pytest.approx(0.1, abs=1e-9)
+    assert meshes.depth[by_shape[crate]] == pytest.approx(0.5 * np.sqrt(2) - 0.6, abs=1e-9)
+    assert meshes.normal[by_shape[walker]] == pytest.approx((0, 1, 0))
+    assert meshes.normal[by_shape[crate]] == pytest.approx((0, 1, 0))
+    entered = log.frames[-1]["CollisionEnter"]
+    assert {(min(floor, e), max(floor, e)) for e in (walker, crate)} <= entered

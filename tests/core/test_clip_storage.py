@@ -27,7 +27,7 @@ from sinewy.core.assets.clipcodec import (
     unzigzag,
     zigzag,
 )
-from sinewy.core.assets.layout import LAYOUT_HASH, TRACK_RECORD
+from sinewy.core.assets.layout import LAYOUT_HASH, TRACK_RECORD, VERSION
 from sinewy.core.assets.quantise import FOUR, dequantise, quantise, step_size, value_width
 from sinewy.core.assets.synthetic import synthetic_asset
 from sinewy.core.tracks import DecodedClip
@@ -239,6 +239,6 @@ def test_a_version_2_file_is_refused_with_both_versions_and_the_command(tmp_path
     path.write_bytes(forge(data))
     with pytest.raises(AssetFormatError, match=(
             rf"old\.snw: file has format version 2 layout 0xde6a08a5efd32124; this reader reads "
-            rf"version 3 layout {LAYOUT_HASH:#018x}: convert the source again with "
+            rf"version {VERSION} layout {LAYOUT_HASH:#018x}: convert the source again with "
             r"`sinewy-fbx convert synthetic\.fbx -o .*old\.snw`")):
         load_asset(path)

@@ -15,7 +15,7 @@ __getattr__, __dir__, __all__ = exports(__name__, {
                   "CollisionStay", "Collisions"],
     "controller": ["CharacterControllers"],
     "mesh": ["Contacts", "MeshError", "MeshHits", "TriangleMesh"],
-    "world": ["MeshCollider", "MeshColliders", "WorldHits"],
+    "world": ["BoxCollider", "CapsuleCollider", "MeshCollider", "MeshColliders", "WorldHits"],
     "debug": ["CollisionDebug"],
     "plugin": ["CollisionPlugin"],
     "raycast": ["RayHit", "RayHits"],

@@ -191,7 +191,7 @@ class DebugDraw:
 
 def _mesh_shapes(app: App, settings: CollisionDebug) -> dict[str, tuple[np.ndarray, Any]]:
     """The BVH boxes of the mesh colliders' top levels, the listed capsules (end spheres and a
-    ring stretched over the length, for an upright capsule) and the sphere-mesh contacts:
+    ring stretched over the length, for an upright capsule) and the shape-mesh contacts:
     (centres, scales) per kind."""
     empty = (np.zeros((0, 3)), np.zeros((0, 3)))
     shown = {"bvh": empty, "capsule": empty, "contact": empty}
@@ -220,10 +220,6 @@ def _mesh_shapes(app: App, settings: CollisionDebug) -> dict[str, tuple[np.ndarr
         shown["capsule"] = (np.concatenate([starts, ends, middle]),
                             np.concatenate([np.repeat(r[:, None], 3, 1)] * 2 + [stretched]))
     if len(meshes.pairs):
-        centres, _, _, entities = app.resource(Collisions)._snapshot
-        order = np.argsort(entities)
-        rows = order[np.searchsorted(entities[order], meshes.pairs[:, 0])]
-        radius = app.resource(Collisions).table.radius[rows].astype(float)
-        points = centres[rows] - meshes.normal * (radius - meshes.depth)[:, None]
-        shown["contact"] = (points, np.full((len(points), 3), settings.contact_size))
+        shown["contact"] = (meshes.point, np.full((len(meshes.point), 3),
+                                                  settings.contact_size))
     return shown
