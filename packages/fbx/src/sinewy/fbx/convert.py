@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 import sinewy.core.assets as asset_format
 import sinewy.core.blas as core_blas
+import sinewy.core.bvh as core_bvh
 import sinewy.core.math as core_math
 import sinewy.core.paths as core_paths
 import sinewy.core.skinning as core_skinning
@@ -37,6 +38,7 @@ from sinewy.core.assets import (
     read_sections,
     write_asset,
 )
+from sinewy.core.assets.collision import split_collision_meshes
 from sinewy.core.assets.layout import INFLUENCES, Kind
 from sinewy.core.math import trs_compose, world_matrices
 from sinewy.core.skinning import LinearBlendSkin
@@ -58,7 +60,7 @@ DIGESTED_FOLDERS = (Path(__file__).parent, Path(__file__).parent / "adapter",
                     Path(asset_format.__file__).parent, Path(core_math.__file__).parent)
 # (core.blas: the BLAS thread count can move the last bit of the reduction's products)
 DIGESTED_FILES = (Path(core_tracks.__file__), Path(core_skinning.__file__),
-                  Path(core_paths.__file__), Path(core_blas.__file__))
+                  Path(core_paths.__file__), Path(core_blas.__file__), Path(core_bvh.__file__))
 
 
 def _code_digest() -> str:
@@ -317,8 +319,9 @@ def convert_raw(raw: RawScene, src: Path, dst: Path, *, sha: str, options: dict[
     }
     meshes = raw.meshes if options.get("corner_map") else [
         replace(m, corner_vertices=None) for m in raw.meshes]
-    asset = Asset(nodes=raw.nodes, meshes=meshes, skins=skins, clips=clips, metadata=metadata,
-                  materials=raw.materials, images=raw.images)
+    asset = split_collision_meshes(Asset(
+        nodes=raw.nodes, meshes=meshes, skins=skins, clips=clips, metadata=metadata,
+        materials=raw.materials, images=raw.images))
     try:
         make_folder(dst.parent)
         _write_bound(dst, asset, key)

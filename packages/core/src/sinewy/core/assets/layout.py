@@ -10,11 +10,14 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..bvh import NODE as BVH_NODE_RECORD
+
 MAGIC = b"SNWASSET"
 VERSION = 4  # 3: 16-bit vertex layout, optional corner map, materials/images, blend shapes,
 #              bit-packed delta-coded clip tracks (kinds 80-82); 4: the clip codec's
 #              constants in the layout hash, clip events (120-121), glTF's material fields and
-#              mesh tangents, UV1, colours (90-92), collision meshes (100-109)
+#              mesh tangents, UV1, colours (90-92), collision meshes with
+#              their BVH (100-103)
 #: The command a refused file of another version is converted again with.
 CONVERT_AGAIN = "sinewy-fbx convert {source} -o {output}"
 ALIGN = 16
@@ -108,6 +111,18 @@ BLEND_SHAPE_RECORD = np.dtype([
     ("first", "<u4"),  # into blend_vertices / blend_position_deltas / blend_normal_deltas
     ("count", "<u4"),
 ])
+#: One collision mesh: its rows of the collision_positions / collision_triangles / bvh_nodes
+#: sections (each mesh's triangles and tree nodes index its own rows from 0).
+COLLISION_MESH_RECORD = np.dtype([
+    ("name", STR_REF),
+    ("node", "<i4"),
+    ("first_vertex", "<u4"),
+    ("vertex_count", "<u4"),
+    ("first_triangle", "<u4"),
+    ("triangle_count", "<u4"),
+    ("first_node", "<u4"),
+    ("node_count", "<u4"),
+])
 
 
 class Owner(IntEnum):
@@ -167,6 +182,10 @@ class Kind(IntEnum):
     MESH_COLORS = 92
     CLIP_EVENT_NAMES = 120
     CLIP_EVENT_TIMES = 121
+    COLLISION_MESHES = 100
+    COLLISION_POSITIONS = 101
+    COLLISION_TRIANGLES = 102
+    BVH_NODES = 103
 
 
 class SectionSpec(NamedTuple):
@@ -235,6 +254,11 @@ SPECS: dict[Kind, SectionSpec] = {
     # event_times[e] seconds
     Kind.CLIP_EVENT_NAMES: SectionSpec(STR_REF, C, "event_names"),
     Kind.CLIP_EVENT_TIMES: _spec("<f8", (), C, "event_times"),
+    # the collision meshes, every mesh's rows one after another (docs/format.md)
+    Kind.COLLISION_MESHES: SectionSpec(COLLISION_MESH_RECORD, A, ""),
+    Kind.COLLISION_POSITIONS: _spec("<f4", (3,), A, "collision_meshes.positions"),
+    Kind.COLLISION_TRIANGLES: _spec("<u4", (3,), A, "collision_meshes.triangles"),
+    Kind.BVH_NODES: SectionSpec(BVH_NODE_RECORD, A, "collision_meshes.bvh"),
 }
 #: The optional per-vertex mesh sections (0 records: the mesh has none), and their widths.
 OPTIONAL_VERTEX_KINDS = {Kind.MESH_TANGENTS: 4, Kind.MESH_UVS1: 2, Kind.MESH_COLORS: 4}
