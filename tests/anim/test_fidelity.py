@@ -16,14 +16,6 @@ from sinewy.anim.cli import find_clip, pose_asset, to_source_space
 ASSETS = Path(__file__).resolve().parents[2].parent / "shared" / "assets"
 FOLDERS = [ASSETS / "fbx", ASSETS / "fbx-features"]
 FRAMES = [f for folder in FOLDERS if folder.is_dir() for f in reference_frames(folder)]
-# ufbx 0.0.5 (ufbx C 0.21.1) predates RotationActive: 33 of its 156 nodes are wrong.
-KNOWN_GAPS = {"casegen_rotation_order"}
-
-
-def _case(frame: ReferenceFrame) -> pytest.param:
-    marks = [pytest.mark.xfail(reason="ufbx 0.0.5 lacks RotationActive (ufbx C >= 0.23)",
-                               strict=True)] if frame.obj.stem in KNOWN_GAPS else []
-    return pytest.param(frame, id=frame.id, marks=marks)
 
 
 def test_reference_frames_found(fbx_dir: Path, features_dir: Path) -> None:
@@ -35,7 +27,7 @@ def test_reference_frames_found(fbx_dir: Path, features_dir: Path) -> None:
 
 
 @pytest.mark.parametrize("path", ["cpu", "gpu"])
-@pytest.mark.parametrize("frame", [_case(f) for f in FRAMES])
+@pytest.mark.parametrize("frame", FRAMES, ids=[f.id for f in FRAMES])
 def test_matches_reference(fbx_dir: Path, converted, frame: ReferenceFrame, path: str) -> None:
     asset = converted(frame.fbx, max_error_mm=0.0, quantise=False)
     reference = read_obj(frame.obj)

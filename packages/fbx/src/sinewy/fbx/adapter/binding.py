@@ -99,3 +99,57 @@ def frame_rate(scene: Any, warnings: list[str]) -> float:
 def transform(t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.array(t.translation), np.array(t.rotation), np.array(t.scale)
 
+
+
+
+def _vec3(props: Any, name: str) -> np.ndarray:
+    prop = props.find_prop(name)
+    return np.zeros(3) if prop is None else np.array(tuple(prop.value_vec4)[:3], np.float64)
+
+
+def rotation_space_off(node: Any) -> bool:
+    """Whether FBX leaves out a rotation space (RotationOrder other than XYZ, PreRotation or
+    PostRotation) that the node has: RotationActive off, or RotationSpaceForLimitOnly on. ufbx
+    C 0.21.1 (the binding's) applies it regardless; ufbx C >= 0.23 and the authoring tools do
+    not (docs/fbx.md, Rotation space)."""
+    props = node.props
+    if node.is_root or node.has_adjust_transform or (
+            props.find_int("RotationActive", 1) != 0
+            and props.find_int("RotationSpaceForLimitOnly", 0) == 0):
+        return False
+    return (int(node.rotation_order) != 0 or bool(_vec3(props, "PreRotation").any())
+            or bool(_vec3(props, "PostRotation").any()))
+
+
+def _euler(node: Any, stack: Any, time: float) -> np.ndarray:
+    """Lcl Rotation (degrees) at rest, or at ``time`` of the first layer of ``stack`` that
+    animates it."""
+    import ufbx
+
+    if stack is not None:
+        for layer in items(stack.layers):
+            prop = pin(ufbx.find_anim_prop(layer, node, "Lcl Rotation"))
+            if prop is not None:
+                value = pin(ufbx.evaluate_anim_value_vec3(pin(prop.anim_value), time))
+                return np.array(tuple(value), np.float64)
+    return np.array(tuple(node.euler_rotation), np.float64)
+
+
+def local_trs(node: Any, stack: Any = None, time: float = 0.0) -> np.ndarray:
+    """A node's local T, R (x, y, z, w), S as (10,), at rest (``stack`` None) or at ``time`` of
+    ``stack``, without the rotation space where ``rotation_space_off`` says: the rotation is
+    then Lcl Rotation in XYZ order alone, about the same pivots."""
+    from sinewy.core.math import quat_from_euler, quat_rotate
+
+    local = (node.local_transform if stack is None
+             else pin(node.evaluate_transform(pin(stack.anim), time)))
+    t, r, s = transform(local)
+    if rotation_space_off(node):
+        props = node.props
+        # T + Roff + Rp + R @ (Soff + Sp - S * Sp - Rp): only R changes.
+        pivot = _vec3(props, "ScalingPivot")
+        arm = _vec3(props, "ScalingOffset") + pivot - s * pivot - _vec3(props, "RotationPivot")
+        fixed = quat_from_euler(np.radians(_euler(node, stack, time)), "XYZ")
+        t = t + quat_rotate(fixed, arm) - quat_rotate(r, arm)
+        r = fixed
+    return np.concatenate([t, r, s])

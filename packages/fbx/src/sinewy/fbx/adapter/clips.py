@@ -10,7 +10,7 @@ import numpy as np
 from .. import space
 from ..errors import FbxError
 from ..scene import RawClip
-from .binding import items, pin, transform
+from .binding import items, local_trs, pin, rotation_space_off
 
 #: Frames per clip that the format's uint16 key frame numbers can address.
 MAX_FRAMES = 65536
@@ -121,10 +121,12 @@ def read_clips(scene: Any, nodes: list[Any], rest: np.ndarray, permutation: np.n
                     columns = slice(0, 3) if channel == 0 else (
                         slice(3, 7) if channel == 1 else slice(7, 10))
                     trs[:, row, columns] = _resample(times, values, at, channel == 1)
-        for row in sorted(_extrapolated_nodes(stack, node_rows, begin, end)):
-            node = nodes[row]
-            trs[:, row] = [np.concatenate(transform(pin(node.evaluate_transform(anim, float(t)))))
-                           for t in at]
+        # Evaluated frame by frame: curves extrapolated past their keys, and the nodes whose
+        # rotation space ufbx applies when it should not (``bake_anim`` has both wrong).
+        resampled = _extrapolated_nodes(stack, node_rows, begin, end)
+        resampled |= {row for row, node in enumerate(nodes) if rotation_space_off(node)}
+        for row in sorted(resampled):
+            trs[:, row] = [local_trs(nodes[row], stack, float(t)) for t in at]
         t, r, s = space.convert_trs(permutation, unit, trs[..., :3], trs[..., 3:7], trs[..., 7:])
         weights = np.array([[channel.evaluate_blend_weight(anim, float(time))
                              for channel in channels] for time in at], np.float32)

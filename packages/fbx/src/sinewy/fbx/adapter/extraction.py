@@ -16,7 +16,7 @@ from .. import space
 from ..errors import FbxError
 from ..scene import RawScene, RawSkin
 from ..worker import IsolatedWorker, run_isolated
-from .binding import conversion, frame_rate, items, load, transform
+from .binding import conversion, frame_rate, items, load, local_trs
 from .clips import read_clips
 from .materials import MaterialTable
 from .meshes import read_mesh
@@ -50,8 +50,7 @@ def _read_nodes(
         if parent is not None and not parent.is_root:
             parents[row] = index[parent.typed_id]
         depth[row] = node.node_depth
-        t, r, s = transform(node.local_transform)
-        trs[row] = np.concatenate([t, r, s])
+        trs[row] = local_trs(node)
         is_bone[row] = node.bone is not None or node.typed_id in bones
     t, r, s = space.convert_trs(permutation, unit, trs[:, :3], trs[:, 3:7], trs[:, 7:])
     starts = np.flatnonzero(np.diff(depth, prepend=-1))
