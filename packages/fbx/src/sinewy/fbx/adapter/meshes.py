@@ -40,6 +40,10 @@ def _attribute(vertex_attribute: Any, width: int, corners: int) -> np.ndarray | 
     return values[indices]
 
 
+#: ufbx's SkinningMethod names (LINEAR is 0).
+_SKINNING = {1: "rigid", 2: "dual-quaternion", 3: "blended dual-quaternion and linear"}
+
+
 def _skin_influences(
     mesh: Any, control_points: int, bone_index: dict[int, int], warnings: list[str], name: str
 ) -> tuple[np.ndarray, np.ndarray, list[int], list[np.ndarray]] | None:
@@ -51,6 +55,11 @@ def _skin_influences(
     if len(deformers) > 1:
         warnings.append(f"mesh {name!r}: {len(deformers)} skin deformers, only the first is used")
     skin = deformers[0]
+    method = int(skin.skinning_method)
+    if method != 0:
+        wanted = _SKINNING.get(method, f"method {method}")
+        warnings.append(f"mesh {name!r}: the skin asks for {wanted} skinning; sinewy skins "
+                        "with linear blending, so bent or twisted joints differ")
     clusters = items(skin.clusters)
     span = array(skin.vertices, np.float64, 3).reshape(-1, 3)
     pairs = array(skin.weights, np.float64, 2).reshape(-1, 2)
