@@ -161,10 +161,11 @@ def test_rotation_order_without_rotation_active_is_xyz(tmp_path: Path) -> None:
 
 def animated_file(path: Path, c: dict, keys: list[tuple[int, tuple[float, float, float]]],
                   stop: int) -> Path:
-    """One mesh node of case ``c`` whose Lcl Rotation has linear keys (frame, xyz) at 24 fps."""
+    """Two mesh nodes of case ``c``: ``spinner``, whose Lcl Rotation has linear keys (frame,
+    xyz) at 24 fps, and ``still``, not animated."""
     frame = KTIME // 24
     times = ",".join(str(f * frame) for f, _ in keys)
-    objects = [geometry(9000), model(1000, "spinner", c, animated=True),
+    objects = [geometry(9000), model(1000, "spinner", c, animated=True), model(1001, "still", c),
                '\tAnimationStack: 2000, "AnimStack::Take", "" {\n\t\tProperties70:  {\n'
                '\t\t\tP: "LocalStart", "KTime", "Time", "",0\n'
                f'\t\t\tP: "LocalStop", "KTime", "Time", "",{stop * frame}\n\t\t}}\n\t}}\n'
@@ -172,7 +173,8 @@ def animated_file(path: Path, c: dict, keys: list[tuple[int, tuple[float, float,
                '\tAnimationCurveNode: 2002, "AnimCurveNode::R", "" {\n\t\tProperties70:  {\n'
                + "".join(f'\t\t\tP: "d|{a}", "Number", "", "A",0\n' for a in "XYZ")
                + '\t\t}\n\t}\n']
-    links = ['\tC: "OO",1000,0\n', '\tC: "OO",9000,1000\n', '\tC: "OO",2001,2000\n',
+    links = ['\tC: "OO",1000,0\n', '\tC: "OO",9000,1000\n', '\tC: "OO",1001,0\n',
+             '\tC: "OO",9000,1001\n', '\tC: "OO",2001,2000\n',
              '\tC: "OO",2002,2001\n', '\tC: "OP",2002,1000, "Lcl Rotation"\n']
     for axis in range(3):
         values = vec(v[axis] for _, v in keys)
@@ -202,3 +204,5 @@ def test_animated_rotation_follows_the_rotation_space_rule(tmp_path: Path, activ
         expected = corners(local(c | {"r": r}))
         gap = np.abs(played_back(raw, "spinner", frame) - expected).max()
         assert gap < 1e-4, (frame, gap)
+        still = np.abs(played_back(raw, "still", frame) - corners(local(c))).max()
+        assert still < 1e-4, (frame, still)

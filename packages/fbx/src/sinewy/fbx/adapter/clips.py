@@ -109,10 +109,12 @@ def read_clips(scene: Any, nodes: list[Any], rest: np.ndarray, permutation: np.n
         trs = np.repeat(rest[None], frames, axis=0)
         anim = pin(stack.anim)
         baked = pin(ufbx.bake_anim(scene, anim, resample_rate=fps))
+        moved = set()
         for baked_node in items(baked.nodes):
             row = typed_rows.get(baked_node.typed_id)
             if row is None:
                 continue
+            moved.add(row)
             for channel, native, width in ((0, baked_node.translation_keys, 3),
                                            (1, baked_node.rotation_keys, 4),
                                            (2, baked_node.scale_keys, 3)):
@@ -124,7 +126,7 @@ def read_clips(scene: Any, nodes: list[Any], rest: np.ndarray, permutation: np.n
         # Evaluated frame by frame: curves extrapolated past their keys, and the nodes whose
         # rotation space ufbx applies when it should not (``bake_anim`` has both wrong).
         resampled = _extrapolated_nodes(stack, node_rows, begin, end)
-        resampled |= {row for row, node in enumerate(nodes) if rotation_space_off(node)}
+        resampled |= {row for row in moved if rotation_space_off(nodes[row])}
         for row in sorted(resampled):
             trs[:, row] = [local_trs(nodes[row], stack, float(t)) for t in at]
         t, r, s = space.convert_trs(permutation, unit, trs[..., :3], trs[..., 3:7], trs[..., 7:])
