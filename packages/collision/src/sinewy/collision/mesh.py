@@ -15,11 +15,12 @@ from typing import Any
 import numpy as np
 from sinewy.collision import triangles as tri
 from sinewy.core.bvh import build_bvh
+from sinewy.core.errors import SinewyError
 
 BLOCK = 1 << 20  # (shape, triangle) pairs tested at once
 
 
-class MeshError(ValueError):
+class MeshError(SinewyError, ValueError):
     """A mesh or a query with bad values; the message names it and the field."""
 
 
