@@ -19,7 +19,7 @@ import importlib.util, json, sys
 sys.path.insert(0, sys.argv[1])
 from gltf_build import Builder, triangle_scene
 from sinewy.core.assets import load_asset
-from sinewy.core.plugin import discover
+from sinewy.core.discovery import discover
 from sinewy.gltf import convert_file
 
 b = Builder()

@@ -83,7 +83,7 @@ def test_an_asset_image_bomb_is_a_warning_and_the_base_colour(data: bytes, recor
     loaded = LoadedAsset(Path("pack.snw"), asset, [])
     with pytest.warns(UserWarning) as caught:
         (made,) = loaded.materials()
-    assert made.texture is None
+    assert made.base_color_texture is None
     (warning,) = caught
     assert str(warning.message).startswith("pack.snw: image 0 'bomb.png': ")
     assert message in str(warning.message)
@@ -111,4 +111,5 @@ def test_a_snw_whose_image_is_a_bomb_loads_and_shows_its_base_colour(tmp_path: P
     loaded = AssetServer().load(path)
     with pytest.warns(UserWarning, match=r"bomb\.snw: image 0 'bomb\.png': .*pixels an image"):
         (made,) = loaded.materials()
-    assert made.texture is None and made.color[:3] != (1.0, 1.0, 1.0)
+    assert made.base_color_texture is None
+    assert made.base_color[:3] == pytest.approx((0.2, 0.4, 0.6))

@@ -58,11 +58,15 @@ def test_world_matrices_match_per_node_reference() -> None:
 
 
 def test_reparenting_and_deleting_a_parent() -> None:
+    """Despawning a parent takes its children's entities with it (App.despawn); a child detached
+    first stays, at its own position again."""
     app = _app()
-    parent, child = Transform(position=(1, 0, 0)), Transform(position=(0, 2, 0))
+    parent, child, kept = (Transform(position=(1, 0, 0)), Transform(position=(0, 2, 0)),
+                           Transform(position=(0, 0, 3)))
     parent.add_child(child)
-    parent_entity = app.spawn(parent)
-    app.spawn(child)
+    parent.add_child(kept)
+    parent_entity, child_entity = app.spawn(parent), app.spawn(child)
+    kept_entity = app.spawn(kept)
     store = app.resource(Transforms)
     with app.use_world():
         store.update()
@@ -70,11 +74,14 @@ def test_reparenting_and_deleting_a_parent() -> None:
         parent.position = (5, 0, 0)
         store.update()
         np.testing.assert_allclose(child.world[:3, 3], (5, 2, 0))
+        np.testing.assert_allclose(kept.world[:3, 3], (5, 0, 3))
+        kept.detach()
     app.despawn(parent_entity)
     with app.use_world():
         store.update()
-    assert child.parent is None and len(store) == 1
-    np.testing.assert_allclose(child.world[:3, 3], (0, 2, 0))
+    assert len(store) == 1 and kept.parent is None
+    assert app.entities() == [kept_entity] and child_entity not in app.entities()
+    np.testing.assert_allclose(kept.world[:3, 3], (0, 0, 3))
     np.testing.assert_allclose(parent.position, (5, 0, 0))  # kept on the unbound transform
 
 
