@@ -13,11 +13,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from campaign import LONG, SEED
-
-ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared"
-FBX_DIR = SHARED / "assets" / "fbx"
-FEATURES_DIR = SHARED / "assets" / "fbx-features"
+from project_paths import FBX_DIR, FEATURES_DIR
 
 
 @pytest.fixture(scope="session", autouse=True)

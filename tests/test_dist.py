@@ -11,7 +11,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
-from conftest import FBX_DIR
+from project_paths import FBX_DIR
 
 ROOT = Path(__file__).resolve().parents[1]
 UV = ROOT / "build" / "tools" / "bin" / "uv"
