@@ -20,7 +20,7 @@ from driving import (
     thin_out,
 )
 from invaders import art
-from invaders.world import BOMB, Bomb, Cannon, Game, Screen, Shield, Shields, Shot, spawn_body
+from invaders.world import BOMB, Body, Bomb, Cannon, Game, Screen, Shield, Shields, Shot, spawn_body
 from sinewy.fonts import Text
 from sinewy.render import Transform
 
@@ -312,13 +312,11 @@ def shoot_down(app, keys, target: int) -> int:
     import esper
     from invaders.world import Alien
 
-    aliens = app.table("aliens")
-    x = float(aliens.position[aliens.row(target), 0])
-    y = float(aliens.position[aliens.row(target), 1])
-    for entity, position in zip(aliens.entities.tolist(), aliens.position.tolist(),
-                                strict=True):
+    x, y = (float(v) for v in body(app, target)[:2])
+    for entity in aliens(app):
+        position = body(app, entity)
         if abs(position[0] - x) < 1 and position[1] < y:
-            app.despawn(int(entity))
+            app.despawn(entity)
     app.resource(Shields).grids[:] = False
     place(app, entities(app, Cannon)[0], x)
     game = app.resource(Game)
@@ -337,16 +335,14 @@ def test_each_alien_kind_scores_its_points(invaders) -> None:
     app, keys = playing(invaders)
     for bomb in entities(app, Bomb):
         app.despawn(bomb)
-    aliens = app.table("aliens")
-    middle = float(np.median(np.unique(aliens.position[:, 0])))
-    column = [int(e) for e, p in zip(aliens.entities, aliens.position, strict=True)
-              if abs(p[0] - middle) < 1]
+    fleet_now = {entity: body(app, entity).copy() for entity in aliens(app)}
+    middle = float(np.median(np.unique([p[0] for p in fleet_now.values()])))
+    column = [e for e, p in fleet_now.items() if abs(p[0] - middle) < 1]
     with app.use_world():
         kinds = {e: esper.component_for_entity(e, Alien).kind for e in column}
-    lowest_first = sorted(column, key=lambda e: aliens.position[aliens.row(e), 1])
+    lowest_first = sorted(column, key=lambda e: fleet_now[e][1])
     for kind in (2, 1, 0):  # the lowest alien of each kind in the column, bottom up
-        target = next(e for e in lowest_first if kinds[e] == kind and e in
-                      set(app.table("aliens").entities.tolist()))
+        target = next(e for e in lowest_first if kinds[e] == kind and e in set(aliens(app)))
         assert shoot_down(app, keys, target) == ARCADE_POINTS[kind], kind
 
 
@@ -389,8 +385,7 @@ def test_the_saucer_scores_one_of_its_four_values(invaders) -> None:
             break
         if not entities(app, Shot):
             x, y = body(app, saucer)[:2]
-            bodies = app.table("bodies")
-            lead = x + float(bodies.velocity[bodies.row(saucer), 0]) * (y - 34) / 4.0
+            lead = x + float(app.get(saucer, Body).velocity[0]) * (y - 34) / 4.0
             if 12 < lead < 212:
                 place(app, entities(app, Cannon)[0], lead)
                 keys.tap("space")
