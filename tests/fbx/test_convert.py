@@ -277,8 +277,8 @@ def test_converter_version_covers_every_module_that_shapes_the_output() -> None:
             "getattr(m, '__file__', None)))")
     loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                             check=True).stdout.split()
-    unaffecting = {"core/__init__.py", "core/console.py", "core/exports.py", "core/fileio.py",
-                   "fbx/__init__.py"}
+    unaffecting = {"core/__init__.py", "core/console.py", "core/errors.py", "core/exports.py",
+                   "core/fileio.py", "fbx/__init__.py"}  # (errors.py: the error classes' base)
     missed = [f for f in loaded if not any(Path(f).parent == d for d in DIGESTED_FOLDERS)
               and Path(f) not in DIGESTED_FILES
               and "/".join(Path(f).parts[-2:]) not in unaffecting]

@@ -13,9 +13,9 @@ from collections.abc import Mapping
 from dataclasses import replace
 
 import numpy as np
-from sinewy.core.assets import Clip, Nodes
+from sinewy.core.assets import ROTATION, SCALE, TRANSLATION, Clip, Nodes
 from sinewy.core.math import quat_conj, quat_mul, quat_normalize
-from sinewy.core.tracks import ChannelKeys, DecodedClip
+from sinewy.core.tracks import DecodedClip
 
 from .clips import AnimError, decoded
 
@@ -40,30 +40,29 @@ def node_map(source: Nodes, target: Nodes, names: Mapping[str, str] | None = Non
 def retarget(clip: Clip | DecodedClip, source: Nodes, target: Nodes,
              names: Mapping[str, str] | None = None) -> DecodedClip:
     """``clip`` (made for ``source``) as a clip for ``target`` (see the module)."""
-    keys = clip if isinstance(clip, DecodedClip) else decoded(clip)
-    used = np.concatenate([c.nodes for c in keys.channels])
-    mapped = node_map(source, target, names, used, what=f"retarget {keys.name!r}")
-    t_channel, r_channel, s_channel = keys.channels
+    packed = clip if isinstance(clip, DecodedClip) else decoded(clip)
+    keys = packed.keys()
+    mapped = node_map(source, target, names, keys.node, what=f"retarget {packed.name!r}")
+    rows = np.repeat(np.arange(len(keys.node)), np.diff(keys.key_offset))
+    channel, src, dst = keys.channel[rows], keys.node[rows], mapped[keys.node][rows]
+    values = keys.values.astype(np.float64)
 
-    def moved(channel: ChannelKeys, values: np.ndarray) -> ChannelKeys:
-        out = replace(channel, nodes=mapped[channel.nodes], values=values.astype(np.float32))
-        for array in (out.nodes, out.values):
-            array.flags.writeable = False
-        return out
+    def rest(name: str) -> tuple[np.ndarray, np.ndarray]:
+        return (np.asarray(getattr(source, name), np.float64)[src],
+                np.asarray(getattr(target, name), np.float64)[dst])
 
-    def per_key(channel: ChannelKeys, rest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        rows = np.repeat(np.arange(len(channel)), channel.end - channel.start)
-        src, dst = channel.nodes[rows], mapped[channel.nodes][rows]
-        return np.asarray(rest[0], np.float64)[src], np.asarray(rest[1], np.float64)[dst]
-
-    s_rest, t_rest = per_key(t_channel, (source.translation, target.translation))
+    out = values.copy()
+    moving = channel == TRANSLATION
+    s_rest, t_rest = (r[moving] for r in rest("translation"))
     s_len = np.linalg.norm(s_rest, axis=1)
     ratio = np.where(s_len > 1e-9, np.linalg.norm(t_rest, axis=1) / np.maximum(s_len, 1e-9), 1.0)
-    translation = t_rest + (t_channel.values - s_rest) * ratio[:, None]
-    s_rot, t_rot = per_key(r_channel, (source.rotation, target.rotation))
-    rotation = quat_normalize(quat_mul(quat_mul(t_rot, quat_conj(s_rot)), r_channel.values))
-    s_scale, t_scale = per_key(s_channel, (source.scale, target.scale))
-    scale = s_channel.values * (t_scale / np.where(np.abs(s_scale) > 1e-9, s_scale, 1.0))
-    return DecodedClip(keys.name, keys.duration, keys.sample_rate,
-                       moved(t_channel, translation), moved(r_channel, rotation),
-                       moved(s_channel, scale))
+    out[moving, :3] = t_rest + (values[moving, :3] - s_rest) * ratio[:, None]
+    turning = channel == ROTATION
+    s_rot, t_rot = (r[turning] for r in rest("rotation"))
+    out[turning] = quat_normalize(quat_mul(quat_mul(t_rot, quat_conj(s_rot)), values[turning]))
+    scaling = channel == SCALE
+    s_scale, t_scale = (r[scaling] for r in rest("scale"))
+    out[scaling, :3] = values[scaling, :3] * (
+        t_scale / np.where(np.abs(s_scale) > 1e-9, s_scale, 1.0))
+    moved = replace(keys, node=mapped[keys.node], values=out.astype(np.float32))
+    return DecodedClip.from_keys(packed.name, packed.duration, packed.sample_rate, moved)

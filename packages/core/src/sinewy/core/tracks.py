@@ -218,10 +218,23 @@ class DecodedClip:
     @classmethod
     def from_clip(cls, clip: Clip) -> DecodedClip:
         """Decode every track of ``clip`` (the whole clip at once: ``Clip.decode()``)."""
-        keys = clip.decode()
-        return cls(clip.name, float(clip.duration), float(clip.sample_rate),
-                   *(ChannelKeys.from_keys(keys, c)
-                     for c in (TRANSLATION, ROTATION, SCALE, ALL_CHANNELS)))
+        return cls.from_keys(clip.name, float(clip.duration), float(clip.sample_rate),
+                             clip.decode())
+
+    @classmethod
+    def from_keys(cls, name: str, duration: float, sample_rate: float,
+                  keys: ClipKeys) -> DecodedClip:
+        """A clip of decoded keys (``Clip.decode()``'s form), packed for sampling."""
+        return cls(name, duration, sample_rate, *(ChannelKeys.from_keys(keys, c)
+                                                  for c in (TRANSLATION, ROTATION, SCALE,
+                                                            ALL_CHANNELS)))
+
+    def keys(self) -> ClipKeys:
+        """Every track's keys again, in ``Clip.decode()``'s form (tracks ordered by channel)."""
+        tracks = self.tracks
+        offsets = np.append(tracks.start, tracks.end[-1] if len(tracks) else 0)
+        return ClipKeys(tracks.nodes, tracks.track_channel, offsets, tracks.frames,
+                        tracks.values)
 
     @property
     def channels(self) -> tuple[ChannelKeys, ChannelKeys, ChannelKeys]:
