@@ -98,7 +98,7 @@ def test_bad_key_in_bind_names_the_action_and_key(actions):
 def test_load_toml_and_json(tmp_path, actions):
     toml = tmp_path / "keys.toml"
     toml.write_text('[actions]\nfire = ["f", "mouse_right"]\njump = "space"\n')
-    assert load_action_map(toml) == {"fire": ("f", "mouse_right"), "jump": ("space",)}
+    assert load_action_map(toml).actions == {"fire": ("f", "mouse_right"), "jump": ("space",)}
     actions.bind("jump", "j")  # the game declares it; the file rebinds it
     actions.load(toml)
     assert actions.bindings("jump") == ("space",)
@@ -106,7 +106,7 @@ def test_load_toml_and_json(tmp_path, actions):
     assert actions.bindings("left") == ("a", "left")
     js = tmp_path / "keys.json"
     js.write_text(json.dumps({"actions": {"up": ["w", "UP"]}}))
-    assert load_action_map(js) == {"up": ("w", "up")}
+    assert load_action_map(js).actions == {"up": ("w", "up")}
 
 
 @pytest.mark.parametrize(
@@ -119,7 +119,7 @@ def test_load_toml_and_json(tmp_path, actions):
         ("syntax.toml", "[actions\nfire = 1\n", r"syntax\.toml: not valid TOML"),
         ("syntax.json", '{"actions": ', r"syntax\.json: not valid JSON"),
         ("none.toml", 'fire = ["space"]\n', r"none\.toml: expected a top-level table 'actions'"),
-        ("extra.toml", "[actions]\n[axes]\n", r"extra\.toml: unknown top-level keys \['axes'\]"),
+        ("extra.toml", "[actions]\n[axis]\n", r"extra\.toml: unknown top-level keys \['axis'\]"),
         ("type.toml", "[actions]\nfire = 3\n",
          r"type\.toml: action 'fire': expected a key name or a list of key names, got 3"),
         ("table.json", '{"actions": ["space"]}', r"table\.json: expected a table of actions"),
@@ -182,7 +182,8 @@ def test_the_action_file_option_refuses_an_undeclared_action(tmp_path):
     ("value.json", '{"actions": {"fire": ["' + "v" * 100_000 + '"]}}',
      r"value\.json: action 'fire': unknown key or button 'v+\.\.\.v+' \(keys"),
     ("top.json", '{"actions": {}, "' + "t" * 100_000 + '": 1}',
-     r"top\.json: unknown top-level keys \['t+\.\.\.t+'\] \(only 'actions' is read\)$"),
+     r"top\.json: unknown top-level keys \['t+\.\.\.t+'\] \(the tables read are "
+     r"'actions', 'axes' and 'gamepad'\)$"),
     ("big.toml", "[actions]\n" + "# padding\n" * 30_000, r"big\.toml: larger than 262144 bytes"),
     ("utf.toml", "[actions]\nfire = 'a'\n# \udcff\n", r"utf\.toml:3: not UTF-8 text$"),
 ])
@@ -201,7 +202,7 @@ def test_a_file_starting_with_a_utf8_bom_loads(tmp_path):
     (tmp_path / "keys.toml").write_bytes(b'\xef\xbb\xbf[actions]\nfire = ["enter"]\n')
     (tmp_path / "keys.json").write_bytes(b'\xef\xbb\xbf{"actions": {"fire": ["enter"]}}')
     for name in ("keys.toml", "keys.json"):
-        assert load_action_map(tmp_path / name) == {"fire": ("enter",)}
+        assert load_action_map(tmp_path / name).actions == {"fire": ("enter",)}
     (tmp_path / "twice.toml").write_bytes(b'\xef\xbb\xbf\xef\xbb\xbf[actions]\n')
     with pytest.raises(ActionMapError, match=r"twice\.toml: not valid TOML"):
         load_action_map(tmp_path / "twice.toml")

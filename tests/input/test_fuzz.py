@@ -191,7 +191,7 @@ def fuzz_action_maps(tmp_path, cases: int, seed: int, change, least_loaded: floa
             assert str(exc).startswith(f"{path}"), exc
             continue
         loaded += 1
-        assert parsed == plain_action_map(mutant, suffix), mutant
+        assert parsed.actions == plain_action_map(mutant, suffix), mutant
     assert loaded >= least_loaded * cases, f"only {loaded} of {cases} cases loaded"
 
 

@@ -27,7 +27,7 @@ def test_round_trip_is_exact_and_deterministic(tmp_path):
     write_input_file(path, read_input_file(path))
     assert path.read_bytes() == first
     header = json.loads(first.splitlines()[0])
-    assert header == {"format": "sinewy-input", "version": 1, "frames": 6, "fixed_dt": 1 / 60}
+    assert header == {"format": "sinewy-input", "version": 2, "frames": 6, "fixed_dt": 1 / 60}
     assert json.loads(first.splitlines()[2]) == {"frame": 0, "press": "space"}
 
 
@@ -52,7 +52,8 @@ HEADER = '{"format": "sinewy-input", "version": 1}\n'
     [
         ("", r"empty; expected a header line"),
         ('{"frame": 0, "press": "a"}\n', r":1: expected the header"),
-        ('{"format": "sinewy-input", "version": 2}\n', r":1: format version 2 not supported"),
+        ('{"format": "sinewy-input", "version": 3}\n', r":1: format version 3 not supported "
+         r"\(expected 1 or 2\)"),
         ('{"format": "sinewy-input", "version": 1, "frames": -1}\n', r"'frames' must be"),
         ('{"format": "sinewy-input", "version": 1, "fixed_dt": 0}\n', r"'fixed_dt' must be"),
         (HEADER + '{"frame": 0, "press": "spcae"}\n', r":2: field 'press': unknown key"),

@@ -1,4 +1,5 @@
-"""Action maps: named actions bound to keys and mouse buttons (the :class:`Actions` resource).
+"""Action maps: named actions bound to keys, mouse and pad buttons, and axis actions bound to
+gamepad axes (the :class:`Actions` resource).
 
 An action is held while any of its bindings is held. It is *pressed* in the frame in which it
 becomes held (a second binding going down while the first is still held is no new press) and
@@ -11,8 +12,17 @@ ones, so a misspelt ``lefft`` is an error instead of a new action nothing reads.
 one table ``actions`` mapping each action to a control name or a list of them::
 
     [actions]
-    fire = ["space", "mouse_left"]
-    left = ["a", "left"]
+    fire = ["space", "mouse_left", "pad_a"]
+    left = ["a", "left", "pad_left_x-"]
+
+and optionally ``axes`` (an axis action: one gamepad axis, or two as x and y) and ``gamepad``
+(:class:`~sinewy.input.gamepad.GamepadSettings`)::
+
+    [axes]
+    move = ["pad_left_x", "pad_left_y"]
+
+    [gamepad]
+    dead_zone = 0.2
 
 Files are at most ``MAX_FILE_BYTES``; errors name the file (and the line where the parser
 knows it, or where nesting or a number goes past what can be read) and echo briefly.
@@ -26,12 +36,14 @@ import os
 import reprlib
 import tomllib
 from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from sinewy.core.errors import SinewyError
 from sinewy.core.paths import UserFileError
-from sinewy.input.keys import UnknownControlError, control_name
+from sinewy.input.gamepad import GamepadSettingError, GamepadSettings
+from sinewy.input.keys import UnknownControlError, axis_name, control_name
 from sinewy.input.state import InputState
 
 
@@ -45,18 +57,30 @@ class ActionMapError(UserFileError):
 
 #: Largest action map file, in bytes.
 MAX_FILE_BYTES = 256 << 10
+TABLES = ("actions", "axes", "gamepad")
+
+
+@dataclass(frozen=True)
+class ActionMap:
+    """What an action file gives: button ``actions``, axis actions ``axes`` (one axis, or x and
+    y) and the ``gamepad`` settings it sets (the others keep theirs)."""
+
+    actions: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    axes: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    gamepad: dict[str, object] = field(default_factory=dict)
 
 
 class Actions:
     """Named actions over an :class:`InputState`; rebindable at run time."""
 
     def __init__(
-        self, state: InputState, bindings: Mapping[str, Iterable[str]] | None = None
+        self, state: InputState, bindings: Mapping[str, Iterable[str]] | ActionMap | None = None
     ) -> None:
         self.state = state
         self._bindings: dict[str, tuple[str, ...]] = {}
+        self._axes: dict[str, tuple[str, ...]] = {}
         if bindings is not None:
-            self.update(parse_action_map(bindings, "bindings"))
+            self.update(bindings)
 
     # -- the map
 
@@ -90,29 +114,66 @@ class Actions:
         self._lookup(action)
         del self._bindings[action]
 
-    def update(self, bindings: Mapping[str, Iterable[str]]) -> None:
-        """Rebind every action named in ``bindings`` (others keep theirs)."""
-        parsed = parse_action_map(bindings, "bindings")
-        for action, controls in parsed.items():
-            self._bindings[action] = controls
+    def update(self, bindings: Mapping[str, Iterable[str]] | ActionMap) -> None:
+        """Rebind (or define) every action named in ``bindings``, a mapping of button actions or
+        a whole :class:`ActionMap`; others keep theirs."""
+        if not isinstance(bindings, ActionMap):
+            bindings = ActionMap(parse_action_map(bindings, "bindings"))
+        self._bindings.update(bindings.actions)
+        self._axes.update(bindings.axes)
+        self.state.configure_gamepad(replace(self.state.gamepad, **bindings.gamepad))
 
     def load(self, path: str | os.PathLike[str]) -> None:
         """Rebind the declared actions named in the TOML or JSON file at ``path``."""
         self.rebind_declared(load_action_map(path), str(path))
 
-    def rebind_declared(self, bindings: Mapping[str, tuple[str, ...]], source: str) -> None:
+    def rebind_declared(self, bindings: ActionMap, source: str) -> None:
         """Rebind the actions of a parsed action map from ``source`` (a file: it starts the
         error). Each must be declared already; else ``ActionMapError`` with the nearest names."""
-        for action in bindings:
-            if action not in self._bindings:
-                near = difflib.get_close_matches(action, list(self._bindings), n=3) \
-                    if len(action) <= 64 else []
-                hint = f"; did you mean {' or '.join(map(repr, near))}?" if near else ""
-                raise ActionMapError(
-                    f"{source}: unknown action {reprlib.repr(action)}{hint} (the game declares "
-                    f"{_names(self._bindings)}; an action file only rebinds those)"
-                )
-        self._bindings.update(bindings)
+        for kind, given, declared in (("action", bindings.actions, self._bindings),
+                                      ("axis action", bindings.axes, self._axes)):
+            for action in given:
+                if action not in declared:
+                    near = difflib.get_close_matches(action, list(declared), n=3) \
+                        if len(action) <= 64 else []
+                    hint = f"; did you mean {' or '.join(map(repr, near))}?" if near else ""
+                    raise ActionMapError(
+                        f"{source}: unknown {kind} {reprlib.repr(action)}{hint} (the game "
+                        f"declares {_names(declared)}; an action file only rebinds those)"
+                    )
+        self.update(bindings)
+
+    # -- axis actions
+
+    @property
+    def axis_names(self) -> tuple[str, ...]:
+        """Every defined axis action, in definition order."""
+        return tuple(self._axes)
+
+    def axis_bindings(self, action: str) -> tuple[str, ...]:
+        """The axes bound to axis action ``action``: one, or x and y."""
+        return self._axis_lookup(action)
+
+    def bind_axis(self, action: str, *axes: str) -> None:
+        """Bind axis action ``action`` to one gamepad axis (:meth:`value`) or to two, x and y
+        (:meth:`vector`), replacing its axes: ``bind_axis("move", "pad_left_x", "pad_left_y")``."""
+        self._axes[action] = _axes(list(axes), f"axis action {reprlib.repr(action)}")
+
+    def value(self, action: str) -> float:
+        """A one-axis action's value, dead zone applied: -1 .. 1 for a stick, 0 .. 1 for a
+        trigger."""
+        axes = self._axis_lookup(action)
+        if len(axes) != 1:
+            raise UnknownActionError(f"{action!r} is a two-axis action: read it with vector()")
+        return self.state.axis(axes[0])
+
+    def vector(self, action: str) -> tuple[float, float]:
+        """A two-axis action's (x, y), each axis as :meth:`InputState.axis` reads it (a stick's
+        pair with its radial dead zone)."""
+        axes = self._axis_lookup(action)
+        if len(axes) != 2:
+            raise UnknownActionError(f"{action!r} is a one-axis action: read it with value()")
+        return self.state.axis(axes[0]), self.state.axis(axes[1])
 
     # -- queries
 
@@ -151,6 +212,14 @@ class Actions:
     def axis(self, negative: str, positive: str) -> float:
         """-1.0, 0.0 or 1.0 from two actions held (both or neither give 0.0)."""
         return float(self.held(positive)) - float(self.held(negative))
+
+    def _axis_lookup(self, action: str) -> tuple[str, ...]:
+        try:
+            return self._axes[action]
+        except KeyError:
+            raise UnknownActionError(
+                f"unknown axis action {reprlib.repr(action)} (defined: {_names(self._axes)})"
+            ) from None
 
     def _lookup(self, action: str) -> tuple[str, ...]:
         try:
@@ -194,8 +263,44 @@ def parse_action_map(data: object, source: str) -> dict[str, tuple[str, ...]]:
     return parsed
 
 
-def load_action_map(path: str | os.PathLike[str]) -> dict[str, tuple[str, ...]]:
-    """Read an action map from a ``.toml`` or ``.json`` file (its ``actions`` table)."""
+def _axes(axes: object, where: str) -> tuple[str, ...]:
+    named = [axes] if isinstance(axes, str) else axes
+    if not (isinstance(named, list | tuple) and 1 <= len(named) <= 2):
+        raise ActionMapError(
+            f"{where}: expected a gamepad axis or a list of two (x, y) such as "
+            f"['pad_left_x', 'pad_left_y'], got {reprlib.repr(axes)}"
+        )
+    try:
+        return tuple(axis_name(axis) for axis in named)
+    except UnknownControlError as exc:
+        raise ActionMapError(f"{where}: {exc}") from None
+
+
+def parse_axis_map(data: object, source: str) -> dict[str, tuple[str, ...]]:
+    """Validate an axis map ``{action: axis or [x axis, y axis]}``; ``source`` starts errors."""
+    if not isinstance(data, Mapping):
+        raise ActionMapError(f"{source}: [axes]: expected a table of axis actions, got "
+                             f"{type(data).__name__}")
+    parsed = {}
+    for action, value in data.items():
+        if not isinstance(action, str) or not action:
+            raise ActionMapError(f"{source}: [axes]: axis action names must be non-empty "
+                                 f"strings, got {reprlib.repr(action)}")
+        parsed[action] = _axes(value, f"{source}: [axes] {reprlib.repr(action)}")
+    return parsed
+
+
+def parse_gamepad(data: object, source: str) -> dict[str, object]:
+    """Validate a ``[gamepad]`` table of settings; ``source`` starts errors."""
+    try:
+        return GamepadSettings.fields(data)
+    except GamepadSettingError as exc:
+        raise ActionMapError(f"{source}: [gamepad] {exc}") from None
+
+
+def load_action_map(path: str | os.PathLike[str]) -> ActionMap:
+    """Read an action map from a ``.toml`` or ``.json`` file (its ``actions``, ``axes`` and
+    ``gamepad`` tables)."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in (".toml", ".json"):
@@ -216,14 +321,20 @@ def load_action_map(path: str | os.PathLike[str]) -> dict[str, tuple[str, ...]]:
         line = raw[:exc.start].count(b"\n") + 1
         raise ActionMapError(f"{path}:{line}: not UTF-8 text") from None
     data = _parse(path, text, tomllib.loads if suffix == ".toml" else _JSON.decode)
-    if not isinstance(data, dict) or "actions" not in data:
-        raise ActionMapError(f"{path}: expected a top-level table 'actions' mapping names to keys")
-    extra = sorted(set(data) - {"actions"})
+    if not isinstance(data, dict) or not set(data) & set(TABLES):
+        raise ActionMapError(f"{path}: expected a top-level table 'actions' mapping names to keys"
+                             " (or 'axes', 'gamepad')")
+    extra = sorted(set(data) - set(TABLES))
     if extra:
         raise ActionMapError(
-            f"{path}: unknown top-level keys {reprlib.repr(extra)} (only 'actions' is read)"
+            f"{path}: unknown top-level keys {reprlib.repr(extra)} (the tables read are "
+            "'actions', 'axes' and 'gamepad')"
         )
-    return parse_action_map(data["actions"], str(path))
+    return ActionMap(
+        parse_action_map(data.get("actions", {}), str(path)),
+        parse_axis_map(data.get("axes", {}), str(path)),
+        parse_gamepad(data.get("gamepad", {}), str(path)),
+    )
 
 
 def _parse(path: Path, text: str, parse: Callable[[str], Any]) -> Any:

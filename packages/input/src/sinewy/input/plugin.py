@@ -16,13 +16,14 @@ from __future__ import annotations
 import argparse
 import os
 from collections.abc import Iterable, Mapping
+from dataclasses import replace
 from pathlib import Path
 
 from sinewy.core.app import App, Order, Stage, Window
 from sinewy.core.errors import SinewyError
 from sinewy.core.plugin import Plugin, hookimpl
 from sinewy.core.watch import watch_file
-from sinewy.input.actions import Actions, load_action_map, parse_action_map
+from sinewy.input.actions import ActionMap, Actions, load_action_map, parse_action_map
 from sinewy.input.recording import InputLog, read_input_file
 from sinewy.input.replay import ReplayClock
 from sinewy.input.sources import GlfwSource, InputSource, RecordingSource, ScriptedSource
@@ -40,7 +41,7 @@ QUIT_KEYS = ("escape",)  # its binding where neither the game nor an action file
 
 
 class InputPlugin(Plugin):
-    """Keyboard and mouse input for an App.
+    """Keyboard, mouse and gamepad input for an App.
 
     ``source``: where events come from (default: chosen at the first frame, see the module doc);
     ``actions``: initial action map, a mapping ``{action: [controls]}`` or a TOML/JSON file;
@@ -74,8 +75,8 @@ class InputPlugin(Plugin):
         self.record = record
         self.exit_after_replay = exit_after_replay
         self.quit_on = quit_on
-        self._bindings: dict[str, tuple[str, ...]] = {}
-        self._file_bindings: dict[str, tuple[str, ...]] = {}
+        self._bindings = ActionMap()
+        self._file_bindings = ActionMap()
         self._log: InputLog | None = None
         self._active: InputSource | None = None
         self._first_frame = True
@@ -136,8 +137,8 @@ class InputPlugin(Plugin):
         state = InputState(step_count=lambda: app.time.step)
         app.insert_resource(state)
         bindings = self._bindings
-        if self.quit_on is not None and self.quit_on not in bindings:
-            bindings = {**bindings, self.quit_on: QUIT_KEYS}
+        if self.quit_on is not None and self.quit_on not in bindings.actions:
+            bindings = replace(bindings, actions={**bindings.actions, self.quit_on: QUIT_KEYS})
         actions = Actions(state, bindings)
         app.insert_resource(actions)
         if self.actions is not None and not isinstance(self.actions, Mapping):
@@ -192,7 +193,7 @@ class InputPlugin(Plugin):
         if self.record is not None:
             _check_record_target(Path(self.record))
         if isinstance(self.actions, Mapping):
-            self._bindings = parse_action_map(self.actions, "InputPlugin(actions=...)")
+            self._bindings = ActionMap(parse_action_map(self.actions, "InputPlugin(actions=...)"))
         elif self.actions is not None:
             self._bindings = load_action_map(self.actions)
         if self.actions_file is not None:

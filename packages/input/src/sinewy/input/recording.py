@@ -1,6 +1,6 @@
 """Input files: recorded sessions and hand-written scripts, as JSON lines.
 
-Line 1 is the header ``{"format": "sinewy-input", "version": 1, ...}`` with optional
+Line 1 is the header ``{"format": "sinewy-input", "version": 2, ...}`` with optional
 ``frames`` (how many frames the session ran) and ``fixed_dt`` (the update step it ran with); every
 further line is one timed event (see :mod:`sinewy.input.events`) or a clock line
 ``{"frame": N, "dt": seconds}``: from frame N on, each frame lasted ``dt`` (until the next clock
@@ -28,7 +28,9 @@ from sinewy.core.paths import UserFileError
 from sinewy.input.events import EventFormatError, TimedEvent, event_from_json, event_to_json
 
 FORMAT = "sinewy-input"
-VERSION = 1
+#: The version written: 2 added gamepad events; version 1 files (no gamepads) are read too.
+VERSION = 2
+VERSIONS = (1, 2)
 #: Longest line of an input file, in bytes (an event line is about 40).
 MAX_LINE_BYTES = 1 << 16
 #: Most event and clock lines in one file (about 9 hours of 60 frames a second, each with a
@@ -185,9 +187,10 @@ def _check_header(path: Path, n: int, header: object) -> tuple[int | None, float
     if not isinstance(header, dict) or header.get("format") != FORMAT:
         raise InputFileError(f"{where}: expected the header {_header_hint()} as the first line")
     version = header.get("version")
-    if version != VERSION:
+    if not _is_int(version) or version not in VERSIONS:
         raise InputFileError(
-            f"{where}: format version {reprlib.repr(version)} not supported (expected {VERSION})"
+            f"{where}: format version {reprlib.repr(version)} not supported (expected "
+            f"{' or '.join(map(str, VERSIONS))})"
         )
     frames = header.get("frames")
     if frames is not None and (not _is_int(frames) or not 0 <= frames <= MAX_FRAMES):

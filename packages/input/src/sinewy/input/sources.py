@@ -1,6 +1,7 @@
 """Input sources: where a frame's events come from, behind one interface.
 
-- :class:`GlfwSource`: the live window, through glfw callbacks on ``Window.handle``.
+- :class:`GlfwSource`: the live window, through glfw callbacks on ``Window.handle``, and the
+  gamepads, through glfw's gamepad API.
 - :class:`ScriptedSource`: a list of timed events (headless runs, tests, replays of a file).
 - :class:`RecordingSource`: wraps another source and writes what it delivered to a file.
 """
@@ -14,7 +15,19 @@ from pathlib import Path
 from typing import Any
 
 import glfw
-from sinewy.input.events import CursorMove, InputEvent, Press, Release, Scroll, Text, TimedEvent
+from sinewy.input.events import (
+    CursorMove,
+    InputEvent,
+    PadAxes,
+    PadConnect,
+    PadDisconnect,
+    Press,
+    Release,
+    Scroll,
+    Text,
+    TimedEvent,
+)
+from sinewy.input.gamepad import AXES, BUTTONS, MAX_PADS, REST_AXES
 from sinewy.input.keys import BUTTON_NAME_OF_CODE, KEY_NAME_OF_CODE
 from sinewy.input.recording import InputLog, read_input_file, write_input_file
 
@@ -118,15 +131,17 @@ _CALLBACK_SETTERS = {
 
 
 class GlfwSource(InputSource):
-    """The live glfw window ``handle``: its key, button, cursor, scroll and char callbacks.
+    """The live glfw window ``handle``: its key, button, cursor, scroll and char callbacks, and
+    the gamepads (unless ``gamepads=False``).
 
     Callbacks another plugin set before keep being called (they are chained and restored on
     :meth:`close`). ``poll`` calls ``glfw.poll_events()`` first unless ``poll_events=False``
     (when something else polls once per frame before the INPUT stage). Key repeats are ignored;
-    consecutive cursor moves and consecutive characters are merged within a frame.
+    consecutive cursor moves and consecutive characters are merged within a frame. Gamepads are
+    read once a poll, after the events (see :class:`Gamepads`).
     """
 
-    def __init__(self, handle: Any, *, poll_events: bool = True) -> None:
+    def __init__(self, handle: Any, *, poll_events: bool = True, gamepads: bool = True) -> None:
         if handle is None:
             raise ValueError("GlfwSource needs a glfw window handle (Window.handle is None)")
         self.handle = handle
@@ -144,11 +159,14 @@ class GlfwSource(InputSource):
             self._previous[kind] = setter(handle, ours[kind])
         x, y = glfw.get_cursor_pos(handle)
         self._queue.append(CursorMove(float(x), float(y)))
+        self.gamepads = Gamepads() if gamepads else None
 
     def poll(self, frame: int) -> list[InputEvent]:
         if self.poll_events:
             glfw.poll_events()
         events, self._queue = self._queue, []
+        if self.gamepads is not None:
+            events += self.gamepads.poll()
         return events
 
     def close(self) -> None:
@@ -157,6 +175,8 @@ class GlfwSource(InputSource):
         for kind, setter in _CALLBACK_SETTERS.items():
             setter(self.handle, self._previous.get(kind) or _ignore)
         self._previous.clear()
+        if self.gamepads is not None:
+            self.gamepads.close()
 
     def _chain(self, kind: str, *args: Any) -> None:
         previous = self._previous.get(kind)
@@ -197,6 +217,51 @@ class GlfwSource(InputSource):
             self._queue.append(Press(name))
         elif action == glfw.RELEASE:
             self._queue.append(Release(name))
+
+
+class Gamepads:
+    """glfw's gamepads (joysticks with a standard SDL mapping), as pad events.
+
+    Connected pads are found at the start and by glfw's joystick callback (hot-plugging;
+    pyGLFW does not return the callback set before, so it is not chained: the source holds
+    glfw's one joystick callback until closed). :meth:`poll` reads each pad's state once with
+    ``glfw.get_gamepad_state`` and returns the connects and disconnects since the last poll,
+    then a press or release per button that changed and a ``PadAxes`` where an axis moved.
+    """
+
+    def __init__(self) -> None:
+        self._queue: list[InputEvent] = []
+        self._last: dict[int, tuple[tuple[int, ...], tuple[float, ...]]] = {}
+        glfw.set_joystick_callback(self._on_joystick)
+        for pad in range(MAX_PADS):
+            if glfw.joystick_present(pad):
+                self._on_joystick(pad, glfw.CONNECTED)
+
+    def poll(self) -> list[InputEvent]:
+        events, self._queue = self._queue, []
+        for pad, (buttons, axes) in self._last.items():
+            state = glfw.get_gamepad_state(pad)
+            if state is None:  # gone: its disconnect comes with the next poll of glfw
+                continue
+            now = tuple(int(bool(b)) for b in state.buttons[:len(BUTTONS)])
+            for name, was, down in zip(BUTTONS, buttons, now, strict=True):
+                if down != was:
+                    events.append((Press if down else Release)(f"pad{pad}_{name}"))
+            moved = tuple(min(1.0, max(-1.0, float(a))) for a in state.axes[:len(AXES)])
+            if moved != axes:
+                events.append(PadAxes(pad, moved))
+            self._last[pad] = (now, moved)
+        return events
+
+    def close(self) -> None:
+        glfw.set_joystick_callback(_ignore)
+
+    def _on_joystick(self, pad: int, event: int) -> None:
+        if event == glfw.CONNECTED and pad not in self._last and glfw.joystick_is_gamepad(pad):
+            self._last[pad] = ((0,) * len(BUTTONS), REST_AXES)
+            self._queue.append(PadConnect(pad, glfw.get_gamepad_name(pad) or ""))
+        elif event == glfw.DISCONNECTED and self._last.pop(pad, None) is not None:
+            self._queue.append(PadDisconnect(pad))
 
 
 def _ignore(*_args: Any) -> None:

@@ -10,14 +10,49 @@ twice or never. ``step_pressed`` and ``step_released`` are the edges for UPDATE 
 true in exactly one fixed step, the first one after the event (edges of frames that ran no step
 wait for the next step). They need ``step_count`` (the App's steps so far, ``lambda:
 app.time.step``); without it every frame counts as one step.
+
+Gamepads (see :mod:`sinewy.input.gamepad`): ``pad0_a`` is pad 0's button and ``pad_a`` the
+active pad's, a control of its own that follows the active pad's (a press of ``pad_a`` presses
+the active pad's ``a``, pad 0's when none is connected). Axis buttons (``pad0_left_x+``) go
+down and up as the pad's axes cross the trigger threshold. A pad event for a pad not connected
+connects it first; a disconnect releases its buttons.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass, field
 
-from sinewy.input.events import CursorMove, InputEvent, Press, Release, Scroll, Text
-from sinewy.input.keys import control_name
+from sinewy.input.events import (
+    CursorMove,
+    InputEvent,
+    PadAxes,
+    PadConnect,
+    PadDisconnect,
+    Press,
+    Release,
+    Scroll,
+    Text,
+)
+from sinewy.input.gamepad import (
+    AXIS_BUTTONS,
+    REST_AXES,
+    GamepadSettings,
+    axis_buttons,
+    axis_values,
+    pad_control,
+)
+from sinewy.input.keys import axis_name, control_name
+
+
+@dataclass
+class Pad:
+    """A connected gamepad: glfw's ``name`` for it and its raw ``axes`` now."""
+
+    name: str = ""
+    axes: tuple[float, ...] = REST_AXES
+    values: dict[str, float] = field(default_factory=dict)
+    """Its axes with the dead zones applied, by axis name."""
 
 
 class InputState:
@@ -44,6 +79,9 @@ class InputState:
         self._step_pressed: set[str] = set()
         self._step_released: set[str] = set()
         self._held_before_step: frozenset[str] = frozenset()
+        self.pads: dict[int, Pad] = {}
+        """The connected gamepads by joystick index, in the order they connected."""
+        self._gamepad = GamepadSettings()
 
     def begin_frame(self) -> None:
         """Start the next frame: clear the edges, scroll and text of the previous one."""
@@ -65,16 +103,12 @@ class InputState:
     def apply(self, event: InputEvent) -> None:
         """Apply one event to the current frame."""
         match event:
+            case Press(control) | Release(control) if pad_control(control) is not None:
+                self._pad_button(control, isinstance(event, Press))
             case Press(control):
-                if control not in self._held:
-                    self._held.add(control)
-                    self._pressed.add(control)
-                    self._step_pressed.add(control)
+                self._set(control, True)
             case Release(control):
-                if control in self._held:
-                    self._held.discard(control)
-                    self._released.add(control)
-                    self._step_released.add(control)
+                self._set(control, False)
             case CursorMove(x, y):
                 self.cursor = (x, y)
                 self.cursor_delta = (x - self._cursor_before[0], y - self._cursor_before[1])
@@ -82,8 +116,95 @@ class InputState:
                 self.scroll = (self.scroll[0] + dx, self.scroll[1] + dy)
             case Text(text):
                 self.text += text
+            case PadConnect(pad, name):
+                self._connect(pad).name = name
+                self._follow_active()
+            case PadDisconnect(pad):
+                if self.pads.pop(pad, None) is not None:
+                    for control in [c for c in self._held if c.startswith(f"pad{pad}_")]:
+                        self._set(control, False)
+                    self._follow_active()
+            case PadAxes(pad, axes):
+                self._connect(pad).axes = axes
+                self._update_axes(pad)
+                self._follow_active()
             case _:
                 raise TypeError(f"not an input event: {event!r}")
+
+    def _set(self, control: str, down: bool) -> None:
+        if down and control not in self._held:
+            self._held.add(control)
+            self._pressed.add(control)
+            self._step_pressed.add(control)
+        elif not down and control in self._held:
+            self._held.discard(control)
+            self._released.add(control)
+            self._step_released.add(control)
+
+    # -- gamepads
+
+    @property
+    def gamepad(self) -> GamepadSettings:
+        """Dead zone, trigger threshold and active pad (set with :meth:`configure_gamepad`)."""
+        return self._gamepad
+
+    def configure_gamepad(self, settings: GamepadSettings) -> None:
+        """Read pads with ``settings`` from now on (axis buttons and ``pad_...`` follow)."""
+        self._gamepad = settings
+        for pad in self.pads:
+            self._update_axes(pad)
+        self._follow_active()
+
+    @property
+    def active_pad(self) -> int | None:
+        """The pad that ``pad_...`` controls read: ``gamepad.pad`` when it is connected, else
+        (with no ``gamepad.pad``) the earliest connected pad still connected; None when none."""
+        wanted = self._gamepad.pad
+        if wanted is not None:
+            return wanted if wanted in self.pads else None
+        return next(iter(self.pads), None)
+
+    def axis(self, name: str) -> float:
+        """A gamepad axis (``pad_left_x``, ``pad1_right_trigger``) with its dead zone: sticks
+        -1 .. 1 (y down), triggers 0 .. 1; 0 when its pad is not connected."""
+        control = pad_control(axis_name(name))
+        pad = self.active_pad if control.pad is None else control.pad
+        return self.pads[pad].values[control.part] if pad in self.pads else 0.0
+
+    def _connect(self, pad: int) -> Pad:
+        if pad not in self.pads:
+            self.pads[pad] = Pad()
+            self._update_axes(pad)
+        return self.pads[pad]
+
+    def _pad_button(self, control: str, down: bool) -> None:
+        parsed = pad_control(control)
+        if parsed.pad is None:
+            active = self.active_pad
+            parsed = type(parsed)(0 if active is None else active, parsed.part)
+        self._connect(parsed.pad)
+        self._set(parsed.name, down)
+        self._follow_active()
+
+    def _update_axes(self, pad: int) -> None:
+        state = self.pads[pad]
+        state.values = axis_values(state.axes, self._gamepad.dead_zone)
+        down = axis_buttons(state.values, self._gamepad.trigger_threshold)
+        for part in AXIS_BUTTONS:
+            self._set(f"pad{pad}_{part}", part in down)
+
+    def _follow_active(self) -> None:
+        """Make the ``pad_...`` controls those of the active pad."""
+        active = self.active_pad
+        prefix = f"pad{active}_"
+        wanted = {"pad_" + c.removeprefix(prefix) for c in self._held if c.startswith(prefix)} \
+            if active is not None else set()
+        for control in [c for c in self._held if c.startswith("pad_") and c not in wanted]:
+            self._set(control, False)
+        for control in sorted(wanted):
+            self._set(control, True)
+
+    # -- queries
 
     def pressed(self, control: str) -> bool:
         """True in the frame in which ``control`` (e.g. ``"space"``, ``"mouse_left"``) went down."""
@@ -142,4 +263,5 @@ class InputState:
             self.cursor_delta,
             self.scroll,
             self.text,
+            tuple((pad, state.name, state.axes) for pad, state in self.pads.items()),
         )
