@@ -22,6 +22,7 @@ from driving import (
 from invaders import art
 from invaders.world import BOMB, Bomb, Cannon, Game, Screen, Shield, Shields, Shot, spawn_body
 from sinewy.fonts import Text
+from sinewy.input import PadAxes, PadConnect, Press, Release
 from sinewy.render import Transform
 
 pytestmark = pytest.mark.gl
@@ -300,6 +301,35 @@ def test_keys_rebound_in_the_users_file(invaders, hiscore) -> None:
     for _ in range(60):
         app.update()
     assert body(app, cannon)[0] == 100 - 60  # a unit a step
+
+
+def test_a_gamepad_plays(invaders) -> None:
+    """The left stick or the d-pad moves the cannon, A starts the game and fires."""
+    keys = Keys()
+    app = invaders(keys)
+    app.update()
+    keys.queue += [[PadConnect(0, "pad")], [Press("pad0_a")], [Release("pad0_a")]]
+    run_until(app, lambda: app.state(Screen) is Screen.PLAYING, 10)
+    run_until(app, lambda: entities(app, Cannon), 5)
+    cannon = entities(app, Cannon)[0]
+    place(app, cannon, 100)
+    keys.queue.append([PadAxes(0, (-0.3, 0.0, 0.0, 0.0, -1.0, -1.0))])  # short of the threshold
+    for _ in range(10):
+        app.update()
+    assert body(app, cannon)[0] == 100
+    keys.queue.append([PadAxes(0, (-0.9, 0.2, 0.0, 0.0, -1.0, -1.0))])
+    for _ in range(30):
+        app.update()
+    assert body(app, cannon)[0] == 100 - 30  # a unit a step
+    keys.queue += [[PadAxes(0, (0.0, 0.0, 0.0, 0.0, -1.0, -1.0)), Press("pad0_dpad_right")]]
+    for _ in range(20):
+        app.update()
+    assert body(app, cannon)[0] == 100 - 30 + 20
+    shots = app.resource(Game).shots_fired
+    keys.queue += [[Press("pad0_a")], [Release("pad0_a")]]
+    for _ in range(3):
+        app.update()
+    assert app.resource(Game).shots_fired == shots + 1
 
 
 ARCADE_POINTS = {0: 30, 1: 20, 2: 10}  # per alien kind, top row (jelly) first, as in 1978

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import re
+from pathlib import Path
 from types import SimpleNamespace
 
 import glfw
@@ -374,3 +375,24 @@ def test_the_window_source_delivers_pad_events(glfw_window, monkeypatch):
 def test_pad_events_need_known_controls():
     with pytest.raises(UnknownControlError, match="follows its pad's axes"):
         Press("pad_right_trigger")
+
+
+def test_the_example_of_docs_input_md_runs(tmp_path, monkeypatch):
+    """docs/input.md's gamepad example as written: its keys.toml, then its pad.py."""
+    page = (Path(__file__).resolve().parents[2] / "docs" / "input.md").read_text()
+    section = page[page.index("## Gamepads"):page.index("## Sources")]
+    blocks = dict(re.findall(r'```\w+ title="([^"]+)"\n(.*?)```', section, flags=re.S))
+    assert sorted(blocks) == ["keys.toml", "pad.py"]
+    for name, text in blocks.items():
+        (tmp_path / name).write_text(text)
+    monkeypatch.chdir(tmp_path)
+    exec(compile(blocks["pad.py"], str(tmp_path / "pad.py"), "exec"), {"__name__": "pad"})
+    errors = re.findall(r"^(keys\.toml: .*)$", section, flags=re.M)
+    assert len(errors) == 3
+    for line, entry in zip(errors, ["[gamepad]\ndead_zone = 1.5\n",
+                                    "[axes]\nmove = ['pad_left_z', 'pad_left_y']\n",
+                                    "[actions]\nleft = 'pad_left_x'\n"], strict=True):
+        (tmp_path / "keys.toml").write_text(entry)
+        with pytest.raises(ActionMapError) as error:
+            load_action_map("keys.toml")
+        assert str(error.value).startswith(line.removesuffix("..."))
