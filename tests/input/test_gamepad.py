@@ -143,6 +143,8 @@ def test_a_chosen_pad_and_pads_named_by_index():
     assert actions.pressed("one") and actions.pressed("two")
     frame(state, PadDisconnect(1))
     assert state.active_pad is None and actions.released("one")  # pad 0 is not the chosen one
+    frame(state, Press("pad_a"))  # a script's press with the chosen pad gone: the chosen pad's
+    assert state.active_pad == 1 and actions.pressed("one") and actions.held("two")
 
 
 def test_a_press_of_the_active_pad_and_a_pad_not_yet_connected():

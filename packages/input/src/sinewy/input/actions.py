@@ -42,7 +42,7 @@ from typing import Any
 
 from sinewy.core.errors import SinewyError
 from sinewy.core.paths import UserFileError
-from sinewy.input.gamepad import GamepadSettingError, GamepadSettings
+from sinewy.input.gamepad import GamepadSettingError, check_settings
 from sinewy.input.keys import UnknownControlError, axis_name, control_name
 from sinewy.input.state import InputState
 
@@ -121,7 +121,8 @@ class Actions:
             bindings = ActionMap(parse_action_map(bindings, "bindings"))
         self._bindings.update(bindings.actions)
         self._axes.update(bindings.axes)
-        self.state.configure_gamepad(replace(self.state.gamepad, **bindings.gamepad))
+        if bindings.gamepad:
+            self.state.configure_gamepad(replace(self.state.gamepad, **bindings.gamepad))
 
     def load(self, path: str | os.PathLike[str]) -> None:
         """Rebind the declared actions named in the TOML or JSON file at ``path``."""
@@ -293,7 +294,7 @@ def parse_axis_map(data: object, source: str) -> dict[str, tuple[str, ...]]:
 def parse_gamepad(data: object, source: str) -> dict[str, object]:
     """Validate a ``[gamepad]`` table of settings; ``source`` starts errors."""
     try:
-        return GamepadSettings.fields(data)
+        return check_settings(data)
     except GamepadSettingError as exc:
         raise ActionMapError(f"{source}: [gamepad] {exc}") from None
 

@@ -118,22 +118,21 @@ class GamepadSettings:
                 f"{reprlib.repr(self.pad)}"
             )
 
-    @staticmethod
-    def fields(table: object) -> dict[str, object]:
-        """Check a ``[gamepad]`` table's keys and values; returns the settings it gives."""
-        if not isinstance(table, Mapping):
+
+def check_settings(table: object) -> dict[str, object]:
+    """Check a ``[gamepad]`` table's keys and values; returns the settings it gives."""
+    if not isinstance(table, Mapping):
+        raise GamepadSettingError(f"expected a table of settings, got {type(table).__name__}")
+    known = ("dead_zone", "trigger_threshold", "pad")
+    for key in table:
+        if key not in known:
+            near = difflib.get_close_matches(str(key), known, n=1) if len(str(key)) <= 64 else []
+            hint = f"; did you mean {near[0]!r}?" if near else ""
             raise GamepadSettingError(
-                f"expected a table of settings, got {type(table).__name__}")
-        known = ("dead_zone", "trigger_threshold", "pad")
-        for key in table:
-            if key not in known:
-                near = difflib.get_close_matches(str(key), known, n=1)
-                hint = f"; did you mean {near[0]!r}?" if near else ""
-                raise GamepadSettingError(
-                    f"unknown setting {reprlib.repr(key)}{hint} (settings: {', '.join(known)})"
-                )
-        GamepadSettings(**dict(table))  # each value checked
-        return dict(table)
+                f"unknown setting {reprlib.repr(key)}{hint} (settings: {', '.join(known)})"
+            )
+    GamepadSettings(**dict(table))  # each value checked
+    return dict(table)
 
 
 def stick(x: float, y: float, dead_zone: float) -> tuple[float, float]:

@@ -13,9 +13,9 @@ app.time.step``); without it every frame counts as one step.
 
 Gamepads (see :mod:`sinewy.input.gamepad`): ``pad0_a`` is pad 0's button and ``pad_a`` the
 active pad's, a control of its own that follows the active pad's (a press of ``pad_a`` presses
-the active pad's ``a``, pad 0's when none is connected). Axis buttons (``pad0_left_x+``) go
-down and up as the pad's axes cross the trigger threshold. A pad event for a pad not connected
-connects it first; a disconnect releases its buttons.
+the active pad's ``a``; with none connected, the chosen pad's or pad 0's). Axis buttons
+(``pad0_left_x+``) go down and up as the pad's axes cross the trigger threshold. A pad event
+for a pad not connected connects it first; a disconnect releases its buttons.
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ from sinewy.input.gamepad import (
     AXIS_BUTTONS,
     REST_AXES,
     GamepadSettings,
+    PadControl,
     axis_buttons,
     axis_values,
     pad_control,
@@ -179,11 +180,13 @@ class InputState:
 
     def _pad_button(self, control: str, down: bool) -> None:
         parsed = pad_control(control)
-        if parsed.pad is None:
-            active = self.active_pad
-            parsed = type(parsed)(0 if active is None else active, parsed.part)
-        self._connect(parsed.pad)
-        self._set(parsed.name, down)
+        pad = parsed.pad
+        if pad is None:  # the active pad's; else the chosen one's, or pad 0
+            pad = self.active_pad
+            if pad is None:
+                pad = 0 if self._gamepad.pad is None else self._gamepad.pad
+        self._connect(pad)
+        self._set(PadControl(pad, parsed.part).name, down)
         self._follow_active()
 
     def _update_axes(self, pad: int) -> None:
