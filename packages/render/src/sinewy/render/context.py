@@ -7,6 +7,7 @@ import ctypes
 import functools
 import os
 import sys
+import weakref
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -30,6 +31,23 @@ def display_available() -> bool:
     return True
 
 
+#: The RenderContext of each moderngl context (by id), for ``made_current``.
+_CONTEXTS: weakref.WeakValueDictionary[int, RenderContext] = weakref.WeakValueDictionary()
+
+
+@contextmanager
+def made_current(ctx: moderngl.Context) -> Iterator[None]:
+    """Make ``ctx`` current for the block, through its RenderContext's ``use()`` (a window's
+    or headless App's); a context without one is taken as made current by its caller. For GL
+    work outside a frame: a hot reload's recompiles and uploads."""
+    context = _CONTEXTS.get(id(ctx))
+    if context is None or context.ctx is not ctx:
+        yield
+        return
+    with context.use():
+        yield
+
+
 class RenderContext:
     """A moderngl context and the framebuffer frames are drawn into.
 
@@ -49,6 +67,7 @@ class RenderContext:
         self._window_depth = 0  # nesting of use() blocks on a window's context
         self._gl_flush: Any = None  # glFlush of this context, resolved on first use
         self.size = size
+        _CONTEXTS[id(ctx)] = self
         if window is None:
             self._make_offscreen(size)
 

@@ -209,7 +209,7 @@ class MeshRenderer:
         self._centres, self._radii = np.zeros((0, 3)), np.zeros(0)  # bounding spheres, world
         self._gpu: dict[int, tuple[moderngl.Context, moderngl.Buffer]] = {}
         # (context, shader, model) -> vertex array
-        self._vaos: dict[tuple[int, int, int], moderngl.VertexArray] = {}
+        self._vaos: dict[tuple[int, int, int, int], moderngl.VertexArray] = {}
         # the models, shaders and textures the groups use: the next prepare() frees those that
         # no group uses any more
         self._owners = GLOwners()
@@ -290,7 +290,7 @@ class MeshRenderer:
     def _vao(
         self, ctx: moderngl.Context, shader: Shader, program: moderngl.Program, model: Model
     ) -> moderngl.VertexArray:
-        key = (id(ctx), id(shader), id(model))
+        key = (id(ctx), id(shader), id(model), id(program))  # a reloaded shader: a new program
         vao = self._vaos.get(key)
         if vao is None:
             require_inputs(shader, program, MESH_INPUTS, "mesh")

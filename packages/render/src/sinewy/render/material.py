@@ -17,10 +17,12 @@ from typing import TYPE_CHECKING
 import moderngl
 import numpy as np
 from PIL import Image, UnidentifiedImageError
-from sinewy.core.app import resolve_path
+from sinewy.core.app import App, resolve_path
 from sinewy.core.assets.model import MAX_IMAGE_PIXELS
 from sinewy.core.errors import SinewyError
 from sinewy.core.paths import MissingFileError, read_bounded
+from sinewy.core.watch import watch_file
+from sinewy.render.context import made_current
 
 if TYPE_CHECKING:
     from sinewy.core.assets import MaterialData
@@ -106,12 +108,23 @@ class Texture:
     @classmethod
     def from_file(cls, path: str | Path, *, filter: str = "linear") -> Texture:
         """Load any image Pillow reads (PNG, JPEG, ...); a relative path is in the game's folder
-        (``resolve_path``)."""
+        (``resolve_path``). In a watching App (``sinewy run --watch``) it reloads when the file
+        changes."""
         try:
             path = resolve_path(path, what="image")
         except MissingFileError as exc:
             raise TextureError(str(exc)) from None
-        return cls(decode_image(path, str(path)), filter=filter, name=str(path))
+        texture = cls(decode_image(path, str(path)), filter=filter, name=str(path))
+        watch_file(App.current(), path, texture.reload, what="image")
+        return texture
+
+    def reload(self, path: Path) -> None:
+        """Take the pixels of the image file ``path`` (its GL textures are made again)."""
+        self.pixels = Texture(decode_image(path, str(path)), name=str(path)).pixels
+        for ctx, gl_texture in self._gpu.values():
+            with made_current(ctx):
+                gl_texture.release()
+        self._gpu.clear()
 
     @classmethod
     def from_encoded(cls, data: bytes | np.ndarray, *, name: str = "image",

@@ -7,9 +7,11 @@ from importlib import resources
 from pathlib import Path
 
 import moderngl
-from sinewy.core.app import resolve_path
+from sinewy.core.app import App, resolve_path
 from sinewy.core.errors import SinewyError
 from sinewy.core.paths import MissingFileError
+from sinewy.core.watch import watch_file
+from sinewy.render.context import made_current
 
 SHADER_DIR = resources.files("sinewy.render") / "shaders"
 
@@ -23,13 +25,17 @@ class ShaderError(SinewyError, RuntimeError):
     """A GLSL program failed to compile or link; the message names the files and lines."""
 
 
-def _read_source(name: str | Path) -> tuple[str, str]:
-    """(label, text) of a shader: a relative name is looked for among the shaders shipped with
-    sinewy-render, then in the game's folder (``resolve_path``); an absolute path is read."""
+def _find_source(name: str | Path) -> Path:
+    """The file of a shader: a relative name is looked for among the shaders shipped with
+    sinewy-render, then in the game's folder (``resolve_path``); an absolute path is itself."""
     try:
-        path = resolve_path(name, shipped=(SHADER_DIR,), what="shader")
+        return resolve_path(name, shipped=(SHADER_DIR,), what="shader")
     except MissingFileError as exc:
         raise ShaderError(str(exc)) from None
+
+
+def _read_source(path: Path) -> tuple[str, str]:
+    """(label, text) of the shader file ``path``."""
     shipped = Path(str(SHADER_DIR))
     label = f"sinewy/render/shaders/{path.relative_to(shipped)}" if path.is_relative_to(
         shipped) else str(path)
@@ -70,13 +76,19 @@ class Shader:
     """A vertex + fragment GLSL program, compiled lazily for each GL context it is used with.
 
     ``Shader("mesh.vert", "mesh.frag")`` reads the shaders shipped with sinewy-render; another
-    relative name (``"shaders/glow.frag"``) is the game's file, in the game's folder.
+    relative name (``"shaders/glow.frag"``) is the game's file, in the game's folder. Made in a
+    watching App (``sinewy run --watch``), a game's shader recompiles when its files change.
     """
 
     def __init__(self, vertex: str | Path, fragment: str | Path) -> None:
-        self.vertex_label, self.vertex_source = _read_source(vertex)
-        self.fragment_label, self.fragment_source = _read_source(fragment)
+        self._paths = (_find_source(vertex), _find_source(fragment))
+        self.vertex_label, self.vertex_source = _read_source(self._paths[0])
+        self.fragment_label, self.fragment_source = _read_source(self._paths[1])
         self._programs: dict[int, tuple[moderngl.Context, moderngl.Program]] = {}
+        shipped = Path(str(SHADER_DIR))
+        for path in self._paths:
+            if not path.is_relative_to(shipped):
+                watch_file(App.current(), path, lambda _path: self.reload(), what="shader")
 
     def __repr__(self) -> str:
         return f"Shader({self.vertex_label!r}, {self.fragment_label!r})"
@@ -86,22 +98,35 @@ class Shader:
         cached = self._programs.get(id(ctx))
         if cached is not None and cached[0] is ctx:
             return cached[1]
+        program = self._compile(ctx, self.vertex_source, self.fragment_source)
+        self._programs[id(ctx)] = (ctx, program)
+        return program
+
+    def reload(self) -> None:
+        """Read the files again and recompile in every context compiled for; a ShaderError
+        (naming the file and line) keeps the old sources and programs."""
+        vertex, fragment = _read_source(self._paths[0])[1], _read_source(self._paths[1])[1]
+        compiled = {}
+        for key, (ctx, _) in self._programs.items():
+            with made_current(ctx):
+                compiled[key] = (ctx, self._compile(ctx, vertex, fragment))
+        for ctx, old in self._programs.values():
+            with made_current(ctx):
+                old.release()
+        self.vertex_source, self.fragment_source = vertex, fragment
+        self._programs = compiled
+
+    def _compile(self, ctx: moderngl.Context, vertex: str, fragment: str) -> moderngl.Program:
         try:
-            program = ctx.program(
-                vertex_shader=self.vertex_source, fragment_shader=self.fragment_source
-            )
+            return ctx.program(vertex_shader=vertex, fragment_shader=fragment)
         except moderngl.Error as exc:
-            stages = {
-                "vertex": (self.vertex_label, self.vertex_source),
-                "fragment": (self.fragment_label, self.fragment_source),
-            }
+            stages = {"vertex": (self.vertex_label, vertex),
+                      "fragment": (self.fragment_label, fragment)}
             what = "link" if "Linker" in str(exc) else "compile"
             raise ShaderError(
                 f"cannot {what} {self.vertex_label} + {self.fragment_label}:\n"
                 + _explain(stages, str(exc))
             ) from None
-        self._programs[id(ctx)] = (ctx, program)
-        return program
 
     def release(self, ctx: moderngl.Context) -> None:
         """Drop the program compiled for ``ctx``."""

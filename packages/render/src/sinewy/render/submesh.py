@@ -220,7 +220,7 @@ class SubmeshRenderer:
         self._commands = np.zeros((0, _COMMAND), np.uint32)
         self._gpu: dict[int, dict[str, moderngl.Buffer]] = {}
         # (context, shader, mesh, source) -> (source generation, vertex array)
-        self._vaos: dict[tuple[int, ...], tuple[int, moderngl.VertexArray]] = {}
+        self._vaos: dict[tuple[int, ...], tuple[tuple[int, int], moderngl.VertexArray]] = {}
         self._owners = GLOwners()  # meshes, shaders and textures the groups use
 
     def sync(self) -> None:
@@ -327,14 +327,14 @@ class SubmeshRenderer:
              shader: Shader | None = None) -> moderngl.VertexArray:
         source, shader = group.source, shader or group.shader
         key = (id(ctx), id(shader), id(group.mesh), id(source))
-        generation = 0 if source is None else source.generation
+        program = shader.program(ctx)  # a reloaded shader's is new: so is the vertex array
+        generation = (0 if source is None else source.generation, id(program))
         cached = self._vaos.get(key)
         if cached is not None and cached[0] == generation:
             return cached[1]
         if cached is not None:
             cached[1].release()
         vertices = group.mesh.vertex_buffer(ctx) if source is None else source.vertex_buffer(ctx)
-        program = shader.program(ctx)
         require_inputs(shader, program, SUBMESH_INPUTS, "submesh")
         inputs = ("in_position_u", "in_normal_v")
         names = [name for name in inputs if name in program]
