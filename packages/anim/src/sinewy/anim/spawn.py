@@ -5,7 +5,8 @@ asset (its node hierarchy and submeshes; see there for loading, paths and ``comp
 animated one (with skins, clips or blend shapes): a root entity with a ``Transform``, an
 ``Animator`` over its node hierarchy (the skeleton) and ``SkinnedMeshes``; each mesh is skinned
 into the App's skinned stream every frame and drawn by one ``Submesh`` entity per submesh under
-the root.
+the root. Reloaded in a watching App (``respawn_on_change``), an animated instance gets a new
+Animator that keeps the clip (by name, when the new file still has it), time, speed and loop.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+import esper
 from sinewy.core.app import App
 from sinewy.render.material import Material
 from sinewy.render.spawn import (
@@ -21,6 +23,7 @@ from sinewy.render.spawn import (
     SpawnError,
     animated,
     load_for,
+    respawn_on_change,
     root_transform,
     spawn_static,
     spawn_submeshes,
@@ -60,11 +63,30 @@ def spawn_asset(app: App, path: str | Path, *, position: Sequence[float] = (0.0,
     root = root_transform(position, rotation, scale, parent)
     if not app.has_resource(SkinnedDrawing):
         app.insert_resource(SkinnedDrawing())
-    slots = [VertexSlot(app.resource(SkinnedDrawing)) for _ in loaded.asset.meshes]
-    instance = AssetInstance(app, loaded, 0, root, animator)
-    instance.root = app.spawn(root, animator, SkinnedMeshes(loaded, animator, slots),
-                              *components)
+    instance = AssetInstance(app, loaded, app.spawn(root, *components), root, animator)
     instance.entities.append(instance.root)
-    meshes = skinned_meshes(loaded)
-    spawn_submeshes(instance, meshes, [root] * len(meshes), slots, material)
+    spawn_skinned(instance, material)
+    respawn_on_change(instance, lambda instance: respawn_skinned(instance, material))
     return instance
+
+
+def spawn_skinned(instance: AssetInstance, material: Material | None) -> None:
+    """The instance's ``Animator`` and ``SkinnedMeshes`` on its root, and its submeshes."""
+    app, loaded = instance.app, instance.loaded
+    slots = [VertexSlot(app.resource(SkinnedDrawing)) for _ in loaded.asset.meshes]
+    with app.use_world():  # components replace those of a reloaded instance
+        esper.add_component(instance.root, instance.animator)
+        esper.add_component(instance.root, SkinnedMeshes(loaded, instance.animator, slots))
+    meshes = skinned_meshes(loaded)
+    spawn_submeshes(instance, meshes, [instance.transform] * len(meshes), slots, material)
+
+
+def respawn_skinned(instance: AssetInstance, material: Material | None) -> None:
+    """An animated instance again from its reloaded asset: a new Animator playing the old
+    one's clip (when a clip of that name is still there) at its time, speed and loop."""
+    old, asset = instance.animator, instance.loaded.asset
+    name = None if old.clip is None else old.clip.name
+    kept = name if any(clip.name == name for clip in asset.clips) else None
+    instance.animator = Animator.for_asset(asset, kept, time=old.time if kept else 0.0,
+                                           speed=old.speed, loop=old.loop)
+    spawn_skinned(instance, material)

@@ -11,6 +11,10 @@ asset material (``PbrMaterial.from_data``), made once per asset with each image 
 once into a ``Texture``, so every instance shares them (and their GPU textures, made once per
 context). An image over the pixel budget (``MAX_IMAGE_PIXELS``, from its header) or of another
 size than its record states is a warning, and the materials using it go without it.
+
+In a watching App (``sinewy run --watch``) a changed file is read again into the same
+``LoadedAsset`` (``AssetServer.reload``), and the instances spawned from it are made again
+(``sinewy.render.spawn``).
 """
 
 from __future__ import annotations
@@ -22,8 +26,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sinewy.core.app import resolve_path
+from sinewy.core.app import App, resolve_path
 from sinewy.core.assets import Asset, load_asset
+from sinewy.core.watch import watch_file
 from sinewy.render.material import Texture, TextureError
 from sinewy.render.pbr import DEFAULT_PBR_MATERIAL, PbrMaterial
 from sinewy.render.submesh import MeshData
@@ -101,4 +106,18 @@ class AssetServer:
             asset = load_asset(resolved)
             loaded = LoadedAsset(resolved, asset, [MeshData(mesh) for mesh in asset.meshes])
             self._loaded[resolved] = loaded
+            watch_file(App.current(), resolved, self.reload, what="asset")
+        return loaded
+
+    def reload(self, path: Path) -> LoadedAsset:
+        """Read the loaded file ``path`` again into its ``LoadedAsset`` (the same object): the
+        asset, its meshes and materials; ``derived`` starts empty. A file that does not load (or
+        whose materials do not) raises and leaves the old one as it was."""
+        asset = load_asset(path)
+        fresh = LoadedAsset(path, asset, [MeshData(mesh) for mesh in asset.meshes])
+        fresh.materials()
+        loaded = self._loaded[path]
+        loaded.asset, loaded.meshes, loaded._materials = fresh.asset, fresh.meshes, \
+            fresh._materials
+        loaded.derived.clear()
         return loaded

@@ -9,12 +9,17 @@ the root (``app.despawn(instance.root)``) despawns them all.
 
 A relative path is found once, by ``App.resolve_path``: the asset server's folders, then the
 game's folder (``App.game_dir``; under ``sinewy run``, the game module's).
+
+In a watching App (``sinewy run --watch``) an instance is made again when its file changes
+(``respawn_on_change``): its root keeps its entity, ``Transform`` and components; the entities
+below are spawned anew from the reloaded asset, and what the game attached under a node moves
+to the new node of that name (or the root).
 """
 
 from __future__ import annotations
 
 import difflib
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -23,6 +28,7 @@ import numpy as np
 from sinewy.core.app import App
 from sinewy.core.assets import Asset
 from sinewy.core.errors import SinewyError
+from sinewy.core.watch import watch_file
 from sinewy.render.assets import AssetServer, LoadedAsset
 from sinewy.render.material import Material
 from sinewy.render.submesh import MeshData, Submesh, VertexSlot
@@ -110,6 +116,14 @@ def spawn_static(app: App, loaded: LoadedAsset, root: Transform, *,
     """The node hierarchy and submeshes of a loaded static asset under ``root``."""
     instance = AssetInstance(app, loaded, app.spawn(root, *components), root)
     instance.entities.append(instance.root)
+    spawn_nodes(instance, material)
+    respawn_on_change(instance, lambda instance: spawn_nodes(instance, material))
+    return instance
+
+
+def spawn_nodes(instance: AssetInstance, material: Material | None) -> None:
+    """The node entities and submeshes of a static instance under its root."""
+    app, loaded, root = instance.app, instance.loaded, instance.transform
     nodes = loaded.asset.nodes
     transforms: list[Transform] = []
     for index, name in enumerate(nodes.names):
@@ -122,7 +136,38 @@ def spawn_static(app: App, loaded: LoadedAsset, root: Transform, *,
         instance.entities.append(entity)
     holders = [transforms[mesh.node] for mesh in loaded.asset.meshes]
     spawn_submeshes(instance, loaded.meshes, holders, [None] * len(holders), material)
-    return instance
+
+
+def respawn_on_change(instance: AssetInstance, respawn: Callable[[AssetInstance], None]) -> None:
+    """In a watching App: when the instance's file is reloaded, despawn its entities but the
+    root and call ``respawn(instance)`` to make them again from the reloaded asset."""
+
+    def rebuild(_path: Path) -> None:
+        app = instance.app
+        if not instance.entities or \
+                app.get(instance.root, Transform, None) is not instance.transform:
+            return  # despawned
+        names = {id(app.get(entity, Transform)): name for name, entity in instance.nodes.items()}
+        own = {id(app.get(entity, Transform)) for entity in instance.entities}
+        attached = [(names.get(id(transform.parent)), transform)
+                    for entity in instance.entities[1:]
+                    for transform in list(app.get(entity, Transform).children())
+                    if id(transform) not in own]
+        for _, transform in attached:
+            transform.detach()
+        for entity in instance.entities[1:]:
+            transform = app.get(entity, Transform, None)
+            if transform is not None and transform.parent is instance.transform:
+                transform.detach()
+                app.despawn(entity)  # and the entities below it
+        del instance.entities[1:]
+        instance.nodes.clear()
+        respawn(instance)
+        for name, transform in attached:
+            node = instance.nodes.get(name) if name is not None else None
+            (instance.transform if node is None else app.get(node, Transform)).add_child(transform)
+
+    watch_file(instance.app, instance.loaded.path, rebuild, what="asset instance")
 
 
 def spawn_asset(app: App, path: str | Path, *, position: Sequence[float] = (0.0, 0.0, 0.0),
