@@ -4,18 +4,25 @@ grid of equal cells, so that render's instanced sprite path draws a whole text i
 Each cell holds its glyph at the same place relative to the pen origin (``origin``: the pen
 point measured from the cell's bottom-left, on the baseline), with a transparent border of
 ``PADDING`` pixels, so a glyph is drawn by placing its whole cell at ``pen - origin``.
+
+A font loaded from a file in a watching App (``sinewy run --watch``) is loaded again when the
+file changes: the same ``Font`` takes the new atlas and metrics (its ``generation`` counts the
+reloads), and the texts in it are laid out again.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 
 import numpy as np
+from sinewy.core.app import App, resolve_path
 from sinewy.core.errors import SinewyError
+from sinewy.core.paths import MissingFileError
+from sinewy.core.watch import watch_file
 from sinewy.render.material import Texture
 from sinewy.render.sprites import SpriteSheet
 
@@ -88,6 +95,22 @@ class Font:
         self._set_kerning(kerning or {})
         wanted = np.flatnonzero(self.codes == ord(replacement))
         self.replacement = int(wanted[0]) if len(wanted) else 0  # glyph index
+        self.generation = 0  # reloads of its file (a new atlas each)
+
+    def _watch(self, path: str | Path, load: Callable[[Path], Font]) -> Font:
+        """This font, made again by ``load(path)`` when its file changes in a watching App."""
+        try:
+            found = resolve_path(path, what="font")
+        except MissingFileError:
+            return self  # the loader said so already; nothing to watch
+
+        def reload(path: Path) -> None:
+            fresh, generation = load(path), self.generation + 1
+            vars(self).update(vars(fresh))
+            self.generation = generation
+
+        watch_file(App.current(), found, reload, what="font")
+        return self
 
     def _pack(self, glyphs: Sequence[GlyphImage], filter: str) -> None:
         """Place each glyph in its cell of a near-square grid; glyph ``i`` is frame ``i``."""
@@ -184,8 +207,11 @@ class Font:
         picks the font of a collection (``.ttc``). A relative path is in the game's folder."""
         from sinewy.fonts.truetype import load_truetype
 
+        chars = "".join(chars)
         return load_truetype(path, size, chars=chars, antialias=antialias, filter=filter,
-                             face=face)
+                             face=face)._watch(path, lambda path: load_truetype(
+                                 path, size, chars=chars, antialias=antialias, filter=filter,
+                                 face=face))
 
     @classmethod
     def from_bmfont(cls, path: str | Path, *, filter: str = "nearest") -> Font:
@@ -193,7 +219,8 @@ class Font:
         relative path is in the game's folder."""
         from sinewy.fonts.bmfont import load_bmfont
 
-        return load_bmfont(path, filter=filter)
+        return load_bmfont(path, filter=filter)._watch(
+            path, lambda path: load_bmfont(path, filter=filter))
 
 
 def load_font(path: str | Path, size: int | None = None, **options: object) -> Font:

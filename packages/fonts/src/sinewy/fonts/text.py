@@ -72,6 +72,7 @@ class GlyphPool:
 
     def __init__(self, font: Font, sprites: Sprites, shader: Shader) -> None:
         self.font = font
+        self.generation = font.generation  # the atlas its batch draws from
         self.sprites = sprites
         self.shader = shader
         self.glyphs: list[Glyph] = []
@@ -362,6 +363,8 @@ class Texts(Store):
         texts, and put the glyph batches last so that text draws over the other sprites."""
         self.sync()
         self.place(alpha)
+        for pool in [p for p in self.pools.values() if p.generation != p.font.generation]:
+            self._reloaded(pool)
         changed: dict[int, list[Text]] = {}
         for _, text in self._watch.current():  # in the world's order, as bound
             if text._dirty:
@@ -374,6 +377,17 @@ class Texts(Store):
         mine = [pool.batch for pool in self.pools.values()]
         for key in [key for key, batch in batches.items() if batch in mine]:
             batches[key] = batches.pop(key)
+
+    def _reloaded(self, pool: GlyphPool) -> None:
+        """Drop the pool of a reloaded font (its batch draws the old atlas); its texts are laid
+        out again, from a new pool."""
+        del self.pools[id(pool.font)]
+        if pool.batch is not None:
+            pool.batch.table.clear()  # an empty batch: render drops it and frees the old atlas
+        for text in self.bound.values():
+            if text._pool is pool:
+                text._pool, text._dirty = None, True
+                text._glyphs.clear()
 
     def _lay_out(self, texts: list[Text]) -> None:
         """Lay out changed texts of one font together, into the rows of their glyphs."""
