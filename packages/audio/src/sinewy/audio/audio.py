@@ -26,14 +26,18 @@ class Audio:
     ``play(sound, volume=, pan=)`` starts a voice and returns it; ``stop(voice | sound)``;
     ``play_music(path | sound, loop=True)``, ``stop_music()``, ``music_volume``;
     ``master_volume``. ``output`` names where the mix goes (``"null"`` without a device).
+    ``watch(path, reload)``, where given, registers each loaded file for hot reload
+    (``sinewy run --watch``): a changed file's samples replace those of its Sound.
     Load sounds in a STARTUP system (decoding takes time and memory); ``play`` and ``stop``
     are cheap enough for UPDATE systems: ``play`` makes the voice record and nothing else.
     """
 
-    def __init__(self, mixer: Mixer, resolve: Callable[..., Path]) -> None:
+    def __init__(self, mixer: Mixer, resolve: Callable[..., Path],
+                 watch: Callable[[Path, Callable[[Path], None]], None] | None = None) -> None:
         self.mixer = mixer
         self.output = "not started"
         self._resolve = resolve
+        self._watch = watch  # watch(path, reload): the App's hot reload, where it watches
         self._sounds: dict[Path, Sound] = {}
         self._music_volume = 1.0
 
@@ -51,11 +55,17 @@ class Audio:
         sound = self._sounds.get(file)
         if sound is None:
             sound = self._sounds[file] = read_sound(file, self.rate)
+            if self._watch is not None:
+                self._watch(file, self._reload)
         if volume is not None:
             sound.volume = volume
         if polyphony is not None:
             sound.polyphony = polyphony
         return sound
+
+    def _reload(self, file: Path) -> None:
+        """Decode the changed ``file`` again into its Sound (the voices playing it go on)."""
+        self.mixer.replace_samples(self._sounds[file], read_sound(file, self.rate))
 
     def from_samples(self, samples: np.ndarray, *, rate: int = DEFAULT_RATE,
                      name: str = "<samples>", volume: float = 1.0,

@@ -185,6 +185,17 @@ class Mixer:
             if self._music is not None and self._music.sound is target:
                 self._end(self._music, VoiceState.STOPPED)
 
+    def replace_samples(self, sound: Sound, fresh: Sound) -> None:
+        """Give ``sound`` the samples of ``fresh`` (its file reloaded) between two blocks; its
+        voices go on from where they were (a voice past the new end ends, or loops)."""
+        self._check_rate(fresh)
+        with self._lock:
+            sound.channels, sound.peak = fresh.channels, fresh.peak
+            music = [] if self._music is None else [self._music]
+            for voice in [*self._of_sound.get(sound, ()), *music]:
+                if voice.sound is sound:
+                    voice.position = min(voice.position, sound.frames)
+
     def stop_music(self) -> None:
         with self._lock:
             if self._music is not None:

@@ -15,6 +15,7 @@ from sinewy.audio.mixer import DEFAULT_MAX_VOICES, DEFAULT_RATE, Mixer
 from sinewy.audio.sink import AudioDeviceError, DeviceSink, NullSink
 from sinewy.core.app import App, Order, Stage
 from sinewy.core.plugin import Plugin, hookimpl
+from sinewy.core.watch import watch_file
 
 log = logging.getLogger("sinewy.audio")
 
@@ -41,7 +42,8 @@ class AudioPlugin(Plugin):
 
     @hookimpl
     def sinewy_build(self, app: App) -> None:
-        self._audio = Audio(Mixer(self.rate, max_voices=self.max_voices), app.resolve_path)
+        self._audio = Audio(Mixer(self.rate, max_voices=self.max_voices), app.resolve_path,
+                            lambda path, reload: watch_file(app, path, reload, what="sound"))
         app.insert_resource(self._audio)
         app.add_system(self._pump, Stage.RENDER, order=Order.LATE)
 
