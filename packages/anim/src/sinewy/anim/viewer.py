@@ -11,6 +11,11 @@ pick a clip, N / P the next or previous, each switch a crossfade; + / - change t
 pauses, B shows the bones, the arrows orbit, W / S zoom. ``--cycle S`` moves to the next clip
 every S seconds (for recordings). ``--blend`` (a blend space of the asset's clips, a layer,
 look-at) or ``--graph FILE.toml`` plays a graph, with parameter keys (``viewgraph``).
+
+The viewer watches its file (``sinewy.core.watch``): a changed ``.snw`` is shown again, a
+changed ``.fbx``/``.glb``/``.gltf`` is converted again into the cache first; the characters stay
+where they are, on the clip of the same name at its time, and the clip list follows the file.
+A file that does not load keeps the one shown and says why once.
 """
 
 from __future__ import annotations
@@ -177,6 +182,18 @@ class Viewer:
         self.since_switch = 0.0
         self.say(f"clip {self.current + 1}: {label}")
 
+    def reloaded(self) -> None:
+        """After the file was reloaded (the instances respawned): the clip list of the new
+        asset, on the entry of the clip playing."""
+        animator = self.instances[0].animator if self.instances else None
+        playing = None if animator is None or animator.clip is None else animator.clip.name
+        self.entries = _entries(self.instances[0].loaded.asset) if self.instances else \
+            self.entries
+        self.current = next((k for k, (_, clip) in enumerate(self.entries)
+                             if clip is not None and clip.name == playing), len(self.entries) - 1)
+        self.say("reloaded; clips: " + ", ".join(
+            f"{n + 1} {label}" for n, (label, _) in enumerate(self.entries)))
+
     def set_speed(self, speed: float) -> None:
         """Playback speed of every instance (0 while paused)."""
         self.speed = speed
@@ -201,8 +218,9 @@ class Viewer:
 
 def build_viewer(options: argparse.Namespace) -> Any:
     """The viewer's App for parsed ``sinewy view`` options (not yet run)."""
-    from sinewy.core.app import App, Stage
+    from sinewy.core.app import App, Order, Stage
     from sinewy.core.assets import load_asset
+    from sinewy.core.watch import Watcher, poll_watched, watch_file
     from sinewy.render import (
         Camera3D,
         GameObject,
@@ -238,6 +256,10 @@ def build_viewer(options: argparse.Namespace) -> Any:
     else:
         plugins.append(InputPlugin(script=options.input_script))
     app = App(plugins, headless=headless, fixed_dt=1 / 30)
+    app.insert_resource(Watcher())
+    app.add_system(poll_watched, Stage.INPUT, order=Order.FIRST)
+    if path != options.file:  # a source: converted again when it changes (the .snw follows)
+        watch_file(app, options.file, snw_for, what="source")
     if options.record:
         app.insert_resource(Recorder(options.record, fps=30))
     low, high = _bounds(asset)
@@ -265,8 +287,7 @@ def build_viewer(options: argparse.Namespace) -> Any:
     overlay = BoneOverlay(instances[:16])
     overlay.enabled = options.bones
     animated = [i for i in instances if i.animator is not None]
-    entries = [(f"{clip.name} ({clip.duration:.2f} s)", clip) for clip in asset.clips]
-    entries.append(("rest pose", None))
+    entries = _entries(asset)
     viewer = Viewer(animated, entries, 0 if start is None else asset.clips.index(start),
                     options.crossfade, options.cycle, target,
                     1.05 * float(np.linalg.norm(extent)) + 1e-3,  # its bounding sphere fits
@@ -281,9 +302,16 @@ def build_viewer(options: argparse.Namespace) -> Any:
         from .viewgraph import install
 
         install(app, viewer, asset, options.graph, (int(width), int(height)))
+    watch_file(app, instances[0].loaded.path, lambda _path: viewer.reloaded(), what="view")
     app.add_system(_start, Stage.STARTUP)
     app.add_system(_control, Stage.UPDATE)
     return app
+
+
+def _entries(asset: Any) -> list[tuple[str, Any]]:
+    """The viewer's clip list: each clip of ``asset``, then the rest pose."""
+    return [*((f"{clip.name} ({clip.duration:.2f} s)", clip) for clip in asset.clips),
+            ("rest pose", None)]
 
 
 def _bounds(asset: Any) -> tuple[np.ndarray, np.ndarray]:
