@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from sinewy.anim import AnimPlugin, spawn_asset
+from sinewy.anim.attach import attach
 from sinewy.core.app import App, Order, Stage
 from sinewy.core.assets import Asset, write_asset
 from sinewy.core.assets.synthetic import synthetic_asset
@@ -69,6 +70,8 @@ def test_a_changed_asset_respawns_in_place_and_a_broken_one_is_kept(
     sword = Transform((0, 1, 0))
     app.get(rock.nodes["body"], Transform).add_child(sword)
     sword_entity = app.spawn(sword)
+    hand = app.spawn(Transform())
+    attach(hero, hand, "bone_003")  # in the root's frame: at the node's model-space place
     for _ in range(4):
         app.update()
     assert drawn_vertex_counts(app) == vertex_counts(old, old)
@@ -86,6 +89,9 @@ def test_a_changed_asset_respawns_in_place_and_a_broken_one_is_kept(
     assert hero.animator.duration == pytest.approx(new.clips[1].duration)  # 0.9 s, was 0.43
     assert hero.animator.time == pytest.approx((time + DT) % new.clips[1].duration)
     assert sword.parent is app.get(rock.nodes["body"], Transform)  # under the new node
+    bone = new.nodes.names.index("bone_003")  # the hand is where that node is posed now
+    np.testing.assert_allclose(app.get(hand, Transform).position,
+                               hero.animator.world[bone][:3, 3], atol=1e-5)
     assert app.get(sword_entity, Transform) is sword
 
     replace(tmp_path / "hero.snw", b"SNW? no, a half-written file", 3)

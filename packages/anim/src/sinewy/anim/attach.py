@@ -8,7 +8,8 @@ An attached entity's ``Transform`` becomes a child of the character's root trans
 the node's model-space pose times the offset each frame (after the animation system), so it is
 drawn and collided like any other entity. A ``GraphPlayer`` with root motion in the App's
 ``PoseBatch`` moves each character's ``Transform`` by its ``root_delta`` (scaled and turned by
-the transform), in the same stage.
+the transform), in the same stage. When the character's file is reloaded (a watching App) an
+attachment follows the node of that name of its new Animator.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import esper
 import numpy as np
 from sinewy.core.app import App, Order, Stage
 from sinewy.core.math import quat_mul, quat_rotate, trs_compose, trs_decompose
+from sinewy.core.watch import watch_file
 from sinewy.render.transform import Transform
 
 from .animator import Animator
@@ -68,7 +70,17 @@ def attach(instance: AssetInstance, follower: int | Transform, node: str, *,
         app.insert_resource(Attachments())
     app.resource(Attachments).append(made)
     place(made)
+    watch_file(app, instance.loaded.path, lambda _path: follow_reloaded(made, instance, node),
+               what="attachment")
     return made
+
+
+def follow_reloaded(attachment: Attachment, instance: AssetInstance, node: str) -> None:
+    """After ``instance`` was reloaded (a watching App): follow node ``node`` of its new
+    Animator (the root node where the new file has no such node)."""
+    names = list(instance.loaded.asset.nodes.names)
+    attachment.animator = instance.animator
+    attachment.node = names.index(node) if node in names else 0
 
 
 def place(attachment: Attachment) -> None:
