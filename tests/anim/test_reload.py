@@ -10,8 +10,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from sinewy.anim import AnimPlugin, spawn_asset
+from sinewy.anim import Animator, AnimPlugin, PoseBatch, spawn_asset
 from sinewy.anim.attach import attach
+from sinewy.anim.graph import BlendSpace1D, Graph
+from sinewy.anim.ik import AimIK
+from sinewy.anim.player import GraphPlayer
 from sinewy.core.app import App, Order, Stage
 from sinewy.core.assets import Asset, write_asset
 from sinewy.core.assets.synthetic import synthetic_asset
@@ -116,4 +119,42 @@ def test_a_clip_gone_from_the_file_leaves_the_rest_pose(tmp_path: Path) -> None:
     app.update()
     assert hero.animator.clip is None and hero.animator.speed == 0.5
     assert [clip.name for clip in hero.animator.clips] == ["clip_0"]
+    app.shutdown()
+
+
+def test_a_graph_and_ik_play_on_the_reloaded_characters_from_their_clocks(tmp_path: Path) -> None:
+    old = synthetic_asset(vertices=200, bones=8, keys=300, clips=2, seed=4)
+    replace(tmp_path / "hero.snw", old, 1)
+    app = watching_app(tmp_path)
+    crowd = [spawn_asset(app, "hero.snw", position=(k, 0, 0)) for k in range(2)]
+    graph = Graph(BlendSpace1D("speed", [(0.0, "clip_0"), (1.0, "clip_1")]),
+                  parameters={"speed": 0.5})
+    player = GraphPlayer.in_app(app, graph, crowd)
+    player.set("speed", 0.25, 1)
+    child = next(i for i, parent in enumerate(old.nodes.parents) if parent > 1)
+    chain = [old.nodes.names[old.nodes.parents[child]], old.nodes.names[child]]
+    look = AimIK([instance.animator for instance in crowd], chain, batch=player.batch)
+    for _ in range(4):
+        app.update()
+    times = player.times.copy()
+    new = synthetic_asset(vertices=300, bones=8, keys=600, clips=2, seed=4)  # the same bones
+    assert new.nodes.names == old.nodes.names
+    replace(tmp_path / "hero.snw", new, 2)
+    app.update()
+    assert player.animators == [instance.animator for instance in crowd] == look.animators
+    assert [clip.duration for clip in player._clips] == pytest.approx(
+        [clip.duration for clip in new.clips])  # the new file's clips: 0.9 s, were 0.43
+    assert player.parameters["speed"].tolist() == [0.5, 0.25]
+    # as a player made on the new file would go on from the same clocks, outside any App
+    alone = GraphPlayer(graph, [Animator.for_asset(new) for _ in crowd], batch=PoseBatch())
+    alone.set("speed", 0.25, 1)
+    AimIK(alone.animators, chain, batch=alone.batch)
+    alone.times[:] = times
+    alone.advance(DT)
+    np.testing.assert_allclose(player.times, alone.times, atol=1e-9)
+    for instance, animator in zip(crowd, alone.animators, strict=True):
+        np.testing.assert_allclose(instance.animator.pose.rotation, animator.pose.rotation,
+                                   atol=1e-6)
+    rest = np.asarray(new.nodes.rotation, np.float32)
+    assert not np.allclose(crowd[0].animator.pose.rotation, rest, atol=1e-3)  # graph-posed
     app.shutdown()

@@ -77,7 +77,8 @@ class PoseBatch:
         self._weighted: list[Animator] = []  # members with blend channels
         self._moved: dict[int, list[np.ndarray]] = {}  # poses of members from other batches
         # graph players, IK passes: ``step(dt)`` after the clocks, ``write(batch)`` over the
-        # sampled pose before the matrices, in this order
+        # sampled pose before the matrices, in this order; ``replace(old, new)`` drives the
+        # animator of a reloaded character in place of its old one (sinewy.anim.spawn)
         self.drivers: list = []
         self._arrays: list[np.ndarray] = []
         self._world_passes: list[WorldPass] = []

@@ -221,6 +221,18 @@ class _Pass:
     def step(self, dt: float) -> None:
         """IK has no clock."""
 
+    def replace(self, old: Animator, new: Animator) -> bool:
+        """Solve on ``new`` in place of ``old`` (its character reloaded from its file); False,
+        letting go of the character, when the new skeleton's chain is not the same."""
+        index = next((i for i, animator in enumerate(self.animators) if animator is old), None)
+        if index is None or list(new.skeleton.parents) != list(self.parents) or list(
+                old.skeleton.nodes.names) != list(new.skeleton.nodes.names):
+            return False
+        self.animators[index] = new
+        self.batch.add(new)
+        self._layout = -1
+        return True
+
     def write(self, batch: PoseBatch) -> None:
         """Solve on the members' rows of ``batch`` (after sampling and graphs); a character
         whose animator left the batch (despawned) is skipped."""

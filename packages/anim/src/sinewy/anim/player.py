@@ -44,6 +44,7 @@ if TYPE_CHECKING:
 
     from .animator import Animator
     from .batch import PoseBatch
+    from .pose import Skeleton
 
 
 def member_rows(batch: PoseBatch, animators: Sequence[Animator],
@@ -92,28 +93,12 @@ class GraphPlayer:
                 raise AnimError("GraphPlayer: the animators' node hierarchies differ: a graph "
                                 "plays on instances of one skeleton")
         self.names = list(first.nodes.names)
-        self.parents, self.levels = first.parents, first.levels
-        self.clip_list = list(self.animators[0].clips if clips is None else clips)
+        self._own_clips = clips is None  # the first animator's: a reload of it brings new ones
         self.count = m = len(self.animators)
-        self.rest = Poses(*(np.asarray(a, np.float32)[None] for a in (
-            first.nodes.translation, first.nodes.rotation, first.nodes.scale)))
         self.parameters = {name: np.full(m, float(v)) for name, v in graph.parameters.items()}
         self.speed = np.ones(m)
         self._everyone = np.arange(m)
-        motion = graph.root_motion
-        self.root_node = -1 if motion is None else self._node_index(motion.node, "root_motion")
-        self._groups: list[list[PlayedClip]] = []
-        self._machines: list[PlayedStates] = []
-        self._masks: dict[Mask, np.ndarray] = {}
-        self._clips = [PlayedClip(self, node, i) for i, node in enumerate(clip_nodes(graph.root))]
-        self._next_clip = 0
-        self._root = self._compile(graph.root)
-        named: dict[str, list[PlayedClip]] = {}
-        for node, runtime in zip(clip_nodes(graph.root), self._clips, strict=True):
-            if node.sync is not None:
-                named.setdefault(node.sync, []).append(runtime)
-        for group in named.values():
-            self._sync(group)
+        self._build(first, list(self.animators[0].clips if clips is None else clips))
         self.times = np.zeros((m, len(self._clips)))
         self._ended = np.zeros((m, len(self._clips)), bool)
         self._weight = np.zeros((m, len(self._clips)))
@@ -142,6 +127,57 @@ class GraphPlayer:
         return cls(graph, animators, batch=app.resource(PoseBatch))
 
     # the user's side ----------------------------------------------------------------------
+
+    def _build(self, skeleton: Skeleton, clips: list[Clip]) -> None:
+        """Compile the graph on ``skeleton`` with the clips named from ``clips``."""
+        graph = self.graph
+        self.parents, self.levels = skeleton.parents, skeleton.levels
+        self.clip_list = clips
+        self.rest = Poses(*(np.asarray(a, np.float32)[None] for a in (
+            skeleton.nodes.translation, skeleton.nodes.rotation, skeleton.nodes.scale)))
+        motion = graph.root_motion
+        self.root_node = -1 if motion is None else self._node_index(motion.node, "root_motion")
+        self._groups: list[list[PlayedClip]] = []
+        self._machines: list[PlayedStates] = []
+        self._masks: dict[Mask, np.ndarray] = {}
+        self._clips = [PlayedClip(self, node, i) for i, node in enumerate(clip_nodes(graph.root))]
+        self._next_clip = 0
+        self._root = self._compile(graph.root)
+        named: dict[str, list[PlayedClip]] = {}
+        for node, runtime in zip(clip_nodes(graph.root), self._clips, strict=True):
+            if node.sync is not None:
+                named.setdefault(node.sync, []).append(runtime)
+        for group in named.values():
+            self._sync(group)
+
+    def replace(self, old: Animator, new: Animator) -> bool:
+        """Drive ``new`` in place of ``old`` (its character reloaded from its file), keeping
+        the clocks, parameters and states; the graph is compiled again on the new file's
+        skeleton and clips (when they are this player's). False, the player letting go of the
+        character, when its node names differ or a clip the graph names is gone."""
+        index = next((i for i, animator in enumerate(self.animators) if animator is old), None)
+        if index is None or list(new.skeleton.nodes.names) != self.names:
+            return False
+        if self._own_clips and index == 0:
+            kept = (self.parents, self.levels, self.clip_list, self.rest, self.root_node,
+                    self._groups, self._machines, self._masks, self._clips, self._next_clip,
+                    self._root)
+            states = [(m.current, m.previous, m.elapsed, m.length) for m in self._machines]
+            try:
+                self._build(new.skeleton, list(new.clips))
+            except AnimError:
+                (self.parents, self.levels, self.clip_list, self.rest, self.root_node,
+                 self._groups, self._machines, self._masks, self._clips, self._next_clip,
+                 self._root) = kept
+                return False
+            for machine, (current, previous, elapsed, length) in zip(
+                    self._machines, states, strict=True):
+                machine.current, machine.previous = current, previous
+                machine.elapsed, machine.length = elapsed, length
+        self.animators[index] = new
+        self.batch.add(new)
+        self._layout = -1
+        return True
 
     def set(self, name: str, value: float | np.ndarray, index: int | None = None) -> None:
         """Set parameter ``name`` for every character (or character ``index``)."""

@@ -6,7 +6,8 @@ animated one (with skins, clips or blend shapes): a root entity with a ``Transfo
 ``Animator`` over its node hierarchy (the skeleton) and ``SkinnedMeshes``; each mesh is skinned
 into the App's skinned stream every frame and drawn by one ``Submesh`` entity per submesh under
 the root. Reloaded in a watching App (``respawn_on_change``), an animated instance gets a new
-Animator that keeps the clip (by name, when the new file still has it), time, speed and loop.
+Animator that keeps the clip (by name, when the new file still has it), time, speed and loop,
+and a graph player or IK pass driving it drives the new one (``GraphPlayer.replace``).
 """
 
 from __future__ import annotations
@@ -89,4 +90,7 @@ def respawn_skinned(instance: AssetInstance, material: Material | None) -> None:
     kept = name if any(clip.name == name for clip in asset.clips) else None
     instance.animator = Animator.for_asset(asset, kept, time=old.time if kept else 0.0,
                                            speed=old.speed, loop=old.loop)
+    drivers = [] if old._batch is None else list(old.batch.drivers)
     spawn_skinned(instance, material)
+    for driver in drivers:  # a graph or an IK pass on it drives the new one
+        driver.replace(old, instance.animator)
