@@ -91,3 +91,5 @@ def test_textures_and_shaders_reload_and_a_broken_one_is_kept(
     assert seen == [(0, 100, 50), (0, 200, 60), (10, 0, 60), (10, 0, 60)]
     assert err.count("not reloaded, kept the previous one") == 2, err
     assert err.count("tint.frag: not reloaded") == 1 and err.count("ship.png: not reloaded") == 1
+    assert "ship.png: not reloaded, kept the previous one: not a readable image" in err
+    assert "tint.frag:6: " in err  # the compile error names the line

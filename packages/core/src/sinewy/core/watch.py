@@ -75,7 +75,8 @@ class Watcher:
                     reload(watched.path)
             except Exception as error:  # a bad file: keep the old one, say so once
                 watched.failed = stamp
-                message = f"{watched.path}: not reloaded, kept the previous one: {error}"
+                reason = str(error).removeprefix(f"{watched.path}: ")  # named once
+                message = f"{watched.path}: not reloaded, kept the previous one: {reason}"
                 self.errors.append(message)
                 print(f"sinewy: {message}", file=sys.stderr)
                 continue
