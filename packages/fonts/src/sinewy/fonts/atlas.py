@@ -21,7 +21,6 @@ from pathlib import Path
 import numpy as np
 from sinewy.core.app import App, resolve_path
 from sinewy.core.errors import SinewyError
-from sinewy.core.paths import MissingFileError
 from sinewy.core.watch import watch_file
 from sinewy.render.material import Texture
 from sinewy.render.sprites import SpriteSheet
@@ -98,18 +97,15 @@ class Font:
         self.generation = 0  # reloads of its file (a new atlas each)
 
     def _watch(self, path: str | Path, load: Callable[[Path], Font]) -> Font:
-        """This font, made again by ``load(path)`` when its file changes in a watching App."""
-        try:
-            found = resolve_path(path, what="font")
-        except MissingFileError:
-            return self  # the loader said so already; nothing to watch
+        """This font (just loaded from ``path``), made again by ``load(path)`` when its file
+        changes in a watching App."""
 
         def reload(path: Path) -> None:
             fresh, generation = load(path), self.generation + 1
             vars(self).update(vars(fresh))
             self.generation = generation
 
-        watch_file(App.current(), found, reload, what="font")
+        watch_file(App.current(), resolve_path(path, what="font"), reload, what="font")
         return self
 
     def _pack(self, glyphs: Sequence[GlyphImage], filter: str) -> None:
