@@ -156,6 +156,11 @@ class GraphPlayer:
         states = self._machines[machine]
         return states.names[int(states.current[index])]
 
+    def clip_weights(self) -> np.ndarray:
+        """Each clip node's weight in the output at the last step, ``(M, clip nodes)`` in the
+        graph's order (``graph.clip_nodes(graph.root)``); a copy."""
+        return self._weight.copy()
+
     def mask(self, mask: Mask) -> np.ndarray:
         """Per-node weights of ``mask`` on this skeleton."""
         if mask not in self._masks:
