@@ -10,12 +10,12 @@ lengths, a scale its ratio to the rest. Retargeting A to B and back gives A's cl
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import replace
 
 import numpy as np
-from sinewy.core.assets import Clip, Nodes
+from sinewy.core.assets import ROTATION, SCALE, TRANSLATION, Clip, Nodes
+from sinewy.core.assets.clipcodec import ClipKeys
 from sinewy.core.math import quat_conj, quat_mul, quat_normalize
-from sinewy.core.tracks import ChannelKeys, DecodedClip
+from sinewy.core.tracks import DecodedClip
 
 from .clips import AnimError, decoded
 
@@ -41,29 +41,25 @@ def retarget(clip: Clip | DecodedClip, source: Nodes, target: Nodes,
              names: Mapping[str, str] | None = None) -> DecodedClip:
     """``clip`` (made for ``source``) as a clip for ``target`` (see the module)."""
     keys = clip if isinstance(clip, DecodedClip) else decoded(clip)
-    used = np.concatenate([c.nodes for c in keys.channels])
-    mapped = node_map(source, target, names, used, what=f"retarget {keys.name!r}")
-    t_channel, r_channel, s_channel = keys.channels
-
-    def moved(channel: ChannelKeys, values: np.ndarray) -> ChannelKeys:
-        out = replace(channel, nodes=mapped[channel.nodes], values=values.astype(np.float32))
-        for array in (out.nodes, out.values):
-            array.flags.writeable = False
-        return out
-
-    def per_key(channel: ChannelKeys, rest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        rows = np.repeat(np.arange(len(channel)), channel.end - channel.start)
-        src, dst = channel.nodes[rows], mapped[channel.nodes][rows]
-        return np.asarray(rest[0], np.float64)[src], np.asarray(rest[1], np.float64)[dst]
-
-    s_rest, t_rest = per_key(t_channel, (source.translation, target.translation))
+    tracks = keys.tracks  # every track, 4 wide, by channel
+    mapped = node_map(source, target, names, tracks.nodes, what=f"retarget {keys.name!r}")
+    rows = np.repeat(np.arange(len(tracks)), tracks.end - tracks.start)
+    channel = tracks.track_channel[rows]
+    src, dst = tracks.nodes[rows], mapped[tracks.nodes][rows]
+    values = tracks.values.astype(np.float64)
+    t, r, s = (channel == c for c in (TRANSLATION, ROTATION, SCALE))
+    s_rest = np.asarray(source.translation, np.float64)[src[t]]
+    t_rest = np.asarray(target.translation, np.float64)[dst[t]]
     s_len = np.linalg.norm(s_rest, axis=1)
     ratio = np.where(s_len > 1e-9, np.linalg.norm(t_rest, axis=1) / np.maximum(s_len, 1e-9), 1.0)
-    translation = t_rest + (t_channel.values - s_rest) * ratio[:, None]
-    s_rot, t_rot = per_key(r_channel, (source.rotation, target.rotation))
-    rotation = quat_normalize(quat_mul(quat_mul(t_rot, quat_conj(s_rot)), r_channel.values))
-    s_scale, t_scale = per_key(s_channel, (source.scale, target.scale))
-    scale = s_channel.values * (t_scale / np.where(np.abs(s_scale) > 1e-9, s_scale, 1.0))
-    return DecodedClip(keys.name, keys.duration, keys.sample_rate,
-                       moved(t_channel, translation), moved(r_channel, rotation),
-                       moved(s_channel, scale))
+    values[t, :3] = t_rest + (values[t, :3] - s_rest) * ratio[:, None]
+    s_rot = np.asarray(source.rotation, np.float64)[src[r]]
+    t_rot = np.asarray(target.rotation, np.float64)[dst[r]]
+    values[r] = quat_normalize(quat_mul(quat_mul(t_rot, quat_conj(s_rot)), values[r]))
+    s_scale = np.asarray(source.scale, np.float64)[src[s]]
+    t_scale = np.asarray(target.scale, np.float64)[dst[s]]
+    values[s, :3] *= t_scale / np.where(np.abs(s_scale) > 1e-9, s_scale, 1.0)
+    offsets = np.append(tracks.start, tracks.end[-1:] if len(tracks) else 0)
+    moved = ClipKeys(node=mapped[tracks.nodes], channel=tracks.track_channel,
+                     key_offset=offsets, frames=tracks.frames, values=values.astype(np.float32))
+    return DecodedClip.from_keys(keys.name, keys.duration, keys.sample_rate, moved)

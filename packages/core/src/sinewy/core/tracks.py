@@ -218,8 +218,14 @@ class DecodedClip:
     @classmethod
     def from_clip(cls, clip: Clip) -> DecodedClip:
         """Decode every track of ``clip`` (the whole clip at once: ``Clip.decode()``)."""
-        keys = clip.decode()
-        return cls(clip.name, float(clip.duration), float(clip.sample_rate),
+        return cls.from_keys(clip.name, float(clip.duration), float(clip.sample_rate),
+                             clip.decode())
+
+    @classmethod
+    def from_keys(cls, name: str, duration: float, sample_rate: float,
+                  keys: ClipKeys) -> DecodedClip:
+        """A clip of decoded tracks (``Clip.decode()``, or keys made from another clip's)."""
+        return cls(name, duration, sample_rate,
                    *(ChannelKeys.from_keys(keys, c)
                      for c in (TRANSLATION, ROTATION, SCALE, ALL_CHANNELS)))
 
