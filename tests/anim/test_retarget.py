@@ -8,7 +8,7 @@ import copy
 
 import numpy as np
 import pytest
-from rig import NAMES, make_clip, qmul, reference_pose, rig_nodes, same_rotation, world
+from rig import NAMES, make_clip, qmat, qmul, reference_pose, rig_nodes, same_rotation, world
 from sinewy.anim import Animator, AnimError
 from sinewy.anim.graph import ClipNode, Graph
 from sinewy.anim.player import GraphPlayer
@@ -87,3 +87,29 @@ def test_mismatches_name_the_nodes(rig):
         setattr(small, name, getattr(small, name)[:4])
     with pytest.raises(AnimError, match="animates node 11, but the skeleton has 4 nodes"):
         GraphPlayer(Graph(ClipNode(clip)), [Animator(small)])
+
+
+def test_model_space_plays_a_rig_whose_bones_have_other_axes_in_the_same_pose():
+    nodes = rig_nodes()
+    clip, keys = make_clip("walk", 25, 3, travel=0.8)
+    rng = np.random.default_rng(11)
+    frames = np.array([[0, 0, 0, 1.0]] + [[*rng.normal(size=3), 2.0] for _ in NAMES[1:]])
+    frames /= np.linalg.norm(frames, axis=1, keepdims=True)  # a new axis frame per bone
+    conj = np.array([-1, -1, -1, 1.0])
+    parent = frames[np.maximum(nodes.parents, 0)] * (nodes.parents >= 0)[:, None] + \
+        np.array([0, 0, 0, 1.0]) * (nodes.parents < 0)[:, None]
+    other = copy.deepcopy(nodes)  # the same rest pose, each bone's axes turned by its frame
+    other.rotation = qmul(qmul(parent * conj, nodes.rotation.astype(float)),
+                          frames).astype(np.float32)
+    other.translation = np.einsum("kij,kj->ki", qmat(parent * conj),
+                                  nodes.translation.astype(float)).astype(np.float32)
+    moved = retarget(clip, nodes, other, space="model")
+    for frame, (t, r, s) in enumerate(play(other, moved), start=1):
+        rt, rr, rs = reference_pose(nodes, keys, clip.frames, frame * DT)
+        src = world(nodes.parents, rt, rr, rs)
+        dst = world(other.parents, t.astype(float), r.astype(float), s.astype(float))
+        assert np.abs(dst[:, :3, 3] - src[:, :3, 3]).max() < 1e-5  # every joint where it was
+        turned = np.einsum("kij,kjl->kil", src[:, :3, :3], qmat(frames))
+        assert np.abs(dst[:, :3, :3] - turned).max() < 1e-4  # and each bone's axes turned
+    with pytest.raises(ValueError, match="space must be 'bone' or 'model'"):
+        retarget(clip, nodes, other, space="world")
