@@ -224,17 +224,10 @@ class DecodedClip:
     @classmethod
     def from_keys(cls, name: str, duration: float, sample_rate: float,
                   keys: ClipKeys) -> DecodedClip:
-        """A clip of decoded keys (``Clip.decode()``'s form), packed for sampling."""
-        return cls(name, duration, sample_rate, *(ChannelKeys.from_keys(keys, c)
-                                                  for c in (TRANSLATION, ROTATION, SCALE,
-                                                            ALL_CHANNELS)))
-
-    def keys(self) -> ClipKeys:
-        """Every track's keys again, in ``Clip.decode()``'s form (tracks ordered by channel)."""
-        tracks = self.tracks
-        offsets = np.append(tracks.start, tracks.end[-1] if len(tracks) else 0)
-        return ClipKeys(tracks.nodes, tracks.track_channel, offsets, tracks.frames,
-                        tracks.values)
+        """A clip of decoded tracks (``Clip.decode()``, or keys made from another clip's)."""
+        return cls(name, duration, sample_rate,
+                   *(ChannelKeys.from_keys(keys, c)
+                     for c in (TRANSLATION, ROTATION, SCALE, ALL_CHANNELS)))
 
     @property
     def channels(self) -> tuple[ChannelKeys, ChannelKeys, ChannelKeys]:
