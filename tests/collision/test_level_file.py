@@ -129,6 +129,10 @@ def _bvh(edit):
     ({"bvh": _bvh(lambda b: b["count"].__setitem__(np.flatnonzero(b["count"])[0], 500))},
      r"leaves to hold triangles"),
     ({"bvh": _bvh(lambda b: b["low"].__setitem__(0, np.inf))}, r"bvh\.low: row 0"),
+    ({"bvh": _bvh(lambda b: b["high"].__setitem__(5, (0, np.nan, 0)))},
+     r"bvh\.high: row 5"),
+    ({"bvh": _bvh(lambda b: b["low"].__setitem__(7, b["high"][7] + (0, 0, 1)))},
+     r"node 7: box low .* above high"),
     ({"bvh": lambda m: m.bvh[:0]}, r"at least the root node"),
 ])
 def test_hostile_collision_sections_are_refused_by_field(tmp_path, change, message):
@@ -136,6 +140,17 @@ def test_hostile_collision_sections_are_refused_by_field(tmp_path, change, messa
     with pytest.raises(AssetFormatError, match=message) as error:
         load_asset(path)
     assert str(path) in str(error.value)
+
+
+def test_boxes_whose_size_overflows_float32_load(tmp_path):
+    """Finite, ordered boxes load even where ``high - low`` is past float32's range."""
+    huge = np.finfo(np.float32).max
+
+    def widen(bvh):
+        bvh["low"][0], bvh["high"][0] = -huge, huge
+
+    assert load_asset(_forged(tmp_path, bvh=_bvh(widen))).collision_meshes[0].bvh["low"][0, 0] \
+        == -huge
 
 
 @settings(max_examples=60, deadline=None)

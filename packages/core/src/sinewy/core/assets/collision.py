@@ -124,6 +124,24 @@ def _check_tree(bvh: np.ndarray, triangles: int, field: str) -> None:
     if starts[0] != 1 or starts.max() > 1 or (starts[1:triangles] != stops[1:triangles]).any():
         raise base.FieldError(field, f"expected the leaves to hold triangles 0..{triangles - 1}"
                               " once each, in contiguous ranges")
+    _check_boxes(bvh, field)
+
+
+def _check_boxes(bvh: np.ndarray, field: str) -> None:
+    """Boxes finite with ``low <= high``: one pass over each of the six columns as 1-D views
+    (a ``(n, 3)`` field of the 32-byte records costs several times more); ``high - low`` is
+    NaN or negative where a value is NaN or out of order, and infinite where one is. The
+    message comes from the exact checks, which also accept the boxes whose difference only
+    overflows."""
+    columns = bvh.view(np.float32).reshape(len(bvh), NODE.itemsize // 4)
+    for axis in range(3):
+        with np.errstate(over="ignore", invalid="ignore"):
+            size = columns[:, 3 + axis] - columns[:, axis]
+        if np.count_nonzero(size >= 0) != len(size) or \
+                np.count_nonzero(np.isfinite(size)) != len(size):
+            break
+    else:
+        return
     low, high = bvh["low"], bvh["high"]
     base.check_finite(low, f"{field}.low")
     base.check_finite(high, f"{field}.high")
