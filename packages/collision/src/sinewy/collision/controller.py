@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 from sinewy.collision.mesh import MeshError, TriangleMesh, _points
+from sinewy.collision.nearby import Nearby
 
 UP = np.array([0.0, 1.0, 0.0])
 NONE = -1
@@ -71,46 +72,60 @@ class CharacterControllers:
         ``mesh``, sliding, stepping and snapping; updates the floor state."""
         d = _points(displacement, "character displacement", len(self))
         was_grounded = self.grounded.copy()
-        pos = self._depenetrate(mesh, self.positions.copy())
         up = d @ UP
         across = d - np.outer(up, UP)
-        moved = self._slide(mesh, pos, across, walls_only=True)
+        near = self._nearby(mesh, np.linalg.norm(across, axis=1) + np.abs(up))
+        every = np.arange(len(self))
+        pos = self._depenetrate(near, every, self.positions.copy())
+        moved = self._slide(near, every, pos, across, walls_only=True)
         wanted = np.linalg.norm(across, axis=1)
         blocked = _progress(moved - pos, across) < wanted - self.skin  # a step may get farther
         step = was_grounded & (wanted > 0) & blocked
         if self.step_height > 0 and step.any():
             k = np.flatnonzero(step)
-            stepped, ok = self._step(mesh, pos[k], across[k])
+            stepped, ok = self._step(near, k, pos[k], across[k])
             farther = _progress(stepped - pos[k], across[k]) > \
                 _progress(moved[k] - pos[k], across[k]) + self.skin
             take = ok & farther
             moved[k[take]] = stepped[take]
-        final = self._slide(mesh, moved, np.outer(up, UP), walls_only=False)
+        final = self._slide(near, every, moved, np.outer(up, UP), walls_only=False)
         self.positions = final
-        self._floor(mesh, was_grounded & (up <= 0))
+        self._floor(near, was_grounded & (up <= 0))
 
     # the parts of a move -------------------------------------------------------------------
 
-    def _cast(self, mesh: TriangleMesh, pos: np.ndarray, motion: np.ndarray) -> Any:
-        p, q = self.segments(pos)
-        return mesh.capsule_cast(p, q, self.radius, motion)
+    def _nearby(self, mesh: TriangleMesh, reach: np.ndarray) -> Nearby:
+        """The triangles near each character for the whole move: its capsule's box grown by
+        how far it means to go and the skins, with room for a step above and a snap below (a
+        sweep that leaves the box is still exact, through the mesh's own walk)."""
+        p, q = self.segments()
+        grow = (reach + 4 * self.skin + self.radius)[:, None]
+        low = np.minimum(p, q) - grow - UP * self.snap
+        high = np.maximum(p, q) + grow + UP * self.step_height
+        return Nearby(mesh, low, high)
 
-    def _depenetrate(self, mesh: TriangleMesh, pos: np.ndarray) -> np.ndarray:
-        """Push overlapping characters out, the deepest contact first, a few rounds."""
+    def _cast(self, near: Nearby, rows: np.ndarray, pos: np.ndarray, motion: np.ndarray
+              ) -> Any:
+        p, q = self.segments(pos)
+        return near.capsule_cast(rows, p, q, np.full(len(rows), self.radius), motion)
+
+    def _depenetrate(self, near: Nearby, rows: np.ndarray, pos: np.ndarray) -> np.ndarray:
+        """Push overlapping characters out, the deepest contact first (the lowest triangle
+        among equals), a few rounds."""
         for _ in range(4):
             p, q = self.segments(pos)
-            contacts = mesh.capsule_contacts(p, q, self.radius)
+            contacts = near.capsule_contacts(rows, p, q, np.full(len(rows), self.radius))
             deep = contacts.depth > 0
             if not deep.any():
                 break
             shape, depth, normal = contacts.shape[deep], contacts.depth[deep], \
                 contacts.normal[deep]
-            order = np.lexsort((-depth, shape))
+            order = np.lexsort((contacts.triangle[deep], -depth, shape))
             lead = order[np.r_[True, shape[order][1:] != shape[order][:-1]]]
             pos[shape[lead]] += normal[lead] * (depth[lead] + self.skin)[:, None]
         return pos
 
-    def _slide(self, mesh: TriangleMesh, pos: np.ndarray, motion: np.ndarray, *,
+    def _slide(self, near: Nearby, rows: np.ndarray, pos: np.ndarray, motion: np.ndarray, *,
                walls_only: bool) -> np.ndarray:
         """Sweep and slide along what is hit; ``walls_only``: steep surfaces are taken as
         vertical walls (horizontal motion does not climb them)."""
@@ -120,7 +135,7 @@ class CharacterControllers:
             if not len(active):
                 break
             m = left[active]
-            hits = self._cast(mesh, pos[active], m)
+            hits = self._cast(near, rows[active], pos[active], m)
             hit = hits.hit
             t = np.where(hit, hits.fraction, 1.0)
             length = np.linalg.norm(m, axis=1)
@@ -144,24 +159,25 @@ class CharacterControllers:
             left[active] = np.where(hit[:, None], rest, 0.0)
         return pos
 
-    def _step(self, mesh: TriangleMesh, pos: np.ndarray, across: np.ndarray
+    def _step(self, near: Nearby, rows: np.ndarray, pos: np.ndarray, across: np.ndarray
               ) -> tuple[np.ndarray, np.ndarray]:
         """Lift by step_height (as far as the ceiling lets), slide, set down: the positions
         and whether each landed on walkable floor."""
-        lift = self._slide(mesh, pos, np.outer(np.full(len(pos), self.step_height), UP),
-                           walls_only=False)
-        ahead = self._slide(mesh, lift, across, walls_only=True)
+        lift = self._slide(near, rows, pos,
+                           np.outer(np.full(len(pos), self.step_height), UP), walls_only=False)
+        ahead = self._slide(near, rows, lift, across, walls_only=True)
         drop = (ahead - pos) @ UP + self.skin
-        down = self._cast(mesh, ahead, -np.outer(drop, UP))
+        down = self._cast(near, rows, ahead, -np.outer(drop, UP))
         t = np.where(down.hit, down.fraction, 1.0)
         fall = np.maximum(t * drop - self.skin, 0)
         landed_at = ahead - np.outer(fall, UP)
-        return landed_at, down.hit & self._stands(mesh, landed_at)[0]
+        return landed_at, down.hit & self._stands(near, rows, landed_at)[0]
 
-    def _floor(self, mesh: TriangleMesh, snapping: np.ndarray) -> None:
+    def _floor(self, near: Nearby, snapping: np.ndarray) -> None:
         """What each character stands on, within skin (or snap distance for ``snapping``)."""
         reach = np.where(snapping, self.snap, 0) + 2 * self.skin
-        down = self._cast(mesh, self.positions, -np.outer(reach, UP))
+        every = np.arange(len(self))
+        down = self._cast(near, every, self.positions, -np.outer(reach, UP))
         drop = np.where(down.hit, np.maximum(down.fraction * reach - self.skin, 0), 0)
         below = self.positions - np.outer(drop, UP)
         floor = down.hit & ((down.normal @ UP) >= self.walkable)  # on a walkable face
@@ -169,20 +185,21 @@ class CharacterControllers:
         triangle = np.where(floor, down.triangle, NONE)
         edge = np.flatnonzero(down.hit & ~floor)  # on an edge: the faces it touches decide
         if len(edge):
-            floor[edge], normal[edge], triangle[edge] = self._stands(mesh, below[edge])
+            floor[edge], normal[edge], triangle[edge] = self._stands(near, edge, below[edge])
         self.positions = np.where(floor[:, None], below, self.positions)
         self.grounded = floor
         self.floor_normal = np.where(floor[:, None], normal, np.nan)
         self.floor_triangle = np.where(floor, triangle, NONE)
 
-    def _stands(self, mesh: TriangleMesh, pos: np.ndarray
+    def _stands(self, near: Nearby, rows: np.ndarray, pos: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Whether the bottom sphere (grown by twice the skin) touches a walkable face below
         its centre, and the most upright such face's normal and triangle (an edge of a step
         counts as the step's top)."""
         centre = pos + UP * self.radius
-        touch = mesh.sphere_contacts(centre, self.radius + 2 * self.skin)
-        a, b, c = mesh._corners(touch.triangle)
+        touch = near.capsule_contacts(rows, centre, centre,
+                                      np.full(len(rows), self.radius + 2 * self.skin))
+        a, b, c = near.mesh._corners(touch.triangle)
         n = np.cross(b - a, c - a)
         n /= np.maximum(np.linalg.norm(n, axis=1), 1e-300)[:, None]
         n *= np.where(n @ UP < 0, -1.0, 1.0)[:, None]

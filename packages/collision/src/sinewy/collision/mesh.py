@@ -125,6 +125,7 @@ class TriangleMesh:
         self._first = nodes["first"].astype(np.int64)
         self._count = nodes["count"].astype(np.int64)
         self._corner_arrays: tuple[np.ndarray, ...] | None = None
+        self._axis_arrays: tuple[np.ndarray, ...] | None = None
         self.tests = 0  # exact triangle tests of the last query
 
     @classmethod
@@ -165,8 +166,9 @@ class TriangleMesh:
             if len(sq):
                 if nearest:
                     for lo in range(0, len(sq), BLOCK):
-                        self._nearest(sq[lo:lo + BLOCK], st[lo:lo + BLOCK], narrow, best,
-                                      which)
+                        bq, bt = sq[lo:lo + BLOCK], st[lo:lo + BLOCK]
+                        self.tests += len(bq)
+                        _nearest(bq, bt, narrow(bq, bt), best, which)
                 else:
                     found.append((sq, st))
             inner = ~leaf
@@ -185,21 +187,6 @@ class TriangleMesh:
         start = np.repeat(self._first[leaf] - np.cumsum(count) + count, count)
         return shapes, start + np.arange(len(shapes))
 
-    def _nearest(self, sq: np.ndarray, st: np.ndarray, narrow: Any, best: np.ndarray,
-                 which: np.ndarray) -> None:
-        t = narrow(sq, st)
-        self.tests += len(sq)
-        better = (t <= best[sq]) & (t < np.inf)
-        sq, st, t = sq[better], st[better], t[better]
-        if not len(sq):
-            return
-        first = np.lexsort((st, t, sq))  # per shape: least t, then lowest triangle
-        sq, st, t = sq[first], st[first], t[first]
-        lead = np.r_[True, sq[1:] != sq[:-1]]
-        sq, st, t = sq[lead], st[lead], t[lead]
-        closer = (t < best[sq]) | ((t == best[sq]) & ((which[sq] < 0) | (st < which[sq])))
-        best[sq[closer]], which[sq[closer]] = t[closer], st[closer]
-
     def _corners(self, triangle: np.ndarray) -> tuple[np.ndarray, ...]:
         """The float64 corners (a, b, c) of the triangles (all of them made on first use)."""
         if self._corner_arrays is None:
@@ -207,6 +194,23 @@ class TriangleMesh:
             self._corner_arrays = corners[:, 0], corners[:, 1], corners[:, 2]
         a, b, c = self._corner_arrays
         return a[triangle], b[triangle], c[triangle]
+
+    def _axes(self) -> tuple[np.ndarray, ...]:
+        """Per triangle (made on first use, float64): its box ``(low, high)``, four unit axes
+        ``(T, 4, 3)`` (the face normal, then each edge's normal in the face's plane; NaN
+        without area) and the triangle's extent along each, ``(T, 4)`` low and high."""
+        if self._axis_arrays is None:
+            a, b, c = self._corners(np.arange(len(self.triangles)))
+            corners = np.stack([a, b, c], 1)
+            n = tri.cross(b - a, c - a)
+            axes = [n] + [tri.cross(n, e - s) for s, e in ((a, b), (b, c), (c, a))]
+            axes = np.stack(axes, 1)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                axes /= np.linalg.norm(axes, axis=2, keepdims=True)
+            along = np.matmul(corners, axes.transpose(0, 2, 1))  # (T, 3 corners, 4 axes)
+            self._axis_arrays = (corners.min(1), corners.max(1), axes, along.min(1),
+                                 along.max(1))
+        return self._axis_arrays
 
     # queries -------------------------------------------------------------------------------
 
@@ -323,11 +327,9 @@ class TriangleMesh:
             leaf = self._count[node] > 0
             sq, st = self._leaf_pairs(q[leaf], node[leaf])
             if len(sq):
-                def narrow(k: np.ndarray, t: np.ndarray) -> np.ndarray:
-                    on = tri.closest_on_triangle(p[k], *self._corners(t))
-                    return np.sqrt(tri.dot(p[k] - on, p[k] - on))
-
-                self._nearest(sq, st, narrow, best, triangle)
+                on = tri.closest_on_triangle(p[sq], *self._corners(st))
+                self.tests += len(sq)
+                _nearest(sq, st, np.sqrt(tri.dot(p[sq] - on, p[sq] - on)), best, triangle)
             inner = ~leaf
             q = np.repeat(q[inner], 2)
             node = (self._first[node[inner]][:, None] + (0, 1)).reshape(-1)
@@ -353,11 +355,17 @@ class TriangleMesh:
         half = np.abs(q - p) / 2 + r[:, None]
         centre = (p + q) / 2
         shape, t = self._walk(centre, np.zeros_like(p), half, np.zeros(len(p)), None, False)
+        self.tests = len(shape)
+        return self._touching(p, q, r, shape, t)
+
+    def _touching(self, p: np.ndarray, q: np.ndarray, r: np.ndarray, shape: np.ndarray,
+                  t: np.ndarray) -> Contacts:
+        """The contacts among (``shape``, triangle ``t``) pairs of capsules ``p..q``."""
+        centre = (p + q) / 2
         a, b, c = self._corners(t)
         on_shape, on_tri = tri.segment_triangle(p[shape], q[shape], a, b, c)
         gap = on_shape - on_tri
         distance = np.sqrt(tri.dot(gap, gap))
-        self.tests = len(shape)
         touch = distance <= r[shape]
         normal = _separating(gap[touch], a[touch], b[touch], c[touch], on_shape[touch],
                              centre[shape[touch]])
@@ -377,6 +385,22 @@ class TriangleMesh:
         touch = depth >= 0
         self.tests = len(shape)
         return Contacts(shape[touch], t[touch], depth[touch], normal[touch], point[touch])
+
+
+def _nearest(sq: np.ndarray, st: np.ndarray, t: np.ndarray, best: np.ndarray,
+             which: np.ndarray) -> None:
+    """Keep in ``best`` and ``which`` each shape's least ``t`` (within ``best``) over the
+    (shape ``sq``, triangle ``st``) pairs, the lowest triangle among equals."""
+    better = (t <= best[sq]) & (t < np.inf)
+    sq, st, t = sq[better], st[better], t[better]
+    if not len(sq):
+        return
+    first = np.lexsort((st, t, sq))  # per shape: least t, then lowest triangle
+    sq, st, t = sq[first], st[first], t[first]
+    lead = np.r_[True, sq[1:] != sq[:-1]]
+    sq, st, t = sq[lead], st[lead], t[lead]
+    closer = (t < best[sq]) | ((t == best[sq]) & ((which[sq] < 0) | (st < which[sq])))
+    best[sq[closer]], which[sq[closer]] = t[closer], st[closer]
 
 
 def _separating(gap: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray,
