@@ -131,11 +131,15 @@ def segment_triangle(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray,
                      c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The nearest points (on the segment, on the triangle) of segment ``p..q`` and each
     triangle: at an end of the segment, between it and an edge, or where it pierces the face."""
-    on_tri = closest_on_triangle(p, a, b, c)
+    n = len(p)
+    ends = closest_on_triangle(_stack(p, q), _stack(a, a), _stack(b, b), _stack(c, c))
+    on_tri = ends[:n]
     best_s, best_t = p.copy(), on_tri
     best = dot(p - on_tri, p - on_tri)
-    candidates = [(q, closest_on_triangle(q, a, b, c))]
-    candidates += [segment_segment(p, q, s, e) for s, e in ((a, b), (b, c), (c, a))]
+    on_seg, on_edge = segment_segment(_stack(p, p, p), _stack(q, q, q), _stack(a, b, c),
+                                      _stack(b, c, a))
+    candidates = [(q, ends[n:])]
+    candidates += [(on_seg[k * n:(k + 1) * n], on_edge[k * n:(k + 1) * n]) for k in range(3)]
     for on_seg, on_t in candidates:
         d = dot(on_seg - on_t, on_seg - on_t)
         closer = d < best
@@ -184,6 +188,16 @@ def ray_cylinder(o: np.ndarray, d: np.ndarray, s: np.ndarray, e: np.ndarray, r: 
     return np.where(ok, t, np.inf)
 
 
+def _stack(*parts: np.ndarray) -> np.ndarray:
+    """Row blocks one after another: several features of every pair tested in one pass."""
+    return np.concatenate(parts)
+
+
+def _least(t: np.ndarray, blocks: int) -> np.ndarray:
+    """Per pair, the least of its ``blocks`` stacked results."""
+    return t.reshape(blocks, -1).min(0)
+
+
 def sphere_cast(o: np.ndarray, d: np.ndarray, r: np.ndarray, a: np.ndarray, b: np.ndarray,
                 c: np.ndarray) -> np.ndarray:
     """The first ``t >= 0`` at which a sphere of radius ``r`` moving ``o + t d`` touches the
@@ -191,6 +205,14 @@ def sphere_cast(o: np.ndarray, d: np.ndarray, r: np.ndarray, a: np.ndarray, b: n
     closest = closest_on_triangle(o, a, b, c)
     gap = o - closest
     start = dot(gap, gap) <= r * r
+    return np.where(start, 0.0, _sphere_sweep(o, d, r, a, b, c))
+
+
+def _sphere_sweep(o: np.ndarray, d: np.ndarray, r: np.ndarray, a: np.ndarray, b: np.ndarray,
+                  c: np.ndarray) -> np.ndarray:
+    """A sphere cast from outside: the first ``t`` it meets the face (moved out by ``r``
+    towards the sphere), an edge (a cylinder) or a corner (a sphere), the three edges and
+    the three corners stacked in one pass each."""
     n = cross(b - a, c - a)
     length = np.sqrt(dot(n, n))
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -199,12 +221,10 @@ def sphere_cast(o: np.ndarray, d: np.ndarray, r: np.ndarray, a: np.ndarray, b: n
         offset = a + n * (side * r)[:, None]  # the face moved out by r towards the sphere
     outside = np.abs(dot(o - a, n)) > r  # (NaN for no area: False)
     face = np.where(outside, ray_triangle(o - offset + a, d, a, b, c), np.inf)
-    best = face
-    for s, e in ((a, b), (b, c), (c, a)):
-        best = np.minimum(best, ray_cylinder(o, d, s, e, r))
-    for corner in (a, b, c):
-        best = np.minimum(best, ray_sphere(o, d, corner, r))
-    return np.where(start, 0.0, best)
+    o3, d3, r3 = _stack(o, o, o), _stack(d, d, d), _stack(r, r, r)
+    edges = _least(ray_cylinder(o3, d3, _stack(a, b, c), _stack(b, c, a), r3), 3)
+    corners = _least(ray_sphere(o3, d3, _stack(a, b, c), r3), 3)
+    return np.minimum(face, np.minimum(edges, corners))
 
 
 def capsule_cast(p: np.ndarray, q: np.ndarray, d: np.ndarray, r: np.ndarray, a: np.ndarray,
@@ -214,17 +234,20 @@ def capsule_cast(p: np.ndarray, q: np.ndarray, d: np.ndarray, r: np.ndarray, a: 
 
     The first contact is an end sphere meeting the triangle, a corner of the triangle meeting
     the capsule's side (a ray from the corner, backwards, against the side), or an edge
-    crossing the side (the two lines at distance ``r`` along their common normal)."""
+    crossing the side (the two lines at distance ``r`` along their common normal); the two
+    ends, the three corners and the three edges are each stacked into one pass."""
     on_seg, on_tri = segment_triangle(p, q, a, b, c)
     gap = on_seg - on_tri
     start = dot(gap, gap) <= r * r
-    best = np.minimum(sphere_cast(p, d, r, a, b, c), sphere_cast(q, d, r, a, b, c))
-    for corner in (a, b, c):
-        best = np.minimum(best, ray_cylinder(corner, -d, p, q, r))
+    ends = _least(_sphere_sweep(_stack(p, q), _stack(d, d), _stack(r, r), _stack(a, a),
+                                _stack(b, b), _stack(c, c)), 2)
+    r3 = _stack(r, r, r)
+    sides = _least(ray_cylinder(_stack(a, b, c), _stack(-d, -d, -d), _stack(p, p, p),
+                                _stack(q, q, q), r3), 3)
     u = q - p
-    for s, e in ((a, b), (b, c), (c, a)):
-        best = np.minimum(best, _edge_side(p, u, d, r, s, e - s))
-    return np.where(start, 0.0, best)
+    crossing = _least(_edge_side(_stack(p, p, p), _stack(u, u, u), _stack(d, d, d), r3,
+                                 _stack(a, b, c), _stack(b - a, c - b, a - c)), 3)
+    return np.where(start, 0.0, np.minimum(ends, np.minimum(sides, crossing)))
 
 
 def _edge_side(p: np.ndarray, u: np.ndarray, d: np.ndarray, r: np.ndarray, s: np.ndarray,
