@@ -125,6 +125,7 @@ class TriangleMesh:
         self._first = nodes["first"].astype(np.int64)
         self._count = nodes["count"].astype(np.int64)
         self._corner_arrays: tuple[np.ndarray, ...] | None = None
+        self._signed_boxes: np.ndarray | None = None
         self._axis_arrays: tuple[np.ndarray, ...] | None = None
         self.tests = 0  # exact triangle tests of the last query
 
@@ -180,6 +181,29 @@ class TriangleMesh:
             return (np.zeros(0, np.int64),) * 2
         return tuple(np.concatenate(part) for part in zip(*found, strict=True))
 
+    def _overlapping(self, low: np.ndarray, high: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        """(shape, triangle) for every triangle of each leaf whose box meets the shape's box
+        ``low..high``: the tree walked for all shapes at once, a level per round, each test
+        one comparison of ``(low, -high)`` rows against ``(high, -low)``."""
+        if not len(self.triangles) or not len(low):
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        if self._signed_boxes is None:
+            self._signed_boxes = np.concatenate([self._low, -self._high], 1).astype(np.float64)
+        boxes, limits = self._signed_boxes, np.concatenate([high, -low], 1)
+        q = np.arange(len(low))
+        node = np.zeros(len(low), np.int64)
+        found = []
+        while len(q):
+            keep = (boxes[node] <= limits[q]).all(1)
+            q, node = q[keep], node[keep]
+            leaf = self._count[node] > 0
+            found.append(self._leaf_pairs(q[leaf], node[leaf]))
+            inner = ~leaf
+            q = np.repeat(q[inner], 2)
+            node = (self._first[node[inner]][:, None] + (0, 1)).reshape(-1)
+        return tuple(np.concatenate(part) for part in zip(*found, strict=True))
+
     def _leaf_pairs(self, q: np.ndarray, leaf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(shape, triangle) for every triangle of each (shape, leaf) pair."""
         count = self._count[leaf]
@@ -196,20 +220,19 @@ class TriangleMesh:
         return a[triangle], b[triangle], c[triangle]
 
     def _axes(self) -> tuple[np.ndarray, ...]:
-        """Per triangle (made on first use, float64): its box ``(low, high)``, four unit axes
-        ``(T, 4, 3)`` (the face normal, then each edge's normal in the face's plane; NaN
-        without area) and the triangle's extent along each, ``(T, 4)`` low and high."""
+        """Per triangle (made on first use, float64): seven unit axes ``(T, 7, 3)`` that may
+        separate it from a shape (x, y and z, its face normal, and each edge's normal in the
+        face's plane; NaN without area) and its extent along each, ``(T, 7)`` low and high
+        (on x, y and z: its box)."""
         if self._axis_arrays is None:
             a, b, c = self._corners(np.arange(len(self.triangles)))
-            corners = np.stack([a, b, c], 1)
             n = tri.cross(b - a, c - a)
-            axes = [n] + [tri.cross(n, e - s) for s, e in ((a, b), (b, c), (c, a))]
-            axes = np.stack(axes, 1)
+            own = np.stack([n] + [tri.cross(n, e - s) for s, e in ((a, b), (b, c), (c, a))], 1)
             with np.errstate(invalid="ignore", divide="ignore"):
-                axes /= np.linalg.norm(axes, axis=2, keepdims=True)
-            along = np.matmul(corners, axes.transpose(0, 2, 1))  # (T, 3 corners, 4 axes)
-            self._axis_arrays = (corners.min(1), corners.max(1), axes, along.min(1),
-                                 along.max(1))
+                own /= np.linalg.norm(own, axis=2, keepdims=True)
+            axes = np.concatenate([np.broadcast_to(np.eye(3), (len(a), 3, 3)), own], 1)
+            along = np.matmul(axes, np.stack([a, b, c], 2))  # (T, 7 axes, 3 corners)
+            self._axis_arrays = (axes, along.min(2), along.max(2))
         return self._axis_arrays
 
     # queries -------------------------------------------------------------------------------

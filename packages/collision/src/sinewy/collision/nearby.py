@@ -4,12 +4,14 @@ sweeps, steps and floor tests).
 
 ``Nearby(mesh, low, high)`` walks the tree once for all the boxes ``low..high`` and keeps every
 (shape, triangle) pair whose boxes meet. A query then tests only its rows' pairs, culled first
-by the query's own swept box and then by separating axes: the triangle's normal and its edges'
-normals in its plane (a swept capsule is the hull of its segment's end points before and
-after the motion, grown by its radius: where those points lie, along one axis, farther than
-the radius beyond the triangle's extent, the two cannot touch), so it finds what the mesh's
-walk finds. A row whose swept box leaves its gathered
-box goes to the mesh's walk instead, so a box too small costs time, never a wrong answer.
+by separating axes: x, y and z (the swept box), the triangle's normal and its edges' normals in
+its plane (a swept capsule is the hull of its segment's end points before and after the
+motion, grown by its radius: where those points lie, along one axis, farther than the radius
+beyond the triangle's extent, the two cannot touch). The same axes bound when a cast can
+first touch each triangle: a row's likeliest pair is tested first, and its time drops the
+pairs that cannot come sooner. So a query finds what the mesh's walk finds. A row whose swept
+box leaves its gathered box goes to the mesh's walk instead: a box too small costs time,
+never a wrong answer.
 """
 
 from __future__ import annotations
@@ -27,29 +29,39 @@ class Nearby:
 
     def __init__(self, mesh: TriangleMesh, low: np.ndarray, high: np.ndarray) -> None:
         self.mesh, self.low, self.high = mesh, low, high
-        zero = np.zeros_like(low)
-        shape, triangle = mesh._walk((low + high) / 2, zero, (high - low) / 2,
-                                     np.zeros(len(low)), None, False)
-        t_low, t_high, axes, a_low, a_high = mesh._axes()
-        meets = _overlap(t_low[triangle], t_high[triangle], low[shape], high[shape])
+        shape, triangle = mesh._overlapping(low - SLACK, high + SLACK)
+        axes, a_low, a_high = mesh._axes()
+        meets = ((a_low[triangle, :3] <= high[shape] + SLACK)
+                 & (a_high[triangle, :3] >= low[shape] - SLACK)).all(1)
         self.shape, self.triangle = shape[meets], triangle[meets]
         t = self.triangle
-        self.t_low, self.t_high = t_low[t], t_high[t]
-        self.axes, self.a_low, self.a_high = axes[t], a_low[t], a_high[t]
+        self.axes = np.ascontiguousarray(axes[t].transpose(2, 0, 1))  # (3, pairs, 7)
+        self.a_low, self.a_high = a_low[t], a_high[t]
         self.corners = mesh._corners(t)
 
     def capsule_cast(self, rows: np.ndarray, p: np.ndarray, q: np.ndarray, r: np.ndarray,
                      m: np.ndarray) -> MeshHits:
         """``TriangleMesh.capsule_cast`` of the capsules ``p..q`` (radii ``r``) moving by
         ``m``, row ``i`` being shape ``rows[i]``."""
-        ends = (p, q, p + m, q + m)
-        low = np.minimum(np.minimum(ends[0], ends[1]), np.minimum(ends[2], ends[3]))
-        high = np.maximum(np.maximum(ends[0], ends[1]), np.maximum(ends[2], ends[3]))
-        k, pair, out = self._pairs(rows, low - r[:, None], high + r[:, None], ends, r)
-        t = tri.capsule_cast(p[k], q[k], m[k], r[k], *(c[pair] for c in self.corners))
-        self.mesh.tests = len(k)
+        k, pair, out, soonest = self._pairs(rows, p, q, r, m)
         best, which = np.ones(len(p)), np.full(len(p), -1, np.int64)
-        _nearest(k, self.triangle[pair], t, best, which)
+        self.mesh.tests = 0
+
+        def test(j: np.ndarray) -> None:
+            kj, pj = k[j], pair[j]
+            t = tri.capsule_cast(p[kj], q[kj], m[kj], r[kj], *(c[pj] for c in self.corners))
+            self.mesh.tests += len(j)
+            _nearest(kj, self.triangle[pj], t, best, which)
+
+        if len(k) > len(p):  # several pairs a row: the soonest first bounds the others
+            order = np.lexsort((soonest, k))
+            lead = order[np.r_[True, k[order][1:] != k[order][:-1]]]
+            test(lead)
+            rest = soonest <= best[k]
+            rest[lead] = False
+            test(np.flatnonzero(rest))
+        else:
+            test(np.arange(len(k)))
         if len(out):
             hits = self.mesh.capsule_cast(p[out], q[out], r[out], m[out])
             which[out] = hits.triangle
@@ -60,8 +72,7 @@ class Nearby:
                          ) -> Contacts:
         """``TriangleMesh.capsule_contacts``, row ``i`` being shape ``rows[i]`` (a sphere is a
         capsule with ``p == q``); contacts come by row, then triangle."""
-        low, high = np.minimum(p, q) - r[:, None], np.maximum(p, q) + r[:, None]
-        k, pair, out = self._pairs(rows, low, high, (p, q), r)
+        k, pair, out, _ = self._pairs(rows, p, q, r, np.zeros_like(p))
         found = self.mesh._touching(p, q, r, k, self.triangle[pair])
         self.mesh.tests = len(k)
         if len(out):
@@ -74,29 +85,35 @@ class Nearby:
         return Contacts(found.shape[order], found.triangle[order], found.depth[order],
                         found.normal[order], found.point[order])
 
-    def _pairs(self, rows: np.ndarray, low: np.ndarray, high: np.ndarray,
-               ends: tuple[np.ndarray, ...], r: np.ndarray
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """For a query whose row ``i`` (shape ``rows[i]``) sweeps the box ``low..high``, the
-        hull of the points ``ends`` grown by ``r``: the (row, pair) of every pair it may
-        touch, and the rows whose box leaves their gathered one."""
+    def _pairs(self, rows: np.ndarray, p: np.ndarray, q: np.ndarray, r: np.ndarray,
+               m: np.ndarray) -> tuple[np.ndarray, ...]:
+        """For capsules ``p..q`` (radii ``r``) moving by ``m``, row ``i`` being shape
+        ``rows[i]``: the (row, pair) of every pair no axis separates, the rows whose swept
+        box leaves their gathered one, and per pair the soonest fraction of the motion at
+        which every axis overlaps (no contact comes sooner)."""
+        low = np.minimum(p, q) + np.minimum(m, 0) - r[:, None]
+        high = np.maximum(p, q) + np.maximum(m, 0) + r[:, None]
         inside = (low >= self.low[rows]).all(1) & (high <= self.high[rows]).all(1)
         slot = np.full(len(self.low), -1, np.int64)
         slot[rows[inside]] = np.flatnonzero(inside)
         k = slot[self.shape]
         pair = np.flatnonzero(k >= 0)
         k = k[pair]
-        meets = _overlap(self.t_low[pair], self.t_high[pair], low[k], high[k])
-        k, pair = k[meets], pair[meets]
-        along = np.matmul(np.stack(ends, 1)[k], self.axes[pair].transpose(0, 2, 1))
+        x, y, z = self.axes[:, pair]
+
+        def along(v: np.ndarray) -> np.ndarray:  # (K, 7): v's row of each pair on its axes
+            v = v[k]
+            return x * v[:, 0:1] + y * v[:, 1:2] + z * v[:, 2:3]
+
+        start, end, motion = along(p), along(q), along(m)
         reach = (r[k] + SLACK)[:, None]
-        apart = (along.min(1) - reach > self.a_high[pair]) | \
-            (along.max(1) + reach < self.a_low[pair])
-        may = ~apart.any(1)  # NaN (a triangle without area) is never apart
-        return k[may], pair[may], np.flatnonzero(~inside)
-
-
-def _overlap(a_low: np.ndarray, a_high: np.ndarray, b_low: np.ndarray, b_high: np.ndarray
-             ) -> np.ndarray:
-    """Whether boxes ``a`` and ``b`` meet, row by row (within ``SLACK``)."""
-    return ((a_low <= b_high + SLACK) & (a_high >= b_low - SLACK)).all(1)
+        low = np.minimum(start, end) - reach
+        high = np.maximum(start, end) + reach
+        a_low, a_high = self.a_low[pair], self.a_high[pair]
+        apart = (low + np.minimum(motion, 0) > a_high) | (high + np.maximum(motion, 0) < a_low)
+        may = ~apart.any(1)  # NaN (an axis of a triangle without area) never parts them
+        with np.errstate(divide="ignore", invalid="ignore"):
+            enter = np.where(motion > 0, (a_low - high) / motion,
+                             np.where(motion < 0, (a_high - low) / motion, -np.inf))
+        soonest = np.fmax.reduce(enter[may], axis=1)  # fmax: NaN axes give way to x, y, z
+        return k[may], pair[may], np.flatnonzero(~inside), soonest
