@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 EPS = 1e-12
+CHUNK = 512  # pairs a stacked cast takes at once: far larger batches fall out of cache
 
 
 def dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -26,6 +27,13 @@ def cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     out[:, 1] = u[:, 2] * v[:, 0] - u[:, 0] * v[:, 2]
     out[:, 2] = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
     return out
+
+
+def _clamp(x: np.ndarray) -> np.ndarray:
+    """``x`` clamped to 0..1, NaN taken as 0 (ufuncs: np.clip and np.nan_to_num cost several
+    times more on the small batches of a query)."""
+    x = np.minimum(np.maximum(x, 0.0), 1.0)
+    return np.where(x == x, x, 0.0)
 
 
 def ray_triangle(o: np.ndarray, d: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray
@@ -72,8 +80,8 @@ def closest_on_triangle(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarr
     ]
     for mask, start, edge, num, den in regions:
         with np.errstate(divide="ignore", invalid="ignore"):
-            f = np.clip(num / den, 0, 1)
-        out = np.where(mask[:, None], start + edge * np.nan_to_num(f)[:, None], out)
+            f = _clamp(num / den)
+        out = np.where(mask[:, None], start + edge * f[:, None], out)
     face_bad = ~np.isfinite(out).all(axis=1) | ~(denom > 0)  # degenerate: nearest edge point
     corners = [((d1 <= 0) & (d2 <= 0), a), ((d3 >= 0) & (d4 <= d3), b),
                ((d6 >= 0) & (d5 <= d6), c)]
@@ -107,7 +115,7 @@ def closest_on_segment(p: np.ndarray, s: np.ndarray, e: np.ndarray) -> np.ndarra
     length = dot(se, se)
     with np.errstate(divide="ignore", invalid="ignore"):
         f = np.where(length > 0, dot(p - s, se) / length, 0)
-    return s + se * np.clip(f, 0, 1)[:, None]
+    return s + se * _clamp(f)[:, None]
 
 
 def segment_segment(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray
@@ -118,12 +126,11 @@ def segment_segment(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarr
     c, b = dot(d1, r), dot(d1, d2)
     denom = a * e - b * b
     with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(denom > EPS * a * e, np.clip((b * f - c * e) / denom, 0, 1), 0)
+        s = np.where(denom > EPS * a * e, _clamp((b * f - c * e) / denom), 0)
         t = np.where(e > 0, (b * s + f) / e, 0)
-        s = np.where(t < 0, np.where(a > 0, np.clip(-c / a, 0, 1), 0), s)
-        s = np.where(t > 1, np.where(a > 0, np.clip((b - c) / a, 0, 1), 0), s)
-    t = np.clip(np.nan_to_num(t), 0, 1)
-    s = np.nan_to_num(s)
+        s = np.where(t < 0, np.where(a > 0, _clamp(-c / a), 0), s)
+        s = np.where(t > 1, np.where(a > 0, _clamp((b - c) / a), 0), s)
+    t = _clamp(t)
     return p1 + d1 * s[:, None], p2 + d2 * t[:, None]
 
 
@@ -235,7 +242,11 @@ def capsule_cast(p: np.ndarray, q: np.ndarray, d: np.ndarray, r: np.ndarray, a: 
     The first contact is an end sphere meeting the triangle, a corner of the triangle meeting
     the capsule's side (a ray from the corner, backwards, against the side), or an edge
     crossing the side (the two lines at distance ``r`` along their common normal); the two
-    ends, the three corners and the three edges are each stacked into one pass."""
+    ends, the three corners and the three edges are each stacked into one pass (in chunks of
+    ``CHUNK`` pairs, whose stacked rows stay in cache)."""
+    if len(p) > CHUNK:
+        return np.concatenate([capsule_cast(*(x[i:i + CHUNK] for x in (p, q, d, r, a, b, c)))
+                               for i in range(0, len(p), CHUNK)])
     on_seg, on_tri = segment_triangle(p, q, a, b, c)
     gap = on_seg - on_tri
     start = dot(gap, gap) <= r * r
