@@ -43,13 +43,14 @@ class Nearby:
                      m: np.ndarray) -> MeshHits:
         """``TriangleMesh.capsule_cast`` of the capsules ``p..q`` (radii ``r``) moving by
         ``m``, row ``i`` being shape ``rows[i]``."""
-        k, pair, out, soonest = self._pairs(rows, p, q, r, m)
+        k, pair, out, soonest, apart = self._pairs(rows, p, q, r, m)
         best, which = np.ones(len(p)), np.full(len(p), -1, np.int64)
         self.mesh.tests = 0
 
         def test(j: np.ndarray) -> None:
             kj, pj = k[j], pair[j]
-            t = tri.capsule_cast(p[kj], q[kj], m[kj], r[kj], *(c[pj] for c in self.corners))
+            t = tri.capsule_cast(p[kj], q[kj], m[kj], r[kj], *(c[pj] for c in self.corners),
+                                 apart=apart[j])
             self.mesh.tests += len(j)
             _nearest(kj, self.triangle[pj], t, best, which)
 
@@ -72,7 +73,7 @@ class Nearby:
                          ) -> Contacts:
         """``TriangleMesh.capsule_contacts``, row ``i`` being shape ``rows[i]`` (a sphere is a
         capsule with ``p == q``); contacts come by row, then triangle."""
-        k, pair, out, _ = self._pairs(rows, p, q, r, np.zeros_like(p))
+        k, pair, out, _, _ = self._pairs(rows, p, q, r, np.zeros_like(p))
         found = self.mesh._touching(p, q, r, k, self.triangle[pair])
         self.mesh.tests = len(k)
         if len(out):
@@ -90,7 +91,8 @@ class Nearby:
         """For capsules ``p..q`` (radii ``r``) moving by ``m``, row ``i`` being shape
         ``rows[i]``: the (row, pair) of every pair no axis separates, the rows whose swept
         box leaves their gathered one, and per pair the soonest fraction of the motion at
-        which every axis overlaps (no contact comes sooner)."""
+        which every axis overlaps (no contact comes sooner) and whether an axis parts them at
+        the start."""
         low = np.minimum(p, q) + np.minimum(m, 0) - r[:, None]
         high = np.maximum(p, q) + np.maximum(m, 0) + r[:, None]
         inside = (low >= self.low[rows]).all(1) & (high <= self.high[rows]).all(1)
@@ -116,4 +118,5 @@ class Nearby:
             enter = np.where(motion > 0, (a_low - high) / motion,
                              np.where(motion < 0, (a_high - low) / motion, -np.inf))
         soonest = np.fmax.reduce(enter[may], axis=1)  # fmax: NaN axes give way to x, y, z
-        return k[may], pair[may], np.flatnonzero(~inside), soonest
+        apart_now = ((low > a_high) | (high < a_low)).any(1)[may]
+        return k[may], pair[may], np.flatnonzero(~inside), soonest, apart_now

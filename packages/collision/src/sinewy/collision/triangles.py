@@ -235,21 +235,28 @@ def _sphere_sweep(o: np.ndarray, d: np.ndarray, r: np.ndarray, a: np.ndarray, b:
 
 
 def capsule_cast(p: np.ndarray, q: np.ndarray, d: np.ndarray, r: np.ndarray, a: np.ndarray,
-                 b: np.ndarray, c: np.ndarray) -> np.ndarray:
+                 b: np.ndarray, c: np.ndarray, apart: np.ndarray | None = None) -> np.ndarray:
     """The first ``t >= 0`` at which the capsule of segment ``p..q`` and radius ``r`` moving
-    by ``t d`` touches the triangle (0 where it overlaps at the start, inf for never).
+    by ``t d`` touches the triangle (0 where it overlaps at the start, inf for never);
+    ``apart`` marks pairs already known to be apart at the start (their start test skipped).
 
     The first contact is an end sphere meeting the triangle, a corner of the triangle meeting
     the capsule's side (a ray from the corner, backwards, against the side), or an edge
     crossing the side (the two lines at distance ``r`` along their common normal); the two
     ends, the three corners and the three edges are each stacked into one pass (in chunks of
     ``CHUNK`` pairs, whose stacked rows stay in cache)."""
+    if apart is None:
+        apart = np.zeros(len(p), bool)
     if len(p) > CHUNK:
-        return np.concatenate([capsule_cast(*(x[i:i + CHUNK] for x in (p, q, d, r, a, b, c)))
+        return np.concatenate([capsule_cast(*(x[i:i + CHUNK] for x in (p, q, d, r, a, b, c,
+                                                                         apart)))
                                for i in range(0, len(p), CHUNK)])
-    on_seg, on_tri = segment_triangle(p, q, a, b, c)
-    gap = on_seg - on_tri
-    start = dot(gap, gap) <= r * r
+    start = np.zeros(len(p), bool)
+    k = np.flatnonzero(~apart)
+    if len(k):
+        on_seg, on_tri = segment_triangle(p[k], q[k], a[k], b[k], c[k])
+        gap = on_seg - on_tri
+        start[k] = dot(gap, gap) <= r[k] * r[k]
     ends = _least(_sphere_sweep(_stack(p, q), _stack(d, d), _stack(r, r), _stack(a, a),
                                 _stack(b, b), _stack(c, c)), 2)
     r3 = _stack(r, r, r)
