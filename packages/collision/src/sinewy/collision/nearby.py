@@ -7,9 +7,8 @@ sweeps, steps and floor tests).
 by separating axes: x, y and z (the swept box), the triangle's normal and its edges' normals in
 its plane (a swept capsule is the hull of its segment's end points before and after the
 motion, grown by its radius: where those points lie, along one axis, farther than the radius
-beyond the triangle's extent, the two cannot touch). The same axes bound when a cast can
-first touch each triangle: a row's likeliest pair is tested first, and its time drops the
-pairs that cannot come sooner. So a query finds what the mesh's walk finds. A row whose swept
+beyond the triangle's extent, the two cannot touch; where one parts them at the start, the
+cast's start test is skipped). So a query finds what the mesh's walk finds. A row whose swept
 box leaves its gathered box goes to the mesh's walk instead: a box too small costs time,
 never a wrong answer.
 """
@@ -43,26 +42,12 @@ class Nearby:
                      m: np.ndarray) -> MeshHits:
         """``TriangleMesh.capsule_cast`` of the capsules ``p..q`` (radii ``r``) moving by
         ``m``, row ``i`` being shape ``rows[i]``."""
-        k, pair, out, soonest, apart = self._pairs(rows, p, q, r, m)
+        k, pair, out, apart = self._pairs(rows, p, q, r, m)
+        t = tri.capsule_cast(p[k], q[k], m[k], r[k], *(c[pair] for c in self.corners),
+                             apart=apart)
+        self.mesh.tests = len(k)
         best, which = np.ones(len(p)), np.full(len(p), -1, np.int64)
-        self.mesh.tests = 0
-
-        def test(j: np.ndarray) -> None:
-            kj, pj = k[j], pair[j]
-            t = tri.capsule_cast(p[kj], q[kj], m[kj], r[kj], *(c[pj] for c in self.corners),
-                                 apart=apart[j])
-            self.mesh.tests += len(j)
-            _nearest(kj, self.triangle[pj], t, best, which)
-
-        if len(k) > len(p):  # several pairs a row: the soonest first bounds the others
-            order = np.lexsort((soonest, k))
-            lead = order[np.r_[True, k[order][1:] != k[order][:-1]]]
-            test(lead)
-            rest = soonest <= best[k]
-            rest[lead] = False
-            test(np.flatnonzero(rest))
-        else:
-            test(np.arange(len(k)))
+        _nearest(k, self.triangle[pair], t, best, which)
         if len(out):
             hits = self.mesh.capsule_cast(p[out], q[out], r[out], m[out])
             which[out] = hits.triangle
@@ -73,7 +58,7 @@ class Nearby:
                          ) -> Contacts:
         """``TriangleMesh.capsule_contacts``, row ``i`` being shape ``rows[i]`` (a sphere is a
         capsule with ``p == q``); contacts come by row, then triangle."""
-        k, pair, out, _, _ = self._pairs(rows, p, q, r, np.zeros_like(p))
+        k, pair, out, _ = self._pairs(rows, p, q, r, np.zeros_like(p))
         found = self.mesh._touching(p, q, r, k, self.triangle[pair])
         self.mesh.tests = len(k)
         if len(out):
@@ -90,9 +75,8 @@ class Nearby:
                m: np.ndarray) -> tuple[np.ndarray, ...]:
         """For capsules ``p..q`` (radii ``r``) moving by ``m``, row ``i`` being shape
         ``rows[i]``: the (row, pair) of every pair no axis separates, the rows whose swept
-        box leaves their gathered one, and per pair the soonest fraction of the motion at
-        which every axis overlaps (no contact comes sooner) and whether an axis parts them at
-        the start."""
+        box leaves their gathered one, and per pair whether an axis parts them at the
+        start."""
         low = np.minimum(p, q) + np.minimum(m, 0) - r[:, None]
         high = np.maximum(p, q) + np.maximum(m, 0) + r[:, None]
         inside = (low >= self.low[rows]).all(1) & (high <= self.high[rows]).all(1)
@@ -100,8 +84,13 @@ class Nearby:
         slot[rows[inside]] = np.flatnonzero(inside)
         k = slot[self.shape]
         pair = np.flatnonzero(k >= 0)
-        k = k[pair]
-        x, y, z = self.axes[:, pair]
+        if len(pair) == len(k):  # every pair (the usual query of all shapes): no copies
+            x, y, z = self.axes
+            a_low, a_high = self.a_low, self.a_high
+        else:
+            k = k[pair]
+            x, y, z = self.axes[:, pair]
+            a_low, a_high = self.a_low[pair], self.a_high[pair]
 
         def along(v: np.ndarray) -> np.ndarray:  # (K, 7): v's row of each pair on its axes
             v = v[k]
@@ -111,12 +100,7 @@ class Nearby:
         reach = (r[k] + SLACK)[:, None]
         low = np.minimum(start, end) - reach
         high = np.maximum(start, end) + reach
-        a_low, a_high = self.a_low[pair], self.a_high[pair]
         apart = (low + np.minimum(motion, 0) > a_high) | (high + np.maximum(motion, 0) < a_low)
         may = ~apart.any(1)  # NaN (an axis of a triangle without area) never parts them
-        with np.errstate(divide="ignore", invalid="ignore"):
-            enter = np.where(motion > 0, (a_low - high) / motion,
-                             np.where(motion < 0, (a_high - low) / motion, -np.inf))
-        soonest = np.fmax.reduce(enter[may], axis=1)  # fmax: NaN axes give way to x, y, z
         apart_now = ((low > a_high) | (high < a_low)).any(1)[may]
-        return k[may], pair[may], np.flatnonzero(~inside), soonest, apart_now
+        return k[may], pair[may], np.flatnonzero(~inside), apart_now
