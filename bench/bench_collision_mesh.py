@@ -1,10 +1,11 @@
 """Benchmarks of sinewy.collision's triangle meshes, each with its baseline measured in the same
-run, in CPU time (``time.process_time``; the machine is shared):
+run, in CPU time (``_common.best_time``; the machine is shared):
 
 - ``collision.mesh.ray.1k``: 1000 rays against a 100k-triangle terrain, the BVH walk against
   trimesh's ray-triangle intersector (its rtree of triangle boxes) on the same mesh and rays;
 - ``collision.mesh.capsule.100``: 100 capsule characters each moving one step over that level,
-  against the same controller over a one-leaf tree (every triangle tested: brute force), run
+  against the same controller over a one-leaf tree (every triangle gathered for every
+  character, each sweep culling all of them by separating axes before its exact tests), run
   on ``BRUTE`` characters and scaled to 100;
 - ``collision.bvh.build.100k``: building the BVH over the 100k triangles, against building
   trimesh's rtree over them; ``collision.bvh.open.100k``: opening the stored tree from a
@@ -16,7 +17,6 @@ Run: ``.venv/bin/python bench/bench_collision_mesh.py``.
 from __future__ import annotations
 
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -52,13 +52,11 @@ def bench_rays(rng: np.random.Generator, positions: np.ndarray, triangles: np.nd
     directions = rng.normal(size=(RAYS, 3))
     directions[:, 1] = -np.abs(directions[:, 1]) - 0.2
     directions /= np.linalg.norm(directions, axis=1)[:, None]
-    ours = best_time(lambda: mesh.raycast(origins, directions), repeat=5,
-                     clock=time.process_time)
+    ours = best_time(lambda: mesh.raycast(origins, directions), repeat=5)
     other = trimesh.Trimesh(positions, triangles, process=False)
     intersector = trimesh.ray.ray_triangle.RayMeshIntersector(other)
     intersector.intersects_first(origins[:10], directions[:10])  # builds its tree: not timed
-    theirs = best_time(lambda: intersector.intersects_first(origins, directions), repeat=1,
-                       clock=time.process_time)
+    theirs = best_time(lambda: intersector.intersects_first(origins, directions), repeat=1)
     hits = mesh.raycast(origins, directions)
     first = intersector.intersects_first(origins, directions)
     assert np.array_equal(np.where(hits.hit, mesh.source[np.maximum(hits.triangle, 0)], -1)
@@ -91,7 +89,7 @@ def bench_capsules(rng: np.random.Generator, positions: np.ndarray,
         chars.positions = start.copy()
         chars.move(mesh, step)
 
-    ours = best_time(frame, repeat=5, clock=time.process_time)
+    ours = best_time(frame, repeat=15)
     leaf = np.zeros(1, NODE)
     leaf["low"], leaf["high"] = positions.min(0), positions.max(0)
     leaf["count"] = len(triangles)
@@ -103,22 +101,21 @@ def bench_capsules(rng: np.random.Generator, positions: np.ndarray,
         few.positions = start[:BRUTE].copy()
         few.move(brute, step[:BRUTE])
 
-    theirs = best_time(brute_frame, repeat=1, clock=time.process_time) * CHARACTERS / BRUTE
+    theirs = best_time(brute_frame, repeat=1) * CHARACTERS / BRUTE
     record("collision.mesh.capsule.100", ours * 1e3, "ms", "brute force (every triangle)",
            theirs * 1e3, {"characters": CHARACTERS, "triangles": len(triangles),
                           "brute_characters": BRUTE, "clock": "cpu"})
 
 
 def bench_build_and_open(positions: np.ndarray, triangles: np.ndarray) -> None:
-    build = best_time(lambda: build_bvh(positions, triangles), repeat=3,
-                      clock=time.process_time)
+    build = best_time(lambda: build_bvh(positions, triangles), repeat=3)
     other = trimesh.Trimesh(positions, triangles, process=False)
 
     def rtree() -> None:
         other._cache.clear()
         other.triangles_tree  # noqa: B018 (the property builds the tree)
 
-    theirs = best_time(rtree, repeat=1, clock=time.process_time)
+    theirs = best_time(rtree, repeat=1)
     record("collision.bvh.build.100k", build, "s", "trimesh triangles_tree (rtree)", theirs,
            {"triangles": len(triangles), "clock": "cpu"})
     nodes, order = build_bvh(positions, triangles)
@@ -135,7 +132,7 @@ def bench_build_and_open(positions: np.ndarray, triangles: np.ndarray) -> None:
         def open_level() -> None:
             TriangleMesh.from_collision_mesh(load_asset(path, verify=False).collision_meshes[0])
 
-        opened = best_time(open_level, repeat=7, clock=time.process_time)
+        opened = best_time(open_level, repeat=7)
     record("collision.bvh.open.100k", opened * 1e3, "ms", "building the BVH", build * 1e3,
            {"triangles": len(triangles), "clock": "cpu"})
 

@@ -117,6 +117,15 @@ def _bvh(edit):
     return make
 
 
+def _inner(bvh):
+    return np.flatnonzero(bvh["count"] == 0)
+
+
+def _leaf_after_start(bvh):
+    """A leaf not at triangle 0 (moving its range on by one overlaps the next leaf's)."""
+    return int(np.flatnonzero((bvh["count"] > 0) & (bvh["first"] > 0))[0])
+
+
 @pytest.mark.parametrize("change, message", [
     ({"node": lambda m: 99}, r"collision_meshes\[0\]\.node: 99 is out of range"),
     ({"triangles": lambda m: np.where(m.triangles == 0, 9999, m.triangles).astype(np.uint32)},
@@ -128,6 +137,10 @@ def _bvh(edit):
     ({"bvh": _bvh(lambda b: b["first"].__setitem__(0, 10**6))}, r"node 0: children at"),
     ({"bvh": _bvh(lambda b: b["count"].__setitem__(np.flatnonzero(b["count"])[0], 500))},
      r"leaves to hold triangles"),
+    ({"bvh": _bvh(lambda b: b["first"].__setitem__(_inner(b)[1], b["first"][_inner(b)[-1]]))},
+     r"child of exactly one node"),
+    ({"bvh": _bvh(lambda b: b["first"].__setitem__(_leaf_after_start(b), b["first"][
+        _leaf_after_start(b)] + 1))}, r"leaves to hold triangles"),
     ({"bvh": _bvh(lambda b: b["low"].__setitem__(0, np.inf))}, r"bvh\.low: row 0"),
     ({"bvh": _bvh(lambda b: b["high"].__setitem__(5, (0, np.nan, 0)))},
      r"bvh\.high: row 5"),

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 EPS = 1e-12
-CHUNK = 512  # pairs a stacked cast takes at once: far larger batches fall out of cache
+CHUNK = 1024  # pairs a stacked cast takes at once: far larger batches fall out of cache
 
 
 def dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -108,12 +108,14 @@ def _check_tree(bvh: np.ndarray, triangles: int, field: str) -> None:
         k = int(bad[0])
         raise base.FieldError(field, f"node {k}: children at {int(first[k])}, expected after "
                               f"the node and before {n - 1}")
-    children = np.bincount(np.concatenate([first[inner], first[inner] + 1]), minlength=n)
-    if children[0] or (children[1:] != 1).any():
+    # node j is the left child of the nodes whose first is j, the right one of those whose
+    # first is j - 1 (no first is 0 or n - 1: checked above)
+    lefts = np.bincount(first[inner], minlength=n)
+    if (lefts[1:] + lefts[:-1] != 1).any():
         raise base.FieldError(field, "expected every node but the root to be the child of "
                               "exactly one node")
-    # leaf ranges tile 0..T-1 when their starts are distinct, begin at 0, each later start is
-    # another's end and the counts sum to T (no histogram of a start beyond T: checked first)
+    # leaf ranges tile 0..T-1 when one begins at 0 and every later start is another's end:
+    # then each triangle is covered once (no histogram of an end beyond T: checked first)
     leaves = count > 0
     ends = first[leaves] + count[leaves]
     if ends.max() > triangles or count.sum() != triangles:
@@ -121,7 +123,7 @@ def _check_tree(bvh: np.ndarray, triangles: int, field: str) -> None:
                               " once each, in contiguous ranges")
     starts = np.bincount(first[leaves], minlength=triangles + 1)
     stops = np.bincount(ends, minlength=triangles + 1)
-    if starts[0] != 1 or starts.max() > 1 or (starts[1:triangles] != stops[1:triangles]).any():
+    if starts[0] != 1 or (starts[1:triangles] != stops[1:triangles]).any():
         raise base.FieldError(field, f"expected the leaves to hold triangles 0..{triangles - 1}"
                               " once each, in contiguous ranges")
     _check_boxes(bvh, field)
