@@ -102,7 +102,7 @@ def bench_capsules(rng: np.random.Generator, positions: np.ndarray,
         few.move(brute, step[:BRUTE])
 
     theirs = best_time(brute_frame, repeat=1) * CHARACTERS / BRUTE
-    record("collision.mesh.capsule.100", ours * 1e3, "ms", "brute force (every triangle)",
+    record("collision.mesh.capsule.100", ours * 1e3, "ms", "one-leaf tree (every triangle)",
            theirs * 1e3, {"characters": CHARACTERS, "triangles": len(triangles),
                           "brute_characters": BRUTE, "clock": "cpu"})
 
