@@ -1,5 +1,6 @@
 """A kinematic capsule character controller: many characters moved against a ``TriangleMesh``
-in one vectorised pass per sweep.
+in one vectorised pass per sweep. A move walks the mesh's tree once, gathering each
+character's nearby triangles (``collision.nearby``); its sweeps test only those.
 
 Each ``move`` is swept, not sampled (capsule casts), so no speed tunnels through a wall:
 1. push out of any overlap (along the contacts' normals);
