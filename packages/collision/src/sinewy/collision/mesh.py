@@ -125,6 +125,8 @@ class TriangleMesh:
         self._first = nodes["first"].astype(np.int64)
         self._count = nodes["count"].astype(np.int64)
         self._corner_arrays: tuple[np.ndarray, ...] | None = None
+        self._signed_boxes: np.ndarray | None = None
+        self._axis_arrays: tuple[np.ndarray, ...] | None = None
         self.tests = 0  # exact triangle tests of the last query
 
     @classmethod
@@ -165,8 +167,9 @@ class TriangleMesh:
             if len(sq):
                 if nearest:
                     for lo in range(0, len(sq), BLOCK):
-                        self._nearest(sq[lo:lo + BLOCK], st[lo:lo + BLOCK], narrow, best,
-                                      which)
+                        bq, bt = sq[lo:lo + BLOCK], st[lo:lo + BLOCK]
+                        self.tests += len(bq)
+                        _nearest(bq, bt, narrow(bq, bt), best, which)
                 else:
                     found.append((sq, st))
             inner = ~leaf
@@ -178,27 +181,35 @@ class TriangleMesh:
             return (np.zeros(0, np.int64),) * 2
         return tuple(np.concatenate(part) for part in zip(*found, strict=True))
 
+    def _overlapping(self, low: np.ndarray, high: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        """(shape, triangle) for every triangle of each leaf whose box meets the shape's box
+        ``low..high``: the tree walked for all shapes at once, a level per round, each test
+        one comparison of ``(low, -high)`` rows against ``(high, -low)``."""
+        if not len(self.triangles) or not len(low):
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        if self._signed_boxes is None:
+            self._signed_boxes = np.concatenate([self._low, -self._high], 1).astype(np.float64)
+        boxes, limits = self._signed_boxes, np.concatenate([high, -low], 1)
+        q = np.arange(len(low))
+        node = np.zeros(len(low), np.int64)
+        found = []
+        while len(q):
+            keep = (boxes[node] <= limits[q]).all(1)
+            q, node = q[keep], node[keep]
+            leaf = self._count[node] > 0
+            found.append(self._leaf_pairs(q[leaf], node[leaf]))
+            inner = ~leaf
+            q = np.repeat(q[inner], 2)
+            node = (self._first[node[inner]][:, None] + (0, 1)).reshape(-1)
+        return tuple(np.concatenate(part) for part in zip(*found, strict=True))
+
     def _leaf_pairs(self, q: np.ndarray, leaf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(shape, triangle) for every triangle of each (shape, leaf) pair."""
         count = self._count[leaf]
         shapes = np.repeat(q, count)
         start = np.repeat(self._first[leaf] - np.cumsum(count) + count, count)
         return shapes, start + np.arange(len(shapes))
-
-    def _nearest(self, sq: np.ndarray, st: np.ndarray, narrow: Any, best: np.ndarray,
-                 which: np.ndarray) -> None:
-        t = narrow(sq, st)
-        self.tests += len(sq)
-        better = (t <= best[sq]) & (t < np.inf)
-        sq, st, t = sq[better], st[better], t[better]
-        if not len(sq):
-            return
-        first = np.lexsort((st, t, sq))  # per shape: least t, then lowest triangle
-        sq, st, t = sq[first], st[first], t[first]
-        lead = np.r_[True, sq[1:] != sq[:-1]]
-        sq, st, t = sq[lead], st[lead], t[lead]
-        closer = (t < best[sq]) | ((t == best[sq]) & ((which[sq] < 0) | (st < which[sq])))
-        best[sq[closer]], which[sq[closer]] = t[closer], st[closer]
 
     def _corners(self, triangle: np.ndarray) -> tuple[np.ndarray, ...]:
         """The float64 corners (a, b, c) of the triangles (all of them made on first use)."""
@@ -207,6 +218,22 @@ class TriangleMesh:
             self._corner_arrays = corners[:, 0], corners[:, 1], corners[:, 2]
         a, b, c = self._corner_arrays
         return a[triangle], b[triangle], c[triangle]
+
+    def _axes(self) -> tuple[np.ndarray, ...]:
+        """Per triangle (made on first use, float64): seven unit axes ``(T, 7, 3)`` that may
+        separate it from a shape (x, y and z, its face normal, and each edge's normal in the
+        face's plane; NaN without area) and its extent along each, ``(T, 7)`` low and high
+        (on x, y and z: its box)."""
+        if self._axis_arrays is None:
+            a, b, c = self._corners(np.arange(len(self.triangles)))
+            n = tri.cross(b - a, c - a)
+            own = np.stack([n] + [tri.cross(n, e - s) for s, e in ((a, b), (b, c), (c, a))], 1)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                own /= np.linalg.norm(own, axis=2, keepdims=True)
+            axes = np.concatenate([np.broadcast_to(np.eye(3), (len(a), 3, 3)), own], 1)
+            along = np.matmul(axes, np.stack([a, b, c], 2))  # (T, 7 axes, 3 corners)
+            self._axis_arrays = (axes, along.min(2), along.max(2))
+        return self._axis_arrays
 
     # queries -------------------------------------------------------------------------------
 
@@ -323,11 +350,9 @@ class TriangleMesh:
             leaf = self._count[node] > 0
             sq, st = self._leaf_pairs(q[leaf], node[leaf])
             if len(sq):
-                def narrow(k: np.ndarray, t: np.ndarray) -> np.ndarray:
-                    on = tri.closest_on_triangle(p[k], *self._corners(t))
-                    return np.sqrt(tri.dot(p[k] - on, p[k] - on))
-
-                self._nearest(sq, st, narrow, best, triangle)
+                on = tri.closest_on_triangle(p[sq], *self._corners(st))
+                self.tests += len(sq)
+                _nearest(sq, st, np.sqrt(tri.dot(p[sq] - on, p[sq] - on)), best, triangle)
             inner = ~leaf
             q = np.repeat(q[inner], 2)
             node = (self._first[node[inner]][:, None] + (0, 1)).reshape(-1)
@@ -353,11 +378,17 @@ class TriangleMesh:
         half = np.abs(q - p) / 2 + r[:, None]
         centre = (p + q) / 2
         shape, t = self._walk(centre, np.zeros_like(p), half, np.zeros(len(p)), None, False)
+        self.tests = len(shape)
+        return self._touching(p, q, r, shape, t)
+
+    def _touching(self, p: np.ndarray, q: np.ndarray, r: np.ndarray, shape: np.ndarray,
+                  t: np.ndarray) -> Contacts:
+        """The contacts among (``shape``, triangle ``t``) pairs of capsules ``p..q``."""
+        centre = (p + q) / 2
         a, b, c = self._corners(t)
         on_shape, on_tri = tri.segment_triangle(p[shape], q[shape], a, b, c)
         gap = on_shape - on_tri
         distance = np.sqrt(tri.dot(gap, gap))
-        self.tests = len(shape)
         touch = distance <= r[shape]
         normal = _separating(gap[touch], a[touch], b[touch], c[touch], on_shape[touch],
                              centre[shape[touch]])
@@ -377,6 +408,22 @@ class TriangleMesh:
         touch = depth >= 0
         self.tests = len(shape)
         return Contacts(shape[touch], t[touch], depth[touch], normal[touch], point[touch])
+
+
+def _nearest(sq: np.ndarray, st: np.ndarray, t: np.ndarray, best: np.ndarray,
+             which: np.ndarray) -> None:
+    """Keep in ``best`` and ``which`` each shape's least ``t`` (within ``best``) over the
+    (shape ``sq``, triangle ``st``) pairs, the lowest triangle among equals."""
+    better = (t <= best[sq]) & (t < np.inf)
+    sq, st, t = sq[better], st[better], t[better]
+    if not len(sq):
+        return
+    first = np.lexsort((st, t, sq))  # per shape: least t, then lowest triangle
+    sq, st, t = sq[first], st[first], t[first]
+    lead = np.r_[True, sq[1:] != sq[:-1]]
+    sq, st, t = sq[lead], st[lead], t[lead]
+    closer = (t < best[sq]) | ((t == best[sq]) & ((which[sq] < 0) | (st < which[sq])))
+    best[sq[closer]], which[sq[closer]] = t[closer], st[closer]
 
 
 def _separating(gap: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray,

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 EPS = 1e-12
+CHUNK = 1024  # pairs a stacked cast takes at once: far larger batches fall out of cache
 
 
 def dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -26,6 +27,13 @@ def cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     out[:, 1] = u[:, 2] * v[:, 0] - u[:, 0] * v[:, 2]
     out[:, 2] = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
     return out
+
+
+def _clamp(x: np.ndarray) -> np.ndarray:
+    """``x`` clamped to 0..1, NaN taken as 0 (ufuncs: np.clip and np.nan_to_num cost several
+    times more on the small batches of a query)."""
+    x = np.minimum(np.maximum(x, 0.0), 1.0)
+    return np.where(x == x, x, 0.0)
 
 
 def ray_triangle(o: np.ndarray, d: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray
@@ -72,8 +80,8 @@ def closest_on_triangle(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarr
     ]
     for mask, start, edge, num, den in regions:
         with np.errstate(divide="ignore", invalid="ignore"):
-            f = np.clip(num / den, 0, 1)
-        out = np.where(mask[:, None], start + edge * np.nan_to_num(f)[:, None], out)
+            f = _clamp(num / den)
+        out = np.where(mask[:, None], start + edge * f[:, None], out)
     face_bad = ~np.isfinite(out).all(axis=1) | ~(denom > 0)  # degenerate: nearest edge point
     corners = [((d1 <= 0) & (d2 <= 0), a), ((d3 >= 0) & (d4 <= d3), b),
                ((d6 >= 0) & (d5 <= d6), c)]
@@ -107,7 +115,7 @@ def closest_on_segment(p: np.ndarray, s: np.ndarray, e: np.ndarray) -> np.ndarra
     length = dot(se, se)
     with np.errstate(divide="ignore", invalid="ignore"):
         f = np.where(length > 0, dot(p - s, se) / length, 0)
-    return s + se * np.clip(f, 0, 1)[:, None]
+    return s + se * _clamp(f)[:, None]
 
 
 def segment_segment(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray
@@ -118,12 +126,11 @@ def segment_segment(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarr
     c, b = dot(d1, r), dot(d1, d2)
     denom = a * e - b * b
     with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(denom > EPS * a * e, np.clip((b * f - c * e) / denom, 0, 1), 0)
+        s = np.where(denom > EPS * a * e, _clamp((b * f - c * e) / denom), 0)
         t = np.where(e > 0, (b * s + f) / e, 0)
-        s = np.where(t < 0, np.where(a > 0, np.clip(-c / a, 0, 1), 0), s)
-        s = np.where(t > 1, np.where(a > 0, np.clip((b - c) / a, 0, 1), 0), s)
-    t = np.clip(np.nan_to_num(t), 0, 1)
-    s = np.nan_to_num(s)
+        s = np.where(t < 0, np.where(a > 0, _clamp(-c / a), 0), s)
+        s = np.where(t > 1, np.where(a > 0, _clamp((b - c) / a), 0), s)
+    t = _clamp(t)
     return p1 + d1 * s[:, None], p2 + d2 * t[:, None]
 
 
@@ -131,11 +138,15 @@ def segment_triangle(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray,
                      c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The nearest points (on the segment, on the triangle) of segment ``p..q`` and each
     triangle: at an end of the segment, between it and an edge, or where it pierces the face."""
-    on_tri = closest_on_triangle(p, a, b, c)
+    n = len(p)
+    ends = closest_on_triangle(_stack(p, q), _stack(a, a), _stack(b, b), _stack(c, c))
+    on_tri = ends[:n]
     best_s, best_t = p.copy(), on_tri
     best = dot(p - on_tri, p - on_tri)
-    candidates = [(q, closest_on_triangle(q, a, b, c))]
-    candidates += [segment_segment(p, q, s, e) for s, e in ((a, b), (b, c), (c, a))]
+    on_seg, on_edge = segment_segment(_stack(p, p, p), _stack(q, q, q), _stack(a, b, c),
+                                      _stack(b, c, a))
+    candidates = [(q, ends[n:])]
+    candidates += [(on_seg[k * n:(k + 1) * n], on_edge[k * n:(k + 1) * n]) for k in range(3)]
     for on_seg, on_t in candidates:
         d = dot(on_seg - on_t, on_seg - on_t)
         closer = d < best
@@ -184,6 +195,16 @@ def ray_cylinder(o: np.ndarray, d: np.ndarray, s: np.ndarray, e: np.ndarray, r: 
     return np.where(ok, t, np.inf)
 
 
+def _stack(*parts: np.ndarray) -> np.ndarray:
+    """Row blocks one after another: several features of every pair tested in one pass."""
+    return np.concatenate(parts)
+
+
+def _least(t: np.ndarray, blocks: int) -> np.ndarray:
+    """Per pair, the least of its ``blocks`` stacked results."""
+    return t.reshape(blocks, -1).min(0)
+
+
 def sphere_cast(o: np.ndarray, d: np.ndarray, r: np.ndarray, a: np.ndarray, b: np.ndarray,
                 c: np.ndarray) -> np.ndarray:
     """The first ``t >= 0`` at which a sphere of radius ``r`` moving ``o + t d`` touches the
@@ -191,6 +212,14 @@ def sphere_cast(o: np.ndarray, d: np.ndarray, r: np.ndarray, a: np.ndarray, b: n
     closest = closest_on_triangle(o, a, b, c)
     gap = o - closest
     start = dot(gap, gap) <= r * r
+    return np.where(start, 0.0, _sphere_sweep(o, d, r, a, b, c))
+
+
+def _sphere_sweep(o: np.ndarray, d: np.ndarray, r: np.ndarray, a: np.ndarray, b: np.ndarray,
+                  c: np.ndarray) -> np.ndarray:
+    """A sphere cast from outside: the first ``t`` it meets the face (moved out by ``r``
+    towards the sphere), an edge (a cylinder) or a corner (a sphere), the three edges and
+    the three corners stacked in one pass each."""
     n = cross(b - a, c - a)
     length = np.sqrt(dot(n, n))
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -199,32 +228,44 @@ def sphere_cast(o: np.ndarray, d: np.ndarray, r: np.ndarray, a: np.ndarray, b: n
         offset = a + n * (side * r)[:, None]  # the face moved out by r towards the sphere
     outside = np.abs(dot(o - a, n)) > r  # (NaN for no area: False)
     face = np.where(outside, ray_triangle(o - offset + a, d, a, b, c), np.inf)
-    best = face
-    for s, e in ((a, b), (b, c), (c, a)):
-        best = np.minimum(best, ray_cylinder(o, d, s, e, r))
-    for corner in (a, b, c):
-        best = np.minimum(best, ray_sphere(o, d, corner, r))
-    return np.where(start, 0.0, best)
+    o3, d3, r3 = _stack(o, o, o), _stack(d, d, d), _stack(r, r, r)
+    edges = _least(ray_cylinder(o3, d3, _stack(a, b, c), _stack(b, c, a), r3), 3)
+    corners = _least(ray_sphere(o3, d3, _stack(a, b, c), r3), 3)
+    return np.minimum(face, np.minimum(edges, corners))
 
 
 def capsule_cast(p: np.ndarray, q: np.ndarray, d: np.ndarray, r: np.ndarray, a: np.ndarray,
-                 b: np.ndarray, c: np.ndarray) -> np.ndarray:
+                 b: np.ndarray, c: np.ndarray, apart: np.ndarray | None = None) -> np.ndarray:
     """The first ``t >= 0`` at which the capsule of segment ``p..q`` and radius ``r`` moving
-    by ``t d`` touches the triangle (0 where it overlaps at the start, inf for never).
+    by ``t d`` touches the triangle (0 where it overlaps at the start, inf for never);
+    ``apart`` marks pairs already known to be apart at the start (their start test skipped).
 
     The first contact is an end sphere meeting the triangle, a corner of the triangle meeting
     the capsule's side (a ray from the corner, backwards, against the side), or an edge
-    crossing the side (the two lines at distance ``r`` along their common normal)."""
-    on_seg, on_tri = segment_triangle(p, q, a, b, c)
-    gap = on_seg - on_tri
-    start = dot(gap, gap) <= r * r
-    best = np.minimum(sphere_cast(p, d, r, a, b, c), sphere_cast(q, d, r, a, b, c))
-    for corner in (a, b, c):
-        best = np.minimum(best, ray_cylinder(corner, -d, p, q, r))
+    crossing the side (the two lines at distance ``r`` along their common normal); the two
+    ends, the three corners and the three edges are each stacked into one pass (in chunks of
+    ``CHUNK`` pairs, whose stacked rows stay in cache)."""
+    if apart is None:
+        apart = np.zeros(len(p), bool)
+    if len(p) > CHUNK:
+        return np.concatenate([capsule_cast(*(x[i:i + CHUNK] for x in (p, q, d, r, a, b, c,
+                                                                         apart)))
+                               for i in range(0, len(p), CHUNK)])
+    start = np.zeros(len(p), bool)
+    k = np.flatnonzero(~apart)
+    if len(k):
+        on_seg, on_tri = segment_triangle(p[k], q[k], a[k], b[k], c[k])
+        gap = on_seg - on_tri
+        start[k] = dot(gap, gap) <= r[k] * r[k]
+    ends = _least(_sphere_sweep(_stack(p, q), _stack(d, d), _stack(r, r), _stack(a, a),
+                                _stack(b, b), _stack(c, c)), 2)
+    r3 = _stack(r, r, r)
+    sides = _least(ray_cylinder(_stack(a, b, c), _stack(-d, -d, -d), _stack(p, p, p),
+                                _stack(q, q, q), r3), 3)
     u = q - p
-    for s, e in ((a, b), (b, c), (c, a)):
-        best = np.minimum(best, _edge_side(p, u, d, r, s, e - s))
-    return np.where(start, 0.0, best)
+    crossing = _least(_edge_side(_stack(p, p, p), _stack(u, u, u), _stack(d, d, d), r3,
+                                 _stack(a, b, c), _stack(b - a, c - b, a - c)), 3)
+    return np.where(start, 0.0, np.minimum(ends, np.minimum(sides, crossing)))
 
 
 def _edge_side(p: np.ndarray, u: np.ndarray, d: np.ndarray, r: np.ndarray, s: np.ndarray,
