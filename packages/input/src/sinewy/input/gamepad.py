@@ -22,6 +22,8 @@ import reprlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from sinewy.core.errors import SinewyError
+
 BUTTONS: tuple[str, ...] = (
     "a", "b", "x", "y", "left_bumper", "right_bumper", "back", "start", "guide", "left_thumb",
     "right_thumb", "dpad_up", "dpad_right", "dpad_down", "dpad_left",
@@ -86,7 +88,7 @@ AXIS_NAMES: tuple[str, ...] = tuple(f"pad_{axis}" for axis in AXES)
 """Every axis of the active pad (for suggestions)."""
 
 
-class GamepadSettingError(ValueError):
+class GamepadSettingError(SinewyError, ValueError):
     """A ``[gamepad]`` setting that is not valid (the caller adds the file)."""
 
 
