@@ -22,7 +22,7 @@ plugins:
         python:
           paths: [packages/core/src, packages/render/src, packages/input/src, packages/anim/src,
                   packages/collision/src, packages/fonts/src, packages/audio/src,
-                  packages/fbx/src, packages/gltf/src, packages/profile/src]
+                  packages/offline/src, packages/fbx/src, packages/gltf/src, packages/profile/src]
           options: {show_source: false, docstring_style: sphinx, show_root_heading: true,
                     members_order: source, show_if_no_docstring: false}
 nav:
@@ -45,6 +45,7 @@ nav:
       - Maths: math.md
       - Rendering: render.md
       - Animation: anim.md
+      - Offline pipeline: offline.md
       - FBX conversion: fbx.md
       - glTF import: gltf.md
       - Input: input.md
@@ -60,6 +61,7 @@ nav:
       - sinewy-collision: reference/collision.md
       - sinewy-fonts: reference/fonts.md
       - sinewy-audio: reference/audio.md
+      - sinewy-offline: reference/offline.md
       - sinewy-fbx: reference/fbx.md
       - sinewy-gltf: reference/gltf.md
       - sinewy-profile: reference/profile.md

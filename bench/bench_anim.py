@@ -38,7 +38,7 @@ from sinewy.core.assets import Asset, Skin, load_asset
 from sinewy.core.assets.clipcodec import storage_layout
 from sinewy.fbx.adapter import read_scene
 from sinewy.fbx.convert import convert_file
-from sinewy.fbx.reduce import reduce_clip
+from sinewy.offline.reduce import reduce_clip
 
 FBX = SHARED / "assets" / "fbx"
 FILES = [

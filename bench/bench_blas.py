@@ -77,7 +77,7 @@ def bench_sample(folder: Path) -> None:
 
 def bench_reduce() -> None:
     from sinewy.fbx.adapter import read_scene
-    from sinewy.fbx.reduce import reduce_clip
+    from sinewy.offline.reduce import reduce_clip
 
     raw = read_scene(MIXAMO)
     pinned, default = both(lambda: [reduce_clip(c, raw.nodes) for c in raw.clips], repeat=3)

@@ -36,9 +36,10 @@ from _baseline_reducer import BASELINE_COMMIT, load
 from _common import ROOT, SHARED, best_time, record
 from sinewy.core.assets import load_asset, write_asset
 from sinewy.fbx.adapter import extract, read_scene
-from sinewy.fbx.convert import convert_file, top_influences
-from sinewy.fbx.reduce import reduce_clip
-from sinewy.fbx.worker import run_isolated
+from sinewy.fbx.convert import convert_file
+from sinewy.offline.reduce import reduce_clip
+from sinewy.offline.skins import top_influences
+from sinewy.offline.worker import run_isolated
 
 FBX = SHARED / "assets" / "fbx"
 KENNEY = FBX / "ufbx" / "maya_kenney_character_7700_binary.fbx"

@@ -1,6 +1,6 @@
 """Large-polygon triangulation: ``fbx.triangulate.2k`` and ``fbx.convert.polygon_25k``.
 
-``fbx.triangulate.2k``: ``sinewy.fbx.geometry.triangulate`` of one spiky 2002-corner polygon
+``fbx.triangulate.2k``: ``sinewy.offline.geometry.triangulate`` of one spiky 2002-corner polygon
 (the sweep) against the converter's ear clipper on the same polygon (what every polygon over 4
 corners went through before; 25k corners took minutes there, so the comparison is at 2k).
 ``fbx.convert.polygon_25k``: end-to-end ``convert_file`` of an FBX holding one 25 002-corner
@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from _common import ROOT, best_time, record
 from sinewy.fbx.convert import convert_file
-from sinewy.fbx.geometry import _ear_clip, triangulate
+from sinewy.offline.geometry import _ear_clip, triangulate
 
 sys.path.insert(0, str(ROOT / "tests" / "fbx"))
 from fbx_ascii import write_fbx  # the test helper that writes FBX text

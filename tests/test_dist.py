@@ -81,7 +81,7 @@ def test_pip_install_sinewy_plays_converts_and_views(wheels: Path, tmp_path: Pat
                "print(sinewy.render.__path__[0], sinewy.anim.__path__[0])", env=env).stdout
     assert str(ROOT) not in where, f"the venv imports the workspace, not the wheels: {where}"
     listed = sh(sinewy, "plugins", env=env).stdout
-    for plugin in ("anim", "audio", "collision", "core", "fbx", "fonts", "gltf", "input",
+    for plugin in ("anim", "audio", "collision", "core", "fbx", "fonts", "gltf", "input", "offline",
                    "profile", "render"):
         assert f"\n{plugin} " in listed, listed
     played = sh(sinewy, "run", ROOT / "games" / "invaders", "--headless", "--frames", "120",

@@ -17,7 +17,7 @@ from sinewy.core.assets import Asset, Skin, load_asset
 from sinewy.core.morph import apply_morphs, sample_weights
 from sinewy.fbx.adapter import read_scene
 from sinewy.fbx.convert import convert_file
-from sinewy.fbx.scene import RawScene
+from sinewy.offline.scene import RawScene
 
 # (file, most influences of a vertex, vertices with more than 4)
 FILES = [("assimp/animation_with_skeleton.fbx", 6, 2879),

@@ -14,7 +14,7 @@ from clip_error import frame_errors, skinned_gap
 from clip_playback import played
 from sinewy.core.assets import Asset
 from sinewy.fbx.adapter import read_scene
-from sinewy.fbx.scene import RawScene
+from sinewy.offline.scene import RawScene
 
 ANIMATED = [
     "ufbx/maya_kenney_character_7700_binary.fbx",

@@ -107,12 +107,12 @@ def test_string_reference_bomb_is_refused_within_bounded_memory(tmp_path: Path,
 
 def test_the_converters_cache_check_refuses_a_bomb_within_bounded_memory(
         tmp_path: Path) -> None:
-    """``sinewy-fbx`` reads an existing output to see whether it is up to date."""
-    convert = pytest.importorskip("sinewy.fbx.convert")
+    """The offline pipeline reads an existing output to see whether it is up to date."""
+    cache = pytest.importorskip("sinewy.offline.cache")
     path = _string_bomb(tmp_path, 2**19, 300)
     tracemalloc.start()
     try:
-        assert "string" in convert.output_problem(path, "0" * 64, {})
+        assert "string" in cache.output_problem(path, "0" * 64, {}, "any version")
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()

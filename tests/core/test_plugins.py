@@ -419,7 +419,8 @@ def test_every_plugin_gives_its_distribution_and_its_installed_version() -> None
     assert MinimalPlugins().plugins()[0].version == importlib.metadata.version("sinewy-core")
 
 
-PACKAGES = ("core", "render", "input", "anim", "fbx", "fonts", "collision", "audio", "gltf")
+PACKAGES = ("core", "render", "input", "anim", "offline", "fbx", "fonts", "collision", "audio",
+            "gltf")
 
 
 def test_package_modules_follow_the_one_rule() -> None:

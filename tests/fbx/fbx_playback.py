@@ -9,7 +9,7 @@ import numpy as np
 import reference_frames
 from sinewy.core.math import trs_compose
 from sinewy.core.morph import apply_morphs
-from sinewy.fbx.scene import RawScene
+from sinewy.offline.scene import RawScene
 
 
 def world_matrices(parents: np.ndarray, t: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Workers that misbehave, standing in for ``sinewy.fbx.batch.run_remote_job`` in the batch
+"""Workers that misbehave, standing in for ``sinewy.offline.batch.run_remote_job`` in the batch
 tests. A local worker process gets its task function pickled by name, so they live here, in a
 module the worker can import (tests/fbx is on its path)."""
 
@@ -14,8 +14,8 @@ from typing import Any
 
 from fbx_ascii import write_fbx
 from sinewy.core.assets import load_asset, write_asset
-from sinewy.fbx.batch import Job, run_remote_job
 from sinewy.fbx.convert import CONVERTER_VERSION
+from sinewy.offline.batch import Job, run_remote_job
 
 Reply = tuple[dict[str, Any], bytes]
 #: Set by a test to let ``hangs`` return (a Dask worker thread cannot be killed).

@@ -10,8 +10,9 @@ from fbx_playback import posed_corners, world_matrices
 from sinewy.fbx.adapter import extract, read_info, read_scene
 from sinewy.fbx.diagnose import diagnose
 from sinewy.fbx.errors import FbxError
-from sinewy.fbx.scene import RawScene
-from sinewy.fbx.worker import IsolatedWorker, run_isolated
+from sinewy.offline.errors import ConvertError
+from sinewy.offline.scene import RawScene
+from sinewy.offline.worker import IsolatedWorker, run_isolated
 
 KENNEY = "ufbx/maya_kenney_character_7700_binary.fbx"
 
@@ -52,7 +53,7 @@ gc.collect()
 @pytest.mark.parametrize("name", list(RAW_PATTERNS))
 def test_raw_crash_patterns_become_a_clean_error(fbx_dir: Path, name: str) -> None:
     code = f"import ufbx; s = ufbx.load_file({str(fbx_dir / KENNEY)!r}); {RAW_PATTERNS[name]}"
-    with pytest.raises(FbxError, match=r"^pattern: reader crashed \(signal 11, SIGSEGV\)$"):
+    with pytest.raises(ConvertError, match=r"^pattern: reader crashed \(signal 11, SIGSEGV\)$"):
         run_isolated(exec, code, {}, label="pattern")
 
 
@@ -62,14 +63,14 @@ def test_adapter_survives_the_crash_patterns(fbx_dir: Path) -> None:
 
 def test_worker_restarts_after_a_crash(fbx_dir: Path) -> None:
     with IsolatedWorker() as w:
-        with pytest.raises(FbxError, match="signal 6"):
+        with pytest.raises(ConvertError, match="signal 6"):
             w.call(exec, "import os; os.abort()", {}, label="abort")
         raw = w.call(extract, str(fbx_dir / KENNEY), label="kenney")
         assert w.starts == 2 and len(raw.meshes) == 1
 
 
 def test_timeout_kills_the_reader() -> None:
-    with pytest.raises(FbxError, match=r"^slow: reader timed out after 0.5 s$"):
+    with pytest.raises(ConvertError, match=r"^slow: reader timed out after 0.5 s$"):
         run_isolated(exec, "import time; time.sleep(30)", {}, label="slow", timeout=0.5)
 
 

@@ -278,7 +278,7 @@ def test_scheduler_without_the_dask_extra_is_one_line(fbx_dir: Path, tmp_path: P
     assert run.returncode == 1
     assert run.stderr == (
         "error: --scheduler needs Dask, which is not installed (No module named 'distributed'): "
-        "install sinewy-fbx with its [dask] extra: pip install 'sinewy-fbx[dask]'\n")
+        "install sinewy-offline with its [dask] extra: pip install 'sinewy-offline[dask]'\n")
     assert not (tmp_path / "out").exists()
 
 

@@ -12,15 +12,12 @@ from fbx_ascii import write_fbx
 from fbx_playback import world_matrices
 from sinewy.core.assets import ROTATION, load_asset
 from sinewy.fbx.adapter import read_scene
-from sinewy.fbx.batch import convert_batch, plan_jobs
-from sinewy.fbx.convert import (
-    CONVERTER_VERSION,
-    convert_file,
-    influence_error_mm,
-    top_influences,
-)
+from sinewy.fbx.convert import CONVERTER_VERSION, FRONTEND, convert_file
 from sinewy.fbx.errors import FbxError
-from sinewy.fbx.report import format_report
+from sinewy.offline.batch import convert_batch, plan_jobs
+from sinewy.offline.errors import ConvertError
+from sinewy.offline.report import format_report
+from sinewy.offline.skins import influence_error_mm, top_influences
 
 KENNEY = "ufbx/maya_kenney_character_7700_binary.fbx"
 SAUSAGE = "ufbx/blender_279_sausage_7400_binary.fbx"
@@ -88,7 +85,7 @@ def test_report_measures_each_step(kenney: tuple[Path, dict]) -> None:
     assert clip["max_error_mm"] <= 0.1
     assert clip["lossless"]["max_error_mm"] < 0.01  # float32 rounding only
     assert clip["bytes_stored"] < clip["unquantised"]["bytes_stored"] < clip["bytes_raw"]
-    assert report["size"]["snw"] == out.stat().st_size < report["size"]["fbx"]
+    assert report["size"]["snw"] == out.stat().st_size < report["size"]["source"]
     text = format_report(report)
     for step in ("vertex de-duplication", "top-4 weights", "merged inverse bind",
                  "constant and rest-pose tracks", "key reduction", "quantisation", "final size"):
@@ -172,13 +169,13 @@ def test_report_says_what_the_cut_costs(fbx_dir: Path, tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("influences", [0, 9, -1, 2.5, True])
 def test_bad_influences(influences: object) -> None:
-    with pytest.raises(FbxError, match=rf"^--influences {influences}: expected a whole number "
+    with pytest.raises(ConvertError, match=rf"^--influences {influences}: expected a whole number "
                                        r"1\.\.8 \(skin influences kept per vertex\)$"):
         convert_file("x.fbx", "x.snw", influences=influences)
 
 
 def test_bad_options() -> None:
-    with pytest.raises(FbxError, match="max-error -1"):
+    with pytest.raises(ConvertError, match="max-error -1"):
         convert_file("x.fbx", "x.snw", max_error_mm=-1)
 
 
@@ -250,9 +247,9 @@ def test_plan_jobs(tmp_path: Path) -> None:
     (tmp_path / "b").mkdir()
     (tmp_path / "b" / "a.fbx").touch()
     (tmp_path / "empty").mkdir()
-    with pytest.raises(FbxError, match=r"empty: no \.fbx files in this folder"):
-        plan_jobs([tmp_path / "empty"], tmp_path / "o")
-    with pytest.raises(FbxError, match="would also be written"):
+    with pytest.raises(ConvertError, match=r"empty: no \.fbx files in this folder"):
+        plan_jobs([tmp_path / "empty"], tmp_path / "o", [FRONTEND])
+    with pytest.raises(ConvertError, match="would also be written"):
         plan_jobs([tmp_path / "a.fbx", tmp_path / "b" / "a.fbx"], tmp_path / "o")
 
 
@@ -277,8 +274,8 @@ def test_converter_version_covers_every_module_that_shapes_the_output() -> None:
             "getattr(m, '__file__', None)))")
     loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                             check=True).stdout.split()
-    unaffecting = {"core/__init__.py", "core/console.py", "core/exports.py", "core/fileio.py",
-                   "fbx/__init__.py"}
+    unaffecting = {"core/__init__.py", "core/console.py", "core/errors.py", "core/exports.py",
+                   "core/fileio.py", "fbx/__init__.py"}
     missed = [f for f in loaded if not any(Path(f).parent == d for d in DIGESTED_FOLDERS)
               and Path(f) not in DIGESTED_FILES
               and "/".join(Path(f).parts[-2:]) not in unaffecting]
@@ -380,7 +377,7 @@ def test_a_pool_process_that_dies_fails_its_files(library: Path, tmp_path: Path,
     """With ``-j``, a worker process killed under a job (SIGKILL, as the OOM killer sends) is
     that file's error line; the pool starts a fresh process and the other files convert."""
     import misbehaving
-    import sinewy.fbx.batch as batch
+    import sinewy.offline.batch as batch
 
     monkeypatch.setattr(batch, "run_remote_job", misbehaving.dies_on_cube)
     results = convert_batch([library], tmp_path / "out", jobs=2)

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import misbehaving
 import pytest
-import sinewy.fbx.batch as batch
-from sinewy.fbx.batch import Job, convert_batch, run_remote_job
+import sinewy.offline.batch as batch
 from sinewy.fbx.cli import main
-from sinewy.fbx.convert import convert_file
+from sinewy.fbx.convert import CONVERTER_VERSION, convert_file
+from sinewy.offline.batch import Job, convert_batch, run_remote_job
 
 distributed = pytest.importorskip("distributed")
 
@@ -63,7 +63,7 @@ def test_workers_need_no_shared_files(fbx_dir: Path, tmp_path: Path) -> None:
 def test_a_task_lost_on_the_cluster_is_that_file_error(fbx_dir: Path, tmp_path: Path,
                                                        monkeypatch: pytest.MonkeyPatch) -> None:
     """A task that raises on the cluster (a lost worker, say) fails its own file, one line."""
-    import sinewy.fbx.batch as convert
+    import sinewy.offline.batch as convert
 
     def lost(job: Job, data: bytes, options: dict) -> tuple[dict, bytes]:
         raise RuntimeError("worker lost")
@@ -83,7 +83,7 @@ def test_a_worker_with_another_converter_is_refused(fbx_dir: Path, tmp_path: Pat
                                                     monkeypatch: pytest.MonkeyPatch) -> None:
     """A worker running other converter code writes another cache key (so the client would
     convert again forever) and other bytes: its output is refused, naming both versions."""
-    import sinewy.fbx.batch as convert
+    import sinewy.offline.batch as convert
 
     real = convert.run_remote_job
 
@@ -100,7 +100,7 @@ def test_a_worker_with_another_converter_is_refused(fbx_dir: Path, tmp_path: Pat
         [result] = convert_batch([source], out, scheduler=cluster.scheduler_address)
     assert result["error"] == (f"{source}: the cluster worker runs another converter "
                                f"(sinewy-fbx 0.0.9 (older)) than this client "
-                               f"({convert.CONVERTER_VERSION}): install the same one on both")
+                               f"({CONVERTER_VERSION}): install the same one on both")
     assert not out.exists()
 
 

@@ -14,7 +14,7 @@ from sinewy.anim.graph import ClipNode, Graph
 from sinewy.anim.player import GraphPlayer
 from sinewy.core.assets import load_asset
 from sinewy.fbx.convert import convert_file
-from sinewy.fbx.errors import FbxError
+from sinewy.offline.errors import ConvertError
 
 SAUSAGE = "ufbx/blender_279_sausage_7400_binary.fbx"
 
@@ -74,7 +74,7 @@ def test_a_bad_sidecar_is_one_line(source: Path, tmp_path: Path, text: str,
                                    message: str) -> None:
     sidecar = tmp_path / "sausage.events.toml"
     sidecar.write_text(text)
-    with pytest.raises(FbxError) as caught:
+    with pytest.raises(ConvertError) as caught:
         convert_file(source, tmp_path / "out.snw")
     assert message in str(caught.value) and str(sidecar) in str(caught.value)
     assert "\n" not in str(caught.value)
@@ -86,5 +86,5 @@ def test_a_linked_sidecar_is_refused(source: Path, tmp_path: Path) -> None:
     elsewhere.mkdir()
     (elsewhere / "events.toml").write_text("[Spin]\na = 0.1\n")
     (tmp_path / "sausage.events.toml").symlink_to(elsewhere / "events.toml")
-    with pytest.raises(FbxError, match="not a link"):
+    with pytest.raises(ConvertError, match="not a link"):
         convert_file(source, tmp_path / "out.snw")

@@ -328,12 +328,12 @@ def test_a_mixamo_character_is_about_half_its_fbx(fbx_dir: Path, tmp_path: Path)
         pytest.skip(f"{src} not found")
     asset, report = _convert(src, tmp_path / "idle.snw")
     size = report["size"]
-    assert size["snw"] <= 0.65 * size["fbx"], size
+    assert size["snw"] <= 0.65 * size["source"], size
     vertices = sum(len(m.positions) for m in asset.meshes)
     per_vertex = 12 + 4 + 4 + 4 * (2 + 2)  # position, normal, uv; 4 joints and weights
     indices = sum(m.indices.nbytes for m in asset.meshes)
     assert vertices * per_vertex + indices <= size["snw"] <= vertices * per_vertex + indices \
-        + 0.05 * size["fbx"]
+        + 0.05 * size["source"]
 
 
 def test_an_emissive_material_arrives_factored_and_srgb_encoded(fbx_dir: Path,

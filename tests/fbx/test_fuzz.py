@@ -14,7 +14,7 @@ from campaign import seed as campaign_seed
 from sinewy.core.assets import load_asset
 from sinewy.fbx.convert import convert_file
 from sinewy.fbx.errors import FbxError
-from sinewy.fbx.worker import IsolatedWorker
+from sinewy.offline.worker import IsolatedWorker
 
 SEED = 20261212
 SOURCES = [

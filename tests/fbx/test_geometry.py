@@ -14,7 +14,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from sinewy.core.assets import load_asset
 from sinewy.fbx.convert import convert_file
-from sinewy.fbx.geometry import EAR_CLIP_MAX, FALLBACK_MAX, _sweep, deduplicate, triangulate
+from sinewy.offline.geometry import EAR_CLIP_MAX, FALLBACK_MAX, _sweep, deduplicate, triangulate
 
 
 def polygon_area(points: np.ndarray) -> float:

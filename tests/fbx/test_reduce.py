@@ -15,10 +15,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from sinewy.core.assets import ROTATION, SCALE, TRANSLATION, Clip, Nodes
 from sinewy.core.assets.clipcodec import RAW, storage_layout
-from sinewy.fbx import reduce as reduction
-from sinewy.fbx.reduce import WORK_LIMIT, check_work, reduce_clip
-from sinewy.fbx.reduce import fit as fitting
-from sinewy.fbx.scene import RawClip
+from sinewy.offline import reduce as reduction
+from sinewy.offline.reduce import WORK_LIMIT, check_work, reduce_clip
+from sinewy.offline.reduce import fit as fitting
+from sinewy.offline.scene import RawClip
 
 
 def chain(n: int, frames: int, *, bone: float = 0.2, amplitude: float = 0.5, hz: float = 0.4,

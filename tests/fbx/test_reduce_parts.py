@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from clip_error import matrices, model, vertices
 from sinewy.core.assets import ROTATION, TRANSLATION
-from sinewy.fbx.reduce import budget, fit, keys
-from sinewy.fbx.reduce.measure import Reference, sensitivities
+from sinewy.offline.reduce import budget, fit, keys
+from sinewy.offline.reduce.measure import Reference, sensitivities
 from test_reduce import tree
 
 

@@ -11,8 +11,8 @@ import pytest
 import reference_frames
 from fbx_playback import posed_corners, world_matrices
 from sinewy.fbx.adapter import extract
-from sinewy.fbx.scene import RawScene
-from sinewy.fbx.worker import IsolatedWorker
+from sinewy.offline.scene import RawScene
+from sinewy.offline.worker import IsolatedWorker
 
 FEATURES_DIR = Path(__file__).resolve().parents[2].parent / "shared" / "assets" / "fbx-features"
 

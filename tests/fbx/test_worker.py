@@ -15,8 +15,8 @@ import time
 from pathlib import Path
 
 import pytest
-from sinewy.fbx.errors import FbxError
-from sinewy.fbx.worker import _BOOT, MEMORY_LIMIT, IsolatedWorker
+from sinewy.offline.errors import ConvertError
+from sinewy.offline.worker import _BOOT, MEMORY_LIMIT, IsolatedWorker
 
 GiB = 1 << 30
 INFINITY = resource.RLIM_INFINITY
@@ -42,7 +42,7 @@ def gone(pid: int, within: float) -> bool:
 
 PARENT = textwrap.dedent("""
     import sys
-    from sinewy.fbx.worker import IsolatedWorker
+    from sinewy.offline.worker import IsolatedWorker
     worker = IsolatedWorker()
     worker.call(len, "", label="warm-up")
     print(worker.pid, flush=True)
@@ -93,7 +93,7 @@ def test_the_child_ends_when_the_parent_end_of_its_pipe_closes() -> None:
 
 LIMITS = textwrap.dedent("""
     import json, resource, sys
-    from sinewy.fbx.worker import IsolatedWorker
+    from sinewy.offline.worker import IsolatedWorker
     with IsolatedWorker() as worker:
         print(json.dumps(worker.call(resource.getrlimit, resource.RLIMIT_AS, label="limits")))
         # and a real read of a file under those limits
@@ -135,7 +135,7 @@ def test_a_failed_setrlimit_is_reported(tmp_path: Path, monkeypatch: pytest.Monk
         "    raise PermissionError(1, 'Operation not permitted')\n"
         "real.setrlimit = refuse\n")
     monkeypatch.syspath_prepend(str(tmp_path))
-    with IsolatedWorker() as worker, pytest.raises(FbxError) as error:
+    with IsolatedWorker() as worker, pytest.raises(ConvertError) as error:
         worker.call(len, "", label="hero.fbx")
     assert str(error.value) == (
         "hero.fbx: cannot cap the child's address space at 8 GiB (setrlimit RLIMIT_AS: "

@@ -1,6 +1,7 @@
-"""sinewy-gltf installed alone with core and the offline pipeline (sinewy-fbx, for now), into a
-fresh virtual environment: found through its entry point, it converts a glTF file built here
-and the result loads, with no runtime plugin installed."""
+"""sinewy-gltf installed alone with core and the offline pipeline (sinewy-offline, no
+sinewy-fbx), into a fresh virtual environment: found through its entry points, it converts a
+glTF file built here, by its own API and by ``sinewy convert``, and the results load, with no
+runtime plugin and no FBX front-end installed."""
 
 from __future__ import annotations
 
@@ -18,17 +19,21 @@ SCRIPT = '''
 import importlib.util, json, sys
 sys.path.insert(0, sys.argv[1])
 from gltf_build import Builder, triangle_scene
+from pathlib import Path
 from sinewy.core.assets import load_asset
+from sinewy.core.cli import main
 from sinewy.core.discovery import discover
 from sinewy.gltf import convert_file
 
 b = Builder()
 triangle_scene(b, indices=[0, 1, 2, 0, 2, 3])
-convert_file(b.glb(__import__("pathlib").Path("q.glb")), "q.snw")
+convert_file(b.glb(Path("q.glb")), "q.snw")
+status = main(["convert", "q.glb", "-o", "c.snw"])
 print(json.dumps({
     "plugins": sorted(info.name for info in discover()),
-    "triangles": load_asset("q.snw").meshes[0].triangle_count,
-    "runtime": [n for n in ("render", "anim") if importlib.util.find_spec("sinewy." + n)],
+    "triangles": [load_asset(n).meshes[0].triangle_count for n in ("q.snw", "c.snw")],
+    "convert": status,
+    "absent": [n for n in ("render", "anim", "fbx") if not importlib.util.find_spec("sinewy." + n)],
 }))
 '''
 
@@ -47,7 +52,7 @@ def test_the_distribution_alone_installs_and_converts(tmp_path: Path) -> None:
     subprocess.run([uv(), "venv", "-q", "--python", sys.executable, str(venv)], check=True,
                    timeout=120)
     install = [uv(), "pip", "install", "-q", "--python", str(python),
-               *(str(ROOT / "packages" / name) for name in ("core", "fbx", "gltf"))]
+               *(str(ROOT / "packages" / name) for name in ("core", "offline", "gltf"))]
     # from uv's cache when it has every wheel (as on a machine that ran `make venv`), else
     # from the package registry
     done = subprocess.run([*install, "--offline"], capture_output=True, text=True, timeout=300)
@@ -57,5 +62,6 @@ def test_the_distribution_alone_installs_and_converts(tmp_path: Path) -> None:
     ran = subprocess.run([str(python), "-c", SCRIPT, str(Path(__file__).parent)],
                          capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert ran.returncode == 0, ran.stderr
-    assert json.loads(ran.stdout) == {"plugins": ["core", "fbx", "gltf"], "triangles": 2,
-                                      "runtime": []}
+    assert json.loads(ran.stdout) == {"plugins": ["core", "gltf", "offline"],
+                                      "triangles": [2, 2], "convert": 0,
+                                      "absent": ["render", "anim", "fbx"]}

@@ -14,7 +14,7 @@ import pytest
 from gltf_build import Builder
 from sinewy.anim.cli import find_clip, pose_asset
 from sinewy.core.assets import load_asset
-from sinewy.gltf.dispatch import convert_with_clips
+from sinewy.offline.merge import convert_with_clips
 
 QUAD = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], np.float32)
 
@@ -142,11 +142,11 @@ def test_cut_out_of_a_take(tmp_path: Path) -> None:
                                                ("x=nothing:0-3", "'nothing' names 0"),
                                                ("x=take:0-9999", "past the end")])
 def test_bad_cuts(tmp_path: Path, cut: str, expected: str) -> None:
-    from sinewy.fbx.errors import FbxError
+    from sinewy.offline.errors import ConvertError
 
     hero = _character(tmp_path / "hero.glb")
     take = _motion(tmp_path / "take.glb", 1.0)
-    with pytest.raises(FbxError, match=expected):
+    with pytest.raises(ConvertError, match=expected):
         convert_with_clips(hero, tmp_path / "bad.snw", [take], cuts=[cut])
     assert not (tmp_path / "bad.snw").exists()
 

@@ -1,5 +1,6 @@
 """The gltf plugin is found through the ``sinewy.plugins`` entry point and adds ``sinewy gltf``
-and ``sinewy convert`` to the engine's command line."""
+to the engine's command line; its front-end, found through ``sinewy.frontends``, converts the
+``.glb`` files of ``sinewy convert`` (the offline plugin's)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import pytest
 from gltf_build import Builder, triangle_scene
 from sinewy.core.assets import load_asset
 from sinewy.gltf.plugin import GltfPlugin
+from sinewy.offline.plugin import OfflinePlugin
 
 
 def test_discovered_through_its_entry_point() -> None:
@@ -24,7 +26,9 @@ def test_its_commands(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     triangle_scene(b, indices=[0, 1, 2])
     glb = b.glb(tmp_path / "t.glb")
     parser = argparse.ArgumentParser(prog="sinewy")
-    GltfPlugin().sinewy_cli_commands(parser.add_subparsers())
+    subparsers = parser.add_subparsers()
+    GltfPlugin().sinewy_cli_commands(subparsers)
+    OfflinePlugin().sinewy_cli_commands(subparsers)
     for args in (["gltf", "convert", str(glb), "-o", str(tmp_path / "a.snw")],
                  ["convert", str(glb), "-o", str(tmp_path / "b.snw")]):
         options = parser.parse_args(args)

@@ -125,7 +125,7 @@ def snw_for(path: Path) -> Path:
         return path
     distribution = "sinewy-fbx" if suffix == ".fbx" else "sinewy-gltf"
     try:
-        from sinewy.fbx.errors import FbxError  # the glTF front-end's errors are FbxErrors
+        from sinewy.offline.errors import ConvertError  # either front-end's errors
 
         if suffix == ".fbx":
             from sinewy.fbx.convert import convert_file
@@ -140,7 +140,7 @@ def snw_for(path: Path) -> Path:
     out = cache / f"{path.stem}-{name}.snw"
     try:
         report = convert_file(path, out, use_cache=True)
-    except FbxError as error:
+    except ConvertError as error:
         raise AnimError(str(error)) from None
     if not report.get("cached"):
         print(f"sinewy view: converted {path} into {out}")

@@ -1,9 +1,9 @@
-"""The one error type of the converter: a clear, one-line message that names the file."""
+"""The one error type of the FBX front-end: a clear, one-line message that names the file."""
 
 from __future__ import annotations
 
-from sinewy.core.errors import SinewyError
+from sinewy.offline.errors import ConvertError
 
 
-class FbxError(SinewyError):
+class FbxError(ConvertError):
     """Reading or converting an FBX file failed; ``str(error)`` is one line naming the file."""

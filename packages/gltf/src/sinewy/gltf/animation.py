@@ -17,8 +17,8 @@ import numpy as np
 from sinewy.core.assets import Nodes
 from sinewy.core.assets.layout import MAX_FRAMES
 from sinewy.core.math import slerp
-from sinewy.fbx.reduce import WORK_LIMIT
-from sinewy.fbx.scene import RawClip
+from sinewy.offline.reduce import WORK_LIMIT
+from sinewy.offline.scene import RawClip
 
 from .document import Document
 

@@ -1,9 +1,10 @@
 """glTF/GLB -> ``.snw``: read the file (in process: the reader is numpy over the file's own
 bytes, no native code to isolate), then the offline pipeline's shared back half
-(``sinewy.fbx.convert.convert_raw``: influence cut, key reduction, bound atomic write).
+(``sinewy.offline.convert.convert_raw``: influence cut, key reduction, bound atomic write).
 
 ``CONVERTER_VERSION`` covers this front-end's code and the shared pipeline's, so a change of
-either invalidates cached outputs.
+either invalidates cached outputs; ``FRONTEND`` is what ``sinewy convert`` finds through the
+``sinewy.frontends`` entry point.
 """
 
 from __future__ import annotations
@@ -14,22 +15,17 @@ from importlib import metadata as package_metadata
 from pathlib import Path
 from typing import Any
 
-from sinewy.fbx import convert as pipeline
-from sinewy.fbx.events import read_sidecar
+from sinewy.offline import convert as pipeline
+from sinewy.offline.cache import file_sha256, output_problem, unwritable
+from sinewy.offline.events import read_sidecar
+from sinewy.offline.frontends import Frontend
 
 from .document import Document
 from .errors import GltfError
 from .extraction import check_source, read_scene
 
-
-def _code_digest() -> str:
-    digest = hashlib.sha256(pipeline.CONVERTER_VERSION.encode())
-    for source in sorted(Path(__file__).parent.glob("*.py")):
-        digest.update(source.name.encode() + b"\0" + source.read_bytes())
-    return digest.hexdigest()[:12]
-
-
-CONVERTER_VERSION = f"sinewy-gltf {package_metadata.version('sinewy-gltf')} ({_code_digest()})"
+CONVERTER_VERSION = (f"sinewy-gltf {package_metadata.version('sinewy-gltf')} "
+                     f"({pipeline.code_digest([Path(__file__).parent])})")
 
 
 def source_sha256(path: Path) -> str:
@@ -37,7 +33,7 @@ def source_sha256(path: Path) -> str:
     also every file its buffers and images name (a changed ``.bin`` or texture is a changed
     source)."""
     try:
-        digest = pipeline.file_sha256(path)
+        digest = file_sha256(path)
     except OSError as error:
         raise GltfError(f"{path}: cannot read: {error.strerror or error}") from None
     if path.suffix.lower() != ".gltf":
@@ -58,10 +54,10 @@ def convert_file(src: str | os.PathLike[str], dst: str | os.PathLike[str], *,
                  corner_map: bool = False, detailed: bool = False, use_cache: bool = False,
                  scene: int | None = None) -> dict[str, Any]:
     """Convert one ``.glb``/``.gltf`` file to ``dst`` (.snw, written atomically); returns the
-    report dict. Options as ``sinewy.fbx.convert_file``'s; ``scene`` picks a scene other than
-    the file's default. Raises ``GltfError`` (one line naming the file and the field); nothing
-    is written then."""
-    options = pipeline._options(max_error_mm, influences, quantise, corner_map)
+    report dict. The shared options are every front-end's (docs/offline.md); ``scene`` picks a
+    scene other than the file's default. Raises ``GltfError`` (one line naming the file and the
+    field); nothing is written then."""
+    options = pipeline.check_options(max_error_mm, influences, quantise, corner_map)
     if scene is not None:
         options["scene"] = int(scene)
     src, dst = check_source(src), Path(dst)
@@ -69,11 +65,16 @@ def convert_file(src: str | os.PathLike[str], dst: str | os.PathLike[str], *,
     if sidecar is not None:  # editing the events converts again
         options["events_sha256"] = sidecar[1]
     sha = source_sha256(src)
-    if use_cache and pipeline.output_problem(dst, sha, options, CONVERTER_VERSION) is None:
+    if use_cache and output_problem(dst, sha, options, CONVERTER_VERSION) is None:
         return {"source": str(src), "output": str(dst), "cached": True}
-    problem = pipeline.unwritable(dst)
+    problem = unwritable(dst)
     if problem:
         raise GltfError(f"{src}: cannot write {dst}: {problem}")
     raw = read_scene(src, scene=scene)
     return pipeline.convert_raw(raw, src, dst, sha=sha, options=options,
                                 version=CONVERTER_VERSION, detailed=detailed, sidecar=sidecar)
+
+
+FRONTEND = Frontend(name="gltf", distribution="sinewy-gltf", suffixes=(".glb", ".gltf"),
+                    version=CONVERTER_VERSION, convert_file=convert_file, read_scene=read_scene,
+                    check_source=check_source, options=("scene",), portable=False)

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from sinewy.core.assets import Mesh, Nodes
 from sinewy.core.math import trs_decompose
-from sinewy.fbx.scene import RawScene, RawSkin
+from sinewy.offline.scene import RawScene, RawSkin
 
 from . import draco
 from .animation import read_clips

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 from sinewy.core.assets import ImageData, MaterialData
 from sinewy.core.assets.model import ALPHA_BLEND, ALPHA_MASK, ALPHA_OPAQUE, TEXTURE_SLOTS
-from sinewy.fbx import images
+from sinewy.offline import images
 
 from .document import Document
 

@@ -10,18 +10,16 @@ from sinewy.core.console import add_plugin_commands
 from sinewy.core.plugin import Plugin, hookimpl
 
 from .cli import DESCRIPTION, add_commands
-from .dispatch import add_convert
 
 
 class GltfPlugin(Plugin):
-    """Adds the ``sinewy gltf`` command (glTF/GLB -> .snw conversion and descriptions) and
-    ``sinewy convert`` (either front-end, by extension)."""
+    """Adds the ``sinewy gltf`` command (glTF/GLB -> .snw conversion and descriptions);
+    ``sinewy convert`` (sinewy-offline's) finds this front-end by its entry point."""
 
     name = "gltf"
     distribution = "sinewy-gltf"
 
     @hookimpl
     def sinewy_cli_commands(self, subparsers: argparse._SubParsersAction) -> None:
-        """Add ``sinewy gltf convert|info`` and ``sinewy convert``."""
+        """Add ``sinewy gltf convert|info``."""
         add_plugin_commands(subparsers, "gltf", DESCRIPTION, add_commands)
-        add_convert(subparsers)

@@ -6,10 +6,10 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from sinewy.offline.scene import RawClip
 
 from .. import space
 from ..errors import FbxError
-from ..scene import RawClip
 from .binding import items, local_trs, pin, rotation_space_off
 
 #: Frames per clip that the format's uint16 key frame numbers can address.

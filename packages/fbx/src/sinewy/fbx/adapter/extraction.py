@@ -11,11 +11,12 @@ from typing import Any
 import numpy as np
 from sinewy.core.assets import Mesh, Nodes
 from sinewy.core.math import trs_compose, world_matrices
+from sinewy.offline.errors import ConvertError
+from sinewy.offline.scene import RawScene, RawSkin
+from sinewy.offline.worker import IsolatedWorker, run_isolated
 
 from .. import space
 from ..errors import FbxError
-from ..scene import RawScene, RawSkin
-from ..worker import IsolatedWorker, run_isolated
 from .binding import conversion, frame_rate, items, load, local_trs
 from .clips import read_clips
 from .materials import MaterialTable
@@ -217,12 +218,22 @@ def read_scene(path: str | os.PathLike[str], *, timeout: float = 120.0,
                texture_dirs: tuple[str, ...] = ()) -> RawScene:
     """Extract ``path`` in a spawned child (or in ``worker``, restarted when it dies)."""
     name = check_source(path)
-    if worker is not None:
-        return worker.call(extract, name, texture_dirs, label=name, timeout=timeout)
-    return run_isolated(extract, name, texture_dirs, label=name, timeout=timeout)
+    try:
+        if worker is not None:
+            return worker.call(extract, name, texture_dirs, label=name, timeout=timeout)
+        return run_isolated(extract, name, texture_dirs, label=name, timeout=timeout)
+    except FbxError:
+        raise
+    except ConvertError as error:  # the child failed, crashed or timed out
+        raise FbxError(str(error)) from None
 
 
 def read_info(path: str | os.PathLike[str], *, timeout: float = 60.0) -> dict[str, Any]:
     """``describe`` of ``path``, run in a spawned child."""
     name = check_source(path)
-    return run_isolated(describe, name, label=name, timeout=timeout)
+    try:
+        return run_isolated(describe, name, label=name, timeout=timeout)
+    except FbxError:
+        raise
+    except ConvertError as error:
+        raise FbxError(str(error)) from None

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 from sinewy.core.assets import ImageData, MaterialData
+from sinewy.offline.images import image_data
 
 from .. import images
 from .binding import items, pin
@@ -79,7 +80,7 @@ class MaterialTable:
         key = hashlib.sha256(data).hexdigest()
         if key not in self._image_rows:
             try:
-                image = images.image_data(name, data)
+                image = image_data(name, data)
             except ValueError as error:
                 self.warnings.append(f"material {material!r}: base colour texture {label!r} "
                                      f"({where}): {error}; using the base colour")

@@ -7,11 +7,11 @@ from typing import Any, NamedTuple
 
 import numpy as np
 from sinewy.core.assets import Mesh, MorphTargets
+from sinewy.offline.geometry import deduplicate, triangulate
+from sinewy.offline.scene import RawSkin
 
 from .. import space
 from ..errors import FbxError
-from ..geometry import deduplicate, triangulate
-from ..scene import RawSkin
 from .binding import array, items, matrix, pin
 
 

@@ -8,7 +8,7 @@ import numpy as np
 from sinewy.core.assets import ROTATION, SCALE, TRANSLATION, Clip, Nodes
 from sinewy.core.assets.clipcodec import RAW, TrackData, encode_tracks, storage_layout
 from sinewy.core.assets.quantise import FOUR
-from sinewy.fbx.scene import RawClip
+from sinewy.offline.scene import RawClip
 
 from .measure import Channels
 

@@ -1,5 +1,6 @@
-"""Batches: FBX files and folders converted into a folder, with a cache, in local worker
-processes (``-j N``) or on a Dask cluster (``--scheduler``).
+"""Batches: source files and folders converted into a folder, each by the front-end its
+extension names, with a cache, in local worker processes (``-j N``) or on a Dask cluster
+(``--scheduler``).
 
 Both ways make every output alike. This process, the client, pairs inputs with outputs, keeps
 the outputs that are up to date (``output_problem``: an intact output of the same source bytes,
@@ -32,16 +33,10 @@ from typing import Any, NamedTuple
 
 from sinewy.core.fileio import write_atomic
 
-from .adapter import check_source
-from .convert import (
-    CONVERTER_VERSION,
-    _options,
-    convert_file,
-    make_folder,
-    output_problem,
-    unwritable,
-)
-from .errors import FbxError
+from .cache import make_folder, output_problem, unwritable
+from .convert import check_options
+from .errors import ConvertError
+from .frontends import Frontend, frontend_for, installed, suffixes
 from .worker import TASK_TIMEOUT, IsolatedWorker
 
 #: Longest error line taken from a worker's reply.
@@ -52,35 +47,48 @@ Progress = Callable[[Iterable[Any], int], Iterable[Any]]
 
 @dataclass(frozen=True)
 class Job:
-    """One conversion of a batch."""
+    """One conversion of a batch, by the front-end named ``frontend`` (None: the one the
+    extension of ``src`` names)."""
 
     src: str
     dst: str
+    frontend: str | None = None
+
+    def reader(self) -> Frontend:
+        """The front-end that converts this job."""
+        return installed()[self.frontend] if self.frontend else frontend_for(self.src)
 
 
-def plan_jobs(inputs: Sequence[str | os.PathLike[str]], out: str | os.PathLike[str]) -> list[Job]:
-    """Pair inputs with outputs: a folder's ``*.fbx`` (recursively) mirror into ``out``;
-    a single file goes to ``out`` itself when it ends in ``.snw``, else into the folder ``out``."""
+def plan_jobs(inputs: Sequence[str | os.PathLike[str]], out: str | os.PathLike[str],
+              frontends: Sequence[Frontend] | None = None) -> list[Job]:
+    """Pair inputs with outputs, each with the front-end (among ``frontends``, default every
+    installed one) its extension names: a folder's files of those extensions (recursively)
+    mirror into ``out``; a single file goes to ``out`` itself when it ends in ``.snw``, else
+    into the folder ``out``."""
     out = Path(out)
+    readable = suffixes(frontends)
     jobs: list[Job] = []
+
+    def paired(src: Path, dst: Path) -> Job:
+        return Job(str(src), str(dst), frontend_for(src, frontends).name)
+
     for item in map(Path, inputs):
         if item.is_dir():
-            found = sorted(p for p in item.rglob("*") if p.suffix.lower() == ".fbx"
+            found = sorted(p for p in item.rglob("*") if p.suffix.lower() in readable
                            and p.is_file())
             if not found:
-                raise FbxError(f"{item}: no .fbx files in this folder")
-            jobs += [Job(str(p), str(out / p.relative_to(item).with_suffix(".snw")))
-                     for p in found]
+                raise ConvertError(f"{item}: no {', '.join(readable)} files in this folder")
+            jobs += [paired(p, out / p.relative_to(item).with_suffix(".snw")) for p in found]
         elif len(inputs) == 1 and out.suffix.lower() == ".snw":
-            jobs.append(Job(str(item), str(out)))
+            jobs.append(paired(item, out))
         else:
-            jobs.append(Job(str(item), str(out / item.with_suffix(".snw").name)))
+            jobs.append(paired(item, out / item.with_suffix(".snw").name))
     seen: dict[str, str] = {}
     for job in jobs:
         if job.dst in seen:
             if Path(seen[job.dst]).resolve() == Path(job.src).resolve():
-                raise FbxError(f"{job.src}: given twice")
-            raise FbxError(f"{job.src}: output {job.dst} would also be written from "
+                raise ConvertError(f"{job.src}: given twice")
+            raise ConvertError(f"{job.src}: output {job.dst} would also be written from "
                            f"{seen[job.dst]}")
         seen[job.dst] = job.src
     return jobs
@@ -90,8 +98,10 @@ def run_job(job: Job, options: dict[str, Any]) -> dict[str, Any]:
     """Convert one job, catching its error: ``{"source", "output", "error"?, ...report}``.
     Any other exception (a converter bug) is also that file's error, so a batch goes on."""
     try:
-        return convert_file(job.src, job.dst, use_cache=True, **options)
-    except FbxError as error:
+        frontend = job.reader()
+        return frontend.convert_file(job.src, job.dst, **frontend.accepted(
+            {**options, "use_cache": True}))
+    except ConvertError as error:
         return {"source": job.src, "output": job.dst, "error": str(error)}
     except Exception as error:
         return {"source": job.src, "output": job.dst,
@@ -100,18 +110,23 @@ def run_job(job: Job, options: dict[str, Any]) -> dict[str, Any]:
 
 
 def run_remote_job(job: Job, data: bytes, options: dict[str, Any]) -> tuple[dict[str, Any], bytes]:
-    """On a worker, which need not see the client's files: convert the FBX ``data`` (the bytes
-    of ``job.src``) in a scratch folder; returns the report and the ``.snw`` bytes (empty on
-    error), with the job's own paths in both the report and any error."""
-    with tempfile.TemporaryDirectory(prefix="sinewy-fbx-") as scratch:
+    """On a worker, which need not see the client's files: convert the source ``data`` (the
+    bytes of ``job.src``) in a scratch folder; returns the report and the ``.snw`` bytes (empty
+    on error), with the job's own paths in both the report and any error, and the converter
+    version of the worker's front-end."""
+    with tempfile.TemporaryDirectory(prefix="sinewy-offline-") as scratch:
         src = Path(scratch) / Path(job.src).name
         src.write_bytes(data)
         dst = src.with_suffix(".snw")
-        result = run_job(Job(str(src), str(dst)), options)
+        result = run_job(Job(str(src), str(dst), job.frontend), options)
         output = b"" if "error" in result else dst.read_bytes()
     text = json.dumps(result).replace(json.dumps(str(src))[1:-1], json.dumps(job.src)[1:-1])
     text = text.replace(json.dumps(str(dst))[1:-1], json.dumps(job.dst)[1:-1])
-    return {**json.loads(text), "converter_version": CONVERTER_VERSION}, output
+    try:
+        version = job.reader().version
+    except ConvertError as error:
+        version = str(error)
+    return {**json.loads(text), "converter_version": version}, output
 
 
 # ---------------------------------------------------------------------------------- pools
@@ -159,7 +174,7 @@ class _LocalPool:
             try:
                 outcome = worker.call(run_remote_job, task.job, data, options,
                                       label=task.job.src, timeout=self.timeout)
-            except FbxError as error:  # crashed, timed out
+            except ConvertError as error:  # crashed, timed out
                 outcome = _Failed(str(error))
             self._done.put((task, outcome))
         worker.close()
@@ -187,14 +202,14 @@ class _Cluster:
         try:
             import distributed
         except ImportError as error:
-            raise FbxError(f"--scheduler needs Dask, which is not installed ({error}): install "
-                           "sinewy-fbx with its [dask] extra: pip install 'sinewy-fbx[dask]'"
-                           ) from None
+            raise ConvertError(f"--scheduler needs Dask, which is not installed ({error}): "
+                               "install sinewy-offline with its [dask] extra: pip install "
+                               "'sinewy-offline[dask]'") from None
         self._distributed = distributed
         try:
             self.client = distributed.Client(scheduler)
         except (OSError, ValueError, TypeError) as error:
-            raise FbxError(f"--scheduler {scheduler}: cannot connect: {error}") from None
+            raise ConvertError(f"--scheduler {scheduler}: cannot connect: {error}") from None
         self.timeout = timeout
         self._running: dict[Any, tuple[_Task, float]] = {}  # future: task, deadline
 
@@ -237,18 +252,24 @@ class _Cluster:
 # ---------------------------------------------------------------------------------- batches
 
 
-def _prepare(job: Job, options: dict[str, Any]) -> dict[str, Any] | tuple[str, bytes]:
-    """The job's result when it needs no worker (up to date, unreadable, unwritable), else
-    the sha256 and bytes of its input."""
+def _prepare(job: Job, options: dict[str, Any], settings: dict[str, Any]
+             ) -> dict[str, Any] | tuple[str, bytes]:
+    """The job's result when it needs no worker (up to date, unreadable, unwritable; or, from a
+    front-end whose file names other files, converted here with ``settings``), else the sha256
+    and bytes of its input."""
     base = {"source": job.src, "output": job.dst}
+    frontend = job.reader()
+    if not frontend.portable:
+        return run_job(job, settings)
     try:
-        data = Path(check_source(job.src)).read_bytes()
-    except FbxError as error:
+        frontend.check_source(job.src)
+        data = Path(job.src).read_bytes()
+    except ConvertError as error:
         return {**base, "error": str(error)}
     except OSError as error:
         return {**base, "error": f"{job.src}: cannot read: {error.strerror or error}"}
     sha = hashlib.sha256(data).hexdigest()
-    if output_problem(job.dst, sha, options) is None:
+    if output_problem(job.dst, sha, options, frontend.version) is None:
         return {**base, "cached": True}
     problem = unwritable(Path(job.dst))
     if problem:
@@ -268,12 +289,12 @@ def _accept(who: str, task: _Task, outcome: Any, options: dict[str, Any]) -> dic
         return {**base, "error": f"{job.src}: the {who} sent {reprlib.repr(outcome)}, "
                                  "expected a (report, bytes) pair; nothing written"}
     report, output = outcome
-    theirs = report.pop("converter_version", None)
-    if theirs != CONVERTER_VERSION:
+    theirs, ours = report.pop("converter_version", None), job.reader().version
+    if theirs != ours:
         # Its cache key and bytes differ from this client's: refuse, don't mix.
         return {**base, "error": f"{job.src}: the {who} runs another converter "
                                  f"({str(theirs)[:_ERROR_CHARS]}) than this client "
-                                 f"({CONVERTER_VERSION}): install the same one on both"}
+                                 f"({ours}): install the same one on both"}
     if "error" in report:
         line = " ".join(str(report["error"]).split())
         if not line.startswith(f"{job.src}: "):
@@ -282,10 +303,10 @@ def _accept(who: str, task: _Task, outcome: Any, options: dict[str, Any]) -> dic
                 f"{line[:_ERROR_CHARS]}... (the {who}'s error, cut)"}
     if not output:
         return {**base, "error": f"{job.src}: the {who} sent no output and no error"}
-    with tempfile.TemporaryDirectory(prefix="sinewy-fbx-") as scratch:
+    with tempfile.TemporaryDirectory(prefix="sinewy-offline-") as scratch:
         reply = Path(scratch) / "reply.snw"
         reply.write_bytes(output)
-        problem = output_problem(reply, task.sha, options)
+        problem = output_problem(reply, task.sha, options, ours)
     if problem:
         return {**base, "error": f"{job.src}: the {who} sent {len(output)} bytes that are not "
                                  f"this file's output ({problem.replace(str(reply), 'reply')}); "
@@ -308,7 +329,7 @@ def _pooled(pool: _LocalPool | _Cluster, planned: list[Job], options: dict[str, 
         room = pool.capacity() - busy if waiting else 0
         while waiting and room > 0:
             index, job = waiting.pop()
-            prepared = _prepare(job, normalised)
+            prepared = _prepare(job, normalised, options)
             if isinstance(prepared, dict):
                 results[index] = prepared
                 yield index
@@ -332,23 +353,28 @@ def convert_batch(
     scheduler: str | None = None,
     timeout: float = TASK_TIMEOUT,
     progress: Progress | None = None,
+    frontends: Sequence[Frontend] | None = None,
     **options: Any,
 ) -> list[dict[str, Any]]:
     """Convert files and folders into ``out``; returns one result per file, in plan order.
 
+    Each file is converted by the front-end its extension names, among ``frontends`` (default:
+    every installed one; a lone one converts files of any name); ``options`` are the
+    front-ends' ``convert_file`` options, each given only those it takes.
     In this process (``jobs`` 1), in ``jobs`` worker processes, or with ``scheduler`` (a Dask
     distributed address) on that cluster, whose workers get the inputs' bytes and send back the
     outputs' (no shared file system needed); a worker task has ``timeout`` seconds.
     ``progress(iterable, total)`` wraps the stream of finished results (e.g. tqdm). Failures
-    are results with an ``"error"`` line.
+    are results with an ``"error"`` line. A front-end whose files name other files (not
+    ``portable``) converts in this process.
     """
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise FbxError(f"-j {jobs}: expected a whole number >= 1 (local worker processes)")
+        raise ConvertError(f"-j {jobs}: expected a whole number >= 1 (local worker processes)")
     if isinstance(timeout, bool) or not isinstance(timeout, int | float) or \
             not (math.isfinite(timeout) and timeout > 0):
-        raise FbxError(f"--timeout {timeout}: expected seconds > 0 (per file on a worker)")
-    planned = plan_jobs(inputs, out)
-    normalised = _options(options.get("max_error_mm", 0.1), options.get("influences", 4),
+        raise ConvertError(f"--timeout {timeout}: expected seconds > 0 (per file on a worker)")
+    planned = plan_jobs(inputs, out, frontends)
+    normalised = check_options(options.get("max_error_mm", 0.1), options.get("influences", 4),
                           options.get("quantise", True), options.get("corner_map", False))
     options = {**options, **normalised}
     wrap = progress or (lambda items, total: items)

@@ -1,8 +1,8 @@
-"""The raw scene the FBX adapter produces: plain numpy data in engine space, before reduction.
+"""The raw scene every front-end produces: plain numpy data in engine space, before reduction.
 
 Everything here is already converted to the engine's convention (metres, Y up, right-handed,
-xyzw quaternions, column-vector matrices); nothing refers to the FBX reader any more, so these
-objects pickle across the worker-process boundary.
+xyzw quaternions, column-vector matrices); nothing refers to the source's reader any more, so
+these objects pickle across the worker-process boundary.
 """
 
 from __future__ import annotations
@@ -61,7 +61,7 @@ class RawSkin:
 
 @dataclass
 class RawScene:
-    """What the adapter read from one FBX file, in engine space. Each mesh keeps its
+    """What a front-end read from one source file, in engine space. Each mesh keeps its
     source-corner map (``corner_vertices``); the converter stores it only when asked."""
 
     nodes: Nodes

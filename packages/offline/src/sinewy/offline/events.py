@@ -6,8 +6,8 @@
 
 The converter stores them in the ``.snw`` (``Clip.event_names`` / ``event_times``, sections
 120-121 of docs/format.md) and the sidecar's sha256 joins the conversion options, so editing it
-converts again. The file is the user's: anything wrong is one ``FbxError`` line naming it and
-the field.
+converts again. The file is the user's: anything wrong is one ``ConvertError`` line naming it
+and the field.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import numpy as np
 from sinewy.core.assets import Clip
 from sinewy.core.fileio import read_small, toml_table
 
-from .errors import FbxError
+from .errors import ConvertError
 
 
 def sidecar_path(src: Path) -> Path:
@@ -36,21 +36,21 @@ def read_sidecar(src: Path) -> tuple[dict[str, dict[str, float]], str] | None:
     if not path.exists() and not path.is_symlink():
         return None
     if path.is_symlink() or not path.is_file():
-        raise FbxError(f"{path}: expected a plain events file beside the source, not a link "
+        raise ConvertError(f"{path}: expected a plain events file beside the source, not a link "
                        "or a folder")
     try:
         data = read_small(path, "events file")
         table = toml_table(data, path)
     except ValueError as error:
-        raise FbxError(str(error)) from None
+        raise ConvertError(str(error)) from None
     events: dict[str, dict[str, float]] = {}
     for clip, times in table.items():
         if not isinstance(times, dict):
-            raise FbxError(f"{path}: {clip}: expected a table of event = seconds")
+            raise ConvertError(f"{path}: {clip}: expected a table of event = seconds")
         for name, value in times.items():
             if isinstance(value, bool) or not isinstance(value, int | float) or \
                     not math.isfinite(value):
-                raise FbxError(f"{path}: {clip}.{name}: expected seconds, got {value!r}")
+                raise ConvertError(f"{path}: {clip}.{name}: expected seconds, got {value!r}")
         events[clip] = {name: float(value) for name, value in times.items()}
     return events, hashlib.sha256(data).hexdigest()
 
@@ -63,11 +63,11 @@ def apply_events(clips: list[Clip], events: dict[str, dict[str, float]],
     for key, times in events.items():
         index = _clip_index(names, key, where)
         if index in chosen:
-            raise FbxError(f"{where}: {key}: clip {names[index]!r} is given twice")
+            raise ConvertError(f"{where}: {key}: clip {names[index]!r} is given twice")
         duration = clips[index].duration
         for name, seconds in times.items():
             if not 0.0 <= seconds <= duration:
-                raise FbxError(f"{where}: {key}.{name}: {seconds} s, expected 0..{duration:g} "
+                raise ConvertError(f"{where}: {key}.{name}: {seconds} s, expected 0..{duration:g} "
                                f"(the duration of {names[index]!r})")
         chosen[index] = times
     out = list(clips)
@@ -85,4 +85,4 @@ def _clip_index(names: list[str], key: str, where: Path) -> int:
         return found[0]
     listing = ", ".join(repr(n) for n in names) or "none"
     what = "matches several clips" if found else "matches no clip"
-    raise FbxError(f"{where}: [{key}] {what} (clips: {listing})")
+    raise ConvertError(f"{where}: [{key}] {what} (clips: {listing})")

@@ -21,7 +21,7 @@ import numpy as np
 from sinewy.core.assets import ROTATION, Clip, Nodes
 from sinewy.core.assets.clipcodec import TrackData
 from sinewy.core.assets.layout import MAX_FRAMES
-from sinewy.fbx.scene import RawClip
+from sinewy.offline.scene import RawClip
 
 from . import budget
 from .build import build_clip, clip_report, lossless_tracks, rest_values

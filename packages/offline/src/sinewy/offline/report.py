@@ -1,10 +1,12 @@
-"""Text of ``sinewy-fbx convert --report`` and ``sinewy-fbx info``: each step and its effect."""
+"""Text of ``sinewy convert --report`` (and each front-end's) and the progress bar of a batch."""
 
 from __future__ import annotations
 
+import sys
+from collections.abc import Iterable
 from typing import Any
 
-from .convert import MAX_INFLUENCES
+from .skins import MAX_INFLUENCES
 
 
 def _size(count: float) -> str:
@@ -70,8 +72,8 @@ def format_report(report: dict[str, Any]) -> str:
                          f"({_saving(before, clip['bytes_stored'])}), max error "
                          f"{clip['max_error_mm']:.4f} mm")
     s = report["size"]
-    lines.append(f"  final size: {_size(s['snw'])}; FBX {_size(s['fbx'])} "
-                 f"({_saving(s['fbx'], s['snw'])}); raw float32 TRS keys {_size(s['raw_trs'])}")
+    lines.append(f"  final size: {_size(s['snw'])}; source {_size(s['source'])} "
+                 f"({_saving(s['source'], s['snw'])}); raw float32 TRS keys {_size(s['raw_trs'])}")
     return "\n".join(lines)
 
 
@@ -94,17 +96,11 @@ def _influence_lines(w: dict[str, Any]) -> list[str]:
     return lines
 
 
-def format_info(path: str, info: dict[str, Any]) -> str:
-    """A description of an FBX file from ``adapter.read_info``."""
-    lines = [f"{path}: FBX {info['version']} {info['format']}, {info['creator'] or 'unknown'}",
-             f"  unit {info['unit_metres']:g} m, {info['fps']:g} fps, {info['nodes']} nodes, "
-             f"{info['bones']} bones, {info['skin_clusters']} skin clusters"]
-    for mesh in info["meshes"]:
-        lines.append(f"  mesh {mesh['name']!r}: {mesh['control_points']} control points, "
-                     f"{mesh['corners']} corners, {mesh['faces']} faces, {mesh['triangles']} "
-                     f"triangles, {mesh['skin_clusters']} clusters, {mesh['blend_channels']} "
-                     "blend channels")
-    for stack in info["stacks"]:
-        lines.append(f"  stack {stack['name']!r}: {stack['start']:g}..{stack['end']:g} s, "
-                     f"{stack['keys']} keys")
-    return "\n".join(lines)
+def progress(items: Iterable[Any], total: int) -> Iterable[Any]:
+    """``items`` with a progress bar on stderr (tqdm) when there are several and stderr is a
+    terminal."""
+    if total < 2 or not sys.stderr.isatty():
+        return items
+    from tqdm import tqdm
+
+    return tqdm(items, total=total, unit="file", file=sys.stderr)

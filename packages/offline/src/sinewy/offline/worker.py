@@ -32,7 +32,7 @@ from collections.abc import Callable
 from multiprocessing.connection import Connection
 from typing import Any
 
-from .errors import FbxError
+from .errors import ConvertError
 
 #: Address-space limit of a reader child, in bytes (a lower limit already in force is kept).
 MEMORY_LIMIT = 8 << 30
@@ -42,7 +42,7 @@ _PR_SET_PDEATHSIG = 1
 
 _BOOT = (
     "import sys; sys.path[:0] = sys.argv[4:]; "
-    "from sinewy.fbx.worker import _child_main; "
+    "from sinewy.offline.worker import _child_main; "
     "_child_main(int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]))"
 )
 
@@ -110,9 +110,9 @@ def _serve(conn: Connection, refusal: str | None = None) -> None:
         fn, args = task
         try:
             if refusal:
-                raise FbxError(refusal)
+                raise ConvertError(refusal)
             reply = ("ok", fn(*args))
-        except FbxError as error:
+        except ConvertError as error:
             reply = ("error", str(error))
         except Exception as error:  # a reader failure of any kind becomes one line
             detail = str(error).strip().splitlines()
@@ -126,7 +126,7 @@ def _serve(conn: Connection, refusal: str | None = None) -> None:
 class IsolatedWorker:
     """A child process that runs picklable ``fn(*args)`` calls; restarted after it dies.
 
-    ``call`` raises ``FbxError`` naming ``label`` when the task raised, the child crashed
+    ``call`` raises ``ConvertError`` naming ``label`` when the task raised, the child crashed
     (signal), or it ran past ``timeout`` seconds (the child is then killed). ``what`` names the
     child in those messages; ``memory_limit`` caps its address space (bytes; None: no cap).
     On Linux the child dies with the thread that started it (the first ``call``, or the first
@@ -193,13 +193,13 @@ class IsolatedWorker:
             self._conn.send((fn, args))
             if not self._conn.poll(timeout):
                 self._discard(patience=0.0)
-                raise FbxError(f"{label}: {self.what} timed out after {timeout:g} s")
+                raise ConvertError(f"{label}: {self.what} timed out after {timeout:g} s")
             status, value = self._conn.recv()
         except (EOFError, BrokenPipeError, ConnectionResetError):
             code = self._discard()
-            raise FbxError(f"{label}: {self.what} crashed ({_describe_exit(code)})") from None
+            raise ConvertError(f"{label}: {self.what} crashed ({_describe_exit(code)})") from None
         if status == "error":
-            raise FbxError(f"{label}: {value}")
+            raise ConvertError(f"{label}: {value}")
         return value
 
     def kill(self) -> None:

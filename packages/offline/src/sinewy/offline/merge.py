@@ -6,7 +6,10 @@ key for key); a character node the file lacks keeps its rest pose and is reporte
 matched node whose rest pose in the clip's file differs from the character's beyond
 ``REST_TOLERANCE`` (the clip then moves it from another rest). Clip names are their file's name
 (``walk.fbx`` -> ``walk``; ``walk/Take 001`` where the file has several clips) unless renamed.
-Blend shape weights of merged clips stay at the character's rest weights.
+Blend shape weights of merged clips stay at the character's rest weights. Clips can also be cut
+out of one long take by frame range (``cut_clips``). ``convert_with_clips`` does both for
+``sinewy convert --clips/--cut`` and its TOML manifest (``read_manifest``), each file read by
+the front-end its extension names.
 """
 
 from __future__ import annotations
@@ -16,7 +19,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from sinewy.fbx.scene import RawScene
+
+from . import convert as pipeline
+from .cache import file_sha256
+from .errors import ConvertError
+from .frontends import frontend_for
+from .scene import RawScene
+from .worker import IsolatedWorker
 
 #: Rest-pose differences reported: translation (m) and rotation (radians), scale (ratio).
 REST_TOLERANCE = {"translation": 1e-4, "rotation": 1e-3, "scale": 1e-4}
@@ -90,7 +99,6 @@ def merge_clips(character: RawScene, sources: list[tuple[Path, RawScene]],
     return replace(character, clips=clips, warnings=warnings), reports
 
 
-
 def parse_cut(text: str) -> tuple[str, str, int, int]:
     """``NAME=CLIP:FIRST-LAST`` -> (name, clip, first, last); ``ValueError`` says what is
     expected."""
@@ -130,3 +138,93 @@ def cut_clips(raw: RawScene, cuts: list[tuple[str, str, int, int]]) -> RawScene:
                             scale=take.scale[span], weights=take.weights[span]))
         used.add(take.name)
     return replace(raw, clips=[c for c in raw.clips if c.name not in used] + made)
+
+
+def _read(path: Path, worker: IsolatedWorker | None, scene: int | None) -> RawScene:
+    """The raw scene of one file, read by the front-end its extension names."""
+    frontend = frontend_for(path)
+    return frontend.read_scene(path, **frontend.accepted({"worker": worker, "scene": scene},
+                                                         read=True))
+
+
+def convert_with_clips(src: Path, dst: Path, clip_files: list[Path], *,
+                       clip_names: list[str] | None = None, cuts: list[str] | None = None,
+                       worker: IsolatedWorker | None = None, scene: int | None = None,
+                       max_error_mm: float = 0.1, influences: int = 4, quantise: bool = True,
+                       corner_map: bool = False, detailed: bool = False) -> dict[str, Any]:
+    """Convert ``src`` with the clips of ``clip_files`` merged onto its skeleton
+    (``merge_clips``), then clips cut out of takes (``cuts``: ``NAME=CLIP:FIRST-LAST``,
+    ``cut_clips``); the report's ``merged_clips`` says, per merged clip, which nodes it
+    lacked and where its rest pose differed."""
+    options = pipeline.check_options(max_error_mm, influences, quantise, corner_map)
+    try:
+        shas = [file_sha256(p) for p in (src, *clip_files)]
+    except OSError as error:
+        raise ConvertError(f"{error.filename}: cannot read: {error.strerror or error}"
+                           ) from None
+    if clip_names and len(clip_names) != len(clip_files):
+        raise ConvertError(f"--clip-name: {len(clip_names)} names for {len(clip_files)} clip "
+                           "files, expected one per file")
+    options["clips"] = [[name, sha] for name, sha in zip(
+        clip_names or [p.stem for p in clip_files], shas[1:], strict=True)]
+    try:
+        parsed = [parse_cut(text) for text in cuts or []]
+    except ValueError as error:
+        raise ConvertError(str(error)) from None
+    if parsed:
+        options["cuts"] = [list(cut) for cut in parsed]
+    character = _read(src, worker, scene)
+    sources = [(path, _read(path, worker, None)) for path in clip_files]
+    try:
+        raw, reports = merge_clips(character, sources, clip_names)
+        raw = cut_clips(raw, parsed)
+    except ValueError as error:
+        raise ConvertError(f"{src}: --clips: {error}") from None
+    report = pipeline.convert_raw(raw, src, dst, sha=shas[0], options=options,
+                                  version=frontend_for(src).version, detailed=detailed)
+    report["merged_clips"] = reports
+    return report
+
+
+def read_manifest(path: Path) -> dict[str, Any]:
+    """A conversion manifest (TOML): ``character``, ``output``, ``[[clips]]`` with ``file``
+    (and ``name``), ``[[cuts]]`` with ``name``, ``clip``, ``first``, ``last``; paths relative
+    to the manifest. Returns ``convert_with_clips``' arguments; ``ConvertError`` names the
+    field."""
+    import tomllib
+
+    try:
+        data = tomllib.loads(path.read_text())
+    except OSError as error:
+        raise ConvertError(f"{path}: cannot read: {error.strerror or error}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+        raise ConvertError(f"{path}: not valid TOML ({error})") from None
+
+    def text(table: dict[str, Any], key: str, where: str) -> str:
+        value = table.get(key)
+        if not isinstance(value, str) or not value:
+            raise ConvertError(f"{path}: {where}{key}: expected a string")
+        return value
+
+    folder = path.parent
+    clips = data.get("clips", [])
+    cuts = data.get("cuts", [])
+    if not isinstance(clips, list) or not all(isinstance(c, dict) for c in clips) or \
+            not isinstance(cuts, list) or not all(isinstance(c, dict) for c in cuts):
+        raise ConvertError(f"{path}: clips / cuts: expected arrays of tables ([[clips]], "
+                           "[[cuts]])")
+    names = [c.get("name") for c in clips]
+    if any(n is not None for n in names) and not all(isinstance(n, str) and n for n in names):
+        raise ConvertError(f"{path}: clips.name: expected a name for every clip file or none")
+    for i, cut in enumerate(cuts):
+        for key in ("first", "last"):
+            if isinstance(cut.get(key), bool) or not isinstance(cut.get(key), int):
+                raise ConvertError(f"{path}: cuts[{i}].{key}: expected a whole number (frame)")
+    return {
+        "src": folder / text(data, "character", ""),
+        "dst": folder / text(data, "output", ""),
+        "clip_files": [folder / text(c, "file", f"clips[{i}].") for i, c in enumerate(clips)],
+        "clip_names": names if all(isinstance(n, str) for n in names) and names else None,
+        "cuts": [f"{text(c, 'name', f'cuts[{i}].')}={text(c, 'clip', f'cuts[{i}].')}:"
+                 f"{c['first']}-{c['last']}" for i, c in enumerate(cuts)],
+    }
