@@ -24,8 +24,11 @@ from .document import Document
 from .errors import GltfError
 from .extraction import check_source, read_scene
 
+#: The source folders whose code decides an output's bytes: the shared pipeline's and this
+#: front-end's.
+DIGESTED_FOLDERS = (*pipeline.DIGESTED_FOLDERS, Path(__file__).parent)
 CONVERTER_VERSION = (f"sinewy-gltf {package_metadata.version('sinewy-gltf')} "
-                     f"({pipeline.code_digest([Path(__file__).parent])})")
+                     f"({pipeline.code_digest(DIGESTED_FOLDERS[-1:])})")
 
 
 def source_sha256(path: Path) -> str:
