@@ -17,7 +17,7 @@ from sinewy.core.errors import SinewyError
 from sinewy.fbx.errors import FbxError
 from sinewy.gltf.errors import GltfError
 from sinewy.offline import frontends
-from sinewy.offline.batch import convert_batch
+from sinewy.offline.batch import Job, convert_batch
 from sinewy.offline.errors import ConvertError
 
 FBX = Path(__file__).resolve().parents[2].parent / "shared" / "assets" / "fbx" / "ufbx" / \
@@ -51,6 +51,10 @@ def test_the_front_end_by_extension(monkeypatch: pytest.MonkeyPatch) -> None:
         frontends.frontend_for("x.obj")
     fbx = frontends.installed()["fbx"]
     assert frontends.frontend_for("take.bin", [fbx]) is fbx  # its own command: any name
+    # a job names its front-end; a worker without it says so (no internal error)
+    assert Job("take.bin", "t.snw", "fbx").reader() is fbx
+    with pytest.raises(ConvertError, match=r"^x\.glb: the usd front-end is not installed here$"):
+        Job("x.glb", "x.snw", "usd").reader()
     monkeypatch.setattr(frontends, "installed", lambda: {"fbx": fbx})
     with pytest.raises(ConvertError, match=r"^q\.glb: converting a \.glb file needs "
                                            r"sinewy-gltf, which is not installed"):

@@ -55,8 +55,12 @@ class Job:
     frontend: str | None = None
 
     def reader(self) -> Frontend:
-        """The front-end that converts this job."""
-        return installed()[self.frontend] if self.frontend else frontend_for(self.src)
+        """The front-end that converts this job (where it is installed)."""
+        if self.frontend is None:
+            return frontend_for(self.src)
+        if self.frontend not in installed():
+            raise ConvertError(f"{self.src}: the {self.frontend} front-end is not installed here")
+        return installed()[self.frontend]
 
 
 def plan_jobs(inputs: Sequence[str | os.PathLike[str]], out: str | os.PathLike[str],
@@ -89,7 +93,7 @@ def plan_jobs(inputs: Sequence[str | os.PathLike[str]], out: str | os.PathLike[s
             if Path(seen[job.dst]).resolve() == Path(job.src).resolve():
                 raise ConvertError(f"{job.src}: given twice")
             raise ConvertError(f"{job.src}: output {job.dst} would also be written from "
-                           f"{seen[job.dst]}")
+                               f"{seen[job.dst]}")
         seen[job.dst] = job.src
     return jobs
 
