@@ -37,6 +37,9 @@ nav:
       - Sounds and music: howto/sound.md
       - Input maps and scripted input: howto/input-maps.md
       - Screens with states: howto/states.md
+      - Collisions and a walking capsule: howto/collision.md
+      - Text on screen: howto/text.md
+      - The viewer: howto/viewer.md
   - Explanation:
       - Architecture: architecture.md
       - The App: app.md
