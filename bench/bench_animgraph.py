@@ -24,7 +24,6 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -110,13 +109,13 @@ def graph_bench() -> None:
         a.target[:] = targets[k]
         singles.append(own)
 
-    batched = best_time(lambda: batch.advance(DT), repeat=5, number=10, clock=time.process_time)
+    batched = best_time(lambda: batch.advance(DT), repeat=5, number=10)
 
     def one_by_one() -> None:
         for own in singles:
             own.advance(DT)
 
-    separate = best_time(one_by_one, repeat=3, number=2, clock=time.process_time)
+    separate = best_time(one_by_one, repeat=3, number=2)
     rate = CHARACTERS * joints / batched
     record("anim.graph.100", rate, "joints/s", "each character by the same numpy code",
            CHARACTERS * joints / separate,
@@ -150,8 +149,8 @@ def ik_bench() -> None:
             two_bone(translation[rows], work[rows], scale[rows], parents, (1, 2, 3),
                      target[rows], pole[rows], weight[rows])
 
-    one = best_time(batched, repeat=7, number=10, clock=time.process_time)
-    loop = best_time(per_chain, repeat=3, number=1, clock=time.process_time)
+    one = best_time(batched, repeat=7, number=10)
+    loop = best_time(per_chain, repeat=3, number=1)
     record("anim.ik.1000", CHAINS / one, "chains/s", "the same kernel once per chain",
            CHAINS / loop, {"chains": CHAINS, "pass_ms": one * 1e3, "loop_ms": loop * 1e3,
                            "clock": "process_time"})

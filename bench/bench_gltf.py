@@ -14,7 +14,6 @@ row in CPU time (``time.process_time``) with its baseline in the same process:
 from __future__ import annotations
 
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -61,20 +60,19 @@ def main() -> None:
         return
     from sinewy.gltf import convert_file
 
-    baseline = best_time(lambda: pygltflib_decode(SOLDIER), repeat=5, clock=time.process_time)
+    baseline = best_time(lambda: pygltflib_decode(SOLDIER), repeat=5)
     with tempfile.TemporaryDirectory() as folder:
         out, lossless = Path(folder) / "soldier.snw", Path(folder) / "lossless.snw"
         reports = []
-        convert = best_time(lambda: reports.append(convert_file(SOLDIER, out)), repeat=3,
-                            clock=time.process_time)
+        convert = best_time(lambda: reports.append(convert_file(SOLDIER, out)), repeat=3)
         exact = best_time(lambda: convert_file(SOLDIER, lossless, max_error_mm=0.0,
                                                quantise=False),
-                          repeat=3, clock=time.process_time)
+                          repeat=3)
         report = reports[-1]
         record("gltf.convert.soldier", convert, "s",
                "pygltflib load + numpy decode of every accessor", baseline,
                {"lossless_s": exact, "max_error_mm": 0.1, "cpu_time": True})
-        opened = best_time(lambda: load_asset(out), repeat=50, clock=time.process_time)
+        opened = best_time(lambda: load_asset(out), repeat=50)
         record("asset.open.soldier", opened, "s",
                "pygltflib load + numpy decode of every accessor", baseline,
                {"verify": True, "bytes": out.stat().st_size, "cpu_time": True})
