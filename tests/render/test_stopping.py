@@ -67,3 +67,28 @@ def test_an_ignored_sigint_stays_ignored() -> None:
     finally:
         signal.signal(signal.SIGTERM, previous)
         signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+MEASURED = """
+import resource, subprocess, sys
+done = subprocess.run(sys.argv[1:], capture_output=True, text=True)
+print(done.returncode, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+print(done.stdout[-400:], done.stderr[-400:], file=sys.stderr)
+"""
+
+
+@pytest.mark.timeout(1200)
+def test_two_minutes_of_window_recording_stay_under_300_mb(tmp_path: Path, display) -> None:
+    """Invaders in a window for 7200 frames (2 minutes at 60 steps a second), recorded to a GIF:
+    the peak resident memory of the run, measured by the process that started it (its only
+    child), stays under 300 MB. A recorder that kept its frames (every third, for 20 fps) would
+    pass 300 MB within the first 1000 frames: each kept 640x480 RGB frame is 0.92 MB."""
+    target = tmp_path / "long.gif"
+    done = subprocess.run([sys.executable, "-c", MEASURED, str(SINEWY), "run",
+                           str(ROOT / "games" / "invaders"), "--frames", "7200", "--record",
+                           str(target)], cwd=tmp_path, capture_output=True, text=True)
+    status, peak_kb = (int(v) for v in done.stdout.split())
+    assert status == 0, done.stderr
+    assert peak_kb < 300 * 1024, f"peak resident memory {peak_kb / 1024:.0f} MB"
+    with Image.open(target) as gif:
+        assert gif.n_frames > 100
