@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 from sinewy.collision import triangles as tri
-from sinewy.core.bvh import build_bvh
+from sinewy.core.bvh import build_bvh, refit_bvh
 from sinewy.core.errors import SinewyError
 
 BLOCK = 1 << 20  # (shape, triangle) pairs tested at once
@@ -138,6 +138,21 @@ class TriangleMesh:
 
     def __len__(self) -> int:
         return len(self.triangles)
+
+    def refit(self, positions: Any) -> None:
+        """Move the vertices to ``positions`` (``(V, 3)``, the same triangles) and refit the
+        tree's boxes in place (``sinewy.core.bvh.refit_bvh``): a moving platform or door, at
+        the cost of a pass over the boxes instead of a new tree."""
+        p = np.asarray(positions)
+        if p.shape != self.positions.shape or p.dtype.kind != "f" or not np.isfinite(p).all():
+            raise MeshError(f"{self.name}: refit positions {p.dtype} {p.shape}: expected "
+                            f"finite floats {self.positions.shape}")
+        if not self.nodes.flags.writeable:  # a loaded tree: refit a copy of it
+            self.nodes = self.nodes.copy()
+            self._low, self._high = self.nodes["low"], self.nodes["high"]
+        self.positions = p
+        self._corner_arrays = None
+        refit_bvh(self.nodes, p, self.triangles)
 
     # the walk ------------------------------------------------------------------------------
 

@@ -131,6 +131,24 @@ def _binned_split(segment: np.ndarray, t_bin: np.ndarray, low: np.ndarray, high:
                     best, -1)
 
 
+def refit_bvh(nodes: np.ndarray, positions: np.ndarray, triangles: np.ndarray) -> None:
+    """Refit the boxes of ``nodes`` (a tree ``build_bvh`` made) in place to moved
+    ``positions``: the same triangles ``(T, 3)``, in the tree's order. The tree's shape is
+    kept, so queries stay exact; it only gets looser as parts move apart (for platforms, doors,
+    anything that moves by a bounded amount)."""
+    triangles = np.asarray(triangles, np.int64).reshape(-1, 3)
+    if not len(triangles):
+        return
+    levels, level = [], np.zeros(1, np.int64)
+    while len(level):
+        parents = level[nodes["count"][level] == 0]
+        children = nodes["first"][parents].astype(np.int64)
+        levels.append((parents, children))
+        level = np.concatenate([children, children + 1])
+    low, high = triangle_boxes(np.asarray(positions, np.float32), triangles)
+    _fill_boxes(nodes, levels, low, high)
+
+
 def _fill_boxes(nodes: np.ndarray, levels: list[tuple[np.ndarray, np.ndarray]],
                 low: np.ndarray, high: np.ndarray) -> None:
     """Every node's box: each leaf's from its triangles, then each inner node's from its
