@@ -203,7 +203,7 @@ def report(app: App) -> None:
 
 def setup(app: App) -> None:
     """Add the game's states and systems (the plugins come from the installed ones)."""
-    app.insert_resource(RenderSettings(640, 480, title="sinewy gears", fog_density=0.012,
+    app.insert_resource(RenderSettings(640, 480, title="sinewy gears", fog_density=0.008,
                                        fog_color=SKY, shadow_distance=24.0,
                                        shadow_cascades=1))
     app.init_state(Screen.TITLE)

@@ -36,13 +36,19 @@ def spawn_hud(app: App) -> None:
     settings = app.resource(RenderSettings)
     w, h = settings.width, settings.height
     app.spawn(Camera2D(clear_color=None, order=1))
-    score = Text("", position=(12, h - 10), anchor="top", scale=2, color=GOLD)
-    time = Text("", position=(w / 2, h - 10), align="center", anchor="top", scale=2)
-    health = Text("", position=(w - 12, h - 10), align="right", anchor="top", scale=2,
+    big = hud_scale(h)
+    score = Text("", position=(12, h - 10), anchor="top", scale=big, color=GOLD)
+    time = Text("", position=(w / 2, h - 10), align="center", anchor="top", scale=big)
+    health = Text("", position=(w - 12, h - 10), align="right", anchor="top", scale=big,
                   color=RED)
     for text in (score, time, health):
         app.spawn(text)
     app.insert_resource(Hud(score, time, health, (w, h)))
+
+
+def hud_scale(height: int) -> int:
+    """Font pixels per screen pixel: 2 at 480 lines, never under 1."""
+    return max(1, round(height / 240))
 
 
 def update_hud(app: App) -> None:
@@ -69,7 +75,7 @@ def _lines(app: App, screen: Screen, lines: list[tuple[str, float, int, tuple]])
     tag = DespawnOnExit(screen)
     for text, y, scale, color in lines:
         app.spawn(Text(text, position=(w / 2, h * y), align="center", anchor="middle",
-                       scale=scale, color=color), tag)
+                       scale=max(1, round(scale * hud_scale(h) / 2)), color=color), tag)
 
 
 def show_title(app: App) -> None:

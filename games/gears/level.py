@@ -109,7 +109,8 @@ class Mover:
         return np.add(self.start, np.multiply(np.subtract(self.end, self.start), s))
 
 
-LIFT_BOTTOM, LIFT_TOP = -0.15, 3.35  # the lift's centre: its top at the ground, the tower's top
+# the lift's centre: its top just under the ground (not coplanar with it), at the tower's
+LIFT_BOTTOM, LIFT_TOP = -0.17, 3.35
 MOVERS = [
     Mover(Box((4.6, LIFT_BOTTOM, 9.0), (1.3, 0.15, 1.3), "platform"), (4.6, LIFT_BOTTOM, 9.0),
           (4.6, LIFT_TOP, 9.0), 9.0),  # the lift beside the tower

@@ -240,7 +240,7 @@ class MeshRenderer:
         groups = [
             _Group(*keys[key], {}, np.array(rows, np.intp)) for key, rows in shared.items()
         ] + single
-        groups.sort(key=lambda g: (id(g.shader), id(g.material)))
+        groups = state_order(groups)
         self._owners.regrouped(
             owner for g in groups for owner in (g.model, g.shader, *g.material.textures()))
         base = 0
@@ -429,3 +429,15 @@ class GameObject:
                 self.transform
             )
         self.entity = app.spawn(self.transform, self.graphics)
+
+
+def state_order(groups: list) -> list:
+    """``groups`` (each with a ``shader`` and a ``material``) sorted by shader, then material,
+    for the fewest state changes, each ranked where it first appears: the order follows the
+    entities' and is the same in every run (memory addresses differ run to run, and would
+    reorder draws that meet at equal depth, so a replay's frames would differ)."""
+    rank: dict[int, int] = {}
+    for group in groups:
+        rank.setdefault(id(group.shader), len(rank))
+        rank.setdefault(id(group.material), len(rank))
+    return sorted(groups, key=lambda g: (rank[id(g.shader)], rank[id(g.material)]))

@@ -37,6 +37,7 @@ from sinewy.render.graphics import (
     cull_faces,
     eye_distances,
     is_blended,
+    state_order,
 )
 from sinewy.render.material import Material, Texture
 from sinewy.render.pbr import DEPTH_SUBMESH_SHADER, PBR_SUBMESH_SHADER, PbrMaterial, casts_shadow
@@ -245,7 +246,7 @@ class SubmeshRenderer:
             rows[key].append(table.row(entity))
         for key, group in groups.items():
             group.rows = np.array(rows[key], np.intp)
-        ordered = sorted(groups.values(), key=lambda g: (id(g.shader), id(g.material)))
+        ordered = state_order(list(groups.values()))
         base = 0
         for group in ordered:
             group.base = base
