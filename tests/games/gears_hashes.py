@@ -1,5 +1,5 @@
-"""Run sinewy gears headless from a replay and print its score, health and the SHA-256 of
-each rendered frame as one JSON line: ``python gears_hashes.py SESSION.jsonl [WxH]`` (or
+"""Run sinewy gears headless from a replay and print its score, health, the SHA-256 of each
+rendered frame, the hero's feet and the screen at the end as one JSON line: ``python gears_hashes.py SESSION.jsonl [WxH]`` (or
 ``--record OUT.jsonl FRAMES``: the computer player plays FRAMES frames, recorded). A fresh
 process per run, as a player's run is: the replay test compares runs of this."""
 
@@ -17,7 +17,8 @@ sys.path.insert(0, str(GAME.parent))
 
 def main(argv: list[str]) -> None:
     from gears import game
-    from gears.world import Game
+    from gears.bodies import Bodies
+    from gears.world import Game, Screen
     from sinewy.core.app import App
     from sinewy.core.plugin import DefaultPlugins
     from sinewy.input import InputPlugin
@@ -44,7 +45,9 @@ def main(argv: list[str]) -> None:
     app.insert_resource(hashes, as_type=Recorder)
     app.run(frames=frames)
     state = app.resource(Game)
-    print(json.dumps({"score": state.score, "health": state.health, "hashes": hashes.hashes}))
+    feet = app.resource(Bodies).feet[0].tolist()
+    print(json.dumps({"score": state.score, "health": state.health, "hashes": hashes.hashes,
+                      "feet": feet, "screen": app.state(Screen).name}))
 
 
 if __name__ == "__main__":
