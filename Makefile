@@ -27,6 +27,8 @@ DEMO_VENV := $(DEMO)/venv
 DEMO_FRAMES := 1800
 # The demo's hi-score is its own, in the build folder: a fresh demo starts from 0.
 DEMO_INVADERS = INVADERS_HISCORE=$(DEMO)/invaders-hiscore.json $(DEMO_VENV)/bin/sinewy run games/invaders
+DEMO_GEARS = $(DEMO_VENV)/bin/sinewy run games/gears
+DEMO_GEARS_FRAMES := 900
 # The character GIFs are converted from the shared test data (present beside the project).
 CHARACTER := ../shared/assets/fbx/ufbx/maya_kenney_character_7700_binary.fbx
 HAS_DISPLAY := from sinewy.render.context import display_available as d; raise SystemExit(not d())
@@ -45,6 +47,17 @@ demo: $(DEMO_VENV)/.synced
 	  $(DEMO_INVADERS) --headless --frames $(DEMO_FRAMES) \
 	    --size 224x256 --record $(DEMO)/invaders.gif && \
 	  echo "demo: wrote $(DEMO)/invaders.gif"; \
+	fi
+	@if $(DEMO_VENV)/bin/python -c "$(HAS_DISPLAY)"; then \
+	  echo "demo: opening sinewy gears in a window (WASD or arrows, space jumps, F punches," \
+	    "the mouse looks)"; \
+	  $(DEMO_GEARS); \
+	else \
+	  echo "demo: no display: the computer player plays sinewy gears $(DEMO_GEARS_FRAMES)" \
+	    "frames headless"; \
+	  $(DEMO_GEARS) --headless --frames $(DEMO_GEARS_FRAMES) --size 320x240 \
+	    --record $(DEMO)/gears.gif && \
+	  echo "demo: wrote $(DEMO)/gears.gif"; \
 	fi
 	@if [ -f $(CHARACTER) ] && $(DEMO_VENV)/bin/python -c "import sinewy.anim.viewer" 2>/dev/null; \
 	then \

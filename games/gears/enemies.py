@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from sinewy.anim.player import GraphPlayer
 from sinewy.core import App
+from sinewy.core.errors import SinewyError
 
 from .bodies import Bodies
 from .hero import HERO, Hero
@@ -28,8 +29,9 @@ COOLDOWN = 1.6  # s between an enemy's punches
 DOWN_SECONDS = 3.0
 KNOCKBACK = 5.0  # m/s of the push a hit gives
 SAFE_SECONDS = 1.5  # the hero cannot be hurt again this long after a hit
-POSTS = [(-8, -12), (11, -8), (-9, 11), (12, 2), (-13, -2), (2, -11), (8, 15), (-3, 14),
-         (15, -15), (-15, 15), (5, 5), (-6, 6)]
+# posts (x, floor y, z): on the plateau, the terrace and the pad, and about the ground
+POSTS = [(11, 2.0, -8), (-8, 2.2, -12), (12, 0, 2), (-9, 2.2, 11), (-13, 0, -2), (2, 0, -11),
+         (8, 0, 15), (-3, 0, 14), (15, 0, -15), (-15, 0, 15), (5, 0, 5), (-6, 0, 6)]
 TINTS = [(1.0, 0.35, 0.3), (0.55, 0.35, 1.0), (0.3, 0.9, 0.45)]
 
 
@@ -62,10 +64,10 @@ class Enemies:
 
 
 def posts(count: int) -> np.ndarray:
-    """The first ``count`` posts (feet positions on the ground)."""
+    """The first ``count`` posts (feet positions just above their floor)."""
     if not 0 <= count <= len(POSTS):
-        raise ValueError(f"gears: {count} enemies: expected 0..{len(POSTS)}")
-    return np.array([(x, 0.05, z) for x, z in POSTS[:count]], float)
+        raise SinewyError(f"GEARS_ENEMIES={count}: expected 0..{len(POSTS)}")
+    return np.array([(x, y + 0.05, z) for x, y, z in POSTS[:count]], float).reshape(-1, 3)
 
 
 def steer_enemies(app: App, chase: bool) -> None:

@@ -25,6 +25,7 @@ from sinewy.anim.events import AnimEvent
 from sinewy.anim.graphfile import load_graph
 from sinewy.anim.player import GraphPlayer
 from sinewy.core import App, OnEnter, OnExit, Order, Stage, in_state
+from sinewy.core.errors import SinewyError
 from sinewy.input import Actions, load_action_map
 from sinewy.render import RenderSettings, Sky, SunLight, spawn_light
 from sinewy.render.submesh import Submesh
@@ -49,7 +50,7 @@ def enemy_count(environ: dict[str, str] | None = None) -> int:
     environ = os.environ if environ is None else environ
     text = environ.get("GEARS_ENEMIES", str(ENEMIES))
     if not text.isdigit():
-        raise ValueError(f"GEARS_ENEMIES={text!r}: expected a whole number 0..12")
+        raise SinewyError(f"GEARS_ENEMIES={text!r}: expected a whole number 0..12")
     return int(text)
 
 

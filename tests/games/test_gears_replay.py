@@ -20,7 +20,7 @@ SESSION = HERE / "data" / "gears-session.jsonl"  # the computer player, 300 fram
 # what the committed session plays to: a change to a rule, the level or the renderer shows
 # here (then look at a recording of it, and pin the new values only if the change is meant)
 SESSION_SCORE = 20
-SESSION_DIGEST = "4c3eb9006cf25d4ec95958b1c2f98ceddf0d210009af1c1491d362371b16681c"
+SESSION_DIGEST = "1bace77692e04d71d1beb4f59e91eebbc611d0e3e796757ccd3feb6cc242273e"
 
 
 @pytest.fixture(scope="module")
