@@ -147,10 +147,11 @@ class Level:
         self.moved = offsets - self.offsets
         self.offsets = offsets
         positions = self.rest.copy()
-        for k, (offset, transform) in enumerate(zip(offsets, self.platforms, strict=True)):
+        for k, offset in enumerate(offsets):
             lo = (self.first_platform + k) * 24
             positions[lo:lo + 24] += offset
-            transform.position = np.add(MOVERS[k].start, offset)
+        for k, transform in enumerate(self.platforms):  # none when the level is not drawn
+            transform.position = np.add(MOVERS[k].start, offsets[k])
         self.mesh.refit(positions)
 
     def carry(self, floor_triangle: np.ndarray) -> np.ndarray:
