@@ -1,7 +1,8 @@
-"""Run sinewy gears headless from a replay and print its score, health, the SHA-256 of each
-rendered frame, the hero's feet and the screen at the end as one JSON line: ``python gears_hashes.py SESSION.jsonl [WxH]`` (or
-``--record OUT.jsonl FRAMES``: the computer player plays FRAMES frames, recorded). A fresh
-process per run, as a player's run is: the replay test compares runs of this."""
+"""Run sinewy gears headless at 160 x 120 and print, as one JSON line, its score, health, the
+SHA-256 of each rendered frame, the hero's feet and the screen at the end: ``python
+gears_hashes.py SESSION.jsonl`` replays a recording; ``--record OUT.jsonl FRAMES`` lets the
+computer player play FRAMES frames, recorded. A fresh process per run, as a player's run is:
+the replay tests compare runs of this."""
 
 from __future__ import annotations
 
