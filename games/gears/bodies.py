@@ -17,6 +17,7 @@ from sinewy.core import App
 from sinewy.core.math import quat_from_axis_angle
 
 from .level import Level
+from .sounds import play
 
 GRAVITY = 20.0  # m/s^2
 JUMP_SPEED = 7.2  # m/s up: about 1.3 m high
@@ -91,6 +92,8 @@ def move_bodies(app: App) -> None:
     bodies.vertical = np.where(grounded, 0.0, bodies.vertical - GRAVITY * dt)
     leap = bodies.jump & (grounded | (bodies.airborne < 0.1))  # a little after an edge too
     bodies.vertical[leap] = JUMP_SPEED
+    if leap[0]:  # the hero's (row 0) leaves the ground
+        play(app, "jump")
     bodies.jump[:] = False
     before = chars.positions.copy()
     step = bodies.wish * dt + bodies.push + carried
