@@ -5,8 +5,9 @@ person (and ``--record-input`` records it like one).
 It starts a game from the title and heads for the nearest gear it can reach along a graph of
 waypoints over the level (the ground, the ramp and plateau, the steps and terrace; the tower
 and the pad need the platforms, which it leaves to people), turning the way it wants to go into
-the movement keys relative to the camera. It punches robots in front of it, jumps when it makes
-no progress, and plays again after a game over.
+the movement keys relative to the camera. It turns to fight robots that come close (punching
+when one is in front of it), jumps when it makes no progress, and plays again after a game
+over.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from sinewy.input import Actions, InputSource, Press, Release
 
 from .bodies import Bodies
 from .camera import CameraRig
+from .enemies import Enemies
 from .hero import HERO
 from .pickups import SPOTS, Gears
 from .world import Screen
@@ -47,7 +49,8 @@ EDGES = [("start", "ramp_west"), ("start", "south"), ("start", "middle_west"),
          ("terrace", "terrace_corner"), ("steps_foot", "north"), ("north", "north_west"),
          ("middle_west", "west"), ("west", "far_west")]
 ARRIVED = 0.6  # m from a waypoint (across) counts as there
-PUNCH_RANGE = 1.5
+PUNCH_RANGE = 1.4  # m to a robot the hero faces: it punches
+THREAT = 5.0  # m: a robot this close is fought before gears are gathered
 
 
 class Autopilot(InputSource):
@@ -95,8 +98,16 @@ class Autopilot(InputSource):
         bodies = app.resource(Bodies)
         feet = bodies.feet[HERO]
         keys = []
-        if self._enemy_ahead(bodies) and self._key("punch") not in self.held:
-            keys.append("punch")
+        threat = self._threat(bodies)
+        if threat is not None:  # a robot close by: turn to it and punch when it faces it
+            to = threat - feet
+            to[1] = 0.0
+            distance = float(np.linalg.norm(to))
+            facing = float(to @ bodies.forward(HERO)) > 0.8 * distance
+            if distance < PUNCH_RANGE and facing and self._key("punch") not in self.held:
+                return ["punch"]
+            return self._moves(to / max(distance, 1e-9)) if distance > 0.9 or not facing \
+                else []
         goal = self._goal(feet)
         if goal is None:
             return keys
@@ -176,11 +187,13 @@ class Autopilot(InputSource):
                 heapq.heappush(queue, (cost + step, other, [*path, other]))
         return []
 
-    def _enemy_ahead(self, bodies: Bodies) -> bool:
-        feet = bodies.feet
-        if len(feet) < 2:
-            return False
-        rel = feet[1:] - feet[HERO]
-        along = rel @ bodies.forward(HERO)
-        across = np.hypot(rel[:, 0], rel[:, 2])
-        return bool(((along > 0.2) & (across < PUNCH_RANGE) & (np.abs(rel[:, 1]) < 1.0)).any())
+    def _threat(self, bodies: Bodies) -> np.ndarray | None:
+        """The feet of the nearest robot standing within ``THREAT`` m on the hero's floor."""
+        enemies = self.app.resource(Enemies)
+        if not len(enemies):
+            return None
+        rel = bodies.feet[1:len(enemies) + 1] - bodies.feet[HERO]
+        near = np.hypot(rel[:, 0], rel[:, 2])
+        near[(np.abs(rel[:, 1]) > 1.0) | (enemies.down > 0)] = np.inf
+        k = int(np.argmin(near))
+        return bodies.feet[k + 1].copy() if near[k] < THREAT else None

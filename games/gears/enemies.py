@@ -21,7 +21,7 @@ from .world import KNOCKOUT_POINTS, Game
 
 WANDER_SPEED = 1.3  # m/s
 CHASE_SPEED = 3.1  # slower than the hero's run: it can get away
-SIGHT = 8.0  # m: closer than this (and about level) they chase
+SIGHT = 11.0  # m: closer than this (and about level) they chase
 LEASH = 9.0  # m from their post: they turn back
 REACH = 1.15  # m between centres: close enough to punch
 PUNCH_HIT = 0.3  # s into their punch: the hero is hit (if still in reach)
