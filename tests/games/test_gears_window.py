@@ -34,7 +34,8 @@ def test_played_in_a_window_with_real_key_presses(tmp_path: Path) -> None:
               f"{window} windowfocus --sync keydown w; sleep 4; "
               f"{window} windowfocus --sync keyup w; wait $game")
     env = {**os.environ, "XDG_CONFIG_HOME": str(tmp_path / "config"),
-           "XDG_CACHE_HOME": str(tmp_path / "cache")}
+           "XDG_CACHE_HOME": str(tmp_path / "cache"),
+           "GEARS_ENEMIES": "0"}  # a slow window runs several steps a frame: none to lose to
     done = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 800x600x24", "bash", "-c",
                            script], capture_output=True, text=True, timeout=600, cwd=ROOT,
                           env=env)
