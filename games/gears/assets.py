@@ -24,8 +24,11 @@ def cache_folder(environ: dict[str, str] | None = None) -> Path:
 
 def robot_snw(app: App) -> Path:
     """The converted robot (converting it when the cache lacks it or it changed)."""
-    from sinewy.gltf.convert import convert_file
-
+    try:
+        from sinewy.gltf.convert import convert_file
+    except ImportError:
+        raise SinewyError("gears: the hero is a glTF file, converted at start-up by "
+                          "sinewy-gltf: pip install sinewy-gltf") from None
     source = app.resolve_path(ROBOT, what="the hero's glTF file")
     out = cache_folder() / "RobotExpressive.snw"
     try:
