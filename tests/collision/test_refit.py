@@ -54,3 +54,37 @@ def test_refit_refuses_other_shapes() -> None:
     mesh = TriangleMesh(np.eye(3), [[0, 1, 2]], name="door")
     with pytest.raises(MeshError, match=r"door: refit positions .*expected finite floats"):
         mesh.refit(np.zeros((4, 3)))
+
+
+def test_refit_forgets_what_earlier_queries_derived_from_the_old_positions() -> None:
+    """A lift: a square floor at y = 0 answers one query (which keeps derived arrays), then is
+    refitted 1 m up; a capsule whose bottom sphere dips 0.1 m into the raised floor touches it
+    there (depth radius - height of the sphere's centre above the floor, by hand), and a capsule
+    resting on the old floor no longer does."""
+    square = np.array([(-2, 0, -2), (2, 0, -2), (2, 0, 2), (-2, 0, 2)], np.float64)
+    mesh = TriangleMesh(square, [[0, 1, 2], [0, 2, 3]], name="lift")
+    low = mesh.capsule_contacts([(0, 0.3, 0)], [(0, 1.5, 0)], 0.4)
+    assert len(low.depth) and np.allclose(low.depth, 0.1)  # the old floor, before the move
+    mesh.refit(square + (0, 1, 0))
+    raised = mesh.capsule_contacts([(0, 1.3, 0)], [(0, 2.5, 0)], 0.4)
+    assert len(raised.depth) and np.allclose(raised.depth, 0.4 - (1.3 - 1.0))
+    np.testing.assert_allclose(raised.normal, [(0, 1, 0)] * len(raised.depth), atol=1e-6)
+    assert not len(mesh.capsule_contacts([(0, 0.3, 0)], [(0, 0.5, 0)], 0.4).depth)
+
+
+def test_a_character_rides_a_refitted_lift() -> None:
+    """The controller keeps what it derived from the mesh between moves: a lift floor raised
+    2 cm a step for 50 steps carries a character standing on it to 1 m (its feet a skin above
+    the floor), as the lift's own height says."""
+    from sinewy.collision.controller import CharacterControllers
+
+    square = np.array([(-2, 0, -2), (2, 0, -2), (2, 0, 2), (-2, 0, 2)], np.float64)
+    mesh = TriangleMesh(square, [[0, 1, 2], [0, 2, 3]], name="lift")
+    chars = CharacterControllers([(0, 0.01, 0)], radius=0.4, height=1.8)
+    chars.move(mesh, [(0, -0.01, 0)])
+    assert chars.grounded[0]
+    for step in range(1, 51):
+        mesh.refit(square + (0, 0.02 * step, 0))
+        chars.move(mesh, [(0, -0.005, 0)])  # gravity's pull, each step
+    assert chars.grounded[0]
+    assert chars.positions[0, 1] == pytest.approx(1.0 + chars.skin, abs=0.01)

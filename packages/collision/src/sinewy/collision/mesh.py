@@ -124,10 +124,14 @@ class TriangleMesh:
         self._low, self._high = nodes["low"], nodes["high"]  # float32 views, as stored
         self._first = nodes["first"].astype(np.int64)
         self._count = nodes["count"].astype(np.int64)
+        self._drop_caches()
+        self.tests = 0  # exact triangle tests of the last query
+
+    def _drop_caches(self) -> None:
+        """Forget what is derived from the vertices and boxes (made again on first use)."""
         self._corner_arrays: tuple[np.ndarray, ...] | None = None
         self._signed_boxes: np.ndarray | None = None
         self._axis_arrays: tuple[np.ndarray, ...] | None = None
-        self.tests = 0  # exact triangle tests of the last query
 
     @classmethod
     def from_collision_mesh(cls, mesh: Any, world: np.ndarray | None = None) -> TriangleMesh:
@@ -153,8 +157,8 @@ class TriangleMesh:
             self.nodes = self.nodes.copy()
             self._low, self._high = self.nodes["low"], self.nodes["high"]
         self.positions = p
-        self._corner_arrays = None
         refit_bvh(self.nodes, p, self.triangles)
+        self._drop_caches()
 
     # the walk ------------------------------------------------------------------------------
 
