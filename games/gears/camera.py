@@ -55,7 +55,7 @@ def spawn_rig(app: App) -> CameraRig:
 
 
 def orbit(app: App) -> None:
-    """UPDATE: turn the orbit by the mouse's motion and the orbit keys."""
+    """UPDATE: turn the orbit by the mouse's motion, the orbit keys and the right stick."""
     rig, actions = app.resource(CameraRig), app.resource(Actions)
     dt = app.time.fixed_dt
     dx, dy = app.resource(InputState).cursor_delta  # per frame: a share of it per step
@@ -63,6 +63,9 @@ def orbit(app: App) -> None:
     rig.yaw -= dx * share
     rig.pitch += dy * share
     rig.yaw += actions.axis("orbit_right", "orbit_left") * KEY_TURN * dt
+    look_x, look_y = actions.vector("look")  # the right stick, as the mouse turns
+    rig.yaw -= look_x * KEY_TURN * dt
+    rig.pitch += look_y * KEY_TURN * dt
     rig.pitch = min(max(rig.pitch, PITCH_RANGE[0]), PITCH_RANGE[1])
     rig.yaw = (rig.yaw + math.pi) % (2 * math.pi) - math.pi
 

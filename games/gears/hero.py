@@ -41,15 +41,20 @@ class Hero:
 
 
 def wanted_direction(app: App) -> np.ndarray:
-    """The horizontal direction the movement keys ask for, turned by the camera (zero when
-    none or opposite keys are held)."""
+    """The horizontal direction the movement keys ask for, turned by the camera: a unit vector
+    (zero when none or opposite keys are held); without keys, the left stick's, as long as its
+    tilt (so a half tilt walks and a full one runs)."""
     actions = app.resource(Actions)
     ahead = actions.axis("back", "forward")
     side = actions.axis("left", "right")
     forward, right = app.resource(CameraRig).ground_axes()
-    direction = forward * ahead + right * side
-    length = np.linalg.norm(direction)
-    return direction / length if length > 0 else np.zeros(3)
+    if ahead or side:
+        direction = forward * ahead + right * side
+        length = np.linalg.norm(direction)
+        return direction / length if length > 0 else np.zeros(3)
+    x, y = actions.vector("move")  # the stick's y is down
+    direction = forward * -y + right * x
+    return direction / max(float(np.linalg.norm(direction)), 1.0)
 
 
 def steer_hero(app: App) -> None:
