@@ -65,7 +65,7 @@ def test_refit_forgets_what_earlier_queries_derived_from_the_old_positions() -> 
     mesh = TriangleMesh(square, [[0, 1, 2], [0, 2, 3]], name="lift")
     low = mesh.capsule_contacts([(0, 0.3, 0)], [(0, 1.5, 0)], 0.4)
     assert len(low.depth) and np.allclose(low.depth, 0.1)  # the old floor, before the move
-    mesh.refit(square + (0, 1, 0))
+    mesh.refit(square + np.array([0.0, 1.0, 0.0]))
     raised = mesh.capsule_contacts([(0, 1.3, 0)], [(0, 2.5, 0)], 0.4)
     assert len(raised.depth) and np.allclose(raised.depth, 0.4 - (1.3 - 1.0))
     np.testing.assert_allclose(raised.normal, [(0, 1, 0)] * len(raised.depth), atol=1e-6)
@@ -84,7 +84,7 @@ def test_a_character_rides_a_refitted_lift() -> None:
     chars.move(mesh, [(0, -0.01, 0)])
     assert chars.grounded[0]
     for step in range(1, 51):
-        mesh.refit(square + (0, 0.02 * step, 0))
+        mesh.refit(square + np.array([0.0, 0.02 * step, 0.0]))
         chars.move(mesh, [(0, -0.005, 0)])  # gravity's pull, each step
     assert chars.grounded[0]
     assert chars.positions[0, 1] == pytest.approx(1.0 + chars.skin, abs=0.01)
