@@ -381,9 +381,9 @@ def test_another_version_is_refused_with_the_command_that_converts_again(tmp_pat
         load_asset(path)
     message = str(error.value)
     assert "format version 2" in message and f"reads version {VERSION}" in message
-    assert f"`sinewy-fbx convert synthetic.fbx -o '{path}'`" in message
+    assert f"`sinewy convert synthetic.fbx -o '{path}'`" in message
     write_asset(path, asset)
     _as_version(path, 2, metadata=b"\xff not json")
-    with pytest.raises(AssetFormatError, match=r"`sinewy-fbx convert SOURCE -o '.*old hero"
+    with pytest.raises(AssetFormatError, match=r"`sinewy convert SOURCE -o '.*old hero"
                        r"\.snw'`"):
         load_asset(path)

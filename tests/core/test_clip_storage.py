@@ -243,7 +243,7 @@ def test_an_older_file_is_refused_with_both_versions_and_the_command(tmp_path, v
     with pytest.raises(AssetFormatError, match=(
             rf"old\.snw: file has format version {version} layout {layout:#018x}; this reader "
             rf"reads version {VERSION} layout {LAYOUT_HASH:#018x}: convert the source again "
-            r"with `sinewy-fbx convert synthetic\.fbx -o .*old\.snw`")):
+            r"with `sinewy convert synthetic\.fbx -o .*old\.snw`")):
         load_asset(path)
 
 

@@ -19,7 +19,7 @@ VERSION = 4  # 3: 16-bit vertex layout, optional corner map, materials/images, b
 #              mesh tangents, UV1, colours (90-92), collision meshes with
 #              their BVH (100-103)
 #: The command a refused file of another version is converted again with.
-CONVERT_AGAIN = "sinewy-fbx convert {source} -o {output}"
+CONVERT_AGAIN = "sinewy convert {source} -o {output}"  # picks the front-end by extension
 ALIGN = 16
 
 HEADER = np.dtype([
