@@ -50,4 +50,5 @@ def load() -> types.ModuleType:
     exec(compile(model, f"{BASELINE_COMMIT}:model", "exec"), assets.__dict__)
     reduce = _source(_SOURCES["reduce"]).replace("from sinewy.core.assets import (",
                                                  "from _baseline_assets import (")
+    reduce = reduce.replace("from sinewy.fbx.scene import", "from sinewy.offline.scene import")
     return _module("_baseline_reduce", reduce)
