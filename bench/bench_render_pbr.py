@@ -59,7 +59,7 @@ def cpu_ms(**options) -> float:
     finish = finisher(renderer)
     measured = frame_time(app.update, finish, frames=10, repeat=5)
     app.shutdown()
-    return measured.cpu * 1e3
+    return measured.frame * 1e3
 
 
 def bench_pbr_frame() -> None:
@@ -120,8 +120,8 @@ def bench_static() -> None:
         camera = renderer.cameras()[0]
     view_projection = camera_matrix(app, camera)
     theirs = frame_time(one_draw_each, finish, frames=2, repeat=2)
-    record("render.static.10k", ours.cpu * 1e3, "ms", "one draw call per instance",
-           theirs.cpu * 1e3, {"instances": len(group.rows), "size": f"{WIDTH}x{HEIGHT}",
+    record("render.static.10k", ours.frame * 1e3, "ms", "one draw call per instance",
+           theirs.frame * 1e3, {"instances": len(group.rows), "size": f"{WIDTH}x{HEIGHT}",
                               "draw_calls": drawn, "clock": "process CPU time until glFinish",
                               "measures": "drawing only (world matrices computed once)",
                               "culling": "bounding spheres against the view's planes"})
@@ -158,7 +158,7 @@ def crowd_cpu_ms(path: Path, *, shadows: bool, count: int = 100) -> float:
     app.update()
     measured = frame_time(app.update, finisher(app.resource(Renderer)), frames=10, repeat=3)
     app.shutdown()
-    return measured.cpu * 1e3
+    return measured.frame * 1e3
 
 
 def bench_crowd_shadows() -> None:
