@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 from sinewy.core import App
-from sinewy.input import Actions, InputSource, Press, Release
+from sinewy.input import ActionSource
 
 from .bodies import Bodies
 from .camera import CameraRig
@@ -53,12 +53,11 @@ PUNCH_RANGE = 1.4  # m to a robot the hero faces: it punches
 THREAT = 5.0  # m: a robot this close is fought before gears are gathered
 
 
-class Autopilot(InputSource):
+class Autopilot(ActionSource):
     """Plays the game of ``app`` (see the module docstring)."""
 
     def __init__(self, app: App) -> None:
-        self.app = app
-        self.held: set[str] = set()
+        super().__init__(app)
         self.names = list(NODES)
         self.points = np.array([NODES[n] for n in self.names], float)
         self.links: dict[str, list[str]] = {n: [] for n in self.names}
@@ -70,24 +69,13 @@ class Autopilot(InputSource):
         self.stuck = 0
         self.best = math.inf
 
-    def poll(self, frame: int) -> list[Press | Release]:
-        wanted = {key for action in self._decide() if (key := self._key(action)) is not None}
-        events = [Release(key) for key in sorted(self.held - wanted)]
-        events += [Press(key) for key in sorted(wanted - self.held)]
-        self.held = wanted
-        return events
-
-    def _key(self, action: str) -> str | None:
-        bound = self.app.resource(Actions).bindings(action)
-        return bound[0] if bound else None
-
-    def _decide(self) -> list[str]:
+    def decide(self) -> list[str]:
         app = self.app
         screen = app.state(Screen)
         from .world import Game
 
         steps = app.resource(Game).steps
-        tapped = self._key("start") in self.held
+        tapped = self.control("start") in self.held
         if screen is Screen.TITLE:
             return ["start"] if steps > TITLE_WAIT and not tapped else []
         if screen is Screen.GAME_OVER:
@@ -104,7 +92,7 @@ class Autopilot(InputSource):
             to[1] = 0.0
             distance = float(np.linalg.norm(to))
             facing = float(to @ bodies.forward(HERO)) > 0.8 * distance
-            if distance < PUNCH_RANGE and facing and self._key("punch") not in self.held:
+            if distance < PUNCH_RANGE and facing and self.control("punch") not in self.held:
                 return ["punch"]
             return self._moves(to / max(distance, 1e-9)) if distance > 0.9 or not facing \
                 else []

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 from sinewy.core import App
-from sinewy.input import Actions, InputSource, Press, Release
+from sinewy.input import ActionSource
 
 from .world import (
     CANNON_RANGE,
@@ -34,30 +34,14 @@ TITLE_WAIT = 45  # frames the title is shown before it plays
 DANGER = (12.0, 70.0)  # a bomb this close sideways and this high above the cannon is dodged
 
 
-class Autopilot(InputSource):
+class Autopilot(ActionSource):
     """Plays the game of ``app`` (see the module docstring)."""
 
-    def __init__(self, app: App) -> None:
-        self.app = app
-        self.held: set[str] = set()
-
-    def poll(self, frame: int) -> list[Press | Release]:
-        wanted = {key for action in self._decide() if (key := self._key(action)) is not None}
-        events = [Release(key) for key in sorted(self.held - wanted)]
-        events += [Press(key) for key in sorted(wanted - self.held)]
-        self.held = wanted
-        return events
-
-    def _key(self, action: str) -> str | None:
-        """The first control bound to ``action``; None when it is unbound (not pressed)."""
-        bound = self.app.resource(Actions).bindings(action)
-        return bound[0] if bound else None
-
-    def _decide(self) -> list[str]:
+    def decide(self) -> list[str]:
         app = self.app
         game = app.resource(Game)
         screen = app.state(Screen)
-        tapped = self._key("fire") in self.held  # released for a frame between two shots
+        tapped = self.control("fire") in self.held  # released for a frame between two shots
         if screen is not Screen.PLAYING:
             wait = TITLE_WAIT if screen is Screen.TITLE else 90
             return ["fire"] if game.steps > wait and not tapped else []

@@ -34,3 +34,25 @@ def test_recording_source_writes_what_it_passed_on(tmp_path):
     replay = ScriptedSource.from_file(path)
     assert replay.frames == 5
     assert [replay.poll(frame) for frame in range(5)] == delivered
+
+
+def test_an_action_source_holds_the_first_control_of_each_action_it_names():
+    from sinewy.core.app import App
+    from sinewy.input import Actions, ActionSource, InputPlugin
+
+    plan = [["fire"], ["fire", "left"], ["left", "unbound"], []]
+
+    class Player(ActionSource):
+        def decide(self):
+            return plan.pop(0)
+
+    app = App([InputPlugin()], headless=True)
+    app.build()
+    actions = app.resource(Actions)
+    actions.bind("fire", "space", "pad_a")
+    actions.bind("left", "a")
+    actions.bind("unbound")
+    player = Player(app)
+    got = [player.poll(frame) for frame in range(4)]
+    assert got == [[Press("space")], [Press("a")], [Release("space")], [Release("a")]]
+    assert player.held == set()

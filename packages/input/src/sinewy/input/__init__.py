@@ -17,5 +17,6 @@ __getattr__, __dir__, __all__ = exports(__name__, {
     "gamepad": ["GamepadSettings"],
     "keys": ["UnknownControlError"],
     "recording": ["InputFileError", "InputLog", "read_input_file", "write_input_file"],
-    "sources": ["Gamepads", "GlfwSource", "InputSource", "RecordingSource", "ScriptedSource"],
+    "sources": ["ActionSource", "Gamepads", "GlfwSource", "InputSource", "RecordingSource",
+                "ScriptedSource"],
 })

@@ -12,9 +12,10 @@ import os
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import glfw
+from sinewy.input.actions import Actions
 from sinewy.input.events import (
     CursorMove,
     InputEvent,
@@ -31,6 +32,9 @@ from sinewy.input.gamepad import AXES, BUTTONS, MAX_PADS, REST_AXES
 from sinewy.input.keys import BUTTON_NAME_OF_CODE, KEY_NAME_OF_CODE
 from sinewy.input.recording import InputLog, read_input_file, write_input_file
 
+if TYPE_CHECKING:
+    from sinewy.core.app import App
+
 
 class InputSource(ABC):
     """Delivers the input events of each frame, in the order they happened."""
@@ -41,6 +45,32 @@ class InputSource(ABC):
 
     def close(self) -> None:  # noqa: B027 - most sources hold nothing to release
         """Release what the source holds (callbacks, files); called once at shutdown."""
+
+
+class ActionSource(InputSource):
+    """A computer player: each frame ``decide()`` names the actions to hold, and the first
+    control bound to each (in the App's ``Actions``) is pressed while it is named and released
+    once it is not. An action with no control bound is not pressed."""
+
+    def __init__(self, app: App) -> None:
+        self.app = app
+        self.held: set[str] = set()  # the controls pressed now
+
+    @abstractmethod
+    def decide(self) -> Iterable[str]:
+        """The actions to hold this frame."""
+
+    def poll(self, frame: int) -> list[InputEvent]:
+        wanted = {key for action in self.decide() if (key := self.control(action)) is not None}
+        events: list[InputEvent] = [Release(key) for key in sorted(self.held - wanted)]
+        events += [Press(key) for key in sorted(wanted - self.held)]
+        self.held = wanted
+        return events
+
+    def control(self, action: str) -> str | None:
+        """The first control bound to ``action``; None when it is unbound."""
+        bound = self.app.resource(Actions).bindings(action)
+        return bound[0] if bound else None
 
 
 class ScriptedSource(InputSource):
