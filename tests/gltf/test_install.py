@@ -6,12 +6,10 @@ runtime plugin and no FBX front-end installed."""
 from __future__ import annotations
 
 import json
-import shutil
 import subprocess
-import sys
 from pathlib import Path
 
-import pytest
+from fresh_venv import fresh_venv
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -38,27 +36,8 @@ print(json.dumps({
 '''
 
 
-def uv() -> str:
-    tool = ROOT / "build" / "tools" / "bin" / "uv"
-    found = str(tool) if tool.exists() else shutil.which("uv")
-    if found is None:
-        pytest.fail("uv not found: `make venv` installs it in build/tools")
-    return found
-
-
 def test_the_distribution_alone_installs_and_converts(tmp_path: Path) -> None:
-    venv = tmp_path / "venv"
-    python = venv / "bin" / "python"
-    subprocess.run([uv(), "venv", "-q", "--python", sys.executable, str(venv)], check=True,
-                   timeout=120)
-    install = [uv(), "pip", "install", "-q", "--python", str(python),
-               *(str(ROOT / "packages" / name) for name in ("core", "offline", "gltf"))]
-    # from uv's cache when it has every wheel (as on a machine that ran `make venv`), else
-    # from the package registry
-    done = subprocess.run([*install, "--offline"], capture_output=True, text=True, timeout=300)
-    if done.returncode != 0:
-        done = subprocess.run(install, capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr
+    python = fresh_venv(tmp_path / "venv", "core", "offline", "gltf")
     ran = subprocess.run([str(python), "-c", SCRIPT, str(Path(__file__).parent)],
                          capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert ran.returncode == 0, ran.stderr
